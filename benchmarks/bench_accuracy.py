@@ -14,7 +14,7 @@ Runs: the default policy on the fast path (compiled DP5) and on the reference pa
 (python-control interconnect, LSODA); then a tolerance scan rtol = 1e-3 ... 1e-6
 (atol = rtol / 100) for DP5 and for LSODA on the fast path (with ``--scan-interconnect``
 also on the interconnect: slow, ~30 s per run).  The default tolerances of
-:class:`wtcontrol.simulate.SolverPolicy` are chosen from this table.
+:class:`wtcontrol.simulation.SolverPolicy` are chosen from this table.
 
     python benchmarks/bench_accuracy.py [--case 22% 36%] [--no-interconnect] [--json out.json]
 """
@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from wtcontrol.island import build_island, island_inputs
-from wtcontrol.simulate import SolverPolicy, simulate
+from wtcontrol.simulation import SolverPolicy, simulate
 from wtcontrol.wind import reference_series
 
 T_END = 600.0

@@ -20,7 +20,7 @@ import numpy as np
 from _timing import timed
 
 from wtcontrol.island import build_island, island_inputs
-from wtcontrol.simulate import SolverPolicy, simulate
+from wtcontrol.simulation import SolverPolicy, simulate
 from wtcontrol.wind import reference_series
 
 T_END = 600.0

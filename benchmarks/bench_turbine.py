@@ -15,7 +15,7 @@ import numpy as np
 from _timing import timed
 from scipy.integrate import solve_ivp
 
-from wtcontrol.simulate import SolverPolicy, simulate
+from wtcontrol.simulation import SolverPolicy, simulate
 from wtcontrol.systems import build_turbine
 from wtcontrol.wind import reference_series
 

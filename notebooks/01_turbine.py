@@ -39,7 +39,7 @@ import pandas as pd
 from wtcontrol.blocks.speed import speed_reference
 from wtcontrol.params import ParameterError, SpeedParams
 from wtcontrol.plotting import cp_surface_figure, demo_figure, speed_curve_figure
-from wtcontrol.simulate import simulate
+from wtcontrol.simulation import simulate
 from wtcontrol.systems import TurbineConfig, build_turbine, turbine_equilibrium
 from wtcontrol.wind import demo_series
 

@@ -41,7 +41,7 @@ from wtcontrol.deload import calibrate_pitch_offset
 from wtcontrol.island import TABLE_6_1, build_island, island_case, island_inputs
 from wtcontrol.plotting import traces_figure
 from wtcontrol.scenario import THESIS_OFFSETS, Scenario, run_scenario
-from wtcontrol.simulate import simulate
+from wtcontrol.simulation import simulate
 from wtcontrol.systems import build_turbine
 from wtcontrol.wind import reference_series
 

@@ -224,4 +224,4 @@ for ax, name in zip(axes, ("omega", "P_g"), strict=True):
 # %% [markdown]
 # `analyses/stability.py` does all of this over a grid of wind speeds, pitch offsets and
 # regulators, with root loci over every gain the thesis leaves open and the tuning targets
-# (`from analyses.stability import main; main(quick=True)` writes `results/stability/`).
+# (`from wtcontrol.studies.stability import main; main(quick=True)` writes `results/stability/`).

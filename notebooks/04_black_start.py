@@ -44,7 +44,7 @@ from wtcontrol.blackstart import (
     torque_for_power,
 )
 from wtcontrol.plants.motor import MotorParams, torque_speed_curve
-from wtcontrol.simulate import simulate
+from wtcontrol.simulation import simulate
 from wtcontrol.wind import reference_series
 
 QUICK = os.environ.get("WTCONTROL_QUICK", "") not in ("", "0")

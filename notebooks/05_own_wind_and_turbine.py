@@ -38,7 +38,7 @@ from wtcontrol.aero import analytic_surface, write_cp_ct_cq
 from wtcontrol.params import ParameterError
 from wtcontrol.plotting import cp_surface_figure, traces_figure
 from wtcontrol.scenario import load_scenario, run_scenario
-from wtcontrol.simulate import simulate
+from wtcontrol.simulation import simulate
 from wtcontrol.systems import TurbineConfig, build_turbine, load_turbine_toml, turbine_equilibrium
 from wtcontrol.wind import WindDataError, read_wind_csv
 

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +26,7 @@ from wtcontrol.plants.motor import (
     slip_for_torque,
     thevenin_torque,
 )
-from wtcontrol.simulate import simulate
+from wtcontrol.simulation import simulate
 from wtcontrol.systems import TurbineConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,12 +34,9 @@ CIRCUIT = MotorParams().circuit
 
 
 def _load_analysis():
-    spec = importlib.util.spec_from_file_location(
-        "ch7_black_start", ROOT / "analyses" / "ch7_black_start.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # dataclasses look their module up while being created
-    spec.loader.exec_module(mod)
-    return mod
+    from wtcontrol.studies import ch7_black_start
+
+    return ch7_black_start
 
 
 # ------------------------------------------------------------------------------------------

@@ -8,7 +8,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_chapter6_full_length(tmp_path):
-    from analyses.ch6_island import main
+    from wtcontrol.studies.ch6_island import main
 
     ev = main(quick=False, out=tmp_path, progress=False)
     # no model failure (stall, collapse, solver) in any of the 600-s cases
@@ -24,7 +24,7 @@ def test_chapter6_full_length(tmp_path):
 
 
 def test_black_start_full_length(tmp_path):
-    from analyses.ch7_black_start import main
+    from wtcontrol.studies.ch7_black_start import main
 
     main(quick=False, out=tmp_path)
     s = json.loads((tmp_path / "ch7" / "summary.json").read_text())

@@ -26,7 +26,7 @@ import pytest
 
 from wtcontrol.island import build_island, island_inputs
 from wtcontrol.params import ParameterError
-from wtcontrol.simulate import SolverPolicy, simulate
+from wtcontrol.simulation import SolverPolicy, simulate
 from wtcontrol.systems import REGULATORS, build_turbine
 from wtcontrol.wind import reference_series
 
@@ -178,7 +178,7 @@ def test_stiff_segments_go_to_the_implicit_method(isl):
     assert stiff.ok and stiff.meta["integration"]["stiff_from_s"] == [0.0]
     np.testing.assert_allclose(stiff["f"], ref["f"], rtol=0, atol=1e-6)  # 0.05 mHz
     # DP5's own stiffness test (Hairer), without the step cap: it reports "stiff" and stops
-    from wtcontrol.simulate import prepare_inputs
+    from wtcontrol.simulation import prepare_inputs
 
     prm = isl.check_params(fast_conv)
     tu, U, _ = prepare_inputs(isl, inputs, 30.0)

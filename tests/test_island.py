@@ -24,7 +24,7 @@ from wtcontrol.island import (
     linearize_island,
 )
 from wtcontrol.params import ParameterError, RegulatorParams
-from wtcontrol.simulate import SolverPolicy, simulate
+from wtcontrol.simulation import SolverPolicy, simulate
 
 TIGHT = SolverPolicy(rtol=1e-9, atol=1e-11)
 V_PART = 8.0  # [m/s] partial load (MPPT branch of the speed curve)

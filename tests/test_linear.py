@@ -303,7 +303,7 @@ def test_setpoint_linearisation_holds_only_inside_its_gates(turbines):
 
 # ------------------------------------------------------------------------------------------
 def test_stability_report_quick(tmp_path):
-    from analyses import stability
+    from wtcontrol.studies import stability
 
     res = stability.main(quick=True, out=tmp_path)
     assert (tmp_path / "stability.md").is_file() and (tmp_path / "stability.json").is_file()

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from analyses.ch6_island import OFFSETS, THESIS_TABLE_6_2, THESIS_TABLE_6_3
 from wtcontrol.cli import main
+from wtcontrol.studies.ch6_island import OFFSETS, THESIS_TABLE_6_2, THESIS_TABLE_6_3
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from analyses import ch6_statistics
-from analyses.ch6_statistics import main, report_section, verdict
+from wtcontrol.studies import ch6_statistics
+from wtcontrol.studies.ch6_statistics import main, report_section, verdict
 
 VERDICTS = {"holds with confidence", "depends on the series", "does not hold"}
 

@@ -6,7 +6,7 @@ import pytest
 
 from wtcontrol.fused import AssemblyError
 from wtcontrol.params import ParameterError
-from wtcontrol.simulate import SimulationError, SolverPolicy, simulate
+from wtcontrol.simulation import SimulationError, SolverPolicy, simulate
 from wtcontrol.systems import REGULATORS, TurbineConfig, build_turbine
 
 

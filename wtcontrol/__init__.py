@@ -13,8 +13,12 @@ The most used names are available from the top level (imported on first use)::
 """
 
 from importlib import import_module
+from importlib.metadata import PackageNotFoundError, version
 
-__version__ = "0.1.0"
+try:
+    __version__ = version("wtcontrol")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree not installed
+    __version__ = "0.1.0"
 
 _LAZY = {
     "TurbineConfig": "wtcontrol.systems",
@@ -24,9 +28,9 @@ _LAZY = {
     "build_island": "wtcontrol.island",
     "island_inputs": "wtcontrol.island",
     "build_black_start": "wtcontrol.blackstart",
-    "simulate": "wtcontrol.simulate",
-    "SolverPolicy": "wtcontrol.simulate",
-    "Result": "wtcontrol.simulate",
+    "simulate": "wtcontrol.simulation",
+    "SolverPolicy": "wtcontrol.simulation",
+    "Result": "wtcontrol.simulation",
     "Scenario": "wtcontrol.scenario",
     "run_scenario": "wtcontrol.scenario",
     "load_scenario": "wtcontrol.scenario",
@@ -39,15 +43,28 @@ _LAZY = {
     "calibrate_pitch_offset": "wtcontrol.deload",
 }
 
-__all__ = ["__version__", *_LAZY]
+#: submodules reachable as attributes (``wt.scenario.THESIS_OFFSETS``) without an import
+_SUBMODULES = (
+    "aero", "blackstart", "deload", "fused", "io", "island", "linear", "metrics", "params",
+    "plotting", "scenario", "signals", "simulation", "sweep", "systems", "wind", "blocks",
+    "plants", "studies", "cache",
+)
+
+__all__ = ["__version__", *_LAZY, *_SUBMODULES]
 
 
 def __getattr__(name):
-    try:
-        mod = _LAZY[name]
-    except KeyError:
-        raise AttributeError(f"module 'wtcontrol' has no attribute {name!r}") from None
-    return getattr(import_module(mod), name)
+    # A lazy name is resolved once and then bound in the module namespace, so later lookups
+    # never reach this function (and importing a submodule can never rebind a public name:
+    # no submodule shares a public function's name).
+    if name in _LAZY:
+        value = getattr(import_module(_LAZY[name]), name)
+    elif name in _SUBMODULES:
+        value = import_module(f"wtcontrol.{name}")
+    else:
+        raise AttributeError(f"module 'wtcontrol' has no attribute {name!r}")
+    globals()[name] = value
+    return value
 
 
 def __dir__():

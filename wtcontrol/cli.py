@@ -24,7 +24,7 @@ def _input_errors() -> tuple[type[BaseException], ...]:
 
 
 def _cmd_demo(args) -> int:
-    from analyses.sec5_2_demo import main as demo
+    from wtcontrol.studies.sec5_2_demo import main as demo
 
     s = demo(quick=args.quick, out=args.out)
     out = Path(args.out) / "sec5_2"
@@ -40,7 +40,7 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from analyses.reproduce import main as reproduce
+    from wtcontrol.studies.reproduce import main as reproduce
 
     s = reproduce(quick=args.quick, out=args.out, workers=args.workers,
                   progress=not args.no_progress)
@@ -79,7 +79,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_stability(args) -> int:
-    from analyses.stability import main as stability
+    from wtcontrol.studies.stability import main as stability
 
     stability(quick=args.quick, out=args.out)
     print(f"stability report written to {Path(args.out) / 'stability.md'}")

@@ -33,7 +33,7 @@ class Calibration:
 
 def energy_at_offset(asm, wind, beta0: float, params: dict | None = None) -> float:
     """Energy [pu s] of the assembly's P_g over the wind series at pitch offset ``beta0``."""
-    from .simulate import simulate
+    from .simulation import simulate
 
     inputs = {"v": wind} | ({"f": 1.0} if "f" in asm.inputs else {})
     res = simulate(asm, inputs, float(wind.t[-1]), params={**(params or {}),

@@ -14,7 +14,7 @@ Two forms:
   work on it unchanged.
 * :class:`FusedSystem` -- the compiled right-hand side, input interpolation and output
   evaluation generated as a real module (so numba can cache it on disk) for
-  :func:`wtcontrol.simulate.simulate`'s fast path.
+  :func:`wtcontrol.simulation.simulate`'s fast path.
 
 The fast path's integrator, :func:`dp5` (Dormand-Prince 5(4) with dense output, terminal
 monitors and a stiffness test), and the finite-difference Jacobian :func:`jac_fd` are

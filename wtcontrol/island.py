@@ -212,7 +212,7 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator: str = "mpp
 
 
 def island_inputs(asm: Assembly, v, P_load=None, **on) -> dict[str, Any]:
-    """The ``inputs`` dict for :func:`~wtcontrol.simulate.simulate`: wind ``v`` (number,
+    """The ``inputs`` dict for :func:`~wtcontrol.simulation.simulate`: wind ``v`` (number,
     WindSeries, (t, v) or steps), ``P_load`` (default: the case's load) and, with trips, each
     ``on_h{i}`` (default 1, connected)."""
     unknown = sorted(set(on) - {n for n in asm.inputs if n.startswith("on_h")})

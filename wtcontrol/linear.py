@@ -958,13 +958,13 @@ def step_compare(opp: OperatingPoint, input: str, size: float, t_end: float = 60
                  min_peak: Mapping[str, float] | None = None,
                  **lin_kw) -> StepComparison:
     """Step ``input`` by ``size`` at t = 0 from the equilibrium ``opp``; simulate it on the
-    nonlinear assembly (:func:`wtcontrol.simulate.simulate`, fast path) and on
+    nonlinear assembly (:func:`wtcontrol.simulation.simulate`, fast path) and on
     :func:`linearize` (exact discretisation of the constant input); compare ``outputs``.
 
     Outputs whose nonlinear peak deviation is below ``min_peak`` (default 1e-9) are left out
     of the relative errors (their ratio is noise).
     """
-    from .simulate import SolverPolicy, simulate
+    from .simulation import SolverPolicy, simulate
 
     asm = opp.asm
     if input not in asm.inputs:

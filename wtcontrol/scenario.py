@@ -220,7 +220,7 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
     ``reference_energy_MWh`` when given) and, with ``traces=True``, ``result``.
     """
     from . import metrics
-    from .simulate import simulate
+    from .simulation import simulate
 
     asm, params = build_system(sc)
     wind = wind_for(sc)

@@ -1,0 +1,406 @@
+"""Chapter 6 reproduction: the 60 MW farm in the island of six hydro units.
+
+Studies (each writes ``<out>/<study>/summary.json`` and its figures):
+
+* ``sec6_3`` -- deloading levels 0 / 3.3 / 6.0 deg under MPPT, f-reg and P-reg in normal
+  wind (Figs. 6.3-6.6, Table 6.2), and the deloading calibration (Sec. 6.3: which offsets
+  give 95 % and 80 % of the MPPT energy in our model);
+* ``sec6_4`` -- the three regulators at 3.3 deg in normal and extreme wind (Figs. 6.7-6.10,
+  Table 6.3);
+* ``sec6_5`` -- the 36 % wind-share island (Fig. 6.11);
+* ``sec6_6`` -- P-reg with and without the regulated pitch controller at 0 and 3.3 deg
+  (Figs. 6.12-6.15);
+* ``fig4_6`` -- the variable power set point on the unregulated turbine (Fig. 4.6).
+
+Each claim of Secs. 6.3-6.6 and Ch. 8 is judged by a stated, quantitative rule and
+reported as holds / does not hold, beside the thesis's figure.  Our wind series are
+synthetic (IEC Kaimal, DESIGN.md), not the thesis's measured ones, so numbers differ.
+
+"Smoother frequency" is judged on the standard deviation of the frequency over the run
+and on the largest deviation from 50 Hz; "better" means both are lower.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from wtcontrol.io import write_json_atomic
+from wtcontrol.scenario import THESIS_OFFSETS, Scenario, run_many
+
+OFFSETS = THESIS_OFFSETS  # "0°" -> -1 (default controller), "3.3°", "6.0°"
+REG_LABEL = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
+
+THESIS_TABLE_6_2 = {  # energy yield, normal wind (Sec. 6.3.4)
+    "MPPT": {"0°": 1.00, "3.3°": 0.95, "6.0°": 0.80},
+    "f-reg": {"0°": 0.99, "3.3°": 0.94, "6.0°": 0.80},
+    "P-reg": {"0°": 0.98, "3.3°": 0.94, "6.0°": 0.82},
+}
+THESIS_TABLE_6_3 = {  # energy yield at 3.3 deg (Sec. 6.4.3); the MPPT row is the 0° reference
+    "MPPT": {"normal": 1.00, "extreme": 1.00},
+    "f-reg": {"normal": 0.94, "extreme": 0.90},
+    "P-reg": {"normal": 0.94, "extreme": 0.92},
+    "c-reg": {"normal": 0.94, "extreme": 0.90},
+}
+
+
+def key(reg, off, wind="normal", case="22%", pitch=True, tag=""):
+    return f"{reg}|{off}|{wind}|{case}|{'pitch' if pitch else 'nopitch'}{tag}"
+
+
+def all_cases(duration: float) -> dict[str, Scenario]:
+    """Every simulation the chapter needs (deduplicated by key)."""
+    c: dict[str, Scenario] = {}
+
+    def add(reg, off, wind="normal", case="22%", pitch=True, params=None, tag=""):
+        k = key(reg, off, wind, case, pitch, tag)
+        c[k] = Scenario(name=k, system="island", regulator=reg, beta0=OFFSETS[off],
+                        pitch_regulated=pitch, case=case, wind=wind, duration=duration,
+                        params=params or {})
+
+    for reg in ("mppt", "f-reg", "p-reg"):
+        for off in OFFSETS:
+            add(reg, off)
+    for wind in ("normal", "extreme"):
+        add("mppt", "0°", wind)
+        add("mppt", "3.3°", wind)
+        for reg in ("f-reg", "p-reg", "c-reg"):
+            add(reg, "3.3°", wind)
+    add("mppt", "0°", case="36%")
+    for reg in ("f-reg", "p-reg", "c-reg"):
+        add(reg, "3.3°", case="36%")
+    add("mppt", "0°", case="36%")
+    for off in ("0°", "3.3°"):
+        add("p-reg", off, pitch=False)
+    # Fig. 4.6: the set point computed on the unregulated turbine (P-reg with zero gains)
+    for wind in ("normal", "extreme"):
+        add("p-reg", "0°", wind, params={"reg_k_ps": 0.0, "reg_k_pp": 0.0}, tag="|setpoint")
+    return c
+
+
+def _quality(m):
+    return m["f_std_Hz"], m["max_abs_deviation_Hz"]
+
+
+def _better(a, b):
+    """Frequency of metrics ``a`` better than ``b``: lower std and lower max deviation."""
+    return a["f_std_Hz"] < b["f_std_Hz"] and a["max_abs_deviation_Hz"] < b["max_abs_deviation_Hz"]
+
+
+def claim(text, thesis, ours, holds, note=""):
+    return {"claim": text, "thesis": thesis, "ours": ours, "holds": bool(holds), "note": note}
+
+
+def _fmt(m):
+    return (f"nadir {m['nadir_Hz']:.2f} Hz, zenith {m['zenith_Hz']:.2f} Hz, "
+            f"std {m['f_std_Hz'] * 1000:.0f} mHz")
+
+
+def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
+    """Tables and claims from the run metrics."""
+    M = {k: r["metrics"] for k, r in runs.items()}
+    status = {k: r["status"] for k, r in runs.items()}
+    e = {k: m["energy_MWh"] for k, m in M.items()}
+    ref = {w: e[key("mppt", "0°", w)] for w in ("normal", "extreme")}
+    ref36 = e[key("mppt", "0°", case="36%")]
+
+    t62 = {REG_LABEL[reg]: {off: e[key(reg, off)] / ref["normal"] for off in OFFSETS}
+           for reg in ("mppt", "f-reg", "p-reg")}
+    t63 = {"MPPT": {w: 1.0 for w in ("normal", "extreme")}}
+    for reg in ("f-reg", "p-reg", "c-reg"):
+        t63[REG_LABEL[reg]] = {w: e[key(reg, "3.3°", w)] / ref[w] for w in ("normal", "extreme")}
+
+    claims = []
+    m0 = M[key("mppt", "0°")]
+    claims.append(claim("MPPT (0°) in normal wind: frequency dips to about 49.6 Hz (Sec. 6.3.1)",
+                        "nadir ≈ 49.6 Hz", _fmt(m0), abs(m0["nadir_Hz"] - 49.6) <= 0.1,
+                        "holds if our nadir is within 0.1 Hz of 49.6 Hz"))
+    m6 = M[key("mppt", "6.0°")]
+    claims.append(claim("MPPT with 6.0° offset: minimum frequency about 49.9 Hz (Sec. 6.3.1)",
+                        "nadir ≈ 49.9 Hz", _fmt(m6), abs(m6["nadir_Hz"] - 49.9) <= 0.1,
+                        "within 0.1 Hz"))
+    for reg in ("mppt", "f-reg", "p-reg"):
+        ms = [M[key(reg, off)] for off in OFFSETS]
+        mono = _better(ms[1], ms[0]) and _better(ms[2], ms[1])
+        claims.append(claim(
+            f"{REG_LABEL[reg]}: frequency excursions decrease with deloading 0 → 3.3 → 6.0° "
+            "(Secs. 6.3.1-6.3.4)", "yes",
+            "std " + " → ".join(f"{m['f_std_Hz'] * 1000:.0f}" for m in ms) + " mHz; max |Δf| "
+            + " → ".join(f"{m['max_abs_deviation_Hz']:.2f}" for m in ms) + " Hz", mono,
+            "both std and max |Δf| must fall at each step"))
+    for off in OFFSETS:
+        a, b = M[key("f-reg", off)], M[key("mppt", off)]
+        claims.append(claim(f"f-reg improves the frequency over MPPT at {off} (Sec. 6.3.2)",
+                            "yes", f"f-reg {_fmt(a)} vs MPPT {_fmt(b)}", _better(a, b)))
+    e_order = all(t62[r]["0°"] > t62[r]["3.3°"] > t62[r]["6.0°"] for r in t62)
+    claims.append(claim("Energy yield falls with deloading 0° > 3.3° > 6.0° for every control "
+                        "(Table 6.2, Ch. 8)", "yes",
+                        "; ".join(f"{r} " + "/".join(f"{v:.0%}" for v in t62[r].values())
+                                  for r in t62), e_order))
+    d_f = [t62["f-reg"][o] - t62["MPPT"][o] for o in OFFSETS]
+    claims.append(claim("f-reg costs at most about 1 percentage point of energy against MPPT at "
+                        "the same offset (Table 6.2)", "−1, −1, 0 pp",
+                        ", ".join(f"{d * 100:+.1f} pp" for d in d_f),
+                        all(d >= -0.015 for d in d_f), "holds if every loss ≤ 1.5 pp"))
+    a, b = M[key("p-reg", "0°")], M[key("mppt", "0°")]
+    claims.append(claim("P-reg smooths the frequency even without deloading (Sec. 6.3.3)",
+                        "yes", f"P-reg 0°: {_fmt(a)} vs MPPT 0°: {_fmt(b)}", _better(a, b)))
+    a, b = M[key("p-reg", "0°")], M[key("f-reg", "0°")]
+    claims.append(claim("At 0° P-reg mitigates the dips better than f-reg (Sec. 6.3.3)",
+                        "P-reg nadir higher", f"nadir P-reg {a['nadir_Hz']:.2f} vs f-reg "
+                        f"{b['nadir_Hz']:.2f} Hz", a["nadir_Hz"] > b["nadir_Hz"]))
+    claims.append(claim("P-reg at 0° yields about 1 pp less energy than f-reg (Table 6.2)",
+                        "98 % vs 99 %", f"{t62['P-reg']['0°']:.1%} vs {t62['f-reg']['0°']:.1%}",
+                        t62["P-reg"]["0°"] < t62["f-reg"]["0°"]))
+    # Sec. 6.4
+    for wind in ("normal", "extreme"):
+        ref_m = M[key("mppt", "0°", wind)]
+        regs = {r: M[key(r, "3.3°", wind)] for r in ("f-reg", "p-reg", "c-reg")}
+        claims.append(claim(f"{wind} wind: all three regulators at 3.3° give clearly better "
+                            "frequency than MPPT 0° (Secs. 6.4.1, 6.4.2)", "yes",
+                            "; ".join(f"{REG_LABEL[r]} std {m['f_std_Hz'] * 1000:.0f} mHz"
+                                      for r, m in regs.items())
+                            + f"; MPPT 0° {ref_m['f_std_Hz'] * 1000:.0f} mHz",
+                            all(_better(m, ref_m) for m in regs.values())))
+        worst = max(regs, key=lambda r: regs[r]["max_abs_deviation_Hz"])
+        claims.append(claim(f"{wind} wind: P-reg gives the highest peaks and largest dips of "
+                            "the three (Secs. 6.4.1, 6.4.2)", "P-reg worst",
+                            ", ".join(f"{REG_LABEL[r]} {m['nadir_Hz']:.2f}/{m['zenith_Hz']:.2f}"
+                                      " Hz" for r, m in regs.items()), worst == "p-reg",
+                            "judged on the largest |Δf|"))
+        mp = max(m["max_pitch_deg"] for m in regs.values())
+        thesis_p = 6.0 if wind == "normal" else 10.0
+        claims.append(claim(f"{wind} wind, 3.3°: maximum pitch about {thesis_p:g}° (Secs. "
+                            "6.4.1, 6.4.2)", f"≈ {thesis_p:g}°", f"{mp:.1f}°",
+                            abs(mp - thesis_p) <= 0.25 * thesis_p, "within 25 %"))
+    regs_n = {r: M[key(r, "3.3°")] for r in ("f-reg", "p-reg", "c-reg")}
+    best = min(regs_n, key=lambda r: regs_n[r]["f_std_Hz"])
+    claims.append(claim("normal wind: c-reg gives a marginally smoother frequency than the other "
+                        "two (Sec. 6.4.1)", "c-reg (scarcely significant)",
+                        ", ".join(f"{REG_LABEL[r]} {m['f_std_Hz'] * 1000:.1f} mHz"
+                                  for r, m in regs_n.items()), best == "c-reg",
+                        "lowest frequency std"))
+    mx = M[key("mppt", "0°", "extreme")]
+    claims.append(claim("extreme wind: the severest dips go below 49.0 Hz (Sec. 6.4.2)",
+                        "< 49.0 Hz", f"MPPT 0°: {mx['nadir_Hz']:.2f} Hz; regulators: "
+                        + ", ".join(f"{REG_LABEL[r]} {M[key(r, '3.3°', 'extreme')]['nadir_Hz']:.2f}"
+                                    for r in ("f-reg", "p-reg", "c-reg")),
+                        min(M[k]["nadir_Hz"] for k in M if "|extreme|" in k) < 49.0))
+    claims.append(claim("extreme wind: P-reg yields more energy than f-reg and c-reg (Table 6.3)",
+                        "92 % vs 90 %", f"P-reg {t63['P-reg']['extreme']:.1%}, f-reg "
+                        f"{t63['f-reg']['extreme']:.1%}, c-reg {t63['c-reg']['extreme']:.1%}",
+                        t63["P-reg"]["extreme"] > max(t63["f-reg"]["extreme"],
+                                                      t63["c-reg"]["extreme"])))
+    pm = M[key("mppt", "0°")]["max_pitch_deg"]
+    claims.append(claim("MPPT 0° in normal wind: the blades stay unpitched (Fig. 6.9)", "β = 0",
+                        f"max β {pm:.2f}°", pm < 0.05))
+    dw = max(abs(M[key(r, "3.3°")]["omega_min_pu"] - M[key("mppt", "3.3°")]["omega_min_pu"])
+             for r in ("f-reg", "p-reg", "c-reg"))
+    claims.append(claim("The rotor speed differs very little between MPPT and the regulated "
+                        "cases (Sec. 6.4.1)", "very small", f"largest difference of the "
+                        f"minimum speed at 3.3°: {dw:.3f} pu", dw < 0.05, "< 0.05 pu"))
+    # Sec. 6.5
+    m22 = {r: M[key(r, "3.3°")] for r in ("f-reg", "p-reg", "c-reg")}
+    m36 = {r: M[key(r, "3.3°", case="36%")] for r in ("f-reg", "p-reg", "c-reg")}
+    claims.append(claim("36 % share: frequency excursions larger than at 22 % (Sec. 6.5)", "yes",
+                        ", ".join(f"{REG_LABEL[r]} {m22[r]['f_std_Hz'] * 1000:.0f} → "
+                                  f"{m36[r]['f_std_Hz'] * 1000:.0f} mHz" for r in m22),
+                        all(_better(m22[r], m36[r]) for r in m22)))
+    claims.append(claim("36 % share: f-reg beats P-reg (Sec. 6.5; Ch. 8: f-reg superior above "
+                        "~25 % wind share)", "yes", f"f-reg {_fmt(m36['f-reg'])}; P-reg "
+                        f"{_fmt(m36['p-reg'])}", _better(m36["f-reg"], m36["p-reg"])))
+    gap22 = m22["p-reg"]["f_std_Hz"] - m22["f-reg"]["f_std_Hz"]
+    gap36 = m36["p-reg"]["f_std_Hz"] - m36["f-reg"]["f_std_Hz"]
+    claims.append(claim("P-reg's shortfall against f-reg grows with the wind share (Sec. 6.5)",
+                        "yes", f"std gap P-reg − f-reg {gap22 * 1000:+.1f} mHz at 22 %, "
+                        f"{gap36 * 1000:+.1f} mHz at 36 %", gap36 > gap22 and gap36 > 0))
+    rel = abs(m36["c-reg"]["f_std_Hz"] - m36["f-reg"]["f_std_Hz"]) / m36["f-reg"]["f_std_Hz"]
+    claims.append(claim("36 % share: c-reg almost identical to f-reg (Sec. 6.5)", "yes",
+                        f"std differs by {rel:.0%}", rel < 0.1, "within 10 %"))
+    # Sec. 6.6
+    gaps = {}
+    for off in ("0°", "3.3°"):
+        on, off_ = M[key("p-reg", off)], M[key("p-reg", off, pitch=False)]
+        gaps[off] = off_["f_std_Hz"] - on["f_std_Hz"]
+        claims.append(claim(f"P-reg at {off}: frequency worse without the regulated pitch "
+                            "controller (Secs. 6.6.1, 6.6.2)", "yes",
+                            f"with {_fmt(on)}; without {_fmt(off_)}", _better(on, off_)))
+    claims.append(claim("The regulated pitch matters less at 3.3° than at 0° (Sec. 6.6.2)",
+                        "yes", f"std gap without − with: {gaps['0°'] * 1000:.1f} mHz at 0°, "
+                        f"{gaps['3.3°'] * 1000:.1f} mHz at 3.3°", gaps["3.3°"] < gaps["0°"]))
+    if calib:
+        for tgt, th in ((0.95, 3.3), (0.80, 6.0)):
+            c = calib[f"{tgt:.2f}"]
+            claims.append(claim(f"Deloading calibration: {tgt:.0%} of the MPPT energy in normal "
+                                "wind (Sec. 6.3)", f"β0 = {th}°", f"β0 = {c['beta0_deg']:.2f}°",
+                                abs(c["beta0_deg"] - th) <= 0.5, "within 0.5°"))
+    failures = {k: s for k, s in status.items() if s != "ok"}
+    return {"table_6_2": t62, "table_6_3": t63, "claims": claims,
+            "reference_energy_MWh": {**ref, "36%": ref36}, "failures": failures,
+            "metrics": M}
+
+
+def figures(runs: dict[str, dict], out: Path) -> dict[str, list[str]]:
+    """Figs. 4.6, 6.3-6.15 as PNG files, grouped by study folder."""
+    from wtcontrol.plotting import save_figure, traces_figure
+
+    R = {k: r["result"] for k, r in runs.items()}
+    files: dict[str, list[str]] = {}
+
+    def fig(study, name, series, signal, ylabel, title, scale=1.0):
+        f = traces_figure(series, signal, ylabel, title, scale=scale)
+        if signal == "f_Hz":
+            ax = f.axes[0]
+            for y in (49.9, 50.1):
+                ax.axhline(y, color="0.6", ls=":", lw=0.8)
+        p = save_figure(f, out / study / name)
+        files.setdefault(study, []).append(p.name)
+
+    lab = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
+    for reg, fno in (("mppt", "6_3"), ("f-reg", "6_5"), ("p-reg", "6_6")):
+        s = {f"{lab[reg]} {o}": R[key(reg, o)] for o in OFFSETS}
+        fig("sec6_3", f"fig_{fno}_frequency_{reg}.png", s, "f_Hz", "frequency [Hz]",
+            f"Frequency for deloading levels, {lab[reg]}, normal wind (Fig. {fno.replace('_', '.')})")
+    s = {f"MPPT {o}": R[key("mppt", o)] for o in OFFSETS}
+    fig("sec6_3", "fig_6_4_power_mppt.png", s, "P_wind", "wind power [MW]",
+        "Generated power for deloading levels, MPPT, normal wind (Fig. 6.4)")
+    for wind, fnos in (("normal", ("6_7", "6_8", "6_9")), ("extreme", ("6_10",))):
+        s = {"MPPT 0°": R[key("mppt", "0°", wind)],
+             **{f"{lab[r]} 3.3°": R[key(r, "3.3°", wind)] for r in ("f-reg", "p-reg", "c-reg")}}
+        fig("sec6_4", f"fig_{fnos[0]}_frequency_{wind}.png", s, "f_Hz", "frequency [Hz]",
+            f"Frequency, regulators at 3.3°, {wind} wind (Fig. {fnos[0].replace('_', '.')})")
+        fig("sec6_4", f"fig_power_{wind}.png" if wind == "extreme" else "fig_6_8_power_normal.png",
+            s, "P_wind", "wind power [MW]", f"Power, regulators at 3.3°, {wind} wind"
+            + (" (Fig. 6.8)" if wind == "normal" else ""))
+        fig("sec6_4", f"fig_pitch_{wind}.png" if wind == "extreme" else "fig_6_9_pitch_normal.png",
+            s, "beta", "pitch [deg]", f"Pitch, regulators at 3.3°, {wind} wind"
+            + (" (Fig. 6.9)" if wind == "normal" else ""))
+    s = {"MPPT 0°": R[key("mppt", "0°", case="36%")],
+         **{f"{lab[r]} 3.3°": R[key(r, "3.3°", case="36%")] for r in ("f-reg", "p-reg", "c-reg")}}
+    fig("sec6_5", "fig_6_11_frequency_36pct.png", s, "f_Hz", "frequency [Hz]",
+        "Frequency at 36 % wind share, 3.3°, normal wind (Fig. 6.11)")
+    for off, fnos in (("0°", ("6_12", "6_13", "6_14")), ("3.3°", ("6_15",))):
+        s = {f"P-reg {off}, regulated pitch": R[key("p-reg", off)],
+             f"P-reg {off}, unregulated pitch": R[key("p-reg", off, pitch=False)]}
+        tag = off.replace("°", "deg").replace(".", "_")
+        fig("sec6_6", f"fig_{fnos[0]}_frequency_{tag}.png", s, "f_Hz", "frequency [Hz]",
+            f"Frequency with/without regulated pitch, {off} (Fig. {fnos[0].replace('_', '.')})")
+        if off == "0°":
+            fig("sec6_6", "fig_6_13_power_0deg.png", s, "P_wind", "wind power [MW]",
+                "Power with/without regulated pitch, 0° (Fig. 6.13)")
+            fig("sec6_6", "fig_6_14_pitch_0deg.png", s, "beta", "pitch [deg]",
+                "Pitch with/without regulated pitch, 0° (Fig. 6.14)")
+    # Fig. 4.6: set point and power on the unregulated turbine
+    import matplotlib.pyplot as plt
+
+    f, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for ax, wind in zip(axes, ("normal", "extreme"), strict=True):
+        r = R[key("p-reg", "0°", wind, tag="|setpoint")]
+        base = r.meta["base_MVA"]
+        ax.plot(r.t, r["P_g"] * base, label="P_g [MW]")
+        ax.plot(r.t, r["P_set"] * base, label="P_set [MW]")
+        ax.set_ylabel("MW")
+        ax2 = ax.twinx()
+        ax2.plot(r.t, r["v"], color="0.5", lw=0.8, label="wind [m/s]")
+        ax2.set_ylabel("wind [m/s]")
+        ax.set_title(f"Variable power set point, {wind} wind (Fig. 4.6; P_set not used)")
+        ax.legend(loc="upper left", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    p = save_figure(f, out / "fig4_6" / "fig_4_6_set_point.png")
+    files.setdefault("fig4_6", []).append(p.name)
+    return files
+
+
+def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
+         progress: bool = True) -> dict[str, Any]:
+    """Run every Chapter 6 case (in parallel processes), write the studies' summaries and
+    figures under ``out``, and return the evaluated tables and claims."""
+    from wtcontrol.deload import calibrate_pitch_offset
+    from wtcontrol.systems import build_turbine
+    from wtcontrol.wind import reference_series
+
+    out = Path(out)
+    duration = 150.0 if quick else 600.0
+    cases = all_cases(duration)
+    results = run_many(list(cases.values()), workers=workers, traces=True, progress=progress,
+                       desc="Chapter 6 cases")
+    runs = dict(zip(cases, results, strict=True))
+    wind = reference_series("normal", duration=duration)
+    asm = build_turbine()
+    calib = {}
+    for tgt in (0.95, 0.80):
+        c = calibrate_pitch_offset(asm, wind, tgt)
+        calib[f"{tgt:.2f}"] = {"target": tgt, "beta0_deg": c.beta0_deg,
+                               "energy_share": c.energy_share, "runs": c.runs}
+    ev = evaluate(runs, calib)
+    files = figures(runs, out)
+    studies = {
+        "sec6_3": {"title": "Sec. 6.3 deloading levels (Table 6.2, Figs. 6.3-6.6)",
+                   "keys": [key(r, o) for r in ("mppt", "f-reg", "p-reg") for o in OFFSETS],
+                   "table_6_2": ev["table_6_2"], "thesis_table_6_2": THESIS_TABLE_6_2,
+                   "calibration": calib},
+        "sec6_4": {"title": "Sec. 6.4 regulators at 3.3° (Table 6.3, Figs. 6.7-6.10)",
+                   "keys": [key(r, o, w) for w in ("normal", "extreme")
+                            for r, o in (("mppt", "0°"), ("f-reg", "3.3°"), ("p-reg", "3.3°"),
+                                         ("c-reg", "3.3°"))],
+                   "table_6_3": ev["table_6_3"], "thesis_table_6_3": THESIS_TABLE_6_3},
+        "sec6_5": {"title": "Sec. 6.5 36 % wind share (Fig. 6.11)",
+                   "keys": [key("mppt", "0°", case="36%")]
+                   + [key(r, "3.3°", case="36%") for r in ("f-reg", "p-reg", "c-reg")]},
+        "sec6_6": {"title": "Sec. 6.6 P-reg with and without regulated pitch (Figs. 6.12-6.15)",
+                   "keys": [key("p-reg", o, pitch=p) for o in ("0°", "3.3°")
+                            for p in (True, False)]},
+        "fig4_6": {"title": "Fig. 4.6 variable power set point",
+                   "keys": [key("p-reg", "0°", w, tag="|setpoint") for w in ("normal", "extreme")]},
+    }
+    for name, st in studies.items():
+        summary = {
+            "study": st["title"], "quick": quick, "duration_s": duration,
+            "cases": {k: {"scenario": runs[k]["scenario"], "status": runs[k]["status"],
+                          "events": runs[k]["events"], "metrics": runs[k]["metrics"]}
+                      for k in st["keys"]},
+            "figures": files.get(name, []),
+            **{k: v for k, v in st.items() if k not in ("keys", "title")},
+        }
+        write_json_atomic(out / name / "summary.json", summary)
+    ev["quick"] = quick
+    ev["duration_s"] = duration
+    ev["files"] = files
+    ev.pop("metrics")
+    return ev
+
+
+def report_section(ev: dict[str, Any]) -> str:
+    """Markdown for the reproduction report."""
+    lines = ["## Chapter 6: the island", ""]
+    if ev.get("quick"):
+        lines += [f"*Quick mode: {ev['duration_s']:.0f}-s runs; the thesis used 600 s.*", ""]
+    lines += ["### Table 6.2 — energy yield, normal wind (ours / thesis)", "",
+              "| control | 0° | 3.3° | 6.0° |", "|---|---|---|---|"]
+    for reg, row in ev["table_6_2"].items():
+        th = THESIS_TABLE_6_2[reg]
+        lines.append(f"| {reg} | " + " | ".join(f"{row[o]:.1%} / {th[o]:.0%}" for o in OFFSETS)
+                     + " |")
+    lines += ["", "### Table 6.3 — energy yield at 3.3° (ours / thesis)", "",
+              "| control | normal | extreme |", "|---|---|---|"]
+    for reg, row in ev["table_6_3"].items():
+        th = THESIS_TABLE_6_3[reg]
+        lines.append(f"| {reg} | {row['normal']:.1%} / {th['normal']:.0%} | "
+                     f"{row['extreme']:.1%} / {th['extreme']:.0%} |")
+    n_hold = sum(c["holds"] for c in ev["claims"])
+    lines += ["", f"### Claims of Secs. 6.3–6.6 and Ch. 8 ({n_hold} of {len(ev['claims'])} "
+              "hold in our model)", "",
+              "| claim | thesis | ours | holds | rule |", "|---|---|---|---|---|"]
+    for c in ev["claims"]:
+        lines.append(f"| {c['claim']} | {c['thesis']} | {c['ours']} | "
+                     f"{'holds' if c['holds'] else '**does not hold**'} | {c['note']} |")
+    if ev["failures"]:
+        lines += ["", "Model failures: " + ", ".join(f"{k}: {v}" for k, v in
+                                                     ev["failures"].items())]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":  # pragma: no cover
+    ev = main()
+    print(report_section(ev))

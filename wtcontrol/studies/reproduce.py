@@ -1,0 +1,136 @@
+"""The whole reproduction: every study, one report.
+
+Runs the Sec. 5.2 demonstration, the Chapter 6 studies, the stability report (if the
+linear-analysis module is installed), the Chapter 7 black start and the statistical
+Chapter 6 (if present), and writes ``<out>/report.md``: each thesis table beside ours and
+each claim with holds / does not hold.  Each study also has its folder with a
+``summary.json``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from pathlib import Path
+from typing import Any
+
+from wtcontrol.io import write_json_atomic, write_text_atomic
+
+HEADER = """# wtcontrol reproduction report
+
+Reproduction of *A New Wind Turbine Control Method to Smooth Power Generation* (Chalmers
+MSc thesis, 2012) with wtcontrol {version} (python-control {control}).
+
+Our wind series are synthetic (IEC 61400-1 Kaimal spectrum, seeded; DESIGN.md), not the
+thesis's measured series, and several parameters the thesis leaves open (governor and
+regulator gains, filters, inertia) are our choices, each with its source in
+`wtcontrol/params.py` and `wtcontrol/island.py`.  So the numbers differ from the thesis's;
+each claim is judged by the stated rule and reported as it comes out — nothing below is
+tuned to match the thesis.
+
+"""
+
+
+def _sec5_2_section(s: dict[str, Any]) -> str:
+    th = s["thesis"]
+    rows = [
+        ("modified speed-curve coefficients A (Sec. 5.1)", str(th["modified_A"]),
+         str([round(a, 6) for a in s["speed_curve_modified_A"]]),
+         all(abs(a - b) < 1e-5 for a, b in zip(s["speed_curve_modified_A"], th["modified_A"],
+                                               strict=True))),
+        ("default speed-curve coefficients A (Sec. 3.6.1)", str(th["default_A"]),
+         str([round(a, 6) for a in s["speed_curve_default_A"]]),
+         all(abs(a - b) < 1e-5 for a, b in zip(s["speed_curve_default_A"], th["default_A"],
+                                               strict=True))),
+        ("c_p held at its maximum up to about 9 m/s", "≈ 9 m/s",
+         f"within 1 % up to {s['cp_within_1pct_of_max_up_to_wind_ms']:.2f} m/s",
+         8.5 <= s["cp_within_1pct_of_max_up_to_wind_ms"] <= 10.0),
+        ("c_p at 12 m/s about 0.42", "≈ 0.42", f"{s['cp_steady_at_12_ms']:.4f}",
+         abs(s["cp_steady_at_12_ms"] - 0.42) < 0.01),
+        ("reference speed 1.0 pu from about 0.5 pu power", "≈ 0.5 pu",
+         f"{s['omega_ref_reaches_1pu_at_power_pu']:.3f} pu",
+         abs(s["omega_ref_reaches_1pu_at_power_pu"] - 0.5) < 0.05),
+        ("rated speed reached at about 220 s with about 0.5 pu power", "≈ 220 s, 0.5 pu",
+         (f"{s['rated_speed_regained_time_s']:.0f} s, "
+          f"{s['power_when_rated_speed_regained_pu']:.2f} pu")
+         if s["rated_speed_regained_time_s"] else "not reached",
+         bool(s["rated_speed_regained_time_s"])
+         and abs(s["rated_speed_regained_time_s"] - 220) < 30),
+        ("turbine shuts down before 1200 s at cut-in 2 m/s", "< 1200 s",
+         f"{s['shutdown_time_s']:.0f} s" if s["shutdown_time_s"] else "no shutdown",
+         s["shutdown_time_s"] is not None and s["shutdown_time_s"] < 1200),
+        ("1.83 MW at a constant 9.6 m/s, one turbine (Sec. 7.2)", "1.83 MW",
+         f"{s['steady_power_at_9_6_ms_MW']:.3f} MW",
+         abs(s["steady_power_at_9_6_ms_MW"] - 1.83) < 0.005),
+    ]
+    out = ["## Sec. 5.2: the modified speed controller", ""]
+    if s.get("quick"):
+        out += ["*Quick mode: the demonstration run is cut at 400 s.*", ""]
+    out += ["The demonstration wind series (`wtcontrol.wind.demo_series`) was designed from "
+            "the thesis's description of Fig. 5.2 (13 m/s, dip, rise through 9 m/s at about "
+            "220 s, 11 → 12 m/s at about 370 s, steps down to below cut-in), so the timing "
+            "rows below check the controller, not an independent prediction.", "",
+            "| claim | thesis | ours | holds |", "|---|---|---|---|"]
+    out += [f"| {a} | {b} | {c} | {'holds' if d else '**does not hold**'} |"
+            for a, b, c, d in rows]
+    return "\n".join(out) + "\n"
+
+
+def _optional(modname: str):
+    try:
+        return importlib.import_module(modname)
+    except ModuleNotFoundError as exc:
+        if exc.name != modname:
+            raise
+        return None
+
+
+def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
+         progress: bool = True) -> dict[str, Any]:
+    """Run all studies and write ``<out>/report.md``; return a dict of what ran."""
+    import control
+
+    import wtcontrol
+    from wtcontrol.studies import ch6_island, sec5_2_demo
+
+    out = Path(out)
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+    sections = [HEADER.format(version=wtcontrol.__version__, control=control.__version__)]
+
+    t = time.perf_counter()
+    s52 = sec5_2_demo.main(quick=quick, out=out)
+    timings["sec5_2"] = time.perf_counter() - t
+    sections.append(_sec5_2_section(s52))
+
+    t = time.perf_counter()
+    ev6 = ch6_island.main(quick=quick, out=out, workers=workers, progress=progress)
+    timings["ch6"] = time.perf_counter() - t
+    sections.append(ch6_island.report_section(ev6))
+
+    ran = {"sec5_2": True, "ch6": True}
+    for name, modname in (("stats", "wtcontrol.studies.ch6_statistics"),
+                          ("stability", "wtcontrol.studies.stability"),
+                          ("ch7", "wtcontrol.studies.ch7_black_start")):
+        mod = _optional(modname)
+        ran[name] = mod is not None
+        if mod is None:
+            continue
+        t = time.perf_counter()
+        res = mod.main(quick=quick, out=out / name if name == "stability" else out)
+        timings[name] = time.perf_counter() - t
+        if hasattr(mod, "report_section"):
+            sections.append(mod.report_section(res))
+    total = time.perf_counter() - t0
+    sections.append("## Run\n\n" + "\n".join(f"- {k}: {v:.1f} s" for k, v in timings.items())
+                    + f"\n- total: {total:.1f} s{' (quick mode)' if quick else ''}\n")
+    write_text_atomic(out / "report.md", "\n".join(sections))
+    summary = {"quick": quick, "timings_s": timings, "total_s": total, "ran": ran,
+               "claims_ch6": {"hold": sum(c["holds"] for c in ev6["claims"]),
+                              "total": len(ev6["claims"])}}
+    write_json_atomic(out / "reproduce.json", summary)
+    return summary
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
