@@ -6,8 +6,11 @@ Every block's update and output arithmetic is a pure function of plain float arr
 :mod:`wtcontrol.plants` call the kernels; the fused fast path (:mod:`wtcontrol.fused`)
 calls the very same functions from one generated right-hand side.
 
-numba compiles a kernel on its first call and caches the machine code next to the
-source (``cache=True``), so a new process pays the compile only once per machine.
+numba compiles a kernel on its first call and caches the machine code on disk
+(``cache=True``) in the user cache, under the fingerprint of every wtcontrol source file
+and of the numba/numpy/Python versions (:mod:`wtcontrol.cache`): numba alone only notices
+edits to the file that defines a function, not to the functions it calls elsewhere, and it
+would write into the package tree.  A new process pays the compile once per fingerprint.
 Set ``WTCONTROL_NO_JIT=1`` to run the plain Python functions (for debugging or
 coverage); results are the same to rounding.
 """
@@ -22,6 +25,11 @@ JIT = os.environ.get("WTCONTROL_NO_JIT", "") in ("", "0")
 
 if JIT:
     import numba
+
+    from .cache import cache_dir
+
+    # Every kernel is decorated after this line, so each one's cache locator sees it.
+    numba.config.CACHE_DIR = str(cache_dir("numba"))
 
     def kernel(func):
         """Compile ``func`` with numba (nopython, cached on disk)."""

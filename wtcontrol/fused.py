@@ -30,7 +30,6 @@ import importlib.util
 import os
 import sys as _sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -38,6 +37,7 @@ import numpy as np
 from ._jit import JIT, kernel
 from .aero import _locate
 from .blocks._base import BlockSpec, pack, spec_of
+from .cache import cache_dir
 
 __all__ = ["Layout", "FusedSystem", "fused_nlsys", "AssemblyError"]
 
@@ -581,20 +581,12 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
     return 0, k_out, t, -1, t, nfev, naccept, nreject
 
 
-def _cache_dir() -> Path:
-    base = os.environ.get("WTCONTROL_CACHE") or os.environ.get("XDG_CACHE_HOME")
-    root = Path(base) if base else Path.home() / ".cache"
-    d = (root / "wtcontrol" / "fused") if not os.environ.get("WTCONTROL_CACHE") else root
-    d.mkdir(parents=True, exist_ok=True)
-    return d
-
-
 def _load_generated(source: str):
     digest = hashlib.sha1(source.encode()).hexdigest()[:16]
     modname = f"wtcontrol_fused_{digest}"
     if modname in _sys.modules:
         return _sys.modules[modname]
-    path = _cache_dir() / f"{modname}.py"
+    path = cache_dir("fused") / f"{modname}.py"
     if not path.exists() or path.read_text() != source:
         tmp = path.with_suffix(f".tmp{os.getpid()}")
         tmp.write_text(source)

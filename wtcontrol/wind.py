@@ -906,9 +906,11 @@ def reference_series(name: str, duration: float | None = None) -> WindSeries:
 
 
 def _write_reference(name: str, directory: Path | None = None) -> Path:
+    """Write the regenerated reference series ``name`` into ``directory`` (default: the
+    current folder; never the installed package -- copy the file into ``wtcontrol/data`` of
+    a source tree by hand to update the shipped series)."""
     ser = regenerate_reference(name)
-    if directory is None:
-        directory = Path(__file__).resolve().parent / "data"
+    directory = Path.cwd() if directory is None else Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     stats = (
         f"mean {ser.mean:.4f} m/s, std {ser.std:.4f} m/s, "
@@ -922,17 +924,27 @@ def _write_reference(name: str, directory: Path | None = None) -> Path:
 
 
 def _main(argv: Sequence[str]) -> int:
-    usage = "usage: python -m wtcontrol.wind regenerate [" + "|".join(REFERENCE) + " ...]"
+    usage = ("usage: python -m wtcontrol.wind regenerate [--out DIR] ["
+             + "|".join(REFERENCE) + " ...]   (DIR defaults to the current folder)")
     if not argv or argv[0] != "regenerate":
         sys.stderr.write(usage + "\n")
         return 2
-    names = list(argv[1:]) or list(REFERENCE)
+    names = list(argv[1:])
+    out = None
+    if "--out" in names:
+        k = names.index("--out")
+        if k + 1 >= len(names):
+            sys.stderr.write(usage + "\n")
+            return 2
+        out = Path(names[k + 1])
+        del names[k:k + 2]
+    names = names or list(REFERENCE)
     for n in names:
         if n not in REFERENCE:
             sys.stderr.write(f"unknown reference series {n!r}\n{usage}\n")
             return 2
     for n in names:
-        path = _write_reference(n)
+        path = _write_reference(n, out)
         sys.stdout.write(f"wrote {path}\n")
     return 0
 

@@ -44,7 +44,6 @@ Full mode: 2950 cases of 600 s (~45 ms each on one core, ~70 s on 2 idle cores),
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import shutil
@@ -153,16 +152,10 @@ def sweep_mapping(n_seeds: int, duration: float) -> tuple[dict[str, Any], dict[s
 
 
 def _fingerprint() -> str:
-    """Hash of the wtcontrol sources and data: stored runs are reused only while it holds."""
-    import wtcontrol
+    """The wtcontrol source fingerprint: stored runs are reused only while it holds."""
+    from wtcontrol.cache import fingerprint
 
-    root = Path(wtcontrol.__file__).resolve().parent
-    h = hashlib.sha1()
-    for p in sorted(root.rglob("*")):
-        if p.suffix in (".py", ".csv", ".toml", ".txt") and "__pycache__" not in p.parts:
-            h.update(str(p.relative_to(root)).encode())
-            h.update(p.read_bytes())
-    return h.hexdigest()[:16]
+    return fingerprint()
 
 
 # ------------------------------------------------------------------------------------------
