@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from wtcontrol.cache import fingerprint
 from wtcontrol.cli import main as cli
 from wtcontrol.params import ParameterError
 from wtcontrol.sweep import load_sweep, run_sweep, sweep_from_mapping
@@ -124,7 +125,8 @@ def test_local_sweep_writes_cases_and_table(local_run):
     files = sorted((out / "cases").glob("*.json"))
     assert [f.stem for f in files] == sorted(c.id for c in spec.cases)
     rec = json.loads(files[0].read_text())
-    assert {"case_id", "factors", "scenario", "status", "metrics", "wind", "versions"} <= set(rec)
+    assert {"case_id", "factors", "scenario", "status", "metrics", "wind", "provenance"} <= set(rec)
+    assert rec["provenance"]["fingerprint"] == fingerprint()
     pq = pd.read_parquet(out / "results.parquet")
     csv = pd.read_csv(out / "results.csv", index_col="case_id")
     np.testing.assert_allclose(pq["energy_MWh"], frame["energy_MWh"])
@@ -140,6 +142,29 @@ def test_resume_after_deleting_results(local_run):
     again = run_sweep(spec_file, out, workers=2, progress=False)
     assert again.attrs["ran"] == 2 and again.attrs["skipped"] == 2
     pd.testing.assert_frame_equal(again[METRICS], frame[METRICS])  # deterministic
+
+
+def test_resume_recomputes_cases_of_other_code(tmp_path, capsys):
+    """A case file written by wtcontrol code with another source fingerprint is recomputed
+    on resume (and counted), unless the user keeps it (issue 10, item 4)."""
+    spec_file = write(tmp_path, SWEEP.replace("stop = 2", "stop = 1"))
+    out = tmp_path / "out"
+    first = run_sweep(spec_file, out, workers=1, progress=False)
+    assert first.attrs["ran"] == 2 and first.attrs["stale"] == 0
+    victim = sorted((out / "cases").glob("*.json"))[0]
+    rec = json.loads(victim.read_text())
+    rec["provenance"]["fingerprint"] = "0123456789abcdef"  # "an older wtcontrol"
+    rec["metrics"]["nadir_Hz"] = -1.0  # a result the current code would not give
+    victim.write_text(json.dumps(rec))
+    kept = run_sweep(spec_file, out, workers=1, progress=False, keep_stale=True)
+    assert kept.attrs["ran"] == 0 and kept.attrs["stale"] == 1
+    assert (kept["nadir_Hz"] == -1.0).sum() == 1
+    assert "1 finished case(s) were computed by other wtcontrol code" in capsys.readouterr().err
+    again = run_sweep(spec_file, out, workers=1, progress=False)
+    assert again.attrs["ran"] == 1 and again.attrs["skipped"] == 1 and again.attrs["stale"] == 1
+    pd.testing.assert_frame_equal(again[METRICS], first[METRICS])
+    assert json.loads(victim.read_text())["provenance"]["fingerprint"] == fingerprint()
+    assert json.loads((out / "sweep.json").read_text())["stale"] == 1
 
 
 def test_resume_after_an_interrupted_run(tmp_path):

@@ -100,11 +100,33 @@ def _cmd_sweep(args) -> int:
     return int(sweep_main(args) or 0)
 
 
+def _version() -> str:
+    from . import __version__
+    from .cache import fingerprint
+
+    return f"wtcontrol {__version__} (source fingerprint {fingerprint()})"
+
+
+def _check_out(args) -> None:
+    """``--out`` must name a folder (or nothing yet): a file there is an input error."""
+    out = getattr(args, "out", None)
+    if out is None:
+        return
+    p = Path(out)
+    for q in (p, *p.parents):
+        if q.exists() and not q.is_dir():
+            raise NotADirectoryError(f"--out {out}: {q} is a file, not a folder; give a folder "
+                                     "for the results")
+        if q.exists():
+            break
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="wtcontrol",
         description="Wind-turbine frequency control and power smoothing in island grids "
                     "(reproduction and extension of a 2012 Chalmers MSc thesis).")
+    p.add_argument("--version", action="version", version=_version())
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -158,6 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _check_out(args)
         return int(args.func(args) or 0)
     except _input_errors() as exc:
         print(f"wtcontrol {args.command}: error: {exc}", file=sys.stderr)

@@ -1,7 +1,10 @@
 """Atomic result files: a run that fails or is interrupted leaves no half-written file.
 
 Each writer writes to a temporary file in the destination folder and renames it over the
-target (``os.replace`` is atomic on POSIX and Windows).
+target (``os.replace`` is atomic on POSIX and Windows).  The file gets the permissions an
+ordinary ``open()`` would give it under the user's umask (``tempfile`` alone makes it
+private, ``-rw-------``).  :func:`provenance` is what every result file records about the
+code that made it.
 """
 
 from __future__ import annotations
@@ -16,7 +19,38 @@ from typing import Any
 import numpy as np
 
 __all__ = ["atomic_path", "write_json_atomic", "write_text_atomic", "write_frame_atomic",
-           "to_jsonable"]
+           "to_jsonable", "provenance", "provenance_line", "file_mode"]
+
+
+def file_mode() -> int:
+    """The mode ``open()`` gives a new file: 0o666 less the process umask."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def provenance() -> dict[str, str]:
+    """The wtcontrol version and source fingerprint (:func:`wtcontrol.cache.fingerprint`)
+    and the versions of the libraries that shape a result."""
+    import platform
+
+    import control
+    import scipy
+
+    from . import __version__
+    from .cache import fingerprint
+
+    return {"wtcontrol": __version__, "fingerprint": fingerprint(),
+            "control": control.__version__, "numpy": np.__version__,
+            "scipy": scipy.__version__, "python": platform.python_version()}
+
+
+def provenance_line() -> str:
+    """:func:`provenance` as one line for a Markdown report."""
+    p = provenance()
+    return (f"wtcontrol {p['wtcontrol']}, source fingerprint `{p['fingerprint']}` "
+            f"(python-control {p['control']}, numpy {p['numpy']}, scipy {p['scipy']}, "
+            f"Python {p['python']})")
 
 
 class atomic_path:  # noqa: N801 - used as a context manager like open()
@@ -35,6 +69,7 @@ class atomic_path:  # noqa: N801 - used as a context manager like open()
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is None:
+            os.chmod(self.tmp, file_mode())
             os.replace(self.tmp, self.dest)
         else:
             self.tmp.unlink(missing_ok=True)
@@ -61,6 +96,10 @@ def to_jsonable(obj: Any) -> Any:
 
 
 def write_json_atomic(path: str | Path, data: Any) -> Path:
+    """``data`` as JSON; a mapping without a ``"provenance"`` entry gets one
+    (:func:`provenance`), so every result file says which code made it."""
+    if isinstance(data, dict) and "provenance" not in data:
+        data = {**data, "provenance": provenance()}
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n")
     return Path(path)

@@ -249,13 +249,10 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
 
 
 def _run_one(args):
-    sc, traces, in_worker = args
-    if in_worker:
-        # one BLAS thread per worker process: two workers each waking two OpenBLAS threads
-        # on two cores ran every case ~2x slower (measured in wtcontrol.sweep)
-        from .sweep import _limit_blas_threads
+    from ._workers import in_worker
 
-        _limit_blas_threads(1)
+    sc, traces = args
+    in_worker()  # one BLAS thread per worker process (wtcontrol._workers)
     return run_scenario(sc, traces=traces)
 
 
@@ -264,13 +261,13 @@ def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: b
     """Run independent scenarios in parallel processes (all cores by default), with a
     progress bar; results in the order given."""
     import os
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import as_completed
 
     from tqdm import tqdm
 
     workers = workers or os.cpu_count() or 1
     parallel = workers > 1 and len(scenarios) > 1
-    jobs = [(sc, traces, parallel) for sc in scenarios]
+    jobs = [(sc, traces) for sc in scenarios]
     out: list[dict[str, Any] | None] = [None] * len(jobs)
     bar = tqdm(total=len(jobs), desc=desc, disable=not progress, unit="case")
     if not parallel:
@@ -278,10 +275,9 @@ def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: b
             out[i] = _run_one(j)
             bar.update()
     else:
-        import multiprocessing as mp
+        from ._workers import process_pool
 
-        ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with process_pool(workers) as pool:
             futs = {pool.submit(_run_one, j): i for i, j in enumerate(jobs)}
             for fut in as_completed(futs):
                 out[futs[fut]] = fut.result()

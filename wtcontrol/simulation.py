@@ -21,18 +21,16 @@ the fast path and ~30 s on the interconnect (``benchmarks/bench_island.py``).
 
 from __future__ import annotations
 
-import platform
 import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
 import control as ct
 import numpy as np
-import scipy
 from scipy.integrate import solve_ivp
 
-from . import __version__
 from .fused import interp_rows
+from .io import provenance
 from .params import ParameterError
 from .signals import F_NOMINAL_HZ
 
@@ -355,20 +353,22 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
     if path == "fast":
         T, X, status, events, stats = _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw,
                                                 events_fns, ev_meta, policy)
+        # every signal from the compiled output evaluation of the fused kernels
+        p = asm.layout.pack_params(prm)
+        sig_idx = np.arange(len(asm.layout.signal_names), dtype=np.int64)
+        Y = asm.fast.outputs_grid(T, np.ascontiguousarray(X), tu, U, p,
+                                  np.zeros(asm.layout.nw), sig_idx)
+        signals = {n: Y[i] for i, n in enumerate(asm.layout.signal_names)}
     elif path in ("fused", "interconnect"):
-        sys = asm.ios if path == "interconnect" else asm.fused_nlsys
-        T, X, status, events = _run_ct(sys, asm, prm, tu, U, breaks, x0, t_out, kw, ev_meta,
-                                       events_fns)
+        # python-control's own outputs: every block output is an output of the system
+        sys = asm.ios_all if path == "interconnect" else asm.fused_nlsys_all
+        T, X, Yu, Yy, status, events = _run_ct(sys, asm, prm, tu, U, breaks, x0, t_out, kw,
+                                               ev_meta, events_fns)
         stats = {}
+        signals = {n: Yu[i] for i, n in enumerate(asm.inputs)}
+        signals.update({n: Yy[i] for i, n in enumerate(sys.output_labels)})
     else:
         raise ParameterError(f"unknown path {path!r}; choose 'fast', 'fused' or 'interconnect'")
-
-    # all signals from the compiled output evaluation (same kernels on every path)
-    p = asm.layout.pack_params(prm)
-    sig_idx = np.array([i for i, n in enumerate(asm.layout.signal_names)], dtype=np.int64)
-    Y = asm.fast.outputs_grid(T, np.ascontiguousarray(X), tu, U, p,
-                              np.zeros(asm.layout.nw), sig_idx)
-    signals = {n: Y[i] for i, n in enumerate(asm.layout.signal_names)}
     states = {n: X[i] for i, n in enumerate(asm.state_names)}
     cfg = asm.meta.get("config")
     base = None
@@ -378,9 +378,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         "system": asm.name, "path": path, "solver": kw, "integration": stats,
         "operating_point": op,
         "base_MVA": asm.meta.get("base_MVA", base),
-        "versions": {"wtcontrol": __version__, "control": ct.__version__,
-                     "numpy": np.__version__, "scipy": scipy.__version__,
-                     "python": platform.python_version()},
+        "versions": provenance(),  # wtcontrol version and source fingerprint, libraries
     }
     return Result(T, signals, states, status, events,
                   {k: v for k, v in prm.items()}, meta)
@@ -602,8 +600,9 @@ def _advance(fun, a, b, x, kw):
 
 def _run_ct(sys, asm, prm, tu, U, breaks, x0, t_out, kw, ev_meta, events_fns):
     """Reference path through python-control; the monitors are passed to ``solve_ivp`` as
-    terminal events and checked again on the trajectory."""
-    Ts, Xs = [], []
+    terminal events and checked again on the trajectory.  Returns times, states, inputs and
+    outputs as python-control computed them (no wtcontrol kernel evaluates the outputs)."""
+    Ts, Xs, Us, Ys = [], [], [], []
     status, events = "ok", []
     x = np.array(x0, dtype=float)
     solver_kw = {k: v for k, v in kw.items() if k != "method"}
@@ -629,6 +628,8 @@ def _run_ct(sys, asm, prm, tu, U, breaks, x0, t_out, kw, ev_meta, events_fns):
         keep = tt <= (b if b == t_out[-1] else b - 1e-12)
         Ts.append(tt[keep])
         Xs.append(resp.states[:, keep])
+        Us.append(np.atleast_2d(resp.inputs)[:, keep])
+        Ys.append(np.atleast_2d(resp.outputs)[:, keep])
         x = resp.states[:, -1]
         if tt[-1] < b - 1e-9 and resp.success:  # a terminal event stopped the segment
             vals = [abs(fn(tt[-1], x)) for fn in events_fns]
@@ -645,6 +646,8 @@ def _run_ct(sys, asm, prm, tu, U, breaks, x0, t_out, kw, ev_meta, events_fns):
             break
     T = np.concatenate(Ts)
     X = np.concatenate(Xs, axis=1)
+    Uo = np.concatenate(Us, axis=1)
+    Yo = np.concatenate(Ys, axis=1)
     # monitors after the fact (python-control has no event interface)
     for m, thr in ev_meta:
         if m.state in asm.state_names:
@@ -658,8 +661,11 @@ def _run_ct(sys, asm, prm, tu, U, breaks, x0, t_out, kw, ev_meta, events_fns):
             status = m.kind
             events.append({"t": float(T[k]), "kind": m.kind,
                            "message": f"{m.message} ({m.state} crossed {thr:g})"})
-            T, X = T[: k + 1], X[:, : k + 1]
-    return T, X, status, events
+            T, X, Uo, Yo = T[: k + 1], X[:, : k + 1], Uo[:, : k + 1], Yo[:, : k + 1]
+    # a time held twice (the last point of one segment, the first of the next) keeps the
+    # first, as on the fast path
+    T, keep = np.unique(T, return_index=True)
+    return T, X[:, keep], Uo[:, keep], Yo[:, keep], status, events
 
 
 def _inside_values(tu, U, tseg, a, b):

@@ -73,6 +73,7 @@ from itertools import product
 from pathlib import Path
 from typing import Any
 
+from .io import provenance
 from .params import ParameterError, read_toml
 
 __all__ = [
@@ -404,66 +405,17 @@ def _system_params(sc_kw: Mapping[str, Any], turbine: str | None) -> set[str]:
 # ------------------------------------------------------------------------------------------
 # One case
 # ------------------------------------------------------------------------------------------
-_WORKER = {"active": False, "cases": 0, "limited": set()}
-
-
-def _worker_init() -> None:
-    """Initializer of the local worker processes."""
-    _WORKER["active"] = True
-
-
-def _limit_blas_threads(n: int = 1) -> None:
-    """Limit every loaded OpenBLAS (numpy's, scipy's, slycot's each bring one) to ``n``
-    threads.  Two worker processes whose small linear-algebra calls (the eigenvalues for the
-    step cap, the wind filters) each wake two BLAS threads on two cores ran every case ~2x
-    slower than one process alone: measured 97 against 46 ms per 600-s island case.  Only
-    in worker processes (Linux; elsewhere a no-op); Dask's nanny already sets
-    OPENBLAS_NUM_THREADS=1 for its workers."""
-    import ctypes
-
-    try:
-        with open("/proc/self/maps") as fh:
-            libs = {ln.rsplit(None, 1)[-1] for ln in fh if "openblas" in ln}
-    except OSError:
-        return
-    for path in sorted(libs - _WORKER["limited"]):
-        _WORKER["limited"].add(path)
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for sym in ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads",
-                    "openblas_set_num_threads64_", "openblas_set_num_threads"):
-            fn = getattr(lib, sym, None)
-            if fn is not None:
-                fn(n)
-                break
-
-
-def _versions() -> dict[str, str]:
-    import control
-    import numpy
-    import scipy
-
-    from . import __version__
-
-    return {"wtcontrol": __version__, "control": control.__version__,
-            "numpy": numpy.__version__, "scipy": scipy.__version__,
-            "python": platform.python_version()}
-
-
 def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
     """Run one case (a :meth:`Case.to_dict`) and return its result record.  Never raises:
     a wind series that leaves its band gives status ``"wind rejected"``, any other
     exception status ``"error"`` with the traceback (such a case runs again on resume)."""
     from dataclasses import replace
 
+    from ._workers import in_worker
     from .scenario import Scenario, run_scenario, wind_for
     from .wind import WindBandError
 
-    if _WORKER["active"] and _WORKER["cases"] < 3:  # the libraries load during case 1
-        _WORKER["cases"] += 1
-        _limit_blas_threads()
+    in_worker()  # one BLAS thread per worker (also for the libraries the case loads)
     t0 = time.perf_counter()
     sc = Scenario(**{**case["scenario"],
                      "load_steps": tuple(tuple(s) for s in case["scenario"]["load_steps"])})
@@ -474,23 +426,23 @@ def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
         wind = wind_for(sc)
     except WindBandError as exc:
         out.update(status="wind rejected", message=str(exc), events=[], metrics={},
-                   wind={}, wall_s=time.perf_counter() - t0, versions=_versions())
+                   wind={}, wall_s=time.perf_counter() - t0, provenance=provenance())
         return out
     except Exception:  # noqa: BLE001 - recorded, re-run on resume
         out.update(status=ERROR, message=traceback.format_exc(), events=[], metrics={},
-                   wind={}, wall_s=time.perf_counter() - t0, versions=_versions())
+                   wind={}, wall_s=time.perf_counter() - t0, provenance=provenance())
         return out
     try:
         r = run_scenario(replace(sc, wind=wind))
     except Exception:  # noqa: BLE001
         out.update(status=ERROR, message=traceback.format_exc(), events=[], metrics={},
-                   wind={}, wall_s=time.perf_counter() - t0, versions=_versions())
+                   wind={}, wall_s=time.perf_counter() - t0, provenance=provenance())
         return out
     out.update(status=r["status"], events=r["events"], t_end_s=r["t_end_s"],
                metrics=r["metrics"],
                wind={"name": wind.name, "mean_ms": wind.mean, "std_ms": wind.std,
                      "min_ms": float(wind.v.min()), "max_ms": float(wind.v.max())},
-               wall_s=time.perf_counter() - t0, versions=_versions())
+               wall_s=time.perf_counter() - t0, provenance=provenance())
     return out
 
 
@@ -501,12 +453,23 @@ def _case_path(out_dir: Path, cid: str) -> Path:
     return out_dir / "cases" / f"{cid}.json"
 
 
-def _finished(path: Path) -> bool:
+def _case_state(path: Path, fingerprint: str) -> str:
+    """``"todo"`` (no result, unreadable, or a case that raised), ``"done"``, or ``"stale"``
+    (finished, but by wtcontrol code with another source fingerprint)."""
     try:
         rec = json.loads(path.read_text())
     except (OSError, ValueError):
-        return False
-    return isinstance(rec, dict) and rec.get("status") not in (None, ERROR)
+        return "todo"
+    if not isinstance(rec, dict) or rec.get("status") in (None, ERROR):
+        return "todo"
+    made_by = (rec.get("provenance") or {}).get("fingerprint")
+    return "done" if made_by == fingerprint else "stale"
+
+
+def _finished(path: Path) -> bool:
+    from .cache import fingerprint
+
+    return _case_state(path, fingerprint()) == "done"
 
 
 def _as_spec(spec: SweepSpec | str | Path | Mapping[str, Any]) -> SweepSpec:
@@ -519,7 +482,8 @@ def _as_spec(spec: SweepSpec | str | Path | Mapping[str, Any]) -> SweepSpec:
 
 def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
               scheduler: Any = None, workers: int | None = None, progress: bool = True,
-              on_result: Callable[[dict[str, Any]], None] | None = None):
+              on_result: Callable[[dict[str, Any]], None] | None = None,
+              keep_stale: bool = False):
     """Run every unfinished case of ``spec`` and return the tidy table of all its cases.
 
     Parameters
@@ -533,23 +497,37 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     progress : show a progress bar (tqdm)
     on_result : called with each new result record after its file is written (a
         progress hook; an exception raised there stops the sweep, as a kill would)
+    keep_stale : keep finished cases computed by wtcontrol code with another source
+        fingerprint (default: recompute them; their count is reported)
 
     Returns
     -------
     pandas.DataFrame
         One row per case (index ``case_id``): the resolved factors, ``status``, the
         metrics (``energy_MWh``, ``nadir_Hz``, ``f_std_Hz``, ...) and the wind statistics.
-        ``attrs``: ``ran`` (cases run now), ``skipped`` (finished before), ``errors``.
+        ``attrs``: ``ran`` (cases run now), ``skipped`` (finished before), ``stale``
+        (finished by other code: recomputed, or kept with ``keep_stale``), ``errors``.
     """
+    import sys
+
     from tqdm import tqdm
 
+    from .cache import fingerprint
     from .io import write_json_atomic
 
     spec = _as_spec(spec)
     out = Path(out_dir)
     (out / "cases").mkdir(parents=True, exist_ok=True)
-    pending = [c for c in spec.cases if not _finished(_case_path(out, c.id))]
+    fp = fingerprint()
+    state = {c.id: _case_state(_case_path(out, c.id), fp) for c in spec.cases}
+    stale = sum(1 for v in state.values() if v == "stale")
+    redo = ("todo",) if keep_stale else ("todo", "stale")
+    pending = [c for c in spec.cases if state[c.id] in redo]
     skipped = len(spec.cases) - len(pending)
+    if stale:
+        what = "kept (--keep-stale)" if keep_stale else "recomputed"
+        print(f"{spec.name}: {stale} finished case(s) were computed by other wtcontrol code "
+              f"(source fingerprint differs from {fp}); {what}", file=sys.stderr)
     t0 = time.perf_counter()
     bar = tqdm(total=len(spec.cases), initial=skipped, desc=spec.name, unit="case",
                disable=not progress, smoothing=0.05)
@@ -581,29 +559,30 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     write_json_atomic(out / "sweep.json", {
         "name": spec.name, "source": spec.source, "description": spec.description,
         "factors": list(spec.factor_names), "cases": len(spec.cases), "ran": ran,
-        "skipped": skipped, "errors": errors, "wall_s": wall,
+        "skipped": skipped, "stale": stale, "kept_stale": keep_stale, "errors": errors,
+        "wall_s": wall,
         "where": str(scheduler) if scheduler is not None else f"local, "
                  f"{workers or os.cpu_count() or 1} processes",
         "status_counts": frame["status"].value_counts().to_dict() if len(frame) else {},
-        "versions": _versions(), "table": ["results.parquet", "results.csv"]})
-    frame.attrs.update({"ran": ran, "skipped": skipped, "errors": errors, "wall_s": wall,
+        "provenance": provenance(), "table": ["results.parquet", "results.csv"]})
+    frame.attrs.update({"ran": ran, "skipped": skipped, "stale": stale, "errors": errors,
+                        "wall_s": wall,
                         "out_dir": str(out)})
     return frame
 
 
 def _run_local(jobs: list[dict], workers: int | None, record) -> None:
-    """Worker processes (fork where available, as :func:`wtcontrol.scenario.run_many`)."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    """Local worker processes (:func:`wtcontrol._workers.process_pool`)."""
+    from concurrent.futures import as_completed
+
+    from ._workers import process_pool
 
     workers = max(1, workers or os.cpu_count() or 1)
     if workers == 1 or len(jobs) == 1:
         for j in jobs:
             record(run_case(j))
         return
-    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
-                               initializer=_worker_init)
+    pool = process_pool(min(workers, len(jobs)))
     try:
         futs = [pool.submit(run_case, j) for j in jobs]
         for fut in as_completed(futs):
@@ -700,6 +679,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--workers", type=int, default=None,
                         help="local worker processes (default: all cores)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--keep-stale", action="store_true",
+                        help="keep finished cases computed by another wtcontrol version or "
+                             "source (default: recompute them)")
     parser.add_argument("--list", action="store_true",
                         help="list the cases (id and factors) and which are done; run nothing")
 
@@ -716,7 +698,7 @@ def main(args) -> int:
         print(f"{len(spec)} cases in {spec.source}; output folder {out}")
         return 0
     frame = run_sweep(spec, out, scheduler=args.scheduler, workers=args.workers,
-                      progress=not args.no_progress)
+                      progress=not args.no_progress, keep_stale=args.keep_stale)
     counts = frame["status"].value_counts().to_dict() if len(frame) else {}
     print(f"{spec.name}: {len(frame)} cases ({frame.attrs['ran']} run now, "
           f"{frame.attrs['skipped']} finished before) in {frame.attrs['wall_s']:.1f} s; "

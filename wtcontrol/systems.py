@@ -11,7 +11,6 @@ or ignores: duplicate parameter names across blocks, unconnected inputs, unknown
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -106,10 +105,30 @@ class Assembly:
     @cached_property
     def ios(self) -> ct.InterconnectedSystem:
         """The python-control interconnected system (connections by signal name)."""
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sys = ct.interconnect(self.blocks, inputs=self.inputs, outputs=self.outputs,
-                                  name=self.name, check_unused=False)
+        return self._interconnect(self.outputs, self.name)
+
+    @cached_property
+    def signal_outputs(self) -> list[str]:
+        """Every signal a block produces, in layout order (the external inputs excluded)."""
+        n_in = len(self.inputs)
+        return [n for n in self.layout.signal_names[n_in:]]
+
+    @cached_property
+    def ios_all(self) -> ct.InterconnectedSystem:
+        """The python-control interconnected system with every block output as an output:
+        the reference path reports python-control's own evaluation of each signal."""
+        return self._interconnect(self.signal_outputs, f"{self.name}_all")
+
+    @cached_property
+    def fused_nlsys_all(self) -> ct.NonlinearIOSystem:
+        """The fused ``nlsys`` with every block output as an output (for the fused path)."""
+        return fused_nlsys(self.layout, self.ios_all, self.params, compiled=self.fast,
+                           name=f"{self.name}_fused_all")
+
+    def _interconnect(self, outputs: list[str], name: str) -> ct.InterconnectedSystem:
+        # check_unused=False: unused signals are checked here, as an error, not a warning
+        sys = ct.interconnect(self.blocks, inputs=self.inputs, outputs=outputs, name=name,
+                              check_unused=False)
         unused_in, _ = sys.unused_signals()
         if unused_in:
             raise AssemblyError(f"{self.name}: unconnected block input(s): "

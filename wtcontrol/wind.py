@@ -43,7 +43,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -239,16 +238,9 @@ class WindSeries:
         lines.append("time_s,wind_ms")
         body = "\n".join(f"{ti:.6f},{vi:.6f}" for ti, vi in zip(self.t, self.v, strict=True))
         text = "\n".join(lines) + "\n" + body + "\n"
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-                fh.write(text)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        from .io import write_text_atomic
+
+        write_text_atomic(path, text)
         return path
 
 

@@ -14,12 +14,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from wtcontrol.io import write_json_atomic, write_text_atomic
+from wtcontrol.io import provenance_line, write_json_atomic, write_text_atomic
 
 HEADER = """# wtcontrol reproduction report
 
 Reproduction of *A New Wind Turbine Control Method to Smooth Power Generation* (Chalmers
-MSc thesis, 2012) with wtcontrol {version} (python-control {control}).
+MSc thesis, 2012) with {provenance}.
 
 Our wind series are synthetic (IEC 61400-1 Kaimal spectrum, seeded; DESIGN.md), not the
 thesis's measured series, and several parameters the thesis leaves open (governor and
@@ -88,15 +88,12 @@ def _optional(modname: str):
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
          progress: bool = True) -> dict[str, Any]:
     """Run all studies and write ``<out>/report.md``; return a dict of what ran."""
-    import control
-
-    import wtcontrol
     from wtcontrol.studies import ch6_island, sec5_2_demo
 
     out = Path(out)
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
-    sections = [HEADER.format(version=wtcontrol.__version__, control=control.__version__)]
+    sections = [HEADER.format(provenance=provenance_line())]
 
     t = time.perf_counter()
     s52 = sec5_2_demo.main(quick=quick, out=out)

@@ -32,12 +32,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-import control as ct
 import numpy as np
 
-from wtcontrol import __version__
 from wtcontrol import linear as wl
-from wtcontrol.io import write_json_atomic, write_text_atomic
+from wtcontrol.io import provenance, provenance_line, write_json_atomic, write_text_atomic
 from wtcontrol.island import build_island, island_inputs
 from wtcontrol.params import PitchParams, RegulatorParams, SetPointParams, SpeedParams
 from wtcontrol.plotting import save_figure
@@ -491,8 +489,7 @@ def _loop_cell(d: dict | None) -> str:
 def _markdown(res: dict[str, Any]) -> str:
     L = []
     L.append("# Linearised analysis of every regulator (thesis Ch. 3–4, 6)\n")
-    L.append(f"wtcontrol {res['versions']['wtcontrol']}, python-control "
-             f"{res['versions']['control']}{' — quick mode' if res['quick'] else ''}. "
+    L.append(f"{provenance_line()}{' — quick mode' if res['quick'] else ''}. "
              "Island of Sec. 6.1 (22 % wind), wind farm under each regulator; the loops "
              "are opened at a named signal of the linearised blocks (see "
              "`wtcontrol/linear.py`).\n")
@@ -667,7 +664,7 @@ def main(quick: bool = False, out: str | Path = "results/stability") -> dict[str
         "quick": quick, "grid": rows, "disagreements": disagreements,
         "n_loops_checked": sum(1 for r in rows for v in r["loops"].values() if v),
         "defaults": {k: defaults[k] for k in TUNED_KEYS},
-        "versions": {"wtcontrol": __version__, "control": ct.__version__},
+        "provenance": provenance(),
     }
     res["step_keys"] = sorted({k for r in rows for k in (r.get("steps") or {})})
 
