@@ -5,11 +5,15 @@ Implements the system of "A New Wind Turbine Control Method to Smooth Power Gene
 speed and pitch controllers, the f-reg / P-reg / c-reg regulators, an island of six hydro
 units, and a black start with an induction motor.
 
-The most used names are available from the top level (imported on first use)::
+The most used names are available from the top level (imported on first use):
 
-    import wtcontrol as wt
-    asm = wt.build_island(regulator="f-reg")
-    res = wt.simulate(asm, wt.island_inputs(asm, wt.reference_series("normal")), 600.0)
+>>> import wtcontrol as wt
+>>> asm = wt.build_island(regulator="f-reg")
+>>> res = wt.simulate(asm, wt.island_inputs(asm, wt.reference_series("normal")), 600.0)
+>>> res.status
+'ok'
+>>> bool(49.0 < res["f_Hz"].min() < 50.0 < res["f_Hz"].max() < 51.0)
+True
 """
 
 from importlib import import_module

@@ -466,10 +466,10 @@ def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None
 
 
 def _interconnect(blocks, inputs, outputs, name):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return ct.interconnect(blocks, inputs=list(inputs), outputs=list(outputs), name=name,
-                               check_unused=False)
+    # check_unused=False: the linear blocks are those of an Assembly, whose connections
+    # were checked (as errors) when it was built
+    return ct.interconnect(blocks, inputs=list(inputs), outputs=list(outputs), name=name,
+                           check_unused=False)
 
 
 def closed_loop(opp: OperatingPoint, **kw) -> ct.StateSpace:
@@ -776,6 +776,10 @@ def _peak(fun, w, vals) -> tuple[float, float]:
     return float(vals[i]), float(w[i])
 
 
+#: python-control warnings of ``stability_margins`` that the cross-check judges harmless
+HARMLESS_MARGIN_WARNINGS: tuple[str, ...] = ()
+
+
 def ct_margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> dict[str, Any]:
     """python-control's ``stability_margins`` on L, by its polynomial path (``ss``) and by
     its frequency-response path (``frd`` on a log grid, 800 points by default: its spline
@@ -787,7 +791,8 @@ def ct_margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> dict[str, A
     w = default_grid(L, 800) if omega is None else np.asarray(omega, float)
     out: dict[str, Any] = {}
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+        for msg in HARMLESS_MARGIN_WARNINGS:
+            warnings.filterwarnings("ignore", message=msg)
         try:
             out["ss"] = tuple(float(v) for v in ct.stability_margins(L))
         except Exception as exc:  # noqa: BLE001 - reported, not hidden

@@ -12,6 +12,7 @@ reason where it does not, or a public reference.
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from dataclasses import MISSING, dataclass, field, fields
@@ -423,12 +424,18 @@ class SetPointParams(ParamSet):
 
 
 def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> None:
-    """Reject keys in ``given`` that ``known`` lacks (python-control ignores them silently)."""
+    """Reject keys in ``given`` that ``known`` lacks (python-control ignores them silently),
+    naming each with the closest known keys."""
     unknown = sorted(set(given) - set(known))
     if unknown:
+        parts = []
+        for k in unknown:
+            close = difflib.get_close_matches(k, list(known), n=3, cutoff=0.6)
+            parts.append(f"{k!r}" + (f" (did you mean {' or '.join(map(repr, close))}?)"
+                                     if close else ""))
         raise ParameterError(
-            f"{where}: unknown parameter(s) {', '.join(map(repr, unknown))}; "
-            f"the system has {len(known)} parameters, e.g. {', '.join(sorted(known)[:6])}, ...")
+            f"{where}: unknown parameter(s) {', '.join(parts)}; the system has {len(known)} "
+            f"parameters, e.g. {', '.join(sorted(known)[:6])}, ...")
 
 
 # ------------------------------------------------------------------------------------------

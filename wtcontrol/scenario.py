@@ -154,8 +154,16 @@ def scenario_from_mapping(data: dict[str, Any], where: str = "<scenario>",
 
 
 def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario TOML file; every key is checked, the ``[params]`` keys against the
+    parameters of the system the scenario builds (with the file named in the error)."""
+    from .params import check_params
+
     p = Path(path)
-    return scenario_from_mapping(read_toml(p), where=str(p), base_dir=p.parent)
+    sc = scenario_from_mapping(read_toml(p), where=str(p), base_dir=p.parent)
+    if sc.params:
+        asm, _ = build_system(sc)
+        check_params(sc.params, asm.params, f"{p} [params]")
+    return sc
 
 
 # ------------------------------------------------------------------------------------------

@@ -486,7 +486,10 @@ def _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, polic
             if te.size == 0 or te[0] > t_from:
                 te = np.r_[t_from, te]
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", category=UserWarning)  # LSODA's "excess work"
+            # LSODA's "excess work" warning: the same failure is reported as the run's
+            # status "solver failed" with its time (below), so the warning adds nothing
+            warnings.filterwarnings("ignore", message=r"lsoda: Excess work done",
+                                    category=UserWarning)
             sol = solve_ivp(fun, (t_from, b), x, t_eval=te, events=events_fns or None,
                             **scipy_kw)
         Ts.append(sol.t)

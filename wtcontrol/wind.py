@@ -267,12 +267,13 @@ def read_wind_csv(path: str | os.PathLike[str], name: str | None = None) -> Wind
     """Read a wind series from CSV: time [s], wind speed [m/s].
 
     Format: comma-separated; blank lines and lines starting with ``#`` are skipped; the first
-    other line may be a header of any text (e.g. ``time_s,wind_ms``).  Two columns are taken
-    as (time, speed).  More columns are accepted only with a header naming ``time_s`` and
-    ``wind_ms``, which are then used.  Every failure raises :class:`WindDataError` naming the
-    file and the line number (1-based, as an editor shows it) and the offending value:
-    missing file, empty file, a row that is not the expected numeric columns, and everything
-    :func:`check_wind` rejects.
+    other line may be a header.  A header that names the time column (``time_s``, ``time``,
+    ``t``) and the wind column (``wind_ms``, ``wind``, ``v``, ``speed``, ...) is followed, in
+    any column order and with any number of other columns; without names two columns are
+    taken as (time, speed), and columns that look swapped are an error saying so.  Every
+    failure raises :class:`WindDataError` naming the file and the line number (1-based, as an
+    editor shows it) and the offending value: missing file, empty file, a row that is not the
+    expected numeric columns, and everything :func:`check_wind` rejects.
     """
     path = Path(path)
     where = str(path)
@@ -299,13 +300,12 @@ def read_wind_csv(path: str | os.PathLike[str], name: str | None = None) -> Wind
         values = _floats(cells)
         if not seen_first:
             seen_first = True
-            if values is None:  # header
-                names = [c.lower() for c in cells]
-                if len(cells) == 2:
+            if values is None:  # header: columns are taken by name where it names them
+                named = _header_columns(cells)
+                if named is not None:
+                    cols, ncol = named, len(cells)
                     continue
-                if "time_s" in names and "wind_ms" in names:
-                    cols = (names.index("time_s"), names.index("wind_ms"))
-                    ncol = len(cells)
+                if len(cells) == 2:
                     continue
                 raise WindDataError(
                     f"{where}: line {lineno}: header {line!r} has {len(cells)} columns; more "
@@ -323,8 +323,29 @@ def read_wind_csv(path: str | os.PathLike[str], name: str | None = None) -> Wind
         raise WindDataError(f"{where}: no data rows (empty file or only header/comments)")
     t = np.asarray(t_list)
     v = np.asarray(v_list)
+    if t.size > 2 and np.any(np.diff(t) <= 0) and np.all(np.diff(v) > 0):
+        raise WindDataError(
+            f"{where}: the columns look swapped: the first column must be time [s] and the "
+            "second wind speed [m/s] (or name them in a header line: time_s,wind_ms)")
     _check(t, v, where, labels)
     return WindSeries(t, v, name or path.stem, where)
+
+
+#: header names recognised for the two columns of a wind file (lower case)
+_TIME_NAMES = ("time_s", "time", "t", "t_s", "time [s]", "seconds")
+_WIND_NAMES = ("wind_ms", "wind", "v", "v_ms", "speed", "wind_speed", "wind speed [m/s]",
+               "u", "ws")
+
+
+def _header_columns(cells: list[str]) -> tuple[int, int] | None:
+    """(time column, wind column) from header names, or None if the header does not name
+    exactly one of each."""
+    names = [c.lower() for c in cells]
+    ti = [i for i, n in enumerate(names) if n in _TIME_NAMES]
+    wi = [i for i, n in enumerate(names) if n in _WIND_NAMES]
+    if len(ti) == 1 and len(wi) == 1:
+        return ti[0], wi[0]
+    return None
 
 
 # --------------------------------------------------------------------------------------------
