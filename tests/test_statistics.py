@@ -57,20 +57,57 @@ def test_verdict_rule():
     assert verdict(0, 0)[0] == "not evaluated"
 
 
-def test_pareto_and_least_deloading(quick):
+def _designs_frame(rows):
+    """A results table with one series per (regulator, beta0): energy yield, std, nadir."""
+    import pandas as pd
+
+    recs = []
+    for reg, b0, e, std, nadir in rows:
+        recs.append({"kind": "normal", "case": "22%", "regulator": reg, "beta0": b0,
+                     "pitch_regulated": True, "gain_scale": 1.0, "status": "ok",
+                     "energy_yield": e, "f_std_Hz": std, "nadir_Hz": nadir,
+                     "fraction_outside_49_9_50_1": 0.0 if nadir >= 49.9 else 0.2,
+                     "max_abs_deviation_Hz": 50.0 - nadir})
+    return pd.DataFrame(recs)
+
+
+def test_pareto_front_and_least_deloading_on_a_hand_made_table():
+    # (regulator, beta0, energy yield, f std [Hz], nadir [Hz])
+    d = _designs_frame([
+        ("mppt", -1.0, 1.00, 0.20, 49.30),   # on the front: most energy
+        ("mppt", 3.3, 0.95, 0.21, 49.40),    # dominated by mppt -1 (less energy, rougher)
+        ("f-reg", 3.3, 0.94, 0.08, 49.80),   # front
+        ("p-reg", 3.3, 0.94, 0.09, 49.85),   # dominated by f-reg 3.3 (same energy, rougher)
+        ("f-reg", 6.0, 0.80, 0.03, 49.95),   # front; meets criterion A (nadir >= 49.5, in band)
+        ("c-reg", 6.0, 0.78, 0.03, 49.96),   # dominated (less energy, equal std); meets A
+    ])
+    par = ch6_statistics.pareto(d)
+    on = {(r["regulator"], r["beta0"]) for r in par["designs"] if r["on_front"]}
+    assert on == {("mppt", -1.0), ("f-reg", 3.3), ("f-reg", 6.0)}
+    assert [(r["regulator"], r["beta0"]) for r in par["front"]] == [
+        ("mppt", -1.0), ("f-reg", 3.3), ("f-reg", 6.0)]
+    a = par["least_deloading"]["A"]
+    # A: nadir >= 49.5 Hz and <= 1 % outside the band: f-reg 3.3 (0.94) has nadir 49.8 but
+    # 20 % outside; f-reg 6.0 and c-reg 6.0 meet it, f-reg with more energy
+    assert a["met"] and (a["best"]["regulator"], a["best"]["beta0"]) == ("f-reg", 6.0)
+    assert a["per_regulator"]["c-reg"]["beta0"] == 6.0 and a["per_regulator"]["mppt"] is None
+    b = par["least_deloading"]["B"]
+    # B: max |df| <= 0.5 Hz: everything with a nadir >= 49.5 Hz; the most energy is f-reg 3.3
+    assert b["met"] and (b["best"]["regulator"], b["best"]["beta0"]) == ("f-reg", 3.3)
+
+
+def test_pareto_criterion_never_met_reports_the_closest():
+    d = _designs_frame([("mppt", -1.0, 1.0, 0.2, 49.2), ("f-reg", 6.0, 0.8, 0.1, 49.45)])
+    a = ch6_statistics.pareto(d)["least_deloading"]["A"]
+    assert not a["met"] and "best" not in a
+    assert (a["best_achievable"]["regulator"], a["best_achievable"]["beta0"]) == ("f-reg", 6.0)
+    assert "meets it in 0%" in a["note"]
+
+
+def test_pareto_section_in_the_report(quick):
     _, res = quick
-    par = res["pareto"]
     # 4 regulators x 8 offsets + 2 regulators x 2 gain scales x 4 offsets
-    assert len(par["designs"]) == 4 * 8 + 2 * 2 * 4
-    assert par["front"] and all(r["on_front"] for r in par["front"])
-    e = [r["energy_yield_median"] for r in par["front"]]
-    assert e == sorted(e, reverse=True)
-    # along the front, more energy means a rougher frequency
-    fs = [r["f_std_median_Hz"] for r in par["front"]]
-    assert fs == sorted(fs, reverse=True)
-    for name in ("A", "B"):
-        entry = par["least_deloading"][name]
-        assert ("best" in entry) == entry["met"] and ("best_achievable" in entry) != entry["met"]
+    assert len(res["pareto"]["designs"]) == 4 * 8 + 2 * 2 * 4
     text = report_section(res)
     assert "### Pareto front and the least deloading (Sec. 8.1)" in text
     assert "Criterion A" in text and "Criterion B" in text

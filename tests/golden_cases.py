@@ -1,0 +1,104 @@
+"""Golden traces: one case of each study system, stored as CSV with named columns.
+
+A change to the model shows up as a diff against these files (tests/test_golden.py).  After
+a deliberate model change, regenerate them and say so in the commit::
+
+    python tests/golden_cases.py            # writes tests/golden/<case>.csv
+
+Tolerances (``TOLERANCES``, absolute, per column unit) are about ten times the fast path's
+measured integration error against a DOP853 reference at rtol 1e-10
+(``benchmarks/bench_accuracy.py``: worst 0.07 mHz in frequency, 0.0016 % of rating in
+power): far below any effect a model change worth noticing has, far above rounding and
+libm differences between machines.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+GOLDEN_DIR = Path(__file__).resolve().parent / "golden"
+
+#: absolute tolerance by column-name suffix / name
+TOLERANCES = {
+    "f_Hz": 1e-3,          # [Hz]  (1 mHz; the fast path is within 0.07 mHz of the reference)
+    "MW": 0.02,            # [MW]  (0.03 % of the 60 MW farm)
+    "pu": 2e-4,            # [pu]
+    "deg": 5e-3,           # [deg]
+}
+
+
+def tolerance(column: str) -> float:
+    for suffix, tol in TOLERANCES.items():
+        if column.endswith(suffix):
+            return tol
+    raise KeyError(f"golden column {column!r} has no unit suffix in {list(TOLERANCES)}")
+
+
+def _turbine():
+    import wtcontrol as wt
+
+    asm = wt.build_turbine(regulator="p-reg")
+    wind = wt.reference_series("normal").window(0.0, 300.0)
+    res = wt.simulate(asm, {"v": wind}, 300.0, params={"pitch_beta0": 3.3})
+    return res, {"omega_pu": "omega", "beta_deg": "beta", "P_g_pu": "P_g",
+                 "P_set_pu": "P_set"}
+
+
+def _island():
+    import wtcontrol as wt
+
+    asm = wt.build_island(regulator="c-reg")
+    wind = wt.reference_series("normal")
+    inputs = wt.island_inputs(asm, wind, P_load={"steps": [(0.0, 203.0), (300.0, 208.0)]})
+    res = wt.simulate(asm, inputs, 600.0, params={"pitch_beta0": 3.3})
+    return res, {"f_Hz": "f_Hz", "P_wind_MW": "P_wind", "beta_deg": "beta",
+                 "P_h5_MW": "P_h5", "omega_pu": "omega"}
+
+
+def _black_start():
+    import wtcontrol as wt
+    from wtcontrol.blackstart import black_start_inputs, matched_load_torque
+
+    asm = wt.build_black_start(regulator="f-reg")
+    t_load = matched_load_torque(asm)
+    res = wt.simulate(asm, black_start_inputs(9.6, t_load, 160.0), 160.0)
+    return res, {"f_Hz": "f_Hz", "omega_pu": "omega", "P_g_pu": "P_g", "beta_deg": "beta"}
+
+
+CASES = {"turbine_preg_3p3": _turbine, "island_creg_3p3_loadstep": _island,
+         "black_start_freg": _black_start}
+
+
+def run_case(name: str):
+    """(t [s] on a 1-s grid, {column: values}) of golden case ``name``."""
+    res, cols = CASES[name]()
+    if not res.ok:
+        raise RuntimeError(f"golden case {name}: {res.summary_line()}")
+    t = np.arange(0.0, res.t[-1] + 1e-9, 1.0)
+    return t, {c: np.interp(t, res.t, res[sig]) for c, sig in cols.items()}
+
+
+def read_golden(name: str):
+    path = GOLDEN_DIR / f"{name}.csv"
+    data = np.genfromtxt(path, delimiter=",", names=True, comments="#")
+    return data["t_s"], {c: data[c] for c in data.dtype.names if c != "t_s"}
+
+
+def write_golden(name: str) -> Path:
+    from wtcontrol.io import provenance_line, write_text_atomic
+
+    t, cols = run_case(name)
+    names = ["t_s", *cols]
+    lines = [f"# golden trace {name}: regenerate with python tests/golden_cases.py",
+             f"# made by {provenance_line()}", ",".join(names)]
+    for k in range(t.size):
+        lines.append(",".join([f"{t[k]:.1f}", *(f"{cols[c][k]:.9g}" for c in cols)]))
+    return write_text_atomic(GOLDEN_DIR / f"{name}.csv", "\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    for case in sys.argv[1:] or list(CASES):
+        print(f"wrote {write_golden(case)}")
