@@ -82,9 +82,10 @@ def run_case(name: str):
 
 
 def read_golden(name: str):
-    path = GOLDEN_DIR / f"{name}.csv"
-    data = np.genfromtxt(path, delimiter=",", names=True, comments="#")
-    return data["t_s"], {c: data[c] for c in data.dtype.names if c != "t_s"}
+    import pandas as pd
+
+    data = pd.read_csv(GOLDEN_DIR / f"{name}.csv", comment="#")
+    return data["t_s"].to_numpy(), {c: data[c].to_numpy() for c in data.columns if c != "t_s"}
 
 
 def write_golden(name: str) -> Path:
