@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from golden_cases import CASES, GOLDEN_DIR, read_golden, run_case, tolerance
 
 

@@ -138,6 +138,8 @@ def test_runs_are_resumed_and_invalidated(tmp_path, monkeypatch):
     assert first["ran_now"] == first["cases"] == 54 + 5
     again = main(quick=True, out=tmp_path, progress=False)
     assert again["ran_now"] == 0
-    monkeypatch.setattr(ch6_statistics, "_fingerprint", lambda: "changed sources")
+    import wtcontrol.cache
+
+    monkeypatch.setattr(wtcontrol.cache, "fingerprint", lambda: "changed sources")
     third = main(quick=True, out=tmp_path, progress=False)
     assert third["ran_now"] == 59

@@ -624,6 +624,14 @@ class FusedSystem:
         """The compiled integrator :func:`dp5` on this system's right-hand side."""
         return dp5(self.rhs_c, *args)
 
+    def ros34pw2(self, *args):
+        """The compiled Rosenbrock-W integrator (:mod:`wtcontrol.rosenbrock`) on this
+        system's right-hand side (same arguments as :meth:`dp5`, ``stiff_step`` being the
+        number of steps a Jacobian is reused)."""
+        from .rosenbrock import ros34pw2
+
+        return ros34pw2(self.rhs_c, *args)
+
     def work(self) -> np.ndarray:
         return np.zeros(self.layout.nw)
 

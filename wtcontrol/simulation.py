@@ -43,6 +43,9 @@ class SimulationError(RuntimeError):
 
 #: the compiled integrator of the fast path (see :class:`SolverPolicy`)
 COMPILED_METHOD = "DP5"
+#: the compiled linearly implicit integrator (Rosenbrock-W, :mod:`wtcontrol.rosenbrock`)
+ROSENBROCK_METHOD = "ROS34PW2"
+COMPILED_METHODS = (COMPILED_METHOD, ROSENBROCK_METHOD)
 #: scipy methods that get the compiled finite-difference Jacobian on the fast path
 _IMPLICIT = ("LSODA", "BDF", "Radau")
 
@@ -106,6 +109,7 @@ class SolverPolicy:
     reference_method: str = "LSODA"
     stiff_method: str = "LSODA"
     stiff_step: float = 5e-3
+    jac_age: int = 10
 
     def __post_init__(self) -> None:
         if not (0 < self.rtol < 1 and self.atol > 0):
@@ -117,7 +121,7 @@ class SolverPolicy:
         if not self.dt_out > 0:
             raise ParameterError(f"SolverPolicy: dt_out must be positive, got {self.dt_out!r}")
         for name in ("reference_method", "stiff_method"):
-            if getattr(self, name) in ("auto", COMPILED_METHOD):
+            if getattr(self, name) in ("auto", *COMPILED_METHODS):
                 raise ParameterError(f"SolverPolicy: {name} must be a scipy solve_ivp "
                                      f"method, got {getattr(self, name)!r}")
 
@@ -126,8 +130,8 @@ class SolverPolicy:
         ``reference_method`` on the python-control paths."""
         if self.method == "auto":
             return COMPILED_METHOD if path == "fast" else self.reference_method
-        if self.method == COMPILED_METHOD and path != "fast":
-            raise ParameterError(f"method {COMPILED_METHOD!r} (compiled) runs on the fast path "
+        if self.method in COMPILED_METHODS and path != "fast":
+            raise ParameterError(f"method {self.method!r} (compiled) runs on the fast path "
                                  f"only, not on path {path!r}")
         return self.method
 
@@ -429,7 +433,8 @@ def _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, polic
     def jac(t, x):
         return jac_t(t, x, seg["tu"], seg["U"], p, w)
 
-    compiled = kw["method"] == COMPILED_METHOD
+    compiled = kw["method"] in COMPILED_METHODS
+    rosenbrock = kw["method"] == ROSENBROCK_METHOD
     scipy_kw = dict(kw) if not compiled else {**kw, "method": policy.stiff_method}
     if scipy_kw["method"] in _IMPLICIT:
         scipy_kw["jac"] = jac
@@ -446,17 +451,19 @@ def _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, polic
         if te.size == 0 or te[0] > a:
             te = np.r_[a, te]
         t_from = a
-        h_stab = (_stable_step(fast.jacobian(a, x, seg["tu"], seg["U"], p, w)) if compiled
-                  else np.inf)
+        h_stab = (_stable_step(fast.jacobian(a, x, seg["tu"], seg["U"], p, w))
+                  if compiled and not rosenbrock else np.inf)
         if h_stab < policy.stiff_step:
             stats["stiff_from_s"].append(a)  # stiff from the start: the implicit method
         elif compiled:
             X_out = np.empty((nx, te.size))
             x_end, x_ev = np.empty(nx), np.empty(nx)
             h_max = min(kw["max_step"], h_stab)
-            code, n_out, t_stop, ev, _, nfev, nacc, nrej = fast.dp5(
+            integrate = fast.ros34pw2 if rosenbrock else fast.dp5
+            code, n_out, t_stop, ev, _, nfev, nacc, nrej = integrate(
                 a, b, x, seg["tu"], seg["U"], p, w, te, kw["rtol"], kw["atol"], h_max,
-                policy.stiff_step, *mon, X_out, x_end, x_ev)
+                float(policy.jac_age) if rosenbrock else policy.stiff_step, *mon, X_out,
+                x_end, x_ev)
             Ts.append(te[:n_out])
             Xs.append(X_out[:, :n_out])
             x = x_end
@@ -476,8 +483,8 @@ def _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, polic
             if code == -1:
                 status = "solver failed"
                 events.append({"t": float(t_stop), "kind": status,
-                               "message": "DP5: step size fell below the resolution of t "
-                                          "(or the state is not finite)"})
+                               "message": f"{kw['method']}: step size fell below the "
+                                          "resolution of t (or the state is not finite)"})
                 break
             # code 2: stiff -- the rest of the segment with the implicit method
             t_from = float(t_stop)

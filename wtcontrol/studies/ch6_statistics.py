@@ -44,9 +44,7 @@ Full mode: 2950 cases of 600 s (~45 ms each on one core, ~70 s on 2 idle cores),
 
 from __future__ import annotations
 
-import json
 import math
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -149,13 +147,6 @@ def sweep_mapping(n_seeds: int, duration: float) -> tuple[dict[str, Any], dict[s
                         "wind": {"kind": "normal", "seed": seeds_n[0]}},
                "factors": groups}
     return mapping, {"normal": seeds_n, "extreme": seeds_x, "normal_rejected": rejected}
-
-
-def _fingerprint() -> str:
-    """The wtcontrol source fingerprint: stored runs are reused only while it holds."""
-    from wtcontrol.cache import fingerprint
-
-    return fingerprint()
 
 
 # ------------------------------------------------------------------------------------------
@@ -485,17 +476,9 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     n_seeds = QUICK["n_seeds"] if quick else N_SEEDS
     duration = QUICK["duration"] if quick else DURATION
     out = Path(out) / "stats"
+    # stored runs are reused only while the source fingerprint holds: run_sweep recomputes
+    # every case made by other wtcontrol code (each case file records its fingerprint)
     runs_dir = out / "runs"
-    fp = _fingerprint()
-    stamp = runs_dir / "fingerprint.json"
-    if runs_dir.exists():
-        try:
-            old = json.loads(stamp.read_text())
-        except (OSError, ValueError):
-            old = None
-        if old != {"fingerprint": fp}:
-            shutil.rmtree(runs_dir)  # runs from other sources: not reused
-    write_json_atomic(stamp, {"fingerprint": fp})
     mapping, seeds = sweep_mapping(n_seeds, duration)
     spec = sweep_from_mapping(mapping, where="wtcontrol/studies/ch6_statistics.py")
     if progress is None:
