@@ -12,7 +12,7 @@ every other run is compared with it on the 0.1-s output grid:
 
 Runs: the default policy on the fast path (compiled DP5) and on the reference path
 (python-control interconnect, LSODA); then a tolerance scan rtol = 1e-3 ... 1e-6
-(atol = rtol / 100) for DP5 and for LSODA on the fast path (with ``--scan-interconnect``
+(atol = rtol / 100) for DP5, LSODA and the compiled Rosenbrock-W ROS34PW2 on the fast path (with ``--scan-interconnect``
 also on the interconnect: slow, ~30 s per run).  The default tolerances of
 :class:`wtcontrol.simulation.SolverPolicy` are chosen from this table.
 
@@ -52,12 +52,12 @@ def deviations(asm, res, ref) -> dict[str, float]:
 
 
 def main(cases=("22%",), interconnect: bool = True, scan_interconnect: bool = False,
-         json_path: str | None = None) -> list[dict]:
+         json_path: str | None = None, methods=("DP5", "LSODA", "ROS34PW2")) -> list[dict]:
     runs = [("fast", "default (DP5)", SolverPolicy())]
     if interconnect:
         runs.append(("interconnect", "default (LSODA)", SolverPolicy()))
     for rtol in SCAN:
-        for method in ("DP5", "LSODA"):
+        for method in methods:
             runs.append(("fast", f"{method} rtol {rtol:.0e}",
                          SolverPolicy(method=method, rtol=rtol, atol=rtol / 100)))
         if scan_interconnect:
@@ -118,5 +118,7 @@ if __name__ == "__main__":
     ap.add_argument("--scan-interconnect", action="store_true",
                     help="also scan the tolerances on the interconnect (slow)")
     ap.add_argument("--json", default=None, help="write the rows to this JSON file")
+    ap.add_argument("--methods", nargs="+", default=["DP5", "LSODA", "ROS34PW2"],
+                    help="fast-path methods of the tolerance scan")
     a = ap.parse_args()
-    main(tuple(a.case), not a.no_interconnect, a.scan_interconnect, a.json)
+    main(tuple(a.case), not a.no_interconnect, a.scan_interconnect, a.json, tuple(a.methods))
