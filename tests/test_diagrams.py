@@ -137,3 +137,25 @@ def test_figure_ids_and_unavailable_builders():
         dg._optional("wtcontrol.no_such_module", "build")
     with pytest.raises(KeyError):
         dg.signature("9.9")
+
+
+def test_figure_descriptions_live_apart_from_the_drawing_machinery():
+    """Fig. 4.5 (and every other figure) is changed in wtcontrol/diagrams/figures.py, which
+    imports only the description vocabulary, never the canvas, renderer, router or matplotlib."""
+    import ast
+
+    import wtcontrol.diagrams.figures as figs
+
+    tree = ast.parse(Path(figs.__file__).read_text(encoding="utf-8"))
+    imported = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            imported.add("." * node.level + (node.module or ""))
+        elif isinstance(node, ast.Import):
+            imported.update(a.name for a in node.names)
+    drawing = {".canvas", ".blockdraw", ".layout", ".output"}
+    assert not imported & drawing, imported
+    assert not any(m.startswith("matplotlib") for m in imported), imported
+    assert ".model" in imported
+    # and the description is what gets drawn: its elements are the ones the renderer places
+    assert {e.key for e in dg.block_figure("4.5").elements} >= {"wo", "lp", "lim", "law", "integ"}
