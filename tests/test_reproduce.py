@@ -45,3 +45,104 @@ def test_figures_written(out):
     for study, n in (("sec6_3", 4), ("sec6_4", 6), ("sec6_5", 1), ("sec6_6", 4)):
         assert len(list((out / study).glob("fig_*.png"))) >= n, study
     assert not list(out.rglob(".*.tmp"))
+
+
+def test_report_embeds_every_figure_with_a_caption(out):
+    from wtcontrol.report import image_links
+
+    report = (out / "report.md").read_text()
+    links = image_links(report)
+    pngs = sorted(p.relative_to(out).as_posix() for p in out.rglob("*.png"))
+    # every figure any study wrote is shown, once, and every link resolves
+    assert sorted(links) == pngs
+    for study in ("sec5_2/", "sec6_3/", "sec6_4/", "sec6_5/", "sec6_6/", "fig4_6/",
+                  "stability/", "ch7/"):
+        assert any(ln.startswith(study) for ln in links), study
+    lines = report.splitlines()
+    for i, ln in enumerate(lines):
+        if ln.startswith("!["):
+            cap = lines[i + 2]
+            assert cap.startswith("*") and cap.endswith("*") and len(cap) > 20, (ln, cap)
+    # beside what it supports: Fig. 6.3 follows the Sec. 6.3 claims, before Sec. 6.4's
+    assert (report.index("#### Sec. 6.3") < report.index("sec6_3/fig_6_3_frequency_mppt.png")
+            < report.index("#### Sec. 6.4"))
+    assert "DESIGN" not in report  # the project has no DESIGN.md to cite
+
+
+def test_stability_disagreements_explained(out):
+    from wtcontrol.studies.stability import DISAGREEMENT_KINDS
+
+    report = (out / "report.md").read_text()
+    res = json.loads((out / "stability" / "stability.json").read_text())
+    d = res["disagreements"]
+    assert f"python-control disagreements: {len(d)} over " in report
+    kinds = {x["kind"] for x in d}
+    assert kinds <= set(DISAGREEMENT_KINDS)
+    for k in kinds:
+        n = sum(x["kind"] == k for x in d)
+        assert f"- **{k}** ({n}): {DISAGREEMENT_KINDS[k]}" in report
+
+
+def test_report_html_is_self_contained(out):
+    from wtcontrol.report import image_links
+
+    page = (out / "report.html").read_text()
+    n = len(image_links((out / "report.md").read_text()))
+    assert page.startswith("<!DOCTYPE html>")
+    assert page.count("<img ") == n == page.count('src="data:image/png;base64,')
+    assert page.count("<figcaption>") == n
+    assert "<table>" in page and "Table 6.2" in page
+
+
+CHROMIUM = "/usr/bin/chromium"
+PROBE = """<script>
+window.addEventListener("load", function () {
+  var imgs = Array.from(document.images);
+  var bad = imgs.filter(function (i) { return !i.complete || i.naturalWidth === 0; });
+  document.body.setAttribute("data-images", String(imgs.length));
+  document.body.setAttribute("data-broken", String(bad.length));
+});
+</script>"""
+
+
+def _chromium(tmp_path, *args: str) -> str:
+    import subprocess
+
+    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}", *args]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=180, check=True)
+    return r.stdout
+
+
+def _images_in_browser(tmp_path, page: str, name: str) -> tuple[int, int]:
+    import re
+
+    probe = tmp_path / name
+    probe.write_text(page.replace("</body>", PROBE + "</body>"))
+    dom = _chromium(tmp_path, "--virtual-time-budget=10000", "--dump-dom", probe.as_uri())
+    m = re.search(r'<body data-images="(\d+)" data-broken="(\d+)"', dom)
+    assert m, dom[:500]
+    return int(m.group(1)), int(m.group(2))
+
+
+@pytest.mark.skipif(not __import__("os").access(CHROMIUM, __import__("os").X_OK),
+                    reason="Debian's chromium is not installed (.ci/run installs it: "
+                           "apt-get install chromium)")
+def test_report_html_in_headless_chromium(out, tmp_path):
+    from PIL import Image
+
+    from wtcontrol.report import image_links
+
+    html_path = out / "report.html"
+    shot = tmp_path / "report.png"
+    _chromium(tmp_path, "--window-size=1280,2400", f"--screenshot={shot}", html_path.as_uri())
+    img = Image.open(shot).convert("L")
+    assert img.size == (1280, 2400)
+    lo, hi = img.getextrema()
+    assert lo < 60 and hi > 240  # text and figures on a white page, not a blank screen
+    n = len(image_links((out / "report.md").read_text()))
+    assert _images_in_browser(tmp_path, html_path.read_text(), "probe.html") == (n, 0)
+    # the probe sees a broken image when there is one
+    broken = "<!DOCTYPE html><html><body><img src='missing.png'></body></html>"
+    assert _images_in_browser(tmp_path, broken, "broken.html") == (1, 1)

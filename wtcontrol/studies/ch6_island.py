@@ -240,21 +240,26 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
             "metrics": M}
 
 
-def figures(runs: dict[str, dict], out: Path) -> dict[str, list[str]]:
-    """Figs. 4.6, 6.3-6.15 as PNG files, grouped by study folder."""
+def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dict[str, str]]:
+    """Figs. 4.6, 6.3-6.15 as PNG files, grouped by study folder; returns the file names per
+    folder and a caption per ``folder/file``."""
     from wtcontrol.plotting import save_figure, traces_figure
 
     R = {k: r["result"] for k, r in runs.items()}
     files: dict[str, list[str]] = {}
+    captions: dict[str, str] = {}
 
     def fig(study, name, series, signal, ylabel, title, scale=1.0):
         f = traces_figure(series, signal, ylabel, title, scale=scale)
+        note = ""
         if signal == "f_Hz":
             ax = f.axes[0]
             for y in (49.9, 50.1):
                 ax.axhline(y, color="0.6", ls=":", lw=0.8)
+            note = "  Dotted: the 49.9–50.1 Hz band."
         p = save_figure(f, out / study / name)
         files.setdefault(study, []).append(p.name)
+        captions[f"{study}/{p.name}"] = title + "." + note
 
     lab = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
     for reg, fno in (("mppt", "6_3"), ("f-reg", "6_5"), ("p-reg", "6_6")):
@@ -309,7 +314,10 @@ def figures(runs: dict[str, dict], out: Path) -> dict[str, list[str]]:
     axes[-1].set_xlabel("time [s]")
     p = save_figure(f, out / "fig4_6" / "fig_4_6_set_point.png")
     files.setdefault("fig4_6", []).append(p.name)
-    return files
+    captions[f"fig4_6/{p.name}"] = (
+        "Fig. 4.6 — the variable power set point P_set tracking the generated power P_g of "
+        "the unregulated turbine in normal and extreme wind (P_set computed, not fed back).")
+    return files, captions
 
 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
@@ -334,7 +342,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         calib[f"{tgt:.2f}"] = {"target": tgt, "beta0_deg": c.beta0_deg,
                                "energy_share": c.energy_share, "runs": c.runs}
     ev = evaluate(runs, calib)
-    files = figures(runs, out)
+    files, captions = figures(runs, out)
     studies = {
         "sec6_3": {"title": "Sec. 6.3 deloading levels (Table 6.2, Figs. 6.3-6.6)",
                    "keys": [key(r, o) for r in ("mppt", "f-reg", "p-reg") for o in OFFSETS],
@@ -367,12 +375,42 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     ev["quick"] = quick
     ev["duration_s"] = duration
     ev["files"] = files
+    ev["captions"] = captions
     ev.pop("metrics")
     return ev
 
 
-def report_section(ev: dict[str, Any]) -> str:
-    """Markdown for the reproduction report."""
+#: claim groups of the report: (heading, study folder whose figures support them, the
+#: references in a claim's text that put it in the group)
+CLAIM_GROUPS = (
+    ("Sec. 6.3 — deloading levels", "sec6_3", ("Sec. 6.3", "Table 6.2")),
+    ("Sec. 6.4 — the regulators at 3.3°", "sec6_4", ("Sec. 6.4", "Secs. 6.4", "Table 6.3",
+                                                      "Fig. 6.9")),
+    ("Sec. 6.5 — 36 % wind share", "sec6_5", ("Sec. 6.5",)),
+    ("Sec. 6.6 — P-reg with and without regulated pitch", "sec6_6", ("Sec. 6.6",)),
+    ("Conclusions (Ch. 8), calibration and Fig. 4.6", "fig4_6", ()),
+)
+
+
+def _claim_group(text: str) -> int:
+    for i, (_, _, refs) in enumerate(CLAIM_GROUPS):
+        if any(r in text for r in refs):
+            return i
+    return len(CLAIM_GROUPS) - 1
+
+
+def _figures_md(ev: dict[str, Any], study: str, prefix: str) -> list[str]:
+    from wtcontrol.report import figure_md
+
+    caps = ev.get("captions", {})
+    return [figure_md(f"{prefix}{study}/{name}", caps.get(f"{study}/{name}", name))
+            for name in ev.get("files", {}).get(study, [])]
+
+
+def report_section(ev: dict[str, Any], prefix: str = "") -> str:
+    """Markdown for the reproduction report: the tables, the claims grouped by section, each
+    group followed by the figures that support it (links relative to the results folder,
+    ``prefix`` before each study folder)."""
     lines = ["## Chapter 6: the island", ""]
     if ev.get("quick"):
         lines += [f"*Quick mode: {ev['duration_s']:.0f}-s runs; the thesis used 600 s.*", ""]
@@ -390,11 +428,23 @@ def report_section(ev: dict[str, Any]) -> str:
                      f"{row['extreme']:.1%} / {th['extreme']:.0%} |")
     n_hold = sum(c["holds"] for c in ev["claims"])
     lines += ["", f"### Claims of Secs. 6.3–6.6 and Ch. 8 ({n_hold} of {len(ev['claims'])} "
-              "hold in our model)", "",
-              "| claim | thesis | ours | holds | rule |", "|---|---|---|---|---|"]
+              "hold in our model)", ""]
+    groups: list[list[dict[str, Any]]] = [[] for _ in CLAIM_GROUPS]
     for c in ev["claims"]:
-        lines.append(f"| {c['claim']} | {c['thesis']} | {c['ours']} | "
-                     f"{'holds' if c['holds'] else '**does not hold**'} | {c['note']} |")
+        groups[_claim_group(c["claim"])].append(c)
+    for (heading, study, _), cs in zip(CLAIM_GROUPS, groups, strict=True):
+        figs = _figures_md(ev, study, prefix)
+        if not cs and not figs:
+            continue
+        lines += [f"#### {heading}", ""]
+        if cs:
+            lines += ["| claim | thesis | ours | holds | rule |", "|---|---|---|---|---|"]
+            for c in cs:
+                lines.append(f"| {c['claim']} | {c['thesis']} | {c['ours']} | "
+                             f"{'holds' if c['holds'] else '**does not hold**'} | "
+                             f"{c['note']} |")
+            lines.append("")
+        lines += figs
     if ev["failures"]:
         lines += ["", "Model failures: " + ", ".join(f"{k}: {v}" for k, v in
                                                      ev["failures"].items())]

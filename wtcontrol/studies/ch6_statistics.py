@@ -413,6 +413,17 @@ def _boxes(ax, data: dict[str, np.ndarray], scale: float, ylabel: str, title: st
     ax.grid(axis="y", alpha=0.3)
 
 
+#: the box-plot figure of each comparison (a table of the report)
+COMPARISON_FIGURES = {
+    "deloading (Sec. 6.3, Table 6.2)": "fig_stats_deloading.png",
+    "regulators at 3.3°, normal wind (Sec. 6.4, Table 6.3)": "fig_stats_regulators_normal.png",
+    "regulators at 3.3°, extreme wind (Sec. 6.4, Table 6.3)": "fig_stats_regulators_extreme.png",
+    "wind share 22 % vs 36 % (Sec. 6.5)": "fig_stats_wind_share.png",
+    "P-reg with / without regulated pitch (Sec. 6.6)": "fig_stats_pitch.png",
+}
+PARETO_FIGURE = "fig_stats_pareto.png"
+
+
 def figures(d, comps, pareto_res, out: Path, n_seeds: int) -> list[str]:
     import matplotlib.pyplot as plt
 
@@ -422,13 +433,7 @@ def figures(d, comps, pareto_res, out: Path, n_seeds: int) -> list[str]:
     panels = (("energy_yield", "energy yield [%]", 100.0), ("nadir_Hz", "nadir [Hz]", 1.0),
               (BAND_KEY, "time outside 49.9-50.1 Hz [%]", 100.0),
               ("f_std_Hz", "frequency std [mHz]", 1000.0))
-    names = {"deloading (Sec. 6.3, Table 6.2)": "fig_stats_deloading.png",
-             "regulators at 3.3°, normal wind (Sec. 6.4, Table 6.3)":
-                 "fig_stats_regulators_normal.png",
-             "regulators at 3.3°, extreme wind (Sec. 6.4, Table 6.3)":
-                 "fig_stats_regulators_extreme.png",
-             "wind share 22 % vs 36 % (Sec. 6.5)": "fig_stats_wind_share.png",
-             "P-reg with / without regulated pitch (Sec. 6.6)": "fig_stats_pitch.png"}
+    names = COMPARISON_FIGURES
     for comp, cases in comps.items():
         fig, axes = plt.subplots(1, 4, figsize=(14, 3.8))
         for ax, (col, ylabel, sc) in zip(axes, panels, strict=True):
@@ -468,7 +473,7 @@ def figures(d, comps, pareto_res, out: Path, n_seeds: int) -> list[str]:
     for ax in (a1, a2):
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    files.append(save_figure(fig, out / "fig_stats_pareto.png").name)
+    files.append(save_figure(fig, out / PARETO_FIGURE).name)
     return files
 
 
@@ -541,8 +546,11 @@ def _design(r: dict[str, Any]) -> str:
     return f"{LAB[r['regulator']]}, β0 = {r['beta0']:g}°{g}"
 
 
-def report_section(res: dict[str, Any]) -> str:
-    """Markdown for ``results/report.md``."""
+def report_section(res: dict[str, Any], prefix: str = "stats/") -> str:
+    """Markdown for ``results/report.md``; each comparison's box plots below its table
+    (links ``prefix`` + file, relative to the results folder)."""
+    from wtcontrol.report import figure_md
+
     n, dur = res["n_seeds"], res["duration_s"]
     L = ["## Chapter 6 over many wind series (statistics)", ""]
     if res["quick"]:
@@ -556,8 +564,7 @@ def report_section(res: dict[str, Any]) -> str:
           f"{res['seeds']['extreme'][-1]}), {dur:.0f} s each: {res['cases']} runs "
           f"({res['wall_s']:.0f} s, status {res['status_counts']}).  Energy yield is "
           "relative to MPPT at 0° (β0 = −1) on the same series and island.  Entries: median "
-          "[5 %, 95 %] over the series.  Figures: "
-          + ", ".join(f"`stats/{f}`" for f in res["figures"]) + ".", ""]
+          "[5 %, 95 %] over the series.", ""]
     for comp, cases in res["comparisons"].items():
         L += [f"### {comp}", "", "| case | " + " | ".join(
             f"{METRICS[c][0]} [{METRICS[c][1]}]" for c in METRICS) + " |",
@@ -565,6 +572,12 @@ def report_section(res: dict[str, Any]) -> str:
         for lab, st in cases.items():
             L.append(f"| {lab} | " + " | ".join(_fmt(st[c], c) for c in METRICS) + " |")
         L.append("")
+        fig = COMPARISON_FIGURES.get(comp)
+        if fig in res["figures"]:
+            L.append(figure_md(f"{prefix}{fig}", f"{comp[0].upper()}{comp[1:]} over {n} wind "
+                               "series per case: energy yield, frequency nadir, time outside "
+                               "49.9–50.1 Hz and frequency std (box: quartiles, whiskers: "
+                               "5–95 %)."))
     vc = res["verdict_counts"]
     L += [f"### Thesis conclusions over {res['series_pairs']} series",
           "",
@@ -615,6 +628,11 @@ def report_section(res: dict[str, Any]) -> str:
         L.append(f"| {_design(r)} | {r['energy_yield_median']:.1%} [{r['energy_yield_p5']:.1%}] "
                  f"| {r['f_std_median_Hz'] * 1000:.0f} | {r['nadir_p5_Hz']:.2f} | "
                  f"{r['outside_p95'] * 100:.0f} | {r['share_A']:.0%} | {r['share_B']:.0%} |")
+    if PARETO_FIGURE in res["figures"]:
+        L += ["", figure_md(f"{prefix}{PARETO_FIGURE}",
+                            "Pareto front over pitch offset and gains: energy yield against "
+                            "frequency quality, filled markers the non-dominated designs of the "
+                            "table above.")]
     return "\n".join(L) + "\n"
 
 

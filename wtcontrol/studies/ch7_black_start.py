@@ -644,14 +644,50 @@ def fig_least_offset(offsets: dict[str, Any]) -> Figure:
 # ------------------------------------------------------------------------------------------
 # Summary, report, main
 # ------------------------------------------------------------------------------------------
-def report_section(summary: dict[str, Any]) -> str:
-    """The Ch. 7 results as a markdown section for the main report.
+#: the figures of the report, with their captions, grouped by what they support
+FIGURE_CAPTIONS = {
+    "fig_7_2_torque_speed.png": "Fig. 7.2 — the induction motor's torque-speed curve with the "
+                                "load torque before and after the ramp and in 7.2.3: the "
+                                "operating points the cases settle to.",
+    "fig_7_3_grid_unregulated.png": "Fig. 7.3 — 7.2.1, unregulated turbine: bus frequency, "
+                                    "turbine power and pitch; dashed: the SG trip, dotted: "
+                                    "the load-torque ramp.",
+    "fig_7_4_motor_unregulated.png": "Fig. 7.4 — 7.2.1: motor speed and torques.",
+    "fig_7_5_powers_unregulated.png": "Fig. 7.5 — 7.2.1: SG and turbine power around the trip.",
+    "fig_7_6_grid_freg.png": "Fig. 7.6 — 7.2.2, f-reg: bus frequency, turbine power and pitch.",
+    "fig_7_6_motor_freg.png": "Fig. 7.6 (motor) — 7.2.2: motor speed and torques.",
+    "fig_7_7_grid_fluctuating.png": "Fig. 7.7 — 7.2.3, f-reg in the fluctuating wind: bus "
+                                    "frequency, turbine power and pitch.",
+    "fig_7_7_motor_fluctuating.png": "Fig. 7.7 (motor) — 7.2.3: motor speed and torques.",
+    "fig_7_7_powers_fluctuating.png": "Fig. 7.7 (powers) — 7.2.3: SG and turbine power.",
+    "fig_compare_frequency.png": "The bus frequency of the three cases on one axis.",
+    "fig_least_offset.png": "Least pitch offset under the fluctuating wind: frequency extremes "
+                            "against β0, with the two bands.",
+}
+_CASE_FIGURES = ("fig_7_2_torque_speed.png", "fig_7_3_grid_unregulated.png",
+                 "fig_7_4_motor_unregulated.png", "fig_7_5_powers_unregulated.png",
+                 "fig_7_6_grid_freg.png", "fig_7_6_motor_freg.png",
+                 "fig_7_7_grid_fluctuating.png", "fig_7_7_motor_fluctuating.png",
+                 "fig_7_7_powers_fluctuating.png", "fig_compare_frequency.png")
+
+
+def report_section(summary: dict[str, Any], prefix: str = "ch7/") -> str:
+    """The Ch. 7 results as a markdown section for the main report, each figure beside the
+    table or claim it supports (links ``prefix`` + file, relative to the report).
 
     Takes the summary (``summary.json``'s content) or what :func:`main` returns.
     """
+    from wtcontrol.report import figure_md
+
     if "cases" not in summary and "summary" in summary:
         summary = summary["summary"]
     cs = summary["cases"]
+    written = set(summary["figures"])
+
+    def figs(names) -> list[str]:
+        return [figure_md(f"{prefix}{n}", FIGURE_CAPTIONS.get(n, n)) for n in names
+                if n in written]
+
     lines = [
         "## Black start with an induction-motor load (Ch. 7)",
         "",
@@ -678,6 +714,7 @@ def report_section(summary: dict[str, Any]) -> str:
             f"{_fmt(c['omega_m_at_ramp_start_pu'], 4)} -> {_fmt(c['omega_m_at_end_pu'], 4)} | "
             f"{_fmt(c['P_wind_at_ramp_start_MW'], 3)} -> {_fmt(c['P_wind_at_end_MW'], 3)} | "
             f"{_fmt(c['beta_after_trip_min_deg'], 2)} / {_fmt(c['beta_after_trip_max_deg'], 2)} |")
+    lines += [""] + figs(_CASE_FIGURES)
     lines += ["", "Claims of Sec. 7.2 / 7.2.4:", "",
               "| claim | thesis | ours | holds | note |", "|---|---|---|---|---|"]
     for r in summary["claims"]:
@@ -695,10 +732,12 @@ def report_section(summary: dict[str, Any]) -> str:
                          f"passes: {'yes' if r['monotone_above'] else 'no'})")
         else:
             lines.append(f"- {name}: not found up to {r['beta_range_deg'][1]:g} deg")
+    lines += [""] + figs(["fig_least_offset.png"])
+    shown = set(_CASE_FIGURES) | {"fig_least_offset.png"}
+    lines += figs([n for n in summary["figures"] if n not in shown])
     w = summary["wind"]
-    lines += ["", f"Wind of 7.2.3: {w['source']}; {w['note']} (std {w['std_ms']:.2f} m/s, "
-              f"{w['min_ms']:.1f}-{w['max_ms']:.1f} m/s).", "",
-              "Figures (`ch7/`): " + ", ".join(f"`{n}`" for n in summary["figures"]) + "."]
+    lines += [f"Wind of 7.2.3: {w['source']}; {w['note']} (std {w['std_ms']:.2f} m/s, "
+              f"{w['min_ms']:.1f}-{w['max_ms']:.1f} m/s)."]
     return "\n".join(lines) + "\n"
 
 
@@ -773,7 +812,7 @@ def main(quick: bool = False, out: str | Path = "results", wind=None) -> dict[st
     summary = to_jsonable(summary)
     write_json_atomic(outdir / "summary.json", summary)
     section = report_section(summary)
-    write_text_atomic(outdir / "report_section.md", section)
+    write_text_atomic(outdir / "report_section.md", report_section(summary, prefix=""))
     return {"summary": summary, "figures": figures, "report": section}
 
 

@@ -2,8 +2,10 @@
 
 Runs the Sec. 5.2 demonstration, the Chapter 6 studies, the stability report (if the
 linear-analysis module is installed), the Chapter 7 black start and the statistical
-Chapter 6 (if present), and writes ``<out>/report.md``: each thesis table beside ours and
-each claim with holds / does not hold.  Each study also has its folder with a
+Chapter 6 (if present), and writes ``<out>/report.md``: each thesis table beside ours, each
+claim with holds / does not hold, and every figure the studies write beside the table or
+claim it supports, with a caption; and ``<out>/report.html``, the same page with the figures
+inlined (one self-contained file, :mod:`wtcontrol.report`).  Each study also has its folder with a
 ``summary.json``.
 """
 
@@ -14,21 +16,39 @@ import time
 from pathlib import Path
 from typing import Any
 
-from wtcontrol.io import write_json_atomic, write_text_atomic
+from wtcontrol.io import write_json_atomic
+from wtcontrol.report import figure_md, write_report
 
 HEADER = """# wtcontrol reproduction report
 
 Reproduction of *A New Wind Turbine Control Method to Smooth Power Generation* (Chalmers
 MSc thesis, 2012) with wtcontrol {version} (python-control {control}).
 
-Our wind series are synthetic (IEC 61400-1 Kaimal spectrum, seeded; DESIGN.md), not the
-thesis's measured series, and several parameters the thesis leaves open (governor and
+Our wind series are synthetic (IEC 61400-1 Kaimal spectrum, seeded; `wtcontrol/wind.py`),
+not the thesis's measured series, and several parameters the thesis leaves open (governor and
 regulator gains, filters, inertia) are our choices, each with its source in
 `wtcontrol/params.py` and `wtcontrol/island.py`.  So the numbers differ from the thesis's;
 each claim is judged by the stated rule and reported as it comes out — nothing below is
 tuned to match the thesis.
 
 """
+
+
+#: the Sec. 5.2 figures and what each supports in the table above it
+SEC5_2_FIGURES = {
+    "fig_3_5_default_speed_curve.png":
+        "Fig. 3.5 — the default speed curve ω_ref(P_g) of Sec. 3.6.1 (the second row's "
+        "coefficients A).",
+    "fig_5_1_modified_speed_curve.png":
+        "Fig. 5.1 — the modified speed curve of Sec. 5.1 (first row): ω_ref reaches 1.0 pu "
+        "from about 0.5 pu power (fifth row).",
+    "fig_6_2_cp_curves.png":
+        "Fig. 6.2 — the c_p(λ, β) surface; its maximum at β = 0 is the c_p held up to about "
+        "9 m/s and the 0.42 at 12 m/s (third and fourth rows).",
+    "fig_5_2_demonstration.png":
+        "Fig. 5.2 — the demonstration run: wind, rotor speed, power and pitch; the return to "
+        "rated speed and the shutdown below cut-in are the timing rows.",
+}
 
 
 def _sec5_2_section(s: dict[str, Any]) -> str:
@@ -73,6 +93,10 @@ def _sec5_2_section(s: dict[str, Any]) -> str:
             "| claim | thesis | ours | holds |", "|---|---|---|---|"]
     out += [f"| {a} | {b} | {c} | {'holds' if d else '**does not hold**'} |"
             for a, b, c, d in rows]
+    out += [""]
+    for name, caption in SEC5_2_FIGURES.items():
+        if name in s.get("figures", ()):
+            out.append(figure_md(f"sec5_2/{name}", caption))
     return "\n".join(out) + "\n"
 
 
@@ -87,7 +111,8 @@ def _optional(modname: str):
 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
          progress: bool = True) -> dict[str, Any]:
-    """Run all studies and write ``<out>/report.md``; return a dict of what ran."""
+    """Run all studies and write ``<out>/report.md`` and ``<out>/report.html``; return a
+    dict of what ran."""
     import control
 
     import wtcontrol
@@ -124,7 +149,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     total = time.perf_counter() - t0
     sections.append("## Run\n\n" + "\n".join(f"- {k}: {v:.1f} s" for k, v in timings.items())
                     + f"\n- total: {total:.1f} s{' (quick mode)' if quick else ''}\n")
-    write_text_atomic(out / "report.md", "\n".join(sections))
+    write_report(out, "\n".join(sections))
     summary = {"quick": quick, "timings_s": timings, "total_s": total, "ran": ran,
                "claims_ch6": {"hold": sum(c["holds"] for c in ev6["claims"]),
                               "total": len(ev6["claims"])}}

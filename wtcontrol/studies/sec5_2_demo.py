@@ -127,6 +127,7 @@ def main(quick: bool = False, out: str | Path = "results") -> dict:
     }
     for name, fig in figs.items():
         save_figure(fig, out / name)
+    summary["figures"] = list(figs)
     write_json_atomic(out / "summary.json", summary)
     write_frame_atomic(out / "timeseries.csv", res.to_dataframe())
     return summary

@@ -114,8 +114,59 @@ def _fmt(x: Any, nd: int = 3) -> str:
     return str(x)
 
 
+#: below this frequency [rad/s] a crossover python-control reports is at DC (``ss`` path)
+DC_W = 1e-6
+#: the lower end of our frequency grid [rad/s] (:func:`wtcontrol.linear.default_grid`)
+GRID_W_MIN = 1e-4
+
+#: why ``control.stability_margins`` disagrees with :func:`wtcontrol.linear.margins`: one
+#: sentence per kind (each disagreement is put in exactly one kind by :func:`_kind`)
+DISAGREEMENT_KINDS = {
+    "dc": "python-control's polynomial path (`ss`) puts a gain or phase crossover at ω ≈ 0 "
+          "(below 1e-6 rad/s): the loop's state matrix has a zero eigenvalue (a neutral mode, "
+          "a continuum of equilibria that the loop's input does not excite) that cancels in "
+          "L(s) but not exactly in its polynomials, so L(0) is evaluated as 0/0 — the "
+          "frequency response itself has no crossover there (|L| is flat down to 1e-12 rad/s), "
+          "hence our margin is infinite or undefined.",
+    "below_grid": "python-control puts the crossover between 1e-6 and 1e-4 rad/s, below our "
+                  "frequency grid (periods beyond 17 h, longer than any run or dynamics the "
+                  "model claims), where we do not look.",
+    "ss": "python-control's polynomial path (`ss`) converts the 30+-state loop to "
+          "transfer-function polynomials, whose roots are numerically wrong at this order "
+          "(STYLE.md's 35-state example); our crossover comes from the state-space "
+          "frequency response.",
+    "frd": "python-control's frequency-response path (`frd`) sees only the 800 grid points we "
+           "hand it, while ours refines each crossover on the exact response; a disagreement "
+           "of this kind is the grid's resolution near a crossover (listed for inspection).",
+    "error": "python-control raised an exception instead of returning margins (its message is "
+             "in the table).",
+}
+
+
+def _kind(d: dict[str, Any]) -> str:
+    """The :data:`DISAGREEMENT_KINDS` key of one disagreement."""
+    if d["quantity"] == "error":
+        return "error"
+    w = d.get("w_python_control")
+    if d["method"] == "ss" and w is not None and math.isfinite(w) and w < DC_W:
+        return "dc"
+    if w is not None and math.isfinite(w) and w < GRID_W_MIN:
+        return "below_grid"
+    return "frd" if d["method"] == "frd" else "ss"
+
+
+def disagreement_counts(disagreements: list[dict[str, Any]]) -> dict[str, int]:
+    """Number of disagreements per kind (kinds with none left out), in the order of
+    :data:`DISAGREEMENT_KINDS`."""
+    n = {k: 0 for k in DISAGREEMENT_KINDS}
+    for d in disagreements:
+        n[d.get("kind") or _kind(d)] += 1
+    return {k: v for k, v in n.items() if v}
+
+
 def _ct_disagreements(name: str, label: str, mine: wl.Margins, ctm: dict[str, Any]) -> list:
-    """Compare python-control's margins with ours (its rule: gm closest to 1, pm smallest)."""
+    """Compare python-control's margins with ours (its rule: gm closest to 1, pm smallest);
+    each disagreement carries its ``kind`` (:data:`DISAGREEMENT_KINDS`)."""
     out = []
     cand = [g for g in (mine.gm, mine.gm_low) if g and g > 0]
     my_gm = min(cand, key=lambda g: abs(math.log(g))) if cand else math.inf
@@ -135,6 +186,8 @@ def _ct_disagreements(name: str, label: str, mine: wl.Margins, ctm: dict[str, An
         if not _close(pm_ct, my_pm, 0.01, atol=0.05):
             out.append({"loop": name, "point": label, "method": method, "quantity": "pm",
                         "ours": my_pm, "python_control": pm, "w_python_control": res[4]})
+    for d in out:
+        d["kind"] = _kind(d)
     return out
 
 
@@ -601,13 +654,14 @@ def _markdown(res: dict[str, Any]) -> str:
     L.append(f"`control.stability_margins` on each loop by its polynomial path (`ss`) and "
              f"its frequency-response path (`frd`, on our grid), against ours: "
              f"{len(d)} disagreement(s) over {res['n_loops_checked']} loops.\n")
+    L += _disagreement_lines(d)
     if d:
-        L.append("| loop | point | method | quantity | ours | python-control | at ω |\n"
-                 "|---|---|---|---|---|---|---|")
+        L.append("| loop | point | method | quantity | kind | ours | python-control | at ω |\n"
+                 "|---|---|---|---|---|---|---|---|")
         for x in d[:60]:
             L.append(f"| {x['loop']} | {x['point']} | {x['method']} | {x['quantity']} | "
-                     f"{_fmt(x['ours'])} | {_fmt(x['python_control'])} | "
-                     f"{_fmt(x.get('w_python_control'))} |")
+                     f"{x.get('kind') or _kind(x)} | {_fmt(x['ours'])} | "
+                     f"{_fmt(x['python_control'])} | {_fmt(x.get('w_python_control'))} |")
         if len(d) > 60:
             L.append(f"\n… and {len(d) - 60} more in stability.json.")
     L.append("")
@@ -638,16 +692,66 @@ def _markdown(res: dict[str, Any]) -> str:
     return "\n".join(L)
 
 
-def report_section(res: dict[str, Any]) -> str:
-    """A short section for the reproduction report (wtcontrol/studies/reproduce.py)."""
+def _disagreement_lines(d: list[dict[str, Any]]) -> list[str]:
+    """One line per kind of disagreement: its count and why."""
+    return [f"- **{k}** ({n}): {DISAGREEMENT_KINDS[k]}"
+            for k, n in disagreement_counts(d).items()] + ([""] if d else [])
+
+
+#: the figures of the study, with the caption the report gives each
+FIGURE_CAPTIONS = {
+    "tradeoff.png": "Trade-off of each regulator gain (one varied, the others at the new "
+                    "defaults): frequency std in the normal wind against the worst closed-loop "
+                    "damping over the grid; the dashed line is the damping target, the dotted "
+                    "one the chosen gain.",
+    "trends.png": "How the worst damping, the pitch-loop phase margin and dP_aero/dβ move with "
+                  "wind speed, per regulator and pitch offset β0; grey lines: the targets.",
+    "steps.png": "Linear against nonlinear: f-reg's response to a wind step and a load step, "
+                 "deviations of rotor speed, pitch and frequency from the operating point.",
+}
+
+
+def _bode_caption(reg: str) -> str:
+    return (f"Loop gains of the {reg} island at the analysed operating points: |L|, arg L and "
+            "the sensitivities |S|, |T| of each loop opened at a named signal; markers: the "
+            "gain margin (at the phase crossover) and the phase margin (at the gain crossover).")
+
+
+def _locus_caption(lo: dict[str, Any]) -> str:
+    return (f"Root locus over `{lo['key']}` ({lo['regulator']}, {lo['point'][0]:g} m/s, "
+            f"β0 = {lo['point'][1]:g}°): eigenvalues of the closed linear model coloured by "
+            f"the gain; × the chosen {lo['chosen']:g}, + the previous default, dashed: "
+            f"ζ = {TARGETS['zeta']:g}.")
+
+
+def report_section(res: dict[str, Any], prefix: str = "stability/") -> str:
+    """A short section for the reproduction report (wtcontrol/studies/reproduce.py), with the
+    study's figures (links ``prefix`` + file, relative to the report)."""
+    from wtcontrol.report import figure_md
+
     t = res["tuning"]["now"]
-    lines = ["## Linearised analysis (stability/stability.md)\n",
+    lines = [f"## Linearised analysis ([{prefix}stability.md]({prefix}stability.md))\n",
+             "Worst closed-loop damping and smallest phase margin of the speed, pitch and "
+             "regulator loops over the grid, and the frequency std in the normal wind, with "
+             "the tuned defaults:\n",
              "| regulator | worst ζ | min PM [°] | std f [mHz] |\n|---|---|---|---|"]
     for reg in REGULATORS:
         s = t[reg]
         lines.append(f"| {reg} | {_fmt(s['zeta_min'])} | {_fmt(s['pm_min'])} | "
                      f"{s['f_std_Hz'] * 1e3:.1f} |")
-    lines.append(f"\npython-control disagreements: {len(res['disagreements'])}.\n")
+    lines.append("")
+    lines.append(figure_md(f"{prefix}tradeoff.png", FIGURE_CAPTIONS["tradeoff.png"]))
+    lines.append(figure_md(f"{prefix}trends.png", FIGURE_CAPTIONS["trends.png"]))
+    for reg in REGULATORS:
+        lines.append(figure_md(f"{prefix}bode_{reg}.png", _bode_caption(reg)))
+    for lo in res["loci"]:
+        lines.append(figure_md(f"{prefix}locus_{lo['key']}.png", _locus_caption(lo)))
+    lines.append(figure_md(f"{prefix}steps.png", FIGURE_CAPTIONS["steps.png"]))
+    d = res["disagreements"]
+    lines.append(f"python-control disagreements: {len(d)} over {res['n_loops_checked']} loops "
+                 "(`control.stability_margins` against our frequency-response margins)"
+                 + (", by kind:\n" if d else ".\n"))
+    lines += _disagreement_lines(d)
     return "\n".join(lines)
 
 
