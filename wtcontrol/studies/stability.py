@@ -356,36 +356,115 @@ def _plt():
     return plt
 
 
+#: what each swept or located gain is, for axis labels (its unit comes from the ParamSet)
+GAIN_NAMES = {
+    "reg_k_fs": "K_fs, f-reg speed-side droop",
+    "reg_k_fp": "K_fp, f-reg pitch-side droop",
+    "reg_k_ps": "K_ps, P-reg speed-side gain",
+    "reg_k_pp": "K_pp, P-reg pitch-side gain",
+    "pset_k_slow": "k_slow, set-point rate gain",
+    "speed_kp": "K_p, speed PI proportional gain",
+    "pitch_kp": "K_p, pitch PI proportional gain",
+}
+#: how each loop is drawn in the Bode figures (one colour per loop, the same in every panel)
+LOOP_COLOURS = {"speed": "C0", "pitch": "C1", "freg f": "C2", "preg P": "C4", "creg f": "C2",
+                "creg P": "C4", "frequency": "C3", "hydro": "C5"}
+#: line style of each loop's |L| and arg L (the island-wide loops often lie on each other)
+LOOP_STYLES = {"frequency": "--", "hydro": "-."}
+#: line style and marker of each pitch offset in the trend figure
+BETA0_STYLE = {-1.0: ("-", "o"), 0.0: ("--", "s"), 3.3: ("-.", "^"), 6.0: (":", "D")}
+REG_COLOURS = {"mppt": "C0", "f-reg": "C1", "p-reg": "C2", "c-reg": "C3"}
+
+
+def gain_label(key: str) -> str:
+    """Axis label of a controller gain: its meaning and its unit (from the ParamSet)."""
+    from dataclasses import fields
+
+    unit = "-"
+    for cls in (RegulatorParams, SpeedParams, PitchParams, SetPointParams):
+        for f in fields(cls):
+            if f"{cls.prefix}_{f.name}" == key:
+                unit = f.metadata.get("unit", "-")
+    return f"{GAIN_NAMES.get(key, key)} [{unit}]"
+
+
 def bode_figure(keep: dict, reg: str, points, title: str):
+    """|L|, arg L and |S|, |T| of every active loop at each point, the margins marked: the
+    gain margin at the phase crossover (on |L|), the phase margin at the gain crossover (on
+    arg L)."""
+    from matplotlib.lines import Line2D
+
     plt = _plt()
-    fig, axes = plt.subplots(3, len(points), figsize=(4.2 * len(points), 7.6), sharex=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(3, len(points), figsize=(4.4 * len(points) + 1.8, 8.2),
+                             sharex=True, squeeze=False, layout="constrained")
     w = np.logspace(-3, 2.5, 800)
+    seen: dict[str, str] = {}
     for j, (v, b0) in enumerate(points):
         pa = keep.get((reg, v, b0))
         if pa is None:
             continue
+        gms: list[tuple[float, float, str, str]] = []
+        pms: list[tuple[float, float, str, str]] = []
         for name, lp in pa.loops.items():
             if not lp.active:
                 continue
+            col = LOOP_COLOURS.get(name, f"C{len(seen) % 10}")
+            ls = LOOP_STYLES.get(name, "-")
+            seen.setdefault(name, col)
             g = wl.freqresp(lp.L, w)
             ph = np.degrees(np.unwrap(np.angle(g)))
-            ph -= 360.0 * np.ceil(ph[0] / 360.0)  # start in (-360, 0]
-            line, = axes[0, j].loglog(w, np.abs(g), label=name)
-            axes[1, j].semilogx(w, ph, label=name)
-            axes[2, j].loglog(w, np.abs(1.0 / (1.0 + g)), color=line.get_color())
-            axes[2, j].loglog(w, np.abs(g / (1.0 + g)), ":", color=line.get_color())
+            shift = 360.0 * np.ceil(ph[0] / 360.0)  # start in (-360, 0]
+            ph -= shift
+            axes[0, j].loglog(w, np.abs(g), color=col, ls=ls)
+            axes[1, j].semilogx(w, ph, color=col, ls=ls)
+            axes[2, j].loglog(w, np.abs(1.0 / (1.0 + g)), color=col)
+            axes[2, j].loglog(w, np.abs(g / (1.0 + g)), ":", color=col)
+            mg = pa.margins.get(name)
+            if mg is None:
+                continue
+            if math.isfinite(mg.gm) and math.isfinite(mg.w_pc) and w[0] <= mg.w_pc <= w[-1]:
+                gms.append((mg.w_pc, 1.0 / mg.gm, f"GM {mg.gm:.3g}", col))
+            if math.isfinite(mg.pm) and math.isfinite(mg.w_gc) and w[0] <= mg.w_gc <= w[-1]:
+                phc = float(np.interp(np.log(mg.w_gc), np.log(w), ph))
+                pms.append((mg.w_gc, phc, f"PM {mg.pm_signed:.0f}°", col))
+        _mark_margins(axes[0, j], gms, "v", log_y=True)
+        _mark_margins(axes[1, j], pms, "o", log_y=False)
         axes[0, j].axhline(1.0, color="0.5", lw=0.8)
         axes[1, j].axhline(-180.0, color="0.5", lw=0.8)
-        axes[0, j].set_title(f"{v:g} m/s, beta0 {b0:g} deg ({pa.opp.branch})", fontsize=9)
-        axes[2, j].set_xlabel("omega [rad/s]")
-    axes[0, 0].set_ylabel("|L|")
-    axes[1, 0].set_ylabel("arg L [deg]")
-    axes[2, 0].set_ylabel("|S| (solid), |T| (dotted)")
-    axes[0, 0].legend(fontsize=7)
+        axes[0, j].set_title(f"{v:g} m/s, β0 = {b0:g}° ({pa.opp.branch})", fontsize=9)
+        axes[2, j].set_xlabel("frequency ω [rad/s]")
+        for ax in axes[:, j]:
+            ax.grid(alpha=0.3, which="major")
+    axes[0, 0].set_ylabel("loop gain |L(jω)| [-]")
+    axes[1, 0].set_ylabel("phase arg L(jω) [deg]")
+    axes[2, 0].set_ylabel("|S| solid, |T| dotted [-]")
+    handles = [Line2D([], [], color=c, ls=LOOP_STYLES.get(n, "-"), label=f"{n} loop")
+               for n, c in seen.items()]
+    handles += [Line2D([], [], ls="", marker="v", color="0.4", mec="k", label="gain margin "
+                       "(at arg L = −180°)"),
+                Line2D([], [], ls="", marker="o", color="0.4", mec="k", label="phase margin "
+                       "(at |L| = 1)")]
+    fig.legend(handles=handles, loc="outside right center", fontsize=8, frameon=False)
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
     return fig
+
+
+def _mark_margins(ax, pts, marker: str, log_y: bool) -> None:
+    """Markers at the margins' crossovers and their labels, the labels of nearby points
+    stacked (and a label repeated at the same point -- two loops through one crossover --
+    written once)."""
+    placed: list[tuple[float, float, str]] = []
+    for x, y, text, col in sorted(pts):
+        ax.plot([x], [y], marker, color=col, ms=6, mec="k", mew=0.6)
+        yy = math.log10(y) if log_y else y / 30.0  # ~1 decade or 30 deg per label window
+        same = [p for p in placed if abs(math.log10(x) - p[0]) < 0.05 and abs(yy - p[1]) < 0.05
+                and p[2] == text]
+        if same:
+            continue
+        k = sum(1 for p in placed if abs(math.log10(x) - p[0]) < 0.9 and abs(yy - p[1]) < 1.0)
+        ax.annotate(text, (x, y), textcoords="offset points", fontsize=7, color=col,
+                    xytext=(6, (-12 - 9 * k) if log_y else (5 + 9 * k)))
+        placed.append((math.log10(x), yy, text))
 
 
 def locus_figure(asm, key: str, point, gains, chosen: float, ref_gain: float | None = None):
@@ -393,33 +472,34 @@ def locus_figure(asm, key: str, point, gains, chosen: float, ref_gain: float | N
     opp = wl.operating_point(asm, _inputs(asm, point[0]), {"pitch_beta0": point[1]})
     ev = wl.gain_locus(opp, key, gains)
     mark = wl.gain_locus(opp, key, [chosen])[0]
-    fig, ax = plt.subplots(figsize=(6.0, 4.6))
+    fig, ax = plt.subplots(figsize=(6.4, 5.4), layout="constrained")
     sc = None
     for i in range(ev.shape[1]):
         sc = ax.scatter(ev[:, i].real, ev[:, i].imag, c=gains, s=6, cmap="viridis",
                         norm=_lognorm(gains))
-    ax.plot(mark.real, mark.imag, "kx", ms=8, mew=2, label=f"chosen {key} = {chosen:g}")
+    ax.plot(mark.real, mark.imag, "kx", ms=8, mew=2, ls="", label=f"chosen {chosen:g}")
     if ref_gain is not None:
         prev = wl.gain_locus(opp, key, [ref_gain])[0]
-        ax.plot(prev.real, prev.imag, "r+", ms=9, mew=1.5, label=f"previous {ref_gain:g}")
+        ax.plot(prev.real, prev.imag, "r+", ms=9, mew=1.5, ls="",
+                label=f"previous default {ref_gain:g}")
     zeta = TARGETS["zeta"]
     r = np.linspace(0, 10, 2)
     ax.plot(-r * zeta / math.sqrt(1 - zeta**2), r, color="0.5", ls="--", lw=0.8,
-            label=f"zeta = {zeta:g}")
+            label=f"damping ratio ζ = {zeta:g}")
     ax.plot(-r * zeta / math.sqrt(1 - zeta**2), -r, color="0.5", ls="--", lw=0.8)
     slow = mark[np.abs(mark) < 5]
     lim = max(1.5, float(np.max(np.abs(slow))) * 1.3) if slow.size else 3.0
     ax.set_xlim(-lim, 0.3 * lim)
     ax.set_ylim(-lim, lim)
     ax.axvline(0, color="0.3", lw=0.8)
-    ax.set_xlabel("Re [1/s]")
-    ax.set_ylabel("Im [rad/s]")
-    ax.set_title(f"{asm.name}: eig(A({key})) at {point[0]:g} m/s, beta0 {point[1]:g} deg",
-                 fontsize=9)
+    ax.set_xlabel("real part σ [1/s]")
+    ax.set_ylabel("imaginary part ω [rad/s]")
+    ax.set_title(f"{asm.name}: closed-loop eigenvalues against {key} at {point[0]:g} m/s, "
+                 f"β0 = {point[1]:g}°", fontsize=9)
     if sc is not None:
-        fig.colorbar(sc, ax=ax, label=key)
-    ax.legend(fontsize=7, loc="upper left")
-    fig.tight_layout()
+        fig.colorbar(sc, ax=ax, label=gain_label(key))
+    fig.legend(fontsize=7, loc="outside lower center", ncol=3, frameon=False)
+    ax.grid(alpha=0.3)
     return fig, ev
 
 
@@ -433,71 +513,117 @@ def _lognorm(gains):
 
 
 def trend_figure(rows: list[dict]):
-    """Worst damping, pitch-loop PM and dP/dbeta against wind speed, per beta0."""
+    """Worst damping, pitch-loop PM and dP/dbeta against wind speed: colour = regulator,
+    line style and marker = pitch offset; the legends below the panels."""
+    from matplotlib.lines import Line2D
+
     plt = _plt()
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-    for reg in REGULATORS:
-        for b0, ls in zip(GRID_BETA0, ("-.", "-", "--", ":"), strict=True):
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.6), layout="constrained")
+    offsets = sorted({r["beta0"] for r in rows})
+    regs = [reg for reg in REGULATORS if any(r["regulator"] == reg for r in rows)]
+    for reg in regs:
+        for b0 in offsets:
+            ls, mk = BETA0_STYLE.get(b0, ("-", "o"))
             rr = [r for r in rows if r["regulator"] == reg and r["beta0"] == b0]
             if not rr:
                 continue
             v = [r["v"] for r in rr]
-            axes[0].plot(v, [r["worst"]["zeta"] for r in rr], ls, marker="o", ms=3,
-                         label=f"{reg} {b0:g}°")
+            kw = dict(ls=ls, marker=mk, ms=4, color=REG_COLOURS[reg], lw=1.2)
+            axes[0].plot(v, [r["worst"]["zeta"] for r in rr], **kw)
             pm = [(r["loops"].get("pitch") or {}).get("pm") for r in rr]
-            axes[1].plot(v, [np.nan if p is None else p for p in pm], ls, marker="o", ms=3)
-            if reg == "mppt":
-                axes[2].plot(v, [r["dP_dbeta"] for r in rr], ls, marker="o", ms=3,
-                             label=f"beta0 {b0:g}°")
+            axes[1].plot(v, [np.nan if p is None else p for p in pm], **kw)
+            if reg == regs[0]:
+                axes[2].plot(v, [r["dP_dbeta"] for r in rr], ls=ls, marker=mk, ms=4,
+                             color="0.2")
     axes[0].axhline(TARGETS["zeta"], color="0.5", lw=0.8)
+    axes[0].annotate(f"target ζ ≥ {TARGETS['zeta']:g}", (0.01, TARGETS["zeta"]),
+                     xycoords=("axes fraction", "data"), textcoords="offset points",
+                     xytext=(0, 3), fontsize=7, color="0.35")
     axes[1].axhline(TARGETS["pm_deg"], color="0.5", lw=0.8)
-    axes[0].set_ylabel("worst damping zeta")
+    axes[1].annotate(f"target PM ≥ {TARGETS['pm_deg']:g}°", (0.01, TARGETS["pm_deg"]),
+                     xycoords=("axes fraction", "data"), textcoords="offset points",
+                     xytext=(0, 3), fontsize=7, color="0.35")
+    axes[0].set_ylabel("worst closed-loop damping ratio ζ [-]")
     axes[1].set_ylabel("pitch-loop phase margin [deg]")
-    axes[2].set_ylabel("dP_aero/dbeta [pu/deg]")
+    axes[2].set_ylabel("dP_aero/dβ [pu/deg]")
+    axes[0].set_title("least-damped mode", fontsize=9)
+    axes[1].set_title("pitch loop (absent: loop open, pitch on its limit)", fontsize=9)
+    axes[2].set_title("aerodynamic sensitivity (the turbine's, same for every regulator)",
+                      fontsize=9)
     for ax in axes:
         ax.set_xlabel("wind speed [m/s]")
-    axes[0].legend(fontsize=6, ncol=2)
-    axes[2].legend(fontsize=7)
-    fig.tight_layout()
+        ax.grid(alpha=0.3)
+    h_reg = [Line2D([], [], color=REG_COLOURS[r], lw=2, label=r) for r in regs]
+    h_b0 = [Line2D([], [], color="0.2", ls=BETA0_STYLE.get(b, ("-", "o"))[0],
+                   marker=BETA0_STYLE.get(b, ("-", "o"))[1], ms=4, label=f"β0 = {b:g}°")
+            for b in offsets]
+    fig.legend(handles=h_reg + h_b0, loc="outside lower center", ncol=len(h_reg) + len(h_b0),
+               fontsize=8, frameon=False, title="colour: regulator; line and marker: pitch "
+               "offset", title_fontsize=8)
     return fig
+
+
+#: the step figure's outputs: (signal, quantity, unit, scale from the model's unit)
+STEP_PLOT = (("omega", "rotor speed deviation Δω", "pu", 1.0),
+             ("beta", "pitch angle deviation Δβ", "deg", 1.0),
+             ("f", "frequency deviation Δf", "mHz", 50.0e3))
 
 
 def step_figure(asms: dict, cases):
     plt = _plt()
-    fig, axes = plt.subplots(len(cases), 3, figsize=(12, 2.8 * len(cases)), squeeze=False)
+    fig, axes = plt.subplots(len(cases), 3, figsize=(12, 2.9 * len(cases) + 0.6),
+                             squeeze=False, layout="constrained")
+    what = {"v": ("wind step", "m/s"), "P_load": ("load step", "MW")}
     for i, (reg, v, b0, inp, size) in enumerate(cases):
         asm = asms[reg]
         opp = wl.operating_point(asm, _inputs(asm, v), {"pitch_beta0": b0})
         sides = {k: -1 for k in opp.kinks if k.endswith("beta_f")} if inp == "P_load" else None
         c = wl.step_compare(opp, inp, size, t_end=60.0, outputs=("omega", "beta", "f"),
                             sides=sides)
-        for j, name in enumerate(("omega", "beta", "f")):
+        name, u = what.get(inp, (inp, ""))
+        for j, (sig, qty, unit, sc) in enumerate(STEP_PLOT):
             ax = axes[i, j]
-            ax.plot(c.t, c.y_nl[name], label="nonlinear")
-            ax.plot(c.t, c.y_lin[name], "--", label="linear")
-            ax.set_title(f"{reg} {v:g} m/s {b0:g}°, {inp} +{size:g}: d{name}", fontsize=8)
-            ax.set_xlabel("t [s]")
-        axes[i, 0].legend(fontsize=7)
-    fig.tight_layout()
+            ax.plot(c.t, np.asarray(c.y_nl[sig]) * sc, color="C0", label="nonlinear model")
+            ax.plot(c.t, np.asarray(c.y_lin[sig]) * sc, "--", color="C3",
+                    label="linearised model")
+            ax.set_ylabel(f"{qty} [{unit}]", fontsize=8)
+            ax.set_xlabel("time after the step [s]")
+            ax.grid(alpha=0.3)
+        axes[i, 1].set_title(f"{reg}, {v:g} m/s, β0 = {b0:g}°: {name} +{size:g} {u}",
+                             fontsize=9)
+    h, lab = axes[0, 0].get_legend_handles_labels()
+    fig.legend(h, lab, loc="outside lower center", ncol=2, fontsize=8, frameon=False)
     return fig
 
 
 def tradeoff_figure(tuning: dict):
+    from matplotlib.lines import Line2D
+
     plt = _plt()
     keys = sorted({(s["regulator"], s["key"]) for s in tuning["sweeps"]})
-    fig, axes = plt.subplots(1, len(keys), figsize=(3.6 * len(keys), 3.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(keys), figsize=(3.9 * len(keys), 4.0), squeeze=False,
+                             layout="constrained")
     for ax, (reg, key) in zip(axes[0], keys, strict=True):
         ss = [s for s in tuning["sweeps"] if s["regulator"] == reg and s["key"] == key]
         x = [s["value"] for s in ss]
         ax.plot(x, [s["f_std_Hz"] * 1e3 for s in ss], "o-", color="C0")
-        ax.set_xlabel(f"{key} ({reg})")
-        ax.set_ylabel("std f [mHz]", color="C0")
+        ax.set_xlabel(gain_label(key), fontsize=8)
+        ax.set_ylabel("frequency std, normal wind [mHz]", color="C0", fontsize=8)
+        ax.set_title(reg, fontsize=9)
         ax2 = ax.twinx()
         ax2.plot(x, [s["zeta_min"] for s in ss], "s--", color="C3")
-        ax2.axhline(TARGETS["zeta"], color="C3", lw=0.6)
-        ax2.set_ylabel("worst zeta", color="C3")
-        ax.axvline(next(s["value"] for s in ss if s["mult"] == 1.0), color="0.5", lw=0.8)
-    fig.tight_layout()
+        ax2.axhline(TARGETS["zeta"], color="C3", lw=0.8, ls=(0, (4, 2)))
+        ax2.set_ylabel("worst damping ratio ζ [-]", color="C3", fontsize=8)
+        ax.axvline(next(s["value"] for s in ss if s["mult"] == 1.0), color="0.4", lw=1.0,
+                   ls=":")
+        ax.grid(alpha=0.3)
+    handles = [Line2D([], [], color="C0", marker="o", label="frequency std (left axis)"),
+               Line2D([], [], color="C3", marker="s", ls="--",
+                      label="worst damping ratio ζ (right axis)"),
+               Line2D([], [], color="C3", lw=0.8, ls=(0, (4, 2)),
+                      label=f"damping target ζ = {TARGETS['zeta']:g}"),
+               Line2D([], [], color="0.4", ls=":", label="chosen gain (the default)")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
     return fig
 
 
