@@ -182,6 +182,16 @@ def test_frequency_collapse_is_reported(systems):
     assert res.status == "frequency collapse"
     assert 50.0 < res.events[-1]["t"] < 60.0
     assert res.t[-1] == pytest.approx(res.events[-1]["t"])
+    # Fig. 7.7 style: the time axis ends with the run, every event line is named
+    from wtcontrol.studies.ch7_black_start import fig_grid
+
+    fig = fig_grid(res, "collapse")
+    for ax in fig.axes:
+        assert ax.get_xlim() == pytest.approx((0.0, res.t[-1]))
+        assert "[" in ax.get_ylabel() and ax.get_ylabel().endswith("]")
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["SG trip (45 s)", f"frequency collapse at {res.t[-1]:.1f} s"]
+    assert not any(ax.get_legend() for ax in fig.axes)  # the legend is off the data
 
 
 @pytest.mark.parametrize(

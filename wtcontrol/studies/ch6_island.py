@@ -298,20 +298,26 @@ def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dic
     # Fig. 4.6: set point and power on the unregulated turbine
     import matplotlib.pyplot as plt
 
-    f, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    f, axes = plt.subplots(2, 1, figsize=(8, 6.6), sharex=True, layout="constrained")
+    handles = []
     for ax, wind in zip(axes, ("normal", "extreme"), strict=True):
         r = R[key("p-reg", "0°", wind, tag="|setpoint")]
         base = r.meta["base_MVA"]
-        ax.plot(r.t, r["P_g"] * base, label="P_g [MW]")
-        ax.plot(r.t, r["P_set"] * base, label="P_set [MW]")
-        ax.set_ylabel("MW")
+        h1, = ax.plot(r.t, r["P_g"] * base, color="C0", label="generated power P_g")
+        h2, = ax.plot(r.t, r["P_set"] * base, color="C1", ls="--", lw=1.6,
+                      label="power set point P_set")
+        ax.set_ylabel("power [MW]")
         ax2 = ax.twinx()
-        ax2.plot(r.t, r["v"], color="0.5", lw=0.8, label="wind [m/s]")
-        ax2.set_ylabel("wind [m/s]")
-        ax.set_title(f"Variable power set point, {wind} wind (Fig. 4.6; P_set not used)")
-        ax.legend(loc="upper left", fontsize=8)
+        h3, = ax2.plot(r.t, r["v"], color="0.55", lw=0.8, ls=":",
+                       label="wind speed v (right axis)")
+        ax2.set_ylabel("wind speed v [m/s]")
+        ax.set_title(f"Variable power set point, {wind} wind (Fig. 4.6; P_set not used)",
+                     fontsize=10)
         ax.grid(alpha=0.3)
+        ax.set_xlim(float(r.t[0]), float(r.t[-1]))
+        handles = [h1, h2, h3]
     axes[-1].set_xlabel("time [s]")
+    f.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     p = save_figure(f, out / "fig4_6" / "fig_4_6_set_point.png")
     files.setdefault("fig4_6", []).append(p.name)
     captions[f"fig4_6/{p.name}"] = (
