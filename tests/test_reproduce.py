@@ -146,3 +146,17 @@ def test_report_html_in_headless_chromium(out, tmp_path):
     # the probe sees a broken image when there is one
     broken = "<!DOCTYPE html><html><body><img src='missing.png'></body></html>"
     assert _images_in_browser(tmp_path, broken, "broken.html") == (1, 1)
+
+
+def test_claims_are_grouped_with_the_section_they_cite():
+    from wtcontrol.studies.ch6_island import CLAIM_GROUPS, _claim_group
+
+    def folder(text):
+        return CLAIM_GROUPS[_claim_group(text)][1]
+
+    assert folder("excursions decrease with deloading (Secs. 6.3.1-6.3.4)") == "sec6_3"
+    assert folder("energy falls with deloading (Table 6.2, Ch. 8)") == "sec6_3"
+    assert folder("extreme wind: P-reg yields more (Table 6.3)") == "sec6_4"
+    assert folder("f-reg beats P-reg (Sec. 6.5; Ch. 8: f-reg superior)") == "sec6_5"
+    assert folder("worse without the regulated pitch (Secs. 6.6.1, 6.6.2)") == "sec6_6"
+    assert folder("a claim citing no section") == "fig4_6"

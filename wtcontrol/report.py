@@ -14,6 +14,7 @@ from __future__ import annotations
 import base64
 import html
 import re
+import textwrap
 from pathlib import Path, PurePosixPath
 
 from wtcontrol.io import write_text_atomic
@@ -52,7 +53,8 @@ def figure_md(path: str | PurePosixPath, caption: str) -> str:
     p = str(PurePosixPath(path))
     if p.startswith("/") or "://" in p:
         raise ReportError(f"figure link {p!r}: must be relative to the report's folder")
-    alt = caption.split(" — ")[0].replace("[", "(").replace("]", ")").rstrip(".")
+    alt = re.split(r" — |: |; ", caption, maxsplit=1)[0].rstrip(".")
+    alt = textwrap.shorten(alt.replace("[", "(").replace("]", ")"), 90, placeholder=" …")
     return f"![{alt}]({p})\n\n*{caption}*\n"
 
 

@@ -387,22 +387,25 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
 
 
 #: claim groups of the report: (heading, study folder whose figures support them, the
-#: references in a claim's text that put it in the group)
+#: references (regular expressions) in a claim's text that put it in the group; the first
+#: group whose reference appears first in the text wins)
 CLAIM_GROUPS = (
-    ("Sec. 6.3 — deloading levels", "sec6_3", ("Sec. 6.3", "Table 6.2")),
-    ("Sec. 6.4 — the regulators at 3.3°", "sec6_4", ("Sec. 6.4", "Secs. 6.4", "Table 6.3",
-                                                      "Fig. 6.9")),
-    ("Sec. 6.5 — 36 % wind share", "sec6_5", ("Sec. 6.5",)),
-    ("Sec. 6.6 — P-reg with and without regulated pitch", "sec6_6", ("Sec. 6.6",)),
+    ("Sec. 6.3 — deloading levels", "sec6_3", (r"Secs?\. 6\.3", r"Table 6\.2")),
+    ("Sec. 6.4 — the regulators at 3.3°", "sec6_4", (r"Secs?\. 6\.4", r"Table 6\.3",
+                                                      r"Fig\. 6\.9")),
+    ("Sec. 6.5 — 36 % wind share", "sec6_5", (r"Secs?\. 6\.5",)),
+    ("Sec. 6.6 — P-reg with and without regulated pitch", "sec6_6", (r"Secs?\. 6\.6",)),
     ("Conclusions (Ch. 8), calibration and Fig. 4.6", "fig4_6", ()),
 )
 
 
 def _claim_group(text: str) -> int:
-    for i, (_, _, refs) in enumerate(CLAIM_GROUPS):
-        if any(r in text for r in refs):
-            return i
-    return len(CLAIM_GROUPS) - 1
+    """Index into :data:`CLAIM_GROUPS` of the section a claim cites first."""
+    import re
+
+    hits = [(m.start(), i) for i, (_, _, refs) in enumerate(CLAIM_GROUPS) for r in refs
+            for m in [re.search(r, text)] if m]
+    return min(hits)[1] if hits else len(CLAIM_GROUPS) - 1
 
 
 def _figures_md(ev: dict[str, Any], study: str, prefix: str) -> list[str]:
