@@ -12,8 +12,8 @@ every other run is compared with it on the 0.1-s output grid:
 
 Runs: the default policy on the fast path (compiled DP5) and on the reference path
 (python-control interconnect, LSODA); then a tolerance scan rtol = 1e-3 ... 1e-6
-(atol = rtol / 100) for DP5, LSODA and the compiled Rosenbrock-W ROS34PW2 on the fast path (with ``--scan-interconnect``
-also on the interconnect: slow, ~30 s per run).  The default tolerances of
+(atol = rtol / 100) for DP5, LSODA and the compiled Rosenbrock-W ROS34PW2 on the fast path
+(with ``--scan-interconnect`` also on the interconnect: slow, ~30 s per run).  The default tolerances of
 :class:`wtcontrol.simulation.SolverPolicy` are chosen from this table.
 
     python benchmarks/bench_accuracy.py [--case 22% 36%] [--no-interconnect] [--json out.json]

@@ -240,21 +240,26 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
             "metrics": M}
 
 
-def figures(runs: dict[str, dict], out: Path) -> dict[str, list[str]]:
-    """Figs. 4.6, 6.3-6.15 as PNG files, grouped by study folder."""
+def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dict[str, str]]:
+    """Figs. 4.6, 6.3-6.15 as PNG files, grouped by study folder; returns the file names per
+    folder and a caption per ``folder/file``."""
     from wtcontrol.plotting import save_figure, traces_figure
 
     R = {k: r["result"] for k, r in runs.items()}
     files: dict[str, list[str]] = {}
+    captions: dict[str, str] = {}
 
     def fig(study, name, series, signal, ylabel, title, scale=1.0):
         f = traces_figure(series, signal, ylabel, title, scale=scale)
+        note = ""
         if signal == "f_Hz":
             ax = f.axes[0]
             for y in (49.9, 50.1):
                 ax.axhline(y, color="0.6", ls=":", lw=0.8)
+            note = "  Dotted: the 49.9–50.1 Hz band."
         p = save_figure(f, out / study / name)
         files.setdefault(study, []).append(p.name)
+        captions[f"{study}/{p.name}"] = title + "." + note
 
     lab = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
     for reg, fno in (("mppt", "6_3"), ("f-reg", "6_5"), ("p-reg", "6_6")):
@@ -293,23 +298,32 @@ def figures(runs: dict[str, dict], out: Path) -> dict[str, list[str]]:
     # Fig. 4.6: set point and power on the unregulated turbine
     import matplotlib.pyplot as plt
 
-    f, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    f, axes = plt.subplots(2, 1, figsize=(8, 6.6), sharex=True, layout="constrained")
+    handles = []
     for ax, wind in zip(axes, ("normal", "extreme"), strict=True):
         r = R[key("p-reg", "0°", wind, tag="|setpoint")]
         base = r.meta["base_MVA"]
-        ax.plot(r.t, r["P_g"] * base, label="P_g [MW]")
-        ax.plot(r.t, r["P_set"] * base, label="P_set [MW]")
-        ax.set_ylabel("MW")
+        h1, = ax.plot(r.t, r["P_g"] * base, color="C0", label="generated power P_g")
+        h2, = ax.plot(r.t, r["P_set"] * base, color="C1", ls="--", lw=1.6,
+                      label="power set point P_set")
+        ax.set_ylabel("power [MW]")
         ax2 = ax.twinx()
-        ax2.plot(r.t, r["v"], color="0.5", lw=0.8, label="wind [m/s]")
-        ax2.set_ylabel("wind [m/s]")
-        ax.set_title(f"Variable power set point, {wind} wind (Fig. 4.6; P_set not used)")
-        ax.legend(loc="upper left", fontsize=8)
+        h3, = ax2.plot(r.t, r["v"], color="0.55", lw=0.8, ls=":",
+                       label="wind speed v (right axis)")
+        ax2.set_ylabel("wind speed v [m/s]")
+        ax.set_title(f"Variable power set point, {wind} wind (Fig. 4.6; P_set not used)",
+                     fontsize=10)
         ax.grid(alpha=0.3)
+        ax.set_xlim(float(r.t[0]), float(r.t[-1]))
+        handles = [h1, h2, h3]
     axes[-1].set_xlabel("time [s]")
+    f.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     p = save_figure(f, out / "fig4_6" / "fig_4_6_set_point.png")
     files.setdefault("fig4_6", []).append(p.name)
-    return files
+    captions[f"fig4_6/{p.name}"] = (
+        "Fig. 4.6 — the variable power set point P_set tracking the generated power P_g of "
+        "the unregulated turbine in normal and extreme wind (P_set computed, not fed back).")
+    return files, captions
 
 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
@@ -334,7 +348,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         calib[f"{tgt:.2f}"] = {"target": tgt, "beta0_deg": c.beta0_deg,
                                "energy_share": c.energy_share, "runs": c.runs}
     ev = evaluate(runs, calib)
-    files = figures(runs, out)
+    files, captions = figures(runs, out)
     studies = {
         "sec6_3": {"title": "Sec. 6.3 deloading levels (Table 6.2, Figs. 6.3-6.6)",
                    "keys": [key(r, o) for r in ("mppt", "f-reg", "p-reg") for o in OFFSETS],
@@ -367,12 +381,45 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     ev["quick"] = quick
     ev["duration_s"] = duration
     ev["files"] = files
+    ev["captions"] = captions
     ev.pop("metrics")
     return ev
 
 
-def report_section(ev: dict[str, Any]) -> str:
-    """Markdown for the reproduction report."""
+#: claim groups of the report: (heading, study folder whose figures support them, the
+#: references (regular expressions) in a claim's text that put it in the group; the first
+#: group whose reference appears first in the text wins)
+CLAIM_GROUPS = (
+    ("Sec. 6.3 — deloading levels", "sec6_3", (r"Secs?\. 6\.3", r"Table 6\.2")),
+    ("Sec. 6.4 — the regulators at 3.3°", "sec6_4", (r"Secs?\. 6\.4", r"Table 6\.3",
+                                                      r"Fig\. 6\.9")),
+    ("Sec. 6.5 — 36 % wind share", "sec6_5", (r"Secs?\. 6\.5",)),
+    ("Sec. 6.6 — P-reg with and without regulated pitch", "sec6_6", (r"Secs?\. 6\.6",)),
+    ("Conclusions (Ch. 8), calibration and Fig. 4.6", "fig4_6", ()),
+)
+
+
+def _claim_group(text: str) -> int:
+    """Index into :data:`CLAIM_GROUPS` of the section a claim cites first."""
+    import re
+
+    hits = [(m.start(), i) for i, (_, _, refs) in enumerate(CLAIM_GROUPS) for r in refs
+            for m in [re.search(r, text)] if m]
+    return min(hits)[1] if hits else len(CLAIM_GROUPS) - 1
+
+
+def _figures_md(ev: dict[str, Any], study: str, prefix: str) -> list[str]:
+    from wtcontrol.report import figure_md
+
+    caps = ev.get("captions", {})
+    return [figure_md(f"{prefix}{study}/{name}", caps.get(f"{study}/{name}", name))
+            for name in ev.get("files", {}).get(study, [])]
+
+
+def report_section(ev: dict[str, Any], prefix: str = "") -> str:
+    """Markdown for the reproduction report: the tables, the claims grouped by section, each
+    group followed by the figures that support it (links relative to the results folder,
+    ``prefix`` before each study folder)."""
     lines = ["## Chapter 6: the island", ""]
     if ev.get("quick"):
         lines += [f"*Quick mode: {ev['duration_s']:.0f}-s runs; the thesis used 600 s.*", ""]
@@ -390,11 +437,23 @@ def report_section(ev: dict[str, Any]) -> str:
                      f"{row['extreme']:.1%} / {th['extreme']:.0%} |")
     n_hold = sum(c["holds"] for c in ev["claims"])
     lines += ["", f"### Claims of Secs. 6.3–6.6 and Ch. 8 ({n_hold} of {len(ev['claims'])} "
-              "hold in our model)", "",
-              "| claim | thesis | ours | holds | rule |", "|---|---|---|---|---|"]
+              "hold in our model)", ""]
+    groups: list[list[dict[str, Any]]] = [[] for _ in CLAIM_GROUPS]
     for c in ev["claims"]:
-        lines.append(f"| {c['claim']} | {c['thesis']} | {c['ours']} | "
-                     f"{'holds' if c['holds'] else '**does not hold**'} | {c['note']} |")
+        groups[_claim_group(c["claim"])].append(c)
+    for (heading, study, _), cs in zip(CLAIM_GROUPS, groups, strict=True):
+        figs = _figures_md(ev, study, prefix)
+        if not cs and not figs:
+            continue
+        lines += [f"#### {heading}", ""]
+        if cs:
+            lines += ["| claim | thesis | ours | holds | rule |", "|---|---|---|---|---|"]
+            for c in cs:
+                lines.append(f"| {c['claim']} | {c['thesis']} | {c['ours']} | "
+                             f"{'holds' if c['holds'] else '**does not hold**'} | "
+                             f"{c['note']} |")
+            lines.append("")
+        lines += figs
     if ev["failures"]:
         lines += ["", "Model failures: " + ", ".join(f"{k}: {v}" for k, v in
                                                      ev["failures"].items())]
