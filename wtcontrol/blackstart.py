@@ -72,11 +72,15 @@ from .plants.syncgen import (
     synchronous_generator,
 )
 from .systems import (
-    REGULATORS,
     TURBINE_OUTPUTS,
     Assembly,
     Monitor,
     TurbineConfig,
+    UserRegulator,
+    _extra_outputs,
+    plug_check,
+    regulator_label,
+    resolve_regulator,
     turbine_blocks,
     turbine_equilibrium,
     turbine_monitors,
@@ -134,7 +138,7 @@ def base_change(name: str, inputs: tuple[str, ...], outputs: tuple[str, ...], ke
 # ------------------------------------------------------------------------------------------
 # The builder
 # ------------------------------------------------------------------------------------------
-def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator: str = "mppt",
+def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
                       motor: MotorParams | None = None, sg: SyncGenParams | None = None,
                       relay: RelayParams | None = None) -> Assembly:
     """The black-start system of Fig. 7.1 as an :class:`~wtcontrol.systems.Assembly`.
@@ -146,7 +150,9 @@ def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator: str =
         Sec. 7.1 runs "a single wind turbine of 3 MW and not a whole wind farm").
     regulator : {"mppt", "f-reg", "p-reg", "c-reg"}
         "mppt" (Sec. 7.2.1) or "f-reg" (Sec. 7.2.2, 7.2.3) as in the thesis; the other two
-        are accepted.  With f-reg/c-reg the bus frequency feeds the regulator.
+        are accepted, and a user's own (a python-control system or "module:factory", see
+        :mod:`wtcontrol.blocks.user`).  With f-reg/c-reg the bus frequency feeds the
+        regulator.
     motor, sg, relay : parameter sets of the motor, the SG and the under-frequency relay.
 
     Returns
@@ -162,13 +168,13 @@ def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator: str =
     if cfg.farm:
         raise ParameterError("black start: use one turbine, TurbineConfig(farm=False) "
                              "(Sec. 7.1: a single 3 MW turbine, not the farm)")
-    if regulator not in REGULATORS:
-        raise ParameterError(f"unknown regulator {regulator!r}; choose one of {REGULATORS}")
+    reg = resolve_regulator(regulator)
+    label = regulator_label(reg)
     mp = motor or MotorParams()
     sp = sg or SyncGenParams()
     rp = relay or RelayParams()
     blocks = [
-        *turbine_blocks(cfg, regulator),
+        *turbine_blocks(cfg, reg),
         base_change("wt_to_MW", ("P_g",), ("P_wind",), "base_wt_MVA", cfg.turbine.s_base_MVA),
         base_change("MW_to_bus", ("P_wind",), ("P_inj",), "base_bus_per_MW",
                     1.0 / mp.s_base_MVA),
@@ -180,8 +186,10 @@ def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator: str =
         synchronous_generator(sp),
         frequency_relay(rp),
     ]
-    outputs = list(TURBINE_OUTPUTS) + (["P_set"] if regulator in ("p-reg", "c-reg") else [])
+    outputs = list(TURBINE_OUTPUTS) + _extra_outputs(blocks)
     outputs += BLACK_START_OUTPUTS
+    name = f"black_start_{label}"
+    plug_check(name, blocks, ["v", "breaker", "T_load"], reg)
     monitors = [replace(m, kind="turbine stall", message="turbine " + m.message)
                 if m.kind == "stall" else m for m in turbine_monitors(cfg)]
     monitors += [
@@ -192,15 +200,16 @@ def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator: str =
     ]
 
     def equilibrium(u0: dict[str, float], params: dict[str, Any]):
-        return black_start_equilibrium(u0, params, regulator, state_names=asm.state_names)
+        return black_start_equilibrium(u0, params, reg, state_names=asm.state_names)
 
     asm = Assembly(
-        name=f"black_start_{regulator}",
+        name=name,
         blocks=blocks,
         inputs=["v", "breaker", "T_load"],
         outputs=outputs,
         equilibrium=equilibrium,
-        meta={"config": cfg, "regulator": regulator, "kind": "black_start", "motor": mp,
+        meta={"config": cfg, "regulator": label, "kind": "black_start", "motor": mp,
+              **({"user_regulator": reg} if isinstance(reg, UserRegulator) else {}),
               "sg": sp, "relay": rp, "base_MVA": cfg.turbine.s_base_MVA},
         monitors=monitors,
     )
@@ -263,7 +272,8 @@ def matched_load_torque(asm: Assembly, v: float = V_CONSTANT,
     """Load torque [pu] at which the motor, at 1 pu frequency, draws exactly the turbine's
     steady power at constant wind ``v`` [m/s]: the SG then carries 0 MW (Sec. 7.2)."""
     prm = asm.check_params(params)
-    _, op = turbine_equilibrium(v, prm, asm.meta["regulator"], f=1.0, as_dict=True)
+    reg = asm.meta.get("user_regulator") or asm.meta["regulator"]
+    _, op = turbine_equilibrium(v, prm, reg, f=1.0, as_dict=True)
     return torque_for_power(asm, op["P_g"] * prm["base_wt_MVA"], 1.0, params)
 
 

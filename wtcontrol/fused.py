@@ -136,6 +136,13 @@ class Layout:
                 raise AssemblyError(f"algebraic loop through blocks {names}")
         self.ft_order = order
         self.nft = [sl for sl in slots if not sl.spec.feedthrough]
+        #: blocks whose kernels are plain Python (a user's nlsys): no generated module
+        self.python_blocks = [s.name for s in specs if not s.compiled]
+
+    @property
+    def compilable(self) -> bool:
+        """True if every block has compiled kernels (the generated fast path exists)."""
+        return not self.python_blocks
 
     def pack_params(self, params) -> np.ndarray:
         """Global parameter vector from a python-control params dict."""
@@ -602,6 +609,9 @@ class FusedSystem:
     """Compiled fused right-hand side of an assembly (see module docstring)."""
 
     def __init__(self, layout: Layout):
+        if not layout.compilable:
+            raise AssemblyError(f"no compiled fast path: block(s) {layout.python_blocks} run "
+                                "plain Python functions")
         self.layout = layout
         self.module = _load_generated(layout.source())
         self.rhs = self.module.rhs
@@ -637,7 +647,7 @@ def fused_nlsys(layout: Layout, ios: ct.InterconnectedSystem, params: dict,
     """
     out_idx = np.array([layout.sig_index[n] for n in ios.output_labels], dtype=np.int64)
     nx, nw = layout.nx, layout.nw
-    if compiled is None and JIT:
+    if compiled is None and JIT and layout.compilable:
         compiled = FusedSystem(layout)
     cache = {"id": None, "p": None, "ref": None}
 
@@ -660,7 +670,7 @@ def fused_nlsys(layout: Layout, ios: ct.InterconnectedSystem, params: dict,
             w = np.zeros(nw)
             out_c(np.asarray(x, float), np.asarray(u, float), _p(params), w)
             return w[out_idx]
-    else:  # pragma: no cover - WTCONTROL_NO_JIT=1
+    else:  # plain Python: WTCONTROL_NO_JIT=1, or a block without kernels (a user's nlsys)
 
         def updfcn(t, x, u, params):
             dx = np.empty(nx)

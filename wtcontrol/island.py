@@ -39,11 +39,15 @@ from .params import ParameterError
 from .plants.hydro import HydroParams, hydro_unit
 from .plants.island import IslandParams, farm_power, governor_integral, island_bus
 from .systems import (
-    REGULATORS,
     TURBINE_OUTPUTS,
     Assembly,
     Monitor,
     TurbineConfig,
+    UserRegulator,
+    _extra_outputs,
+    plug_check,
+    regulator_label,
+    resolve_regulator,
     turbine_blocks,
     turbine_equilibrium,
     turbine_monitors,
@@ -141,7 +145,7 @@ def _farm_base(cfg: TurbineConfig) -> float:
     return cfg.turbine.farm_MVA if cfg.farm else cfg.turbine.s_base_MVA
 
 
-def build_island(turbine_cfg: TurbineConfig | None = None, regulator: str = "mppt",
+def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
                  case: str | IslandCase = "22%", island_params: IslandParams | None = None,
                  *, trips: bool = False) -> Assembly:
     """The island of Ch. 6 with the wind farm under ``regulator``.
@@ -150,8 +154,9 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator: str = "mpp
     ----------
     turbine_cfg : TurbineConfig
         Wind farm (default: the thesis's, ``farm=True``, 20 x 3.075 MVA = 61.5 MVA).
-    regulator : {"mppt", "f-reg", "p-reg", "c-reg"}
-        Regulator of Ch. 4; f-reg and c-reg read the island frequency ``f``.
+    regulator : {"mppt", "f-reg", "p-reg", "c-reg"}, a python-control system or "module:factory"
+        Regulator of Ch. 4; f-reg and c-reg read the island frequency ``f``.  A user's own
+        regulator (:mod:`wtcontrol.blocks.user`) may read any signal of the island.
     case : "22%", "36%" or IslandCase
     island_params : IslandParams
         Shared governor integral, load model, monitor thresholds.
@@ -169,34 +174,36 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator: str = "mpp
         [f_low, f_high] (frequency collapse), rotor stall, wind below cut-in.
     """
     cfg = turbine_cfg or TurbineConfig()
-    if regulator not in REGULATORS:
-        raise ParameterError(f"unknown regulator {regulator!r}; choose one of {REGULATORS}")
+    reg = resolve_regulator(regulator)
+    label = regulator_label(reg)
     ic = island_case(case)
     ip = island_params or IslandParams()
     nums = ic.unit_numbers
     base = _farm_base(cfg)
     blocks = [
-        *turbine_blocks(cfg, regulator),
+        *turbine_blocks(cfg, reg),
         farm_power(base),
         *[hydro_unit(i, hp, trips=trips) for i, hp in ic.units],
         governor_integral(ip),
         island_bus(nums, ip),
     ]
     inputs = ["v", "P_load"] + ([f"on_h{i}" for i in nums] if trips else [])
+    name = f"island{ic.name.replace('%', '')}_{label}"
+    plug_check(name, blocks, inputs, reg)
     outputs = (["f", "P_wind", "z_gov", *[f"P_h{i}" for i in nums]]
-               + list(TURBINE_OUTPUTS)
-               + (["P_set"] if regulator in ("p-reg", "c-reg") else []))
+               + list(TURBINE_OUTPUTS) + _extra_outputs(blocks))
 
     def equilibrium(u0: dict[str, float], params: dict[str, Any]):
         return island_equilibrium(asm, u0, params)
 
     asm = Assembly(
-        name=f"island{ic.name.replace('%', '')}_{regulator}",
+        name=name,
         blocks=blocks,
         inputs=inputs,
         outputs=outputs,
         equilibrium=equilibrium,
-        meta={"config": cfg, "regulator": regulator, "kind": "island", "base_MVA": base,
+        meta={"config": cfg, "regulator": label, "kind": "island", "base_MVA": base,
+              **({"user_regulator": reg} if isinstance(reg, UserRegulator) else {}),
               "case": ic.name, "case_description": ic.description, "island_case": ic,
               "island_params": ip, "p_load_MW": ic.p_load_MW, "q_load_Mvar": ic.q_load_Mvar,
               "units": nums, "trips": trips},
@@ -236,7 +243,7 @@ def island_equilibrium(asm: Assembly, u0: Mapping[str, float], params: Mapping[s
     Returns ``(x0, op)``: the state vector in ``asm.state_names`` order and the operating
     point (turbine quantities, ``P_wind``, ``P_load``, ``loading``, ``P_h{i}``).
     """
-    regulator = asm.meta["regulator"]
+    regulator = asm.meta.get("user_regulator") or asm.meta["regulator"]
     tvals, op = turbine_equilibrium(u0["v"], dict(params), regulator, f=1.0, as_dict=True)
     p_wind = op["P_g"] * params["wf_s_base"]
     p_load = float(u0["P_load"])
@@ -286,7 +293,7 @@ def linearize_island(asm: Assembly, u0: Mapping[str, float], params: Mapping[str
          for n in asm.inputs}
     if any(math.isnan(v) for v in u.values()):
         raise ParameterError(f"{asm.name}: linearize_island needs u0 for {asm.inputs}")
-    x0, op = asm.equilibrium(u, prm)
+    x0, op, prm = asm.start(u, prm, given=params)
     sys = asm.fused_nlsys if fused else asm.ios
     lin = ct.linearize(sys, x0, [u[n] for n in asm.inputs], params=prm, copy_names=True)
     return lin, x0, op

@@ -173,14 +173,14 @@ class OperatingPoint:
 def _signals(asm, x, u, params) -> np.ndarray:
     p = asm.layout.pack_params(params)
     w = np.zeros(asm.layout.nw)
-    asm.fast.outputs(np.asarray(x, float), np.asarray(u, float), p, w)
+    asm.eval_outputs(x, u, p, w)
     return w
 
 
 def _rhs(asm, x, u, params, packed: np.ndarray | None = None) -> np.ndarray:
     p = asm.layout.pack_params(params) if packed is None else packed
     dx = np.empty(asm.layout.nx)
-    asm.fast.rhs(np.asarray(x, float), np.asarray(u, float), p, np.zeros(asm.layout.nw), dx)
+    asm.eval_rhs(x, u, p, np.zeros(asm.layout.nw), dx)
     return dx
 
 
@@ -275,7 +275,7 @@ def operating_point(asm, inputs: Mapping[str, float], params: Mapping[str, Any] 
         raise ParameterError(f"{asm.name}: operating point needs inputs {asm.inputs}; "
                              f"missing {missing}, unknown {unknown}")
     u = np.array([float(inputs[n]) for n in asm.inputs])
-    x0, info = asm.equilibrium(dict(inputs), prm)
+    x0, info, prm = asm.start(dict(inputs), prm, given=overrides)
     x0 = np.asarray(x0, dtype=float)
     names = asm.state_names
 
@@ -919,7 +919,7 @@ def gain_locus(opp: OperatingPoint, key: str, gains: Sequence[float],
         prm = dict(opp.overrides)
         prm[key] = float(k)
         full = asm.check_params(prm)
-        x0, info = asm.equilibrium(dict(opp.inputs), full)
+        x0, info, full = asm.start(dict(opp.inputs), full, given=prm)
         o = OperatingPoint(asm, dict(opp.inputs), np.asarray(x0, float), full, prm, info)
         A = np.asarray(linearize(o, **lin_kw).A)
         ev = np.linalg.eigvals(A)

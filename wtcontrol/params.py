@@ -30,6 +30,7 @@ __all__ = [
     "ConverterParams",
     "RegulatorParams",
     "SetPointParams",
+    "RocofParams",
     "speed_curve_coefficients",
     "check_params",
 ]
@@ -387,6 +388,20 @@ class RegulatorParams(ParamSet):
                         "side f-reg loop)", 1e-3, 5.0)
     pitch_on: float = param(1.0, "-", "Sec. 6.6 switch: 1 regulated pitch controller, 0 not",
                             0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class RocofParams(ParamSet):
+    """The rate-of-change-of-frequency measurement ``dfdt`` offered to a user's regulator
+    (issue 16): a filtered derivative s / (1 + s t_f) of the frequency."""
+
+    prefix: ClassVar[str] = "rocof"
+
+    t_f: float = param(0.1, "s", "chosen: filter time constant of the derivative, twice the "
+                       "frequency-measurement lag t_fm = 0.05 s so that it is the slower of "
+                       "the two (a derivative amplifies measurement noise); its pole at "
+                       "-10 /s is slower than the island's fastest mode (~ -15 /s)",
+                       1e-3, 5.0)
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,8 @@ _TABLE = [
     Signal("beta_aux", "deg", "regulator contribution to the pitch command"),
     Signal("P_set", "pu", "variable power set point (Fig. 4.5), base S_n"),
     Signal("f", "pu", "grid frequency, base 50 Hz"),
+    Signal("dfdt", "pu/s", "measured rate of change of frequency, s/(1 + s rocof_t_f) f, "
+           "base 50 Hz/s (offered to a user's regulator)"),
     # island (Ch. 6)
     Signal("P_wind", "MW", "wind-farm power delivered to the island"),
     Signal("P_load", "MW", "island load"),

@@ -337,7 +337,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
     tu, U, breaks = prepare_inputs(asm, inputs, t_end)
     u0 = {name: float(U[i, 0]) for i, name in enumerate(asm.inputs)}
     if x0 is None:
-        x0, op = asm.equilibrium(u0, prm)
+        x0, op, prm = asm.start(u0, prm, given=params)
     else:
         x0 = np.asarray(x0, dtype=float)
         op = {}
@@ -352,6 +352,12 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
     kw = policy.kwargs(_min_dt(tu), path)
 
     events_fns, ev_meta = ([], []) if not monitors else _monitor_events(asm, tu, U, prm)
+    note = None
+    if path == "fast" and asm.fast_note:
+        # a user's Python nlsys regulator: no compiled kernels, the fused path runs it
+        note = f"fast path not used: {asm.fast_note}"
+        path = "fused"
+        kw = policy.kwargs(_min_dt(tu), path)
     if path == "fast":
         T, X, status, events, stats = _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw,
                                                 events_fns, ev_meta, policy)
@@ -363,11 +369,11 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
     else:
         raise ParameterError(f"unknown path {path!r}; choose 'fast', 'fused' or 'interconnect'")
 
-    # all signals from the compiled output evaluation (same kernels on every path)
+    # all signals from the compiled output evaluation (same kernels on every path; plain
+    # Python where a block has no kernels)
     p = asm.layout.pack_params(prm)
     sig_idx = np.array([i for i, n in enumerate(asm.layout.signal_names)], dtype=np.int64)
-    Y = asm.fast.outputs_grid(T, np.ascontiguousarray(X), tu, U, p,
-                              np.zeros(asm.layout.nw), sig_idx)
+    Y = asm.outputs_grid(T, X, tu, U, p, sig_idx)
     signals = {n: Y[i] for i, n in enumerate(asm.layout.signal_names)}
     states = {n: X[i] for i, n in enumerate(asm.state_names)}
     cfg = asm.meta.get("config")
@@ -376,6 +382,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         base = cfg.turbine.farm_MVA if cfg.farm else cfg.turbine.s_base_MVA
     meta = {
         "system": asm.name, "path": path, "solver": kw, "integration": stats,
+        **({"note": note} if note else {}),
         "operating_point": op,
         "base_MVA": asm.meta.get("base_MVA", base),
         "versions": {"wtcontrol": __version__, "control": ct.__version__,

@@ -31,19 +31,24 @@ from .blocks import (
     set_point,
     speed_controller,
 )
+from .blocks.freq import rocof_meter
 from .blocks.speed import SPEED_KEYS, _omega_ref
+from .blocks.user import INJECTIONS, RegulatorError, UserRegulator, load_factory, user_regulator
+from .blocks.user import PREFIX as USER_PREFIX
 from .fused import AssemblyError, FusedSystem, Layout, fused_nlsys
 from .params import (
     ConverterParams,
     ParameterError,
     PitchParams,
     RegulatorParams,
+    RocofParams,
     SetPointParams,
     SpeedParams,
     TurbineParams,
     check_params,
 )
 from .plants import aerodynamics, converter, rotor
+from .signals import unit as signal_unit
 
 __all__ = [
     "Assembly",
@@ -55,10 +60,41 @@ __all__ = [
     "load_turbine_toml",
     "turbine_config_from_mapping",
     "turbine_monitors",
+    "resolve_regulator",
+    "regulator_label",
+    "RegulatorError",
+    "UserRegulator",
 ]
 
-#: regulator names accepted everywhere: none = unregulated (MPPT), and the three of Ch. 4
+#: regulator names accepted everywhere: none = unregulated (MPPT), and the three of Ch. 4;
+#: besides these, a python-control system or "module:factory" (:func:`resolve_regulator`)
 REGULATORS = ("mppt", "f-reg", "p-reg", "c-reg")
+
+
+def resolve_regulator(regulator) -> str | UserRegulator:
+    """One of :data:`REGULATORS`, or a user's regulator (issue 16): a python-control system
+    (``StateSpace``, ``TransferFunction``, ``NonlinearIOSystem``), a :class:`UserRegulator`
+    or ``"module:factory"`` naming an importable factory that returns one."""
+    if isinstance(regulator, str):
+        if regulator in REGULATORS:
+            return regulator
+        if ":" in regulator:
+            return load_factory(regulator)
+        raise ParameterError(f"unknown regulator {regulator!r}; choose one of {REGULATORS}, "
+                             "a python-control system or 'module:factory'")
+    return user_regulator(regulator)
+
+
+def regulator_label(regulator) -> str:
+    """The regulator's name in system names and results tables."""
+    return regulator.label if isinstance(regulator, UserRegulator) else str(regulator)
+
+
+def _reads(regulator, signal: str) -> bool:
+    if isinstance(regulator, UserRegulator):
+        return signal in regulator.inputs
+    return {"f": regulator in ("f-reg", "c-reg"),
+            "P_set": regulator in ("p-reg", "c-reg")}.get(signal, False)
 
 
 @dataclass(frozen=True)
@@ -121,13 +157,95 @@ class Assembly:
 
     @cached_property
     def fast(self) -> FusedSystem:
-        """The compiled fused right-hand side (numba)."""
+        """The compiled fused right-hand side (numba); an :class:`AssemblyError` saying why
+        if a block runs plain Python (a user's nlsys regulator)."""
+        if self.fast_note:
+            raise AssemblyError(f"{self.name}: {self.fast_note}")
         return FusedSystem(self.layout)
+
+    @property
+    def fast_note(self) -> str | None:
+        """None if the compiled fast path exists, else one line saying why not."""
+        if self.layout.compilable:
+            return None
+        reg = self.meta.get("user_regulator")
+        if reg is not None and not reg.compiled:
+            return reg.fast_path_note()
+        return (f"block(s) {self.layout.python_blocks} run plain Python functions: no "
+                "compiled fast path")
 
     @cached_property
     def fused_nlsys(self) -> ct.NonlinearIOSystem:
         """One ``control.nlsys`` with the same states, inputs, outputs and params as ``ios``."""
-        return fused_nlsys(self.layout, self.ios, self.params, compiled=self.fast)
+        return fused_nlsys(self.layout, self.ios, self.params,
+                           compiled=self.fast if self.layout.compilable else None)
+
+    # -- evaluation on either form (compiled, or plain Python for a user's nlsys) ----------
+    def eval_outputs(self, x, u, p, w) -> None:
+        """Fill the work array ``w`` with every signal at state ``x``, inputs ``u``, packed
+        parameters ``p``."""
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        if self.layout.compilable:
+            self.fast.outputs(x, u, p, w)
+        else:
+            self.layout.outputs_into(x, u, p, w)
+
+    def eval_rhs(self, x, u, p, w, dx) -> None:
+        """dx/dt at state ``x``, inputs ``u``, packed parameters ``p``."""
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        if self.layout.compilable:
+            self.fast.rhs(x, u, p, w, dx)
+        else:
+            self.layout.rhs_into(x, u, p, w, dx)
+
+    def outputs_grid(self, T, X, tu, U, p, sig_idx) -> np.ndarray:
+        """Signals ``sig_idx`` at every time of ``T`` (states ``X``), inputs interpolated."""
+        w = np.zeros(self.layout.nw)
+        if self.layout.compilable:
+            return self.fast.outputs_grid(T, np.ascontiguousarray(X), tu, U, p, w, sig_idx)
+        Y = np.empty((len(sig_idx), len(T)))
+        u = np.empty(U.shape[0])
+        for k, t in enumerate(T):
+            for i in range(U.shape[0]):
+                u[i] = np.interp(t, tu, U[i])
+            self.layout.outputs_into(np.asarray(X[:, k], float), u, p, w)
+            Y[:, k] = w[sig_idx]
+        return Y
+
+    def start(self, u0: dict[str, float], params: dict[str, Any],
+              given: dict[str, Any] | None = None):
+        """The equilibrium at the inputs ``u0`` and the parameters to run from it:
+        ``(x0, op, params)``.
+
+        With a user's regulator its references ``user_ref_<signal>`` are set to the
+        signals' values at the equilibrium (the regulator acts on deviations from the
+        operating point at t = 0); giving one in ``given`` is an error.
+        """
+        reg = self.meta.get("user_regulator")
+        x0, op = self.equilibrium(u0, params)
+        if reg is None:
+            return x0, op, params
+        keys = reg.ref_keys
+        bad = sorted(set(given or {}) & set(keys))
+        if bad:
+            raise RegulatorError(f"{self.name}: {bad} are set from the operating point at "
+                                 "t = 0 (the regulator acts on deviations); do not give them")
+        prm = dict(params)
+        u = np.array([float(u0[n]) for n in self.inputs])
+        w = np.zeros(self.layout.nw)
+        idx = [self.layout.sig_index[n] for n in reg.inputs]
+        for _ in range(5):  # a signal may depend on the regulator's output (P_ref)
+            self.eval_outputs(x0, u, self.layout.pack_params(prm), w)
+            new = {k: float(w[i]) for k, i in zip(keys, idx, strict=True)}
+            done = all(abs(new[k] - prm[k]) <= 1e-12 * max(1.0, abs(new[k])) for k in keys)
+            prm.update(new)
+            if done:
+                break
+        else:
+            raise RegulatorError(f"{self.name}: the operating point of the regulator's "
+                                 f"inputs {list(reg.inputs)} does not settle")
+        op = {**op, "regulator_refs": {k: prm[k] for k in keys}}
+        return x0, op, prm
 
     @property
     def state_names(self) -> list[str]:
@@ -171,6 +289,7 @@ class TurbineConfig:
     regulator: RegulatorParams = field(default_factory=RegulatorParams)
     setpoint: SetPointParams = field(default_factory=SetPointParams)
     farm: bool = True
+    rocof: RocofParams = field(default_factory=RocofParams)
 
     @classmethod
     def from_toml(cls, path) -> TurbineConfig:
@@ -189,6 +308,7 @@ _TOML_SECTIONS = {
     "converter": ConverterParams,
     "regulator": RegulatorParams,
     "setpoint": SetPointParams,
+    "rocof": RocofParams,
 }
 
 
@@ -250,7 +370,8 @@ def turbine_config_from_mapping(data: dict[str, Any], where: str = "<mapping>",
         raise ParameterError(f"{where}: farm must be true or false, got {farm!r}")
     return TurbineConfig(turbine=kw["turbine"], surface=surface, speed=kw["speed"],
                          pitch=kw["pitch"], converter=kw["converter"],
-                         regulator=kw["regulator"], setpoint=kw["setpoint"], farm=farm)
+                         regulator=kw["regulator"], setpoint=kw["setpoint"], farm=farm,
+                         rocof=kw["rocof"])
 
 
 def load_turbine_toml(path) -> TurbineConfig:
@@ -281,8 +402,17 @@ def _replace(obj, **kw):
     return replace(obj, **kw)
 
 
-def regulator_blocks(regulator: str, cfg: TurbineConfig) -> list:
-    """The regulator blocks for ``regulator`` in :data:`REGULATORS`."""
+def regulator_blocks(regulator, cfg: TurbineConfig) -> list:
+    """The regulator blocks for ``regulator`` in :data:`REGULATORS` or a user's regulator
+    (with the measurements it reads: the RoCoF meter for ``dfdt``, the variable set point
+    of Fig. 4.5 for ``P_set``)."""
+    if isinstance(regulator, UserRegulator):
+        extra = []
+        if "dfdt" in regulator.inputs:
+            extra.append(rocof_meter(cfg.rocof))
+        if "P_set" in regulator.inputs:
+            extra.append(set_point(cfg.setpoint))
+        return [*extra, regulator.block]
     if regulator == "mppt":
         return [no_regulator()]
     if regulator == "f-reg":
@@ -294,8 +424,9 @@ def regulator_blocks(regulator: str, cfg: TurbineConfig) -> list:
     raise ParameterError(f"unknown regulator {regulator!r}; choose one of {REGULATORS}")
 
 
-def turbine_blocks(cfg: TurbineConfig, regulator: str) -> list:
+def turbine_blocks(cfg: TurbineConfig, regulator) -> list:
     """The turbine's blocks in a fixed order (states follow this order)."""
+    regulator = resolve_regulator(regulator)
     return [
         aerodynamics(cfg.turbine, cfg.surface, farm=cfg.farm),
         rotor(cfg.turbine),
@@ -310,40 +441,106 @@ TURBINE_OUTPUTS = ["omega", "omega_ref", "domega", "beta", "P_g", "P_ref", "P_ae
                    "c_p", "lam", "P_aux", "beta_aux"]
 
 
-def build_turbine(cfg: TurbineConfig | None = None, regulator: str = "mppt") -> Assembly:
+def plug_check(name: str, blocks: list, inputs: list[str], regulator) -> None:
+    """Check a user's regulator against the blocks it is plugged into: every input it reads
+    is produced by a block or is an external input, and none that it passes straight
+    through (D != 0) depends algebraically on its own outputs.  Errors name the signal."""
+    if not isinstance(regulator, UserRegulator):
+        return
+    from .blocks._base import spec_of
+
+    specs = [spec_of(b) for b in blocks]
+    produced = set(inputs) | {o for s in specs for o in s.outputs}
+    for sig in regulator.inputs:
+        if sig not in produced:
+            raise RegulatorError(
+                f"{name}: regulator {regulator.label!r} reads {sig!r} "
+                f"[{signal_unit(sig)}], which this system does not have; available: "
+                f"{sorted(produced - set(INJECTIONS))}")
+    # signals that depend on P_aux / beta_aux without a state in between
+    reach = {n: n for n in INJECTIONS}
+    changed = True
+    while changed:
+        changed = False
+        for s in specs:
+            if s.name == USER_PREFIX or not s.feedthrough:
+                continue
+            src = next((i for i in s.inputs if i in reach), None)
+            if src is None:
+                continue
+            for o in s.outputs:
+                if o not in reach:
+                    reach[o] = f"{reach[src]} -> {s.name} -> {o}"
+                    changed = True
+    user_spec = spec_of(regulator.block)
+    for sig in regulator.inputs:
+        if sig in reach and sig not in INJECTIONS and user_spec.feedthrough:
+            why = ("passes it straight through (D != 0)" if regulator.feedthrough[sig]
+                   else "has direct feedthrough (D != 0) from other inputs, and blocks are "
+                        "ordered as a whole")
+            raise RegulatorError(
+                f"{name}: algebraic loop through {sig!r}: the regulator's output drives it "
+                f"without a state in between ({reach[sig]}) and the regulator {why}; read a "
+                "signal behind a state, or make the regulator strictly proper")
+
+
+def _external_inputs(base: list[str], regulator, optional: tuple[str, ...]) -> list[str]:
+    """``base`` plus each signal of ``optional`` that the regulator (or its measurement
+    blocks) reads and that no block of the assembly produces."""
+    need = set()
+    if _reads(regulator, "f") or _reads(regulator, "dfdt"):
+        need.add("f")
+    if isinstance(regulator, UserRegulator):
+        need |= set(regulator.inputs) & set(optional)
+    return list(base) + [n for n in optional if n in need and n not in base]
+
+
+def _extra_outputs(blocks: list) -> list[str]:
+    from .blocks._base import spec_of
+
+    made = {o for b in blocks for o in spec_of(b).outputs}
+    return [n for n in ("P_set", "dfdt") if n in made]
+
+
+def build_turbine(cfg: TurbineConfig | None = None, regulator="mppt") -> Assembly:
     """The closed turbine loop of Figs. 3.1, 3.3, 3.6 with a wind-speed input.
 
     Parameters
     ----------
     cfg : TurbineConfig
         Turbine data, c_p surface and controller parameters (defaults: the thesis's).
-    regulator : {"mppt", "f-reg", "p-reg", "c-reg"}
-        The regulator of Ch. 4 plugged into the speed and pitch controllers.  With f-reg
-        or c-reg the grid frequency ``f`` [pu] is a second input.
+    regulator : {"mppt", "f-reg", "p-reg", "c-reg"}, a python-control system or "module:factory"
+        The regulator of Ch. 4 plugged into the speed and pitch controllers, or a user's
+        own (:mod:`wtcontrol.blocks.user`).  With f-reg or c-reg (or a user's regulator
+        reading ``f`` or ``dfdt``) the grid frequency ``f`` [pu] is a second input.
 
     Returns
     -------
     Assembly
-        Inputs ``v`` [m/s] (and ``f`` [pu]); outputs :data:`TURBINE_OUTPUTS` (+ ``P_set``).
+        Inputs ``v`` [m/s] (and ``f`` [pu]); outputs :data:`TURBINE_OUTPUTS` (+ ``P_set``,
+        ``dfdt`` where made).
     """
     cfg = cfg or TurbineConfig()
-    if regulator not in REGULATORS:
-        raise ParameterError(f"unknown regulator {regulator!r}; choose one of {REGULATORS}")
-    blocks = turbine_blocks(cfg, regulator)
-    inputs = ["v"] + (["f"] if regulator in ("f-reg", "c-reg") else [])
-    outputs = list(TURBINE_OUTPUTS) + (["P_set"] if regulator in ("p-reg", "c-reg") else [])
+    reg = resolve_regulator(regulator)
+    label = regulator_label(reg)
+    blocks = turbine_blocks(cfg, reg)
+    inputs = _external_inputs(["v"], reg, ("f",))
+    name = f"turbine_{label}"
+    plug_check(name, blocks, inputs, reg)
+    outputs = list(TURBINE_OUTPUTS) + _extra_outputs(blocks)
 
     def equilibrium(u0: dict[str, float], params: dict[str, Any]):
-        return turbine_equilibrium(u0["v"], params, regulator,
+        return turbine_equilibrium(u0["v"], params, reg,
                                    f=u0.get("f", 1.0), state_names=asm.state_names)
 
     asm = Assembly(
-        name=f"turbine_{regulator}",
+        name=name,
         blocks=blocks,
         inputs=inputs,
         outputs=outputs,
         equilibrium=equilibrium,
-        meta={"config": cfg, "regulator": regulator, "kind": "turbine"},
+        meta={"config": cfg, "regulator": label, "kind": "turbine",
+              **({"user_regulator": reg} if isinstance(reg, UserRegulator) else {})},
         monitors=turbine_monitors(cfg),
     )
     return asm
@@ -392,7 +589,7 @@ def turbine_equilibrium(v: float, params: dict[str, Any], regulator: str = "mppt
     beta_part = min(max(beta0, b_min), b_max)
     p_max = params["speed_p_max"]
     p_aux = 0.0
-    if regulator in ("f-reg", "c-reg") and abs(f - 1.0) > 1e-12:
+    if isinstance(regulator, str) and regulator in ("f-reg", "c-reg") and abs(f - 1.0) > 1e-12:
         raise ParameterError("equilibrium with a regulator needs nominal frequency f = 1 pu")
 
     def h(omega):
@@ -446,7 +643,11 @@ def turbine_equilibrium(v: float, params: dict[str, Any], regulator: str = "mppt
         "pset_x_w": p_g,
         "pset_d_f": 0.0,
         "pset_P_set": p_g,
+        "rocof_f_f": f,
     }
+    if isinstance(regulator, UserRegulator):
+        # at zero input deviation (the references are the operating point, Assembly.start)
+        values.update(regulator.state_values(params))
     lam = params["aero_tip_speed"] * omega / v
     op = {"v": v, "omega": omega, "beta": beta, "P_g": p_g, "lam": lam,
           "c_p": cp_eval(lam, beta, np.asarray(params["aero_cp"])), "branch": branch}

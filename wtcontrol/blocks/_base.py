@@ -37,6 +37,8 @@ class BlockSpec:
     outputs: tuple[str, ...]
     param_keys: tuple[str, ...]
     feedthrough: bool
+    #: False for plain-Python functions (a user's nlsys): the fused module cannot call them
+    compiled: bool = True
 
 
 def pack(params: Mapping[str, Any], keys: Sequence[str]) -> np.ndarray:

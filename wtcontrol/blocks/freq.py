@@ -15,10 +15,10 @@ from __future__ import annotations
 from dataclasses import replace
 
 from .._jit import kernel
-from ..params import RegulatorParams
+from ..params import RegulatorParams, RocofParams
 from ._base import BlockSpec, make_block
 
-__all__ = ["f_regulator", "FREG_SPEC", "REG_KEYS"]
+__all__ = ["f_regulator", "FREG_SPEC", "REG_KEYS", "rocof_meter", "ROCOF_SPEC"]
 
 REG_KEYS = tuple(RegulatorParams.keys())  # k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on
 
@@ -58,3 +58,39 @@ def f_regulator(rp: RegulatorParams | None = None, name: str = "freg"):
     rp = rp or RegulatorParams()
     spec = FREG_SPEC if name == "freg" else replace(FREG_SPEC, name=name)
     return make_block(spec, rp.to_params())
+
+
+@kernel
+def rocof_update(x, u, p, dx):
+    # x: [f_f (pu)];  u: [f (pu)];  p: [t_f]
+    dx[0] = (u[0] - x[0]) / p[0]
+
+
+@kernel
+def rocof_output(x, u, p, y):
+    y[0] = (u[0] - x[0]) / p[0]
+
+
+ROCOF_SPEC = BlockSpec(
+    name="rocof",
+    update=rocof_update,
+    output=rocof_output,
+    states=("f_f",),
+    inputs=("f",),
+    outputs=("dfdt",),
+    param_keys=tuple(RocofParams.keys()),
+    feedthrough=True,
+)
+
+
+def rocof_meter(rp: RocofParams | None = None):
+    """Rate-of-change-of-frequency measurement for a user's regulator (issue 16).
+
+    ::
+
+        f --> [s / (1 + s t_f)] --> dfdt
+
+    Input ``f`` [pu]; output ``dfdt`` = (f - f_f) / t_f [pu/s]; state ``f_f`` the lagged
+    frequency [pu].  Equilibrium: f_f = f, dfdt = 0.
+    """
+    return make_block(ROCOF_SPEC, (rp or RocofParams()).to_params())

@@ -1,0 +1,254 @@
+"""Tests for the user's own regulator (issue 16): wtcontrol.blocks.user and its plug into
+build_turbine, build_island and build_black_start.
+
+The strongest check: f-reg written by hand as a ``control.ss`` (Figs. 4.1, 4.2: P_aux =
+-K_fs/(1 + s t_fm) (f - 1), beta_aux = +K_fp/(1 + s t_fm) (f - 1)) must reproduce the
+built-in f-reg to solver rounding on every path.  Accuracy bound of the paths against each
+other: 1 mHz on the frequency (SolverPolicy, benchmarks/bench_accuracy.py).
+"""
+
+from __future__ import annotations
+
+import sys
+import textwrap
+
+import control as ct
+import numpy as np
+import pytest
+
+from wtcontrol.blackstart import black_start_inputs, build_black_start, matched_load_torque
+from wtcontrol.blocks.user import RegulatorError, user_regulator
+from wtcontrol.island import build_island, island_inputs
+from wtcontrol.params import ParameterError, RegulatorParams
+from wtcontrol.simulation import SolverPolicy, simulate
+from wtcontrol.systems import build_turbine
+
+RP = RegulatorParams()
+STEP = {"steps": [(0.0, 203.0), (5.0, 213.0)]}  # +10 MW load step on the 22 % island [MW]
+T_END = 25.0  # [s]: past the nadir (~4 s after the step)
+F_BOUND_PU = 1e-3 / 50.0  # 1 mHz, the paths' accuracy bound (SolverPolicy docstring)
+TIGHT = SolverPolicy(rtol=1e-9, atol=1e-11)
+
+
+def freg_as_ss(name="freg_ss"):
+    """f-reg of Figs. 4.1/4.2 as a StateSpace on the frequency deviation."""
+    t = RP.t_fm
+    return ct.ss([[-1 / t]], [[1 / t]], [[-RP.k_fs], [RP.k_fp]], [[0.0], [0.0]],
+                 inputs=["f [pu]"], outputs=["P_aux", "beta_aux [deg]"], name=name)
+
+
+def inertia_tf(k=8.0, t=0.5):
+    """Synthetic inertia with a first-order washout on the derivative: -k s/(1 + s t) f."""
+    return ct.tf([-k, 0.0], [t, 1.0], inputs="f", outputs="P_aux", name="inertia")
+
+
+def nl_droop():
+    """A saturated droop as a Python nlsys: P_aux = -sat(k f_m) with a measurement lag."""
+    def upd(t, x, u, p):
+        return np.array([(u[0] - x[0]) / p["t_m"]])
+
+    def out(t, x, u, p):
+        return np.array([-p["p_lim"] * np.tanh(p["k"] * x[0] / p["p_lim"])])
+
+    return ct.nlsys(upd, out, inputs=["f"], outputs=["P_aux"], states=["f_m"],
+                    params={"k": 4.0, "t_m": 0.05, "p_lim": 0.05}, name="nl_droop")
+
+
+@pytest.fixture(scope="module")
+def isl_ss():
+    return build_island(regulator=freg_as_ss())
+
+
+@pytest.fixture(scope="module")
+def isl_freg():
+    return build_island(regulator="f-reg")
+
+
+@pytest.fixture(scope="module")
+def isl_nl():
+    return build_island(regulator=nl_droop())
+
+
+def _run(asm, path="fast", **kw):
+    return simulate(asm, island_inputs(asm, 9.0, STEP), T_END, path=path, **kw)
+
+
+# ------------------------------------------------------------------------ the LTI plug
+def test_lti_block_names_and_prefixed_params(isl_ss):
+    assert isl_ss.name == "island22_freg_ss"
+    assert isl_ss.meta["regulator"] == "freg_ss"
+    assert "user_x0" in isl_ss.state_names
+    user = sorted(k for k in isl_ss.params if k.startswith("user_"))
+    assert user == ["user_A", "user_B", "user_C", "user_D", "user_dims", "user_gain",
+                    "user_ref_f"]
+    assert isl_ss.fast_note is None
+
+
+def test_ss_copy_of_freg_reproduces_freg(isl_ss, isl_freg):
+    # the same equations in another arithmetic order: on the fast path at a tight
+    # tolerance they agree to the integration error (~1e-9); at the default tolerance the
+    # step sizes diverge by rounding and the runs agree to ~1e-7 pu (0.005 mHz); the
+    # interconnect path (LSODA) to within the paths' 1-mHz bound
+    ref_t, ref = _run(isl_freg, policy=TIGHT), _run(isl_freg)
+    for path, r, pol, tol in (("fast", ref_t, TIGHT, 1e-8), ("fast", ref, None, 1e-6),
+                              ("interconnect", ref, None, F_BOUND_PU)):
+        res = _run(isl_ss, path=path, policy=pol)
+        assert res.ok and res.meta["path"] == path
+        assert np.max(np.abs(res["f"] - r["f"])) < tol, path
+        assert np.max(np.abs(res["P_aux"] - r["P_aux"])) < RP.k_fs * tol, path
+        assert np.max(np.abs(res["beta_aux"] - r["beta_aux"])) < RP.k_fp * tol, path
+    # the load step really moves the regulator (the comparison is not between zeros)
+    assert ref["P_aux"].max() > 0.05
+
+
+def test_lti_starts_in_equilibrium(isl_ss):
+    asm = isl_ss
+    res = simulate(asm, island_inputs(asm, 9.0), 20.0, policy=TIGHT)
+    assert np.max(np.abs(res["f"] - 1.0)) < 1e-9
+    assert np.max(np.abs(res["user_x0"])) < 1e-9
+    assert res.meta["operating_point"]["regulator_refs"] == {"user_ref_f": 1.0}
+
+
+def test_refs_come_from_the_operating_point_not_by_hand(isl_ss):
+    with pytest.raises(RegulatorError, match="user_ref_f"):
+        simulate(isl_ss, island_inputs(isl_ss, 9.0), 5.0, params={"user_ref_f": 0.99})
+
+
+def test_power_input_reference_is_the_initial_power():
+    # a proportional power feedback on P_g - P_g(0): flat at constant wind, whatever P_g(0)
+    reg = ct.ss([], [], [], [[-0.3]], inputs=["P_g"], outputs=["P_aux"], name="pfb")
+    asm = build_turbine(regulator=reg)
+    for v in (7.0, 10.0):
+        res = simulate(asm, {"v": v}, 10.0)
+        assert res.meta["operating_point"]["regulator_refs"]["user_ref_P_g"] == pytest.approx(
+            res["P_g"][0])
+        assert np.max(np.abs(res["P_aux"])) < 1e-8
+
+
+def test_gain_parameter_scales_outputs(isl_ss):
+    r1 = _run(isl_ss)
+    r2 = _run(isl_ss, params={"user_gain": 0.0})
+    assert np.max(np.abs(r2["P_aux"])) == 0.0
+    assert r1["f"].min() > r2["f"].min() + 1e-4  # the droop lifts the nadir
+
+
+def test_dfdt_input_adds_the_rocof_meter():
+    assert "rocof" not in [b.name for b in build_island(regulator=inertia_tf()).blocks]
+    reg = ct.tf([-8.0], [1.0, 1.0], inputs="dfdt [pu/s]", outputs="P_aux")
+    asm2 = build_island(regulator=reg)
+    assert "rocof" in [b.name for b in asm2.blocks]
+    res = _run(asm2)
+    assert res.ok
+    # dfdt is the filtered derivative of f: check against the finite difference of f
+    dfdt_fd = np.gradient(res["f"], res.t)
+    k = res.t > 8.0  # after the step transient of the 0.1-s filter
+    assert np.max(np.abs(res["dfdt"][k] - dfdt_fd[k])) < 0.2 * np.max(np.abs(dfdt_fd))
+
+
+def test_turbine_with_frequency_regulator_gets_f_input():
+    asm = build_turbine(regulator=freg_as_ss())
+    assert asm.inputs == ["v", "f"]
+    res = simulate(asm, {"v": 9.0, "f": {"steps": [(0.0, 1.0), (2.0, 0.99)]}}, 10.0)
+    assert res["P_aux"][-1] == pytest.approx(RP.k_fs * 0.01, rel=1e-3)
+
+
+def test_black_start_with_lti_regulator():
+    asm = build_black_start(regulator=freg_as_ss())
+    ref = build_black_start(regulator="f-reg")
+    tl = matched_load_torque(ref)
+    inp = black_start_inputs(9.6, tl, 60.0, ramp=None)
+    a, b = simulate(asm, inp, 60.0), simulate(ref, inp, 60.0)
+    assert a.ok and b.ok
+    assert np.max(np.abs(a["f"] - b["f"])) < 1e-8
+
+
+# ------------------------------------------------------------------------ the nlsys plug
+def test_nlsys_falls_back_to_fused_with_a_note(isl_nl):
+    assert "Python nlsys" in isl_nl.fast_note
+    res = _run(isl_nl)
+    assert res.meta["path"] == "fused"
+    assert "fast path not used" in res.meta["note"]
+    ref = _run(isl_nl, path="interconnect")
+    assert np.max(np.abs(res["f"] - ref["f"])) < F_BOUND_PU
+    assert 0.0 < res["P_aux"].max() <= 0.05  # the saturation holds
+
+
+def test_nlsys_params_are_prefixed(isl_nl):
+    assert {"user_k", "user_t_m", "user_p_lim"} <= set(isl_nl.params)
+    with pytest.raises(ParameterError, match="'k'"):
+        _run(isl_nl, params={"k": 1.0})
+    a, b = _run(isl_nl), _run(isl_nl, params={"user_p_lim": 0.01})
+    assert b["P_aux"].max() <= 0.01 < a["P_aux"].max()
+
+
+def test_nlsys_nonzero_output_at_rest_is_an_error():
+    bad = ct.nlsys(None, lambda t, x, u, p: np.array([0.1 + u[0]]), inputs=["f"],
+                   outputs=["P_aux"], name="offset")
+    asm = build_turbine(regulator=bad)
+    with pytest.raises(RegulatorError, match="output 'P_aux' is 0.1"):
+        simulate(asm, {"v": 9.0, "f": 1.0}, 1.0)
+
+
+# ------------------------------------------------------------------------ named errors
+@pytest.mark.parametrize("sys_, match", [
+    (ct.tf([1.0], [1.0, 1.0], inputs="freq", outputs="P_aux"), "input 'freq' is not a "
+     "published signal"),
+    (ct.tf([1.0], [1.0, 1.0], inputs="f [Hz]", outputs="P_aux"), r"'f' is given in \[Hz\], "
+     r"but the signal is in \[pu\]"),
+    (ct.tf([1.0], [1.0, 1.0], inputs="f", outputs="P_aux [MW]"), r"'P_aux' is given in "
+     r"\[MW\]"),
+    (ct.tf([1.0], [1.0, 1.0], inputs="f", outputs="P_ref"), "output 'P_ref'.*would be unused"),
+    (ct.tf([1.0], [1.0, 1.0], inputs="P_aux", outputs="P_aux"), "input 'P_aux' is the "
+     "regulator's own injection point"),
+    (ct.ss([[-1.0]], [[1.0]], [[1.0], [1.0]], [[0.0], [0.0]], inputs=["f"],
+           outputs=["P_aux", "P_aux"]), "output name appears twice"),
+    (ct.tf([1.0], [1.0, 1.0], 0.1, inputs="f", outputs="P_aux"), "discrete-time"),
+    ("not a system", "got str"),
+])
+def test_bad_plugs_name_the_signal(sys_, match):
+    with pytest.raises(RegulatorError, match=match):
+        user_regulator(sys_) if not isinstance(sys_, str) else user_regulator(sys_)
+
+
+def test_unavailable_signal_is_named():
+    reg = ct.tf([0.01], [1.0, 1.0], inputs="P_load", outputs="P_aux", name="load_ff")
+    with pytest.raises(RegulatorError, match=r"reads 'P_load' \[MW\], which this system "
+                                             "does not have"):
+        build_turbine(regulator=reg)
+    assert build_island(regulator=reg).inputs == ["v", "P_load"]  # the island has it
+
+
+def test_algebraic_loop_is_named():
+    # P_ref = speed PI + P_aux: reading it with feedthrough closes an algebraic loop
+    reg = ct.ss([], [], [], [[0.5]], inputs=["P_ref"], outputs=["P_aux"], name="loop")
+    with pytest.raises(RegulatorError, match=r"algebraic loop through 'P_ref'.*P_aux -> "
+                                             r"speed -> P_ref"):
+        build_turbine(regulator=reg)
+    # strictly proper: no loop
+    ok = ct.tf([0.5], [1.0, 1.0], inputs="P_ref", outputs="P_aux", name="lag")
+    assert build_turbine(regulator=ok).fast_note is None
+
+
+def test_unknown_regulator_name():
+    with pytest.raises(ParameterError, match="unknown regulator 'x-reg'"):
+        build_island(regulator="x-reg")
+
+
+# ------------------------------------------------------------------------ module:factory
+def test_module_factory_string(tmp_path, monkeypatch):
+    (tmp_path / "my_regs16.py").write_text(textwrap.dedent("""
+        import control as ct
+
+        def droop():
+            return ct.tf([-4.0], [0.05, 1.0], inputs="f", outputs="P_aux", name="droop")
+    """))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    asm = build_island(regulator="my_regs16:droop")
+    assert asm.meta["regulator"] == "my_regs16:droop"
+    assert asm.name == "island22_my_regs16:droop"
+    assert _run(asm).ok
+    with pytest.raises(RegulatorError, match="has no 'nope'"):
+        build_island(regulator="my_regs16:nope")
+    with pytest.raises(RegulatorError, match="cannot import module 'no_such_mod16'"):
+        build_island(regulator="no_such_mod16:droop")
+    sys.modules.pop("my_regs16", None)
