@@ -25,6 +25,7 @@ from wtcontrol.island import (
 )
 from wtcontrol.params import ParameterError, RegulatorParams
 from wtcontrol.simulation import SolverPolicy, simulate
+from wtcontrol.testing import assert_nadir_above, check_nadir_above
 
 TIGHT = SolverPolicy(rtol=1e-9, atol=1e-11)
 V_PART = 8.0  # [m/s] partial load (MPPT branch of the speed curve)
@@ -200,7 +201,7 @@ def test_load_step_matches_linearised_island(isl22):
 def test_isochronous_return_and_sharing(isl22):
     res = simulate(isl22, _step_inputs(isl22), 300.0)
     assert res.ok
-    assert res["f"].min() < 0.995
+    assert not check_nadir_above(res, 0.995 * 50.0)  # the step makes a real dip
     assert res["f"][-1] == pytest.approx(1.0, abs=1e-6)  # 0 % droop: back to 50 Hz
     # MPPT wind does not respond: the hydro units take the whole step, by rating
     assert res["P_wind"][-1] == pytest.approx(res["P_wind"][0], abs=1e-5)
@@ -225,7 +226,7 @@ def test_f_reg_droop_signs(isl22_freg):
     assert res["P_aux"][k] > 0 and res["beta_aux"][k] < 0
     # and the wind farm helps: a shallower dip than with MPPT
     mppt = simulate(build_island(regulator="mppt"), _step_inputs(isl22_freg), 60.0)
-    assert res["f"].min() > mppt["f"].min()
+    assert_nadir_above(res, check_nadir_above(mppt, 0.0).value + 1e-6)
 
 
 def test_fast_fused_interconnect_agree(isl22_freg):
