@@ -9,6 +9,7 @@ other: 1 mHz on the frequency (SolverPolicy, benchmarks/bench_accuracy.py).
 
 from __future__ import annotations
 
+import math
 import sys
 import textwrap
 
@@ -252,3 +253,112 @@ def test_module_factory_string(tmp_path, monkeypatch):
     with pytest.raises(RegulatorError, match="cannot import module 'no_such_mod16'"):
         build_island(regulator="no_such_mod16:droop")
     sys.modules.pop("my_regs16", None)
+
+
+# ------------------------------------------------------------------------ linear analysis
+def test_linear_analysis_of_the_ss_copy_equals_freg(isl_ss, isl_freg):
+    from wtcontrol.linear import analyse_point, operating_point
+
+    u = {"v": 9.0, "P_load": 203.0}
+    a = analyse_point(operating_point(isl_ss, u))
+    b = analyse_point(operating_point(isl_freg, u))
+    assert "user f" in a.margins and "freg f" in b.margins
+    assert a.margins["user f"].gm == pytest.approx(b.margins["freg f"].gm, rel=1e-6)
+    assert a.margins["frequency"].pm == pytest.approx(b.margins["frequency"].pm, rel=1e-6)
+    ea = np.sort_complex(np.array([m.eig for m in a.modes]))
+    eb = np.sort_complex(np.array([m.eig for m in b.modes]))
+    assert np.max(np.abs(ea - eb)) < 1e-6
+
+
+def test_linear_analysis_of_a_nlsys_regulator(isl_nl):
+    from wtcontrol.linear import analyse_point, gain_locus, operating_point
+
+    opp = operating_point(isl_nl, {"v": 9.0, "P_load": 203.0})
+    pa = analyse_point(opp)
+    # the tanh droop linearises to the plain droop k = 4 = f-reg's K_fs, speed side only:
+    # its loop at 9 m/s (pitch on its limit: the pitch side of f-reg is inactive) is f-reg's
+    ref = analyse_point(operating_point(build_island(regulator="f-reg"),
+                                        {"v": 9.0, "P_load": 203.0}))
+    assert pa.margins["user f"].gm == pytest.approx(ref.margins["freg f"].gm, rel=1e-5)
+    # root locus over the user's parameter: k = 0 leaves the MPPT island's eigenvalues
+    # plus the measurement pole -1/t_m
+    loc = gain_locus(opp, "user_k", [0.0, 4.0])
+    mppt = build_island(regulator="mppt")
+    from wtcontrol.linear import linearize
+
+    e0 = np.linalg.eigvals(np.asarray(linearize(operating_point(
+        mppt, {"v": 9.0, "P_load": 203.0})).A))
+    want = np.sort_complex(np.r_[e0, -1.0 / 0.05])
+    assert np.max(np.abs(np.sort_complex(loc[0]) - want)) < 1e-4
+    assert np.max(np.abs(loc[1] - loc[0])) > 1e-2  # the gain moves the poles
+
+
+# ------------------------------------------------------------------------ scenario, sweep
+def test_scenario_names_a_factory():
+    from wtcontrol.scenario import Scenario, run_scenario
+
+    sc = Scenario(regulator="wtcontrol.examples:synthetic_inertia", wind="normal",
+                  duration=60.0)
+    out = run_scenario(sc)
+    assert out["status"] == "ok"
+    assert math.isfinite(out["metrics"]["nadir_Hz"])
+    with pytest.raises(ParameterError, match="pitch_regulated"):
+        Scenario(regulator="wtcontrol.examples:synthetic_inertia", pitch_regulated=False)
+    with pytest.raises(ParameterError, match="'module:factory'"):
+        Scenario(regulator="synthetic_inertia")
+
+
+def test_sweep_over_user_regulators(tmp_path):
+    from wtcontrol.sweep import run_sweep
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(textwrap.dedent("""
+        [base]
+        duration = 30.0
+        [base.wind]
+        kind = "normal"
+        [factors]
+        seed = [0, 1]
+        regulator = ["f-reg", "wtcontrol.examples:synthetic_inertia",
+                     "wtcontrol.examples:saturated_droop"]
+    """))
+    table = run_sweep(spec, tmp_path / "out", workers=1, progress=False)
+    assert len(table) == 6
+    assert set(table["status"]) <= {"ok", "wind rejected"}
+    assert (table["status"] == "ok").sum() >= 3
+    assert set(table["regulator"]) == {"f-reg", "wtcontrol.examples:synthetic_inertia",
+                                       "wtcontrol.examples:saturated_droop"}
+
+
+# ------------------------------------------------------------------------ worked examples
+def test_loopshaped_droop_meets_its_margin():
+    from wtcontrol.examples import LS_GM_TARGET, loopshaped_droop
+    from wtcontrol.linear import operating_point
+    from wtcontrol.testing import assert_stable, check_stable
+
+    reg = loopshaped_droop()
+    assert isinstance(reg, ct.StateSpace) and reg.noutputs == 2
+    asm = build_island(regulator=reg)
+    opp = operating_point(asm, {"v": 9.0, "P_load": 203.0})
+    # designed to gain margin 2.5 on its own loop: met to the grid refinement (1e-6)
+    c = assert_stable(opp, gm=LS_GM_TARGET * (1 - 1e-6), pm_deg=30.0, loops=["user f"])
+    gm = c.details["analysis"].margins["user f"].gm
+    assert gm == pytest.approx(LS_GM_TARGET, rel=1e-6)
+    assert not check_stable(opp, gm=LS_GM_TARGET * 1.01, loops=["user f"])
+    assert asm.fast_note is None  # a StateSpace: the fast path
+
+
+def test_synthetic_inertia_releases_power_on_a_load_step():
+    from wtcontrol.examples import SI_K, synthetic_inertia
+    from wtcontrol.testing import assert_nadir_above, assert_rocof_below
+
+    asm = build_island(regulator=synthetic_inertia())
+    res = _run(asm)
+    k = res.t > 5.0
+    # P_aux = -K_i s/(1 + s T_w) f: positive while f falls; its peak is K_i times the
+    # filtered RoCoF, bounded by K_i max|df/dt| [pu/s]
+    dfdt = np.gradient(res["f"], res.t)
+    assert 0.0 < res["P_aux"][k].max() <= SI_K * np.max(np.abs(dfdt)) * 1.05
+    # the 22 % island after a 10 MW step stays above 48.5 Hz; RoCoF under 1 Hz/s
+    assert_nadir_above(res, 48.5)
+    assert_rocof_below(res, 1.0)

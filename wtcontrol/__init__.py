@@ -41,13 +41,14 @@ _LAZY = {
     "analytic_surface": "wtcontrol.aero",
     "read_cp_ct_cq": "wtcontrol.aero",
     "calibrate_pitch_offset": "wtcontrol.deload",
+    "user_regulator": "wtcontrol.blocks.user",
 }
 
 #: submodules reachable as attributes (``wt.scenario.THESIS_OFFSETS``) without an import
 _SUBMODULES = (
     "aero", "blackstart", "deload", "fused", "io", "island", "linear", "metrics", "params",
     "plotting", "scenario", "signals", "simulation", "sweep", "systems", "wind", "blocks",
-    "plants", "studies", "cache",
+    "plants", "studies", "cache", "testing", "examples",
 )
 
 __all__ = ["__version__", *_LAZY, *_SUBMODULES]

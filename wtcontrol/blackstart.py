@@ -188,7 +188,7 @@ def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator="mppt"
     ]
     outputs = list(TURBINE_OUTPUTS) + _extra_outputs(blocks)
     outputs += BLACK_START_OUTPUTS
-    name = f"black_start_{label}"
+    name = f"black_start_{label.replace('.', '_')}"
     plug_check(name, blocks, ["v", "breaker", "T_load"], reg)
     monitors = [replace(m, kind="turbine stall", message="turbine " + m.message)
                 if m.kind == "stall" else m for m in turbine_monitors(cfg)]

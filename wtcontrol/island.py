@@ -188,7 +188,7 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
         island_bus(nums, ip),
     ]
     inputs = ["v", "P_load"] + ([f"on_h{i}" for i in nums] if trips else [])
-    name = f"island{ic.name.replace('%', '')}_{label}"
+    name = f"island{ic.name.replace('%', '')}_{label.replace('.', '_')}"
     plug_check(name, blocks, inputs, reg)
     outputs = (["f", "P_wind", "z_gov", *[f"P_h{i}" for i in nums]]
                + list(TURBINE_OUTPUTS) + _extra_outputs(blocks))

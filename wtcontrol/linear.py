@@ -546,6 +546,10 @@ def open_loop(opp: OperatingPoint, signal: str, consumers: Iterable[str] | None 
     return Loop(name or signal, signal, cons, producer, L, S, T)
 
 
+def _block(asm, name: str):
+    return next(b for b in asm.blocks if b.name == name)
+
+
 def standard_loops(asm) -> dict[str, tuple[str, list[str] | None]]:
     """The loops that matter for an assembly: ``{loop name: (signal, consumers)}``.
 
@@ -570,10 +574,20 @@ def standard_loops(asm) -> dict[str, tuple[str, list[str] | None]]:
     for reg in ("preg", "creg"):
         if reg in names:
             out[f"{reg} P"] = ("P_g", [reg] + (["pset"] if "pset" in names else []))
+    user = asm.meta.get("user_regulator")
+    if user is not None:
+        # a user's regulator (issue 16): opened at each signal it reads that a block makes
+        # (the frequency reaches it directly, or through the RoCoF meter)
+        for sig in user.inputs:
+            src = "f" if sig == "dfdt" else sig
+            if src in asm.layout.sig_index and src not in asm.inputs:
+                cons = ["user"] + (["rocof"] if "rocof" in names and src == "f" else [])
+                cons = [c for c in cons if src in _block(asm, c).input_labels]
+                out[f"user {sig}"] = (src, cons)
     if f_internal:
         cons = [b.name for b in asm.blocks if "f" in b.input_labels]
         out["frequency"] = ("f", None)
-        hydro = [c for c in cons if c not in ("freg", "creg")]
+        hydro = [c for c in cons if c not in ("freg", "creg", "user", "rocof")]
         if hydro and len(hydro) < len(cons):
             out["hydro"] = ("f", hydro)
     return out

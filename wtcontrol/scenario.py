@@ -12,7 +12,7 @@ Scenario TOML layout (every key checked; unknown keys are errors)::
 
     name = "f-reg at 3.3 deg, normal wind"
     system = "island"            # or "turbine"
-    regulator = "f-reg"          # mppt | f-reg | p-reg | c-reg
+    regulator = "f-reg"          # mppt | f-reg | p-reg | c-reg | "my_module:my_factory"
     beta0 = 3.3                  # pitch offset [deg]
     pitch_regulated = true       # false: regulator on the speed controller only (Sec. 6.6)
     case = "22%"                 # island case: "22%" or "36%"
@@ -77,8 +77,15 @@ class Scenario:
             raise ParameterError(f"scenario {self.name!r}: system = {self.system!r}; allowed "
                                  f"{_SYSTEMS}")
         if self.regulator not in REGULATORS:
-            raise ParameterError(f"scenario {self.name!r}: regulator = {self.regulator!r}; "
-                                 f"allowed {REGULATORS}")
+            if not (isinstance(self.regulator, str) and ":" in self.regulator):
+                raise ParameterError(f"scenario {self.name!r}: regulator = "
+                                     f"{self.regulator!r}; allowed {REGULATORS} or "
+                                     "'module:factory' (a user's regulator, issue 16)")
+            if not self.pitch_regulated:
+                raise ParameterError(f"scenario {self.name!r}: pitch_regulated = false is the "
+                                     "Sec. 6.6 switch of the thesis's regulators; a user's "
+                                     f"regulator {self.regulator!r} drives beta_aux or not "
+                                     "by its own outputs")
         if not -10.0 <= float(self.beta0) <= 45.0:
             raise ParameterError(f"scenario {self.name!r}: beta0 = {self.beta0} deg out of "
                                  "range [-10, 45]")
@@ -205,7 +212,7 @@ def build_system(sc: Scenario):
     else:
         asm = build_turbine(cfg, regulator=sc.regulator)
     params = {"pitch_beta0": float(sc.beta0)}
-    if sc.regulator != "mppt":
+    if sc.regulator in ("f-reg", "p-reg", "c-reg"):
         params["reg_pitch_on"] = 1.0 if sc.pitch_regulated else 0.0
     params.update(sc.params)
     return asm, params

@@ -15,7 +15,7 @@ file and the key)::
 
     [base]                             # settings shared by every case (all optional)
     system = "island"                  # island | turbine
-    regulator = "f-reg"                # mppt | f-reg | p-reg | c-reg
+    regulator = "f-reg"                # mppt | f-reg | p-reg | c-reg | "my_module:factory"
     case = "22%"                       # wind share: island case "22%" or "36%" (Sec. 6.5)
     beta0 = -1.0                       # pitch offset [deg]; the thesis's "0°" is -1
     duration = 600.0                   # [s]
@@ -188,8 +188,8 @@ def _check_value(where: str, name: str, v: Any) -> Any:
         if v not in ("island", "turbine"):
             raise bad("allowed 'island', 'turbine'")
     elif key == "regulator":
-        if v not in REGULATORS:
-            raise bad(f"allowed {list(REGULATORS)}")
+        if v not in REGULATORS and not (isinstance(v, str) and ":" in v):
+            raise bad(f"allowed {list(REGULATORS)} or 'module:factory' (a user's regulator)")
     elif key == "case":
         if not isinstance(v, str) or v.replace(" ", "") not in ("22%", "36%"):
             raise bad("allowed '22%' (Sec. 6.1) or '36%' (Sec. 6.5)")

@@ -525,7 +525,7 @@ def build_turbine(cfg: TurbineConfig | None = None, regulator="mppt") -> Assembl
     label = regulator_label(reg)
     blocks = turbine_blocks(cfg, reg)
     inputs = _external_inputs(["v"], reg, ("f",))
-    name = f"turbine_{label}"
+    name = f"turbine_{label.replace('.', '_')}"  # no "." in python-control names
     plug_check(name, blocks, inputs, reg)
     outputs = list(TURBINE_OUTPUTS) + _extra_outputs(blocks)
 
