@@ -303,13 +303,24 @@ def test_setpoint_linearisation_holds_only_inside_its_gates(turbines):
 
 # ------------------------------------------------------------------------------------------
 def test_stability_report_quick(tmp_path):
+    from wtcontrol.examples import saturated_droop
     from wtcontrol.studies import stability
 
-    res = stability.main(quick=True, out=tmp_path)
+    # with a user's control.tf (by factory name) and a user's control.nlsys (issue 16)
+    res = stability.main(quick=True, out=tmp_path,
+                         regulators=["wtcontrol.examples:synthetic_inertia",
+                                     saturated_droop()])
     assert (tmp_path / "stability.md").is_file() and (tmp_path / "stability.json").is_file()
     assert (tmp_path / "trends.png").is_file()
     text = (tmp_path / "stability.md").read_text()
     assert "## Margins per regulator and operating point" in text
+    for reg in ("wtcontrol.examples:synthetic_inertia", "saturated_droop"):
+        assert f"### {reg}\n" in text
+        rows = [r for r in res["grid"] if r["regulator"] == reg]
+        assert rows and all(r["stable"] for r in rows)
+        assert "user f" in rows[0]["loops"]
+        assert math.isfinite(res["tuning"]["now"][reg]["zeta_min"])
+    assert (tmp_path / "bode_wtcontrol_examples_synthetic_inertia.png").is_file()
     now = res["tuning"]["now"]
     assert now["f-reg"]["zeta_min"] >= stability.TARGETS["zeta"]
     assert now["f-reg"]["pm_min"] >= stability.TARGETS["pm_deg"]

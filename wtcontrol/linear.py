@@ -986,7 +986,8 @@ def step_compare(opp: OperatingPoint, input: str, size: float, t_end: float = 60
     ins = dict(opp.inputs)
     ins[input] = ins[input] + size
     t = np.arange(0.0, t_end + 1e-9, dt)
-    res = simulate(asm, ins, t_end, params=opp.overrides, x0=opp.x, t_out=t,
+    refs = {k: v for k, v in opp.params.items() if k.startswith("user_ref_")}
+    res = simulate(asm, ins, t_end, params={**opp.overrides, **refs}, x0=opp.x, t_out=t,
                    policy=SolverPolicy(rtol=1e-8, atol=1e-10))
     sig0 = opp.signals()
     lin = linearize(opp, **lin_kw)

@@ -344,6 +344,8 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         if x0.shape != (asm.layout.nx,):
             raise SimulationError(f"{asm.name}: x0 has shape {x0.shape}, the system has "
                                   f"{asm.layout.nx} states {asm.state_names}")
+        # a user's regulator: references from the given state (unless given with it)
+        prm = asm.bind_refs(x0, u0, prm, given=params)
     if t_out is None:
         t_out = np.arange(0.0, t_end + 1e-9, policy.dt_out)
         if t_out[-1] < t_end - 1e-9:

@@ -225,27 +225,37 @@ class Assembly:
         x0, op = self.equilibrium(u0, params)
         if reg is None:
             return x0, op, params
-        keys = reg.ref_keys
-        bad = sorted(set(given or {}) & set(keys))
+        bad = sorted(set(given or {}) & set(reg.ref_keys))
         if bad:
             raise RegulatorError(f"{self.name}: {bad} are set from the operating point at "
                                  "t = 0 (the regulator acts on deviations); do not give them")
+        prm = self.bind_refs(x0, u0, params)
+        op = {**op, "regulator_refs": {k: prm[k] for k in reg.ref_keys}}
+        return x0, op, prm
+
+    def bind_refs(self, x0, u0: dict[str, float], params: dict[str, Any],
+                  given: dict[str, Any] | None = None) -> dict[str, Any]:
+        """``params`` with a user's regulator's references ``user_ref_<signal>`` set to the
+        signals' values at state ``x0`` and inputs ``u0`` (those in ``given`` are kept: a
+        run from a given state may carry the references of the point it left)."""
+        reg = self.meta.get("user_regulator")
+        if reg is None:
+            return params
+        keys = [k for k in reg.ref_keys if k not in (given or {})]
         prm = dict(params)
         u = np.array([float(u0[n]) for n in self.inputs])
         w = np.zeros(self.layout.nw)
-        idx = [self.layout.sig_index[n] for n in reg.inputs]
+        idx = {k: self.layout.sig_index[n] for k, n in zip(reg.ref_keys, reg.inputs,
+                                                           strict=True)}
         for _ in range(5):  # a signal may depend on the regulator's output (P_ref)
             self.eval_outputs(x0, u, self.layout.pack_params(prm), w)
-            new = {k: float(w[i]) for k, i in zip(keys, idx, strict=True)}
+            new = {k: float(w[idx[k]]) for k in keys}
             done = all(abs(new[k] - prm[k]) <= 1e-12 * max(1.0, abs(new[k])) for k in keys)
             prm.update(new)
             if done:
-                break
-        else:
-            raise RegulatorError(f"{self.name}: the operating point of the regulator's "
-                                 f"inputs {list(reg.inputs)} does not settle")
-        op = {**op, "regulator_refs": {k: prm[k] for k in keys}}
-        return x0, op, prm
+                return prm
+        raise RegulatorError(f"{self.name}: the operating point of the regulator's inputs "
+                             f"{list(reg.inputs)} does not settle")
 
     @property
     def state_names(self) -> list[str]:

@@ -212,7 +212,8 @@ def check_stable(asm_or_opp, inputs: Mapping[str, float] | None = None, *,
         if not math.isnan(mg.pm) and mg.pm < pm_deg:
             fails.append(f"loop {n!r} phase margin {mg.pm:.1f} deg < {pm_deg:g} deg (short by "
                          f"{pm_deg - mg.pm:.1f} deg) at {mg.w_gc:.3g} rad/s")
-        worst = min(worst, mg.gm / gm, (mg.pm / pm_deg) if not math.isnan(mg.pm) else math.inf)
+        worst = min(worst, mg.gm / gm if gm > 0 else math.inf,
+                    mg.pm / pm_deg if pm_deg > 0 and not math.isnan(mg.pm) else math.inf)
     if bad:
         fails.insert(0, "unstable eigenvalue(s) " + ", ".join(
             f"{m.eig.real:.3g}{m.eig.imag:+.3g}j" for m in bad))

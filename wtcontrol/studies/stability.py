@@ -22,7 +22,10 @@ farm under MPPT, f-reg, P-reg and c-reg, over wind speed (partial load 6, 8 m/s;
   trade-off with frequency performance (std of f in the normal wind at 3.3 deg, Sec. 6.4).
 
 ``main(quick=False, out="results/stability")`` writes ``<out>/stability.md``,
-``<out>/stability.json`` and PNG figures into ``out`` directly.
+``<out>/stability.json`` and PNG figures into ``out`` directly.  ``regulators=[...]`` adds
+users' own regulators (python-control systems or ``"module:factory"``, issue 16) to the
+grid, the margins tables, the Bode figures, the targets table and the 36 % check; the
+root loci and trade-off sweeps stay on the thesis's gains.
 """
 
 from __future__ import annotations
@@ -89,8 +92,16 @@ SWEEPS = (
 
 
 # ------------------------------------------------------------------------------------------
-def _islands(case: str = "22%") -> dict[str, Any]:
-    return {reg: build_island(regulator=reg, case=case) for reg in REGULATORS}
+def _islands(case: str = "22%", extra=()) -> dict[str, Any]:
+    out = {reg: build_island(regulator=reg, case=case) for reg in REGULATORS}
+    for reg in extra:
+        asm = build_island(regulator=reg, case=case)
+        out[asm.meta["regulator"]] = asm
+    return out
+
+
+def _file_label(reg: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in reg)
 
 
 def _inputs(asm, v: float) -> dict[str, float]:
@@ -237,7 +248,8 @@ def _grid_summary(asm, prm: dict, winds, betas) -> dict[str, Any]:
     for v in winds:
         for b0 in betas:
             opp = wl.operating_point(asm, _inputs(asm, v), {**prm, "pitch_beta0": b0})
-            loops = {k: x for k, x in wl.standard_loops(asm).items() if k in TARGET_LOOPS}
+            loops = {k: x for k, x in wl.standard_loops(asm).items()
+                     if k in TARGET_LOOPS or k.startswith("user ")}
             pa = wl.analyse_point(opp, loops)
             w = pa.worst
             if w is not None and w.zeta < zmin[0]:
@@ -284,9 +296,9 @@ def tuning_study(asms: dict, quick: bool) -> dict[str, Any]:
     return out
 
 
-def island36(quick: bool) -> dict[str, Any]:
+def island36(quick: bool, extra=()) -> dict[str, Any]:
     """The 36 % case (Sec. 6.5): worst damping and target-loop margins, f std."""
-    asms = _islands("36%")
+    asms = _islands("36%", extra)
     winds = QUICK_V if quick else GRID_V
     betas = QUICK_BETA0 if quick else GRID_BETA0
     dur = 60.0 if quick else 600.0
@@ -383,7 +395,7 @@ def trend_figure(rows: list[dict]):
     """Worst damping, pitch-loop PM and dP/dbeta against wind speed, per beta0."""
     plt = _plt()
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-    for reg in REGULATORS:
+    for reg in dict.fromkeys(r["regulator"] for r in rows):
         for b0, ls in zip(GRID_BETA0, ("-.", "-", "--", ":"), strict=True):
             rr = [r for r in rows if r["regulator"] == reg and r["beta0"] == b0]
             if not rr:
@@ -510,7 +522,7 @@ def _markdown(res: dict[str, Any]) -> str:
     L.append("")
     L.append("| regulator | defaults | worst ζ (where) | min PM [°] (where) | std f [mHz] | "
              "f min [Hz] | β max [°] |\n|---|---|---|---|---|---|---|")
-    for reg in REGULATORS:
+    for reg in res.get("regulators", REGULATORS):
         for lab in ("previous", "now"):
             s = t[lab][reg]
             L.append(f"| {reg} | {lab} | {_fmt(s['zeta_min'])} ({s['zeta_where']}) | "
@@ -565,7 +577,7 @@ def _markdown(res: dict[str, Any]) -> str:
              "the order off the limit. The island frequency loop (every consumer of f) has "
              "22-40° of phase margin, set by the hydro governors (27° without wind; "
              "HydroParams, Kundur tuning) and not a target here.\n")
-    for reg in REGULATORS:
+    for reg in res.get("regulators", REGULATORS):
         rr = [r for r in res["grid"] if r["regulator"] == reg]
         names = [n for n in rr[0]["loops"]]
         L.append(f"### {reg}\n")
@@ -578,7 +590,7 @@ def _markdown(res: dict[str, Any]) -> str:
                                              + ", ".join(neu["participation"]))
             L.append(f"| {r['v']:g} | {r['beta0']:g} | " + " | ".join(cells)
                      + f" | {r['worst_text']} | {r['slowest_text']} | {ntxt} |")
-        L.append(f"\n![bode {reg}](bode_{reg}.png)\n")
+        L.append(f"\n![bode {reg}](bode_{_file_label(reg)}.png)\n")
 
     L.append("## How the modes move with wind speed and pitch offset\n")
     L.append("dP/dβ is small at β = 0 (the c_p fit's slope −c3 at zero pitch) and grows with "
@@ -651,12 +663,17 @@ def report_section(res: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def main(quick: bool = False, out: str | Path = "results/stability") -> dict[str, Any]:
-    """Run the study; write ``<out>/stability.md``, ``<out>/stability.json`` and figures."""
+def main(quick: bool = False, out: str | Path = "results/stability",
+         regulators=()) -> dict[str, Any]:
+    """Run the study; write ``<out>/stability.md``, ``<out>/stability.json`` and figures.
+
+    ``regulators``: users' own regulators (python-control systems, ``"module:factory"``)
+    analysed beside the thesis's four.
+    """
     t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    asms = _islands("22%")
+    asms = _islands("22%", tuple(regulators))
     winds = QUICK_V if quick else GRID_V
     betas = QUICK_BETA0 if quick else GRID_BETA0
     rows, disagreements, keep = analyse_grid(asms, winds, betas, steps=True,
@@ -668,15 +685,17 @@ def main(quick: bool = False, out: str | Path = "results/stability") -> dict[str
         "n_loops_checked": sum(1 for r in rows for v in r["loops"].values() if v),
         "defaults": {k: defaults[k] for k in TUNED_KEYS},
         "versions": {"wtcontrol": __version__, "control": ct.__version__},
+        "regulators": list(asms),
     }
     res["step_keys"] = sorted({k for r in rows for k in (r.get("steps") or {})})
 
     # figures
     pts = [(v, b) for v, b in ((8.0, 3.3), (11.0, 3.3), (13.0, 3.3)) if v in winds]
     pts = pts or [(winds[0], betas[-1])]
-    for reg in REGULATORS:
+    for reg in asms:
         save_figure(bode_figure(keep, reg, [p for p in pts if (reg, *p) in keep],
-                                f"Loop gains, {asms[reg].name}"), out / f"bode_{reg}.png")
+                                f"Loop gains, {asms[reg].name}"),
+                    out / f"bode_{_file_label(reg)}.png")
     save_figure(trend_figure(rows), out / "trends.png")
     cases = [("f-reg", winds[0], betas[-1], "v", 0.2), ("f-reg", winds[0], betas[-1],
                                                          "P_load", 2.0)]
@@ -716,7 +735,7 @@ def main(quick: bool = False, out: str | Path = "results/stability") -> dict[str
     res["loci"] = loci
     res["tuning"] = tuning_study(asms, quick)
     save_figure(tradeoff_figure(res["tuning"]), out / "tradeoff.png")
-    res["island36"] = None if quick else island36(quick)
+    res["island36"] = None if quick else island36(quick, tuple(regulators))
     res["runtime_s"] = time.perf_counter() - t0
     write_text_atomic(out / "stability.md", _markdown(res))
     write_json_atomic(out / "stability.json", res)
