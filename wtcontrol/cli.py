@@ -81,7 +81,7 @@ def _cmd_simulate(args) -> int:
 def _cmd_stability(args) -> int:
     from wtcontrol.studies.stability import main as stability
 
-    stability(quick=args.quick, out=args.out)
+    stability(quick=args.quick, out=args.out, regulators=args.regulator or ())
     print(f"stability report written to {Path(args.out) / 'stability.md'}")
     return 0
 
@@ -134,6 +134,8 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser("stability", help="linearised analysis of every regulator: margins, "
                         "root loci, Bode; writes DIR/stability.md and stability.json")
     st.add_argument("--out", default="results/stability", help="output folder")
+    st.add_argument("--regulator", action="append", metavar="MODULE:FACTORY",
+                    help="a user's regulator to analyse beside the thesis's four (repeatable)")
     st.add_argument("--quick", action="store_true", help="fewer operating points")
     st.set_defaults(func=_cmd_stability)
 
