@@ -161,6 +161,16 @@ print("runs not ok:", tab[tab.status != "ok"][["regulator", "case", "seed", "sta
       .to_dict("records") or "none")
 
 # %% [markdown]
+# What the full run (6 seeds × 600 s) gave when this notebook was written: synthetic inertia
+# smooths the frequency less than the droops (std f 236 against 187 mHz for f-reg on the
+# 22 % island, MPPT 268) but moves the pitch far less (18 against 57° of travel); it takes
+# the rotor's kinetic energy and gives it back, so in a load step its nadir comes out
+# *lower* than MPPT's (section 3: the rotor's recovery falls into the hydro units' slow
+# response). The loop-shaped droop matches f-reg's frequency figures with less damping
+# margin, as its linear analysis above said. P-reg and c-reg smooth most, at 90 % of the
+# MPPT energy.
+
+# %% [markdown]
 # ## 5. Writing a test of your regulator
 #
 # `wtcontrol.testing` turns such requirements into pytest assertions whose messages say what
