@@ -362,3 +362,18 @@ def test_synthetic_inertia_releases_power_on_a_load_step():
     # the 22 % island after a 10 MW step stays above 48.5 Hz; RoCoF under 1 Hz/s
     assert_nadir_above(res, 48.5)
     assert_rocof_below(res, 1.0)
+
+
+def test_black_start_with_nlsys_regulator():
+    from wtcontrol.examples import saturated_droop
+
+    asm = build_black_start(regulator=saturated_droop())
+    tl = 1.01 * matched_load_torque(asm)  # 1 % more load than the wind: a real trip
+    res = simulate(asm, black_start_inputs(9.6, tl, 60.0, ramp=None), 60.0)
+    assert res.ok and res.meta["path"] == "fused"
+    # after the trip at 45 s the turbine alone holds the bus: the frequency moves and the
+    # droop answers it, within its saturation
+    k = res.t > 46.0
+    assert np.max(np.abs(res["P_aux"][k])) <= 0.05 + 1e-12
+    assert np.max(np.abs(res["f"][k] - 1.0)) > 1e-3
+    assert res["P_aux"][k].max() > 1e-3
