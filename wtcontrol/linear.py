@@ -173,14 +173,14 @@ class OperatingPoint:
 def _signals(asm, x, u, params) -> np.ndarray:
     p = asm.layout.pack_params(params)
     w = np.zeros(asm.layout.nw)
-    asm.fast.outputs(np.asarray(x, float), np.asarray(u, float), p, w)
+    asm.eval_outputs(x, u, p, w)
     return w
 
 
 def _rhs(asm, x, u, params, packed: np.ndarray | None = None) -> np.ndarray:
     p = asm.layout.pack_params(params) if packed is None else packed
     dx = np.empty(asm.layout.nx)
-    asm.fast.rhs(np.asarray(x, float), np.asarray(u, float), p, np.zeros(asm.layout.nw), dx)
+    asm.eval_rhs(x, u, p, np.zeros(asm.layout.nw), dx)
     return dx
 
 
@@ -275,7 +275,7 @@ def operating_point(asm, inputs: Mapping[str, float], params: Mapping[str, Any] 
         raise ParameterError(f"{asm.name}: operating point needs inputs {asm.inputs}; "
                              f"missing {missing}, unknown {unknown}")
     u = np.array([float(inputs[n]) for n in asm.inputs])
-    x0, info = asm.equilibrium(dict(inputs), prm)
+    x0, info, prm = asm.start(dict(inputs), prm, given=overrides)
     x0 = np.asarray(x0, dtype=float)
     names = asm.state_names
 
@@ -546,6 +546,10 @@ def open_loop(opp: OperatingPoint, signal: str, consumers: Iterable[str] | None 
     return Loop(name or signal, signal, cons, producer, L, S, T)
 
 
+def _block(asm, name: str):
+    return next(b for b in asm.blocks if b.name == name)
+
+
 def standard_loops(asm) -> dict[str, tuple[str, list[str] | None]]:
     """The loops that matter for an assembly: ``{loop name: (signal, consumers)}``.
 
@@ -570,10 +574,20 @@ def standard_loops(asm) -> dict[str, tuple[str, list[str] | None]]:
     for reg in ("preg", "creg"):
         if reg in names:
             out[f"{reg} P"] = ("P_g", [reg] + (["pset"] if "pset" in names else []))
+    user = asm.meta.get("user_regulator")
+    if user is not None:
+        # a user's regulator (issue 16): opened at each signal it reads that a block makes
+        # (the frequency reaches it directly, or through the RoCoF meter)
+        for sig in user.inputs:
+            src = "f" if sig == "dfdt" else sig
+            if src in asm.layout.sig_index and src not in asm.inputs:
+                cons = ["user"] + (["rocof"] if "rocof" in names and src == "f" else [])
+                cons = [c for c in cons if src in _block(asm, c).input_labels]
+                out[f"user {sig}"] = (src, cons)
     if f_internal:
         cons = [b.name for b in asm.blocks if "f" in b.input_labels]
         out["frequency"] = ("f", None)
-        hydro = [c for c in cons if c not in ("freg", "creg")]
+        hydro = [c for c in cons if c not in ("freg", "creg", "user", "rocof")]
         if hydro and len(hydro) < len(cons):
             out["hydro"] = ("f", hydro)
     return out
@@ -924,7 +938,7 @@ def gain_locus(opp: OperatingPoint, key: str, gains: Sequence[float],
         prm = dict(opp.overrides)
         prm[key] = float(k)
         full = asm.check_params(prm)
-        x0, info = asm.equilibrium(dict(opp.inputs), full)
+        x0, info, full = asm.start(dict(opp.inputs), full, given=prm)
         o = OperatingPoint(asm, dict(opp.inputs), np.asarray(x0, float), full, prm, info)
         A = np.asarray(linearize(o, **lin_kw).A)
         ev = np.linalg.eigvals(A)
@@ -977,7 +991,8 @@ def step_compare(opp: OperatingPoint, input: str, size: float, t_end: float = 60
     ins = dict(opp.inputs)
     ins[input] = ins[input] + size
     t = np.arange(0.0, t_end + 1e-9, dt)
-    res = simulate(asm, ins, t_end, params=opp.overrides, x0=opp.x, t_out=t,
+    refs = {k: v for k, v in opp.params.items() if k.startswith("user_ref_")}
+    res = simulate(asm, ins, t_end, params={**opp.overrides, **refs}, x0=opp.x, t_out=t,
                    policy=SolverPolicy(rtol=1e-8, atol=1e-10))
     sig0 = opp.signals()
     lin = linearize(opp, **lin_kw)
