@@ -203,6 +203,24 @@ class Result:
                 **self.states}
         return pd.DataFrame(cols, index=pd.Index(self.t, name="t_s"))
 
+    def to_control(self) -> ct.TimeResponseData:
+        """The result as python-control's ``TimeResponseData``: the system's external
+        inputs as inputs, every other signal as an output, the states by name -- so
+        ``.to_pandas()``, ``control.time_response_plot`` and code written for
+        python-control work on it.  The run's status, events and parameters travel in
+        ``params`` (``"wt_status"``, ``"wt_events"``) and the title."""
+        inputs = [n for n in self.meta.get("inputs", []) if n in self.signals]
+        outputs = [n for n in self.signals if n not in inputs]
+        title = f"{self.meta.get('system', 'wtcontrol')}: {self.summary_line()}"
+        return ct.TimeResponseData(
+            self.t, np.array([self.signals[n] for n in outputs]),
+            states=np.array([self.states[n] for n in self.states]),
+            inputs=np.array([self.signals[n] for n in inputs]) if inputs else None,
+            output_labels=outputs, state_labels=list(self.states),
+            input_labels=inputs or None, sysname=self.meta.get("system"), title=title,
+            params={**self.params, "wt_status": self.status, "wt_events": self.events},
+            plot_inputs=bool(inputs))
+
     def summary_line(self) -> str:
         if self.ok:
             return f"ok: {self.t[0]:.1f}-{self.t[-1]:.1f} s"
@@ -386,7 +404,8 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
     if cfg is not None and hasattr(cfg, "turbine"):
         base = cfg.turbine.farm_MVA if cfg.farm else cfg.turbine.s_base_MVA
     meta = {
-        "system": asm.name, "path": path, "solver": kw, "integration": stats,
+        "system": asm.name, "inputs": list(asm.inputs), "path": path, "solver": kw,
+        "integration": stats,
         **({"note": note} if note else {}),
         "operating_point": op,
         "base_MVA": asm.meta.get("base_MVA", base),
