@@ -49,9 +49,9 @@ def test_bad_scenarios(tmp_path, text, match):
 
 
 def test_unknown_parameter_in_scenario(tmp_path):
-    sc = load_scenario(write(tmp_path, "duration = 10\n[params]\nreg_kfs = 1\n"))
-    with pytest.raises(ParameterError, match="unknown parameter.*'reg_kfs'"):
-        run_scenario(sc)
+    # caught when the file is read, naming the file and the [params] table (issue 10, item 8)
+    with pytest.raises(ParameterError, match=r"s\.toml \[params\]: unknown parameter.*'reg_kfs'"):
+        load_scenario(write(tmp_path, "duration = 10\n[params]\nreg_kfs = 1\n"))
 
 
 def test_wind_file_too_short_and_bad(tmp_path):
