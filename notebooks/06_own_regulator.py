@@ -85,7 +85,7 @@ except ValueError as exc:
 
 # %%
 ls = examples.loopshaped_droop()
-k, t_m, w_c, a = examples._design(examples.LS_GM_TARGET, "22%", 9.0)
+k, t_m, w_c, a = examples.loopshaped_design(examples.LS_GM_TARGET, "22%", 9.0)  # (cached)
 print(f"k = {k:.3f} pu/pu, lead centred at {w_c:.3f} rad/s, states {ls.nstates}")
 
 regs = {"synthetic inertia": examples.synthetic_inertia(), "loop-shaped droop": ls,

@@ -24,6 +24,7 @@ import numpy as np
 __all__ = [
     "synthetic_inertia",
     "loopshaped_droop",
+    "loopshaped_design",
     "saturated_droop",
     "SI_K",
     "SI_T_W",
@@ -63,9 +64,11 @@ def _lead_lag(k: float, t_m: float, w_c: float, a: float) -> ct.StateSpace:
 
 
 @lru_cache(maxsize=4)
-def _design(gm_target: float, case: str, v: float) -> tuple[float, float, float, float]:
-    """(k, t_m, w_c, a): the lead centred on the island's governor mode, the gain set for
-    the gain margin ``gm_target`` of the loop opened at the frequency into the regulator."""
+def loopshaped_design(gm_target: float = LS_GM_TARGET, case: str = "22%",
+                      v: float = 9.0) -> tuple[float, float, float, float]:
+    """The design of :func:`loopshaped_droop`: ``(k [pu/pu], t_m [s], w_c [rad/s], a [-])``,
+    the lead centred on the island's least-damped mode, the gain set for the gain margin
+    ``gm_target`` of the loop opened at the frequency into the regulator (cached)."""
     from .island import build_island
     from .linear import linearize, margins, modes, open_loop, operating_point, worst_damping
 
@@ -101,7 +104,7 @@ def loopshaped_droop(gm_target: float = LS_GM_TARGET, case: str = "22%", v: floa
 
     Outputs ``P_aux`` [pu], ``beta_aux`` [deg]; input ``f`` [pu].
     """
-    k, t_m, w_c, a = _design(float(gm_target), case, float(v))
+    k, t_m, w_c, a = loopshaped_design(float(gm_target), case, float(v))
     return _as_ss(_lead_lag(k, t_m, w_c, a), name=name)
 
 
