@@ -377,3 +377,25 @@ def test_black_start_with_nlsys_regulator():
     assert np.max(np.abs(res["P_aux"][k])) <= 0.05 + 1e-12
     assert np.max(np.abs(res["f"][k] - 1.0)) > 1e-3
     assert res["P_aux"][k].max() > 1e-3
+
+
+def test_factory_arguments_are_parameters():
+    from wtcontrol.examples import SI_K, SI_T_W, synthetic_inertia
+    from wtcontrol.linear import gain_locus, linearize, operating_point
+
+    asm = build_island(regulator="wtcontrol.examples:synthetic_inertia")
+    assert asm.params["user_k"] == SI_K and asm.params["user_t_w"] == SI_T_W
+    # a new value rebuilds the matrices: the same run as building with that value
+    a = _run(asm, params={"user_k": 4.0})
+    b = _run(build_island(regulator=synthetic_inertia(k=4.0)))
+    assert np.max(np.abs(a["f"] - b["f"])) < 1e-12
+    with pytest.raises(RegulatorError, match="set user_gain = 0 instead"):
+        _run(asm, params={"user_k": 0.0})  # k = 0: python-control drops the state
+    # root locus over the factory's argument equals the eigenvalues of the rebuilt systems
+    u = {"v": 9.0, "P_load": 203.0}
+    loc = gain_locus(operating_point(asm, u), "user_k", [2.0, 20.0])
+    for row, k in zip(loc, (2.0, 20.0), strict=True):
+        other = build_island(regulator=synthetic_inertia(k=k))
+        ev = np.linalg.eigvals(np.asarray(linearize(operating_point(other, u)).A))
+        assert np.max(np.abs(np.sort_complex(row) - np.sort_complex(ev))) < 1e-6
+    assert np.max(np.abs(loc[1] - loc[0])) > 1e-2

@@ -267,6 +267,9 @@ class Assembly:
         check_params(params, self.params, self.name)
         out = dict(self.params)
         out.update(params)
+        reg = self.meta.get("user_regulator")
+        if reg is not None:  # a factory's arguments (user_k ...) rebuild its matrices
+            out = reg.expand(out)
         return out
 
     def signal_index(self, name: str) -> int:

@@ -31,7 +31,10 @@ the signal):
   gives ``y = 0``.  Nonlinear: ``x`` is the root of ``f(x, 0) = 0`` nearest the guess ``x0``
   (default zeros); nonzero outputs there are an error naming the output.
 * **Parameters.**  Every parameter gets the prefix ``user_`` (python-control would merge
-  it silently with ours): an nlsys's ``params={"k": 2}`` is ``user_k``.  ``user_gain``
+  it silently with ours): an nlsys's ``params={"k": 2}`` is ``user_k``; an LTI regulator
+  named by a factory (``"module:factory"``) gets one parameter per keyword argument with a
+  numeric default (``def factory(k=10.0, t_w=0.5)`` -> ``user_k``, ``user_t_w``), and a new
+  value rebuilds its matrices (same signals and order required).  ``user_gain``
   (default 1, [-]) scales the outputs, for root loci over the regulator's loop gain.  An LTI
   system's matrices are ``user_A``, ``user_B``, ``user_C``, ``user_D`` (flattened).
 * **Paths.**  An LTI system (``StateSpace``, ``TransferFunction``) runs in the compiled
@@ -46,6 +49,7 @@ the signal):
 from __future__ import annotations
 
 import importlib
+import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -217,6 +221,39 @@ class UserRegulator:
     source: Any
     x_guess: np.ndarray = field(default_factory=lambda: np.zeros(0))
     _nl: dict[str, Any] = field(default_factory=dict, repr=False)
+    #: LTI from a factory: (factory, {user_<arg>: arg name}) -- its keyword arguments are
+    #: parameters; a changed value rebuilds the matrices
+    factory: Any = None
+    factory_args: dict[str, str] = field(default_factory=dict)
+    _built: dict[tuple, dict] = field(default_factory=dict, repr=False)
+
+    def expand(self, params: dict[str, Any]) -> dict[str, Any]:
+        """``params`` with the LTI matrices of the factory's arguments in ``params``."""
+        if self.factory is None or not self.factory_args:
+            return params
+        key = tuple(float(params[k]) for k in self.factory_args)
+        if key not in self._built:
+            kw = {a: v for a, v in zip(self.factory_args.values(), key, strict=True)}
+            sys = self.factory(**kw)
+            if isinstance(sys, ct.TransferFunction):
+                sys = ct.ss(sys)
+            if not isinstance(sys, ct.StateSpace):
+                raise RegulatorError(f"regulator {self.label!r}: factory returned "
+                                     f"{type(sys).__name__} for {kw}")
+            ins = [_split(n, "input", self.label) for n in sys.input_labels]
+            outs = [_split(n, "output", self.label) for n in sys.output_labels]
+            if tuple(ins) != self.inputs or tuple(outs) != self.outputs:
+                raise RegulatorError(f"regulator {self.label!r}: with {kw} the factory's "
+                                     f"signals are {ins} -> {outs}, not {list(self.inputs)} "
+                                     f"-> {list(self.outputs)}")
+            mats = _lti_matrices(sys, ins, outs, self.label)
+            if int(mats[f"{PREFIX}_dims"][0]) != len(self.state_names):
+                raise RegulatorError(f"regulator {self.label!r}: with {kw} the factory "
+                                     f"gives {int(mats[f'{PREFIX}_dims'][0])} states, not "
+                                     f"{len(self.state_names)} (a zero gain can drop states: "
+                                     f"set {PREFIX}_gain = 0 instead)")
+            self._built[key] = mats
+        return {**params, **self._built[key]}
 
     @property
     def compiled(self) -> bool:
@@ -286,7 +323,8 @@ class UserRegulator:
         return np.asarray(sol.x, float)
 
 
-def _lti_block(sys: ct.StateSpace, ins, outs, who: str):
+def _lti_matrices(sys: ct.StateSpace, ins, outs, who: str) -> dict[str, np.ndarray]:
+    """The kernel's matrices of an LTI regulator (C, D padded to both injection points)."""
     A, B, C, D = (np.array(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
     nx, nu = A.shape[0], B.shape[1] if B.ndim == 2 else len(ins)
     B = B.reshape(nx, nu)
@@ -300,16 +338,26 @@ def _lti_block(sys: ct.StateSpace, ins, outs, who: str):
     for j, name in enumerate(outs):
         C2[INJECTIONS.index(name)] = C[j]
         D2[INJECTIONS.index(name)] = D[j]
+    return {f"{PREFIX}_dims": np.array([nx, nu, len(INJECTIONS)], float),
+            f"{PREFIX}_A": A.ravel(), f"{PREFIX}_B": B.ravel(), f"{PREFIX}_C": C2.ravel(),
+            f"{PREFIX}_D": D2.ravel()}
+
+
+def _lti_block(sys: ct.StateSpace, ins, outs, who: str,
+               extra: Mapping[str, float] | None = None):
+    extra = dict(extra or {})
+    mats = _lti_matrices(sys, ins, outs, who)
+    nx = int(mats[f"{PREFIX}_dims"][0])
+    D2 = mats[f"{PREFIX}_D"].reshape(len(INJECTIONS), len(ins))
     states = tuple(_state_name(s, i) for i, s in enumerate(sys.state_labels))
     if len(set(states)) != len(states):
         states = tuple(f"x{i}" for i in range(nx))
     refs = tuple(f"{PREFIX}_ref_{n}" for n in ins)
+    # the factory's own parameters (user_k ...) ride at the end of the vector, unread by
+    # the kernels: changing one rebuilds the matrices (UserRegulator.expand)
     keys = (f"{PREFIX}_dims", f"{PREFIX}_gain", *refs, f"{PREFIX}_A", f"{PREFIX}_B",
-            f"{PREFIX}_C", f"{PREFIX}_D")
-    params = {f"{PREFIX}_dims": np.array([nx, nu, len(INJECTIONS)], float),
-              f"{PREFIX}_gain": 1.0, **{k: 0.0 for k in refs},
-              f"{PREFIX}_A": A.ravel(), f"{PREFIX}_B": B.ravel(), f"{PREFIX}_C": C2.ravel(),
-              f"{PREFIX}_D": D2.ravel()}
+            f"{PREFIX}_C", f"{PREFIX}_D", *extra)
+    params = {f"{PREFIX}_gain": 1.0, **{k: 0.0 for k in refs}, **mats, **extra}
     ft = {n: bool(np.any(D2[:, i] != 0.0)) for i, n in enumerate(ins)}
     spec = BlockSpec(name=PREFIX, update=lti_update if nx else None, output=lti_output,
                      states=states, inputs=tuple(ins), outputs=INJECTIONS, param_keys=keys,
@@ -368,7 +416,8 @@ def _nl_block(sys: ct.NonlinearIOSystem, ins, outs, who: str):
     return make_block(spec, params), {n: True for n in ins}, keys
 
 
-def user_regulator(sys, *, name: str | None = None, x0=None) -> UserRegulator:
+def user_regulator(sys, *, name: str | None = None, x0=None,
+                   _factory: tuple | None = None) -> UserRegulator:
     """Make a python-control system into a regulator block (see the module docstring).
 
     Parameters
@@ -415,8 +464,11 @@ def user_regulator(sys, *, name: str | None = None, x0=None) -> UserRegulator:
     else:
         sys_ss = sys
     if isinstance(sys_ss, ct.StateSpace):
-        block, ft = _lti_block(sys_ss, ins, outs, who)
-        reg = UserRegulator(who, "lti", tuple(ins), tuple(outs), block, ft, sys)
+        fac, args = _factory or (None, {})
+        block, ft = _lti_block(sys_ss, ins, outs, who,
+                               {f"{PREFIX}_{a}": float(v) for a, v in args.items()})
+        reg = UserRegulator(who, "lti", tuple(ins), tuple(outs), block, ft, sys,
+                            factory=fac, factory_args={f"{PREFIX}_{a}": a for a in args})
     elif isinstance(sys, ct.NonlinearIOSystem):
         if isinstance(sys, ct.InterconnectedSystem):
             raise RegulatorError(f"regulator {who!r}: an interconnected system; linearise "
@@ -450,7 +502,35 @@ def load_factory(spec: str):
     except AttributeError:
         raise RegulatorError(f"regulator {spec!r}: module {mod_name!r} has no "
                              f"{attr!r}") from None
-    sys = fac() if callable(fac) and not isinstance(fac, ct.InputOutputSystem) else fac
-    reg = user_regulator(sys, name=spec)
+    if isinstance(fac, ct.InputOutputSystem) or not callable(fac):
+        reg = user_regulator(fac, name=spec)
+    else:
+        sys = fac()
+        args = _numeric_defaults(fac) if isinstance(sys, (ct.StateSpace,
+                                                          ct.TransferFunction)) else {}
+        reserved = sorted(set(args) & ({"gain", "dims", "A", "B", "C", "D"}
+                                       | {f"ref_{n}" for n in SIGNALS}))
+        if reserved:
+            raise RegulatorError(f"regulator {spec!r}: factory argument(s) {reserved} clash "
+                                 "with wtcontrol's user_* parameters; rename them")
+        reg = user_regulator(sys, name=spec, _factory=(fac, args))
     reg.label = spec
     return reg
+
+
+def _numeric_defaults(fac) -> dict[str, float]:
+    """The factory's keyword arguments with a numeric default: they become parameters
+    ``user_<name>`` of an LTI regulator (sweeps, root loci, ``params=``)."""
+    import inspect
+
+    try:
+        sig = inspect.signature(fac)
+    except (TypeError, ValueError):
+        return {}
+    out = {}
+    for p in sig.parameters.values():
+        d = p.default
+        if (p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and not isinstance(d, bool)
+                and isinstance(d, (int, float)) and math.isfinite(d)):
+            out[p.name] = float(d)
+    return out
