@@ -69,18 +69,21 @@ def test_speed_power_order_limited_and_antiwindup(x_int, p_f, omega, p_g):
 
 
 # -- pitch controller (Fig. 3.6, Sec. 6.3.1) --------------------------------------------------
+HEAD = 0.5  # [pu] power-order headroom of a partial-load point (leak fully on)
+
+
 def test_pitch_equilibrium_offset_and_sign():
     pp = PitchParams(beta0=3.3)
     s = pitch_controller(pp)
-    np.testing.assert_allclose(upd(s, [0.0, 3.3], [0.0, 0.0]), 0.0, atol=1e-12)
-    assert out(s, [0.0, 3.3], [0.0, 0.0])[0] == pytest.approx(3.3)
+    np.testing.assert_allclose(upd(s, [0.0, 3.3], [0.0, 0.0, HEAD]), 0.0, atol=1e-12)
+    assert out(s, [0.0, 3.3], [0.0, 0.0, HEAD])[0] == pytest.approx(3.3)
     # default beta0 = -1: the blades sit at beta_min = 0 (Sec. 3.7)
-    assert out(pitch_controller(), [0.0, -1.0], [0.0, 0.0])[0] == 0.0
+    assert out(pitch_controller(), [0.0, -1.0], [0.0, 0.0, HEAD])[0] == 0.0
     # overspeed raises the pitch command (and the integral)
-    d = upd(s, [0.0, 3.3], [0.01, 0.0])
+    d = upd(s, [0.0, 3.3], [0.01, 0.0, HEAD])
     assert d[0] > 0 and d[1] > 0
     # beta_aux adds to the command
-    assert upd(s, [0.0, 3.3], [0.0, 1.0])[1] == pytest.approx(1.0 / pp.t_filter)
+    assert upd(s, [0.0, 3.3], [0.0, 1.0, HEAD])[1] == pytest.approx(1.0 / pp.t_filter)
 
 
 @settings(max_examples=200, deadline=None)
@@ -88,9 +91,9 @@ def test_pitch_equilibrium_offset_and_sign():
 def test_pitch_limits_rate_and_integrator_limits(x_int, beta_f, domega, aux):
     pp = PitchParams(t_leak=0.0)
     s = pitch_controller(pp)
-    beta = out(s, [x_int, beta_f], [domega, aux])[0]
+    beta = out(s, [x_int, beta_f], [domega, aux, HEAD])[0]
     assert pp.beta_min <= beta <= pp.beta_max
-    d = upd(s, [x_int, beta_f], [domega, aux])
+    d = upd(s, [x_int, beta_f], [domega, aux, HEAD])
     assert abs(d[1]) <= pp.rate_max + 1e-12  # rate limit
     # outside its own limits the integral is pulled back unless the input pushes harder
     if x_int > pp.int_max:
@@ -103,22 +106,63 @@ def test_pitch_integrator_may_go_negative_while_blades_sit_at_zero():
     # Sec. 6.3.1: with beta = 0 the PI output can be negative; inside [int_min, 0] the
     # integral is free and the blade stays at beta_min
     s = pitch_controller(PitchParams(t_leak=0.0))
-    assert upd(s, [-3.0, -4.0], [0.0, 0.0])[0] == 0.0
-    assert out(s, [-3.0, -4.0], [0.0, 0.0])[0] == 0.0
+    assert upd(s, [-3.0, -4.0], [0.0, 0.0, HEAD])[0] == 0.0
+    assert out(s, [-3.0, -4.0], [0.0, 0.0, HEAD])[0] == 0.0
+
+
+def test_sec_6_3_1_delay_kept_with_the_default_leak():
+    """Sec. 6.3.1: with beta = 0 and the integral below -beta0, a positive domega must first
+    integrate x_int up to -(beta0 + kp domega) before the blades pitch.  With the default
+    leak (partial load, fully on) that delay is the solution of ki dw - x/t_leak = dx/dt:
+    x(t) = x_inf + (x0 - x_inf) e^(-t/t_leak), x_inf = ki t_leak dw.  Simulated block vs
+    that formula: the leak pulls x_int towards 0, not towards -beta0."""
+    import control as ct
+
+    pp = PitchParams(beta0=-1.0)
+    s = pitch_controller(pp)
+    x0, dw = -4.0, 0.002  # integral 3 deg below -beta0 = 1 deg; 0.2 % overspeed
+    t = np.linspace(0.0, 200.0, 20001)
+    u = np.vstack([np.full_like(t, dw), np.zeros_like(t), np.full_like(t, HEAD)])
+    r = ct.input_output_response(s, t, u, X0=[x0, 0.0], solve_ivp_method="LSODA",
+                                 solve_ivp_kwargs={"max_step": 0.01})
+    beta, x_int = r.outputs[0], r.states[0]
+    target = -(pp.beta0 + pp.kp * dw)  # 0.74 deg
+    x_inf = pp.ki * pp.t_leak * dw
+    t_cross = -pp.t_leak * np.log((target - x_inf) / (x0 - x_inf))  # 96.8 s
+    assert 30.0 < t_cross < 200.0
+    # the integral crosses -(beta0 + kp dw) when the formula says (the leak is towards 0)
+    assert t[np.argmax(x_int >= target)] == pytest.approx(t_cross, abs=0.02)
+    # until then the command is negative and the blades sit exactly at beta_min
+    assert beta[t < t_cross].max() == 0.0
+    assert beta[-1] > 0.0
+    # without the leak (pure PI of Fig. 3.6) the delay is (target - x0) / (ki dw)
+    r0 = ct.input_output_response(pitch_controller(pp.replace(t_leak=0.0)), t, u,
+                                  X0=[x0, 0.0], solve_ivp_method="LSODA",
+                                  solve_ivp_kwargs={"max_step": 0.01})
+    t0_cross = t[np.argmax(r0.states[0] >= target)]
+    assert t0_cross == pytest.approx((target - x0) / (pp.ki * dw), abs=0.02)
+    # the leak pulls a negative integral up towards 0, so it shortens the delay (97 s
+    # instead of 148 s here) but keeps it: beta stays at 0 until the integral crosses
+    assert 0.5 * t0_cross < t_cross < t0_cross
 
 
 def test_optional_antiwindup_tracks_command_limit():
     pp = PitchParams(antiwindup=1.0, t_leak=0.0)
     s = pitch_controller(pp)
     # command 40 deg > beta_max: tracking term pulls the integral down
-    d = upd(s, [40.0 - pp.beta0, 30.0], [0.0, 0.0])
+    d = upd(s, [40.0 - pp.beta0, 30.0], [0.0, 0.0, HEAD])
     assert d[0] < 0
 
 
-def test_pitch_leak():
-    pp = PitchParams(t_leak=60.0)
-    d = upd(pitch_controller(pp), [6.0, 5.0], [0.0, 0.0])
-    assert d[0] == pytest.approx(-6.0 / 60.0)
+@pytest.mark.parametrize("head, share", [(0.5, 1.0), (0.02, 1.0), (0.01, 0.5), (0.0, 0.0),
+                                         (-0.05, 0.0)])
+def test_pitch_leak_gated_by_power_order_headroom(head, share):
+    """The leak -x_int/t_leak acts only while the speed controller's power order has
+    headroom P_head > 0, faded in over leak_band (0.02 pu): off at full load."""
+    pp = PitchParams()
+    assert pp.t_leak == 60.0 and pp.leak_band == 0.02
+    d = upd(pitch_controller(pp), [6.0, 5.0], [0.0, 0.0, head])
+    assert d[0] == pytest.approx(-6.0 / 60.0 * share, abs=1e-15)
 
 
 # -- plants -----------------------------------------------------------------------------------

@@ -82,6 +82,21 @@ def test_pitch_pi_and_lag_between_limits(turbines):
     assert np.max(np.abs(bwd)) < 1e-9
 
 
+def test_full_load_pitch_is_a_pure_pi_on_the_limit_side(turbines):
+    """Full load (issue 12, item 1): the power order sits exactly on its limit (P_head = 0),
+    so the gated leak is off on the limit-active side that the forward Jacobian takes: the
+    pitch block linearises to (kp + ki/s) / (1 + s t_f), with no neutral mode."""
+    pp = PitchParams()
+    opp = _op(turbines["mppt"], 16.0, 3.3)
+    assert opp.branch == "full load" and opp.neutral == []
+    assert opp.signals()["P_head"] == pytest.approx(0.0, abs=1e-12)
+    assert "speed_p_f" in opp.kinks  # the two sides of the limit differ, and it is said
+    s = 1j * W
+    want = (pp.kp + pp.ki / s) / (1.0 + s * pp.t_filter)
+    np.testing.assert_allclose(_resp(_block(opp, "pitch"), "domega", "beta"), want, rtol=1e-5)
+    assert all(e.real < 0 for e in np.linalg.eigvals(np.asarray(wl.linearize(opp).A)))
+
+
 # ------------------------------------------------------------------------------------------
 # operating points
 # ------------------------------------------------------------------------------------------

@@ -156,3 +156,67 @@ def test_result_dataframe_and_names(asm):
     with pytest.raises(KeyError, match="no signal 'nope'"):
         res["nope"]
     assert res.meta["versions"]["control"] == ct.__version__
+
+
+# -- full-load equilibrium and the pitch hand-over (issue 12, item 1) -------------------------
+def _table_config(tmp_path):
+    """A Cp_Ct_Cq turbine: a table sampled from another c_p shape (stronger pitch terms) on
+    a coarse grid, read back through the Cp_Ct_Cq reader."""
+    from wtcontrol.aero import analytic_surface, read_cp_ct_cq, write_cp_ct_cq
+
+    lam = np.arange(2.0, 14.01, 0.5)
+    beta = np.arange(0.0, 30.01, 2.0)
+    cp = analytic_surface(c3=0.03, k=0.012)(lam[:, None], beta[None, :])
+    f = tmp_path / "Cp_Ct_Cq.synthetic.txt"
+    write_cp_ct_cq(f, lam, beta, cp)
+    return TurbineConfig(surface=read_cp_ct_cq(f))
+
+
+def _rated_pitch(cfg, v):
+    """The pitch at which the surface gives rated power at rated speed: P = k c_p v^3 = 1 pu
+    with lambda = v_tip_max / v (omega = omega_n), solved on the surface itself."""
+    from scipy.optimize import brentq
+
+    tp = cfg.turbine
+    k = tp.k_power()
+    return brentq(lambda b: k * cfg.surface(tp.v_tip_max / v, b) * v**3 - 1.0, 0.0, 30.0,
+                  xtol=1e-10)
+
+
+@pytest.mark.parametrize("which", ["thesis", "table"])
+def test_full_load_has_no_steady_error(which, tmp_path):
+    """Done criterion of issue 12, item 1: after a step into full load the pitch settles at
+    the c_p surface's own rated-speed, rated-power pitch within 0.02 deg and omega within
+    0.1 % of rated.  (The always-on leak of before left 0.8-1.3 % overspeed and up to
+    0.13 deg pitch error, because x_int/t_leak had to be balanced by ki domega.)"""
+    cfg = TurbineConfig() if which == "thesis" else _table_config(tmp_path)
+    asm = build_turbine(cfg)
+    for v in (13.0, 15.0, 18.0):
+        t = np.array([0.0, 5.0, 6.0, 300.0])
+        res = simulate(asm, {"v": (t, np.array([11.0, 11.0, v, v]))}, 300.0)
+        assert res.ok
+        want = _rated_pitch(cfg, v)
+        assert res["beta"][-1] == pytest.approx(want, abs=0.02), v
+        assert res["omega"][-1] == pytest.approx(1.0, rel=1e-3), v
+        assert res["P_g"][-1] == pytest.approx(1.0, rel=1e-3), v
+        # the analytic equilibrium is the same point
+        _, op = asm.equilibrium({"v": v}, asm.params)
+        assert op["beta"] == pytest.approx(want, abs=1e-6) and op["omega"] == 1.0
+
+
+def test_pitch_returns_to_beta0_after_a_gust_at_partial_load(asm):
+    """After a gust into full load and back to 10.5 m/s (speed-limit branch, power order
+    below its limit) the gated leak brings the pitch back to beta0 = 3.3 deg with time
+    constant t_leak = 60 s; a pure PI (t_leak = 0) stays pitched (the neutral mode)."""
+    t = np.array([0.0, 10.0, 12.0, 30.0, 32.0, 900.0])
+    v = np.array([10.5, 10.5, 14.0, 14.0, 10.5, 10.5])
+    res = simulate(asm, {"v": (t, v)}, 900.0, params={"pitch_beta0": 3.3})
+    assert res.ok
+    i30 = np.searchsorted(res.t, 30.0)
+    assert res["beta"][i30] > 7.0  # the gust did pitch the blades
+    assert res["beta"][-1] == pytest.approx(3.3, abs=0.005)
+    _, op = asm.equilibrium({"v": 10.5}, asm.check_params({"pitch_beta0": 3.3}))
+    assert res["P_g"][-1] == pytest.approx(op["P_g"], abs=1e-3)
+    pure = simulate(asm, {"v": (t, v)}, 900.0, params={"pitch_beta0": 3.3,
+                                                        "pitch_t_leak": 0.0})
+    assert pure["beta"][-1] > 3.3 + 1.0

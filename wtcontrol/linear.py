@@ -9,8 +9,8 @@ Operating points
     continuum of equilibria, seen as zero eigenvalues -- are detected from the null space of
     the Jacobian and handled by holding one state per mode at its conventional value (the
     variable set point ``pset_P_set`` = P_g, Sec. 4.2.1; the pitch integral
-    ``pitch_x_int`` = 0 when the pitch integral does not leak) and dropping one dependent
-    equation (``find_operating_point``'s ``ix``/``idx``).  They are reported, never hidden:
+    ``pitch_x_int`` = 0 when the pitch integral does not leak, t_leak = 0) and dropping one
+    dependent equation (``find_operating_point``'s ``ix``/``idx``).  They are reported, never hidden:
     :attr:`OperatingPoint.neutral` names them and :func:`modes` flags their eigenvalues.
 
 Linear models
@@ -41,8 +41,8 @@ Margins
 Modes and root loci
     Eigenvalues of the closed state-space matrix with damping, frequency and participation
     factors from right and left eigenvectors (:func:`modes`); root loci by re-linearising at
-    each gain (the equilibrium may move with the gain in full load, where the leaking pitch
-    integral leaves a steady overspeed) and taking ``eig(A(k))`` (:func:`gain_locus`).
+    each gain (the equilibrium may move with the gain) and taking ``eig(A(k))``
+    (:func:`gain_locus`).
 """
 
 from __future__ import annotations
@@ -909,9 +909,9 @@ def gain_locus(opp: OperatingPoint, key: str, gains: Sequence[float],
                **lin_kw) -> np.ndarray:
     """Closed-loop eigenvalues for each value of parameter ``key``: (len(gains), nx) complex.
 
-    For each gain the analytic equilibrium is recomputed (the full-load point depends on
-    the pitch gains through the leaking integral's steady overspeed) and the fused system
-    re-linearised; the eigenvalues are those of A(k), sorted by real part.
+    For each gain the analytic equilibrium is recomputed (it may depend on the gain, e.g.
+    a regulator's or the set point's) and the fused system re-linearised; the eigenvalues
+    are those of A(k), sorted by real part.
     """
     asm = opp.asm
     out = np.empty((len(gains), asm.layout.nx), dtype=complex)

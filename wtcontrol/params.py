@@ -288,7 +288,9 @@ class PitchParams(ParamSet):
     The integrator has limits of its own (Sec. 6.3.1 explains the benefit of beta0 > 0 by
     the PI output going negative while beta sits at 0), realised by back-calculation with
     time constant ``t_int``.  ``antiwindup = 1`` adds tracking anti-windup from the output
-    limiter (not in the thesis; to show what it changes).
+    limiter (not in the thesis; to show what it changes).  The hand-over to the speed
+    controller below rated is the gated leak ``t_leak``/``leak_band`` (see
+    :mod:`wtcontrol.blocks.pitch`).
     """
 
     prefix: ClassVar[str] = "pitch"
@@ -320,13 +322,18 @@ class PitchParams(ParamSet):
     t_aw: float = param(1.0, "s", "chosen: tracking time of the optional anti-windup",
                         1e-3, 100.0)
     t_leak: float = param(
-        60.0, "s", "chosen: slow leak of the pitch integral towards 0 (0 = pure PI as in "
-        "Fig. 3.6). The speed and pitch PIs integrate the same domega, so with a pure PI "
-        "every pitch between beta0 and the limits is an equilibrium below rated power and "
-        "the blades stay pitched after a gust above rated wind (measured: 4.8 deg and 92 % "
-        "power at 12 m/s after 13 m/s). The leak makes the equilibrium unique (beta = beta0 "
-        "below rated) at the cost of a steady overspeed x_int/(ki t_leak) in full load "
-        "(0.8 % at 10 deg)", 0.0, 1e5)
+        60.0, "s", "chosen: leak of the pitch integral towards 0 while the power order has "
+        "headroom (0 = pure PI as in Fig. 3.6). The speed and pitch PIs integrate the same "
+        "domega, so with a pure PI every pitch between beta0 and the limits is an "
+        "equilibrium below rated power and the blades stay pitched after a gust above rated "
+        "wind (measured: 4.8 deg and 92 % power at 12 m/s after 13 m/s). The leak acts only "
+        "while P_head > 0 (partial load), so beta returns to beta0 there, and is off at full "
+        "load, so omega = omega_max and P = p_max exactly (an always-on leak left 0.8-1.3 % "
+        "overspeed and up to 0.13 deg pitch error, issue 12)", 0.0, 1e5)
+    leak_band: float = param(
+        0.02, "pu", "chosen: power-order headroom P_head over which the leak fades in "
+        "(clip(P_head / leak_band, 0, 1)); 2 % of rating: full leak in the whole speed-limit "
+        "branch below 0.98 pu, and a smooth (continuous) hand-over at rated power", 1e-4, 1.0)
 
     def _check(self) -> None:
         if not self.beta_min < self.beta_max:

@@ -35,6 +35,8 @@ _TABLE = [
     Signal("omega_ref", "pu", "speed reference from the speed curve (eq. 3.4)"),
     Signal("domega", "pu", "speed deviation omega - omega_ref"),
     Signal("P_ref", "pu", "power order to the converter, base S_n"),
+    Signal("P_head", "pu", "headroom of the power order, P_max - p_f (<= 0 at full load), "
+           "base S_n"),
     Signal("P_g", "pu", "generated (converter output) power, base S_n"),
     Signal("P_aux", "pu", "regulator contribution to the power order, base S_n"),
     Signal("beta_aux", "deg", "regulator contribution to the pitch command"),

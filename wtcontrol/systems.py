@@ -375,8 +375,9 @@ def turbine_equilibrium(v: float, params: dict[str, Any], regulator: str = "mppt
       max(beta0, beta_min), pitch integral 0;
     * speed-limited: omega = omega_max where P_aero(v, omega_max, beta0) >= the power at
       which the curve reaches omega_max;
-    * full load: P_aero(v, omega_max, beta) = p_max solved for beta >= beta0, pitch
-      integral beta - beta0;
+    * full load: P_aero(v, omega_max, beta) = p_max (less converter losses) solved for
+      beta >= beta0, pitch integral beta - beta0, power order exactly on its limit
+      (P_head = 0: the gated pitch leak is off, so there is no steady speed error);
     * minimum speed: omega = omega_min where the curve asks for less.
 
     Returns the state vector (in ``state_names`` order; with ``as_dict`` a dict of every
@@ -399,25 +400,22 @@ def turbine_equilibrium(v: float, params: dict[str, Any], regulator: str = "mppt
         return omega - _omega_ref(_p_aero(v, omega, beta_part, params), sp)
 
     beta = beta_part
-    dw = 0.0  # steady speed deviation (non-zero in full load with a leaking pitch integral)
     x_pitch = 0.0
-    if h(w_max) <= 1e-12 and _p_aero(v, w_max, beta_part, params) > p_max:
-        # full load: the pitch holds p_max; with a leaking pitch integral the speed settles
-        # at omega_max + dw where ki dw = x_int / t_leak and beta = beta0 + x_int + kp dw
-        kp, ki, t_leak = params["pitch_kp"], params["pitch_ki"], params["pitch_t_leak"]
-        gain = kp + ki * t_leak if t_leak > 0 else None
-
+    loss = params["conv_p_loss"]
+    p_rated = p_max - loss  # P_g when the power order P_ref = P_g + losses sits on p_max
+    if h(w_max) <= 1e-12 and _p_aero(v, w_max, beta_part, params) > p_rated:
+        # full load: the power order sits on its limit (P_head = 0), the pitch integral's
+        # leak is off and the pitch PI holds omega = omega_max exactly (no steady error):
+        # P_aero(v, omega_max, beta) = P_g
         def g(b):
-            d = (b - beta0) / gain if gain else 0.0
-            return _p_aero(v, w_max + d, b, params) - p_max
+            return _p_aero(v, w_max, b, params) - p_rated
 
         if g(b_max) > 0:
             raise ParameterError(f"equilibrium: wind {v} m/s too strong: even beta_max = "
                                  f"{b_max} deg leaves more than p_max")
         beta = brentq(g, beta_part, b_max, xtol=1e-13)
-        dw = (beta - beta0) / gain if gain else 0.0
-        x_pitch = ki * t_leak * dw if gain else beta - beta0
-        omega = w_max + dw
+        x_pitch = beta - beta0
+        omega = w_max
         branch = "full load"
     elif h(w_max) <= 1e-12:
         omega, branch = w_max, "speed limit"
@@ -429,15 +427,12 @@ def turbine_equilibrium(v: float, params: dict[str, Any], regulator: str = "mppt
     p_g = _p_aero(v, omega, beta, params)
     if p_g <= 0:
         raise ParameterError(f"equilibrium: no power at {v} m/s (below cut-in)")
-    loss = params["conv_p_loss"]
     p_conv = p_g + loss  # converter state: P_g before losses; p_ref = p_conv
-    # speed controller: in full load the power order sits above p_max by the amount that
-    # balances the torque integrator's input (back-calculation anti-windup)
-    p_f = p_conv + params["speed_ki"] * dw * params["speed_t_aw"] * omega
+    p_f = min(p_conv, p_max)  # = p_max at full load, exactly on the limit
     values = {
         "rotor_omega": omega,
         "conv_P_g": p_conv,
-        "speed_x_int": (p_f - p_aux) / omega - params["speed_kp"] * dw,
+        "speed_x_int": (p_f - p_aux) / omega,
         "speed_p_f": p_f,
         "pitch_x_int": x_pitch,
         "pitch_beta_f": beta if branch == "full load" else beta0,

@@ -8,6 +8,7 @@
     omega ----------> (+) -- domega --> [PI] -- tau --> (x omega) --(+)--> [1/(1+sT)] --> [limit] --> P_ref
                                           ^                          ^ P_aux (f-reg, P-reg)
                                           +--- anti-windup <---------+ (P_ref - P_f)
+                                                              P_head = P_max - p_f --> pitch
 
 The PI output is a torque order; multiplied by omega it is the power order (Sec. 3.6).
 The regulators of Ch. 4 add ``P_aux`` to the power order (Figs. 4.1, 4.3, 4.7: they
@@ -60,11 +61,12 @@ def speed_update(x, u, p, dx):
 
 @kernel
 def speed_output(x, u, p, y):
-    # y: [omega_ref, domega, P_ref]
+    # y: [omega_ref, domega, P_ref, P_head]
     w_ref = _omega_ref(u[1], p)
     y[0] = w_ref
     y[1] = u[0] - w_ref
     y[2] = clip(x[1], p[9], p[10])
+    y[3] = p[10] - x[1]
 
 
 SPEED_KEYS = ("speed_a0", "speed_a1", "speed_a2", "speed_p_vertex", "speed_omega_min",
@@ -77,7 +79,7 @@ SPEED_SPEC = BlockSpec(
     output=speed_output,
     states=("x_int", "p_f"),
     inputs=("omega", "P_g", "P_aux"),
-    outputs=("omega_ref", "domega", "P_ref"),
+    outputs=("omega_ref", "domega", "P_ref", "P_head"),
     param_keys=SPEED_KEYS,
     feedthrough=True,
 )
@@ -109,11 +111,14 @@ def speed_controller(sp: SpeedParams | None = None, name: str = "speed"):
     """Speed controller of Fig. 3.3 as ``control.nlsys``.
 
     Inputs: ``omega`` [pu], ``P_g`` [pu], ``P_aux`` [pu] (regulator addition).
-    Outputs: ``omega_ref`` [pu], ``domega`` = omega - omega_ref [pu], ``P_ref`` [pu].
+    Outputs: ``omega_ref`` [pu], ``domega`` = omega - omega_ref [pu], ``P_ref`` [pu],
+    ``P_head`` = p_max - p_f [pu] (headroom of the power order; <= 0 at full load, where
+    the order sits on its limit; it tells the pitch controller when to hand over).
     States: ``x_int`` torque-order integral [pu], ``p_f`` filtered power order [pu].
 
-    Equilibrium: domega = 0, x_int = P_g/omega, p_f = P_g - P_aux... with P_aux = 0 at
-    nominal frequency and P_set = P_g: x_int = P_g/omega, p_f = P_g (inside the limits).
+    Equilibrium: domega = 0 and, with P_aux = 0 at nominal frequency and P_set = P_g,
+    x_int = P_g/omega, p_f = P_g; at full load p_f = p_max exactly (P_head = 0: the speed
+    integral is held by the anti-windup, the pitch integral takes domega, Fig. 3.6).
     Sign: omega above its reference raises the torque, hence the power order.
     """
     sp = sp or SpeedParams()

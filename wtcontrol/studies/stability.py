@@ -559,10 +559,12 @@ def _markdown(res: dict[str, Any]) -> str:
              "Ms = max|S|. *off*: the loop gain is zero there (speed loop on the power "
              "limit in full load; pitch on its limit; P-reg with P_g fixed by the limit). "
              "Worst: least-damped mode with the states that take part (participation). In full "
-             "load the power order sits 0.01-0.02 pu inside its limit (the leaking pitch "
-             "integral's steady overspeed through the anti-windup), so the speed, f-reg and "
-             "P-reg loops are open for small deviations; an over-frequency of ~0.2 Hz brings "
-             "the order off the limit. The island frequency loop (every consumer of f) has "
+             "load the power order sits exactly on its limit (P_head = 0: the pitch integral's "
+             "leak is off there, so omega = omega_max without steady error); the "
+             "linearisation takes the limit-active side (forward differences; speed_p_f is "
+             "listed among the kinks), so the speed, f-reg and P-reg loops are open for small "
+             "deviations, and any over-frequency brings the order off the limit. The island "
+             "frequency loop (every consumer of f) has "
              "22-40° of phase margin, set by the hydro governors (27° without wind; "
              "HydroParams, Kundur tuning) and not a target here.\n")
     for reg in REGULATORS:
