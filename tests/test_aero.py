@@ -43,8 +43,8 @@ def test_cp_ct_cq_reader_reproduces_nodes_and_is_c1(tmp_path):
     f = tmp_path / "Cp_Ct_Cq.txt"
     write_cp_ct_cq(f, lam, beta, cp)
     s = read_cp_ct_cq(f)
-    # at the nodes the table is reproduced (to the softplus floor, 1e-4 ln 2 = 7e-5)
-    np.testing.assert_allclose(s(lam[:, None], beta[None, :]), cp, atol=7.5e-5)
+    # at the nodes the table is reproduced exactly (no floor on tabulated values)
+    np.testing.assert_allclose(s(lam[:, None], beta[None, :]), cp, atol=1e-12)
     # between nodes: close to the analytic surface it was sampled from
     lt = np.linspace(3, 13, 41)
     err = np.abs(s(lt, 2.5) - analytic_surface()(lt, 2.5))
@@ -87,3 +87,63 @@ def test_rosco_style_header(tmp_path):
     s = read_cp_ct_cq(f)
     assert s(8.0, 0.0) == pytest.approx(0.3, abs=1e-9)
     assert s(4.0, 10.0) == pytest.approx(0.2, abs=1e-9)
+
+
+def _raw_fit(lam, beta):
+    """The analytic fit's formula without its softplus floor (DESIGN.md coefficients):
+    negative at high pitch, like the braking region of public rotor-performance tables."""
+    x = 1.0 / lam - 0.035
+    return 0.2861 * (116.0 * x - 0.02 * beta - 0.015 * beta**2.5 - 2.204) * np.exp(-17.51 * x)
+
+
+def test_negative_cp_entries_are_kept(tmp_path):
+    """Issue 12, item 6: negative c_p (aerodynamic braking) in a Cp_Ct_Cq table is kept,
+    not floored to ~0: the nodes come back exactly, negative ones included, and the
+    interpolant is negative between negative nodes."""
+    lam = np.array([2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0])
+    beta = np.array([0.0, 5.0, 10.0, 15.0, 20.0, 30.0])
+    cp = np.round(_raw_fit(lam[:, None], beta[None, :]), 6)
+    assert (cp < 0).sum() >= 10  # a third of the table brakes, as in the NREL tables
+    f = tmp_path / "Cp_Ct_Cq.braking.txt"
+    write_cp_ct_cq(f, lam, beta, cp)
+    s = read_cp_ct_cq(f)
+    np.testing.assert_allclose(s(lam[:, None], beta[None, :]), cp, atol=1e-12)
+    assert s(12.0, 30.0) == pytest.approx(cp[5, 5]) and cp[5, 5] < -0.5
+    assert s(13.0, 25.0) < 0  # between four negative nodes
+    # and the rotor brakes there: negative aerodynamic torque
+    from wtcontrol.plants import aerodynamics
+    from wtcontrol.systems import TurbineConfig
+
+    cfg = TurbineConfig(surface=s, farm=False)
+    aero = aerodynamics(cfg.turbine, s, farm=False)
+    v = cfg.turbine.v_tip_max / 12.0  # lambda = 12 at omega = 1 pu
+    y = aero._out(0.0, np.zeros(0), np.array([v, 1.0, 30.0]))
+    names = list(aero.output_labels)
+    assert y[names.index("c_p")] == pytest.approx(cp[5, 5])
+    assert y[names.index("T_m")] < 0 and y[names.index("P_aero")] < 0
+
+
+def test_closed_loop_copes_with_braking_torque(tmp_path):
+    """A turbine on a table with negative entries: the equilibrium solver and the closed loop
+    run through a gust to 24 m/s and back (the pitch passes regions where neighbouring
+    nodes brake), settling at the table's own full-load and partial-load points."""
+    from wtcontrol.simulation import simulate
+    from wtcontrol.systems import TurbineConfig, build_turbine
+
+    lam = np.arange(2.0, 14.01, 1.0)
+    beta = np.arange(0.0, 30.01, 2.5)
+    cp = _raw_fit(lam[:, None], beta[None, :])
+    assert (cp < 0).mean() > 0.3
+    f = tmp_path / "Cp_Ct_Cq.braking.txt"
+    write_cp_ct_cq(f, lam, beta, cp)
+    asm = build_turbine(TurbineConfig(surface=read_cp_ct_cq(f)))
+    _, op = asm.equilibrium({"v": 24.0}, asm.params)
+    assert op["branch"] == "full load"
+    t = np.array([0.0, 10.0, 40.0, 140.0, 170.0, 600.0])
+    v = np.array([9.0, 9.0, 24.0, 24.0, 9.0, 9.0])
+    res = simulate(asm, {"v": (t, v)}, 600.0)
+    assert res.ok
+    i = np.searchsorted(res.t, 140.0)
+    assert res["beta"][i] == pytest.approx(op["beta"], abs=0.05)
+    _, op9 = asm.equilibrium({"v": 9.0}, asm.params)
+    assert res["P_g"][-1] == pytest.approx(op9["P_g"], abs=2e-3)

@@ -84,7 +84,9 @@ def test_power_balance_and_proportional_split(isl22, v):
     share = [op[f"P_h{i}"] / TABLE_6_1[i][0] for i in range(1, 7)]
     assert_allclose(share, share[0], rtol=1e-12)  # proportional to rating
     if v > 12.0:
-        assert op["P_wind"] == pytest.approx(61.5, rel=1e-9)  # full load: rated farm power
+        # full load: the farm's 60 MW (Sec. 6.1: "61.5 MVA or 60 MW", production set to
+        # 60 MW), not 1 pu of the 61.5 MVA base (issue 12, item 4)
+        assert op["P_wind"] == pytest.approx(60.0, rel=1e-9)
 
 
 @pytest.mark.parametrize("regulator", ["mppt", "f-reg"])

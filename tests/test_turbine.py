@@ -15,16 +15,41 @@ def asm():
     return build_turbine()
 
 
+P_CAP = 60.0 / 61.5  # [pu] the farm's 60 MW on its 61.5 MVA base (Sec. 6.1, 6.2)
+
+
 def test_steady_state_at_rated_wind(asm):
+    # the rotor gives P = 1 pu at omega = 1 pu at rated wind: the fit's c_p(6.67, 0) =
+    # 0.42533 against the thesis's 0.4254 used for the radius leaves 2e-4 pu ...
+    _, op1 = asm.equilibrium({"v": 12.0}, asm.check_params({"speed_p_max": 1.0}))
+    assert op1["P_g"] == pytest.approx(1.0, abs=5e-4)
+    assert op1["omega"] == pytest.approx(1.0)
+    assert op1["beta"] == 0.0
+    # ... but the farm is capped at 60 MW of its 61.5 MVA (Sec. 6.1: "the wind power
+    # production level is set to 60 MW, assuming at least nominal wind conditions"): at
+    # rated wind the turbine is in full load and pitches
     x0, op = asm.equilibrium({"v": 12.0}, asm.params)
-    # P = 1 pu, omega = 1 pu at rated wind: the fit's c_p(6.67, 0) = 0.42533 against the
-    # thesis's 0.4254 used for the radius leaves 2e-4 pu
-    assert op["P_g"] == pytest.approx(1.0, abs=5e-4)
-    assert op["omega"] == pytest.approx(1.0)
-    assert op["beta"] == 0.0
+    assert asm.params["speed_p_max"] == pytest.approx(P_CAP)
+    assert op["branch"] == "full load"
+    assert op["P_g"] * 61.5 == pytest.approx(60.0, abs=1e-9)
+    assert op["omega"] == 1.0 and 0.5 < op["beta"] < 5.0
     res = simulate(asm, {"v": 12.0}, 100.0)
     assert res.ok
     assert np.ptp(res["P_g"]) < 1e-6 and np.ptp(res["omega"]) < 1e-6
+
+
+def test_farm_capped_at_60_MW_in_wind_above_rated():
+    """Issue 12, item 4: a gust above rated wind gives the farm 60 MW, never 61.5 MW."""
+    from wtcontrol.island import build_island, island_inputs
+
+    isl = build_island()
+    t = np.arange(0.0, 201.0)
+    v = np.where(t < 20, 10.0, np.where(t < 60, 10.0 + 0.15 * (t - 20), 16.0))
+    res = simulate(isl, island_inputs(isl, (t, v)), 200.0)
+    assert res.ok
+    assert res["P_wind"].max() == pytest.approx(60.0, abs=0.3)  # rate-limited pitch overshoot
+    assert res["P_wind"][-1] == pytest.approx(60.0, abs=1e-3)
+    assert res["omega"][-1] == pytest.approx(1.0, rel=1e-3)
 
 
 @pytest.mark.parametrize("v", [5.0, 8.0, 9.6, 11.0, 13.0, 18.0])
@@ -35,7 +60,7 @@ def test_equilibrium_is_stationary(asm, v):
     assert op["branch"] == {5.0: "minimum speed", 8.0: "partial load", 9.6: "speed limit",
                             11.0: "speed limit", 13.0: "full load", 18.0: "full load"}[v]
     if v > 12:
-        assert op["P_g"] == pytest.approx(1.0, abs=1e-9) and op["beta"] > 0
+        assert op["P_g"] == pytest.approx(P_CAP, abs=1e-9) and op["beta"] > 0
 
 
 def test_steady_power_at_9_6_ms_single_turbine():
@@ -173,13 +198,14 @@ def _table_config(tmp_path):
 
 
 def _rated_pitch(cfg, v):
-    """The pitch at which the surface gives rated power at rated speed: P = k c_p v^3 = 1 pu
-    with lambda = v_tip_max / v (omega = omega_n), solved on the surface itself."""
+    """The pitch at which the surface gives the capped power at rated speed: P = k c_p v^3 =
+    p_max (60/61.5 pu) with lambda = v_tip_max / v (omega = omega_n), solved on the surface
+    itself."""
     from scipy.optimize import brentq
 
     tp = cfg.turbine
     k = tp.k_power()
-    return brentq(lambda b: k * cfg.surface(tp.v_tip_max / v, b) * v**3 - 1.0, 0.0, 30.0,
+    return brentq(lambda b: k * cfg.surface(tp.v_tip_max / v, b) * v**3 - P_CAP, 0.0, 30.0,
                   xtol=1e-10)
 
 
@@ -198,7 +224,7 @@ def test_full_load_has_no_steady_error(which, tmp_path):
         want = _rated_pitch(cfg, v)
         assert res["beta"][-1] == pytest.approx(want, abs=0.02), v
         assert res["omega"][-1] == pytest.approx(1.0, rel=1e-3), v
-        assert res["P_g"][-1] == pytest.approx(1.0, rel=1e-3), v
+        assert res["P_g"][-1] == pytest.approx(P_CAP, rel=1e-3), v
         # the analytic equilibrium is the same point
         _, op = asm.equilibrium({"v": v}, asm.params)
         assert op["beta"] == pytest.approx(want, abs=1e-6) and op["omega"] == 1.0

@@ -256,7 +256,12 @@ class SpeedParams(ParamSet):
                             "above 45 deg (see kp); overspeed in the normal wind 0.30 %, MPPT "
                             "pitch still 0", 1e-3, 10.0)
     p_min: float = param(0.0, "pu", "chosen: no motoring", -1.0, 1.0)
-    p_max: float = param(1.0, "pu", "thesis Sec. 5.2: power limited to rated", 0.1, 2.0)
+    p_max: float = param(
+        60.0 / 61.5, "pu", "thesis Sec. 6.1/6.2: the farm is 'rated at 61.5 MVA or 60 MW' "
+        "(20 x 3 MW) and 'the wind power production level is set to 60 MW, assuming at "
+        "least nominal wind conditions': the power order is limited to 60 MW = 60/61.5 pu "
+        "of the 61.5 MVA base (3 MW of 3.075 MVA per turbine); the rotor would give 1 pu "
+        "at rated wind", 0.1, 2.0)
     t_aw: float = param(0.5, "s", "chosen: back-calculation anti-windup of the torque "
                         "integrator from the power limiter", 1e-3, 100.0)
 
@@ -332,8 +337,8 @@ class PitchParams(ParamSet):
         "overspeed and up to 0.13 deg pitch error, issue 12)", 0.0, 1e5)
     leak_band: float = param(
         0.02, "pu", "chosen: power-order headroom P_head over which the leak fades in "
-        "(clip(P_head / leak_band, 0, 1)); 2 % of rating: full leak in the whole speed-limit "
-        "branch below 0.98 pu, and a smooth (continuous) hand-over at rated power", 1e-4, 1.0)
+        "(clip(P_head / leak_band, 0, 1)); 2 % of the base: full leak in the speed-limit "
+        "branch up to 0.02 pu below p_max, and a continuous hand-over at the limit", 1e-4, 1.0)
 
     def _check(self) -> None:
         if not self.beta_min < self.beta_max:
