@@ -43,8 +43,8 @@ def test_cp_ct_cq_reader_reproduces_nodes_and_is_c1(tmp_path):
     f = tmp_path / "Cp_Ct_Cq.txt"
     write_cp_ct_cq(f, lam, beta, cp)
     s = read_cp_ct_cq(f)
-    # at the nodes the table is reproduced exactly (no floor on tabulated values)
-    np.testing.assert_allclose(s(lam[:, None], beta[None, :]), cp, atol=1e-12)
+    # at the nodes the table is reproduced to the file's 6 decimals (no floor on the values)
+    np.testing.assert_allclose(s(lam[:, None], beta[None, :]), cp, atol=5.0e-7)
     # between nodes: close to the analytic surface it was sampled from
     lt = np.linspace(3, 13, 41)
     err = np.abs(s(lt, 2.5) - analytic_surface()(lt, 2.5))

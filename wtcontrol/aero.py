@@ -16,9 +16,14 @@ fused fast path):
   finite-difference slopes: continuous with continuous first derivatives (the solver
   and the linearisation need them).  Outside the table the value at the edge is held.
 
-Both are smoothed where they reach zero by a softplus (width 0.005 for the fit, 1e-4 for
-tables, which changes a tabulated node by at most 1e-4 ln 2): c_p never goes negative, and
-its derivative stays continuous there.
+Negative c_p.  A table's values are kept as they are, negative ones included: public
+rotor-performance tables (the NREL ones written by ROSCO) are about half negative at high
+pitch and high tip-speed ratio, where the rotor brakes; the aerodynamic torque is then
+negative and the rotor model (Sec. 3.2) decelerates, which the solvers handle like any other
+torque.  The analytic fit's formula also turns negative at large pitch, but there it is an
+artefact of the fit beyond the thesis's curves (Fig. 6.2 shows c_p >= 0); it is floored by a
+softplus of width 0.005 (changes c_p > 0.05 by < 1e-6), so the fit never goes negative and
+its derivative stays continuous where it reaches zero.
 """
 
 from __future__ import annotations
@@ -55,7 +60,7 @@ ANALYTIC_COEFFS = {
 _KIND_ANALYTIC = 0.0
 _KIND_TABLE = 1.0
 _SOFTPLUS = 0.005  # width [-] of the analytic fit's softplus floor; changes c_p > 0.05 by < 1e-6
-_SOFTPLUS_TABLE = 1e-4  # tables: only keeps interpolation overshoot >= 0; nodes kept to 7e-5
+_NO_FLOOR = 0.0  # tables: no floor, the tabulated values (negative = braking) are kept
 
 
 class CpTableError(ValueError):
@@ -138,7 +143,7 @@ def cp_eval(lam, beta, cpv):
         raw = cpv[1] * (cpv[2] * x - cpv[3] * b - cpv[4] * b ** cpv[8] - cpv[5]) * math.exp(
             -cpv[6] * x)
         return _softplus(raw, cpv[9])
-    # table: [1, nl, nb, s, lam(nl), beta(nb), F, Fx, Fy, Fxy] (row-major, lam rows)
+    # table: [1, nl, nb, s (floor width, 0 = none), lam(nl), beta(nb), F, Fx, Fy, Fxy]
     nl = int(cpv[1])
     nb = int(cpv[2])
     off = 4
@@ -173,7 +178,9 @@ def cp_eval(lam, beta, cpv):
             k = (i + a) * nb + (j + c)
             val += (ha * hc * cpv[base + k] + ga * hc * cpv[base + m + k]
                     + ha * gc * cpv[base + 2 * m + k] + ga * gc * cpv[base + 3 * m + k])
-    return _softplus(val, cpv[3])
+    if cpv[3] > 0.0:  # a floor width (none for tables read here: braking is kept)
+        return _softplus(val, cpv[3])
+    return val
 
 
 # ------------------------------------------------------------------------------------------
@@ -194,7 +201,11 @@ def analytic_surface(**overrides: float) -> CpSurface:
 
 def table_surface(lam: np.ndarray, beta: np.ndarray, cp: np.ndarray,
                   name: str = "table") -> CpSurface:
-    """A surface from a grid: ``cp[i, j]`` at ``lam[i]`` [-] and ``beta[j]`` [deg]."""
+    """A surface from a grid: ``cp[i, j]`` at ``lam[i]`` [-] and ``beta[j]`` [deg].
+
+    The values are interpolated as they are: negative entries (aerodynamic braking) stay
+    negative, nodes are reproduced exactly.
+    """
     lam = np.asarray(lam, float)
     beta = np.asarray(beta, float)
     cp = np.asarray(cp, float)
@@ -211,7 +222,7 @@ def table_surface(lam: np.ndarray, beta: np.ndarray, cp: np.ndarray,
     fx = np.gradient(cp, lam, axis=0)
     fy = np.gradient(cp, beta, axis=1)
     fxy = np.gradient(fx, beta, axis=1)
-    packed = np.concatenate([[_KIND_TABLE, lam.size, beta.size, _SOFTPLUS_TABLE], lam, beta,
+    packed = np.concatenate([[_KIND_TABLE, lam.size, beta.size, _NO_FLOOR], lam, beta,
                              cp.ravel(), fx.ravel(), fy.ravel(), fxy.ravel()])
     return CpSurface(name, packed, (float(lam[0]), float(lam[-1])),
                      (float(beta[0]), float(beta[-1])))
@@ -223,6 +234,7 @@ def read_cp_ct_cq(path: str | Path) -> CpSurface:
     The file has comment lines ``# Pitch angle vector ... (deg)``, ``# TSR vector ...``,
     ``# Wind speed vector ...``, ``# Power coefficient``, then (optionally) thrust and
     torque tables; the Cp matrix has one row per TSR and one column per pitch angle.
+    Negative entries (braking) are kept (see the module docstring).
     """
     p = Path(path)
     if not p.is_file():
