@@ -247,3 +247,59 @@ def test_analysis_quick_writes_summary(tmp_path):
     assert c2["ramp_excursion_max_Hz"] < c1["ramp_excursion_max_Hz"]
     assert out["report"].startswith("## Black start") and "| claim |" in out["report"]
     assert mod.report_section(out) == mod.report_section(summary) == out["report"]
+
+
+# ------------------------------------------------------------------------------------------
+# Sec. 7.2.3 as the thesis describes it (issue 12, item 5)
+# ------------------------------------------------------------------------------------------
+def test_load_types_and_errors():
+    from wtcontrol.blackstart import LOAD_TYPES, load_params
+
+    assert LOAD_TYPES == {"constant-torque": 0.0, "fan": 2.0}
+    assert load_params("fan") == {"motor_load_exp": 2.0}
+    with pytest.raises(ParameterError, match="unknown motor load 'pump'"):
+        load_params("pump")
+
+
+def test_ride_through_ensemble_setup():
+    """The motor is matched to the deloaded turbine's steady power at 9.6 m/s (beta0 = 6 deg:
+    1.49 MW, not the undeloaded 1.83 MW nor the 1.97 MW the trip-matching gave); the wind
+    is the normal synthesis with the rotor filter only, at mean 9.6 m/s, not rescaled; the
+    share counts runs that reach 160 s without a monitor firing."""
+    from wtcontrol.wind import synthesise
+
+    mod = _load_analysis()
+    e = mod.ride_through_ensemble((0, 3), load="constant-torque")
+    assert e["P_matched_MW"] == pytest.approx(1.485, abs=0.005)
+    assert e["n"] == 2 and e["t_end_s"] == 160.0
+    assert e["share"] == pytest.approx(e["ride_through"] / 2)
+    for r in e["rows"]:
+        w = synthesise("normal", r["seed"], duration=160.0, farm=False, v_mean=9.6, band=None)
+        assert r["wind_mean_ms"] == pytest.approx(float(np.mean(w.v)))
+        assert r["rides_through"] == (r["status"] == "ok" and r["t_end_s"] >= 160.0 - 1e-6)
+    # seed 3: the wind is at 8.3 m/s at the trip, below what the deloaded turbine needs to
+    # supply 1.49 MW even unpitched; the constant-torque motor collapses the frequency
+    r3 = e["rows"][1]
+    assert r3["wind_at_trip_ms"] < 8.5 and r3["status"] == "frequency collapse"
+    fan = mod.ride_through_ensemble((3,), load="fan")
+    assert fan["P_matched_MW"] == pytest.approx(e["P_matched_MW"])
+    assert fan["T_load0_pu"] != pytest.approx(e["T_load0_pu"], abs=1e-4)  # T(1-s)^2 = T_e
+    # a fan-type load sheds power as the frequency falls: the same seed rides through
+    assert fan["rows"][0]["rides_through"]
+
+
+def test_7_2_3_report_states_scaling_and_judges_on_the_ensemble(tmp_path):
+    mod = _load_analysis()
+    out = mod.main(quick=True, out=tmp_path, seeds=(0, 3))
+    s = out["summary"]
+    c3 = s["cases"]["7.2.3"]
+    assert c3["load_matching"]["P_matched_MW"] == pytest.approx(1.485, abs=0.005)
+    assert c3["beta0_deg"] == 6.0
+    assert f"scaled by {s['wind']['scale_factor']:.4f}" in out["report"]
+    assert "rotor filter only" in out["report"]
+    assert set(s["ride_through"]) == {"constant-torque", "fan"}
+    row = next(r for r in s["claims"] if r["claim"].startswith("With beta0 = 6 deg the system "
+                                                               "rides through"))
+    k = s["ride_through"]["constant-torque"]["ride_through"]
+    assert row["ours"].startswith(f"{k}/2 seeds ride through to 160 s")
+    assert row["holds"] == (k / 2 >= 0.5)

@@ -95,12 +95,28 @@ __all__ = [
     "RAMP",
     "RAMP_FRACTION",
     "V_CONSTANT",
+    "LOAD_TYPES",
+    "load_params",
 ]
 
 T_TRIP = 45.0  #: SG breaker opening [s] (Sec. 7.1)
 RAMP = (100.0, 125.0)  #: load-torque ramp [s] (Sec. 7.2)
 RAMP_FRACTION = 0.10  #: the load torque is ramped down by 10 % (Sec. 7.2)
 V_CONSTANT = 9.6  #: constant wind [m/s] giving 1.83 MW (Sec. 7.2)
+
+#: motor load characteristics: exponent k of T_load omega_m^k (``motor_load_exp``).
+#: "constant-torque" is the thesis's (Sec. 7.2.1: torque x speed = power stays constant);
+#: "fan" (k = 2, pumps and fans) is an option beyond the thesis.
+LOAD_TYPES = {"constant-torque": 0.0, "fan": 2.0}
+
+
+def load_params(load: str) -> dict[str, float]:
+    """Parameter overrides for a motor load type of :data:`LOAD_TYPES`."""
+    try:
+        return {"motor_load_exp": LOAD_TYPES[load]}
+    except KeyError:
+        raise ParameterError(f"black start: unknown motor load {load!r}; choose one of "
+                             f"{sorted(LOAD_TYPES)}") from None
 
 BLACK_START_OUTPUTS = ["P_wind", "P_inj", "f", "f_relay", "omega_m", "T_motor", "P_motor",
                        "P_motor_pu", "P_sg", "omega_sg", "P_m_sg"]

@@ -7,7 +7,10 @@ that trips at 45 s, a 3 MVA induction motor whose load torque is ramped down 10 
 * 7.2.1 -- unregulated turbine (MPPT), constant 9.6 m/s (1.83 MW): Figs. 7.3, 7.4, 7.5;
 * 7.2.2 -- with f-reg, constant 9.6 m/s: Fig. 7.6;
 * 7.2.3 -- with f-reg, fluctuating wind, pitch offset beta0 = 6.0 deg, the motor loading
-  matched to the deloaded power at the trip: Fig. 7.7;
+  "adjusted to correspond to the declined power generation of the wind turbine": matched to
+  the deloaded turbine's steady power at 9.6 m/s (1.49 MW instead of 1.83 MW): Fig. 7.7;
+  the ride-through claim is judged over an ensemble of seeded wind series
+  (:func:`ride_through_ensemble`: the share that reaches 160 s without a monitor firing);
 
 and, beyond the thesis, the least pitch offset that keeps the frequency within +-1 %
 (49.5-50.5 Hz) and within the 47.5-51.5 Hz survival band under the fluctuating wind
@@ -15,11 +18,17 @@ and, beyond the thesis, the least pitch offset that keeps the frequency within +
 ``<out>/ch7/``; :func:`report_section` renders the summary as a markdown section.
 
 Fluctuating wind: the thesis uses its normal series "not filtered according to the
-aggregated wind farm model" (Sec. 7.2.3).  Here: ``wtcontrol.wind.reference_series(
-"normal_turbine")`` (or the CSV ``wtcontrol/data/wind_normal_turbine.csv``), the first
-300 s multiplied by one constant so that their mean is 9.6 m/s (the operating level of
-the constant-wind cases; turbulence intensity kept).  Quick runs use the first 200 s of
-the same scaled series.  A seeded stand-in (:func:`stand_in_wind`) can be passed instead.
+aggregated wind farm model" (Sec. 7.2.3), i.e. with the rotor filter only.  The figure
+trace: ``wtcontrol.wind.reference_series("normal_turbine")`` (or the CSV
+``wtcontrol/data/wind_normal_turbine.csv``; rotor filter, no farm filter), the first 300 s
+multiplied by one constant (1.117) so that their mean is 9.6 m/s, the operating level of
+the constant-wind cases; the report states the factor.  The ensemble: the same synthesis
+(NTM class A, rotor filter only) at mean 9.6 m/s, one series per seed, not scaled.  Quick
+runs use the first 200 s of the scaled series and a few seeds.  A seeded stand-in
+(:func:`stand_in_wind`) can be passed instead of the reference series.
+
+Motor load: constant torque as in the thesis (Sec. 7.2.1), or a fan-type load T ~ omega^2
+(``load="fan"``, beyond the thesis; :data:`wtcontrol.blackstart.LOAD_TYPES`).
 
 Run: ``python wtcontrol/studies/ch7_black_start.py [--quick] [--out results]``.
 """
@@ -36,12 +45,14 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from wtcontrol.blackstart import (
+    LOAD_TYPES,
     RAMP,
     RAMP_FRACTION,
     T_TRIP,
     V_CONSTANT,
     black_start_inputs,
     build_black_start,
+    load_params,
     matched_load_torque,
     torque_for_power,
 )
@@ -62,6 +73,7 @@ __all__ = [
     "fluctuating_wind",
     "stand_in_wind",
     "run_case",
+    "ride_through_ensemble",
     "case_metrics",
     "CASES",
 ]
@@ -72,6 +84,15 @@ BETA0_FLUCT = 6.0  #: [deg] pitch offset of Sec. 7.2.3
 BAND_TIGHT = (49.5, 50.5)  #: [Hz] +-1 %
 BAND_SURVIVAL = (47.5, 51.5)  #: [Hz] survival band
 PITCH_ZERO = 0.01  #: [deg] pitch counted as "down to zero" below this
+RIDE_THROUGH_S = 160.0  #: [s] Fig. 7.7 runs past 160 s: "rides through" = reaches 160 s
+ENSEMBLE_SEEDS = tuple(range(40))  #: seeds of the ride-through ensemble (full runs)
+QUICK_ENSEMBLE_SEEDS = tuple(range(6))  #: seeds of the ensemble in quick mode (tests)
+RIDE_THROUGH_MAJORITY = 0.5  #: chosen: the claim holds if at least half the seeds ride through
+#: Fluctuating runs: before the trip the SG is the swing source (Sec. 7.1) and carries the
+#: difference between the motor, matched to the deloaded power at 9.6 m/s, and the wind's
+#: power at that moment, which may be a reverse flow of more than its default -0.2 pu
+#: (1 MW): the reference series starts at 11.9 m/s (2.6 MW).  Chosen: -1 pu (5 MW).
+SWING_SG = {"sg_p_min": -1.0}
 
 
 @dataclass(frozen=True)
@@ -201,27 +222,116 @@ def match_load_at_trip(asm: Assembly, wind, t_trip: float = T_TRIP,
     return t_load, info
 
 
+def deloaded_power_MW(asm: Assembly, v: float = V_CONSTANT,
+                      params: dict[str, Any] | None = None) -> float:
+    """The turbine's steady power [MW] at constant wind ``v`` with its pitch offset."""
+    from wtcontrol.systems import turbine_equilibrium
+
+    prm = asm.check_params(params)
+    _, op = turbine_equilibrium(v, prm, asm.meta["regulator"], f=1.0, as_dict=True)
+    return float(op["P_g"] * prm["base_wt_MVA"])
+
+
 def run_case(spec: CaseSpec, wind: tuple[np.ndarray, np.ndarray] | None, t_end: float,
-             asm: Assembly | None = None) -> tuple[Result, dict[str, Any]]:
+             asm: Assembly | None = None, load: str = "constant-torque",
+             load_match: str = "deloaded") -> tuple[Result, dict[str, Any]]:
     """Simulate one case of Sec. 7.2 for ``t_end`` seconds; returns the result and its
-    metrics (:func:`case_metrics`)."""
+    metrics (:func:`case_metrics`).
+
+    ``load``: a key of :data:`~wtcontrol.blackstart.LOAD_TYPES`.  ``load_match`` (fluctuating
+    case): ``"deloaded"`` (the thesis's: the motor draws the deloaded turbine's steady power
+    at 9.6 m/s) or ``"trip"`` (the turbine's power at the trip, :func:`match_load_at_trip`).
+    """
+    prm = load_params(load) | (SWING_SG if spec.fluctuating else {})
     cfg = TurbineConfig(farm=False)
     if spec.beta0 is not None:
         cfg = cfg.with_pitch_offset(spec.beta0)
     asm = asm or build_black_start(cfg, regulator=spec.regulator)
     if spec.fluctuating:
         w = _window(wind, t_end)
-        t_load0, match = match_load_at_trip(asm, w)
+        if load_match == "deloaded":
+            t_load0 = matched_load_torque(asm, V_CONSTANT, prm)
+            p_match = deloaded_power_MW(asm, V_CONSTANT, prm)
+            match = {"method": f"deloaded steady power at {V_CONSTANT} m/s (Sec. 7.2.3: "
+                     "'adjusted to correspond to the declined power generation')",
+                     "P_matched_MW": p_match}
+        elif load_match == "trip":
+            t_load0, match = match_load_at_trip(asm, w, params=prm)
+            match["P_matched_MW"] = match["P_wind_at_trip_MW"]
+        else:
+            raise ParameterError(f"run_case: load_match = {load_match!r}; allowed "
+                                 "'deloaded', 'trip'")
     else:
         w = V_CONSTANT
-        t_load0 = matched_load_torque(asm, V_CONSTANT)
-        match = {"method": f"equilibrium at {V_CONSTANT} m/s (SG at 0 MW)"}
-    res = simulate(asm, black_start_inputs(w, t_load0, t_end), t_end)
+        t_load0 = matched_load_torque(asm, V_CONSTANT, prm)
+        match = {"method": f"equilibrium at {V_CONSTANT} m/s (SG at 0 MW)",
+                 "P_matched_MW": deloaded_power_MW(asm, V_CONSTANT, prm)}
+    res = simulate(asm, black_start_inputs(w, t_load0, t_end), t_end, params=prm)
     m = case_metrics(res)
     m.update({"case": spec.key, "title": spec.title, "regulator": spec.regulator,
               "beta0_deg": float(asm.params["pitch_beta0"]), "T_load0_pu": t_load0,
-              "load_matching": match, "thesis_figure": spec.figure})
+              "load": load, "load_matching": match, "thesis_figure": spec.figure})
     return res, m
+
+
+def ride_through_ensemble(seeds=ENSEMBLE_SEEDS, *, t_end: float = RIDE_THROUGH_S,
+                          load: str = "constant-torque", beta0: float = BETA0_FLUCT,
+                          v_mean: float = V_CONSTANT) -> dict[str, Any]:
+    """The Sec. 7.2.3 case over many seeded wind series: the share that rides through.
+
+    Each seed gives a normal-wind series synthesised as the reference one (NTM class A,
+    :func:`wtcontrol.wind.synthesise` with ``farm=False``: the rotor filter only, as the
+    thesis's "not filtered according to the aggregated wind farm model"), at mean parameter
+    ``v_mean`` [m/s], not rescaled.  Set-up of the thesis: f-reg, ``beta0`` [deg], the motor
+    (``load``) matched to the deloaded steady power at ``v_mean``, SG trip at 45 s, 10 %
+    torque ramp from 100 s.  A seed *rides through* when the run reaches ``t_end`` (160 s,
+    Fig. 7.7) without a monitor firing (frequency collapse: relay below 0.8 pu; motor or
+    turbine stall).  Before the trip the SG carries the difference (:data:`SWING_SG`); a
+    seed that still has no initial operating point is listed and not counted.
+    """
+    from wtcontrol.wind import synthesise
+
+    prm = load_params(load) | SWING_SG
+    cfg = TurbineConfig(farm=False).with_pitch_offset(beta0)
+    asm = build_black_start(cfg, regulator="f-reg")
+    t_load0 = matched_load_torque(asm, v_mean, prm)
+    p_match = deloaded_power_MW(asm, v_mean, prm)
+    ramp = RAMP if RAMP[1] <= t_end else None
+    rows = []
+    for seed in seeds:
+        w = synthesise("normal", int(seed), duration=t_end, farm=False, v_mean=v_mean,
+                       band=None)
+        row: dict[str, Any] = {"seed": int(seed), "wind_mean_ms": float(np.mean(w.v)),
+                               "wind_at_trip_ms": float(np.interp(T_TRIP, w.t, w.v))}
+        try:
+            res = simulate(asm, black_start_inputs((w.t, w.v), t_load0, t_end, ramp=ramp),
+                           t_end, params=prm)
+        except ParameterError as exc:
+            row.update({"status": "no operating point", "message": str(exc),
+                        "rides_through": None})
+            rows.append(row)
+            continue
+        after = res.t >= T_TRIP
+        row.update({"status": res.status, "t_end_s": float(res.t[-1]),
+                    "rides_through": bool(res.ok and res.t[-1] >= t_end - 1e-6),
+                    "f_min_Hz": float(res["f_Hz"][after].min()),
+                    "dips_below_0.9pu": bool(np.any(res["f"][after] < 0.9)),
+                    "event_t_s": float(res.events[-1]["t"]) if res.events else None})
+        rows.append(row)
+    counted = [r for r in rows if r["rides_through"] is not None]
+    n = len(counted)
+    k = sum(r["rides_through"] for r in counted)
+    dip = sum(r["dips_below_0.9pu"] for r in counted)
+    dip_ride = sum(r["dips_below_0.9pu"] and r["rides_through"] for r in counted)
+    return {"load": load, "beta0_deg": beta0, "v_mean_ms": v_mean, "t_end_s": t_end,
+            "seeds": [int(s_) for s_ in seeds], "n": n, "ride_through": k,
+            "share": k / n if n else None, "dips_below_0.9pu": dip,
+            "dip_and_ride_through": dip_ride,
+            "excluded_no_operating_point": len(rows) - n,
+            "T_load0_pu": t_load0, "P_matched_MW": p_match,
+            "wind": f"wtcontrol.wind.synthesise('normal', seed, farm=False, v_mean={v_mean:g},"
+                    " band=None): NTM class A, rotor filter only, no farm filter, not scaled",
+            "rows": rows}
 
 
 def _at(res: Result, name: str, t: float) -> float | None:
@@ -315,20 +425,23 @@ def case_metrics(res: Result, t_trip: float = T_TRIP,
 class _OffsetEvaluator:
     """Runs the Sec. 7.2.3 case at a given beta0 (motor loading re-matched), memoised."""
 
-    def __init__(self, wind, t_end: float, regulator: str = "f-reg"):
+    def __init__(self, wind, t_end: float, regulator: str = "f-reg",
+                 load: str = "constant-torque"):
         self.wind = _window(wind, t_end)
         self.t_end = t_end
         self.asm = build_black_start(TurbineConfig(farm=False), regulator=regulator)
+        self.load = load
         self.cache: dict[float, dict[str, Any]] = {}
 
     def __call__(self, beta0: float) -> dict[str, Any]:
         key = round(float(beta0), 9)
         if key in self.cache:
             return self.cache[key]
-        prm = {"pitch_beta0": key}
+        prm = {"pitch_beta0": key, **load_params(self.load), **SWING_SG}
         row: dict[str, Any] = {"beta0_deg": key}
         try:
-            t_load0, match = match_load_at_trip(self.asm, self.wind, params=prm)
+            t_load0 = matched_load_torque(self.asm, V_CONSTANT, prm)
+            p_match = deloaded_power_MW(self.asm, V_CONSTANT, prm)
             res = simulate(self.asm, black_start_inputs(self.wind, t_load0, self.t_end),
                            self.t_end, params=prm)
         except ParameterError as exc:  # no operating point (e.g. no power left)
@@ -340,7 +453,7 @@ class _OffsetEvaluator:
         f_hz = res["f_Hz"][after]
         row.update({"status": res.status, "t_end_s": float(res.t[-1]),
                     "f_min_Hz": float(f_hz.min()), "f_max_Hz": float(f_hz.max()),
-                    "P_wind_at_trip_MW": match["P_wind_at_trip_MW"], "T_load0_pu": t_load0})
+                    "P_matched_MW": p_match, "T_load0_pu": t_load0})
         self.cache[key] = row
         return row
 
@@ -357,8 +470,8 @@ def least_pitch_offset(wind, band: tuple[float, float] = BAND_TIGHT, *,
     """Smallest pitch offset beta0 [deg] that keeps the frequency inside ``band`` [Hz].
 
     "Keeps" means: the run of the Sec. 7.2.3 case (f-reg, the fluctuating ``wind``, trip at
-    45 s, 10 % load-torque ramp 100-125 s, motor loading re-matched to the deloaded power
-    at the trip for every beta0) ends without a monitor firing, and every output sample
+    45 s, 10 % load-torque ramp 100-125 s, motor loading re-matched for every beta0 to the
+    deloaded turbine's steady power at 9.6 m/s) ends without a monitor firing, and every output sample
     (0.1 s) of the bus frequency from the trip to ``t_end`` lies inside ``band``.
 
     Search: the grid ``beta_range`` in steps of ``step``, then bisection between the last
@@ -377,7 +490,8 @@ def least_pitch_offset(wind, band: tuple[float, float] = BAND_TIGHT, *,
     out: dict[str, Any] = {
         "band_Hz": list(band), "criterion": "no monitor fired and the bus frequency inside the "
         f"band at every 0.1-s sample from the trip ({T_TRIP:g} s) to the end ({t_end:g} s); "
-        "motor loading re-matched to the turbine's power at the trip for every beta0",
+        "motor loading re-matched for every beta0 to the deloaded steady power at "
+        f"{V_CONSTANT:g} m/s",
         "beta_range_deg": [lo_b, hi_b], "grid_step_deg": step, "tol_deg": tol,
     }
     if not any(ok):
@@ -399,7 +513,7 @@ def least_pitch_offset(wind, band: tuple[float, float] = BAND_TIGHT, *,
             out.update({"found": True, "beta0_deg": float(b), "last_failing_deg": float(a)})
         best = ev(out["beta0_deg"])
         out.update({"f_min_Hz": best["f_min_Hz"], "f_max_Hz": best["f_max_Hz"],
-                    "P_wind_at_trip_MW": best.get("P_wind_at_trip_MW")})
+                    "P_matched_MW": best.get("P_matched_MW")})
     out["evaluations"] = sorted(ev.cache.values(), key=lambda r: r["beta0_deg"])
     return out
 
@@ -413,8 +527,11 @@ def _fmt(x, nd=3, unit=""):
     return f"{x:.{nd}f}{(' ' + unit) if unit else ''}"
 
 
-def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any]) -> list[dict[str, Any]]:
-    """The Ch. 7 statements as rows {claim, thesis, ours, holds, note}."""
+def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
+           ensemble: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """The Ch. 7 statements as rows {claim, thesis, ours, holds, note}.  The 7.2.3
+    statements are judged on the ride-through ``ensemble`` when given (else on the one
+    reference trace)."""
     c1, c2, c3 = cases["7.2.1"], cases["7.2.2"], cases["7.2.3"]
     rows = []
 
@@ -471,21 +588,41 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any]) -> list[di
         c2["settled_after_s"] is not None and c2["settled_after_s"] <= RAMP[1] + 25.0,
         "f-reg is a proportional droop: the frequency settles above 50 Hz")
     fmin3 = c3["f_after_trip_min_Hz"]
-    row("Fluctuating wind with beta0 = 6 deg drives the frequency below 0.9 pu (7.2.3)",
-        "yes: 'drop to less than 0.9 pu'", f"min f {_fmt(fmin3, 2)} Hz "
-        f"({c3['status']}{', t = ' + _fmt(c3['events'][-1]['t'], 1) + ' s' if c3['events'] else ''})",
-        fmin3 < 0.9 * F_NOMINAL_HZ,
-        f"the wind falls {_fmt(c3['wind_at_trip_ms'], 1)} -> "
-        f"{_fmt(c3['wind_min_15s_after_trip_ms'], 1)} m/s within 15 s of the trip"
-        + ("; the run stops at the frequency-collapse monitor (relay below 0.8 pu)"
-           if c3["status"] != "ok" else ""))
-    row("With beta0 = 6 deg the system rides through the fluctuating wind without a "
-        "collapse (7.2.3)", "yes, implicitly: Fig. 7.7 runs on past 160 s, with f below "
-        "0.9 pu at times", f"{c3['status']}, run ends at {_fmt(c3['t_end_s'], 1)} s",
-        c3["status"] == "ok",
-        "constant-torque motor with H = 0.7 s follows a power deficit within seconds; "
-        "where the wind falls for longer than the turbine's reserve and kinetic energy "
-        "last, the frequency falls with it")
+    p_m = c3["load_matching"].get("P_matched_MW")
+    setup = (f"motor matched to the deloaded power {_fmt(p_m, 2, 'MW')} at {V_CONSTANT:g} m/s; "
+             f"P_sg at the trip {_fmt(c3['P_sg_at_trip_MW'], 2, 'MW')} in the reference trace")
+    ref = (f"reference trace: min f {_fmt(fmin3, 2)} Hz, {c3['status']}"
+           + (f" at {_fmt(c3['events'][-1]['t'], 1)} s" if c3["events"] else "")
+           + f" (wind {_fmt(c3['wind_at_trip_ms'], 1)} -> "
+           f"{_fmt(c3['wind_min_15s_after_trip_ms'], 1)} m/s within 15 s of the trip)")
+    if ensemble and ensemble["n"]:
+        n = ensemble["n"]
+        dip, k = ensemble["dips_below_0.9pu"], ensemble["ride_through"]
+        row("Fluctuating wind with beta0 = 6 deg drives the frequency below 0.9 pu (7.2.3)",
+            "yes: 'drop to less than 0.9 pu'",
+            f"{dip}/{n} seeds dip below 0.9 pu; {ref}", dip / n >= RIDE_THROUGH_MAJORITY,
+            f"judged over {n} seeded series ({ensemble['wind']}); holds if at least "
+            f"{RIDE_THROUGH_MAJORITY:.0%} of them (chosen); {setup}")
+        row("With beta0 = 6 deg the system rides through the fluctuating wind without a "
+            "collapse (7.2.3)", "yes, implicitly: Fig. 7.7 runs on past 160 s, with f below "
+            "0.9 pu at times",
+            f"{k}/{n} seeds ride through to {ensemble['t_end_s']:g} s "
+            f"({k / n:.0%}; {ensemble['dip_and_ride_through']} of them after a dip below "
+            f"0.9 pu); {ref}", k / n >= RIDE_THROUGH_MAJORITY,
+            f"rides through = no monitor fired (relay below 0.8 pu, stalls) before "
+            f"{ensemble['t_end_s']:g} s; holds if at least {RIDE_THROUGH_MAJORITY:.0%} of the "
+            f"seeds (chosen); constant-torque load; {setup}"
+            + (f"; {ensemble['excluded_no_operating_point']} seed(s) without an initial "
+               "operating point not counted" if ensemble["excluded_no_operating_point"] else ""))
+    else:
+        row("Fluctuating wind with beta0 = 6 deg drives the frequency below 0.9 pu (7.2.3)",
+            "yes: 'drop to less than 0.9 pu'", ref, fmin3 < 0.9 * F_NOMINAL_HZ,
+            f"one trace only; {setup}")
+        row("With beta0 = 6 deg the system rides through the fluctuating wind without a "
+            "collapse (7.2.3)", "yes, implicitly: Fig. 7.7 runs on past 160 s, with f below "
+            "0.9 pu at times", f"{c3['status']}, run ends at {_fmt(c3['t_end_s'], 1)} s",
+            c3["status"] == "ok" and c3["t_end_s"] >= RIDE_THROUGH_S,
+            f"one trace only; {setup}")
     tz = c3["pitch_first_zero_after_trip_s"]
     row("The pitch decreases rapidly to zero after the trip under fluctuating wind (7.2.3)",
         "yes; down to zero between 85 and 160 s", f"first zero at {_fmt(tz, 1)} s; zero "
@@ -504,8 +641,8 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any]) -> list[di
             "beyond the thesis: bisection over beta0 (least_pitch_offset)")
         row("Fluctuating wind demands a large power reserve (7.2.4, Ch. 8)", "yes",
             f"at the least offset for +-1 % the turbine gives "
-            f"{_fmt(tight.get('P_wind_at_trip_MW'), 2)} MW at the trip vs "
-            f"{_fmt(c3['load_matching'].get('P_wind_at_trip_MW'), 2)} MW at 6 deg",
+            f"{_fmt(tight.get('P_matched_MW'), 2)} MW at {V_CONSTANT:g} m/s vs "
+            f"{_fmt(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg",
             bool(tight["found"]) and (tight["beta0_deg"] or 0) > BETA0_FLUCT)
     return rows
 
@@ -657,10 +794,10 @@ def report_section(summary: dict[str, Any]) -> str:
         "",
         "One 3 MW turbine (3.075 MVA base), an SG that trips at 45 s and a 3 MVA induction "
         "motor (Krause's 2250 hp data, H = "
-        f"{summary['parameters']['motor']['h']:g} s, constant-torque load) whose load torque "
-        "falls 10 % between 100 and 125 s.  After the trip the bus frequency is solved "
-        "exactly from P_motor(f, omega_m) = P_turbine.  Voltage and reactive power are not "
-        "modelled (|V| = 1 pu).  Runs of "
+        f"{summary['parameters']['motor']['h']:g} s, {summary.get('load', 'constant-torque')} "
+        "load) whose load torque falls 10 % between 100 and 125 s.  After the trip the bus "
+        "frequency is solved exactly from P_motor(f, omega_m) = P_turbine.  Voltage and "
+        "reactive power are not modelled (|V| = 1 pu).  Runs of "
         f"{summary['t_end_s']:g} s{' (quick mode)' if summary['quick'] else ''}.",
         "",
         "| case | status | f after trip min/max [Hz] | f at 100 s -> end [Hz] | "
@@ -683,6 +820,26 @@ def report_section(summary: dict[str, Any]) -> str:
     for r in summary["claims"]:
         lines.append(f"| {r['claim']} | {r['thesis']} | {r['ours']} | "
                      f"{'yes' if r['holds'] else 'no'} | {r['note']} |")
+    w = summary["wind"]
+    c3 = cs["7.2.3"]
+    lines += ["", "Set-up of 7.2.3 (as the thesis describes it): beta0 = "
+              f"{c3['beta0_deg']:g} deg, f-reg; motor loading matched to the deloaded "
+              f"turbine's steady power at {V_CONSTANT:g} m/s, "
+              f"{_fmt(c3['load_matching'].get('P_matched_MW'), 2, 'MW')} (undeloaded 1.83 MW); "
+              f"wind: {w['source']}, rotor filter only (no farm filter), **scaled by "
+              f"{w['scale_factor']:.4f}** so that its mean over 0-{w['window_s']:g} s is "
+              f"{w['mean_ms']:.2f} m/s."]
+    ens = summary.get("ride_through", {})
+    if ens:
+        lines += ["", "Ride-through of 7.2.3 over seeded wind series (rotor filter only, mean "
+                  f"parameter {V_CONSTANT:g} m/s, not scaled; to "
+                  f"{next(iter(ens.values()))['t_end_s']:g} s):", "",
+                  "| motor load | seeds | ride through | share | dip below 0.9 pu | "
+                  "matched power [MW] |", "|---|---|---|---|---|---|"]
+        for load, e in ens.items():
+            lines.append(f"| {load} | {e['n']} | {e['ride_through']} | "
+                         f"{_fmt(e['share'], 2)} | {e['dips_below_0.9pu']} | "
+                         f"{_fmt(e['P_matched_MW'], 3)} |")
     lo = summary["least_pitch_offset"]
     lines += ["", "Least pitch offset under the fluctuating wind (beyond the thesis): "
               + lo["tight"]["criterion"] + ".", ""]
@@ -690,19 +847,19 @@ def report_section(summary: dict[str, Any]) -> str:
         r = lo[key]
         if r["found"]:
             lines.append(f"- {name}: beta0 = {r['beta0_deg']:.2f} deg (f {_fmt(r['f_min_Hz'], 2)}"
-                         f"-{_fmt(r['f_max_Hz'], 2)} Hz; turbine power at the trip "
-                         f"{_fmt(r['P_wind_at_trip_MW'], 2)} MW; every grid point above "
+                         f"-{_fmt(r['f_max_Hz'], 2)} Hz; deloaded power at {V_CONSTANT:g} "
+                         f"m/s {_fmt(r['P_matched_MW'], 2)} MW; every grid point above "
                          f"passes: {'yes' if r['monotone_above'] else 'no'})")
         else:
             lines.append(f"- {name}: not found up to {r['beta_range_deg'][1]:g} deg")
-    w = summary["wind"]
     lines += ["", f"Wind of 7.2.3: {w['source']}; {w['note']} (std {w['std_ms']:.2f} m/s, "
               f"{w['min_ms']:.1f}-{w['max_ms']:.1f} m/s).", "",
               "Figures (`ch7/`): " + ", ".join(f"`{n}`" for n in summary["figures"]) + "."]
     return "\n".join(lines) + "\n"
 
 
-def main(quick: bool = False, out: str | Path = "results", wind=None) -> dict[str, Any]:
+def main(quick: bool = False, out: str | Path = "results", wind=None,
+         load: str = "constant-torque", seeds=None) -> dict[str, Any]:
     """Run the three cases of Sec. 7.2 and the least-offset search; write ``<out>/ch7/``.
 
     Parameters
@@ -714,19 +871,30 @@ def main(quick: bool = False, out: str | Path = "results", wind=None) -> dict[st
     wind : WindSeries or (t, v), optional
         The fluctuating wind of 7.2.3 before scaling (default: the reference normal
         series without the farm filter).
+    load : str
+        Motor load of every case, a key of :data:`~wtcontrol.blackstart.LOAD_TYPES`
+        ("constant-torque", the thesis's, or "fan"); the ride-through ensemble is run for
+        every load type.
+    seeds : sequence of int, optional
+        Seeds of the ride-through ensemble (default :data:`ENSEMBLE_SEEDS`, quick
+        :data:`QUICK_ENSEMBLE_SEEDS`).
 
     Returns ``{"summary": dict, "figures": {file name: Figure}, "report": str}``.
     """
+    load_params(load)  # unknown load type: an error before any run
     t_end = QUICK_T_END if quick else FULL_T_END
+    if seeds is None:
+        seeds = QUICK_ENSEMBLE_SEEDS if quick else ENSEMBLE_SEEDS
     outdir = Path(out) / "ch7"
     outdir.mkdir(parents=True, exist_ok=True)
     fluct, wind_info = fluctuating_wind(wind, window=FULL_T_END)
     results: dict[str, Result] = {}
     metrics: dict[str, dict[str, Any]] = {}
     for spec in CASES:
-        res, m = run_case(spec, fluct, t_end)
+        res, m = run_case(spec, fluct, t_end, load=load)
         results[spec.key], metrics[spec.key] = res, m
-    ev = _OffsetEvaluator(fluct, t_end)
+    ensembles = {ld: ride_through_ensemble(seeds, load=ld) for ld in LOAD_TYPES}
+    ev = _OffsetEvaluator(fluct, t_end, load=load)
     search = {"step": 2.0, "tol": 0.25} if quick else {"step": 1.0, "tol": 0.05}
     offsets = {
         "tight": least_pitch_offset(fluct, BAND_TIGHT, t_end=t_end, evaluator=ev, **search),
@@ -758,11 +926,13 @@ def main(quick: bool = False, out: str | Path = "results", wind=None) -> dict[st
         "t_end_s": t_end,
         "events": {"t_trip_s": T_TRIP, "ramp_s": list(RAMP), "ramp_fraction": RAMP_FRACTION},
         "wind": wind_info,
+        "load": load,
+        "ride_through": ensembles,
         "parameters": {"motor": mp.as_dict(), "sg": SyncGenParams().as_dict(),
                        "relay": RelayParams().as_dict(),
                        "turbine_base_MVA": TurbineConfig(farm=False).turbine.s_base_MVA},
         "cases": metrics,
-        "claims": claims(metrics, offsets),
+        "claims": claims(metrics, offsets, ensembles[load]),
         "least_pitch_offset": offsets,
         "figures": list(figures),
         "not_modelled": ["voltage and reactive power (|V| = 1 pu; the thesis's voltage drops "
