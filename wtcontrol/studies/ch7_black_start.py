@@ -639,11 +639,16 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
             f"for 49.5-50.5 Hz: {_fmt(tight['beta0_deg'], 2)} deg",
             bool(surv["found"]) and (surv["beta0_deg"] or 0) > BETA0_FLUCT,
             "beyond the thesis: bisection over beta0 (least_pitch_offset)")
-        row("Fluctuating wind demands a large power reserve (7.2.4, Ch. 8)", "yes",
-            f"at the least offset for +-1 % the turbine gives "
-            f"{_fmt(tight.get('P_matched_MW'), 2)} MW at {V_CONSTANT:g} m/s vs "
-            f"{_fmt(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg",
-            bool(tight["found"]) and (tight["beta0_deg"] or 0) > BETA0_FLUCT)
+        if tight["found"]:
+            ours = (f"at the least offset for +-1 % ({_fmt(tight['beta0_deg'], 2)} deg) the "
+                    f"turbine gives {_fmt(tight.get('P_matched_MW'), 2)} MW at {V_CONSTANT:g} "
+                    f"m/s vs {_fmt(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg")
+        else:
+            ours = (f"no offset up to {tight['beta_range_deg'][1]:g} deg keeps +-1 %; "
+                    f"{_fmt(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg")
+        row("Fluctuating wind demands a large power reserve (7.2.4, Ch. 8)", "yes", ours,
+            not tight["found"] or (tight["beta0_deg"] or 0) > BETA0_FLUCT,
+            "holds when more than the thesis's 6 deg, or no offset at all, is needed")
     return rows
 
 
