@@ -224,7 +224,8 @@ def test_set_point_rules(p_g, p_set, d, moves):
     if moves == "stay":
         assert abs(rate) < 1e-6 * abs(d)
     else:
-        k = sp.k_mid  # |D| = 0.005 lies between d_1 = 0.002 and d_2 = 0.006
+        # |D| = 0.005 lies between d_1 = 0.002 and d_2 = 0.006; each side has its level
+        k = sp.k_mid if moves == "up" else sp.k_fall_mid
         assert rate == pytest.approx(k * d, rel=0.05)
         assert np.sign(rate) == (1 if moves == "up" else -1)
 
@@ -238,3 +239,15 @@ def test_set_point_gain_three_levels_and_limit():
     assert fast == pytest.approx(sp.k_fast, rel=0.02)
     # equilibrium: constant P_g, any P_set stays (P_set(0) = P_g(0))
     np.testing.assert_allclose(upd(s, [0.5, 0.0, 0.5], [0.5]), 0.0, atol=1e-15)
+
+
+def test_set_point_falling_side_follows_drops_fully():
+    """Sec. 4.2.1 / issue 12, item 2: on a steep drop (D at d_min) P_set falls with P_g at
+    k_fall_fast = 1, while a steep rise is still followed at k_fast = 0.3 only."""
+    sp = SetPointParams()
+    s = set_point(sp)
+    assert (sp.k_fall_slow, sp.k_fall_mid, sp.k_fall_fast) == (1.0, 1.0, 1.0)
+    fall = upd(s, [0.4, -0.5, 0.5], [0.4])[2] / sp.d_min  # D limited to d_min
+    rise = upd(s, [0.6, 0.5, 0.5], [0.6])[2] / sp.d_max
+    assert fall == pytest.approx(sp.k_fall_fast, rel=0.02)
+    assert rise == pytest.approx(sp.k_fast, rel=0.02)

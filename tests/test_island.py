@@ -295,3 +295,23 @@ def test_hydro_parameter_override_and_typos(isl22):
     case = island_case("22%").with_hydro(t_w=2.0)
     assert all(hp.t_w == 2.0 for _, hp in case.units)
     assert build_island(case=case).params["h6_t_w"] == 2.0
+
+
+def test_set_point_follows_power_drops_in_the_normal_series():
+    """Sec. 4.2.1 (issue 12, item 2): "P_set also has to follow P_g adequately fast" when
+    the wind falls.  P-reg, beta0 = 3.3 deg, the normal reference series: P_set stays more
+    than 0.02 pu above P_g for less than a tenth of the run (measured 30 s of 600 s; with
+    the rising side's gains 0.6/0.3 on drops it was 402 s), and the rotor stays above its
+    minimum-speed reference less 0.1 pu."""
+    from wtcontrol.simulation import simulate
+    from wtcontrol.wind import reference_series
+
+    isl = build_island(regulator="p-reg")
+    w = reference_series("normal")
+    res = simulate(isl, island_inputs(isl, w), float(w.t[-1]), params={"pitch_beta0": 3.3})
+    assert res.ok
+    exc = res["P_set"] - res["P_g"]
+    dt = float(np.mean(np.diff(res.t)))
+    assert (exc > 0.02).sum() * dt < 60.0
+    assert exc.max() < 0.1
+    assert res["omega"].min() > 0.6 - 0.1

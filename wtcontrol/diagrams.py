@@ -629,8 +629,10 @@ def _fig_4_5() -> BlockFigure:
         _e("lim", "box", 4.05, 0.0, b, "limiter\n[D_min, D_max]", params=[k + "d_min", k + "d_max"]),
         _e("law", "box", 6.65, 0.0, b,
            "set-point rate (Sec. 4.2.1)\ndP_set/dt = k(|D|)·D while P_g moves\naway from P_set, "
-           "else 0;  k = k_slow (|D| < d_1),\nk_mid (|D| < d_2), k_fast;  smooth gates",
-           params=[k + n for n in ("d_1", "d_2", "k_slow", "k_mid", "k_fast", "eps_p", "eps_d")]),
+           "else 0;  k = k_slow (|D| < d_1),\nk_mid (|D| < d_2), k_fast;  falling side k_fall_*;"
+           "\nsmooth gates",
+           params=[k + n for n in ("d_1", "d_2", "k_slow", "k_mid", "k_fast", "k_fall_slow",
+                                   "k_fall_mid", "k_fall_fast", "eps_p", "eps_d")]),
         _e("integ", "box", 9.45, 0.0, b, "integrator 1 / s\nP_set(0) = P_g(0)",
            states=["P_set"]),
         _e("d_o", "dot", 10.3, 0.0, b),

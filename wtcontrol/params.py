@@ -409,6 +409,10 @@ class SetPointParams(ParamSet):
     [d_min, d_max].  dP_set/dt = k(|D|) D while P_g moves away from P_set; k takes three
     levels (the thesis gives none): ``k_slow`` for |D| < ``d_1``, ``k_mid`` up to ``d_2``,
     ``k_fast`` beyond -- P_set follows slow changes and ignores fast peaks (Fig. 4.6).
+    On the falling side (P_g below P_set and falling) the levels are ``k_fall_slow``,
+    ``k_fall_mid``, ``k_fall_fast``: Sec. 4.2.1 warns that with decreasing wind "P_set also
+    has to follow P_g adequately fast", or the regulator demands power the wind does not
+    give.
     The thesis's conditions are switches; here they are smooth gates of widths ``eps_p``
     and ``eps_d`` so that the solver and the linearisation see continuous derivatives.
     """
@@ -425,6 +429,20 @@ class SetPointParams(ParamSet):
     k_slow: float = param(1.0, "-", "chosen: follow slow changes fully", 0.0, 10.0)
     k_mid: float = param(0.6, "-", "chosen", 0.0, 10.0)
     k_fast: float = param(0.3, "-", "chosen: mostly ignore fast peaks", 0.0, 10.0)
+    k_fall_slow: float = param(
+        1.0, "-", "chosen: falling side (P_g below P_set and falling), every |D| level: "
+        "follow drops fully (Sec. 4.2.1: 'P_set also has to follow P_g adequately fast'). "
+        "Measured on the reference series, 22 % island, beta0 3.3/6 deg, P-reg and c-reg "
+        "(issue 12): with the rising side's levels (1, 0.6, 0.3) P_set stayed > 0.02 pu "
+        "above P_g for 240-400 s of 600 s (max 0.09-0.39 pu), the regulator spending the "
+        "reserve (P-reg normal 3.3 deg: 4.04 MWh instead of 3.87); with 1 at every level "
+        "23-60 s (max 0.04-0.21 pu), std f 185 -> 161 mHz (normal, P-reg 3.3 deg) and "
+        "424 -> 318 mHz (extreme); 1.5 cut the excess further but lowered omega_min "
+        "(0.86 vs 0.89 pu, extreme, 6 deg) without a consistent gain in std f", 0.0, 10.0)
+    k_fall_mid: float = param(1.0, "-", "chosen: falling side, medium changes (see "
+                              "k_fall_slow; was k_mid = 0.6)", 0.0, 10.0)
+    k_fall_fast: float = param(1.0, "-", "chosen: falling side, fast changes (see "
+                               "k_fall_slow; was k_fast = 0.3)", 0.0, 10.0)
     eps_p: float = param(0.002, "pu", "chosen: width of the P_g > P_set gate", 1e-6, 0.1)
     eps_d: float = param(5e-5, "pu/s", "chosen: width of the sign(D) gate and of the gain "
                          "levels, 1/40 of d_1", 1e-8, 0.1)

@@ -5,13 +5,15 @@ Set point (Fig. 4.5)::
 
     P_g --> [s/(1+s t_d)] --> [1/(1+s t_lp)] --> [limit d_min..d_max] -- D --+
                                                                             v
-    P_set' = k(|D|) D  if (P_g > P_set and D > 0) or (P_g < P_set and D < 0), else 0
+    P_set' = k(|D|) D       if P_g > P_set and D > 0  (rising side)
+    P_set' = k_fall(|D|) D  if P_g < P_set and D < 0  (falling side), else 0
 
 P_set follows P_g only while P_g moves away from it, with a gain k that falls with |D|
-(three levels): slow changes are followed, fast peaks ignored.  The thesis's switches
-are smooth gates here (logistic of width eps_p in P_g - P_set and eps_d in D) so that the
-right-hand side has continuous derivatives; far from the switching surfaces the rules
-hold to the gate error exp(-distance/width).
+(three levels): slow changes are followed, fast peaks ignored.  The falling side has its
+own levels (Sec. 4.2.1: with decreasing wind P_set "has to follow P_g adequately fast").
+The thesis's switches are smooth gates here (logistic of width eps_p in P_g - P_set and
+eps_d in D) so that the right-hand side has continuous derivatives; far from the switching
+surfaces the rules hold to the gate error exp(-distance/width).
 
 P-reg::
 
@@ -49,14 +51,17 @@ PSET_KEYS = tuple(SetPointParams.keys())
 def setpoint_rate(p_g, p_set, d, p):
     """dP_set/dt [pu/s] for generated power, set point [pu] and limited derivative D [pu/s].
 
-    p: [t_d, t_lp, d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, eps_p, eps_d]
+    p: [t_d, t_lp, d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow, k_fall_mid,
+        k_fall_fast, eps_p, eps_d]
     """
     ad = abs(d)
-    k = (p[6] + (p[7] - p[6]) * sigmoid((ad - p[4]) / p[10])
-         + (p[8] - p[7]) * sigmoid((ad - p[5]) / p[10]))
-    up = sigmoid((p_g - p_set) / p[9]) * sigmoid(d / p[10])
-    down = sigmoid((p_set - p_g) / p[9]) * sigmoid(-d / p[10])
-    return k * d * (up + down)
+    s1 = sigmoid((ad - p[4]) / p[13])
+    s2 = sigmoid((ad - p[5]) / p[13])
+    k_up = p[6] + (p[7] - p[6]) * s1 + (p[8] - p[7]) * s2
+    k_dn = p[9] + (p[10] - p[9]) * s1 + (p[11] - p[10]) * s2
+    up = sigmoid((p_g - p_set) / p[12]) * sigmoid(d / p[13])
+    down = sigmoid((p_set - p_g) / p[12]) * sigmoid(-d / p[13])
+    return d * (k_up * up + k_dn * down)
 
 
 @kernel
