@@ -389,11 +389,23 @@ class RegulatorParams(ParamSet):
     k_ps: float = param(0.3, "pu/pu", "chosen (wtcontrol/studies/stability.py): speed-side P-reg gain; "
                         "larger, it fights the speed PI at the speed limit with the pitch on "
                         "its limit (P-reg worst damping 0.38 at 0.3, 0.18 at 2.4, 0.25 at 0; "
-                        "c-reg 0.30 at 0.3, 0.29 at 0.5)", 0.0, 1e3)
+                        "c-reg 0.30 at 0.3, 0.29 at 0.5). Checked on the nonlinear island (issue 12, "
+                        "reference series, beta0 3.3/6 deg, new falling-side set point): "
+                        "0.15-1.2 change std f by < 3 % with k_pp = 45", 0.0, 1e3)
     k_pp: float = param(45.0, "deg/pu", "chosen (wtcontrol/studies/stability.py): pitch-side P-reg "
                         "gain, 4.5 deg per 0.1 pu excess power; worst damping 0.38 and phase "
                         "margins >= 48 deg at 45 (0.30 / 41 deg at 60, 0.19 at 90); std f in "
-                        "the normal wind 185 mHz (190 at 22.5, 209 without)", 0.0, 1e5)
+                        "the normal wind 185 mHz (190 at 22.5, 209 without). Kept after a check on the "
+                        "nonlinear island (issue 12; 22 % island, reference series, beta0 3.3/"
+                        "6 deg, falling-side set point): k_pp 90 with k_ps 1.2 lowers std f "
+                        "5-11 % (normal 3.3 deg 161 -> 153 mHz, extreme 318 -> 292 mHz) but "
+                        "deepens the nadir by 0.05-0.14 Hz (extreme 48.25 -> 48.13 Hz) and costs "
+                        "up to 3.4 % energy; with k_pp 90 at k_ps <= 0.3, or 135 at k_ps <= 0.6, the "
+                        "pitch hunts in "
+                        "the extreme series (travel 480-1590 deg per 600 s against 76-107 at "
+                        "45) exactly where the linearisations (surface, track, hold alike) give "
+                        "a worst damping below 0.2 (0.04-0.19; >= 0.28 where it does not hunt)",
+                        0.0, 1e5)
     t_fm: float = param(0.05, "s", "chosen: frequency-measurement lag (wtcontrol/studies/stability.py:"
                         " 0.1 s costs 0.02 of damping and 3 deg of phase margin on the pitch-"
                         "side f-reg loop)", 1e-3, 5.0)
