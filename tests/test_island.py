@@ -85,7 +85,9 @@ def test_power_balance_and_proportional_split(isl22, v):
     share = [op[f"P_h{i}"] / TABLE_6_1[i][0] for i in range(1, 7)]
     assert_allclose(share, share[0], rtol=1e-12)  # proportional to rating
     if v > 12.0:
-        assert op["P_wind"] == pytest.approx(61.5, rel=1e-9)  # full load: rated farm power
+        # full load: the farm's 60 MW (Sec. 6.1: "61.5 MVA or 60 MW", production set to
+        # 60 MW), not 1 pu of the 61.5 MVA base (issue 12, item 4)
+        assert op["P_wind"] == pytest.approx(60.0, rel=1e-9)
 
 
 @pytest.mark.parametrize("regulator", ["mppt", "f-reg"])
@@ -294,3 +296,52 @@ def test_hydro_parameter_override_and_typos(isl22):
     case = island_case("22%").with_hydro(t_w=2.0)
     assert all(hp.t_w == 2.0 for _, hp in case.units)
     assert build_island(case=case).params["h6_t_w"] == 2.0
+
+
+def test_set_point_follows_power_drops_in_the_normal_series():
+    """Sec. 4.2.1 (issue 12, item 2): "P_set also has to follow P_g adequately fast" when
+    the wind falls.  P-reg, beta0 = 3.3 deg, the normal reference series: P_set stays more
+    than 0.02 pu above P_g for less than a tenth of the run (measured 30 s of 600 s; with
+    the rising side's gains 0.6/0.3 on drops it was 402 s), and the rotor stays above its
+    minimum-speed reference less 0.1 pu."""
+    from wtcontrol.simulation import simulate
+    from wtcontrol.wind import reference_series
+
+    isl = build_island(regulator="p-reg")
+    w = reference_series("normal")
+    res = simulate(isl, island_inputs(isl, w), float(w.t[-1]), params={"pitch_beta0": 3.3})
+    assert res.ok
+    exc = res["P_set"] - res["P_g"]
+    dt = float(np.mean(np.diff(res.t)))
+    assert (exc > 0.02).sum() * dt < 60.0
+    assert exc.max() < 0.1
+    assert res["omega"].min() > 0.6 - 0.1
+
+
+def test_preg_pitch_gain_checked_on_the_nonlinear_model():
+    """Issue 12, item 3: the P-reg gains checked on the nonlinear island, and the linear
+    model kept where it agrees.  Doubling the pitch-side gain (k_pp 45 -> 90 deg/pu at
+    k_ps 0.3) drops the worst damping at 11 m/s, beta0 6 deg below 0.2 in every set-point
+    linearisation (measured 0.19; 0.37 at the default), and in the extreme series the
+    nonlinear pitch hunts (travel 481 against 107 deg per 600 s): the two agree."""
+    from wtcontrol import linear as wl
+    from wtcontrol.simulation import simulate
+    from wtcontrol.wind import reference_series
+
+    isl = build_island(regulator="p-reg")
+    ins = {"v": 11.0, "P_load": isl.meta["p_load_MW"]}
+    zeta = {}
+    for k_pp in (45.0, 90.0):
+        opp = wl.operating_point(isl, ins, {"pitch_beta0": 6.0, "reg_k_pp": k_pp})
+        zeta[k_pp] = [wl.worst_damping(wl.modes(wl.linearize(opp, setpoint_mode=m))).zeta
+                      for m in ("track", "hold", "surface")]
+    assert min(zeta[45.0]) > 0.3 and max(zeta[90.0]) < 0.2
+    w = reference_series("extreme")
+    travel = {}
+    for k_pp in (45.0, 90.0):
+        res = simulate(isl, island_inputs(isl, w), float(w.t[-1]),
+                       params={"pitch_beta0": 3.3, "reg_k_pp": k_pp})
+        assert res.ok
+        travel[k_pp] = float(np.abs(np.diff(res["beta"])).sum())
+    assert travel[45.0] < 150.0
+    assert travel[90.0] > 3.0 * travel[45.0]

@@ -258,7 +258,12 @@ class SpeedParams(ParamSet):
                             "above 45 deg (see kp); overspeed in the normal wind 0.30 %, MPPT "
                             "pitch still 0", 1e-3, 10.0)
     p_min: float = param(0.0, "pu", "chosen: no motoring", -1.0, 1.0)
-    p_max: float = param(1.0, "pu", "thesis Sec. 5.2: power limited to rated", 0.1, 2.0)
+    p_max: float = param(
+        60.0 / 61.5, "pu", "thesis Sec. 6.1/6.2: the farm is 'rated at 61.5 MVA or 60 MW' "
+        "(20 x 3 MW) and 'the wind power production level is set to 60 MW, assuming at "
+        "least nominal wind conditions': the power order is limited to 60 MW = 60/61.5 pu "
+        "of the 61.5 MVA base (3 MW of 3.075 MVA per turbine); the rotor would give 1 pu "
+        "at rated wind", 0.1, 2.0)
     t_aw: float = param(0.5, "s", "chosen: back-calculation anti-windup of the torque "
                         "integrator from the power limiter", 1e-3, 100.0)
 
@@ -290,7 +295,9 @@ class PitchParams(ParamSet):
     The integrator has limits of its own (Sec. 6.3.1 explains the benefit of beta0 > 0 by
     the PI output going negative while beta sits at 0), realised by back-calculation with
     time constant ``t_int``.  ``antiwindup = 1`` adds tracking anti-windup from the output
-    limiter (not in the thesis; to show what it changes).
+    limiter (not in the thesis; to show what it changes).  The hand-over to the speed
+    controller below rated is the gated leak ``t_leak``/``leak_band`` (see
+    :mod:`wtcontrol.blocks.pitch`).
     """
 
     prefix: ClassVar[str] = "pitch"
@@ -322,13 +329,18 @@ class PitchParams(ParamSet):
     t_aw: float = param(1.0, "s", "chosen: tracking time of the optional anti-windup",
                         1e-3, 100.0)
     t_leak: float = param(
-        60.0, "s", "chosen: slow leak of the pitch integral towards 0 (0 = pure PI as in "
-        "Fig. 3.6). The speed and pitch PIs integrate the same domega, so with a pure PI "
-        "every pitch between beta0 and the limits is an equilibrium below rated power and "
-        "the blades stay pitched after a gust above rated wind (measured: 4.8 deg and 92 % "
-        "power at 12 m/s after 13 m/s). The leak makes the equilibrium unique (beta = beta0 "
-        "below rated) at the cost of a steady overspeed x_int/(ki t_leak) in full load "
-        "(0.8 % at 10 deg)", 0.0, 1e5)
+        60.0, "s", "chosen: leak of the pitch integral towards 0 while the power order has "
+        "headroom (0 = pure PI as in Fig. 3.6). The speed and pitch PIs integrate the same "
+        "domega, so with a pure PI every pitch between beta0 and the limits is an "
+        "equilibrium below rated power and the blades stay pitched after a gust above rated "
+        "wind (measured: 4.8 deg and 92 % power at 12 m/s after 13 m/s). The leak acts only "
+        "while P_head > 0 (partial load), so beta returns to beta0 there, and is off at full "
+        "load, so omega = omega_max and P = p_max exactly (an always-on leak left 0.8-1.3 % "
+        "overspeed and up to 0.13 deg pitch error, issue 12)", 0.0, 1e5)
+    leak_band: float = param(
+        0.02, "pu", "chosen: power-order headroom P_head over which the leak fades in "
+        "(clip(P_head / leak_band, 0, 1)); 2 % of the base: full leak in the speed-limit "
+        "branch up to 0.02 pu below p_max, and a continuous hand-over at the limit", 1e-4, 1.0)
 
     def _check(self) -> None:
         if not self.beta_min < self.beta_max:
@@ -379,11 +391,23 @@ class RegulatorParams(ParamSet):
     k_ps: float = param(0.3, "pu/pu", "chosen (wtcontrol/studies/stability.py): speed-side P-reg gain; "
                         "larger, it fights the speed PI at the speed limit with the pitch on "
                         "its limit (P-reg worst damping 0.38 at 0.3, 0.18 at 2.4, 0.25 at 0; "
-                        "c-reg 0.30 at 0.3, 0.29 at 0.5)", 0.0, 1e3)
+                        "c-reg 0.30 at 0.3, 0.29 at 0.5). Checked on the nonlinear island (issue 12, "
+                        "reference series, beta0 3.3/6 deg, new falling-side set point): "
+                        "0.15-1.2 change std f by < 3 % with k_pp = 45", 0.0, 1e3)
     k_pp: float = param(45.0, "deg/pu", "chosen (wtcontrol/studies/stability.py): pitch-side P-reg "
                         "gain, 4.5 deg per 0.1 pu excess power; worst damping 0.38 and phase "
                         "margins >= 48 deg at 45 (0.30 / 41 deg at 60, 0.19 at 90); std f in "
-                        "the normal wind 185 mHz (190 at 22.5, 209 without)", 0.0, 1e5)
+                        "the normal wind 185 mHz (190 at 22.5, 209 without). Kept after a check on the "
+                        "nonlinear island (issue 12; 22 % island, reference series, beta0 3.3/"
+                        "6 deg, falling-side set point): k_pp 90 with k_ps 1.2 lowers std f "
+                        "5-11 % (normal 3.3 deg 161 -> 153 mHz, extreme 318 -> 292 mHz) but "
+                        "deepens the nadir by 0.05-0.14 Hz (extreme 48.25 -> 48.13 Hz) and costs "
+                        "up to 3.4 % energy; with k_pp 90 at k_ps <= 0.3, or 135 at k_ps <= 0.6, the "
+                        "pitch hunts in "
+                        "the extreme series (travel 480-1590 deg per 600 s against 76-107 at "
+                        "45) exactly where the linearisations (surface, track, hold alike) give "
+                        "a worst damping below 0.2 (0.04-0.19; >= 0.28 where it does not hunt)",
+                        0.0, 1e5)
     t_fm: float = param(0.05, "s", "chosen: frequency-measurement lag (wtcontrol/studies/stability.py:"
                         " 0.1 s costs 0.02 of damping and 3 deg of phase margin on the pitch-"
                         "side f-reg loop)", 1e-3, 5.0)
@@ -413,6 +437,10 @@ class SetPointParams(ParamSet):
     [d_min, d_max].  dP_set/dt = k(|D|) D while P_g moves away from P_set; k takes three
     levels (the thesis gives none): ``k_slow`` for |D| < ``d_1``, ``k_mid`` up to ``d_2``,
     ``k_fast`` beyond -- P_set follows slow changes and ignores fast peaks (Fig. 4.6).
+    On the falling side (P_g below P_set and falling) the levels are ``k_fall_slow``,
+    ``k_fall_mid``, ``k_fall_fast``: Sec. 4.2.1 warns that with decreasing wind "P_set also
+    has to follow P_g adequately fast", or the regulator demands power the wind does not
+    give.
     The thesis's conditions are switches; here they are smooth gates of widths ``eps_p``
     and ``eps_d`` so that the solver and the linearisation see continuous derivatives.
     """
@@ -429,6 +457,20 @@ class SetPointParams(ParamSet):
     k_slow: float = param(1.0, "-", "chosen: follow slow changes fully", 0.0, 10.0)
     k_mid: float = param(0.6, "-", "chosen", 0.0, 10.0)
     k_fast: float = param(0.3, "-", "chosen: mostly ignore fast peaks", 0.0, 10.0)
+    k_fall_slow: float = param(
+        1.0, "-", "chosen: falling side (P_g below P_set and falling), every |D| level: "
+        "follow drops fully (Sec. 4.2.1: 'P_set also has to follow P_g adequately fast'). "
+        "Measured on the reference series, 22 % island, beta0 3.3/6 deg, P-reg and c-reg "
+        "(issue 12): with the rising side's levels (1, 0.6, 0.3) P_set stayed > 0.02 pu "
+        "above P_g for 240-400 s of 600 s (max 0.09-0.39 pu), the regulator spending the "
+        "reserve (P-reg normal 3.3 deg: 4.04 MWh instead of 3.87); with 1 at every level "
+        "23-60 s (max 0.04-0.21 pu), std f 185 -> 161 mHz (normal, P-reg 3.3 deg) and "
+        "424 -> 318 mHz (extreme); 1.5 cut the excess further but lowered omega_min "
+        "(0.86 vs 0.89 pu, extreme, 6 deg) without a consistent gain in std f", 0.0, 10.0)
+    k_fall_mid: float = param(1.0, "-", "chosen: falling side, medium changes (see "
+                              "k_fall_slow; was k_mid = 0.6)", 0.0, 10.0)
+    k_fall_fast: float = param(1.0, "-", "chosen: falling side, fast changes (see "
+                               "k_fall_slow; was k_fast = 0.3)", 0.0, 10.0)
     eps_p: float = param(0.002, "pu", "chosen: width of the P_g > P_set gate", 1e-6, 0.1)
     eps_d: float = param(5e-5, "pu/s", "chosen: width of the sign(D) gate and of the gain "
                          "levels, 1/40 of d_1", 1e-8, 0.1)
