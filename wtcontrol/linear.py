@@ -790,10 +790,6 @@ def _peak(fun, w, vals) -> tuple[float, float]:
     return float(vals[i]), float(w[i])
 
 
-#: python-control warnings of ``stability_margins`` that the cross-check judges harmless
-HARMLESS_MARGIN_WARNINGS: tuple[str, ...] = ()
-
-
 def ct_margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> dict[str, Any]:
     """python-control's ``stability_margins`` on L, by its polynomial path (``ss``) and by
     its frequency-response path (``frd`` on a log grid, 800 points by default: its spline
@@ -804,18 +800,17 @@ def ct_margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> dict[str, A
     """
     w = default_grid(L, 800) if omega is None else np.asarray(omega, float)
     out: dict[str, Any] = {}
-    with warnings.catch_warnings():
-        for msg in HARMLESS_MARGIN_WARNINGS:
-            warnings.filterwarnings("ignore", message=msg)
-        try:
-            out["ss"] = tuple(float(v) for v in ct.stability_margins(L))
-        except Exception as exc:  # noqa: BLE001 - reported, not hidden
-            out["ss"] = f"{type(exc).__name__}: {exc}"
-        try:
-            frd = ct.frd(freqresp(L, w), w)
-            out["frd"] = tuple(float(v) for v in ct.stability_margins(frd))
-        except Exception as exc:  # noqa: BLE001
-            out["frd"] = f"{type(exc).__name__}: {exc}"
+    # python-control's warnings reach the caller (none was seen over the stability grid;
+    # a warning here is information about the cross-check, not noise)
+    try:
+        out["ss"] = tuple(float(v) for v in ct.stability_margins(L))
+    except Exception as exc:  # noqa: BLE001 - reported, not hidden
+        out["ss"] = f"{type(exc).__name__}: {exc}"
+    try:
+        frd = ct.frd(freqresp(L, w), w)
+        out["frd"] = tuple(float(v) for v in ct.stability_margins(frd))
+    except Exception as exc:  # noqa: BLE001
+        out["frd"] = f"{type(exc).__name__}: {exc}"
     return out
 
 
