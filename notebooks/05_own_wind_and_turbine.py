@@ -202,6 +202,7 @@ duration = {DURATION}
 turbine = "my_turbine.toml"
 [wind]
 file = "my_wind.csv"
+represents = "rotor"         # one rotor's effective wind: drives the turbine as is
 """)
 sc = load_scenario(work / "my_scenario.toml")
 out = run_scenario(sc)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from wtcontrol.params import ParameterError
-from wtcontrol.scenario import Scenario, load_scenario, run_scenario
+from wtcontrol.scenario import Scenario, load_scenario, run_scenario, wind_for
 from wtcontrol.wind import WindDataError
 
 
@@ -56,11 +56,12 @@ def test_unknown_parameter_in_scenario(tmp_path):
 
 def test_wind_file_too_short_and_bad(tmp_path):
     (tmp_path / "w.csv").write_text("time_s,wind_ms\n0,8\n1,8\n2,8\n")
-    sc = load_scenario(write(tmp_path, 'duration = 60\n[wind]\nfile = "w.csv"\n'))
+    sc = load_scenario(write(tmp_path, 'duration = 60\n[wind]\nfile = "w.csv"\nrepresents = "farm"\n'))
     with pytest.raises(WindDataError, match="covers 0-2 s but scenario"):
         run_scenario(sc)
     (tmp_path / "n.csv").write_text("time_s,wind_ms\n0,8\n1,nan\n2,8\n")
-    sc = load_scenario(write(tmp_path, 'duration = 2\n[wind]\nfile = "n.csv"\n', "n.toml"))
+    sc = load_scenario(write(tmp_path, 'duration = 2\n[wind]\nfile = "n.csv"\nrepresents = "farm"\n',
+                             "n.toml"))
     with pytest.raises(WindDataError, match="n.csv"):
         run_scenario(sc)
 
@@ -69,3 +70,24 @@ def test_synthetic_wind_scenario():
     sc = Scenario(system="turbine", wind={"kind": "normal", "seed": 3}, duration=60.0)
     r = run_scenario(sc)
     assert r["status"] == "ok" and r["metrics"]["energy_MWh"] > 0
+
+
+def test_wind_file_says_what_it_represents(tmp_path):
+    t = np.arange(121.0)
+    v = np.full(121, 8.0)
+    v[60:63] = 5.0  # one anemometer's 3-s dip
+    (tmp_path / "mast.csv").write_text("time_s,wind_ms\n" + "".join(
+        f"{a},{b}\n" for a, b in zip(t, v, strict=True)))
+    with pytest.raises(ParameterError, match="needs represents"):
+        load_scenario(write(tmp_path, 'duration = 120\n[wind]\nfile = "mast.csv"\n'))
+    with pytest.raises(ParameterError, match="represents = 'mast'"):
+        load_scenario(write(tmp_path, '[wind]\nfile = "mast.csv"\nrepresents = "mast"\n'))
+    text = 'duration = 120\n[wind]\nfile = "mast.csv"\nrepresents = "{}"\n'
+    farm = wind_for(load_scenario(write(tmp_path, text.format("point"))))
+    raw = wind_for(load_scenario(write(tmp_path, text.format("farm"))))
+    assert raw.v.min() == 5.0
+    # the dip reaches the aggregated farm attenuated by the rotor and farm filters
+    assert 8.0 - farm.v.min() < 0.25 * 3.0
+    turb = load_scenario(write(tmp_path, 'system = "turbine"\n' + text.format("point")))
+    rotor = wind_for(turb)
+    assert farm.v.min() > rotor.v.min() > 5.0

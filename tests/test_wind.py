@@ -235,68 +235,218 @@ def test_kaimal_series_inertial_range_slope() -> None:
     assert np.mean(ratio) == pytest.approx(1.0, rel=0.05)
 
 
-# ------------------------------------------------------------------------------- filters
+# ------------------------------------------------------------------------------- turbulence
 
 
-def test_rotor_filter_dc_gain_and_asymptote() -> None:
-    num, den = wind.rotor_filter_tf(46.05, 8.5)
-    assert num[-1] / den[-1] == pytest.approx(1.0)
-    tau = 1.3 * 46.05 / 8.5
-    w = 1e4 / tau
-    _, h = signal.freqs(num, den, [w])
-    assert abs(h[0]) == pytest.approx(1.0 / (math.sqrt(0.55) * tau * w), rel=1e-3)
+def test_turbulence_is_declared_by_class_and_percentile() -> None:
+    # IEC 61400-1 ed. 3: sigma_1 = I_ref (0.75 V + b), b = 5.6 (90 %) or 3.8 (expected)
+    assert wind.ntm_sigma(8.5, 0.14, "expected") == pytest.approx(0.14 * 10.175)
+    assert wind.ntm_sigma(8.5, 0.16, "90%") == pytest.approx(0.16 * 11.975)
+    normal = wind.NORMAL_TURBULENCE
+    assert (normal.model, normal.turb_class, normal.percentile) == ("NTM", "B", "expected")
+    assert normal.sigma(8.5) == pytest.approx(1.4245)  # TI 16.8 % at 8.5 m/s
+    assert "16.8 %" in normal.describe(8.5) and "expected" in normal.describe(8.5)
+    assert wind.Turbulence("NTM", "A", "90%").sigma(8.5) == pytest.approx(1.916)
+    assert wind.Turbulence("TI", ti=0.1).sigma(8.5) == pytest.approx(0.85)
+    assert wind.EXTREME_TURBULENCE.sigma(10.25) == pytest.approx(3.40736)
+    for bad in (dict(model="XYZ"), dict(turb_class="D"), dict(percentile="50%"),
+                dict(model="TI"), dict(ti=0.1)):
+        with pytest.raises(ValueError):
+            wind.Turbulence(**bad)  # type: ignore[arg-type]
 
 
-def test_rotor_filter_matches_exact_admittance() -> None:
-    r, v = 46.05, 8.5
-    f = np.logspace(-3, 2, 40) * v / r
-    _, h = signal.freqs(*wind.rotor_filter_tf(r, v), 2 * np.pi * f)
-    exact = wind.rotor_admittance_exact(f, r, v)
-    assert_allclose(np.abs(h), exact, rtol=0.06)  # fitted form: max error 5.0 %
-    # exact disc admittance: 1 at DC, sqrt(2) V / (A f R) at high frequency
-    assert wind.rotor_admittance_exact([0.0], r, v)[0] == pytest.approx(1.0, rel=1e-8)
-    a_dec = wind.rotor_coherence_decay()
-    fh = 1e3 * v / r
-    assert wind.rotor_admittance_exact([fh], r, v)[0] == pytest.approx(
-        math.sqrt(2) * v / (a_dec * fh * r), rel=0.01
-    )
+def test_synthesise_takes_the_turbulence_it_is_given() -> None:
+    # the cheap path scales its point series exactly: sigma before the filters is the model's
+    a = wind.synthesise("normal", 3, method="filter", farm=False, band=None)
+    b = wind.synthesise("normal", 3, method="filter", farm=False, band=None,
+                        turb_class="A", percentile="90%")
+    assert b.std / a.std == pytest.approx(1.916 / 1.4245, rel=1e-6)
+    c = wind.synthesise("normal", 3, method="filter", farm=False, band=None, ti=0.1)
+    assert c.std / a.std == pytest.approx(0.85 / 1.4245, rel=1e-6)
+    assert "class A" in b.source and "90 % quantile" in b.source
+    with pytest.raises(ValueError, match="ti gives"):
+        wind.synthesise("normal", 3, ti=0.1, turb_class="A")
 
 
-def test_rotor_average_keeps_mean_reduces_variance() -> None:
+# ------------------------------------------------------------------------------- geometry
+
+
+def test_one_source_for_the_rotor_radius() -> None:
+    from wtcontrol.params import TurbineParams
+
+    assert wind.rotor_radius() == TurbineParams().radius == pytest.approx(46.63, abs=0.01)
+    assert not hasattr(wind, "RADIUS_M")
+    xy = wind.farm_layout()
+    assert xy.shape == (20, 2)
+    assert_allclose(np.diff(xy[:, 0]), 5.0 * 2.0 * wind.rotor_radius())  # 5 D across the wind
+    d = wind.disc_points()
+    r = np.hypot(d[:, 0], d[:, 1])
+    assert d.shape == (12, 2) and r.max() < wind.rotor_radius()
+    # equal areas: the mean of r^2 over the points is R^2 / 2, as over the disc
+    assert np.mean(r**2) == pytest.approx(wind.rotor_radius() ** 2 / 2.0, rel=1e-12)
+
+
+def test_iec_coherence_formula() -> None:
+    # IEC 61400-1 ed. 3 eq. B.4 by hand: d = 50 m, f = 0.02 Hz, V = 8.5 m/s, L_c = 340.2 m
+    x = math.sqrt((0.02 * 50 / 8.5) ** 2 + (0.12 * 50 / 340.2) ** 2)
+    assert wind.iec_coherence(0.02, 50.0, 8.5, 340.2) == pytest.approx(math.exp(-12 * x))
+    assert wind.iec_coherence(0.3, 0.0, 8.5, 340.2) == 1.0
+    # rotor admittance: below 1 at f = 0 (the L_c term), 1/sqrt(12) at high frequency
+    a = wind.rotor_admittance([0.0, 50.0], 8.5)
+    assert 0.85 < a[0] < 1.0 and a[1] == pytest.approx(1 / math.sqrt(12), rel=1e-6)
+    fa = wind.farm_admittance([50.0], 8.5)
+    assert fa[0] == pytest.approx(1 / math.sqrt(240), rel=1e-6)
+
+
+# ------------------------------------------------------------------------------- coherent field
+
+
+def _band_kaimal(f: np.ndarray, sigma: float, v: float, n: int, dt: float) -> np.ndarray:
+    """Kaimal spectrum scaled as the synthesis scales it: the Fourier lines k/(n dt),
+    k = 1 .. n//2, carry sigma^2 (each point's sample std is sigma)."""
+    lu = wind.kaimal_length_scale(80.0)
+    df = 1.0 / (n * dt)
+    lines = df * np.arange(1, n // 2 + 1)
+    frac = float(np.sum(wind.kaimal_psd(lines, 1.0, v, lu)) * df)
+    return wind.kaimal_psd(f, sigma, v, lu) / frac
+
+
+def test_coherent_field_spectrum_and_coherence_against_iec() -> None:
+    # three points 15 m and 60 m apart, 4 seeds x 1 h at 1 s; Welch 256-s segments
+    v, sig = 8.5, 1.4
+    pts = np.array([[0.0, 80.0], [15.0, 80.0], [60.0, 80.0]])
+    lc = wind.kaimal_length_scale(80.0)
+    psd, coh = [], {1: [], 2: []}
+    for seed in range(4):
+        t, u = wind.point_field(pts, v, sig, 3600.0, 1.0, seed)
+        assert t.size == 3601 and u.shape == (3601, 3)
+        assert_allclose(u.mean(axis=0), v, atol=1e-9)
+        # the first point's std is sigma exactly; the others' in expectation (1 h: ~3 %)
+        assert u[:, 0].std() == pytest.approx(sig, rel=1e-3)
+        assert_allclose(u.std(axis=0), sig, rtol=0.1)
+        p = [signal.welch(u[:, j], fs=1.0, nperseg=256)[1] for j in range(3)]
+        psd += p
+        for j in (1, 2):
+            f, pxy = signal.csd(u[:, 0], u[:, j], fs=1.0, nperseg=256)
+            coh[j].append(pxy.real / np.sqrt(p[0] * p[j]))
+    pm = np.mean(psd, axis=0)
+    ref = _band_kaimal(f, sig, v, 3601, 1.0)
+    # 12 series x 27 segments: ~4 % scatter per bin, ~1-2 % per band of >= 6 bins
+    for a, b in [(4, 10), (10, 30), (30, 80), (80, 128)]:
+        assert pm[a:b].mean() / ref[a:b].mean() == pytest.approx(1.0, abs=0.08), (f[a], f[b])
+    # co-coherence (pyconturb's IEC coherence is real) against eq. B.4, band means;
+    # 4 x 27 segments: scatter of a band mean ~0.02-0.03 -> 0.06
+    for j, d in ((1, 15.0), (2, 60.0)):
+        cm = np.mean(coh[j], axis=0)
+        for a, b in [(1, 4), (4, 10), (10, 30), (30, 128)]:
+            th = wind.iec_coherence(f[a:b], d, v, lc).mean()
+            assert cm[a:b].mean() == pytest.approx(th, abs=0.06), (d, f[a])
+
+
+@pytest.fixture(scope="module")
+def fields():
+    v = 8.5
+    sig = wind.NORMAL_TURBULENCE.sigma(v)
+    return v, sig, [wind.coherent_field(v, sig, 600.0, 1.0, s) for s in range(6)]
+
+
+def test_coherent_field_is_cached_outside_the_package(fields) -> None:
+    from wtcontrol.cache import cache_dir
+
+    v, sig, flds = fields
+    files = list(cache_dir("wind").glob("field-*.npz"))
+    assert len(files) >= 6
+    pkg = Path(wind.__file__).resolve().parent
+    assert all(pkg not in f.resolve().parents for f in files)
+    again = wind.coherent_field(v, sig, 600.0, 1.0, 0)
+    assert_allclose(again.rotor, flds[0].rotor, rtol=0, atol=0)
+    assert flds[0].rotor.shape == (601, 20)
+    assert_allclose(flds[0].farm, flds[0].rotor.mean(axis=1))
+    assert not np.allclose(flds[0].rotor, flds[1].rotor)
+    s = wind.synthesise("normal", 0)
+    assert_allclose(s.v, flds[0].farm, atol=1e-12)
+    assert_allclose(wind.synthesise("normal", 0, farm=False, band=None).v, flds[0].rotor[:, 0])
+
+
+def test_fast_filters_fit_the_coherent_admittances() -> None:
+    f = wind._fit_grid()
+    _, hr = signal.freqs(*wind.rotor_filter_tf(8.5), 2 * np.pi * f)
+    assert_allclose(np.abs(hr), wind.rotor_admittance(f, 8.5), rtol=0.08)  # fit: max 7.8 %
+    _, hf = signal.freqs(*wind.farm_filter_tf(8.5), 2 * np.pi * f)
+    ratio = wind.farm_admittance(f, 8.5) / wind.rotor_admittance(f, 8.5)
+    assert_allclose(np.abs(hf), ratio, rtol=0.01)  # fit: max 0.7 %
+    assert wind.farm_filter_tf(8.5, n_turbines=1)[0].tolist() == [1.0]
+
+
+def test_fast_filters_against_the_coherent_field(fields) -> None:
+    # spectra of the coherent field's rotor and farm winds (6 seeds) against the fitted
+    # filters on the band-scaled Kaimal spectrum; Welch 128-s segments
+    v, sig, flds = fields
+    rot = [signal.welch(fl.rotor[:, i], fs=1.0, nperseg=128)[1] for fl in flds for i in range(20)]
+    farm = [signal.welch(fl.farm, fs=1.0, nperseg=128)[1] for fl in flds]
+    f = signal.welch(flds[0].farm, fs=1.0, nperseg=128)[0]
+    s = _band_kaimal(f, sig, v, 601, 1.0)
+    _, hr = signal.freqs(*wind.rotor_filter_tf(v), 2 * np.pi * f)
+    _, hf = signal.freqs(*wind.farm_filter_tf(v), 2 * np.pi * f)
+    pr, pf = np.mean(rot, axis=0), np.mean(farm, axis=0)
+    # rotor: 120 series x 8 segments -> ~3 % per band; farm: 6 x 8 -> ~15 % per bin, ~8 % per
+    # band of >= 5 bins (lowest band: 2 bins, ~25 %).  Welch leakage from the steep low end
+    # adds ~10 % in the lowest bands.
+    for (a, b), tol_r, tol_f in [((1, 3), 0.2, 0.45), ((3, 8), 0.15, 0.3), ((8, 20), 0.15, 0.25),
+                                 ((20, 64), 0.15, 0.25)]:
+        assert pr[a:b].mean() / (np.abs(hr[a:b]) ** 2 * s[a:b]).mean() == pytest.approx(
+            1.0, abs=tol_r), ("rotor", f[a])
+        assert pf[a:b].mean() / (np.abs(hr[a:b] * hf[a:b]) ** 2 * s[a:b]).mean() == pytest.approx(
+            1.0, abs=tol_f), ("farm", f[a])
+    # and the cheap path's std against the coherent field's (20 seeds of the cheap path)
+    cheap = [wind.synthesise("normal", k, method="filter", band=None).std for k in range(20)]
+    coher = [fl.farm.std() for fl in flds]
+    assert np.mean(cheap) == pytest.approx(np.mean(coher), rel=0.2)
+
+
+def test_rotor_and_farm_average_keep_the_mean() -> None:
     const = wind.constant_series(8.5, 200.0)
-    assert_allclose(wind.rotor_average(const, 46.05).v, 8.5, rtol=1e-12)
-    t, u = wind.kaimal_series(8.5, 1.9, 3600.0, 1.0, seed=5)
+    assert_allclose(wind.rotor_average(const).v, 8.5, rtol=1e-12)
+    t, u = wind.kaimal_series(8.5, 1.4, 3600.0, 1.0, seed=5)
     point = WindSeries(t, 8.5 + u, "p", "test")
-    rot = wind.rotor_average(point, 46.05)
-    assert rot.std < 0.95 * point.std
-    assert rot.mean == pytest.approx(point.mean, abs=0.05)
-    assert "rotor_average(radius_m=46.05" in rot.source
-
-
-def test_farm_filter_gains_and_scaling() -> None:
-    num, den = wind.farm_filter_tf(8.5, n_turbines=20)
-    assert num[-1] / den[-1] == 1.0
-    assert num[0] / den[0] == pytest.approx(1.0 / math.sqrt(20))
-    # tau_f scales as A s / V (the exact admittance depends only on A f s / V)
-    tau = den[0]
-    assert wind.farm_filter_tf(8.5, 20, 2 * wind.FARM_SPACING)[1][0] == pytest.approx(2 * tau)
-    assert wind.farm_filter_tf(17.0, 20)[1][0] == pytest.approx(tau / 2)
-    assert wind.farm_filter_tf(8.5, 1)[0].tolist() == [1.0]
-    f = np.logspace(-3, 2, 60) * 8.5 / (wind.FARM_DECAY * wind.FARM_SPACING)
-    _, h = signal.freqs(num, den, 2 * np.pi * f)
-    exact = wind.farm_admittance_exact(f, 8.5)
-    assert_allclose(np.abs(h), exact, rtol=0.1)  # first-order fit: max error 9.6 %
-    assert exact[-1] == pytest.approx(1 / math.sqrt(20), rel=0.01)
-
-
-def test_farm_average_reduces_variance() -> None:
-    t, u = wind.kaimal_series(8.5, 1.9, 3600.0, 1.0, seed=5)
-    rot = wind.rotor_average(WindSeries(t, 8.5 + u, "p", "test"), 46.05)
+    rot = wind.rotor_average(point)
     farm = wind.farm_average(rot)
-    assert farm.std < 0.9 * rot.std
+    assert rot.mean == pytest.approx(point.mean, abs=0.05)
+    assert farm.mean == pytest.approx(point.mean, abs=0.05)
+    # the rotor keeps ~50 % of the point variance, the farm ~7 % of the rotor's (admittances)
+    assert 0.6 < rot.std / point.std < 0.8
+    assert 0.2 < farm.std / rot.std < 0.35
     nonuniform = WindSeries(np.array([0.0, 1.0, 3.0]), np.full(3, 8.0), "n", "x")
     with pytest.raises(WindDataError, match="uniformly"):
         wind.farm_average(nonuniform)
+
+
+# ------------------------------------------------------------------------------- represents
+
+
+def test_read_wind_csv_represents(tmp_path: Path) -> None:
+    # a point series with a 3-s, 3 m/s dip of one anemometer
+    t = np.arange(601.0)
+    v = np.full(601, 8.0)
+    v[300:303] = 5.0
+    p = WindSeries(t, v, "mast", "test").to_csv(tmp_path / "mast.csv")
+    raw = wind.read_wind_csv(p)  # default: the file is the farm average, read as is
+    assert_allclose(raw.v, v)
+    farm = wind.read_wind_csv(p, represents="point")
+    rotor = wind.read_wind_csv(p, represents="point", target="rotor")
+    # one anemometer's dip is not the farm's: a rotor sees a fraction, the farm less
+    dip = 8.0 - v.mean() + 3.0
+    assert 0.0 < v.mean() - rotor.v.min() < 0.6 * dip
+    assert v.mean() - farm.v.min() < 0.5 * (v.mean() - rotor.v.min())
+    assert farm.mean == pytest.approx(v.mean(), abs=0.01)
+    assert "read as 'point' for the farm" in farm.source
+    from_rotor = wind.read_wind_csv(p, represents="rotor")
+    assert_allclose(from_rotor.v, wind.farm_average(raw).v)
+    assert_allclose(wind.read_wind_csv(p, represents="rotor", target="rotor").v, v)
+    with pytest.raises(WindDataError, match="cannot drive one turbine"):
+        wind.read_wind_csv(p, represents="farm", target="rotor")
+    with pytest.raises(WindDataError, match="represents"):
+        wind.read_wind_csv(p, represents="mast")
 
 
 # ------------------------------------------------------------------------------- synthesise
@@ -305,38 +455,43 @@ def test_farm_average_reduces_variance() -> None:
 def test_synthesise_output_grid_and_source() -> None:
     s = wind.synthesise("normal", 40)
     assert s.t[0] == 0.0 and s.duration == pytest.approx(600.0) and s.dt == pytest.approx(1.0)
-    assert "seed=40" in s.source and "kind='normal'" in s.source
-    tb = wind.synthesise("normal", 40, farm=False)
-    assert tb.std > s.std  # the farm filter smooths
-    # farm=True/False share warm-up and so one realisation
-    assert s.source.split("warmup=")[1] == tb.source.split("warmup=")[1]
+    assert "seed=40" in s.source and "kind='normal'" in s.source and "pyconturb" in s.source
+    tb = wind.synthesise("normal", 40, farm=False, band=None)
+    assert tb.std > 2 * s.std  # 20 rotors average out
+    fs = wind.synthesise("normal", 40, method="filter")
+    assert "fitted rotor and farm filters" in fs.source
 
 
 def test_synthesise_band_is_enforced_not_clipped() -> None:
     with pytest.raises(WindBandError) as exc:
-        wind.synthesise("normal", 1, i_ref=0.5)
+        wind.synthesise("normal", 1, i_ref=0.5, method="filter", farm=False)
     msg = str(exc.value)
     assert "seed 1" in msg and "4-12 m/s" in msg
-    s = wind.synthesise("normal", 1, i_ref=0.5, band=None)
+    s = wind.synthesise("normal", 1, i_ref=0.5, band=None, method="filter", farm=False)
     assert s.v.max() > 12.0 or s.v.min() < 4.0
 
 
 def test_synthesise_rejects_bad_arguments() -> None:
     with pytest.raises(ValueError, match="unknown wind kind"):
         wind.synthesise("gusty", 0)
+    with pytest.raises(ValueError, match="unknown wind method"):
+        wind.synthesise("normal", 0, method="magic")
     with pytest.raises(ValueError, match="extreme"):
         wind.synthesise("normal", 0, v_ave=10.0)
     with pytest.raises(TypeError):
         wind.synthesise("normal", 0, i_rf=0.1)  # type: ignore[call-arg]
 
 
-def test_synthesised_std_over_seeds() -> None:
-    # farm-filtered normal wind: 600-s standard deviation around 1 m/s (target 1.0-1.3);
-    # across 20 seeds the mean of the sample std is stable to a few percent
-    stds = np.array([wind.synthesise("normal", s).std for s in range(20)])
-    assert 0.8 < stds.mean() < 1.3
-    ext = np.array([wind.synthesise("extreme", s, band=None).std for s in range(100, 120)])
-    assert ext.mean() > 1.5 * stds.mean()
+def test_synthesised_std_over_seeds(fields) -> None:
+    # coherent farm wind, normal kind: 600-s std 0.2-0.35 m/s (20 nearly independent rotors,
+    # rotor std ~1.0 m/s); extreme (ETM, sigma 3.4 m/s) more than twice as much
+    _, _, flds = fields
+    stds = np.array([fl.farm.std() for fl in flds])
+    assert 0.2 < stds.mean() < 0.35
+    rot = np.array([fl.rotor.std(axis=0).mean() for fl in flds])
+    assert 0.85 < rot.mean() < 1.1
+    ext = np.array([wind.synthesise("extreme", s).std for s in (100, 101)])
+    assert ext.mean() > 2.0 * stds.mean()
 
 
 # ------------------------------------------------------------------------------- references
@@ -358,17 +513,23 @@ def test_reference_statistics() -> None:
     extreme = wind.reference_series("extreme")
     for s in (normal, turbine):  # below rated wind (no pitching under MPPT, Sec. 6.4.1)
         assert s.v.min() >= 4.0 and s.v.max() <= 12.0
-    assert 1.0 <= normal.std <= 1.3
-    assert extreme.mean > normal.mean
-    assert extreme.std > normal.std
-    assert extreme.v.max() > 12.0  # extreme wind reaches above rated
-    assert turbine.std > normal.std
+    # coherent farm field: 20 nearly independent rotors (IEC coherence over 466 m) leave the
+    # farm ~0.2-0.35 of a rotor's std (test_synthesised_std_over_seeds); the seed is the
+    # median-nadir one, so its std is typical
+    assert 0.15 <= normal.std <= 0.35
+    assert 0.9 <= turbine.std <= 1.3
+    assert normal.mean == pytest.approx(8.5, abs=1e-6) and extreme.mean == pytest.approx(10.25)
+    assert extreme.std > 1.5 * normal.std
+    # the farm average of the extreme kind stays below rated (12 m/s); the turbines do not
+    assert extreme.v.max() < 12.0
 
 
-def test_reference_seeds_follow_the_stated_criterion() -> None:
-    for kind in ("normal", "extreme"):
-        seed, _ = wind.select_seed(kind)
-        assert seed == wind.REFERENCE[kind]["seed"]
+def test_reference_seeds_are_the_median_seeds() -> None:
+    assert wind.median_seed({0: 49.5, 1: 49.7, 2: 49.61, 3: 49.9, 4: 49.58}) == 2
+    with pytest.raises(ValueError):
+        wind.median_seed({})
+    assert wind.REFERENCE["normal"]["seed"] in wind.SEED_CANDIDATES["normal"]
+    assert wind.REFERENCE["extreme"]["seed"] in wind.SEED_CANDIDATES["extreme"]
     assert wind.REFERENCE["normal_turbine"]["seed"] == wind.REFERENCE["normal"]["seed"]
 
 
@@ -384,7 +545,7 @@ def test_reference_series_duration_and_errors() -> None:
 def test_regenerate_writes_readable_file(tmp_path: Path) -> None:
     p = wind._write_reference("extreme", tmp_path)
     text = p.read_text()
-    assert "seed=145" in text.splitlines()[0]
+    assert "seed=125" in text.splitlines()[0]
     assert_allclose(wind.read_wind_csv(p).v, wind.reference_series("extreme").v, atol=1e-12)
     assert wind._main([]) == 2
     assert wind._main(["regenerate", "calm"]) == 2

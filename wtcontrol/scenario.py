@@ -19,7 +19,11 @@ Scenario TOML layout (every key checked; unknown keys are errors)::
     duration = 600.0             # [s]
     turbine = "my_turbine.toml"  # optional turbine/farm file (relative to this file)
     [wind]
-    reference = "normal"         # or: file = "wind.csv"; or: kind = "normal", seed = 7
+    reference = "normal"         # or: file = "wind.csv" with represents = "point" | "rotor" |
+                                 # "farm" (what the file is: one anemometer, one rotor's
+                                 # effective wind, the farm average; filtered into the wind of
+                                 # the farm, or of the turbine, accordingly);
+                                 # or: kind = "normal", seed = 7
     [[load_steps]]               # optional island load events [s], [MW] (new total load)
     t = 100.0
     P_load = 208.0
@@ -56,7 +60,8 @@ _SYSTEMS = ("island", "turbine")
 @dataclass(frozen=True)
 class Scenario:
     """One run.  ``wind`` is a reference name ("normal", "extreme", "normal_turbine"), a
-    CSV path, or a dict for a synthetic series ``{"kind": "normal", "seed": 7, ...}``."""
+    CSV path (read as the farm average), ``{"file": path, "represents": "point" | "rotor" |
+    "farm"}``, or a dict for a synthetic series ``{"kind": "normal", "seed": 7, ...}``."""
 
     name: str = "scenario"
     system: str = "island"
@@ -119,10 +124,21 @@ def scenario_from_mapping(data: dict[str, Any], where: str = "<scenario>",
     if isinstance(wind, dict):
         wkeys = set(wind)
         if "file" in wkeys:
-            if wkeys != {"file"}:
-                raise ParameterError(f"{where} [wind]: 'file' takes no other keys")
+            from .wind import REPRESENTS
+
+            if wkeys != {"file", "represents"}:
+                extra = sorted(wkeys - {"file", "represents"})
+                raise ParameterError(
+                    f"{where} [wind]: 'file' needs represents = 'point' | 'rotor' | 'farm' "
+                    "(what the file's series is: one anemometer, one rotor's effective wind, "
+                    "or the farm average)" + (f", and no other keys (got {extra})" if extra
+                                               else ""))
+            if wind["represents"] not in REPRESENTS:
+                raise ParameterError(f"{where} [wind]: represents = {wind['represents']!r}; "
+                                     f"allowed {list(REPRESENTS)}")
             p = Path(wind["file"])
-            d["wind"] = str(p if p.is_absolute() or base_dir is None else base_dir / p)
+            d["wind"] = {"file": str(p if p.is_absolute() or base_dir is None else base_dir / p),
+                         "represents": wind["represents"]}
         elif "reference" in wkeys:
             if wkeys - {"reference"}:
                 raise ParameterError(f"{where} [wind]: 'reference' takes no other keys")
@@ -164,7 +180,10 @@ def wind_for(sc: Scenario):
     from .wind import WindDataError, read_wind_csv, reference_series, synthesise
 
     w = sc.wind
-    if isinstance(w, dict):
+    target = "farm" if sc.system == "island" else "rotor"
+    if isinstance(w, dict) and "file" in w:
+        series = read_wind_csv(w["file"], represents=w.get("represents", "farm"), target=target)
+    elif isinstance(w, dict):
         kw = dict(w)
         try:
             kind, seed = kw.pop("kind"), int(kw.pop("seed"))

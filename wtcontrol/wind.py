@@ -1,39 +1,38 @@
-"""Wind speed series: load, check, synthesise (IEC 61400-1 Kaimal), filter.
+"""Wind speed series: load, check, synthesise (IEC 61400-1 Kaimal, coherent farm field), filter.
 
 The thesis drives every study with measured 1-s wind series (Sec. 3.9): a "normal" and an
 "extreme" series, both processed to represent (i) the wind averaged over one rotor and (ii) the
 wind averaged over the whole farm.  The measurements are private, so this module substitutes
-seeded synthetic series built the same way:
+seeded synthetic series, built from stated sources:
 
-    point wind at hub (Kaimal, IEC 61400-1 ed. 3, NTM or ETM turbulence)
-      -> rotor-averaging filter      (Sorensen, Hansen & Carlos Rosas 2002, rotor admittance)
-      -> farm-aggregation filter     (same paper's coherence model; skipped with ``farm=False``)
+    turbulence: IEC 61400-1 ed. 3, declared as a :class:`Turbulence` (class and percentile, or TI)
+      normal:  NTM, class B, *expected* sigma_1 = I_ref (0.75 V + 3.8)  (TI 16.8 % at 8.5 m/s)
+      extreme: ETM, class A, V_ave 10 m/s, c = 2 m/s                   (its stated basis)
+    field: pyconturb (DTU), Kaimal spectra with IEC coherence, at 12 points on each of the 20
+      rotor discs of a stated layout (one row across the wind, 5 D apart, hub 80 m)
+      -> each turbine's rotor-effective wind = mean over its disc points
+      -> the farm's = mean of the 20 turbines
 
-Single-point Kaimal synthesis is a few lines of random-phase spectral synthesis, written here by
-hand rather than taken from a library (pyconturb, TurbSim wrappers): those simulate 3-D fields
-with coherence and would bring a large dependency for one column of numbers.
+The coherent field is computed once per seed and kept in the user cache
+(``wtcontrol.cache.cache_dir("wind")``).  The cheap option (``method="filter"``, and the
+filtering of measured files in :func:`read_wind_csv`) is one point Kaimal series through a
+rotor filter and a farm filter whose gains and time constants are *fitted* to the coherent
+field's admittances (:func:`rotor_filter_params`, :func:`farm_filter_params`).
 
 Reference series (shipped under ``wtcontrol/data``, 600 s at 1 s, regenerated exactly from the
-seeds in :data:`REFERENCE` by ``python -m wtcontrol.wind regenerate``; stats over 600 s):
+seeds in :data:`REFERENCE` by ``python -m wtcontrol.wind regenerate``):
 
-``wind_normal.csv`` (seed 40; mean 8.30, std 1.14, min 5.91, max 10.30 m/s)
-    NTM, class A (I_ref = 0.16), mean parameter 8.5 m/s, rotor- and farm-filtered; stays inside
-    4-12 m/s (below rated wind, Sec. 6.4.1).  Chapter 6 normal wind.
-``wind_extreme.csv`` (seed 145; mean 10.64, std 2.00, min 7.50, max 16.51 m/s)
-    ETM (c = 2 m/s, V_ave = 10 m/s, class I), class A, mean parameter 10.25 m/s, rotor- and
-    farm-filtered; higher and swinging more, above rated at times (Sec. 6.4.2).
-``wind_normal_turbine.csv`` (seed 40; mean 8.18, std 1.53, min 4.26, max 11.06 m/s)
-    The normal series' realisation without the farm filter (Sec. 7.2.3 uses the normal series
-    "not filtered according to the aggregated wind farm model").
+``wind_normal.csv``
+    normal kind, farm average.  Chapter 6 normal wind.
+``wind_extreme.csv``
+    extreme kind, farm average; higher and swinging more, above rated at times (Sec. 6.4.2).
+``wind_normal_turbine.csv``
+    turbine 0's rotor-effective wind of the normal series' field (Sec. 7.2.3 uses the normal
+    series "not filtered according to the aggregated wind farm model").
 
-Seeds were chosen by :func:`select_seed` (normal among 0-49, extreme among 100-149, so the two
-kinds do not share random phases) by a stated criterion: the thesis's normal series shows
-gust-then-drop events (power peaks near 160/180 and 280 s, dips near 190 and 290 s,
-Sec. 6.3.1), so the criterion rewards the two largest separated 30-s drops among seeds that
-stay inside the band with margin.  No attempt is made to match the private data themselves.
-
-Parameters not in the thesis are marked "chosen" where they are defined: the rotor filter's
-zero constant b (fitted), the farm's coherence decay factor and turbine spacing.
+Seeds: representative, not selected for events -- the seed (normal among 0-49, extreme among
+100-149, so the kinds do not share phases) whose MPPT "0 deg" island nadir is nearest the
+median over those 50 seeds (:func:`median_seed`; computed in :mod:`wtcontrol.calibration`).
 
 Units: time [s], wind speed [m/s], frequency [Hz], lengths [m].
 """
@@ -44,16 +43,25 @@ import math
 import os
 import sys
 import tempfile
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from scipy import integrate, optimize, signal
+from scipy import optimize, signal
 
 __all__ = [
+    "CoherentWind",
+    "DISC_POINTS",
+    "EXTREME_TURBULENCE",
+    "NORMAL_TURBULENCE",
     "REFERENCE",
+    "REFERENCE_SEEDS",
+    "REPRESENTS",
+    "TURBULENCE_CLASSES",
+    "Turbulence",
     "V_MAX",
     "WindBandError",
     "WindDataError",
@@ -62,7 +70,18 @@ __all__ = [
     "constant_series",
     "demo_series",
     "etm_sigma",
-    "farm_admittance_exact",
+    "coherent_field",
+    "farm_admittance",
+    "farm_filter_params",
+    "farm_layout",
+    "field_points",
+    "iec_coherence",
+    "median_seed",
+    "point_field",
+    "rotor_admittance",
+    "rotor_filter_params",
+    "rotor_radius",
+    "disc_points",
     "farm_average",
     "farm_filter_tf",
     "kaimal_length_scale",
@@ -72,15 +91,21 @@ __all__ = [
     "read_wind_csv",
     "reference_series",
     "regenerate_reference",
-    "rotor_admittance_exact",
+    "represent",
     "rotor_average",
     "rotor_filter_tf",
-    "select_seed",
     "synthesise",
 ]
 
 V_MAX = 60.0
 """Largest accepted wind speed [m/s]; anything above is taken to be a unit or data error."""
+
+REFERENCE_SEEDS: dict[str, int] = {"normal": 29, "extreme": 125}
+"""Seeds of the reference series: per kind, the seed whose MPPT "0 deg" nadir (22 % island, the
+calibrated T_w) is nearest the median over the 50 candidates (normal: nadir 49.601 Hz, median
+49.600 Hz; extreme: 48.114 Hz, median 48.102 Hz); from
+:func:`wtcontrol.calibration.reference_seeds`.  Before issue 11: 40 and 145, chosen for their
+gust-then-drop events."""
 
 GAP_FACTOR = 10.0
 """A time step larger than this many median steps is reported as a gap."""
@@ -271,8 +296,49 @@ def _floats(cells: list[str]) -> list[float] | None:
         return None
 
 
-def read_wind_csv(path: str | os.PathLike[str], name: str | None = None) -> WindSeries:
+REPRESENTS = ("point", "rotor", "farm")
+"""What a wind series stands for: the wind at one ``"point"`` (a met mast, a nacelle
+anemometer), one rotor's effective wind (``"rotor"``), or the farm-average wind (``"farm"``)."""
+
+
+def represent(series: WindSeries, represents: str, target: str = "farm") -> WindSeries:
+    """The series as the wind that drives ``target`` ("farm": the aggregated farm of the
+    island, Sec. 3.3; "rotor": one turbine), given what it ``represents``.
+
+    Filtering applied (the fitted cheap filters, about the series mean)::
+
+        represents   target "farm"                            target "rotor"
+        point        rotor_average, then farm_average         rotor_average
+        rotor        farm_average                             (as is)
+        farm         (as is)                                  error: cannot be undone
+
+    A point series is not what a rotor sees: one anemometer's 3-s dip would otherwise take
+    all 20 rotors down at once.
+    """
+    if represents not in REPRESENTS:
+        raise WindDataError(f"{series.source}: represents = {represents!r}; expected one of "
+                            f"{REPRESENTS}")
+    if target not in ("farm", "rotor"):
+        raise WindDataError(f"{series.source}: target = {target!r}; expected 'farm' or 'rotor'")
+    if target == "rotor" and represents == "farm":
+        raise WindDataError(f"{series.source}: a farm-average series cannot drive one turbine "
+                            "(the averaging cannot be undone); give a point or rotor series")
+    out = series
+    if represents == "point":
+        out = rotor_average(out)
+    if target == "farm" and represents in ("point", "rotor"):
+        out = farm_average(out)
+    return out
+
+
+def read_wind_csv(path: str | os.PathLike[str], name: str | None = None, *,
+                  represents: str = "farm", target: str = "farm") -> WindSeries:
     """Read a wind series from CSV: time [s], wind speed [m/s].
+
+    ``represents`` says what the file is -- ``"point"`` (one anemometer: met mast, nacelle),
+    ``"rotor"`` (one rotor's effective wind) or ``"farm"`` (the farm average; the default,
+    read as is) -- and the series is filtered into the wind that drives ``target``
+    (``"farm"``, the aggregated farm, or ``"rotor"``, one turbine) by :func:`represent`.
 
     Format: comma-separated; blank lines and lines starting with ``#`` are skipped; the first
     other line may be a header of any text (e.g. ``time_s,wind_ms``).  Two columns are taken
@@ -332,7 +398,15 @@ def read_wind_csv(path: str | os.PathLike[str], name: str | None = None) -> Wind
     t = np.asarray(t_list)
     v = np.asarray(v_list)
     _check(t, v, where, labels)
-    return WindSeries(t, v, name or path.stem, where)
+    if represents not in REPRESENTS:
+        raise WindDataError(f"{where}: represents = {represents!r}; expected one of "
+                            f"{REPRESENTS}")
+    ser = WindSeries(t, v, name or path.stem, where)
+    if represents == target:
+        return ser
+    out = represent(ser, represents, target)
+    return WindSeries(out.t, out.v, ser.name,
+                      f"{out.source}; read as {represents!r} for the {target}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -394,13 +468,29 @@ def demo_series(dt: float = 1.0) -> WindSeries:
 
 
 # --------------------------------------------------------------------------------------------
-# IEC 61400-1 ed. 3 turbulence and the Kaimal spectrum
+# IEC 61400-1 turbulence and the Kaimal spectrum
 # --------------------------------------------------------------------------------------------
 
+TURBULENCE_CLASSES: dict[str, float] = {"A+": 0.18, "A": 0.16, "B": 0.14, "C": 0.12}
+"""I_ref [-] per turbulence category: the expected turbulence intensity at 15 m/s (IEC 61400-1
+ed. 3, Table 1, classes A/B/C; ed. 4 adds A+)."""
 
-def ntm_sigma(v_hub: float, i_ref: float) -> float:
-    """Normal turbulence model: sigma_1 = I_ref (0.75 V_hub + 5.6) [m/s] (IEC 61400-1 ed. 3)."""
-    return i_ref * (0.75 * v_hub + 5.6)
+NTM_OFFSET: dict[str, float] = {"expected": 3.8, "90%": 5.6}
+"""b [m/s] in sigma_1 = I_ref (0.75 V_hub + b).  ``"90%"``: the 90 % quantile of sigma_1 that the
+normal turbulence model (NTM) takes as its design value (IEC 61400-1 ed. 3, 6.3.1.3, eq. 11);
+``"expected"``: the expected (mean) value of sigma_1 for the same category (IEC 61400-1
+ed. 3, 6.3.1.3, the note on the expected value, E[sigma_1] = I_ref (0.75 V_hub + 3.8))."""
+
+
+def ntm_sigma(v_hub: float, i_ref: float, percentile: str = "90%") -> float:
+    """Normal turbulence: sigma_1 = I_ref (0.75 V_hub + b) [m/s] (IEC 61400-1 ed. 3, 6.3.1.3).
+
+    ``percentile`` "90%" (b = 5.6 m/s, the NTM design value) or "expected" (b = 3.8 m/s, the
+    mean value of sigma_1 for that category); see :data:`NTM_OFFSET`.
+    """
+    if percentile not in NTM_OFFSET:
+        raise ValueError(f"percentile must be one of {sorted(NTM_OFFSET)}, got {percentile!r}")
+    return i_ref * (0.75 * v_hub + NTM_OFFSET[percentile])
 
 
 def etm_sigma(v_hub: float, i_ref: float, v_ave: float, c: float = 2.0) -> float:
@@ -412,10 +502,91 @@ def etm_sigma(v_hub: float, i_ref: float, v_ave: float, c: float = 2.0) -> float
     return c * i_ref * (0.072 * (v_ave / c + 3.0) * (v_hub / c - 4.0) + 10.0)
 
 
+@dataclass(frozen=True)
+class Turbulence:
+    """The turbulence of a series, declared: an IEC model with category and percentile, or a TI.
+
+    ``model``: ``"NTM"`` (sigma from :func:`ntm_sigma` with ``percentile``), ``"ETM"``
+    (:func:`etm_sigma` with ``v_ave``, ``c``) or ``"TI"`` (sigma = ``ti`` V_hub).  ``turb_class``
+    names the category of :data:`TURBULENCE_CLASSES`; ``i_ref`` overrides its I_ref.
+    """
+
+    model: str = "NTM"
+    turb_class: str = "B"
+    percentile: str = "expected"
+    i_ref: float | None = None
+    ti: float | None = None
+    v_ave: float = 10.0
+    c: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.model not in ("NTM", "ETM", "TI"):
+            raise ValueError(f"turbulence model must be 'NTM', 'ETM' or 'TI', got {self.model!r}")
+        if self.model == "TI":
+            if self.ti is None or not 0.0 < self.ti <= 0.5:
+                raise ValueError(f"turbulence model 'TI' needs 0 < ti <= 0.5, got {self.ti!r}")
+            return
+        if self.ti is not None:
+            raise ValueError("ti belongs to the turbulence model 'TI'")
+        if self.i_ref is None and self.turb_class not in TURBULENCE_CLASSES:
+            raise ValueError(f"turbulence class must be one of {sorted(TURBULENCE_CLASSES)}, "
+                             f"got {self.turb_class!r}")
+        if self.i_ref is not None and not 0.0 < self.i_ref <= 0.5:
+            raise ValueError(f"i_ref must be in (0, 0.5], got {self.i_ref!r}")
+        if self.percentile not in NTM_OFFSET:
+            raise ValueError(f"percentile must be one of {sorted(NTM_OFFSET)}, "
+                             f"got {self.percentile!r}")
+        if self.v_ave <= 0 or self.c <= 0:
+            raise ValueError("v_ave and c must be positive [m/s]")
+
+    @property
+    def reference_intensity(self) -> float:
+        """I_ref [-] (the class's, or ``i_ref``); NaN for model 'TI'."""
+        if self.model == "TI":
+            return math.nan
+        return TURBULENCE_CLASSES[self.turb_class] if self.i_ref is None else float(self.i_ref)
+
+    def sigma(self, v_hub: float) -> float:
+        """Standard deviation of the longitudinal wind at the hub [m/s] at mean ``v_hub``."""
+        if self.model == "TI":
+            return float(self.ti) * v_hub  # type: ignore[arg-type]
+        if self.model == "NTM":
+            return ntm_sigma(v_hub, self.reference_intensity, self.percentile)
+        return etm_sigma(v_hub, self.reference_intensity, self.v_ave, self.c)
+
+    def describe(self, v_hub: float) -> str:
+        """One line: the model, its basis and sigma and TI at ``v_hub``."""
+        s = self.sigma(v_hub)
+        at = f"sigma {s:.3f} m/s, TI {100 * s / v_hub:.1f} % at {v_hub:g} m/s"
+        if self.model == "TI":
+            return f"turbulence intensity given directly: {at}"
+        cls = (f"class {self.turb_class} (I_ref {self.reference_intensity:g})" if self.i_ref is None
+               else f"I_ref {self.i_ref:g}")
+        if self.model == "NTM":
+            b = NTM_OFFSET[self.percentile]
+            what = "expected value" if self.percentile == "expected" else "90 % quantile"
+            return (f"IEC 61400-1 NTM, {cls}, {what} sigma = I_ref (0.75 V + {b:g}): {at}")
+        return (f"IEC 61400-1 ETM, {cls}, V_ave {self.v_ave:g} m/s, c {self.c:g} m/s: {at}")
+
+
+NORMAL_TURBULENCE = Turbulence("NTM", "B", "expected")
+"""The normal series' turbulence: IEC 61400-1 ed. 3, NTM, category B (medium, I_ref 0.14),
+*expected* value of sigma_1 = I_ref (0.75 V_hub + 3.8) (6.3.1.3): sigma 1.42 m/s, TI 16.8 % at
+8.5 m/s.  Source: the expected (mean) sigma of the middle IEC category -- a typical value, not
+the 90 % design quantile that the NTM uses for loads (which gave TI 22 % before, issue 11).
+The cited range of normal-wind TI at 8.5 m/s is class C expected (14.4 %) to class A 90 %
+(22.5 %)."""
+
+EXTREME_TURBULENCE = Turbulence("ETM", "A", v_ave=10.0, c=2.0)
+"""The extreme series' turbulence (its stated basis, unchanged): IEC 61400-1 ed. 3 ETM, class A
+(I_ref 0.16), V_ave 10 m/s (class I), c = 2 m/s (6.3.2.3)."""
+
+
 def kaimal_length_scale(hub_height: float) -> float:
     """Longitudinal Kaimal integral scale L_u = 8.1 Lambda_1 [m].
 
-    Lambda_1 = 0.7 z for z <= 60 m, 42 m above (IEC 61400-1 ed. 3).
+    Lambda_1 = 0.7 z for z <= 60 m, 42 m above (IEC 61400-1 ed. 3, 6.3.1.3, Annex B); the
+    coherence scale L_c of :func:`iec_coherence` has the same value (Annex B, eq. B.4).
     """
     lam1 = 0.7 * hub_height if hub_height <= 60.0 else 42.0
     return 8.1 * lam1
@@ -426,6 +597,16 @@ def kaimal_psd(f: np.ndarray, sigma: float, v_hub: float, length_scale: float) -
     f = np.asarray(f, dtype=float)
     lv = length_scale / v_hub
     return sigma**2 * 4.0 * lv / (1.0 + 6.0 * f * lv) ** (5.0 / 3.0)
+
+
+def iec_coherence(f: np.ndarray, d: np.ndarray, v_hub: float, l_c: float) -> np.ndarray:
+    """IEC coherence of the longitudinal wind at two points a distance d [m] apart (in the
+    plane across the wind): exp(-12 sqrt((f d / V)^2 + (0.12 d / L_c)^2)) [-] (IEC 61400-1
+    ed. 3, Annex B, eq. B.4; the model pyconturb's ``coh_model="iec"`` implements).
+    ``f`` and ``d`` broadcast."""
+    f = np.asarray(f, dtype=float)
+    d = np.asarray(d, dtype=float)
+    return np.exp(-12.0 * np.sqrt((f * d / v_hub) ** 2 + (0.12 * d / l_c) ** 2))
 
 
 def kaimal_series(
@@ -443,7 +624,8 @@ def kaimal_series(
     amplitudes sqrt(2 S(f_k) df) scaled so that sum(a_k^2)/2 = sigma^2, and phases uniform on
     [0, 2 pi) from ``numpy.random.default_rng(seed)``; u = irfft.  The sample variance over
     the full record is then sigma^2 exactly (not only in expectation).  The same seed with a
-    different duration or dt gives a different series.  Returns (t from 0, u).
+    different duration or dt gives a different series.  Returns (t from 0, u).  Used by the
+    cheap path (``synthesise(..., method="filter")``); the coherent field is pyconturb's.
     """
     if duration <= 0 or dt <= 0:
         raise ValueError(f"duration and dt must be positive, got {duration}, {dt}")
@@ -468,178 +650,450 @@ def kaimal_series(
 
 
 # --------------------------------------------------------------------------------------------
-# Sorensen et al. (2002) rotor and farm filters
+# The farm: layout, rotor discs, the spatially coherent field (pyconturb)
 # --------------------------------------------------------------------------------------------
 
-ROTOR_GAMMA = 1.3
-"""Rotor filter time-scale factor gamma [-]: tau = gamma R / V (Sorensen et al. 2002)."""
-ROTOR_A = 0.55
-"""Rotor filter shape constant a [-] (Sorensen et al. 2002)."""
-ROTOR_B = 1.3
-"""Rotor filter zero constant b [-]: chosen by least-squares fit to the exact admittance."""
+
+def rotor_radius() -> float:
+    """Rotor radius of one turbine [m]: :attr:`wtcontrol.params.TurbineParams.radius` (46.63 m,
+    from rated power at rated wind with c_p,n, eq. 2.4) -- the one source of that constant."""
+    from .params import TurbineParams
+
+    return TurbineParams().radius
 
 
-def rotor_filter_tf(radius_m: float, v_mean: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rotor-averaging filter (num, den) in s, mapping point wind to rotor-effective wind.
+N_TURBINES = 20
+"""Turbines of the farm [-] (thesis Sec. 6.2: 20 x 3 MW)."""
+FARM_SPACING_D = 5.0
+"""Spacing of neighbouring turbines [rotor diameters]: chosen (usual cross-wind spacing in a row
+is 3-5 D; the larger end keeps wakes out of a model without wakes)."""
+DISC_POINTS = 12
+"""Points per rotor disc [-] averaged for the rotor-effective wind: chosen (equal-area
+sunflower layout; with 12 points the rotor average is resolved up to f R / V ~ 1, and the
+variance the discretisation leaves above it is under 2 % of the rotor's)."""
+HUB_HEIGHT = 80.0
+"""Hub height [m]: chosen (a 3-MW class turbine; above 60 m the IEC length scales are fixed)."""
 
-    ::
 
-        point v --> [ (sqrt2 + b tau s) / ((sqrt2 + a tau s)(1 + b tau s / sqrt a)) ] --> v_rotor
-                    tau = gamma R / V,  gamma = 1.3, a = 0.55, b = 1.3
+def farm_layout(
+    n_turbines: int = N_TURBINES, spacing_m: float | None = None, hub_height: float = HUB_HEIGHT
+) -> np.ndarray:
+    """Hub positions (y, z) [m] of the farm: one straight row across the wind.
 
-    The rational approximation of the 0th-harmonic rotor admittance used in the
-    Sorensen, Hansen & Carlos Rosas (2002) wind model (with gamma and a as commonly quoted
-    for it).  We could not check the published equation against a copy of the paper, so the
-    form is verified here instead: DC gain 1 (the mean wind passes unchanged), and at high
-    frequency |H| -> 1/(sqrt(a) tau omega), which is exactly the asymptote of the disc-averaged
-    admittance :func:`rotor_admittance_exact` for a Davenport coherence exp(-A f d / V) with
-    A = 2 sqrt(2) pi gamma sqrt(a) ~ 8.57.  With b = 1.3 (our least-squares fit; b does not
-    move the asymptotes) |H| stays within ~5 % of that exact admittance from f R/V = 1e-3 to
-    1e2.  Units: R [m], V [m/s], s [rad/s].
+    Stated layout (chosen): ``n_turbines`` hubs at height ``hub_height`` on a line
+    perpendicular to the mean wind, ``spacing_m`` apart (default :data:`FARM_SPACING_D`
+    rotor diameters, 466 m; the row is 8.9 km long).  A row across the wind is the layout in
+    which IEC's cross-wind coherence applies as it stands: turbines one behind the other
+    would need an along-wind coherence model (and wakes) that the standard does not give.
     """
-    if radius_m <= 0 or v_mean <= 0:
-        raise ValueError(f"radius_m and v_mean must be positive, got {radius_m}, {v_mean}")
-    tau = ROTOR_GAMMA * radius_m / v_mean
+    if n_turbines < 1:
+        raise ValueError(f"n_turbines must be >= 1, got {n_turbines}")
+    s = FARM_SPACING_D * 2.0 * rotor_radius() if spacing_m is None else float(spacing_m)
+    if s <= 0:
+        raise ValueError(f"spacing_m must be positive, got {spacing_m}")
+    y = s * np.arange(n_turbines, dtype=float)
+    return np.column_stack([y, np.full(n_turbines, float(hub_height))])
+
+
+def disc_points(radius_m: float | None = None, n: int = DISC_POINTS) -> np.ndarray:
+    """Offsets (dy, dz) [m] of ``n`` points covering a rotor disc with equal areas.
+
+    Sunflower layout: r_k = R sqrt((k - 1/2)/n), theta_k = k x golden angle, k = 1..n, so the
+    plain mean over the points approximates the disc average.
+    """
+    r_m = rotor_radius() if radius_m is None else float(radius_m)
+    if n < 1 or r_m <= 0:
+        raise ValueError(f"need n >= 1 points and a positive radius, got {n}, {radius_m}")
+    k = np.arange(1, n + 1, dtype=float)
+    r = r_m * np.sqrt((k - 0.5) / n)
+    th = k * math.pi * (3.0 - math.sqrt(5.0))
+    return np.column_stack([r * np.cos(th), r * np.sin(th)])
+
+
+def field_points(
+    n_turbines: int = N_TURBINES,
+    spacing_m: float | None = None,
+    radius_m: float | None = None,
+    n_disc: int = DISC_POINTS,
+    hub_height: float = HUB_HEIGHT,
+) -> np.ndarray:
+    """All points (y, z) [m] of the field, turbine by turbine (n_turbines * n_disc rows)."""
+    hubs = farm_layout(n_turbines, spacing_m, hub_height)
+    disc = disc_points(radius_m, n_disc)
+    return (hubs[:, None, :] + disc[None, :, :]).reshape(-1, 2)
+
+
+def _mean_coherence(f: np.ndarray, pts: np.ndarray, v_mean: float, hub_height: float,
+                    groups: int = 1) -> np.ndarray:
+    """Mean over point pairs of the IEC coherence: within each of ``groups`` equal groups of
+    consecutive points (groups = n_turbines: per rotor) or over all (groups = 1)."""
+    f = np.atleast_1d(np.asarray(f, dtype=float))
+    l_c = kaimal_length_scale(hub_height)
+    m = pts.shape[0] // groups
+    out = np.zeros(f.size)
+    for g in range(groups):
+        p = pts[g * m:(g + 1) * m]
+        d = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1)).ravel()
+        out += iec_coherence(f[:, None], d[None, :], v_mean, l_c).mean(axis=1)
+    return out / groups
+
+
+def rotor_admittance(
+    f: np.ndarray,
+    v_mean: float,
+    radius_m: float | None = None,
+    n_disc: int = DISC_POINTS,
+    hub_height: float = HUB_HEIGHT,
+) -> np.ndarray:
+    """|F_r(f)| [-]: amplitude ratio of the rotor-effective wind (mean over the disc points) to
+    the point wind for IEC coherence: |F_r|^2 = (1/n^2) sum_pq coh(f, d_pq).
+
+    Tends to 1/sqrt(n) at high frequency (the points decorrelate) and stays below 1 at f = 0
+    (the 0.12 d / L_c term of the IEC coherence)."""
+    pts = disc_points(radius_m, n_disc)
+    return np.sqrt(_mean_coherence(f, pts, v_mean, hub_height))
+
+
+def farm_admittance(
+    f: np.ndarray,
+    v_mean: float,
+    n_turbines: int = N_TURBINES,
+    spacing_m: float | None = None,
+    radius_m: float | None = None,
+    n_disc: int = DISC_POINTS,
+    hub_height: float = HUB_HEIGHT,
+) -> np.ndarray:
+    """|F_farm(f)| [-]: amplitude ratio of the farm-average wind (mean of the rotor-effective
+    winds, i.e. of all field points) to the point wind for IEC coherence."""
+    pts = field_points(n_turbines, spacing_m, radius_m, n_disc, hub_height)
+    return np.sqrt(_mean_coherence(f, pts, v_mean, hub_height))
+
+
+_COH_FILES: dict[str, str] = {}
+_COH_DIR: list[str] = []
+
+
+def _coherence_file(spat, key: str, freq: np.ndarray, v_mean: float, l_c: float) -> str:
+    """An HDF5 file of the field's Cholesky-factored IEC coherence, computed once per process
+    and geometry (pyconturb's ``generate_coherence_file``) in a temporary folder removed at
+    exit.  The coherence does not depend on the seed, so a run over many seeds factors it
+    once."""
+    if key in _COH_FILES:
+        return _COH_FILES[key]
+    import atexit
+    import shutil
+
+    from pyconturb.coherence import generate_coherence_file
+
+    if not _COH_DIR:
+        _COH_DIR.append(tempfile.mkdtemp(prefix="wtcontrol-coherence-"))
+        atexit.register(shutil.rmtree, _COH_DIR[0], True)
+    path = os.path.join(_COH_DIR[0], f"coh-{key}.h5")
+    generate_coherence_file(spat, path, freq=freq, coh_model="iec", nf_chunk=64,
+                            u_ref=float(v_mean), l_c=float(l_c))
+    _COH_FILES[key] = path
+    return path
+
+
+def point_field(
+    points: np.ndarray,
+    v_mean: float,
+    sigma: float,
+    duration: float,
+    dt: float,
+    seed: int,
+    hub_height: float = HUB_HEIGHT,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Longitudinal wind [m/s] at ``points`` (y, z) [m]: pyconturb's unconstrained field.
+
+    ``pyconturb.gen_turb`` with the IEC coherence (``coh_model="iec"``, L_c from
+    :func:`kaimal_length_scale`), the Kaimal spectrum :func:`kaimal_psd` at every point with the
+    hub-height length scale, standard deviation ``sigma`` at every point and a uniform mean
+    ``v_mean`` (no shear: the mean is the hub's).  n = round(duration/dt) + 1 samples at t =
+    0, dt, ...; like any such synthesis the record is periodic and each point's sample std is
+    ``sigma`` (the spectrum is scaled to the resolved band 1/(n dt) .. 1/(2 dt)).
+
+    The coherence is factored once (:func:`_coherence_file`) and ``gen_turb`` reads it one
+    frequency at a time (``nf_chunk=1``): with a larger ``nf_chunk``, pyconturb 2.7's
+    ``gen_turb`` takes every nf_chunk-th frequency's coherence from the previous chunk's first
+    line (f = 0 for the first chunk).  pyconturb seeds numpy's global generator; its state is
+    restored afterwards.  Returns (t, v) with v of shape (n, n_points).
+    """
+    try:
+        import pandas as pd
+        from pyconturb import gen_turb
+        from pyconturb._utils import get_freq
+        from pyconturb.sig_models import constant_sig
+        from pyconturb.wind_profiles import constant_profile
+    except ImportError as exc:  # pragma: no cover - pyconturb is a dependency
+        raise ImportError("the coherent wind field needs pyconturb (pip install pyconturb); "
+                          "or use synthesise(..., method='filter')") from exc
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
+        raise ValueError(f"points must be an (n >= 2, 2) array of (y, z) [m], got {pts.shape}")
+    n = int(round(duration / dt)) + 1
+    l_u = kaimal_length_scale(hub_height)
+
+    def spec(f, spat_df, u_ref=v_mean, **_):
+        s = kaimal_psd(np.reshape(f, (-1, 1)), 1.0, u_ref, l_u)
+        return np.repeat(s, spat_df.shape[1], axis=1)
+
+    npt = pts.shape[0]
+    spat = pd.DataFrame([[0] * npt, [0.0] * npt, list(pts[:, 0]), list(pts[:, 1])],
+                        index=["k", "x", "y", "z"])
+    freq = get_freq(T=n * dt, nt=n)[1]
+    import hashlib
+
+    key = hashlib.sha256(pts.tobytes() + repr((float(v_mean), n, float(dt), l_u)).encode())
+    coh_file = _coherence_file(spat, key.hexdigest()[:20], freq, v_mean, l_u)
+    state = np.random.get_state()  # noqa: NPY002 - pyconturb uses the legacy global RNG
+    try:
+        with warnings.catch_warnings():
+            # pyconturb 2.7 calls DataFrame.drop(inplace=True), deprecated in pandas 3.x
+            warnings.filterwarnings("ignore", message="The inplace keyword", category=Warning)
+            df = gen_turb(spat, T=n * dt, nt=n, wsp_func=constant_profile,
+                          sig_func=constant_sig, spec_func=spec, u_ref=float(v_mean),
+                          sig_vals=[float(sigma)], comps=[0], l_c=l_u, seed=int(seed),
+                          coh_file=coh_file, nf_chunk=1)
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
+    return np.arange(n) * dt, np.ascontiguousarray(df.to_numpy(dtype=float))
+
+
+@dataclass(frozen=True)
+class CoherentWind:
+    """Rotor-effective winds of every turbine of the farm from one coherent field.
+
+    ``rotor[:, i]`` [m/s] is turbine i's rotor-effective wind (mean over its disc points);
+    :attr:`farm` is their mean; ``t`` [s]; ``source`` says how it was made.
+    """
+
+    t: np.ndarray
+    rotor: np.ndarray
+    source: str
+
+    @property
+    def farm(self) -> np.ndarray:
+        """Farm-average wind [m/s]: the mean of the turbines' rotor-effective winds."""
+        return self.rotor.mean(axis=1)
+
+    @property
+    def n_turbines(self) -> int:
+        return int(self.rotor.shape[1])
+
+
+def _field_key(args: dict[str, object]) -> str:
+    import hashlib
+
+    try:
+        from importlib.metadata import version
+
+        pct = version("pyconturb")
+    except Exception:  # pragma: no cover - metadata missing: key on the name only
+        pct = "?"
+    text = repr(sorted(args.items())) + f"; pyconturb {pct}; numpy {np.__version__}"
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def coherent_field(
+    v_mean: float,
+    sigma: float,
+    duration: float,
+    dt: float,
+    seed: int,
+    *,
+    n_turbines: int = N_TURBINES,
+    spacing_m: float | None = None,
+    radius_m: float | None = None,
+    n_disc: int = DISC_POINTS,
+    hub_height: float = HUB_HEIGHT,
+    cache: bool = True,
+) -> CoherentWind:
+    """The farm's coherent wind for one seed: :func:`point_field` over :func:`field_points`
+    (the stated layout, ``n_disc`` points per disc), averaged per rotor.
+
+    Computed once per set of arguments and kept in the user cache
+    (``wtcontrol.cache.cache_dir("wind")``, one ``.npz`` per seed and settings, written
+    atomically; never in the package).  A 600-s, 20-turbine field takes ~2 s to factor the
+    coherence (once per process and geometry) and ~0.5 s per seed (2-core machine, unloaded).
+    """
+    r_m = rotor_radius() if radius_m is None else float(radius_m)
+    s_m = FARM_SPACING_D * 2.0 * r_m if spacing_m is None else float(spacing_m)
+    args = dict(v_mean=float(v_mean), sigma=round(float(sigma), 12), duration=float(duration),
+                dt=float(dt), seed=int(seed), n_turbines=int(n_turbines), spacing_m=s_m,
+                radius_m=r_m, n_disc=int(n_disc), hub_height=float(hub_height))
+    source = ("wtcontrol.wind.coherent_field(" + ", ".join(f"{k}={v:g}" for k, v in args.items())
+              + "): pyconturb, Kaimal spectra, IEC coherence, one row across the wind")
+    path = None
+    if cache:
+        from .cache import cache_dir
+
+        path = cache_dir("wind") / f"field-{_field_key(args)}.npz"
+        if path.is_file():
+            try:
+                with np.load(path) as z:
+                    return CoherentWind(z["t"], z["rotor"], source)
+            except (OSError, ValueError, KeyError):  # a damaged file: make it again
+                path.unlink(missing_ok=True)
+    pts = field_points(n_turbines, s_m, r_m, n_disc, hub_height)
+    t, v = point_field(pts, v_mean, sigma, duration, dt, seed, hub_height)
+    rotor = v.reshape(v.shape[0], n_turbines, n_disc).mean(axis=2)
+    if path is not None:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, t=t, rotor=rotor)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    return CoherentWind(t, rotor, source)
+
+
+# --------------------------------------------------------------------------------------------
+# The cheap path: rotor and farm filters fitted to the coherent field's admittances
+# --------------------------------------------------------------------------------------------
+
+ROTOR_A = 0.55
+"""Shape constant a [-] of the rotor filter (the Sorensen, Hansen & Carlos Rosas 2002 form)."""
+ROTOR_B = 1.3
+"""Zero constant b [-] of the rotor filter form (kept from the earlier fit; the gain and time
+scale are fitted, see :func:`rotor_filter_tf`)."""
+
+
+def _fit_grid(dt: float = 1.0, duration: float = 600.0) -> np.ndarray:
+    """Frequencies [Hz] a series of ``duration`` at ``dt`` resolves: 1/duration .. 1/(2 dt)."""
+    return np.logspace(math.log10(1.0 / duration), math.log10(0.5 / dt), 80)
+
+
+def _rotor_num_den(k: float, tau: float, floor: float) -> tuple[np.ndarray, np.ndarray]:
     a, b, r2 = ROTOR_A, ROTOR_B, math.sqrt(2.0)
-    num = np.array([b * tau, r2])
     den = np.polymul([a * tau, r2], [b * tau / math.sqrt(a), 1.0])
+    num = np.polyadd(k * np.array([b * tau, r2]), floor * den)
     return num, den
 
 
-def rotor_coherence_decay() -> float:
-    """Davenport decay factor A [-] whose disc admittance the rotor filter reproduces."""
-    return 2.0 * math.sqrt(2.0) * math.pi * ROTOR_GAMMA * math.sqrt(ROTOR_A)
+def _rotor_shape(w: np.ndarray, k: float, tau: float, floor: float = 0.0) -> np.ndarray:
+    num, den = _rotor_num_den(k, tau, floor)
+    s = 1j * w
+    return np.abs(np.polyval(num, s) / np.polyval(den, s))
 
 
-def _disc_distance_pdf(d: np.ndarray, radius: float) -> np.ndarray:
-    """PDF of the distance between two uniform random points in a disc of radius R."""
-    u = np.clip(d / (2.0 * radius), 0.0, 1.0)
-    return d / radius**2 * (4.0 / np.pi) * (np.arccos(u) - u * np.sqrt(1.0 - u * u))
+def _farm_shape(w: np.ndarray, k0: float, g: float, tau: float) -> np.ndarray:
+    s = 1j * w
+    return np.abs((k0 + g * tau * s) / (1.0 + tau * s))
 
 
-def rotor_admittance_exact(
-    f: np.ndarray, radius_m: float, v_mean: float, decay: float | None = None
-) -> np.ndarray:
-    """|F_0(f)| of the rotor-averaged wind for coherence exp(-A f d / V) over the disc.
-
-    |F_0|^2 = (1/A_rot^2) double-integral coh(f, |r1 - r2|) dA1 dA2, computed through the
-    distance distribution of two points in a disc.  ``decay`` defaults to
-    :func:`rotor_coherence_decay`.  For checking :func:`rotor_filter_tf`.
-    """
-    a_dec = rotor_coherence_decay() if decay is None else decay
-    out = []
-    for fi in np.atleast_1d(np.asarray(f, dtype=float)):
-        k = a_dec * fi / v_mean
-        # beyond d = 40/k the integrand is below e^-40 of its scale: cut there so that quad
-        # resolves the narrow peak near d = 0 at high frequency
-        d_max = 2.0 * radius_m if k * 2.0 * radius_m <= 40.0 else 40.0 / k
-        val, _ = integrate.quad(
-            lambda d, k=k: _disc_distance_pdf(d, radius_m) * math.exp(-k * d),
-            0.0,
-            d_max,
-            limit=200,
-            epsabs=0.0,
-            epsrel=1e-10,
-        )
-        out.append(math.sqrt(val))
-    return np.asarray(out)
+_FIT_CACHE: dict[tuple, tuple[float, ...]] = {}
 
 
-FARM_DECAY = 1.5
-"""Coherence decay factor A [-] between turbines, coherence exp(-A f d / V): chosen.
-
-Not from the thesis, whose farm filtering [21] is not described.  Farm-scale decay factors are
-uncertain and the thesis's series were processed to keep large fluctuations (Sec. 6.4.2), so A
-was set low enough that the farm-filtered normal series keeps a standard deviation of about
-1 m/s over 600 s (the Sec. 6.3 gust-then-drop events survive).  A = 4 gives ~0.75 m/s.
-"""
-FARM_SPACING = 500.0
-"""Default turbine spacing [m] (about 5.4 rotor diameters of R = 46 m): chosen."""
-
-
-def _farm_layout(n_turbines: int, spacing_m: float) -> np.ndarray:
-    """Positions [m] of n turbines on the most nearly square full grid (20 -> 4 x 5)."""
-    rows = int(math.isqrt(n_turbines))
-    while n_turbines % rows:
-        rows -= 1
-    cols = n_turbines // rows
-    ii, jj = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
-    return spacing_m * np.column_stack([ii.ravel(), jj.ravel()]).astype(float)
-
-
-def _farm_distances(n_turbines: int, spacing_m: float) -> np.ndarray:
-    xy = _farm_layout(n_turbines, spacing_m)
-    return np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)).ravel()
-
-
-def farm_admittance_exact(
-    f: np.ndarray,
-    v_mean: float,
-    n_turbines: int = 20,
-    spacing_m: float = FARM_SPACING,
-    decay: float = FARM_DECAY,
-) -> np.ndarray:
-    """|F_farm(f)| of the farm-average wind from the coherence model.
-
-    The average of N point winds u_i with coherence coh_ij = exp(-A f d_ij / V) (Davenport
-    form, as in Sorensen et al. 2002) has spectrum S_u(f) |F_farm|^2 with
-    |F_farm|^2 = (1/N^2) sum_ij coh_ij: 1 at low frequency (fully coherent), 1/N at high
-    frequency (independent turbines).  Travel-time phase between rows is neglected (no wind
-    direction), which keeps the most fluctuation, in line with the thesis's series chosen for
-    large fluctuations (Sec. 6.4.2).
-    """
-    d = _farm_distances(n_turbines, spacing_m)
-    f = np.atleast_1d(np.asarray(f, dtype=float))
-    coh = np.exp(-decay * np.outer(f, d) / v_mean)
-    return np.sqrt(coh.mean(axis=1))
-
-
-def _farm_tau(v_mean: float, n_turbines: int, spacing_m: float, decay: float) -> float:
-    """Least-squares (log magnitude) fit of the lead-lag time constant to the exact admittance."""
-    rn = math.sqrt(n_turbines)
-    # dimensionless grid: x = A f s / V spans the whole transition
-    x = np.logspace(-3, 2, 200)
-    f = x * v_mean / (decay * spacing_m)
-    target = np.log(farm_admittance_exact(f, v_mean, n_turbines, spacing_m, decay))
+def _fit(kind: str, key: tuple, target, shape, x0: Sequence[float]) -> tuple[float, ...]:
+    if (kind, key) in _FIT_CACHE:
+        return _FIT_CACHE[(kind, key)]
+    f, a = target()
     w = 2.0 * np.pi * f
 
-    def err(log_tau: float) -> float:
-        tau = math.exp(log_tau)
-        mag2 = (1.0 + (w * tau / rn) ** 2) / (1.0 + (w * tau) ** 2)
-        return float(np.sum((0.5 * np.log(mag2) - target) ** 2))
+    def res(logp: np.ndarray) -> np.ndarray:
+        return np.log(shape(w, *np.exp(logp))) - np.log(a)
 
-    t_ref = decay * spacing_m / v_mean
-    res = optimize.minimize_scalar(
-        err, bounds=(math.log(1e-3 * t_ref), math.log(1e3 * t_ref)), method="bounded"
-    )
-    return math.exp(res.x)
+    sol = optimize.least_squares(res, np.log(np.asarray(x0, dtype=float)), method="lm")
+    out = tuple(float(v) for v in np.exp(sol.x))
+    _FIT_CACHE[(kind, key)] = out
+    return out
+
+
+def rotor_filter_params(
+    v_mean: float, radius_m: float | None = None, n_disc: int = DISC_POINTS,
+    hub_height: float = HUB_HEIGHT,
+) -> tuple[float, float]:
+    """(k_r, tau_r [s]) of :func:`rotor_filter_tf`: least-squares fit (log magnitude, 80
+    log-spaced frequencies 1/600 .. 0.5 Hz) to :func:`rotor_admittance`."""
+    r_m = rotor_radius() if radius_m is None else float(radius_m)
+    key = (round(v_mean, 9), r_m, n_disc, hub_height)
+    grid = _fit_grid()
+
+    def target():
+        return grid, rotor_admittance(grid, v_mean, r_m, n_disc, hub_height)
+
+    floor = 1.0 / math.sqrt(n_disc)
+
+    def shape(w, k, tau):
+        return _rotor_shape(w, k, tau, floor)
+
+    k, tau = _fit("rotor", key, target, shape, (0.6, 1.8 * r_m / v_mean))
+    return k, tau
+
+
+def rotor_filter_tf(
+    v_mean: float, radius_m: float | None = None, n_disc: int = DISC_POINTS,
+    hub_height: float = HUB_HEIGHT,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rotor filter (num, den) in s: point-wind fluctuation -> rotor-effective fluctuation.
+
+    ::
+
+        u_point --> [ k_r (sqrt2 + b tau s)/((sqrt2 + a tau s)(1 + b tau s/sqrt a)) + 1/sqrt n ] --> u_rotor
+
+    The Sorensen et al. (2002) rational form (a = 0.55, b = 1.3) with its gain k_r and time
+    scale tau fitted to the admittance of the coherent field's rotor average
+    (:func:`rotor_admittance`, IEC coherence over n = :data:`DISC_POINTS` points), see
+    :func:`rotor_filter_params`; the constant 1/sqrt n is that admittance's high-frequency
+    limit (n independent points).  It acts on the fluctuation about the mean (k_r < 1: the IEC
+    coherence is below 1 even at f = 0); :func:`rotor_average` adds the mean back.
+    """
+    if v_mean <= 0 or (radius_m is not None and radius_m <= 0):
+        raise ValueError(f"radius_m and v_mean must be positive, got {radius_m}, {v_mean}")
+    k, tau = rotor_filter_params(v_mean, radius_m, n_disc, hub_height)
+    return _rotor_num_den(k, tau, 1.0 / math.sqrt(n_disc))
+
+
+def farm_filter_params(
+    v_mean: float,
+    n_turbines: int = N_TURBINES,
+    spacing_m: float | None = None,
+    radius_m: float | None = None,
+    n_disc: int = DISC_POINTS,
+    hub_height: float = HUB_HEIGHT,
+) -> tuple[float, float, float]:
+    """(k_0, g, tau_f [s]) of :func:`farm_filter_tf`: least-squares fit (log magnitude, same
+    grid as the rotor's) to :func:`farm_admittance` / :func:`rotor_admittance`."""
+    r_m = rotor_radius() if radius_m is None else float(radius_m)
+    s_m = FARM_SPACING_D * 2.0 * r_m if spacing_m is None else float(spacing_m)
+    key = (round(v_mean, 9), n_turbines, s_m, r_m, n_disc, hub_height)
+    grid = _fit_grid()
+
+    def target():
+        ratio = (farm_admittance(grid, v_mean, n_turbines, s_m, r_m, n_disc, hub_height)
+                 / rotor_admittance(grid, v_mean, r_m, n_disc, hub_height))
+        return grid, ratio
+
+    x0 = (0.3, 1.0 / math.sqrt(n_turbines), s_m / v_mean)
+    return _fit("farm", key, target, _farm_shape, x0)  # type: ignore[return-value]
 
 
 def farm_filter_tf(
     v_mean: float,
-    n_turbines: int = 20,
-    spacing_m: float = FARM_SPACING,
-    decay: float = FARM_DECAY,
+    n_turbines: int = N_TURBINES,
+    spacing_m: float | None = None,
+    radius_m: float | None = None,
+    n_disc: int = DISC_POINTS,
+    hub_height: float = HUB_HEIGHT,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Farm-aggregation filter (num, den) in s: rotor wind of one turbine -> farm-average wind.
+    """Farm filter (num, den) in s: one rotor's fluctuation -> the farm-average fluctuation.
 
     ::
 
-        v_rotor --> [ (1 + tau_f s / sqrt N) / (1 + tau_f s) ] --> v_farm
+        u_rotor --> [ (k_0 + g tau_f s) / (1 + tau_f s) ] --> u_farm
 
-    Justified by the coherence model of :func:`farm_admittance_exact`: DC gain 1 (the mean and
-    slow variations are common to all turbines) and high-frequency gain 1/sqrt(N) (independent
-    fluctuations average out).  tau_f is a least-squares fit to the exact admittance and so
-    scales as A s / V: it grows with farm extent and falls with mean wind.  For the defaults
-    (20 turbines 4 x 5, 500 m, A = 1.5, V = 8.5 m/s) tau_f is 38.7 s, and |H| is within
-    10 % of the exact admittance over the whole transition.
+    k_0, g, tau_f fitted to the coherent field's farm/rotor admittance ratio
+    (:func:`farm_filter_params`); for one turbine the filter is 1.
     """
-    if n_turbines < 1 or spacing_m <= 0 or decay <= 0 or v_mean <= 0:
-        raise ValueError("n_turbines >= 1 and positive spacing_m, decay, v_mean required")
+    if n_turbines < 1 or v_mean <= 0:
+        raise ValueError("n_turbines >= 1 and a positive v_mean required")
     if n_turbines == 1:
         return np.array([1.0]), np.array([1.0])
-    tau = _farm_tau(v_mean, n_turbines, spacing_m, decay)
-    return np.array([tau / math.sqrt(n_turbines), 1.0]), np.array([tau, 1.0])
+    k0, g, tau = farm_filter_params(v_mean, n_turbines, spacing_m, radius_m, n_disc, hub_height)
+    return np.array([g * tau, k0]), np.array([tau, 1.0])
 
 
 def _apply_tf(v: np.ndarray, dt: float, num: np.ndarray, den: np.ndarray) -> np.ndarray:
@@ -653,6 +1107,11 @@ def _apply_tf(v: np.ndarray, dt: float, num: np.ndarray, den: np.ndarray) -> np.
     return y
 
 
+def _apply_fluct(v: np.ndarray, dt: float, mean: float, num, den) -> np.ndarray:
+    """Filter the fluctuation v - mean and add the mean back."""
+    return mean + _apply_tf(np.asarray(v, dtype=float) - mean, dt, num, den)
+
+
 def _require_uniform(series: WindSeries) -> float:
     dt = series.dt
     if dt is None:
@@ -660,36 +1119,34 @@ def _require_uniform(series: WindSeries) -> float:
     return dt
 
 
-def rotor_average(series: WindSeries, radius_m: float, v_mean: float | None = None) -> WindSeries:
+def rotor_average(
+    series: WindSeries, radius_m: float | None = None, v_mean: float | None = None
+) -> WindSeries:
     """Rotor-effective wind from a point (hub) series through :func:`rotor_filter_tf`.
 
-    ``radius_m`` is the rotor radius [m] of one turbine (46.05 m for the thesis's 3 MW
-    turbine, DESIGN); ``v_mean`` [m/s] sets the time scale and defaults to the series mean.
-    The filter starts in steady state at the first sample; the first ~5 tau are still a
-    warm-up for the spectrum (see :func:`synthesise`, which discards them).
+    ``radius_m`` [m] defaults to :func:`rotor_radius`; ``v_mean`` [m/s] sets the time scale
+    and defaults to the series mean, about which the fluctuation is filtered.  The filter
+    starts in steady state at the first sample.
     """
     dt = _require_uniform(series)
+    r_m = rotor_radius() if radius_m is None else float(radius_m)
     vm = series.mean if v_mean is None else v_mean
-    y = _apply_tf(series.v, dt, *rotor_filter_tf(radius_m, vm))
-    src = f"{series.source}; rotor_average(radius_m={radius_m:g}, v_mean={vm:g})"
+    y = _apply_fluct(series.v, dt, series.mean, *rotor_filter_tf(vm, r_m))
+    src = f"{series.source}; rotor_average(radius_m={r_m:g}, v_mean={vm:g})"
     return WindSeries(series.t, y, series.name, src)
 
 
 def farm_average(
     series: WindSeries,
-    n_turbines: int = 20,
-    spacing_m: float = FARM_SPACING,
-    decay: float = FARM_DECAY,
+    n_turbines: int = N_TURBINES,
+    spacing_m: float | None = None,
     v_mean: float | None = None,
 ) -> WindSeries:
     """Farm-average wind from one rotor-effective series through :func:`farm_filter_tf`."""
     dt = _require_uniform(series)
     vm = series.mean if v_mean is None else v_mean
-    y = _apply_tf(series.v, dt, *farm_filter_tf(vm, n_turbines, spacing_m, decay))
-    src = (
-        f"{series.source}; farm_average(n_turbines={n_turbines}, spacing_m={spacing_m:g}, "
-        f"decay={decay:g}, v_mean={vm:g})"
-    )
+    y = _apply_fluct(series.v, dt, series.mean, *farm_filter_tf(vm, n_turbines, spacing_m))
+    src = f"{series.source}; farm_average(n_turbines={n_turbines}, v_mean={vm:g})"
     return WindSeries(series.t, y, series.name, src)
 
 
@@ -697,15 +1154,40 @@ def farm_average(
 # Synthesis of the normal and extreme series
 # --------------------------------------------------------------------------------------------
 
-RADIUS_M = 46.05
-"""Rotor radius of one 3 MW turbine [m] (DESIGN: rated power at 12 m/s with c_p,n 0.4254)."""
-
 _KIND_DEFAULTS: dict[str, dict[str, object]] = {
-    # NTM, class A; mean well inside 4-12 m/s (normal wind below rated, Sec. 6.4.1)
-    "normal": dict(v_mean=8.5, i_ref=0.16, band=(4.0, 12.0)),
-    # ETM, class A, V_ave of class I; higher mean and larger swings (Sec. 6.4.2)
-    "extreme": dict(v_mean=10.25, i_ref=0.16, v_ave=10.0, c=2.0, band=None),
+    # mean well inside 4-12 m/s (normal wind below rated, Sec. 6.4.1)
+    "normal": dict(v_mean=8.5, turbulence=NORMAL_TURBULENCE, band=(4.0, 12.0)),
+    # higher mean and larger swings (Sec. 6.4.2)
+    "extreme": dict(v_mean=10.25, turbulence=EXTREME_TURBULENCE, band=None),
 }
+METHODS = ("coherent", "filter")
+
+
+def _resolve_turbulence(kind: str, turbulence: Turbulence | None, i_ref, v_ave, c, ti,
+                        turb_class, percentile) -> Turbulence:
+    base = turbulence or _KIND_DEFAULTS[kind]["turbulence"]
+    assert isinstance(base, Turbulence)
+    if kind == "normal" and (v_ave is not None or c is not None):
+        raise ValueError("v_ave and c belong to the extreme (ETM) kind")
+    if ti is not None:
+        if any(x is not None for x in (i_ref, v_ave, c, turb_class, percentile)):
+            raise ValueError("ti gives the turbulence directly: no i_ref, v_ave, c, turb_class "
+                             "or percentile with it")
+        return Turbulence("TI", ti=float(ti))
+    changes: dict[str, object] = {}
+    if turb_class is not None:
+        changes.update(turb_class=turb_class, i_ref=None)
+    if i_ref is not None:
+        changes["i_ref"] = float(i_ref)
+    if percentile is not None:
+        changes["percentile"] = percentile
+    if v_ave is not None:
+        changes["v_ave"] = float(v_ave)
+    if c is not None:
+        changes["c"] = float(c)
+    from dataclasses import replace
+
+    return replace(base, **changes) if changes else base
 
 
 def synthesise(
@@ -715,30 +1197,38 @@ def synthesise(
     dt: float = 1.0,
     *,
     farm: bool = True,
+    turbine: int = 0,
+    method: str = "coherent",
     v_mean: float | None = None,
+    turbulence: Turbulence | None = None,
+    turb_class: str | None = None,
+    percentile: str | None = None,
     i_ref: float | None = None,
+    ti: float | None = None,
     v_ave: float | None = None,
     c: float | None = None,
-    hub_height: float = 80.0,
-    radius_m: float = RADIUS_M,
-    n_turbines: int = 20,
-    spacing_m: float = FARM_SPACING,
-    decay: float = FARM_DECAY,
+    hub_height: float = HUB_HEIGHT,
+    radius_m: float | None = None,
+    n_turbines: int = N_TURBINES,
+    spacing_m: float | None = None,
     warmup: float | None = None,
     band: tuple[float, float] | None | str = "default",
 ) -> WindSeries:
     """A seeded synthetic wind series of ``kind`` "normal" (NTM) or "extreme" (ETM).
 
-    Pipeline: point Kaimal turbulence at hub height (:func:`kaimal_series`, sigma from
-    :func:`ntm_sigma` or :func:`etm_sigma`) plus ``v_mean`` -> :func:`rotor_average`
-    -> :func:`farm_average` (unless ``farm=False``, Chapter 7's single turbine).  The record is
-    generated ``warmup`` seconds longer (default: 5 x the slowest time constant of the rotor and
-    farm filters, at least 100 s, the same with ``farm=False`` so both share one realisation)
-    and the start dropped, so the output begins with the filters in steady state;
-    t runs from 0 to ``duration`` [s] in steps ``dt`` [s].
+    Turbulence (declared): ``turbulence`` (a :class:`Turbulence`), or the kind's default --
+    :data:`NORMAL_TURBULENCE` (IEC NTM class B, expected sigma) or :data:`EXTREME_TURBULENCE`
+    (ETM class A) -- changed by ``turb_class``, ``percentile`` ("expected" | "90%"),
+    ``i_ref``, ``v_ave``, ``c``; or ``ti`` (sigma = ti v_mean) directly.
 
-    Defaults: normal v_mean 8.5 m/s, I_ref 0.16 (class A); extreme v_mean 10.25 m/s,
-    I_ref 0.16, V_ave 10 m/s (class I), c = 2 m/s.
+    ``method="coherent"`` (default): the farm's coherent field (:func:`coherent_field`,
+    pyconturb, cached per seed); the farm series (``farm=True``) is the mean of the 20
+    rotor-effective winds, ``farm=False`` gives turbine ``turbine``'s rotor-effective wind
+    of the same field.  ``method="filter"`` (the cheap option): point Kaimal turbulence
+    (:func:`kaimal_series`) through the fitted :func:`rotor_filter_tf` and (``farm=True``)
+    :func:`farm_filter_tf`, generated ``warmup`` s longer (default 5 x the slowest filter
+    time constant, at least 100 s) with the start dropped.  t runs from 0 to ``duration``
+    [s] in steps ``dt`` [s].  Default means: normal 8.5 m/s, extreme 10.25 m/s.
 
     ``band`` (m/s): a normal series must stay in [4, 12] m/s - below rated wind, so that MPPT
     never pitches (Sec. 6.4.1), and well above cut-in.  A series that leaves its band is not
@@ -747,44 +1237,44 @@ def synthesise(
     """
     if kind not in _KIND_DEFAULTS:
         raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
+    if method not in METHODS:
+        raise ValueError(f"unknown wind method {method!r}; expected one of {METHODS}")
     d = _KIND_DEFAULTS[kind]
     vm = float(d["v_mean"] if v_mean is None else v_mean)  # type: ignore[arg-type]
-    ir = float(d["i_ref"] if i_ref is None else i_ref)  # type: ignore[arg-type]
-    if kind == "normal":
-        if v_ave is not None or c is not None:
-            raise ValueError("v_ave and c belong to the extreme (ETM) kind")
-        sigma = ntm_sigma(vm, ir)
-        extra = ""
-    else:
-        va = float(d["v_ave"] if v_ave is None else v_ave)  # type: ignore[arg-type]
-        cc = float(d["c"] if c is None else c)  # type: ignore[arg-type]
-        sigma = etm_sigma(vm, ir, va, cc)
-        extra = f", v_ave={va:g}, c={cc:g}"
+    turb = _resolve_turbulence(kind, turbulence, i_ref, v_ave, c, ti, turb_class, percentile)
+    sigma = turb.sigma(vm)
     bnd = d["band"] if isinstance(band, str) and band == "default" else band
     if isinstance(bnd, str):
         raise ValueError(f"band must be (lo, hi), None or 'default', got {band!r}")
-
-    # warm-up from both filters even when farm=False, so that farm=True/False with one seed
-    # share the same underlying realisation (same record length)
-    tau_slow = ROTOR_GAMMA * radius_m / vm * ROTOR_B / math.sqrt(ROTOR_A)
-    tau_slow = max(tau_slow, float(farm_filter_tf(vm, n_turbines, spacing_m, decay)[1][0]))
-    warm = max(100.0, 5.0 * tau_slow) if warmup is None else float(warmup)
-    n_warm = int(math.ceil(warm / dt))
+    if not 0 <= turbine < n_turbines:
+        raise ValueError(f"turbine must be 0..{n_turbines - 1}, got {turbine}")
+    r_m = rotor_radius() if radius_m is None else float(radius_m)
     n_out = int(round(duration / dt)) + 1
-
-    _, u = kaimal_series(vm, sigma, (n_warm + n_out - 1) * dt, dt, seed, hub_height)
-    v = vm + u
-    v = _apply_tf(v, dt, *rotor_filter_tf(radius_m, vm))
-    if farm:
-        v = _apply_tf(v, dt, *farm_filter_tf(vm, n_turbines, spacing_m, decay))
-    v = v[n_warm:]
     t = np.arange(n_out) * dt
+
+    if method == "coherent":
+        fld = coherent_field(vm, sigma, duration, dt, seed, n_turbines=n_turbines,
+                             spacing_m=spacing_m, radius_m=r_m, hub_height=hub_height)
+        v = fld.farm if farm else fld.rotor[:, turbine]
+        how = f"{fld.source}; {'farm mean' if farm else f'turbine {turbine}'}"
+    else:
+        num_r, den_r = rotor_filter_tf(vm, r_m, hub_height=hub_height)
+        num_f, den_f = farm_filter_tf(vm, n_turbines, spacing_m, r_m, hub_height=hub_height)
+        tau_slow = max(float(np.max(np.abs(1.0 / np.roots(den_r)))), float(den_f[0]))
+        warm = max(100.0, 5.0 * tau_slow) if warmup is None else float(warmup)
+        n_warm = int(math.ceil(warm / dt))
+        _, u = kaimal_series(vm, sigma, (n_warm + n_out - 1) * dt, dt, seed, hub_height)
+        u = _apply_tf(u, dt, num_r, den_r)
+        if farm:
+            u = _apply_tf(u, dt, num_f, den_f)
+        v = vm + u[n_warm:]
+        how = (f"fitted rotor{' and farm' if farm else ''} filters on point Kaimal turbulence, "
+               f"warmup={n_warm * dt:g}")
 
     source = (
         f"wtcontrol.wind.synthesise(kind={kind!r}, seed={seed}, duration={duration:g}, "
-        f"dt={dt:g}, farm={farm}, v_mean={vm:g}, i_ref={ir:g}{extra}, hub_height={hub_height:g}, "
-        f"radius_m={radius_m:g}, n_turbines={n_turbines}, spacing_m={spacing_m:g}, "
-        f"decay={decay:g}, warmup={n_warm * dt:g}); sigma_point={sigma:.4f} m/s"
+        f"dt={dt:g}, farm={farm}, method={method!r}, v_mean={vm:g}); {turb.describe(vm)}; "
+        f"{how}"
     )
     name = f"{kind}{'' if farm else '_turbine'}_seed{seed}"
     if bnd is not None:
@@ -804,70 +1294,30 @@ def synthesise(
 # --------------------------------------------------------------------------------------------
 
 
-def _largest_drops(v: np.ndarray, dt: float, span: float = 30.0, sep: float = 60.0) -> list[float]:
-    """The two largest drops v(t) - v(t + span) [m/s] whose start times are >= sep apart."""
-    k = int(round(span / dt))
-    drop = v[:-k] - v[k:]
-    first = int(np.argmax(drop))
-    far = np.abs(np.arange(drop.size) - first) * dt >= sep
-    second = float(np.max(drop[far])) if np.any(far) else 0.0
-    return [float(drop[first]), second]
-
-
 SEED_CANDIDATES: dict[str, range] = {"normal": range(0, 50), "extreme": range(100, 150)}
-"""Seeds scanned by :func:`select_seed`; disjoint, so the two kinds do not share phases."""
+"""Seeds from which the reference series are chosen; disjoint, so the two kinds do not share
+phases."""
 
 
-def select_seed(
-    kind: str, seeds: Sequence[int] | None = None, margin: float = 0.25, **kwargs: object
-) -> tuple[int, float]:
-    """Pick a reference seed; returns (seed, score).
-
-    Criterion: among the seeds (default :data:`SEED_CANDIDATES`: 0-49 normal, 100-149
-    extreme) whose series - farm-filtered and, for "normal", also the single-turbine version -
-    stay inside their band with ``margin`` [m/s] to spare (normal: 4.25-11.75 m/s), the largest
-    sum of the two largest 30-s drops with starts at least 60 s apart: the thesis's normal
-    series has two gust-then-drop events (Sec. 6.3.1).  Ties go to the first seed.
-    ``kwargs`` go to :func:`synthesise`.
-    """
-    if seeds is None:
-        seeds = SEED_CANDIDATES[kind]
-    lo_hi = _KIND_DEFAULTS[kind]["band"]
-    band = None if lo_hi is None else (lo_hi[0] + margin, lo_hi[1] - margin)  # type: ignore[index]
-    best: tuple[int, float] | None = None
-    for s in seeds:
-        try:
-            ser = synthesise(kind, s, band=band, **kwargs)  # type: ignore[arg-type]
-            if kind == "normal":
-                synthesise(kind, s, band=band, **{**kwargs, "farm": False})  # type: ignore[arg-type]
-        except WindBandError:
-            continue
-        score = sum(_largest_drops(ser.v, ser.dt or 1.0))
-        if best is None or score > best[1]:
-            best = (int(s), score)
-    if best is None:
-        raise WindBandError(f"no seed among {list(seeds)} keeps the {kind} series in its band")
-    return best
+def median_seed(values: dict[int, float]) -> int:
+    """The seed whose value is nearest the median of ``values`` (seed -> value; ties: the
+    smaller seed): how the reference series are chosen to be representative."""
+    if not values:
+        raise ValueError("median_seed needs at least one seed")
+    med = float(np.median(list(values.values())))
+    return min(sorted(values), key=lambda s: abs(values[s] - med))
 
 
-_COMMON: dict[str, object] = dict(
-    duration=600.0,
-    dt=1.0,
-    hub_height=80.0,
-    radius_m=RADIUS_M,
-    n_turbines=20,
-    spacing_m=FARM_SPACING,
-    decay=FARM_DECAY,
-)
+_COMMON: dict[str, object] = dict(duration=600.0, dt=1.0)
 REFERENCE: dict[str, dict[str, object]] = {
-    # seed 40 = select_seed("normal"): two largest separated 30-s drops 2.33 + 1.42 m/s
-    "normal": dict(kind="normal", seed=40, farm=True, v_mean=8.5, i_ref=0.16, **_COMMON),
-    # seed 145 = select_seed("extreme"): two largest separated 30-s drops 4.29 + 4.15 m/s
-    "extreme": dict(
-        kind="extreme", seed=145, farm=True, v_mean=10.25, i_ref=0.16, v_ave=10.0, c=2.0, **_COMMON
-    ),
-    # Sec. 7.2.3: the normal series without the farm filter (same seed)
-    "normal_turbine": dict(kind="normal", seed=40, farm=False, v_mean=8.5, i_ref=0.16, **_COMMON),
+    # seed: the seed among 0-49 whose MPPT "0 deg" nadir in the 22 % island is nearest the
+    # 50-seed median (wtcontrol.calibration, REFERENCE_SELECTION); not chosen for its events
+    "normal": dict(kind="normal", seed=REFERENCE_SEEDS["normal"], farm=True, **_COMMON),
+    # the same rule among 100-149 in extreme wind
+    "extreme": dict(kind="extreme", seed=REFERENCE_SEEDS["extreme"], farm=True, **_COMMON),
+    # Sec. 7.2.3: one turbine's rotor-effective wind of the normal series' field (same seed)
+    "normal_turbine": dict(kind="normal", seed=REFERENCE_SEEDS["normal"], farm=False,
+                           **_COMMON),
 }
 """Reference series: name -> :func:`synthesise` arguments.  Shipped as data/wind_<name>.csv."""
 
