@@ -22,9 +22,13 @@ from wtcontrol.island import (
     island_case,
     island_inputs,
     linearize_island,
+    tuned_case,
 )
 from wtcontrol.params import ParameterError, RegulatorParams
+from wtcontrol.plants.hydro import M_22, T_W_CALIBRATED, GovernorTuningWarning, kundur_gains
+from wtcontrol.plants.island import IslandParams
 from wtcontrol.simulation import SolverPolicy, simulate
+from wtcontrol.wind import reference_series
 
 TIGHT = SolverPolicy(rtol=1e-9, atol=1e-11)
 V_PART = 8.0  # [m/s] partial load (MPPT branch of the speed curve)
@@ -146,11 +150,13 @@ def test_eigenvalues_stable_and_damped(isl22, isl22_freg):
         # turbine's converter/power-order mode near -14.8 +- 39.9j (zeta 0.35) is not ours
         osc = ev[(np.abs(ev.imag) > 1e-6) & (np.abs(ev) < 5.0)]
         assert osc.size >= 2
-        assert (-osc.real / np.abs(osc)).min() > 0.5, asm.name
-    # the hydro governor mode of the 22 % island (design: -0.209 +- 0.298j, zeta 0.58)
+        assert (-osc.real / np.abs(osc)).min() > 0.45, asm.name
+    # the hydro governor mode of the 22 % island at the calibrated T_w = 2.2 s with the Kundur
+    # gains: -0.1403 +- 0.2437j, zeta 0.50 (at T_w = 1.5 s, K_p 1.5, K_i 0.2 it was
+    # -0.209 +- 0.298j, zeta 0.58: a longer water column is a slower, less damped governor)
     _, ev = _modes(isl22)
-    gov = ev[np.argmin(np.abs(ev - (-0.209 + 0.298j)))]
-    assert gov == pytest.approx(-0.209 + 0.298j, abs=2e-3)
+    gov = ev[np.argmin(np.abs(ev - (-0.1403 + 0.2437j)))]
+    assert gov == pytest.approx(-0.1403 + 0.2437j, abs=2e-3)
 
 
 def test_p_reg_has_the_set_point_neutral_mode():
@@ -290,6 +296,65 @@ def test_hydro_parameter_override_and_typos(isl22):
         simulate(isl22, island_inputs(isl22, V_PART), 10.0, params={"h3_Kp": 2.0})
     with pytest.raises(ParameterError):
         HydroParams(g_min=0.5, g_max=0.4)
-    case = island_case("22%").with_hydro(t_w=2.0)
+    with pytest.warns(GovernorTuningWarning, match="tuned_case"):
+        case = island_case("22%").with_hydro(t_w=2.0)
     assert all(hp.t_w == 2.0 for _, hp in case.units)
     assert build_island(case=case).params["h6_t_w"] == 2.0
+
+
+def test_kundur_gains_by_hand():
+    # Kundur 1994 Ch. 9 at T_w = 1.5 s, M = 2 x 750 / 285 = 5.2632 s:
+    # R_T = (2.3 - 0.15 x 0.5) x 1.5 / 5.2632 = 3.3375 / 5.2632 = 0.634125
+    # T_R = (5 - 0.5 x 0.5) x 1.5 = 7.125 s;  K_p = 1 / 0.634125 = 1.57698
+    # K_i = 1 / (0.634125 x 7.125) = 0.221330 /s
+    kp, ki = kundur_gains(1.5, 2 * 750 / 285)
+    assert kp == pytest.approx(1.57698, rel=1e-5)
+    assert ki == pytest.approx(0.221330, rel=1e-5)
+    # T_w = 2 s, M = 5 s: R_T = 2.15 x 2 / 5 = 0.86, T_R = 4.5 x 2 = 9 s
+    assert kundur_gains(2.0, 5.0) == pytest.approx((1 / 0.86, 1 / (0.86 * 9.0)))
+    with pytest.raises(ParameterError):
+        kundur_gains(0.0, 5.0)
+    with pytest.raises(ParameterError):
+        kundur_gains(1.5, -1.0)
+
+
+def test_default_gains_follow_the_rule_at_the_calibrated_t_w():
+    kp, ki = kundur_gains(T_W_CALIBRATED, M_22)
+    assert HydroParams().t_w == T_W_CALIBRATED
+    assert HydroParams().kp == pytest.approx(kp, rel=1e-12)
+    assert IslandParams().ki == pytest.approx(ki, rel=1e-12)
+    assert island_case("22%").kinetic_energy_MWs * 2 / 285.0 == pytest.approx(M_22)
+
+
+def test_tuned_case_recomputes_gains_for_t_w_and_inertia():
+    case, ip = tuned_case("22%", t_w=2.0)
+    kp, ki = kundur_gains(2.0, M_22)
+    assert all(hp.t_w == 2.0 and hp.kp == pytest.approx(kp) for _, hp in case.units)
+    assert ip.ki == pytest.approx(ki)
+    # doubling the inertia doubles M: K_p doubles, K_i doubles (both ~ M at fixed T_w)
+    case2, ip2 = tuned_case("22%", inertia_scale=2.0)
+    assert case2.kinetic_energy_MWs == pytest.approx(1500.0)
+    kp0, ki0 = kundur_gains(T_W_CALIBRATED, M_22)
+    assert case2.units[0][1].kp == pytest.approx(2 * kp0)
+    assert ip2.ki == pytest.approx(2 * ki0)
+    # 36 %: M = 2 x 428 / 169
+    case3, _ = tuned_case("36%", t_w=1.2)
+    assert case3.units[0][1].kp == pytest.approx(kundur_gains(1.2, 2 * 428 / 169)[0])
+    with pytest.raises(ParameterError):
+        tuned_case("22%", inertia_scale=0.0)
+
+
+def test_t_w_doubled_alone_is_worse_than_retuned():
+    # the warning's reason: with T_w doubled and the gains kept, the island swings much more
+    # than with the gains retuned by the rule (a 120-s normal-wind MPPT run)
+    w = reference_series("normal", duration=120.0)
+    tw2 = 2.0 * T_W_CALIBRATED
+    with pytest.warns(GovernorTuningWarning):
+        alone = island_case("22%").with_hydro(t_w=tw2)
+    retuned, ip = tuned_case("22%", t_w=tw2)
+    stds = []
+    for case, isl in ((alone, None), (retuned, ip)):
+        asm = build_island(case=case, island_params=isl)
+        res = simulate(asm, island_inputs(asm, w), 120.0)
+        stds.append(float(np.std(res["f_Hz"])) if res.ok else np.inf)
+    assert stds[0] > 1.5 * stds[1]

@@ -36,7 +36,7 @@ import control as ct
 import numpy as np
 
 from .params import ParameterError
-from .plants.hydro import HydroParams, hydro_unit
+from .plants.hydro import HydroParams, hydro_unit, kundur_gains
 from .plants.island import IslandParams, farm_power, governor_integral, island_bus
 from .systems import (
     REGULATORS,
@@ -55,6 +55,7 @@ __all__ = [
     "IslandCase",
     "TABLE_6_1",
     "island_case",
+    "tuned_case",
     "build_island",
     "island_inputs",
     "island_equilibrium",
@@ -135,6 +136,32 @@ def island_case(case: str | IslandCase = "22%", hydro: HydroParams | None = None
     units = tuple((i, hydro.replace(rating=TABLE_6_1[i][0], h_inertia=TABLE_6_1[i][1]))
                   for i in nums)
     return IslandCase(name=key, description=desc, units=units, p_load_MW=p, q_load_Mvar=q)
+
+
+def tuned_case(case: str | IslandCase = "22%", t_w: float | None = None,
+               inertia_scale: float = 1.0, island_params: IslandParams | None = None,
+               ) -> tuple[IslandCase, IslandParams]:
+    """The island case with a new water starting time and/or inertia, governor gains retuned.
+
+    Every unit gets ``t_w`` [s] (default: unchanged) and its inertia constant H multiplied by
+    ``inertia_scale`` [-]; then K_p (every unit) and the shared K_i (``isl_ki``) are recomputed
+    by :func:`~wtcontrol.plants.hydro.kundur_gains` for that T_w and the case's mechanical
+    starting time M = 2 E_k / sum S (5.26 s for "22%" at the default inertia; 5.07 s for
+    "36%").  K_d and T_d are kept.  Returns ``(case, island_params)`` for
+    :func:`build_island`.  (Setting ``t_w`` alone, without the gains, warns: the island is
+    then mistuned.)
+    """
+    ic = island_case(case)
+    if not (math.isfinite(inertia_scale) and inertia_scale > 0):
+        raise ParameterError(f"tuned_case: inertia_scale = {inertia_scale!r}; need > 0")
+    tw = ic.units[0][1].t_w if t_w is None else float(t_w)
+    units = tuple((i, hp.replace(h_inertia=hp.h_inertia * inertia_scale)) for i, hp in ic.units)
+    scaled = replace(ic, units=units)
+    m = 2.0 * scaled.kinetic_energy_MWs / scaled.capacity_MVA
+    kp, ki = kundur_gains(tw, m)
+    units = tuple((i, hp.replace(t_w=tw, kp=kp)) for i, hp in scaled.units)
+    ip = (island_params or IslandParams()).replace(ki=ki)
+    return replace(scaled, units=units), ip
 
 
 def _farm_base(cfg: TurbineConfig) -> float:

@@ -50,6 +50,8 @@ is taken as S (the thesis gives MVA only, Table 6.1).
 
 from __future__ import annotations
 
+import math
+import warnings
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -58,7 +60,54 @@ from ..blocks._base import BlockSpec, make_block
 from ..blocks.common import clip
 from ..params import ParameterError, ParamSet, param
 
-__all__ = ["HydroParams", "hydro_unit", "hydro_spec", "HYDRO_FIELDS", "unit_keys"]
+__all__ = ["HydroParams", "hydro_unit", "hydro_spec", "HYDRO_FIELDS", "unit_keys", "kundur_gains",
+           "GovernorTuningWarning", "T_W_CALIBRATED", "M_22"]
+
+
+class GovernorTuningWarning(UserWarning):
+    """A water starting time T_w was set without the governor gains that go with it."""
+
+
+def kundur_gains(t_w: float, m_s: float) -> tuple[float, float]:
+    """Governor gains (K_p [pu/pu], K_i [pu/(pu s)]) from the water starting time and inertia.
+
+    Kundur (1994), Ch. 9, hydraulic-turbine governors, tuning for stable isolated operation::
+
+        R_T = [2.3 - 0.15 (T_w - 1)] T_w / M      temporary droop [pu]
+        T_R = [5.0 - 0.50 (T_w - 1)] T_w          reset time [s]
+        K_p = 1 / R_T,   K_i = 1 / (R_T T_R)
+
+    ``t_w`` [s] water starting time, ``m_s`` [s] mechanical starting time M = 2 H of the
+    machines the governors control (the island's 2 E_k / sum S).  Example: T_w = 1.5 s,
+    M = 5.26 s give R_T = 0.6345, T_R = 7.125 s, K_p = 1.576, K_i = 0.2212 /s.
+    """
+    if not (math.isfinite(t_w) and 0.0 < t_w <= 10.0):
+        raise ParameterError(f"kundur_gains: T_w = {t_w!r} s; need 0 < T_w <= 10 s")
+    if not (math.isfinite(m_s) and m_s > 0.0):
+        raise ParameterError(f"kundur_gains: M = {m_s!r} s; need M > 0")
+    r_t = (2.3 - 0.15 * (t_w - 1.0)) * t_w / m_s
+    t_r = (5.0 - 0.5 * (t_w - 1.0)) * t_w
+    if r_t <= 0.0 or t_r <= 0.0:
+        raise ParameterError(f"kundur_gains: T_w = {t_w!r} s is outside the rule's range")
+    return 1.0 / r_t, 1.0 / (r_t * t_r)
+
+
+M_22 = 2.0 * 750.0 / 285.0
+"""Mechanical starting time of the 22 % island [s]: M = 2 E_k / S = 2 x 750 MWs / 285 MVA
+(Table 6.1), the inertia the default governor gains are tuned for."""
+
+T_W_CALIBRATED = 2.2
+"""Water starting time T_w [s] of every unit: the island's one calibrated knob (issue 11).
+Calibrated so that MPPT at "0 deg" (beta0 = -1 deg) in the 22 % island with the normal wind
+(:data:`wtcontrol.wind.NORMAL_TURBULENCE`, coherent farm field) dips to 49.6 Hz as the median
+nadir over 50 seeds (thesis Sec. 6.3.1); governor gains from :func:`kundur_gains` at this T_w
+and M = :data:`M_22` (K_p 1.128, K_i 0.1166 /s).  Found: 2.2002 s (Brent, 1 ms), median nadir
+49.600 Hz, 5-95 % over the seeds 49.49-49.69 Hz; rounded to 2.2 s.  It lies above the 1-2 s
+often quoted as typical (IEEE WG 1992) and inside the 0.5-4 s range Kundur (1994, Ch. 9) gives.
+Before issue 11: 1.5 s ("chosen: middle of the typical 1-2 s").  See
+:mod:`wtcontrol.calibration`."""
+
+_KP0, _KI0 = kundur_gains(T_W_CALIBRATED, M_22)
 
 
 @dataclass(frozen=True)
@@ -87,8 +136,8 @@ class HydroParams(ParamSet):
                           "active-power capability taken equal to the MVA rating", 0.1, 5000.0)
     h_inertia: float = param(2.0, "s", "thesis Table 6.1 (H = 2 s for G1-G4, 3 s for G5/G6), on "
                              "the unit rating", 0.1, 20.0)
-    kp: float = param(1.5, "pu/pu", "chosen: Kundur 1994 Ch. 9 isolated-operation tuning "
-                      "1/R_T = 1.57 at T_w = 1.5 s, M = 5.26 s, rounded", 0.0, 100.0)
+    kp: float = param(_KP0, "pu/pu", "Kundur 1994 Ch. 9 isolated-operation rule K_p = 1/R_T "
+                      "at the calibrated T_w and M = 5.26 s (kundur_gains)", 0.0, 100.0)
     kd: float = param(0.5, "pu s/pu", "chosen: derivative gain; raises the dominant-mode "
                       "damping from 0.31 (PI) to 0.58, gain margin 2.0 (PIDGOV-type governor, "
                       "thesis Sec. 6.1 'PID based governors')", 0.0, 100.0)
@@ -102,12 +151,21 @@ class HydroParams(ParamSet):
                               "(GovHydroPID typical Velcl 0.14)", 1e-3, 10.0)
     g_min: float = param(0.0, "pu", "DESIGN.md: gate position limits [0, 1]", 0.0, 1.0)
     g_max: float = param(1.0, "pu", "DESIGN.md: gate position limits [0, 1]", 0.0, 1.5)
-    t_w: float = param(1.5, "s", "chosen: water starting time at the operating point, middle of "
-                       "the typical 1-2 s (IEEE WG 1992; DESIGN.md)", 0.05, 10.0)
+    t_w: float = param(T_W_CALIBRATED, "s", "calibrated: MPPT 0 deg normal-wind median nadir "
+                       "49.6 Hz over 50 seeds (thesis Sec. 6.3.1; wtcontrol.calibration); "
+                       "typical range 0.5-4 s (Kundur 1994 Ch. 9)", 0.05, 10.0)
 
     def _check(self) -> None:
         if not self.g_min < self.g_max:
             raise ParameterError("hydro: need g_min < g_max")
+        if self.t_w != T_W_CALIBRATED and self.kp == _KP0:
+            warnings.warn(
+                f"hydro: T_w = {self.t_w:g} s was set but K_p is still the default's "
+                f"({_KP0:.4g}, tuned for T_w = {T_W_CALIBRATED:g} s): the governor is then "
+                "mistuned (doubling T_w alone collapses the island).  Use "
+                "wtcontrol.island.tuned_case(t_w=...) to recompute K_p and K_i "
+                "(kundur_gains), or set kp explicitly.",
+                GovernorTuningWarning, stacklevel=4)
 
     def to_unit_params(self, i: int) -> dict[str, float]:
         """The block's python-control params for unit ``i``: ``{"h{i}_kp": ..., ...}``."""

@@ -44,6 +44,7 @@ from .._jit import kernel
 from ..blocks._base import BlockSpec, make_block
 from ..blocks.common import clip, floor
 from ..params import ParameterError, ParamSet, param
+from .hydro import _KI0
 
 __all__ = ["IslandParams", "island_bus", "governor_integral", "farm_power", "BUS_KEYS",
            "GOV_KEYS", "bus_spec"]
@@ -58,9 +59,9 @@ class IslandParams(ParamSet):
 
     prefix: ClassVar[str] = "isl"
 
-    ki: float = param(0.2, "pu/(pu s)", "chosen: governor integral gain, Kundur 1994 Ch. 9 "
-                      "1/(R_T T_R) = 0.22 at T_w = 1.5 s, M = 5.26 s, rounded (see HydroParams)",
-                      0.0, 100.0)
+    ki: float = param(_KI0, "pu/(pu s)", "governor integral gain, Kundur 1994 Ch. 9 rule "
+                      "1/(R_T T_R) at the calibrated T_w and M = 5.26 s (kundur_gains, "
+                      "HydroParams)", 0.0, 100.0)
     z_min: float = param(0.0, "pu", "chosen: lower limit of the shared integral = gate limit",
                          -1.0, 1.0)
     z_max: float = param(1.0, "pu", "chosen: upper limit of the shared integral = gate limit",
