@@ -18,6 +18,9 @@ def out(tmp_path_factory):
 def test_report_has_every_table_and_claim(out):
     report = (out / "report.md").read_text()
     assert "Table 6.2" in report and "Table 6.3" in report
+    # the calibration (one knob, one anchor, the value) and the wind's source and TI
+    assert "Calibration (one knob)" in report and "T_w = 2.2 s" in report
+    assert "49.6 Hz" in report and "TI 16.8 %" in report and "pyconturb" in report
     for study in ("sec5_2", "sec6_3", "sec6_4", "sec6_5", "sec6_6", "fig4_6"):
         s = json.loads((out / study / "summary.json").read_text())
         assert s, study

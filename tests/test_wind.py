@@ -549,3 +549,16 @@ def test_regenerate_writes_readable_file(tmp_path: Path) -> None:
     assert_allclose(wind.read_wind_csv(p).v, wind.reference_series("extreme").v, atol=1e-12)
     assert wind._main([]) == 2
     assert wind._main(["regenerate", "calm"]) == 2
+
+
+def test_wind_model_study_quick(tmp_path: Path, fields) -> None:
+    from wtcontrol.studies import wind_model
+
+    s = wind_model.main(quick=True, out=tmp_path)
+    assert (tmp_path / "wind_model" / "spectra.png").stat().st_size > 10_000
+    std = s["std_ms"]
+    assert std["farm_coherent"] < std["rotor_coherent"] < std["point"]
+    # the cheap path keeps the coherent field's std to within 25 % (3 seeds each)
+    assert std["rotor_filter"] == pytest.approx(std["rotor_coherent"], rel=0.25)
+    assert std["farm_filter"] == pytest.approx(std["farm_coherent"], rel=0.25)
+    assert "16.8 %" in s["turbulence"]

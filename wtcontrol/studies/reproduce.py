@@ -21,14 +21,34 @@ HEADER = """# wtcontrol reproduction report
 Reproduction of *A New Wind Turbine Control Method to Smooth Power Generation* (Chalmers
 MSc thesis, 2012) with wtcontrol {version} (python-control {control}).
 
-Our wind series are synthetic (IEC 61400-1 Kaimal spectrum, seeded; DESIGN.md), not the
-thesis's measured series, and several parameters the thesis leaves open (governor and
-regulator gains, filters, inertia) are our choices, each with its source in
-`wtcontrol/params.py` and `wtcontrol/island.py`.  So the numbers differ from the thesis's;
-each claim is judged by the stated rule and reported as it comes out — nothing below is
-tuned to match the thesis.
+Our wind series are synthetic (IEC 61400-1 turbulence, pyconturb coherent farm field, seeded;
+see "Wind and calibration"), not the thesis's measured series, and several parameters the
+thesis leaves open (regulator gains, filters, inertia) are our choices, each with its source
+in `wtcontrol/params.py` and `wtcontrol/island.py`.  So the numbers differ from the thesis's;
+each claim is judged by the stated rule and reported as it comes out.  One number is
+calibrated to the thesis (below); claims that follow from it are calibrations, not results.
 
 """
+
+
+def calibration_section() -> str:
+    """The wind's source and TI, and the one calibration (knob, anchor, value found)."""
+    from wtcontrol import calibration, wind
+
+    lines = [
+        "## Wind and calibration",
+        "",
+        f"- Normal wind: {wind.NORMAL_TURBULENCE.describe(8.5)}.",
+        f"- Extreme wind: {wind.EXTREME_TURBULENCE.describe(10.25)}.",
+        "- Field: pyconturb, Kaimal spectra with IEC coherence, 20 turbines in one row across "
+        "the wind 5 D apart, rotor-effective wind = mean of 12 disc points, farm = mean of "
+        "the 20 rotors; reference series: the seed whose MPPT 0° nadir is nearest the 50-seed "
+        f"median (normal {wind.REFERENCE_SEEDS['normal']}, "
+        f"extreme {wind.REFERENCE_SEEDS['extreme']}).",
+        f"- {calibration.describe()}",
+        "",
+    ]
+    return "\n".join(lines)
 
 
 def _sec5_2_section(s: dict[str, Any]) -> str:
@@ -96,7 +116,8 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     out = Path(out)
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
-    sections = [HEADER.format(version=wtcontrol.__version__, control=control.__version__)]
+    sections = [HEADER.format(version=wtcontrol.__version__, control=control.__version__),
+                calibration_section()]
 
     t = time.perf_counter()
     s52 = sec5_2_demo.main(quick=quick, out=out)
