@@ -23,7 +23,9 @@ file and the key)::
     [base.wind]                        # synthetic wind, wtcontrol.wind.synthesise arguments
     kind = "normal"                    # normal (NTM) | extreme (ETM)
     seed = 0
-    i_ref = 0.16                       # turbulence intensity; also v_mean, v_ave, c, farm
+    turb_class = "B"                   # IEC class (A+, A, B, C); percentile = "expected"|"90%";
+                                       # or ti = 0.15 directly; also i_ref, v_mean, v_ave, c,
+                                       # farm, method = "coherent"|"filter"
     band = false                       # optional: do not enforce the normal-wind band
     [base.params]                      # parameter overrides by prefixed name
     reg_k_fs = 5.0
@@ -39,7 +41,8 @@ Several products can be run together as ``[[factors]]`` tables (an array of tabl
 case that two of them produce is run once.  Factor names: the scenario's ``system``,
 ``regulator``, ``case`` (alias ``wind_share``), ``beta0``, ``duration``,
 ``pitch_regulated``; the wind's ``seed``, ``kind``, ``v_mean``, ``i_ref``, ``v_ave``, ``c``,
-``farm``; and any parameter of the assembled system.
+``farm``, ``ti``, ``turb_class``, ``percentile``, ``method``; and any parameter of the
+assembled system.
 
 Results: ``<out>/cases/<case-id>.json`` -- one file per case, written atomically when the
 case finishes, with its factors, status, events and metrics (:func:`wtcontrol.metrics.summary`
@@ -90,7 +93,8 @@ __all__ = [
 ]
 
 SCENARIO_FACTORS = ("system", "regulator", "case", "beta0", "duration", "pitch_regulated")
-WIND_FACTORS = ("seed", "kind", "v_mean", "i_ref", "v_ave", "c", "farm")
+WIND_FACTORS = ("seed", "kind", "v_mean", "i_ref", "v_ave", "c", "farm", "ti", "turb_class",
+                "percentile", "method")
 _ALIASES = {"wind_share": "case"}
 _TOP_KEYS = {"name", "description", "base", "factors"}
 _BASE_KEYS = set(SCENARIO_FACTORS) | {"wind", "params", "turbine"}
@@ -219,6 +223,17 @@ def _check_value(where: str, name: str, v: Any) -> Any:
         if not _is_number(v) or not 0.0 < v <= 0.5:
             raise bad("a turbulence intensity I_ref in (0, 0.5]")
         v = float(v)
+    elif key == "ti":
+        if not _is_number(v) or not 0.0 < v <= 0.5:
+            raise bad("a turbulence intensity TI = sigma / V in (0, 0.5]")
+        v = float(v)
+    elif key in ("turb_class", "percentile", "method"):
+        from .wind import METHODS, NTM_OFFSET, TURBULENCE_CLASSES
+
+        allowed = {"turb_class": sorted(TURBULENCE_CLASSES), "percentile": sorted(NTM_OFFSET),
+                   "method": list(METHODS)}[key]
+        if v not in allowed:
+            raise bad(f"allowed {allowed}")
     elif key in ("v_ave", "c"):
         if not _is_number(v) or not 0.0 < v <= 60.0:
             raise bad("a positive speed in (0, 60] m/s")
