@@ -282,11 +282,13 @@ def test_wind_step_linear_matches_nonlinear(turbines, reg, v, b0, bound):
 
 def test_island_load_step_error_is_second_order(island_freg):
     """Load steps on the island with f-reg: the error relative to the peak falls in
-    proportion to the step (first-order accurate linearisation); below 3 % at 0.25 MW."""
+    proportion to the step (first-order accurate linearisation); below 4 % at 0.25 MW (3.4 %
+    with the calibrated T_w = 2.2 s, whose slower governor lets the pitch move further; it was
+    under 3 % at T_w = 1.5 s)."""
     opp = _op(island_freg, 8.0, 3.3)
     e = [wl.step_compare(opp, "P_load", s, t_end=40.0, outputs=("omega", "beta", "f"),
                          min_peak={"beta": 1e-4}).worst[1] for s in (0.25, 1.0)]
-    assert e[0] < 0.03
+    assert e[0] < 0.04
     assert e[0] < 0.4 * e[1]
 
 

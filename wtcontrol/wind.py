@@ -770,7 +770,7 @@ def farm_admittance(
 
 
 _COH_FILES: dict[str, str] = {}
-_COH_DIR: list[str] = []
+_COH_DIR: list[tuple[int, str]] = []
 
 
 def _coherence_file(spat, key: str, freq: np.ndarray, v_mean: float, l_c: float) -> str:
@@ -778,6 +778,7 @@ def _coherence_file(spat, key: str, freq: np.ndarray, v_mean: float, l_c: float)
     and geometry (pyconturb's ``generate_coherence_file``) in a temporary folder removed at
     exit.  The coherence does not depend on the seed, so a run over many seeds factors it
     once."""
+    key = f"{os.getpid()}-{key}"  # a forked worker must not share its parent's files
     if key in _COH_FILES:
         return _COH_FILES[key]
     import atexit
@@ -785,10 +786,10 @@ def _coherence_file(spat, key: str, freq: np.ndarray, v_mean: float, l_c: float)
 
     from pyconturb.coherence import generate_coherence_file
 
-    if not _COH_DIR:
-        _COH_DIR.append(tempfile.mkdtemp(prefix="wtcontrol-coherence-"))
-        atexit.register(shutil.rmtree, _COH_DIR[0], True)
-    path = os.path.join(_COH_DIR[0], f"coh-{key}.h5")
+    if not _COH_DIR or _COH_DIR[0][0] != os.getpid():
+        _COH_DIR[:] = [(os.getpid(), tempfile.mkdtemp(prefix="wtcontrol-coherence-"))]
+        atexit.register(shutil.rmtree, _COH_DIR[0][1], True)
+    path = os.path.join(_COH_DIR[0][1], f"coh-{key}.h5")
     generate_coherence_file(spat, path, freq=freq, coh_model="iec", nf_chunk=64,
                             u_ref=float(v_mean), l_c=float(l_c))
     _COH_FILES[key] = path
@@ -937,8 +938,16 @@ def coherent_field(
                 path.unlink(missing_ok=True)
     pts = field_points(n_turbines, s_m, r_m, n_disc, hub_height)
     t, v = point_field(pts, v_mean, sigma, duration, dt, seed, hub_height)
-    rotor = v.reshape(v.shape[0], n_turbines, n_disc).mean(axis=2)
+    # rounded to 1e-9 m/s, so that processes whose BLAS rounds differently in the last bits
+    # (thread counts) use the same series
+    rotor = np.round(v.reshape(v.shape[0], n_turbines, n_disc).mean(axis=2), 9)
     if path is not None:
+        if path.is_file():  # another process made it meanwhile: use that one
+            try:
+                with np.load(path) as z:
+                    return CoherentWind(z["t"], z["rotor"], source)
+            except (OSError, ValueError, KeyError):
+                pass
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         try:
             with os.fdopen(fd, "wb") as fh:
