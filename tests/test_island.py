@@ -302,6 +302,15 @@ def test_hydro_parameter_override_and_typos(isl22):
     assert build_island(case=case).params["h6_t_w"] == 2.0
 
 
+def test_t_w_override_alone_at_simulation_warns(isl22):
+    with pytest.warns(GovernorTuningWarning, match="h2_t_w"):
+        simulate(isl22, island_inputs(isl22, V_PART), 2.0, params={"h2_t_w": 3.0})
+    # with the unit's gain given too, no warning (filterwarnings = error would raise)
+    res = simulate(isl22, island_inputs(isl22, V_PART), 2.0,
+                   params={"h2_t_w": 3.0, "h2_kp": kundur_gains(3.0, M_22)[0]})
+    assert res.ok
+
+
 def test_kundur_gains_by_hand():
     # Kundur 1994 Ch. 9 at T_w = 1.5 s, M = 2 x 750 / 285 = 5.2632 s:
     # R_T = (2.3 - 0.15 x 0.5) x 1.5 / 5.2632 = 3.3375 / 5.2632 = 0.634125

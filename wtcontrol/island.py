@@ -36,7 +36,7 @@ import control as ct
 import numpy as np
 
 from .params import ParameterError
-from .plants.hydro import HydroParams, hydro_unit, kundur_gains
+from .plants.hydro import GovernorTuningWarning, HydroParams, hydro_unit, kundur_gains
 from .plants.island import IslandParams, farm_power, governor_integral, island_bus
 from .systems import (
     REGULATORS,
@@ -164,6 +164,19 @@ def tuned_case(case: str | IslandCase = "22%", t_w: float | None = None,
     return replace(scaled, units=units), ip
 
 
+def _warn_t_w_alone(params: Mapping[str, Any]) -> None:
+    """Warn when a simulation overrides a unit's T_w (``h{i}_t_w``) without its K_p."""
+    alone = sorted(k for k in params if k.startswith("h") and k.endswith("_t_w")
+                   and f"{k[:-len('_t_w')]}_kp" not in params)
+    if alone:
+        import warnings
+
+        warnings.warn(f"parameter override {alone} sets T_w without the governor gains "
+                      "(h{i}_kp, isl_ki) that go with it: the governor is then mistuned.  Use "
+                      "wtcontrol.island.tuned_case(t_w=...) to build the island instead.",
+                      GovernorTuningWarning, stacklevel=4)
+
+
 def _farm_base(cfg: TurbineConfig) -> float:
     return cfg.turbine.farm_MVA if cfg.farm else cfg.turbine.s_base_MVA
 
@@ -226,7 +239,7 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator: str = "mpp
         meta={"config": cfg, "regulator": regulator, "kind": "island", "base_MVA": base,
               "case": ic.name, "case_description": ic.description, "island_case": ic,
               "island_params": ip, "p_load_MW": ic.p_load_MW, "q_load_Mvar": ic.q_load_Mvar,
-              "units": nums, "trips": trips},
+              "units": nums, "trips": trips, "check_overrides": _warn_t_w_alone},
         monitors=[
             Monitor("bus_f", ip.f_low, -1, "frequency collapse",
                     f"island frequency fell below {ip.f_low:g} pu"),

@@ -137,6 +137,9 @@ class Assembly:
         """Merged parameters; unknown keys are an error (python-control ignores them)."""
         params = dict(params or {})
         check_params(params, self.params, self.name)
+        hook = self.meta.get("check_overrides")
+        if hook is not None:
+            hook(params)
         out = dict(self.params)
         out.update(params)
         return out
