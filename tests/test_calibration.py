@@ -32,3 +32,14 @@ def test_reference_series_is_representative() -> None:
     seed = wind.REFERENCE_SEEDS["normal"]
     nad = calibration.mppt_nadirs(seeds=[seed])[seed]
     assert nad == pytest.approx(calibration.RESULT["median_nadir_Hz"], abs=0.005)
+
+
+@pytest.mark.slow
+def test_calibration_and_reference_seeds_reproduce() -> None:
+    # the full procedure (~100 coherent fields, ~400 island runs): the same T_w to 0.01 s and
+    # the same median-nadir reference seeds
+    res = calibration.calibrate()
+    assert res["t_w_s"] == pytest.approx(calibration.RESULT["t_w_s"], abs=0.01)
+    refs = calibration.reference_seeds()
+    assert refs["normal"]["seed"] == wind.REFERENCE_SEEDS["normal"]
+    assert refs["extreme"]["seed"] == wind.REFERENCE_SEEDS["extreme"]
