@@ -526,6 +526,9 @@ def test_reference_statistics() -> None:
 
 def test_reference_seeds_are_the_median_seeds() -> None:
     assert wind.median_seed({0: 49.5, 1: 49.7, 2: 49.61, 3: 49.9, 4: 49.58}) == 2
+    # even count: the upper of the two middle seeds (both equally near the median)
+    assert wind.median_seed({7: 1.0, 3: 4.0, 5: 2.0, 9: 3.0}) == 9
+    assert wind.median_seed({1: 2.0, 0: 2.0, 2: 1.0}) == 0  # ties: smaller seed first
     with pytest.raises(ValueError):
         wind.median_seed({})
     assert wind.REFERENCE["normal"]["seed"] in wind.SEED_CANDIDATES["normal"]

@@ -16,7 +16,8 @@ Result
     :data:`wtcontrol.plants.hydro.T_W_CALIBRATED` (the default T_w) and :data:`RESULT`.
 
 The reference series are then chosen to be representative, not for their events: the seed
-whose MPPT "0 deg" nadir at the calibrated T_w is nearest the 50-seed median
+whose MPPT "0 deg" nadir at the calibrated T_w is the 50-seed median (of the two middle seeds
+of 50, the one with the higher nadir)
 (:func:`reference_seeds`; normal among 0-49, extreme among 100-149).
 
 Run ``python -m wtcontrol.calibration`` to redo it (a few minutes: the first call of each seed
@@ -114,9 +115,11 @@ def calibrate(seeds: Sequence[int] = CALIBRATION_SEEDS, target: float = ANCHOR["
 
 
 def reference_seeds(t_w: float | None = None) -> dict[str, Any]:
-    """The representative reference seeds: per kind, the seed (normal 0-49, extreme 100-149)
-    whose MPPT "0 deg" nadir is nearest the median over those 50 seeds.  A normal seed is a
-    candidate only if its single-turbine series (``normal_turbine``) stays in the normal band."""
+    """The representative reference seeds: per kind, the median seed
+    (:func:`~wtcontrol.wind.median_seed`) of the MPPT "0 deg" nadir over the 50 seeds (normal
+    0-49, extreme 100-149).  A normal seed qualifies only if its single-turbine series
+    (``normal_turbine``) stays in the normal band; otherwise the qualifying seed nearest the
+    median is taken."""
     from .wind import SEED_CANDIDATES, WindBandError, median_seed, synthesise
 
     out: dict[str, Any] = {}
@@ -130,7 +133,9 @@ def reference_seeds(t_w: float | None = None) -> dict[str, Any]:
                 except WindBandError:
                     del cand[s]
         med = float(np.median(list(nad.values())))
-        pick = min(sorted(cand), key=lambda s: abs(cand[s] - med))
+        pick = median_seed(nad)
+        if pick not in cand:  # its single-turbine series leaves the band: the nearest other
+            pick = min(sorted(cand), key=lambda s: abs(cand[s] - med))
         out[kind] = {"seed": pick, "nadir_Hz": nad[pick], "median_Hz": med,
                      "median_seed_all": median_seed(nad)}
     return out

@@ -31,8 +31,9 @@ seeds in :data:`REFERENCE` by ``python -m wtcontrol.wind regenerate``):
     series "not filtered according to the aggregated wind farm model").
 
 Seeds: representative, not selected for events -- the seed (normal among 0-49, extreme among
-100-149, so the kinds do not share phases) whose MPPT "0 deg" island nadir is nearest the
-median over those 50 seeds (:func:`median_seed`; computed in :mod:`wtcontrol.calibration`).
+100-149, so the kinds do not share phases) whose MPPT "0 deg" island nadir is the median over
+those 50 seeds (of the two middle seeds, the upper: :func:`median_seed`; computed in
+:mod:`wtcontrol.calibration`).
 
 Units: time [s], wind speed [m/s], frequency [Hz], lengths [m].
 """
@@ -101,9 +102,10 @@ V_MAX = 60.0
 """Largest accepted wind speed [m/s]; anything above is taken to be a unit or data error."""
 
 REFERENCE_SEEDS: dict[str, int] = {"normal": 29, "extreme": 125}
-"""Seeds of the reference series: per kind, the seed whose MPPT "0 deg" nadir (22 % island, the
-calibrated T_w) is nearest the median over the 50 candidates (normal: nadir 49.601 Hz, median
-49.600 Hz; extreme: 48.114 Hz, median 48.102 Hz); from
+"""Seeds of the reference series: per kind, the median seed (:func:`median_seed`: of the two
+middle seeds of 50, the one with the higher nadir) of the MPPT "0 deg" nadir (22 % island,
+calibrated T_w) over the 50 candidates (normal: nadir 49.601 Hz, median 49.600 Hz, the other
+middle seed 11 at 49.599 Hz; extreme: 48.114 Hz, median 48.102 Hz); from
 :func:`wtcontrol.calibration.reference_seeds`.  Before issue 11: 40 and 145, chosen for their
 gust-then-drop events."""
 
@@ -1309,18 +1311,21 @@ phases."""
 
 
 def median_seed(values: dict[int, float]) -> int:
-    """The seed whose value is nearest the median of ``values`` (seed -> value; ties: the
-    smaller seed): how the reference series are chosen to be representative."""
+    """The median seed of ``values`` (seed -> value): the seed ranked n // 2 (0-based) in
+    ascending value (ties: the smaller seed first).  For an odd count its value is the median;
+    for an even count (50) it is the upper of the two middle seeds, which are equally near the
+    median by construction -- a fixed rule rather than a floating-point tie-break.  How the
+    reference series are chosen to be representative."""
     if not values:
         raise ValueError("median_seed needs at least one seed")
-    med = float(np.median(list(values.values())))
-    return min(sorted(values), key=lambda s: abs(values[s] - med))
+    order = sorted(values, key=lambda s: (values[s], s))
+    return int(order[len(order) // 2])
 
 
 _COMMON: dict[str, object] = dict(duration=600.0, dt=1.0)
 REFERENCE: dict[str, dict[str, object]] = {
-    # seed: the seed among 0-49 whose MPPT "0 deg" nadir in the 22 % island is nearest the
-    # 50-seed median (wtcontrol.calibration, REFERENCE_SELECTION); not chosen for its events
+    # seed: the median seed (median_seed) among 0-49 of the MPPT "0 deg" nadir in the 22 % island
+    # (wtcontrol.calibration.reference_seeds); not chosen for its events
     "normal": dict(kind="normal", seed=REFERENCE_SEEDS["normal"], farm=True, **_COMMON),
     # the same rule among 100-149 in extreme wind
     "extreme": dict(kind="extreme", seed=REFERENCE_SEEDS["extreme"], farm=True, **_COMMON),

@@ -42,8 +42,8 @@ def calibration_section() -> str:
         f"- Extreme wind: {wind.EXTREME_TURBULENCE.describe(10.25)}.",
         "- Field: pyconturb, Kaimal spectra with IEC coherence, 20 turbines in one row across "
         "the wind 5 D apart, rotor-effective wind = mean of 12 disc points, farm = mean of "
-        "the 20 rotors; reference series: the seed whose MPPT 0° nadir is nearest the 50-seed "
-        f"median (normal {wind.REFERENCE_SEEDS['normal']}, "
+        "the 20 rotors; reference series: the seed whose MPPT 0° nadir is the 50-seed "
+        f"median, the upper of the two middle seeds (normal {wind.REFERENCE_SEEDS['normal']}, "
         f"extreme {wind.REFERENCE_SEEDS['extreme']}).",
         f"- {calibration.describe()}",
         "",
