@@ -36,7 +36,7 @@ import control as ct
 import numpy as np
 
 from .params import ParameterError
-from .plants.hydro import HydroParams, hydro_unit
+from .plants.hydro import GovernorTuningWarning, HydroParams, hydro_unit, kundur_gains
 from .plants.island import IslandParams, farm_power, governor_integral, island_bus
 from .systems import (
     TURBINE_OUTPUTS,
@@ -59,6 +59,7 @@ __all__ = [
     "IslandCase",
     "TABLE_6_1",
     "island_case",
+    "tuned_case",
     "build_island",
     "island_inputs",
     "island_equilibrium",
@@ -141,6 +142,45 @@ def island_case(case: str | IslandCase = "22%", hydro: HydroParams | None = None
     return IslandCase(name=key, description=desc, units=units, p_load_MW=p, q_load_Mvar=q)
 
 
+def tuned_case(case: str | IslandCase = "22%", t_w: float | None = None,
+               inertia_scale: float = 1.0, island_params: IslandParams | None = None,
+               ) -> tuple[IslandCase, IslandParams]:
+    """The island case with a new water starting time and/or inertia, governor gains retuned.
+
+    Every unit gets ``t_w`` [s] (default: unchanged) and its inertia constant H multiplied by
+    ``inertia_scale`` [-]; then K_p (every unit) and the shared K_i (``isl_ki``) are recomputed
+    by :func:`~wtcontrol.plants.hydro.kundur_gains` for that T_w and the case's mechanical
+    starting time M = 2 E_k / sum S (5.26 s for "22%" at the default inertia; 5.07 s for
+    "36%").  K_d and T_d are kept.  Returns ``(case, island_params)`` for
+    :func:`build_island`.  (Setting ``t_w`` alone, without the gains, warns: the island is
+    then mistuned.)
+    """
+    ic = island_case(case)
+    if not (math.isfinite(inertia_scale) and inertia_scale > 0):
+        raise ParameterError(f"tuned_case: inertia_scale = {inertia_scale!r}; need > 0")
+    tw = ic.units[0][1].t_w if t_w is None else float(t_w)
+    units = tuple((i, hp.replace(h_inertia=hp.h_inertia * inertia_scale)) for i, hp in ic.units)
+    scaled = replace(ic, units=units)
+    m = 2.0 * scaled.kinetic_energy_MWs / scaled.capacity_MVA
+    kp, ki = kundur_gains(tw, m)
+    units = tuple((i, hp.replace(t_w=tw, kp=kp)) for i, hp in scaled.units)
+    ip = (island_params or IslandParams()).replace(ki=ki)
+    return replace(scaled, units=units), ip
+
+
+def _warn_t_w_alone(params: Mapping[str, Any]) -> None:
+    """Warn when a simulation overrides a unit's T_w (``h{i}_t_w``) without its K_p."""
+    alone = sorted(k for k in params if k.startswith("h") and k.endswith("_t_w")
+                   and f"{k[:-len('_t_w')]}_kp" not in params)
+    if alone:
+        import warnings
+
+        warnings.warn(f"parameter override {alone} sets T_w without the governor gains "
+                      "(h{i}_kp, isl_ki) that go with it: the governor is then mistuned.  Use "
+                      "wtcontrol.island.tuned_case(t_w=...) to build the island instead.",
+                      GovernorTuningWarning, stacklevel=4)
+
+
 def _farm_base(cfg: TurbineConfig) -> float:
     return cfg.turbine.farm_MVA if cfg.farm else cfg.turbine.s_base_MVA
 
@@ -206,7 +246,7 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
               **({"user_regulator": reg} if isinstance(reg, UserRegulator) else {}),
               "case": ic.name, "case_description": ic.description, "island_case": ic,
               "island_params": ip, "p_load_MW": ic.p_load_MW, "q_load_Mvar": ic.q_load_Mvar,
-              "units": nums, "trips": trips},
+              "units": nums, "trips": trips, "check_overrides": _warn_t_w_alone},
         monitors=[
             Monitor("bus_f", ip.f_low, -1, "frequency collapse",
                     f"island frequency fell below {ip.f_low:g} pu"),
