@@ -62,6 +62,9 @@ def _speed_chain(regulated: bool) -> tuple[list[Element], list[Wire]]:
         _port("out", "out_pref", "P_ref", 8.55, 0.0, b, note="to the converter"),
         _e("aw", "box", 5.35, 1.15, b, "anti-windup (back-calculation)\n(P_ref − p_f) / (T_aw·ω)",
            params=[k + "t_aw"]),
+        _e("d_pf", "dot", 6.45, 0.0, b),
+        _port("out", "out_head", "P_head", 6.45, -0.95, b, side="top",
+              note="P_max − p_f, to the pitch"),
     ]
     wires = [
         Wire("in_w", "s_dw", sign="+"),
@@ -75,11 +78,13 @@ def _speed_chain(regulated: bool) -> tuple[list[Element], list[Wire]]:
         Wire("in_w2", "mul"),
         Wire("mul", "s_aux", sign="+"),
         Wire("s_aux", "lp"),
-        Wire("lp", "lim", text="p_f"),
+        Wire("lp", "d_pf", text="p_f"),
+        Wire("d_pf", "lim"),
         Wire("lim", "d_out"),
         Wire("d_out", "out_pref"),
         Wire("d_out", "aw", route="vh"),
         Wire("aw", "pi", route="hv", sign="+"),
+        Wire("d_pf", "out_head"),
     ]
     if not regulated:
         els.append(_port("in", "in_aux", "P_aux", _X_AUX, -0.95, b, side="top",
@@ -99,9 +104,13 @@ def _pitch_chain(regulated: bool) -> tuple[list[Element], list[Wire]]:
         _port("in", "in_dw", "domega", -1.45, 0.0, b, note="speed controller"),
         _e("pi", "box", 0.55, 0.0, b,
            "PI with integrator limits\nK_p + K_i / s,  x_int in [int_min, int_max]"
-           "\nback-calculation T_int, leak T_leak",
-           params=[k + n for n in ("kp", "ki", "int_min", "int_max", "t_int", "t_leak")],
+           "\nback-calculation T_int",
+           params=[k + n for n in ("kp", "ki", "int_min", "int_max", "t_int")],
            states=["x_int"]),
+        _port("in", "in_head", "P_head", -1.45, -1.25, b, note="speed controller"),
+        _e("leak", "box", 0.55, -1.25, b,
+           "hand-over leak (not in the thesis)\n−x_int / T_leak · clip(P_head / band, 0, 1)",
+           params=[k + "t_leak", k + "leak_band"], dashed=True),
         _e("s1", "sum", 2.55, 0.0, b),
         _e("b0", "box", 2.55, -0.95, b, "offset β0", params=[k + "beta0"]),
         _e("s2", "sum", _X_BAUX, 0.0, b),
@@ -127,9 +136,11 @@ def _pitch_chain(regulated: bool) -> tuple[list[Element], list[Wire]]:
         Wire("d_out", "out_b"),
         Wire("d_out", "aw", route="vh"),
         Wire("aw", "pi", route="hv", sign="+"),
+        Wire("in_head", "leak"),
+        Wire("leak", "pi", sign="−"),
     ]
     if not regulated:
-        els.append(_port("in", "in_baux", "beta_aux", _X_BAUX, -1.6, b, side="top",
+        els.append(_port("in", "in_baux", "beta_aux", _X_BAUX, -2.5, b, side="top",
                          note="0 in MPPT"))
         wires.append(Wire("in_baux", "s2", sign="+"))
     return els, wires
@@ -222,7 +233,7 @@ def _speed_reg(fid: str, title: str, section: str, reg: str) -> BlockFigure:
 
 def _pitch_reg(fid: str, title: str, section: str, reg: str) -> BlockFigure:
     els, wires = _pitch_chain(regulated=True)
-    y1, y2 = (-2.6, -3.85) if reg == "c" else (-2.15, -3.4)
+    y1, y2 = (-3.5, -4.75) if reg == "c" else (-3.05, -4.3)
     x0 = -1.6
     if reg == "f":
         b, factory = "freg", f_regulator
@@ -249,7 +260,7 @@ def _pitch_reg(fid: str, title: str, section: str, reg: str) -> BlockFigure:
         e2 += [_e("kfp", "box", 2.45, y1, b, "K_fp", params=["reg_k_fp"]),
                _e("kpp", "box", 2.45, y2, b, "K_pp", params=["reg_k_pp"]),
                _e("s_p", "sum", _X_BAUX, y1, b),
-               _e("pon", "box", _X_BAUX, -1.85, b, "× pitch_on", params=["reg_pitch_on"])]
+               _e("pon", "box", _X_BAUX, -2.75, b, "× pitch_on", params=["reg_pitch_on"])]
         w2 += [Wire(s, "kfp", text="Δf"), Wire(sp, "kpp", text="P_g − P_set"),
                Wire("kfp", "s_p", sign="+"), Wire("kpp", "s_p", route="hv", sign="+"),
                Wire("s_p", "pon"), Wire("pon", "s2", sign="+", signal="beta_aux")]
@@ -275,8 +286,10 @@ def _fig_4_5() -> BlockFigure:
         _e("lim", "box", 4.05, 0.0, b, "limiter\n[D_min, D_max]", params=[k + "d_min", k + "d_max"]),
         _e("law", "box", 6.65, 0.0, b,
            "set-point rate (Sec. 4.2.1)\ndP_set/dt = k(|D|)·D while P_g moves\naway from P_set, "
-           "else 0;  k = k_slow (|D| < d_1),\nk_mid (|D| < d_2), k_fast;  smooth gates",
-           params=[k + n for n in ("d_1", "d_2", "k_slow", "k_mid", "k_fast", "eps_p", "eps_d")]),
+           "else 0;  k = k_slow (|D| < d_1),\nk_mid (|D| < d_2), k_fast;  falling side k_fall_*;"
+           "\nsmooth gates",
+           params=[k + n for n in ("d_1", "d_2", "k_slow", "k_mid", "k_fast", "k_fall_slow",
+                                   "k_fall_mid", "k_fall_fast", "eps_p", "eps_d")]),
         _e("integ", "box", 9.45, 0.0, b, "integrator 1 / s\nP_set(0) = P_g(0)",
            states=["P_set"]),
         _e("d_o", "dot", 10.3, 0.0, b),
