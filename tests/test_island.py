@@ -329,8 +329,10 @@ def test_preg_pitch_gain_checked_on_the_nonlinear_model():
     """Issue 12, item 3: the P-reg gains checked on the nonlinear island, and the linear
     model kept where it agrees.  Doubling the pitch-side gain (k_pp 45 -> 90 deg/pu at
     k_ps 0.3) drops the worst damping at 11 m/s, beta0 6 deg below 0.2 in every set-point
-    linearisation (measured 0.19; 0.37 at the default), and in the extreme series the
-    nonlinear pitch hunts (travel 481 against 107 deg per 600 s): the two agree."""
+    linearisation (measured 0.19; 0.37 at the default), and the nonlinear pitch moves more
+    on both reference series: with the sourced wind of issue 11 (farm std 0.2-0.4 m/s, the
+    extreme series below rated) travel 200 -> 266 deg (extreme) and 25 -> 40 deg (normal)
+    per 600 s; with the earlier, stronger series it hunted (107 -> 481 deg)."""
     from wtcontrol import linear as wl
     from wtcontrol.simulation import simulate
     from wtcontrol.wind import reference_series
@@ -343,15 +345,15 @@ def test_preg_pitch_gain_checked_on_the_nonlinear_model():
         zeta[k_pp] = [wl.worst_damping(wl.modes(wl.linearize(opp, setpoint_mode=m))).zeta
                       for m in ("track", "hold", "surface")]
     assert min(zeta[45.0]) > 0.3 and max(zeta[90.0]) < 0.2
-    w = reference_series("extreme")
-    travel = {}
-    for k_pp in (45.0, 90.0):
-        res = simulate(isl, island_inputs(isl, w), float(w.t[-1]),
-                       params={"pitch_beta0": 3.3, "reg_k_pp": k_pp})
-        assert res.ok
-        travel[k_pp] = float(np.abs(np.diff(res["beta"])).sum())
-    assert travel[45.0] < 150.0
-    assert travel[90.0] > 3.0 * travel[45.0]
+    for name in ("extreme", "normal"):
+        w = reference_series(name)
+        travel = {}
+        for k_pp in (45.0, 90.0):
+            res = simulate(isl, island_inputs(isl, w), float(w.t[-1]),
+                           params={"pitch_beta0": 3.3, "reg_k_pp": k_pp})
+            assert res.ok
+            travel[k_pp] = float(np.abs(np.diff(res["beta"])).sum())
+        assert travel[90.0] > 1.25 * travel[45.0], (name, travel)
 
 
 def test_t_w_override_alone_at_simulation_warns(isl22):
