@@ -362,7 +362,8 @@ def _turbine_group(asm) -> list[str]:
     from ..systems import turbine_blocks
 
     cfg = asm.meta["config"]
-    names = [spec_of(b).name for b in turbine_blocks(cfg, asm.meta["regulator"])]
+    reg = asm.meta.get("user_regulator") or asm.meta["regulator"]
+    names = [spec_of(b).name for b in turbine_blocks(cfg, reg)]
     present = {spec_of(b).name for b in asm.blocks}
     return [n for n in names if n in present]
 
