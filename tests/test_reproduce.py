@@ -33,8 +33,24 @@ def test_report_has_every_table_and_claim(out):
     rows = [ln for ln in report.splitlines()
             if ln.startswith("| ") and ("| holds |" in ln or "does not hold" in ln)]
     s = json.loads((out / "reproduce.json").read_text())
-    assert s["claims_ch6"]["total"] >= 30
-    assert len(rows) >= s["claims_ch6"]["total"] + 8  # + the eight Sec. 5.2 rows
+    c = s["claims_ch6"]
+    # only validation rows are counted; calibrated (the 49.6 Hz anchor, the two deloading
+    # targets) and consistency rows (energy falls with deloading) are shown apart
+    assert c["calibrated"] == 3 and c["consistency"] == 1
+    assert c["total"] + c["calibrated"] + c["consistency"] >= 30
+    assert len(rows) >= c["total"] + c["calibrated"] + c["consistency"] + 8  # + Sec. 5.2
+    assert f"({c['hold']} of {c['total']} validation claims hold in our model)" in report
+
+
+def test_claim_counts_exclude_calibrations():
+    from wtcontrol.studies.ch6_island import claim, claim_counts
+
+    cs = [claim("a", "", "", True), claim("b", "", "", False),
+          claim("anchor", "", "", True, kind="calibrated"),
+          claim("by construction", "", "", True, kind="consistency")]
+    assert claim_counts(cs) == {"hold": 1, "total": 2, "calibrated": 1, "consistency": 1}
+    with pytest.raises(ValueError, match="claim kind"):
+        claim("x", "", "", True, kind="result")
 
 
 def test_energy_ordering_with_deloading(out):

@@ -46,7 +46,8 @@ def _cmd_reproduce(args) -> int:
                   progress=not args.no_progress)
     c = s["claims_ch6"]
     print(f"report written to {Path(args.out) / 'report.md'} ({s['total_s']:.0f} s); "
-          f"Chapter 6 claims holding in our model: {c['hold']} of {c['total']}")
+          f"Chapter 6 validation claims holding in our model: {c['hold']} of {c['total']} "
+          f"(and {c['calibrated']} calibrated, {c['consistency']} consistency rows, not counted)")
     return 0
 
 

@@ -87,8 +87,29 @@ def _better(a, b):
     return a["f_std_Hz"] < b["f_std_Hz"] and a["max_abs_deviation_Hz"] < b["max_abs_deviation_Hz"]
 
 
-def claim(text, thesis, ours, holds, note=""):
-    return {"claim": text, "thesis": thesis, "ours": ours, "holds": bool(holds), "note": note}
+#: what a claim row is (issue 11, item 5): only validation rows count in "N of M hold"
+CLAIM_KINDS = {
+    "validation": "a result: our model could have come out otherwise",
+    "calibrated": "a target we fitted (it holds by how a parameter was chosen)",
+    "consistency": "true by construction of the model (a check that the code does what it "
+                   "says)",
+}
+
+
+def claim(text, thesis, ours, holds, note="", kind="validation"):
+    if kind not in CLAIM_KINDS:
+        raise ValueError(f"claim kind {kind!r}; choose one of {sorted(CLAIM_KINDS)}")
+    return {"claim": text, "thesis": thesis, "ours": ours, "holds": bool(holds), "note": note,
+            "kind": kind}
+
+
+def claim_counts(claims) -> dict[str, int]:
+    """``hold`` and ``total`` over the validation rows only, and the number of calibrated
+    and consistency rows (shown, never counted)."""
+    val = [c for c in claims if c.get("kind", "validation") == "validation"]
+    return {"hold": sum(c["holds"] for c in val), "total": len(val),
+            "calibrated": sum(c.get("kind") == "calibrated" for c in claims),
+            "consistency": sum(c.get("kind") == "consistency" for c in claims)}
 
 
 def _fmt(m):
@@ -114,7 +135,9 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
     m0 = M[key("mppt", "0°")]
     claims.append(claim("MPPT (0°) in normal wind: frequency dips to about 49.6 Hz (Sec. 6.3.1)",
                         "nadir ≈ 49.6 Hz", _fmt(m0), abs(m0["nadir_Hz"] - 49.6) <= 0.1,
-                        "holds if our nadir is within 0.1 Hz of 49.6 Hz"))
+                        "holds if our nadir is within 0.1 Hz of 49.6 Hz; the anchor of the "
+                        "T_w calibration (its median over 50 seeds is 49.6 Hz by construction)",
+                        kind="calibrated"))
     m6 = M[key("mppt", "6.0°")]
     claims.append(claim("MPPT with 6.0° offset: minimum frequency about 49.9 Hz (Sec. 6.3.1)",
                         "nadir ≈ 49.9 Hz", _fmt(m6), abs(m6["nadir_Hz"] - 49.9) <= 0.1,
@@ -136,7 +159,9 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
     claims.append(claim("Energy yield falls with deloading 0° > 3.3° > 6.0° for every control "
                         "(Table 6.2, Ch. 8)", "yes",
                         "; ".join(f"{r} " + "/".join(f"{v:.0%}" for v in t62[r].values())
-                                  for r in t62), e_order))
+                                  for r in t62), e_order,
+                        "pitching away from the optimum lowers c_p: true for a c_p falling "
+                        "monotonically with β", kind="consistency"))
     d_f = [t62["f-reg"][o] - t62["MPPT"][o] for o in OFFSETS]
     claims.append(claim("f-reg costs at most about 1 percentage point of energy against MPPT at "
                         "the same offset (Table 6.2)", "−1, −1, 0 pp",
@@ -233,7 +258,9 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
             c = calib[f"{tgt:.2f}"]
             claims.append(claim(f"Deloading calibration: {tgt:.0%} of the MPPT energy in normal "
                                 "wind (Sec. 6.3)", f"β0 = {th}°", f"β0 = {c['beta0_deg']:.2f}°",
-                                abs(c["beta0_deg"] - th) <= 0.5, "within 0.5°"))
+                                abs(c["beta0_deg"] - th) <= 0.5,
+                                "within 0.5°; the c_p β-shape was fitted to these two "
+                                "targets (wtcontrol.aero.analytic_surface)", kind="calibrated"))
     failures = {k: s for k, s in status.items() if s != "ok"}
     return {"table_6_2": t62, "table_6_3": t63, "claims": claims,
             "reference_energy_MWh": {**ref, "36%": ref36}, "failures": failures,
@@ -435,9 +462,12 @@ def report_section(ev: dict[str, Any], prefix: str = "") -> str:
         th = THESIS_TABLE_6_3[reg]
         lines.append(f"| {reg} | {row['normal']:.1%} / {th['normal']:.0%} | "
                      f"{row['extreme']:.1%} / {th['extreme']:.0%} |")
-    n_hold = sum(c["holds"] for c in ev["claims"])
-    lines += ["", f"### Claims of Secs. 6.3–6.6 and Ch. 8 ({n_hold} of {len(ev['claims'])} "
-              "hold in our model)", ""]
+    cnt = claim_counts(ev["claims"])
+    lines += ["", f"### Claims of Secs. 6.3–6.6 and Ch. 8 ({cnt['hold']} of {cnt['total']} "
+              "validation claims hold in our model)", "",
+              f"Besides these, {cnt['calibrated']} rows are *calibrated* (targets we fitted) and "
+              f"{cnt['consistency']} *consistency* (true by construction); they are shown, "
+              "marked in the kind column, and not counted.", ""]
     groups: list[list[dict[str, Any]]] = [[] for _ in CLAIM_GROUPS]
     for c in ev["claims"]:
         groups[_claim_group(c["claim"])].append(c)
@@ -447,9 +477,11 @@ def report_section(ev: dict[str, Any], prefix: str = "") -> str:
             continue
         lines += [f"#### {heading}", ""]
         if cs:
-            lines += ["| claim | thesis | ours | holds | rule |", "|---|---|---|---|---|"]
+            lines += ["| claim | kind | thesis | ours | holds | rule |",
+                      "|---|---|---|---|---|---|"]
             for c in cs:
-                lines.append(f"| {c['claim']} | {c['thesis']} | {c['ours']} | "
+                lines.append(f"| {c['claim']} | {c.get('kind', 'validation')} | "
+                             f"{c['thesis']} | {c['ours']} | "
                              f"{'holds' if c['holds'] else '**does not hold**'} | "
                              f"{c['note']} |")
             lines.append("")

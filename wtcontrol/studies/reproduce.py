@@ -168,8 +168,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
                     + f"\n- total: {total:.1f} s{' (quick mode)' if quick else ''}\n")
     write_report(out, "\n".join(sections))
     summary = {"quick": quick, "timings_s": timings, "total_s": total, "ran": ran,
-               "claims_ch6": {"hold": sum(c["holds"] for c in ev6["claims"]),
-                              "total": len(ev6["claims"])}}
+               "claims_ch6": ch6_island.claim_counts(ev6["claims"])}
     write_json_atomic(out / "reproduce.json", summary)
     return summary
 
