@@ -548,7 +548,7 @@ def test_reference_series_duration_and_errors() -> None:
 def test_regenerate_writes_readable_file(tmp_path: Path) -> None:
     p = wind._write_reference("extreme", tmp_path)
     text = p.read_text()
-    assert "seed=125" in text.splitlines()[0]
+    assert "seed=115" in text.splitlines()[0]
     assert_allclose(wind.read_wind_csv(p).v, wind.reference_series("extreme").v, atol=1e-12)
     assert wind._main([]) == 2
     assert wind._main(["regenerate", "calm"]) == 2

@@ -101,11 +101,12 @@ __all__ = [
 V_MAX = 60.0
 """Largest accepted wind speed [m/s]; anything above is taken to be a unit or data error."""
 
-REFERENCE_SEEDS: dict[str, int] = {"normal": 29, "extreme": 125}
+REFERENCE_SEEDS: dict[str, int] = {"normal": 29, "extreme": 115}
 """Seeds of the reference series: per kind, the median seed (:func:`median_seed`: of the two
 middle seeds of 50, the one with the higher nadir) of the MPPT "0 deg" nadir (22 % island,
 calibrated T_w) over the 50 candidates (normal: nadir 49.601 Hz, median 49.600 Hz, the other
-middle seed 11 at 49.599 Hz; extreme: 48.114 Hz, median 48.102 Hz); from
+middle seed 11 at 49.599 Hz; extreme: 48.128 Hz, median 48.121 Hz, the other middle seed 125
+at 48.114 Hz -- 125 was the upper one before the controller changes of issue 12); from
 :func:`wtcontrol.calibration.reference_seeds`.  Before issue 11: 40 and 145, chosen for their
 gust-then-drop events."""
 
