@@ -370,24 +370,32 @@ def _rhs_at(rhs, t, x, tu, U, p, w, u, dx):
     rhs(x, u, p, w, dx)
 
 
-@_typed("jac")
-def jac_fd(rhs, t, x, tu, U, p, w):
-    u = np.empty(U.shape[0])
-    interp_rows(t, tu, U, u)
+@kernel
+def fd_jacobian_into(rhs, t, x, f0, tu, U, p, w, u, J, xj, fj):
+    """Forward-difference Jacobian d rhs/dx at (t, x) into ``J``, given f0 = rhs(t, x); one
+    right-hand side per state (``u``, ``xj``, ``fj`` are work buffers).  Shared by
+    :func:`jac_fd` and the Rosenbrock integrator (:mod:`wtcontrol.rosenbrock`)."""
     n = x.size
-    f0 = np.empty(n)
-    rhs(x, u, p, w, f0)
-    fj = np.empty(n)
-    xj = x.copy()
-    J = np.empty((n, n))
+    for i in range(n):
+        xj[i] = x[i]
     for j in range(n):
         h = 1.4901161193847656e-08 * max(1.0, abs(x[j]))
         xj[j] = x[j] + h
         h = xj[j] - x[j]
-        rhs(xj, u, p, w, fj)
+        _rhs_at(rhs, t, xj, tu, U, p, w, u, fj)
         for i in range(n):
             J[i, j] = (fj[i] - f0[i]) / h
         xj[j] = x[j]
+
+
+@_typed("jac")
+def jac_fd(rhs, t, x, tu, U, p, w):
+    u = np.empty(U.shape[0])
+    n = x.size
+    f0 = np.empty(n)
+    _rhs_at(rhs, t, x, tu, U, p, w, u, f0)
+    J = np.empty((n, n))
+    fd_jacobian_into(rhs, t, x, f0, tu, U, p, w, u, J, np.empty(n), np.empty(n))
     return J
 
 

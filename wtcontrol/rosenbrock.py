@@ -35,6 +35,7 @@ import numpy as np
 
 from ._jit import JIT, kernel
 from .fused import _monitor, _rhs_at
+from .fused import fd_jacobian_into as _jacobian
 
 __all__ = ["ros34pw2", "ROS_GAMMA", "ROS_ALPHA", "ROS_GAMMA_MATRIX", "ROS_B", "ROS_BHAT",
            "transformed_tableau"]
@@ -121,22 +122,6 @@ def _lu_solve(M, piv, b):
         for j in range(i + 1, n):
             s -= M[i, j] * b[j]
         b[i] = s / M[i, i]
-
-
-@kernel
-def _jacobian(rhs, t, x, f0, tu, U, p, w, u, J, xj, fj):
-    # forward differences around (t, x), f0 = f(t, x); one right-hand side per state
-    n = x.size
-    for i in range(n):
-        xj[i] = x[i]
-    for j in range(n):
-        h = 1.4901161193847656e-08 * max(1.0, abs(x[j]))
-        xj[j] = x[j] + h
-        h = xj[j] - x[j]
-        _rhs_at(rhs, t, xj, tu, U, p, w, u, fj)
-        for i in range(n):
-            J[i, j] = (fj[i] - f0[i]) / h
-        xj[j] = x[j]
 
 
 @kernel

@@ -947,33 +947,37 @@ def coherent_field(
         from .cache import cache_dir
 
         path = cache_dir("wind") / f"field-{_field_key(args)}.npz"
-        if path.is_file():
-            try:
-                with np.load(path) as z:
-                    return CoherentWind(z["t"], z["rotor"], source)
-            except (OSError, ValueError, KeyError):  # a damaged file: make it again
-                path.unlink(missing_ok=True)
+        cached = _load_field(path, source, remove_damaged=True)
+        if cached is not None:
+            return cached
     pts = field_points(n_turbines, s_m, r_m, n_disc, hub_height)
     t, v = point_field(pts, v_mean, sigma, duration, dt, seed, hub_height)
     # rounded to 1e-9 m/s, so that processes whose BLAS rounds differently in the last bits
     # (thread counts) use the same series
     rotor = np.round(v.reshape(v.shape[0], n_turbines, n_disc).mean(axis=2), 9)
     if path is not None:
-        if path.is_file():  # another process made it meanwhile: use that one
-            try:
-                with np.load(path) as z:
-                    return CoherentWind(z["t"], z["rotor"], source)
-            except (OSError, ValueError, KeyError):
-                pass
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, t=t, rotor=rotor)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        made = _load_field(path, source)  # another process made it meanwhile: use that one
+        if made is not None:
+            return made
+        from .io import atomic_path
+
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, t=t, rotor=rotor)
     return CoherentWind(t, rotor, source)
+
+
+def _load_field(path: Path, source: str, remove_damaged: bool = False) -> CoherentWind | None:
+    """The cached field at ``path``, or None if there is none (a damaged file is removed
+    with ``remove_damaged``, so that it is made again)."""
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path) as z:
+            return CoherentWind(z["t"], z["rotor"], source)
+    except (OSError, ValueError, KeyError):
+        if remove_damaged:
+            path.unlink(missing_ok=True)
+        return None
 
 
 # --------------------------------------------------------------------------------------------
