@@ -1,31 +1,104 @@
-"""Results as python-control results (issue 15, item 2): a lossless conversion to
-``control.TimeResponseData``."""
+"""Results as python-control results (issue 15, item 2) with unit-named columns (item 6):
+:class:`wtcontrol.simulation.Result` is a ``control.TimeResponseData``."""
 
 from __future__ import annotations
 
+import pickle
+
 import control as ct
+import matplotlib
 import numpy as np
+import pytest
 
 import wtcontrol as wt
+from wtcontrol.signals import SIGNALS
+from wtcontrol.simulation import Result, column_name
+
+matplotlib.use("Agg")
 
 
-def test_result_converts_to_time_response_data() -> None:
-    res = wt.simulate(wt.build_turbine(regulator="f-reg"),
-                      {"v": {"steps": [(0.0, 8.0), (2.0, 9.0)]}, "f": 1.0}, 6.0)
-    d = res.to_control()
-    assert isinstance(d, ct.TimeResponseData)
-    np.testing.assert_array_equal(d.time, res.t)
-    assert d.input_labels == ["v", "f"]
-    # every signal and state, unchanged and by name
+@pytest.fixture(scope="module")
+def res():
+    return wt.simulate(wt.build_turbine(regulator="f-reg"),
+                       {"v": {"steps": [(0.0, 8.0), (2.0, 9.0)]}, "f": 1.0}, 6.0)
+
+
+def test_result_is_time_response_data(res) -> None:
+    assert isinstance(res, ct.TimeResponseData)
+    assert res.to_control() is res  # the old conversion is the identity
+    np.testing.assert_array_equal(res.time, res.t)
+    assert res.input_labels == ["v", "f"]
+    assert res.success and res.message is None and res.sysname == res.meta["system"]
+    # every signal and state, unchanged and by name, on both sides
     for name in res.signals:
-        if name in d.input_labels:
-            np.testing.assert_array_equal(d.inputs[d.input_labels.index(name)], res[name])
+        if name in res.input_labels:
+            np.testing.assert_array_equal(res.inputs[res.input_labels.index(name)], res[name])
         else:
-            np.testing.assert_array_equal(d.outputs[d.output_labels.index(name)], res[name])
-    for name, x in res.states.items():
-        np.testing.assert_array_equal(d.states[d.state_labels.index(name)], x)
-    assert d.params["wt_status"] == "ok" and d.params["pitch_kp"] == res.params["pitch_kp"]
-    frame = d.to_pandas()
-    np.testing.assert_array_equal(frame["omega"].to_numpy(), res["omega"])
-    np.testing.assert_array_equal(frame["time"].to_numpy(), res.t)
-    assert ct.time_response_plot(d) is not None  # python-control's own plotting works
+            np.testing.assert_array_equal(res.outputs[res.output_labels.index(name)],
+                                          res[name])
+    assert set(res.state_labels) == {"rotor_omega", "conv_P_g", "speed_x_int",
+                                     "speed_p_f", "pitch_x_int", "pitch_beta_f", "freg_f_m"}
+    for i, name in enumerate(res.state_labels):
+        np.testing.assert_array_equal(res.states[i], res[name])
+        np.testing.assert_array_equal(res.states[name], res[name])  # NamedSignal by label
+    assert res.params["pitch_kp"] == wt.build_turbine(regulator="f-reg").params["pitch_kp"]
+    t, y = res  # python-control's legacy tuple interface
+    assert t is res.t and y.shape == (len(res.output_labels), res.t.size)
+
+
+def test_to_pandas_equals_to_dataframe(res) -> None:
+    """python-control's frame (bare labels) and ours (unit-named columns, derived signals
+    added) hold the same numbers."""
+    pc, ours = res.to_pandas(), res.to_dataframe()
+    np.testing.assert_array_equal(pc["time"].to_numpy(), ours.index.to_numpy())
+    assert len(pc.columns) - 1 == len(res.signals) + len(res.state_labels)
+    for name in pc.columns.drop("time"):
+        np.testing.assert_array_equal(pc[name].to_numpy(), ours[column_name(name)].to_numpy())
+    np.testing.assert_array_equal(ours["f_Hz"].to_numpy(), res["f"] * 50.0)
+
+
+def test_columns_carry_units(res) -> None:
+    cols = set(res.to_dataframe().columns)
+    assert {"omega_pu", "beta_deg", "v_m_per_s", "P_g_pu", "f_pu", "f_Hz", "c_p", "lam",
+            "rotor_omega_pu", "conv_P_g_pu", "P_g_MW"} <= cols
+    for name in res.signals:  # every published signal with a unit names it
+        unit = SIGNALS[name].unit
+        assert (column_name(name) == name) == (unit == "-"), name
+    assert column_name("P_wind") == "P_wind_MW" and column_name("dfdt") == "dfdt_pu_per_s"
+    # by the bare signal name and by the column name alike
+    np.testing.assert_array_equal(res["beta_deg"], res["beta"])
+    assert "omega_pu" in res and "omega" in res and "nope" not in res
+    with pytest.raises(KeyError, match="no signal 'nope'"):
+        res["nope"]
+
+
+def test_python_control_plot(res) -> None:
+    """python-control's own time-response plot, under filterwarnings = error."""
+    import matplotlib.pyplot as plt
+
+    cplt = res.plot()
+    assert isinstance(cplt, ct.ControlPlot)
+    assert cplt.lines.shape[0] == res.noutputs + res.ninputs  # one axis per signal
+    labels = [ax.get_ylabel() for ax in cplt.axes[:, 0]]
+    assert "v" in labels and "omega" in labels  # named by wtcontrol's signal names
+    plt.close("all")
+    cplt = ct.time_response_plot(res, plot_inputs=False)
+    assert cplt.lines.shape[0] == res.noutputs
+    plt.close("all")
+
+
+def test_pickles(res) -> None:
+    """Results travel between processes (``run_many(traces=True)``)."""
+    back = pickle.loads(pickle.dumps(res))
+    assert isinstance(back, Result) and back.status == res.status
+    for name in res.names():
+        np.testing.assert_array_equal(back[name], res[name])
+    assert back.to_pandas().equals(res.to_pandas())
+
+
+def test_failed_run_is_unsuccessful() -> None:
+    t = np.linspace(0, 1, 11)
+    r = Result(t, {"omega": np.ones(11)}, {}, "stall", [{"t": 0.7, "message": "rotor stalled"}],
+               {}, {})
+    assert not r.success and r.message == "stall at t = 0.70 s: rotor stalled"
+    assert r.nstates == 0 and r.ninputs == 0 and r.to_dataframe().shape == (11, 1)

@@ -176,7 +176,7 @@ def test_step_inputs_restart_integration():
 def test_result_dataframe_and_names(asm):
     res = simulate(asm, {"v": 8.0}, 5.0)
     df = res.to_dataframe()
-    assert {"omega", "P_g", "beta", "rotor_omega", "P_g_MW"} <= set(df.columns)
+    assert {"omega_pu", "P_g_pu", "beta_deg", "rotor_omega_pu", "P_g_MW"} <= set(df.columns)
     assert df.index.name == "t_s"
     with pytest.raises(KeyError, match="no signal 'nope'"):
         res["nope"]

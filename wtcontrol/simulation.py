@@ -22,7 +22,7 @@ the fast path and ~30 s on the interconnect (``benchmarks/bench_island.py``).
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import control as ct
@@ -143,24 +143,58 @@ class SolverPolicy:
                 "max_step": ms}
 
 
-@dataclass
-class Result:
-    """A simulation result with signals reached by name.
+class Result(ct.TimeResponseData):
+    """A simulation result: a python-control ``TimeResponseData`` with signals by name.
+
+    It *is* a ``control.TimeResponseData`` (issue 15, item 2): the system's external inputs
+    are its ``inputs``, every other signal an ``output``, the states its ``states``
+    (python-control's 2-D ``NamedSignal``: ``res.states["rotor_omega"]`` by name), so
+    ``res.to_pandas()``, ``res.plot()`` / ``control.time_response_plot(res)`` and code
+    written for python-control work on it; ``success`` is ``status == "ok"`` and
+    ``message`` the failure with its time.
 
     ``res["omega"]`` gives any block output or input signal, ``res["rotor_omega"]`` a
     state; derived: ``res["f_Hz"]`` (frequency in Hz), ``res["P_g_MW"]`` (turbine/farm
-    power in MW where the farm base is known).  ``status`` is ``"ok"`` or the kind of
-    failure (``"stall"``, ``"frequency collapse"``, ``"shutdown"``, ``"solver failed"``);
-    ``events`` lists what happened when.
+    power in MW where the farm base is known) and, for a turbine with a generator
+    efficiency, ``res["P_mech_MW"]`` and ``res["P_elec_MW"]``.  ``status`` is ``"ok"`` or
+    the kind of failure (``"stall"``, ``"frequency collapse"``, ``"shutdown"``,
+    ``"solver failed"``); ``events`` lists what happened when.  :meth:`to_dataframe` names
+    each column with its unit (``f_pu``, ``f_Hz``, ``P_wind_MW``, ``beta_deg``).
     """
 
-    t: np.ndarray
-    signals: dict[str, np.ndarray]
-    states: dict[str, np.ndarray]
-    status: str
-    events: list[dict[str, Any]]
-    params: dict[str, Any]
-    meta: dict[str, Any] = field(default_factory=dict)
+    def __init__(self, t, signals: dict[str, np.ndarray], states: dict[str, np.ndarray],
+                 status: str, events: list[dict[str, Any]], params: dict[str, Any],
+                 meta: dict[str, Any] | None = None) -> None:
+        t = np.asarray(t, dtype=float)
+        self.t = t  # (set again by TimeResponseData; summary_line reads it first)
+        self.status = status
+        self.events = list(events)
+        self.meta = dict(meta or {})
+        inputs = [n for n in self.meta.get("inputs", []) if n in signals]
+        outputs = [n for n in signals if n not in inputs]
+        # one array per kind; the by-name dictionaries are views of its rows (no copy)
+        Y = np.empty((len(outputs), t.size))
+        for i, n in enumerate(outputs):
+            Y[i] = signals[n]
+        U = np.empty((len(inputs), t.size))
+        for i, n in enumerate(inputs):
+            U[i] = signals[n]
+        snames = list(states)
+        X = np.empty((len(snames), t.size))
+        for i, n in enumerate(snames):
+            X[i] = states[n]
+        super().__init__(
+            t, Y, states=X if snames else None, inputs=U if inputs else None, issiso=False,
+            output_labels=outputs, state_labels=snames, input_labels=inputs or None,
+            sysname=self.meta.get("system"), params=params, success=status == "ok",
+            message=None if status == "ok" else self.summary_line(),
+            title=f"{self.meta.get('system', 'wtcontrol')}: {self.summary_line()}",
+            plot_inputs=bool(inputs))
+        by_name = {n: self.u[i] for i, n in enumerate(inputs)}
+        by_name.update({n: self.y[i] for i, n in enumerate(outputs)})
+        self.signals: dict[str, np.ndarray] = {n: by_name[n] for n in signals}
+        self._states: dict[str, np.ndarray] = (
+            {n: self.x[i] for i, n in enumerate(snames)} if snames else {})
 
     @property
     def ok(self) -> bool:
@@ -171,7 +205,7 @@ class Result:
         return float(self.t[-1])
 
     def names(self) -> list[str]:
-        return sorted(self.signals) + sorted(self.states) + sorted(self._derived())
+        return sorted(self.signals) + sorted(self._states) + sorted(self._derived())
 
     def _derived(self) -> dict[str, Any]:
         d = {}
@@ -180,52 +214,84 @@ class Result:
         base = self.meta.get("base_MVA")
         if base and "P_g" in self.signals:
             d["P_g_MW"] = lambda: self.signals["P_g"] * base
+            eta = self.meta.get("gen_efficiency")
+            if eta is not None:  # a datasheet turbine: shaft and electrical power apart
+                d["P_mech_MW"] = lambda: self.signals["P_g"] * base
+                d["P_elec_MW"] = lambda: self.signals["P_g"] * base * eta
         return d
 
-    def __getitem__(self, name: str) -> np.ndarray:
+    def __getitem__(self, name):
+        if not isinstance(name, str):  # python-control's legacy interface: res[0] = time
+            return super().__getitem__(name)
         if name in self.signals:
             return self.signals[name]
-        if name in self.states:
-            return self.states[name]
+        if name in self._states:
+            return self._states[name]
         der = self._derived()
         if name in der:
             return der[name]()
+        by_column = {column_name(n): n for n in self.names()}
+        if name in by_column:  # a column name of to_dataframe (``f_pu``, ``P_wind_MW``)
+            return self[by_column[name]]
         raise KeyError(f"no signal {name!r} in the result; have {self.names()}")
 
     def __contains__(self, name: str) -> bool:
-        return name in self.signals or name in self.states or name in self._derived()
+        return (name in self.signals or name in self._states or name in self._derived()
+                or name in {column_name(n) for n in self.names()})
+
+    def column(self, name: str) -> str:
+        """The column name of signal ``name`` in :meth:`to_dataframe`: the name with its
+        unit from :mod:`wtcontrol.signals` (``f`` -> ``f_pu``, ``v`` -> ``v_m_per_s``);
+        a state named ``block_signal`` takes the unit of that signal (``rotor_omega`` ->
+        ``rotor_omega_pu``); dimensionless signals, derived names that carry a unit
+        already (``f_Hz``) and internal states of no published signal (``pitch_x_int``)
+        keep their name."""
+        return column_name(name)
 
     def to_dataframe(self):
-        """All signals and states as a pandas DataFrame indexed by time [s]."""
+        """All signals, derived signals and states as a pandas DataFrame indexed by time
+        ``t_s``; each column named with its unit (:meth:`column`)."""
         import pandas as pd
 
         cols = {**self.signals, **{k: f() for k, f in self._derived().items()},
-                **self.states}
-        return pd.DataFrame(cols, index=pd.Index(self.t, name="t_s"))
+                **self._states}
+        return pd.DataFrame({column_name(k): v for k, v in cols.items()},
+                            index=pd.Index(self.t, name="t_s"))
 
     def to_control(self) -> ct.TimeResponseData:
-        """The result as python-control's ``TimeResponseData``: the system's external
-        inputs as inputs, every other signal as an output, the states by name -- so
-        ``.to_pandas()``, ``control.time_response_plot`` and code written for
-        python-control work on it.  The run's status, events and parameters travel in
-        ``params`` (``"wt_status"``, ``"wt_events"``) and the title."""
-        inputs = [n for n in self.meta.get("inputs", []) if n in self.signals]
-        outputs = [n for n in self.signals if n not in inputs]
-        title = f"{self.meta.get('system', 'wtcontrol')}: {self.summary_line()}"
-        return ct.TimeResponseData(
-            self.t, np.array([self.signals[n] for n in outputs]),
-            states=np.array([self.states[n] for n in self.states]),
-            inputs=np.array([self.signals[n] for n in inputs]) if inputs else None,
-            output_labels=outputs, state_labels=list(self.states),
-            input_labels=inputs or None, sysname=self.meta.get("system"), title=title,
-            params={**self.params, "wt_status": self.status, "wt_events": self.events},
-            plot_inputs=bool(inputs))
+        """The result as python-control's ``TimeResponseData``: the result itself, which is
+        one (kept for code written before it was)."""
+        return self
 
     def summary_line(self) -> str:
         if self.ok:
             return f"ok: {self.t[0]:.1f}-{self.t[-1]:.1f} s"
         ev = self.events[-1]
         return f"{self.status} at t = {ev['t']:.2f} s: {ev['message']}"
+
+
+#: derived signals whose name carries its unit already
+_DERIVED_UNITS = {"f_Hz": "Hz", "P_g_MW": "MW", "P_mech_MW": "MW", "P_elec_MW": "MW"}
+
+
+def _unit_token(unit: str) -> str:
+    """A unit as a column-name suffix: ``m/s`` -> ``m_per_s``, ``-`` -> ``""``."""
+    if unit in ("-", ""):
+        return ""
+    return unit.replace("/", "_per_").replace(" ", "_").replace("^", "")
+
+
+def column_name(name: str) -> str:
+    """``name`` with its unit (see :meth:`Result.column`)."""
+    from .signals import SIGNALS
+
+    if name in _DERIVED_UNITS:
+        return name
+    sig = SIGNALS.get(name)
+    if sig is None and "_" in name:  # a state "block_signal": the unit of the signal
+        sig = SIGNALS.get(name.split("_", 1)[1])
+    token = _unit_token(sig.unit) if sig is not None else ""
+    return f"{name}_{token}" if token else name
 
 
 # ------------------------------------------------------------------------------------------
