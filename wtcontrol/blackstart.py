@@ -191,7 +191,8 @@ def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator="mppt"
     rp = relay or RelayParams()
     blocks = [
         *turbine_blocks(cfg, reg),
-        base_change("wt_to_MW", ("P_g",), ("P_wind",), "base_wt_MVA", cfg.turbine.s_base_MVA),
+        base_change("wt_to_MW", ("P_g",), ("P_wind",), "base_wt_MVA",
+                    cfg.turbine.s_base_MVA * cfg.turbine.generator_efficiency),  # electrical
         base_change("MW_to_bus", ("P_wind",), ("P_inj",), "base_bus_per_MW",
                     1.0 / mp.s_base_MVA),
         black_start_bus(mp),

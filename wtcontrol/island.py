@@ -222,7 +222,7 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
     base = _farm_base(cfg)
     blocks = [
         *turbine_blocks(cfg, reg),
-        farm_power(base),
+        farm_power(base * cfg.turbine.generator_efficiency),  # electrical power to the bus
         *[hydro_unit(i, hp, trips=trips) for i, hp in ic.units],
         governor_integral(ip),
         island_bus(nums, ip),

@@ -26,6 +26,7 @@ __all__ = [
     "param",
     "ParamSet",
     "TurbineParams",
+    "TurbineDatasheet",
     "SpeedParams",
     "PitchParams",
     "ConverterParams",
@@ -149,6 +150,11 @@ class TurbineParams(ParamSet):
         "reference turbine has ~5.6 s, multi-MW machines 4-6 s", 0.5, 20.0)
     omega_stall: float = param(0.2, "pu", "chosen: rotor speed below which the run is reported "
                                "as a stall (well below omega_min)", 0.0, 0.9)
+    generator_efficiency: float = param(
+        1.0, "-", "thesis Sec. 3.5: generator and converter lossless but for the no-load "
+        "loss P_L; a datasheet turbine gives its own (IEA-15: 0.95756). P_g is the power "
+        "the generator takes from the shaft, its electrical output generator_efficiency "
+        "P_g", 0.5, 1.0)
 
     def _check(self) -> None:
         if not self.v_cut_in < self.v_rated < self.v_cut_out:
@@ -200,6 +206,158 @@ class TurbineParams(ParamSet):
     def k_power(self) -> float:
         """P_aero [pu] = k_power * c_p * v^3 with v in m/s: 0.5 rho A / S_n (eq. 3.8)."""
         return 0.5 * self.rho * math.pi * self.radius**2 / self.rated_power_W
+
+
+#: the per-unit description of :class:`TurbineParams`; a datasheet file may not mix it in
+PU_KEYS = ("s_base_MVA", "v_cut_in", "v_cut_out", "v_tip_max", "cp_rated", "h_inertia")
+_REQUIRED = ("rated_power", "rated_rotor_speed", "rotor_radius", "v_rated", "rotor_inertia")
+_NOT_GIVEN = 0.0  # optional datasheet values: 0 = not given (the controller's default)
+
+
+@dataclass(frozen=True)
+class TurbineDatasheet(ParamSet):
+    """A turbine as its datasheet describes it (issue 15, item 1), with the names of ROSCO's
+    ``turbine_params`` where they exist (``rated_rotor_speed``, ``rated_power``,
+    ``v_rated``, ``v_min``, ``v_max``, ``rotor_inertia``, ``max_pitch_rate``; units as
+    in ROSCO's ``toolbox_schema.yaml``: rad/s, W, m/s, kg m^2, rad/s) plus rotor radius,
+    gearbox ratio and generator efficiency (ROSCO reads these from OpenFAST's ElastoDyn
+    ``TipRad``, ``GBRatio``, ``GenIner`` and ServoDyn ``GenEff``, the last in %: here a
+    fraction).  In a turbine TOML file ``rated_rotor_speed_rpm`` and
+    ``min_rotor_speed_rpm`` may stand for the rad/s values.
+
+    The per-unit bases follow (:meth:`turbine_params`): 1 pu of power is the rated
+    *mechanical* power ``rated_power / generator_efficiency`` (the shaft power at which the
+    generator delivers rated electrical power), 1 pu of speed ``rated_rotor_speed``; the
+    inertia constant is H = J omega_n^2 / (2 P_mech) with J = rotor_inertia +
+    gearbox_ratio^2 generator_inertia (as ROSCO's ``turbine.py``).
+    """
+
+    prefix: ClassVar[str] = "turbine"
+
+    rated_power: float = param(math.nan, "W", "datasheet: rated electrical power (ROSCO "
+                               "turbine_params.rated_power)", 1e3, 1e8)
+    rated_rotor_speed: float = param(math.nan, "rad/s", "datasheet (ROSCO turbine_params."
+                                     "rated_rotor_speed)", 0.05, 50.0)
+    rotor_radius: float = param(math.nan, "m", "datasheet: blade-tip radius (ElastoDyn TipRad)",
+                                1.0, 300.0)
+    v_rated: float = param(math.nan, "m/s", "datasheet (ROSCO turbine_params.v_rated)",
+                           3.0, 30.0)
+    rotor_inertia: float = param(math.nan, "kg m^2", "datasheet: rotor inertia about the "
+                                 "shaft (ROSCO turbine_params.rotor_inertia)", 1.0, 1e11)
+    v_min: float = param(3.0, "m/s", "datasheet: cut-in (ROSCO turbine_params.v_min); chosen "
+                         "3 m/s, usual, if not given", 0.0, 10.0)
+    v_max: float = param(25.0, "m/s", "datasheet: cut-out (ROSCO turbine_params.v_max); chosen "
+                         "25 m/s, the usual IEC value, if not given", 10.0, 60.0)
+    generator_inertia: float = param(0.0, "kg m^2", "datasheet: generator inertia on the "
+                                     "high-speed shaft (ElastoDyn GenIner); 0 if not given",
+                                     0.0, 1e10)
+    gearbox_ratio: float = param(1.0, "-", "datasheet (ElastoDyn GBRatio); 1 = direct drive",
+                                 1.0, 1000.0)
+    generator_efficiency: float = param(1.0, "-", "datasheet (ServoDyn GenEff / 100); 1 if "
+                                        "not given", 0.5, 1.0)
+    max_pitch_rate: float = param(_NOT_GIVEN, "rad/s", "datasheet (ROSCO turbine_params."
+                                  "max_pitch_rate); 0 = not given: PitchParams.rate_max",
+                                  0.0, 1.0)
+    min_rotor_speed: float = param(_NOT_GIVEN, "rad/s", "datasheet (ROSCO controller_params."
+                                   "vs_minspd); 0 = not given: SpeedParams.omega_min", 0.0, 50.0)
+    rho: float = param(1.225, "kg/m^3", "chosen: ISA sea-level air density (OpenFAST "
+                       "AeroDyn AirDens of the reference turbines)", 0.8, 1.5)
+    n_turbines: float = param(1, "-", "chosen: one turbine unless the file says how many "
+                              "are aggregated (Sec. 3.3)", 1, 10000)
+    omega_stall: float = param(0.2, "pu", "as TurbineParams.omega_stall", 0.0, 0.9)
+
+    def _check(self) -> None:
+        if not self.v_min < self.v_rated < self.v_max:
+            raise ParameterError(
+                f"turbine: need v_min < v_rated < v_max, got {self.v_min}, {self.v_rated}, "
+                f"{self.v_max} m/s")
+        cp = self.cp_rated
+        if cp > 16 / 27:
+            raise ParameterError(
+                f"turbine: rated_power {self.rated_power:g} W / generator_efficiency "
+                f"{self.generator_efficiency:g} at v_rated {self.v_rated:g} m/s needs "
+                f"c_p = {cp:.3f} from a rotor of radius {self.rotor_radius:g} m, above the "
+                "Betz limit 0.593: check rated_power [W], rotor_radius [m] and v_rated [m/s]")
+        if self.min_rotor_speed >= self.rated_rotor_speed:
+            raise ParameterError(
+                f"turbine: min_rotor_speed {self.min_rotor_speed:g} rad/s must be below "
+                f"rated_rotor_speed {self.rated_rotor_speed:g} rad/s")
+
+    @classmethod
+    def from_mapping(cls, mapping: dict[str, Any], where: str = "") -> TurbineDatasheet:
+        """From a datasheet table: the required keys present, rpm variants converted, no
+        per-unit key (:data:`PU_KEYS`) mixed in; errors name ``where`` and the key."""
+        where = where or "[turbine]"
+        m = dict(mapping)
+        mixed = sorted(set(m) & set(PU_KEYS))
+        if mixed:
+            raise ParameterError(
+                f"{where}: {', '.join(map(repr, mixed))} (the per-unit description) mixed "
+                "with the datasheet description (rated_power, rotor_radius, ...): give one; "
+                "the datasheet derives the bases from the physical quantities")
+        for name in ("rated_rotor_speed", "min_rotor_speed"):
+            rpm = f"{name}_rpm"
+            if rpm in m:
+                if name in m:
+                    raise ParameterError(f"{where}: both {name!r} [rad/s] and {rpm!r} given")
+                val = m.pop(rpm)
+                if isinstance(val, bool) or not isinstance(val, (int, float)):
+                    raise ParameterError(f"{where}: {rpm} must be a number [rpm], got {val!r}")
+                m[name] = val * math.pi / 30.0
+        missing = [k for k in _REQUIRED if k not in m]
+        if missing:
+            raise ParameterError(f"{where}: datasheet description needs {', '.join(missing)} "
+                                 f"(required: {', '.join(_REQUIRED)})")
+        if "generator_efficiency" in m and isinstance(m["generator_efficiency"], (int, float)) \
+                and 1.0 < m["generator_efficiency"] <= 100.0:
+            raise ParameterError(
+                f"{where}: generator_efficiency = {m['generator_efficiency']!r} is a "
+                "fraction in [0.5, 1] (OpenFAST's GenEff is in %: divide by 100)")
+        return super().from_mapping(m, where=where)  # type: ignore[return-value]
+
+    # -- derived ------------------------------------------------------------------------
+    @property
+    def rated_mech_power(self) -> float:
+        """Rated mechanical (shaft) power [W] = rated_power / generator_efficiency: 1 pu."""
+        return self.rated_power / self.generator_efficiency
+
+    @property
+    def cp_rated(self) -> float:
+        """c_p that gives the rated mechanical power at v_rated [-] (eq. 2.4)."""
+        area = math.pi * self.rotor_radius**2
+        return self.rated_mech_power / (0.5 * self.rho * area * self.v_rated**3)
+
+    @property
+    def inertia(self) -> float:
+        """Inertia on the rotor shaft [kg m^2]: rotor + gearbox_ratio^2 generator."""
+        return self.rotor_inertia + self.gearbox_ratio**2 * self.generator_inertia
+
+    @property
+    def h_inertia(self) -> float:
+        """Inertia constant H = J omega_n^2 / (2 P_mech) [s] on the mechanical base."""
+        return 0.5 * self.inertia * self.rated_rotor_speed**2 / self.rated_mech_power
+
+    @property
+    def rated_generator_speed_rpm(self) -> float:
+        """Rated generator speed [rpm] = gearbox_ratio x rated rotor speed."""
+        return self.gearbox_ratio * self.rated_rotor_speed * 30.0 / math.pi
+
+    def turbine_params(self) -> TurbineParams:
+        """The per-unit :class:`TurbineParams` with these bases: its derived radius and
+        rated speed reproduce ``rotor_radius`` and ``rated_rotor_speed``."""
+        return TurbineParams(
+            s_base_MVA=self.rated_mech_power / 1e6, n_turbines=self.n_turbines,
+            v_rated=self.v_rated, v_cut_in=self.v_min, v_cut_out=self.v_max,
+            v_tip_max=self.rated_rotor_speed * self.rotor_radius, cp_rated=self.cp_rated,
+            rho=self.rho, h_inertia=self.h_inertia, omega_stall=self.omega_stall,
+            generator_efficiency=self.generator_efficiency)
+
+    def summary(self) -> dict[str, float]:
+        """The datasheet values and what is derived from them, for result files."""
+        return {**self.as_dict(), "rated_mech_power_W": self.rated_mech_power,
+                "cp_rated": self.cp_rated, "h_inertia_s": self.h_inertia,
+                "tip_speed_m_s": self.rated_rotor_speed * self.rotor_radius,
+                "rated_generator_speed_rpm": self.rated_generator_speed_rpm}
 
 
 # ------------------------------------------------------------------------------------------

@@ -17,7 +17,8 @@ Scenario TOML layout (every key checked; unknown keys are errors)::
     pitch_regulated = true       # false: regulator on the speed controller only (Sec. 6.6)
     case = "22%"                 # island case: "22%" or "36%"
     duration = 600.0             # [s]
-    turbine = "my_turbine.toml"  # optional turbine/farm file (relative to this file)
+    turbine = "my_turbine.toml"  # optional turbine/farm file (relative to this file), or a
+                                 # shipped one by name: "IEA-15-240-RWT"
     [wind]
     reference = "normal"         # or: file = "wind.csv" with represents = "point" | "rotor" |
                                  # "farm" (what the file is: one anemometer, one rotor's
@@ -162,7 +163,11 @@ def scenario_from_mapping(data: dict[str, Any], where: str = "<scenario>",
         raise ParameterError(f"{where}: each [[load_steps]] needs t [s] and P_load [MW]") \
             from None
     if d.get("turbine") and base_dir is not None and not Path(d["turbine"]).is_absolute():
-        d["turbine"] = str(base_dir / d["turbine"])
+        from .systems import shipped_turbines
+
+        if not (d["turbine"] in shipped_turbines()
+                and not (base_dir / d["turbine"]).exists()):  # else a shipped one by name
+            d["turbine"] = str(base_dir / d["turbine"])
     for key, typ in (("beta0", float), ("duration", float)):
         if key in d:
             try:
@@ -268,7 +273,9 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
         inputs = {"v": wind} | ({"f": 1.0} if "f" in asm.inputs else {})
     res = simulate(asm, inputs, sc.duration, params=params, policy=policy)
     base = asm.meta.get("base_MVA") or res.meta.get("base_MVA")
-    p_mw = res["P_wind"] if "P_wind" in res else res["P_g"] * base
+    # the electrical power delivered (a datasheet's generator efficiency; 1 for the thesis's)
+    p_mw = (res["P_wind"] if "P_wind" in res
+            else res["P_elec_MW"] if "P_elec_MW" in res else res["P_g"] * base)
     f_hz = res["f_Hz"] if "f" in res else np.full(res.t.shape, 50.0)
     m = metrics.summary(res.t, f_hz, p_mw, res["beta"])
     if reference_energy_MWh:
@@ -277,6 +284,16 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
     m["omega_max_pu"] = float(np.max(res["omega"]))
     out = {"name": sc.name, "scenario": sc.to_dict() if not hasattr(sc.wind, "t") else None,
            "status": res.status, "events": res.events, "t_end_s": res.t_end, "metrics": m}
+    ds = getattr(asm.meta.get("config"), "datasheet", None)
+    if ds is not None:  # a datasheet turbine: its bases, shaft and electrical power apart
+        p_mech = res["P_g"] * base
+        m.update({"P_mech_mean_MW": float(np.mean(p_mech)),
+                  "P_elec_mean_MW": float(np.mean(p_mech) * ds.generator_efficiency),
+                  "P_mech_max_MW": float(np.max(p_mech)),
+                  "P_elec_max_MW": float(np.max(p_mech) * ds.generator_efficiency),
+                  "omega_mean_rpm": float(np.mean(res["omega"]) * ds.rated_rotor_speed
+                                          * 30.0 / np.pi)})
+        out["turbine"] = ds.summary()
     if traces:
         out["result"] = res
     return out

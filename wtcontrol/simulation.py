@@ -469,12 +469,15 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
     base = None
     if cfg is not None and hasattr(cfg, "turbine"):
         base = cfg.turbine.farm_MVA if cfg.farm else cfg.turbine.s_base_MVA
+    eta = cfg.turbine.generator_efficiency if cfg is not None and hasattr(cfg, "turbine") \
+        else None
     meta = {
         "system": asm.name, "inputs": list(asm.inputs), "path": path, "solver": kw,
         "integration": stats,
         **({"note": note} if note else {}),
         "operating_point": op,
         "base_MVA": asm.meta.get("base_MVA", base),
+        **({"gen_efficiency": eta} if eta is not None else {}),
         "versions": provenance(),  # wtcontrol version and source fingerprint, libraries
     }
     return Result(T, signals, states, status, events,

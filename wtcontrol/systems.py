@@ -43,6 +43,7 @@ from .params import (
     RocofParams,
     SetPointParams,
     SpeedParams,
+    TurbineDatasheet,
     TurbineParams,
     check_params,
 )
@@ -58,6 +59,9 @@ __all__ = [
     "Monitor",
     "load_turbine_toml",
     "turbine_config_from_mapping",
+    "turbine_file",
+    "shipped_turbines",
+    "optimum_speed_curve",
     "turbine_monitors",
     "resolve_regulator",
     "regulator_label",
@@ -326,6 +330,8 @@ class TurbineConfig:
     setpoint: SetPointParams = field(default_factory=SetPointParams)
     farm: bool = True
     rocof: RocofParams = field(default_factory=RocofParams)
+    #: the datasheet the per-unit data were derived from (issue 15, item 1), if any
+    datasheet: TurbineDatasheet | None = None
 
     @classmethod
     def from_toml(cls, path) -> TurbineConfig:
@@ -348,36 +354,70 @@ _TOML_SECTIONS = {
 }
 
 
+#: keys of a [turbine] table that only the datasheet description has
+DATASHEET_KEYS = ("rated_power", "rated_rotor_speed", "rated_rotor_speed_rpm", "rotor_radius",
+                  "v_min", "v_max", "rotor_inertia", "generator_inertia", "gearbox_ratio",
+                  "max_pitch_rate", "min_rotor_speed", "min_rotor_speed_rpm")
+
+
 def turbine_config_from_mapping(data: dict[str, Any], where: str = "<mapping>",
                                 base_dir=None) -> TurbineConfig:
     """Build a :class:`TurbineConfig` from a parsed TOML mapping (see
     :func:`load_turbine_toml` for the layout); every unknown key is an error."""
-    from pathlib import Path
-
-    from .aero import read_cp_ct_cq
-
     allowed = set(_TOML_SECTIONS) | {"aero", "farm", "name", "description"}
     unknown = sorted(set(data) - allowed)
     if unknown:
         raise ParameterError(f"{where}: unknown key(s)/section(s) {unknown}; allowed: "
                              f"{sorted(allowed)}")
-    kw: dict[str, Any] = {}
-    for sec, cls_ in _TOML_SECTIONS.items():
+    tables: dict[str, dict[str, Any]] = {}
+    for sec in _TOML_SECTIONS:
         table = data.get(sec, {})
         if not isinstance(table, dict):
             raise ParameterError(f"{where}: [{sec}] must be a table")
-        table = dict(table)
+        tables[sec] = dict(table)
+    surface = _surface_from_mapping(data.get("aero", {}), where, base_dir)
+    datasheet = None
+    if set(tables["turbine"]) & set(DATASHEET_KEYS):
+        datasheet = TurbineDatasheet.from_mapping(tables["turbine"], where=f"{where} [turbine]")
+    kw: dict[str, Any] = {}
+    # the pitch before the speed controller: the optimum curve is taken at its offset
+    order = ["turbine", "pitch", *[k for k in _TOML_SECTIONS if k not in ("turbine", "pitch")]]
+    for sec in order:
+        cls_ = _TOML_SECTIONS[sec]
+        table = tables[sec]
+        if sec == "turbine" and datasheet is not None:
+            kw[sec] = datasheet.turbine_params()
+            continue
         if sec == "speed":
-            curve = table.pop("curve", "modified")
+            curve = table.pop("curve", "modified" if datasheet is None else "optimum")
+            if curve not in ("modified", "default", "optimum"):
+                raise ParameterError(f"{where} [speed]: curve = {curve!r}; allowed 'modified' "
+                                     "(Sec. 5.1), 'default' (Sec. 3.6.1) or 'optimum' (from "
+                                     "the c_p surface)")
             if curve == "default":
                 table = {**{"k1": 1 / 12, "k2": 1 / 12**3, "v1": 6.0, "v2": 9.0, "v3": 12.0},
                          **table}
-            elif curve != "modified":
-                raise ParameterError(f"{where} [speed]: curve = {curve!r}; allowed 'modified' "
-                                     "(Sec. 5.1) or 'default' (Sec. 3.6.1)")
-        kw[sec if sec != "converter" else "converter"] = cls_.from_mapping(
-            table, where=f"{where} [{sec}]")
-    aero = data.get("aero", {})
+            table = _datasheet_speed(datasheet, kw, surface, table, curve, where)
+        if sec == "pitch" and datasheet is not None and datasheet.max_pitch_rate > 0:
+            if "rate_max" in table:
+                raise ParameterError(f"{where}: [pitch] rate_max and [turbine] max_pitch_rate "
+                                     "both given; give one")
+            table["rate_max"] = math.degrees(datasheet.max_pitch_rate)
+        kw[sec] = cls_.from_mapping(table, where=f"{where} [{sec}]")
+    farm = data.get("farm", True)
+    if not isinstance(farm, bool):
+        raise ParameterError(f"{where}: farm must be true or false, got {farm!r}")
+    return TurbineConfig(turbine=kw["turbine"], surface=surface, speed=kw["speed"],
+                         pitch=kw["pitch"], converter=kw["converter"],
+                         regulator=kw["regulator"], setpoint=kw["setpoint"], farm=farm,
+                         rocof=kw["rocof"], datasheet=datasheet)
+
+
+def _surface_from_mapping(aero, where: str, base_dir) -> CpSurface:
+    from pathlib import Path
+
+    from .aero import read_cp_ct_cq
+
     if not isinstance(aero, dict):
         raise ParameterError(f"{where}: [aero] must be a table")
     aero = dict(aero)
@@ -387,10 +427,10 @@ def turbine_config_from_mapping(data: dict[str, Any], where: str = "<mapping>",
         if table_path:
             raise ParameterError(f"{where} [aero]: 'table' given with model = 'analytic'")
         try:
-            surface = analytic_surface(**aero)
+            return analytic_surface(**aero)
         except KeyError as exc:
             raise ParameterError(f"{where} [aero]: {exc.args[0]}") from None
-    elif model == "table":
+    if model == "table":
         if not table_path:
             raise ParameterError(f"{where} [aero]: model = 'table' needs table = 'file'")
         if aero:
@@ -398,16 +438,70 @@ def turbine_config_from_mapping(data: dict[str, Any], where: str = "<mapping>",
         p = Path(table_path)
         if base_dir is not None and not p.is_absolute():
             p = Path(base_dir) / p
-        surface = read_cp_ct_cq(p)
-    else:
-        raise ParameterError(f"{where} [aero]: model = {model!r}; allowed 'analytic', 'table'")
-    farm = data.get("farm", True)
-    if not isinstance(farm, bool):
-        raise ParameterError(f"{where}: farm must be true or false, got {farm!r}")
-    return TurbineConfig(turbine=kw["turbine"], surface=surface, speed=kw["speed"],
-                         pitch=kw["pitch"], converter=kw["converter"],
-                         regulator=kw["regulator"], setpoint=kw["setpoint"], farm=farm,
-                         rocof=kw["rocof"])
+        return read_cp_ct_cq(p)
+    raise ParameterError(f"{where} [aero]: model = {model!r}; allowed 'analytic', 'table'")
+
+
+#: chosen: where the optimum reaches rated power before rated speed (IEA-15), the speed
+#: curve reaches omega_max at this fraction of the power limit p_max (a region 2.5, as
+#: ROSCO's TSR_operational 9.0 > the table's lambda_opt 8.7 for the IEA-15 does), so that
+#: above rated wind the pitch holds rated speed and the power order its limit
+RATED_SPEED_AT = 0.95
+
+
+def optimum_speed_curve(tp: TurbineParams, surface: CpSurface, beta: float,
+                        omega_min: float, omega_max: float = 1.0,
+                        p_max: float = 1.0) -> dict[str, float]:
+    """The speed curve that tracks the c_p surface's optimum (eqs. 3.7, 3.9, 3.10).
+
+    With (c_p,max, lambda_opt) of ``surface`` at pitch ``beta`` [deg], optimal operation
+    is omega = K1 v and P = K2 v^3 with K1 = lambda_opt / (omega_n R) [1/(m/s)] and
+    K2 = c_p,max 0.5 rho A / S_n [1/(m/s)^3]; the quadratic of eq. 3.4 is fitted (eq. 3.10)
+    at the wind speeds where it reaches ``omega_min``, ``omega_max`` and midway, so that
+    it is exact at both ends of the range in which the speed curve acts.
+
+    If that optimum would reach ``p_max`` before ``omega_max`` (K2 / K1^3 > p_max omega_max^3,
+    the IEA-15 with its table), the speed at full power would stay below rated.  K1 is then
+    raised so that the curve reaches ``omega_max`` at :data:`RATED_SPEED_AT` x ``p_max``:
+    the turbine runs at a tip-speed ratio a few per cent above lambda_opt (c_p within
+    ~1 % of c_p,max on a flat optimum), and rated power comes at rated speed.
+    """
+    cp_max, lam_opt = surface.maximum(beta)
+    tip = tp.omega_n * tp.radius
+    k1 = lam_opt / tip
+    k2 = cp_max * tp.k_power()
+    if k2 / k1**3 > p_max * omega_max**3:
+        k1 = omega_max * (k2 / (RATED_SPEED_AT * p_max)) ** (1.0 / 3.0)
+    v1, v3 = omega_min / k1, omega_max / k1
+    return {"k1": k1, "k2": k2, "v1": v1, "v2": 0.5 * (v1 + v3), "v3": v3}
+
+
+def _datasheet_speed(ds, kw, surface, table, curve, where) -> dict[str, Any]:
+    """The [speed] table of a datasheet turbine: omega_min from min_rotor_speed, p_max
+    1 pu (rated electrical power at the mechanical base), the curve from the optimum of
+    the c_p surface unless the file gives K1, K2 and the three speeds."""
+    table = dict(table)
+    if ds is not None and ds.min_rotor_speed > 0:
+        if "omega_min" in table:
+            raise ParameterError(f"{where}: [speed] omega_min and [turbine] min_rotor_speed "
+                                 "both given; give one")
+        table["omega_min"] = ds.min_rotor_speed / ds.rated_rotor_speed
+    if ds is not None:
+        table.setdefault("p_max", 1.0)
+    if curve != "optimum":
+        return table
+    curve_keys = ("k1", "k2", "v1", "v2", "v3")
+    given = [k for k in curve_keys if k in table]
+    if given:
+        raise ParameterError(f"{where} [speed]: {given} given with the curve from the c_p "
+                             "optimum; set curve = 'modified' to give K1, K2, v1-v3 yourself")
+    pitch = kw["pitch"]
+    beta = min(max(pitch.beta0, pitch.beta_min), pitch.beta_max)
+    sp_default = SpeedParams()
+    w_min = table.get("omega_min", sp_default.omega_min)
+    w_max = table.get("omega_max", sp_default.omega_max)
+    p_max = table.get("p_max", sp_default.p_max)
+    return {**table, **optimum_speed_curve(kw["turbine"], surface, beta, w_min, w_max, p_max)}
 
 
 def load_turbine_toml(path) -> TurbineConfig:
@@ -416,20 +510,48 @@ def load_turbine_toml(path) -> TurbineConfig:
     Layout (every section optional; unknown keys are errors naming key and file)::
 
         farm = true                       # aggregated farm (Sec. 3.3) or one turbine
-        [turbine]  s_base_MVA = 3.075 ... # TurbineParams fields
-        [aero]     model = "analytic"     # or: table = "Cp_Ct_Cq.NREL5MW.txt"
-        [speed]    curve = "modified"     # or "default"; SpeedParams fields
+        [turbine]  s_base_MVA = 3.075 ... # TurbineParams fields (per-unit description), or
+        [turbine]  rated_power = 15e6 ... # the datasheet (TurbineDatasheet; not both)
+        [aero]     model = "analytic"     # or: table = "Cp_Ct_Cq.IEA15MW.txt"
+        [speed]    curve = "modified"     # or "default", "optimum" (a datasheet's default)
         [pitch]    beta0 = 3.3 ...        # PitchParams fields
         [converter] [regulator] [setpoint]
 
-    A relative ``table`` path is taken relative to the TOML file.
-    """
-    from pathlib import Path
+    A relative ``table`` path is taken relative to the TOML file.  ``path`` may be the
+    name of a shipped turbine (:func:`shipped_turbines`: ``"IEA-15-240-RWT"``).
 
+    A datasheet ``[turbine]`` (:class:`~wtcontrol.params.TurbineDatasheet`: ROSCO's
+    ``rated_power`` [W], ``rated_rotor_speed`` [rad/s] or ``rated_rotor_speed_rpm``,
+    ``v_rated``, ``v_min``, ``v_max`` [m/s], ``rotor_inertia`` [kg m^2],
+    ``max_pitch_rate`` [rad/s], plus ``rotor_radius`` [m], ``gearbox_ratio``,
+    ``generator_efficiency``, ...) derives the per-unit bases; its ``max_pitch_rate`` sets
+    ``[pitch] rate_max`` and ``min_rotor_speed`` ``[speed] omega_min``, the power order is
+    limited to 1 pu (rated electrical power) and the speed curve follows the c_p surface's
+    optimum (:func:`optimum_speed_curve`) unless ``[speed] curve`` says otherwise.
+    """
     from .params import read_toml
 
-    p = Path(path)
+    p = turbine_file(path)
     return turbine_config_from_mapping(read_toml(p), where=str(p), base_dir=p.parent)
+
+
+def shipped_turbines() -> list[str]:
+    """Names of the turbine files shipped with wtcontrol (``wtcontrol/data/turbines``)."""
+    from pathlib import Path
+
+    return sorted(p.stem for p in (Path(__file__).parent / "data" / "turbines").glob("*.toml"))
+
+
+def turbine_file(path):
+    """The turbine TOML file ``path``, or the shipped one of that name
+    (``"IEA-15-240-RWT"``, see :func:`shipped_turbines`) when ``path`` is a bare name
+    without suffix that names no file."""
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.exists() and p.suffix == "" and p.name == str(path) and str(path) in shipped_turbines():
+        return Path(__file__).parent / "data" / "turbines" / f"{path}.toml"
+    return p
 
 
 def _replace(obj, **kw):
@@ -636,7 +758,16 @@ def turbine_equilibrium(v: float, params: dict[str, Any], regulator: str = "mppt
     x_pitch = 0.0
     loss = params["conv_p_loss"]
     p_rated = p_max - loss  # P_g when the power order P_ref = P_g + losses sits on p_max
-    if h(w_max) <= 1e-12 and _p_aero(v, w_max, beta_part, params) > p_rated:
+    if h(w_max) > 1e-12 and h(w_min) < -1e-12:
+        omega_part = brentq(h, w_min, w_max, xtol=1e-13)
+    else:
+        omega_part = w_max if h(w_max) <= 1e-12 else w_min
+    # full load when the power order would exceed its limit: at the speed limit (the
+    # thesis's turbine reaches omega_max first), or already on the curve below it (a
+    # turbine whose optimum reaches rated power before rated speed, e.g. IEA-15: the
+    # speed rises to omega_max and the pitch takes over)
+    if _p_aero(v, w_max, beta_part, params) > p_rated and (
+            h(w_max) <= 1e-12 or _p_aero(v, omega_part, beta_part, params) > p_rated):
         # full load: the power order sits on its limit (P_head = 0), the pitch integral's
         # leak is off and the pitch PI holds omega = omega_max exactly (no steady error):
         # P_aero(v, omega_max, beta) = P_g
@@ -655,7 +786,7 @@ def turbine_equilibrium(v: float, params: dict[str, Any], regulator: str = "mppt
     elif h(w_min) >= -1e-12:
         omega, branch = w_min, "minimum speed"
     else:
-        omega = brentq(h, w_min, w_max, xtol=1e-13)
+        omega = omega_part
         branch = "partial load"
     p_g = _p_aero(v, omega, beta, params)
     if p_g <= 0:
