@@ -151,6 +151,18 @@ def test_bad_datasheet_is_refused(tmp_path, turbine, match) -> None:
         load_turbine_toml(_write(tmp_path, turbine))
 
 
+def test_readme_shows_the_example_scenario() -> None:
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text()
+    blocks = [b for b in re.findall(r"^```toml\n(.*?)^```", readme, re.S | re.M)
+              if 'turbine = "IEA-15-240-RWT"' in b]
+    example = (root / "examples" / "iea15_turbine.toml").read_text()
+    assert blocks and example.endswith(blocks[0])
+    assert "wtcontrol simulate examples/iea15_turbine.toml" in readme
+
+
 def test_simulate_cli_runs_the_worked_example(tmp_path) -> None:
     """``wtcontrol simulate`` on the README's example scenario: electrical and mechanical
     power both in the summary and the time series."""
