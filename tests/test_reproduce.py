@@ -9,10 +9,33 @@ from wtcontrol.studies.ch6_island import OFFSETS, THESIS_TABLE_6_2, THESIS_TABLE
 
 
 @pytest.fixture(scope="module")
-def out(tmp_path_factory):
+def run(tmp_path_factory):
+    """The quick reproduction with its progress output captured as piped (not a TTY)."""
+    import contextlib
+    import io
+
     d = tmp_path_factory.mktemp("results")
-    assert main(["reproduce", "--quick", "--no-progress", "--out", str(d)]) == 0
-    return d
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        assert main(["reproduce", "--quick", "--out", str(d)]) == 0
+    return d, err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def out(run):
+    return run[0]
+
+
+def test_piped_progress_is_one_line_per_stage(run):
+    """Piped, ``wtcontrol reproduce`` logs one line per stage and draws no bar (issue 15,
+    item 6)."""
+    lines = run[1].splitlines()
+    assert "\r" not in run[1]  # no tqdm redraws in a log
+    stages = [ln for ln in lines if ln.startswith("wtcontrol: ")]
+    assert [ln.split(":")[1].split()[0] for ln in stages] == [
+        "sec5_2", "ch6", "stats", "stability", "ch7"]
+    assert all(": done in " in ln and ln.rstrip().endswith((" s", ")")) for ln in stages)
+    assert "validation claims hold" in stages[1]
 
 
 def test_report_has_every_table_and_claim(out):

@@ -143,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quick", action="store_true", help="short runs (for tests and CI)")
     r.add_argument("--workers", type=int, default=None, help="parallel processes "
                    "(default: all cores)")
-    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar and no per-stage log lines")
     r.set_defaults(func=_cmd_reproduce)
 
     s = sub.add_parser("simulate", help="run one scenario TOML file; writes the time series, "

@@ -310,17 +310,18 @@ def _run_one(args):
 def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: bool = False,
              progress: bool = True, desc: str = "cases") -> list[dict[str, Any]]:
     """Run independent scenarios in parallel processes (all cores by default), with a
-    progress bar; results in the order given."""
+    progress bar on a terminal (none when the output is piped:
+    :func:`wtcontrol.progress.bar`); results in the order given."""
     import os
     from concurrent.futures import as_completed
 
-    from tqdm import tqdm
+    from .progress import bar as progress_bar
 
     workers = workers or os.cpu_count() or 1
     parallel = workers > 1 and len(scenarios) > 1
     jobs = [(sc, traces) for sc in scenarios]
     out: list[dict[str, Any] | None] = [None] * len(jobs)
-    bar = tqdm(total=len(jobs), desc=desc, disable=not progress, unit="case")
+    bar = progress_bar(len(jobs), desc, unit="case", enabled=progress)
     if not parallel:
         for i, j in enumerate(jobs):
             out[i] = _run_one(j)

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from wtcontrol.io import provenance_line, write_json_atomic
+from wtcontrol.progress import is_tty, stage
 from wtcontrol.report import figure_md, write_report
 
 HEADER = """# wtcontrol reproduction report
@@ -140,27 +141,33 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     timings: dict[str, float] = {}
     sections = [HEADER.format(provenance=provenance_line()), calibration_section()]
 
-    t = time.perf_counter()
-    s52 = sec5_2_demo.main(quick=quick, out=out)
-    timings["sec5_2"] = time.perf_counter() - t
+    with stage("sec5_2 (Sec. 5.2 demonstration)", progress) as st:
+        s52 = sec5_2_demo.main(quick=quick, out=out)
+    timings["sec5_2"] = st.seconds
     sections.append(_sec5_2_section(s52))
 
-    t = time.perf_counter()
-    ev6 = ch6_island.main(quick=quick, out=out, workers=workers, progress=progress)
-    timings["ch6"] = time.perf_counter() - t
+    with stage("ch6 (Ch. 6 island studies)", progress) as st:
+        ev6 = ch6_island.main(quick=quick, out=out, workers=workers, progress=progress)
+        counts = ch6_island.claim_counts(ev6["claims"])
+        st.note = f"{counts['hold']} of {counts['total']} validation claims hold"
+    timings["ch6"] = st.seconds
     sections.append(ch6_island.report_section(ev6))
 
     ran = {"sec5_2": True, "ch6": True}
-    for name, modname in (("stats", "wtcontrol.studies.ch6_statistics"),
-                          ("stability", "wtcontrol.studies.stability"),
-                          ("ch7", "wtcontrol.studies.ch7_black_start")):
+    for name, modname, what in (
+            ("stats", "wtcontrol.studies.ch6_statistics", "statistics over wind seeds"),
+            ("stability", "wtcontrol.studies.stability", "linearised stability"),
+            ("ch7", "wtcontrol.studies.ch7_black_start", "Ch. 7 black start")):
         mod = _optional(modname)
         ran[name] = mod is not None
         if mod is None:
             continue
-        t = time.perf_counter()
-        res = mod.main(quick=quick, out=out / name if name == "stability" else out)
-        timings[name] = time.perf_counter() - t
+        with stage(f"{name} ({what})", progress) as st:
+            if name == "stats":
+                res = mod.main(quick=quick, out=out, progress=progress and is_tty())
+            else:
+                res = mod.main(quick=quick, out=out / name if name == "stability" else out)
+        timings[name] = st.seconds
         if hasattr(mod, "report_section"):
             sections.append(mod.report_section(res))
     total = time.perf_counter() - t0
