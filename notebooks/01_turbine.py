@@ -129,8 +129,8 @@ print("largest power:", res["P_g_MW"].max().round(3), "MW")
 res.meta["versions"]
 
 # %%
-df = res.to_dataframe()
-df[["v", "omega", "omega_ref", "beta", "P_g", "c_p"]].iloc[::1000]
+df = res.to_dataframe()  # each column named with its unit (res["omega"] by the bare name)
+df[["v_m_per_s", "omega_pu", "omega_ref_pu", "beta_deg", "P_g_pu", "c_p"]].iloc[::1000]
 
 # %%
 os.makedirs("results", exist_ok=True)

@@ -65,6 +65,7 @@ def test_columns_carry_units(res) -> None:
         unit = SIGNALS[name].unit
         assert (column_name(name) == name) == (unit == "-"), name
     assert column_name("P_wind") == "P_wind_MW" and column_name("dfdt") == "dfdt_pu_per_s"
+    assert column_name("P_sg_pu") == "P_sg_pu" and column_name("P_sg") == "P_sg_MW"
     # by the bare signal name and by the column name alike
     np.testing.assert_array_equal(res["beta_deg"], res["beta"])
     assert "omega_pu" in res and "omega" in res and "nope" not in res
@@ -89,8 +90,13 @@ def test_python_control_plot(res) -> None:
 
 def test_pickles(res) -> None:
     """Results travel between processes (``run_many(traces=True)``)."""
-    back = pickle.loads(pickle.dumps(res))
+    blob = pickle.dumps(res)
+    # the by-name views are not pickled as copies of the arrays: the state saves them
+    naive = len(pickle.dumps(dict(res.__dict__)))
+    assert len(blob) < naive - 0.9 * (res.y.nbytes + res.u.nbytes + res.x.nbytes)
+    back = pickle.loads(blob)
     assert isinstance(back, Result) and back.status == res.status
+    assert back.signals["omega"].base is back.y  # views again, not copies
     for name in res.names():
         np.testing.assert_array_equal(back[name], res[name])
     assert back.to_pandas().equals(res.to_pandas())

@@ -196,6 +196,22 @@ class Result(ct.TimeResponseData):
         self._states: dict[str, np.ndarray] = (
             {n: self.x[i] for i, n in enumerate(snames)} if snames else {})
 
+    def __getstate__(self) -> dict[str, Any]:
+        # the by-name dictionaries are views of y, u, x: pickle the arrays once
+        state = dict(self.__dict__)
+        state["signals"] = list(self.signals)
+        state.pop("_states")
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        order = state.pop("signals")
+        self.__dict__.update(state)
+        by_name = {n: self.u[i] for i, n in enumerate(self.input_labels)}
+        by_name.update({n: self.y[i] for i, n in enumerate(self.output_labels)})
+        self.signals = {n: by_name[n] for n in order}
+        self._states = {n: self.x[i] for i, n in enumerate(self.state_labels)} \
+            if self.x is not None else {}
+
     @property
     def ok(self) -> bool:
         return self.status == "ok"
@@ -291,7 +307,9 @@ def column_name(name: str) -> str:
     if sig is None and "_" in name:  # a state "block_signal": the unit of the signal
         sig = SIGNALS.get(name.split("_", 1)[1])
     token = _unit_token(sig.unit) if sig is not None else ""
-    return f"{name}_{token}" if token else name
+    if not token or name.endswith(f"_{token}"):  # P_sg_pu, P_motor_pu: named with it already
+        return name
+    return f"{name}_{token}"
 
 
 # ------------------------------------------------------------------------------------------
