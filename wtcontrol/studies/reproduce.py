@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from wtcontrol.io import provenance_line, write_json_atomic
-from wtcontrol.progress import is_tty, stage
+from wtcontrol.progress import stage
 from wtcontrol.report import figure_md, write_report
 
 HEADER = """# wtcontrol reproduction report
@@ -154,20 +154,17 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     sections.append(ch6_island.report_section(ev6))
 
     ran = {"sec5_2": True, "ch6": True}
-    for name, modname, what in (
-            ("stats", "wtcontrol.studies.ch6_statistics", "statistics over wind seeds"),
-            ("stability", "wtcontrol.studies.stability", "linearised stability"),
-            ("ch7", "wtcontrol.studies.ch7_black_start", "Ch. 7 black start")):
+    for name, modname in (("stats", "wtcontrol.studies.ch6_statistics"),
+                          ("stability", "wtcontrol.studies.stability"),
+                          ("ch7", "wtcontrol.studies.ch7_black_start")):
         mod = _optional(modname)
         ran[name] = mod is not None
         if mod is None:
             continue
-        with stage(f"{name} ({what})", progress) as st:
-            if name == "stats":
-                res = mod.main(quick=quick, out=out, progress=progress and is_tty())
-            else:
-                res = mod.main(quick=quick, out=out / name if name == "stability" else out)
-        timings[name] = st.seconds
+        t = time.perf_counter()
+        with stage(f"{name} ({modname})", progress):  # one line when piped (issue 15, item 6)
+            res = mod.main(quick=quick, out=out / name if name == "stability" else out)
+        timings[name] = time.perf_counter() - t
         if hasattr(mod, "report_section"):
             sections.append(mod.report_section(res))
     total = time.perf_counter() - t0
