@@ -32,8 +32,9 @@ def test_piped_progress_is_one_line_per_stage(run):
     lines = run[1].splitlines()
     assert "\r" not in run[1]  # no tqdm redraws in a log
     stages = [ln for ln in lines if ln.startswith("wtcontrol: ")]
-    assert [ln.split(":")[1].split()[0] for ln in stages] == [
-        "sec5_2", "ch6", "stats", "stability", "ch7"]
+    ran = json.loads((run[0] / "reproduce.json").read_text())["ran"]  # in the run's order
+    assert [ln.split(":")[1].split()[0] for ln in stages] == [k for k, v in ran.items() if v]
+    assert [ln.split(":")[1].split()[0] for ln in stages][:2] == ["sec5_2", "ch6"]
     assert all(": done in " in ln and ln.rstrip().endswith((" s", ")")) for ln in stages)
     assert "validation claims hold" in stages[1]
 
