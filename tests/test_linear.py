@@ -194,6 +194,81 @@ def test_island_loops_exist_and_regulator_break_is_consumer_specific(island_freg
     assert lp.consumers == ["freg"] and lp.producer == "bus" and lp.active
 
 
+def test_one_finite_difference_jacobian(island_freg):
+    """Issue 15, item 2: one finite-difference Jacobian.  The generated module's ``jac_t``
+    (scipy's implicit methods), ``jac_fd`` / ``fd_jacobian_into`` (the Rosenbrock
+    integrator) and ``linearize_fd`` (linear.py) give the same matrix to the last bit, and
+    linear.py's models are python-control's ``linearize`` quotients to the last bit: the
+    whole assembly's (fused nlsys) and each block's."""
+    from wtcontrol import fused
+
+    asm = island_freg
+    opp = _op(asm, 11.0, 3.3)
+    p = asm.layout.pack_params(opp.params)
+    w = np.zeros(asm.layout.nw)
+    tu = np.array([0.0, 1.0])
+    U = np.repeat(opp.u[:, None], 2, axis=1)
+    nx = asm.layout.nx
+    J_gen = asm.fast.jac_t(0.5, opp.x, tu, U, p, w)
+    J_fd = asm.fast.jacobian(0.5, opp.x, tu, U, p, w)
+    J_lin = fused.linearize_fd(asm.fast.rhs_c, opp.x, opp.u, p, w, np.zeros(0, np.int64), nx,
+                               0.0)
+    assert np.array_equal(J_gen, J_fd) and np.array_equal(J_fd, J_lin)
+    # python-control's step 1e-6 on the fused nlsys: the same quotients
+    ref = ct.linearize(asm.fused_nlsys, opp.x, opp.u, params=opp.params, eps=1e-6)
+    lin = wl.linearize(opp)
+    for m in ("A", "B", "C", "D"):
+        assert np.array_equal(np.asarray(getattr(lin, m)), np.asarray(getattr(ref, m))), m
+    # and as plain Python on the layout's evaluation (a user's nlsys block takes this path)
+    J_py = wl._fd_py(asm.layout.rhs_into, opp.x, opp.u, p, w, np.zeros(0, np.int64), nx,
+                     1e-6)
+    np.testing.assert_allclose(J_py, np.asarray(ref.A), rtol=1e-12, atol=1e-12)
+    # each block against python-control's linearize of the block
+    sig = opp.signals()
+    for blk, sl, lb in zip(asm.blocks, asm.layout.slots, wl.linear_blocks(opp), strict=True):
+        ub = [sig[n] for n in blk.input_labels]
+        rb = ct.linearize(blk, opp.x[sl.x0:sl.x0 + sl.nx], ub,
+                          params={k: opp.params[k] for k in blk.params}, eps=1e-6)
+        for m in ("A", "B", "C", "D"):
+            assert np.array_equal(np.asarray(getattr(lb, m)).reshape(np.shape(getattr(rb, m))),
+                                  np.asarray(getattr(rb, m))), (blk.name, m)
+
+
+def test_loops_equal_python_control_interconnect(island_freg):
+    """The loops are connected in numpy (:func:`wl._connect`); python-control's
+    ``interconnect`` of the same linear blocks (the way it was done before, ~20 ms a loop)
+    gives the same loop gain (its own numerical linearisation of the linear blocks: ~1e-9)."""
+    opp = _op(island_freg, 11.0, 3.3)
+    blocks = wl.linear_blocks(opp)
+    for name, (sig, cons) in wl.standard_loops(island_freg).items():
+        lp = wl.open_loop(opp, sig, cons, blocks=blocks)
+        brk = f"{sig}_brk"
+        new = [ct.ss(b.A, b.B, b.C, b.D, states=list(b.state_labels),
+                     inputs=[brk if (n == sig and b.name in lp.consumers) else n
+                             for n in b.input_labels],
+                     outputs=list(b.output_labels), name=b.name) for b in blocks]
+        G = ct.interconnect(new, inputs=[brk], outputs=[sig], check_unused=False)
+        np.testing.assert_allclose(wl.freqresp(lp.L, W), -wl.freqresp(G, W), rtol=1e-7,
+                                   err_msg=name)
+
+
+def test_margin_response_is_python_control_frequency_response(island_freg):
+    """The margins' Schur-form evaluation equals ``control.frequency_response`` (which
+    ``freqresp`` is) on the island's loops, the ones whose eigenvector matrix is singular
+    (near-repeated hydro modes: the former modal form could not be used) included."""
+    opp = _op(island_freg, 11.0, 3.3)
+    w = wl.default_grid(None, 400)
+    conds = []
+    for sig, cons in wl.standard_loops(island_freg).values():
+        L = wl.open_loop(opp, sig, cons).L
+        conds.append(np.linalg.cond(np.linalg.eig(np.asarray(L.A))[1]))
+        ref = np.asarray(ct.frequency_response(L, w).complex).ravel()
+        got = wl._Response(L)(w)[:, 0, 0]
+        np.testing.assert_allclose(got, ref, rtol=1e-8)
+        assert wl._Response(L).at(w[123]) == pytest.approx(ref[123], rel=1e-8)
+    assert max(conds) > 1e12  # the ill-conditioned case is among them
+
+
 # ------------------------------------------------------------------------------------------
 # margins
 # ------------------------------------------------------------------------------------------

@@ -235,7 +235,7 @@ class Layout:
             "", "",
             "@kernel",
             "def jac_t(t, x, tu, U, p, w):",
-            "    # forward differences; for scipy's implicit methods (called per step)",
+            "    # fd_partials_into's relative-step rule spelled out (see FusedSystem.jac_t)",
             f"    u = np.empty({nu})",
             "    interp_rows(t, tu, U, u)",
             f"    f0 = np.empty({self.nx})",
@@ -300,6 +300,7 @@ if JIT:
     _RHS = _nt.FunctionType(RHS_SIG)
     _SIGS = {
         "jac": _F2(_RHS, _nt.float64, _F1, _F1, _F2, _F1, _F1),
+        "lin": _F2(_RHS, _F1, _F1, _F1, _F1, _I1, _nt.int64, _nt.float64),
         "dp5": _nt.Tuple((_nt.int64, _nt.int64, _nt.float64, _nt.int64, _nt.float64,
                           _nt.int64, _nt.int64, _nt.int64))(
             _RHS, _nt.float64, _nt.float64, _F1, _F1, _F2, _F1, _F1, _F1, _nt.float64,
@@ -371,21 +372,59 @@ def _rhs_at(rhs, t, x, tu, U, p, w, u, dx):
 
 
 @kernel
+def fd_partials_into(rhs, x, u, p, w, f0, y0, out_idx, ncol, h_abs, J, xj, uj, fj):
+    """The package's one finite-difference Jacobian: one-sided differences of the fused
+    right-hand side ``rhs(x, u, p, w, dx)`` and of the signals it leaves in ``w``.
+
+    Column k < ``ncol`` differentiates with respect to z_k, z = (x, u); rows are dx/dt
+    (``x.size``) then the signals ``w[out_idx]``: ``J = [[A, B], [C, D]]`` cut to ``ncol``
+    columns.  ``f0``, ``y0`` are dx/dt and ``w[out_idx]`` at (x, u).  Step: ``h_abs`` if it
+    is not 0 (python-control's ``linearize`` convention: an absolute step, negative for
+    backward differences, the quotient divided by ``h_abs``), else sqrt(eps) max(1, |z_k|)
+    divided by the step actually taken (scipy's rule).  ``xj``, ``uj``, ``fj`` are work
+    buffers (``uj`` may be ``u`` itself when ``ncol <= x.size``).  Used by
+    :func:`fd_jacobian_into` (the Rosenbrock integrator, :func:`jac_fd`), by
+    :func:`linearize_fd` (:mod:`wtcontrol.linear`) and, as plain Python, for blocks
+    that run Python functions."""
+    nx = x.size
+    ny = out_idx.size
+    for i in range(nx):
+        xj[i] = x[i]
+    for i in range(u.size):
+        uj[i] = u[i]
+    for k in range(ncol):
+        z = x[k] if k < nx else u[k - nx]
+        if h_abs != 0.0:
+            h = h_abs
+            zp = z + h
+        else:
+            h = 1.4901161193847656e-08 * max(1.0, abs(z))
+            zp = z + h
+            h = zp - z
+        if k < nx:
+            xj[k] = zp
+        else:
+            uj[k - nx] = zp
+        rhs(xj, uj, p, w, fj)
+        for i in range(nx):
+            J[i, k] = (fj[i] - f0[i]) / h
+        for i in range(ny):
+            J[nx + i, k] = (w[out_idx[i]] - y0[i]) / h
+        if k < nx:
+            xj[k] = x[k]
+        else:
+            uj[k - nx] = u[k - nx]
+
+
+@kernel
 def fd_jacobian_into(rhs, t, x, f0, tu, U, p, w, u, J, xj, fj):
     """Forward-difference Jacobian d rhs/dx at (t, x) into ``J``, given f0 = rhs(t, x); one
-    right-hand side per state (``u``, ``xj``, ``fj`` are work buffers).  Shared by
+    right-hand side per state (``u``, ``xj``, ``fj`` are work buffers): the inputs
+    interpolated at ``t``, then :func:`fd_partials_into` on the states.  Shared by
     :func:`jac_fd` and the Rosenbrock integrator (:mod:`wtcontrol.rosenbrock`)."""
-    n = x.size
-    for i in range(n):
-        xj[i] = x[i]
-    for j in range(n):
-        h = 1.4901161193847656e-08 * max(1.0, abs(x[j]))
-        xj[j] = x[j] + h
-        h = xj[j] - x[j]
-        _rhs_at(rhs, t, xj, tu, U, p, w, u, fj)
-        for i in range(n):
-            J[i, j] = (fj[i] - f0[i]) / h
-        xj[j] = x[j]
+    interp_rows(t, tu, U, u)
+    fd_partials_into(rhs, x, u, p, w, f0, f0, np.empty(0, np.int64), x.size, 0.0, J, xj, u,
+                     fj)
 
 
 @_typed("jac")
@@ -396,6 +435,23 @@ def jac_fd(rhs, t, x, tu, U, p, w):
     _rhs_at(rhs, t, x, tu, U, p, w, u, f0)
     J = np.empty((n, n))
     fd_jacobian_into(rhs, t, x, f0, tu, U, p, w, u, J, np.empty(n), np.empty(n))
+    return J
+
+
+@_typed("lin")
+def linearize_fd(rhs, x, u, p, w, out_idx, ncol, h_abs):
+    """``[[A, B], [C, D]]`` (first ``ncol`` columns) of the fused system at (x, u) with the
+    outputs ``w[out_idx]``, by :func:`fd_partials_into` (step ``h_abs``, 0 for the relative
+    rule); compiled once for every assembly, called once per linearisation."""
+    nx = x.size
+    f0 = np.empty(nx)
+    rhs(x, u, p, w, f0)
+    y0 = np.empty(out_idx.size)
+    for i in range(out_idx.size):
+        y0[i] = w[out_idx[i]]
+    J = np.empty((nx + out_idx.size, ncol))
+    fd_partials_into(rhs, x, u, p, w, f0, y0, out_idx, ncol, h_abs, J, np.empty(nx),
+                     np.empty(u.size), np.empty(nx))
     return J
 
 
@@ -630,7 +686,16 @@ class FusedSystem:
 
     def jac_t(self, t, x, tu, U, p, w) -> np.ndarray:
         """Finite-difference Jacobian d rhs / dx at time ``t`` (compiled in the generated
-        module: cheap to call, for scipy's implicit methods)."""
+        module: cheap to call, for scipy's implicit methods).
+
+        The one place the difference loop of :func:`fd_partials_into` is written out again
+        (the same step rule and quotient, equal to the last bit: a test), because it must be:
+        a generated function that passes its own right-hand side to the shared kernel
+        cannot be cached by numba ("uses dynamic globals": every process would recompile
+        it), and calling the shared kernel from Python (:meth:`jacobian`) costs ~90 us more
+        per call for converting the right-hand side to a first-class function, while scipy's
+        LSODA asks for ~2900 Jacobians in one 600-s island run (measured: +0.26 s on ~1 s).
+        """
         return self.module.jac_t(float(t), np.ascontiguousarray(x, dtype=float), tu, U, p, w)
 
     def jacobian(self, t, x, tu, U, p, w) -> np.ndarray:

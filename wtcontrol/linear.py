@@ -58,6 +58,8 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, minimize_scalar
 
+from ._jit import kernel
+from .fused import fd_partials_into, linearize_fd
 from .params import ParameterError
 
 __all__ = [
@@ -77,6 +79,7 @@ __all__ = [
     "freqresp",
     "Margins",
     "margins",
+    "phase_margin",
     "ct_margins",
     "Mode",
     "modes",
@@ -184,24 +187,47 @@ def _rhs(asm, x, u, params, packed: np.ndarray | None = None) -> np.ndarray:
     return dx
 
 
+def _fd(asm, x, u, p, out_idx=None, ncol: int | None = None, eps: float = _EPS) -> np.ndarray:
+    """``[[A, B], [C, D]]`` of the fused system at (x, u), packed parameters ``p``, outputs
+    the signals ``out_idx``, first ``ncol`` columns (default the states), by the package's
+    one finite-difference Jacobian :func:`wtcontrol.fused.fd_partials_into` with
+    python-control's absolute step ``eps`` (negative: backward differences): compiled on
+    the assembly's generated right-hand side, or its plain-Python form where a block runs
+    Python functions (a user's nlsys)."""
+    x = np.ascontiguousarray(x, dtype=float)
+    u = np.ascontiguousarray(u, dtype=float)
+    out_idx = np.zeros(0, np.int64) if out_idx is None else np.asarray(out_idx, np.int64)
+    ncol = x.size if ncol is None else int(ncol)
+    w = np.zeros(asm.layout.nw)
+    if asm.layout.compilable:
+        return linearize_fd(asm.fast.rhs_c, x, u, p, w, out_idx, ncol, float(eps))
+    return _fd_py(asm.layout.rhs_into, x, u, p, w, out_idx, ncol, eps)
+
+
+def _fd_py(rhs, x, u, p, w, out_idx, ncol, eps) -> np.ndarray:
+    """:func:`wtcontrol.fused.fd_partials_into` as plain Python on a Python ``rhs``."""
+    nx = x.size
+    f0 = np.empty(nx)
+    rhs(x, u, p, w, f0)
+    y0 = np.array(w[out_idx], dtype=float)
+    J = np.empty((nx + out_idx.size, ncol))
+    getattr(fd_partials_into, "py_func", fd_partials_into)(
+        rhs, x, u, p, w, f0, y0, out_idx, ncol, float(eps), J, np.empty(nx), np.empty(u.size),
+        np.empty(nx))
+    return J
+
+
 def _jacobian(asm, x, u, params, eps=_EPS) -> np.ndarray:
     """State Jacobian of the fused right-hand side by one-sided differences (step ``eps``)."""
-    p = asm.layout.pack_params(params)
-    f0 = _rhs(asm, x, u, params, p)
-    n = x.size
-    J = np.empty((n, n))
-    for i in range(n):
-        xp = np.array(x, float)
-        xp[i] += eps
-        J[:, i] = (_rhs(asm, xp, u, params, p) - f0) / eps
-    return J
+    return _fd(asm, x, u, asm.layout.pack_params(params), eps=eps)
 
 
 def jacobian_sides(asm, x, u, params, tol: float = 1e-3) -> dict[str, float]:
     """States whose forward and backward Jacobian columns differ (a limit is active exactly
     at the point): ``{state: relative difference}``."""
-    Jf = _jacobian(asm, x, u, params, _EPS)
-    Jb = _jacobian(asm, x, u, params, -_EPS)
+    p = asm.layout.pack_params(params)
+    Jf = _fd(asm, x, u, p, eps=_EPS)
+    Jb = _fd(asm, x, u, p, eps=-_EPS)
     out = {}
     diff = np.abs(Jf - Jb)
     scale = np.maximum(np.abs(Jf), np.abs(Jb))
@@ -416,9 +442,27 @@ def linearize(opp: OperatingPoint, *, path: str = "fused",
     control.StateSpace with the assembly's state, input and output names.
     """
     asm = opp.asm
-    sys = asm.fused_nlsys if path == "fused" else asm.ios if path == "interconnect" else None
-    if sys is None:
+    if path == "fused":
+        # the fused right-hand side differentiated in compiled code (the same quotients
+        # as python-control's linearize of asm.fused_nlsys, step _EPS, to the last bit)
+        nx, nu = asm.layout.nx, len(asm.inputs)
+        p = asm.layout.pack_params(opp.params)
+        out_idx = [asm.layout.sig_index[n] for n in asm.outputs]
+        J = _fd(asm, opp.x, opp.u, p, out_idx, nx + nu, _EPS)
+        A, B, C, D = J[:nx, :nx], J[:nx, nx:], J[nx:, :nx], J[nx:, nx:]
+        if sides:
+            cols = [asm.state_index(n) for n, sgn in sides.items() if sgn < 0]
+            if cols:
+                Jb = _fd(asm, opp.x, opp.u, p, out_idx, nx, -_EPS)
+                A[:, cols] = Jb[:nx, cols]
+                C[:, cols] = Jb[nx:, cols]
+        A, B, C, D = (np.array(m) for m in (A, B, C, D))
+        _setpoint_scale(A, asm.state_names, setpoint_mode)
+        return ct.ss(A, B, C, D, states=list(asm.state_names), inputs=list(asm.inputs),
+                     outputs=list(asm.outputs), name=f"{asm.name}_lin")
+    if path != "interconnect":
         raise ParameterError(f"path {path!r}; choose 'fused' or 'interconnect'")
+    sys = asm.ios
     lin = ct.linearize(sys, opp.x, opp.u, params=opp.params, copy_names=True, eps=_EPS)
     A, B, C, D = (np.array(m, dtype=float) for m in (lin.A, lin.B, lin.C, lin.D))
     if sides:
@@ -436,46 +480,122 @@ def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None
                   setpoint_mode: str = "surface") -> list[ct.StateSpace]:
     """Every block of the assembly linearised at its own operating values (named).
 
-    The block's inputs at ``opp`` are gathered from the fused output evaluation; each block
-    is linearised with ``control.linearize(..., copy_names=True)``.  ``sides`` and
-    ``setpoint_mode`` as in :func:`linearize` (state names with the block prefix).
+    The block's inputs at ``opp`` are gathered from the fused output evaluation; each block's
+    kernels are differentiated by the package's one finite-difference Jacobian
+    (:func:`wtcontrol.fused.fd_partials_into`, as plain Python on the block's kernels) with
+    python-control's step: the same quotients as ``control.linearize`` of the block.
+    ``sides`` and ``setpoint_mode`` as in :func:`linearize` (state names with the block
+    prefix).
     """
     asm = opp.asm
     w = _signals(asm, opp.x, opp.u, opp.params)
+    p = asm.layout.pack_params(opp.params)
     out = []
     for blk, sl in zip(asm.blocks, asm.layout.slots, strict=True):
-        xb = opp.x[sl.x0:sl.x0 + sl.nx]
+        spec = sl.spec
+        nx, ny = sl.nx, len(spec.outputs)
+        xb = np.array(opp.x[sl.x0:sl.x0 + nx], dtype=float)
         ub = np.array([w[s] for s in sl.srcs], dtype=float)
-        bp = {k: opp.params[k] for k in blk.params}
-        lin = ct.linearize(blk, xb, ub, params=bp, copy_names=True, eps=_EPS)
-        A, B, C, D = (np.array(m, dtype=float).reshape(s) for m, s in (
-            (lin.A, (sl.nx, sl.nx)), (lin.B, (sl.nx, ub.size)),
-            (lin.C, (len(blk.output_labels), sl.nx)),
-            (lin.D, (len(blk.output_labels), ub.size))))
-        snames = [f"{blk.name}_{s}" for s in blk.state_labels]
-        if sides and sl.nx:
+        pb = np.ascontiguousarray(p[sl.p0:sl.p1])
+        rhs = _block_rhs(spec)
+        J = _fd_py(rhs, xb, ub, pb, np.zeros(ny), np.arange(ny), nx + ub.size, _EPS)
+        A, B, C, D = J[:nx, :nx], J[:nx, nx:], J[nx:, :nx], J[nx:, nx:]
+        snames = [f"{blk.name}_{st}" for st in blk.state_labels]
+        if sides and nx:
             cols = [i for i, n in enumerate(snames) if sides.get(n, 1) < 0]
             if cols:
-                lb = ct.linearize(blk, xb, ub, params=bp, eps=-_EPS)
-                A[:, cols] = np.asarray(lb.A)[:, cols]
-                C[:, cols] = np.asarray(lb.C)[:, cols]
+                Jb = _fd_py(rhs, xb, ub, pb, np.zeros(ny), np.arange(ny), nx, -_EPS)
+                A[:, cols] = Jb[:nx, cols]
+                C[:, cols] = Jb[nx:, cols]
+        A, B, C, D = (np.array(m) for m in (A, B, C, D))
         _setpoint_scale(A, list(blk.state_labels), setpoint_mode)
         out.append(ct.ss(A, B, C, D, states=snames, inputs=list(blk.input_labels),
                          outputs=list(blk.output_labels), name=blk.name))
     return out
 
 
-def _interconnect(blocks, inputs, outputs, name):
-    # check_unused=False: the linear blocks are those of an Assembly, whose connections
-    # were checked (as errors) when it was built
-    return ct.interconnect(blocks, inputs=list(inputs), outputs=list(outputs), name=name,
-                           check_unused=False)
+def _block_rhs(spec):
+    """A block's kernels as one ``rhs(x, u, p, w, dx)``: outputs into ``w``, then dx/dt."""
+    update, output = spec.update, spec.output
+    nx = len(spec.states)
+
+    def rhs(x, u, p, w, dx):
+        output(x, u, p, w)
+        if nx:
+            update(x, u, p, dx)
+
+    return rhs
+
+
+def _connect(blocks, inputs: Sequence[str], outputs: Sequence[str],
+             rename: Mapping[str, Mapping[str, str]] | None = None):
+    """Linear blocks connected by signal name, in numpy: ``(A, B, C, D)`` from ``inputs`` to
+    ``outputs`` (names of external inputs and block outputs; an external input that no block
+    reads contributes a zero column).  ``rename[block][signal]`` makes that block read
+    another (external) name instead.
+
+    The algebra python-control's ``interconnect`` does for linear blocks, exactly (it
+    linearises the interconnection numerically): block outputs y = C x + D u_b with the
+    block inputs u_b = K_y y + K_e e, so (I - D K_y) y = C x + D K_e e (no algebraic loops:
+    the assembly rejected them), dx = A x + B u_b.
+    """
+    rename = rename or {}
+    nxs = [np.asarray(b.A).shape[0] for b in blocks]
+    out_names = [n for b in blocks for n in b.output_labels]
+    out_pos = {n: i for i, n in enumerate(out_names)}
+    in_pos = {n: i for i, n in enumerate(inputs)}
+    nx, ny, ne = sum(nxs), len(out_names), len(inputs)
+    nub = sum(len(b.input_labels) for b in blocks)
+    A = np.zeros((nx, nx))
+    B = np.zeros((nx, nub))
+    C = np.zeros((ny, nx))
+    D = np.zeros((ny, nub))
+    Ky = np.zeros((nub, ny))
+    Ke = np.zeros((nub, ne))
+    i0 = j0 = k0 = 0
+    for b, n in zip(blocks, nxs, strict=True):
+        nu, no = len(b.input_labels), len(b.output_labels)
+        A[i0:i0 + n, i0:i0 + n] = b.A
+        B[i0:i0 + n, j0:j0 + nu] = np.asarray(b.B).reshape(n, nu)
+        C[k0:k0 + no, i0:i0 + n] = np.asarray(b.C).reshape(no, n)
+        D[k0:k0 + no, j0:j0 + nu] = np.asarray(b.D).reshape(no, nu)
+        ren = rename.get(b.name, {})
+        for j, sig in enumerate(b.input_labels):
+            sig = ren.get(sig, sig)
+            if sig in in_pos:
+                Ke[j0 + j, in_pos[sig]] = 1.0
+            elif sig in out_pos:
+                Ky[j0 + j, out_pos[sig]] = 1.0
+        i0, j0, k0 = i0 + n, j0 + nu, k0 + no
+    M = np.eye(ny) - D @ Ky
+    Yx = np.linalg.solve(M, C)        # y = Yx x + Ye e
+    Ye = np.linalg.solve(M, D @ Ke)
+    Ac = A + B @ Ky @ Yx
+    Bc = B @ (Ky @ Ye + Ke)
+    rows = [out_pos[n] if n in out_pos else None for n in outputs]
+    Cc = np.vstack([Yx[r] if r is not None else np.zeros(nx) for r in rows]) if rows else \
+        np.zeros((0, nx))
+    Dc = np.vstack([Ye[r] if r is not None else np.eye(ne)[in_pos[n]]
+                    for r, n in zip(rows, outputs, strict=True)]) if rows else np.zeros((0, ne))
+    return Ac, Bc, Cc, Dc
 
 
 def closed_loop(opp: OperatingPoint, **kw) -> ct.StateSpace:
-    """The linear blocks reconnected by name (equals :func:`linearize`; a check)."""
+    """The linear blocks reconnected by name (:func:`_connect`, as the loops are; equals
+    :func:`linearize`: a check)."""
+    asm = opp.asm
     blocks = linear_blocks(opp, **kw)
-    return _interconnect(blocks, opp.asm.inputs, opp.asm.outputs, f"{opp.asm.name}_blocks")
+    A, B, C, D = _connect(blocks, asm.inputs, asm.outputs)
+    return ct.ss(A, B, C, D, states=[n for b in blocks for n in b.state_labels],
+                 inputs=list(asm.inputs), outputs=list(asm.outputs),
+                 name=f"{asm.name}_blocks")
+
+
+def _feedback(L: ct.StateSpace) -> tuple[np.ndarray, ...]:
+    """(A, B, C, D) of T = L / (1 + L) for a SISO state-space L (negative feedback)."""
+    A, B, C, D = (np.asarray(m, float) for m in (L.A, L.B, L.C, L.D))
+    g = 1.0 / (1.0 + D[0, 0])
+    return A - g * (B @ C), g * B, g * C, g * D
 
 
 @dataclass
@@ -484,7 +604,8 @@ class Loop:
 
     ``L`` is the loop gain with negative-feedback sign (input ``<signal>_brk``, the signal as
     its consumers receive it; output ``<signal>``, as its producer makes it); ``S`` and ``T``
-    the sensitivity and complementary sensitivity as state-space systems.
+    the sensitivity and complementary sensitivity as state-space systems (made on first
+    use).
     """
 
     name: str
@@ -492,13 +613,27 @@ class Loop:
     consumers: list[str]
     producer: str
     L: ct.StateSpace
-    S: ct.StateSpace
-    T: ct.StateSpace
+
+    @property
+    def T(self) -> ct.StateSpace:
+        """T = L / (1 + L)."""
+        A, B, C, D = _feedback(self.L)
+        return ct.ss(A, B, C, D, states=list(self.L.state_labels),
+                     inputs=list(self.L.input_labels), outputs=list(self.L.output_labels),
+                     name=f"T_{self.signal}")
+
+    @property
+    def S(self) -> ct.StateSpace:
+        """S = 1 / (1 + L) = 1 - T."""
+        A, B, C, D = _feedback(self.L)
+        return ct.ss(A, B, -C, 1.0 - D, states=list(self.L.state_labels),
+                     inputs=list(self.L.input_labels), outputs=list(self.L.output_labels),
+                     name=f"S_{self.signal}")
 
     @property
     def active(self) -> bool:
         """False if the loop gain is identically zero (e.g. the pitch sitting on its limit)."""
-        g = freqresp(self.L, np.logspace(-3, 2, 11))
+        g = _evaluator(self.L)(np.logspace(-3, 2, 11))
         return bool(np.max(np.abs(g)) > 1e-9)
 
 
@@ -518,6 +653,10 @@ def open_loop(opp: OperatingPoint, signal: str, consumers: Iterable[str] | None 
         Precomputed :func:`linear_blocks` (saves re-linearising for several loops).
     **kw
         ``sides``, ``setpoint_mode`` for :func:`linear_blocks`.
+
+    The chosen consumers read ``<signal>_brk`` instead of ``signal``; the blocks are
+    connected by :func:`_connect` (numpy, exact; python-control's ``interconnect`` gives
+    the same system by numerical linearisation, ~20 ms a loop -- a test compares them).
     """
     asm = opp.asm
     if signal not in asm.layout.sig_index or signal in asm.inputs:
@@ -531,19 +670,10 @@ def open_loop(opp: OperatingPoint, signal: str, consumers: Iterable[str] | None 
         raise ParameterError(f"{asm.name}: {signal!r} is consumed by {all_cons}, not {bad}")
     producer = next(b.name for b in lin if signal in b.output_labels)
     brk = f"{signal}_brk"
-    new = []
-    for b in lin:
-        if b.name in cons:
-            b = ct.ss(b.A, b.B, b.C, b.D, states=list(b.state_labels),
-                      inputs=[brk if n == signal else n for n in b.input_labels],
-                      outputs=list(b.output_labels), name=b.name)
-        new.append(b)
-    G = _interconnect(new, [brk], [signal], f"open_{signal}")
-    L = ct.ss(G.A, G.B, -G.C, -G.D, states=list(G.state_labels), inputs=[brk],
+    A, B, C, D = _connect(lin, [brk], [signal], {c: {signal: brk} for c in cons})
+    L = ct.ss(A, B, -C, -D, states=[n for b in lin for n in b.state_labels], inputs=[brk],
               outputs=[signal], name=name or f"L_{signal}")
-    S = ct.feedback(ct.ss([], [], [], [[1.0]]), L, sign=-1)
-    T = ct.feedback(L, 1.0, sign=-1)
-    return Loop(name or signal, signal, cons, producer, L, S, T)
+    return Loop(name or signal, signal, cons, producer, L)
 
 
 def _block(asm, name: str):
@@ -596,45 +726,81 @@ def standard_loops(asm) -> dict[str, tuple[str, list[str] | None]]:
 # ------------------------------------------------------------------------------------------
 # Frequency response and margins
 # ------------------------------------------------------------------------------------------
-_MODAL_COND = 1e7  # largest eigenvector condition number for the modal evaluation
+@kernel
+def _schur_response(T, d, Bt, Ct, D, s, G):
+    """G[k] = Ct (s_k I - T)^-1 Bt + D for upper-triangular T (diagonal ``d``), by back
+    substitution at each s_k: (nw, ny, nu) into ``G`` (compiled: no BLAS threads)."""
+    n = T.shape[0]
+    x = np.empty(n, dtype=np.complex128)
+    for k in range(s.size):
+        for c in range(Bt.shape[1]):
+            for i in range(n - 1, -1, -1):
+                acc = Bt[i, c]
+                for j in range(i + 1, n):
+                    acc += T[i, j] * x[j]
+                x[i] = acc / (s[k] - d[i])
+            for r in range(Ct.shape[0]):
+                acc = D[r, c] + 0j
+                for j in range(n):
+                    acc += Ct[r, j] * x[j]
+                G[k, r, c] = acc
 
 
-def _evaluator(sys: ct.StateSpace):
-    """A function omega -> G(j omega) (nw, ny, nu) for a state-space system.
+class _Response:
+    """G(j omega) of a state-space system from its complex Schur form A = Z T Z^H (T upper
+    triangular): G = C Z (j omega I - T)^-1 Z^H B + D by back substitution, O(n^2) a
+    frequency, backward stable whatever the eigenvectors' conditioning (the hydro units'
+    near-repeated modes make the eigenvector matrix singular); never transfer-function
+    polynomials.  ``self.eig``: the eigenvalues (diagonal of T).
 
-    Modal form G = C V diag(1/(jw - lambda)) V^-1 B + D when the eigenvector matrix is well
-    conditioned (cond(V) < 1e7: error ~ cond(V) x machine precision), otherwise direct solves
-    of (jw I - A) X = B; never transfer-function polynomials.
+    Equal to ``control.frequency_response`` (Laub's method, slycot's tb05ad) to ~1e-10
+    relative on the island's loops (a test), and ~20 times cheaper on the margins' 3000-point
+    grid, which is evaluated for every loop of every operating point of the stability study.
     """
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
-    n = A.shape[0]
-    if n == 0:
-        return lambda w: np.broadcast_to(D, (np.size(w), *D.shape)).astype(complex)
-    lam, V = np.linalg.eig(A)
-    if np.linalg.cond(V) < _MODAL_COND:
-        Bm = np.linalg.solve(V, B.astype(complex))
-        Cm = C @ V
 
-        def modal(w):
-            r = 1.0 / (1j * np.asarray(w, float)[:, None] - lam[None, :])  # (nw, n)
-            return np.einsum("yn,wn,nu->wyu", Cm, r, Bm) + D[None]
+    def __init__(self, sys: ct.StateSpace):
+        A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+        self.n = A.shape[0]
+        self.D = np.ascontiguousarray(D, dtype=complex)
+        if self.n:
+            T, Z = scipy.linalg.schur(A, output="complex")
+            self.T, self.eig = np.ascontiguousarray(T), np.diag(T).copy()
+            self.Bt = np.ascontiguousarray(Z.conj().T @ B.reshape(self.n, -1))
+            self.Ct = np.ascontiguousarray(C.reshape(-1, self.n) @ Z)
+        else:
+            self.eig = np.zeros(0, complex)
+        self._one = np.empty((1, *D.shape), complex)
 
-        return modal
+    def __call__(self, omega) -> np.ndarray:
+        """G at each of ``omega`` [rad/s]: (nw, ny, nu) complex."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        if not self.n:
+            return np.broadcast_to(self.D, (w.size, *self.D.shape)).copy()
+        G = np.empty((w.size, *self.D.shape), complex)
+        _schur_response(self.T, self.eig, self.Bt, self.Ct, self.D, 1j * w, G)
+        return G
 
-    def direct(w):
-        w = np.asarray(w, float)
-        M = 1j * w[:, None, None] * np.eye(n)[None] - A[None]
-        X = np.linalg.solve(M, np.broadcast_to(B, (w.size, *B.shape)))
-        return C[None] @ X + D[None]
+    def at(self, omega: float) -> complex:
+        """G(j omega) of a SISO system at one frequency."""
+        if not self.n:
+            return complex(self.D[0, 0])
+        _schur_response(self.T, self.eig, self.Bt, self.Ct, self.D,
+                        np.array([1j * omega]), self._one)
+        return complex(self._one[0, 0, 0])
 
-    return direct
+
+def _evaluator(sys: ct.StateSpace) -> _Response:
+    """A function omega -> G(j omega) (nw, ny, nu) for a state-space system (:class:`_Response`)."""
+    return _Response(sys)
 
 
 def freqresp(sys: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
     """Frequency response of a state-space system at ``omega`` [rad/s]: (ny, nu, nw) complex
-    for MIMO, (nw,) for SISO (see :func:`_evaluator`; no polynomials)."""
+    for MIMO, (nw,) for SISO -- ``control.frequency_response``, which evaluates the state
+    space (Laub's method), not polynomials.  The margins use :class:`_Response`, the same
+    numbers at a twentieth of the cost."""
     w = np.atleast_1d(np.asarray(omega, dtype=float))
-    G = np.moveaxis(_evaluator(sys)(w), 0, -1)
+    G = np.asarray(ct.frequency_response(sys, w, squeeze=False).complex)
     if G.shape[0] == 1 and G.shape[1] == 1:
         return G[0, 0]
     return G
@@ -712,6 +878,41 @@ def default_grid(sys: ct.StateSpace | None = None, n: int = 3000) -> np.ndarray:
     return np.logspace(math.log10(lo), math.log10(hi), n)
 
 
+def _grid(resp: _Response, n: int = 3000) -> np.ndarray:
+    """:func:`default_grid` from the eigenvalues ``resp.eig``."""
+    lo, hi = 1e-4, 1e3
+    ev = np.abs(resp.eig)
+    ev = ev[ev > NEUTRAL_TOL]
+    if ev.size:
+        lo = min(lo, ev.min() / 10)
+        hi = max(hi, ev.max() * 10)
+    return np.logspace(math.log10(lo), math.log10(hi), n)
+
+
+def _gain_crossovers(resp: _Response, w: np.ndarray, g: np.ndarray):
+    """|L| = 1 crossings bracketed on the grid and refined on log|L|, with 180 + arg L
+    (wrapped to [-180, 180)) and the phase lag that would reach -1 at each."""
+    logm = np.log(np.maximum(np.abs(g), 1e-300))
+    gcs: list[float] = []
+    for i in np.flatnonzero(np.sign(logm[:-1]) * np.sign(logm[1:]) < 0):
+        gcs.append(_refine(lambda lw: math.log(abs(resp.at(math.exp(lw)))), w[i], w[i + 1]))
+    pms, lags = [], []
+    for wc in gcs:
+        ph = math.degrees(np.angle(resp.at(wc)))
+        pms.append(ph % 360.0 - 180.0)  # 180 + phase wrapped to [-180, 180)
+        lags.append((ph + 180.0) % 360.0)  # phase lag that would reach -1 [deg]
+    return gcs, pms, lags
+
+
+def phase_margin(L: ct.StateSpace, omega: np.ndarray | None = None) -> float:
+    """The phase margin [deg] of :func:`margins` alone (nan without a gain crossover): the
+    same grid and refinement, without the gain margins and peaks."""
+    resp = _Response(L)
+    w = _grid(resp) if omega is None else np.asarray(omega, float)
+    gcs, pms, _ = _gain_crossovers(resp, w, resp(w)[:, 0, 0])
+    return abs(pms[int(np.argmin(np.abs(pms)))]) if pms else math.nan
+
+
 def margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> Margins:
     """Gain, phase and delay margins and peak sensitivities of the loop gain ``L``.
 
@@ -719,25 +920,15 @@ def margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> Margins:
     :func:`default_grid`): |L| = 1 crossings are bracketed on the grid and refined with
     ``brentq`` on log|L(j w)| of the exact response; phase crossovers (L on the negative real
     axis) likewise on Im L; the minima of |1 + L| and maxima of |T| refined with a bounded
-    scalar search around the best grid point.
+    scalar search around the best grid point.  The response is the state space's, from its
+    Schur form (:class:`_Response`).
     """
-    w = default_grid(L) if omega is None else np.asarray(omega, float)
-    ev = _evaluator(L)
-    g = ev(w)[:, 0, 0]
-
-    def Lw(x):
-        return complex(ev(np.array([x]))[0, 0, 0])
-
+    resp = _Response(L)
+    w = _grid(resp) if omega is None else np.asarray(omega, float)
+    g = resp(w)[:, 0, 0]
+    Lw = resp.at
     mag = np.abs(g)
-    logm = np.log(np.maximum(mag, 1e-300))
-    gcs: list[float] = []
-    for i in np.flatnonzero(np.sign(logm[:-1]) * np.sign(logm[1:]) < 0):
-        gcs.append(_refine(lambda lw: math.log(abs(Lw(math.exp(lw)))), w[i], w[i + 1]))
-    pms, lags = [], []
-    for wc in gcs:
-        ph = math.degrees(np.angle(Lw(wc)))
-        pms.append(ph % 360.0 - 180.0)  # 180 + phase wrapped to [-180, 180)
-        lags.append((ph + 180.0) % 360.0)  # phase lag that would reach -1 [deg]
+    gcs, pms, lags = _gain_crossovers(resp, w, g)
     # phase crossovers: L crosses the negative real axis
     im = g.imag
     pcs: list[tuple[float, float]] = []
@@ -762,8 +953,8 @@ def margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> Margins:
         dm = math.inf
     ms, w_ms = _peak(lambda x: 1.0 / abs(1.0 + Lw(x)), w, 1.0 / np.abs(1.0 + g))
     mt, w_mt = _peak(lambda x: abs(Lw(x)) / abs(1.0 + Lw(x)), w, mag / np.abs(1.0 + g))
-    T = ct.feedback(L, 1.0, sign=-1)
-    ev = np.linalg.eigvals(np.asarray(T.A, float)) if np.asarray(T.A).size else np.array([])
+    At = _feedback(L)[0]
+    ev = np.linalg.eigvals(At) if At.size else np.array([])
     ev = ev[np.abs(ev) > NEUTRAL_TOL]
     stable = bool(np.all(ev.real < 0))
     return Margins(gm, gm_low, w_pc, pm, pm_signed, w_gc, dm, ms, w_ms, mt, w_mt, stable,
