@@ -1135,6 +1135,28 @@ def gain_locus(opp: OperatingPoint, key: str, gains: Sequence[float],
 # ------------------------------------------------------------------------------------------
 # Linear against nonlinear
 # ------------------------------------------------------------------------------------------
+_DISCRETE: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _discretise(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation (Ad, Bd) of dx' = A x + B u over ``dt`` from the
+    exponential of [[A, B], [0, 0]] dt; remembered for the last few (A, B, dt): the steps of
+    one operating point share their linear model."""
+    key = (A.shape, B.shape, A.tobytes(), B.tobytes(), float(dt))
+    hit = _DISCRETE.get(key)
+    if hit is None:
+        n, m = B.shape
+        M = np.zeros((n + m, n + m))
+        M[:n, :n] = A * dt
+        M[:n, n:] = B * dt
+        E = scipy.linalg.expm(M)
+        hit = (E[:n, :n].copy(), E[:n, n:].copy())
+        if len(_DISCRETE) >= 16:
+            _DISCRETE.clear()
+        _DISCRETE[key] = hit
+    return hit
+
+
 @dataclass
 class StepComparison:
     """A step simulated on the nonlinear system and on its linearisation.
@@ -1186,11 +1208,8 @@ def step_compare(opp: OperatingPoint, input: str, size: float, t_end: float = 60
     j = asm.inputs.index(input)
     n = A.shape[0]
     # exact discretisation of dx' = A dx + B du (du constant)
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = A * dt
-    M[:n, n] = B[:, j] * size * dt
-    E = scipy.linalg.expm(M)
-    Ad, bd = E[:n, :n], E[:n, n]
+    Ad, Bd = _discretise(A, B, dt)
+    bd = Bd[:, j] * size
     X = np.zeros((n, t.size))
     for k in range(1, t.size):
         X[:, k] = Ad @ X[:, k - 1] + bd
@@ -1223,6 +1242,8 @@ class PointAnalysis:
     loops: dict[str, Loop]
     margins: dict[str, Margins | None]
     ct: dict[str, dict[str, Any]]
+    #: the :func:`linear_blocks` the loops were opened in
+    blocks: list = field(default_factory=list)
 
     @property
     def worst(self) -> Mode | None:
@@ -1270,4 +1291,4 @@ def analyse_point(opp: OperatingPoint, loops: Mapping[str, tuple] | None = None,
                 cts[name] = ct_margins(lp.L, omega)
         else:
             mg[name] = None
-    return PointAnalysis(opp, lin, ms, lps, mg, cts)
+    return PointAnalysis(opp, lin, ms, lps, mg, cts, blocks)

@@ -22,11 +22,14 @@ __all__ = [
 
 
 def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Save ``fig`` to ``path`` atomically (temp file + rename) and close it."""
+    """Save ``fig`` to ``path`` atomically (temp file + rename) and close it.  The bounding
+    box is made tight unless the figure says it is laid out already (``fig.wt_tight =
+    False``: one drawing pass instead of two)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-    fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
+    tight = getattr(fig, "wt_tight", True)
+    fig.savefig(tmp, dpi=dpi, bbox_inches="tight" if tight else None)
     plt.close(fig)
     os.replace(tmp, path)
     return path

@@ -211,55 +211,98 @@ def _close(a: float, b: float, rtol: float, atol: float = 0.0) -> bool:
     return abs(a - b) <= atol + rtol * max(abs(a), abs(b))
 
 
-def _dp_dbeta(opp: wl.OperatingPoint) -> float:
+def _dp_dbeta(opp: wl.OperatingPoint, blocks=None) -> float:
     """dP_aero/dbeta [pu/deg] of the aerodynamics block at the point."""
-    blk = next(b for b in wl.linear_blocks(opp) if b.name == "aero")
+    blk = next(b for b in (blocks or wl.linear_blocks(opp)) if b.name == "aero")
     return float(np.asarray(blk.D)[list(blk.output_labels).index("P_aero"),
                                    list(blk.input_labels).index("beta")])
 
 
+#: the operating points (v [m/s], beta0 [deg]) at which every loop of every regulator is
+#: cross-checked against ``control.stability_margins`` (both its paths): the Bode figures'
+#: points -- partial load, speed limit, full load at the thesis's deloading offset (12 of the
+#: 96 points, ~70 loops).  Its frd path costs ~40 ms a loop; the whole grid took half the
+#: report's run time for 359 loops whose every disagreement (61, all of kind ``dc``) was
+#: the same artefact, which the sample shows as well.
+CROSS_CHECK_POINTS = ((8.0, 3.3), (11.0, 3.3), (13.0, 3.3))
+
+
+def _target_loops(asm) -> dict[str, tuple]:
+    """The loops whose phase margin is a tuning target (:data:`TARGET_LOOPS`, users' too)."""
+    return {k: x for k, x in wl.standard_loops(asm).items()
+            if k in TARGET_LOOPS or k.startswith("user ")}
+
+
+def _summary_of(pa: wl.PointAnalysis) -> dict[str, Any]:
+    """What :func:`_grid_summary` needs of one point: the least-damped mode and the phase
+    margin of each active target loop."""
+    w = pa.worst
+    targets = _target_loops(pa.opp.asm)
+    return {"zeta": None if w is None else w.zeta, "text": None if w is None else w.describe(),
+            "pm": {k: m.pm for k, m in pa.margins.items() if k in targets and m is not None}}
+
+
+def _point_summary(asm, prm: dict, v: float, b0: float) -> dict[str, Any]:
+    """:func:`_summary_of` without the margins that are not needed: the same operating
+    point, modes and phase margins (:func:`wtcontrol.linear.phase_margin`)."""
+    opp = wl.operating_point(asm, _inputs(asm, v), {**prm, "pitch_beta0": b0})
+    w = wl.worst_damping(wl.modes(wl.linearize(opp)))
+    blocks = wl.linear_blocks(opp)
+    pm = {}
+    for name, (sig, cons) in _target_loops(asm).items():
+        lp = wl.open_loop(opp, sig, cons, name=name, blocks=blocks)
+        if lp.active:
+            pm[name] = wl.phase_margin(lp.L)
+    return {"zeta": None if w is None else w.zeta, "text": None if w is None else w.describe(),
+            "pm": pm}
+
+
+def _row(asm, reg: str, v: float, b0: float, steps: bool, cross_check: bool):
+    """One operating point of the grid: ``(row, disagreements, summary, PointAnalysis)``."""
+    opp = wl.operating_point(asm, _inputs(asm, v), {"pitch_beta0": b0})
+    pa = wl.analyse_point(opp, cross_check=cross_check)
+    label = f"{reg} {v:g} m/s {b0:g} deg"
+    loops, dis = {}, []
+    for name, mg in pa.margins.items():
+        loops[name] = None if mg is None else mg.as_dict()
+        if mg is not None and cross_check:
+            dis += _ct_disagreements(name, label, mg, pa.ct[name])
+    w, s, n = pa.worst, pa.slowest, pa.neutral
+    sig = opp.signals()
+    row = {
+        "regulator": reg, "v": v, "beta0": b0, "branch": opp.branch,
+        "omega": sig["omega"], "beta": sig["beta"], "P_g": sig["P_g"],
+        "dP_dbeta": _dp_dbeta(opp, pa.blocks), "residual": opp.residual,
+        "neutral_held": [x["held"] for x in opp.neutral],
+        "neutral_mode": None if n is None else n.as_dict(),
+        "kinks": sorted(opp.kinks), "stable": pa.stable,
+        "worst": None if w is None else w.as_dict(),
+        "worst_text": None if w is None else w.describe(),
+        "slowest": None if s is None else s.as_dict(),
+        "slowest_text": None if s is None else s.describe(),
+        "loops": loops,
+        "cross_checked": bool(cross_check),
+    }
+    if steps:
+        row["steps"] = _steps(opp)
+    return row, dis, _summary_of(pa), pa
+
+
 def analyse_grid(asms: dict[str, Any], winds, betas, steps: bool = True,
-                 cross_check: bool = True) -> tuple[list[dict], list[dict], dict]:
-    """Every regulator at every (v, beta0): operating point, modes, loop margins, steps."""
-    import sys
-
-    from tqdm import tqdm
-
+                 cross_check=True) -> tuple[list[dict], list[dict], dict]:
+    """Every regulator at every (v, beta0): operating point, modes, loop margins, steps
+    (in this process; :func:`main` spreads the same rows over worker processes).
+    ``cross_check``: True (every point), False, or the (v, beta0) points to cross-check."""
     rows, disagreements, keep = [], [], {}
-    bar = tqdm(total=len(asms) * len(winds) * len(betas), desc="operating points",
-               unit="point", disable=not sys.stderr.isatty())
     for reg, asm in asms.items():
         for v in winds:
             for b0 in betas:
-                bar.update()
-                opp = wl.operating_point(asm, _inputs(asm, v), {"pitch_beta0": b0})
-                pa = wl.analyse_point(opp, cross_check=cross_check)
-                label = f"{reg} {v:g} m/s {b0:g} deg"
+                cc = cross_check if isinstance(cross_check, bool) else \
+                    (v, b0) in set(cross_check)
+                row, dis, _, pa = _row(asm, reg, v, b0, steps, cc)
                 keep[(reg, v, b0)] = pa
-                loops = {}
-                for name, mg in pa.margins.items():
-                    loops[name] = None if mg is None else mg.as_dict()
-                    if mg is not None and cross_check:
-                        disagreements += _ct_disagreements(name, label, mg, pa.ct[name])
-                w, s, n = pa.worst, pa.slowest, pa.neutral
-                sig = opp.signals()
-                row = {
-                    "regulator": reg, "v": v, "beta0": b0, "branch": opp.branch,
-                    "omega": sig["omega"], "beta": sig["beta"], "P_g": sig["P_g"],
-                    "dP_dbeta": _dp_dbeta(opp), "residual": opp.residual,
-                    "neutral_held": [x["held"] for x in opp.neutral],
-                    "neutral_mode": None if n is None else n.as_dict(),
-                    "kinks": sorted(opp.kinks), "stable": pa.stable,
-                    "worst": None if w is None else w.as_dict(),
-                    "worst_text": None if w is None else w.describe(),
-                    "slowest": None if s is None else s.as_dict(),
-                    "slowest_text": None if s is None else s.describe(),
-                    "loops": loops,
-                }
-                if steps:
-                    row["steps"] = _steps(opp)
                 rows.append(row)
-    bar.close()
+                disagreements += dis
     return rows, disagreements, keep
 
 
@@ -293,21 +336,23 @@ def _steps(opp: wl.OperatingPoint) -> dict[str, Any]:
     return out
 
 
-def _grid_summary(asm, prm: dict, winds, betas) -> dict[str, Any]:
-    """Worst damping and smallest target-loop phase margin over a grid, with where."""
+def _grid_summary(asm, prm: dict, winds, betas, points: dict | None = None) -> dict[str, Any]:
+    """Worst damping and smallest target-loop phase margin over a grid, with where.
+    ``points[(v, b0)]``: the per-point summaries already computed (the others are computed
+    here and added to it)."""
     zmin, pmmin = (math.inf, None), (math.inf, None)
     for v in winds:
         for b0 in betas:
-            opp = wl.operating_point(asm, _inputs(asm, v), {**prm, "pitch_beta0": b0})
-            loops = {k: x for k, x in wl.standard_loops(asm).items()
-                     if k in TARGET_LOOPS or k.startswith("user ")}
-            pa = wl.analyse_point(opp, loops)
-            w = pa.worst
-            if w is not None and w.zeta < zmin[0]:
-                zmin = (w.zeta, f"{v:g} m/s, {b0:g} deg: {w.describe()}")
-            for name, mg in pa.margins.items():
-                if mg is not None and not math.isnan(mg.pm) and mg.pm < pmmin[0]:
-                    pmmin = (mg.pm, f"{name} at {v:g} m/s, {b0:g} deg")
+            ps = None if points is None else points.get((v, b0))
+            if ps is None:
+                ps = _point_summary(asm, prm, v, b0)
+                if points is not None:
+                    points[(v, b0)] = ps
+            if ps["zeta"] is not None and ps["zeta"] < zmin[0]:
+                zmin = (ps["zeta"], f"{v:g} m/s, {b0:g} deg: {ps['text']}")
+            for name, pm in ps["pm"].items():
+                if not math.isnan(pm) and pm < pmmin[0]:
+                    pmmin = (pm, f"{name} at {v:g} m/s, {b0:g} deg")
     return {"zeta_min": zmin[0], "zeta_where": zmin[1], "pm_min": pmmin[0],
             "pm_where": pmmin[1]}
 
@@ -321,20 +366,63 @@ def _fstd(asm, prm: dict, duration: float) -> dict[str, float]:
             "status": r.status}
 
 
-def tuning_study(asms: dict, quick: bool) -> dict[str, Any]:
+def _prm_key(asm, prm: dict) -> tuple:
+    """The overrides that differ from the assembly's defaults, as a sorted tuple: a sweep's
+    multiplier 1 is the default itself and shares its grid."""
+    out = []
+    for k, v in prm.items():
+        try:
+            same = float(v) == float(asm.params[k])
+        except (TypeError, ValueError):
+            same = False
+        if not same:
+            out.append((k, v))
+    return tuple(sorted(out))
+
+
+class _Jobs:
+    """Per-point summaries and frequency statistics of each (regulator, case, overrides),
+    computed once: by worker processes ahead of time (:func:`main`), or here on demand."""
+
+    def __init__(self, winds, betas, dur: float):
+        self.winds, self.betas, self.dur = winds, betas, dur
+        self.points: dict[tuple, dict] = {}
+        self.fstds: dict[tuple, dict] = {}
+
+    def summary(self, label: str, case: str, asm, prm: dict) -> dict[str, Any]:
+        key = (label, case, _prm_key(asm, prm))
+        out = _grid_summary(asm, prm, self.winds, self.betas, self.points.setdefault(key, {}))
+        if key not in self.fstds:
+            self.fstds[key] = _fstd(asm, prm, self.dur)
+        return {**out, **self.fstds[key]}
+
+
+def _tuning_jobs(asms: dict, quick: bool) -> list[tuple[str, dict]]:
+    """(regulator, overrides) of every grid the tuning study evaluates, in its order."""
+    out = []
+    for reg, asm in asms.items():
+        out.append((reg, {}))
+        out.append((reg, {k: v for k, v in PREVIOUS_DEFAULTS.items() if k in asm.params}))
+    for reg, key, mults in (SWEEPS[1:2] if quick else SWEEPS):
+        k0 = float(asms[reg].params[key])
+        out += [(reg, {key: k0 * m}) for m in ((0.0, 1.0) if quick else mults)]
+    return out
+
+
+def tuning_study(asms: dict, quick: bool, jobs: _Jobs | None = None) -> dict[str, Any]:
     """Targets at the new and previous defaults; 1-D trade-off sweeps around the new ones."""
     winds = QUICK_V if quick else GRID_V
     betas = QUICK_BETA0 if quick else GRID_BETA0
     dur = 60.0 if quick else 600.0
+    jobs = jobs or _Jobs(winds, betas, dur)
     prev = dict(PREVIOUS_DEFAULTS)
     out: dict[str, Any] = {"targets": TARGETS, "grid": {"v": winds, "beta0": betas},
                            "f_series": f"reference normal wind, {dur:g} s, beta0 = 3.3 deg",
                            "now": {}, "previous": {}, "sweeps": []}
     for reg, asm in asms.items():
-        out["now"][reg] = {**_grid_summary(asm, {}, winds, betas), **_fstd(asm, {}, dur)}
+        out["now"][reg] = jobs.summary(reg, "22%", asm, {})
         prv = {k: v for k, v in prev.items() if k in asm.params}
-        out["previous"][reg] = {**_grid_summary(asm, prv, winds, betas),
-                                **_fstd(asm, prv, dur)}
+        out["previous"][reg] = jobs.summary(reg, "22%", asm, prv)
     sweeps = SWEEPS[1:2] if quick else SWEEPS
     for reg, key, mults in sweeps:
         asm = asms[reg]
@@ -342,19 +430,51 @@ def tuning_study(asms: dict, quick: bool) -> dict[str, Any]:
         for m in ((0.0, 1.0) if quick else mults):
             prm = {key: k0 * m}
             out["sweeps"].append({"regulator": reg, "key": key, "mult": m, "value": k0 * m,
-                                  **_grid_summary(asm, prm, winds, betas),
-                                  **_fstd(asm, prm, dur)})
+                                  **jobs.summary(reg, "22%", asm, prm)})
     return out
 
 
-def island36(quick: bool, extra=()) -> dict[str, Any]:
+def island36(quick: bool, extra=(), jobs: _Jobs | None = None,
+             asms: dict | None = None) -> dict[str, Any]:
     """The 36 % case (Sec. 6.5): worst damping and target-loop margins, f std."""
-    asms = _islands("36%", extra)
+    asms = asms if asms is not None else _islands("36%", extra)
     winds = QUICK_V if quick else GRID_V
     betas = QUICK_BETA0 if quick else GRID_BETA0
     dur = 60.0 if quick else 600.0
-    return {reg: {**_grid_summary(a, {}, winds, betas), **_fstd(a, {}, dur)}
-            for reg, a in asms.items()}
+    jobs = jobs or _Jobs(winds, betas, dur)
+    return {reg: jobs.summary(reg, "36%", a, {}) for reg, a in asms.items()}
+
+
+# -- worker processes (wtcontrol._workers: forkserver, one BLAS thread) ------------------------
+_WORKER_ASMS: dict[tuple, Any] = {}
+
+
+def _worker_asm(spec: str, case: str):
+    if (spec, case) not in _WORKER_ASMS:
+        _WORKER_ASMS[(spec, case)] = build_island(regulator=spec, case=case)
+    return _WORKER_ASMS[(spec, case)]
+
+
+def _rows_task(spec: str, reg: str, points, steps: bool) -> list:
+    """Grid rows (no cross-check) in a worker: ``[(row, [], summary), ...]``."""
+    from wtcontrol._workers import in_worker
+
+    in_worker()
+    c0 = time.process_time()
+    asm = _worker_asm(spec, "22%")
+    return [_row(asm, reg, v, b0, steps, False)[:3] for v, b0 in points], \
+        time.process_time() - c0
+
+
+def _job_task(spec: str, case: str, prm: dict, points, dur: float) -> dict[str, Any]:
+    """Per-point summaries and the frequency statistics of one grid, in a worker."""
+    from wtcontrol._workers import in_worker
+
+    in_worker()
+    c0 = time.process_time()
+    asm = _worker_asm(spec, case)
+    return {"points": {(v, b0): _point_summary(asm, prm, v, b0) for v, b0 in points},
+            "fstd": _fstd(asm, prm, dur)}, time.process_time() - c0
 
 
 # ------------------------------------------------------------------------------------------
@@ -413,8 +533,13 @@ def bode_figure(keep: dict, reg: str, points, title: str):
     from matplotlib.lines import Line2D
 
     plt = _plt()
-    fig, axes = plt.subplots(3, len(points), figsize=(4.4 * len(points) + 1.8, 8.2),
-                             sharex=True, squeeze=False, layout="constrained")
+    # a fixed layout (inches), not matplotlib's constrained one: laying out 9 log axes
+    # measures every tick label several times, ~3/4 of the figure's cost
+    width, height = 4.4 * len(points) + 2.7, 8.2
+    fig, axes = plt.subplots(3, len(points), figsize=(width, height), sharex=True,
+                             squeeze=False)
+    fig.subplots_adjust(left=0.8 / width, right=1 - 2.55 / width, bottom=0.6 / height,
+                        top=1 - 0.62 / height, wspace=0.22, hspace=0.1)
     w = np.logspace(-3, 2.5, 800)
     seen: dict[str, str] = {}
     for j, (v, b0) in enumerate(points):
@@ -462,8 +587,10 @@ def bode_figure(keep: dict, reg: str, points, title: str):
                        "(at arg L = −180°)"),
                 Line2D([], [], ls="", marker="o", color="0.4", mec="k", label="phase margin "
                        "(at |L| = 1)")]
-    fig.legend(handles=handles, loc="outside right center", fontsize=8, frameon=False)
-    fig.suptitle(title, fontsize=10)
+    fig.legend(handles=handles, loc="center left", bbox_to_anchor=(1 - 2.45 / width, 0.5),
+               fontsize=8, frameon=False)
+    fig.suptitle(title, fontsize=10, y=1 - 0.12 / height, va="top")
+    fig.wt_tight = False  # laid out: save_figure need not measure it again
     return fig
 
 
@@ -491,10 +618,12 @@ def locus_figure(asm, key: str, point, gains, chosen: float, ref_gain: float | N
     ev = wl.gain_locus(opp, key, gains)
     mark = wl.gain_locus(opp, key, [chosen])[0]
     fig, ax = plt.subplots(figsize=(6.4, 5.4), layout="constrained")
+    # one collection for every branch (the same points and colours as one per branch)
     sc = None
-    for i in range(ev.shape[1]):
-        sc = ax.scatter(ev[:, i].real, ev[:, i].imag, c=gains, s=6, cmap="viridis",
-                        norm=_lognorm(gains))
+    if ev.size:
+        sc = ax.scatter(ev.real.T.ravel(), ev.imag.T.ravel(),
+                        c=np.tile(np.asarray(gains, float), ev.shape[1]), s=6,
+                        cmap="viridis", norm=_lognorm(gains))
     ax.plot(mark.real, mark.imag, "kx", ms=8, mew=2, ls="", label=f"chosen {chosen:g}")
     if ref_gain is not None:
         prev = wl.gain_locus(opp, key, [ref_gain])[0]
@@ -798,9 +927,12 @@ def _markdown(res: dict[str, Any]) -> str:
 
     L.append("## python-control cross-check\n")
     d = res["disagreements"]
+    pts = ", ".join(f"{v:g} m/s at β0 = {b:g}°" for v, b in res.get("cross_check_points", []))
     L.append(f"`control.stability_margins` on each loop by its polynomial path (`ss`) and "
-             f"its frequency-response path (`frd`, on our grid), against ours: "
-             f"{len(d)} disagreement(s) over {res['n_loops_checked']} loops.\n")
+             f"its frequency-response path (`frd`, on our grid), against ours, on a sample: "
+             f"every loop of every regulator at {pts} (the Bode figures' points: partial "
+             f"load, speed limit, full load): {len(d)} disagreement(s) over "
+             f"{res['n_loops_checked']} loops.\n")
     L += _disagreement_lines(d)
     if d:
         L.append("| loop | point | method | quantity | kind | ours | python-control | at ω |\n"
@@ -835,7 +967,10 @@ def _markdown(res: dict[str, Any]) -> str:
         L.append(f"| {r['regulator']} | {r['v']:g} | {r['beta0']:g} | " + " | ".join(cells)
                  + " |")
     L.append("\n![steps](steps.png)\n")
-    L.append(f"Run time {res['runtime_s']:.1f} s.\n")
+    cpu = res.get("cpu_s")
+    L.append(f"Run time {res['runtime_s']:.1f} s"
+             + (f" ({cpu:.1f} s of CPU in {res.get('workers', 1)} worker process(es) and "
+                "this one)" if cpu is not None else "") + ".\n")
     return "\n".join(L)
 
 
@@ -896,46 +1031,155 @@ def report_section(res: dict[str, Any], prefix: str = "stability/") -> str:
     lines.append(figure_md(f"{prefix}steps.png", FIGURE_CAPTIONS["steps.png"]))
     d = res["disagreements"]
     lines.append(f"python-control disagreements: {len(d)} over {res['n_loops_checked']} loops "
-                 "(`control.stability_margins` against our frequency-response margins)"
+                 "(`control.stability_margins` against our frequency-response margins, "
+                 "every loop at the Bode figures' operating points)"
                  + (", by kind:\n" if d else ".\n"))
     lines += _disagreement_lines(d)
     return "\n".join(lines)
 
 
+def _specs(regulators) -> dict[str, Any]:
+    """The regulator argument of ``build_island`` for each label a worker process can build
+    (the thesis's four and ``"module:factory"`` names; a python-control object given here
+    stays in this process)."""
+    out = {reg: reg for reg in REGULATORS}
+    for reg in regulators:
+        if isinstance(reg, str):
+            out[reg] = reg
+    return out
+
+
+def default_workers(quick: bool) -> int:
+    """Worker processes for :func:`main`: both cores of this machine's kind (2) for the full
+    report -- ~25 s of work in independent points -- and none for the quick one (starting a
+    worker, ~3 s, costs more than it saves there)."""
+    import os
+
+    return 1 if quick else max(1, min(2, os.cpu_count() or 1))
+
+
 def main(quick: bool = False, out: str | Path = "results/stability",
-         regulators=()) -> dict[str, Any]:
+         regulators=(), workers: int | None = None) -> dict[str, Any]:
     """Run the study; write ``<out>/stability.md``, ``<out>/stability.json`` and figures.
 
     ``regulators``: users' own regulators (python-control systems, ``"module:factory"``)
-    analysed beside the thesis's four.
+    analysed beside the thesis's four.  ``workers``: processes for the independent
+    operating points (default :func:`default_workers`; 1 runs everything here).  Every
+    process runs with one BLAS thread: a 30x30 ``expm`` took 24 ms with OpenBLAS's threads
+    on the shared 2 cores, 0.4 ms with one.
     """
-    t0 = time.perf_counter()
-    out = Path(out)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return _main(quick, Path(out), tuple(regulators),
+                     default_workers(quick) if workers is None else int(workers))
+
+
+def _main(quick: bool, out: Path, regulators: tuple, workers: int) -> dict[str, Any]:
+    t0, c0 = time.perf_counter(), time.process_time()
+    cpu_workers = 0.0
     out.mkdir(parents=True, exist_ok=True)
-    asms = _islands("22%", tuple(regulators))
+    asms = _islands("22%", regulators)
+    asms36 = None if quick else _islands("36%", regulators)
     winds = QUICK_V if quick else GRID_V
     betas = QUICK_BETA0 if quick else GRID_BETA0
-    rows, disagreements, keep = analyse_grid(asms, winds, betas, steps=True,
-                                             cross_check=True)
+    dur = 60.0 if quick else 600.0
+    sample = [(v, b) for v, b in CROSS_CHECK_POINTS if v in winds and b in betas]
+    jobs = _Jobs(winds, betas, dur)
+    specs = _specs(regulators) if workers > 1 else {}
+    grid = [(reg, v, b0) for reg in asms for v in winds for b0 in betas]
+    done: dict[tuple, tuple] = {}
+    pool = futures = None
+    if specs:
+        from wtcontrol._workers import process_pool
+
+        pool = process_pool(workers)
+        futures = []
+        # the grid rows, one task per (regulator, wind speed), the cross-checked points here
+        for reg in asms:
+            if reg not in specs:
+                continue
+            for v in winds:
+                pts = [(v, b0) for b0 in betas if (v, b0) not in sample]
+                if pts:
+                    futures.append(("rows", reg, pts,
+                                    pool.submit(_rows_task, specs[reg], reg, pts, True)))
+        # the tuning and 36 % grids (the default 22 % grid is the rows' own)
+        wanted = [(reg, "22%", prm) for reg, prm in _tuning_jobs(asms, quick)]
+        wanted += [(reg, "36%", {}) for reg in (asms36 or {})]
+        seen = set()
+        for reg, case, prm in wanted:
+            a = asms[reg] if case == "22%" else asms36[reg]
+            key = (reg, case, _prm_key(a, prm))
+            if reg not in specs or key in seen:
+                continue
+            seen.add(key)
+            pts = [(v, b0) for v in winds for b0 in betas]
+            if case == "22%" and not key[2]:
+                pts = []  # from the rows
+            futures.append(("job", key, pts, pool.submit(_job_task, specs[reg], case, prm,
+                                                         pts, dur)))
+    try:
+        for reg, v, b0 in grid:
+            if reg in specs and (v, b0) not in sample:
+                continue  # a worker's
+            done[(reg, v, b0)] = _row(asms[reg], reg, v, b0, True, (v, b0) in sample)
+        keep = {k: r[3] for k, r in done.items()}
+        res_figs = _figures_early(asms, keep, winds, betas, quick, out)
+        for f in futures or []:
+            kind, key, pts, fut = f
+            val, cpu = fut.result()
+            cpu_workers += cpu
+            if kind == "rows":
+                for (v, b0), r in zip(pts, val, strict=True):
+                    done[(key, v, b0)] = (*r, None)
+            else:
+                jobs.points.setdefault(key, {}).update(val["points"])
+                jobs.fstds[key] = val["fstd"]
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    rows, disagreements = [], []
+    for k in grid:
+        row, dis, summ, _ = done[k]
+        rows.append(row)
+        disagreements += dis
+        jobs.points.setdefault((k[0], "22%", ()), {})[(k[1], k[2])] = summ
     defaults = {**SpeedParams().to_params(), **PitchParams().to_params(),
                 **RegulatorParams().to_params(), **SetPointParams().to_params()}
     res: dict[str, Any] = {
         "quick": quick, "grid": rows, "disagreements": disagreements,
-        "n_loops_checked": sum(1 for r in rows for v in r["loops"].values() if v),
+        "n_loops_checked": sum(1 for r in rows if r["cross_checked"]
+                               for v in r["loops"].values() if v),
+        "cross_check_points": [list(p) for p in sample],
         "defaults": {k: defaults[k] for k in TUNED_KEYS},
         "provenance": provenance(),
         "regulators": list(asms),
+        "workers": workers,
     }
     res["step_keys"] = sorted({k for r in rows for k in (r.get("steps") or {})})
+    res["loci"] = res_figs["loci"]
+    res["tuning"] = tuning_study(asms, quick, jobs)
+    save_figure(tradeoff_figure(res["tuning"]), out / "tradeoff.png")
+    save_figure(trend_figure(rows), out / "trends.png")
+    res["island36"] = None if quick else island36(quick, regulators, jobs, asms36)
+    res["runtime_s"] = time.perf_counter() - t0
+    # CPU seconds of this process and of the workers' tasks (their start-up excluded)
+    res["cpu_s"] = time.process_time() - c0 + cpu_workers
+    write_text_atomic(out / "stability.md", _markdown(res))
+    write_json_atomic(out / "stability.json", res)
+    return res
 
-    # figures
-    pts = [(v, b) for v, b in ((8.0, 3.3), (11.0, 3.3), (13.0, 3.3)) if v in winds]
+
+def _figures_early(asms, keep, winds, betas, quick: bool, out: Path) -> dict[str, Any]:
+    """The figures that need no worker's result (Bode, steps, root loci), drawn while the
+    workers run; the loci's summaries."""
+    pts = [(v, b) for v, b in CROSS_CHECK_POINTS if v in winds and b in betas]
     pts = pts or [(winds[0], betas[-1])]
     for reg in asms:
         save_figure(bode_figure(keep, reg, [p for p in pts if (reg, *p) in keep],
                                 f"Loop gains, {asms[reg].name}"),
                     out / f"bode_{_file_label(reg)}.png")
-    save_figure(trend_figure(rows), out / "trends.png")
     cases = [("f-reg", winds[0], betas[-1], "v", 0.2), ("f-reg", winds[0], betas[-1],
                                                          "P_load", 2.0)]
     save_figure(step_figure(asms, cases), out / "steps.png")
@@ -971,14 +1215,7 @@ def main(quick: bool = False, out: str | Path = "results/stability",
                                   if ok.size else "no gain swept"),
                      "unstable": " and ".join(txt) or "none in the range swept",
                      "swept": [float(gains.min()), float(gains.max())]})
-    res["loci"] = loci
-    res["tuning"] = tuning_study(asms, quick)
-    save_figure(tradeoff_figure(res["tuning"]), out / "tradeoff.png")
-    res["island36"] = None if quick else island36(quick, tuple(regulators))
-    res["runtime_s"] = time.perf_counter() - t0
-    write_text_atomic(out / "stability.md", _markdown(res))
-    write_json_atomic(out / "stability.json", res)
-    return res
+    return {"loci": loci}
 
 
 if __name__ == "__main__":  # pragma: no cover
