@@ -305,6 +305,8 @@ def test_margins_match_own_response_and_python_control_frd(island_freg):
         frd = wl.ct_margins(lp.L)["frd"]
         assert frd[1] == pytest.approx(m.pm_signed, rel=1e-3)
         assert m.closed_stable
+        # the stability report's tuning grids use the phase margin alone: the same number
+        assert wl.phase_margin(lp.L) == m.pm
 
 
 def test_python_control_disagreements_are_the_w0_artefact(turbines):
@@ -416,3 +418,32 @@ def test_stability_report_quick(tmp_path):
     now = res["tuning"]["now"]
     assert now["f-reg"]["zeta_min"] >= stability.TARGETS["zeta"]
     assert now["f-reg"]["pm_min"] >= stability.TARGETS["pm_deg"]
+    # the python-control cross-check ran on the documented sample, and only there
+    assert res["cross_check_points"] == [[8.0, 3.3], [13.0, 3.3]]
+    checked = [r for r in res["grid"] if r["cross_checked"]]
+    assert {(r["v"], r["beta0"]) for r in checked} == {(8.0, 3.3), (13.0, 3.3)}
+    assert res["n_loops_checked"] == sum(1 for r in checked for v in r["loops"].values() if v)
+    assert all(d["kind"] in stability.DISAGREEMENT_KINDS for d in res["disagreements"])
+
+
+def test_stability_worker_tasks_equal_this_process(tmp_path):
+    """The full report spreads its points over worker processes (forkserver, one BLAS
+    thread): a worker's row and grid summary are this process's, to the last bit; a sweep's
+    multiplier 1 shares the default grid (its override is the default)."""
+    from wtcontrol._workers import process_pool
+    from wtcontrol.studies import stability
+
+    asm = stability._islands()["f-reg"]
+    k = float(asm.params["reg_k_fp"])
+    assert stability._prm_key(asm, {"reg_k_fp": k}) == ()
+    assert stability._prm_key(asm, {"reg_k_fp": 0.0}) == (("reg_k_fp", 0.0),)
+    prm = {"reg_k_fp": 0.5 * k}
+    with process_pool(1) as pool:
+        rows = pool.submit(stability._rows_task, "f-reg", "f-reg", [(11.0, 3.3)], False)
+        job = pool.submit(stability._job_task, "f-reg", "22%", prm, [(11.0, 3.3)], 20.0)
+        (row, dis, summ), _ = rows.result()[0][0], rows.result()[1]
+        jres, _ = job.result()
+    here = stability._row(asm, "f-reg", 11.0, 3.3, False, False)
+    assert row == here[0] and summ == here[2] and dis == []
+    assert jres["points"][(11.0, 3.3)] == stability._point_summary(asm, prm, 11.0, 3.3)
+    assert jres["fstd"] == stability._fstd(asm, prm, 20.0)
