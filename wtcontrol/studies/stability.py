@@ -455,14 +455,16 @@ def _worker_asm(spec: str, case: str):
     return _WORKER_ASMS[(spec, case)]
 
 
-def _rows_task(spec: str, reg: str, points, steps: bool) -> list:
-    """Grid rows (no cross-check) in a worker: ``[(row, [], summary), ...]``."""
+def _rows_task(spec: str, reg: str, points, steps: bool, sample=()) -> list:
+    """Grid rows in a worker, cross-checked at the ``sample`` points:
+    ``([(row, disagreements, summary), ...], CPU seconds)``."""
     from wtcontrol._workers import in_worker
 
     in_worker()
     c0 = time.process_time()
     asm = _worker_asm(spec, "22%")
-    return [_row(asm, reg, v, b0, steps, False)[:3] for v, b0 in points], \
+    sample = {tuple(p) for p in sample}
+    return [_row(asm, reg, v, b0, steps, (v, b0) in sample)[:3] for v, b0 in points], \
         time.process_time() - c0
 
 
@@ -1095,15 +1097,14 @@ def _main(quick: bool, out: Path, regulators: tuple, workers: int) -> dict[str, 
 
         pool = process_pool(workers)
         futures = []
-        # the grid rows, one task per (regulator, wind speed), the cross-checked points here
-        for reg in asms:
-            if reg not in specs:
-                continue
-            for v in winds:
-                pts = [(v, b0) for b0 in betas if (v, b0) not in sample]
-                if pts:
-                    futures.append(("rows", reg, pts,
-                                    pool.submit(_rows_task, specs[reg], reg, pts, True)))
+        # the grid rows, one task per (regulator, wind speed), the cross-checked (slow)
+        # ones first
+        tasks = [(reg, v) for v in winds for reg in asms if reg in specs]
+        tasks.sort(key=lambda t: not any(v == t[1] for v, _ in sample))
+        for reg, v in tasks:
+            pts = [(v, b0) for b0 in betas]
+            futures.append(("rows", reg, pts, pool.submit(_rows_task, specs[reg], reg, pts,
+                                                          True, sample)))
         # the tuning and 36 % grids (the default 22 % grid is the rows' own)
         wanted = [(reg, "22%", prm) for reg, prm in _tuning_jobs(asms, quick)]
         wanted += [(reg, "36%", {}) for reg in (asms36 or {})]
@@ -1120,11 +1121,14 @@ def _main(quick: bool, out: Path, regulators: tuple, workers: int) -> dict[str, 
             futures.append(("job", key, pts, pool.submit(_job_task, specs[reg], case, prm,
                                                          pts, dur)))
     try:
+        keep = {}
         for reg, v, b0 in grid:
-            if reg in specs and (v, b0) not in sample:
-                continue  # a worker's
-            done[(reg, v, b0)] = _row(asms[reg], reg, v, b0, True, (v, b0) in sample)
-        keep = {k: r[3] for k, r in done.items()}
+            if reg not in specs:  # a user's python-control object: this process's
+                done[(reg, v, b0)] = _row(asms[reg], reg, v, b0, True, (v, b0) in sample)
+                keep[(reg, v, b0)] = done[(reg, v, b0)][3]
+            elif (v, b0) in sample:  # for the Bode figures (the worker's row, to the bit)
+                opp = wl.operating_point(asms[reg], _inputs(asms[reg], v), {"pitch_beta0": b0})
+                keep[(reg, v, b0)] = wl.analyse_point(opp)
         res_figs = _figures_early(asms, keep, winds, betas, quick, out)
         for f in futures or []:
             kind, key, pts, fut = f
