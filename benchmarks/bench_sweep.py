@@ -24,6 +24,7 @@ import time
 from wtcontrol.sweep import run_sweep, sweep_from_mapping
 
 LIMIT_S = 600.0  # issue 7: 1000 cases within 10 minutes
+GOAL_S = 8.0  # issue 13: 1000 cases within 8 s on 2 cores
 REGULATORS = ("mppt", "f-reg", "p-reg", "c-reg")
 
 
@@ -39,6 +40,13 @@ def spec_for(n_cases: int, duration: float = 600.0):
     return spec.subset([c.id for c in spec.cases[:n_cases]])
 
 
+def _cpu_s() -> float:
+    """CPU seconds of this process (with ``--workers 1`` it runs every case itself: on a
+    shared machine a steadier measure of the work than the wall time)."""
+    t = os.times()
+    return t.user + t.system
+
+
 def main(n_cases: int = 100, workers: int | None = None, scheduler: str | None = None,
          local_cluster: int = 0, out: str | None = None, duration: float = 600.0) -> dict:
     spec = spec_for(n_cases, duration)
@@ -52,9 +60,11 @@ def main(n_cases: int = 100, workers: int | None = None, scheduler: str | None =
             cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1,
                                    processes=True, dashboard_address=None)
             scheduler = cluster.scheduler_address
+        c0 = _cpu_s()
         t0 = time.perf_counter()
         frame = run_sweep(spec, out_dir, scheduler=scheduler, workers=workers)
         wall = time.perf_counter() - t0
+        cpu = _cpu_s() - c0
     finally:
         if cluster is not None:
             cluster.close()
@@ -69,10 +79,14 @@ def main(n_cases: int = 100, workers: int | None = None, scheduler: str | None =
     print(f"{n} cases of {duration:g}-s island runs ({where}): {wall:.1f} s wall, "
           f"{n / wall:.1f} cases/s, {wall / n * 1e3:.0f} ms per case; "
           f"mean compute per case {frame['wall_s'].mean() * 1e3:.0f} ms; status {status}")
+    if not scheduler and workers == 1:
+        print(f"CPU time (one process runs every case): {cpu:.1f} s, "
+              f"{cpu / n * 1e3:.0f} ms per case (load {os.getloadavg()[0]:.1f})")
     print(f"-> 1000 cases: {per_1000:.0f} s (limit {LIMIT_S:.0f} s on 2 cores: "
-          f"{'met' if per_1000 <= LIMIT_S else 'NOT met'})")
+          f"{'met' if per_1000 <= LIMIT_S else 'NOT met'}; issue 13 goal {GOAL_S:.0f} s: "
+          f"{'met' if per_1000 <= GOAL_S else 'NOT met'})")
     return {"cases": n, "wall_s": wall, "per_1000_s": per_1000, "where": where,
-            "status": status}
+            "status": status, "cpu_s": cpu if not scheduler else float("nan")}
 
 
 if __name__ == "__main__":

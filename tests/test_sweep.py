@@ -120,10 +120,12 @@ def test_local_sweep_writes_cases_and_table(local_run):
     assert frame.attrs["ran"] == 4 and frame.attrs["skipped"] == 0
     assert list(frame.index) == [c.id for c in spec.cases]
     assert (frame["status"] == "ok").all()
-    for col in ("seed", "beta0", "regulator", "kind", *METRICS, "wind_mean_ms"):
+    for col in ("seed", "beta0_deg", "duration_s", "regulator", "kind", *METRICS,
+                "wind_mean_ms", "message", "energy_yield"):
         assert col in frame.columns, col
+    assert frame.attrs["factor_columns"]["beta0"] == "beta0_deg"
     # deloading costs energy on every seed (Sec. 6.3)
-    e = frame.pivot_table(index="seed", columns="beta0", values="energy_MWh")
+    e = frame.pivot_table(index="seed", columns="beta0_deg", values="energy_MWh")
     assert (e[3.3] < e[-1.0]).all()
     # the files: one per case, the tidy table as Parquet and CSV, nothing half-written
     files = sorted((out / "cases").glob("*.json"))
@@ -253,3 +255,83 @@ def test_a_case_that_raises_is_recorded_and_retried(tmp_path, monkeypatch):
     monkeypatch.setattr(scenario, "run_scenario", real)
     again = run_sweep(spec, tmp_path, workers=1, progress=False)
     assert again.attrs["ran"] == 1 and (again["status"] == "ok").all()
+
+
+# ------------------------------------------------------------------------------------------
+# The table: units, messages, energy yield (issue 15, item 6); batches (issue 13, item 2)
+# ------------------------------------------------------------------------------------------
+def test_factor_columns_carry_their_units():
+    from wtcontrol.sweep import factor_column
+
+    assert [factor_column(k) for k in ("beta0", "duration", "v_mean", "seed", "kind",
+                                       "ti", "regulator", "reg_k_fs", "pitch_kp")] == [
+        "beta0_deg", "duration_s", "v_mean_ms", "seed", "kind", "ti", "regulator",
+        "reg_k_fs_pu_per_pu", f"pitch_kp_{_suffix('pitch_kp')}"]
+
+
+def _suffix(name):
+    from wtcontrol.sweep import _param_range, _unit_suffix
+
+    return _unit_suffix(_param_range(name)[2])
+
+
+def test_energy_yield_against_mppt_on_the_same_wind(tmp_path):
+    """energy_yield = energy / energy of MPPT at 0° on the same seed (Sec. 6.3): 1 for the
+    reference itself, below 1 for a deloaded case; NaN where the sweep lacks the reference
+    (here the f-reg case of seed 1, whose MPPT run is not in the sweep)."""
+    spec = {"base": {"duration": 30.0},
+            "factors": [{"regulator": ["mppt", "f-reg"], "beta0": [-1.0, 3.3], "seed": [0]},
+                        {"regulator": "f-reg", "beta0": 3.3, "seed": 1}]}
+    frame = run_sweep(spec, tmp_path, workers=1, progress=False)
+    assert (frame["status"] == "ok").all() and len(frame) == 5
+    ref = frame[(frame["regulator"] == "mppt") & (frame["beta0_deg"] == -1.0)]
+    assert len(ref) == 1
+    s0 = frame[frame["seed"] == 0]
+    np.testing.assert_allclose(s0["energy_yield"],
+                               s0["energy_MWh"] / ref["energy_MWh"].iloc[0], rtol=1e-12)
+    assert (s0["energy_reference"] == ref.index[0]).all()
+    assert ref["energy_yield"].iloc[0] == 1.0
+    deloaded = s0[s0["beta0_deg"] == 3.3]
+    assert (deloaded["energy_yield"] < 1.0).all() and (deloaded["energy_yield"] > 0.5).all()
+    lone = frame[frame["seed"] == 1]
+    assert lone["energy_yield"].isna().all() and (lone["energy_reference"] == "").all()
+    pq = pd.read_parquet(tmp_path / "results.parquet")
+    np.testing.assert_allclose(pq["energy_yield"], frame["energy_yield"])
+
+
+def test_the_table_says_why_a_case_is_not_ok(tmp_path, monkeypatch):
+    spec = {"name": "band", "base": {"duration": 20.0, "wind": {"band": [6.0, 9.0]}},
+            "factors": {"v_mean": [8.0, 10.0], "seed": [0]}}
+    frame = run_sweep(spec, tmp_path / "band", workers=1, progress=False)
+    assert "v_mean_ms" in frame.columns
+    assert list(frame["message"].str.split(":").str[0]) == ["", "wind rejected"]
+    rec = json.loads((tmp_path / "band" / "cases" / f"{frame.index[1]}.json").read_text())
+    assert frame["message"].iloc[1] == f"wind rejected: {rec['message']}"
+    csv = pd.read_csv(tmp_path / "band" / "results.csv", index_col="case_id",
+                      keep_default_na=False)
+    assert csv["message"].iloc[1].startswith("wind rejected: ")
+
+    import wtcontrol.scenario as scenario
+
+    def boom(sc, **kw):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(scenario, "run_scenario", boom)
+    frame = run_sweep({"base": {"duration": 10.0}}, tmp_path / "err", workers=1,
+                      progress=False)
+    assert list(frame["message"]) == ["error: RuntimeError: boom"]
+
+
+def test_batches_keep_one_system_together():
+    from wtcontrol.sweep import _batches, _system_key
+
+    spec = sweep_from_mapping({"base": {"duration": 10.0},
+                               "factors": {"seed": {"stop": 7},
+                                           "regulator": ["mppt", "f-reg"]}})
+    jobs = [c.to_dict() for c in spec.cases]
+    batches = _batches(jobs, slots=2, size=3)
+    assert sorted(j["id"] for b in batches for j in b) == sorted(j["id"] for j in jobs)
+    assert all(len(b) <= 3 and len({_system_key(j) for j in b}) == 1 for b in batches)
+    assert len(batches) == 6  # 7 mppt cases in 3 batches, 7 f-reg cases in 3
+    # default size: about four batches per worker
+    assert max(len(b) for b in _batches(jobs, slots=2)) == 2

@@ -9,6 +9,7 @@ code that made it.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -31,7 +32,13 @@ def file_mode() -> int:
 
 def provenance() -> dict[str, str]:
     """The wtcontrol version and source fingerprint (:func:`wtcontrol.cache.fingerprint`)
-    and the versions of the libraries that shape a result."""
+    and the versions of the libraries that shape a result (found once per process: a
+    sweep case asked twice, ~1 ms each; a fresh dict every call)."""
+    return dict(_provenance())
+
+
+@functools.cache
+def _provenance() -> dict[str, str]:
     import platform
 
     import control

@@ -227,17 +227,24 @@ def wind_for(sc: Scenario):
     return series
 
 
-def build_system(sc: Scenario):
-    """The Assembly and the parameter overrides for a scenario."""
+def build_system(sc: Scenario, assemblies: dict | None = None):
+    """The Assembly and the parameter overrides for a scenario.  ``assemblies``: a dict
+    that keeps the assemblies built so far, by system, regulator, case and turbine file
+    (a sweep's batch of cases reuses them: an Assembly holds no run's state)."""
     from .systems import TurbineConfig, build_turbine, load_turbine_toml
 
-    cfg = load_turbine_toml(sc.turbine) if sc.turbine else TurbineConfig()
-    if sc.system == "island":
-        from .island import build_island
+    key = (sc.system, sc.regulator, sc.case, sc.turbine)
+    asm = assemblies.get(key) if assemblies is not None else None
+    if asm is None:
+        cfg = load_turbine_toml(sc.turbine) if sc.turbine else TurbineConfig()
+        if sc.system == "island":
+            from .island import build_island
 
-        asm = build_island(cfg, regulator=sc.regulator, case=sc.case)
-    else:
-        asm = build_turbine(cfg, regulator=sc.regulator)
+            asm = build_island(cfg, regulator=sc.regulator, case=sc.case)
+        else:
+            asm = build_turbine(cfg, regulator=sc.regulator)
+        if assemblies is not None:
+            assemblies[key] = asm
     params = {"pitch_beta0": float(sc.beta0)}
     if sc.regulator in ("f-reg", "p-reg", "c-reg"):
         params["reg_pitch_on"] = 1.0 if sc.pitch_regulated else 0.0
@@ -246,17 +253,19 @@ def build_system(sc: Scenario):
 
 
 def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
-                 reference_energy_MWh: float | None = None) -> dict[str, Any]:
+                 reference_energy_MWh: float | None = None,
+                 assemblies: dict | None = None) -> dict[str, Any]:
     """Simulate a scenario; return its metrics (and, with ``traces``, the result).
 
     The returned dict has ``name``, ``status``, ``events``, ``metrics`` (see
     :func:`wtcontrol.metrics.summary`; ``energy_yield`` relative to
     ``reference_energy_MWh`` when given) and, with ``traces=True``, ``result``.
+    ``assemblies``: reuse the assemblies kept there (:func:`build_system`).
     """
     from . import metrics
     from .simulation import simulate
 
-    asm, params = build_system(sc)
+    asm, params = build_system(sc, assemblies)
     wind = wind_for(sc)
     if sc.system == "island":
         from .island import island_inputs

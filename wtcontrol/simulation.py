@@ -306,18 +306,14 @@ def prepare_inputs(asm, inputs: dict[str, Any], t_end: float):
 def _sample(t, v, tu):
     """Sample (t, v) -- which may hold duplicated times at jumps -- at ``tu``.  Where ``tu``
     holds a time twice, the first takes the left limit and the second the right limit."""
-    out = np.empty(tu.size)
+    # vectorised (one searchsorted per side for the whole grid, not a Python loop over
+    # samples: ~6 ms of a 600-s island case before, issue 13 item 2)
     first_dup = np.r_[np.diff(tu) == 0, False]
-    for k, s in enumerate(tu):
-        if first_dup[k]:
-            i = int(np.searchsorted(t, s, side="left"))
-        else:
-            i = int(np.searchsorted(t, s, side="right")) - 1
-        if 0 <= i < t.size and t[i] == s:
-            out[k] = v[i]
-        else:
-            out[k] = np.interp(s, t, v)
-    return out
+    i = np.where(first_dup, np.searchsorted(t, tu, side="left"),
+                 np.searchsorted(t, tu, side="right") - 1)
+    ic = np.clip(i, 0, t.size - 1)
+    exact = (i >= 0) & (i < t.size) & (t[ic] == tu)
+    return np.where(exact, v[ic], np.interp(tu, t, v))
 
 
 def _min_dt(tu: np.ndarray) -> float:

@@ -57,8 +57,11 @@ on the next resume.
 
 Where it runs: locally in worker processes (all cores by default; numba's on-disk cache
 makes a worker's start cheap), or given a Dask scheduler address (``tcp://host:8786``) or a
-``distributed.Client`` on that cluster (``submit`` / ``as_completed``).  The client writes
-every result file, so the workers need no access to the output folder.
+``distributed.Client`` on that cluster (``submit`` / ``as_completed``).  Workers are handed
+batches of cases (:func:`run_cases`, at most :data:`BATCH_MAX`, cases of one system
+together so that they share its assembly), not single cases; the client writes every
+result file as its batch comes back, so the workers need no access to the output folder,
+and a killed sweep loses at most the batches in flight.
 """
 
 from __future__ import annotations
@@ -86,7 +89,9 @@ __all__ = [
     "sweep_from_mapping",
     "run_sweep",
     "run_case",
+    "run_cases",
     "results_table",
+    "factor_column",
     "add_arguments",
     "main",
     "SCENARIO_FACTORS",
@@ -106,6 +111,9 @@ _DEFAULTS: dict[str, Any] = {"system": "island", "regulator": "mppt", "case": "2
 #: other status -- "ok", "wind rejected", or a model failure such as "frequency collapse",
 #: "stall", "solver failed" -- is a finished result)
 ERROR = "error"
+#: the largest batch of cases handed to one worker at a time (a 600-s island case takes
+#: ~50 ms: a batch of 25 is ~1 s of work, the most a killed sweep loses per worker)
+BATCH_MAX = 25
 
 
 # ------------------------------------------------------------------------------------------
@@ -420,18 +428,22 @@ def _system_params(sc_kw: Mapping[str, Any], turbine: str | None) -> set[str]:
 # ------------------------------------------------------------------------------------------
 # One case
 # ------------------------------------------------------------------------------------------
-def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
+def run_case(case: Mapping[str, Any], assemblies: dict | None = None) -> dict[str, Any]:
     """Run one case (a :meth:`Case.to_dict`) and return its result record.  Never raises:
     a wind series that leaves its band gives status ``"wind rejected"``, any other
-    exception status ``"error"`` with the traceback (such a case runs again on resume)."""
+    exception status ``"error"`` with the traceback (such a case runs again on resume).
+    ``assemblies``: a dict that keeps the systems built for earlier cases of the same batch
+    (:func:`run_cases`)."""
     from dataclasses import replace
 
+    from . import scenario as _scenario
     from ._workers import in_worker
-    from .scenario import Scenario, run_scenario, wind_for
+    from .scenario import Scenario, wind_for
     from .wind import WindBandError
 
     in_worker()  # one BLAS thread per worker (also for the libraries the case loads)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     sc = Scenario(**{**case["scenario"],
                      "load_steps": tuple(tuple(s) for s in case["scenario"]["load_steps"])})
     out: dict[str, Any] = {"case_id": case["id"], "factors": dict(case["factors"]),
@@ -448,7 +460,8 @@ def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
                    wind={}, wall_s=time.perf_counter() - t0, provenance=provenance())
         return out
     try:
-        r = run_scenario(replace(sc, wind=wind))
+        kw = {} if assemblies is None else {"assemblies": assemblies}
+        r = _scenario.run_scenario(replace(sc, wind=wind), **kw)
     except Exception:  # noqa: BLE001
         out.update(status=ERROR, message=traceback.format_exc(), events=[], metrics={},
                    wind={}, wall_s=time.perf_counter() - t0, provenance=provenance())
@@ -457,7 +470,41 @@ def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
                metrics=r["metrics"],
                wind={"name": wind.name, "mean_ms": wind.mean, "std_ms": wind.std,
                      "min_ms": float(wind.v.min()), "max_ms": float(wind.v.max())},
-               wall_s=time.perf_counter() - t0, provenance=provenance())
+               wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0,
+               provenance=provenance())
+    if r["status"] != "ok" and r["events"]:
+        ev = r["events"][-1]
+        out["message"] = f"{r['status']} at t = {ev['t']:.2f} s: {ev['message']}"
+    return out
+
+
+def run_cases(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Run a batch of cases in this process, in order, and return their records (one per
+    case, as :func:`run_case`).  The batch shares one set of assemblies: cases of the same
+    system, regulator and island case build it once (issue 13, item 2)."""
+    assemblies: dict = {}
+    return [run_case(c, assemblies) for c in batch]
+
+
+def _system_key(job: Mapping[str, Any]) -> tuple:
+    sc = job["scenario"]
+    return (sc["system"], str(sc["regulator"]), sc["case"], str(sc.get("turbine")))
+
+
+def _batches(jobs: list[dict], slots: int, size: int | None = None) -> list[list[dict]]:
+    """The jobs in batches for ``slots`` parallel workers: cases of one system together
+    (they share its assembly), at most ``size`` cases a batch (default: about four
+    batches per worker, and at most :data:`BATCH_MAX`), so that the workers stay busy to
+    the end and a killed sweep loses at most the batches in flight."""
+    if size is None:
+        size = max(1, min(BATCH_MAX, math.ceil(len(jobs) / (4 * max(1, slots)))))
+    order = sorted(range(len(jobs)), key=lambda i: (_system_key(jobs[i]), i))
+    out: list[list[dict]] = []
+    for i in order:
+        if not out or len(out[-1]) >= size or (
+                _system_key(out[-1][-1]) != _system_key(jobs[i])):
+            out.append([])
+        out[-1].append(jobs[i])
     return out
 
 
@@ -518,8 +565,10 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     Returns
     -------
     pandas.DataFrame
-        One row per case (index ``case_id``): the resolved factors, ``status``, the
-        metrics (``energy_MWh``, ``nadir_Hz``, ``f_std_Hz``, ...) and the wind statistics.
+        One row per case (index ``case_id``): the resolved factors with their units
+        (``beta0_deg``, ``duration_s``, ...), ``status`` and ``message``, the metrics
+        (``energy_MWh``, ``energy_yield``, ``nadir_Hz``, ``f_std_Hz``, ...) and the wind
+        statistics (see :func:`results_table`).
         ``attrs``: ``ran`` (cases run now), ``skipped`` (finished before), ``stale``
         (finished by other code: recomputed, or kept with ``keep_stale``), ``errors``.
     """
@@ -587,21 +636,25 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
 
 
 def _run_local(jobs: list[dict], workers: int | None, record) -> None:
-    """Local worker processes (:func:`wtcontrol._workers.process_pool`)."""
+    """Local worker processes (:func:`wtcontrol._workers.process_pool`), each given
+    batches of cases (:func:`run_cases`); one process runs the cases itself, recording
+    each as it finishes."""
     from concurrent.futures import as_completed
 
     from ._workers import process_pool
 
     workers = max(1, workers or os.cpu_count() or 1)
     if workers == 1 or len(jobs) == 1:
+        assemblies: dict = {}
         for j in jobs:
-            record(run_case(j))
+            record(run_case(j, assemblies))
         return
     pool = process_pool(min(workers, len(jobs)))
     try:
-        futs = [pool.submit(run_case, j) for j in jobs]
+        futs = [pool.submit(run_cases, b) for b in _batches(jobs, workers)]
         for fut in as_completed(futs):
-            record(fut.result())
+            for rec in fut.result():
+                record(rec)
     except BaseException:
         pool.shutdown(wait=True, cancel_futures=True)
         raise
@@ -615,15 +668,18 @@ def _run_dask(jobs: list[dict], scheduler: Any, record, errors: list[str]) -> No
     own = not isinstance(scheduler, Client)
     client = Client(scheduler) if own else scheduler
     try:
-        futs = {client.submit(run_case, j, pure=False): j["id"] for j in jobs}
+        slots = sum(client.nthreads().values()) or 1
+        futs = {client.submit(run_cases, b, pure=False): [j["id"] for j in b]
+                for b in _batches(jobs, slots)}
         try:
             for fut in as_completed(futs):
                 try:
-                    rec = fut.result()
-                except Exception:  # noqa: BLE001 - a lost worker: the case stays pending
-                    errors.append(futs[fut])
+                    recs = fut.result()
+                except Exception:  # noqa: BLE001 - a lost worker: its cases stay pending
+                    errors.extend(futs[fut])
                     continue
-                record(rec)
+                for rec in recs:
+                    record(rec)
         except BaseException:
             client.cancel(list(futs))
             raise
@@ -635,16 +691,77 @@ def _run_dask(jobs: list[dict], scheduler: Any, record, errors: list[str]) -> No
 # ------------------------------------------------------------------------------------------
 # The table
 # ------------------------------------------------------------------------------------------
+#: units of the scenario and wind factors (parameters take theirs from their ParamSet)
+FACTOR_UNITS = {"beta0": "deg", "duration": "s", "v_mean": "m/s", "v_ave": "m/s",
+                "c": "m/s"}
+#: the energy reference of a case: MPPT at the thesis's 0° on the same wind, island case
+#: and duration, with no parameter override (Sec. 6.3)
+ENERGY_REFERENCE = {"regulator": "mppt", "beta0": -1.0, "pitch_regulated": True}
+
+
+def _unit_suffix(unit: str) -> str:
+    """A column-name suffix for a unit, in the style of the metrics (``_Hz``, ``_MW``,
+    ``_ms`` for m/s, ``_pu_per_s``); empty for a dimensionless quantity."""
+    u = unit.strip()
+    if u in ("", "-", "1"):
+        return ""
+    u = u.replace("m/s", "ms").replace("°", "deg").replace("/", "_per_")
+    return "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in u).strip("_")
+
+
+def factor_column(name: str) -> str:
+    """The table column of a factor: its name with its unit (``beta0_deg``,
+    ``duration_s``, ``v_mean_ms``, ``reg_k_fs_pu_per_pu``); names without a unit (seed,
+    kind, regulator, case, a dimensionless ``ti``) stay as they are."""
+    if name in FACTOR_UNITS:
+        unit = FACTOR_UNITS[name]
+    elif name in SCENARIO_FACTORS or name in WIND_FACTORS or name in ("wind", "turbine",
+                                                                      "band"):
+        unit = ""
+    else:
+        rng = _param_range(name)
+        unit = rng[2] if rng is not None else ""
+    suffix = _unit_suffix(unit)
+    return f"{name}_{suffix}" if suffix else name
+
+
+def _reference_id(case: Case) -> str:
+    """The case id of ``case``'s energy reference (:data:`ENERGY_REFERENCE`)."""
+    keep = set(SCENARIO_FACTORS) | set(WIND_FACTORS) | {"wind", "turbine", "band"}
+    ref = {k: v for k, v in case.factors.items() if k in keep}
+    ref.update(ENERGY_REFERENCE)
+    return _case_id(ref)
+
+
+def _message(rec: Mapping[str, Any]) -> str:
+    """One line on a case's status: empty for "ok"; the reason for a rejected wind; the
+    event (kind, time, message) for a model failure; the exception for a case that
+    raised."""
+    status = rec["status"]
+    if status == "ok":
+        return ""
+    msg = str(rec.get("message") or "")
+    if status == ERROR:
+        lines = [ln for ln in msg.strip().splitlines() if ln.strip()]
+        msg = lines[-1].strip() if lines else msg
+    elif not msg and rec.get("events"):
+        ev = rec["events"][-1]
+        msg = f"at t = {ev['t']:.2f} s: {ev['message']}"
+    return f"{status}: {msg}" if msg else status
+
+
 def _row(case: Case, rec: Mapping[str, Any] | None) -> dict[str, Any]:
     row: dict[str, Any] = {"case_id": case.id}
     for k, v in case.factors.items():
         if k == "wind" and isinstance(v, dict):
             continue
-        row[k] = v if not isinstance(v, (list, dict)) else json.dumps(v)
+        row[factor_column(k)] = v if not isinstance(v, (list, dict)) else json.dumps(v)
     if rec is None:
         row["status"] = "pending"
+        row["message"] = "pending: not run yet"
         return row
     row["status"] = rec["status"]
+    row["message"] = _message(rec)
     for k, v in (rec.get("metrics") or {}).items():
         row[k] = math.nan if v is None else v
     for k, v in (rec.get("wind") or {}).items():
@@ -657,7 +774,17 @@ def _row(case: Case, rec: Mapping[str, Any] | None) -> dict[str, Any]:
 
 def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path):
     """The tidy table of a sweep's cases from the result files (pending cases get status
-    ``"pending"``), written atomically to ``results.parquet`` and ``results.csv``."""
+    ``"pending"``), written atomically to ``results.parquet`` and ``results.csv``.
+
+    Columns: the factors with their units (:func:`factor_column`: ``beta0_deg``,
+    ``duration_s``, ...), ``status`` and ``message`` (why a case is not "ok": "wind
+    rejected: <reason>", "frequency collapse: at t = ... s: ...", the exception of a case
+    that raised), the metrics (units in their names), the wind statistics, ``t_end_s``,
+    ``wall_s``.  ``energy_yield`` is the case's energy over that of its reference --
+    MPPT at 0° (beta0 = -1) on the same wind series, island case and duration, without
+    parameter overrides (Sec. 6.3) -- when the sweep holds that reference and it ran
+    "ok" (``energy_reference`` names its case id); NaN otherwise.  ``attrs``:
+    ``factor_columns`` maps each factor name to its column."""
     import pandas as pd
 
     from .io import write_frame_atomic
@@ -665,18 +792,35 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
     spec = _as_spec(spec)
     out = Path(out_dir)
     rows = []
+    recs: dict[str, Any] = {}
     for c in spec.cases:
         p = _case_path(out, c.id)
         try:
             rec = json.loads(p.read_text())
         except (OSError, ValueError):
             rec = None
+        recs[c.id] = rec
         rows.append(_row(c, rec))
+    # the energy yield against the reference case of the same wind (when in the sweep)
+    for c, row in zip(spec.cases, rows, strict=True):
+        ref = recs.get(_reference_id(c))
+        e = row.get("energy_MWh", math.nan)
+        ok = ref is not None and ref.get("status") == "ok" and row["status"] == "ok"
+        e_ref = (ref.get("metrics") or {}).get("energy_MWh") if ok else None
+        if e_ref:
+            row["energy_yield"] = e / e_ref
+            row["energy_reference"] = _reference_id(c)
+        else:
+            row["energy_yield"] = math.nan
+            row["energy_reference"] = ""
     frame = pd.DataFrame(rows)
     if len(frame):
         frame = frame.set_index("case_id")
     write_frame_atomic(out / "results.parquet", frame)
     write_frame_atomic(out / "results.csv", frame)
+    names = dict.fromkeys(k for c in spec.cases for k in c.factors if k != "wind"
+                          or not isinstance(c.factors[k], dict))
+    frame.attrs["factor_columns"] = {k: factor_column(k) for k in names}
     return frame
 
 

@@ -159,7 +159,9 @@ def _design_frame(frame):
 
     from wtcontrol.params import RegulatorParams
 
-    d = frame.copy()
+    # the factors by name (the sweep table carries their units: beta0_deg, ...)
+    d = frame.rename(columns={col: name for name, col
+                              in frame.attrs.get("factor_columns", {}).items()})
     defaults = RegulatorParams().to_params()
     scale = pd.Series(1.0, index=d.index)
     for reg, (k1, _) in GAINS.items():
