@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -33,11 +34,16 @@ assert res.ok, res.status
 """
 
 
-def _run(argv: list[str], cache: str, cwd: str) -> float:
+def _run(argv: list[str], cache: str, cwd: str) -> tuple[float, float]:
+    """(wall [s], CPU [s]) of one fresh process (the CPU time is steadier on a shared
+    machine)."""
     env = {**os.environ, "WTCONTROL_CACHE": cache}
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(argv, env=env, cwd=cwd, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def main(full: bool = False, only: str | None = None) -> dict[str, dict[str, float]]:
@@ -50,11 +56,12 @@ def main(full: bool = False, only: str | None = None) -> dict[str, dict[str, flo
             continue
         with tempfile.TemporaryDirectory(prefix="wtcontrol_cold_") as tmp:
             cache = os.path.join(tmp, "cache")
-            cold = _run(argv, cache, tmp)
-            warm = _run(argv, cache, tmp)
-        rows[name] = {"cold_s": cold, "warm_s": warm}
-        print(f"{name:8s} cold (empty WTCONTROL_CACHE) {cold:6.1f} s   warm {warm:5.1f} s   "
-              f"compile share {cold - warm:5.1f} s")
+            cold, cold_cpu = _run(argv, cache, tmp)
+            warm, warm_cpu = _run(argv, cache, tmp)
+        rows[name] = {"cold_s": cold, "warm_s": warm, "cold_cpu_s": cold_cpu,
+                      "warm_cpu_s": warm_cpu}
+        print(f"{name:8s} cold (empty WTCONTROL_CACHE) {cold:5.1f} s wall, {cold_cpu:5.1f} s "
+              f"CPU; warm {warm:4.1f} s wall, {warm_cpu:4.1f} s CPU")
     return rows
 
 

@@ -205,3 +205,20 @@ def test_policy_checks():
         SolverPolicy(rtol=0.0)
     with pytest.raises(ParameterError, match="scipy"):
         SolverPolicy(stiff_method="DP5")
+
+
+def test_python_jacobian_equals_the_compiled_one(isl):
+    """FusedSystem.jacobian (a Python loop over the compiled right-hand side, so that the
+    default run compiles no Jacobian kernel: issue 13, item 4) gives jac_fd's numbers."""
+    from wtcontrol.fused import jac_fd
+    from wtcontrol.simulation import prepare_inputs
+
+    inputs = island_inputs(isl, reference_series("normal"))
+    prm = isl.check_params(None)
+    tu, U, _ = prepare_inputs(isl, inputs, 60.0)
+    x0, _ = isl.equilibrium({"v": U[0, 0], "P_load": U[1, 0]}, prm)
+    p, w = isl.layout.pack_params(prm), np.zeros(isl.layout.nw)
+    x = x0 * (1 + 1e-3 * np.sin(np.arange(x0.size)))  # off the equilibrium
+    J = isl.fast.jacobian(12.3, x, tu, U, p, w)
+    np.testing.assert_array_equal(J, jac_fd(isl.fast.rhs_c, 12.3, x, tu, U, p, w))
+    assert np.count_nonzero(J) > x.size  # a real Jacobian, not zeros

@@ -306,8 +306,30 @@ if JIT:
             _nt.float64, _nt.float64, _nt.float64, _I1, _I1, _F1, _F1, _F2, _F1, _F1),
     }
 
+    class _Lazy:
+        """A kernel with an explicit signature, compiled (or loaded from numba's disk
+        cache) on its first call rather than when wtcontrol is imported: a command that
+        never runs it -- the Rosenbrock integrator when DP5 is used, the integrators in
+        ``wtcontrol stability`` -- does not pay for it (issue 13, item 4)."""
+
+        def __init__(self, sig, func):
+            self.sig = sig
+            self.py_func = func
+            self.__doc__ = func.__doc__
+            self.__name__ = func.__name__
+            self._disp = None
+
+        @property
+        def dispatcher(self):
+            if self._disp is None:
+                self._disp = numba.njit(self.sig, cache=True, nogil=True)(self.py_func)
+            return self._disp
+
+        def __call__(self, *args):
+            return self.dispatcher(*args)
+
     def _typed(name):
-        return numba.njit(_SIGS[name], cache=True, nogil=True)
+        return lambda func: _Lazy(_SIGS[name], func)
 
     def typed_rhs(func):
         """Compile a generated ``rhs_c`` with :data:`RHS_SIG` (eagerly, cached)."""
@@ -634,9 +656,28 @@ class FusedSystem:
         return self.module.jac_t(float(t), np.ascontiguousarray(x, dtype=float), tu, U, p, w)
 
     def jacobian(self, t, x, tu, U, p, w) -> np.ndarray:
-        """The same Jacobian through the shared :func:`jac_fd` (compiled once for every
-        assembly, but ~0.1 ms to call from Python: for one-off uses)."""
-        return jac_fd(self.rhs_c, float(t), np.ascontiguousarray(x, dtype=float), tu, U, p, w)
+        """The same forward-difference Jacobian as :func:`jac_fd` (the same steps, the same
+        numbers), as a loop in Python over the compiled right-hand side: ~0.1 ms, for
+        one-off uses such as the step cap at each segment start -- and it compiles nothing
+        beyond the right-hand side (the first run of a new user does not wait for
+        :func:`jac_fd`'s compilation, issue 13, item 4)."""
+        x = np.array(x, dtype=float)
+        n = x.size
+        u = np.empty(U.shape[0])
+        interp_rows(float(t), tu, U, u)
+        f0 = np.empty(n)
+        fj = np.empty(n)
+        self.rhs(x, u, p, w, f0)
+        J = np.empty((n, n))
+        xj = x.copy()
+        for j in range(n):
+            h = 1.4901161193847656e-08 * max(1.0, abs(x[j]))
+            xj[j] = x[j] + h
+            h = xj[j] - x[j]
+            self.rhs(xj, u, p, w, fj)
+            J[:, j] = (fj - f0) / h
+            xj[j] = x[j]
+        return J
 
     def dp5(self, *args):
         """The compiled integrator :func:`dp5` on this system's right-hand side."""

@@ -316,11 +316,10 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
 
 
 if JIT:
-    import numba
+    from .fused import _typed
 
-    from .fused import _SIGS
-
-    # the same signature as the compiled DP5 (its stiff_step argument is jac_age here)
-    ros34pw2 = numba.njit(_SIGS["dp5"], cache=True, nogil=True)(_ros_impl)
+    # the same signature as the compiled DP5 (its stiff_step argument is jac_age here);
+    # compiled on its first call (fused._Lazy)
+    ros34pw2 = _typed("dp5")(_ros_impl)
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     ros34pw2 = _ros_impl
