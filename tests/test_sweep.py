@@ -333,5 +333,9 @@ def test_batches_keep_one_system_together():
     assert sorted(j["id"] for b in batches for j in b) == sorted(j["id"] for j in jobs)
     assert all(len(b) <= 3 and len({_system_key(j) for j in b}) == 1 for b in batches)
     assert len(batches) == 6  # 7 mppt cases in 3 batches, 7 f-reg cases in 3
-    # default size: about four batches per worker
-    assert max(len(b) for b in _batches(jobs, slots=2)) == 2
+    # default size: at least eight batches per worker, at most BATCH_MAX cases
+    assert max(len(b) for b in _batches(jobs, slots=2)) == 1
+    from wtcontrol.sweep import BATCH_MAX
+
+    many = jobs * 100  # (ids repeat; only the sizes matter here)
+    assert max(len(b) for b in _batches(many, slots=2)) == BATCH_MAX

@@ -111,9 +111,12 @@ _DEFAULTS: dict[str, Any] = {"system": "island", "regulator": "mppt", "case": "2
 #: other status -- "ok", "wind rejected", or a model failure such as "frequency collapse",
 #: "stall", "solver failed" -- is a finished result)
 ERROR = "error"
-#: the largest batch of cases handed to one worker at a time (a 600-s island case takes
-#: ~50 ms: a batch of 25 is ~1 s of work, the most a killed sweep loses per worker)
-BATCH_MAX = 25
+#: the largest batch of cases handed to one worker at a time.  A 600-s island case takes
+#: ~45 ms: a batch of 8 is ~0.4 s of work -- the most a killed sweep loses per worker, and
+#: the most one worker can still be busy with after the other has finished (batches of 25
+#: left 1-2 s of such a tail and made 200 cases on 2 workers slower than one case at a
+#: time); the shared assembly is built once per batch (~3 ms), so small batches cost little
+BATCH_MAX = 8
 
 
 # ------------------------------------------------------------------------------------------
@@ -493,11 +496,11 @@ def _system_key(job: Mapping[str, Any]) -> tuple:
 
 def _batches(jobs: list[dict], slots: int, size: int | None = None) -> list[list[dict]]:
     """The jobs in batches for ``slots`` parallel workers: cases of one system together
-    (they share its assembly), at most ``size`` cases a batch (default: about four
-    batches per worker, and at most :data:`BATCH_MAX`), so that the workers stay busy to
-    the end and a killed sweep loses at most the batches in flight."""
+    (they share its assembly), at most ``size`` cases a batch (default: at least eight
+    batches per worker, and at most :data:`BATCH_MAX` cases), so that the workers stay
+    busy to the end and a killed sweep loses at most the batches in flight."""
     if size is None:
-        size = max(1, min(BATCH_MAX, math.ceil(len(jobs) / (4 * max(1, slots)))))
+        size = max(1, min(BATCH_MAX, math.ceil(len(jobs) / (8 * max(1, slots)))))
     order = sorted(range(len(jobs)), key=lambda i: (_system_key(jobs[i]), i))
     out: list[list[dict]] = []
     for i in order:
