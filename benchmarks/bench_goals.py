@@ -16,8 +16,8 @@ Rows (the issue's table):
    :func:`wtcontrol.sweep.run_sweep` on 2 local worker processes (``bench_sweep.py``'s
    cases), scaled to 1000 cases; baseline in the same run: the same cases handed to the
    workers one at a time (``BATCH_MAX = 1``, the pipeline before the batches).  Goal:
-   <= 8 s.  The wind fields of the seeds are made first (cached on disk), so that neither
-   run pays for them.
+   <= 8 s.  The wind fields of the seeds are made first and the kernels compiled (both
+   cached on disk), so that neither run pays for them.
 5. ``farm20``: the island with 20 individual turbines, 600 s on the fast path, when
    ``build_island`` accepts ``farm="individual"``; otherwise the row says the builder
    lacks it.  Goal: >= 2000x real time.
@@ -120,6 +120,10 @@ def row_sweep(n_cases: int) -> dict:
     for c in spec.cases:  # the wind fields once (cached on disk), outside both timings
         if c.factors["regulator"] == "mppt":
             wind_for(c.scenario)
+    first = {}  # and every kernel compiled (cached on disk) before the first timing
+    for c in spec.cases:
+        first.setdefault(c.factors["regulator"], c.to_dict())
+    sweep.run_cases(list(first.values()))
     out = {}
     saved = sweep.BATCH_MAX
     try:
