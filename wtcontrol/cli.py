@@ -101,6 +101,32 @@ def _cmd_sweep(args) -> int:
     return int(sweep_main(args) or 0)
 
 
+def _cmd_robustness(args) -> int:
+    from wtcontrol.studies.robustness import main as robustness
+
+    r = robustness(quick=args.quick, out=args.out, workers=args.workers,
+                   progress=not args.no_progress, scheduler=args.scheduler,
+                   points=args.points, seeds=args.seeds, duration=args.duration)
+    out = Path(args.out) / "robustness"
+    counts: dict[str, int] = {}
+    for c in r["claims"]:
+        v = c["v_verdict"]
+        v = v if v in ("robust", "does not hold", "depends on the series") else "depends on X"
+        counts[v] = counts.get(v, 0) + 1
+    print(f"robustness map: {len(r['design'])} points x {r['pairs']} seed pairs, {r['cases']} "
+          f"runs ({r['ran_now']} run now) in {r['wall_s']:.0f} s -> {out}/summary.json")
+    print(f"  claims: {counts}")
+    cr = r["crossover"]
+    if cr["n"]:
+        print(f"  crossover wind share (f-reg beats P-reg above it): median {cr['median']:.1%} "
+              f"[5-95 %: {cr['p5']:.1%}-{cr['p95']:.1%}], thesis ~{cr['thesis']:.0%}")
+    est = r["full_estimate"]
+    if est:
+        print(f"  the full map ({est['cases']} runs) would take about {est['wall_s'] / 3600:.1f} "
+              f"h ({est['basis']})")
+    return 0
+
+
 def _version() -> str:
     from . import __version__
     from .cache import fingerprint
@@ -162,6 +188,26 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--quick", action="store_true", help="fewer operating points")
     st.set_defaults(func=_cmd_stability)
 
+    rb = sub.add_parser("robustness", help="the robustness map: which thesis conclusions "
+                        "hold over the parameters it left open, the crossover wind share, the "
+                        "least deloading band; resumable")
+    rb.add_argument("--out", default="results", help="output folder; writes "
+                    "DIR/robustness/ (default: results/)")
+    rb.add_argument("--quick", action="store_true", help="4 points x 2 seed pairs of 120 s")
+    rb.add_argument("--points", type=int, default=None, metavar="N",
+                    help="N design points (Latin hypercube) instead of the full Saltelli "
+                         "design (256 points)")
+    rb.add_argument("--seeds", type=int, default=None, metavar="M",
+                    help="M seed pairs per point (default 20; quick 2)")
+    rb.add_argument("--duration", type=float, default=None, metavar="S",
+                    help="run length [s] (default 600; quick 120)")
+    rb.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (default: local "
+                         "processes)")
+    rb.add_argument("--workers", type=int, default=None,
+                    help="local worker processes (default: all cores)")
+    rb.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rb.set_defaults(func=_cmd_robustness)
     g = sub.add_parser("diagrams", help="regenerate the block diagrams from the code")
     g.add_argument("--out", default="diagrams", help="output folder (default: diagrams/)")
     g.set_defaults(func=_cmd_diagrams)

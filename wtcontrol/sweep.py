@@ -25,7 +25,7 @@ file and the key)::
     seed = 0
     turb_class = "B"                   # IEC class (A+, A, B, C); percentile = "expected"|"90%";
                                        # or ti = 0.15 directly; also i_ref, v_mean, v_ave, c,
-                                       # farm, method = "coherent"|"filter"
+                                       # farm, method = "coherent"|"filter", spacing_m
     band = false                       # optional: do not enforce the normal-wind band
     [base.params]                      # parameter overrides by prefixed name
     reg_k_fs = 5.0
@@ -41,7 +41,8 @@ Several products can be run together as ``[[factors]]`` tables (an array of tabl
 case that two of them produce is run once.  Factor names: the scenario's ``system``,
 ``regulator``, ``case`` (alias ``wind_share``), ``beta0``, ``duration``,
 ``pitch_regulated``; the wind's ``seed``, ``kind``, ``v_mean``, ``i_ref``, ``v_ave``, ``c``,
-``farm``, ``ti``, ``turb_class``, ``percentile``, ``method``; and any parameter of the
+``farm``, ``ti``, ``turb_class``, ``percentile``, ``method``, ``spacing_m`` (the farm row's
+turbine spacing, :func:`wtcontrol.wind.farm_layout`); and any parameter of the
 assembled system.
 
 Results: ``<out>/cases/<case-id>.json`` -- one file per case, written atomically when the
@@ -95,7 +96,7 @@ __all__ = [
 
 SCENARIO_FACTORS = ("system", "regulator", "case", "beta0", "duration", "pitch_regulated")
 WIND_FACTORS = ("seed", "kind", "v_mean", "i_ref", "v_ave", "c", "farm", "ti", "turb_class",
-                "percentile", "method")
+                "percentile", "method", "spacing_m")
 _ALIASES = {"wind_share": "case"}
 _TOP_KEYS = {"name", "description", "base", "factors"}
 _BASE_KEYS = set(SCENARIO_FACTORS) | {"wind", "params", "turbine"}
@@ -238,6 +239,10 @@ def _check_value(where: str, name: str, v: Any) -> Any:
     elif key in ("v_ave", "c"):
         if not _is_number(v) or not 0.0 < v <= 60.0:
             raise bad("a positive speed in (0, 60] m/s")
+        v = float(v)
+    elif key == "spacing_m":
+        if not _is_number(v) or not 10.0 <= v <= 10000.0:
+            raise bad("a turbine spacing of the farm's row in [10, 10000] m")
         v = float(v)
     return v
 

@@ -6,7 +6,8 @@ Chapter 6 (if present), and writes ``<out>/report.md``: each thesis table beside
 claim with holds / does not hold, and every figure the studies write beside the table or
 claim it supports, with a caption; and ``<out>/report.html``, the same page with the figures
 inlined (one self-contained file, :mod:`wtcontrol.report`).  Each study also has its folder with a
-``summary.json``.
+``summary.json``.  The robustness map runs in its quick version, unless a full map made by
+this code is in ``<out>/robustness/`` (:func:`wtcontrol.studies.robustness.for_reproduce`).
 """
 
 from __future__ import annotations
@@ -153,13 +154,17 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     ran = {"sec5_2": True, "ch6": True}
     for name, modname in (("stats", "wtcontrol.studies.ch6_statistics"),
                           ("stability", "wtcontrol.studies.stability"),
-                          ("ch7", "wtcontrol.studies.ch7_black_start")):
+                          ("ch7", "wtcontrol.studies.ch7_black_start"),
+                          ("robustness", "wtcontrol.studies.robustness")):
         mod = _optional(modname)
         ran[name] = mod is not None
         if mod is None:
             continue
         t = time.perf_counter()
-        res = mod.main(quick=quick, out=out / name if name == "stability" else out)
+        if hasattr(mod, "for_reproduce"):  # the robustness map: its quick version
+            res = mod.for_reproduce(out=out, workers=workers)
+        else:
+            res = mod.main(quick=quick, out=out / name if name == "stability" else out)
         timings[name] = time.perf_counter() - t
         if hasattr(mod, "report_section"):
             sections.append(mod.report_section(res))

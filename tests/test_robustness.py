@@ -1,0 +1,244 @@
+"""The robustness map (issue 14): design generator, verdict rule, crossover finder, least
+deloading, sensitivity indices and a resumed tiny map."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wtcontrol import robustness as rb
+from wtcontrol.params import ParameterError
+
+
+# ------------------------------------------------------------------------------------------
+# The parameter table and the design generator
+# ------------------------------------------------------------------------------------------
+def test_parameter_table_has_range_unit_source():
+    names = [p.name for p in rb.PARAMETERS]
+    assert names == ["t_w", "gov_scale", "ti", "spacing_d", "inertia_scale", "d_load",
+                     "wind_share"]
+    for p in rb.PARAMETERS:
+        assert p.lo < p.hi and p.unit and len(p.source) > 20
+        assert p.lo <= p.nominal <= p.hi
+    # the TI range is IEC's NTM at 8.5 m/s: class C expected to class A 90 % quantile
+    ti = rb.parameter("ti")
+    assert ti.lo == pytest.approx(0.12 * (0.75 * 8.5 + 3.8) / 8.5, abs=1e-4)
+    assert ti.hi == pytest.approx(0.16 * (0.75 * 8.5 + 5.6) / 8.5, abs=1e-4)
+    assert rb.parameter("wind_share").used_in == "crossover"
+    with pytest.raises(ParameterError, match="unknown uncertain parameter"):
+        rb.parameter("nope")
+
+
+@pytest.mark.parametrize("method,n,size", [("lhs", 7, 7), ("sobol", 8, 8),
+                                           ("saltelli", 4, 4 * (6 + 2))])
+def test_design_ranges_size_reproducible(method, n, size):
+    X = rb.design(method, n, seed=3)
+    assert X.shape == (size, len(rb.MAP_PARAMETERS))
+    for j, p in enumerate(rb.MAP_PARAMETERS):
+        assert np.all(X[:, j] >= p.lo) and np.all(X[:, j] <= p.hi), p.name
+        # on the parameter's grid (so that cases and wind fields are shared)
+        k = X[:, j] / p.step
+        on_grid = np.isclose(k, np.round(k), atol=1e-6) | np.isin(X[:, j], [p.lo, p.hi])
+        assert on_grid.all(), p.name
+    assert np.array_equal(X, rb.design(method, n, seed=3))
+    assert not np.array_equal(X, rb.design(method, n, seed=4))
+
+
+def test_lhs_is_stratified():
+    """A Latin hypercube puts the k-th smallest value of every column in the k-th of n equal
+    slices of the range; rounding to the parameter grid is monotone, so after it the k-th
+    value is within half a grid step of its slice."""
+    n = 10
+    X = rb.design("lhs", n, seed=0)
+    k = np.arange(n)
+    for j, p in enumerate(rb.MAP_PARAMETERS):
+        w = (p.hi - p.lo) / n
+        xs = np.sort(X[:, j])
+        assert np.all(xs >= p.lo + k * w - p.step / 2 - 1e-9), p.name
+        assert np.all(xs <= p.lo + (k + 1) * w + p.step / 2 + 1e-9), p.name
+
+
+def test_design_bad_input():
+    with pytest.raises(ParameterError, match="design method"):
+        rb.design("grid", 4)
+    with pytest.raises(ParameterError, match="positive integer"):
+        rb.design("lhs", 0)
+
+
+def test_nominal_point_is_the_default_model():
+    """model_overrides at the nominal point reproduce the default governor (Kundur's rule at
+    T_w = 2.2 s, M = 5.26 s) and inertia of Table 6.1; the 36 % case keeps the 22 % gains."""
+    from wtcontrol.plants.hydro import HydroParams
+    from wtcontrol.plants.island import IslandParams
+
+    hp, ip = HydroParams(), IslandParams()
+    for case, units in (("22%", (1, 2, 3, 4, 5, 6)), ("36%", (1, 3, 4, 6))):
+        o = rb.model_overrides({}, case)
+        assert sorted(k for k in o if k.endswith("_kp")) == sorted(f"h{i}_kp" for i in units)
+        for i in units:
+            assert o[f"h{i}_kp"] == pytest.approx(hp.kp, rel=1e-9)
+            assert o[f"h{i}_t_w"] == hp.t_w
+        assert o["h1_h_inertia"] == 2.0 and o["h6_h_inertia"] == 3.0
+        assert o["isl_ki"] == pytest.approx(ip.ki, rel=1e-9)
+        assert o["isl_d_load"] == 0.0
+    assert rb.wind_overrides({}) == {"ti": rb.parameter("ti").nominal}
+    assert rb.wind_overrides({}, "extreme") == {}
+    o = rb.model_overrides({"gov_scale": 1.2, "inertia_scale": 1.5})
+    assert o["h5_h_inertia"] == pytest.approx(4.5)
+    from wtcontrol.plants.hydro import M_22, kundur_gains
+
+    kp, ki = kundur_gains(2.2, 1.5 * M_22)
+    assert o["h2_kp"] == pytest.approx(1.2 * kp) and o["isl_ki"] == pytest.approx(1.2 * ki)
+    assert rb.farm_rating_MVA(0.3) == pytest.approx(0.3 * 285.0)
+
+
+# ------------------------------------------------------------------------------------------
+# The verdict rule on hand-made cases
+# ------------------------------------------------------------------------------------------
+def _X(n=40, seed=0):
+    return rb.design("lhs", n, seed=seed)
+
+
+def test_verdict_robust_and_does_not_hold():
+    X = _X()
+    s = np.ones(len(X))
+    s[:3] = 0.5  # 3 of 40 points below 0.9: still >= 90 % of the points hold
+    assert rb.verdict(s, X)["verdict"] == "robust"
+    s[:5] = 0.5  # 5 of 40: no longer
+    assert rb.verdict(s, X)["verdict"] != "robust"
+    assert rb.verdict(np.zeros(len(X)) + 0.05, X)["verdict"] == "does not hold"
+    assert rb.verdict([math.nan] * 3, None)["verdict"] == "not evaluated"
+
+
+def test_verdict_depends_on_t_w_with_its_boundary():
+    X = _X()
+    j = [p.name for p in rb.MAP_PARAMETERS].index("t_w")
+    s = np.where(X[:, j] < 1.7, 1.0, 0.0)
+    v = rb.verdict(s, X)
+    assert v["verdict"] == "depends on t_w"
+    assert v["holds_below"] is True and v["accuracy"] == 1.0
+    below, above = X[X[:, j] < 1.7, j].max(), X[X[:, j] >= 1.7, j].min()
+    assert below < v["boundary"] < above
+    assert "holds for t_w < 1." in v["text"]
+    # the other direction, and on another parameter
+    k = [p.name for p in rb.MAP_PARAMETERS].index("d_load")
+    v = rb.verdict(np.where(X[:, k] > 1.2, 0.95, 0.2), X)
+    assert v["verdict"] == "depends on d_load" and v["holds_below"] is False
+    assert "holds for d_load >" in v["text"]
+
+
+def test_verdict_depends_on_the_series():
+    X = _X()
+    rng = np.random.default_rng(1)
+    v = rb.verdict(rng.uniform(0.3, 0.8, len(X)), X)
+    assert v["verdict"] == "depends on the series"
+    # a boundary through too few points is not sought
+    v = rb.verdict([1.0, 0.0, 1.0, 0.0], X[:4])
+    assert v["verdict"] == "depends on the series" and "too few points" in v["text"]
+
+
+# ------------------------------------------------------------------------------------------
+# Crossover and least deloading
+# ------------------------------------------------------------------------------------------
+def test_crossover_on_a_synthetic_monotone_case():
+    shares = np.array([0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45])
+    for x0 in (0.17, 0.27, 0.33, 0.44):
+        c = rb.crossover_share(shares, 2.0 * (shares - x0))  # linear: exact
+        assert c["censored"] == "" and c["share"] == pytest.approx(x0)
+    # monotone but non-linear: within the grid cell that brackets the root
+    c = rb.crossover_share(shares, np.tanh(8 * (shares - 0.31)))
+    assert 0.30 < c["share"] < 0.35
+    assert rb.crossover_share(shares, shares + 1.0) == {"share": 0.15, "censored": "below"}
+    assert rb.crossover_share(shares, shares - 1.0) == {"share": 0.45, "censored": "above"}
+    # positive, then negative again at the top: it does not stay superior
+    m = np.array([-1, -1, 1, 1, 1, 1, -1.0])
+    assert rb.crossover_share(shares, m)["censored"] == "above"
+    # a dip inside: the crossover is after the last non-positive share
+    m = np.array([-1, 1, -1, 1, 1, 1, 1.0])
+    assert rb.crossover_share(shares, m)["share"] == pytest.approx(0.275)
+    with pytest.raises(ParameterError):
+        rb.crossover_share([0.3, 0.2], [1, 2])
+
+
+def test_least_offset_and_band():
+    offs = [-1.0, 0.0, 1.0, 3.3, 6.0]
+    assert rb.least_offset(offs, [False, False, True, True, True]) == 1.0
+    assert rb.least_offset(offs, [False] * 5) is None
+    b = rb.band([1.0] * 18 + [None, None], upper=6.0)
+    assert b["p50"] == 1.0 and b["p95"] is None and b["not_met"] == 2
+    b = rb.band([0.0, 1.0, 2.0, 3.0], upper=6.0)
+    assert (b["p5"], b["p95"]) == (0.0, 3.0)
+
+
+# ------------------------------------------------------------------------------------------
+# Sensitivity indices (SALib)
+# ------------------------------------------------------------------------------------------
+def test_sobol_indices_of_an_additive_function():
+    """Y = a1 u1 + a2 u2 with u uniform on [0, 1]: S_i = a_i^2 / (a1^2 + a2^2), the other
+    parameters 0.  With the Saltelli design's 64 x 8 points the estimates are within ~0.1."""
+    X = rb.design("saltelli", 64, seed=0)
+    u = (X - [p.lo for p in rb.MAP_PARAMETERS]) / [p.hi - p.lo for p in rb.MAP_PARAMETERS]
+    y = 2.0 * u[:, 0] + 1.0 * u[:, 4]
+    s = rb.sensitivity(X, y, "saltelli")
+    assert s["names"][0] == "t_w"
+    assert s["ST"][0] == pytest.approx(0.8, abs=0.12)
+    assert s["ST"][4] == pytest.approx(0.2, abs=0.1)
+    assert max(abs(s["ST"][j]) for j in (1, 2, 3, 5)) < 0.05
+    r = rb.sensitivity(rb.design("lhs", 64, seed=0), y[:64] * 0 + np.arange(64), "lhs")
+    assert r["ST"] is None and len(r["S1"]) == 6
+    assert rb.sensitivity(X, np.ones(len(X)), "saltelli") is None  # constant: nothing
+
+
+def test_full_time_estimate():
+    from wtcontrol.studies import robustness as study
+
+    w = np.array([0.01] * 9 + [1.01])  # median 10 ms; one case with 1 s of wind generation
+    e = study.full_time_estimate(w, 120.0, 2)
+    per = (10 * 0.01 * 5 + 1.0) / 10
+    assert e["per_case_s"] == pytest.approx(per)
+    assert e["wall_s"] == pytest.approx(per * study.full_cases_estimate() / 2)
+    assert study.full_time_estimate([], 120.0, 2) is None
+
+
+# ------------------------------------------------------------------------------------------
+# A tiny map, interrupted and resumed
+# ------------------------------------------------------------------------------------------
+class _Stop(Exception):
+    pass
+
+
+def test_tiny_map_resumes_after_interruption(tmp_path):
+    """Two points, one seed pair, 30-s runs: stopped after 5 cases, then resumed -- only
+    the missing cases run; the report section names every claim's verdict, the crossover
+    beside 25 % and the deloading bands."""
+    from wtcontrol.studies import robustness as study
+
+    kw = dict(quick=True, out=tmp_path, workers=1, progress=False, points=2, seeds=1,
+              duration=30.0)
+    seen = []
+
+    def stop(rec):
+        seen.append(rec["case_id"])
+        if len(seen) == 5:
+            raise _Stop
+
+    with pytest.raises(_Stop):
+        study.main(**kw, on_result=stop)
+    files = list((tmp_path / "robustness" / "runs" / "cases").glob("*.json"))
+    assert len(files) == 5
+    r = study.main(**kw)
+    assert r["ran_now"] == r["cases"] - 5
+    assert r["cases"] == 2 * (4 * 3 + 5 + 4 + 2 + 2 * len(study.QUICK_SHARES))
+    assert len(r["claims"]) >= 29
+    assert all(c["v_verdict"] for c in r["claims"])
+    md = study.report_section(r)
+    assert "### The crossover wind share" in md and "thesis's 25%" in md
+    assert "Nordic normal band" in md and "| c-reg |" in md
+    for c in r["claims"]:
+        assert c["claim"] in md
+    assert set(r["figures"]) == set(study.FIGS.values()) - {study.FIGS["sobol"]} or \
+        set(r["figures"]) == set(study.FIGS.values())
+    # a third call runs nothing
+    assert study.main(**kw, make_figures=False)["ran_now"] == 0

@@ -1,0 +1,677 @@
+"""The robustness map (issue 14): which of the thesis's conclusions survive the parameters it
+left open, the wind share at which f-reg overtakes P-reg, and the least deloading with its
+uncertainty.
+
+Design: the six map parameters of :data:`wtcontrol.robustness.MAP_PARAMETERS` (T_w with the
+governor gains by Kundur's rule, the governor gain scale, the normal-wind TI, the farm's
+spacing, the island inertia, the load damping), sampled by SALib's Saltelli scheme (full:
+32 base samples, 256 points, so that Sobol first-order and total indices can be computed) or a
+Latin hypercube (quick / ``--points``).  Every point runs on ``seeds`` pairs of wind series
+(normal seeds from 1000 that stay in the normal band at the nominal TI, extreme seeds from
+2000), through :func:`wtcontrol.sweep.run_sweep` (resumable: one file per case; local cores or
+Dask).  Runs per point and seed pair, shared between the three questions:
+
+* every case :func:`wtcontrol.studies.ch6_island.evaluate` needs (the claims of Secs.
+  6.3-6.6 and Ch. 8): 21 runs;
+* MPPT, f-reg, P-reg, c-reg at every offset of :data:`OFFSETS` (least deloading);
+* f-reg and P-reg at 3.3° at every wind share of :data:`SHARES` (crossover), the farm
+  rating scaled in the 22 % island (:func:`wtcontrol.robustness.farm_rating_MVA`).
+
+Per claim and point: the share of seed pairs in which it holds (a pair whose series left
+the normal band at that point's TI, or whose run failed, is left out and counted); the
+verdict by :func:`wtcontrol.robustness.verdict`; the Sobol indices of the share.
+
+Crossover (Ch. 8: "frequency control is superior when the wind power penetration exceeds
+approximately 25 %"): the report's rule for "f-reg beats P-reg" (Sec. 6.5 claim: lower
+frequency std *and* lower max |Δf|, at 3.3°); margin = min of the two relative differences;
+crossover by :func:`wtcontrol.robustness.crossover_share` per point and seed pair.
+
+Least deloading: per point and regulator, the least offset of :data:`OFFSETS` at which a
+criterion holds in >= 95 % of the seed pairs (normal wind, 22 % island); its energy yield
+(median over the seeds, relative to MPPT 0° at the same point and seed).  Criteria
+(:data:`CRITERIA`): the Ch. 2 limit -- the frequency never below 49.5 Hz -- and the Nordic
+normal band -- at least 99 % of the time within 49.9-50.1 Hz (thesis Ch. 2, Nordic grid
+code [16]).  Reported as a band (5 / 50 / 95 % over the points).
+
+Writes ``<out>/robustness/summary.json`` and the figures; runs in ``<out>/robustness/runs``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wtcontrol import robustness as rb
+from wtcontrol.io import write_json_atomic
+from wtcontrol.studies import ch6_island
+
+REGS = ("mppt", "f-reg", "p-reg", "c-reg")
+LAB = ch6_island.REG_LABEL
+OFF = ch6_island.OFFSETS  # "0°" -> -1, "3.3°", "6.0°"
+FULL: dict[str, Any] = {"design": "saltelli", "n": 32, "seeds": 20, "duration": 600.0}
+"""The full map: Saltelli with 32 base samples = 256 points, 20 seed pairs, 600-s runs."""
+QUICK: dict[str, Any] = {"design": "lhs", "n": 4, "seeds": 2, "duration": 120.0,
+                         "hold": ("spacing_d",)}
+"""Quick: 4 points, 2 seed pairs of 120 s; the farm spacing held at its nominal 5 D (a new
+spacing refactors the field's coherence, 2-5 s per geometry and worker process)."""
+OFFSETS = (-1.0, 0.0, 1.0, 2.0, 3.3, 4.5, 6.0, 8.0)
+QUICK_OFFSETS = (-1.0, 3.3, 6.0)
+SHARES = (0.15, 0.20, 0.25, 0.30, 0.35, 0.40, 0.45)
+QUICK_SHARES = (0.15, 0.25, 0.35, 0.45)
+THESIS_CROSSOVER = 0.25
+SEED_SHARE = 0.95
+CRITERIA: dict[str, dict[str, Any]] = {
+    "limit": {"text": "frequency never below 49.5 Hz (the 49.5 Hz level of the Nordic grid "
+                      "code, thesis Ch. 2)", "nadir_min_Hz": 49.5},
+    "band": {"text": "at least 99 % of the time within 49.9-50.1 Hz (the Nordic normal band, "
+                     "thesis Ch. 2)", "fraction_outside_max": 0.01},
+}
+DESIGN_SEED = 14
+NORMAL_SEED0, EXTREME_SEED0 = 1000, 2000
+
+
+# ------------------------------------------------------------------------------------------
+# The cases
+# ------------------------------------------------------------------------------------------
+def settings(quick: bool = False, points: int | None = None, seeds: int | None = None,
+             duration: float | None = None, design: str | None = None) -> dict[str, Any]:
+    """The run's settings: quick or full, with ``points`` (design points: Latin hypercube of
+    that many unless ``design`` says otherwise; for ``"saltelli"`` the number of base
+    samples), ``seeds`` (seed pairs per point) and ``duration`` [s] overriding."""
+    base = dict(QUICK if quick else FULL)
+    if points is not None:
+        base["n"] = int(points)
+        base["design"] = design or "lhs"
+    elif design is not None:
+        base["design"] = design
+    if seeds is not None:
+        base["seeds"] = int(seeds)
+    if duration is not None:
+        base["duration"] = float(duration)
+    from wtcontrol.params import ParameterError
+
+    if base["n"] < 1 or base["seeds"] < 1 or not 10.0 <= base["duration"] <= 3600.0:
+        raise ParameterError(f"robustness: points {base['n']}, seeds {base['seeds']}, "
+                             f"duration {base['duration']} s: need >= 1, >= 1, 10-3600 s")
+    base.setdefault("hold", ())
+    base["offsets"] = QUICK_OFFSETS if quick else OFFSETS
+    base["shares"] = QUICK_SHARES if quick else SHARES
+    return base
+
+
+def _point(x: np.ndarray) -> dict[str, float]:
+    return {p.name: float(v) for p, v in zip(rb.MAP_PARAMETERS, x, strict=True)}
+
+
+def sweep_mapping(X: np.ndarray, seeds_n: list[int], seeds_x: list[int], duration: float,
+                  offsets=OFFSETS, shares=SHARES) -> dict[str, Any]:
+    """The sweep of every design point of ``X`` (as a mapping for
+    :func:`wtcontrol.sweep.sweep_from_mapping`)."""
+    groups: list[dict[str, Any]] = []
+    ratings = [rb.farm_rating_MVA(s) for s in shares]
+    for x in X:
+        pt = _point(x)
+        p22, p36 = rb.model_overrides(pt, "22%"), rb.model_overrides(pt, "36%")
+        wn, wx = rb.wind_overrides(pt, "normal"), rb.wind_overrides(pt, "extreme")
+        n22 = {"seed": seeds_n, **p22, **wn}
+        x22 = {"seed": seeds_x, "kind": "extreme", **p22, **wx}
+        n36 = {"seed": seeds_n, "case": "36%", **p36, **wn}
+        groups += [
+            {**n22, "regulator": list(REGS), "beta0": sorted(set(offsets) | {-1.0, 3.3, 6.0})},
+            {**x22, "regulator": "mppt", "beta0": [-1.0, 3.3]},
+            {**x22, "regulator": ["f-reg", "p-reg", "c-reg"], "beta0": 3.3},
+            {**n36, "regulator": "mppt", "beta0": -1.0},
+            {**n36, "regulator": ["f-reg", "p-reg", "c-reg"], "beta0": 3.3},
+            {**n22, "regulator": "p-reg", "pitch_regulated": False, "beta0": [-1.0, 3.3]},
+            {**n22, "regulator": ["f-reg", "p-reg"], "beta0": 3.3, "wf_s_base": ratings},
+        ]
+    return {"name": "robustness", "description": "robustness map (wtcontrol/studies/"
+            "robustness.py)", "base": {"duration": float(duration), "case": "22%",
+                                        "wind": {"kind": "normal", "seed": seeds_n[0]}},
+            "factors": groups}
+
+
+def seeds_for(n: int, duration: float) -> dict[str, list[int]]:
+    from wtcontrol.studies.ch6_statistics import normal_seeds
+
+    ok, rejected = normal_seeds(n, duration)
+    return {"normal": ok, "extreme": list(range(EXTREME_SEED0, EXTREME_SEED0 + n)),
+            "normal_rejected": rejected}
+
+
+# ------------------------------------------------------------------------------------------
+# From the table to the three answers
+# ------------------------------------------------------------------------------------------
+_KEY_COLS = ("kind", "case", "regulator", "beta0", "pitch_regulated", "wf_s_base", "seed",
+             "h1_t_w", "h1_kp", "h1_h_inertia", "isl_ki", "isl_d_load", "spacing_m", "ti")
+
+
+def _norm(v):
+    if v is None:
+        return None
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        f = float(v)
+        return None if math.isnan(f) else f
+    return v
+
+
+class _Table:
+    """The sweep table indexed by the settings that identify a run."""
+
+    def __init__(self, frame):
+        self.rows: dict[tuple, Any] = {}
+        cols = [c for c in _KEY_COLS if c in frame.columns]
+        self.cols = cols
+        recs = frame.to_dict("records")
+        for r in recs:
+            self.rows[tuple(_norm(r.get(c)) for c in cols)] = r
+
+    def get(self, **kw):
+        return self.rows.get(tuple(_norm(kw.get(c)) for c in self.cols))
+
+
+def _runs_for(tab: _Table, pt: dict[str, float], sn: int, sx: int) -> dict[str, dict] | None:
+    """The runs of one point and seed pair keyed as ch6_island.evaluate expects; None if one
+    is missing or not ok."""
+    key = ch6_island.key
+    p22, p36 = rb.model_overrides(pt, "22%"), rb.model_overrides(pt, "36%")
+    wn, wx = rb.wind_overrides(pt, "normal"), rb.wind_overrides(pt, "extreme")
+
+    def spec(reg, off, kind="normal", case="22%", pitch=True):
+        prm = p36 if case == "36%" else p22
+        w = wx if kind == "extreme" else wn
+        return dict(kind=kind, case=case, regulator=reg, beta0=OFF[off], pitch_regulated=pitch,
+                    seed=sx if kind == "extreme" else sn, h1_t_w=prm["h1_t_w"],
+                    h1_kp=prm["h1_kp"], h1_h_inertia=prm["h1_h_inertia"],
+                    isl_ki=prm["isl_ki"], isl_d_load=prm["isl_d_load"], **w)
+
+    want = {}
+    for reg in ("mppt", "f-reg", "p-reg"):
+        for off in OFF:
+            want[key(reg, off)] = spec(reg, off)
+    for kind in ("normal", "extreme"):
+        want[key("mppt", "0°", kind)] = spec("mppt", "0°", kind)
+        want[key("mppt", "3.3°", kind)] = spec("mppt", "3.3°", kind)
+        for reg in ("f-reg", "p-reg", "c-reg"):
+            want[key(reg, "3.3°", kind)] = spec(reg, "3.3°", kind)
+    want[key("mppt", "0°", case="36%")] = spec("mppt", "0°", case="36%")
+    for reg in ("f-reg", "p-reg", "c-reg"):
+        want[key(reg, "3.3°", case="36%")] = spec(reg, "3.3°", case="36%")
+    for off in ("0°", "3.3°"):
+        want[key("p-reg", off, pitch=False)] = spec("p-reg", off, pitch=False)
+    runs = {}
+    for k, sel in want.items():
+        r = tab.get(**sel)
+        if r is None or r["status"] != "ok":
+            return None
+        runs[k] = {"status": "ok", "metrics": {c: float(v) for c, v in r.items()
+                                               if isinstance(v, (int, float, np.floating))
+                                               and not isinstance(v, bool)}}
+    return runs
+
+
+def _margin(f, p) -> float:
+    """f-reg's margin over P-reg: > 0 iff lower std and lower max |Δf| (the Sec. 6.5 rule)."""
+    return min((p["f_std_Hz"] - f["f_std_Hz"]) / p["f_std_Hz"],
+               (p["max_abs_deviation_Hz"] - f["max_abs_deviation_Hz"])
+               / p["max_abs_deviation_Hz"])
+
+
+def _meets(r, crit) -> bool:
+    if r is None or r["status"] != "ok":
+        return False
+    if "nadir_min_Hz" in crit and not r["nadir_Hz"] >= crit["nadir_min_Hz"]:
+        return False
+    return not ("fraction_outside_max" in crit
+                and not r["fraction_outside_49_9_50_1"] <= crit["fraction_outside_max"])
+
+
+def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any]
+            ) -> dict[str, Any]:
+    """Claims map, crossover and deloading bands from the sweep table."""
+    tab = _Table(frame)
+    npts = len(X)
+    pairs = min(len(seeds["normal"]), len(seeds["extreme"]))
+    claims0 = None
+    holds = []  # per point: array (pairs_ok, claims)
+    skipped = np.zeros(npts, int)
+    for p in range(npts):
+        pt = _point(X[p])
+        rows = []
+        for i in range(pairs):
+            runs = _runs_for(tab, pt, seeds["normal"][i], seeds["extreme"][i])
+            if runs is None:
+                skipped[p] += 1
+                continue
+            cl = ch6_island.evaluate(runs, None)["claims"]
+            claims0 = claims0 or cl
+            rows.append([c["holds"] for c in cl])
+        holds.append(np.array(rows, bool).reshape(len(rows), -1))
+    method = st["design"]
+    claim_rows = []
+    if claims0 is not None:
+        for j, c0 in enumerate(claims0):
+            shares = np.array([h[:, j].mean() if h.shape[0] else math.nan for h in holds])
+            v = rb.verdict(shares, X)
+            ok = np.isfinite(shares)
+            sens = (rb.sensitivity(X, shares, method, seed=DESIGN_SEED) if ok.all() else None)
+            dom = None
+            if sens is not None:
+                idx = sens["ST"] if sens["ST"] is not None else sens["S1"]
+                dom = sens["names"][int(np.nanargmax(idx))]
+            claim_rows.append({"claim": c0["claim"], "thesis": c0["thesis"], "kind": c0["kind"],
+                               "rule": c0["note"], "shares": [None if not math.isfinite(s)
+                                                              else float(s) for s in shares],
+                               "mean_share": v["mean_share"], **{f"v_{k}": v[k] for k in v},
+                               "sensitivity": sens,
+                               "dominant": dom or v.get("parameter")})
+    # crossover
+    shares_grid = list(st["shares"])
+    cross = []
+    cross_point = []
+    for p in range(npts):
+        pt = _point(X[p])
+        p22, wn = rb.model_overrides(pt, "22%"), rb.wind_overrides(pt, "normal")
+        base = dict(kind="normal", case="22%", beta0=3.3, pitch_regulated=True,
+                    h1_t_w=p22["h1_t_w"], h1_kp=p22["h1_kp"], h1_h_inertia=p22["h1_h_inertia"],
+                    isl_ki=p22["isl_ki"], isl_d_load=p22["isl_d_load"], **wn)
+        vals = []
+        for sn in seeds["normal"][:pairs]:
+            m = []
+            for s in shares_grid:
+                w = rb.farm_rating_MVA(s)
+                f = tab.get(regulator="f-reg", seed=sn, wf_s_base=w, **base)
+                q = tab.get(regulator="p-reg", seed=sn, wf_s_base=w, **base)
+                m.append(_margin(f, q) if f is not None and q is not None
+                         and f["status"] == q["status"] == "ok" else math.nan)
+            c = rb.crossover_share(shares_grid, m)
+            if c["censored"] != "not evaluated":
+                cross.append({"point": p, "seed": sn, **c, "margins": m})
+                vals.append(c["share"])
+        cross_point.append(float(np.median(vals)) if vals else math.nan)
+    cv = np.array([c["share"] for c in cross])
+    cens = [c["censored"] for c in cross]
+    crossover: dict[str, Any] = {
+        "shares": shares_grid, "n": len(cross),
+        "below": cens.count("below"), "above": cens.count("above"),
+        "thesis": THESIS_CROSSOVER,
+        "rule": "f-reg beats P-reg at 3.3°: lower frequency std and lower max |Δf| "
+                "(the Sec. 6.5 claim's rule); crossover = the lowest share above which it "
+                "holds at every share of the grid (linear interpolation of the margin)",
+        "realised_by": "farm rating scaled in the 22 % island: share = S_farm / 285 MVA "
+                       "(load 203 MW and the six units unchanged)",
+        "per_point_median": cross_point, "values": cross}
+    if cv.size:
+        crossover.update({"median": float(np.median(cv)), "p5": float(np.percentile(cv, 5)),
+                          "p95": float(np.percentile(cv, 95)),
+                          "share_below_thesis": float(np.mean(cv < THESIS_CROSSOVER))})
+        cp = np.array(cross_point)
+        if np.all(np.isfinite(cp)):
+            crossover["sensitivity"] = rb.sensitivity(X, cp, method, seed=DESIGN_SEED)
+    # least deloading
+    offs = sorted(set(st["offsets"]) | {-1.0, 3.3, 6.0})
+    deload: dict[str, Any] = {}
+    for cname, crit in CRITERIA.items():
+        per_reg = {}
+        for reg in REGS:
+            least, cost = [], []
+            for p in range(npts):
+                pt = _point(X[p])
+                p22, wn = rb.model_overrides(pt, "22%"), rb.wind_overrides(pt, "normal")
+                base = dict(kind="normal", case="22%", pitch_regulated=True,
+                            h1_t_w=p22["h1_t_w"], h1_kp=p22["h1_kp"],
+                            h1_h_inertia=p22["h1_h_inertia"], isl_ki=p22["isl_ki"],
+                            isl_d_load=p22["isl_d_load"], **wn)
+                met, yields = [], []
+                for b in offs:
+                    ok_n, n, y = 0, 0, []
+                    for sn in seeds["normal"][:pairs]:
+                        r = tab.get(regulator=reg, beta0=b, seed=sn, **base)
+                        ref = tab.get(regulator="mppt", beta0=-1.0, seed=sn, **base)
+                        if r is None or r["status"] == "wind rejected":
+                            continue
+                        n += 1
+                        ok_n += _meets(r, crit)
+                        if (r["status"] == "ok" and ref is not None and ref["status"] == "ok"):
+                            y.append(r["energy_MWh"] / ref["energy_MWh"])
+                    met.append(n > 0 and ok_n >= SEED_SHARE * n - 1e-9)
+                    yields.append(float(np.median(y)) if y else math.nan)
+                lo = rb.least_offset(offs, met)
+                least.append(lo)
+                cost.append(None if lo is None else 1.0 - yields[offs.index(lo)])
+            per_reg[reg] = {"least_offset": least, "energy_cost": cost,
+                            "offset_band": rb.band(least, max(offs)),
+                            "cost_band": rb.band(cost, 1.0)}
+        deload[cname] = {"criterion": crit["text"], "per_regulator": per_reg}
+    return {"claims": claim_rows, "skipped_pairs": skipped.tolist(), "pairs": pairs,
+            "crossover": crossover, "deloading": deload, "offsets": offs}
+
+
+# ------------------------------------------------------------------------------------------
+# Figures
+# ------------------------------------------------------------------------------------------
+FIGS = {"claims": "fig_robust_claims.png", "sobol": "fig_robust_sobol.png",
+        "crossover": "fig_robust_crossover.png", "deloading": "fig_robust_deloading.png"}
+_COL = {"robust": "tab:green", "does not hold": "tab:red"}
+
+
+def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
+    import matplotlib.pyplot as plt
+
+    from wtcontrol.plotting import save_figure
+
+    files = []
+    names = [p.name for p in rb.MAP_PARAMETERS]
+    cl = res["claims"]
+    if cl:
+        nc = 4
+        nr = math.ceil(len(cl) / nc)
+        fig, axes = plt.subplots(nr, nc, figsize=(15, 2.3 * nr), squeeze=False)
+        for ax, c in zip(axes.flat, cl, strict=False):
+            j = names.index(c["dominant"]) if c["dominant"] in names else 0
+            s = np.array([np.nan if v is None else v for v in c["shares"]], float)
+            ax.plot(X[:, j], s * 100, "o", ms=3,
+                    color=_COL.get(c["v_verdict"], "tab:blue"))
+            if c["v_boundary"] is not None and c["v_parameter"] == names[j]:
+                ax.axvline(c["v_boundary"], color="0.4", ls="--", lw=0.8)
+            ax.set_ylim(-5, 105)
+            ax.set_xlabel(f"{names[j]} [{rb.MAP_PARAMETERS[j].unit}]", fontsize=7)
+            ax.set_ylabel("series holding [%]", fontsize=7)
+            t = c["claim"]
+            ax.set_title((t[:58] + "…" if len(t) > 59 else t) + f"\n{c['v_verdict']}",
+                         fontsize=6.5)
+            ax.tick_params(labelsize=6)
+            ax.grid(alpha=0.3)
+        for ax in list(axes.flat)[len(cl):]:
+            ax.axis("off")
+        fig.subplots_adjust(left=0.05, right=0.99, bottom=0.04, top=0.97, wspace=0.3,
+                            hspace=0.9)  # fixed: tight_layout over 30 panels takes seconds
+        files.append(save_figure(fig, out / FIGS["claims"], dpi=80).name)
+        # Sobol
+        mat = np.full((len(cl), len(names)), np.nan)
+        for i, c in enumerate(cl):
+            s = c["sensitivity"]
+            if s is not None:
+                mat[i] = s["ST"] if s["ST"] is not None else s["S1"]
+        fig, ax = plt.subplots(figsize=(8, 0.28 * len(cl) + 1.5))
+        im = ax.imshow(np.clip(mat, 0, 1), aspect="auto", cmap="viridis", vmin=0, vmax=1)
+        ax.set_xticks(range(len(names)), names, rotation=30, fontsize=7)
+        ax.set_yticks(range(len(cl)), [c["claim"][:70] for c in cl], fontsize=6)
+        kind = next((c["sensitivity"]["method"] for c in cl if c["sensitivity"]), "none")
+        ax.set_title(f"sensitivity of each claim's seed share ({kind}; blank: constant "
+                     "share)", fontsize=8)
+        fig.colorbar(im, ax=ax, fraction=0.03)
+        fig.tight_layout()
+        files.append(save_figure(fig, out / FIGS["sobol"]).name)
+    cr = res["crossover"]
+    if cr["n"]:
+        fig, ax = plt.subplots(figsize=(6.5, 3.6))
+        v = np.array([c["share"] for c in cr["values"]]) * 100
+        edges = np.arange(12.5, 50.0, 2.5)
+        ax.hist(v, bins=edges, color="tab:blue", alpha=0.8)
+        ax.axvline(THESIS_CROSSOVER * 100, color="k", ls="--", label="thesis: ~25 %")
+        for s, lab in ((61.5 / 285 * 100, "22 % island"), (61.5 / 169 * 100, "36 % island")):
+            ax.axvline(s, color="0.5", ls=":", lw=0.8)
+            ax.text(s, ax.get_ylim()[1] * 0.9, lab, fontsize=7, rotation=90, va="top")
+        ax.set_xlabel("crossover wind share: f-reg beats P-reg above it [%]")
+        ax.set_ylabel("point × seed pairs")
+        ax.set_title(f"{cr['n']} crossovers; at/below {min(cr['shares']):.0%}: {cr['below']}, "
+                     f"above {max(cr['shares']):.0%}: {cr['above']}", fontsize=8)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        files.append(save_figure(fig, out / FIGS["crossover"]).name)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+    for ax, d in zip(axes, res["deloading"].values(), strict=True):
+        for k, reg in enumerate(REGS):
+            b = d["per_regulator"][reg]["offset_band"]
+            if not b.get("n"):
+                continue
+            hi = b["p95"] if b["p95"] is not None else max(res["offsets"]) + 1
+            lo = b["p5"] if b["p5"] is not None else max(res["offsets"]) + 1
+            med = b["p50"] if b["p50"] is not None else max(res["offsets"]) + 1
+            ax.plot([k, k], [lo, hi], color="tab:blue", lw=6, alpha=0.4)
+            ax.plot(k, med, "ko")
+        ax.axhline(max(res["offsets"]), color="0.5", ls=":")
+        ax.set_xticks(range(len(REGS)), [LAB[r] for r in REGS])
+        ax.set_ylabel("least pitch offset β0 [deg] (above the line: not met)")
+        ax.set_title(d["criterion"][:70], fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    files.append(save_figure(fig, out / FIGS["deloading"]).name)
+    return files
+
+
+# ------------------------------------------------------------------------------------------
+# Main
+# ------------------------------------------------------------------------------------------
+def full_cases_estimate(n_seeds: int = FULL["seeds"]) -> int:
+    """Cases of the full map (counted from its sweep mapping, without building it)."""
+    d = len(rb.MAP_PARAMETERS)
+    pts = FULL["n"] * (d + 2)
+    per_pair = (len(REGS) * len(OFFSETS) + 5 + 4 + 2 + 2 * len(SHARES))
+    return pts * n_seeds * per_pair
+
+
+def full_time_estimate(wall_s, duration: float, cores: int) -> dict[str, Any] | None:
+    """The full map's run time from the measured wall times per case ``wall_s`` of a run of
+    ``duration``-s cases: each case's time up to the median is simulation (scaled to 600 s),
+    the excess over the median is duration-independent overhead (wind field, compiled-code
+    load; kept as is); the mean of that per case times the full map's cases over ``cores``.
+    None without measured cases."""
+    w = np.asarray(wall_s, float)
+    w = w[np.isfinite(w)]
+    if not w.size:
+        return None
+    med = float(np.median(w))
+    per_case = float(np.mean(np.minimum(w, med) * FULL["duration"] / duration
+                             + np.maximum(w - med, 0.0)))
+    n = full_cases_estimate()
+    return {"cases": n, "per_case_s": per_case, "cores": int(cores),
+            "wall_s": per_case * n / cores,
+            "basis": f"measured on {w.size} cases of {duration:.0f} s: the time up to the "
+                     f"median per case ({med * 1000:.0f} ms) scaled to 600-s runs, the excess "
+                     "(wind fields, start-up) kept; on "
+                     f"{cores} cores"}
+
+
+def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
+         progress: bool | None = None, scheduler: Any = None, points: int | None = None,
+         seeds: int | None = None, duration: float | None = None, design: str | None = None,
+         on_result=None, make_figures: bool = True) -> dict[str, Any]:
+    """Run (or resume) the map, write ``<out>/robustness/summary.json`` and the figures
+    (``make_figures``), and return the summary.  ``on_result`` is passed to
+    :func:`~wtcontrol.sweep.run_sweep` (called with each finished case)."""
+    from wtcontrol.sweep import run_sweep, sweep_from_mapping
+
+    t0 = time.perf_counter()
+    st = settings(quick, points, seeds, duration, design)
+    X = rb.design(st["design"], st["n"], seed=DESIGN_SEED)
+    for name in st["hold"]:
+        X[:, [p.name for p in rb.MAP_PARAMETERS].index(name)] = rb.parameter(name).nominal
+    sd = seeds_for(st["seeds"], st["duration"])
+    mapping = sweep_mapping(X, sd["normal"], sd["extreme"], st["duration"], st["offsets"],
+                            st["shares"])
+    spec = sweep_from_mapping(mapping, where="wtcontrol/studies/robustness.py")
+    out = Path(out) / "robustness"
+    if progress is None:
+        progress = sys.stderr.isatty()
+    frame = run_sweep(spec, out / "runs", scheduler=scheduler, workers=workers,
+                      progress=progress, on_result=on_result)
+    res = analyse(frame, X, sd, st)
+    files = figures(res, X, out) if make_figures else []
+    ran = frame.attrs["ran"]
+    wall_cases = frame["wall_s"].to_numpy(dtype=float) if "wall_s" in frame else np.array([])
+    cores = workers or os.cpu_count() or 1
+    est = full_time_estimate(wall_cases, st["duration"], cores)
+    summary = {
+        "study": "robustness map (issue 14)", "quick": quick, "settings": st,
+        "parameters": [{"name": p.name, "label": p.label, "lo": p.lo, "hi": p.hi,
+                        "unit": p.unit, "nominal": p.nominal, "source": p.source,
+                        "step": p.step, "used_in": p.used_in} for p in rb.PARAMETERS],
+        "design": X.tolist(), "seeds": sd, "cases": len(frame), "ran_now": ran,
+        "status_counts": frame["status"].value_counts().to_dict(),
+        "verdict_rule": {"hold_share": rb.HOLD_SHARE, "fail_share": rb.FAIL_SHARE,
+                         "point_share": rb.POINT_SHARE, "stump_accuracy": rb.STUMP_ACCURACY,
+                         "stump_min_side": rb.STUMP_MIN_SIDE},
+        **res, "criteria": CRITERIA, "seed_share": SEED_SHARE, "figures": files,
+        "full_estimate": est, "runs": str(out / "runs"),
+        "wall_s": time.perf_counter() - t0,
+    }
+    write_json_atomic(out / "summary.json", summary)
+    return summary
+
+
+def for_reproduce(out: str | Path = "results", workers: int | None = None) -> dict[str, Any]:
+    """What ``wtcontrol reproduce`` reports: the full map's summary if one made by this code
+    (same source fingerprint) is in ``<out>/robustness/``, else the quick version, run now."""
+    import json
+
+    from wtcontrol.cache import fingerprint
+
+    path = Path(out) / "robustness" / "summary.json"
+    try:
+        prev = json.loads(path.read_text())
+    except (OSError, ValueError):
+        prev = None
+    if (isinstance(prev, dict) and prev.get("quick") is False
+            and (prev.get("provenance") or {}).get("fingerprint") == fingerprint()):
+        return prev
+    return main(quick=True, out=out, workers=workers, progress=False)
+
+
+# ------------------------------------------------------------------------------------------
+# Report
+# ------------------------------------------------------------------------------------------
+def _band_txt(b: dict[str, Any], fmt, none: str | None = None) -> str:
+    if not b.get("n"):
+        return "–"
+
+    def one(v):
+        return (none or f"> {fmt(b['upper'])}") if v is None else fmt(v)
+
+    return f"{one(b['p50'])} [{one(b['p5'])}, {one(b['p95'])}]"
+
+
+def report_section(res: dict[str, Any], prefix: str = "robustness/") -> str:
+    """Markdown for ``results/report.md``."""
+    from wtcontrol.report import figure_md
+
+    st = res["settings"]
+    npts = len(res["design"])
+    L = ["## Robustness map: the conclusions over the parameters the thesis left open", ""]
+    if res["quick"]:
+        L += [f"*Quick mode: {npts} design points × {st['seeds']} seed pairs of "
+              f"{st['duration']:.0f} s; the full map is Saltelli N = {FULL['n']} "
+              f"({FULL['n'] * (len(rb.MAP_PARAMETERS) + 2)} points) × {FULL['seeds']} seed "
+              f"pairs of {FULL['duration']:.0f} s.  Verdicts and indices from so few points "
+              "are a smoke test, not a result.*", ""]
+    est = res.get("full_estimate")
+    if est:
+        L += [f"The full map ({est['cases']} runs) would take about "
+              f"{est['wall_s'] / 3600:.1f} h on {est['cores']} cores ({est['basis']}).", ""]
+    L += ["Uncertain parameters (`wtcontrol.robustness.PARAMETERS`):", "",
+          "| parameter | range | unit | nominal | source of the range | used in |",
+          "|---|---|---|---|---|---|"]
+    for p in res["parameters"]:
+        L.append(f"| {p['label']} (`{p['name']}`) | {p['lo']:g} – {p['hi']:g} | {p['unit']} | "
+                 f"{p['nominal']:.4g} | {p['source']} | {p['used_in']} |")
+    vr = res["verdict_rule"]
+    sk = sum(res["skipped_pairs"])
+    L += ["", f"Design: {st['design']} over the six map parameters, {npts} points × "
+          f"{res['pairs']} seed pairs (normal seeds {res['seeds']['normal'][0]}–"
+          f"{res['seeds']['normal'][-1]}, extreme {res['seeds']['extreme'][0]}–"
+          f"{res['seeds']['extreme'][-1]}), {st['duration']:.0f}-s runs: {res['cases']} runs "
+          f"(status {res['status_counts']}); {sk} point × pair combinations left out (a series "
+          "left the normal band at that TI, or a run failed).", "",
+          f"Verdict rule: a claim holds at a point if it holds in ≥ {vr['hold_share']:.0%} of "
+          f"its series; **robust** if it holds at ≥ {vr['point_share']:.0%} of the points; "
+          f"**does not hold** if it holds in ≤ {vr['fail_share']:.0%} of the series at ≥ "
+          f"{vr['point_share']:.0%} of the points; **depends on X** if one threshold on one "
+          "parameter separates the points where it holds more often than not from the others "
+          f"for ≥ {vr['stump_accuracy']:.0%} of the points (≥ {vr['stump_min_side']:.0%} on "
+          "each side); otherwise **depends on the series**.  Sensitivity: of each claim's "
+          "seed share per point, the parameter with the largest index is the dominant one.",
+          "", "| claim | kind | mean share | verdict | dominant parameter (index) |",
+          "|---|---|---|---|---|"]
+    for c in res["claims"]:
+        s = c["sensitivity"]
+        dom = "–"
+        if s is not None and c["dominant"] in s["names"]:
+            j = s["names"].index(c["dominant"])
+            idx = s["ST"] if s["ST"] is not None else s["S1"]
+            dom = f"{c['dominant']} ({'S_T' if s['ST'] is not None else 'S_1'} = {idx[j]:.2f})"
+        L.append(f"| {c['claim']} | {c['kind']} | {c['mean_share']:.0%} | **{c['v_text']}** | "
+                 f"{dom} |")
+    counts: dict[str, int] = {}
+    for c in res["claims"]:
+        if c["kind"] == "validation":
+            k = c["v_verdict"] if not c["v_verdict"].startswith("depends on ") or \
+                c["v_verdict"] == "depends on the series" else "depends on a parameter"
+            counts[k] = counts.get(k, 0) + 1
+    L += ["", "Validation claims: " + ", ".join(f"{k}: {v}" for k, v in counts.items()) + ".",
+          ""]
+    if FIGS["claims"] in res["figures"]:
+        L.append(figure_md(f"{prefix}{FIGS['claims']}", "Each claim's share of wind series "
+                           "in which it holds, per design point, against its dominant "
+                           "parameter (green robust, red does not hold; dashed: the boundary "
+                           "of a 'depends on' verdict)."))
+    if FIGS["sobol"] in res["figures"]:
+        L.append(figure_md(f"{prefix}{FIGS['sobol']}", "Sensitivity indices of each claim's "
+                           "seed share to the six parameters (total Sobol indices with the "
+                           "Saltelli design, first-order RBD-FAST otherwise)."))
+    cr = res["crossover"]
+    L += ["### The crossover wind share (Ch. 8: about 25 %)", "",
+          f"Rule: {cr['rule']}.  Shares {', '.join(f'{s:.0%}' for s in cr['shares'])}, "
+          f"{cr['realised_by']}."]
+    if cr["n"]:
+        L += ["", f"Over {cr['n']} point × seed pairs: median **{cr['median']:.1%}** "
+              f"[5 %: {cr['p5']:.1%}, 95 %: {cr['p95']:.1%}] beside the thesis's "
+              f"{cr['thesis']:.0%}; f-reg already beats P-reg at the lowest share "
+              f"({min(cr['shares']):.0%}) in {cr['below']}, and not yet at the highest "
+              f"({max(cr['shares']):.0%}) in {cr['above']} (those enter the statistics at the "
+              f"grid's ends); {cr['share_below_thesis']:.0%} of the crossovers lie below 25 %.",
+              ""]
+        if FIGS["crossover"] in res["figures"]:
+            L.append(figure_md(f"{prefix}{FIGS['crossover']}", "Distribution of the crossover "
+                               "wind share over the design points and seeds, beside the "
+                               "thesis's 25 % and our two island cases."))
+    L += ["### The least deloading with its uncertainty", "",
+          f"The least pitch offset of {', '.join(f'{b:g}' for b in res['offsets'])}° at which "
+          f"a criterion holds in ≥ {res['seed_share']:.0%} of the normal series (22 % "
+          "island), per design point; median [5 %, 95 %] over the points; its energy cost "
+          "against MPPT 0° at the same point and series.  '> β': not met up to the largest "
+          "offset β at that share of the points.", "",
+          "| criterion | regulator | least offset [deg] | energy cost |", "|---|---|---|---|"]
+    for d in res["deloading"].values():
+        for reg, e in d["per_regulator"].items():
+            L.append(f"| {d['criterion']} | {LAB[reg]} | "
+                     f"{_band_txt(e['offset_band'], lambda v: f'{v:g}°')} | "
+                     f"{_band_txt(e['cost_band'], lambda v: f'{v:.1%}', 'not met')} |")
+    if FIGS["deloading"] in res["figures"]:
+        L += ["", figure_md(f"{prefix}{FIGS['deloading']}", "The least pitch offset per "
+                            "regulator that meets each criterion: the band over the design "
+                            "points (5–95 %) and its median.")]
+    return "\n".join(L) + "\n"
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--points", type=int, default=None)
+    ap.add_argument("--seeds", type=int, default=None)
+    ap.add_argument("--workers", type=int, default=None)
+    a = ap.parse_args()
+    r = main(quick=a.quick, out=a.out, workers=a.workers, progress=True, points=a.points,
+             seeds=a.seeds)
+    print(report_section(r))
