@@ -53,7 +53,8 @@ def kernel_env(tmp_path_factory):
 def test_notebooks_found():
     assert [p.name for p in NOTEBOOKS] == [
         "01_turbine.ipynb", "02_island_regulators.ipynb", "03_linear_analysis.ipynb",
-        "04_black_start.ipynb", "05_own_wind_and_turbine.ipynb", "06_own_regulator.ipynb"]
+        "04_black_start.ipynb", "05_own_wind_and_turbine.ipynb", "06_own_regulator.ipynb",
+        "07_robustness.ipynb"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])

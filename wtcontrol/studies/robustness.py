@@ -254,7 +254,7 @@ def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any
             cl = ch6_island.evaluate(runs, None)["claims"]
             claims0 = claims0 or cl
             rows.append([c["holds"] for c in cl])
-        holds.append(np.array(rows, bool).reshape(len(rows), -1))
+        holds.append(np.array(rows, bool) if rows else np.zeros((0, 0), bool))
     method = st["design"]
     claim_rows = []
     if claims0 is not None:
