@@ -82,7 +82,7 @@ print(rb.wind_overrides(point, "normal"))
 
 # %%
 out = tempfile.mkdtemp(prefix="wtcontrol-robustness-")
-kw = (dict(points=2, seeds=1, duration=30.0) if QUICK
+kw = (dict(points=2, seeds=1, duration=30.0, workers=1) if QUICK  # in this process
       else dict(points=6, seeds=2, duration=120.0))
 res = study.main(quick=True, out=out, progress=False, **kw)
 print(f"{res['cases']} runs ({res['ran_now']} run now), {res['wall_s']:.0f} s")

@@ -242,3 +242,12 @@ def test_tiny_map_resumes_after_interruption(tmp_path):
         set(r["figures"]) == set(study.FIGS.values())
     # a third call runs nothing
     assert study.main(**kw, make_figures=False)["ran_now"] == 0
+
+
+def test_cli_bad_input_exits_2(tmp_path, capsys):
+    from wtcontrol.cli import main
+
+    assert main(["robustness", "--out", str(tmp_path), "--points", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "wtcontrol robustness: error" in err and "points 0" in err
+    assert not (tmp_path / "robustness").exists()

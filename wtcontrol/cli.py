@@ -120,10 +120,11 @@ def _cmd_robustness(args) -> int:
     if cr["n"]:
         print(f"  crossover wind share (f-reg beats P-reg above it): median {cr['median']:.1%} "
               f"[5-95 %: {cr['p5']:.1%}-{cr['p95']:.1%}], thesis ~{cr['thesis']:.0%}")
-    est = r["full_estimate"]
-    if est:
-        print(f"  the full map ({est['cases']} runs) would take about {est['wall_s'] / 3600:.1f} "
-              f"h ({est['basis']})")
+    est, comp = r["full_estimate"], r["full_estimate_components"]
+    print(f"  the full map would take about {comp['wall_s'] / 3600:.1f} h on {comp['cores']} "
+          "cores from the measured costs (wtcontrol.studies.robustness.MEASURED_COSTS)"
+          + (f"; scaled from this run's wall times: {est['wall_s'] / 3600:.1f} h" if est
+             else ""))
     return 0
 
 

@@ -452,6 +452,39 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
 # ------------------------------------------------------------------------------------------
 # Main
 # ------------------------------------------------------------------------------------------
+MEASURED_COSTS: dict[str, Any] = {
+    "sim_cpu_s": 0.052,
+    "field_cpu_s": 2.6,
+    "coherence_cpu_s": 13.0,
+    "spacing_levels": 15,
+    "how": "2026-12-15, on this 2-core machine shared by five sessions (load 7-11, so on the "
+           "high side): 52 ms CPU per 600-s case in run_case (19 cases in-process, "
+           "time.process_time); 85 s CPU for a 2-point, 1-pair map of 114 cases "
+           "(python benchmarks/bench_robustness.py --points 2 --seeds 1), of which 79 s "
+           "outside the simulations went to 5 coherent fields and 5 coherence factorings, "
+           "apportioned 1 : 5 as in a cProfile of a 1-point map: ~2.6 s per 600-s "
+           "240-point field (pyconturb gen_turb), ~13 s per factoring",
+}
+"""Measured costs the full map's run time is estimated from (:func:`full_time_components`)."""
+
+
+def full_time_components(cores: int = 2) -> dict[str, Any]:
+    """The full map's run time from :data:`MEASURED_COSTS`: every case's simulation, one
+    normal-wind field per point and seed pair (its TI and spacing are the point's), one
+    extreme field per spacing level and seed, one coherence factoring per spacing level,
+    wind kind and worker process."""
+    c = MEASURED_COSTS
+    d = len(rb.MAP_PARAMETERS)
+    pts, seeds = FULL["n"] * (d + 2), FULL["seeds"]
+    parts = {"simulation": full_cases_estimate() * c["sim_cpu_s"],
+             "normal fields": pts * seeds * c["field_cpu_s"],
+             "extreme fields": c["spacing_levels"] * seeds * c["field_cpu_s"],
+             "coherence": c["spacing_levels"] * 2 * cores * c["coherence_cpu_s"]}
+    cpu = sum(parts.values())
+    return {"cpu_s": cpu, "wall_s": cpu / cores, "cores": cores, "parts_cpu_s": parts,
+            "basis": c["how"]}
+
+
 def full_cases_estimate(n_seeds: int = FULL["seeds"]) -> int:
     """Cases of the full map (counted from its sweep mapping, without building it)."""
     d = len(rb.MAP_PARAMETERS)
@@ -511,6 +544,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     wall_cases = frame["wall_s"].to_numpy(dtype=float) if "wall_s" in frame else np.array([])
     cores = workers or os.cpu_count() or 1
     est = full_time_estimate(wall_cases, st["duration"], cores)
+    est_components = full_time_components(2)
     summary = {
         "study": "robustness map (issue 14)", "quick": quick, "settings": st,
         "parameters": [{"name": p.name, "label": p.label, "lo": p.lo, "hi": p.hi,
@@ -522,7 +556,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
                          "point_share": rb.POINT_SHARE, "stump_accuracy": rb.STUMP_ACCURACY,
                          "stump_min_side": rb.STUMP_MIN_SIDE},
         **res, "criteria": CRITERIA, "seed_share": SEED_SHARE, "figures": files,
-        "full_estimate": est, "runs": str(out / "runs"),
+        "full_estimate": est, "full_estimate_components": est_components, "runs": str(out / "runs"),
         "wall_s": time.perf_counter() - t0,
     }
     write_json_atomic(out / "summary.json", summary)
@@ -573,10 +607,13 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/") -> str:
               f"({FULL['n'] * (len(rb.MAP_PARAMETERS) + 2)} points) × {FULL['seeds']} seed "
               f"pairs of {FULL['duration']:.0f} s.  Verdicts and indices from so few points "
               "are a smoke test, not a result.*", ""]
-    est = res.get("full_estimate")
-    if est:
-        L += [f"The full map ({est['cases']} runs) would take about "
-              f"{est['wall_s'] / 3600:.1f} h on {est['cores']} cores ({est['basis']}).", ""]
+    est, comp = res.get("full_estimate"), res.get("full_estimate_components")
+    if comp:
+        parts = ", ".join(f"{k} {v / 3600:.1f} h" for k, v in comp["parts_cpu_s"].items())
+        L += [f"Run time of the full map: about **{comp['wall_s'] / 3600:.1f} h on "
+              f"{comp['cores']} cores** (CPU: {parts}; measured costs: {comp['basis']})."
+              + (f"  Scaled from this run's wall times instead: {est['wall_s'] / 3600:.1f} h "
+                 f"({est['basis']})." if est else ""), ""]
     L += ["Uncertain parameters (`wtcontrol.robustness.PARAMETERS`):", "",
           "| parameter | range | unit | nominal | source of the range | used in |",
           "|---|---|---|---|---|---|"]
@@ -620,9 +657,10 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/") -> str:
           ""]
     if FIGS["claims"] in res["figures"]:
         L.append(figure_md(f"{prefix}{FIGS['claims']}", "Each claim's share of wind series "
-                           "in which it holds, per design point, against its dominant "
-                           "parameter (green robust, red does not hold; dashed: the boundary "
-                           "of a 'depends on' verdict)."))
+                           "in which it holds, per design point (one panel per conclusion), "
+                           "against its dominant "
+                           "parameter (T_w where no index could be computed; green robust, red "
+                           "does not hold; dashed: the boundary of a 'depends on' verdict)."))
     if FIGS["sobol"] in res["figures"]:
         L.append(figure_md(f"{prefix}{FIGS['sobol']}", "Sensitivity indices of each claim's "
                            "seed share to the six parameters (total Sobol indices with the "
