@@ -251,3 +251,11 @@ def test_cli_bad_input_exits_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "wtcontrol robustness: error" in err and "points 0" in err
     assert not (tmp_path / "robustness").exists()
+
+
+def test_sweep_takes_the_farm_spacing_as_a_wind_factor():
+    from wtcontrol.sweep import WIND_FACTORS, sweep_from_mapping
+
+    assert "spacing_m" in WIND_FACTORS
+    with pytest.raises(ParameterError, match=r"spacing_m = 1\.0: a turbine spacing"):
+        sweep_from_mapping({"factors": {"spacing_m": [1.0]}})
