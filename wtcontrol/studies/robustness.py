@@ -611,7 +611,8 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/") -> str:
     if comp:
         parts = ", ".join(f"{k} {v / 3600:.1f} h" for k, v in comp["parts_cpu_s"].items())
         L += [f"Run time of the full map: about **{comp['wall_s'] / 3600:.1f} h on "
-              f"{comp['cores']} cores** (CPU: {parts}; measured costs: {comp['basis']})."
+              f"{comp['cores']} cores** (CPU time, summed over the cores: {parts}; measured "
+              f"costs: {comp['basis']})."
               + (f"  Scaled from this run's wall times instead: {est['wall_s'] / 3600:.1f} h "
                  f"({est['basis']})." if est else ""), ""]
     L += ["Uncertain parameters (`wtcontrol.robustness.PARAMETERS`):", "",
