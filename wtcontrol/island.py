@@ -64,7 +64,13 @@ __all__ = [
     "island_inputs",
     "island_equilibrium",
     "linearize_island",
+    "FARM_MODELS",
 ]
+
+#: wind-farm models of :func:`build_island`: the aggregated turbine of Sec. 3.3 (the thesis's)
+#: or every turbine with its own controllers and wind (Ch. 8's future work, issue 11 item 3)
+FARM_MODELS = ("aggregated", "individual")
+
 
 #: Table 6.1: unit number -> (rated power [MVA], inertia constant H [s]); rated voltages
 #: 6.6, 11, 11, 11, 16, 16 kV are not needed by the one-bus model
@@ -187,7 +193,8 @@ def _farm_base(cfg: TurbineConfig) -> float:
 
 def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
                  case: str | IslandCase = "22%", island_params: IslandParams | None = None,
-                 *, trips: bool = False) -> Assembly:
+                 *, trips: bool = False, farm: str = "aggregated",
+                 n_turbines: int | None = None) -> Assembly:
     """The island of Ch. 6 with the wind farm under ``regulator``.
 
     Parameters
@@ -202,6 +209,16 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
         Shared governor integral, load model, monitor thresholds.
     trips : bool
         Give each unit an input ``on_h{i}`` (1 connected, 0 tripped).
+    farm : {"aggregated", "individual"}
+        ``"aggregated"`` (the thesis's, Sec. 3.3): one turbine scaled to the farm.
+        ``"individual"``: ``n_turbines`` turbines (default the farm's 20), each with its own
+        controllers, regulator and wind input ``t{k}_v`` (see
+        :mod:`wtcontrol.farm` for what each measures); every turbine is the
+        thesis turbine in per unit on the base farm MVA / n (3.075 MVA for 20), so the farm
+        stays 61.5 MVA for any count.  Signals, states and parameters of turbine k carry
+        the prefix ``t{k}_`` (``t3_omega``, ``t3_pitch_kp``); ``P_wind`` is the sum.
+    n_turbines : int
+        Turbines of the individual farm (default :data:`wtcontrol.wind.N_TURBINES`, 20).
 
     Returns
     -------
@@ -219,19 +236,49 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
     ic = island_case(case)
     ip = island_params or IslandParams()
     nums = ic.unit_numbers
-    base = _farm_base(cfg)
+    if farm not in FARM_MODELS:
+        raise ParameterError(f"farm = {farm!r}; choose one of {FARM_MODELS}")
+    if farm == "aggregated":
+        if n_turbines is not None:
+            raise ParameterError("n_turbines belongs to farm='individual'")
+        base = _farm_base(cfg)
+        n = 1
+        # electrical power to the bus
+        farm_blocks = [*turbine_blocks(cfg, reg),
+                       farm_power(base * cfg.turbine.generator_efficiency)]
+        v_inputs = ["v"]
+    else:
+        from .farm import individual_farm
+        from .wind import N_TURBINES
+
+        base = cfg.turbine.farm_MVA  # the farm's 61.5 MVA, shared by the n turbines
+        fb = individual_farm(cfg, reg, N_TURBINES if n_turbines is None else n_turbines,
+                             base * cfg.turbine.generator_efficiency)  # electrical, to the bus
+        n = fb.n
+        farm_blocks = [fb.block]
+        v_inputs = [f"t{k}_v" for k in range(1, n + 1)]
     blocks = [
-        *turbine_blocks(cfg, reg),
-        farm_power(base * cfg.turbine.generator_efficiency),  # electrical power to the bus
+        *farm_blocks,
         *[hydro_unit(i, hp, trips=trips) for i, hp in ic.units],
         governor_integral(ip),
         island_bus(nums, ip),
     ]
-    inputs = ["v", "P_load"] + ([f"on_h{i}" for i in nums] if trips else [])
+    inputs = v_inputs + ["P_load"] + ([f"on_h{i}" for i in nums] if trips else [])
     name = f"island{ic.name.replace('%', '')}_{label.replace('.', '_')}"
+    if farm == "individual":
+        name += f"_{n}turbines"
     plug_check(name, blocks, inputs, reg)
-    outputs = (["f", "P_wind", "z_gov", *[f"P_h{i}" for i in nums]]
-               + list(TURBINE_OUTPUTS) + _extra_outputs(blocks))
+    if farm == "aggregated":
+        t_out = list(TURBINE_OUTPUTS) + _extra_outputs(blocks)
+    else:
+        t_out = [f"t{k}_{s}" for k in range(1, n + 1) for s in TURBINE_OUTPUTS]
+    outputs = ["f", "P_wind", "z_gov", *[f"P_h{i}" for i in nums]] + t_out
+    if farm == "aggregated":
+        monitors = turbine_monitors(cfg)
+    else:
+        monitors = [replace(m, state=(f"t{k}_v" if m.state == "v" else fb.state_name(k, m.state)),
+                            message=f"turbine {k}: {m.message}")
+                    for k in range(1, n + 1) for m in turbine_monitors(cfg)]
 
     def equilibrium(u0: dict[str, float], params: dict[str, Any]):
         return island_equilibrium(asm, u0, params)
@@ -246,26 +293,57 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
               **({"user_regulator": reg} if isinstance(reg, UserRegulator) else {}),
               "case": ic.name, "case_description": ic.description, "island_case": ic,
               "island_params": ip, "p_load_MW": ic.p_load_MW, "q_load_Mvar": ic.q_load_Mvar,
-              "units": nums, "trips": trips, "check_overrides": _warn_t_w_alone},
+              "units": nums, "trips": trips, "check_overrides": _warn_t_w_alone,
+              "farm": farm, "n_turbines": n,
+              **({"farm_block": fb} if farm == "individual" else {})},
         monitors=[
             Monitor("bus_f", ip.f_low, -1, "frequency collapse",
                     f"island frequency fell below {ip.f_low:g} pu"),
             Monitor("bus_f", ip.f_high, +1, "frequency collapse",
                     f"island frequency rose above {ip.f_high:g} pu"),
-            *turbine_monitors(cfg),
+            *monitors,
         ],
     )
     return asm
 
 
+def _wind_inputs(asm: Assembly, v) -> dict[str, Any]:
+    if asm.meta.get("farm", "aggregated") == "aggregated":
+        if hasattr(v, "rotor") and hasattr(v, "farm"):  # a CoherentWind: its farm mean
+            return {"v": (np.asarray(v.t, float), np.asarray(v.farm, float))}
+        return {"v": v}
+    n = asm.meta["n_turbines"]
+    names = [f"t{k}_v" for k in range(1, n + 1)]
+    if hasattr(v, "rotor") and hasattr(v, "t"):  # a CoherentWind: one column per turbine
+        rot = np.asarray(v.rotor, float)
+        if rot.ndim != 2 or rot.shape[1] != n:
+            raise ParameterError(f"{asm.name}: the coherent field has "
+                                 f"{rot.shape[1] if rot.ndim == 2 else '?'} turbines, the farm "
+                                 f"{n}")
+        t = np.asarray(v.t, float)
+        return {nm: (t, np.ascontiguousarray(rot[:, k])) for k, nm in enumerate(names)}
+    if isinstance(v, list):  # one wind per turbine (a tuple is a (t, values) pair)
+        if len(v) != n:
+            raise ParameterError(f"{asm.name}: {len(v)} wind inputs for {n} turbines")
+        return dict(zip(names, v, strict=True))
+    return {nm: v for nm in names}  # the same wind at every turbine
+
+
 def island_inputs(asm: Assembly, v, P_load=None, **on) -> dict[str, Any]:
     """The ``inputs`` dict for :func:`~wtcontrol.simulation.simulate`: wind ``v`` (number,
     WindSeries, (t, v) or steps), ``P_load`` (default: the case's load) and, with trips, each
-    ``on_h{i}`` (default 1, connected)."""
+    ``on_h{i}`` (default 1, connected).
+
+    For an individual farm (``farm="individual"``) ``v`` is a
+    :class:`~wtcontrol.wind.CoherentWind` (turbine k gets its column ``rotor[:, k-1]``), a
+    list (not a tuple: that is a (t, values) pair) of one wind per turbine, or one wind that
+    every turbine sees.  For the aggregated
+    farm a ``CoherentWind`` gives its farm mean."""
     unknown = sorted(set(on) - {n for n in asm.inputs if n.startswith("on_h")})
     if unknown:
         raise ParameterError(f"{asm.name}: unknown trip input(s) {unknown}")
-    out: dict[str, Any] = {"v": v, "P_load": asm.meta["p_load_MW"] if P_load is None else P_load}
+    out: dict[str, Any] = {"P_load": asm.meta["p_load_MW"] if P_load is None else P_load}
+    out.update(_wind_inputs(asm, v))
     for n in asm.inputs:
         if n.startswith("on_h"):
             out[n] = on.get(n, 1.0)
@@ -281,11 +359,24 @@ def island_equilibrium(asm: Assembly, u0: Mapping[str, float], params: Mapping[s
     filter 0.  A tripped unit (on = 0) sits with its gate at g_min.
 
     Returns ``(x0, op)``: the state vector in ``asm.state_names`` order and the operating
-    point (turbine quantities, ``P_wind``, ``P_load``, ``loading``, ``P_h{i}``).
+    point (turbine quantities, ``P_wind``, ``P_load``, ``loading``, ``P_h{i}``).  An
+    individual farm: each turbine's equilibrium at its own ``t{k}_v(0)`` (quantities
+    ``t{k}_omega`` ...), P_wind = S_turbine sum_k P_g,k.
     """
     regulator = asm.meta.get("user_regulator") or asm.meta["regulator"]
-    tvals, op = turbine_equilibrium(u0["v"], dict(params), regulator, f=1.0, as_dict=True)
-    p_wind = op["P_g"] * params["wf_s_base"]
+    if asm.meta.get("farm", "aggregated") == "aggregated":
+        tvals, op = turbine_equilibrium(u0["v"], dict(params), regulator, f=1.0, as_dict=True)
+        p_wind = op["P_g"] * params["wf_s_base"]
+    else:
+        tvals, op, p_g = {}, {}, []
+        fb = asm.meta["farm_block"]
+        for k in range(1, fb.n + 1):
+            vals, op_k = turbine_equilibrium(u0[f"t{k}_v"], dict(params), regulator, f=1.0,
+                                             as_dict=True)
+            tvals.update({fb.state_name(k, n): vals[n] for n in fb.turbine_states})
+            op.update({f"t{k}_{n}": x for n, x in op_k.items()})
+            p_g.append(op_k["P_g"])
+        p_wind = float(np.sum(p_g)) * params["wf_s_turbine"]
     p_load = float(u0["P_load"])
     nums = asm.meta["units"]
     on = {}

@@ -9,9 +9,11 @@ per unit of 50 Hz inside the model, Hz at the edges.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
-__all__ = ["Signal", "SIGNALS", "unit", "F_NOMINAL_HZ", "check_names"]
+__all__ = ["Signal", "SIGNALS", "unit", "F_NOMINAL_HZ", "check_names", "lookup",
+           "turbine_signal"]
 
 F_NOMINAL_HZ = 50.0  #: nominal grid frequency [Hz] (thesis Sec. 6.1, Nordic system)
 
@@ -72,16 +74,39 @@ _TABLE = [
 SIGNALS: dict[str, Signal] = {s.name: s for s in _TABLE}
 
 
+_TURBINE_PREFIX = re.compile(r"^t([1-9][0-9]*)_(.+)$")
+
+
+def turbine_signal(name: str, k: int) -> str:
+    """Signal ``name`` of turbine ``k`` (1-based) of an individual-turbine farm:
+    ``t{k}_{name}`` (e.g. ``t3_omega``), with the unit and base of ``name`` (the turbine's
+    own base)."""
+    return f"t{int(k)}_{name}"
+
+
+def lookup(name: str) -> Signal | None:
+    """The table's row for ``name``, including a turbine's prefixed copy ``t{k}_<name>``
+    (:func:`turbine_signal`); None if unknown."""
+    if name in SIGNALS:
+        return SIGNALS[name]
+    m = _TURBINE_PREFIX.match(name)
+    if m and m.group(2) in SIGNALS:
+        base = SIGNALS[m.group(2)]
+        return Signal(name, base.unit, f"turbine {m.group(1)}: {base.description}")
+    return None
+
+
 def unit(name: str) -> str:
     """Unit of a signal in the table (``KeyError`` names the unknown signal)."""
-    try:
-        return SIGNALS[name].unit
-    except KeyError:
-        raise KeyError(f"signal {name!r} is not in wtcontrol.signals.SIGNALS") from None
+    sig = lookup(name)
+    if sig is None:
+        raise KeyError(f"signal {name!r} is not in wtcontrol.signals.SIGNALS")
+    return sig.unit
 
 
 def check_names(names, where: str) -> None:
-    """Raise ``KeyError`` if any of ``names`` is not in the signal table."""
+    """Raise ``KeyError`` if any of ``names`` is not in the signal table (a turbine's
+    prefixed copy ``t{k}_<name>`` of a signal in the table counts as in it)."""
     for n in names:
-        if n not in SIGNALS:
+        if lookup(n) is None:
             raise KeyError(f"{where}: signal {n!r} is not in wtcontrol.signals.SIGNALS")

@@ -82,6 +82,7 @@ __all__ = [
     "rotor_admittance",
     "rotor_filter_params",
     "rotor_radius",
+    "turbine_winds",
     "disc_points",
     "farm_average",
     "farm_filter_tf",
@@ -1317,6 +1318,29 @@ def synthesise(
                 f"{v[i]:.3f} m/s (seed {seed}); choose another seed or pass band=None"
             )
     return WindSeries(t, v, name, source)
+
+
+def turbine_winds(
+    kind: str,
+    seed: int,
+    duration: float = 600.0,
+    dt: float = 1.0,
+    *,
+    n_turbines: int = N_TURBINES,
+    v_mean: float | None = None,
+    turbulence: Turbulence | None = None,
+) -> CoherentWind:
+    """Every turbine's rotor-effective wind of the coherent field that
+    ``synthesise(kind, seed, duration, dt)`` averages (same turbulence, mean, layout and
+    cache): ``rotor[:, k]`` drives turbine k + 1 of an individual farm
+    (``build_island(farm="individual")``), and its :attr:`CoherentWind.farm` mean is the
+    aggregated farm's series.  No band check: a single rotor may leave the farm's band."""
+    if kind not in _KIND_DEFAULTS:
+        raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
+    d = _KIND_DEFAULTS[kind]
+    vm = float(d["v_mean"] if v_mean is None else v_mean)  # type: ignore[arg-type]
+    turb = _resolve_turbulence(kind, turbulence, None, None, None, None, None, None)
+    return coherent_field(vm, turb.sigma(vm), duration, dt, seed, n_turbines=n_turbines)
 
 
 # --------------------------------------------------------------------------------------------

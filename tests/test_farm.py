@@ -1,0 +1,147 @@
+"""The individual-turbine farm (issue 11, item 3): ``build_island(farm="individual")``.
+
+Checks, with their tolerances:
+
+* equilibrium, all turbines at one wind: every turbine's state equals the aggregated
+  turbine's, and every island state the aggregated island's, within 1e-9 (max(1, |x|)).
+  The two differ only in rounding: the aggregated aerodynamics use (omega_n / a)(a R) and
+  a^2 A / (a^2 S_n) (Sec. 3.3), the individual ones omega_n R and A / S_n, and each
+  equilibrium is solved by brentq to xtol 1e-13;
+* dynamics, all turbines fed one wind series: the same trajectory as the aggregated farm.
+  Both runs use the compiled DP5 at the default rtol 1e-6 on different state vectors
+  (different error norms, so different steps), each within ~0.07 mHz of the exact solution
+  (bench_accuracy.py): frequency within 0.2 mHz, P_wind within 1e-3 MW, pitch within
+  1e-3 deg (measured: 0.013 mHz, 7e-5 MW, 1e-4 deg on 120 s);
+* the three paths (fast, fused nlsys, interconnect) on a short run with a different wind at
+  each turbine, with test_fused.py's tolerances (fused vs interconnect 1e-9, fast vs fused
+  2e-6 of max(1, |x|)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wtcontrol.island import build_island, island_inputs
+from wtcontrol.params import ParameterError
+from wtcontrol.simulation import SolverPolicy, simulate
+from wtcontrol.wind import CoherentWind, reference_series
+
+N = 3  # turbines in the tests (compile time does not grow with n; run time does)
+
+
+def _scale(x):
+    return max(1.0, float(np.max(np.abs(x))))
+
+
+@pytest.mark.parametrize("reg", ["mppt", "f-reg", "p-reg", "c-reg"])
+@pytest.mark.parametrize("v", [7.0, 11.0, 14.0])  # partial load, speed limit, full load
+def test_equilibrium_equals_aggregated(reg, v):
+    ind = build_island(regulator=reg, farm="individual", n_turbines=N)
+    agg = build_island(regulator=reg)
+    x_i, op_i = ind.equilibrium({**{f"t{k}_v": v for k in range(1, N + 1)}, "P_load": 203.0},
+                                ind.params)
+    x_a, op_a = agg.equilibrium({"v": v, "P_load": 203.0}, agg.params)
+    fb = ind.meta["farm_block"]
+    for name, xa in zip(agg.state_names, x_a, strict=True):
+        if name in fb.turbine_states:
+            for k in range(1, N + 1):
+                xi = x_i[ind.state_index(fb.state_name(k, name))]
+                assert xi == pytest.approx(xa, rel=0, abs=1e-9 * max(1.0, abs(xa))), (name, k)
+        else:
+            xi = x_i[ind.state_index(name)]
+            assert xi == pytest.approx(xa, rel=0, abs=1e-9 * max(1.0, abs(xa))), name
+    assert op_i["P_wind"] == pytest.approx(op_a["P_wind"], rel=1e-9)
+    # and the right-hand side is zero there: the run starts flat
+    u = np.array([v] * N + [203.0])
+    p = ind.layout.pack_params(ind.params)
+    dx = np.empty(ind.layout.nx)
+    ind.eval_rhs(x_i, u, p, np.zeros(ind.layout.nw), dx)
+    assert np.max(np.abs(dx)) < 1e-9
+
+
+@pytest.mark.parametrize("reg", ["mppt", "c-reg"])  # c-reg reads f and its own P_set
+def test_one_wind_at_every_turbine_is_the_aggregated_farm(reg):
+    wind = reference_series("normal", duration=120.0)
+    ind = build_island(regulator=reg, farm="individual", n_turbines=N)
+    agg = build_island(regulator=reg)
+    ri = simulate(ind, island_inputs(ind, wind), 120.0)
+    ra = simulate(agg, island_inputs(agg, wind), 120.0)
+    assert ri.ok and ra.ok
+    assert np.max(np.abs(ri["f_Hz"] - ra["f_Hz"])) < 2e-4
+    assert np.max(np.abs(ri["P_wind"] - ra["P_wind"])) < 1e-3
+    for k in range(1, N + 1):
+        assert np.max(np.abs(ri[f"t{k}_beta"] - ra["beta"])) < 1e-3
+    # and it is not trivially so: the wind moves the frequency by far more than the bound
+    assert np.ptp(ra["f_Hz"]) > 0.05
+
+
+def _diverse_wind(t_end: float) -> CoherentWind:
+    t = np.arange(0.0, t_end + 1.0)
+    rot = np.column_stack([9.0 + 2.5 * np.sin(t / (2.0 + k)) + 0.5 * k for k in range(N)])
+    return CoherentWind(t, rot, "test: three different sine winds, one crossing rated")
+
+
+def test_three_paths_agree():
+    asm = build_island(regulator="c-reg", farm="individual", n_turbines=N)
+    inputs = island_inputs(asm, _diverse_wind(8.0))
+    ref = simulate(asm, inputs, 8.0, path="interconnect")
+    fused = simulate(asm, inputs, 8.0, path="fused")
+    fast = simulate(asm, inputs, 8.0, path="fast", policy=SolverPolicy(rtol=1e-10, atol=1e-12))
+    fused_t = simulate(asm, inputs, 8.0, path="fused", policy=SolverPolicy(rtol=1e-9,
+                                                                            atol=1e-11))
+    assert ref.ok and fused.ok and fast.ok and fused_t.ok
+    for name in asm.state_names:
+        np.testing.assert_allclose(fused[name], ref[name], rtol=0,
+                                   atol=1e-9 * _scale(ref[name]), err_msg=name)
+        np.testing.assert_allclose(fast[name], fused_t[name], rtol=0,
+                                   atol=2e-6 * _scale(fused_t[name]), err_msg=name)
+    # the turbines did see different winds
+    assert np.ptp(fast["t1_P_g"] - fast["t3_P_g"]) > 0.01
+
+
+def test_inputs_and_outputs():
+    asm = build_island(regulator="f-reg", farm="individual", n_turbines=N)
+    assert asm.inputs[:N] == [f"t{k}_v" for k in range(1, N + 1)]
+    assert "f" not in asm.inputs  # the island's own frequency, from the bus
+    cw = _diverse_wind(4.0)
+    inp = island_inputs(asm, cw)
+    for k in range(N):
+        np.testing.assert_array_equal(inp[f"t{k + 1}_v"][1], cw.rotor[:, k])
+    with pytest.raises(ParameterError, match="2 wind inputs for 3"):
+        island_inputs(asm, [8.0, 9.0])
+    bad = CoherentWind(cw.t, cw.rotor[:, :2], "two")
+    with pytest.raises(ParameterError, match="2 turbines, the farm 3"):
+        island_inputs(asm, bad)
+    # the aggregated farm takes a coherent field's mean
+    agg = build_island()
+    np.testing.assert_allclose(island_inputs(agg, cw)["v"][1], cw.farm)
+
+
+def test_monitor_names_the_turbine():
+    asm = build_island(farm="individual", n_turbines=N)
+    t = np.array([0.0, 2.0, 4.0])
+    wind = [8.0, (t, np.array([8.0, 8.0, 1.0])), 8.0]  # turbine 2 falls below cut-in
+    res = simulate(asm, island_inputs(asm, wind), 4.0)
+    assert res.status == "shutdown"
+    assert "turbine 2" in res.events[0]["message"]
+    assert res.events[0]["t"] == pytest.approx(2.0 + 2.0 * 6.0 / 7.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(farm="single"), "farm = 'single'"),
+    (dict(farm="individual", n_turbines=0), "n_turbines = 0"),
+    (dict(farm="individual", n_turbines=2.5), "n_turbines = 2.5"),
+    (dict(n_turbines=5), "n_turbines belongs to farm='individual'"),
+])
+def test_bad_arguments(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        build_island(**kw)
+
+
+def test_user_regulator_refused():
+    import control as ct
+
+    with pytest.raises(ParameterError, match="not a user's regulator"):
+        build_island(regulator=ct.tf([1.0], [1.0, 1.0], inputs="f", outputs="P_aux"),
+                     farm="individual", n_turbines=2)
