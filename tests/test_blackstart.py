@@ -247,7 +247,7 @@ def test_analysis_quick_writes_summary(tmp_path):
     assert set(summary["cases"]) == {"7.2.1", "7.2.2", "7.2.3"}
     assert summary["wind"]["mean_ms"] == pytest.approx(9.6)
     for row in summary["claims"]:
-        assert set(row) == {"claim", "thesis", "ours", "holds", "note"}
+        assert set(row) == {"claim", "thesis", "ours", "holds", "note", "kind", "values", "rule"}
         assert isinstance(row["holds"], bool)
     lo = summary["least_pitch_offset"]
     assert {"tight", "survival"} <= set(lo)

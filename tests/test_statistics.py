@@ -45,7 +45,16 @@ def test_every_claim_of_the_single_series_study_is_judged(quick):
     for c in res["claims"]:
         assert c["n"] == 4 and 0 <= c["holds"] <= 4 and c["verdict"] in VERDICTS
         assert c["fraction"] == pytest.approx(c["holds"] / 4)
-    assert sum(res["verdict_counts"].values()) == len(texts)
+    # the verdict counts cover the validation rows only (issue 11, item 5)
+    val = [c for c in res["claims"] if c["kind"] == "validation"]
+    assert 0 < len(val) < len(texts)
+    assert sum(res["verdict_counts"].values()) == len(val)
+
+
+def test_claims_over_seeds_agree_with_their_shown_numbers(quick):
+    from wtcontrol.studies.claims import check_claims
+
+    check_claims(quick[1]["claims"])
 
 
 def test_verdict_rule():

@@ -87,20 +87,17 @@ def _better(a, b):
     return a["f_std_Hz"] < b["f_std_Hz"] and a["max_abs_deviation_Hz"] < b["max_abs_deviation_Hz"]
 
 
-#: what a claim row is (issue 11, item 5): only validation rows count in "N of M hold"
-CLAIM_KINDS = {
-    "validation": "a result: our model could have come out otherwise",
-    "calibrated": "a target we fitted (it holds by how a parameter was chosen)",
-    "consistency": "true by construction of the model (a check that the code does what it "
-                   "says)",
-}
+from wtcontrol.studies.claims import CLAIM_KINDS  # noqa: E402 - re-exported
 
 
-def claim(text, thesis, ours, holds, note="", kind="validation"):
+def claim(text, thesis, ours, holds, note="", kind="validation", values=None, rule=None):
+    """A claim row: ``values`` (name -> number as shown in ``ours``) and ``rule`` (an
+    expression over them giving ``holds``) let :func:`wtcontrol.studies.claims.check_claim`
+    recompute the verdict from the numbers shown."""
     if kind not in CLAIM_KINDS:
         raise ValueError(f"claim kind {kind!r}; choose one of {sorted(CLAIM_KINDS)}")
     return {"claim": text, "thesis": thesis, "ours": ours, "holds": bool(holds), "note": note,
-            "kind": kind}
+            "kind": kind, "values": dict(values or {}), "rule": rule}
 
 
 def claim_counts(claims) -> dict[str, int]:
@@ -112,9 +109,23 @@ def claim_counts(claims) -> dict[str, int]:
             "consistency": sum(c.get("kind") == "consistency" for c in claims)}
 
 
-def _fmt(m):
+def _dec(a, b, d0):
+    """Decimals (d0 at least, 6 at most) that show ``a`` and ``b`` apart: a comparison read
+    from the table comes out as the one the rule made."""
+    d = d0
+    while d < 6 and round(a, d) == round(b, d):
+        d += 1
+    return d
+
+
+def _fmt(m, other=None):
+    """Nadir, zenith, std and max |Δf| of metrics ``m``; with ``other`` (the metrics it is
+    compared with) std and max |Δf| get the digits that tell the two apart."""
+    ds = _dec(m["f_std_Hz"] * 1000, other["f_std_Hz"] * 1000, 1) if other else 1
+    dm = _dec(m["max_abs_deviation_Hz"], other["max_abs_deviation_Hz"], 3) if other else 3
     return (f"nadir {m['nadir_Hz']:.2f} Hz, zenith {m['zenith_Hz']:.2f} Hz, "
-            f"std {m['f_std_Hz'] * 1000:.0f} mHz")
+            f"std {m['f_std_Hz'] * 1000:.{ds}f} mHz, max |Δf| "
+            f"{m['max_abs_deviation_Hz']:.{dm}f} Hz")
 
 
 def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
@@ -132,116 +143,187 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
         t63[REG_LABEL[reg]] = {w: e[key(reg, "3.3°", w)] / ref[w] for w in ("normal", "extreme")}
 
     claims = []
+
+    def q(m, p):
+        """The values of the "better" rule for metrics ``m`` under the name ``p``."""
+        return {f"{p}_std": m["f_std_Hz"] * 1000, f"{p}_max": m["max_abs_deviation_Hz"]}
+
+    def better(a, b):
+        return f"{a}_std < {b}_std and {a}_max < {b}_max"
+
     m0 = M[key("mppt", "0°")]
     claims.append(claim("MPPT (0°) in normal wind: frequency dips to about 49.6 Hz (Sec. 6.3.1)",
                         "nadir ≈ 49.6 Hz", _fmt(m0), abs(m0["nadir_Hz"] - 49.6) <= 0.1,
                         "holds if our nadir is within 0.1 Hz of 49.6 Hz; the anchor of the "
                         "T_w calibration (its median over 50 seeds is 49.6 Hz by construction)",
-                        kind="calibrated"))
+                        kind="calibrated", values={"nadir": m0["nadir_Hz"]},
+                        rule="abs(nadir - 49.6) <= 0.1"))
     m6 = M[key("mppt", "6.0°")]
     claims.append(claim("MPPT with 6.0° offset: minimum frequency about 49.9 Hz (Sec. 6.3.1)",
                         "nadir ≈ 49.9 Hz", _fmt(m6), abs(m6["nadir_Hz"] - 49.9) <= 0.1,
-                        "within 0.1 Hz"))
+                        "within 0.1 Hz", values={"nadir": m6["nadir_Hz"]},
+                        rule="abs(nadir - 49.9) <= 0.1"))
     for reg in ("mppt", "f-reg", "p-reg"):
         ms = [M[key(reg, off)] for off in OFFSETS]
         mono = _better(ms[1], ms[0]) and _better(ms[2], ms[1])
         claims.append(claim(
             f"{REG_LABEL[reg]}: frequency excursions decrease with deloading 0 → 3.3 → 6.0° "
             "(Secs. 6.3.1-6.3.4)", "yes",
-            "std " + " → ".join(f"{m['f_std_Hz'] * 1000:.0f}" for m in ms) + " mHz; max |Δf| "
-            + " → ".join(f"{m['max_abs_deviation_Hz']:.2f}" for m in ms) + " Hz", mono,
-            "both std and max |Δf| must fall at each step"))
+            "std " + " → ".join(f"{m['f_std_Hz'] * 1000:.1f}" for m in ms) + " mHz; max |Δf| "
+            + " → ".join(f"{m['max_abs_deviation_Hz']:.3f}" for m in ms) + " Hz", mono,
+            "both std and max |Δf| must fall at each step",
+            values={**q(ms[0], "d0"), **q(ms[1], "d33"), **q(ms[2], "d60")},
+            rule=f"{better('d33', 'd0')} and {better('d60', 'd33')}"))
     for off in OFFSETS:
         a, b = M[key("f-reg", off)], M[key("mppt", off)]
         claims.append(claim(f"f-reg improves the frequency over MPPT at {off} (Sec. 6.3.2)",
-                            "yes", f"f-reg {_fmt(a)} vs MPPT {_fmt(b)}", _better(a, b)))
+                            "yes", f"f-reg {_fmt(a, b)} vs MPPT {_fmt(b, a)}", _better(a, b),
+                            "lower std and lower max |Δf|",
+                            values={**q(a, "a"), **q(b, "b")}, rule=better("a", "b")))
     e_order = all(t62[r]["0°"] > t62[r]["3.3°"] > t62[r]["6.0°"] for r in t62)
+    ev = {f"{r.replace('-', '').replace('MPPT', 'mppt')}_{o.replace('°', '').replace('.', '')}":
+          t62[r][o] * 100 for r in t62 for o in OFFSETS}
     claims.append(claim("Energy yield falls with deloading 0° > 3.3° > 6.0° for every control "
                         "(Table 6.2, Ch. 8)", "yes",
-                        "; ".join(f"{r} " + "/".join(f"{v:.0%}" for v in t62[r].values())
+                        "; ".join(f"{r} " + "/".join(f"{v:.2%}" for v in t62[r].values())
                                   for r in t62), e_order,
                         "pitching away from the optimum lowers c_p: true for a c_p falling "
-                        "monotonically with β", kind="consistency"))
+                        "monotonically with β", kind="consistency", values=ev,
+                        rule=" and ".join(f"{r}_0 > {r}_33 > {r}_60"
+                                          for r in ("mppt", "freg", "Preg"))))
     d_f = [t62["f-reg"][o] - t62["MPPT"][o] for o in OFFSETS]
     claims.append(claim("f-reg costs at most about 1 percentage point of energy against MPPT at "
                         "the same offset (Table 6.2)", "−1, −1, 0 pp",
-                        ", ".join(f"{d * 100:+.1f} pp" for d in d_f),
-                        all(d >= -0.015 for d in d_f), "holds if every loss ≤ 1.5 pp"))
+                        ", ".join(f"{d * 100:+.2f} pp" for d in d_f),
+                        all(d >= -0.015 for d in d_f), "holds if every loss ≤ 1.5 pp",
+                        values={f"d{j}": d * 100 for j, d in enumerate(d_f)},
+                        rule="min(d0, d1, d2) >= -1.5"))
     a, b = M[key("p-reg", "0°")], M[key("mppt", "0°")]
     claims.append(claim("P-reg smooths the frequency even without deloading (Sec. 6.3.3)",
-                        "yes", f"P-reg 0°: {_fmt(a)} vs MPPT 0°: {_fmt(b)}", _better(a, b)))
+                        "yes", f"P-reg 0°: {_fmt(a, b)} vs MPPT 0°: {_fmt(b, a)}", _better(a, b),
+                        "lower std and lower max |Δf|",
+                        values={**q(a, "a"), **q(b, "b")}, rule=better("a", "b")))
     a, b = M[key("p-reg", "0°")], M[key("f-reg", "0°")]
+    dn = _dec(a["nadir_Hz"], b["nadir_Hz"], 3)
     claims.append(claim("At 0° P-reg mitigates the dips better than f-reg (Sec. 6.3.3)",
-                        "P-reg nadir higher", f"nadir P-reg {a['nadir_Hz']:.2f} vs f-reg "
-                        f"{b['nadir_Hz']:.2f} Hz", a["nadir_Hz"] > b["nadir_Hz"]))
+                        "P-reg nadir higher", f"nadir P-reg {a['nadir_Hz']:.{dn}f} vs f-reg "
+                        f"{b['nadir_Hz']:.{dn}f} Hz", a["nadir_Hz"] > b["nadir_Hz"],
+                        "higher nadir", values={"p": a["nadir_Hz"], "f": b["nadir_Hz"]},
+                        rule="p > f"))
     claims.append(claim("P-reg at 0° yields about 1 pp less energy than f-reg (Table 6.2)",
-                        "98 % vs 99 %", f"{t62['P-reg']['0°']:.1%} vs {t62['f-reg']['0°']:.1%}",
-                        t62["P-reg"]["0°"] < t62["f-reg"]["0°"]))
+                        "98 % vs 99 %", f"{t62['P-reg']['0°']:.2%} vs {t62['f-reg']['0°']:.2%}",
+                        t62["P-reg"]["0°"] < t62["f-reg"]["0°"], "P-reg lower",
+                        values={"p": t62["P-reg"]["0°"] * 100, "f": t62["f-reg"]["0°"] * 100},
+                        rule="p < f"))
     # Sec. 6.4
     for wind in ("normal", "extreme"):
         ref_m = M[key("mppt", "0°", wind)]
         regs = {r: M[key(r, "3.3°", wind)] for r in ("f-reg", "p-reg", "c-reg")}
+        vals = {**q(ref_m, "mppt")}
+        for r, m in regs.items():
+            vals.update(q(m, r.replace("-", "")))
         claims.append(claim(f"{wind} wind: all three regulators at 3.3° give clearly better "
                             "frequency than MPPT 0° (Secs. 6.4.1, 6.4.2)", "yes",
-                            "; ".join(f"{REG_LABEL[r]} std {m['f_std_Hz'] * 1000:.0f} mHz"
+                            "; ".join(f"{REG_LABEL[r]} std {m['f_std_Hz'] * 1000:.1f} mHz, "
+                                      f"max |Δf| {m['max_abs_deviation_Hz']:.3f} Hz"
                                       for r, m in regs.items())
-                            + f"; MPPT 0° {ref_m['f_std_Hz'] * 1000:.0f} mHz",
-                            all(_better(m, ref_m) for m in regs.values())))
+                            + f"; MPPT 0° std {ref_m['f_std_Hz'] * 1000:.1f} mHz, max |Δf| "
+                            f"{ref_m['max_abs_deviation_Hz']:.3f} Hz",
+                            all(_better(m, ref_m) for m in regs.values()),
+                            "each regulator: lower std and lower max |Δf| than MPPT 0°",
+                            values=vals, rule=" and ".join(better(r, "mppt")
+                                                           for r in ("freg", "preg", "creg"))))
         worst = max(regs, key=lambda r: regs[r]["max_abs_deviation_Hz"])
         claims.append(claim(f"{wind} wind: P-reg gives the highest peaks and largest dips of "
                             "the three (Secs. 6.4.1, 6.4.2)", "P-reg worst",
-                            ", ".join(f"{REG_LABEL[r]} {m['nadir_Hz']:.2f}/{m['zenith_Hz']:.2f}"
+                            ", ".join(f"{REG_LABEL[r]} max |Δf| {m['max_abs_deviation_Hz']:.3f}"
                                       " Hz" for r, m in regs.items()), worst == "p-reg",
-                            "judged on the largest |Δf|"))
+                            "judged on the largest |Δf|",
+                            values={r.replace("-", ""): m["max_abs_deviation_Hz"]
+                                    for r, m in regs.items()},
+                            rule="preg > freg and preg > creg"))
         mp = max(m["max_pitch_deg"] for m in regs.values())
         thesis_p = 6.0 if wind == "normal" else 10.0
         claims.append(claim(f"{wind} wind, 3.3°: maximum pitch about {thesis_p:g}° (Secs. "
-                            "6.4.1, 6.4.2)", f"≈ {thesis_p:g}°", f"{mp:.1f}°",
-                            abs(mp - thesis_p) <= 0.25 * thesis_p, "within 25 %"))
+                            "6.4.1, 6.4.2)", f"≈ {thesis_p:g}°", f"{mp:.2f}°",
+                            abs(mp - thesis_p) <= 0.25 * thesis_p, "within 25 %",
+                            values={"beta": mp},
+                            rule=f"abs(beta - {thesis_p:g}) <= {0.25 * thesis_p:g}"))
     regs_n = {r: M[key(r, "3.3°")] for r in ("f-reg", "p-reg", "c-reg")}
     best = min(regs_n, key=lambda r: regs_n[r]["f_std_Hz"])
     claims.append(claim("normal wind: c-reg gives a marginally smoother frequency than the other "
                         "two (Sec. 6.4.1)", "c-reg (scarcely significant)",
-                        ", ".join(f"{REG_LABEL[r]} {m['f_std_Hz'] * 1000:.1f} mHz"
+                        ", ".join(f"{REG_LABEL[r]} {m['f_std_Hz'] * 1000:.2f} mHz"
                                   for r, m in regs_n.items()), best == "c-reg",
-                        "lowest frequency std"))
+                        "lowest frequency std",
+                        values={r.replace("-", ""): m["f_std_Hz"] * 1000
+                                for r, m in regs_n.items()},
+                        rule="creg < freg and creg < preg"))
     mx = M[key("mppt", "0°", "extreme")]
+    ext = {"mppt": mx["nadir_Hz"], **{r.replace("-", ""): M[key(r, "3.3°", "extreme")]["nadir_Hz"]
+                                      for r in ("f-reg", "p-reg", "c-reg")}}
+    ext_all = [M[k]["nadir_Hz"] for k in M if "|extreme|" in k]
     claims.append(claim("extreme wind: the severest dips go below 49.0 Hz (Sec. 6.4.2)",
-                        "< 49.0 Hz", f"MPPT 0°: {mx['nadir_Hz']:.2f} Hz; regulators: "
-                        + ", ".join(f"{REG_LABEL[r]} {M[key(r, '3.3°', 'extreme')]['nadir_Hz']:.2f}"
-                                    for r in ("f-reg", "p-reg", "c-reg")),
-                        min(M[k]["nadir_Hz"] for k in M if "|extreme|" in k) < 49.0))
+                        "< 49.0 Hz", f"lowest nadir of the extreme-wind runs "
+                        f"{min(ext_all):.3f} Hz (MPPT 0°: {mx['nadir_Hz']:.3f} Hz; regulators "
+                        "at 3.3°: "
+                        + ", ".join(f"{REG_LABEL[r]} {M[key(r, '3.3°', 'extreme')]['nadir_Hz']:.3f}"
+                                    for r in ("f-reg", "p-reg", "c-reg")) + " Hz)",
+                        min(ext_all) < 49.0, "lowest nadir over the extreme-wind runs < 49.0 Hz",
+                        values={"lowest": min(ext_all), **ext}, rule="lowest < 49.0"))
+    e3 = {r: t63[r]["extreme"] * 100 for r in ("P-reg", "f-reg", "c-reg")}
     claims.append(claim("extreme wind: P-reg yields more energy than f-reg and c-reg (Table 6.3)",
-                        "92 % vs 90 %", f"P-reg {t63['P-reg']['extreme']:.1%}, f-reg "
-                        f"{t63['f-reg']['extreme']:.1%}, c-reg {t63['c-reg']['extreme']:.1%}",
+                        "92 % vs 90 %", f"P-reg {t63['P-reg']['extreme']:.2%}, f-reg "
+                        f"{t63['f-reg']['extreme']:.2%}, c-reg {t63['c-reg']['extreme']:.2%}",
                         t63["P-reg"]["extreme"] > max(t63["f-reg"]["extreme"],
-                                                      t63["c-reg"]["extreme"])))
+                                                      t63["c-reg"]["extreme"]),
+                        "P-reg highest",
+                        values={"p": e3["P-reg"], "f": e3["f-reg"], "c": e3["c-reg"]},
+                        rule="p > max(f, c)"))
     pm = M[key("mppt", "0°")]["max_pitch_deg"]
     claims.append(claim("MPPT 0° in normal wind: the blades stay unpitched (Fig. 6.9)", "β = 0",
-                        f"max β {pm:.2f}°", pm < 0.05))
+                        f"max β {pm:.3f}°", pm < 0.05, "max β < 0.05°", values={"beta": pm},
+                        rule="beta < 0.05"))
     dw = max(abs(M[key(r, "3.3°")]["omega_min_pu"] - M[key("mppt", "3.3°")]["omega_min_pu"])
              for r in ("f-reg", "p-reg", "c-reg"))
     claims.append(claim("The rotor speed differs very little between MPPT and the regulated "
                         "cases (Sec. 6.4.1)", "very small", f"largest difference of the "
-                        f"minimum speed at 3.3°: {dw:.3f} pu", dw < 0.05, "< 0.05 pu"))
+                        f"minimum speed at 3.3°: {dw:.4f} pu", dw < 0.05, "< 0.05 pu",
+                        values={"dw": dw}, rule="dw < 0.05"))
     # Sec. 6.5
     m22 = {r: M[key(r, "3.3°")] for r in ("f-reg", "p-reg", "c-reg")}
     m36 = {r: M[key(r, "3.3°", case="36%")] for r in ("f-reg", "p-reg", "c-reg")}
+    v56 = {}
+    for r in m22:
+        v56.update(q(m22[r], f"{r.replace('-', '')}22"))
+        v56.update(q(m36[r], f"{r.replace('-', '')}36"))
     claims.append(claim("36 % share: frequency excursions larger than at 22 % (Sec. 6.5)", "yes",
-                        ", ".join(f"{REG_LABEL[r]} {m22[r]['f_std_Hz'] * 1000:.0f} → "
-                                  f"{m36[r]['f_std_Hz'] * 1000:.0f} mHz" for r in m22),
-                        all(_better(m22[r], m36[r]) for r in m22)))
+                        ", ".join(f"{REG_LABEL[r]} std {m22[r]['f_std_Hz'] * 1000:.1f} → "
+                                  f"{m36[r]['f_std_Hz'] * 1000:.1f} mHz, max |Δf| "
+                                  f"{m22[r]['max_abs_deviation_Hz']:.3f} → "
+                                  f"{m36[r]['max_abs_deviation_Hz']:.3f} Hz" for r in m22),
+                        all(_better(m22[r], m36[r]) for r in m22),
+                        "each regulator: std and max |Δf| larger at 36 %", values=v56,
+                        rule=" and ".join(better(f"{r}22", f"{r}36")
+                                          for r in ("freg", "preg", "creg"))))
     claims.append(claim("36 % share: f-reg beats P-reg (Sec. 6.5; Ch. 8: f-reg superior above "
-                        "~25 % wind share)", "yes", f"f-reg {_fmt(m36['f-reg'])}; P-reg "
-                        f"{_fmt(m36['p-reg'])}", _better(m36["f-reg"], m36["p-reg"])))
+                        "~25 % wind share)", "yes", f"f-reg {_fmt(m36['f-reg'], m36['p-reg'])}; P-reg "
+                        f"{_fmt(m36['p-reg'], m36['f-reg'])}", _better(m36["f-reg"], m36["p-reg"]),
+                        "lower std and lower max |Δf|",
+                        values={**q(m36["f-reg"], "a"), **q(m36["p-reg"], "b")},
+                        rule=better("a", "b")))
     gap22 = m22["p-reg"]["f_std_Hz"] - m22["f-reg"]["f_std_Hz"]
     gap36 = m36["p-reg"]["f_std_Hz"] - m36["f-reg"]["f_std_Hz"]
     claims.append(claim("P-reg's shortfall against f-reg grows with the wind share (Sec. 6.5)",
-                        "yes", f"std gap P-reg − f-reg {gap22 * 1000:+.1f} mHz at 22 %, "
-                        f"{gap36 * 1000:+.1f} mHz at 36 %", gap36 > gap22 and gap36 > 0))
+                        "yes", f"std gap P-reg − f-reg {gap22 * 1000:+.2f} mHz at 22 %, "
+                        f"{gap36 * 1000:+.2f} mHz at 36 %", gap36 > gap22 and gap36 > 0,
+                        "the gap is positive at 36 % and larger than at 22 %",
+                        values={"g22": gap22 * 1000, "g36": gap36 * 1000},
+                        rule="g36 > g22 and g36 > 0"))
     rel = abs(m36["c-reg"]["f_std_Hz"] - m36["f-reg"]["f_std_Hz"]) / m36["f-reg"]["f_std_Hz"]
     claims.append(claim("36 % share: c-reg almost identical to f-reg (Sec. 6.5)", "yes",
-                        f"std differs by {rel:.0%}", rel < 0.1, "within 10 %"))
+                        f"std differs by {rel:.1%}", rel < 0.1, "within 10 %",
+                        values={"rel": rel * 100}, rule="rel < 10"))
     # Sec. 6.6
     gaps = {}
     for off in ("0°", "3.3°"):
@@ -249,18 +331,25 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
         gaps[off] = off_["f_std_Hz"] - on["f_std_Hz"]
         claims.append(claim(f"P-reg at {off}: frequency worse without the regulated pitch "
                             "controller (Secs. 6.6.1, 6.6.2)", "yes",
-                            f"with {_fmt(on)}; without {_fmt(off_)}", _better(on, off_)))
+                            f"with {_fmt(on, off_)}; without {_fmt(off_, on)}", _better(on, off_),
+                            "with: lower std and lower max |Δf|",
+                            values={**q(on, "a"), **q(off_, "b")}, rule=better("a", "b")))
     claims.append(claim("The regulated pitch matters less at 3.3° than at 0° (Sec. 6.6.2)",
-                        "yes", f"std gap without − with: {gaps['0°'] * 1000:.1f} mHz at 0°, "
-                        f"{gaps['3.3°'] * 1000:.1f} mHz at 3.3°", gaps["3.3°"] < gaps["0°"]))
+                        "yes", f"std gap without − with: {gaps['0°'] * 1000:.2f} mHz at 0°, "
+                        f"{gaps['3.3°'] * 1000:.2f} mHz at 3.3°", gaps["3.3°"] < gaps["0°"],
+                        "smaller gap at 3.3°",
+                        values={"g0": gaps["0°"] * 1000, "g33": gaps["3.3°"] * 1000},
+                        rule="g33 < g0"))
     if calib:
         for tgt, th in ((0.95, 3.3), (0.80, 6.0)):
             c = calib[f"{tgt:.2f}"]
             claims.append(claim(f"Deloading calibration: {tgt:.0%} of the MPPT energy in normal "
-                                "wind (Sec. 6.3)", f"β0 = {th}°", f"β0 = {c['beta0_deg']:.2f}°",
+                                "wind (Sec. 6.3)", f"β0 = {th}°", f"β0 = {c['beta0_deg']:.3f}°",
                                 abs(c["beta0_deg"] - th) <= 0.5,
                                 "within 0.5°; the c_p β-shape was fitted to these two "
-                                "targets (wtcontrol.aero.analytic_surface)", kind="calibrated"))
+                                "targets (wtcontrol.aero.analytic_surface)", kind="calibrated",
+                                values={"beta0": c["beta0_deg"]},
+                                rule=f"abs(beta0 - {th}) <= 0.5"))
     failures = {k: s for k, s in status.items() if s != "ok"}
     return {"table_6_2": t62, "table_6_3": t63, "claims": claims,
             "reference_energy_MWh": {**ref, "36%": ref36}, "failures": failures,
@@ -405,6 +494,8 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
             **{k: v for k, v in st.items() if k not in ("keys", "title")},
         }
         write_json_atomic(out / name / "summary.json", summary)
+    # every claim row with its kind, values and rule (wtcontrol.studies.claims checks them)
+    write_json_atomic(out / "ch6_claims.json", {"quick": quick, "claims": ev["claims"]})
     ev["quick"] = quick
     ev["duration_s"] = duration
     ev["files"] = files

@@ -274,6 +274,13 @@ def _sign_test(k: int, n: int) -> tuple[float, float]:
             float(binomtest(k, n, 0.5, alternative="less").pvalue))
 
 
+#: :func:`verdict`'s rule as an expression over k of n (the claim checker's form,
+#: :mod:`wtcontrol.studies.claims`)
+VERDICT_RULE = (f"'not evaluated' if n == 0 else 'holds with confidence' if k >= {CONFIDENT!r} * n "
+                f"- 1e-9 else 'does not hold' if k <= {1.0 - CONFIDENT!r} * n + 1e-9 else "
+                "'depends on the series'")
+
+
 def verdict(k: int, n: int) -> tuple[str, str]:
     """(verdict, lean) for a claim that holds in k of n series (see module docstring)."""
     if n == 0:
@@ -305,12 +312,17 @@ def claims_over_seeds(d, seeds: dict[str, list[int]]) -> dict[str, Any]:
             k, n = sum(holds), len(holds)
             v, lean = verdict(k, n)
             p_hold, p_fail = _sign_test(k, n)
-            rows.append({"claim": c0["claim"], "thesis": c0["thesis"], "rule": c0["note"],
+            # the claim's kind is the single-series claim's; the rule of the row is the
+            # verdict rule over the series (``verdict``), on the shown k of n
+            rows.append({"claim": c0["claim"], "thesis": c0["thesis"], "note": c0["note"],
+                         "kind": c0.get("kind", "validation"),
                          "n": n, "holds": k, "fraction": k / n, "p_holds": p_hold,
-                         "p_fails": p_fail, "verdict": v, "lean": lean})
-    counts: dict[str, int] = {}
+                         "p_fails": p_fail, "verdict": v, "lean": lean,
+                         "ours": f"{k}/{n}", "values": {"k": k, "n": n}, "rule": VERDICT_RULE})
+    counts: dict[str, int] = {}  # validation rows only (issue 11, item 5)
     for r in rows:
-        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+        if r["kind"] == "validation":
+            counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
     return {"claims": rows, "verdict_counts": counts, "series_pairs": len(per_seed),
             "skipped_pairs": skipped}
 
@@ -568,12 +580,14 @@ def report_section(res: dict[str, Any], prefix: str = "stats/") -> str:
           "every series (a normal and an extreme series per pair).  Verdict: **holds with "
           f"confidence** in ≥ {CONFIDENT:.0%} of the series, **does not hold** in ≤ "
           f"{1 - CONFIDENT:.0%}, otherwise **depends on the series** (then the one-sided sign "
-          "test says which way it leans).  Counts: "
+          "test says which way it leans).  Counts over the validation rows only (calibrated "
+          "and consistency rows are shown, marked in the kind column, and not counted): "
           + ", ".join(f"{k}: {v}" for k, v in vc.items()) + ".", "",
-          "| claim | thesis | holds in | verdict | lean |", "|---|---|---|---|---|"]
+          "| claim | kind | thesis | holds in | verdict | lean |", "|---|---|---|---|---|---|"]
     for c in res["claims"]:
-        L.append(f"| {c['claim']} | {c['thesis']} | {c['holds']}/{c['n']} "
-                 f"({c['fraction']:.0%}) | **{c['verdict']}** | {c['lean']} |")
+        L.append(f"| {c['claim']} | {c.get('kind', 'validation')} | {c['thesis']} | "
+                 f"{c['holds']}/{c['n']} ({c['fraction']:.0%}) | **{c['verdict']}** | "
+                 f"{c['lean']} |")
     par = res["pareto"]
     L += ["", "### Pareto front and the least deloading (Sec. 8.1)", "",
           f"Designs: MPPT, f-reg, P-reg, c-reg at β0 = {', '.join(f'{b:g}' for b in OFFSET_GRID)}°, "

@@ -63,6 +63,7 @@ from wtcontrol.plants.syncgen import RelayParams, SyncGenParams
 from wtcontrol.plotting import save_figure
 from wtcontrol.signals import F_NOMINAL_HZ
 from wtcontrol.simulation import Result, simulate
+from wtcontrol.studies.claims import CLAIM_KINDS
 from wtcontrol.systems import Assembly, TurbineConfig
 
 __all__ = [
@@ -529,64 +530,99 @@ def _fmt(x, nd=3, unit=""):
 
 def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
            ensemble: dict[str, Any] | None = None) -> list[dict[str, Any]]:
-    """The Ch. 7 statements as rows {claim, thesis, ours, holds, note}.  The 7.2.3
+    """The Ch. 7 statements as rows {claim, thesis, ours, holds, note, kind, values, rule}
+    (:mod:`wtcontrol.studies.claims`).  The 7.2.3
     statements are judged on the ride-through ``ensemble`` when given (else on the one
     reference trace)."""
     c1, c2, c3 = cases["7.2.1"], cases["7.2.2"], cases["7.2.3"]
     rows = []
 
-    def row(claim, thesis, ours, holds, note=""):
+    def row(claim, thesis, ours, holds, note="", kind="validation", values=None, rule=None):
+        if kind not in CLAIM_KINDS:
+            raise ValueError(f"claim kind {kind!r}; choose one of {sorted(CLAIM_KINDS)}")
         rows.append({"claim": claim, "thesis": thesis, "ours": ours, "holds": bool(holds),
-                     "note": note})
+                     "note": note, "kind": kind, "values": dict(values or {}), "rule": rule})
 
-    dev45 = max(abs(c1["f_before_trip_max_Hz"] - 50), abs(c1["f_after_trip_min_Hz"] - 50)) \
-        if c1["f_at_ramp_start_Hz"] is None else abs(c1["f_at_ramp_start_Hz"] - 50)
+    at_ramp = c1["f_at_ramp_start_Hz"] is not None
+    dev45 = abs(c1["f_at_ramp_start_Hz"] - 50) if at_ramp else \
+        max(abs(c1["f_before_trip_max_Hz"] - 50), abs(c1["f_after_trip_min_Hz"] - 50))
     row("Matched motor loading makes the trip smooth: the SG carries ~0 MW before 45 s "
         "(Sec. 7.2)", "load torque matched to 1.83 MW; spikes at 45 s only from the "
         "electromagnetic trip transient",
-        f"P_sg(45 s) = {_fmt(c1['P_sg_at_trip_MW'], 4, 'MW')}; f at 100 s = "
-        f"{_fmt(c1['f_at_ramp_start_Hz'], 4, 'Hz')}",
+        f"P_sg(45 s) = {_fmt(c1['P_sg_at_trip_MW'], 4, 'MW')}; "
+        + (f"f at 100 s = {_fmt(c1['f_at_ramp_start_Hz'], 4, 'Hz')}" if at_ramp else
+           f"largest |f - 50 Hz| around the trip {_fmt(dev45, 4, 'Hz')}"),
         abs(c1["P_sg_at_trip_MW"]) < 0.01 and dev45 < 0.01,
-        "no electromagnetic transients in this active-power model, so no spikes")
+        "no electromagnetic transients in this active-power model, so no spikes; true by "
+        "construction: the load torque is matched to the turbine's power at the trip",
+        kind="consistency",
+        values={"p_sg": c1["P_sg_at_trip_MW"],
+                **({"f100": c1["f_at_ramp_start_Hz"]} if at_ramp else {"dev": dev45})},
+        rule=("abs(p_sg) < 0.01 and abs(f100 - 50) < 0.01" if at_ramp
+              else "abs(p_sg) < 0.01 and dev < 0.01"))
     up = (c1["f_at_end_Hz"] or 0) - (c1["f_at_ramp_start_Hz"] or 0)
     row("Load-torque decrease raises the frequency without control (7.2.1)",
         "yes: 'an undesired increase in the system frequency' (Fig. 7.3)",
-        f"{_fmt(c1['f_at_ramp_start_Hz'], 2)} -> {_fmt(c1['f_at_end_Hz'], 2)} Hz",
+        f"{_fmt(c1['f_at_ramp_start_Hz'], 3)} -> {_fmt(c1['f_at_end_Hz'], 3)} Hz; run "
+        f"{c1['status']}",
         c1["status"] == "ok" and up > 0.05,
-        "constant turbine power, constant-torque load: omega_m rises by ~1/0.9")
+        "constant turbine power, constant-torque load: omega_m rises by ~1/0.9; holds if the "
+        "run ends ok and f rises by more than 0.05 Hz",
+        values={"f0": c1["f_at_ramp_start_Hz"], "f1": c1["f_at_end_Hz"],
+                "status": c1["status"]},
+        rule="status == 'ok' and f0 is not None and f1 is not None and f1 - f0 > 0.05")
     p_chg = None
     if c1["P_motor_at_end_MW"] is not None and c1["P_motor_at_ramp_start_MW"]:
         p_chg = c1["P_motor_at_end_MW"] / c1["P_motor_at_ramp_start_MW"] - 1.0
     row("Without control the motor power stays constant while its speed rises and its "
         "torque falls (7.2.1)", "yes: 'the product of the torque and speed, being power, "
         "remains constant'",
-        f"P_motor {_fmt(c1['P_motor_at_ramp_start_MW'], 3)} -> {_fmt(c1['P_motor_at_end_MW'], 3)}"
-        f" MW, omega_m {_fmt(c1['omega_m_at_ramp_start_pu'], 4)} -> "
+        f"P_motor {_fmt(c1['P_motor_at_ramp_start_MW'], 4)} -> "
+        f"{_fmt(c1['P_motor_at_end_MW'], 4)} MW ({_fmt(None if p_chg is None else p_chg * 100, 3)}"
+        f" %), omega_m {_fmt(c1['omega_m_at_ramp_start_pu'], 4)} -> "
         f"{_fmt(c1['omega_m_at_end_pu'], 4)} pu, T_e {_fmt(c1['T_motor_at_ramp_start_pu'], 3)}"
         f" -> {_fmt(c1['T_motor_at_end_pu'], 3)} pu",
         p_chg is not None and abs(p_chg) < 0.005
         and c1["omega_m_at_end_pu"] > c1["omega_m_at_ramp_start_pu"]
-        and c1["T_motor_at_end_pu"] < c1["T_motor_at_ramp_start_pu"])
+        and c1["T_motor_at_end_pu"] < c1["T_motor_at_ramp_start_pu"],
+        "holds if P_motor changes by less than 0.5 %, omega_m rises and T_e falls; with the "
+        "turbine's power constant the motor's follows by the power balance (consistency)",
+        kind="consistency",
+        values={"dp": None if p_chg is None else p_chg * 100,
+                "w0": c1["omega_m_at_ramp_start_pu"], "w1": c1["omega_m_at_end_pu"],
+                "t0": c1["T_motor_at_ramp_start_pu"], "t1": c1["T_motor_at_end_pu"]},
+        rule="dp is not None and abs(dp) < 0.5 and w1 > w0 and t1 < t0")
     row("The motor stays subsynchronous (motoring) before and after the torque change "
         "(7.2.1)", "yes", f"slip after the trip {_fmt(c1['slip_after_trip_min'], 4)} - "
-        f"{_fmt(c1['slip_after_trip_max'], 4)}", c1["slip_after_trip_min"] > 0)
+        f"{_fmt(c1['slip_after_trip_max'], 4)}", c1["slip_after_trip_min"] > 0,
+        "smallest slip after the trip > 0", values={"s": c1["slip_after_trip_min"]},
+        rule="s > 0")
     e1, e2 = c1["ramp_excursion_max_Hz"], c2["ramp_excursion_max_Hz"]
     row("f-reg limits the frequency excursion vs no control (7.2.2)",
         "yes: 'the system frequency deviation is less than in the unregulated case'",
         f"max abs(f - f(100 s)): MPPT {_fmt(e1, 3)} Hz, f-reg {_fmt(e2, 3)} Hz",
-        e1 is not None and e2 is not None and e2 < e1)
+        e1 is not None and e2 is not None and e2 < e1, "smaller excursion with f-reg",
+        values={"e1": e1, "e2": e2}, rule="e1 is not None and e2 is not None and e2 < e1")
     row("With f-reg the turbine power falls during the ramp, through the pitch rising "
         "(7.2.2)", "yes (Fig. 7.6)",
         f"P_wind {_fmt(c2['P_wind_at_ramp_start_MW'], 3)} -> {_fmt(c2['P_wind_at_end_MW'], 3)}"
         f" MW, pitch {_fmt(c2['beta_at_ramp_start_deg'], 2)} -> "
-        f"{_fmt(c2['beta_at_end_deg'], 2)} deg",
+        f"{_fmt(c2['beta_at_end_deg'], 2)} deg; run {c2['status']}",
         c2["status"] == "ok" and c2["P_wind_at_end_MW"] < c2["P_wind_at_ramp_start_MW"]
-        and c2["beta_at_end_deg"] > c2["beta_at_ramp_start_deg"] + 0.5)
+        and c2["beta_at_end_deg"] > c2["beta_at_ramp_start_deg"] + 0.5,
+        "holds if the run ends ok, P_wind falls and the pitch rises by more than 0.5 deg",
+        values={"status": c2["status"], "p0": c2["P_wind_at_ramp_start_MW"],
+                "p1": c2["P_wind_at_end_MW"], "b0": c2["beta_at_ramp_start_deg"],
+                "b1": c2["beta_at_end_deg"]},
+        rule="status == 'ok' and p1 < p0 and b1 > b0 + 0.5")
+    ts = c2["settled_after_s"]
     row("With f-reg a new steady state is reached soon after the ramp ends (7.2.2)",
         "yes: 'after approximately 125 seconds'",
-        f"within 0.05 Hz of the final value from {_fmt(c2['settled_after_s'], 1)} s",
-        c2["settled_after_s"] is not None and c2["settled_after_s"] <= RAMP[1] + 25.0,
-        "f-reg is a proportional droop: the frequency settles above 50 Hz")
+        f"within 0.05 Hz of the final value from {_fmt(ts, 1)} s (ramp ends at "
+        f"{RAMP[1]:g} s)", ts is not None and ts <= RAMP[1] + 25.0,
+        "f-reg is a proportional droop: the frequency settles above 50 Hz; holds if settled "
+        "within 25 s of the ramp's end", values={"ts": ts, "ramp_end": float(RAMP[1])},
+        rule="ts is not None and ts <= ramp_end + 25.0")
     fmin3 = c3["f_after_trip_min_Hz"]
     p_m = c3["load_matching"].get("P_matched_MW")
     setup = (f"motor matched to the deloaded power {_fmt(p_m, 2, 'MW')} at {V_CONSTANT:g} m/s; "
@@ -602,7 +638,9 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
             "yes: 'drop to less than 0.9 pu'",
             f"{dip}/{n} seeds dip below 0.9 pu; {ref}", dip / n >= RIDE_THROUGH_MAJORITY,
             f"judged over {n} seeded series ({ensemble['wind']}); holds if at least "
-            f"{RIDE_THROUGH_MAJORITY:.0%} of them (chosen); {setup}")
+            f"{RIDE_THROUGH_MAJORITY:.0%} of them (chosen); {setup}",
+            values={"dip": dip, "n": n},
+            rule=f"dip / n >= {RIDE_THROUGH_MAJORITY!r}")
         row("With beta0 = 6 deg the system rides through the fluctuating wind without a "
             "collapse (7.2.3)", "yes, implicitly: Fig. 7.7 runs on past 160 s, with f below "
             "0.9 pu at times",
@@ -613,42 +651,64 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
             f"{ensemble['t_end_s']:g} s; holds if at least {RIDE_THROUGH_MAJORITY:.0%} of the "
             f"seeds (chosen); constant-torque load; {setup}"
             + (f"; {ensemble['excluded_no_operating_point']} seed(s) without an initial "
-               "operating point not counted" if ensemble["excluded_no_operating_point"] else ""))
+               "operating point not counted" if ensemble["excluded_no_operating_point"] else ""),
+            values={"k": k, "n": n}, rule=f"k / n >= {RIDE_THROUGH_MAJORITY!r}")
     else:
         row("Fluctuating wind with beta0 = 6 deg drives the frequency below 0.9 pu (7.2.3)",
-            "yes: 'drop to less than 0.9 pu'", ref, fmin3 < 0.9 * F_NOMINAL_HZ,
-            f"one trace only; {setup}")
+            "yes: 'drop to less than 0.9 pu'", f"{ref}; 0.9 pu = {0.9 * F_NOMINAL_HZ:g} Hz",
+            fmin3 < 0.9 * F_NOMINAL_HZ, f"one trace only; {setup}",
+            values={"fmin": fmin3}, rule=f"fmin < {0.9 * F_NOMINAL_HZ!r}")
         row("With beta0 = 6 deg the system rides through the fluctuating wind without a "
             "collapse (7.2.3)", "yes, implicitly: Fig. 7.7 runs on past 160 s, with f below "
-            "0.9 pu at times", f"{c3['status']}, run ends at {_fmt(c3['t_end_s'], 1)} s",
+            "0.9 pu at times", f"{c3['status']}, run ends at {_fmt(c3['t_end_s'], 1)} s "
+            f"(needs {RIDE_THROUGH_S:g} s)",
             c3["status"] == "ok" and c3["t_end_s"] >= RIDE_THROUGH_S,
-            f"one trace only; {setup}")
+            f"one trace only; holds if the run reaches {RIDE_THROUGH_S:g} s ok; {setup}",
+            values={"status": c3["status"], "t_end": c3["t_end_s"],
+                    "t_need": float(RIDE_THROUGH_S)},
+            rule="status == 'ok' and t_end >= t_need")
     tz = c3["pitch_first_zero_after_trip_s"]
     row("The pitch decreases rapidly to zero after the trip under fluctuating wind (7.2.3)",
         "yes; down to zero between 85 and 160 s", f"first zero at {_fmt(tz, 1)} s; zero "
         f"intervals {c3['pitch_zero_intervals_s'][:4]}", tz is not None,
-        "different wind series: times differ")
+        "different wind series: times differ; holds if the pitch reaches zero",
+        values={"tz": tz}, rule="tz is not None")
     td = c3["f_first_below_0.98pu_s"]
     row("The large frequency drop starts when the blades are completely unpitched (7.2.3)",
         "yes: both at ~85 s", f"pitch zero at {_fmt(tz, 1)} s, f < 0.98 pu at {_fmt(td, 1)} s",
-        tz is not None and td is not None and tz - 1.0 <= td <= tz + 10.0)
+        tz is not None and td is not None and tz - 1.0 <= td <= tz + 10.0,
+        "holds if the drop starts between 1 s before and 10 s after the pitch reaches zero",
+        values={"tz": tz, "td": td},
+        rule="tz is not None and td is not None and tz - 1.0 <= td <= tz + 10.0")
     surv, tight = offsets.get("survival"), offsets.get("tight")
     if surv is not None and tight is not None:
         row("A larger deloading could mitigate the frequency deviation (7.2.3)",
-            "'possibly'", f"least beta0 for 47.5-51.5 Hz: {_fmt(surv['beta0_deg'], 2)} deg; "
-            f"for 49.5-50.5 Hz: {_fmt(tight['beta0_deg'], 2)} deg",
+            "'possibly'", f"least beta0 for 47.5-51.5 Hz: "
+            f"{_fmt(surv['beta0_deg'] if surv['found'] else None, 2)} deg (the thesis's "
+            f"{BETA0_FLUCT:g} deg); for 49.5-50.5 Hz: "
+            f"{_fmt(tight['beta0_deg'] if tight['found'] else None, 2)} deg",
             bool(surv["found"]) and (surv["beta0_deg"] or 0) > BETA0_FLUCT,
-            "beyond the thesis: bisection over beta0 (least_pitch_offset)")
+            "beyond the thesis: bisection over beta0 (least_pitch_offset); holds if an offset "
+            f"above {BETA0_FLUCT:g} deg keeps 47.5-51.5 Hz",
+            values={"b": surv["beta0_deg"] if surv["found"] else None,
+                    "b_thesis": float(BETA0_FLUCT)},
+            rule="b is not None and b > b_thesis")
         if tight["found"]:
-            ours = (f"at the least offset for +-1 % ({_fmt(tight['beta0_deg'], 2)} deg) the "
+            ours = (f"at the least offset for +-1 % ({_fmt(tight['beta0_deg'], 2)} deg, the "
+                    f"thesis's {BETA0_FLUCT:g} deg) the "
                     f"turbine gives {_fmt(tight.get('P_matched_MW'), 2)} MW at {V_CONSTANT:g} "
                     f"m/s vs {_fmt(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg")
+            vals = {"b": tight["beta0_deg"], "b_thesis": float(BETA0_FLUCT)}
+            rule = "b is not None and b > b_thesis"
         else:
             ours = (f"no offset up to {tight['beta_range_deg'][1]:g} deg keeps +-1 %; "
                     f"{_fmt(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg")
+            vals = {"none": "no offset"}
+            rule = "none == 'no offset'"
         row("Fluctuating wind demands a large power reserve (7.2.4, Ch. 8)", "yes", ours,
             not tight["found"] or (tight["beta0_deg"] or 0) > BETA0_FLUCT,
-            "holds when more than the thesis's 6 deg, or no offset at all, is needed")
+            "holds when more than the thesis's 6 deg, or no offset at all, is needed",
+            values=vals, rule=rule)
     return rows
 
 
@@ -915,11 +975,14 @@ def report_section(summary: dict[str, Any], prefix: str = "ch7/") -> str:
             f"{_fmt(c['P_wind_at_ramp_start_MW'], 3)} -> {_fmt(c['P_wind_at_end_MW'], 3)} | "
             f"{_fmt(c['beta_after_trip_min_deg'], 2)} / {_fmt(c['beta_after_trip_max_deg'], 2)} |")
     lines += [""] + figs(_CASE_FIGURES)
-    lines += ["", "Claims of Sec. 7.2 / 7.2.4:", "",
-              "| claim | thesis | ours | holds | note |", "|---|---|---|---|---|"]
+    val = [r for r in summary["claims"] if r.get("kind", "validation") == "validation"]
+    lines += ["", f"Claims of Sec. 7.2 / 7.2.4 ({sum(r['holds'] for r in val)} of {len(val)} "
+              "validation claims hold; consistency rows are shown, marked in the kind column, "
+              "and not counted):", "",
+              "| claim | kind | thesis | ours | holds | note |", "|---|---|---|---|---|---|"]
     for r in summary["claims"]:
-        lines.append(f"| {r['claim']} | {r['thesis']} | {r['ours']} | "
-                     f"{'yes' if r['holds'] else 'no'} | {r['note']} |")
+        lines.append(f"| {r['claim']} | {r.get('kind', 'validation')} | {r['thesis']} | "
+                     f"{r['ours']} | {'yes' if r['holds'] else 'no'} | {r['note']} |")
     w = summary["wind"]
     c3 = cs["7.2.3"]
     lines += ["", "Set-up of 7.2.3 (as the thesis describes it): beta0 = "
