@@ -203,3 +203,28 @@ def test_claims_are_grouped_with_the_section_they_cite():
     assert folder("f-reg beats P-reg (Sec. 6.5; Ch. 8: f-reg superior)") == "sec6_5"
     assert folder("worse without the regulated pitch (Secs. 6.6.1, 6.6.2)") == "sec6_6"
     assert folder("a claim citing no section") == "fig4_6"
+
+
+def test_report_compares_aggregated_and_individual_farms(out):
+    # issue 11, item 3: both farms on the same seeds, for every regulator
+    report = (out / "report.md").read_text()
+    assert "## Aggregated against individual turbines" in report
+    s = json.loads((out / "farm" / "summary.json").read_text())
+    assert list(s["table"]) == ["MPPT 0°", "f-reg 3.3°", "P-reg 3.3°", "c-reg 3.3°"]
+    for row in s["table"].values():
+        assert set(row) == {"f_std_mHz", "nadir_Hz", "energy_MWh", "pitch_travel_deg"}
+    assert not s["failures"]
+
+
+def test_every_claim_agrees_with_its_shown_numbers(out):
+    # issue 11, item 5: each claim row's rule, recomputed from the values it shows, gives its
+    # verdict -- Ch. 6 (single series) and Ch. 7 (the rows over seeds: test_statistics.py)
+    from wtcontrol.studies.claims import check_claims
+
+    ch6 = json.loads((out / "ch6_claims.json").read_text())["claims"]
+    ch7 = json.loads((out / "ch7" / "summary.json").read_text())["claims"]
+    assert len(ch6) >= 30 and len(ch7) >= 10
+    check_claims(ch6 + ch7)
+    s = json.loads((out / "reproduce.json").read_text())
+    val7 = [c for c in ch7 if c["kind"] == "validation"]
+    assert s["claims_ch7"]["total"] == len(val7) < len(ch7)

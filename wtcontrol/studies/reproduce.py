@@ -154,7 +154,9 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     sections.append(ch6_island.report_section(ev6))
 
     ran = {"sec5_2": True, "ch6": True}
-    for name, modname in (("stats", "wtcontrol.studies.ch6_statistics"),
+    counts: dict[str, Any] = {}
+    for name, modname in (("farm", "wtcontrol.studies.ch6_farm"),
+                          ("stats", "wtcontrol.studies.ch6_statistics"),
                           ("stability", "wtcontrol.studies.stability"),
                           ("ch7", "wtcontrol.studies.ch7_black_start")):
         mod = _optional(modname)
@@ -167,12 +169,14 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         timings[name] = time.perf_counter() - t
         if hasattr(mod, "report_section"):
             sections.append(mod.report_section(res))
+        if name == "ch7":
+            counts["claims_ch7"] = ch6_island.claim_counts(res["summary"]["claims"])
     total = time.perf_counter() - t0
     sections.append("## Run\n\n" + "\n".join(f"- {k}: {v:.1f} s" for k, v in timings.items())
                     + f"\n- total: {total:.1f} s{' (quick mode)' if quick else ''}\n")
     write_report(out, "\n".join(sections))
     summary = {"quick": quick, "timings_s": timings, "total_s": total, "ran": ran,
-               "claims_ch6": ch6_island.claim_counts(ev6["claims"])}
+               "claims_ch6": ch6_island.claim_counts(ev6["claims"]), **counts}
     write_json_atomic(out / "reproduce.json", summary)
     return summary
 

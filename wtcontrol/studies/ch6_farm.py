@@ -1,0 +1,139 @@
+"""Aggregated against individual turbines (issue 11, item 3; thesis Sec. 3.3, Ch. 8).
+
+The thesis runs its 60 MW farm as one aggregated turbine (Sec. 3.3) and names individual
+turbines as future work (Ch. 8).  This study runs both on the same coherent wind fields:
+the individual farm (``build_island(farm="individual")``, 20 turbines) gets each turbine's
+rotor-effective wind, the aggregated farm their mean (the series the rest of Chapter 6
+uses).  Cases: MPPT at "0°" and f-reg, P-reg, c-reg at 3.3° (the set-up of Sec. 6.4,
+Table 6.3), 22 % island, normal wind, 600 s; seeds :func:`seeds` (the normal reference
+seed and the first two other candidates: 3 seeds, 24 runs, ~1-2.5 s per individual run on
+this 2-core machine).  Quick mode: the reference seed only, the first 120 s of its field.
+
+Per run: frequency std [mHz], nadir [Hz], wind energy [MWh] and pitch travel [deg per
+turbine: the aggregated turbine's sum |Δβ|, the individual farm's mean over its turbines].
+Shown as the median over the seeds of each farm, and the largest individual − aggregated
+difference over the seeds.  No verdict: the thesis makes no claim about it; this is a test
+of its modelling choice.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wtcontrol.io import write_json_atomic
+
+DURATION = 600.0  #: [s] as the rest of Chapter 6
+QUICK_DURATION = 120.0  #: [s]
+CASES = (("mppt", "0°"), ("f-reg", "3.3°"), ("p-reg", "3.3°"), ("c-reg", "3.3°"))
+LABEL = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
+METRICS = {  # key: (column, unit, format)
+    "f_std_mHz": ("f std", "mHz", "{:.0f}"),
+    "nadir_Hz": ("nadir", "Hz", "{:.3f}"),
+    "energy_MWh": ("energy", "MWh", "{:.3f}"),
+    "pitch_travel_deg": ("pitch travel", "deg/turbine", "{:.1f}"),
+}
+
+
+def seeds(quick: bool = False) -> list[int]:
+    """The normal reference seed and (full mode) the first two other candidate seeds."""
+    from wtcontrol.wind import REFERENCE_SEEDS, SEED_CANDIDATES
+
+    ref = REFERENCE_SEEDS["normal"]
+    if quick:
+        return [ref]
+    return [ref] + [s for s in SEED_CANDIDATES["normal"] if s != ref][:2]
+
+
+def _metrics(res, betas: list[str]) -> dict[str, float]:
+    from wtcontrol import metrics
+
+    t = res.t
+    f = res["f_Hz"]
+    return {"f_std_mHz": metrics.std(f) * 1e3, "nadir_Hz": metrics.nadir(t, f)[0],
+            "energy_MWh": metrics.energy_mwh(t, res["P_wind"]),
+            "pitch_travel_deg": float(np.mean([metrics.pitch_travel(t, res[b])
+                                               for b in betas]))}
+
+
+def run_case(reg: str, offset: str, seed: int, duration: float) -> dict[str, dict]:
+    """Both farms under ``reg`` at ``offset`` on the coherent field of ``seed``."""
+    from wtcontrol.island import build_island, island_inputs
+    from wtcontrol.scenario import THESIS_OFFSETS
+    from wtcontrol.simulation import simulate
+    from wtcontrol.wind import turbine_winds
+
+    field = turbine_winds("normal", seed, DURATION)  # the 600-s field (cached), run shorter
+    params = {"pitch_beta0": float(THESIS_OFFSETS[offset])}
+    out = {}
+    for farm in ("aggregated", "individual"):
+        asm = build_island(regulator=reg, farm=farm)
+        res = simulate(asm, island_inputs(asm, field), duration, params=params)
+        n = asm.meta["n_turbines"]
+        betas = ["beta"] if farm == "aggregated" else [f"t{k}_beta" for k in range(1, n + 1)]
+        out[farm] = {"status": res.status, "events": res.events, **_metrics(res, betas)}
+    return out
+
+
+def main(quick: bool = False, out: str | Path = "results", **_: Any) -> dict[str, Any]:
+    """Run the comparison; write ``<out>/farm/summary.json``; return the summary."""
+    t0 = time.perf_counter()
+    sd = seeds(quick)
+    dur = QUICK_DURATION if quick else DURATION
+    runs: dict[str, dict[int, dict]] = {}
+    for reg, off in CASES:
+        lab = f"{LABEL[reg]} {off}"
+        runs[lab] = {s: run_case(reg, off, s, dur) for s in sd}
+    table = {}
+    for lab, by_seed in runs.items():
+        row = {}
+        for m in METRICS:
+            a = [by_seed[s]["aggregated"][m] for s in sd]
+            i = [by_seed[s]["individual"][m] for s in sd]
+            d = [y - x for x, y in zip(a, i, strict=True)]
+            row[m] = {"aggregated": float(np.median(a)), "individual": float(np.median(i)),
+                      "largest_difference": float(d[int(np.argmax(np.abs(d)))])}
+        table[lab] = row
+    status = {f"{lab} seed {s} {farm}": r[farm]["status"] for lab, by_seed in runs.items()
+              for s, r in by_seed.items() for farm in r if r[farm]["status"] != "ok"}
+    res = {"quick": quick, "seeds": sd, "duration_s": dur, "n_turbines": 20, "table": table,
+           "runs": {lab: {str(s): r for s, r in by.items()} for lab, by in runs.items()},
+           "failures": status, "wall_s": time.perf_counter() - t0}
+    write_json_atomic(Path(out) / "farm" / "summary.json", res)
+    return res
+
+
+def report_section(res: dict[str, Any]) -> str:
+    """Markdown for ``results/report.md``."""
+    n, sd = res["n_turbines"], res["seeds"]
+    L = ["## Aggregated against individual turbines (Sec. 3.3, Ch. 8)", ""]
+    if res["quick"]:
+        L += [f"*Quick mode: {len(sd)} seed of {res['duration_s']:.0f} s; the full study uses "
+              f"3 seeds of {DURATION:.0f} s.*", ""]
+    L += [f"The same coherent wind fields drive both farms: {n} individual turbines "
+          "(`build_island(farm=\"individual\")`, each with its own speed and pitch "
+          "controllers and regulator; f-reg and c-reg read the island frequency, the P-reg "
+          "set point follows each turbine's own power), each on its own rotor-effective wind, "
+          "and the aggregated turbine of Sec. 3.3 on their mean.  22 % island, normal wind, "
+          f"{len(sd)} seed(s) ({', '.join(map(str, sd))}), {res['duration_s']:.0f} s, "
+          f"{res['wall_s']:.0f} s of runs.  Entries: median over the seeds, aggregated / "
+          "individual, and the largest individual − aggregated difference over the seeds.  "
+          "Pitch travel is per turbine (sum of |Δβ|; the individual farm's mean over its "
+          "turbines).  No thesis claim is judged here: the thesis did not run individual "
+          "turbines.", ""]
+    L += ["| case | " + " | ".join(f"{c} [{u}]" for c, u, _ in METRICS.values()) + " |",
+          "|---|" + "---|" * len(METRICS)]
+    for lab, row in res["table"].items():
+        cells = []
+        for m, (_, _, fmt) in METRICS.items():
+            r = row[m]
+            cells.append(f"{fmt.format(r['aggregated'])} / {fmt.format(r['individual'])} "
+                         f"({r['largest_difference']:+.3g})")
+        L.append(f"| {lab} | " + " | ".join(cells) + " |")
+    if res["failures"]:
+        L += ["", "Runs that failed: " + ", ".join(f"{k}: {v}" for k, v in
+                                                   res["failures"].items())]
+    return "\n".join(L) + "\n"
