@@ -7,8 +7,9 @@ seed: each turbine its own rotor-effective wind, :func:`wtcontrol.wind.turbine_w
 field's farm mean) as the baseline in the same run.  Prints, per row: states, right-hand
 side evaluations and steps of the compiled DP5, wall time of ``simulate`` (median of
 repeats, kernels compiled and the field cached beforehand), the ratio to real time, the cost
-per right-hand side evaluation and per state and evaluation, and the goal line (issue 13:
-the 20-turbine farm at >= 2000x real time).
+per right-hand side evaluation and per state and evaluation (on the process's CPU time,
+which a loaded machine disturbs less than the wall time), and the goal line (issue 13: the
+20-turbine farm at >= 2000x real time).
 
     python benchmarks/bench_farm.py [--regulator f-reg] [--repeat 3] [--counts 1 5 20 50]
 """
@@ -38,14 +39,24 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> li
         t0 = time.perf_counter()
         simulate(asm, inputs, 5.0)  # compile (cached on disk after the first process)
         first = time.perf_counter() - t0
-        wall, res = timed(lambda: simulate(asm, inputs, T_END), repeat)
+        cpu = []
+
+        def one():
+            c0 = time.process_time()
+            r = simulate(asm, inputs, T_END)
+            cpu.append(time.process_time() - c0)
+            return r
+
+        wall, res = timed(one, repeat)
+        cpu_s = float(np.median(cpu))
         st = res.meta["integration"]
         nfev = st.get("nfev", 0)
         nx = asm.layout.nx
         rows.append({"farm": label, "turbines": n, "states": nx, "nfev": nfev,
                      "steps": st.get("steps", 0), "wall_s": wall, "x_real_time": T_END / wall,
-                     "us_per_rhs": wall / max(nfev, 1) * 1e6,
-                     "ns_per_state_rhs": wall / max(nfev, 1) / nx * 1e9,
+                     "cpu_s": cpu_s, "x_real_time_cpu": T_END / cpu_s,
+                     "us_per_rhs": cpu_s / max(nfev, 1) * 1e6,
+                     "ns_per_state_rhs": cpu_s / max(nfev, 1) / nx * 1e9,
                      "first_call_s": first, "status": res.status,
                      "f_std_mHz": float(np.std(res["f_Hz"])) * 1e3,
                      "nadir_Hz": float(np.min(res["f_Hz"]))})
@@ -63,26 +74,29 @@ def _print(rows, regulator):
     print(f"600-s island (22 %), {regulator}, normal wind (coherent field, seed "
           f"{REFERENCE_SEEDS['normal']}), fast path (compiled DP5), median wall time")
     hdr = (f"{'farm':22s} {'n':>3s} {'states':>6s} {'nfev':>7s} {'steps':>6s} {'wall [s]':>9s} "
-           f"{'x real':>8s} {'us/rhs':>7s} {'ns/state/rhs':>12s} {'1st call [s]':>12s} "
+           f"{'x real':>8s} {'cpu [s]':>8s} {'x real (cpu)':>12s} {'us/rhs':>7s} "
+           f"{'ns/state/rhs':>12s} {'1st call [s]':>12s} "
            f"{'f std [mHz]':>11s} {'nadir [Hz]':>10s}")
     print(hdr)
     print("-" * len(hdr))
     for r in rows:
         print(f"{r['farm']:22s} {r['turbines']:3d} {r['states']:6d} {r['nfev']:7d} "
-              f"{r['steps']:6d} {r['wall_s']:9.3f} {r['x_real_time']:8.0f} "
+              f"{r['steps']:6d} {r['wall_s']:9.3f} {r['x_real_time']:8.0f} {r['cpu_s']:8.3f} "
+              f"{r['x_real_time_cpu']:12.0f} "
               f"{r['us_per_rhs']:7.2f} {r['ns_per_state_rhs']:12.1f} {r['first_call_s']:12.2f} "
               f"{r['f_std_mHz']:11.1f} {r['nadir_Hz']:10.3f}")
     ind = [r for r in rows if r["farm"] == "individual"]
     if len(ind) >= 2:
         x = np.log([r["states"] for r in ind])
-        y = np.log([r["wall_s"] for r in ind])
+        y = np.log([r["cpu_s"] for r in ind])
         slope = float(np.polyfit(x, y, 1)[0])
-        print(f"cost ~ states^{slope:.2f} over the individual rows (log-log fit of wall time)")
+        print(f"cost ~ states^{slope:.2f} over the individual rows (log-log fit of CPU time)")
     for r in ind:
         if r["turbines"] == 20:
             ok = r["x_real_time"] >= GOAL_X_REAL_TIME
             print(f"goal: 20-turbine individual farm, 600 s, >= {GOAL_X_REAL_TIME:.0f}x real "
-                  f"time: {r['x_real_time']:.0f}x -- {'met' if ok else 'NOT met'}")
+                  f"time: {r['x_real_time']:.0f}x wall ({r['x_real_time_cpu']:.0f}x on CPU "
+                  f"time) -- {'met' if ok else 'NOT met'}")
 
 
 if __name__ == "__main__":
