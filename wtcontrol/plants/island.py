@@ -200,4 +200,3 @@ def farm_power(s_base_MVA: float):
     if not s_base_MVA > 0:
         raise ParameterError(f"farm base must be positive, got {s_base_MVA!r} MVA")
     return make_block(FARM_SPEC, {"wf_s_base": float(s_base_MVA)})
-
