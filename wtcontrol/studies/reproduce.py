@@ -154,7 +154,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     sections.append(ch6_island.report_section(ev6))
 
     ran = {"sec5_2": True, "ch6": True}
-    counts: dict[str, Any] = {}
+    extra: dict[str, Any] = {}  # counts of the optional studies
     for name, modname in (("farm", "wtcontrol.studies.ch6_farm"),
                           ("stats", "wtcontrol.studies.ch6_statistics"),
                           ("stability", "wtcontrol.studies.stability"),
@@ -170,13 +170,13 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         if hasattr(mod, "report_section"):
             sections.append(mod.report_section(res))
         if name == "ch7":
-            counts["claims_ch7"] = ch6_island.claim_counts(res["summary"]["claims"])
+            extra["claims_ch7"] = ch6_island.claim_counts(res["summary"]["claims"])
     total = time.perf_counter() - t0
     sections.append("## Run\n\n" + "\n".join(f"- {k}: {v:.1f} s" for k, v in timings.items())
                     + f"\n- total: {total:.1f} s{' (quick mode)' if quick else ''}\n")
     write_report(out, "\n".join(sections))
     summary = {"quick": quick, "timings_s": timings, "total_s": total, "ran": ran,
-               "claims_ch6": ch6_island.claim_counts(ev6["claims"]), **counts}
+               "claims_ch6": ch6_island.claim_counts(ev6["claims"]), **extra}
     write_json_atomic(out / "reproduce.json", summary)
     return summary
 
