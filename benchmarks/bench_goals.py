@@ -18,9 +18,9 @@ Rows (the issue's table):
    workers one at a time (``BATCH_MAX = 1``, the pipeline before the batches).  Goal:
    <= 8 s.  The wind fields of the seeds are made first and the kernels compiled (both
    cached on disk), so that neither run pays for them.
-5. ``farm20``: the island with 20 individual turbines, 600 s on the fast path, when
-   ``build_island`` accepts ``farm="individual"``; otherwise the row says the builder
-   lacks it.  Goal: >= 2000x real time.
+5. ``farm20``: the island with 20 individual turbines, 600 s on the fast path, each turbine
+   driven by its own rotor-effective wind of the coherent field; the baseline is the
+   aggregated farm on the same field's mean.  Goal: >= 2000x real time.
 
 Every command runs on this machine as it is: on a shared machine the wall times carry the
 other load (printed).
@@ -32,7 +32,6 @@ other load (printed).
 from __future__ import annotations
 
 import argparse
-import inspect
 import json
 import math
 import os
@@ -46,7 +45,7 @@ from _timing import timed
 
 from wtcontrol.island import build_island, island_inputs
 from wtcontrol.simulation import SolverPolicy, simulate
-from wtcontrol.wind import reference_series
+from wtcontrol.wind import REFERENCE_SEEDS, reference_series, turbine_winds
 
 T_END = 600.0
 REFERENCE = SolverPolicy(method="DOP853", rtol=1e-10, atol=1e-12)
@@ -145,16 +144,14 @@ def row_sweep(n_cases: int) -> dict:
 
 
 def row_farm20(repeat: int) -> dict:
-    params = inspect.signature(build_island).parameters
-    if "farm" not in params:
-        return {"row": "farm20", "now": "not measured: build_island has no farm= argument "
-                                        "(the individual farm is another engineer's change)",
-                "baseline": "-", "met": None}
-    try:
-        asm, inputs = _island_case(farm="individual")
-    except (TypeError, ValueError) as exc:
-        return {"row": "farm20", "now": f"not measured: build_island(farm='individual') "
-                                        f"raised {exc}", "baseline": "-", "met": None}
+    """20 individual turbines (issue 11, item 3), each driven by its own rotor-effective wind
+    from the coherent field of the normal reference seed; the baseline is the aggregated farm
+    on the same field's farm mean."""
+    field = turbine_winds("normal", REFERENCE_SEEDS["normal"], duration=T_END)
+    asm = build_island(regulator="f-reg", case="22%", farm="individual", n_turbines=20)
+    p0 = asm.meta["p_load_MW"]
+    inputs = island_inputs(asm, field, {"steps": [(0.0, p0), (300.0, p0 + 5.0)]})
+    simulate(asm, inputs, 10.0)  # compile (cached on disk)
     wall, res = timed(lambda: simulate(asm, inputs, T_END), repeat)
     agg, ag_in = _island_case()
     wall_agg, _ = timed(lambda: simulate(agg, ag_in, T_END), repeat)

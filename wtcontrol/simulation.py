@@ -687,7 +687,16 @@ def _stable_step(J: np.ndarray, safety: float = 0.9) -> float:
     ang, rad = _DP5_BOUNDARY
     if not np.all(np.isfinite(J)):
         return np.inf
-    ev = np.linalg.eigvals(J)
+    if J.shape[0] >= 64:
+        # one BLAS thread: on a busy 2-core machine a threaded 160x160 eigvals took 0.87 s
+        # against 6 ms single-threaded (20-turbine farm); the limit costs ~0.15 ms, so small
+        # systems skip it
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            ev = np.linalg.eigvals(J)
+    else:
+        ev = np.linalg.eigvals(J)
     ev = ev[(ev.real < 0) & (np.abs(ev) > 1e-9)]
     if ev.size == 0:
         return np.inf
