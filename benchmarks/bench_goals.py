@@ -151,7 +151,7 @@ def row_farm20(repeat: int) -> dict:
     asm = build_island(regulator="f-reg", case="22%", farm="individual", n_turbines=20)
     p0 = asm.meta["p_load_MW"]
     inputs = island_inputs(asm, field, {"steps": [(0.0, p0), (300.0, p0 + 5.0)]})
-    simulate(asm, inputs, 10.0)  # compile (cached on disk)
+    simulate(asm, {**inputs, "P_load": p0}, 10.0)  # compile (cached on disk)
     wall, res = timed(lambda: simulate(asm, inputs, T_END), repeat)
     agg, ag_in = _island_case()
     wall_agg, _ = timed(lambda: simulate(agg, ag_in, T_END), repeat)
