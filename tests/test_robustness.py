@@ -238,6 +238,12 @@ def test_tiny_map_resumes_after_interruption(tmp_path):
     assert "Nordic normal band" in md and "| c-reg |" in md
     for c in r["claims"]:
         assert c["claim"] in md
+    # true by construction (monotone c_p): energy falls with deloading at every point.  It
+    # failed at every point while the analysis read the sweep table's unit-named columns
+    # (beta0_deg) by their bare names and lost the offset from the run key.
+    energy = [c for c in r["claims"] if c["kind"] == "consistency"
+              and c["claim"].startswith("Energy yield falls with deloading")]
+    assert len(energy) == 1 and energy[0]["mean_share"] == 1.0, energy
     assert set(r["figures"]) == set(study.FIGS.values()) - {study.FIGS["sobol"]} or \
         set(r["figures"]) == set(study.FIGS.values())
     # a third call runs nothing

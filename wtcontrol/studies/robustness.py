@@ -168,6 +168,10 @@ class _Table:
 
     def __init__(self, frame):
         self.rows: dict[tuple, Any] = {}
+        # the factors by name: the sweep table names its columns with their units
+        # (beta0_deg, ...); without this rename the offset would drop out of the key
+        frame = frame.rename(columns={col: name for name, col
+                                      in frame.attrs.get("factor_columns", {}).items()})
         cols = [c for c in _KEY_COLS if c in frame.columns]
         self.cols = cols
         recs = frame.to_dict("records")
