@@ -351,10 +351,10 @@ def fields():
 
 
 def test_coherent_field_is_cached_outside_the_package(fields) -> None:
-    from wtcontrol.cache import cache_dir
+    from wtcontrol.cache import shared_dir
 
     v, sig, flds = fields
-    files = list(cache_dir("wind").glob("field-*.npz"))
+    files = list(shared_dir("wind").glob("field-*.npz"))
     assert len(files) >= 6
     pkg = Path(wind.__file__).resolve().parent
     assert all(pkg not in f.resolve().parents for f in files)
@@ -366,6 +366,21 @@ def test_coherent_field_is_cached_outside_the_package(fields) -> None:
     s = wind.synthesise("normal", 0)
     assert_allclose(s.v, flds[0].farm, atol=1e-12)
     assert_allclose(wind.synthesise("normal", 0, farm=False, band=None).v, flds[0].rotor[:, 0])
+
+
+def test_a_turbulence_level_is_a_rescaling_of_the_unit_field(fields) -> None:
+    """coherent_field caches one unit-sigma fluctuation per seed and rescales it: the result
+    equals pyconturb's field made at that sigma directly (to the 1e-9 m/s rounding of the
+    cached series), at the nominal level and at another one."""
+    v, sig, flds = fields
+    pts = wind.field_points(wind.N_TURBINES, None, None, wind.DISC_POINTS, wind.HUB_HEIGHT)
+    for s, fld in ((sig, flds[0]), (0.7 * sig, wind.coherent_field(v, 0.7 * sig, 600.0, 1.0, 0))):
+        _, direct = wind.point_field(pts, v, s, 600.0, 1.0, 0)
+        rotor = direct.reshape(direct.shape[0], wind.N_TURBINES, wind.DISC_POINTS).mean(axis=2)
+        assert_allclose(fld.rotor, rotor, rtol=0, atol=2e-9)
+    assert_allclose(flds[0].rotor.std(axis=0).mean() * 0.7,
+                    wind.coherent_field(v, 0.7 * sig, 600.0, 1.0, 0).rotor.std(axis=0).mean(),
+                    rtol=1e-9)
 
 
 def test_fast_filters_fit_the_coherent_admittances() -> None:

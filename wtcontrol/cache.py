@@ -15,6 +15,13 @@ numba's own ``cache=True`` only notices changes to the file that defines a funct
 the functions it calls in other files.  It is computed once per process (~1 ms).
 
 Old fingerprint folders are pruned: the :data:`KEEP` most recently used are kept.
+
+A cache whose content depends on far less than the whole package lives in
+``<root>/shared/<kind>/`` (:func:`shared_dir`), kept across fingerprints and never pruned: its
+files carry their own key.  The coherent wind fields are such a cache -- their key hashes
+``wind.py`` itself, the arguments and the pyconturb, numpy, scipy and pandas versions -- so an
+edit elsewhere does not make a sweep recompute every seed's field.  Remove ``<root>`` to
+clear everything.
 """
 
 from __future__ import annotations
@@ -27,7 +34,8 @@ import time
 from functools import cache
 from pathlib import Path
 
-__all__ = ["fingerprint", "cache_root", "cache_dir", "prune", "KEEP", "LAYOUT_VERSION"]
+__all__ = ["fingerprint", "cache_root", "cache_dir", "shared_dir", "prune", "KEEP",
+           "LAYOUT_VERSION"]
 
 #: bump when the folder layout changes
 LAYOUT_VERSION = "v1"
@@ -95,6 +103,16 @@ def cache_dir(kind: str) -> Path:
         except OSError:  # pragma: no cover - read-only cache: nothing to mark
             pass
         prune()
+    return d
+
+
+def shared_dir(kind: str) -> Path:
+    """The folder for cache ``kind`` shared by every fingerprint (created; never pruned).
+    Only for files whose names carry a key of everything their content depends on."""
+    if not kind or "/" in kind or kind.startswith("."):
+        raise ValueError(f"cache kind must be a plain folder name, got {kind!r}")
+    d = cache_root() / "shared" / kind
+    d.mkdir(parents=True, exist_ok=True)
     return d
 
 

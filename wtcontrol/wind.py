@@ -13,11 +13,12 @@ seeded synthetic series, built from stated sources:
       -> each turbine's rotor-effective wind = mean over its disc points
       -> the farm's = mean of the 20 turbines
 
-The coherent field is computed once per seed and kept in the user cache
-(``wtcontrol.cache.cache_dir("wind")``).  The cheap option (``method="filter"``, and the
-filtering of measured files in :func:`read_wind_csv`) is one point Kaimal series through a
-rotor filter and a farm filter whose gains and time constants are *fitted* to the coherent
-field's admittances (:func:`rotor_filter_params`, :func:`farm_filter_params`).
+The coherent field is computed once per seed (at unit turbulence, rescaled to each level) and
+kept in the user cache (``wtcontrol.cache.shared_dir("wind")``, keyed by this module's text).
+The cheap option (``method="filter"``, and the filtering of measured files in
+:func:`read_wind_csv`) is one point Kaimal series through a rotor filter and a farm filter
+whose gains and time constants are *fitted* to the coherent field's admittances
+(:func:`rotor_filter_params`, :func:`farm_filter_params`).
 
 Reference series (shipped under ``wtcontrol/data``, 600 s at 1 s, regenerated exactly from the
 seeds in :data:`REFERENCE` by ``python -m wtcontrol.wind regenerate``):
@@ -40,6 +41,8 @@ Units: time [s], wind speed [m/s], frequency [Hz], lengths [m].
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import math
 import os
 import sys
@@ -902,16 +905,23 @@ class CoherentWind:
 
 
 def _field_key(args: dict[str, object]) -> str:
-    import hashlib
+    """The cache key of a field: its arguments, the text of this module (every function that
+    makes the field lives here) and the versions of the libraries that compute it."""
+    return hashlib.sha256((repr(sorted(args.items())) + _field_code()).encode()).hexdigest()[:20]
 
-    try:
-        from importlib.metadata import version
 
-        pct = version("pyconturb")
-    except Exception:  # pragma: no cover - metadata missing: key on the name only
-        pct = "?"
-    text = repr(sorted(args.items())) + f"; pyconturb {pct}; numpy {np.__version__}"
-    return hashlib.sha256(text.encode()).hexdigest()[:20]
+@functools.cache
+def _field_code() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    vers = []
+    for lib in ("pyconturb", "numpy", "scipy", "pandas"):
+        try:
+            vers.append(f"{lib} {version(lib)}")
+        except PackageNotFoundError:  # pragma: no cover - metadata missing: key on the name
+            vers.append(f"{lib} ?")
+    src = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+    return f"; wind.py {src}; " + ", ".join(vers)
 
 
 def coherent_field(
@@ -931,10 +941,12 @@ def coherent_field(
     """The farm's coherent wind for one seed: :func:`point_field` over :func:`field_points`
     (the stated layout, ``n_disc`` points per disc), averaged per rotor.
 
-    Computed once per set of arguments and kept in the user cache
-    (``wtcontrol.cache.cache_dir("wind")``, one ``.npz`` per seed and settings, written
-    atomically; never in the package).  A 600-s, 20-turbine field takes ~2 s to factor the
-    coherence (once per process and geometry) and ~0.5 s per seed (2-core machine, unloaded).
+    Computed once per seed and geometry at unit sigma, rescaled to ``sigma``, and kept in the
+    user cache (``wtcontrol.cache.shared_dir("wind")``, one ``.npz`` per seed and settings
+    keyed by the arguments, this module's text and the library versions, written atomically;
+    never in the package; kept across source edits elsewhere).  A 600-s, 20-turbine field
+    takes ~2 s to factor the coherence (once per process and geometry) and ~0.5 s per seed
+    (2-core machine, unloaded).
     """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     s_m = FARM_SPACING_D * 2.0 * r_m if spacing_m is None else float(spacing_m)
@@ -943,38 +955,47 @@ def coherent_field(
                 radius_m=r_m, n_disc=int(n_disc), hub_height=float(hub_height))
     source = ("wtcontrol.wind.coherent_field(" + ", ".join(f"{k}={v:g}" for k, v in args.items())
               + "): pyconturb, Kaimal spectra, IEC coherence, one row across the wind")
+    # The field is v_mean + sigma * (a unit-sigma field of the seed): pyconturb scales the
+    # spectrum of every point to sigma and the coherence does not depend on it.  So one
+    # unit-sigma fluctuation is made and cached per seed and geometry, and a turbulence
+    # level is a rescaling of it (the robustness map varies the TI; tested against a field
+    # made at that sigma directly).
+    unit_args = dict(args, sigma=1.0, kind="unit fluctuation")
     path = None
+    fluct = None
     if cache:
-        from .cache import cache_dir
+        from .cache import shared_dir
 
-        path = cache_dir("wind") / f"field-{_field_key(args)}.npz"
-        cached = _load_field(path, source, remove_damaged=True)
-        if cached is not None:
-            return cached
-    pts = field_points(n_turbines, s_m, r_m, n_disc, hub_height)
-    t, v = point_field(pts, v_mean, sigma, duration, dt, seed, hub_height)
-    # rounded to 1e-9 m/s, so that processes whose BLAS rounds differently in the last bits
-    # (thread counts) use the same series
-    rotor = np.round(v.reshape(v.shape[0], n_turbines, n_disc).mean(axis=2), 9)
-    if path is not None:
-        made = _load_field(path, source)  # another process made it meanwhile: use that one
-        if made is not None:
-            return made
-        from .io import atomic_path
+        path = shared_dir("wind") / f"field-{_field_key(unit_args)}.npz"
+        fluct = _load_field(path, remove_damaged=True)
+    if fluct is None:
+        pts = field_points(n_turbines, s_m, r_m, n_disc, hub_height)
+        t, v = point_field(pts, v_mean, 1.0, duration, dt, seed, hub_height)
+        # rounded to 1e-12 m/s, so that processes whose BLAS rounds differently in the last
+        # bits (thread counts) use the same series
+        fluct = (t, np.round(v.reshape(v.shape[0], n_turbines, n_disc).mean(axis=2)
+                             - float(v_mean), 12))
+        if path is not None:
+            made = _load_field(path)  # another process made it meanwhile: use that one
+            if made is not None:
+                fluct = made
+            else:
+                from .io import atomic_path
 
-        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, t=t, rotor=rotor)
-    return CoherentWind(t, rotor, source)
+                with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+                    np.savez(fh, t=fluct[0], fluct=fluct[1])
+    t, u = fluct
+    return CoherentWind(t, np.round(float(v_mean) + float(sigma) * u, 9), source)
 
 
-def _load_field(path: Path, source: str, remove_damaged: bool = False) -> CoherentWind | None:
-    """The cached field at ``path``, or None if there is none (a damaged file is removed
-    with ``remove_damaged``, so that it is made again)."""
+def _load_field(path: Path, remove_damaged: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
+    """The cached (t, unit fluctuation) at ``path``, or None if there is none (a damaged
+    file is removed with ``remove_damaged``, so that it is made again)."""
     if not path.is_file():
         return None
     try:
         with np.load(path) as z:
-            return CoherentWind(z["t"], z["rotor"], source)
+            return z["t"], z["fluct"]
     except (OSError, ValueError, KeyError):
         if remove_damaged:
             path.unlink(missing_ok=True)

@@ -474,14 +474,13 @@ MEASURED_COSTS: dict[str, Any] = {
 
 def full_time_components(cores: int = 2) -> dict[str, Any]:
     """The full map's run time from :data:`MEASURED_COSTS`: every case's simulation, one
-    normal-wind field per point and seed pair (its TI and spacing are the point's), one
-    extreme field per spacing level and seed, one coherence factoring per spacing level,
-    wind kind and worker process."""
+    normal-wind and one extreme field per spacing level and seed (a point's TI rescales its
+    seed's cached unit-sigma field, :func:`wtcontrol.wind.coherent_field`), one coherence
+    factoring per spacing level, wind kind and worker process."""
     c = MEASURED_COSTS
-    d = len(rb.MAP_PARAMETERS)
-    pts, seeds = FULL["n"] * (d + 2), FULL["seeds"]
+    seeds = FULL["seeds"]
     parts = {"simulation": full_cases_estimate() * c["sim_cpu_s"],
-             "normal fields": pts * seeds * c["field_cpu_s"],
+             "normal fields": c["spacing_levels"] * seeds * c["field_cpu_s"],
              "extreme fields": c["spacing_levels"] * seeds * c["field_cpu_s"],
              "coherence": c["spacing_levels"] * 2 * cores * c["coherence_cpu_s"]}
     cpu = sum(parts.values())
