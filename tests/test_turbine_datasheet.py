@@ -163,9 +163,10 @@ def test_readme_shows_the_example_scenario() -> None:
     assert "wtcontrol simulate examples/iea15_turbine.toml" in readme
 
 
-def test_simulate_cli_runs_the_worked_example(tmp_path) -> None:
+def test_simulate_cli_runs_the_worked_example(tmp_path, capsys) -> None:
     """``wtcontrol simulate`` on the README's example scenario: electrical and mechanical
-    power both in the summary and the time series."""
+    power both in the summary and the time series; the printed line reports the rotor, not
+    a grid frequency a lone turbine does not have."""
     import pandas as pd
 
     from wtcontrol.cli import main
@@ -175,6 +176,8 @@ def test_simulate_cli_runs_the_worked_example(tmp_path) -> None:
     text = (root / "examples" / "iea15_turbine.toml").read_text()
     scen.write_text(text.replace("duration = 300.0", "duration = 60.0"))
     assert main(["simulate", str(scen), "--out", str(tmp_path / "out")]) == 0
+    line = capsys.readouterr().out
+    assert "rotor speed" in line and "nadir" not in line, line
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     m = s["metrics"]
     assert m["P_elec_max_MW"] == pytest.approx(m["P_mech_max_MW"] * ETA, rel=1e-12)
@@ -182,3 +185,22 @@ def test_simulate_cli_runs_the_worked_example(tmp_path) -> None:
     assert s["turbine"]["rotor_radius"] == R
     df = pd.read_csv(tmp_path / "out" / "timeseries.csv", index_col="t_s")
     np.testing.assert_allclose(df["P_elec_MW"], df["P_g_pu"] * P_RATED / 1e6, rtol=1e-12)
+
+
+def test_scenario_wind_follows_the_turbines_rotor(tmp_path) -> None:
+    """A synthetic scenario wind is rotor-averaged over the scenario's own rotor (the
+    IEA-15's 120.97 m), not the thesis's 46.6 m, unless ``radius_m`` says otherwise."""
+    from wtcontrol.scenario import load_scenario, wind_for
+    from wtcontrol.wind import synthesise
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "examples" / "iea15_turbine.toml").read_text()
+    lines = [ln for ln in text.splitlines() if not ln.startswith("radius_m")]
+    scen = tmp_path / "iea15.toml"
+    scen.write_text("\n".join(lines).replace("duration = 300.0", "duration = 60.0") + "\n")
+    got = wind_for(load_scenario(scen))
+    kw = dict(duration=60.0, method="filter", farm=False, v_mean=13.0, band=(3.0, 25.0))
+    own = synthesise("normal", 1, radius_m=R, **kw)
+    thesis = synthesise("normal", 1, **kw)
+    np.testing.assert_allclose(got.v, own.v, rtol=0, atol=1e-9)
+    assert np.max(np.abs(got.v - thesis.v)) > 0.01  # the two rotors average differently

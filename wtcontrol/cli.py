@@ -52,6 +52,8 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_simulate(args) -> int:
+    import numpy as np
+
     from . import plotting
     from .io import write_frame_atomic, write_json_atomic
     from .scenario import load_scenario, run_scenario
@@ -73,9 +75,14 @@ def _cmd_simulate(args) -> int:
             plotting.save_figure(plotting.traces_figure({sc.name: res}, sig, label, sc.name),
                                  out / name)
     m = r["metrics"]
-    print(f"{sc.name}: {res.summary_line()}; energy {m['energy_MWh']:.2f} MWh, nadir "
-          f"{m['nadir_Hz']:.3f} Hz, {m['time_outside_49_9_50_1_s']:.0f} s outside "
-          f"49.9-50.1 Hz -> {out}/")
+    if sc.system == "turbine":  # a lone turbine sees a fixed 50 Hz: no frequency to report
+        grid = (f"rotor speed {np.min(res['omega']):.3f}-{np.max(res['omega']):.3f} pu, "
+                f"pitch up to {np.max(res['beta']):.1f} deg")
+    else:
+        grid = (f"nadir {m['nadir_Hz']:.3f} Hz, {m['time_outside_49_9_50_1_s']:.0f} s outside "
+                "49.9-50.1 Hz")
+    print(f"{sc.name}: {res.summary_line()}; energy {m['energy_MWh']:.2f} MWh, {grid} "
+          f"-> {out}/")
     return 0 if res.ok else EXIT_MODEL
 
 

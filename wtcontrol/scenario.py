@@ -211,6 +211,11 @@ def wind_for(sc: Scenario):
             raise ParameterError(f"scenario {sc.name!r}: a synthetic wind needs kind and "
                                  "seed") from None
         duration = float(kw.pop("duration", sc.duration))
+        if sc.turbine and "radius_m" not in kw:
+            # the rotor (and farm) averaging of the scenario's own rotor, not the thesis's
+            from .systems import load_turbine_toml
+
+            kw["radius_m"] = float(load_turbine_toml(sc.turbine).turbine.radius)
         try:
             series = synthesise(kind, seed, duration=duration, **kw)
         except TypeError as exc:
