@@ -191,6 +191,19 @@ def test_sobol_indices_of_an_additive_function():
     assert rb.sensitivity(X, np.ones(len(X)), "saltelli") is None  # constant: nothing
 
 
+@pytest.mark.parametrize("n", [40, 20, 12])
+def test_rbd_fast_indices_on_small_lhs_designs(n):
+    """RBD-FAST on an n-point Latin hypercube (the medium maps): the harmonics stay below
+    n/4, so the bias correction does not divide by zero (it did at n = 40 with SALib's
+    M = 10), and a parameter the output depends on strongly ranks first."""
+    X = rb.design("lhs", n, seed=1)
+    u = (X - [p.lo for p in rb.MAP_PARAMETERS]) / [p.hi - p.lo for p in rb.MAP_PARAMETERS]
+    r = rb.sensitivity(X, 3.0 * u[:, 0] + 0.1 * u[:, 1], "lhs")
+    assert r is not None and len(r["S1"]) == 6 and np.all(np.isfinite(r["S1"]))
+    if n >= 20:
+        assert int(np.argmax(r["S1"])) == 0, r["S1"]
+
+
 def test_full_time_estimate():
     from wtcontrol.studies import robustness as study
 

@@ -369,7 +369,11 @@ def sensitivity(X: np.ndarray, Y: Sequence[float], method: str,
                     "ST": [float(v) for v in r["ST"]], "ST_conf": [float(v) for v in r["ST_conf"]]}
         from SALib.analyze import rbd_fast
 
-        r = rbd_fast.analyze(prob, X, y, seed=seed)
+        # RBD-FAST's bias correction divides by 1 - 2M/n over bootstrap samples of n = N/2
+        # points: M (harmonics, SALib's default 10) must stay below N/4, or a 40-point map
+        # divides by zero
+        m = int(min(10, max(1, y.size // 8)))
+        r = rbd_fast.analyze(prob, X, y, M=m, seed=seed)
         return {"method": "RBD-FAST first-order (SALib)", "names": prob["names"],
                 "S1": [float(v) for v in r["S1"]], "S1_conf": [float(v) for v in r["S1_conf"]],
                 "ST": None, "ST_conf": None}
