@@ -209,12 +209,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="M seed pairs per point (default 20; quick 2)")
     rb.add_argument("--duration", type=float, default=None, metavar="S",
                     help="run length [s] (default 600; quick 120)")
-    rb.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                    help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (default: local "
-                         "processes)")
-    rb.add_argument("--workers", type=int, default=None,
-                    help="local worker processes (default: all cores)")
-    rb.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from .sweep import add_run_arguments
+
+    add_run_arguments(rb)
     rb.set_defaults(func=_cmd_robustness)
     g = sub.add_parser("diagrams", help="regenerate the block diagrams from the code")
     g.add_argument("--out", default="diagrams", help="output folder (default: diagrams/)")

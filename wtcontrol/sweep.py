@@ -835,17 +835,23 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
 # ------------------------------------------------------------------------------------------
 # Command line (wired in wtcontrol/cli.py as `wtcontrol sweep`)
 # ------------------------------------------------------------------------------------------
-def add_arguments(parser) -> None:
-    """Arguments of ``wtcontrol sweep``."""
-    parser.add_argument("sweep", help="sweep TOML file (see wtcontrol.sweep)")
-    parser.add_argument("--out", default=None,
-                        help="output folder (default: results/sweeps/<sweep name>)")
+def add_run_arguments(parser) -> None:
+    """Where and how a batch of cases runs: ``--scheduler``, ``--workers``, ``--no-progress``
+    (``wtcontrol sweep`` and ``wtcontrol robustness``)."""
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (default: "
                              "local processes)")
     parser.add_argument("--workers", type=int, default=None,
                         help="local worker processes (default: all cores)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def add_arguments(parser) -> None:
+    """Arguments of ``wtcontrol sweep``."""
+    parser.add_argument("sweep", help="sweep TOML file (see wtcontrol.sweep)")
+    parser.add_argument("--out", default=None,
+                        help="output folder (default: results/sweeps/<sweep name>)")
+    add_run_arguments(parser)
     parser.add_argument("--keep-stale", action="store_true",
                         help="keep finished cases computed by another wtcontrol version or "
                              "source (default: recompute them)")
