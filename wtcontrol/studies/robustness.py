@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import textwrap
 import time
 from pathlib import Path
 from typing import Any
@@ -387,7 +388,8 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
             if c["v_boundary"] is not None and c["v_parameter"] == names[j]:
                 ax.axvline(c["v_boundary"], color="0.4", ls="--", lw=0.8)
             ax.set_ylim(-5, 105)
-            ax.set_xlabel(f"{names[j]} [{rb.MAP_PARAMETERS[j].unit}]", fontsize=7)
+            ax.set_xlabel(f"{rb.MAP_PARAMETERS[j].label} [{rb.MAP_PARAMETERS[j].unit}]",
+                          fontsize=7)
             ax.set_ylabel("series holding [%]", fontsize=7)
             t = c["claim"]
             ax.set_title((t[:58] + "…" if len(t) > 59 else t) + f"\n{c['v_verdict']}",
@@ -407,12 +409,14 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
                 mat[i] = s["ST"] if s["ST"] is not None else s["S1"]
         fig, ax = plt.subplots(figsize=(8, 0.28 * len(cl) + 1.5))
         im = ax.imshow(np.clip(mat, 0, 1), aspect="auto", cmap="viridis", vmin=0, vmax=1)
-        ax.set_xticks(range(len(names)), names, rotation=30, fontsize=7)
+        ax.set_xticks(range(len(names)),
+                      [textwrap.fill(p.label, 16) for p in rb.MAP_PARAMETERS], fontsize=6)
         ax.set_yticks(range(len(cl)), [c["claim"][:70] for c in cl], fontsize=6)
         kind = next((c["sensitivity"]["method"] for c in cl if c["sensitivity"]), "none")
         ax.set_title(f"sensitivity of each claim's seed share ({kind}; blank: constant "
                      "share)", fontsize=8)
-        fig.colorbar(im, ax=ax, fraction=0.03)
+        idx = "total index S_T" if "Sobol" in kind else "first-order index S_1"
+        fig.colorbar(im, ax=ax, fraction=0.03).set_label(f"{idx} [-]", fontsize=7)
         fig.tight_layout()
         files.append(save_figure(fig, out / FIGS["sobol"]).name)
     cr = res["crossover"]
@@ -446,7 +450,7 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
         ax.axhline(max(res["offsets"]), color="0.5", ls=":")
         ax.set_xticks(range(len(REGS)), [LAB[r] for r in REGS])
         ax.set_ylabel("least pitch offset β0 [deg] (above the line: not met)")
-        ax.set_title(d["criterion"][:70], fontsize=8)
+        ax.set_title(textwrap.fill(d["criterion"], 62), fontsize=8)
         ax.grid(alpha=0.3)
     fig.tight_layout()
     files.append(save_figure(fig, out / FIGS["deloading"]).name)
