@@ -113,7 +113,8 @@ def _cmd_robustness(args) -> int:
 
     r = robustness(quick=args.quick, out=args.out, workers=args.workers,
                    progress=not args.no_progress, scheduler=args.scheduler,
-                   points=args.points, seeds=args.seeds, duration=args.duration)
+                   points=args.points, seeds=args.seeds, duration=args.duration,
+                   design=args.design)
     out = Path(args.out) / "robustness"
     counts: dict[str, int] = {}
     for c in r["claims"]:
@@ -203,8 +204,12 @@ def build_parser() -> argparse.ArgumentParser:
                     "DIR/robustness/ (default: results/)")
     rb.add_argument("--quick", action="store_true", help="4 points x 2 seed pairs of 120 s")
     rb.add_argument("--points", type=int, default=None, metavar="N",
-                    help="N design points (Latin hypercube) instead of the full Saltelli "
-                         "design (256 points)")
+                    help="N design points (Latin hypercube unless --design) instead of "
+                         "the full map's 200; with --design saltelli, N base samples "
+                         "(N x 8 points)")
+    rb.add_argument("--design", choices=("lhs", "sobol", "saltelli"), default=None,
+                    help="design: Latin hypercube (default), scrambled Sobol sequence, or "
+                         "SALib's Saltelli sample (Sobol total indices as well)")
     rb.add_argument("--seeds", type=int, default=None, metavar="M",
                     help="M seed pairs per point (default 20; quick 2)")
     rb.add_argument("--duration", type=float, default=None, metavar="S",

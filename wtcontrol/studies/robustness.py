@@ -4,12 +4,13 @@ uncertainty.
 
 Design: the six map parameters of :data:`wtcontrol.robustness.MAP_PARAMETERS` (T_w with the
 governor gains by Kundur's rule, the governor gain scale, the normal-wind TI, the farm's
-spacing, the island inertia, the load damping), sampled by SALib's Saltelli scheme (full:
-32 base samples, 256 points, so that Sobol first-order and total indices can be computed) or a
-Latin hypercube (quick / ``--points``).  Every point runs on ``seeds`` pairs of wind series
-(normal seeds from 1000 that stay in the normal band at the nominal TI, extreme seeds from
-2000), through :func:`wtcontrol.sweep.run_sweep` (resumable: one file per case; local cores or
-Dask).  Runs per point and seed pair, shared between the three questions:
+spacing, the island inertia, the load damping), sampled by a Latin hypercube (full: 200
+points; first-order sensitivity indices by RBD-FAST) or SALib's Saltelli scheme
+(``design="saltelli"``: n (d + 2) points, Sobol first-order and total indices).
+Every point runs on ``seeds`` pairs of wind series (normal seeds from 1000 that stay in the
+normal band at the nominal TI, extreme seeds from 2000), through
+:func:`wtcontrol.sweep.run_sweep` (resumable: one file per case; local cores or Dask). Runs
+per point and seed pair, shared between the three questions:
 
 * every case :func:`wtcontrol.studies.ch6_island.evaluate` needs (the claims of Secs.
   6.3-6.6 and Ch. 8): 21 runs;
@@ -55,8 +56,13 @@ from wtcontrol.studies import ch6_island
 REGS = ("mppt", "f-reg", "p-reg", "c-reg")
 LAB = ch6_island.REG_LABEL
 OFF = ch6_island.OFFSETS  # "0°" -> -1, "3.3°", "6.0°"
-FULL: dict[str, Any] = {"design": "saltelli", "n": 32, "seeds": 20, "duration": 600.0}
-"""The full map: Saltelli with 32 base samples = 256 points, 20 seed pairs, 600-s runs."""
+FULL: dict[str, Any] = {"design": "lhs", "n": 200, "seeds": 20, "duration": 600.0}
+"""The full map: a Latin hypercube of 200 points, 20 seed pairs, 600-s runs (the issue's
+>= 200 points x >= 20 seeds; 228 000 runs).  Chosen over the Saltelli design with 32 base
+samples (256 points, 291 840 runs, ~25 % longer) to fit a 3-hour working session on 2 cores;
+its cost is first-order indices only (RBD-FAST), where Saltelli N = 32 would add total
+indices -- with bootstrap half-widths of the order of the indices at that N.  ``design=
+"saltelli"`` (``wtcontrol robustness --design saltelli --points 32``) runs that design."""
 QUICK: dict[str, Any] = {"design": "lhs", "n": 4, "seeds": 2, "duration": 120.0,
                          "hold": ("spacing_d",)}
 """Quick: 4 points, 2 seed pairs of 120 s; the farm spacing held at its nominal 5 D (a new
@@ -492,10 +498,20 @@ def full_time_components(cores: int = 2) -> dict[str, Any]:
             "basis": c["how"]}
 
 
+def design_size(method: str, n: int) -> int:
+    """Points of a design (:func:`wtcontrol.robustness.design`): ``n``, or n (d + 2) for
+    Saltelli's."""
+    return n * (len(rb.MAP_PARAMETERS) + 2) if method == "saltelli" else n
+
+
+def is_full(st: dict[str, Any], quick: bool = False) -> bool:
+    """Whether settings ``st`` are those of the full map (:data:`FULL`)."""
+    return not quick and all(st.get(k) == v for k, v in FULL.items()) and not st.get("hold")
+
+
 def full_cases_estimate(n_seeds: int = FULL["seeds"]) -> int:
     """Cases of the full map (counted from its sweep mapping, without building it)."""
-    d = len(rb.MAP_PARAMETERS)
-    pts = FULL["n"] * (d + 2)
+    pts = design_size(FULL["design"], FULL["n"])
     per_pair = (len(REGS) * len(OFFSETS) + 5 + 4 + 2 + 2 * len(SHARES))
     return pts * n_seeds * per_pair
 
@@ -553,7 +569,8 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     est = full_time_estimate(wall_cases, st["duration"], cores)
     est_components = full_time_components(2)
     summary = {
-        "study": "robustness map (issue 14)", "quick": quick, "settings": st,
+        "study": "robustness map (issue 14)", "quick": quick, "full": is_full(st, quick),
+        "settings": st,
         "parameters": [{"name": p.name, "label": p.label, "lo": p.lo, "hi": p.hi,
                         "unit": p.unit, "nominal": p.nominal, "source": p.source,
                         "step": p.step, "used_in": p.used_in} for p in rb.PARAMETERS],
@@ -582,7 +599,7 @@ def for_reproduce(out: str | Path = "results", workers: int | None = None) -> di
         prev = json.loads(path.read_text())
     except (OSError, ValueError):
         prev = None
-    if (isinstance(prev, dict) and prev.get("quick") is False
+    if (isinstance(prev, dict) and prev.get("full") is True
             and (prev.get("provenance") or {}).get("fingerprint") == fingerprint()):
         return prev
     return main(quick=True, out=out, workers=workers, progress=False)
@@ -610,8 +627,8 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/") -> str:
     L = ["## Robustness map: the conclusions over the parameters the thesis left open", ""]
     if res["quick"]:
         L += [f"*Quick mode: {npts} design points × {st['seeds']} seed pairs of "
-              f"{st['duration']:.0f} s; the full map is Saltelli N = {FULL['n']} "
-              f"({FULL['n'] * (len(rb.MAP_PARAMETERS) + 2)} points) × {FULL['seeds']} seed "
+              f"{st['duration']:.0f} s; the full map is a {FULL['design']} design of "
+              f"{design_size(FULL['design'], FULL['n'])} points × {FULL['seeds']} seed "
               f"pairs of {FULL['duration']:.0f} s.  Verdicts and indices from so few points "
               "are a smoke test, not a result.*", ""]
     est, comp = res.get("full_estimate"), res.get("full_estimate_components")
