@@ -261,6 +261,17 @@ def test_tiny_map_resumes_after_interruption(tmp_path):
         set(r["figures"]) == set(study.FIGS.values())
     # a third call runs nothing
     assert study.main(**kw, make_figures=False)["ran_now"] == 0
+    # with a published full map, the report gives that map first and this run after it
+    pub = dict(r, quick=False, full=True,
+               publication={"command": "wtcontrol robustness --out m", "commit": "0000000",
+                            "date": "2026-12-15", "machine": "test", "workers": 1,
+                            "wall_s": 3600.0})
+    md2 = study.report_section(dict(r, published_full=pub))
+    assert (md2.index("## Robustness map: the conclusions")
+            < md2.index("### Robustness map, quick version") > 0)
+    assert "commit 0000000" in md2 and "**1.00 h**" in md2
+    assert "(robustness/full/fig_robust_deloading.png)" in md2
+    assert "#### The crossover wind share" in md2  # the quick run's, one level down
 
 
 def test_cli_bad_input_exits_2(tmp_path, capsys):

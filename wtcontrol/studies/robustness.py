@@ -587,9 +587,40 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     return summary
 
 
+PUBLISHED_NAME = "robustness_full.json"
+"""The published full map, in ``wtcontrol/data/`` (:func:`published`)."""
+
+
+def published() -> dict[str, Any] | None:
+    """The full map published with wtcontrol (``wtcontrol/data/robustness_full.json``): the
+    summary of a ``wtcontrol robustness`` run with :data:`FULL` settings, with a
+    ``publication`` record (the commit that made it, date, machine, workers, wall time).
+    None if the package carries none.  The map was made by the code at that commit; its
+    ``provenance.fingerprint`` says whether the installed code is the same
+    (:func:`published_is_current`)."""
+    import json
+    from importlib import resources
+
+    f = resources.files("wtcontrol").joinpath("data").joinpath(PUBLISHED_NAME)
+    try:
+        return json.loads(f.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def published_is_current(pub: dict[str, Any]) -> bool:
+    """Whether the published map ``pub`` was made by the installed code (same source
+    fingerprint)."""
+    from wtcontrol.cache import fingerprint
+
+    return (pub.get("provenance") or {}).get("fingerprint") == fingerprint()
+
+
 def for_reproduce(out: str | Path = "results", workers: int | None = None) -> dict[str, Any]:
     """What ``wtcontrol reproduce`` reports: the full map's summary if one made by this code
-    (same source fingerprint) is in ``<out>/robustness/``, else the quick version, run now."""
+    (same source fingerprint) is in ``<out>/robustness/``, else the quick version, run now,
+    with the published full map (:func:`published`, its figures drawn into
+    ``<out>/robustness/full/``) under ``"published_full"``."""
     import json
 
     from wtcontrol.cache import fingerprint
@@ -602,7 +633,14 @@ def for_reproduce(out: str | Path = "results", workers: int | None = None) -> di
     if (isinstance(prev, dict) and prev.get("full") is True
             and (prev.get("provenance") or {}).get("fingerprint") == fingerprint()):
         return prev
-    return main(quick=True, out=out, workers=workers, progress=False)
+    res = main(quick=True, out=out, workers=workers, progress=False)
+    pub = published()
+    if pub is not None:
+        pub = dict(pub)
+        pub["figures"] = figures(pub, np.asarray(pub["design"], float),
+                                 Path(out) / "robustness" / "full")
+        res = dict(res, published_full=pub)
+    return res
 
 
 # ------------------------------------------------------------------------------------------
@@ -618,31 +656,74 @@ def _band_txt(b: dict[str, Any], fmt, none: str | None = None) -> str:
     return f"{one(b['p50'])} [{one(b['p5'])}, {one(b['p95'])}]"
 
 
-def report_section(res: dict[str, Any], prefix: str = "robustness/") -> str:
-    """Markdown for ``results/report.md``."""
+def _verdict_rule_text(vr: dict[str, Any]) -> list[str]:
+    return [f"Verdict rule: a claim holds at a point if it holds in ≥ {vr['hold_share']:.0%} "
+            f"of its series; **robust** if it holds at ≥ {vr['point_share']:.0%} of the "
+            f"points; **does not hold** if it holds in ≤ {vr['fail_share']:.0%} of the series "
+            f"at ≥ {vr['point_share']:.0%} of the points; **depends on X** if one threshold "
+            "on one parameter separates the points where it holds more often than not from "
+            f"the others for ≥ {vr['stump_accuracy']:.0%} of the points (≥ "
+            f"{vr['stump_min_side']:.0%} on each side); otherwise **depends on the series**.  "
+            "Sensitivity: of each claim's seed share per point, the parameter with the "
+            "largest index is the dominant one."]
+
+
+def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int = 2) -> str:
+    """Markdown for ``results/report.md`` (headings at ``level``).  A result carrying the
+    published full map (``"published_full"``, :func:`for_reproduce`) reports that map first
+    and this run after it as a smoke test."""
     from wtcontrol.report import figure_md
 
+    pub = res.get("published_full")
+    if pub is not None:  # the published full map first, then this run as a smoke test
+        return (report_section(pub, prefix=f"{prefix}full/", level=2)
+                + "\n" + report_section({k: v for k, v in res.items()
+                                         if k != "published_full"}, prefix, level=3))
     st = res["settings"]
     npts = len(res["design"])
-    L = ["## Robustness map: the conclusions over the parameters the thesis left open", ""]
-    if res["quick"]:
-        L += [f"*Quick mode: {npts} design points × {st['seeds']} seed pairs of "
-              f"{st['duration']:.0f} s; the full map is a {FULL['design']} design of "
-              f"{design_size(FULL['design'], FULL['n'])} points × {FULL['seeds']} seed "
-              f"pairs of {FULL['duration']:.0f} s.  Verdicts and indices from so few points "
-              "are a smoke test, not a result.*", ""]
+    h = "#" * level
+    sub = "#" * (level + 1)
+    full = res.get("full", not res["quick"])
+    if full and "publication" in res:
+        pb = res["publication"]
+        title = "Robustness map: the conclusions over the parameters the thesis left open"
+        cur = ("the installed code is the same (same source fingerprint)"
+               if published_is_current(res) else
+               "the installed code has changed since (another source fingerprint): "
+               "its numbers may differ within the model's changes; `wtcontrol robustness "
+               "--out DIR` remakes the map with this code")
+        L = [f"{h} {title}", "",
+             f"*The full map published with wtcontrol (`wtcontrol/data/{PUBLISHED_NAME}`): "
+             f"made by `{pb['command']}` at commit {pb['commit']} on {pb['date']}, "
+             f"{pb['machine']}, {pb['workers']} workers, in **{pb['wall_s'] / 3600:.2f} h** "
+             f"of wall time; {cur}.*", ""]
+    elif res["quick"] or not full:
+        what = "Quick mode" if res["quick"] else "A reduced map"
+        title = ("Robustness map, quick version run now (a smoke test of the machinery)"
+                 if level > 2 else "Robustness map: the conclusions over the parameters "
+                 "the thesis left open")
+        L = [f"{h} {title}", "",
+             f"*{what}: {npts} design points × {st['seeds']} seed pairs of "
+             f"{st['duration']:.0f} s; the full map is a {FULL['design']} design of "
+             f"{design_size(FULL['design'], FULL['n'])} points × {FULL['seeds']} seed "
+             f"pairs of {FULL['duration']:.0f} s.  Verdicts and indices from so few points "
+             "are a smoke test, not a result.*", ""]
+    else:
+        L = [f"{h} Robustness map: the conclusions over the parameters the thesis left open",
+             "", f"*The full map, run in {res['wall_s'] / 3600:.2f} h of wall time.*", ""]
     est, comp = res.get("full_estimate"), res.get("full_estimate_components")
-    if comp:
+    if comp and not full and level == 2:
         parts = ", ".join(f"{k} {v / 3600:.1f} h" for k, v in comp["parts_cpu_s"].items())
         L += [f"Run time of the full map: about **{comp['wall_s'] / 3600:.1f} h on "
               f"{comp['cores']} cores** (CPU time, summed over the cores: {parts}; measured "
               f"costs: {comp['basis']})."
               + (f"  Scaled from this run's wall times instead: {est['wall_s'] / 3600:.1f} h "
                  f"({est['basis']})." if est else ""), ""]
-    L += ["Uncertain parameters (`wtcontrol.robustness.PARAMETERS`):", "",
-          "| parameter | range | unit | nominal | source of the range | used in |",
-          "|---|---|---|---|---|---|"]
-    for p in res["parameters"]:
+    params_table = ["Uncertain parameters (`wtcontrol.robustness.PARAMETERS`):", "",
+                    "| parameter | range | unit | nominal | source of the range | used in |",
+                    "|---|---|---|---|---|---|"]
+    L += params_table if level == 2 else []
+    for p in res["parameters"] if level == 2 else []:
         L.append(f"| {p['label']} (`{p['name']}`) | {p['lo']:g} – {p['hi']:g} | {p['unit']} | "
                  f"{p['nominal']:.4g} | {p['source']} | {p['used_in']} |")
     vr = res["verdict_rule"]
@@ -653,14 +734,7 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/") -> str:
           f"{res['seeds']['extreme'][-1]}), {st['duration']:.0f}-s runs: {res['cases']} runs "
           f"(status {res['status_counts']}); {sk} point × pair combinations left out (a series "
           "left the normal band at that TI, or a run failed).", "",
-          f"Verdict rule: a claim holds at a point if it holds in ≥ {vr['hold_share']:.0%} of "
-          f"its series; **robust** if it holds at ≥ {vr['point_share']:.0%} of the points; "
-          f"**does not hold** if it holds in ≤ {vr['fail_share']:.0%} of the series at ≥ "
-          f"{vr['point_share']:.0%} of the points; **depends on X** if one threshold on one "
-          "parameter separates the points where it holds more often than not from the others "
-          f"for ≥ {vr['stump_accuracy']:.0%} of the points (≥ {vr['stump_min_side']:.0%} on "
-          "each side); otherwise **depends on the series**.  Sensitivity: of each claim's "
-          "seed share per point, the parameter with the largest index is the dominant one.",
+          *(_verdict_rule_text(vr) if level == 2 else ["The verdict rule as above."]),
           "", "| claim | kind | mean share | verdict | dominant parameter (index) |",
           "|---|---|---|---|---|"]
     for c in res["claims"]:
@@ -691,7 +765,7 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/") -> str:
                            "seed share to the six parameters (total Sobol indices with the "
                            "Saltelli design, first-order RBD-FAST otherwise)."))
     cr = res["crossover"]
-    L += ["### The crossover wind share (Ch. 8: about 25 %)", "",
+    L += [f"{sub} The crossover wind share (Ch. 8: about 25 %)", "",
           f"Rule: {cr['rule']}.  Shares {', '.join(f'{s:.0%}' for s in cr['shares'])}, "
           f"{cr['realised_by']}."]
     if cr["n"]:
@@ -706,7 +780,7 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/") -> str:
             L.append(figure_md(f"{prefix}{FIGS['crossover']}", "Distribution of the crossover "
                                "wind share over the design points and seeds, beside the "
                                "thesis's 25 % and our two island cases."))
-    L += ["### The least deloading with its uncertainty", "",
+    L += [f"{sub} The least deloading with its uncertainty", "",
           f"The least pitch offset of {', '.join(f'{b:g}' for b in res['offsets'])}° at which "
           f"a criterion holds in ≥ {res['seed_share']:.0%} of the normal series (22 % "
           "island), per design point; median [5 %, 95 %] over the points; its energy cost "
