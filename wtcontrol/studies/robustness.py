@@ -385,8 +385,8 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
     if cl:
         nc = 4
         nr = math.ceil(len(cl) / nc)
-        fig, axes = plt.subplots(nr, nc, figsize=(15, 2.3 * nr), squeeze=False)
-        for ax, c in zip(axes.flat, cl, strict=False):
+        fig, axes = plt.subplots(nr, nc, figsize=(15, 2.7 * nr), squeeze=False)
+        for k, (ax, c) in enumerate(zip(axes.flat, cl, strict=False), start=1):
             j = names.index(c["dominant"]) if c["dominant"] in names else 0
             s = np.array([np.nan if v is None else v for v in c["shares"]], float)
             ax.plot(X[:, j], s * 100, "o", ms=3,
@@ -397,15 +397,14 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
             ax.set_xlabel(f"{rb.MAP_PARAMETERS[j].label} [{rb.MAP_PARAMETERS[j].unit}]",
                           fontsize=7)
             ax.set_ylabel("series holding [%]", fontsize=7)
-            t = c["claim"]
-            ax.set_title((t[:58] + "…" if len(t) > 59 else t) + f"\n{c['v_verdict']}",
+            ax.set_title(textwrap.fill(f"C{k}. {c['claim']}", 62) + f"\n[{c['v_verdict']}]",
                          fontsize=6.5)
             ax.tick_params(labelsize=6)
             ax.grid(alpha=0.3)
         for ax in list(axes.flat)[len(cl):]:
             ax.axis("off")
         fig.subplots_adjust(left=0.05, right=0.99, bottom=0.04, top=0.97, wspace=0.3,
-                            hspace=0.9)  # fixed: tight_layout over 30 panels takes seconds
+                            hspace=1.25)  # fixed: tight_layout over 30 panels takes seconds
         files.append(save_figure(fig, out / FIGS["claims"], dpi=80).name)
         # Sobol
         mat = np.full((len(cl), len(names)), np.nan)
@@ -417,7 +416,9 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
         im = ax.imshow(np.clip(mat, 0, 1), aspect="auto", cmap="viridis", vmin=0, vmax=1)
         ax.set_xticks(range(len(names)),
                       [textwrap.fill(p.label, 16) for p in rb.MAP_PARAMETERS], fontsize=6)
-        ax.set_yticks(range(len(cl)), [c["claim"][:70] for c in cl], fontsize=6)
+        ax.set_yticks(range(len(cl)), [f"C{k}. " + textwrap.shorten(c["claim"], 66,
+                                                                   placeholder="…")
+                                       for k, c in enumerate(cl, start=1)], fontsize=6)
         kind = next((c["sensitivity"]["method"] for c in cl if c["sensitivity"]), "none")
         ax.set_title(f"sensitivity of each claim's seed share ({kind}; blank: constant "
                      "share)", fontsize=8)
@@ -735,16 +736,16 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int 
           f"(status {res['status_counts']}); {sk} point × pair combinations left out (a series "
           "left the normal band at that TI, or a run failed).", "",
           *(_verdict_rule_text(vr) if level == 2 else ["The verdict rule as above."]),
-          "", "| claim | kind | mean share | verdict | dominant parameter (index) |",
-          "|---|---|---|---|---|"]
-    for c in res["claims"]:
+          "", "| # | claim | kind | mean share | verdict | dominant parameter (index) |",
+          "|---|---|---|---|---|---|"]
+    for k, c in enumerate(res["claims"], start=1):
         s = c["sensitivity"]
         dom = "–"
         if s is not None and c["dominant"] in s["names"]:
             j = s["names"].index(c["dominant"])
             idx = s["ST"] if s["ST"] is not None else s["S1"]
             dom = f"{c['dominant']} ({'S_T' if s['ST'] is not None else 'S_1'} = {idx[j]:.2f})"
-        L.append(f"| {c['claim']} | {c['kind']} | {c['mean_share']:.0%} | **{c['v_text']}** | "
+        L.append(f"| C{k} | {c['claim']} | {c['kind']} | {c['mean_share']:.0%} | **{c['v_text']}** | "
                  f"{dom} |")
     counts: dict[str, int] = {}
     for c in res["claims"]:
