@@ -447,3 +447,18 @@ def test_stability_worker_tasks_equal_this_process(tmp_path):
     assert row == here[0] and summ == here[2] and dis == []
     assert jres["points"][(11.0, 3.3)] == stability._point_summary(asm, prm, 11.0, 3.3)
     assert jres["fstd"] == stability._fstd(asm, prm, 20.0)
+
+
+def test_loops_cut_by_a_limit_are_not_active(island_freg):
+    """At full load (13 m/s, 3.3°) the power reference sits on its ceiling: the speed loop
+    and the f-reg's frequency loop carry no gain, only the finite-difference Jacobian's
+    round-off (max |L| ~ 1e-9, once reported with gain margins of 2e10).  They must count
+    as open; the pitch loop, which regulates there, stays active (|L| of order 1)."""
+    opp = _op(island_freg, 13.0, 3.3)
+    loops = wl.standard_loops(island_freg)
+    peak = {}
+    for name in ("speed", "freg f", "pitch"):
+        lp = wl.open_loop(opp, *loops[name])
+        peak[name] = float(np.max(np.abs(wl._evaluator(lp.L)(np.logspace(-3, 2, 11)))))
+        assert lp.active == (name == "pitch"), (name, peak)
+    assert peak["speed"] < 1e-7 and peak["freg f"] < 1e-7 and peak["pitch"] > 1e-2

@@ -632,9 +632,19 @@ class Loop:
 
     @property
     def active(self) -> bool:
-        """False if the loop gain is identically zero (e.g. the pitch sitting on its limit)."""
+        """False if the loop gain is numerically zero over 1e-3-1e2 rad/s (e.g. the pitch
+        sitting on its limit, or the power reference on its ceiling): max |L| <=
+        :data:`INACTIVE_GAIN`."""
         g = _evaluator(self.L)(np.logspace(-3, 2, 11))
-        return bool(np.max(np.abs(g)) > 1e-9)
+        return bool(np.max(np.abs(g)) > INACTIVE_GAIN)
+
+
+INACTIVE_GAIN = 1e-6
+"""Largest |L| [-] of a loop counted as open (no loop).  Chosen in the gap measured over the
+full stability report (2026-12-15, 359 loops at 96 operating points): loops cut by an active
+limit keep |L| ~ 1e-9 from the finite-difference Jacobian's round-off (they were reported
+with gain margins of 2e10), every other loop reaches max |T| >= 1.8e-3 -- three decades on
+either side of this threshold."""
 
 
 def open_loop(opp: OperatingPoint, signal: str, consumers: Iterable[str] | None = None,
