@@ -289,3 +289,27 @@ def test_sweep_takes_the_farm_spacing_as_a_wind_factor():
     assert "spacing_m" in WIND_FACTORS
     with pytest.raises(ParameterError, match=r"spacing_m = 1\.0: a turbine spacing"):
         sweep_from_mapping({"factors": {"spacing_m": [1.0]}})
+
+
+def test_publish_script_refuses_a_reduced_map_and_records_the_publication(tmp_path):
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "publish_robustness", Path(__file__).parents[1] / "analyses" / "publish_robustness.py")
+    pub = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(pub)
+    (tmp_path / "robustness").mkdir()
+    summary = {"full": False, "settings": {"n": 2}, "wall_s": 12.5, "runs": "/local/path",
+               "status_counts": {"ok": 3}, "x": 0.123456789}
+    (tmp_path / "robustness" / "summary.json").write_text(json.dumps(summary))
+    with pytest.raises(SystemExit, match="not a full map"):
+        pub.publish(tmp_path, "abc", 2, "test", target=tmp_path / "out.json")
+    assert not (tmp_path / "out.json").exists()
+    summary["full"] = True
+    (tmp_path / "robustness" / "summary.json").write_text(json.dumps(summary))
+    out = json.loads(pub.publish(tmp_path, "abc", 2, "test",
+                                 target=tmp_path / "out.json").read_text())
+    assert out["runs"] is None and out["x"] == 0.123457
+    assert out["publication"]["commit"] == "abc" and out["publication"]["wall_s"] == 12.5

@@ -697,7 +697,8 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int 
              f"*The full map published with wtcontrol (`wtcontrol/data/{PUBLISHED_NAME}`): "
              f"made by `{pb['command']}` at commit {pb['commit']} on {pb['date']}, "
              f"{pb['machine']}, {pb['workers']} workers, in **{pb['wall_s'] / 3600:.2f} h** "
-             f"of wall time; {cur}.*", ""]
+             f"of wall time; {cur}.*"
+             + (f"  {pb['note']}" if pb.get("note") else ""), ""]
     elif res["quick"] or not full:
         what = "Quick mode" if res["quick"] else "A reduced map"
         title = ("Robustness map, quick version run now (a smoke test of the machinery)"
