@@ -10,9 +10,9 @@ every other run is compared with it on the 0.1-s output grid:
 * ``dPw``  max |P_wind - P_wind,ref| / S_farm [%]      (bound: 0.1 % of rating, 61.5 MVA)
 * ``dPh``  max over the hydro units of max |P_hi - P_hi,ref| / S_i [%]   (bound: 0.1 %)
 
-Runs: the default policy on the fast path (compiled DP5) and on the reference path
+Runs: the default policy on the fast path (compiled BS23) and on the reference path
 (python-control interconnect, LSODA); then a tolerance scan rtol = 1e-3 ... 1e-6
-(atol = rtol / 100) for DP5, LSODA and the compiled Rosenbrock-W ROS34PW2 on the fast path
+(atol = rtol / 100) for BS23, DP5, LSODA and the compiled Rosenbrock-W ROS34PW2 on the fast path
 (with ``--scan-interconnect`` also on the interconnect: slow, ~30 s per run).  The default tolerances of
 :class:`wtcontrol.simulation.SolverPolicy` are chosen from this table.
 
@@ -52,8 +52,8 @@ def deviations(asm, res, ref) -> dict[str, float]:
 
 
 def main(cases=("22%",), interconnect: bool = True, scan_interconnect: bool = False,
-         json_path: str | None = None, methods=("DP5", "LSODA", "ROS34PW2")) -> list[dict]:
-    runs = [("fast", "default (DP5)", SolverPolicy())]
+         json_path: str | None = None, methods=("BS23", "DP5", "LSODA", "ROS34PW2")) -> list[dict]:
+    runs = [("fast", "default (BS23)", SolverPolicy())]
     if interconnect:
         runs.append(("interconnect", "default (LSODA)", SolverPolicy()))
     for rtol in SCAN:
@@ -118,7 +118,7 @@ if __name__ == "__main__":
     ap.add_argument("--scan-interconnect", action="store_true",
                     help="also scan the tolerances on the interconnect (slow)")
     ap.add_argument("--json", default=None, help="write the rows to this JSON file")
-    ap.add_argument("--methods", nargs="+", default=["DP5", "LSODA", "ROS34PW2"],
+    ap.add_argument("--methods", nargs="+", default=["BS23", "DP5", "LSODA", "ROS34PW2"],
                     help="fast-path methods of the tolerance scan")
     a = ap.parse_args()
     main(tuple(a.case), not a.no_interconnect, a.scan_interconnect, a.json, tuple(a.methods))

@@ -5,7 +5,7 @@
 seed: each turbine its own rotor-effective wind, :func:`wtcontrol.wind.turbine_winds`) for
 1, 5, 20 and 50 individual turbines, with the aggregated farm (the thesis's, fed the same
 field's farm mean) as the baseline in the same run.  Prints, per row: states, right-hand
-side evaluations and steps of the compiled DP5, wall time of ``simulate`` (median of
+side evaluations and steps of the compiled default integrator (BS23), wall time of ``simulate`` (median of
 repeats, kernels compiled and the field cached beforehand), the ratio to real time, the cost
 per right-hand side evaluation and per state and evaluation (on the process's CPU time,
 which a loaded machine disturbs less than the wall time), and the goal line (issue 13: the
@@ -72,7 +72,7 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> li
 
 def _print(rows, regulator):
     print(f"600-s island (22 %), {regulator}, normal wind (coherent field, seed "
-          f"{REFERENCE_SEEDS['normal']}), fast path (compiled DP5), median wall time")
+          f"{REFERENCE_SEEDS['normal']}), fast path (compiled BS23, the default), median wall time")
     hdr = (f"{'farm':22s} {'n':>3s} {'states':>6s} {'nfev':>7s} {'steps':>6s} {'wall [s]':>9s} "
            f"{'x real':>8s} {'cpu [s]':>8s} {'x real (cpu)':>12s} {'us/rhs':>7s} "
            f"{'ns/state/rhs':>12s} {'1st call [s]':>12s} "

@@ -3,10 +3,11 @@
 Rows (the issue's table):
 
 1. ``island``: a 600-s island case (f-reg, 22 %, reference normal wind, +5 MW at 300 s) on
-   the fast path (default policy, compiled DP5): wall time (median of ``--repeat``), ratio
+   the fast path (default policy, compiled BS23): wall time (median of ``--repeat``), ratio
    to real time and to the best python-control run *of this same run* (the interconnect
-   with ``--ic-solvers``, default BDF, the fastest in ``bench_island.py``), and the
-   largest frequency deviation from a DOP853 reference (rtol 1e-10).  Goal: >= 50 000x
+   with ``--ic-solvers``, default BDF, the fastest in ``bench_island.py``) and to the
+   compiled DP5 (the default before), and the largest frequency deviation from a DOP853
+   reference (rtol 1e-10).  Goal: >= 50 000x
    real time, within 1 mHz.
 2. ``reproduce``: ``wtcontrol reproduce`` from scratch into a temporary folder (minutes;
    ``--skip-reproduce``).  Goal: <= 60 s.  Baseline: the issue's measurement (214 s).
@@ -20,7 +21,8 @@ Rows (the issue's table):
    cached on disk), so that neither run pays for them.
 5. ``farm20``: the island with 20 individual turbines, 600 s on the fast path, each turbine
    driven by its own rotor-effective wind of the coherent field; the baseline is the
-   aggregated farm on the same field's mean.  Goal: >= 2000x real time.
+   aggregated farm on the same field's mean, and the compiled DP5.  Goal: >= 2000x real
+   time.
 
 Every command runs on this machine as it is: on a shared machine the wall times carry the
 other load (printed).
@@ -77,6 +79,9 @@ def row_island(repeat: int, ic_solvers) -> dict:
     ref = simulate(asm, inputs, T_END, policy=REFERENCE)
     wall, res = timed(lambda: simulate(asm, inputs, T_END), repeat)
     df = float(np.max(np.abs(res["f_Hz"] - ref["f_Hz"]))) * 1e3
+    dp5 = SolverPolicy(method="DP5")
+    wall_dp5, res_dp5 = timed(lambda: simulate(asm, inputs, T_END, policy=dp5), repeat)
+    df_dp5 = float(np.max(np.abs(res_dp5["f_Hz"] - ref["f_Hz"]))) * 1e3
     ic = {}
     for m in ic_solvers:
         t0 = time.perf_counter()
@@ -87,10 +92,14 @@ def row_island(repeat: int, ic_solvers) -> dict:
     x_real = T_END / wall
     return {"row": "island", "now": f"{wall:.3f} s, {x_real:,.0f}x real time, "
                                     f"{best_s / wall:,.0f}x python-control, df {df:.4f} mHz",
-            "baseline": f"interconnect {best_m} {best_s:.1f} s ({T_END / best_s:.0f}x)",
+            "baseline": f"interconnect {best_m} {best_s:.1f} s ({T_END / best_s:.0f}x); "
+                        f"compiled DP5 {wall_dp5:.3f} s ({T_END / wall_dp5:,.0f}x, "
+                        f"{df_dp5:.4f} mHz)",
             "met": bool(x_real >= GOALS["island"]["x_real"] and df <= 1.0 and res.ok),
             "wall_s": wall, "x_real_time": x_real, "x_python_control": best_s / wall,
-            "df_mHz": df, "interconnect_s": {m: v[0] for m, v in ic.items()}}
+            "df_mHz": df, "interconnect_s": {m: v[0] for m, v in ic.items()},
+            "method": res.meta["solver"]["method"], "dp5_wall_s": wall_dp5,
+            "dp5_df_mHz": df_dp5}
 
 
 def _timed_cli(args: list[str]) -> float:
@@ -153,12 +162,15 @@ def row_farm20(repeat: int) -> dict:
     inputs = island_inputs(asm, field, {"steps": [(0.0, p0), (300.0, p0 + 5.0)]})
     simulate(asm, {**inputs, "P_load": p0}, 10.0)  # compile (cached on disk)
     wall, res = timed(lambda: simulate(asm, inputs, T_END), repeat)
+    wall_dp5, _ = timed(lambda: simulate(asm, inputs, T_END,
+                                         policy=SolverPolicy(method="DP5")), repeat)
     agg, ag_in = _island_case()
     wall_agg, _ = timed(lambda: simulate(agg, ag_in, T_END), repeat)
     x_real = T_END / wall
     return {"row": "farm20", "now": f"{wall:.3f} s, {x_real:,.0f}x real time "
                                     f"({asm.layout.nx} states)",
-            "baseline": f"aggregated farm {wall_agg:.3f} s ({agg.layout.nx} states)",
+            "baseline": f"compiled DP5 {wall_dp5:.3f} s; aggregated farm {wall_agg:.3f} s "
+                        f"({agg.layout.nx} states)",
             "met": bool(x_real >= GOALS["farm20"]["x_real"] and res.ok), "wall_s": wall,
             "x_real_time": x_real, "states": asm.layout.nx}
 

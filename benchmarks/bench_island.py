@@ -57,7 +57,8 @@ def main(regulator: str = "f-reg", repeat: int = 5, wind_name: str = "normal",
         add(f"interconnect, {m} (python-control)", "interconnect",
             SolverPolicy(method=m), 1)
     add("fused nlsys, LSODA (python-control)", "fused", default, max(1, repeat // 2))
-    add("fast: compiled RHS + compiled DP5 (default)", "fast", default, repeat)
+    add("fast: compiled RHS + compiled BS23 (default)", "fast", default, repeat)
+    add("fast: compiled RHS + compiled DP5", "fast", SolverPolicy(method="DP5"), repeat)
     add("fast: compiled RHS + Jacobian, LSODA (scipy)", "fast",
         SolverPolicy(method="LSODA"), repeat)
     add("fast: compiled RHS + Jacobian, BDF (scipy)", "fast", SolverPolicy(method="BDF"),
@@ -76,7 +77,7 @@ def main(regulator: str = "f-reg", repeat: int = 5, wind_name: str = "normal",
               f"{r['x_best_interconnect']:9.1f} {r['df_mHz']:9.4f} {r['dPw_pct']:8.4f} "
               f"{r['dPh_pct']:8.4f}" + ("" if r["within"] else "  ** outside the bounds **")
               + ("" if r["status"] == "ok" else f"  ({r['status']})"))
-    fast = next(r for r in rows if r["label"].startswith("fast: compiled RHS + compiled DP5"))
+    fast = next(r for r in rows if r["label"].startswith("fast: compiled RHS + compiled BS23"))
     if best:
         met = fast["x_best_interconnect"] >= 10 and fast["x_real_time"] >= 2000 and fast["within"]
         print(f"fast path {fast['x_real_time']:.0f}x real time, "

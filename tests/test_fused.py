@@ -20,6 +20,8 @@ Runs are short (6-20 s) because the interconnected path is slow (~30 s for a 600
 
 from __future__ import annotations
 
+import math
+
 import control as ct
 import numpy as np
 import pytest
@@ -92,7 +94,7 @@ def test_fast_path_equals_fused_nlsys(system):
     ref = simulate(asm, inputs, t_end, path="fused", policy=TIGHT)
     fast = simulate(asm, inputs, t_end, path="fast", policy=TIGHTER)
     assert ref.ok and fast.ok
-    assert fast.meta["solver"]["method"] == "DP5"
+    assert fast.meta["solver"]["method"] == "BS23"
     np.testing.assert_allclose(fast.t, ref.t)
     for name in asm.state_names:
         np.testing.assert_allclose(fast[name], ref[name], rtol=0,
@@ -187,16 +189,34 @@ def test_stiff_segments_go_to_the_implicit_method(isl):
     nx = isl.layout.nx
     X, xe, xv = np.empty((nx, te.size)), np.empty(nx), np.empty(nx)
     none_i, none_f = np.zeros(0, dtype=np.int64), np.zeros(0)
-    code, n_out, t_stop, *_ = isl.fast.dp5(
-        0.0, 30.0, x0, tu, U, isl.layout.pack_params(prm), np.zeros(isl.layout.nw), te,
-        1e-6, 1e-8, 1.0, 5e-3, none_i, none_i, none_f, none_f, X, xe, xv)
-    assert code == 2 and 0.0 < t_stop < 1.0 and n_out == np.sum(te <= t_stop)
-    np.testing.assert_allclose(X[:, :n_out], np.array([ref.states[n][:n_out] for n in
-                                                       isl.state_names]), atol=1e-6)
+    for integrate in (isl.fast.dp5, isl.fast.bs23):
+        code, n_out, t_stop, *_ = integrate(
+            0.0, 30.0, x0, tu, U, isl.layout.pack_params(prm), np.zeros(isl.layout.nw), te,
+            1e-6, 1e-8, 1.0, 5e-3, none_i, none_i, none_f, none_f, X, xe, xv)
+        assert code == 2 and 0.0 < t_stop < 1.0 and n_out == np.sum(te <= t_stop)
+        np.testing.assert_allclose(X[:, :n_out], np.array([ref.states[n][:n_out] for n in
+                                                           isl.state_names]), atol=1e-6)
+    # ... and not on steps that are short for accuracy alone (rtol 1e-10, no fast lag)
+    tight = simulate(isl, inputs, 30.0, policy=SolverPolicy(rtol=1e-10, atol=1e-12))
+    assert tight.meta["solver"]["method"] == "BS23"
+    assert tight.meta["integration"]["stiff_from_s"] == []
+
+
+def test_explicit_stability_boundaries():
+    """The step caps come from each method's stability polynomial: DP5 reaches -3.31 on the
+    real axis; BS23 (three stages, third order, R(z) = 1 + z + z^2/2 + z^3/6) -2.51 on the
+    real axis and sqrt(3) on the imaginary axis (Hairer & Wanner I, Sec. IV.2)."""
+    from wtcontrol.simulation import _dp5_boundary
+
+    ang, r = _dp5_boundary("DP5")
+    assert ang[0] == 0.0 and r[0] == pytest.approx(3.306, abs=2e-3)
+    ang, r = _dp5_boundary("BS23")
+    assert r[0] == pytest.approx(2.5127, abs=2e-3)
+    assert r[-1] == pytest.approx(math.sqrt(3.0), abs=2e-3)
 
 
 def test_policy_checks():
-    assert SolverPolicy().method_for("fast") == "DP5"
+    assert SolverPolicy().method_for("fast") == "BS23"
     assert SolverPolicy().method_for("interconnect") == "LSODA"
     assert SolverPolicy(method="BDF").method_for("fast") == "BDF"
     with pytest.raises(ParameterError, match="fast path only"):

@@ -756,6 +756,13 @@ class FusedSystem:
 
         return ros34pw2(self.rhs_c, *args)
 
+    def bs23(self, *args):
+        """The compiled Bogacki-Shampine 3(2) integrator (:mod:`wtcontrol.bs23`) on this
+        system's right-hand side (same arguments as :meth:`dp5`)."""
+        from .bs23 import bs23
+
+        return bs23(self.rhs_c, *args)
+
     def work(self) -> np.ndarray:
         return np.zeros(self.layout.nw)
 

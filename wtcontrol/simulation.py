@@ -41,11 +41,15 @@ class SimulationError(RuntimeError):
     """The run could not be started (bad inputs, bad initial state)."""
 
 
+#: the compiled Dormand-Prince 5(4) (:func:`wtcontrol.fused.dp5`)
+DP5_METHOD = "DP5"
+#: the compiled Bogacki-Shampine 3(2) (:mod:`wtcontrol.bs23`)
+BS23_METHOD = "BS23"
 #: the compiled integrator of the fast path (see :class:`SolverPolicy`)
-COMPILED_METHOD = "DP5"
+COMPILED_METHOD = BS23_METHOD
 #: the compiled linearly implicit integrator (Rosenbrock-W, :mod:`wtcontrol.rosenbrock`)
 ROSENBROCK_METHOD = "ROS34PW2"
-COMPILED_METHODS = (COMPILED_METHOD, ROSENBROCK_METHOD)
+COMPILED_METHODS = (DP5_METHOD, BS23_METHOD, ROSENBROCK_METHOD)
 #: scipy methods that get the compiled finite-difference Jacobian on the fast path
 _IMPLICIT = ("LSODA", "BDF", "Radau")
 
@@ -55,17 +59,21 @@ class SolverPolicy:
     """Solver settings, chosen in one place.
 
     ``method``
-        ``"auto"`` (default): on the fast path the compiled Dormand-Prince 5(4) integrator
-        ``"DP5"`` (:func:`wtcontrol.fused.dp5`, the whole integration in numba); on the
-        python-control paths (``"fused"``, ``"interconnect"``) ``reference_method``
-        (LSODA).  Any ``solve_ivp`` method name runs that method on every path; on the fast
-        path the implicit ones (LSODA, BDF, Radau) get the compiled finite-difference
-        Jacobian.  The island is not stiff (fastest eigenvalue ~ -15 +- 44j /s), so an
-        explicit step limited by stability (0.07-0.14 s) beats an implicit method's Jacobians
-        and solves; DP5 starts each segment with its step capped inside its stability region
-        for the Jacobian there (no step-size chatter at the edge), and hands a segment to
-        ``stiff_method`` (LSODA) where that cap, or Hairer's stiffness test, puts the step
-        below ``stiff_step`` [s].
+        ``"auto"`` (default): on the fast path the compiled Bogacki-Shampine 3(2)
+        integrator ``"BS23"`` (:mod:`wtcontrol.bs23`, the whole integration in numba); on
+        the python-control paths (``"fused"``, ``"interconnect"``) ``reference_method``
+        (LSODA).  ``"DP5"`` is the compiled Dormand-Prince 5(4) (:func:`wtcontrol.fused.dp5`,
+        the default until issue 13), ``"ROS34PW2"`` the compiled Rosenbrock-W.  Any
+        ``solve_ivp`` method name runs that method on every path; on the fast path the
+        implicit ones (LSODA, BDF, Radau) get the compiled finite-difference Jacobian.  The
+        island is not stiff (fastest eigenvalues -12 +- 24j /s, the pitch actuator, speed
+        filter and converter), so an explicit step limited by stability beats an implicit
+        method's Jacobians and solves, and what counts is the stability region per
+        right-hand-side evaluation: BS23's 0.096 s for 3 evaluations against DP5's 0.128 s
+        for 6 (0.67 of the evaluations; RK4 0.86, Tsit5 0.96).  Both start each segment
+        with the step capped inside their stability region for the Jacobian there (no
+        step-size chatter at the edge), and hand a segment to ``stiff_method`` (LSODA) where
+        that cap, or Hairer's stiffness test, puts the step below ``stiff_step`` [s].
     ``rtol``, ``atol``
         1e-6 and 1e-8, from ``benchmarks/bench_accuracy.py`` (600-s island runs, 22 % and
         36 %, normal and extreme reference wind, MPPT at 0° and f-reg, P-reg, c-reg at 3.3°;
@@ -545,6 +553,7 @@ def _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, polic
 
     compiled = kw["method"] in COMPILED_METHODS
     rosenbrock = kw["method"] == ROSENBROCK_METHOD
+    bs23 = kw["method"] == BS23_METHOD
     scipy_kw = dict(kw) if not compiled else {**kw, "method": policy.stiff_method}
     if scipy_kw["method"] in _IMPLICIT:
         scipy_kw["jac"] = jac
@@ -561,7 +570,8 @@ def _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, polic
         if te.size == 0 or te[0] > a:
             te = np.r_[a, te]
         t_from = a
-        h_stab = (_stable_step(fast.jacobian(a, x, seg["tu"], seg["U"], p, w))
+        h_stab = (_stable_step(fast.jacobian(a, x, seg["tu"], seg["U"], p, w),
+                               method=kw["method"])
                   if compiled and not rosenbrock else np.inf)
         if h_stab < policy.stiff_step:
             stats["stiff_from_s"].append(a)  # stiff from the start: the implicit method
@@ -569,7 +579,7 @@ def _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, polic
             X_out = np.empty((nx, te.size))
             x_end, x_ev = np.empty(nx), np.empty(nx)
             h_max = min(kw["max_step"], h_stab)
-            integrate = fast.ros34pw2 if rosenbrock else fast.dp5
+            integrate = fast.ros34pw2 if rosenbrock else fast.bs23 if bs23 else fast.dp5
             code, n_out, t_stop, ev, _, nfev, nacc, nrej = integrate(
                 a, b, x, seg["tu"], seg["U"], p, w, te, kw["rtol"], kw["atol"], h_max,
                 float(policy.jac_age) if rosenbrock else policy.stiff_step, *mon, X_out,
@@ -650,19 +660,25 @@ def _segment_inputs(tu, U, a, b):
     return np.ascontiguousarray(tu[idx]), np.ascontiguousarray(U[:, idx])
 
 
-def _dp5_boundary() -> tuple[np.ndarray, np.ndarray]:
-    """Radius of the Dormand-Prince 5(4) stability region |R(z)| <= 1 along each direction
-    of the left half plane (angle from the negative real axis 0 .. 90 deg)."""
-    a = np.zeros((6, 6))
-    a[1, 0] = 1 / 5
-    a[2, :2] = (3 / 40, 9 / 40)
-    a[3, :3] = (44 / 45, -56 / 15, 32 / 9)
-    a[4, :4] = (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729)
-    a[5, :5] = (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656)
-    b = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
-    # R(z) = 1 + sum_k (b' A^(k-1) 1) z^k  (A is strictly lower triangular: degree 6)
-    coef, v = [1.0], np.ones(6)
-    for _ in range(6):
+def _dp5_boundary(method: str = DP5_METHOD) -> tuple[np.ndarray, np.ndarray]:
+    """Radius of the stability region |R(z)| <= 1 of the explicit ``method`` (Dormand-Prince
+    5(4), or Bogacki-Shampine 3(2) for ``"BS23"``) along each direction of the left half
+    plane (angle from the negative real axis 0 .. 90 deg)."""
+    if method == BS23_METHOD:
+        from .bs23 import BS_A, BS_B
+
+        a, b = BS_A, BS_B
+    else:
+        a = np.zeros((6, 6))
+        a[1, 0] = 1 / 5
+        a[2, :2] = (3 / 40, 9 / 40)
+        a[3, :3] = (44 / 45, -56 / 15, 32 / 9)
+        a[4, :4] = (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729)
+        a[5, :5] = (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656)
+        b = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+    # R(z) = 1 + sum_k (b' A^(k-1) 1) z^k  (A strictly lower triangular: degree = stages)
+    coef, v = [1.0], np.ones(b.size)
+    for _ in range(b.size):
         coef.append(float(b @ v))
         v = a @ v
     ang = np.linspace(0.0, 90.0, 91)
@@ -673,18 +689,17 @@ def _dp5_boundary() -> tuple[np.ndarray, np.ndarray]:
     return ang, radii[first_bad]
 
 
-_DP5_BOUNDARY: tuple[np.ndarray, np.ndarray] | None = None
+_BOUNDARIES: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _stable_step(J: np.ndarray, safety: float = 0.9) -> float:
-    """The largest step for which DP5 is stable on every decaying mode of the Jacobian
-    ``J`` (times ``safety``); inf if there is none.  Used as a step cap at each segment
-    start so that an explicit step never starts outside the stability region (which
-    would make the step-size control chatter at its edge)."""
-    global _DP5_BOUNDARY
-    if _DP5_BOUNDARY is None:
-        _DP5_BOUNDARY = _dp5_boundary()
-    ang, rad = _DP5_BOUNDARY
+def _stable_step(J: np.ndarray, safety: float = 0.9, method: str = DP5_METHOD) -> float:
+    """The largest step for which the explicit ``method`` (DP5, BS23) is stable on every
+    decaying mode of the Jacobian ``J`` (times ``safety``); inf if there is none.  Used as
+    a step cap at each segment start so that an explicit step never starts outside the
+    stability region (which would make the step-size control chatter at its edge)."""
+    if method not in _BOUNDARIES:
+        _BOUNDARIES[method] = _dp5_boundary(method)
+    ang, rad = _BOUNDARIES[method]
     if not np.all(np.isfinite(J)):
         return np.inf
     if J.shape[0] >= 64:

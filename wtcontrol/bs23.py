@@ -1,0 +1,218 @@
+"""A compiled Bogacki-Shampine 3(2) integrator for the fast path (issue 13, item 1).
+
+Why: on the island the explicit step is held by stability, not accuracy -- the -12 +- 24j /s
+pair of the pitch actuator, speed filter and converter caps DP5 at ~0.12 s -- so what
+counts is the stability region per right-hand-side evaluation.  Along the island's
+eigenvalues (600-s normal-wind run, Jacobians every 30 s) the largest stable steps are
+DP5 0.128 s for 6 evaluations, RK4 0.100 s for 4, Tsit5 0.133 s for 6, BS23 0.096 s for 3
+(FSAL): BS23 needs 0.67 of DP5's evaluations per second simulated
+(``benchmarks/bench_accuracy.py`` decides whether its third order meets the bounds).
+
+Bogacki & Shampine 1989 (Appl. Math. Lett. 2, 321-325): c = (0, 1/2, 3/4, 1), FSAL, third
+order with an embedded second-order solution; error norm as SciPy's (RMS of err / (atol +
+rtol max(|x|, |x_new|))), Gustafsson PI step control as :func:`wtcontrol.fused.dp5` with
+the order-3 exponents; dense output the cubic Hermite interpolant of x and f at both ends
+(BS23's own continuous extension); monitors located by bisection on it.  Hairer's
+stiffness test as in DP5 (h |lambda| from the last two stages, near the stability
+boundary with steps below ``stiff_step``, 15 times in a row): the caller hands the rest of
+the segment to an implicit method (status 2).
+
+Same signature and returns as :func:`wtcontrol.fused.dp5`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._jit import JIT
+from .fused import PI_BETA, _monitor, _rhs_at
+from .rosenbrock import _hermite
+
+__all__ = ["bs23", "BS_A", "BS_B", "BS_C", "BS_E"]
+
+BS_C = np.array([0.0, 0.5, 0.75, 1.0])
+BS_A = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.75, 0.0]])
+BS_B = np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0])
+# b - b^ over the four stages (b^ = 7/24, 1/4, 1/3, 1/8; the fourth stage is f(x_new))
+BS_E = np.array([-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0])
+
+
+def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step,
+               mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event):
+    n = x0.size
+    nmon = mon_kind.size
+    u = np.empty(U.shape[0])
+    K = np.empty((4, n))
+    x = x0.copy()
+    xs = np.empty(n)
+    xn = np.empty(n)
+    nfev = 0
+    naccept = 0
+    nreject = 0
+    _rhs_at(rhs, t0, x, tu, U, p, w, u, K[0])
+    nfev += 1
+    # initial step (Hairer, Norsett & Wanner; as SciPy's select_initial_step, order 3)
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        sc = atol + abs(x[i]) * rtol
+        d0 += (x[i] / sc) ** 2
+        d1 += (K[0, i] / sc) ** 2
+    d0 = np.sqrt(d0 / n)
+    d1 = np.sqrt(d1 / n)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, t1 - t0)
+    for i in range(n):
+        xs[i] = x[i] + h0 * K[0, i]
+    _rhs_at(rhs, t0 + h0, xs, tu, U, p, w, u, K[1])
+    nfev += 1
+    d2 = 0.0
+    for i in range(n):
+        sc = atol + abs(x[i]) * rtol
+        d2 += ((K[1, i] - K[0, i]) / sc) ** 2
+    d2 = np.sqrt(d2 / n) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 3.0)
+    h = min(100.0 * h0, h1, max_step)
+    g_old = np.empty(nmon)
+    for m in range(nmon):
+        g_old[m] = _monitor(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+    k_out = 0
+    while k_out < t_eval.size and t_eval[k_out] <= t0:
+        for i in range(n):
+            X_out[i, k_out] = x[i]
+        k_out += 1
+    t = t0
+    err_old = 1e-4
+    n_stiff = 0
+    n_nonstiff = 0
+    while t < t1:
+        min_step = 10.0 * (np.nextafter(t, np.inf) - t)
+        h = min(h, max_step)
+        if h < min_step:
+            h = min_step
+        rejected = False
+        while True:
+            if h < min_step:
+                for i in range(n):
+                    x_end[i] = x[i]
+                return -1, k_out, t, -1, t, nfev, naccept, nreject
+            t_new = t + h
+            if t_new > t1:
+                t_new = t1
+            hh = t_new - t
+            for s in range(1, 3):
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += BS_A[s, j] * K[j, i]
+                    xs[i] = x[i] + hh * acc
+                _rhs_at(rhs, t + BS_C[s] * hh, xs, tu, U, p, w, u, K[s])
+            for i in range(n):
+                xn[i] = x[i] + hh * (BS_B[0] * K[0, i] + BS_B[1] * K[1, i]
+                                     + BS_B[2] * K[2, i])
+            _rhs_at(rhs, t_new, xn, tu, U, p, w, u, K[3])
+            nfev += 3
+            err = 0.0
+            for i in range(n):
+                e = (BS_E[0] * K[0, i] + BS_E[1] * K[1, i] + BS_E[2] * K[2, i]
+                     + BS_E[3] * K[3, i])
+                sc = atol + max(abs(x[i]), abs(xn[i])) * rtol
+                err += (hh * e / sc) ** 2
+            err = np.sqrt(err / n)
+            if not np.isfinite(err):
+                nreject += 1
+                rejected = True
+                h = 0.2 * hh
+                continue
+            if err < 1.0:
+                if err == 0.0:
+                    factor = 10.0
+                else:
+                    factor = (0.9 * err ** (-1.0 / 3.0 + 0.75 * PI_BETA)
+                              * err_old ** PI_BETA)
+                    factor = min(10.0, max(0.2, factor))
+                if rejected:
+                    factor = min(1.0, factor)
+                err_old = max(err, 1e-4)
+                h = hh * factor
+                break
+            nreject += 1
+            rejected = True
+            h = hh * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+        naccept += 1
+        ev = -1
+        th_ev = 2.0
+        for m in range(nmon):
+            g_new = _monitor(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
+            go = g_old[m]
+            d = mon_dir[m]
+            hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
+                   or (d >= 0 and go < 0.0 and g_new >= 0.0))
+            if hit:
+                lo = 0.0
+                hi = 1.0
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    if mon_kind[m] == 0:
+                        gm = _hermite(mon_idx[m], mid, hh, x, xn, K[0], K[3]) - mon_thr[m]
+                    else:
+                        gm = _monitor(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx,
+                                      mon_thr)
+                    if (gm > 0.0) == (go > 0.0) and gm != 0.0:
+                        lo = mid
+                    else:
+                        hi = mid
+                if hi < th_ev:
+                    th_ev = hi
+                    ev = m
+            g_old[m] = g_new
+        t_stop = t_new if ev < 0 else t + th_ev * hh
+        while k_out < t_eval.size and t_eval[k_out] <= t_stop:
+            theta = (t_eval[k_out] - t) / hh
+            for i in range(n):
+                X_out[i, k_out] = _hermite(i, theta, hh, x, xn, K[0], K[3])
+            k_out += 1
+        if ev >= 0:
+            for i in range(n):
+                x_event[i] = _hermite(i, th_ev, hh, x, xn, K[0], K[3])
+                x_end[i] = x_event[i]
+            return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
+        # stiffness test (as Hairer's for dopri5): h |lambda| estimated from the last two
+        # stages (f at X_3 and at x_new); near the stability boundary (2.51 on the real
+        # axis) with steps below stiff_step 15 times in a row: stiff
+        num = 0.0
+        den = 0.0
+        for i in range(n):
+            num += (K[3, i] - K[2, i]) ** 2
+            den += (xn[i] - xs[i]) ** 2
+        hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
+        if hh < stiff_step and hlam > 2.4:
+            n_nonstiff = 0
+            n_stiff += 1
+            if n_stiff == 15:
+                for i in range(n):
+                    x_end[i] = xn[i]
+                return 2, k_out, t_new, -1, t_new, nfev, naccept, nreject
+        else:
+            n_nonstiff += 1
+            if n_nonstiff == 6:
+                n_stiff = 0
+        for i in range(n):
+            x[i] = xn[i]
+            K[0, i] = K[3, i]
+        t = t_new
+    for i in range(n):
+        x_end[i] = x[i]
+    return 0, k_out, t, -1, t, nfev, naccept, nreject
+
+
+if JIT:
+    from .fused import _typed
+
+    # the same signature as the compiled DP5; compiled on its first call (fused._Lazy)
+    bs23 = _typed("dp5")(_bs23_impl)
+else:  # pragma: no cover - WTCONTROL_NO_JIT=1
+    bs23 = _bs23_impl
