@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3 (ipykernel)
 #     language: python
@@ -24,7 +26,8 @@
 # 3. a small map run through the sweep machinery (resumable), the per-claim share of wind
 #    series holding at each point, and the verdict rule;
 # 4. the crossover wind share where f-reg overtakes P-reg (thesis Ch. 8: "about 25 %");
-# 5. the least deloading with its band; how to run the full map (and on a Dask cluster).
+# 5. the least deloading with its band; how to run the full map (and on a Dask cluster);
+# 6. the full map published with wtcontrol: every claim's verdict, the crossover, the bands.
 #
 # `WTCONTROL_QUICK=1` makes the map tiny (2 points, 1 seed pair, 30-s runs).
 
@@ -148,15 +151,46 @@ pd.DataFrame(rows)
 
 # %% [markdown]
 # The report section (`study.report_section`) is what `wtcontrol reproduce` includes (its quick
-# version). The full map -- SALib's Saltelli design with 32 base samples (256 points) × 20
-# seed pairs of 600 s, with Sobol first-order and total indices -- runs from the command line,
+# version). The full map -- a Latin hypercube of 200 points × 20 seed pairs of 600 s (228 000
+# runs; first-order sensitivity indices by RBD-FAST) -- runs from the command line,
 # resumable, on all local cores or a Dask cluster, and states its own run time:
 #
 # ```bash
 # wtcontrol robustness --out results                          # the full map
 # wtcontrol robustness --out results --points 8 --seeds 4     # a medium run (Latin hypercube)
+# wtcontrol robustness --out results --design saltelli --points 32   # Sobol total indices too
 # wtcontrol robustness --out results --scheduler tcp://host:8786
 # ```
 
 # %%
 print(study.report_section(res)[:1500])
+
+# %% [markdown]
+# ## 6. The full map, as published with wtcontrol
+#
+# One full map ships with the package (`wtcontrol/data/robustness_full.json`, made by
+# `analyses/publish_robustness.py` from a `wtcontrol robustness` run): its publication record
+# says which commit made it, on what machine and in how long; `study.published_is_current`
+# whether the installed code is that code. Its verdicts, the crossover share and the
+# deloading bands:
+
+# %%
+pub = study.published()
+if pub is None:
+    print("no published full map in this installation")
+else:
+    print(pub["publication"])
+    print("made by the installed code:", study.published_is_current(pub))
+    print(f"{len(pub['design'])} points x {pub['pairs']} seed pairs, {pub['cases']} runs")
+    cr_full = pub["crossover"]
+    print(f"crossover: median {cr_full['median']:.1%} [5-95 %: {cr_full['p5']:.1%}-"
+          f"{cr_full['p95']:.1%}] beside the thesis's {cr_full['thesis']:.0%}")
+    band_rows = [{"criterion": cname, "regulator": reg,
+                  **{k: e["offset_band"].get(k) for k in ("p5", "p50", "p95", "not_met")}}
+                 for cname, d in pub["deloading"].items()
+                 for reg, e in d["per_regulator"].items()]
+    print(pd.DataFrame(band_rows).to_string(index=False))
+
+# %%
+pd.DataFrame([{"claim": c["claim"], "kind": c["kind"], "mean share": round(c["mean_share"], 2),
+               "verdict": c["v_text"]} for c in (pub or {}).get("claims", [])])

@@ -83,23 +83,32 @@ class SolverPolicy:
         0.1 %:
 
         ============================  ==========  ==========  ==========
-        run                           f [mHz]     P_wind [%]  P_h [%]
+        run (2026-12-15)              f [mHz]     P_wind [%]  P_h [%]
         ============================  ==========  ==========  ==========
-        fast, DP5 (default)           0.070       0.0015      0.0002
-        interconnect, LSODA (default) 0.056       0.0016      0.0002
-        fast, DP5 rtol 1e-5           0.16        0.0057      0.0006
-        fast, LSODA rtol 1e-5         0.24        0.0073      0.0010
-        fast, DP5 rtol 1e-4           0.90        0.067       0.0033
-        fast, LSODA rtol 1e-4         1.5 (out)   0.047       0.0073
-        fast, DP5 rtol 1e-3           4.6 (out)   0.57 (out)  0.023
+        fast, BS23 (default)          0.092       0.0016      0.0003
+        fast, DP5 rtol 1e-6           0.174       0.0019      0.0005
+        fast, LSODA rtol 1e-6         0.098       0.0016      0.0003
+        fast, BS23 rtol 1e-5          0.178       0.0033      0.0006
+        fast, DP5 rtol 1e-5           0.225       0.0028      0.0006
+        fast, LSODA rtol 1e-5         0.37        0.0069      0.0011
+        fast, BS23 rtol 1e-4          0.176       0.013       0.0007
+        fast, DP5 rtol 1e-4           0.198       0.0069      0.0006
+        fast, LSODA rtol 1e-4         1.6 (out)   0.032       0.0052
+        fast, BS23 rtol 1e-3          0.32        0.089       0.0012
+        fast, DP5 rtol 1e-3           0.21        0.040       0.0006
+        fast, LSODA rtol 1e-3         8.2 (out)   0.21 (out)  0.038
         ============================  ==========  ==========  ==========
 
-        (atol = rtol / 100 in the scan.)  rtol 1e-5 passes too, with a margin of 4-6 on the
-        frequency; 1e-6 keeps a margin of 14 on the fast path and 18 on the reference path,
-        for parameter sweeps beyond the measured cases, and costs the stability-limited DP5
-        almost nothing (0.03-0.06 s per 600-s run either way; the interconnect takes
-        21-42 s).  The worst runs are the 36 % island in extreme wind, where limits that
-        switch a little earlier or later carry small differences forward.
+        (``bench_accuracy.py --case 22% 36% --no-interconnect --methods BS23 DP5 LSODA``;
+        atol = rtol / 100 in the scan.)  The explicit methods stay within the bounds down
+        to rtol 1e-3 because their steps are held by stability, not accuracy; 1e-6 keeps a
+        margin of 11 on the frequency for parameter sweeps beyond the measured cases, and
+        costs BS23 little (in normal wind it is stability-limited at every rtol; in extreme
+        wind rtol 1e-5 would be ~1.4x faster).  The reference path (interconnect, LSODA
+        1e-6) was within 0.029 mHz on the five cases measured the same day (the 22 % island,
+        normal wind and extreme-wind MPPT; ~65 s a run on the loaded machine).  The worst
+        runs are the 36 % island in extreme wind, where limits that switch a little earlier
+        or later carry small differences forward.
     ``max_step``
         default: the shortest input sample interval (1 s for the reference wind series);
         every input discontinuity (a ``{"steps": ...}`` input: trips, load steps) ends an
