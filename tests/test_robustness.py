@@ -314,3 +314,33 @@ def test_publish_script_refuses_a_reduced_map_and_records_the_publication(tmp_pa
     assert out["runs"] is None and out["x"] == 0.123457
     assert out["publication"]["commit"] == "abc" and out["publication"]["wall_s"] == 12.5
 
+
+
+def test_published_full_map_is_complete():
+    """The full map shipped with wtcontrol (wtcontrol/data/robustness_full.json): the
+    issue's >= 200 points x >= 20 seed pairs, every claim judged at every point, the
+    crossover from nearly every point x pair, both deloading bands over every point, and a
+    publication record the report quotes."""
+    import re
+
+    from wtcontrol.studies import robustness as study
+
+    pub = study.published()
+    assert pub is not None and pub["full"] is True and pub["quick"] is False
+    npts = len(pub["design"])
+    assert npts >= 200 and pub["pairs"] >= 20
+    assert {k: pub["settings"][k] for k in study.FULL} == study.FULL
+    assert set(pub["status_counts"]) == {"ok"}, pub["status_counts"]
+    assert len(pub["claims"]) >= 29
+    for c in pub["claims"]:
+        assert c["v_verdict"] and len(c["shares"]) == npts, c["claim"]
+    cr = pub["crossover"]
+    assert cr["n"] >= 0.9 * npts * pub["pairs"] and 0.15 <= cr["median"] <= 0.45
+    assert set(pub["deloading"]) == set(study.CRITERIA)
+    for d in pub["deloading"].values():
+        for reg in study.REGS:
+            assert d["per_regulator"][reg]["offset_band"]["n"] == npts
+    pb = pub["publication"]
+    assert re.fullmatch(r"[0-9a-f]{7,40}", pb["commit"]) and pb["wall_s"] > 0
+    md = study.report_section(pub)
+    assert f"commit {pb['commit']}" in md and "The crossover wind share" in md

@@ -16,9 +16,11 @@ Two forms:
   evaluation generated as a real module (so numba can cache it on disk) for
   :func:`wtcontrol.simulation.simulate`'s fast path.
 
-The fast path's integrator, :func:`dp5` (Dormand-Prince 5(4) with dense output, terminal
-monitors and a stiffness test), and the finite-difference Jacobian :func:`jac_fd` are
-compiled once for every assembly: they take the generated module's ``rhs_c`` as a numba
+The fast path's integrators -- :func:`dp5` (Dormand-Prince 5(4) with dense output,
+terminal monitors and a stiffness test), the default Bogacki-Shampine 3(2) of
+:mod:`wtcontrol.bs23` and the Rosenbrock-W of :mod:`wtcontrol.rosenbrock`, all with this
+signature -- and the finite-difference Jacobian :func:`jac_fd` are compiled once for every
+assembly: they take the generated module's ``rhs_c`` as a numba
 first-class function (a plain dispatcher argument would make numba compile, and not cache,
 a copy per assembly).
 """
