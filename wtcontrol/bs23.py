@@ -25,8 +25,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import JIT
-from .fused import PI_BETA, _monitor, _rhs_at
-from .rosenbrock import _hermite
+from .fused import PI_BETA, _initial_step, _monitor, _rhs_at
+from .rosenbrock import _hermite, _hermite_step_end
 
 __all__ = ["bs23", "BS_A", "BS_B", "BS_C", "BS_E"]
 
@@ -51,31 +51,9 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     nreject = 0
     _rhs_at(rhs, t0, x, tu, U, p, w, u, K[0])
     nfev += 1
-    # initial step (Hairer, Norsett & Wanner; as SciPy's select_initial_step, order 3)
-    d0 = 0.0
-    d1 = 0.0
-    for i in range(n):
-        sc = atol + abs(x[i]) * rtol
-        d0 += (x[i] / sc) ** 2
-        d1 += (K[0, i] / sc) ** 2
-    d0 = np.sqrt(d0 / n)
-    d1 = np.sqrt(d1 / n)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h0 = min(h0, t1 - t0)
-    for i in range(n):
-        xs[i] = x[i] + h0 * K[0, i]
-    _rhs_at(rhs, t0 + h0, xs, tu, U, p, w, u, K[1])
+    h = _initial_step(rhs, t0, t1, x, K[0], tu, U, p, w, u, xs, K[1], rtol, atol, max_step,
+                      2)
     nfev += 1
-    d2 = 0.0
-    for i in range(n):
-        sc = atol + abs(x[i]) * rtol
-        d2 += ((K[1, i] - K[0, i]) / sc) ** 2
-    d2 = np.sqrt(d2 / n) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 3.0)
-    h = min(100.0 * h0, h1, max_step)
     g_old = np.empty(nmon)
     for m in range(nmon):
         g_old[m] = _monitor(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
@@ -143,38 +121,9 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             rejected = True
             h = hh * max(0.2, 0.9 * err ** (-1.0 / 3.0))
         naccept += 1
-        ev = -1
-        th_ev = 2.0
-        for m in range(nmon):
-            g_new = _monitor(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
-            go = g_old[m]
-            d = mon_dir[m]
-            hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
-                   or (d >= 0 and go < 0.0 and g_new >= 0.0))
-            if hit:
-                lo = 0.0
-                hi = 1.0
-                for _ in range(60):
-                    mid = 0.5 * (lo + hi)
-                    if mon_kind[m] == 0:
-                        gm = _hermite(mon_idx[m], mid, hh, x, xn, K[0], K[3]) - mon_thr[m]
-                    else:
-                        gm = _monitor(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx,
-                                      mon_thr)
-                    if (gm > 0.0) == (go > 0.0) and gm != 0.0:
-                        lo = mid
-                    else:
-                        hi = mid
-                if hi < th_ev:
-                    th_ev = hi
-                    ev = m
-            g_old[m] = g_new
-        t_stop = t_new if ev < 0 else t + th_ev * hh
-        while k_out < t_eval.size and t_eval[k_out] <= t_stop:
-            theta = (t_eval[k_out] - t) / hh
-            for i in range(n):
-                X_out[i, k_out] = _hermite(i, theta, hh, x, xn, K[0], K[3])
-            k_out += 1
+        ev, th_ev, t_stop, k_out = _hermite_step_end(
+            t, hh, t_new, x, xn, K[0], K[3], tu, U, u, mon_kind, mon_idx, mon_thr, mon_dir,
+            g_old, t_eval, k_out, X_out)
         if ev >= 0:
             for i in range(n):
                 x_event[i] = _hermite(i, th_ev, hh, x, xn, K[0], K[3])

@@ -501,6 +501,39 @@ def _monitor(m, t, x, tu, U, u, mon_kind, mon_idx, mon_thr):
     return u[mon_idx[m]] - mon_thr[m]
 
 
+@kernel
+def _initial_step(rhs, t0, t1, x, f0, tu, U, p, w, u, xs, f1, rtol, atol, max_step,
+                  err_order):
+    """The first step of an explicit embedded pair whose error estimate has order
+    ``err_order`` (DP5 4, BS23 2): Hairer, Norsett & Wanner's rule, as SciPy's
+    select_initial_step, from f0 = f(t0, x); one evaluation of f (into ``f1``, ``xs``
+    scratch)."""
+    n = x.size
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        sc = atol + abs(x[i]) * rtol
+        d0 += (x[i] / sc) ** 2
+        d1 += (f0[i] / sc) ** 2
+    d0 = np.sqrt(d0 / n)
+    d1 = np.sqrt(d1 / n)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, t1 - t0)
+    for i in range(n):
+        xs[i] = x[i] + h0 * f0[i]
+    _rhs_at(rhs, t0 + h0, xs, tu, U, p, w, u, f1)
+    d2 = 0.0
+    for i in range(n):
+        sc = atol + abs(x[i]) * rtol
+        d2 += ((f1[i] - f0[i]) / sc) ** 2
+    d2 = np.sqrt(d2 / n) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (err_order + 1.0))
+    return min(100.0 * h0, h1, max_step)
+
+
 @_typed("dp5")
 def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, mon_kind,
         mon_idx, mon_thr, mon_dir, X_out, x_end, x_event):
@@ -516,31 +549,9 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
     nreject = 0
     _rhs_at(rhs, t0, x, tu, U, p, w, u, K[0])
     nfev += 1
-    # initial step (Hairer, Norsett & Wanner; as SciPy's select_initial_step)
-    d0 = 0.0
-    d1 = 0.0
-    for i in range(n):
-        sc = atol + abs(x[i]) * rtol
-        d0 += (x[i] / sc) ** 2
-        d1 += (K[0, i] / sc) ** 2
-    d0 = np.sqrt(d0 / n)
-    d1 = np.sqrt(d1 / n)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h0 = min(h0, t1 - t0)
-    for i in range(n):
-        xs[i] = x[i] + h0 * K[0, i]
-    _rhs_at(rhs, t0 + h0, xs, tu, U, p, w, u, K[1])
+    h = _initial_step(rhs, t0, t1, x, K[0], tu, U, p, w, u, xs, K[1], rtol, atol, max_step,
+                      4)
     nfev += 1
-    d2 = 0.0
-    for i in range(n):
-        sc = atol + abs(x[i]) * rtol
-        d2 += ((K[1, i] - K[0, i]) / sc) ** 2
-    d2 = np.sqrt(d2 / n) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** 0.2
-    h = min(100.0 * h0, h1, max_step)
     g_old = np.empty(nmon)
     for m in range(nmon):
         g_old[m] = _monitor(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)

@@ -132,6 +132,48 @@ def _hermite(i, theta, hh, x0, x1, f0, f1):
             + (-2.0 * t3 + 3.0 * t2) * x1[i] + (t3 - t2) * hh * f1[i])
 
 
+@kernel
+def _hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr,
+                      mon_dir, g_old, t_eval, k_out, X_out):
+    """After an accepted step from (t, x, f0) to (t_new, xn, f1) with the cubic Hermite
+    interpolant as dense output (ROS34PW2, BS23): the earliest terminal monitor crossing in
+    its direction, located by bisection (``g_old`` updated), and the output samples up to
+    it.  Returns (event or -1, its theta, the stop time, the new ``k_out``)."""
+    n = x.size
+    ev = -1
+    th_ev = 2.0
+    for m in range(mon_kind.size):
+        g_new = _monitor(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
+        go = g_old[m]
+        d = mon_dir[m]
+        hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
+               or (d >= 0 and go < 0.0 and g_new >= 0.0))
+        if hit:
+            lo = 0.0
+            hi = 1.0
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if mon_kind[m] == 0:
+                    gm = _hermite(mon_idx[m], mid, hh, x, xn, f0, f1) - mon_thr[m]
+                else:
+                    gm = _monitor(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+                if (gm > 0.0) == (go > 0.0) and gm != 0.0:
+                    lo = mid
+                else:
+                    hi = mid
+            if hi < th_ev:
+                th_ev = hi
+                ev = m
+        g_old[m] = g_new
+    t_stop = t_new if ev < 0 else t + th_ev * hh
+    while k_out < t_eval.size and t_eval[k_out] <= t_stop:
+        theta = (t_eval[k_out] - t) / hh
+        for i in range(n):
+            X_out[i, k_out] = _hermite(i, theta, hh, x, xn, f0, f1)
+        k_out += 1
+    return ev, th_ev, t_stop, k_out
+
+
 def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_age,
               mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event):
     n = x0.size
@@ -256,39 +298,9 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
         naccept += 1
         _rhs_at(rhs, t_new, xn, tu, U, p, w, u, f1)
         nfev += 1
-        # terminal monitors: the earliest crossing in the requested direction
-        ev = -1
-        th_ev = 2.0
-        for m in range(nmon):
-            g_new = _monitor(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
-            go = g_old[m]
-            d = mon_dir[m]
-            hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
-                   or (d >= 0 and go < 0.0 and g_new >= 0.0))
-            if hit:
-                lo = 0.0
-                hi = 1.0
-                for _ in range(60):
-                    mid = 0.5 * (lo + hi)
-                    if mon_kind[m] == 0:
-                        gm = _hermite(mon_idx[m], mid, hh, x, xn, f0, f1) - mon_thr[m]
-                    else:
-                        gm = _monitor(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx,
-                                      mon_thr)
-                    if (gm > 0.0) == (go > 0.0) and gm != 0.0:
-                        lo = mid
-                    else:
-                        hi = mid
-                if hi < th_ev:
-                    th_ev = hi
-                    ev = m
-            g_old[m] = g_new
-        t_stop = t_new if ev < 0 else t + th_ev * hh
-        while k_out < t_eval.size and t_eval[k_out] <= t_stop:
-            theta = (t_eval[k_out] - t) / hh
-            for i in range(n):
-                X_out[i, k_out] = _hermite(i, theta, hh, x, xn, f0, f1)
-            k_out += 1
+        ev, th_ev, t_stop, k_out = _hermite_step_end(
+            t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr, mon_dir,
+            g_old, t_eval, k_out, X_out)
         if ev >= 0:
             for i in range(n):
                 x_event[i] = _hermite(i, th_ev, hh, x, xn, f0, f1)
