@@ -415,7 +415,7 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
         fig, ax = plt.subplots(figsize=(8, 0.28 * len(cl) + 1.5))
         im = ax.imshow(np.clip(mat, 0, 1), aspect="auto", cmap="viridis", vmin=0, vmax=1)
         ax.set_xticks(range(len(names)),
-                      [textwrap.fill(p.label, 16) for p in rb.MAP_PARAMETERS], fontsize=6)
+                      [textwrap.fill(p.label, 12) for p in rb.MAP_PARAMETERS], fontsize=6)
         ax.set_yticks(range(len(cl)), [f"C{k}. " + textwrap.shorten(c["claim"], 66,
                                                                    placeholder="…")
                                        for k, c in enumerate(cl, start=1)], fontsize=6)
