@@ -27,6 +27,10 @@ from wtcontrol.studies import robustness as study
 TARGET = Path(__file__).resolve().parents[1] / "wtcontrol" / "data" / study.PUBLISHED_NAME
 
 
+class PublishError(ValueError):
+    """The summary cannot be published (the message names the file and why)."""
+
+
 def _rounded(o, digits: int = 6):
     """Floats to ``digits`` significant digits (the published file is package data; the
     shares and margins are statistics of 20 series, good to a few per cent)."""
@@ -45,10 +49,10 @@ def publish(src: Path, commit: str, workers: int, machine: str, note: str = "",
     try:
         s = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
-        raise SystemExit(f"publish_robustness: cannot read {path}: {exc}") from None
+        raise PublishError(f"cannot read {path}: {exc}") from None
     if s.get("full") is not True:
-        raise SystemExit(f"publish_robustness: {path} is not a full map (settings "
-                         f"{s.get('settings')}, full {s.get('full')})")
+        raise PublishError(f"{path} is not a full map (settings {s.get('settings')}, "
+                           f"full {s.get('full')})")
     bad = {k: v for k, v in (s.get("status_counts") or {}).items() if k != "ok"}
     if bad:
         print(f"publish_robustness: runs not ok: {bad} (published, and reported)",
@@ -73,4 +77,8 @@ if __name__ == "__main__":
     ap.add_argument("--machine", default="2-core machine")
     ap.add_argument("--note", default="")
     a = ap.parse_args()
-    print(publish(a.src, a.commit, a.workers, a.machine, a.note))
+    try:
+        print(publish(a.src, a.commit, a.workers, a.machine, a.note))
+    except PublishError as exc:
+        print(f"publish_robustness: error: {exc}", file=sys.stderr)
+        sys.exit(2)

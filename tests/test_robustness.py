@@ -304,7 +304,7 @@ def test_publish_script_refuses_a_reduced_map_and_records_the_publication(tmp_pa
     summary = {"full": False, "settings": {"n": 2}, "wall_s": 12.5, "runs": "/local/path",
                "status_counts": {"ok": 3}, "x": 0.123456789}
     (tmp_path / "robustness" / "summary.json").write_text(json.dumps(summary))
-    with pytest.raises(SystemExit, match="not a full map"):
+    with pytest.raises(pub.PublishError, match="not a full map"):
         pub.publish(tmp_path, "abc", 2, "test", target=tmp_path / "out.json")
     assert not (tmp_path / "out.json").exists()
     summary["full"] = True
