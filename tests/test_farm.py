@@ -145,3 +145,36 @@ def test_user_regulator_refused():
     with pytest.raises(ParameterError, match="not a user's regulator"):
         build_island(regulator=ct.tf([1.0], [1.0, 1.0], inputs="f", outputs="P_aux"),
                      farm="individual", n_turbines=2)
+
+
+def test_scratch_kernels_equal_the_plain_python_layout():
+    """The farm's update reads the turbines' work vectors its output kernel left in the
+    block's scratch (BlockSpec.scratch), so each turbine's outputs are evaluated once per
+    right-hand side: the generated module (rhs_c, outputs) and the plain-Python layout
+    (rhs_into, outputs_into, as the linearisation and the no-JIT path use them) give the
+    same dx/dt and signals, bit for bit up to rounding (1e-12 of max(1, |dx|)), at a state
+    away from equilibrium with a different wind at each turbine."""
+    asm = build_island(regulator="c-reg", farm="individual", n_turbines=N)
+    inputs = island_inputs(asm, _diverse_wind(8.0))
+    res = simulate(asm, inputs, 8.0)
+    assert res.ok
+    lay = asm.layout
+    x = np.array([res.states[n][-1] for n in asm.state_names])
+    x = x * (1.0 + 1e-3 * np.sin(np.arange(x.size)))  # off the trajectory
+    u = np.array([res[n][-1] for n in asm.inputs], dtype=float)
+    p = lay.pack_params(res.params)
+    dx_c, dx_py = np.empty(lay.nx), np.empty(lay.nx)
+    w_c, w_py = np.zeros(lay.nw), np.zeros(lay.nw)
+    asm.fast.rhs_c(x, u, p, w_c, dx_c)
+    lay.rhs_into(x, u, p, w_py, dx_py)
+    np.testing.assert_allclose(dx_c, dx_py, rtol=0, atol=1e-12 * _scale(dx_py))
+    np.testing.assert_allclose(w_c[:lay.nsig], w_py[:lay.nsig], rtol=0,
+                               atol=1e-12 * _scale(w_py[:lay.nsig]))
+    # and the farm's update did not evaluate stale scratch: a second evaluation at another
+    # state from a cleared work vector gives that state's derivative
+    x2 = x * (1.0 + 1e-3 * np.cos(np.arange(x.size)))
+    dx_a, dx_b = np.empty(lay.nx), np.empty(lay.nx)
+    asm.fast.rhs_c(x2, u, p, w_c, dx_a)
+    asm.fast.rhs_c(x2, u, p, np.zeros(lay.nw), dx_b)
+    np.testing.assert_array_equal(dx_a, dx_b)
+    assert np.max(np.abs(dx_a - dx_c)) > 1e-6  # the states differ enough to matter

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["kernel", "JIT"]
+__all__ = ["kernel", "inline_kernel", "JIT"]
 
 JIT = os.environ.get("WTCONTROL_NO_JIT", "") in ("", "0")
 
@@ -35,8 +35,22 @@ if JIT:
         """Compile ``func`` with numba (nopython, cached on disk)."""
         return numba.njit(cache=True, nogil=True)(func)
 
+    def inline_kernel(func):
+        """Compile ``func`` (a :func:`kernel` or a plain function) to be inlined into its
+        callers at numba's IR level (``inline="always"``).  The fused right-hand side
+        (:mod:`wtcontrol.fused`) calls each block kernel on slices of its state, signal and
+        parameter vectors; as separate calls every slice costs an atomic reference count
+        increment and decrement, ~70 of them per island evaluation (847 ns); inlined, the
+        compiler drops them (227 ns, the same results bit for bit; issue 13)."""
+        return numba.njit(inline="always", cache=True, nogil=True)(
+            getattr(func, "py_func", func))
+
 else:  # pragma: no cover - exercised only with WTCONTROL_NO_JIT=1
 
     def kernel(func):
         """Return ``func`` unchanged (JIT disabled)."""
         return func
+
+    def inline_kernel(func):
+        """Return the plain function of ``func`` (JIT disabled)."""
+        return getattr(func, "py_func", func)

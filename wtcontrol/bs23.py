@@ -42,16 +42,19 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     n = x0.size
     nmon = mon_kind.size
     u = np.empty(U.shape[0])
-    K = np.empty((4, n))
+    k0 = np.empty(n)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
     x = x0.copy()
     xs = np.empty(n)
     xn = np.empty(n)
     nfev = 0
     naccept = 0
     nreject = 0
-    _rhs_at(rhs, t0, x, tu, U, p, w, u, K[0])
+    _rhs_at(rhs, t0, x, tu, U, p, w, u, k0)
     nfev += 1
-    h = _initial_step(rhs, t0, t1, x, K[0], tu, U, p, w, u, xs, K[1], rtol, atol, max_step,
+    h = _initial_step(rhs, t0, t1, x, k0, tu, U, p, w, u, xs, k1, rtol, atol, max_step,
                       2)
     nfev += 1
     g_old = np.empty(nmon)
@@ -81,22 +84,21 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             if t_new > t1:
                 t_new = t1
             hh = t_new - t
-            for s in range(1, 3):
-                for i in range(n):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += BS_A[s, j] * K[j, i]
-                    xs[i] = x[i] + hh * acc
-                _rhs_at(rhs, t + BS_C[s] * hh, xs, tu, U, p, w, u, K[s])
+            # the stages in separate vectors (views K[s] of one array would cost a
+            # reference count each) -- the same arithmetic as the tableau BS_A, BS_B
             for i in range(n):
-                xn[i] = x[i] + hh * (BS_B[0] * K[0, i] + BS_B[1] * K[1, i]
-                                     + BS_B[2] * K[2, i])
-            _rhs_at(rhs, t_new, xn, tu, U, p, w, u, K[3])
+                xs[i] = x[i] + hh * (BS_A[1, 0] * k0[i])
+            _rhs_at(rhs, t + BS_C[1] * hh, xs, tu, U, p, w, u, k1)
+            for i in range(n):
+                xs[i] = x[i] + hh * (BS_A[2, 0] * k0[i] + BS_A[2, 1] * k1[i])
+            _rhs_at(rhs, t + BS_C[2] * hh, xs, tu, U, p, w, u, k2)
+            for i in range(n):
+                xn[i] = x[i] + hh * (BS_B[0] * k0[i] + BS_B[1] * k1[i] + BS_B[2] * k2[i])
+            _rhs_at(rhs, t_new, xn, tu, U, p, w, u, k3)
             nfev += 3
             err = 0.0
             for i in range(n):
-                e = (BS_E[0] * K[0, i] + BS_E[1] * K[1, i] + BS_E[2] * K[2, i]
-                     + BS_E[3] * K[3, i])
+                e = BS_E[0] * k0[i] + BS_E[1] * k1[i] + BS_E[2] * k2[i] + BS_E[3] * k3[i]
                 sc = atol + max(abs(x[i]), abs(xn[i])) * rtol
                 err += (hh * e / sc) ** 2
             err = np.sqrt(err / n)
@@ -122,11 +124,11 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             h = hh * max(0.2, 0.9 * err ** (-1.0 / 3.0))
         naccept += 1
         ev, th_ev, t_stop, k_out = _hermite_step_end(
-            t, hh, t_new, x, xn, K[0], K[3], tu, U, u, mon_kind, mon_idx, mon_thr, mon_dir,
+            t, hh, t_new, x, xn, k0, k3, tu, U, u, mon_kind, mon_idx, mon_thr, mon_dir,
             g_old, t_eval, k_out, X_out)
         if ev >= 0:
             for i in range(n):
-                x_event[i] = _hermite(i, th_ev, hh, x, xn, K[0], K[3])
+                x_event[i] = _hermite(i, th_ev, hh, x, xn, k0, k3)
                 x_end[i] = x_event[i]
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
         # stiffness test (as Hairer's for dopri5): h |lambda| estimated from the last two
@@ -135,7 +137,7 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
         num = 0.0
         den = 0.0
         for i in range(n):
-            num += (K[3, i] - K[2, i]) ** 2
+            num += (k3[i] - k2[i]) ** 2
             den += (xn[i] - xs[i]) ** 2
         hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
         if hh < stiff_step and hlam > 2.4:
@@ -151,7 +153,7 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
                 n_stiff = 0
         for i in range(n):
             x[i] = xn[i]
-            K[0, i] = K[3, i]
+            k0[i] = k3[i]
         t = t_new
     for i in range(n):
         x_end[i] = x[i]

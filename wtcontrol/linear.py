@@ -517,9 +517,16 @@ def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None
 def _block_rhs(spec):
     """A block's kernels as one ``rhs(x, u, p, w, dx)``: outputs into ``w``, then dx/dt."""
     update, output = spec.update, spec.output
-    nx = len(spec.states)
+    nx, ny, ns = len(spec.states), len(spec.outputs), spec.scratch
 
     def rhs(x, u, p, w, dx):
+        if ns:  # the output kernel also leaves the update's scratch (BlockSpec.scratch)
+            y = np.empty(ny + ns)
+            output(x, u, p, y)
+            w[:ny] = y[:ny]
+            if nx:
+                update(x, y[ny:], p, dx)
+            return
         output(x, u, p, w)
         if nx:
             update(x, u, p, dx)

@@ -478,10 +478,10 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         path = "fused"
         kw = policy.kwargs(_min_dt(tu), path)
     if path == "fast":
-        T, X, status, events, stats = _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw,
+        p = asm.layout.pack_params(prm)
+        T, X, status, events, stats = _run_fast(asm, p, tu, U, breaks, x0, t_out, kw,
                                                 events_fns, ev_meta, policy)
         # every signal from the compiled output evaluation of the fused kernels
-        p = asm.layout.pack_params(prm)
         sig_idx = np.arange(len(asm.layout.signal_names), dtype=np.int64)
         Y = asm.outputs_grid(T, X, tu, U, p, sig_idx)
         signals = {n: Y[i] for i, n in enumerate(asm.layout.signal_names)}
@@ -543,13 +543,12 @@ def _segments(t_end, breaks):
     return list(zip(edges[:-1], edges[1:], strict=True))
 
 
-def _run_fast(asm, prm, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy):
+def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy):
     """The compiled fused right-hand side, segment by segment (restarting at each input
     discontinuity): the compiled DP5 integrator, or scipy's ``solve_ivp`` (implicit methods
     get the compiled Jacobian).  DP5 hands a segment over to ``policy.stiff_method`` from
     the time its steps become stability-limited below ``policy.stiff_step``."""
-    fast = asm.fast
-    p = asm.layout.pack_params(prm)
+    fast = asm.fast  # p: the packed parameters (Layout.pack_params)
     w = np.zeros(asm.layout.nw)
     rhs_t, jac_t = fast.rhs_t, fast.jac_t
     seg = {"tu": tu, "U": U}  # the inputs as seen from inside the current segment

@@ -216,7 +216,8 @@ class Assembly:
 
     def eval_rhs(self, x, u, p, w, dx) -> None:
         """dx/dt at state ``x``, inputs ``u``, packed parameters ``p``."""
-        x, u = np.asarray(x, float), np.asarray(u, float)
+        # the compiled rhs takes contiguous arrays only (FusedSystem.rhs is rhs_c)
+        x, u = np.ascontiguousarray(x, float), np.ascontiguousarray(u, float)
         if self.layout.compilable:
             self.fast.rhs(x, u, p, w, dx)
         else:

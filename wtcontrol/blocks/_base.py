@@ -39,6 +39,12 @@ class BlockSpec:
     feedthrough: bool
     #: False for plain-Python functions (a user's nlsys): the fused module cannot call them
     compiled: bool = True
+    #: work values the output kernel leaves for the update kernel [count]: the output
+    #: kernel then writes ``len(outputs) + scratch`` values, and the update kernel is given
+    #: the last ``scratch`` of them in place of the inputs -- for a block whose update needs
+    #: what its output computed (the individual farm, :mod:`wtcontrol.farm`, which would
+    #: otherwise evaluate every turbine's outputs twice per right-hand side)
+    scratch: int = 0
 
 
 def pack(params: Mapping[str, Any], keys: Sequence[str]) -> np.ndarray:
@@ -77,15 +83,22 @@ def make_block(spec: BlockSpec, params: Mapping[str, Any]) -> ct.NonlinearIOSyst
     nx, ny = len(spec.states), len(spec.outputs)
     upd_k, out_k = spec.update, spec.output
 
+    ns = spec.scratch
+
     def updfcn(t, x, u, params):
         dx = np.empty(nx)
-        upd_k(np.asarray(x, dtype=float), np.asarray(u, dtype=float), pack(params, keys), dx)
+        x, u, p = np.asarray(x, dtype=float), np.asarray(u, dtype=float), pack(params, keys)
+        if ns:
+            y = np.empty(ny + ns)
+            out_k(x, u, p, y)
+            u = y[ny:]
+        upd_k(x, u, p, dx)
         return dx
 
     def outfcn(t, x, u, params):
-        y = np.empty(ny)
+        y = np.empty(ny + ns)
         out_k(np.asarray(x, dtype=float), np.asarray(u, dtype=float), pack(params, keys), y)
-        return y
+        return y[:ny] if ns else y
 
     kwargs = {"states": list(spec.states)} if nx else {}
     sys = ct.nlsys(
