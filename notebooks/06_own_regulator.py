@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3 (ipykernel)
 #     language: python
@@ -38,12 +40,10 @@ import os
 
 import control as ct
 import matplotlib.pyplot as plt
-import numpy as np
 import pandas as pd
 
 from wtcontrol import examples
 from wtcontrol.island import build_island, island_inputs
-from wtcontrol.linear import analyse_point, operating_point
 from wtcontrol.scenario import Scenario, run_many
 from wtcontrol.simulation import simulate
 from wtcontrol.testing import check_frequency_in_band, check_nadir_above, check_stable
