@@ -177,6 +177,9 @@ def _design_frame(frame):
     idx = pd.MultiIndex.from_frame(d[["kind", "case", "seed"]])
     d["energy_yield"] = d["energy_MWh"].to_numpy() / ref_e.reindex(idx).to_numpy()
     d.loc[~ok, list(METRICS)] = np.nan
+    # the sweep's metadata stays with the sweep table: pandas deep-copies attrs into every
+    # derived frame, which made each of the ~1300 selections below cost ~4 ms
+    d.attrs = {}
     return d
 
 
@@ -253,9 +256,10 @@ def _claim_runs(d, i: int, seeds: dict[str, list[int]]) -> dict[str, dict] | Non
         want[key("p-reg", off, pitch=False)] = {"regulator": "p-reg", "beta0": OFFSETS[off],
                                                 "pitch": False}
     runs = {}
+    by_seed = {s: d[d["seed"] == s] for s in {sn, sx}}
     for k, sel in want.items():
         seed = sx if sel.get("kind") == "extreme" else sn
-        rows = _select(d[d["seed"] == seed], **sel)
+        rows = _select(by_seed[seed], **sel)
         if len(rows) != 1 or rows["status"].iloc[0] != "ok":
             return None
         r = rows.iloc[0]
