@@ -5,7 +5,8 @@
 seed: each turbine its own rotor-effective wind, :func:`wtcontrol.wind.turbine_winds`) for
 1, 5, 20 and 50 individual turbines, with the aggregated farm (the thesis's, fed the same
 field's farm mean) as the baseline in the same run.  Prints, per row: states, right-hand
-side evaluations and steps of the compiled default integrator (BS23), wall time of ``simulate`` (median of
+side evaluations and steps of the compiled default integrator (BS23; DP5 for 10 or more
+individual turbines), wall time of ``simulate`` (median of
 repeats, kernels compiled and the field cached beforehand), the ratio to real time, the cost
 per right-hand side evaluation and per state and evaluation (on the process's CPU time,
 which a loaded machine disturbs less than the wall time), and the goal line (issue 13: the
@@ -23,7 +24,7 @@ import numpy as np
 from _timing import timed
 
 from wtcontrol.island import build_island, island_inputs
-from wtcontrol.simulation import simulate
+from wtcontrol.simulation import DP5_FROM_TURBINES, simulate
 from wtcontrol.wind import REFERENCE_SEEDS, turbine_winds
 
 T_END = 600.0
@@ -53,6 +54,7 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> li
         nfev = st.get("nfev", 0)
         nx = asm.layout.nx
         rows.append({"farm": label, "turbines": n, "states": nx, "nfev": nfev,
+                     "method": res.meta["solver"]["method"],
                      "steps": st.get("steps", 0), "wall_s": wall, "x_real_time": T_END / wall,
                      "cpu_s": cpu_s, "x_real_time_cpu": T_END / cpu_s,
                      "us_per_rhs": cpu_s / max(nfev, 1) * 1e6,
@@ -72,15 +74,18 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> li
 
 def _print(rows, regulator):
     print(f"600-s island (22 %), {regulator}, normal wind (coherent field, seed "
-          f"{REFERENCE_SEEDS['normal']}), fast path (compiled BS23, the default), median wall time")
-    hdr = (f"{'farm':22s} {'n':>3s} {'states':>6s} {'nfev':>7s} {'steps':>6s} {'wall [s]':>9s} "
+          f"{REFERENCE_SEEDS['normal']}), fast path (its default compiled integrator: BS23, "
+          f"DP5 from {DP5_FROM_TURBINES} individual turbines), median wall time")
+    hdr = (f"{'farm':22s} {'n':>3s} {'states':>6s} {'method':>6s} {'nfev':>7s} {'steps':>6s} "
+           f"{'wall [s]':>9s} "
            f"{'x real':>8s} {'cpu [s]':>8s} {'x real (cpu)':>12s} {'us/rhs':>7s} "
            f"{'ns/state/rhs':>12s} {'1st call [s]':>12s} "
            f"{'f std [mHz]':>11s} {'nadir [Hz]':>10s}")
     print(hdr)
     print("-" * len(hdr))
     for r in rows:
-        print(f"{r['farm']:22s} {r['turbines']:3d} {r['states']:6d} {r['nfev']:7d} "
+        print(f"{r['farm']:22s} {r['turbines']:3d} {r['states']:6d} {r['method']:>6s} "
+              f"{r['nfev']:7d} "
               f"{r['steps']:6d} {r['wall_s']:9.3f} {r['x_real_time']:8.0f} {r['cpu_s']:8.3f} "
               f"{r['x_real_time_cpu']:12.0f} "
               f"{r['us_per_rhs']:7.2f} {r['ns_per_state_rhs']:12.1f} {r['first_call_s']:12.2f} "

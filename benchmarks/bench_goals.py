@@ -20,9 +20,10 @@ Rows (the issue's table):
    <= 8 s.  The wind fields of the seeds are made first and the kernels compiled (both
    cached on disk), so that neither run pays for them.
 5. ``farm20``: the island with 20 individual turbines, 600 s on the fast path, each turbine
-   driven by its own rotor-effective wind of the coherent field; the baseline is the
-   aggregated farm on the same field's mean, and the compiled DP5.  Goal: >= 2000x real
-   time.
+   driven by its own rotor-effective wind of the coherent field, with the default
+   integrator (DP5 from 10 individual turbines, SolverPolicy); the baselines are the
+   aggregated farm on the same field's mean, and the other compiled explicit pair (BS23).
+   Goal: >= 2000x real time.
 
 Every command runs on this machine as it is: on a shared machine the wall times carry the
 other load (printed).
@@ -162,14 +163,16 @@ def row_farm20(repeat: int) -> dict:
     inputs = island_inputs(asm, field, {"steps": [(0.0, p0), (300.0, p0 + 5.0)]})
     simulate(asm, {**inputs, "P_load": p0}, 10.0)  # compile (cached on disk)
     wall, res = timed(lambda: simulate(asm, inputs, T_END), repeat)
-    wall_dp5, _ = timed(lambda: simulate(asm, inputs, T_END,
-                                         policy=SolverPolicy(method="DP5")), repeat)
+    method = res.meta["solver"]["method"]  # the default for 20 turbines (SolverPolicy)
+    other = "BS23" if method == "DP5" else "DP5"
+    wall_o, _ = timed(lambda: simulate(asm, inputs, T_END,
+                                       policy=SolverPolicy(method=other)), repeat)
     agg, ag_in = _island_case()
     wall_agg, _ = timed(lambda: simulate(agg, ag_in, T_END), repeat)
     x_real = T_END / wall
     return {"row": "farm20", "now": f"{wall:.3f} s, {x_real:,.0f}x real time "
-                                    f"({asm.layout.nx} states)",
-            "baseline": f"compiled DP5 {wall_dp5:.3f} s; aggregated farm {wall_agg:.3f} s "
+                                    f"({asm.layout.nx} states, {method})",
+            "baseline": f"compiled {other} {wall_o:.3f} s; aggregated farm {wall_agg:.3f} s "
                         f"({agg.layout.nx} states)",
             "met": bool(x_real >= GOALS["farm20"]["x_real"] and res.ok), "wall_s": wall,
             "x_real_time": x_real, "states": asm.layout.nx}

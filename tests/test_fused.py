@@ -227,6 +227,24 @@ def test_policy_checks():
         SolverPolicy(stiff_method="DP5")
 
 
+def test_auto_method_for_individual_farms():
+    """"auto" runs DP5 on individual farms of DP5_FROM_TURBINES or more turbines (their
+    steps are held by accuracy), BS23 otherwise; an explicit method is kept."""
+    from types import SimpleNamespace
+
+    from wtcontrol.simulation import DP5_FROM_TURBINES
+
+    def farm(n):
+        return SimpleNamespace(meta={"farm": "individual", "n_turbines": n})
+
+    aggregated = SimpleNamespace(meta={"farm": "aggregated", "n_turbines": 20})
+    assert SolverPolicy().method_for("fast", farm(DP5_FROM_TURBINES)) == "DP5"
+    assert SolverPolicy().method_for("fast", farm(DP5_FROM_TURBINES - 1)) == "BS23"
+    assert SolverPolicy().method_for("fast", aggregated) == "BS23"
+    assert SolverPolicy().method_for("interconnect", farm(50)) == "LSODA"
+    assert SolverPolicy(method="BS23").method_for("fast", farm(50)) == "BS23"
+
+
 def test_python_jacobian_equals_the_compiled_one(isl):
     """FusedSystem.jacobian (a Python loop over the compiled right-hand side, so that the
     default run compiles no Jacobian kernel: issue 13, item 4) gives jac_fd's numbers."""

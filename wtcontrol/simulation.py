@@ -47,6 +47,12 @@ DP5_METHOD = "DP5"
 BS23_METHOD = "BS23"
 #: the compiled integrator of the fast path (see :class:`SolverPolicy`)
 COMPILED_METHOD = BS23_METHOD
+#: individual farms of at least this many turbines run the compiled DP5 under "auto"
+#: (measured, 600-s 22 % island, normal wind, rtol 1e-6, 2026-12-15: BS23 / DP5 wall
+#: 23.7 / 29.4 ms at 1 turbine, 71 / 79 ms at 5, 155 / 151 ms at 10, 317 / 306 ms at 20,
+#: 885 / 794 ms at 50 -- each turbine in its own turbulence, the steps are held by
+#: accuracy, not stability, and the fifth order takes half BS23's steps)
+DP5_FROM_TURBINES = 10
 #: the compiled linearly implicit integrator (Rosenbrock-W, :mod:`wtcontrol.rosenbrock`)
 ROSENBROCK_METHOD = "ROS34PW2"
 COMPILED_METHODS = (DP5_METHOD, BS23_METHOD, ROSENBROCK_METHOD)
@@ -74,6 +80,10 @@ class SolverPolicy:
         with the step capped inside their stability region for the Jacobian there (no
         step-size chatter at the edge), and hand a segment to ``stiff_method`` (LSODA) where
         that cap, or Hairer's stiffness test, puts the step below ``stiff_step`` [s].
+        An individual farm (``build_island(farm="individual")``) of
+        :data:`DP5_FROM_TURBINES` or more turbines runs DP5 under "auto": each turbine in
+        its own turbulence holds the step by accuracy, not stability, and there the fifth
+        order's fewer steps win (measured, see :data:`DP5_FROM_TURBINES`).
     ``rtol``, ``atol``
         1e-6 and 1e-8, from ``benchmarks/bench_accuracy.py`` (600-s island runs, 22 % and
         36 %, normal and extreme reference wind, MPPT at 0° and f-reg, P-reg, c-reg at 3.3°;
@@ -142,21 +152,29 @@ class SolverPolicy:
                 raise ParameterError(f"SolverPolicy: {name} must be a scipy solve_ivp "
                                      f"method, got {getattr(self, name)!r}")
 
-    def method_for(self, path: str) -> str:
-        """The method a path uses: "auto" is the compiled DP5 on the fast path and
-        ``reference_method`` on the python-control paths."""
+    def method_for(self, path: str, asm=None) -> str:
+        """The method a path uses: "auto" is the compiled BS23 on the fast path (the
+        compiled DP5 for an individual farm ``asm`` of at least :data:`DP5_FROM_TURBINES`
+        turbines) and ``reference_method`` on the python-control paths."""
         if self.method == "auto":
-            return COMPILED_METHOD if path == "fast" else self.reference_method
+            if path != "fast":
+                return self.reference_method
+            meta = getattr(asm, "meta", None) or {}
+            if (meta.get("farm") == "individual"
+                    and meta.get("n_turbines", 0) >= DP5_FROM_TURBINES):
+                return DP5_METHOD
+            return COMPILED_METHOD
         if self.method in COMPILED_METHODS and path != "fast":
             raise ParameterError(f"method {self.method!r} (compiled) runs on the fast path "
                                  f"only, not on path {path!r}")
         return self.method
 
-    def kwargs(self, input_dt: float, path: str = "fast") -> dict[str, Any]:
+    def kwargs(self, input_dt: float, path: str = "fast", asm=None) -> dict[str, Any]:
         """``solve_ivp`` settings: ``max_step`` defaults to the shortest input sample
-        interval ``input_dt`` [s]."""
+        interval ``input_dt`` [s]; ``asm`` the assembly (for "auto", see
+        :meth:`method_for`)."""
         ms = self.max_step if self.max_step is not None else input_dt
-        return {"method": self.method_for(path), "rtol": self.rtol, "atol": self.atol,
+        return {"method": self.method_for(path, asm), "rtol": self.rtol, "atol": self.atol,
                 "max_step": ms}
 
 
@@ -468,7 +486,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         if t_out[-1] < t_end - 1e-9:
             t_out = np.append(t_out, t_end)
     t_out = np.asarray(t_out, float)
-    kw = policy.kwargs(_min_dt(tu), path)
+    kw = policy.kwargs(_min_dt(tu), path, asm)
 
     events_fns, ev_meta = ([], []) if not monitors else _monitor_events(asm, tu, U, prm)
     note = None
@@ -476,7 +494,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         # a user's Python nlsys regulator: no compiled kernels, the fused path runs it
         note = f"fast path not used: {asm.fast_note}"
         path = "fused"
-        kw = policy.kwargs(_min_dt(tu), path)
+        kw = policy.kwargs(_min_dt(tu), path, asm)
     if path == "fast":
         p = asm.layout.pack_params(prm)
         T, X, status, events, stats = _run_fast(asm, p, tu, U, breaks, x0, t_out, kw,
