@@ -24,9 +24,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._jit import JIT
-from .fused import PI_BETA, _initial_step, _monitor, _rhs_at
-from .rosenbrock import _hermite, _hermite_step_end
+from ._jit import JIT, inline_kernel
+from .fused import PI_BETA, _initial_step, _monitor, interp_rows
+from .rosenbrock import _hermite
+from .rosenbrock import _hermite_step_end as _hermite_step_end_k
+
+# the default integrator inlines its per-stage and per-step helpers (input interpolation,
+# the right-hand side call, monitors and output samples): ~7 % of an island run, for ~1-2 s
+# more compile on a new user's first run; DP5 and ROS34PW2 call them
+_hermite_step_end = inline_kernel(_hermite_step_end_k)
+_interp = inline_kernel(interp_rows)
+
+
+@inline_kernel
+def _rhs_at(rhs, t, x, tu, U, p, w, u, dx):
+    # fused._rhs_at with the interpolation inlined too
+    _interp(t, tu, U, u)
+    rhs(x, u, p, w, dx)
 
 __all__ = ["bs23", "BS_A", "BS_B", "BS_C", "BS_E"]
 

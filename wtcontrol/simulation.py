@@ -207,17 +207,16 @@ class Result(ct.TimeResponseData):
         self.meta = dict(meta or {})
         inputs = [n for n in self.meta.get("inputs", []) if n in signals]
         outputs = [n for n in signals if n not in inputs]
-        # one array per kind; the by-name dictionaries are views of its rows (no copy)
-        Y = np.empty((len(outputs), t.size))
-        for i, n in enumerate(outputs):
-            Y[i] = signals[n]
-        U = np.empty((len(inputs), t.size))
-        for i, n in enumerate(inputs):
-            U[i] = signals[n]
+        # one array per kind (TimeResponseData copies the rows into it: np.array of the
+        # list); the by-name dictionaries are views of its rows (no copy)
+        def rows(names, d):
+            return [np.asarray(d[n], dtype=float) for n in names] if names else \
+                np.empty((0, t.size))
+
+        Y = rows(outputs, signals)
+        U = rows(inputs, signals)
         snames = list(states)
-        X = np.empty((len(snames), t.size))
-        for i, n in enumerate(snames):
-            X[i] = states[n]
+        X = rows(snames, states)
         super().__init__(
             t, Y, states=X if snames else None, inputs=U if inputs else None, issiso=False,
             output_labels=outputs, state_labels=snames, input_labels=inputs or None,
@@ -669,7 +668,14 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
             x = _advance(fun, sol.t[-1], b, x, scipy_kw)
     T = np.concatenate(Ts)
     X = np.concatenate(Xs, axis=1)
-    T, keep = np.unique(T, return_index=True)
+    # the segments' samples in order: drop the repeated segment ends (np.unique's result,
+    # without its sort, when T does not decrease)
+    dT = np.diff(T)
+    if np.all(dT >= 0.0):
+        keep = np.flatnonzero(np.r_[True, dT > 0.0])
+        T = T[keep]
+    else:  # pragma: no cover - the segments come in order
+        T, keep = np.unique(T, return_index=True)
     return T, X[:, keep], status, events, stats
 
 
