@@ -56,6 +56,9 @@ class stage:  # noqa: N801 - used as a context manager, like a function
         self.enabled = enabled
         self.note = ""
         self.seconds: float | None = None
+        #: the stage's own duration when it ran elsewhere (a side process) and this block
+        #: only collected it: the line reports this instead of the time spent waiting
+        self.ran_for: float | None = None
 
     def __enter__(self) -> stage:
         self._t0 = time.perf_counter()
@@ -63,6 +66,8 @@ class stage:  # noqa: N801 - used as a context manager, like a function
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         self.seconds = time.perf_counter() - self._t0
+        if self.ran_for is not None:
+            self.seconds = self.ran_for
         if self.enabled:
             extra = f" ({self.note})" if self.note else ""
             if exc_type is None:

@@ -13,6 +13,7 @@ this code is in ``<out>/robustness/`` (:func:`wtcontrol.studies.robustness.for_r
 from __future__ import annotations
 
 import importlib
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -131,13 +132,59 @@ def _optional(modname: str):
         return None
 
 
+#: the optional studies, in the report's order
+OPTIONAL = (("farm", "wtcontrol.studies.ch6_farm"),
+            ("stats", "wtcontrol.studies.ch6_statistics"),
+            ("stability", "wtcontrol.studies.stability"),
+            ("ch7", "wtcontrol.studies.ch7_black_start"),
+            ("robustness", "wtcontrol.studies.robustness"))
+#: single-core studies that run in a side process, beside the others, when more than one
+#: worker may run (issue 13: ~8 s of one core that otherwise ran alone); their progress
+#: lines and report sections keep the order above
+SIDE = ("farm", "ch7")
+
+
+def _side_study(modname: str, quick: bool, out: Path) -> tuple[dict[str, Any], float]:
+    mod = importlib.import_module(modname)
+    t = time.perf_counter()
+    res = mod.main(quick=quick, out=out)
+    return res, time.perf_counter() - t
+
+
+def _side_published(out: Path) -> dict[str, Any] | None:
+    # the published robustness map's figures (single-core drawing, ~4 s)
+    from wtcontrol.studies.robustness import published_for_report
+
+    return published_for_report(out)
+
+
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
          progress: bool = True) -> dict[str, Any]:
     """Run all studies and write ``<out>/report.md`` and ``<out>/report.html``; return a
     dict of what ran."""
+    out = Path(out)
+    n_workers = workers if workers is not None else (os.cpu_count() or 1)
+    side: dict[str, Any] = {}
+    if n_workers > 1:
+        from wtcontrol._workers import process_pool
+
+        pool = process_pool(1)
+        side = {name: pool.submit(_side_study, modname, quick, out)
+                for name, modname in OPTIONAL
+                if name in SIDE and _optional(modname) is not None}
+        if _optional("wtcontrol.studies.robustness") is not None:
+            side["robustness_published"] = pool.submit(_side_published, out)
+    try:
+        return _main(quick, out, workers, progress, side)
+    finally:
+        if side:
+            pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _main(quick: bool, out: Path, workers: int | None, progress: bool,
+          side: dict[str, Any]) -> dict[str, Any]:
     from wtcontrol.studies import ch6_island, sec5_2_demo
 
-    out = Path(out)
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
     sections = [HEADER.format(provenance=provenance_line()), calibration_section()]
@@ -156,22 +203,23 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
 
     ran = {"sec5_2": True, "ch6": True}
     extra: dict[str, Any] = {}  # counts of the optional studies
-    for name, modname in (("farm", "wtcontrol.studies.ch6_farm"),
-                          ("stats", "wtcontrol.studies.ch6_statistics"),
-                          ("stability", "wtcontrol.studies.stability"),
-                          ("ch7", "wtcontrol.studies.ch7_black_start"),
-                          ("robustness", "wtcontrol.studies.robustness")):
+    for name, modname in OPTIONAL:
         mod = _optional(modname)
         ran[name] = mod is not None
         if mod is None:
             continue
         t = time.perf_counter()
-        with stage(f"{name} ({modname})", progress):  # one line when piped (issue 15, item 6)
-            if hasattr(mod, "for_reproduce"):  # the robustness map: its quick version
-                res = mod.for_reproduce(out=out, workers=workers)
+        with stage(f"{name} ({modname})", progress) as st:  # one line when piped (issue 15)
+            if name in side:  # ran in the side process: collect it (its error is raised)
+                res, st.ran_for = side[name].result()
+                st.note = "beside the other studies"
+            elif hasattr(mod, "for_reproduce"):  # the robustness map: its quick version
+                pub = side.get("robustness_published")
+                res = mod.for_reproduce(out=out, workers=workers,
+                                        published_full=None if pub is None else pub.result())
             else:
                 res = mod.main(quick=quick, out=out / name if name == "stability" else out)
-        timings[name] = time.perf_counter() - t
+        timings[name] = st.ran_for if name in side else time.perf_counter() - t
         if hasattr(mod, "report_section"):
             sections.append(mod.report_section(res))
         if name == "ch7":

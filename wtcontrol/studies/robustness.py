@@ -617,11 +617,9 @@ def published_is_current(pub: dict[str, Any]) -> bool:
     return (pub.get("provenance") or {}).get("fingerprint") == fingerprint()
 
 
-def for_reproduce(out: str | Path = "results", workers: int | None = None) -> dict[str, Any]:
-    """What ``wtcontrol reproduce`` reports: the full map's summary if one made by this code
-    (same source fingerprint) is in ``<out>/robustness/``, else the quick version, run now,
-    with the published full map (:func:`published`, its figures drawn into
-    ``<out>/robustness/full/``) under ``"published_full"``."""
+def _local_full_map(out: str | Path) -> dict[str, Any] | None:
+    """The summary of a full map made by this code (same source fingerprint) in
+    ``<out>/robustness/``, or None."""
     import json
 
     from wtcontrol.cache import fingerprint
@@ -630,16 +628,42 @@ def for_reproduce(out: str | Path = "results", workers: int | None = None) -> di
     try:
         prev = json.loads(path.read_text())
     except (OSError, ValueError):
-        prev = None
+        return None
     if (isinstance(prev, dict) and prev.get("full") is True
             and (prev.get("provenance") or {}).get("fingerprint") == fingerprint()):
         return prev
-    res = main(quick=True, out=out, workers=workers, progress=False)
+    return None
+
+
+def published_for_report(out: str | Path = "results") -> dict[str, Any] | None:
+    """The published full map (:func:`published`) with its figures drawn into
+    ``<out>/robustness/full/`` -- None if there is none, or if a full map made by this code
+    is in ``<out>/robustness/`` (the report shows that one instead)."""
+    if _local_full_map(out) is not None:
+        return None
     pub = published()
+    if pub is None:
+        return None
+    pub = dict(pub)
+    pub["figures"] = figures(pub, np.asarray(pub["design"], float),
+                             Path(out) / "robustness" / "full")
+    return pub
+
+
+def for_reproduce(out: str | Path = "results", workers: int | None = None,
+                  published_full: Any = None) -> dict[str, Any]:
+    """What ``wtcontrol reproduce`` reports: the full map's summary if one made by this code
+    (same source fingerprint) is in ``<out>/robustness/``, else the quick version, run now,
+    with the published full map (:func:`published_for_report`, its figures drawn into
+    ``<out>/robustness/full/``) under ``"published_full"``.  ``published_full``: that
+    result, computed elsewhere (``reproduce`` draws it in a side process), or None to
+    compute it here."""
+    prev = _local_full_map(out)
+    if prev is not None:
+        return prev
+    res = main(quick=True, out=out, workers=workers, progress=False)
+    pub = published_for_report(out) if published_full is None else published_full
     if pub is not None:
-        pub = dict(pub)
-        pub["figures"] = figures(pub, np.asarray(pub["design"], float),
-                                 Path(out) / "robustness" / "full")
         res = dict(res, published_full=pub)
     return res
 
