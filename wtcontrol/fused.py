@@ -245,8 +245,8 @@ class Layout:
         # The block kernels are inlined (inline_kernel) into two compiled functions only:
         # ``outputs`` and ``rhs_c`` (which repeats the output statements, so that no call
         # and no slice reference count separates them); everything else calls these two.
-        # ``outputs_i``, ``rhs_i`` and ``updates_i`` (rhs_c without the output statements)
-        # are inlinable forms for a module that calls this one in a loop (wtcontrol.farm),
+        # ``outputs_i`` and ``updates_i`` (rhs_c without the output statements) are
+        # inlinable forms for a module that calls this one in a loop (wtcontrol.farm),
         # compiled only there.
         out_body = [f"    w[{i}] = u[{i}]" for i in range(len(self.inputs))]
         for sl in self.nft:
@@ -266,7 +266,6 @@ class Layout:
                  "    return 0",
                  "", "", "rhs = rhs_c",
                  "outputs_i = inline_kernel(outputs)",
-                 "rhs_i = inline_kernel(rhs_c)",
                  "", "",
                  "def updates(x, w, p, dx):",
                  "    # dx/dt from the signals that outputs(x, u, p, w) left in w",
