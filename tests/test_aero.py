@@ -147,3 +147,31 @@ def test_closed_loop_copes_with_braking_torque(tmp_path):
     assert res["beta"][i] == pytest.approx(op["beta"], abs=0.05)
     _, op9 = asm.equilibrium({"v": 9.0}, asm.params)
     assert res["P_g"][-1] == pytest.approx(op9["P_g"], abs=2e-3)
+
+
+def test_softplus_shortcut_is_the_full_formula_bit_for_bit():
+    """Far above the floor the compiled softplus returns x without exp and log1p (issue 13):
+    the term it drops is below half an ulp of x, so the value is the full formula's."""
+    import math
+
+    from wtcontrol.aero import _softplus
+
+    s = 0.005
+    rng = np.random.default_rng(3)
+    xs = np.r_[np.linspace(-0.1, 0.6, 2001), rng.uniform(0.0, 2.0, 2000), 40 * s,
+               np.nextafter(40 * s, 1.0)]
+    for x in xs:
+        full = (x + s * math.log1p(math.exp(-x / s)) if x > 0.0
+                else s * math.log1p(math.exp(x / s)))
+        assert _softplus(x, s) == full, x
+
+
+def test_cp_at_zero_pitch_skips_the_power_term_exactly():
+    # b ** 2.5 is not evaluated at b = 0 (below rated): the same value as with it
+    from wtcontrol.aero import cp_eval
+
+    cpv = analytic_surface().packed
+    for lam in np.linspace(2.0, 14.0, 121):
+        with_term = cp_eval(lam, 1e-300, cpv)  # b > 0: the pow branch, b**2.5 underflows
+        assert cp_eval(lam, 0.0, cpv) == cp_eval(lam, -1.0, cpv)
+        assert cp_eval(lam, 0.0, cpv) == pytest.approx(with_term, rel=0, abs=1e-15)

@@ -260,3 +260,25 @@ def test_python_jacobian_equals_the_compiled_one(isl):
     J = isl.fast.jacobian(12.3, x, tu, U, p, w)
     np.testing.assert_array_equal(J, jac_fd(isl.fast.rhs_c, 12.3, x, tu, U, p, w))
     assert np.count_nonzero(J) > x.size  # a real Jacobian, not zeros
+
+
+def test_borrowed_views_read_and_write_the_array():
+    """wtcontrol._jit.borrow (the generated right-hand side slices borrowed arrays, issue 13):
+    a view of the same memory, its slices read and write the caller's array."""
+    from wtcontrol._jit import JIT, borrow
+
+    if not JIT:
+        pytest.skip("compiled code only")
+    import numba
+
+    @numba.njit
+    def fill(a):
+        b = borrow(a)
+        s = b[2:5]
+        for i in range(s.size):
+            s[i] = 10.0 * i
+        return b[1:].sum()
+
+    a = np.ones(8)
+    assert fill(a) == 1.0 + 0.0 + 10.0 + 20.0 + 3.0
+    assert a.tolist() == [1.0, 1.0, 0.0, 10.0, 20.0, 1.0, 1.0, 1.0]

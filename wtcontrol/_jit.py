@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["kernel", "inline_kernel", "JIT"]
+__all__ = ["kernel", "inline_kernel", "borrow", "JIT"]
 
 JIT = os.environ.get("WTCONTROL_NO_JIT", "") in ("", "0")
 
@@ -45,7 +45,44 @@ if JIT:
         return numba.njit(inline="always", cache=True, nogil=True)(
             getattr(func, "py_func", func))
 
+    from numba import types as _types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def borrow(typingctx, arr):
+        """``arr`` as a view without its memory-info pointer (compiled code only).
+
+        The generated right-hand side (:mod:`wtcontrol.fused`, :mod:`wtcontrol.farm`) hands
+        each inlined block kernel slices of its state, signal and parameter vectors; a slice
+        of a borrowed array carries a null memory-info pointer, so its reference count
+        increments and decrements are no-ops the compiler removes (those numba cannot
+        prune across the kernels' branches: 240 -> 212 ns per island evaluation, the same
+        results bit for bit; issue 13).  Safe only where the caller keeps ``arr`` alive for
+        as long as the view is used and the view is never returned or stored: inside one
+        generated function call.
+        """
+        if not isinstance(arr, _types.Array):
+            return None
+
+        def codegen(context, builder, signature, args):
+            src = context.make_array(arr)(context, builder, value=args[0])
+            out = context.make_array(arr)(context, builder)
+            out.meminfo = context.get_constant_null(_types.MemInfoPointer(arr.dtype))
+            out.parent = context.get_constant_null(_types.pyobject)
+            out.nitems = src.nitems
+            out.itemsize = src.itemsize
+            out.data = src.data
+            out.shape = src.shape
+            out.strides = src.strides
+            return out._getvalue()
+
+        return arr(arr), codegen
+
 else:  # pragma: no cover - exercised only with WTCONTROL_NO_JIT=1
+
+    def borrow(arr):
+        """Return ``arr`` (JIT disabled)."""
+        return arr
 
     def kernel(func):
         """Return ``func`` unchanged (JIT disabled)."""

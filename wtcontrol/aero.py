@@ -113,9 +113,14 @@ class CpSurface:
 # ------------------------------------------------------------------------------------------
 @kernel
 def _softplus(x, s):
+    r = x / s
+    if r > 40.0:
+        # s log1p(exp(-r)) < x exp(-r) / r < 1e-19 x: below half an ulp of x, so x + it
+        # rounds to x exactly -- the same value without the exp and log1p (issue 13)
+        return x
     if x > 0.0:
-        return x + s * math.log1p(math.exp(-x / s))
-    return s * math.log1p(math.exp(x / s))
+        return x + s * math.log1p(math.exp(-r))
+    return s * math.log1p(math.exp(r))
 
 
 @kernel
@@ -140,7 +145,10 @@ def cp_eval(lam, beta, cpv):
         lam_s = lam if lam > 0.05 else 0.05
         b = beta if beta > 0.0 else 0.0
         x = 1.0 / lam_s - cpv[7]
-        raw = cpv[1] * (cpv[2] * x - cpv[3] * b - cpv[4] * b ** cpv[8] - cpv[5]) * math.exp(
+        # b ** expo without the pow call at b = 0 (below rated, the usual case), where it
+        # is 0 for every positive exponent
+        b_pow = 0.0 if (b == 0.0 and cpv[8] > 0.0) else b ** cpv[8]
+        raw = cpv[1] * (cpv[2] * x - cpv[3] * b - cpv[4] * b_pow - cpv[5]) * math.exp(
             -cpv[6] * x)
         return _softplus(raw, cpv[9])
     # table: [1, nl, nb, s (floor width, 0 = none), lam(nl), beta(nb), F, Fx, Fy, Fxy]

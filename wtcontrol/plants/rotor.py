@@ -21,7 +21,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .._jit import kernel
+from .._jit import inline_kernel, kernel
 from ..aero import CpSurface, analytic_surface, cp_eval
 from ..blocks._base import BlockSpec, make_block
 from ..blocks.common import floor
@@ -31,6 +31,9 @@ __all__ = ["aerodynamics", "rotor", "AERO_SPEC", "ROTOR_SPEC", "aero_params"]
 
 _V_FLOOR = 0.1  # [m/s] guard of lambda = omega R / v
 _OMEGA_FLOOR = 0.05  # [pu] guard of T = P / omega
+# c_p inlined into the aerodynamics kernel (no call, no reference count of its slice of p:
+# ~5 % of an island evaluation; issue 13)
+_cp_eval = inline_kernel(cp_eval)
 
 
 @kernel
@@ -39,7 +42,7 @@ def aero_output(x, u, p, y):
     v = floor(u[0], _V_FLOOR)
     omega = u[1]
     lam = p[0] * omega / v
-    cp = cp_eval(lam, u[2], p[2:])
+    cp = _cp_eval(lam, u[2], p[2:])
     p_aero = p[1] * cp * v * v * v
     y[0] = p_aero / floor(omega, _OMEGA_FLOOR)
     y[1] = p_aero
