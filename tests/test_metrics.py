@@ -189,3 +189,26 @@ def test_summary_without_reference_and_short_record() -> None:
         m.summary(t, np.full(31, 50.0), np.full(31, 3.0), np.zeros(31), t_ref=t)
     with pytest.raises(ValueError, match="31 samples but p_MW has 30"):
         m.summary(t, np.full(31, 50.0), np.full(30, 3.0), np.zeros(31))
+
+
+def test_summary_checks_once_and_the_metrics_still_check_alone() -> None:
+    """summary checks its arrays once and lets the metrics it calls skip the same checks
+    (issue 13); the skip ends with the call: the metrics alone still reject bad input, and
+    summary gives each metric's own value."""
+    t = np.linspace(0.0, 100.0, 1001)
+    f = 50.0 + 0.05 * np.sin(t / 3.0)
+    p = 20.0 + np.cos(t / 7.0)
+    beta = np.abs(np.sin(t / 11.0))
+    s = m.summary(t, f, p, beta, t_ref=t, p_ref_MW=p)
+    assert s["nadir_Hz"] == m.nadir(t, f)[0]
+    assert s["pitch_travel_deg"] == m.pitch_travel(t, beta)
+    assert s["max_ramp_1s_MW"] == m.max_ramp(t, p, 1.0)
+    assert s["time_outside_49_9_50_1_s"] == m.time_outside_band(t, f)
+    bad = f.copy()
+    bad[10] = np.nan
+    with pytest.raises(ValueError, match="f_Hz is not finite at index 10"):
+        m.summary(t, bad, p, beta)
+    with pytest.raises(ValueError, match="not finite at index 10"):
+        m.nadir(t, bad)  # after summary: checked again
+    with pytest.raises(ValueError, match="strictly increasing"):
+        m.energy(t[::-1], p)

@@ -14,6 +14,7 @@ and maximum (Figs. 6.3, 6.7, 6.10, 6.11; 49.6 Hz MPPT dip, 49.9 Hz at 6 deg), pi
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 
@@ -35,7 +36,19 @@ __all__ = [
 ]
 
 
+#: arrays :func:`summary` has checked (ids, for the duration of its call in this thread):
+#: the metrics it calls do not check the same 6000-sample arrays again (issue 13)
+_CHECKED = threading.local()
+
+
+def _checked(x: object, kind: str) -> bool:
+    ids = getattr(_CHECKED, kind, None)
+    return ids is not None and id(x) in ids
+
+
 def _vec(name: str, x: object, min_len: int = 2) -> np.ndarray:
+    if _checked(x, "vec") and x.size >= min_len:
+        return x
     a = np.asarray(x, dtype=float)
     if a.ndim != 1:
         raise ValueError(f"{name} must be 1-D, got shape {a.shape}")
@@ -48,6 +61,8 @@ def _vec(name: str, x: object, min_len: int = 2) -> np.ndarray:
 
 
 def _time(t: object) -> np.ndarray:
+    if _checked(t, "time"):
+        return t
     a = _vec("t", t)
     bad = np.flatnonzero(np.diff(a) <= 0.0)
     if bad.size:
@@ -250,6 +265,16 @@ def summary(
     _, ba = _pair(ta, beta_deg, "beta_deg")
     if (t_ref is None) != (p_ref_MW is None):
         raise ValueError("give both t_ref and p_ref_MW, or neither")
+    _CHECKED.vec, _CHECKED.time = {id(ta), id(fa), id(pa), id(ba)}, {id(ta)}
+    try:
+        return _summary(ta, fa, pa, ba, t_ref, p_ref_MW, f0_Hz, band_Hz, rocof_window_s,
+                        ramp_windows_s)
+    finally:
+        _CHECKED.vec = _CHECKED.time = None
+
+
+def _summary(ta, fa, pa, ba, t_ref, p_ref_MW, f0_Hz, band_Hz, rocof_window_s,
+             ramp_windows_s) -> dict[str, float]:
     span = float(ta[-1] - ta[0])
     lo, hi = band_Hz
     key = _band_key(lo, hi)
