@@ -52,13 +52,19 @@ def pack(params: Mapping[str, Any], keys: Sequence[str]) -> np.ndarray:
 
     A missing key is a ``KeyError`` naming it (never a silent default).
     """
-    parts = []
+    # numbers straight into one list (an array per key cost ~2.5 us each, ~0.3 ms per
+    # island run and 8 % of the stability report; issue 13); arrays flattened into it
+    vals: list[float] = []
     for k in keys:
         try:
-            parts.append(np.ravel(np.asarray(params[k], dtype=float)))
+            v = params[k]
         except KeyError:
             raise KeyError(f"parameter {k!r} missing") from None
-    return np.concatenate(parts) if parts else np.zeros(0)
+        if isinstance(v, (float, int)):  # bool and numpy's float64 included
+            vals.append(float(v))
+        else:
+            vals.extend(np.ravel(np.asarray(v, dtype=float)).tolist())
+    return np.array(vals, dtype=float)
 
 
 def spec_of(sys) -> BlockSpec:
