@@ -533,6 +533,7 @@ def bode_figure(keep: dict, reg: str, points, title: str):
     gain margin at the phase crossover (on |L|), the phase margin at the gain crossover (on
     arg L)."""
     from matplotlib.lines import Line2D
+    from matplotlib.ticker import LogLocator, NullLocator
 
     plt = _plt()
     # a fixed layout (inches), not matplotlib's constrained one: laying out 9 log axes
@@ -580,6 +581,12 @@ def bode_figure(keep: dict, reg: str, points, title: str):
         axes[2, j].set_xlabel("frequency ω [rad/s]")
         for ax in axes[:, j]:
             ax.grid(alpha=0.3, which="major")
+    # minor ticks at 2 and 5 of each frequency decade, none on the magnitude axes (up to 14
+    # decades): matplotlib builds every tick as artists, and the default eight per decade
+    # made up half of the figure's cost and ~1/4 of the report's CPU (issue 13)
+    axes[0, 0].xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+    for ax in (*axes[0, :], *axes[2, :]):
+        ax.yaxis.set_minor_locator(NullLocator())
     axes[0, 0].set_ylabel("loop gain |L(jω)| [-]")
     axes[1, 0].set_ylabel("phase arg L(jω) [deg]")
     axes[2, 0].set_ylabel("|S| solid, |T| dotted [-]")
