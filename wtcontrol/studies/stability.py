@@ -626,7 +626,10 @@ def locus_figure(asm, key: str, point, gains, chosen: float, ref_gain: float | N
     opp = wl.operating_point(asm, _inputs(asm, point[0]), {"pitch_beta0": point[1]})
     ev = wl.gain_locus(opp, key, gains)
     mark = wl.gain_locus(opp, key, [chosen])[0]
-    fig, ax = plt.subplots(figsize=(6.4, 5.4), layout="constrained")
+    # a fixed layout (the constrained one measured the tick labels several times: ~40 % of
+    # the figure's cost); the colour bar takes its share of the axes' width
+    fig, ax = plt.subplots(figsize=(6.4, 5.4))
+    fig.subplots_adjust(left=0.11, right=0.86, bottom=0.15, top=0.93)
     # one collection for every branch (the same points and colours as one per branch)
     sc = None
     if ev.size:
@@ -653,9 +656,11 @@ def locus_figure(asm, key: str, point, gains, chosen: float, ref_gain: float | N
     ax.set_title(f"{asm.name}: closed-loop eigenvalues against {key} at {point[0]:g} m/s, "
                  f"β0 = {point[1]:g}°", fontsize=9)
     if sc is not None:
-        fig.colorbar(sc, ax=ax, label=gain_label(key))
-    fig.legend(fontsize=7, loc="outside lower center", ncol=3, frameon=False)
+        fig.colorbar(sc, ax=ax, label=gain_label(key), fraction=0.07, pad=0.03)
+    fig.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 0.005), ncol=3,
+               frameon=False)
     ax.grid(alpha=0.3)
+    fig.wt_tight = False  # laid out: save_figure need not measure it again
     return fig, ev
 
 
