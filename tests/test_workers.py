@@ -23,3 +23,38 @@ def test_workers_run_one_blas_thread() -> None:
         counts = [pool.submit(_blas_threads).result() for _ in range(2)]
     for c in counts:
         assert c and all(n == 1 for n in c), counts
+
+
+def _pid() -> int:
+    import os
+    import time
+
+    time.sleep(0.05)
+    return os.getpid()
+
+
+def test_shared_pool_serves_every_study_from_one_set_of_workers() -> None:
+    """Inside shared_pool (wtcontrol reproduce) each process_pool is a view of one pool: the
+    same worker processes serve every view, a view's shutdown leaves the pool running, and
+    outside the block process_pool starts its own workers again (issue 13)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    with _workers.shared_pool(2):
+        with _workers.process_pool(2) as a:
+            pids_a = {f.result() for f in [a.submit(_pid) for _ in range(6)]}
+        b = _workers.process_pool(2)
+        pids_b = {f.result() for f in [b.submit(_pid) for _ in range(6)]}
+        b.shutdown(wait=True, cancel_futures=True)
+        c = _workers.process_pool(2)  # still usable after both views shut down
+        pids_c = {c.submit(_pid).result()}
+        assert not isinstance(a, ProcessPoolExecutor)
+        assert len(pids_a | pids_b | pids_c) <= 2  # the same two workers throughout
+        larger = _workers.process_pool(3)  # more workers than the shared pool: its own
+        assert isinstance(larger, ProcessPoolExecutor)
+        larger.shutdown()
+    fresh = _workers.process_pool(2)
+    try:
+        assert isinstance(fresh, ProcessPoolExecutor)
+        assert fresh.submit(_pid).result() not in pids_a | pids_b | pids_c
+    finally:
+        fresh.shutdown()

@@ -11,6 +11,10 @@ thread per worker.
   Every worker limits each loaded BLAS/OpenMP library to one thread with threadpoolctl,
   once at start and again after its first cases (libraries that load later, e.g.
   slycot's, are caught then).  Dask's nanny already sets ``OPENBLAS_NUM_THREADS=1``.
+* One pool for a run of studies: inside :func:`shared_pool` (``wtcontrol reproduce``) every
+  :func:`process_pool` of at most its size is a view of one pool, so the studies do not each
+  start their workers (~2 s of both cores per pool: importing python-control and wtcontrol,
+  loading the kernels).  A view's ``shutdown`` waits for or cancels only its own tasks.
 """
 
 from __future__ import annotations
@@ -18,8 +22,10 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import wait as _wait
+from contextlib import contextmanager
 
-__all__ = ["process_pool", "limit_threads", "in_worker", "START_METHOD"]
+__all__ = ["process_pool", "shared_pool", "limit_threads", "in_worker", "START_METHOD"]
 
 #: the start method of wtcontrol's local worker processes
 START_METHOD = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
@@ -53,8 +59,59 @@ def in_worker() -> bool:
     return _STATE["worker"]
 
 
-def process_pool(workers: int) -> ProcessPoolExecutor:
+_SHARED: dict = {}
+
+
+class _PoolView:
+    """A caller's share of the :func:`shared_pool`: ``submit`` as the pool's, ``shutdown``
+    (and leaving a ``with`` block) waits for or cancels this view's tasks only."""
+
+    def __init__(self, pool: ProcessPoolExecutor):
+        self._pool = pool
+        self._futures: list = []
+
+    def submit(self, fn, /, *args, **kwargs):
+        fut = self._pool.submit(fn, *args, **kwargs)
+        self._futures.append(fut)
+        return fut
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        if cancel_futures:
+            for fut in self._futures:
+                fut.cancel()
+        if wait:
+            _wait(self._futures)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.shutdown(wait=True)
+
+
+def process_pool(workers: int):
     """A pool of ``workers`` processes started with :data:`START_METHOD`, each limited to
-    one BLAS thread."""
+    one BLAS thread; inside :func:`shared_pool` (of at least ``workers`` processes) a view
+    of that pool."""
+    shared = _SHARED.get("pool")
+    if shared is not None and workers <= _SHARED["workers"]:
+        return _PoolView(shared)
     return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(START_METHOD),
                                initializer=_init)
+
+
+@contextmanager
+def shared_pool(workers: int):
+    """Within the block every :func:`process_pool` of at most ``workers`` processes shares
+    one pool (started on entry, shut down on exit).  Nested use keeps the outer pool."""
+    if _SHARED.get("pool") is not None or workers < 2:
+        yield
+        return
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(START_METHOD),
+                               initializer=_init)
+    _SHARED.update(pool=pool, workers=workers)
+    try:
+        yield
+    finally:
+        _SHARED.clear()
+        pool.shutdown(wait=True, cancel_futures=True)

@@ -174,8 +174,12 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
                 if name in SIDE and _optional(modname) is not None}
         if _optional("wtcontrol.studies.robustness") is not None:
             side["robustness_published"] = pool.submit(_side_published, out)
+    from wtcontrol._workers import shared_pool
+
     try:
-        return _main(quick, out, workers, progress, side)
+        # the multi-core studies share one pool of workers (not one each: ~2 s per start)
+        with shared_pool(n_workers):
+            return _main(quick, out, workers, progress, side)
     finally:
         if side:
             pool.shutdown(wait=False, cancel_futures=True)
