@@ -96,6 +96,10 @@ def process_pool(workers: int):
     shared = _SHARED.get("pool")
     if shared is not None and workers <= _SHARED["workers"]:
         return _PoolView(shared)
+    return _new_pool(workers)
+
+
+def _new_pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(START_METHOD),
                                initializer=_init)
 
@@ -107,8 +111,7 @@ def shared_pool(workers: int):
     if _SHARED.get("pool") is not None or workers < 2:
         yield
         return
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(START_METHOD),
-                               initializer=_init)
+    pool = _new_pool(workers)
     _SHARED.update(pool=pool, workers=workers)
     try:
         yield
