@@ -269,6 +269,19 @@ def test_margin_response_is_python_control_frequency_response(island_freg):
     assert max(conds) > 1e12  # the ill-conditioned case is among them
 
 
+def test_margin_response_on_a_grid_is_the_pointwise_one_to_the_bit(island_freg):
+    """The grid evaluation (loops across the frequencies, innermost) does for each
+    frequency the arithmetic of a one-frequency call in the same order: the margins bracket
+    crossovers on the grid and refine them one frequency at a time, so the two must agree
+    exactly, not within a tolerance."""
+    opp = _op(island_freg, 11.0, 3.3)
+    w = wl.default_grid(None, 300)
+    for sig, cons in wl.standard_loops(island_freg).values():
+        resp = wl._Response(wl.open_loop(opp, sig, cons).L)
+        grid = resp(w)[:, 0, 0]
+        assert all(resp.at(w[k]) == grid[k] for k in (0, 57, 150, 299))
+
+
 # ------------------------------------------------------------------------------------------
 # margins
 # ------------------------------------------------------------------------------------------
