@@ -488,6 +488,36 @@ def _plt():
     return plt
 
 
+# The figures are laid out by hand (inches and figure fractions, no constrained layout, no
+# tight bounding box) and titled at a fixed height (``y=1.0``: where matplotlib puts a title
+# anyway when nothing sits above the axes; left to itself it measures every tick label of
+# the axes to check): each of these measuring passes costs more than drawing the figure
+# once (issue 13).
+_SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076"
+                             "\u2077\u2078\u2079")
+
+
+def _decade_label(x: float, pos=None) -> str:
+    """A log axis's major tick label as plain text, 10⁻³ (matplotlib's default is mathtext:
+    its parser costs ~0.3 s to build in each process and a few ms a label)."""
+    if not x > 0:
+        return ""
+    e = math.log10(x)
+    if abs(e - round(e)) > 1e-9:
+        return f"{x:g}"
+    return "10" + str(int(round(e))).translate(_SUPERSCRIPT)
+
+
+def _plain_decades(ax, which: str = "xy") -> None:
+    """:func:`_decade_label` on the log axes of ``ax`` among ``which``."""
+    from matplotlib.ticker import FuncFormatter
+
+    for name in which:
+        axis = ax.xaxis if name == "x" else ax.yaxis
+        if axis.get_scale() == "log":
+            axis.set_major_formatter(FuncFormatter(_decade_label))
+
+
 #: what each swept or located gain is, for axis labels (its unit comes from the ParamSet)
 GAIN_NAMES = {
     "reg_k_fs": "K_fs, f-reg speed-side droop",
@@ -577,7 +607,8 @@ def bode_figure(keep: dict, reg: str, points, title: str):
         _mark_margins(axes[1, j], pms, "o", log_y=False)
         axes[0, j].axhline(1.0, color="0.5", lw=0.8)
         axes[1, j].axhline(-180.0, color="0.5", lw=0.8)
-        axes[0, j].set_title(f"{v:g} m/s, β0 = {b0:g}° ({pa.opp.branch})", fontsize=9)
+        axes[0, j].set_title(f"{v:g} m/s, β0 = {b0:g}° ({pa.opp.branch})", fontsize=9,
+                             y=1.0)
         axes[2, j].set_xlabel("frequency ω [rad/s]")
         for ax in axes[:, j]:
             ax.grid(alpha=0.3, which="major")
@@ -587,6 +618,8 @@ def bode_figure(keep: dict, reg: str, points, title: str):
     axes[0, 0].xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
     for ax in (*axes[0, :], *axes[2, :]):
         ax.yaxis.set_minor_locator(NullLocator())
+    for ax in axes.ravel():
+        _plain_decades(ax)
     axes[0, 0].set_ylabel("loop gain |L(jω)| [-]")
     axes[1, 0].set_ylabel("phase arg L(jω) [deg]")
     axes[2, 0].set_ylabel("|S| solid, |T| dotted [-]")
@@ -654,7 +687,7 @@ def locus_figure(asm, key: str, point, gains, chosen: float, ref_gain: float | N
     ax.set_xlabel("real part σ [1/s]")
     ax.set_ylabel("imaginary part ω [rad/s]")
     ax.set_title(f"{asm.name}: closed-loop eigenvalues against {key} at {point[0]:g} m/s, "
-                 f"β0 = {point[1]:g}°", fontsize=9)
+                 f"β0 = {point[1]:g}°", fontsize=9, y=1.0)
     if sc is not None:
         fig.colorbar(sc, ax=ax, label=gain_label(key), fraction=0.07, pad=0.03)
     fig.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 0.005), ncol=3,
@@ -679,7 +712,8 @@ def trend_figure(rows: list[dict]):
     from matplotlib.lines import Line2D
 
     plt = _plt()
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.6), layout="constrained")
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
+    fig.subplots_adjust(left=0.055, right=0.99, bottom=0.21, top=0.89, wspace=0.25)
     offsets = sorted({r["beta0"] for r in rows})
     # the thesis's regulators first, then users' regulators in the order they appear
     regs = [reg for reg in REGULATORS if any(r["regulator"] == reg for r in rows)]
@@ -709,10 +743,10 @@ def trend_figure(rows: list[dict]):
     axes[0].set_ylabel("worst closed-loop damping ratio ζ [-]")
     axes[1].set_ylabel("pitch-loop phase margin [deg]")
     axes[2].set_ylabel("dP_aero/dβ [pu/deg]")
-    axes[0].set_title("least-damped mode", fontsize=9)
-    axes[1].set_title("pitch loop (absent: loop open, pitch on its limit)", fontsize=9)
-    axes[2].set_title("aerodynamic sensitivity (the turbine's, same for every regulator)",
-                      fontsize=9)
+    axes[0].set_title("least-damped mode", fontsize=9, y=1.0)
+    axes[1].set_title("pitch loop (absent: loop open, pitch on its limit)", fontsize=9, y=1.0)
+    axes[2].set_title("aerodynamic sensitivity\n(the turbine's, same for every regulator)",
+                      fontsize=9, y=1.0)
     for ax in axes:
         ax.set_xlabel("wind speed [m/s]")
         ax.grid(alpha=0.3)
@@ -720,9 +754,10 @@ def trend_figure(rows: list[dict]):
     h_b0 = [Line2D([], [], color="0.2", ls=BETA0_STYLE.get(b, ("-", "o"))[0],
                    marker=BETA0_STYLE.get(b, ("-", "o"))[1], ms=4, label=f"β0 = {b:g}°")
             for b in offsets]
-    fig.legend(handles=h_reg + h_b0, loc="outside lower center", ncol=len(h_reg) + len(h_b0),
-               fontsize=8, frameon=False, title="colour: regulator; line and marker: pitch "
-               "offset", title_fontsize=8)
+    fig.legend(handles=h_reg + h_b0, loc="lower center", bbox_to_anchor=(0.5, 0.0),
+               ncol=len(h_reg) + len(h_b0), fontsize=8, frameon=False,
+               title="colour: regulator; line and marker: pitch offset", title_fontsize=8)
+    fig.wt_tight = False  # laid out: save_figure need not measure it again
     return fig
 
 
@@ -734,8 +769,10 @@ STEP_PLOT = (("omega", "rotor speed deviation Δω", "pu", 1.0),
 
 def step_figure(asms: dict, cases):
     plt = _plt()
-    fig, axes = plt.subplots(len(cases), 3, figsize=(12, 2.9 * len(cases) + 0.6),
-                             squeeze=False, layout="constrained")
+    height = 2.9 * len(cases) + 0.6
+    fig, axes = plt.subplots(len(cases), 3, figsize=(12, height), squeeze=False)
+    fig.subplots_adjust(left=0.075, right=0.99, bottom=0.75 / height, top=1 - 0.3 / height,
+                        wspace=0.3, hspace=0.36)
     what = {"v": ("wind step", "m/s"), "P_load": ("load step", "MW")}
     for i, (reg, v, b0, inp, size) in enumerate(cases):
         asm = asms[reg]
@@ -753,9 +790,11 @@ def step_figure(asms: dict, cases):
             ax.set_xlabel("time after the step [s]")
             ax.grid(alpha=0.3)
         axes[i, 1].set_title(f"{reg}, {v:g} m/s, β0 = {b0:g}°: {name} +{size:g} {u}",
-                             fontsize=9)
+                             fontsize=9, y=1.0)
     h, lab = axes[0, 0].get_legend_handles_labels()
-    fig.legend(h, lab, loc="outside lower center", ncol=2, fontsize=8, frameon=False)
+    fig.legend(h, lab, loc="lower center", bbox_to_anchor=(0.5, 0.0), ncol=2, fontsize=8,
+               frameon=False)
+    fig.wt_tight = False  # laid out: save_figure need not measure it again
     return fig
 
 
@@ -764,15 +803,18 @@ def tradeoff_figure(tuning: dict):
 
     plt = _plt()
     keys = sorted({(s["regulator"], s["key"]) for s in tuning["sweeps"]})
-    fig, axes = plt.subplots(1, len(keys), figsize=(3.9 * len(keys), 4.0), squeeze=False,
-                             layout="constrained")
+    width = 3.9 * len(keys)
+    fig, axes = plt.subplots(1, len(keys), figsize=(width, 4.0), squeeze=False)
+    # room for each panel's right-hand (twin) axis and its label between the panels
+    fig.subplots_adjust(left=0.75 / width, right=1 - 0.75 / width, bottom=0.2, top=0.92,
+                        wspace=0.62)
     for ax, (reg, key) in zip(axes[0], keys, strict=True):
         ss = [s for s in tuning["sweeps"] if s["regulator"] == reg and s["key"] == key]
         x = [s["value"] for s in ss]
         ax.plot(x, [s["f_std_Hz"] * 1e3 for s in ss], "o-", color="C0")
         ax.set_xlabel(gain_label(key), fontsize=8)
         ax.set_ylabel("frequency std, normal wind [mHz]", color="C0", fontsize=8)
-        ax.set_title(reg, fontsize=9)
+        ax.set_title(reg, fontsize=9, y=1.0)
         ax2 = ax.twinx()
         ax2.plot(x, [s["zeta_min"] for s in ss], "s--", color="C3")
         ax2.axhline(TARGETS["zeta"], color="C3", lw=0.8, ls=(0, (4, 2)))
@@ -786,7 +828,9 @@ def tradeoff_figure(tuning: dict):
                Line2D([], [], color="C3", lw=0.8, ls=(0, (4, 2)),
                       label=f"damping target ζ = {TARGETS['zeta']:g}"),
                Line2D([], [], color="0.4", ls=":", label="chosen gain (the default)")]
-    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.0), ncol=4,
+               fontsize=8, frameon=False)
+    fig.wt_tight = False  # laid out: save_figure need not measure it again
     return fig
 
 
