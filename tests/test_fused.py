@@ -282,3 +282,35 @@ def test_borrowed_views_read_and_write_the_array():
     a = np.ones(8)
     assert fill(a) == 1.0 + 0.0 + 10.0 + 20.0 + 3.0
     assert a.tolist() == [1.0, 1.0, 0.0, 10.0, 20.0, 1.0, 1.0, 1.0]
+
+
+def test_compiled_kernels_write_every_scratch_signal_before_reading_it(system):
+    """The fast path reuses one scratch vector ``w`` (every block's output signals) for all
+    the evaluations of a run.  The generated right-hand side and output function must
+    write each signal before any block reads it, or a result would depend on what the
+    previous evaluation left there: the same derivative and the same signals, bit for
+    bit, whether ``w`` starts as zeros, NaN or 1e6 (at the equilibrium and off it).  The
+    blocks' private scratch (after the signals) is theirs to use as they like."""
+    from wtcontrol.simulation import prepare_inputs
+
+    asm, inputs, t_end = system
+    prm = asm.check_params(None)
+    tu, U, _ = prepare_inputs(asm, inputs, t_end)
+    x0, _, prm = asm.start({n: float(U[i, 0]) for i, n in enumerate(asm.inputs)}, prm)
+    p = asm.layout.pack_params(prm)
+    fast, nw = asm.fast, asm.layout.nw
+    sig = np.array(sorted(asm.layout.sig_index.values()))
+    rng = np.random.default_rng(7)
+    for x in (np.ascontiguousarray(x0), x0 * (1.0 + 0.01 * rng.standard_normal(x0.size))):
+        u = np.ascontiguousarray(U[:, 0])
+        dxs, ws = [], []
+        for fill in (0.0, np.nan, 1e6):
+            w, dx = np.full(nw, fill), np.empty(x.size)
+            fast.rhs(x, u, p, w, dx)
+            dxs.append(dx)
+            w = np.full(nw, fill)
+            fast.outputs(x, u, p, w)
+            ws.append(w)
+        assert np.array_equal(dxs[0], dxs[1]) and np.array_equal(dxs[0], dxs[2])
+        np.testing.assert_array_equal(ws[1][sig], ws[0][sig])  # an unwritten one: NaN
+        np.testing.assert_array_equal(ws[2][sig], ws[0][sig])
