@@ -204,6 +204,9 @@ def test_summary_checks_once_and_the_metrics_still_check_alone() -> None:
     assert s["pitch_travel_deg"] == m.pitch_travel(t, beta)
     assert s["max_ramp_1s_MW"] == m.max_ramp(t, p, 1.0)
     assert s["time_outside_49_9_50_1_s"] == m.time_outside_band(t, f)
+    s = m.summary(t, f, p, beta, band_Hz=(49.97, 50.03))  # a band f leaves
+    assert 0.0 < s["fraction_outside_49_97_50_03"] == m.fraction_outside_band(t, f, 49.97,
+                                                                              50.03)
     bad = f.copy()
     bad[10] = np.nan
     with pytest.raises(ValueError, match="f_Hz is not finite at index 10"):

@@ -280,6 +280,7 @@ def _summary(ta, fa, pa, ba, t_ref, p_ref_MW, f0_Hz, band_Hz, rocof_window_s,
     key = _band_key(lo, hi)
     fmin, tmin = nadir(ta, fa)
     fmax, tmax = zenith(ta, fa)
+    outside = time_outside_band(ta, fa, lo, hi)  # and its fraction: computed once
     out: dict[str, float] = {
         "energy_MWh": energy_mwh(ta, pa),
         "energy_yield": (
@@ -294,8 +295,8 @@ def _summary(ta, fa, pa, ba, t_ref, p_ref_MW, f0_Hz, band_Hz, rocof_window_s,
         "rocof_max_Hz_per_s": (
             rocof_max(ta, fa, rocof_window_s) if rocof_window_s <= span else float("nan")
         ),
-        f"time_outside_{key}_s": time_outside_band(ta, fa, lo, hi),
-        f"fraction_outside_{key}": fraction_outside_band(ta, fa, lo, hi),
+        f"time_outside_{key}_s": outside,
+        f"fraction_outside_{key}": outside / span,  # fraction_outside_band
         "max_pitch_deg": max_pitch(ba),
         "pitch_travel_deg": pitch_travel(ta, ba),
         "p_mean_MW": energy(ta, pa) / span,
