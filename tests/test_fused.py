@@ -314,3 +314,25 @@ def test_compiled_kernels_write_every_scratch_signal_before_reading_it(system):
         assert np.array_equal(dxs[0], dxs[1]) and np.array_equal(dxs[0], dxs[2])
         np.testing.assert_array_equal(ws[1][sig], ws[0][sig])  # an unwritten one: NaN
         np.testing.assert_array_equal(ws[2][sig], ws[0][sig])
+
+
+def test_interpolation_from_a_hint_finds_the_same_interval():
+    """bs23 interpolates its inputs starting the search at the previous stage's interval
+    (:func:`wtcontrol.fused.interp_rows_from`); whatever the hint -- steps forward,
+    rejected steps going back, held break times (a sample twice), times outside the
+    record -- the values are :func:`interp_rows`'s, bit for bit."""
+    from wtcontrol.fused import interp_rows, interp_rows_from
+
+    tu = np.array([0.0, 1.0, 2.0, 2.0, 3.0, 4.5, 6.0, 6.0, 7.0])
+    U = np.vstack([np.sin(tu * 1.3) + 0.1 * np.arange(tu.size), np.cos(tu)])
+    rng = np.random.default_rng(3)
+    ts = np.r_[-1.0, 0.0, 2.0, 6.0, 7.0, 9.0, rng.uniform(-0.5, 7.5, 300),
+               np.sort(rng.uniform(0.0, 7.0, 300))]
+    a, b = np.empty(2), np.empty(2)
+    for hint in (0, 4, 8, 20):
+        lo = hint
+        for t in ts:
+            interp_rows(t, tu, U, a)
+            lo = interp_rows_from(lo, t, tu, U, b)
+            assert np.array_equal(a, b), (hint, t)
+            assert 0 <= lo <= tu.size - 2 or t >= tu[-1]

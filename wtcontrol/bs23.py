@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import JIT, inline_kernel
-from .fused import PI_BETA, _initial_step, _monitor, interp_rows
+from .fused import PI_BETA, _initial_step, _monitor, interp_rows_from
 from .rosenbrock import _hermite
 from .rosenbrock import _hermite_step_end as _hermite_step_end_k
 
@@ -33,14 +33,16 @@ from .rosenbrock import _hermite_step_end as _hermite_step_end_k
 # the right-hand side call, monitors and output samples): ~7 % of an island run, for ~1-2 s
 # more compile on a new user's first run; DP5 and ROS34PW2 call them
 _hermite_step_end = inline_kernel(_hermite_step_end_k)
-_interp = inline_kernel(interp_rows)
+_interp_from = inline_kernel(interp_rows_from)
 
 
 @inline_kernel
-def _rhs_at(rhs, t, x, tu, U, p, w, u, dx):
-    # fused._rhs_at with the interpolation inlined too
-    _interp(t, tu, U, u)
+def _rhs_at(lo, rhs, t, x, tu, U, p, w, u, dx):
+    # fused._rhs_at with the interpolation inlined too, its search started at the input
+    # interval ``lo`` of the previous stage (returned for the next)
+    lo = _interp_from(lo, t, tu, U, u)
     rhs(x, u, p, w, dx)
+    return lo
 
 __all__ = ["bs23", "BS_A", "BS_B", "BS_C", "BS_E"]
 
@@ -66,7 +68,7 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     nfev = 0
     naccept = 0
     nreject = 0
-    _rhs_at(rhs, t0, x, tu, U, p, w, u, k0)
+    lo = _rhs_at(0, rhs, t0, x, tu, U, p, w, u, k0)
     nfev += 1
     h = _initial_step(rhs, t0, t1, x, k0, tu, U, p, w, u, xs, k1, rtol, atol, max_step,
                       2)
@@ -102,13 +104,13 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             # reference count each) -- the same arithmetic as the tableau BS_A, BS_B
             for i in range(n):
                 xs[i] = x[i] + hh * (BS_A[1, 0] * k0[i])
-            _rhs_at(rhs, t + BS_C[1] * hh, xs, tu, U, p, w, u, k1)
+            lo = _rhs_at(lo, rhs, t + BS_C[1] * hh, xs, tu, U, p, w, u, k1)
             for i in range(n):
                 xs[i] = x[i] + hh * (BS_A[2, 0] * k0[i] + BS_A[2, 1] * k1[i])
-            _rhs_at(rhs, t + BS_C[2] * hh, xs, tu, U, p, w, u, k2)
+            lo = _rhs_at(lo, rhs, t + BS_C[2] * hh, xs, tu, U, p, w, u, k2)
             for i in range(n):
                 xn[i] = x[i] + hh * (BS_B[0] * k0[i] + BS_B[1] * k1[i] + BS_B[2] * k2[i])
-            _rhs_at(rhs, t_new, xn, tu, U, p, w, u, k3)
+            lo = _rhs_at(lo, rhs, t_new, xn, tu, U, p, w, u, k3)
             nfev += 3
             err = 0.0
             for i in range(n):
@@ -147,13 +149,16 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
         # stiffness test (as Hairer's for dopri5): h |lambda| estimated from the last two
         # stages (f at X_3 and at x_new); near the stability boundary (2.51 on the real
-        # axis) with steps below stiff_step 15 times in a row: stiff
-        num = 0.0
-        den = 0.0
-        for i in range(n):
-            num += (k3[i] - k2[i]) ** 2
-            den += (xn[i] - xs[i]) ** 2
-        hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
+        # axis) with steps below stiff_step 15 times in a row: stiff.  The estimate is
+        # made for the short steps only (the only ones it can flag)
+        hlam = 0.0
+        if hh < stiff_step:
+            num = 0.0
+            den = 0.0
+            for i in range(n):
+                num += (k3[i] - k2[i]) ** 2
+                den += (xn[i] - xs[i]) ** 2
+            hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
         if hh < stiff_step and hlam > 2.4:
             n_nonstiff = 0
             n_stiff += 1

@@ -345,6 +345,35 @@ def interp_rows(t, tu, U, out):
 
 
 @kernel
+def interp_rows_from(lo, t, tu, U, out):
+    """:func:`interp_rows` with the search started at ``lo`` (the interval of the previous
+    call): returns the interval used, for the next call.  An integrator's stages move
+    forward a fraction of a sample at a time, so the interval is found in a step or two
+    instead of a bisection of the whole record (which also mispredicts its branches); the
+    interval, hence the value, is the one :func:`interp_rows` finds."""
+    n = tu.size
+    if t <= tu[0]:
+        for i in range(U.shape[0]):
+            out[i] = U[i, 0]
+        return 0
+    if t >= tu[n - 1]:
+        for i in range(U.shape[0]):
+            out[i] = U[i, n - 1]
+        return lo
+    if lo > n - 2:
+        lo = n - 2
+    while lo > 0 and tu[lo] > t:
+        lo -= 1
+    while tu[lo + 1] <= t:
+        lo += 1
+    hi = lo + 1
+    a = (t - tu[lo]) / (tu[hi] - tu[lo])
+    for i in range(U.shape[0]):
+        out[i] = U[i, lo] + a * (U[i, hi] - U[i, lo])
+    return lo
+
+
+@kernel
 def interp_row(t, tu, U, i):
     """Row ``i`` of ``U`` at time ``t``, as :func:`interp_rows` computes it."""
     n = tu.size
