@@ -33,7 +33,7 @@ from .rosenbrock import _hermite_step_end as _hermite_step_end_k
 # the right-hand side call, monitors and output samples): ~7 % of an island run, for ~1-2 s
 # more compile on a new user's first run; DP5 and ROS34PW2 call them
 _hermite_step_end = inline_kernel(_hermite_step_end_k)
-_interp_from = inline_kernel(interp_rows_from)
+_interp_from = interp_rows_from  # a call (inlined at four stages it cost ~2 s more compile)
 
 
 @inline_kernel
