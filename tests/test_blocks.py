@@ -251,3 +251,19 @@ def test_set_point_falling_side_follows_drops_fully():
     rise = upd(s, [0.6, 0.5, 0.5], [0.6])[2] / sp.d_max
     assert fall == pytest.approx(sp.k_fall_fast, rel=0.02)
     assert rise == pytest.approx(sp.k_fast, rel=0.02)
+
+
+@pytest.mark.parametrize("scratch, match", [(-1, "integer >= 0"), (1.5, "integer >= 0"),
+                                            (True, "integer >= 0"), (2, "has none")])
+def test_block_spec_rejects_a_bad_scratch_count(scratch, match):
+    """BlockSpec.scratch sizes a slice of the fused work vector: a negative or fractional
+    count, or work values for an update kernel the block does not have, is an error naming
+    the block (a negative count would otherwise shift every later block's slots)."""
+    from wtcontrol.blocks._base import BlockSpec
+
+    kw = dict(name="odd", output=lambda x, u, p, y: None, states=(), inputs=("f",),
+              outputs=("P_ref",), param_keys=(), feedthrough=True)
+    upd = None if match == "has none" else (lambda x, u, p, dx: None)
+    with pytest.raises(ValueError, match=rf"'odd'.*{match}"):
+        BlockSpec(update=upd, scratch=scratch, **kw)
+    assert BlockSpec(update=upd, scratch=0, **kw).scratch == 0

@@ -46,6 +46,15 @@ class BlockSpec:
     #: otherwise evaluate every turbine's outputs twice per right-hand side)
     scratch: int = 0
 
+    def __post_init__(self) -> None:
+        if isinstance(self.scratch, bool) or not isinstance(self.scratch, (int, np.integer)) \
+                or self.scratch < 0:
+            raise ValueError(f"BlockSpec {self.name!r}: scratch is a count of work values "
+                             f"(an integer >= 0), got {self.scratch!r}")
+        if self.scratch and self.update is None:
+            raise ValueError(f"BlockSpec {self.name!r}: scratch ({self.scratch}) is for the "
+                             "update kernel, and the block has none")
+
 
 def pack(params: Mapping[str, Any], keys: Sequence[str]) -> np.ndarray:
     """The kernel parameter vector: ``params[k]`` for ``k`` in ``keys``, arrays flattened.
