@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+
+import pytest
+
 from wtcontrol import _workers
 
 
@@ -26,7 +30,6 @@ def test_workers_run_one_blas_thread() -> None:
 
 
 def _pid() -> int:
-    import os
     import time
 
     time.sleep(0.05)
@@ -58,3 +61,23 @@ def test_shared_pool_serves_every_study_from_one_set_of_workers() -> None:
         assert fresh.submit(_pid).result() not in pids_a | pids_b | pids_c
     finally:
         fresh.shutdown()
+
+
+def _die() -> None:
+    os._exit(3)  # a worker killed mid-task (the OOM killer, a segfault)
+
+
+def test_a_dead_worker_does_not_break_the_studies_after_it() -> None:
+    """Inside shared_pool a worker that dies breaks the pool for the tasks in flight (they
+    fail with BrokenProcessPool: that study's failure), and the next study's view gets a
+    new pool instead of failing too."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    with _workers.shared_pool(2):
+        a = _workers.process_pool(2)
+        with pytest.raises(BrokenProcessPool):
+            a.submit(_die).result(timeout=120)
+        b = _workers.process_pool(2)
+        assert b.submit(_pid).result(timeout=120) != os.getpid()
+        assert a.submit(_pid).result(timeout=120) > 0  # the broken view recovers too
+        b.shutdown()

@@ -15,6 +15,9 @@ thread per worker.
   :func:`process_pool` of at most its size is a view of one pool, so the studies do not each
   start their workers (~2 s of both cores per pool: importing python-control and wtcontrol,
   loading the kernels).  A view's ``shutdown`` waits for or cancels only its own tasks.
+  A worker that dies (killed, out of memory) breaks the pool for the study it served --
+  whose tasks fail with ``BrokenProcessPool``, reported as that study's failure -- and the
+  next view to submit replaces it with a new pool, so later studies still run.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures import wait as _wait
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 
 __all__ = ["process_pool", "shared_pool", "limit_threads", "in_worker", "START_METHOD"]
@@ -71,7 +75,11 @@ class _PoolView:
         self._futures: list = []
 
     def submit(self, fn, /, *args, **kwargs):
-        fut = self._pool.submit(fn, *args, **kwargs)
+        try:
+            fut = self._pool.submit(fn, *args, **kwargs)
+        except BrokenProcessPool:  # a worker died serving an earlier task: a new pool
+            self._pool = _replace_broken(self._pool)
+            fut = self._pool.submit(fn, *args, **kwargs)
         self._futures.append(fut)
         return fut
 
@@ -99,6 +107,15 @@ def process_pool(workers: int):
     return _new_pool(workers)
 
 
+def _replace_broken(old: ProcessPoolExecutor) -> ProcessPoolExecutor:
+    """The shared pool in place of the broken ``old`` (started anew unless another view
+    replaced it already)."""
+    if _SHARED.get("pool") is old:
+        _SHARED["pool"] = _new_pool(_SHARED["workers"])
+        old.shutdown(wait=False, cancel_futures=True)
+    return _SHARED.get("pool") or _new_pool(1)
+
+
 def _new_pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(START_METHOD),
                                initializer=_init)
@@ -111,10 +128,10 @@ def shared_pool(workers: int):
     if _SHARED.get("pool") is not None or workers < 2:
         yield
         return
-    pool = _new_pool(workers)
-    _SHARED.update(pool=pool, workers=workers)
+    _SHARED.update(pool=_new_pool(workers), workers=workers)
     try:
         yield
     finally:
+        pool = _SHARED["pool"]  # the one started here, or its replacement
         _SHARED.clear()
         pool.shutdown(wait=True, cancel_futures=True)
