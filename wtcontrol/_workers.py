@@ -77,9 +77,15 @@ class _PoolView:
     def submit(self, fn, /, *args, **kwargs):
         try:
             fut = self._pool.submit(fn, *args, **kwargs)
-        except BrokenProcessPool:  # a worker died serving an earlier task: a new pool
-            self._pool = _replace_broken(self._pool)
-            fut = self._pool.submit(fn, *args, **kwargs)
+        except BrokenProcessPool:  # a worker died serving an earlier task
+            shared = _SHARED.get("pool")
+            if shared is None:  # the shared_pool block has ended: nothing to replace
+                raise
+            if shared is self._pool:  # the first view to notice starts the new pool
+                shared = _SHARED["pool"] = _new_pool(_SHARED["workers"])
+                self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = shared
+            fut = shared.submit(fn, *args, **kwargs)
         self._futures.append(fut)
         return fut
 
@@ -105,15 +111,6 @@ def process_pool(workers: int):
     if shared is not None and workers <= _SHARED["workers"]:
         return _PoolView(shared)
     return _new_pool(workers)
-
-
-def _replace_broken(old: ProcessPoolExecutor) -> ProcessPoolExecutor:
-    """The shared pool in place of the broken ``old`` (started anew unless another view
-    replaced it already)."""
-    if _SHARED.get("pool") is old:
-        _SHARED["pool"] = _new_pool(_SHARED["workers"])
-        old.shutdown(wait=False, cancel_futures=True)
-    return _SHARED.get("pool") or _new_pool(1)
 
 
 def _new_pool(workers: int) -> ProcessPoolExecutor:

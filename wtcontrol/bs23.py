@@ -29,18 +29,18 @@ from .fused import PI_BETA, _initial_step, _monitor, interp_rows_from
 from .rosenbrock import _hermite
 from .rosenbrock import _hermite_step_end as _hermite_step_end_k
 
-# the default integrator inlines its per-stage and per-step helpers (input interpolation,
-# the right-hand side call, monitors and output samples): ~7 % of an island run, for ~1-2 s
-# more compile on a new user's first run; DP5 and ROS34PW2 call them
+# the default integrator inlines its per-stage and per-step helpers (the right-hand side
+# call, monitors and output samples; the input interpolation is a call): ~7 % of an island
+# run, for ~1-2 s more compile on a new user's first run; DP5 and ROS34PW2 call them
 _hermite_step_end = inline_kernel(_hermite_step_end_k)
-_interp_from = interp_rows_from  # a call (inlined at four stages it cost ~2 s more compile)
 
 
 @inline_kernel
 def _rhs_at(lo, rhs, t, x, tu, U, p, w, u, dx):
-    # fused._rhs_at with the interpolation inlined too, its search started at the input
-    # interval ``lo`` of the previous stage (returned for the next)
-    lo = _interp_from(lo, t, tu, U, u)
+    # fused._rhs_at with the input search started at the interval ``lo`` of the previous
+    # stage (returned for the next); a call, not inlined: at four stages that cost ~2 s
+    # more compile on a first run
+    lo = interp_rows_from(lo, t, tu, U, u)
     rhs(x, u, p, w, dx)
     return lo
 
@@ -159,7 +159,7 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
                 num += (k3[i] - k2[i]) ** 2
                 den += (xn[i] - xs[i]) ** 2
             hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
-        if hh < stiff_step and hlam > 2.4:
+        if hlam > 2.4:
             n_nonstiff = 0
             n_stiff += 1
             if n_stiff == 15:

@@ -325,23 +325,28 @@ class Layout:
 
 
 @kernel
-def interp_rows(t, tu, U, out):
-    """Linear interpolation of each row of ``U`` (sampled at ``tu``) at time ``t``;
-    held constant outside [tu[0], tu[-1]]."""
+def _rows_at(lo, t, tu, U, out):
+    """Each row of ``U`` at time ``t``: linear on the interval ``lo`` (tu[lo] <= t <
+    tu[lo + 1]), held constant outside [tu[0], tu[-1]]."""
     n = tu.size
     if t <= tu[0]:
         for i in range(U.shape[0]):
             out[i] = U[i, 0]
-        return
-    if t >= tu[n - 1]:
+    elif t >= tu[n - 1]:
         for i in range(U.shape[0]):
             out[i] = U[i, n - 1]
-        return
-    lo = _locate(tu, n, t)
-    hi = lo + 1
-    a = (t - tu[lo]) / (tu[hi] - tu[lo])
-    for i in range(U.shape[0]):
-        out[i] = U[i, lo] + a * (U[i, hi] - U[i, lo])
+    else:
+        hi = lo + 1
+        a = (t - tu[lo]) / (tu[hi] - tu[lo])
+        for i in range(U.shape[0]):
+            out[i] = U[i, lo] + a * (U[i, hi] - U[i, lo])
+
+
+@kernel
+def interp_rows(t, tu, U, out):
+    """Linear interpolation of each row of ``U`` (sampled at ``tu``) at time ``t``;
+    held constant outside [tu[0], tu[-1]]."""
+    _rows_at(_locate(tu, tu.size, t), t, tu, U, out)
 
 
 @kernel
@@ -353,23 +358,15 @@ def interp_rows_from(lo, t, tu, U, out):
     interval, hence the value, is the one :func:`interp_rows` finds."""
     n = tu.size
     if t <= tu[0]:
-        for i in range(U.shape[0]):
-            out[i] = U[i, 0]
-        return 0
-    if t >= tu[n - 1]:
-        for i in range(U.shape[0]):
-            out[i] = U[i, n - 1]
-        return lo
-    if lo > n - 2:
-        lo = n - 2
-    while lo > 0 and tu[lo] > t:
-        lo -= 1
-    while tu[lo + 1] <= t:
-        lo += 1
-    hi = lo + 1
-    a = (t - tu[lo]) / (tu[hi] - tu[lo])
-    for i in range(U.shape[0]):
-        out[i] = U[i, lo] + a * (U[i, hi] - U[i, lo])
+        lo = 0
+    elif t < tu[n - 1]:
+        if lo > n - 2:
+            lo = n - 2
+        while lo > 0 and tu[lo] > t:
+            lo -= 1
+        while tu[lo + 1] <= t:
+            lo += 1
+    _rows_at(lo, t, tu, U, out)
     return lo
 
 

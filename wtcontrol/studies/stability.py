@@ -508,12 +508,11 @@ def _decade_label(x: float, pos=None) -> str:
     return "10" + str(int(round(e))).translate(_SUPERSCRIPT)
 
 
-def _plain_decades(ax, which: str = "xy") -> None:
-    """:func:`_decade_label` on the log axes of ``ax`` among ``which``."""
+def _plain_decades(ax) -> None:
+    """:func:`_decade_label` on the log axes of ``ax``."""
     from matplotlib.ticker import FuncFormatter
 
-    for name in which:
-        axis = ax.xaxis if name == "x" else ax.yaxis
+    for axis in (ax.xaxis, ax.yaxis):
         if axis.get_scale() == "log":
             axis.set_major_formatter(FuncFormatter(_decade_label))
 
