@@ -152,3 +152,41 @@ def test_runs_are_resumed_and_invalidated(tmp_path, monkeypatch):
     monkeypatch.setattr(wtcontrol.cache, "fingerprint", lambda: "changed sources")
     third = main(quick=True, out=tmp_path, progress=False)
     assert third["ran_now"] == 59
+
+
+def _quick_design(out):
+    from wtcontrol.sweep import results_table, sweep_from_mapping
+
+    q = ch6_statistics.QUICK
+    mapping, seeds = ch6_statistics.sweep_mapping(q["n_seeds"], q["duration"])
+    frame = results_table(sweep_from_mapping(mapping), out / "stats" / "runs")
+    return ch6_statistics._design_frame(frame), seeds
+
+
+def test_row_index_finds_the_rows_of_the_selection(quick):
+    # the claims over the seeds look their runs up in one index of the table (session 8:
+    # ~1300 boolean selections took ~2 s); every key finds exactly _select's rows
+    d, _ = _quick_design(quick[0])
+    index = ch6_statistics._row_index(d)
+    assert sum(len(v) for v in index.values()) == len(d)
+    for (seed, kind, case, reg, b0, pitch, scale), pos in index.items():
+        rows = ch6_statistics._select(d[d["seed"] == seed], kind=kind, case=case,
+                                      regulator=reg, beta0=b0, pitch=pitch, scale=scale)
+        assert list(rows.index) == list(d.index[pos])
+
+
+def test_figures_drawn_by_the_shared_workers_are_the_same_files(quick, tmp_path):
+    # inside `wtcontrol reproduce` the study's figures are drawn by the shared pool's
+    # workers (beside the claims over the seeds); they are the same bytes as drawn here
+    from wtcontrol._workers import shared_pool, shared_view
+
+    out, res = quick
+    d, _ = _quick_design(out)
+    comps = ch6_statistics.comparisons()
+    assert shared_view() is None  # no shared pool: the caller draws
+    with shared_pool(2):
+        futs = ch6_statistics.figures(d, comps, res["pareto"], tmp_path, 4, pool=shared_view())
+        names = [f.result() for f in futs]
+    assert names == res["figures"]
+    for n in names:
+        assert (tmp_path / n).read_bytes() == (out / "stats" / n).read_bytes(), n

@@ -29,7 +29,8 @@ from concurrent.futures import wait as _wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 
-__all__ = ["process_pool", "shared_pool", "limit_threads", "in_worker", "START_METHOD"]
+__all__ = ["process_pool", "shared_pool", "shared_view", "limit_threads", "in_worker",
+           "START_METHOD"]
 
 #: the start method of wtcontrol's local worker processes
 START_METHOD = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
@@ -111,6 +112,13 @@ def process_pool(workers: int):
     if shared is not None and workers <= _SHARED["workers"]:
         return _PoolView(shared)
     return _new_pool(workers)
+
+
+def shared_view() -> _PoolView | None:
+    """A view of the :func:`shared_pool` when one is running (else None): for work that
+    pays off in other processes only when their workers are already up."""
+    shared = _SHARED.get("pool")
+    return None if shared is None else _PoolView(shared)
 
 
 def _new_pool(workers: int) -> ProcessPoolExecutor:

@@ -235,9 +235,30 @@ def comparisons() -> dict[str, dict[str, dict[str, Any]]]:
 # ------------------------------------------------------------------------------------------
 # Claims over the seeds
 # ------------------------------------------------------------------------------------------
-def _claim_runs(d, i: int, seeds: dict[str, list[int]]) -> dict[str, dict] | None:
+#: :func:`_select`'s arguments and defaults, in the order of :func:`_row_index`'s keys
+_SELECT_DEFAULTS = {"kind": "normal", "case": "22%", "regulator": "mppt", "beta0": -1.0,
+                    "pitch": True, "scale": 1.0}
+_INDEX_COLUMNS = ("seed", "kind", "case", "regulator", "beta0", "pitch_regulated",
+                  "gain_scale")
+
+
+def _row_index(d) -> dict[tuple, list[int]]:
+    """The row positions of ``d`` by (seed, kind, case, regulator, beta0, regulated pitch,
+    gain scale): the rows :func:`_select` on one seed finds, in one pass over the table
+    instead of a boolean selection of the whole table per lookup (~1300 of them took ~2 s
+    of the study's single-core tail).  The keys compare as ``==`` does there (equal
+    numbers hash alike; a NaN matches nothing)."""
+    index: dict[tuple, list[int]] = {}
+    for i, key in enumerate(zip(*(d[c].tolist() for c in _INDEX_COLUMNS), strict=True)):
+        index.setdefault(key, []).append(i)
+    return index
+
+
+def _claim_runs(d, i: int, seeds: dict[str, list[int]],
+                index: dict[tuple, list[int]] | None = None) -> dict[str, dict] | None:
     """The runs of series pair i (normal seed i, extreme seed i) keyed as
-    :func:`wtcontrol.studies.ch6_island.evaluate` expects; None if a case is missing or failed."""
+    :func:`wtcontrol.studies.ch6_island.evaluate` expects; None if a case is missing or failed.
+    ``index``: :func:`_row_index` of ``d`` (made here if not given)."""
     key = ch6_island.key
     sn, sx = seeds["normal"][i], seeds["extreme"][i]
     want = {}
@@ -256,13 +277,15 @@ def _claim_runs(d, i: int, seeds: dict[str, list[int]]) -> dict[str, dict] | Non
         want[key("p-reg", off, pitch=False)] = {"regulator": "p-reg", "beta0": OFFSETS[off],
                                                 "pitch": False}
     runs = {}
-    by_seed = {s: d[d["seed"] == s] for s in {sn, sx}}
+    index = _row_index(d) if index is None else index
+    status = d["status"].to_numpy()
     for k, sel in want.items():
         seed = sx if sel.get("kind") == "extreme" else sn
-        rows = _select(by_seed[seed], **sel)
-        if len(rows) != 1 or rows["status"].iloc[0] != "ok":
+        args = {**_SELECT_DEFAULTS, **sel}
+        pos = index.get((seed, *(args[a] for a in _SELECT_DEFAULTS)), ())
+        if len(pos) != 1 or status[pos[0]] != "ok":
             return None
-        r = rows.iloc[0]
+        r = d.iloc[pos[0]]
         runs[k] = {"status": "ok", "metrics": {c: float(r[c]) for c in d.columns
                                                if isinstance(r[c], (int, float, np.floating))
                                                and c not in ("seed",)}}
@@ -305,8 +328,9 @@ def verdict(k: int, n: int) -> tuple[str, str]:
 def claims_over_seeds(d, seeds: dict[str, list[int]]) -> dict[str, Any]:
     per_seed = []
     skipped = []
+    index = _row_index(d)
     for i in range(min(len(seeds["normal"]), len(seeds["extreme"]))):
-        runs = _claim_runs(d, i, seeds)
+        runs = _claim_runs(d, i, seeds, index)
         if runs is None:
             skipped.append(i)
             continue
@@ -433,26 +457,34 @@ COMPARISON_FIGURES = {
 PARETO_FIGURE = "fig_stats_pareto.png"
 
 
-def figures(d, comps, pareto_res, out: Path, n_seeds: int) -> list[str]:
+#: the box plots' panels: column, axis label, scale
+PANELS = (("energy_yield", "energy yield [%]", 100.0), ("nadir_Hz", "nadir [Hz]", 1.0),
+          (BAND_KEY, "time outside 49.9-50.1 Hz [%]", 100.0),
+          ("f_std_Hz", "frequency std [mHz]", 1000.0))
+
+
+def _comparison_figure(comp: str, data: dict[str, dict[str, np.ndarray]], n_seeds: int,
+                       path: Path) -> str:
+    """One comparison's box plots (``data[case label][column]``), saved to ``path``."""
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
 
-    files = []
-    panels = (("energy_yield", "energy yield [%]", 100.0), ("nadir_Hz", "nadir [Hz]", 1.0),
-              (BAND_KEY, "time outside 49.9-50.1 Hz [%]", 100.0),
-              ("f_std_Hz", "frequency std [mHz]", 1000.0))
-    names = COMPARISON_FIGURES
-    for comp, cases in comps.items():
-        fig, axes = plt.subplots(1, 4, figsize=(14, 3.8))
-        for ax, (col, ylabel, sc) in zip(axes, panels, strict=True):
-            _boxes(ax, {lab: _select(d, **sel)[col].to_numpy() for lab, sel in cases.items()},
-                   sc, ylabel)
-        fig.suptitle(f"{comp}: {n_seeds} wind series per case "
-                     "(box: quartiles, whiskers: 5-95 %)", fontsize=10)
-        fig.tight_layout()
-        files.append(save_figure(fig, out / names[comp]).name)
-    # Pareto
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.8))
+    for ax, (col, ylabel, sc) in zip(axes, PANELS, strict=True):
+        _boxes(ax, {lab: cols[col] for lab, cols in data.items()}, sc, ylabel)
+    fig.suptitle(f"{comp}: {n_seeds} wind series per case "
+                 "(box: quartiles, whiskers: 5-95 %)", fontsize=10)
+    fig.tight_layout()
+    fig.wt_tight = False  # laid out: saved in one drawing pass (plotting.save_figure)
+    return save_figure(fig, path).name
+
+
+def _pareto_figure(pareto_res: dict[str, Any], path: Path) -> str:
+    import matplotlib.pyplot as plt
+
+    from wtcontrol.plotting import save_figure
+
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 4.8))
     markers = {0.5: "v", 1.0: "o", 2.0: "^"}
     colors = {"mppt": "0.3", "f-reg": "tab:blue", "p-reg": "tab:orange", "c-reg": "tab:green"}
@@ -482,8 +514,33 @@ def figures(d, comps, pareto_res, out: Path, n_seeds: int) -> list[str]:
     for ax in (a1, a2):
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    files.append(save_figure(fig, out / PARETO_FIGURE).name)
-    return files
+    fig.wt_tight = False
+    return save_figure(fig, path).name
+
+
+def figure_jobs(d, comps, pareto_res, out: Path, n_seeds: int) -> list[tuple]:
+    """The study's figures as ``(function, *args)`` with plain data (the columns each box
+    plot shows), so that they can be drawn in other processes."""
+    cols = [col for col, _, _ in PANELS]
+    jobs: list[tuple] = []
+    for comp, cases in comps.items():
+        data = {}
+        for lab, sel in cases.items():
+            rows = _select(d, **sel)
+            data[lab] = {col: rows[col].to_numpy() for col in cols}
+        jobs.append((_comparison_figure, comp, data, n_seeds, out / COMPARISON_FIGURES[comp]))
+    jobs.append((_pareto_figure, pareto_res, out / PARETO_FIGURE))
+    return jobs
+
+
+def figures(d, comps, pareto_res, out: Path, n_seeds: int, pool=None) -> list:
+    """Draw the box plots of every comparison and the Pareto figure; return their file
+    names.  ``pool``: an executor to draw them in (one task a figure); then the return
+    value is their futures, in the same order (their results the names)."""
+    jobs = figure_jobs(d, comps, pareto_res, out, n_seeds)
+    if pool is None:
+        return [fn(*args) for fn, *args in jobs]
+    return [pool.submit(fn, *args) for fn, *args in jobs]
 
 
 # ------------------------------------------------------------------------------------------
@@ -511,9 +568,16 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     comps = comparisons()
     comp_stats = {name: {lab: _case_stats(_select(d, **sel)) for lab, sel in cases.items()}
                   for name, cases in comps.items()}
-    claims = claims_over_seeds(d, seeds)
     par = pareto(d)
-    files = figures(d, comps, par, out, n_seeds)
+    # inside `wtcontrol reproduce` the figures (~3 s of one core) are drawn by the shared
+    # workers, idle at this point, while this process judges the claims over the seeds
+    from wtcontrol._workers import shared_view
+
+    pool = shared_view()
+    files = figures(d, comps, par, out, n_seeds, pool=pool)
+    claims = claims_over_seeds(d, seeds)
+    if pool is not None:
+        files = [f.result() for f in files]
     summary = {
         "study": "Chapter 6 over many wind series (Secs. 6.3-6.6, Tables 6.2-6.3, Ch. 8, "
                  "Sec. 8.1)",
