@@ -385,6 +385,25 @@ def test_wind_step_linear_matches_nonlinear(turbines, reg, v, b0, bound):
     assert c.worst[1] < bound, c.rel_error
 
 
+@pytest.mark.parametrize("n_t", [1, 2, 3, 7, 64, 1201])
+def test_step_states_by_doubling_equal_the_recursion(island_freg, n_t):
+    """The linear step response is built by doubling (x_{m+j} = Ad^m x_j + x_m); it equals
+    the recursion x_{k+1} = Ad x_k + bd to rounding, on the island's own discretised model
+    at 8 m/s (30 states, a neutral mode and the -12 +- 24j pair) over 60 s at 0.05 s."""
+    lin = wl.linearize(_op(island_freg, 8.0, 3.3))
+    A, B = np.asarray(lin.A, float), np.asarray(lin.B, float)
+    Ad, Bd = wl._discretise(A, B, 0.05)
+    bd = Bd[:, list(lin.input_labels).index("P_load")] * 2.0
+    ref = np.zeros((A.shape[0], n_t))
+    for k in range(1, n_t):
+        ref[:, k] = Ad @ ref[:, k - 1] + bd
+    X = wl._step_states(Ad, bd, n_t)
+    assert X.shape == ref.shape
+    # per state, relative to its largest value (the states differ by orders of magnitude)
+    scale = np.maximum(np.max(np.abs(ref), axis=1, keepdims=True), 1e-300)
+    assert np.max(np.abs(X - ref) / scale) < 1e-10
+
+
 def test_island_load_step_error_is_second_order(island_freg):
     """Load steps on the island with f-reg: the error relative to the peak falls in
     proportion to the step (first-order accurate linearisation); below 4 % at 0.25 MW (3.4 %

@@ -81,3 +81,108 @@ def test_a_dead_worker_does_not_break_the_studies_after_it() -> None:
         assert b.submit(_pid).result(timeout=120) != os.getpid()
         assert a.submit(_pid).result(timeout=120) > 0  # the broken view recovers too
         b.shutdown()
+
+
+def _sleep(s: float) -> int:
+    import time
+
+    time.sleep(s)
+    return os.getpid()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie (exited, not yet reaped) counts as gone
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return True
+
+
+def _wait_gone(pids, timeout: float = 10.0) -> set[int]:
+    import time
+
+    end = time.monotonic() + timeout
+    left = set(pids)
+    while left and time.monotonic() < end:
+        left = {p for p in left if _alive(p)}
+        time.sleep(0.1)
+    return left
+
+
+def test_terminate_kills_workers_in_the_middle_of_a_task() -> None:
+    """An abandoned run stops its workers at once; shutdown() would let each finish its
+    task first (a whole side study of `wtcontrol reproduce`)."""
+    import time
+
+    pool = _workers.process_pool(2)
+    pids = {pool.submit(_sleep, 0.2).result() for _ in range(4)}
+    pool.submit(_sleep, 120.0)
+    pool.submit(_sleep, 120.0)
+    time.sleep(0.5)  # both tasks running
+    t0 = time.monotonic()
+    _workers.terminate(pool)
+    assert time.monotonic() - t0 < 10.0
+    assert not _wait_gone(pids), "workers still running after terminate"
+
+
+def test_shared_pool_left_by_an_error_stops_its_workers() -> None:
+    import time
+
+    with pytest.raises(RuntimeError, match="abandoned"):
+        with _workers.shared_pool(2):
+            view = _workers.process_pool(2)
+            pids = {view.submit(_sleep, 0.2).result() for _ in range(4)}
+            view.submit(_sleep, 120.0)
+            time.sleep(0.3)
+            raise RuntimeError("abandoned")
+    assert not _wait_gone(pids), "the shared workers outlived the block"
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="finds the run's processes in /proc")
+def test_sigterm_stops_reproduce_and_every_worker(tmp_path) -> None:
+    """`kill` of a running `wtcontrol reproduce` (a batch system's time limit): the command
+    exits with 143 and takes its worker processes with it -- before, the side study went on
+    computing and writing into the output folder after the command had gone."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    import uuid
+
+    tag = uuid.uuid4().hex
+
+    def tagged() -> set[int]:
+        found = set()
+        for d in os.listdir("/proc"):
+            if d.isdigit():
+                try:
+                    with open(f"/proc/{d}/environ", "rb") as fh:
+                        if f"WTCONTROL_TEST_TAG={tag}".encode() in fh.read():
+                            found.add(int(d))
+                except OSError:
+                    pass
+        return found
+
+    env = {**os.environ, "WTCONTROL_TEST_TAG": tag}
+    proc = subprocess.Popen([sys.executable, "-m", "wtcontrol.cli", "reproduce", "--quick",
+                             "--out", str(tmp_path / "out")], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        end = time.monotonic() + 120.0
+        while len(tagged() - {proc.pid}) < 3 and time.monotonic() < end:
+            time.sleep(0.2)  # the side process and the two shared workers (+ forkserver)
+        workers = tagged() - {proc.pid}
+        assert len(workers) >= 3, "the run's workers did not start"
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, out.decode()[-2000:]
+    assert b"terminated" in out
+    assert not _wait_gone(workers, 20.0), "worker processes outlived the command"

@@ -18,19 +18,23 @@ thread per worker.
   A worker that dies (killed, out of memory) breaks the pool for the study it served --
   whose tasks fail with ``BrokenProcessPool``, reported as that study's failure -- and the
   next view to submit replaces it with a new pool, so later studies still run.
+* Stopping: a run that is abandoned (an error, Ctrl-C, ``wtcontrol``'s SIGTERM handler)
+  kills its workers (:func:`terminate`) instead of waiting for their tasks, so that no
+  worker goes on computing or writing results after the command has exited.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import weakref
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures import wait as _wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 
-__all__ = ["process_pool", "shared_pool", "shared_view", "limit_threads", "in_worker",
-           "START_METHOD"]
+__all__ = ["process_pool", "shared_pool", "shared_view", "terminate", "terminate_all",
+           "limit_threads", "in_worker", "START_METHOD"]
 
 #: the start method of wtcontrol's local worker processes
 START_METHOD = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
@@ -114,6 +118,26 @@ def process_pool(workers: int):
     return _new_pool(workers)
 
 
+def terminate(pool) -> None:
+    """Stop ``pool`` now, for a run being abandoned (an error, Ctrl-C, SIGTERM): its queued
+    tasks are cancelled and its worker processes killed, so that none goes on computing --
+    or writing result files -- after the caller has stopped (a plain ``shutdown`` lets each
+    worker finish its task: a whole side study in ``wtcontrol reproduce``).  A view of the
+    shared pool cancels its own tasks only; the pool's owner (:func:`shared_pool`) stops
+    the workers."""
+    if isinstance(pool, _PoolView):
+        pool.shutdown(wait=False, cancel_futures=True)
+        return
+    _POOLS.discard(pool)
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(timeout=5.0)
+
+
 def shared_view() -> _PoolView | None:
     """A view of the :func:`shared_pool` when one is running (else None): for work that
     pays off in other processes only when their workers are already up."""
@@ -121,9 +145,23 @@ def shared_view() -> _PoolView | None:
     return None if shared is None else _PoolView(shared)
 
 
+#: every pool started here and not yet stopped (see :func:`terminate_all`)
+_POOLS: weakref.WeakSet = weakref.WeakSet()
+
+
 def _new_pool(workers: int) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(START_METHOD),
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(START_METHOD),
                                initializer=_init)
+    _POOLS.add(pool)
+    return pool
+
+
+def terminate_all() -> None:
+    """:func:`terminate` every pool this process started: the command line's last word on
+    Ctrl-C or SIGTERM, which may arrive anywhere (also between starting a pool and the
+    ``try`` that would stop it)."""
+    for pool in list(_POOLS):
+        terminate(pool)
 
 
 @contextmanager
@@ -136,7 +174,11 @@ def shared_pool(workers: int):
     _SHARED.update(pool=_new_pool(workers), workers=workers)
     try:
         yield
-    finally:
+    except BaseException:
         pool = _SHARED["pool"]  # the one started here, or its replacement
         _SHARED.clear()
-        pool.shutdown(wait=True, cancel_futures=True)
+        terminate(pool)
+        raise
+    pool = _SHARED["pool"]
+    _SHARED.clear()
+    pool.shutdown(wait=True, cancel_futures=True)

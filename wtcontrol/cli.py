@@ -235,19 +235,44 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread (``kill``, a batch system's time limit), so that
+    a command stops as on Ctrl-C: its worker processes are stopped
+    (:func:`wtcontrol._workers.terminate`) and no partial result file is left."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+    import threading
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    main_thread = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         _check_out(args)
         return int(args.func(args) or 0)
+    except KeyboardInterrupt as exc:  # first: the next clause imports (an interrupted
+        # import would turn into its error)
+        from ._workers import terminate_all
+
+        if main_thread:  # a second SIGTERM does not cut the clean-up short
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        terminate_all()  # wherever it arrived: no worker outlives the command
+        how = "terminated" if isinstance(exc, Terminated) else "interrupted"
+        print(f"wtcontrol {args.command}: {how}; no partial result files were left",
+              file=sys.stderr)
+        return 143 if isinstance(exc, Terminated) else 130
     except _input_errors() as exc:
         print(f"wtcontrol {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:
-        print(f"wtcontrol {args.command}: interrupted; no partial result files were left",
-              file=sys.stderr)
-        return 130
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, old)
 
 
 if __name__ == "__main__":  # pragma: no cover

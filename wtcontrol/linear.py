@@ -1214,6 +1214,30 @@ class StepComparison:
         return k, self.rel_error[k]
 
 
+def _step_states(Ad: np.ndarray, bd: np.ndarray, n_t: int) -> np.ndarray:
+    """The states x_0 .. x_{n_t - 1} of x_{k+1} = Ad x_k + bd from x_0 = 0, as columns.
+
+    By doubling: with x_k = sum_{i<k} Ad^i bd, x_{m+j} = Ad^m x_j + x_m, so the first m
+    columns give the next m in one matrix product (log2(n_t) products of the n x n power by
+    an n x m block, instead of n_t matrix-vector products in Python: ~2.5 ms a step
+    comparison at 1201 samples).  The same sums in another order: equal to the recursion
+    to rounding (tested)."""
+    n = Ad.shape[0]
+    X = np.zeros((n, n_t))
+    if n_t < 2:
+        return X
+    X[:, 1] = bd
+    m, P = 2, Ad @ Ad  # columns 0 .. m-1 known; P = Ad^m
+    while m < n_t:
+        k = min(m, n_t - m)
+        xm = Ad @ X[:, m - 1] + bd
+        X[:, m:m + k] = P @ X[:, :k] + xm[:, None]
+        m *= 2
+        if m < n_t:
+            P = P @ P
+    return X
+
+
 def step_compare(opp: OperatingPoint, input: str, size: float, t_end: float = 60.0,
                  outputs: Sequence[str] = ("omega", "P_g", "beta"), dt: float = 0.05,
                  min_peak: Mapping[str, float] | None = None,
@@ -1240,13 +1264,9 @@ def step_compare(opp: OperatingPoint, input: str, size: float, t_end: float = 60
     lin = linearize(opp, **lin_kw)
     A, B, C, D = (np.asarray(m, float) for m in (lin.A, lin.B, lin.C, lin.D))
     j = asm.inputs.index(input)
-    n = A.shape[0]
     # exact discretisation of dx' = A dx + B du (du constant)
     Ad, Bd = _discretise(A, B, dt)
-    bd = Bd[:, j] * size
-    X = np.zeros((n, t.size))
-    for k in range(1, t.size):
-        X[:, k] = Ad @ X[:, k - 1] + bd
+    X = _step_states(Ad, Bd[:, j] * size, t.size)
     y_nl, y_lin, rel, peak = {}, {}, {}, {}
     floor = dict(min_peak or {})
     tt = res.t

@@ -649,7 +649,7 @@ def _run_local(jobs: list[dict], workers: int | None, record) -> None:
     each as it finishes."""
     from concurrent.futures import as_completed
 
-    from ._workers import process_pool
+    from ._workers import process_pool, terminate
 
     workers = max(1, workers or os.cpu_count() or 1)
     if workers == 1 or len(jobs) == 1:
@@ -663,8 +663,8 @@ def _run_local(jobs: list[dict], workers: int | None, record) -> None:
         for fut in as_completed(futs):
             for rec in fut.result():
                 record(rec)
-    except BaseException:
-        pool.shutdown(wait=True, cancel_futures=True)
+    except BaseException:  # the batches in flight are lost anyway: stop their workers
+        terminate(pool)
         raise
     pool.shutdown(wait=True)
 

@@ -162,27 +162,29 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
          progress: bool = True) -> dict[str, Any]:
     """Run all studies and write ``<out>/report.md`` and ``<out>/report.html``; return a
     dict of what ran."""
+    from wtcontrol._workers import process_pool, shared_pool, terminate
+
     out = Path(out)
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     side: dict[str, Any] = {}
-    if n_workers > 1:
-        from wtcontrol._workers import process_pool
-
-        pool = process_pool(1)
-        side = {name: pool.submit(_side_study, modname, quick, out)
-                for name, modname in OPTIONAL
-                if name in SIDE and _optional(modname) is not None}
-        if _optional("wtcontrol.studies.robustness") is not None:
-            side["robustness_published"] = pool.submit(_side_published, out)
-    from wtcontrol._workers import shared_pool
-
+    pool = process_pool(1) if n_workers > 1 else None
     try:
+        if pool is not None:
+            side = {name: pool.submit(_side_study, modname, quick, out)
+                    for name, modname in OPTIONAL
+                    if name in SIDE and _optional(modname) is not None}
+            if _optional("wtcontrol.studies.robustness") is not None:
+                side["robustness_published"] = pool.submit(_side_published, out)
         # the multi-core studies share one pool of workers (not one each: ~2 s per start)
         with shared_pool(n_workers):
-            return _main(quick, out, workers, progress, side)
-    finally:
-        if side:
-            pool.shutdown(wait=False, cancel_futures=True)
+            res = _main(quick, out, workers, progress, side)
+    except BaseException:
+        if pool is not None:  # stop the side study now (it would go on writing into out)
+            terminate(pool)
+        raise
+    if pool is not None:
+        pool.shutdown(wait=False, cancel_futures=True)
+    return res
 
 
 def _main(quick: bool, out: Path, workers: int | None, progress: bool,

@@ -1195,9 +1195,14 @@ def _main(quick: bool, out: Path, regulators: tuple, workers: int) -> dict[str, 
             else:
                 jobs.points.setdefault(key, {}).update(val["points"])
                 jobs.fstds[key] = val["fstd"]
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
+    except BaseException:
+        if pool is not None:  # abandoned: stop the workers now (not after their tasks)
+            from wtcontrol._workers import terminate
+
+            terminate(pool)
+        raise
+    if pool is not None:
+        pool.shutdown(cancel_futures=True)
     rows, disagreements = [], []
     for k in grid:
         row, dis, summ, _ = done[k]
