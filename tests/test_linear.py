@@ -385,6 +385,26 @@ def test_wind_step_linear_matches_nonlinear(turbines, reg, v, b0, bound):
     assert c.worst[1] < bound, c.rel_error
 
 
+def test_matrix_blocks_are_the_named_blocks(island_freg):
+    """The grid summaries open their loops on _linear_blocks (numpy matrices, no
+    python-control objects): the same matrices and names as linear_blocks' StateSpaces,
+    and the same loop gain either way."""
+    opp = _op(island_freg, 11.0, 3.3)
+    plain, named = wl._linear_blocks(opp), wl.linear_blocks(opp)
+    assert [b.name for b in plain] == [b.name for b in named]
+    for p, n in zip(plain, named, strict=True):
+        assert list(p.state_labels) == list(n.state_labels)
+        assert list(p.input_labels) == list(n.input_labels)
+        assert list(p.output_labels) == list(n.output_labels)
+        for m in "ABCD":
+            assert np.array_equal(np.asarray(getattr(p, m), float).reshape(
+                np.shape(getattr(n, m))), np.asarray(getattr(n, m), float)), (p.name, m)
+    a = wl.open_loop(opp, "beta", blocks=plain).L
+    b = wl.open_loop(opp, "beta", blocks=named).L
+    for m in "ABCD":
+        assert np.array_equal(getattr(a, m), getattr(b, m))
+
+
 @pytest.mark.parametrize("n_t", [1, 2, 3, 7, 64, 1201])
 def test_step_states_by_doubling_equal_the_recursion(island_freg, n_t):
     """The linear step response is built by doubling (x_{m+j} = Ad^m x_j + x_m); it equals

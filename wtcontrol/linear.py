@@ -476,6 +476,27 @@ def linearize(opp: OperatingPoint, *, path: str = "fused",
                  outputs=list(sys.output_labels), name=f"{asm.name}_lin")
 
 
+@dataclass(frozen=True)
+class _LinearBlock:
+    """A linearised block as numpy matrices and names -- what :func:`_connect` and
+    :func:`open_loop` read of it.  python-control's ``StateSpace`` takes ~0.1 ms to build
+    (checks and named signals); an operating point has ~13 blocks and the stability
+    report's grid summaries ~550 points, which need the matrices only."""
+
+    name: str
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_labels: list[str]
+    input_labels: list[str]
+    output_labels: list[str]
+
+    def ss(self) -> ct.StateSpace:
+        return ct.ss(self.A, self.B, self.C, self.D, states=self.state_labels,
+                     inputs=self.input_labels, outputs=self.output_labels, name=self.name)
+
+
 def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None,
                   setpoint_mode: str = "surface") -> list[ct.StateSpace]:
     """Every block of the assembly linearised at its own operating values (named).
@@ -487,6 +508,12 @@ def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None
     ``sides`` and ``setpoint_mode`` as in :func:`linearize` (state names with the block
     prefix).
     """
+    return [b.ss() for b in _linear_blocks(opp, sides=sides, setpoint_mode=setpoint_mode)]
+
+
+def _linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None,
+                   setpoint_mode: str = "surface") -> list[_LinearBlock]:
+    """:func:`linear_blocks` as :class:`_LinearBlock` (no python-control objects)."""
     asm = opp.asm
     w = _signals(asm, opp.x, opp.u, opp.params)
     p = asm.layout.pack_params(opp.params)
@@ -509,8 +536,8 @@ def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None
                 C[:, cols] = Jb[nx:, cols]
         A, B, C, D = (np.array(m) for m in (A, B, C, D))
         _setpoint_scale(A, list(blk.state_labels), setpoint_mode)
-        out.append(ct.ss(A, B, C, D, states=snames, inputs=list(blk.input_labels),
-                         outputs=list(blk.output_labels), name=blk.name))
+        out.append(_LinearBlock(blk.name, A, B, C, D, snames, list(blk.input_labels),
+                                list(blk.output_labels)))
     return out
 
 
@@ -679,7 +706,7 @@ def open_loop(opp: OperatingPoint, signal: str, consumers: Iterable[str] | None 
     if signal not in asm.layout.sig_index or signal in asm.inputs:
         raise ParameterError(f"{asm.name}: {signal!r} is not produced by a block; "
                              f"external inputs are {asm.inputs}")
-    lin = blocks if blocks is not None else linear_blocks(opp, **kw)
+    lin = blocks if blocks is not None else _linear_blocks(opp, **kw)
     all_cons = [b.name for b in lin if signal in b.input_labels]
     cons = list(all_cons) if consumers is None else list(consumers)
     bad = [c for c in cons if c not in all_cons]
