@@ -405,6 +405,8 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
             ax.axis("off")
         fig.subplots_adjust(left=0.05, right=0.99, bottom=0.04, top=0.97, wspace=0.3,
                             hspace=1.25)  # fixed: tight_layout over 30 panels takes seconds
+        # laid out: saved in one drawing pass (no tight bounding box, ~1 s less)
+        fig.wt_tight = False
         files.append(save_figure(fig, out / FIGS["claims"], dpi=80).name)
         # Sobol
         mat = np.full((len(cl), len(names)), np.nan)
@@ -424,7 +426,7 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
                      "share)", fontsize=8)
         idx = "total index S_T" if "Sobol" in kind else "first-order index S_1"
         fig.colorbar(im, ax=ax, fraction=0.03).set_label(f"{idx} [-]", fontsize=7)
-        fig.tight_layout()
+        fig.tight_layout()  # and the tight bounding box: tight_layout clips the long labels
         files.append(save_figure(fig, out / FIGS["sobol"]).name)
     cr = res["crossover"]
     if cr["n"]:
@@ -442,6 +444,7 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
                      f"above {max(cr['shares']):.0%}: {cr['above']}", fontsize=8)
         ax.legend(fontsize=7)
         fig.tight_layout()
+        fig.wt_tight = False
         files.append(save_figure(fig, out / FIGS["crossover"]).name)
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
     for ax, d in zip(axes, res["deloading"].values(), strict=True):
@@ -459,7 +462,7 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
         ax.set_ylabel("least pitch offset β0 [deg] (above the line: not met)")
         ax.set_title(textwrap.fill(d["criterion"], 62), fontsize=8)
         ax.grid(alpha=0.3)
-    fig.tight_layout()
+    fig.tight_layout()  # and the tight bounding box: the y label is longer than the axes
     files.append(save_figure(fig, out / FIGS["deloading"]).name)
     return files
 
