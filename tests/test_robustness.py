@@ -344,3 +344,20 @@ def test_published_full_map_is_complete():
     assert re.fullmatch(r"[0-9a-f]{7,40}", pb["commit"]) and pb["wall_s"] > 0
     md = study.report_section(pub)
     assert f"commit {pb['commit']}" in md and "The crossover wind share" in md
+
+
+def test_claims_figure_drawn_by_a_shared_worker_is_the_same_file(tmp_path):
+    """Inside `wtcontrol reproduce` the map's largest figure (the claims) is drawn by a
+    worker of the shared pool beside the others: the same files, byte for byte, as drawn
+    in this process (the published full map's figures)."""
+    from wtcontrol._workers import shared_pool, shared_view
+    from wtcontrol.studies import robustness as study
+
+    pub = study.published()
+    X = np.asarray(pub["design"], float)
+    here = study.figures(pub, X, tmp_path / "here")
+    with shared_pool(2):
+        there = study.figures(pub, X, tmp_path / "pool", pool=shared_view())
+    assert here == there and study.FIGS["claims"] in here
+    for n in here:
+        assert (tmp_path / "here" / n).read_bytes() == (tmp_path / "pool" / n).read_bytes(), n

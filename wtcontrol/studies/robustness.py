@@ -374,7 +374,43 @@ FIGS = {"claims": "fig_robust_claims.png", "sobol": "fig_robust_sobol.png",
 _COL = {"robust": "tab:green", "does not hold": "tab:red"}
 
 
-def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
+def _claims_figure(cl: list[dict[str, Any]], X: np.ndarray, path: Path) -> str:
+    """Each claim's seed share against its dominant parameter (one panel a claim)."""
+    import matplotlib.pyplot as plt
+
+    from wtcontrol.plotting import save_figure
+
+    names = [p.name for p in rb.MAP_PARAMETERS]
+    nc = 4
+    nr = math.ceil(len(cl) / nc)
+    fig, axes = plt.subplots(nr, nc, figsize=(15, 2.7 * nr), squeeze=False)
+    for k, (ax, c) in enumerate(zip(axes.flat, cl, strict=False), start=1):
+        j = names.index(c["dominant"]) if c["dominant"] in names else 0
+        s = np.array([np.nan if v is None else v for v in c["shares"]], float)
+        ax.plot(X[:, j], s * 100, "o", ms=3,
+                color=_COL.get(c["v_verdict"], "tab:blue"))
+        if c["v_boundary"] is not None and c["v_parameter"] == names[j]:
+            ax.axvline(c["v_boundary"], color="0.4", ls="--", lw=0.8)
+        ax.set_ylim(-5, 105)
+        ax.set_xlabel(f"{rb.MAP_PARAMETERS[j].label} [{rb.MAP_PARAMETERS[j].unit}]",
+                      fontsize=7)
+        ax.set_ylabel("series holding [%]", fontsize=7)
+        ax.set_title(textwrap.fill(f"C{k}. {c['claim']}", 62) + f"\n[{c['v_verdict']}]",
+                     fontsize=6.5)
+        ax.tick_params(labelsize=6)
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(cl):]:
+        ax.axis("off")
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.04, top=0.97, wspace=0.3,
+                        hspace=1.25)  # fixed: tight_layout over 30 panels takes seconds
+    # laid out: saved in one drawing pass (no tight bounding box, ~1 s less)
+    fig.wt_tight = False
+    return save_figure(fig, path, dpi=80).name
+
+
+def figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> list[str]:
+    """Draw the map's figures into ``out``; return their file names.  ``pool``: an
+    executor (the shared workers of ``wtcontrol reproduce``) for the claims figure."""
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
@@ -383,31 +419,11 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
     names = [p.name for p in rb.MAP_PARAMETERS]
     cl = res["claims"]
     if cl:
-        nc = 4
-        nr = math.ceil(len(cl) / nc)
-        fig, axes = plt.subplots(nr, nc, figsize=(15, 2.7 * nr), squeeze=False)
-        for k, (ax, c) in enumerate(zip(axes.flat, cl, strict=False), start=1):
-            j = names.index(c["dominant"]) if c["dominant"] in names else 0
-            s = np.array([np.nan if v is None else v for v in c["shares"]], float)
-            ax.plot(X[:, j], s * 100, "o", ms=3,
-                    color=_COL.get(c["v_verdict"], "tab:blue"))
-            if c["v_boundary"] is not None and c["v_parameter"] == names[j]:
-                ax.axvline(c["v_boundary"], color="0.4", ls="--", lw=0.8)
-            ax.set_ylim(-5, 105)
-            ax.set_xlabel(f"{rb.MAP_PARAMETERS[j].label} [{rb.MAP_PARAMETERS[j].unit}]",
-                          fontsize=7)
-            ax.set_ylabel("series holding [%]", fontsize=7)
-            ax.set_title(textwrap.fill(f"C{k}. {c['claim']}", 62) + f"\n[{c['v_verdict']}]",
-                         fontsize=6.5)
-            ax.tick_params(labelsize=6)
-            ax.grid(alpha=0.3)
-        for ax in list(axes.flat)[len(cl):]:
-            ax.axis("off")
-        fig.subplots_adjust(left=0.05, right=0.99, bottom=0.04, top=0.97, wspace=0.3,
-                            hspace=1.25)  # fixed: tight_layout over 30 panels takes seconds
-        # laid out: saved in one drawing pass (no tight bounding box, ~1 s less)
-        fig.wt_tight = False
-        files.append(save_figure(fig, out / FIGS["claims"], dpi=80).name)
+        # the largest figure (~2 s): in a worker of the shared pool when one is given,
+        # beside the others drawn here
+        claims = (pool.submit(_claims_figure, cl, X, out / FIGS["claims"]) if pool is not None
+                  else _claims_figure(cl, X, out / FIGS["claims"]))
+        files.append(claims)
         # Sobol
         mat = np.full((len(cl), len(names)), np.nan)
         for i, c in enumerate(cl):
@@ -464,7 +480,7 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path) -> list[str]:
         ax.grid(alpha=0.3)
     fig.tight_layout()  # and the tight bounding box: the y label is longer than the axes
     files.append(save_figure(fig, out / FIGS["deloading"]).name)
-    return files
+    return [f if isinstance(f, str) else f.result() for f in files]
 
 
 # ------------------------------------------------------------------------------------------
@@ -566,7 +582,9 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     frame = run_sweep(spec, out / "runs", scheduler=scheduler, workers=workers,
                       progress=progress, on_result=on_result)
     res = analyse(frame, X, sd, st)
-    files = figures(res, X, out) if make_figures else []
+    from wtcontrol._workers import shared_view
+
+    files = figures(res, X, out, pool=shared_view()) if make_figures else []
     ran = frame.attrs["ran"]
     wall_cases = frame["wall_s"].to_numpy(dtype=float) if "wall_s" in frame else np.array([])
     cores = workers or os.cpu_count() or 1
