@@ -123,6 +123,8 @@ def test_terminate_kills_workers_in_the_middle_of_a_task() -> None:
     pool.submit(_sleep, 120.0)
     pool.submit(_sleep, 120.0)
     time.sleep(0.5)  # both tasks running
+    pids |= set(pool._processes)  # every worker the pool started
+    assert len(pids) == 2
     t0 = time.monotonic()
     _workers.terminate(pool)
     assert time.monotonic() - t0 < 10.0
@@ -137,7 +139,10 @@ def test_shared_pool_left_by_an_error_stops_its_workers() -> None:
             view = _workers.process_pool(2)
             pids = {view.submit(_sleep, 0.2).result() for _ in range(4)}
             view.submit(_sleep, 120.0)
+            view.submit(_sleep, 120.0)
             time.sleep(0.3)
+            pids |= set(_workers._SHARED["pool"]._processes)
+            assert len(pids) == 2
             raise RuntimeError("abandoned")
     assert not _wait_gone(pids), "the shared workers outlived the block"
 
