@@ -33,8 +33,8 @@ from concurrent.futures import wait as _wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 
-__all__ = ["process_pool", "shared_pool", "shared_view", "terminate", "terminate_all",
-           "limit_threads", "in_worker", "START_METHOD"]
+__all__ = ["process_pool", "shared_pool", "shared_view", "running", "terminate",
+           "terminate_all", "limit_threads", "in_worker", "START_METHOD"]
 
 #: the start method of wtcontrol's local worker processes
 START_METHOD = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
@@ -136,6 +136,20 @@ def terminate(pool) -> None:
             p.terminate()
     for p in procs:
         p.join(timeout=5.0)
+
+
+@contextmanager
+def running(pool, *, wait: bool = True, cancel: bool = False):
+    """``with running(pool):`` -- the pool's lifetime for one run: shut down on leaving the
+    block (``wait`` for its tasks, ``cancel`` the queued ones), stopped by :func:`terminate`
+    if the block raises (an error, Ctrl-C, SIGTERM), so that no worker goes on with an
+    abandoned run.  (An executor's own ``with`` waits for every queued task instead.)"""
+    try:
+        yield pool
+    except BaseException:
+        terminate(pool)
+        raise
+    pool.shutdown(wait=wait, cancel_futures=cancel)
 
 
 def shared_view() -> _PoolView | None:

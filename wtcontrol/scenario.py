@@ -341,17 +341,14 @@ def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: b
             out[i] = _run_one(j)
             bar.update()
     else:
-        from ._workers import process_pool, terminate
+        from ._workers import process_pool, running
 
-        pool = process_pool(workers)
-        try:
+        # running(): an interrupt stops the workers (the pool's own exit would first run
+        # every queued case)
+        with running(process_pool(workers)) as pool:
             futs = {pool.submit(_run_one, j): i for i, j in enumerate(jobs)}
             for fut in as_completed(futs):
                 out[futs[fut]] = fut.result()
                 bar.update()
-        except BaseException:  # not the pool's own exit, which would run every queued case
-            terminate(pool)
-            raise
-        pool.shutdown(wait=True)
     bar.close()
     return out  # type: ignore[return-value]

@@ -649,7 +649,7 @@ def _run_local(jobs: list[dict], workers: int | None, record) -> None:
     each as it finishes."""
     from concurrent.futures import as_completed
 
-    from ._workers import process_pool, terminate
+    from ._workers import process_pool, running
 
     workers = max(1, workers or os.cpu_count() or 1)
     if workers == 1 or len(jobs) == 1:
@@ -657,16 +657,12 @@ def _run_local(jobs: list[dict], workers: int | None, record) -> None:
         for j in jobs:
             record(run_case(j, assemblies))
         return
-    pool = process_pool(min(workers, len(jobs)))
-    try:
+    # on an error or interrupt the batches in flight are lost anyway: running() stops them
+    with running(process_pool(min(workers, len(jobs)))) as pool:
         futs = [pool.submit(run_cases, b) for b in _batches(jobs, workers)]
         for fut in as_completed(futs):
             for rec in fut.result():
                 record(rec)
-    except BaseException:  # the batches in flight are lost anyway: stop their workers
-        terminate(pool)
-        raise
-    pool.shutdown(wait=True)
 
 
 def _run_dask(jobs: list[dict], scheduler: Any, record, errors: list[str]) -> None:

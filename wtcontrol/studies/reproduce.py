@@ -162,13 +162,17 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
          progress: bool = True) -> dict[str, Any]:
     """Run all studies and write ``<out>/report.md`` and ``<out>/report.html``; return a
     dict of what ran."""
-    from wtcontrol._workers import process_pool, shared_pool, terminate
+    from contextlib import nullcontext
+
+    from wtcontrol._workers import process_pool, running, shared_pool
 
     out = Path(out)
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     side: dict[str, Any] = {}
-    pool = process_pool(1) if n_workers > 1 else None
-    try:
+    # the side process: stopped at once if the run fails or is interrupted (its study
+    # would go on writing into ``out``)
+    with (running(process_pool(1), wait=False, cancel=True) if n_workers > 1
+          else nullcontext()) as pool:
         if pool is not None:
             side = {name: pool.submit(_side_study, modname, quick, out)
                     for name, modname in OPTIONAL
@@ -177,14 +181,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
                 side["robustness_published"] = pool.submit(_side_published, out)
         # the multi-core studies share one pool of workers (not one each: ~2 s per start)
         with shared_pool(n_workers):
-            res = _main(quick, out, workers, progress, side)
-    except BaseException:
-        if pool is not None:  # stop the side study now (it would go on writing into out)
-            terminate(pool)
-        raise
-    if pool is not None:
-        pool.shutdown(wait=False, cancel_futures=True)
-    return res
+            return _main(quick, out, workers, progress, side)
 
 
 def _main(quick: bool, out: Path, workers: int | None, progress: bool,

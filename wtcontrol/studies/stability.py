@@ -1146,36 +1146,38 @@ def _main(quick: bool, out: Path, regulators: tuple, workers: int) -> dict[str, 
     specs = _specs(regulators) if workers > 1 else {}
     grid = [(reg, v, b0) for reg in asms for v in winds for b0 in betas]
     done: dict[tuple, tuple] = {}
-    pool = futures = None
-    if specs:
-        from wtcontrol._workers import process_pool
+    from contextlib import nullcontext
 
-        pool = process_pool(workers)
-        futures = []
-        # the grid rows, one task per (regulator, wind speed), the cross-checked (slow)
-        # ones first
-        tasks = [(reg, v) for v in winds for reg in asms if reg in specs]
-        tasks.sort(key=lambda t: not any(v == t[1] for v, _ in sample))
-        for reg, v in tasks:
-            pts = [(v, b0) for b0 in betas]
-            futures.append(("rows", reg, pts, pool.submit(_rows_task, specs[reg], reg, pts,
-                                                          True, sample)))
-        # the tuning and 36 % grids (the default 22 % grid is the rows' own)
-        wanted = [(reg, "22%", prm) for reg, prm in _tuning_jobs(asms, quick)]
-        wanted += [(reg, "36%", {}) for reg in (asms36 or {})]
-        seen = set()
-        for reg, case, prm in wanted:
-            a = asms[reg] if case == "22%" else asms36[reg]
-            key = (reg, case, _prm_key(a, prm))
-            if reg not in specs or key in seen:
-                continue
-            seen.add(key)
-            pts = [(v, b0) for v in winds for b0 in betas]
-            if case == "22%" and not key[2]:
-                pts = []  # from the rows
-            futures.append(("job", key, pts, pool.submit(_job_task, specs[reg], case, prm,
-                                                         pts, dur)))
-    try:
+    from wtcontrol._workers import process_pool, running
+
+    futures: list = []
+    pool = process_pool(workers) if specs else None
+    # abandoned (an error, an interrupt): running() stops the workers at once
+    with running(pool, cancel=True) if pool is not None else nullcontext():
+        if pool is not None:
+            # the grid rows, one task per (regulator, wind speed), the cross-checked (slow)
+            # ones first
+            tasks = [(reg, v) for v in winds for reg in asms if reg in specs]
+            tasks.sort(key=lambda t: not any(v == t[1] for v, _ in sample))
+            for reg, v in tasks:
+                pts = [(v, b0) for b0 in betas]
+                futures.append(("rows", reg, pts, pool.submit(_rows_task, specs[reg], reg, pts,
+                                                              True, sample)))
+            # the tuning and 36 % grids (the default 22 % grid is the rows' own)
+            wanted = [(reg, "22%", prm) for reg, prm in _tuning_jobs(asms, quick)]
+            wanted += [(reg, "36%", {}) for reg in (asms36 or {})]
+            seen = set()
+            for reg, case, prm in wanted:
+                a = asms[reg] if case == "22%" else asms36[reg]
+                key = (reg, case, _prm_key(a, prm))
+                if reg not in specs or key in seen:
+                    continue
+                seen.add(key)
+                pts = [(v, b0) for v in winds for b0 in betas]
+                if case == "22%" and not key[2]:
+                    pts = []  # from the rows
+                futures.append(("job", key, pts, pool.submit(_job_task, specs[reg], case, prm,
+                                                             pts, dur)))
         keep = {}
         for reg, v, b0 in grid:
             if reg not in specs:  # a user's python-control object: this process's
@@ -1185,7 +1187,7 @@ def _main(quick: bool, out: Path, regulators: tuple, workers: int) -> dict[str, 
                 opp = wl.operating_point(asms[reg], _inputs(asms[reg], v), {"pitch_beta0": b0})
                 keep[(reg, v, b0)] = wl.analyse_point(opp)
         res_figs = _figures_early(asms, keep, winds, betas, quick, out)
-        for f in futures or []:
+        for f in futures:
             kind, key, pts, fut = f
             val, cpu = fut.result()
             cpu_workers += cpu
@@ -1195,14 +1197,6 @@ def _main(quick: bool, out: Path, regulators: tuple, workers: int) -> dict[str, 
             else:
                 jobs.points.setdefault(key, {}).update(val["points"])
                 jobs.fstds[key] = val["fstd"]
-    except BaseException:
-        if pool is not None:  # abandoned: stop the workers now (not after their tasks)
-            from wtcontrol._workers import terminate
-
-            terminate(pool)
-        raise
-    if pool is not None:
-        pool.shutdown(cancel_futures=True)
     rows, disagreements = [], []
     for k in grid:
         row, dis, summ, _ = done[k]
