@@ -155,7 +155,6 @@ def test_sigterm_stops_reproduce_and_every_worker(tmp_path) -> None:
     import signal
     import subprocess
     import sys
-    import time
     import uuid
 
     tag = uuid.uuid4().hex
@@ -177,17 +176,20 @@ def test_sigterm_stops_reproduce_and_every_worker(tmp_path) -> None:
                              "--out", str(tmp_path / "out")], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
-        end = time.monotonic() + 120.0
-        while len(tagged() - {proc.pid}) < 3 and time.monotonic() < end:
-            time.sleep(0.2)  # the side process and the two shared workers (+ forkserver)
+        # mid-run, whatever the machine's speed: after the first study's line (the side
+        # process has started its study by then); counting processes instead raced the
+        # run's end on a slow machine
+        first = proc.stdout.readline()
+        assert b"sec5_2" in first, first
         workers = tagged() - {proc.pid}
-        assert len(workers) >= 3, "the run's workers did not start"
-        time.sleep(1.0)
+        assert len(workers) >= 2, "the side process did not start"  # + the forkserver
         proc.send_signal(signal.SIGTERM)
         out, _ = proc.communicate(timeout=60)
+        workers |= tagged() - {proc.pid}
     finally:
         if proc.poll() is None:
             proc.kill()
+    out = first + out
     assert proc.returncode == 143, out.decode()[-2000:]
     assert b"terminated" in out
     assert not _wait_gone(workers, 20.0), "worker processes outlived the command"
