@@ -10,8 +10,8 @@ every other run is compared with it on the 0.1-s output grid:
 * ``dPw``  max |P_wind - P_wind,ref| / S_farm [%]      (bound: 0.1 % of rating, 61.5 MVA)
 * ``dPh``  max over the hydro units of max |P_hi - P_hi,ref| / S_i [%]   (bound: 0.1 %)
 
-Runs: the default policy on the fast path (compiled BS23) and on the reference path
-(python-control interconnect, LSODA); then a tolerance scan rtol = 1e-3 ... 1e-6
+Runs: the default policy on the fast path (compiled BS23, rtol 1e-5) and on the reference
+path (python-control interconnect, LSODA, rtol 1e-6); then a tolerance scan rtol = 1e-3 ... 1e-6
 (atol = rtol / 100) for BS23, DP5, LSODA and the compiled Rosenbrock-W ROS34PW2 on the fast path
 (with ``--scan-interconnect`` also on the interconnect: slow, ~30 s per run).  The default tolerances of
 :class:`wtcontrol.simulation.SolverPolicy` are chosen from this table.
@@ -64,8 +64,10 @@ def main(cases=("22%",), interconnect: bool = True, scan_interconnect: bool = Fa
             runs.append(("interconnect", f"LSODA rtol {rtol:.0e}",
                          SolverPolicy(rtol=rtol, atol=rtol / 100)))
     default = SolverPolicy()
+    tols = "; ".join(f"{m} rtol {r:g}, atol {a:g}" for m in ("BS23", "LSODA")
+                     for r, a in [default.tolerances(m)])
     print(f"600-s island cases; reference {REFERENCE.method} rtol {REFERENCE.rtol:g}; "
-          f"default policy rtol {default.rtol:g}, atol {default.atol:g}; bounds: "
+          f"default policy {tols}; bounds: "
           f"{BOUNDS['df_mHz']} mHz, {BOUNDS['dPw_pct']} % of rating")
     rows = []
     for case in cases:
@@ -83,20 +85,23 @@ def main(cases=("22%",), interconnect: bool = True, scan_interconnect: bool = Fa
                 print(f"\n{label}: reference {ref.status}; Radau vs DOP853 "
                       f"{cross['df_mHz']:.1e} mHz, {cross['dPw_pct']:.1e} %")
                 print(f"  {'path':13s} {'run':18s} {'wall [s]':>9s} {'df [mHz]':>9s} "
-                      f"{'dPw [%]':>9s} {'dPh [%]':>9s}")
+                      f"{'dPw [%]':>9s} {'dPh [%]':>9s} {'f evals':>8s}")
                 for path, name, pol in runs:
                     t0 = time.perf_counter()
                     res = simulate(asm, inputs, T_END, params=prm, path=path, policy=pol)
                     wall = time.perf_counter() - t0
                     d = deviations(asm, res, ref)
                     ok = all(d[k] <= BOUNDS[k] for k in BOUNDS) and res.ok
+                    solver = res.meta["solver"]
+                    nfev = res.meta["integration"].get("nfev", 0)
                     rows.append({"case": case, "wind": wind_name, "regulator": reg,
-                                 "beta0": beta0, "path": path, "run": name, "rtol": pol.rtol,
-                                 "atol": pol.atol, "method": pol.method_for(path),
+                                 "beta0": beta0, "path": path, "run": name,
+                                 "rtol": solver["rtol"], "atol": solver["atol"],
+                                 "method": solver["method"], "nfev": nfev,
                                  "wall_s": wall, **d, "within_bounds": ok,
                                  "status": res.status})
                     print(f"  {path:13s} {name:18s} {wall:9.3f} {d['df_mHz']:9.4f} "
-                          f"{d['dPw_pct']:9.4f} {d['dPh_pct']:9.4f}"
+                          f"{d['dPw_pct']:9.4f} {d['dPh_pct']:9.4f} {nfev or '':>8}"
                           + ("" if ok else "  ** outside the bounds **"))
     print("\nLargest deviation over all cases, per run (df [mHz], dPw [%], dPh [%]):")
     for path, name, _ in runs:

@@ -215,6 +215,61 @@ def test_explicit_stability_boundaries():
     assert r[-1] == pytest.approx(math.sqrt(3.0), abs=2e-3)
 
 
+def test_bs23_steps_end_on_the_input_samples(isl):
+    """BS23 ends its steps on the input samples (the kinks of the linearly interpolated
+    inputs), the steps left to the next sample made equal: at rest, where the error
+    control asks for nothing, with a 0.06-s cap and samples every second, every interval
+    takes ceil(1 / 0.06) = 17 steps (stepping across them: 500 steps in 30 s, not 510)."""
+    from wtcontrol.simulation import prepare_inputs
+
+    t = np.arange(0.0, 31.0)
+    inputs = island_inputs(isl, (t, np.full(t.size, 8.0)))
+    prm = isl.check_params(None)
+    tu, U, _ = prepare_inputs(isl, inputs, 30.0)
+    x0, _ = isl.equilibrium({"v": U[0, 0], "P_load": U[1, 0]}, prm)
+    te = np.array([0.0, 30.0])
+    nx = isl.layout.nx
+    X, xe, xv = np.empty((nx, te.size)), np.empty(nx), np.empty(nx)
+    none_i, none_f = np.zeros(0, dtype=np.int64), np.zeros(0)
+    code, n_out, t_stop, _, _, nfev, nacc, nrej = isl.fast.bs23(
+        0.0, 30.0, x0, tu, U, isl.layout.pack_params(prm), np.zeros(isl.layout.nw), te,
+        1e-5, 1e-7, 0.06, 5e-3, none_i, none_i, none_f, none_f, X, xe, xv)
+    assert code == 0 and t_stop == 30.0 and nrej == 0
+    # the first steps grow from the initial step (at most 10x each) before the cap holds
+    assert 30 * 17 <= nacc <= 30 * 17 + 8
+
+
+def test_default_tolerances_by_method():
+    """rtol None: the method's default (BS23 1e-5, every other 1e-6), atol rtol / 100;
+    a given rtol without atol gets rtol / 100 too; the runs record what they used."""
+    pol = SolverPolicy()
+    assert pol.tolerances("BS23") == (1e-5, 1e-7)
+    assert pol.tolerances("DP5") == pol.tolerances("LSODA") == (1e-6, 1e-8)
+    assert SolverPolicy(rtol=1e-8).tolerances("BS23") == (1e-8, 1e-10)
+    assert SolverPolicy(rtol=1e-4, atol=1e-5).tolerances("DP5") == (1e-4, 1e-5)
+    kw = pol.kwargs(1.0, "interconnect")
+    assert (kw["method"], kw["rtol"], kw["atol"]) == ("LSODA", 1e-6, 1e-8)
+    with pytest.raises(ParameterError, match="atol"):
+        SolverPolicy(atol=-1.0)
+
+
+def test_default_policy_within_the_frequency_bound_in_extreme_wind():
+    """The default (BS23 at rtol 1e-5, steps ending on the wind samples) against DOP853 at
+    rtol 1e-10 over the first 120 s of the extreme reference wind, c-reg on the 36 %
+    island (the scan's worst kind of case): within 0.25 of the 1-mHz bound in frequency
+    (measured 2026-12-21: 0.04 mHz over the whole 600 s) and 0.1 % of the farm rating in
+    wind power."""
+    asm = build_island(regulator="c-reg", case="36%")
+    inputs = island_inputs(asm, reference_series("extreme", duration=120.0))
+    prm = {"pitch_beta0": 3.3}
+    res = simulate(asm, inputs, 120.0, params=prm)
+    ref = simulate(asm, inputs, 120.0, params=prm,
+                   policy=SolverPolicy(method="DOP853", rtol=1e-10, atol=1e-12))
+    assert res.meta["solver"]["method"] == "BS23" and res.meta["solver"]["rtol"] == 1e-5
+    assert np.max(np.abs(res["f_Hz"] - ref["f_Hz"])) < 0.25e-3
+    assert np.max(np.abs(res["P_wind"] - ref["P_wind"])) < 1e-3 * asm.meta["base_MVA"]
+
+
 def test_policy_checks():
     assert SolverPolicy().method_for("fast") == "BS23"
     assert SolverPolicy().method_for("interconnect") == "LSODA"

@@ -114,12 +114,13 @@ def test_flat_start_tight(regulator, v, isl22, isl22_freg):
 def test_flat_start_default_policy(isl22):
     """Default tolerances: every state stays within rtol |x| + atol of its initial value
     (what the error control admits; observed ~10x smaller)."""
-    pol = SolverPolicy()
     res = simulate(isl22, island_inputs(isl22, V_PART), 300.0)
     assert res.ok
+    rtol, atol = SolverPolicy().tolerances(res.meta["solver"]["method"])
+    assert (rtol, atol) == (res.meta["solver"]["rtol"], res.meta["solver"]["atol"])
     for name in isl22.state_names:
         x = res[name]
-        assert np.abs(x - x[0]).max() <= pol.rtol * np.abs(x).max() + pol.atol, name
+        assert np.abs(x - x[0]).max() <= rtol * np.abs(x).max() + atol, name
 
 
 def test_36_percent_case_builds_and_starts_flat():

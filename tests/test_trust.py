@@ -39,8 +39,11 @@ def test_interconnect_outputs_do_not_touch_the_fast_path() -> None:
     # every signal of the fast path, on the same grid, from python-control's evaluation
     assert set(fast.signals) == set(ref.signals)
     np.testing.assert_array_equal(ref.t, fast.t)
+    # each path within its tolerance of the exact solution: the fast path's BS23 at rtol
+    # 1e-5 (measured against DOP853 at 1e-11: pitch 3.8e-5 deg of 1.09 deg, omega 3e-7 pu),
+    # the interconnect's LSODA at 1e-6 (3e-6 deg)
     for name in ("omega", "P_g", "c_p", "lam", "P_aux", "omega_ref", "beta"):
-        np.testing.assert_allclose(ref[name], fast[name], atol=2e-5, rtol=0, err_msg=name)
+        np.testing.assert_allclose(ref[name], fast[name], atol=1e-4, rtol=0, err_msg=name)
 
 
 def test_interconnect_outputs_follow_the_blocks_not_the_fused_module() -> None:

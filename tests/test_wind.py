@@ -354,7 +354,7 @@ def test_coherent_field_is_cached_outside_the_package(fields) -> None:
     from wtcontrol.cache import shared_dir
 
     v, sig, flds = fields
-    files = list(shared_dir("wind").glob("field-*.npz"))
+    files = list(shared_dir("wind").glob("field-*.npy"))
     assert len(files) >= 6
     pkg = Path(wind.__file__).resolve().parent
     assert all(pkg not in f.resolve().parents for f in files)
@@ -366,6 +366,26 @@ def test_coherent_field_is_cached_outside_the_package(fields) -> None:
     s = wind.synthesise("normal", 0)
     assert_allclose(s.v, flds[0].farm, atol=1e-12)
     assert_allclose(wind.synthesise("normal", 0, farm=False, band=None).v, flds[0].rotor[:, 0])
+
+
+def test_damaged_cached_field_is_made_again(fields, tmp_path, monkeypatch) -> None:
+    """A cached field that cannot be read (a truncated file, or an array of another shape)
+    is removed and made again, to the same numbers (in a cache of the test's own)."""
+    import wtcontrol.cache
+
+    monkeypatch.setattr(wtcontrol.cache, "shared_dir", lambda name: tmp_path)
+    v, sig, flds = fields
+    first = wind.coherent_field(v, sig, 600.0, 1.0, 0)
+    (path,) = tmp_path.glob("field-*.npy")
+    assert_allclose(first.rotor, flds[0].rotor, rtol=0, atol=0)
+    for damage in (b"\x93NUMPY garbage", None):
+        if damage is None:
+            np.save(path, np.zeros(7))  # readable, but 1-D
+        else:
+            path.write_bytes(damage)
+        again = wind.coherent_field(v, sig, 600.0, 1.0, 0)
+        assert_allclose(again.rotor, flds[0].rotor, rtol=0, atol=0)
+        assert np.load(path).shape == (21, 601)
 
 
 def test_a_turbulence_level_is_a_rescaling_of_the_unit_field(fields) -> None:

@@ -12,7 +12,13 @@ Bogacki & Shampine 1989 (Appl. Math. Lett. 2, 321-325): c = (0, 1/2, 3/4, 1), FS
 order with an embedded second-order solution; error norm as SciPy's (RMS of err / (atol +
 rtol max(|x|, |x_new|))), Gustafsson PI step control as :func:`wtcontrol.fused.dp5` with
 the order-3 exponents; dense output the cubic Hermite interpolant of x and f at both ends
-(BS23's own continuous extension); monitors located by bisection on it.  Hairer's
+(BS23's own continuous extension); monitors located by bisection on it.  Steps end on the
+input samples (as ROS34PW2's): the linearly interpolated inputs have a kink at each sample,
+and a step across one is only first order there -- ending the steps on them cut the
+frequency error 3-8x over the 16 cases of ``bench_accuracy.py`` (0.092 -> 0.015 mHz at rtol
+1e-6), which let the default rtol go to 1e-5 (0.064 mHz) and extreme-wind runs take 2/3 of
+the evaluations (2026-12-21).  The steps left to the next sample are made equal (the
+proposal h gives ceil(d / h) of them), so no sliver step is left before a sample.  Hairer's
 stiffness test as in DP5 (h |lambda| from the last two stages, near the stability
 boundary with steps below ``stiff_step``, 15 times in a row): the caller hands the rest of
 the segment to an implicit method (status 2).
@@ -85,11 +91,15 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     err_old = 1e-4
     n_stiff = 0
     n_nonstiff = 0
+    ntu = tu.size
+    k_in = 0  # the next input sample after t
     while t < t1:
         min_step = 10.0 * (np.nextafter(t, np.inf) - t)
         h = min(h, max_step)
         if h < min_step:
             h = min_step
+        while k_in < ntu and tu[k_in] <= t + min_step:
+            k_in += 1
         rejected = False
         while True:
             if h < min_step:
@@ -99,6 +109,15 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             t_new = t + h
             if t_new > t1:
                 t_new = t1
+            if k_in < ntu and tu[k_in] < t1:
+                # steps end on the input samples, where the linearly interpolated inputs
+                # have their kinks: the steps left to the next sample are made equal (a
+                # step across a kink is first order there: 3-8x the frequency error)
+                d = tu[k_in] - t
+                if t_new >= tu[k_in] - 1e-9 * h:
+                    t_new = tu[k_in]
+                else:
+                    t_new = t + d / np.ceil(d / h)
             hh = t_new - t
             # the stages in separate vectors (views K[s] of one array would cost a
             # reference count each) -- the same arithmetic as the tableau BS_A, BS_B

@@ -58,6 +58,12 @@ ROSENBROCK_METHOD = "ROS34PW2"
 COMPILED_METHODS = (DP5_METHOD, BS23_METHOD, ROSENBROCK_METHOD)
 #: scipy methods that get the compiled finite-difference Jacobian on the fast path
 _IMPLICIT = ("LSODA", "BDF", "Radau")
+#: default relative tolerance by method (``SolverPolicy.rtol`` None); every other method
+#: 1e-6.  BS23 1e-5: with its steps ending on the input samples its frequency error over
+#: the 16 cases of ``bench_accuracy.py`` is 0.064 mHz at 1e-5 (bound 1 mHz), below the
+#: 0.092 mHz it had at 1e-6 when it stepped across the samples (2026-12-21), for 2/3 of the
+#: evaluations in extreme wind (see :class:`SolverPolicy`)
+DEFAULT_RTOL = {BS23_METHOD: 1e-5}
 
 
 @dataclass(frozen=True)
@@ -85,17 +91,24 @@ class SolverPolicy:
         its own turbulence holds the step by accuracy, not stability, and there the fifth
         order's fewer steps win (measured, see :data:`DP5_FROM_TURBINES`).
     ``rtol``, ``atol``
-        1e-6 and 1e-8, from ``benchmarks/bench_accuracy.py`` (600-s island runs, 22 % and
-        36 %, normal and extreme reference wind, MPPT at 0° and f-reg, P-reg, c-reg at 3.3°;
-        against DOP853 at rtol 1e-10, itself within 1e-3 mHz of Radau at rtol 1e-10).
-        Largest deviations over the 16 runs -- frequency; wind power in % of the farm's
-        61.5 MVA; hydro power in % of the unit's rating -- against the bounds 1 mHz and
-        0.1 %:
+        default (None): rtol by method, :data:`DEFAULT_RTOL` -- 1e-5 for the compiled BS23,
+        1e-6 for every other method -- and atol = rtol / 100 (a given rtol without atol
+        also gets rtol / 100).  From ``benchmarks/bench_accuracy.py`` (600-s island runs,
+        22 % and 36 %, normal and extreme reference wind, MPPT at 0° and f-reg, P-reg,
+        c-reg at 3.3°; against DOP853 at rtol 1e-10, itself within 1e-3 mHz of Radau at
+        rtol 1e-10).  Largest deviations over the 16 runs -- frequency; wind power in % of
+        the farm's 61.5 MVA; hydro power in % of the unit's rating -- against the bounds
+        1 mHz and 0.1 %.  Since 2026-12-21 BS23 ends its steps on the input samples (the
+        kinks of the linearly interpolated wind): at rtol 1e-5 its frequency error is
+        0.064 mHz, wind power 0.0033 %, hydro 0.0003 %, with 21 600 evaluations in
+        normal wind (stability-limited, as at 1e-6) and 16 500-17 800 in extreme wind
+        (24 500-27 200 at 1e-6, accuracy-limited there).  The table below is the earlier
+        scan, with BS23 stepping across the samples:
 
         ============================  ==========  ==========  ==========
         run (2026-12-15)              f [mHz]     P_wind [%]  P_h [%]
         ============================  ==========  ==========  ==========
-        fast, BS23 (default)          0.092       0.0016      0.0003
+        fast, BS23 rtol 1e-6          0.092       0.0016      0.0003
         fast, DP5 rtol 1e-6           0.174       0.0019      0.0005
         fast, LSODA rtol 1e-6         0.098       0.0016      0.0003
         fast, BS23 rtol 1e-5          0.178       0.0033      0.0006
@@ -111,10 +124,9 @@ class SolverPolicy:
 
         (``bench_accuracy.py --case 22% 36% --no-interconnect --methods BS23 DP5 LSODA``;
         atol = rtol / 100 in the scan.)  The explicit methods stay within the bounds down
-        to rtol 1e-3 because their steps are held by stability, not accuracy; 1e-6 keeps a
-        margin of 11 on the frequency for parameter sweeps beyond the measured cases, and
-        costs BS23 little (in normal wind it is stability-limited at every rtol; in extreme
-        wind rtol 1e-5 would be ~1.4x faster).  The reference path (interconnect, LSODA
+        to rtol 1e-3 because their steps are held by stability, not accuracy.  BS23's
+        default 1e-5 keeps a margin of 15 on the frequency (the 1e-6 it had kept 11) for
+        parameter sweeps beyond the measured cases.  The reference path (interconnect, LSODA
         1e-6) was within 0.029 mHz on the five cases measured the same day (the 22 % island,
         normal wind and extreme-wind MPPT; ~65 s a run on the loaded machine).  The worst
         runs are the 36 % island in extreme wind, where limits that switch a little earlier
@@ -129,8 +141,8 @@ class SolverPolicy:
     """
 
     method: str = "auto"
-    rtol: float = 1e-6
-    atol: float = 1e-8
+    rtol: float | None = None  # None: DEFAULT_RTOL of the method, else 1e-6
+    atol: float | None = None  # None: rtol / 100
     max_step: float | None = None
     dt_out: float = 0.1  # output sample time [s]
     reference_method: str = "LSODA"
@@ -139,7 +151,8 @@ class SolverPolicy:
     jac_age: int = 10
 
     def __post_init__(self) -> None:
-        if not (0 < self.rtol < 1 and self.atol > 0):
+        if not ((self.rtol is None or 0 < self.rtol < 1)
+                and (self.atol is None or self.atol > 0)):
             raise ParameterError(f"SolverPolicy: rtol must be in (0, 1) and atol positive, "
                                  f"got rtol={self.rtol!r}, atol={self.atol!r}")
         if self.max_step is not None and not self.max_step > 0:
@@ -174,8 +187,17 @@ class SolverPolicy:
         interval ``input_dt`` [s]; ``asm`` the assembly (for "auto", see
         :meth:`method_for`)."""
         ms = self.max_step if self.max_step is not None else input_dt
-        return {"method": self.method_for(path, asm), "rtol": self.rtol, "atol": self.atol,
-                "max_step": ms}
+        method = self.method_for(path, asm)
+        rtol, atol = self.tolerances(method)
+        return {"method": method, "rtol": rtol, "atol": atol, "max_step": ms}
+
+    def tolerances(self, method: str) -> tuple[float, float]:
+        """(rtol, atol) for ``method`` (see the class docstring: a given value, else
+        :data:`DEFAULT_RTOL` or 1e-6 and rtol / 100)."""
+        rtol = self.rtol if self.rtol is not None else DEFAULT_RTOL.get(method, 1e-6)
+        # rtol / 100 to 12 digits: 1e-7 for 1e-5, not 1.0000000000000001e-07
+        atol = self.atol if self.atol is not None else float(f"{rtol / 100.0:.12g}")
+        return float(rtol), float(atol)
 
 
 class Result(ct.TimeResponseData):
@@ -579,7 +601,11 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
     compiled = kw["method"] in COMPILED_METHODS
     rosenbrock = kw["method"] == ROSENBROCK_METHOD
     bs23 = kw["method"] == BS23_METHOD
-    scipy_kw = dict(kw) if not compiled else {**kw, "method": policy.stiff_method}
+    if compiled:  # the stiff hand-over: stiff_method with its own default tolerances
+        rtol, atol = policy.tolerances(policy.stiff_method)
+        scipy_kw = {**kw, "method": policy.stiff_method, "rtol": rtol, "atol": atol}
+    else:
+        scipy_kw = dict(kw)
     if scipy_kw["method"] in _IMPLICIT:
         scipy_kw["jac"] = jac
     mon = _monitor_arrays(asm, ev_meta)
@@ -666,6 +692,8 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
         if sol.t.size and sol.t[-1] < b - 1e-9:
             # make the next segment start exactly at b
             x = _advance(fun, sol.t[-1], b, x, scipy_kw)
+    if len(Ts) == 1:  # one segment (no input steps, no event): its samples as they are
+        return Ts[0], np.ascontiguousarray(Xs[0]), status, events, stats
     T = np.concatenate(Ts)
     X = np.concatenate(Xs, axis=1)
     # the segments' samples in order: drop the repeated segment ends (np.unique's result,

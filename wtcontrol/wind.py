@@ -942,7 +942,7 @@ def coherent_field(
     (the stated layout, ``n_disc`` points per disc), averaged per rotor.
 
     Computed once per seed and geometry at unit sigma, rescaled to ``sigma``, and kept in the
-    user cache (``wtcontrol.cache.shared_dir("wind")``, one ``.npz`` per seed and settings
+    user cache (``wtcontrol.cache.shared_dir("wind")``, one ``.npy`` per seed and settings
     keyed by the arguments, this module's text and the library versions, written atomically;
     never in the package; kept across source edits elsewhere).  A 600-s, 20-turbine field
     takes ~2 s to factor the coherence (once per process and geometry) and ~0.5 s per seed
@@ -966,7 +966,7 @@ def coherent_field(
     if cache:
         from .cache import shared_dir
 
-        path = shared_dir("wind") / f"field-{_field_key(unit_args)}.npz"
+        path = shared_dir("wind") / f"field-{_field_key(unit_args)}.npy"
         fluct = _load_field(path, remove_damaged=True)
     if fluct is None:
         pts = field_points(n_turbines, s_m, r_m, n_disc, hub_height)
@@ -983,19 +983,23 @@ def coherent_field(
                 from .io import atomic_path
 
                 with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-                    np.savez(fh, t=fluct[0], fluct=fluct[1])
+                    np.save(fh, np.vstack([fluct[0], fluct[1].T]), allow_pickle=False)
     t, u = fluct
     return CoherentWind(t, np.round(float(v_mean) + float(sigma) * u, 9), source)
 
 
 def _load_field(path: Path, remove_damaged: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
     """The cached (t, unit fluctuation) at ``path``, or None if there is none (a damaged
-    file is removed with ``remove_damaged``, so that it is made again)."""
+    file is removed with ``remove_damaged``, so that it is made again).  One ``.npy`` array,
+    t in its first row and a turbine's fluctuation in each further row: loading it costs
+    ~0.1 ms, a ``.npz`` (a zip archive) ~0.9 ms, a sweep pays it once a case."""
     if not path.is_file():
         return None
     try:
-        with np.load(path) as z:
-            return z["t"], z["fluct"]
+        a = np.load(path, allow_pickle=False)
+        if a.ndim != 2 or a.shape[0] < 2:
+            raise ValueError(f"{path}: not a (1 + turbines) x samples field")
+        return a[0], np.ascontiguousarray(a[1:].T)
     except (OSError, ValueError, KeyError):
         if remove_damaged:
             path.unlink(missing_ok=True)
