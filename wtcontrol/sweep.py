@@ -660,9 +660,18 @@ def _run_local(jobs: list[dict], workers: int | None, record) -> None:
     # on an error or interrupt the batches in flight are lost anyway: running() stops them
     with running(process_pool(min(workers, len(jobs)))) as pool:
         futs = [pool.submit(run_cases, b) for b in _batches(jobs, workers)]
+        _import_table_libraries()  # while the workers start
         for fut in as_completed(futs):
             for rec in fut.result():
                 record(rec)
+
+
+def _import_table_libraries() -> None:
+    """Import what :func:`results_table` needs (pandas, and pyarrow for the Parquet file:
+    ~0.6 s) while the workers compute, rather than after the last case, when the workers
+    are done and the table is all that is left to wait for."""
+    import pandas  # noqa: F401
+    import pyarrow.parquet  # noqa: F401
 
 
 def _run_dask(jobs: list[dict], scheduler: Any, record, errors: list[str]) -> None:
@@ -675,6 +684,7 @@ def _run_dask(jobs: list[dict], scheduler: Any, record, errors: list[str]) -> No
         slots = sum(client.nthreads().values()) or 1
         futs = {client.submit(run_cases, b, pure=False): [j["id"] for j in b]
                 for b in _batches(jobs, slots)}
+        _import_table_libraries()
         try:
             for fut in as_completed(futs):
                 try:
