@@ -82,9 +82,21 @@ def _quality(m):
     return m["f_std_Hz"], m["max_abs_deviation_Hz"]
 
 
+#: the smallest frequency difference [mHz] a claim's comparison resolves: "lower" means
+#: lower by more than this.  Chosen above the fast path's largest frequency error against
+#: DOP853 over the 16 cases of ``benchmarks/bench_accuracy.py`` (0.064 mHz, SolverPolicy):
+#: a smaller difference is decided by the integrator, not by the model.  (Session 9: the
+#: P-reg-at-0° pitch claim's max |Δf| gap, 0.012 mHz, changed sign when BS23 began to end
+#: its steps on the wind samples.)  Applies to std [mHz] and max |Δf| alike.
+F_RESOLUTION_MHZ = 0.1
+
+
 def _better(a, b):
-    """Frequency of metrics ``a`` better than ``b``: lower std and lower max deviation."""
-    return a["f_std_Hz"] < b["f_std_Hz"] and a["max_abs_deviation_Hz"] < b["max_abs_deviation_Hz"]
+    """Frequency of metrics ``a`` better than ``b``: std and max deviation both lower by
+    more than :data:`F_RESOLUTION_MHZ`."""
+    r = F_RESOLUTION_MHZ * 1e-3
+    return (a["f_std_Hz"] + r < b["f_std_Hz"]
+            and a["max_abs_deviation_Hz"] + r < b["max_abs_deviation_Hz"])
 
 
 from wtcontrol.studies.claims import CLAIM_KINDS  # noqa: E402 - re-exported
@@ -109,11 +121,16 @@ def claim_counts(claims) -> dict[str, int]:
             "consistency": sum(c.get("kind") == "consistency" for c in claims)}
 
 
-def _dec(a, b, d0):
-    """Decimals (d0 at least, 6 at most) that show ``a`` and ``b`` apart: a comparison read
-    from the table comes out as the one the rule made."""
+def _dec(a, b, d0, res=0.0):
+    """Decimals (d0 at least, 6 at most) that show ``a`` and ``b`` apart, and with which
+    "a lower than b by more than ``res``" (either way round) reads from the rounded values
+    as it is: a comparison read from the table comes out as the one the rule made."""
+    def misread(d):
+        x, y = round(a, d), round(b, d)
+        return (x + res < y) != (a + res < b) or (y + res < x) != (b + res < a)
+
     d = d0
-    while d < 6 and round(a, d) == round(b, d):
+    while d < 6 and (round(a, d) == round(b, d) or misread(d)):
         d += 1
     return d
 
@@ -121,8 +138,10 @@ def _dec(a, b, d0):
 def _fmt(m, other=None):
     """Nadir, zenith, std and max |Δf| of metrics ``m``; with ``other`` (the metrics it is
     compared with) std and max |Δf| get the digits that tell the two apart."""
-    ds = _dec(m["f_std_Hz"] * 1000, other["f_std_Hz"] * 1000, 1) if other else 1
-    dm = _dec(m["max_abs_deviation_Hz"], other["max_abs_deviation_Hz"], 3) if other else 3
+    r = F_RESOLUTION_MHZ
+    ds = _dec(m["f_std_Hz"] * 1000, other["f_std_Hz"] * 1000, 1, r) if other else 1
+    dm = _dec(m["max_abs_deviation_Hz"], other["max_abs_deviation_Hz"], 3, r * 1e-3) \
+        if other else 3
     return (f"nadir {m['nadir_Hz']:.2f} Hz, zenith {m['zenith_Hz']:.2f} Hz, "
             f"std {m['f_std_Hz'] * 1000:.{ds}f} mHz, max |Δf| "
             f"{m['max_abs_deviation_Hz']:.{dm}f} Hz")
@@ -148,8 +167,9 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
         """The values of the "better" rule for metrics ``m`` under the name ``p``."""
         return {f"{p}_std": m["f_std_Hz"] * 1000, f"{p}_max": m["max_abs_deviation_Hz"]}
 
-    def better(a, b):
-        return f"{a}_std < {b}_std and {a}_max < {b}_max"
+    def better(a, b):  # the rule of _better (std in mHz, max |Δf| in Hz)
+        r = F_RESOLUTION_MHZ
+        return f"{a}_std + {r:g} < {b}_std and {a}_max + {r * 1e-3:g} < {b}_max"
 
     m0 = M[key("mppt", "0°")]
     claims.append(claim("MPPT (0°) in normal wind: frequency dips to about 49.6 Hz (Sec. 6.3.1)",
@@ -171,14 +191,14 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
             "(Secs. 6.3.1-6.3.4)", "yes",
             "std " + " → ".join(f"{m['f_std_Hz'] * 1000:.1f}" for m in ms) + " mHz; max |Δf| "
             + " → ".join(f"{m['max_abs_deviation_Hz']:.3f}" for m in ms) + " Hz", mono,
-            "both std and max |Δf| must fall at each step",
+            "both std and max |Δf| must fall at each step, by more than 0.1 mHz",
             values={**q(ms[0], "d0"), **q(ms[1], "d33"), **q(ms[2], "d60")},
             rule=f"{better('d33', 'd0')} and {better('d60', 'd33')}"))
     for off in OFFSETS:
         a, b = M[key("f-reg", off)], M[key("mppt", off)]
         claims.append(claim(f"f-reg improves the frequency over MPPT at {off} (Sec. 6.3.2)",
                             "yes", f"f-reg {_fmt(a, b)} vs MPPT {_fmt(b, a)}", _better(a, b),
-                            "lower std and lower max |Δf|",
+                            "lower std and lower max |Δf|, each by more than 0.1 mHz",
                             values={**q(a, "a"), **q(b, "b")}, rule=better("a", "b")))
     e_order = all(t62[r]["0°"] > t62[r]["3.3°"] > t62[r]["6.0°"] for r in t62)
     ev = {f"{r.replace('-', '').replace('MPPT', 'mppt')}_{o.replace('°', '').replace('.', '')}":
@@ -201,7 +221,7 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
     a, b = M[key("p-reg", "0°")], M[key("mppt", "0°")]
     claims.append(claim("P-reg smooths the frequency even without deloading (Sec. 6.3.3)",
                         "yes", f"P-reg 0°: {_fmt(a, b)} vs MPPT 0°: {_fmt(b, a)}", _better(a, b),
-                        "lower std and lower max |Δf|",
+                        "lower std and lower max |Δf|, each by more than 0.1 mHz",
                         values={**q(a, "a"), **q(b, "b")}, rule=better("a", "b")))
     a, b = M[key("p-reg", "0°")], M[key("f-reg", "0°")]
     dn = _dec(a["nadir_Hz"], b["nadir_Hz"], 3)
@@ -230,7 +250,8 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
                             + f"; MPPT 0° std {ref_m['f_std_Hz'] * 1000:.1f} mHz, max |Δf| "
                             f"{ref_m['max_abs_deviation_Hz']:.3f} Hz",
                             all(_better(m, ref_m) for m in regs.values()),
-                            "each regulator: lower std and lower max |Δf| than MPPT 0°",
+                            "each regulator: lower std and lower max |Δf| than MPPT 0°, by "
+                            "more than 0.1 mHz",
                             values=vals, rule=" and ".join(better(r, "mppt")
                                                            for r in ("freg", "preg", "creg"))))
         worst = max(regs, key=lambda r: regs[r]["max_abs_deviation_Hz"])
@@ -303,13 +324,14 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
                                   f"{m22[r]['max_abs_deviation_Hz']:.3f} → "
                                   f"{m36[r]['max_abs_deviation_Hz']:.3f} Hz" for r in m22),
                         all(_better(m22[r], m36[r]) for r in m22),
-                        "each regulator: std and max |Δf| larger at 36 %", values=v56,
+                        "each regulator: std and max |Δf| larger at 36 %, by more than "
+                        "0.1 mHz", values=v56,
                         rule=" and ".join(better(f"{r}22", f"{r}36")
                                           for r in ("freg", "preg", "creg"))))
     claims.append(claim("36 % share: f-reg beats P-reg (Sec. 6.5; Ch. 8: f-reg superior above "
                         "~25 % wind share)", "yes", f"f-reg {_fmt(m36['f-reg'], m36['p-reg'])}; P-reg "
                         f"{_fmt(m36['p-reg'], m36['f-reg'])}", _better(m36["f-reg"], m36["p-reg"]),
-                        "lower std and lower max |Δf|",
+                        "lower std and lower max |Δf|, each by more than 0.1 mHz",
                         values={**q(m36["f-reg"], "a"), **q(m36["p-reg"], "b")},
                         rule=better("a", "b")))
     gap22 = m22["p-reg"]["f_std_Hz"] - m22["f-reg"]["f_std_Hz"]
@@ -332,7 +354,7 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
         claims.append(claim(f"P-reg at {off}: frequency worse without the regulated pitch "
                             "controller (Secs. 6.6.1, 6.6.2)", "yes",
                             f"with {_fmt(on, off_)}; without {_fmt(off_, on)}", _better(on, off_),
-                            "with: lower std and lower max |Δf|",
+                            "with: lower std and lower max |Δf|, each by more than 0.1 mHz",
                             values={**q(on, "a"), **q(off_, "b")}, rule=better("a", "b")))
     claims.append(claim("The regulated pitch matters less at 3.3° than at 0° (Sec. 6.6.2)",
                         "yes", f"std gap without − with: {gaps['0°'] * 1000:.2f} mHz at 0°, "
