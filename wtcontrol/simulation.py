@@ -100,10 +100,10 @@ class SolverPolicy:
         the farm's 61.5 MVA; hydro power in % of the unit's rating -- against the bounds
         1 mHz and 0.1 %.  Since 2026-12-21 BS23 ends its steps on the input samples (the
         kinks of the linearly interpolated wind): at rtol 1e-5 its frequency error is
-        0.064 mHz, wind power 0.0033 %, hydro 0.0003 %, with 21 600 evaluations in
+        0.064 mHz, wind power 0.0040 %, hydro 0.0003 %, with 21 600 evaluations in
         normal wind (stability-limited, as at 1e-6) and 16 500-17 800 in extreme wind
-        (24 500-27 200 at 1e-6, accuracy-limited there).  The table below is the earlier
-        scan, with BS23 stepping across the samples:
+        (22 900-27 200 at 1e-6 stepping across the samples, accuracy-limited there).  The
+        table below is the earlier scan, with BS23 stepping across the samples:
 
         ============================  ==========  ==========  ==========
         run (2026-12-15)              f [mHz]     P_wind [%]  P_h [%]
