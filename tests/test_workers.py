@@ -193,3 +193,13 @@ def test_sigterm_stops_reproduce_and_every_worker(tmp_path) -> None:
     assert proc.returncode == 143, out.decode()[-2000:]
     assert b"terminated" in out
     assert not _wait_gone(workers, 20.0), "worker processes outlived the command"
+
+
+def test_running_without_a_pool_passes_errors_through():
+    """``running(None)``: a run without workers (one core) has nothing to stop."""
+    from wtcontrol._workers import running
+
+    with running(None) as pool:
+        assert pool is None
+    with pytest.raises(KeyError), running(None):
+        raise KeyError("x")

@@ -143,13 +143,16 @@ def running(pool, *, wait: bool = True, cancel: bool = False):
     """``with running(pool):`` -- the pool's lifetime for one run: shut down on leaving the
     block (``wait`` for its tasks, ``cancel`` the queued ones), stopped by :func:`terminate`
     if the block raises (an error, Ctrl-C, SIGTERM), so that no worker goes on with an
-    abandoned run.  (An executor's own ``with`` waits for every queued task instead.)"""
+    abandoned run.  (An executor's own ``with`` waits for every queued task instead.)
+    ``pool`` None (a run without workers): nothing to manage."""
     try:
         yield pool
     except BaseException:
-        terminate(pool)
+        if pool is not None:
+            terminate(pool)
         raise
-    pool.shutdown(wait=wait, cancel_futures=cancel)
+    if pool is not None:
+        pool.shutdown(wait=wait, cancel_futures=cancel)
 
 
 def shared_view() -> _PoolView | None:

@@ -997,13 +997,13 @@ def _load_field(path: Path, remove_damaged: bool = False) -> tuple[np.ndarray, n
         return None
     try:
         a = np.load(path, allow_pickle=False)
-        if a.ndim != 2 or a.shape[0] < 2:
-            raise ValueError(f"{path}: not a (1 + turbines) x samples field")
-        return a[0], np.ascontiguousarray(a[1:].T)
-    except (OSError, ValueError, KeyError):
+    except (OSError, ValueError):
+        a = None
+    if a is None or a.ndim != 2 or a.shape[0] < 2:  # damaged, or not a field
         if remove_damaged:
             path.unlink(missing_ok=True)
         return None
+    return a[0], np.ascontiguousarray(a[1:].T)
 
 
 # --------------------------------------------------------------------------------------------

@@ -89,6 +89,8 @@ def _quality(m):
 #: P-reg-at-0° pitch claim's max |Δf| gap, 0.012 mHz, changed sign when BS23 began to end
 #: its steps on the wind samples.)  Applies to std [mHz] and max |Δf| alike.
 F_RESOLUTION_MHZ = 0.1
+#: how the claims' notes say it
+_BY_RES = f"by more than {F_RESOLUTION_MHZ:g} mHz"
 
 
 def _better(a, b):
@@ -191,14 +193,14 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
             "(Secs. 6.3.1-6.3.4)", "yes",
             "std " + " → ".join(f"{m['f_std_Hz'] * 1000:.1f}" for m in ms) + " mHz; max |Δf| "
             + " → ".join(f"{m['max_abs_deviation_Hz']:.3f}" for m in ms) + " Hz", mono,
-            "both std and max |Δf| must fall at each step, by more than 0.1 mHz",
+            f"both std and max |Δf| must fall at each step, {_BY_RES}",
             values={**q(ms[0], "d0"), **q(ms[1], "d33"), **q(ms[2], "d60")},
             rule=f"{better('d33', 'd0')} and {better('d60', 'd33')}"))
     for off in OFFSETS:
         a, b = M[key("f-reg", off)], M[key("mppt", off)]
         claims.append(claim(f"f-reg improves the frequency over MPPT at {off} (Sec. 6.3.2)",
                             "yes", f"f-reg {_fmt(a, b)} vs MPPT {_fmt(b, a)}", _better(a, b),
-                            "lower std and lower max |Δf|, each by more than 0.1 mHz",
+                            f"lower std and lower max |Δf|, each {_BY_RES}",
                             values={**q(a, "a"), **q(b, "b")}, rule=better("a", "b")))
     e_order = all(t62[r]["0°"] > t62[r]["3.3°"] > t62[r]["6.0°"] for r in t62)
     ev = {f"{r.replace('-', '').replace('MPPT', 'mppt')}_{o.replace('°', '').replace('.', '')}":
@@ -221,7 +223,7 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
     a, b = M[key("p-reg", "0°")], M[key("mppt", "0°")]
     claims.append(claim("P-reg smooths the frequency even without deloading (Sec. 6.3.3)",
                         "yes", f"P-reg 0°: {_fmt(a, b)} vs MPPT 0°: {_fmt(b, a)}", _better(a, b),
-                        "lower std and lower max |Δf|, each by more than 0.1 mHz",
+                        f"lower std and lower max |Δf|, each {_BY_RES}",
                         values={**q(a, "a"), **q(b, "b")}, rule=better("a", "b")))
     a, b = M[key("p-reg", "0°")], M[key("f-reg", "0°")]
     dn = _dec(a["nadir_Hz"], b["nadir_Hz"], 3)
@@ -250,8 +252,8 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
                             + f"; MPPT 0° std {ref_m['f_std_Hz'] * 1000:.1f} mHz, max |Δf| "
                             f"{ref_m['max_abs_deviation_Hz']:.3f} Hz",
                             all(_better(m, ref_m) for m in regs.values()),
-                            "each regulator: lower std and lower max |Δf| than MPPT 0°, by "
-                            "more than 0.1 mHz",
+                            "each regulator: lower std and lower max |Δf| than MPPT 0°, "
+                            f"{_BY_RES}",
                             values=vals, rule=" and ".join(better(r, "mppt")
                                                            for r in ("freg", "preg", "creg"))))
         worst = max(regs, key=lambda r: regs[r]["max_abs_deviation_Hz"])
@@ -324,14 +326,13 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
                                   f"{m22[r]['max_abs_deviation_Hz']:.3f} → "
                                   f"{m36[r]['max_abs_deviation_Hz']:.3f} Hz" for r in m22),
                         all(_better(m22[r], m36[r]) for r in m22),
-                        "each regulator: std and max |Δf| larger at 36 %, by more than "
-                        "0.1 mHz", values=v56,
+                        f"each regulator: std and max |Δf| larger at 36 %, {_BY_RES}", values=v56,
                         rule=" and ".join(better(f"{r}22", f"{r}36")
                                           for r in ("freg", "preg", "creg"))))
     claims.append(claim("36 % share: f-reg beats P-reg (Sec. 6.5; Ch. 8: f-reg superior above "
                         "~25 % wind share)", "yes", f"f-reg {_fmt(m36['f-reg'], m36['p-reg'])}; P-reg "
                         f"{_fmt(m36['p-reg'], m36['f-reg'])}", _better(m36["f-reg"], m36["p-reg"]),
-                        "lower std and lower max |Δf|, each by more than 0.1 mHz",
+                        f"lower std and lower max |Δf|, each {_BY_RES}",
                         values={**q(m36["f-reg"], "a"), **q(m36["p-reg"], "b")},
                         rule=better("a", "b")))
     gap22 = m22["p-reg"]["f_std_Hz"] - m22["f-reg"]["f_std_Hz"]
@@ -354,7 +355,7 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
         claims.append(claim(f"P-reg at {off}: frequency worse without the regulated pitch "
                             "controller (Secs. 6.6.1, 6.6.2)", "yes",
                             f"with {_fmt(on, off_)}; without {_fmt(off_, on)}", _better(on, off_),
-                            "with: lower std and lower max |Δf|, each by more than 0.1 mHz",
+                            f"with: lower std and lower max |Δf|, each {_BY_RES}",
                             values={**q(on, "a"), **q(off_, "b")}, rule=better("a", "b")))
     claims.append(claim("The regulated pitch matters less at 3.3° than at 0° (Sec. 6.6.2)",
                         "yes", f"std gap without − with: {gaps['0°'] * 1000:.2f} mHz at 0°, "

@@ -162,8 +162,6 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
          progress: bool = True) -> dict[str, Any]:
     """Run all studies and write ``<out>/report.md`` and ``<out>/report.html``; return a
     dict of what ran."""
-    from contextlib import nullcontext
-
     from wtcontrol._workers import process_pool, running, shared_pool
 
     out = Path(out)
@@ -171,8 +169,8 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     side: dict[str, Any] = {}
     # the side process: stopped at once if the run fails or is interrupted (its study
     # would go on writing into ``out``)
-    with (running(process_pool(1), wait=False, cancel=True) if n_workers > 1
-          else nullcontext()) as pool:
+    with running(process_pool(1) if n_workers > 1 else None, wait=False,
+                 cancel=True) as pool:
         if pool is not None:
             side = {name: pool.submit(_side_study, modname, quick, out)
                     for name, modname in OPTIONAL

@@ -1146,14 +1146,12 @@ def _main(quick: bool, out: Path, regulators: tuple, workers: int) -> dict[str, 
     specs = _specs(regulators) if workers > 1 else {}
     grid = [(reg, v, b0) for reg in asms for v in winds for b0 in betas]
     done: dict[tuple, tuple] = {}
-    from contextlib import nullcontext
-
     from wtcontrol._workers import process_pool, running
 
     futures: list = []
     pool = process_pool(workers) if specs else None
     # abandoned (an error, an interrupt): running() stops the workers at once
-    with running(pool, cancel=True) if pool is not None else nullcontext():
+    with running(pool, cancel=True):
         if pool is not None:
             # the grid rows, one task per (regulator, wind speed), the cross-checked (slow)
             # ones first
