@@ -11,7 +11,11 @@ Commands timed (wall clock of the whole process, imports included):
 * ``demo``: ``wtcontrol demo --quick`` (Sec. 5.2, one turbine; ``--full`` for the
   1200-s demonstration).
 
-    python benchmarks/bench_cold.py [--full] [--only island|demo]
+Each cold run is made twice: as a new user's (BS23 compiling in a helper process beside
+the system's right-hand side, :mod:`wtcontrol._precompile`) and, as the baseline, with
+everything compiled in one process (``WTCONTROL_PRECOMPILE=0``).
+
+    python benchmarks/bench_cold.py [--full] [--only island|demo] [--repeat N]
 """
 
 from __future__ import annotations
@@ -34,10 +38,11 @@ assert res.ok, res.status
 """
 
 
-def _run(argv: list[str], cache: str, cwd: str) -> tuple[float, float]:
-    """(wall [s], CPU [s]) of one fresh process (the CPU time is steadier on a shared
-    machine)."""
-    env = {**os.environ, "WTCONTROL_CACHE": cache}
+def _run(argv: list[str], cache: str, cwd: str, env: dict | None = None
+         ) -> tuple[float, float]:
+    """(wall [s], CPU [s]) of one fresh process and its children (the CPU time is steadier
+    on a shared machine)."""
+    env = {**os.environ, **(env or {}), "WTCONTROL_CACHE": cache}
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(argv, env=env, cwd=cwd, check=True, stdout=subprocess.DEVNULL)
@@ -46,22 +51,44 @@ def _run(argv: list[str], cache: str, cwd: str) -> tuple[float, float]:
     return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
-def main(full: bool = False, only: str | None = None) -> dict[str, dict[str, float]]:
+def _cold(argv: list[str], env: dict | None = None) -> tuple[float, float, float, float]:
+    with tempfile.TemporaryDirectory(prefix="wtcontrol_cold_") as tmp:
+        cache = os.path.join(tmp, "cache")
+        cold, cold_cpu = _run(argv, cache, tmp, env)
+        warm, warm_cpu = _run(argv, cache, tmp, env)
+    return cold, cold_cpu, warm, warm_cpu
+
+
+def main(full: bool = False, only: str | None = None, repeat: int = 1
+         ) -> dict[str, dict[str, float]]:
     cmds = {"island": [sys.executable, "-c", ISLAND],
-            "demo": [os.path.join(os.path.dirname(sys.executable), "wtcontrol"), "demo", "--out", "demo_out",
-                     *([] if full else ["--quick"])]}
+            "demo": [os.path.join(os.path.dirname(sys.executable), "wtcontrol"), "demo",
+                     "--out", "demo_out", *([] if full else ["--quick"])]}
     rows = {}
     for name, argv in cmds.items():
         if only and name != only:
             continue
-        with tempfile.TemporaryDirectory(prefix="wtcontrol_cold_") as tmp:
-            cache = os.path.join(tmp, "cache")
-            cold, cold_cpu = _run(argv, cache, tmp)
-            warm, warm_cpu = _run(argv, cache, tmp)
+        runs: dict[str, list] = {"helper": [], "one process": []}
+        for k in range(repeat):
+            # alternate the order: the machine's speed drifts within minutes
+            order = ["helper", "one process"] if k % 2 == 0 else ["one process", "helper"]
+            for how in order:
+                env = {"WTCONTROL_PRECOMPILE": "0"} if how == "one process" else {}
+                runs[how].append(_cold(argv, env))
+        best = {how: min(r, key=lambda v: v[0]) for how, r in runs.items()}
+        cold, cold_cpu, warm, warm_cpu = best["helper"]
+        base = best["one process"]
         rows[name] = {"cold_s": cold, "warm_s": warm, "cold_cpu_s": cold_cpu,
-                      "warm_cpu_s": warm_cpu}
+                      "warm_cpu_s": warm_cpu, "cold_one_process_s": base[0],
+                      "cold_one_process_cpu_s": base[1]}
         print(f"{name:8s} cold (empty WTCONTROL_CACHE) {cold:5.1f} s wall, {cold_cpu:5.1f} s "
               f"CPU; warm {warm:4.1f} s wall, {warm_cpu:4.1f} s CPU")
+        print(f"{'':8s} baseline, everything compiled in one process (WTCONTROL_PRECOMPILE=0):"
+              f" cold {base[0]:5.1f} s wall, {base[1]:5.1f} s CPU -> {cold / base[0]:.2f}x"
+              + (f"  (best of {repeat} each; all cold walls: helper "
+                 + ", ".join(f"{r[0]:.1f}" for r in runs["helper"]) + "; one process "
+                 + ", ".join(f"{r[0]:.1f}" for r in runs["one process"]) + ")"
+                 if repeat > 1 else ""))
     return rows
 
 
@@ -69,5 +96,7 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="the full 1200-s demo")
     ap.add_argument("--only", choices=["island", "demo"], default=None)
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="cold runs of each kind, alternating (default 1)")
     a = ap.parse_args()
-    main(a.full, a.only)
+    main(a.full, a.only, a.repeat)

@@ -176,9 +176,14 @@ def _new_pool(workers: int) -> ProcessPoolExecutor:
 def terminate_all() -> None:
     """:func:`terminate` every pool this process started: the command line's last word on
     Ctrl-C or SIGTERM, which may arrive anywhere (also between starting a pool and the
-    ``try`` that would stop it)."""
+    ``try`` that would stop it), and of the cold-start compile helper
+    (:mod:`wtcontrol._precompile`) if one is running."""
+    import sys
+
     for pool in list(_POOLS):
         terminate(pool)
+    if "wtcontrol._precompile" in sys.modules:
+        sys.modules["wtcontrol._precompile"]._stop_helpers()
 
 
 @contextmanager

@@ -418,10 +418,20 @@ if JIT:
             self.__name__ = func.__name__
             self._disp = None
 
+        #: the name under which a helper process may compile it (:mod:`wtcontrol._precompile`)
+        precompiled_as: str | None = None
+
         @property
         def dispatcher(self):
             if self._disp is None:
+                name = self.precompiled_as
+                if name:  # a helper compiling it into the cache: load its work
+                    from . import _precompile
+
+                    _precompile.wait(name)
                 self._disp = numba.njit(self.sig, cache=True, nogil=True)(self.py_func)
+                if name:
+                    _precompile.mark(name)
             return self._disp
 
         def __call__(self, *args):
@@ -809,6 +819,12 @@ class FusedSystem:
             raise AssemblyError(f"no compiled fast path: block(s) {layout.python_blocks} run "
                                 "plain Python functions")
         self.layout = layout
+        if JIT:
+            # on a cold cache, BS23 compiles in a helper process while this one compiles
+            # the generated right-hand side below (wtcontrol._precompile)
+            from . import _precompile
+
+            _precompile.start("bs23")
         self.module = _load_generated(layout.source())
         self.rhs = self.module.rhs
         self.outputs = self.module.outputs

@@ -518,10 +518,16 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         kw = policy.kwargs(_min_dt(tu), path, asm)
     if path == "fast":
         p = asm.layout.pack_params(prm)
+        sig_idx = np.arange(len(asm.layout.signal_names), dtype=np.int64)
+        from . import _precompile
+
+        if _precompile.running("bs23"):
+            # a cold cache: while the helper process compiles BS23, compile the output
+            # evaluation here (the same argument types as below) instead of after the run
+            asm.outputs_grid(t_out[:1].copy(), x0[:, None].copy(), tu, U, p, sig_idx)
         T, X, status, events, stats = _run_fast(asm, p, tu, U, breaks, x0, t_out, kw,
                                                 events_fns, ev_meta, policy)
         # every signal from the compiled output evaluation of the fused kernels
-        sig_idx = np.arange(len(asm.layout.signal_names), dtype=np.int64)
         Y = asm.outputs_grid(T, X, tu, U, p, sig_idx)
         signals = {n: Y[i] for i, n in enumerate(asm.layout.signal_names)}
     elif path in ("fused", "interconnect"):
