@@ -175,3 +175,27 @@ def test_cp_at_zero_pitch_skips_the_power_term_exactly():
         with_term = cp_eval(lam, 1e-300, cpv)  # b > 0: the pow branch, b**2.5 underflows
         assert cp_eval(lam, 0.0, cpv) == cp_eval(lam, -1.0, cpv)
         assert cp_eval(lam, 0.0, cpv) == pytest.approx(with_term, rel=0, abs=1e-15)
+
+
+def test_cp_power_term_without_pow_matches_pow():
+    # the usual exponent 2.5 is evaluated as b b sqrt(b) (no pow call in a deloaded
+    # turbine's right-hand side): within 3 ulp of b ** 2.5, and c_p within 1e-14 relative
+    # (1e-15 absolute where the bracket cancels towards c_p = 0) of the formula with pow
+    import math
+
+    from wtcontrol.aero import _softplus, cp_eval
+
+    bs = np.r_[np.linspace(0.0, 45.0, 4501), np.geomspace(1e-12, 1.0, 200)]
+    exact = bs ** 2.5
+    fast = bs * bs * np.sqrt(bs)
+    assert np.all(np.abs(fast - exact) <= 3 * np.spacing(exact))
+    surf = analytic_surface()
+    cpv = np.asarray(surf.packed, float)
+    assert cpv[0] == 0.0 and cpv[8] == 2.5
+    for lam in np.linspace(2.0, 14.0, 25):
+        for b in np.linspace(0.5, 30.0, 60):
+            x = 1.0 / lam - cpv[7]
+            raw = cpv[1] * (cpv[2] * x - cpv[3] * b - cpv[4] * b ** 2.5 - cpv[5]) * math.exp(
+                -cpv[6] * x)
+            ref = _softplus.py_func(raw, cpv[9])
+            assert cp_eval(lam, b, cpv) == pytest.approx(ref, rel=1e-14, abs=1e-15)

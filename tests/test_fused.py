@@ -391,3 +391,27 @@ def test_interpolation_from_a_hint_finds_the_same_interval():
             lo = interp_rows_from(lo, t, tu, U, b)
             assert np.array_equal(a, b), (hint, t)
             assert 0 <= lo <= tu.size - 2 or t >= tu[-1]
+
+
+def test_bs23_step_cap_shortcut_never_changes_the_step():
+    # BS23 skips the PI factor's two pow calls when the next step is capped at max_step
+    # whatever the factor: wherever _capped_next says so, the factor's step is >= max_step
+    # (so the step sizes are the same bit for bit), over err, err_old and hh
+    from wtcontrol.bs23 import _capped_next
+    from wtcontrol.fused import PI_BETA
+
+    rng = np.random.default_rng(11)
+    max_step = 0.0833
+    errs = np.r_[rng.uniform(0.0, 1.0, 4000), 10.0 ** rng.uniform(-12, 0, 4000), 0.0,
+                 np.nextafter(1.0, 0.0)]
+    hits = 0
+    for err in errs:
+        hh = max_step * 10.0 ** rng.uniform(-1.5, 0.0)
+        if not _capped_next.py_func(err, hh, max_step):
+            continue
+        hits += 1
+        for err_old in (1e-4, 0.01, 0.5, np.nextafter(1.0, 0.0)):
+            factor = 0.9 * err ** (-1.0 / 3.0 + 0.75 * PI_BETA) * err_old ** PI_BETA
+            factor = min(10.0, max(0.2, factor))
+            assert min(hh * factor, max_step) == max_step, (err, hh, err_old)
+    assert hits > 1000  # the shortcut is taken (at rest and in normal wind, most steps)

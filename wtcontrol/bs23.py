@@ -50,6 +50,18 @@ def _rhs_at(lo, rhs, t, x, tu, U, p, w, u, dx):
     rhs(x, u, p, w, dx)
     return lo
 
+
+@inline_kernel
+def _capped_next(err, hh, max_step):
+    """True when the next step is max_step whatever err_old: PI's factor (with err_old >=
+    1e-4) is then at least max_step / hh <= 10.  Decided without the two pow calls of the
+    factor (~2.5 % of an island run): err_old ** PI_BETA >= 1e-4 ** 0.04 = 0.6918 > 0.69,
+    and for 0 < err < 1, err ** -(1/3 - 0.75 PI_BETA) >= err ** -0.25, as 1/3 - 0.75
+    PI_BETA = 0.303 >= 0.25 -- so the step sizes are those of the factor, bit for bit."""
+    return err > 0.0 and 10.0 * hh >= max_step and 0.9 * 0.69 * hh >= max_step * np.sqrt(
+        np.sqrt(err))
+
+
 __all__ = ["bs23", "BS_A", "BS_B", "BS_C", "BS_E"]
 
 BS_C = np.array([0.0, 0.5, 0.75, 1.0])
@@ -143,6 +155,11 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
                 h = 0.2 * hh
                 continue
             if err < 1.0:
+                if not rejected and _capped_next(err, hh, max_step):
+                    # held by the step cap (stability), as the island's steps mostly are
+                    err_old = max(err, 1e-4)
+                    h = max_step
+                    break
                 if err == 0.0:
                     factor = 10.0
                 else:
