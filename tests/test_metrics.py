@@ -215,3 +215,20 @@ def test_summary_checks_once_and_the_metrics_still_check_alone() -> None:
         m.nadir(t, bad)  # after summary: checked again
     with pytest.raises(ValueError, match="strictly increasing"):
         m.energy(t[::-1], p)
+
+
+def test_max_ramp_uniform_grid_shortcut_equals_the_interpolation() -> None:
+    # on a uniform grid with a whole number of steps per window, max_ramp takes
+    # p[i + k] - p[i]; the general interpolation over the breaks gives the same to rounding
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 600.0 + 1e-9, 0.1)
+    p = np.cumsum(rng.normal(0.0, 0.3, t.size))
+    for window in (0.1, 1.0, 60.0, 599.9):
+        fast = m.max_ramp(t, p, window)
+        s = np.concatenate([t[t + window <= t[-1]], t[t - window >= t[0]] - window])
+        slow = float(np.max(np.abs(np.interp(s + window, t, p) - np.interp(s, t, p))))
+        assert fast == pytest.approx(slow, rel=1e-12, abs=1e-12)
+    # off the grid (0.25 s on 0.1-s steps) and on a non-uniform record: the general path
+    assert m.max_ramp(t, 2.0 * t, 0.25) == pytest.approx(0.5)
+    tn = np.r_[t[:100], t[100:] + 0.05]
+    assert m.max_ramp(tn, 2.0 * tn, 1.0) == pytest.approx(2.0)

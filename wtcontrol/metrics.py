@@ -225,6 +225,14 @@ def max_ramp(t: object, p: object, window: float) -> float:
     t0, t1 = ta[0], ta[-1]
     if window > t1 - t0:
         raise ValueError(f"window ({window:g} s) is longer than the record ({t1 - t0:g} s)")
+    # a uniform record whose window is a whole number k of steps (every simulation's output
+    # grid): the breaks are the samples themselves, so the maximum is that of
+    # p[i + k] - p[i] (the interpolation below gives the same to rounding, at ~4x the cost)
+    n = ta.size
+    dt = (t1 - t0) / (n - 1)
+    k = round(window / dt)
+    if k >= 1 and abs(k * dt - window) <= 1e-9 * window and np.ptp(np.diff(ta)) <= 1e-9 * dt:
+        return float(np.max(np.abs(pa[k:] - pa[:-k])))
     s = np.concatenate([ta[ta + window <= t1], ta[ta - window >= t0] - window])
     d = np.interp(s + window, ta, pa) - np.interp(s, ta, pa)
     return float(np.max(np.abs(d)))
