@@ -112,7 +112,10 @@ def start(name: str) -> None:
     """Start the helper for ``name`` unless it is cached, running, or not wanted here."""
     if name in _HELPERS or not may_start():
         return
-    d = _dir()
+    try:
+        d = _dir()
+    except OSError:  # pragma: no cover - no cache folder to coordinate in: compile here
+        return
     if (d / name).exists():
         return
     lock = d / f"{name}.lock"
@@ -174,7 +177,10 @@ def wait(name: str) -> None:
         return
     if not enabled():
         return
-    d = _dir()
+    try:
+        d = _dir()
+    except OSError:  # pragma: no cover
+        return
     lock = d / f"{name}.lock"
     t_end = time.monotonic() + WAIT_S
     while lock.exists() and not (d / name).exists() and time.monotonic() < t_end:
@@ -184,9 +190,12 @@ def wait(name: str) -> None:
 
 
 def _unlock(name: str, pid: int) -> None:
-    lock = _dir() / f"{name}.lock"
-    if _lock_pid(lock) == pid:
-        lock.unlink(missing_ok=True)
+    try:
+        lock = _dir() / f"{name}.lock"
+        if _lock_pid(lock) == pid:
+            lock.unlink(missing_ok=True)
+    except OSError:  # pragma: no cover - the cache went away: nothing to unlock
+        pass
 
 
 @atexit.register
@@ -195,10 +204,7 @@ def _stop_helpers() -> None:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-        try:
-            _unlock(name, os.getpid())
-        except OSError:  # pragma: no cover
-            pass
+        _unlock(name, os.getpid())
     _HELPERS.clear()
 
 
