@@ -99,4 +99,6 @@ if __name__ == "__main__":
     ap.add_argument("--repeat", type=int, default=1,
                     help="cold runs of each kind, alternating (default 1)")
     a = ap.parse_args()
+    if a.repeat < 1:
+        ap.error(f"--repeat must be at least 1, got {a.repeat}")
     main(a.full, a.only, a.repeat)

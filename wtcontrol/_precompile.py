@@ -10,8 +10,10 @@ cache while this process compiles the right-hand side; this process waits for th
 before its first call of BS23 and then loads it from the cache, and compiles the output
 evaluation while the helper is still at work (before the run rather than after it).
 Measured on the 2-core machine (``benchmarks/bench_cold.py``, paired with
-``WTCONTROL_PRECOMPILE=0``): the first 600-s island run 0.70-0.77x of the one-process
-cold start, for ~3 s more CPU (the helper imports wtcontrol).  A process that will run
+``WTCONTROL_PRECOMPILE=0``, 2026-12-22): the first 600-s island run 0.70-0.88x of the
+one-process cold start, ``wtcontrol demo --quick`` 0.84-1.02x (its turbine compiles quickly
+and the helper's own start is then on the critical path), for ~2-3 s more CPU (the helper
+imports wtcontrol).  A process that will run
 only DP5 (an individual farm of 10 or more turbines) has BS23 compiled for nothing, once.
 
 * Once per cache: a marker ``<cache>/compiled/bs23`` (the cache folder is per source
@@ -98,12 +100,12 @@ def _lock_pid(lock: Path) -> int:
 
 def mark(name: str) -> None:
     """Record that kernel ``name`` is in this cache (no helper will start for it)."""
+    from .io import write_text_atomic
+
     try:
         path = _dir() / name
         if not path.exists():
-            tmp = path.with_suffix(f".tmp{os.getpid()}")
-            tmp.write_text("compiled\n")
-            os.replace(tmp, path)
+            write_text_atomic(path, "compiled\n")
     except OSError:  # pragma: no cover - a read-only cache: a helper may start again
         pass
 
