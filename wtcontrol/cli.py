@@ -9,18 +9,11 @@ from pathlib import Path
 
 __all__ = ["main"]
 
-EXIT_INPUT = 2  # bad input: wrong file, unknown key, value out of range
-EXIT_MODEL = 3  # the model failed (stall, collapse, solver) where success was required
+from .core.errors import EXIT_INPUT, EXIT_MODEL, WtcontrolError
 
-
-def _input_errors() -> tuple[type[BaseException], ...]:
-    from .core.params import ParameterError
-    from .engine.layout import AssemblyError
-    from .models.aero import CpTableError
-    from .models.wind import WindDataError
-
-    return (ParameterError, WindDataError, CpTableError, AssemblyError, FileNotFoundError,
-            NotADirectoryError, FileExistsError, IsADirectoryError, PermissionError)
+#: a file that is not there, not a folder, already there or not allowed: bad input too
+_FILE_ERRORS = (FileNotFoundError, NotADirectoryError, FileExistsError, IsADirectoryError,
+                PermissionError)
 
 
 def _cmd_demo(args) -> int:
@@ -281,7 +274,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wtcontrol {args.command}: {how}; no partial result files were left",
               file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
-    except _input_errors() as exc:
+    except WtcontrolError as exc:  # every error of the project; its class says the status
+        print(f"wtcontrol {args.command}: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except _FILE_ERRORS as exc:
         print(f"wtcontrol {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_INPUT
     finally:

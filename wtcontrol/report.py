@@ -17,6 +17,7 @@ import re
 import textwrap
 from pathlib import Path, PurePosixPath
 
+from wtcontrol.core.errors import WtcontrolError
 from wtcontrol.runtime.files import write_text_atomic
 
 __all__ = ["figure_md", "image_links", "render_html", "write_report", "ReportError"]
@@ -41,7 +42,7 @@ figcaption { font-size: .9rem; color: #444; margin-top: .3rem; }
 """
 
 
-class ReportError(ValueError):
+class ReportError(WtcontrolError, ValueError):
     """The report links a figure that was not written."""
 
 

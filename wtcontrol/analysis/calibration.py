@@ -69,9 +69,9 @@ def mppt_nadirs(t_w: float | None = None, seeds: Iterable[int] = CALIBRATION_SEE
                 method: str = "coherent") -> dict[int, float]:
     """Nadir [Hz] of MPPT "0 deg" in the 22 % island per seed (fast path), at ``t_w`` [s]
     with the gains by :func:`~wtcontrol.plants.hydro.kundur_gains` (default: the defaults)."""
+    from ..core.names import THESIS_OFFSETS
     from ..models.island import build_island, island_inputs
     from ..models.wind import synthesise
-    from ..runs.scenario import THESIS_OFFSETS
     from ..simulation.run import simulate
     from . import metrics
 

@@ -58,6 +58,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, minimize_scalar
 
+from ..core.errors import EXIT_MODEL, WtcontrolError
 from ..core.params import ParameterError
 from ..engine.jacobian import fd_partials_into, linearize_fd
 from ..runtime.jit import kernel
@@ -105,8 +106,10 @@ NEUTRAL_CONVENTIONS = {
 _EPS = 1e-6  # finite-difference step of python-control's linearize
 
 
-class OperatingPointError(RuntimeError):
+class OperatingPointError(WtcontrolError, RuntimeError):
     """find_operating_point failed, or landed on another branch than the analytic one."""
+
+    exit_code = EXIT_MODEL
 
 
 # ------------------------------------------------------------------------------------------

@@ -21,6 +21,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .errors import EXIT_INPUT, WtcontrolError
+
 __all__ = [
     "ParameterError",
     "param",
@@ -38,8 +40,10 @@ __all__ = [
 ]
 
 
-class ParameterError(ValueError):
+class ParameterError(WtcontrolError, ValueError):
     """A parameter is unknown, of the wrong type or outside its allowed range."""
+
+    exit_code = EXIT_INPUT
 
 
 def param(default: Any, unit: str, source: str, lo: float = -math.inf, hi: float = math.inf,

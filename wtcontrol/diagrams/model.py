@@ -7,14 +7,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..core.errors import WtcontrolError
 from ..engine.spec import spec_of
 
 
-class DiagramError(ValueError):
+class DiagramError(WtcontrolError, ValueError):
     """A figure description no longer matches the block it draws (drift)."""
 
 
-class FigureUnavailable(LookupError):
+class FigureUnavailable(WtcontrolError, LookupError):
     """The figure's system builder does not exist (yet) or cannot be imported."""
 
 

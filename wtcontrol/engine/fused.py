@@ -37,17 +37,21 @@ import numpy as np
 
 from ..runtime.cache import cache_dir
 from ..runtime.jit import JIT
-from .integrators.common import PI_BETA, _initial_step, _monitor  # noqa: F401
-from .integrators.dp5 import DP_A, DP_B, DP_C, DP_E, DP_P, _dense, dp5  # noqa: F401
-from .interp import _locate, _rhs_at, _rows_at, interp_row, interp_rows, interp_rows_from  # noqa: F401
+
+# the names this module held before the engine was divided (``wtcontrol.fused``)
+from .integrators.common import PI_BETA, initial_step, monitor_value  # noqa: F401
+from .integrators.dp5 import DP_A, DP_B, DP_C, DP_E, DP_P, dp5  # noqa: F401
+from .interp import interp_row, interp_rows, interp_rows_from, locate_interval, rhs_at  # noqa: F401
 from .jacobian import fd_jacobian_into, fd_partials_into, jac_fd, linearize_fd  # noqa: F401
-from .layout import AssemblyError, Layout, _Slot  # noqa: F401
-from .signatures import RHS_SIG, _typed, typed_rhs  # noqa: F401
+from .layout import AssemblyError, Layout  # noqa: F401
+from .signatures import RHS_SIG, typed, typed_rhs  # noqa: F401
 
-__all__ = ["Layout", "FusedSystem", "fused_nlsys", "AssemblyError"]
+__all__ = ["Layout", "FusedSystem", "fused_nlsys", "AssemblyError", "load_generated"]
 
 
-def _load_generated(source: str):
+def load_generated(source: str):
+    """The module of the generated ``source``, written once into the user cache (so that numba
+    can cache its functions) and imported once per process."""
     digest = hashlib.sha1(source.encode()).hexdigest()[:16]
     modname = f"wtcontrol_fused_{digest}"
     if modname in _sys.modules:
@@ -60,7 +64,11 @@ def _load_generated(source: str):
     spec = importlib.util.spec_from_file_location(modname, path)
     mod = importlib.util.module_from_spec(spec)
     _sys.modules[modname] = mod
-    spec.loader.exec_module(mod)
+    try:
+        spec.loader.exec_module(mod)
+    except BaseException:  # no half-initialised module for the next call to find
+        del _sys.modules[modname]
+        raise
     return mod
 
 
@@ -78,7 +86,7 @@ class FusedSystem:
             from ..runtime import precompile as _precompile
 
             _precompile.start("bs23")
-        self.module = _load_generated(layout.source())
+        self.module = load_generated(layout.source())
         self.rhs = self.module.rhs
         self.outputs = self.module.outputs
         self.rhs_t = self.module.rhs_t

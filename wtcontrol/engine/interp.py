@@ -5,11 +5,11 @@ from __future__ import annotations
 
 from ..runtime.jit import kernel
 
-__all__ = ["interp_rows", "interp_rows_from", "interp_row"]
+__all__ = ["interp_rows", "interp_rows_from", "interp_row", "locate_interval", "rhs_at"]
 
 
 @kernel
-def _locate(grid, n, x):
+def locate_interval(grid, n, x):
     """Index i with grid[i] <= x < grid[i+1] (clamped to [0, n-2])."""
     lo = 0
     hi = n - 1
@@ -44,7 +44,7 @@ def _rows_at(lo, t, tu, U, out):
 def interp_rows(t, tu, U, out):
     """Linear interpolation of each row of ``U`` (sampled at ``tu``) at time ``t``;
     held constant outside [tu[0], tu[-1]]."""
-    _rows_at(_locate(tu, tu.size, t), t, tu, U, out)
+    _rows_at(locate_interval(tu, tu.size, t), t, tu, U, out)
 
 
 @kernel
@@ -76,13 +76,15 @@ def interp_row(t, tu, U, i):
         return U[i, 0]
     if t >= tu[n - 1]:
         return U[i, n - 1]
-    lo = _locate(tu, n, t)
+    lo = locate_interval(tu, n, t)
     hi = lo + 1
     a = (t - tu[lo]) / (tu[hi] - tu[lo])
     return U[i, lo] + a * (U[i, hi] - U[i, lo])
 
 
 @kernel
-def _rhs_at(rhs, t, x, tu, U, p, w, u, dx):
+def rhs_at(rhs, t, x, tu, U, p, w, u, dx):
+    """The right-hand side ``rhs(x, u, p, w, dx)`` at time ``t``: the inputs ``u``
+    interpolated from the record (``tu``, ``U``) first."""
     interp_rows(t, tu, U, u)
     rhs(x, u, p, w, dx)

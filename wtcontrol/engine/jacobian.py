@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..runtime.jit import kernel
-from .interp import _rhs_at, interp_rows
-from .signatures import _typed
+from .interp import interp_rows, rhs_at
+from .signatures import typed
 
 __all__ = ["fd_partials_into", "fd_jacobian_into", "jac_fd", "linearize_fd"]
 
@@ -67,18 +67,18 @@ def fd_jacobian_into(rhs, t, x, f0, tu, U, p, w, u, J, xj, fj):
                      fj)
 
 
-@_typed("jac")
+@typed("jac")
 def jac_fd(rhs, t, x, tu, U, p, w):
     u = np.empty(U.shape[0])
     n = x.size
     f0 = np.empty(n)
-    _rhs_at(rhs, t, x, tu, U, p, w, u, f0)
+    rhs_at(rhs, t, x, tu, U, p, w, u, f0)
     J = np.empty((n, n))
     fd_jacobian_into(rhs, t, x, f0, tu, U, p, w, u, J, np.empty(n), np.empty(n))
     return J
 
 
-@_typed("lin")
+@typed("lin")
 def linearize_fd(rhs, x, u, p, w, out_idx, ncol, h_abs):
     """``[[A, B], [C, D]]`` (first ``ncol`` columns) of the fused system at (x, u) with the
     outputs ``w[out_idx]``, by :func:`fd_partials_into` (step ``h_abs``, 0 for the relative

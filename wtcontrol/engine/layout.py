@@ -6,13 +6,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..core.errors import EXIT_INPUT, WtcontrolError
 from .spec import BlockSpec, pack, spec_of
 
 __all__ = ["Layout", "AssemblyError"]
 
 
-class AssemblyError(ValueError):
+class AssemblyError(WtcontrolError, ValueError):
     """Blocks that cannot be connected: unconnected input, duplicate output, algebraic loop."""
+
+    exit_code = EXIT_INPUT
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from ..runtime.jit import JIT
 
-__all__ = ["RHS_SIG", "typed_rhs"]
+__all__ = ["RHS_SIG", "typed_rhs", "typed"]
 
 # ------------------------------------------------------------------------------------------
 # The compiled integrator (one for every assembly: it calls the assembly's right-hand side
@@ -61,7 +61,9 @@ if JIT:
         def __call__(self, *args):
             return self.dispatcher(*args)
 
-    def _typed(name):
+    def typed(name):
+        """Decorator: compile ``func`` with the signature ``name`` of :data:`_SIGS`
+        (``"dp5"`` for every integrator, ``"jac"``, ``"lin"``) on its first call."""
         return lambda func: _Lazy(_SIGS[name], func)
 
     def typed_rhs(func):
@@ -70,7 +72,7 @@ if JIT:
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     RHS_SIG = None
 
-    def _typed(name):
+    def typed(name):
         return lambda func: func
 
     def typed_rhs(func):

@@ -34,7 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..engine.interp import _locate
+from ..core.errors import EXIT_INPUT, WtcontrolError
+from ..engine.interp import locate_interval
 from ..runtime.jit import kernel
 
 __all__ = [
@@ -64,8 +65,10 @@ _SOFTPLUS = 0.005  # width [-] of the analytic fit's softplus floor; changes c_p
 _NO_FLOOR = 0.0  # tables: no floor, the tabulated values (negative = braking) are kept
 
 
-class CpTableError(ValueError):
+class CpTableError(WtcontrolError, ValueError):
     """A Cp_Ct_Cq file cannot be read; the message names the file and line."""
+
+    exit_code = EXIT_INPUT
 
 
 @dataclass(frozen=True)
@@ -155,8 +158,8 @@ def cp_eval(lam, beta, cpv):
     m = nl * nb
     lam_c = min(max(lam, lg[0]), lg[nl - 1])
     bet_c = min(max(beta, bg[0]), bg[nb - 1])
-    i = _locate(lg, nl, lam_c)
-    j = _locate(bg, nb, bet_c)
+    i = locate_interval(lg, nl, lam_c)
+    j = locate_interval(bg, nb, bet_c)
     dx = lg[i + 1] - lg[i]
     dy = bg[j + 1] - bg[j]
     t = (lam_c - lg[i]) / dx

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from ..core.params import ParameterError
-from ..engine.fused import _load_generated
+from ..engine.fused import load_generated
 from ..engine.layout import Layout
 from ..engine.spec import BlockSpec, make_block
 from .turbine import TurbineConfig, UserRegulator, _external_inputs, turbine_blocks
@@ -144,7 +144,7 @@ def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float) ->
     sig_idx = [lay.sig_index[s] for s in signals]
     src = _module_source(sub_mod.__name__, lay.nx, len(sub_inputs), lay.nw, sig_idx,
                          signals.index("P_g"), reads_f, n)
-    mod = _load_generated(src)
+    mod = load_generated(src)
     spec = BlockSpec(
         name="farm",
         update=mod.farm_update,

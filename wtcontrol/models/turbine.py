@@ -46,7 +46,7 @@ from .blocks import (
     speed_controller,
 )
 from .blocks.freq import rocof_meter
-from .blocks.speed import SPEED_KEYS, _omega_ref
+from .blocks.speed import SPEED_KEYS, reference_speed
 from .blocks.user import INJECTIONS, RegulatorError, UserRegulator, load_factory, user_regulator
 from .blocks.user import PREFIX as USER_PREFIX
 from .plants import aerodynamics, converter, rotor
@@ -863,7 +863,7 @@ def turbine_equilibrium(v: float, params: dict[str, Any], regulator: str = "mppt
         raise ParameterError("equilibrium with a regulator needs nominal frequency f = 1 pu")
 
     def h(omega):
-        return omega - _omega_ref(_p_aero(v, omega, beta_part, params), sp)
+        return omega - reference_speed(_p_aero(v, omega, beta_part, params), sp)
 
     beta = beta_part
     x_pitch = 0.0

@@ -56,6 +56,8 @@ from pathlib import Path
 import numpy as np
 from scipy import optimize, signal
 
+from ..core.errors import EXIT_INPUT, WtcontrolError
+
 __all__ = [
     "CoherentWind",
     "DISC_POINTS",
@@ -118,8 +120,10 @@ GAP_FACTOR = 10.0
 """A time step larger than this many median steps is reported as a gap."""
 
 
-class WindDataError(ValueError):
+class WindDataError(WtcontrolError, ValueError):
     """Bad wind data: the message names the file (or ``<array>``), where, and the value."""
+
+    exit_code = EXIT_INPUT
 
 
 class WindBandError(WindDataError):

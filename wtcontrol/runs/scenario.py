@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.names import THESIS_OFFSETS
 from ..core.params import ParameterError, read_toml
 
 __all__ = [
@@ -51,9 +52,6 @@ __all__ = [
     "build_system",
     "wind_for",
 ]
-
-#: the thesis's deloading labels -> pitch offset beta0 [deg]
-THESIS_OFFSETS = {"0°": -1.0, "3.3°": 3.3, "6.0°": 6.0}
 
 _SYSTEMS = ("island", "turbine")
 

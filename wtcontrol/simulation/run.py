@@ -29,6 +29,7 @@ import control as ct
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..core.errors import EXIT_INPUT, WtcontrolError
 from ..core.params import ParameterError
 from ..core.signals import F_NOMINAL_HZ
 from ..engine.interp import interp_rows
@@ -37,8 +38,10 @@ from ..runtime.files import provenance
 __all__ = ["simulate", "Result", "SolverPolicy", "SimulationError", "prepare_inputs"]
 
 
-class SimulationError(RuntimeError):
+class SimulationError(WtcontrolError, RuntimeError):
     """The run could not be started (bad inputs, bad initial state)."""
+
+    exit_code = EXIT_INPUT
 
 
 #: the compiled Dormand-Prince 5(4) (:func:`wtcontrol.fused.dp5`)

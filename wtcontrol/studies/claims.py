@@ -26,6 +26,8 @@ import re
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from ..core.errors import WtcontrolError
+
 __all__ = ["CLAIM_KINDS", "check_claim", "check_claims", "ClaimError", "shown_numbers"]
 
 #: what a claim row is (issue 11, item 5): only validation rows count in "N of M hold"
@@ -41,7 +43,7 @@ _SAFE = {"abs": abs, "min": min, "max": max, "all": all, "any": any, "len": len,
 _NUMBER = re.compile(r"(?<![\w.])[-+−]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
 
 
-class ClaimError(AssertionError):
+class ClaimError(WtcontrolError, AssertionError):
     """A claim whose rule, shown numbers and verdict do not agree."""
 
 

@@ -32,8 +32,8 @@ import numpy as np
 
 from ...runtime.jit import JIT, inline_kernel
 from ..interp import interp_rows_from
-from .common import PI_BETA, _hermite, _initial_step, _monitor
-from .common import _hermite_step_end as _hermite_step_end_k
+from .common import PI_BETA, hermite, initial_step, monitor_value
+from .common import hermite_step_end as _hermite_step_end_k
 
 # the default integrator inlines its per-stage and per-step helpers (the right-hand side
 # call, monitors and output samples; the input interpolation is a call): ~7 % of an island
@@ -88,12 +88,12 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     nreject = 0
     lo = _rhs_at(0, rhs, t0, x, tu, U, p, w, u, k0)
     nfev += 1
-    h = _initial_step(rhs, t0, t1, x, k0, tu, U, p, w, u, xs, k1, rtol, atol, max_step,
+    h = initial_step(rhs, t0, t1, x, k0, tu, U, p, w, u, xs, k1, rtol, atol, max_step,
                       2)
     nfev += 1
     g_old = np.empty(nmon)
     for m in range(nmon):
-        g_old[m] = _monitor(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+        g_old[m] = monitor_value(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
     k_out = 0
     while k_out < t_eval.size and t_eval[k_out] <= t0:
         for i in range(n):
@@ -180,7 +180,7 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             g_old, t_eval, k_out, X_out)
         if ev >= 0:
             for i in range(n):
-                x_event[i] = _hermite(i, th_ev, hh, x, xn, k0, k3)
+                x_event[i] = hermite(i, th_ev, hh, x, xn, k0, k3)
                 x_end[i] = x_event[i]
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
         # stiffness test (as Hairer's for dopri5): h |lambda| estimated from the last two
@@ -216,10 +216,10 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
 
 
 if JIT:
-    from ..signatures import _typed
+    from ..signatures import typed
 
     # the same signature as the compiled DP5; compiled on its first call (fused._Lazy)
-    bs23 = _typed("dp5")(_bs23_impl)
+    bs23 = typed("dp5")(_bs23_impl)
     # on a cold cache compiled by a helper process beside the first system's right-hand
     # side (wtcontrol._precompile)
     bs23.precompiled_as = "bs23"

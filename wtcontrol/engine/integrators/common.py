@@ -7,16 +7,18 @@ from __future__ import annotations
 import numpy as np
 
 from ...runtime.jit import kernel
-from ..interp import _rhs_at, interp_row
+from ..interp import interp_row, rhs_at
 
-__all__ = ["PI_BETA"]
+__all__ = ["PI_BETA", "initial_step", "monitor_value", "hermite", "hermite_step_end"]
 
 #: Gustafsson PI step control exponent (Hairer's dopri5 default)
 PI_BETA = 0.04
 
 
 @kernel
-def _monitor(m, t, x, tu, U, u, mon_kind, mon_idx, mon_thr):
+def monitor_value(m, t, x, tu, U, u, mon_kind, mon_idx, mon_thr):
+    """Value of terminal monitor ``m`` at (t, x): the monitored state (kind 0) or input row
+    (kind 1) minus its threshold; a crossing of zero is the event."""
     if mon_kind[m] == 0:
         return x[mon_idx[m]] - mon_thr[m]
     # an input monitor interpolates its own row only (the individual farm has one per
@@ -25,7 +27,7 @@ def _monitor(m, t, x, tu, U, u, mon_kind, mon_idx, mon_thr):
 
 
 @kernel
-def _initial_step(rhs, t0, t1, x, f0, tu, U, p, w, u, xs, f1, rtol, atol, max_step,
+def initial_step(rhs, t0, t1, x, f0, tu, U, p, w, u, xs, f1, rtol, atol, max_step,
                   err_order):
     """The first step of an explicit embedded pair whose error estimate has order
     ``err_order`` (DP5 4, BS23 2): Hairer, Norsett & Wanner's rule, as SciPy's
@@ -44,7 +46,7 @@ def _initial_step(rhs, t0, t1, x, f0, tu, U, p, w, u, xs, f1, rtol, atol, max_st
     h0 = min(h0, t1 - t0)
     for i in range(n):
         xs[i] = x[i] + h0 * f0[i]
-    _rhs_at(rhs, t0 + h0, xs, tu, U, p, w, u, f1)
+    rhs_at(rhs, t0 + h0, xs, tu, U, p, w, u, f1)
     d2 = 0.0
     for i in range(n):
         sc = atol + abs(x[i]) * rtol
@@ -58,7 +60,9 @@ def _initial_step(rhs, t0, t1, x, f0, tu, U, p, w, u, xs, f1, rtol, atol, max_st
 
 
 @kernel
-def _hermite(i, theta, hh, x0, x1, f0, f1):
+def hermite(i, theta, hh, x0, x1, f0, f1):
+    """Component ``i`` of the cubic Hermite interpolant of (x0, f0) and (x1, f1) over a step
+    ``hh`` at the fraction ``theta`` of it."""
     t2 = theta * theta
     t3 = t2 * theta
     return ((2.0 * t3 - 3.0 * t2 + 1.0) * x0[i] + (t3 - 2.0 * t2 + theta) * hh * f0[i]
@@ -66,7 +70,7 @@ def _hermite(i, theta, hh, x0, x1, f0, f1):
 
 
 @kernel
-def _hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr,
+def hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr,
                       mon_dir, g_old, t_eval, k_out, X_out):
     """After an accepted step from (t, x, f0) to (t_new, xn, f1) with the cubic Hermite
     interpolant as dense output (ROS34PW2, BS23): the earliest terminal monitor crossing in
@@ -76,7 +80,7 @@ def _hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, 
     ev = -1
     th_ev = 2.0
     for m in range(mon_kind.size):
-        g_new = _monitor(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
+        g_new = monitor_value(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
         go = g_old[m]
         d = mon_dir[m]
         hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
@@ -87,9 +91,9 @@ def _hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, 
             for _ in range(60):
                 mid = 0.5 * (lo + hi)
                 if mon_kind[m] == 0:
-                    gm = _hermite(mon_idx[m], mid, hh, x, xn, f0, f1) - mon_thr[m]
+                    gm = hermite(mon_idx[m], mid, hh, x, xn, f0, f1) - mon_thr[m]
                 else:
-                    gm = _monitor(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+                    gm = monitor_value(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx, mon_thr)
                 if (gm > 0.0) == (go > 0.0) and gm != 0.0:
                     lo = mid
                 else:
@@ -102,6 +106,6 @@ def _hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, 
     while k_out < t_eval.size and t_eval[k_out] <= t_stop:
         theta = (t_eval[k_out] - t) / hh
         for i in range(n):
-            X_out[i, k_out] = _hermite(i, theta, hh, x, xn, f0, f1)
+            X_out[i, k_out] = hermite(i, theta, hh, x, xn, f0, f1)
         k_out += 1
     return ev, th_ev, t_stop, k_out

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ...runtime.jit import kernel
-from ..interp import _rhs_at
-from ..signatures import _typed
-from .common import PI_BETA, _initial_step, _monitor
+from ..interp import rhs_at
+from ..signatures import typed
+from .common import PI_BETA, initial_step, monitor_value
 
 __all__ = ["dp5", "DP_A", "DP_B", "DP_C", "DP_E", "DP_P"]
 
@@ -66,7 +66,7 @@ def _dense(i, theta, hh, x, K):
     return x[i] + hh * s
 
 
-@_typed("dp5")
+@typed("dp5")
 def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, mon_kind,
         mon_idx, mon_thr, mon_dir, X_out, x_end, x_event):
     n = x0.size
@@ -79,14 +79,14 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
     nfev = 0
     naccept = 0
     nreject = 0
-    _rhs_at(rhs, t0, x, tu, U, p, w, u, K[0])
+    rhs_at(rhs, t0, x, tu, U, p, w, u, K[0])
     nfev += 1
-    h = _initial_step(rhs, t0, t1, x, K[0], tu, U, p, w, u, xs, K[1], rtol, atol, max_step,
+    h = initial_step(rhs, t0, t1, x, K[0], tu, U, p, w, u, xs, K[1], rtol, atol, max_step,
                       4)
     nfev += 1
     g_old = np.empty(nmon)
     for m in range(nmon):
-        g_old[m] = _monitor(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+        g_old[m] = monitor_value(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
     k_out = 0
     while k_out < t_eval.size and t_eval[k_out] <= t0:
         for i in range(n):
@@ -117,13 +117,13 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
                     for j in range(s):
                         acc += DP_A[s, j] * K[j, i]
                     xs[i] = x[i] + hh * acc
-                _rhs_at(rhs, t + DP_C[s] * hh, xs, tu, U, p, w, u, K[s])
+                rhs_at(rhs, t + DP_C[s] * hh, xs, tu, U, p, w, u, K[s])
             for i in range(n):
                 acc = 0.0
                 for j in range(6):
                     acc += DP_B[j] * K[j, i]
                 xn[i] = x[i] + hh * acc
-            _rhs_at(rhs, t_new, xn, tu, U, p, w, u, K[6])
+            rhs_at(rhs, t_new, xn, tu, U, p, w, u, K[6])
             nfev += 6
             err = 0.0
             for i in range(n):
@@ -158,7 +158,7 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
         ev = -1
         th_ev = 2.0
         for m in range(nmon):
-            g_new = _monitor(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
+            g_new = monitor_value(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
             go = g_old[m]
             d = mon_dir[m]
             hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
@@ -171,7 +171,7 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
                     if mon_kind[m] == 0:
                         gm = _dense(mon_idx[m], mid, hh, x, K) - mon_thr[m]
                     else:
-                        gm = _monitor(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx,
+                        gm = monitor_value(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx,
                                       mon_thr)
                     if (gm > 0.0) == (go > 0.0) and gm != 0.0:
                         lo = mid

@@ -34,9 +34,9 @@ from __future__ import annotations
 import numpy as np
 
 from ...runtime.jit import JIT, kernel
-from ..interp import _rhs_at
+from ..interp import rhs_at
 from ..jacobian import fd_jacobian_into as _jacobian
-from .common import _hermite, _hermite_step_end, _monitor
+from .common import hermite, hermite_step_end, monitor_value
 
 __all__ = ["ros34pw2", "ROS_GAMMA", "ROS_ALPHA", "ROS_GAMMA_MATRIX", "ROS_B", "ROS_BHAT",
            "transformed_tableau"]
@@ -147,7 +147,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
     nfev = 0
     naccept = 0
     nreject = 0
-    _rhs_at(rhs, t0, x, tu, U, p, w, u, f0)
+    rhs_at(rhs, t0, x, tu, U, p, w, u, f0)
     nfev += 1
     _jacobian(rhs, t0, x, f0, tu, U, p, w, u, J, xj, fj)
     nfev += n
@@ -165,7 +165,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
     h = min(h, max_step, t1 - t0)
     g_old = np.empty(nmon)
     for m in range(nmon):
-        g_old[m] = _monitor(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+        g_old[m] = monitor_value(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
     k_out = 0
     while k_out < t_eval.size and t_eval[k_out] <= t0:
         for i in range(n):
@@ -181,7 +181,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
             k_in += 1
         # df/dt by a forward difference (the inputs are interpolated in time)
         dt_ = 1.4901161193847656e-08 * max(1.0, abs(t))
-        _rhs_at(rhs, t + dt_, x, tu, U, p, w, u, ft)
+        rhs_at(rhs, t + dt_, x, tu, U, p, w, u, ft)
         nfev += 1
         for i in range(n):
             ft[i] = (ft[i] - f0[i]) / dt_
@@ -216,7 +216,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
                         for j in range(s):
                             acc += RA[s, j] * Us[j, i]
                         xs[i] = acc
-                    _rhs_at(rhs, t + R_ALPHA[s] * hh, xs, tu, U, p, w, u, fs)
+                    rhs_at(rhs, t + R_ALPHA[s] * hh, xs, tu, U, p, w, u, fs)
                     nfev += 1
                 for i in range(n):
                     acc = fs[i] + R_GAMMA[s] * hh * ft[i]
@@ -248,14 +248,14 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
                 nfev += n
                 age = 0
         naccept += 1
-        _rhs_at(rhs, t_new, xn, tu, U, p, w, u, f1)
+        rhs_at(rhs, t_new, xn, tu, U, p, w, u, f1)
         nfev += 1
-        ev, th_ev, t_stop, k_out = _hermite_step_end(
+        ev, th_ev, t_stop, k_out = hermite_step_end(
             t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr, mon_dir,
             g_old, t_eval, k_out, X_out)
         if ev >= 0:
             for i in range(n):
-                x_event[i] = _hermite(i, th_ev, hh, x, xn, f0, f1)
+                x_event[i] = hermite(i, th_ev, hh, x, xn, f0, f1)
                 x_end[i] = x_event[i]
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
         factor = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
@@ -280,10 +280,10 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
 
 
 if JIT:
-    from ..signatures import _typed
+    from ..signatures import typed
 
     # the same signature as the compiled DP5 (its stiff_step argument is jac_age here);
     # compiled on its first call (fused._Lazy)
-    ros34pw2 = _typed("dp5")(_ros_impl)
+    ros34pw2 = typed("dp5")(_ros_impl)
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     ros34pw2 = _ros_impl

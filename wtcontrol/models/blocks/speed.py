@@ -29,13 +29,16 @@ from ...engine.spec import BlockSpec, make_block
 from ...runtime.jit import kernel
 from .common import clip, floor
 
-__all__ = ["speed_controller", "speed_reference", "SPEED_SPEC", "speed_block_params"]
+__all__ = ["speed_controller", "speed_reference", "reference_speed", "SPEED_SPEC",
+           "speed_block_params"]
 
 _OMEGA_FLOOR = 0.05  # [pu] guard of the anti-windup division
 
 
 @kernel
-def _omega_ref(p_g, p):
+def reference_speed(p_g, p):
+    """The speed reference omega_ref [pu] of the power P_g [pu] (eq. 3.4, the quadratic
+    curve held from its vertex and clipped to [omega_min, omega_max])."""
     # p: [a0, a1, a2, p_vertex, omega_min, omega_max, ...]
     pc = p_g if p_g < p[3] else p[3]
     return clip(p[0] + p[1] * pc + p[2] * pc * pc, p[4], p[5])
@@ -51,7 +54,7 @@ def speed_update(x, u, p, dx):
     omega = u[0]
     p_g = u[1]
     p_aux = u[2]
-    domega = omega - _omega_ref(p_g, p)
+    domega = omega - reference_speed(p_g, p)
     tau = p[6] * domega + x_int
     p_order = tau * omega + p_aux
     p_ref = clip(p_f, p[9], p[10])
@@ -62,7 +65,7 @@ def speed_update(x, u, p, dx):
 @kernel
 def speed_output(x, u, p, y):
     # y: [omega_ref, domega, P_ref, P_head]
-    w_ref = _omega_ref(u[1], p)
+    w_ref = reference_speed(u[1], p)
     y[0] = w_ref
     y[1] = u[0] - w_ref
     y[2] = clip(x[1], p[9], p[10])
@@ -103,7 +106,7 @@ def speed_reference(p_g, sp: SpeedParams | None = None):
     sp = sp or SpeedParams()
     p = np.array([speed_block_params(sp)[k] for k in SPEED_KEYS])
     pg = np.asarray(p_g, dtype=float)
-    out = np.vectorize(lambda v: _omega_ref(float(v), p))(pg)
+    out = np.vectorize(lambda v: reference_speed(float(v), p))(pg)
     return out if out.ndim else float(out)
 
 

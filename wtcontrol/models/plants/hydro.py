@@ -55,6 +55,7 @@ import warnings
 from dataclasses import dataclass
 from typing import ClassVar
 
+from ...core.errors import WtcontrolWarning
 from ...core.params import ParameterError, ParamSet, param
 from ...engine.spec import BlockSpec, make_block
 from ...runtime.jit import kernel
@@ -64,7 +65,7 @@ __all__ = ["HydroParams", "hydro_unit", "hydro_spec", "HYDRO_FIELDS", "unit_keys
            "GovernorTuningWarning", "T_W_CALIBRATED", "M_22"]
 
 
-class GovernorTuningWarning(UserWarning):
+class GovernorTuningWarning(WtcontrolWarning):
     """A water starting time T_w was set without the governor gains that go with it."""
 
 
