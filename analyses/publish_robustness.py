@@ -21,13 +21,14 @@ import json
 import sys
 from pathlib import Path
 
+from wtcontrol.core.errors import WtcontrolError
 from wtcontrol.runtime.files import atomic_path, to_jsonable
 from wtcontrol.studies import robustness as study
 
 TARGET = Path(__file__).resolve().parents[1] / "wtcontrol" / "data" / study.PUBLISHED_NAME
 
 
-class PublishError(ValueError):
+class PublishError(WtcontrolError, ValueError):
     """The summary cannot be published (the message names the file and why)."""
 
 

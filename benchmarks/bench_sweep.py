@@ -21,11 +21,11 @@ import os
 import tempfile
 import time
 
+from wtcontrol.core.names import REGULATORS
 from wtcontrol.runs.sweep import run_sweep, sweep_from_mapping
 
 LIMIT_S = 600.0  # issue 7: 1000 cases within 10 minutes
 GOAL_S = 8.0  # issue 13: 1000 cases within 8 s on 2 cores
-REGULATORS = ("mppt", "f-reg", "p-reg", "c-reg")
 
 
 def spec_for(n_cases: int, duration: float = 600.0):

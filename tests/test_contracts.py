@@ -141,3 +141,49 @@ def test_cli_exits_with_the_error_class_status(monkeypatch, capsys, tmp_path) ->
         monkeypatch.setattr(cli, "build_parser", lambda p=parser: p)
         assert cli.main(["demo"]) == status
         assert f"wtcontrol demo: error: {exc}" in capsys.readouterr().err
+
+
+# -- one of each -----------------------------------------------------------------------------
+def _source_hits(pattern: str) -> list[str]:
+    import re
+
+    rx = re.compile(pattern)
+    return [f"{m}:{i}" for m, path in _modules()
+            for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+            if rx.search(line)]
+
+
+def test_one_definition_of_the_regulator_names_and_the_dp5_tableau() -> None:
+    assert _source_hits(r"\(\s*\"mppt\",\s*\"f-reg\",\s*\"p-reg\",\s*\"c-reg\"\s*\)") == [
+        "wtcontrol.core.names:10"]
+    assert _source_hits(r"\"mppt\": \"MPPT\"") == ["wtcontrol.core.names:13"]
+    assert len(_source_hits(r"35(\.0)? / 384")) == 1  # DP5's b_1, in integrators/dp5.py
+
+
+def test_one_json_treatment_of_infinity() -> None:
+    import json
+    import math
+
+    import numpy as np
+
+    from wtcontrol.analysis.linear import _jsonable
+    from wtcontrol.runtime.files import json_number, to_jsonable
+
+    data = to_jsonable({"a": math.inf, "b": -np.inf, "c": math.nan, "d": [np.float64(2.5)]})
+    assert data == {"a": "inf", "b": "-inf", "c": None, "d": [2.5]}
+    back = json.loads(json.dumps(data, allow_nan=False))
+    assert json_number(back["a"]) == math.inf and json_number(back["b"]) == -math.inf
+    assert math.isnan(json_number(back["c"])) and json_number(back["d"][0]) == 2.5
+    # a loop's margins (an infinite gain margin: no phase crossover) go through the same
+    assert [_jsonable(v) for v in (math.inf, -math.inf, math.nan, 3, True)] == [
+        "inf", "-inf", None, 3.0, True]
+
+
+def test_sweep_table_reads_an_infinite_metric_back_as_a_number() -> None:
+    import math
+
+    from wtcontrol.runs import sweep
+
+    case = sweep.Case(id="c0", factors={}, scenario=None)
+    row = sweep._row(case, {"status": "ok", "metrics": {"x": "inf", "y": None, "z": 1.5}})
+    assert row["x"] == math.inf and math.isnan(row["y"]) and row["z"] == 1.5

@@ -201,6 +201,7 @@ def test_one_finite_difference_jacobian(island_freg):
     linear.py's models are python-control's ``linearize`` quotients to the last bit: the
     whole assembly's (fused nlsys) and each block's."""
     from wtcontrol.engine import fused
+    from wtcontrol.engine.jacobian import fd_partials
 
     asm = island_freg
     opp = _op(asm, 11.0, 3.3)
@@ -220,8 +221,8 @@ def test_one_finite_difference_jacobian(island_freg):
     for m in ("A", "B", "C", "D"):
         assert np.array_equal(np.asarray(getattr(lin, m)), np.asarray(getattr(ref, m))), m
     # and as plain Python on the layout's evaluation (a user's nlsys block takes this path)
-    J_py = wl._fd_py(asm.layout.rhs_into, opp.x, opp.u, p, w, np.zeros(0, np.int64), nx,
-                     1e-6)
+    J_py = fd_partials(asm.layout.rhs_into, opp.x, opp.u, p, w, np.zeros(0, np.int64), nx,
+                       1e-6)
     np.testing.assert_allclose(J_py, np.asarray(ref.A), rtol=1e-12, atol=1e-12)
     # each block against python-control's linearize of the block
     sig = opp.signals()

@@ -60,7 +60,8 @@ from scipy.optimize import brentq, minimize_scalar
 
 from ..core.errors import EXIT_MODEL, WtcontrolError
 from ..core.params import ParameterError
-from ..engine.jacobian import fd_partials_into, linearize_fd
+from ..engine.jacobian import fd_partials, linearize_fd
+from ..runtime.files import to_jsonable
 from ..runtime.jit import kernel
 
 __all__ = [
@@ -204,20 +205,7 @@ def _fd(asm, x, u, p, out_idx=None, ncol: int | None = None, eps: float = _EPS) 
     w = np.zeros(asm.layout.nw)
     if asm.layout.compilable:
         return linearize_fd(asm.fast.rhs_c, x, u, p, w, out_idx, ncol, float(eps))
-    return _fd_py(asm.layout.rhs_into, x, u, p, w, out_idx, ncol, eps)
-
-
-def _fd_py(rhs, x, u, p, w, out_idx, ncol, eps) -> np.ndarray:
-    """:func:`wtcontrol.fused.fd_partials_into` as plain Python on a Python ``rhs``."""
-    nx = x.size
-    f0 = np.empty(nx)
-    rhs(x, u, p, w, f0)
-    y0 = np.array(w[out_idx], dtype=float)
-    J = np.empty((nx + out_idx.size, ncol))
-    getattr(fd_partials_into, "py_func", fd_partials_into)(
-        rhs, x, u, p, w, f0, y0, out_idx, ncol, float(eps), J, np.empty(nx), np.empty(u.size),
-        np.empty(nx))
-    return J
+    return fd_partials(asm.layout.rhs_into, x, u, p, w, out_idx, ncol, eps)
 
 
 def _jacobian(asm, x, u, params, eps=_EPS) -> np.ndarray:
@@ -528,13 +516,13 @@ def _linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = Non
         ub = np.array([w[s] for s in sl.srcs], dtype=float)
         pb = np.ascontiguousarray(p[sl.p0:sl.p1])
         rhs = _block_rhs(spec)
-        J = _fd_py(rhs, xb, ub, pb, np.zeros(ny), np.arange(ny), nx + ub.size, _EPS)
+        J = fd_partials(rhs, xb, ub, pb, np.zeros(ny), np.arange(ny), nx + ub.size, _EPS)
         A, B, C, D = J[:nx, :nx], J[:nx, nx:], J[nx:, :nx], J[nx:, nx:]
         snames = [f"{blk.name}_{st}" for st in blk.state_labels]
         if sides and nx:
             cols = [i for i, n in enumerate(snames) if sides.get(n, 1) < 0]
             if cols:
-                Jb = _fd_py(rhs, xb, ub, pb, np.zeros(ny), np.arange(ny), nx, -_EPS)
+                Jb = fd_partials(rhs, xb, ub, pb, np.zeros(ny), np.arange(ny), nx, -_EPS)
                 A[:, cols] = Jb[:nx, cols]
                 C[:, cols] = Jb[nx:, cols]
         A, B, C, D = (np.array(m) for m in (A, B, C, D))
@@ -918,15 +906,11 @@ class Margins:
 
 
 def _jsonable(v):
+    # a number as a float, written by the project's one encoder (an infinity as "inf")
     if isinstance(v, (bool, np.bool_)):
         return bool(v)
     if isinstance(v, (int, float, np.floating)):
-        v = float(v)
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        if math.isnan(v):
-            return None
-        return v
+        return to_jsonable(float(v))
     return v
 
 

@@ -42,7 +42,7 @@ from ..runtime.jit import JIT
 from .integrators.common import PI_BETA, initial_step, monitor_value  # noqa: F401
 from .integrators.dp5 import DP_A, DP_B, DP_C, DP_E, DP_P, dp5  # noqa: F401
 from .interp import interp_row, interp_rows, interp_rows_from, locate_interval, rhs_at  # noqa: F401
-from .jacobian import fd_jacobian_into, fd_partials_into, jac_fd, linearize_fd  # noqa: F401
+from .jacobian import fd_jacobian_into, fd_partials, fd_partials_into, jac_fd, linearize_fd  # noqa: F401
 from .layout import AssemblyError, Layout  # noqa: F401
 from .signatures import RHS_SIG, typed, typed_rhs  # noqa: F401
 
@@ -114,22 +114,9 @@ class FusedSystem:
         beyond the right-hand side (the first run of a new user does not wait for
         :func:`jac_fd`'s compilation, issue 13, item 4)."""
         x = np.array(x, dtype=float)
-        n = x.size
         u = np.empty(U.shape[0])
         interp_rows(float(t), tu, U, u)
-        f0 = np.empty(n)
-        fj = np.empty(n)
-        self.rhs(x, u, p, w, f0)
-        J = np.empty((n, n))
-        xj = x.copy()
-        for j in range(n):
-            h = 1.4901161193847656e-08 * max(1.0, abs(x[j]))
-            xj[j] = x[j] + h
-            h = xj[j] - x[j]
-            self.rhs(xj, u, p, w, fj)
-            J[:, j] = (fj - f0) / h
-            xj[j] = x[j]
-        return J
+        return fd_partials(self.rhs, x, u, p, w, np.empty(0, np.int64), x.size, 0.0)
 
     def dp5(self, *args):
         """The compiled integrator :func:`dp5` on this system's right-hand side."""

@@ -8,7 +8,7 @@ from ..runtime.jit import kernel
 from .interp import interp_rows, rhs_at
 from .signatures import typed
 
-__all__ = ["fd_partials_into", "fd_jacobian_into", "jac_fd", "linearize_fd"]
+__all__ = ["fd_partials_into", "fd_partials", "fd_jacobian_into", "jac_fd", "linearize_fd"]
 
 
 @kernel
@@ -28,10 +28,10 @@ def fd_partials_into(rhs, x, u, p, w, f0, y0, out_idx, ncol, h_abs, J, xj, uj, f
     that run Python functions."""
     nx = x.size
     ny = out_idx.size
-    for i in range(nx):
-        xj[i] = x[i]
-    for i in range(u.size):
-        uj[i] = u[i]
+    # whole-column array operations: the same numbers as element loops, and as plain Python
+    # (fd_partials) one numpy operation per column instead of one per element
+    xj[:] = x
+    uj[:] = u
     for k in range(ncol):
         z = x[k] if k < nx else u[k - nx]
         if h_abs != 0.0:
@@ -46,10 +46,9 @@ def fd_partials_into(rhs, x, u, p, w, f0, y0, out_idx, ncol, h_abs, J, xj, uj, f
         else:
             uj[k - nx] = zp
         rhs(xj, uj, p, w, fj)
-        for i in range(nx):
-            J[i, k] = (fj[i] - f0[i]) / h
-        for i in range(ny):
-            J[nx + i, k] = (w[out_idx[i]] - y0[i]) / h
+        J[:nx, k] = (fj - f0) / h
+        if ny:
+            J[nx:, k] = (w[out_idx] - y0[:ny]) / h
         if k < nx:
             xj[k] = x[k]
         else:
@@ -92,4 +91,19 @@ def linearize_fd(rhs, x, u, p, w, out_idx, ncol, h_abs):
     J = np.empty((nx + out_idx.size, ncol))
     fd_partials_into(rhs, x, u, p, w, f0, y0, out_idx, ncol, h_abs, J, np.empty(nx),
                      np.empty(u.size), np.empty(nx))
+    return J
+
+
+def fd_partials(rhs, x, u, p, w, out_idx, ncol, h_abs) -> np.ndarray:
+    """:func:`fd_partials_into` run as plain Python on any ``rhs(x, u, p, w, dx)`` (a Python
+    function, or a compiled one called from Python, which then compiles nothing more):
+    ``[[A, B], [C, D]]`` cut to ``ncol`` columns, step ``h_abs`` (0: the relative rule)."""
+    nx = x.size
+    f0 = np.empty(nx)
+    rhs(x, u, p, w, f0)
+    y0 = np.array(w[out_idx], dtype=float)
+    J = np.empty((nx + out_idx.size, ncol))
+    getattr(fd_partials_into, "py_func", fd_partials_into)(
+        rhs, x, u, p, w, f0, y0, out_idx, ncol, float(h_abs), J, np.empty(nx), np.empty(u.size),
+        np.empty(nx))
     return J

@@ -20,6 +20,7 @@ import control as ct
 import numpy as np
 from scipy.optimize import brentq
 
+from ..core.names import REGULATORS
 from ..core.params import (
     ConverterParams,
     ParameterError,
@@ -70,9 +71,6 @@ __all__ = [
     "UserRegulator",
 ]
 
-#: regulator names accepted everywhere: none = unregulated (MPPT), and the three of Ch. 4;
-#: besides these, a python-control system or "module:factory" (:func:`resolve_regulator`)
-REGULATORS = ("mppt", "f-reg", "p-reg", "c-reg")
 
 
 def resolve_regulator(regulator) -> str | UserRegulator:

@@ -81,7 +81,7 @@ from pathlib import Path
 from typing import Any
 
 from ..core.params import ParameterError, read_toml
-from ..runtime.files import provenance
+from ..runtime.files import json_number, provenance
 
 __all__ = [
     "Case",
@@ -777,7 +777,7 @@ def _row(case: Case, rec: Mapping[str, Any] | None) -> dict[str, Any]:
     row["status"] = rec["status"]
     row["message"] = _message(rec)
     for k, v in (rec.get("metrics") or {}).items():
-        row[k] = math.nan if v is None else v
+        row[k] = json_number(v) if v is None or v in ("inf", "-inf") else v
     for k, v in (rec.get("wind") or {}).items():
         if k != "name":
             row[f"wind_{k}"] = v

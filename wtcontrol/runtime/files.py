@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["atomic_path", "write_json_atomic", "write_text_atomic", "write_frame_atomic",
-           "to_jsonable", "provenance", "provenance_line", "file_mode"]
+           "to_jsonable", "json_number", "provenance", "provenance_line", "file_mode"]
 
 
 def file_mode() -> int:
@@ -83,7 +83,13 @@ class atomic_path:  # noqa: N801 - used as a context manager like open()
 
 
 def to_jsonable(obj: Any) -> Any:
-    """numpy scalars/arrays to Python; NaN/inf to None (strict JSON)."""
+    """``obj`` as strict JSON (the project's one encoder): numpy scalars and arrays to Python,
+    paths to strings, an infinity to the string ``"inf"`` or ``"-inf"`` (``float()`` reads
+    it back; an infinite gain margin is a result, not a missing value) and NaN to ``null``.
+
+    >>> to_jsonable({"gm": float("inf"), "pm": float("nan"), "n": np.int64(3)})
+    {'gm': 'inf', 'pm': None, 'n': 3}
+    """
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -92,7 +98,9 @@ def to_jsonable(obj: Any) -> Any:
         return [to_jsonable(v) for v in obj.tolist()]
     if isinstance(obj, (np.floating, float)):
         f = float(obj)
-        return f if math.isfinite(f) else None
+        if math.isinf(f):
+            return "inf" if f > 0 else "-inf"
+        return None if math.isnan(f) else f
     if isinstance(obj, (np.integer,)):
         return int(obj)
     if isinstance(obj, (np.bool_,)):
@@ -100,6 +108,14 @@ def to_jsonable(obj: Any) -> Any:
     if isinstance(obj, Path):
         return str(obj)
     return obj
+
+
+def json_number(v: Any) -> float:
+    """A number read back from a file :func:`to_jsonable` wrote: ``null`` is NaN, ``"inf"``
+    and ``"-inf"`` the infinities (older files wrote an infinity as ``null``)."""
+    if v is None:
+        return math.nan
+    return float(v)
 
 
 def write_json_atomic(path: str | Path, data: Any) -> Path:

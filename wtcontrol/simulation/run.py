@@ -875,13 +875,11 @@ def _dp5_boundary(method: str = DP5_METHOD) -> tuple[np.ndarray, np.ndarray]:
 
         a, b = BS_A, BS_B
     else:
+        from ..engine.integrators.dp5 import DP_A, DP_B
+
         a = np.zeros((6, 6))
-        a[1, 0] = 1 / 5
-        a[2, :2] = (3 / 40, 9 / 40)
-        a[3, :3] = (44 / 45, -56 / 15, 32 / 9)
-        a[4, :4] = (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729)
-        a[5, :5] = (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656)
-        b = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+        a[:, :5] = DP_A
+        b = DP_B
     # R(z) = 1 + sum_k (b' A^(k-1) 1) z^k  (A strictly lower triangular: degree = stages)
     coef, v = [1.0], np.ones(b.size)
     for _ in range(b.size):

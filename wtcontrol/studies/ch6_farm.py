@@ -24,12 +24,13 @@ from typing import Any
 
 import numpy as np
 
+from wtcontrol.core.names import REGULATOR_LABELS
 from wtcontrol.runtime.files import write_json_atomic
 
 DURATION = 600.0  #: [s] as the rest of Chapter 6
 QUICK_DURATION = 120.0  #: [s]
 CASES = (("mppt", "0°"), ("f-reg", "3.3°"), ("p-reg", "3.3°"), ("c-reg", "3.3°"))
-LABEL = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
+LABEL = REGULATOR_LABELS
 METRICS = {  # key: (column, unit, format)
     "f_std_mHz": ("f std", "mHz", "{:.0f}"),
     "nadir_Hz": ("nadir", "Hz", "{:.3f}"),

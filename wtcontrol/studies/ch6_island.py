@@ -27,11 +27,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from wtcontrol.core.names import REGULATOR_LABELS
 from wtcontrol.runs.scenario import THESIS_OFFSETS, Scenario, run_many
 from wtcontrol.runtime.files import write_json_atomic
 
 OFFSETS = THESIS_OFFSETS  # "0°" -> -1 (default controller), "3.3°", "6.0°"
-REG_LABEL = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
+REG_LABEL = REGULATOR_LABELS
 
 THESIS_TABLE_6_2 = {  # energy yield, normal wind (Sec. 6.3.4)
     "MPPT": {"0°": 1.00, "3.3°": 0.95, "6.0°": 0.80},
@@ -147,7 +148,7 @@ def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dic
         files.setdefault(study, []).append(p.name)
         captions[f"{study}/{p.name}"] = title + "." + note
 
-    lab = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
+    lab = REG_LABEL
     for reg, fno in (("mppt", "6_3"), ("f-reg", "6_5"), ("p-reg", "6_6")):
         s = {f"{lab[reg]} {o}": R[key(reg, o)] for o in OFFSETS}
         fig("sec6_3", f"fig_{fno}_frequency_{reg}.png", s, "f_Hz", "frequency [Hz]",

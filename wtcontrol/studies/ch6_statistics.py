@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from wtcontrol.core.names import REGULATORS
 from wtcontrol.runtime.files import write_json_atomic
 from wtcontrol.studies import ch6_island
 from wtcontrol.studies.criteria import CRITERIA as _CRIT
@@ -68,7 +69,7 @@ OFFSET_GRID = (-1.0, 0.0, 1.0, 2.0, 3.3, 4.5, 6.0, 8.0)
 GAIN_SCALES = (0.5, 1.0, 2.0)
 GAIN_OFFSETS = (2.0, 3.3, 4.5, 6.0)  # offsets at which the scaled gains are tried
 GAINS = {"f-reg": ("reg_k_fs", "reg_k_fp"), "p-reg": ("reg_k_ps", "reg_k_pp")}
-REGS = ("mppt", "f-reg", "p-reg", "c-reg")
+REGS = REGULATORS
 LAB = ch6_island.REG_LABEL
 BAND_KEY = "fraction_outside_49_9_50_1"
 CRITERIA = {k: _CRIT[k] for k in ("A", "B", "limit", "band")}  # studies.criteria
@@ -611,7 +612,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
 # ------------------------------------------------------------------------------------------
 # Report
 # ------------------------------------------------------------------------------------------
-def _fmt(st: dict[str, float], col: str) -> str:
+def _band_text(st: dict[str, float], col: str) -> str:
     if not st.get("n"):
         return "–"
     _, unit, sc = METRICS[col]
@@ -648,7 +649,7 @@ def report_section(res: dict[str, Any], prefix: str = "stats/") -> str:
             f"{METRICS[c][0]} [{METRICS[c][1]}]" for c in METRICS) + " |",
             "|---|" + "---|" * len(METRICS)]
         for lab, st in cases.items():
-            L.append(f"| {lab} | " + " | ".join(_fmt(st[c], c) for c in METRICS) + " |")
+            L.append(f"| {lab} | " + " | ".join(_band_text(st[c], c) for c in METRICS) + " |")
         L.append("")
         fig = COMPARISON_FIGURES.get(comp)
         if fig in res["figures"]:

@@ -65,6 +65,7 @@ from wtcontrol.plotting import save_figure
 from wtcontrol.runtime.files import to_jsonable, write_json_atomic, write_text_atomic
 from wtcontrol.simulation.run import Result, simulate
 from wtcontrol.studies.claims import CLAIM_KINDS
+from wtcontrol.studies.formatting import fixed
 
 __all__ = [
     "main",
@@ -522,12 +523,6 @@ def least_pitch_offset(wind, band: tuple[float, float] = BAND_TIGHT, *,
 # ------------------------------------------------------------------------------------------
 # Claims (Sec. 7.2.1-7.2.4)
 # ------------------------------------------------------------------------------------------
-def _fmt(x, nd=3, unit=""):
-    if x is None:
-        return "n/a"
-    return f"{x:.{nd}f}{(' ' + unit) if unit else ''}"
-
-
 def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
            ensemble: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """The Ch. 7 statements as rows {claim, thesis, ours, holds, note, kind, values, rule}
@@ -549,9 +544,9 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
     row("Matched motor loading makes the trip smooth: the SG carries ~0 MW before 45 s "
         "(Sec. 7.2)", "load torque matched to 1.83 MW; spikes at 45 s only from the "
         "electromagnetic trip transient",
-        f"P_sg(45 s) = {_fmt(c1['P_sg_at_trip_MW'], 4, 'MW')}; "
-        + (f"f at 100 s = {_fmt(c1['f_at_ramp_start_Hz'], 4, 'Hz')}" if at_ramp else
-           f"largest |f - 50 Hz| around the trip {_fmt(dev45, 4, 'Hz')}"),
+        f"P_sg(45 s) = {fixed(c1['P_sg_at_trip_MW'], 4, 'MW')}; "
+        + (f"f at 100 s = {fixed(c1['f_at_ramp_start_Hz'], 4, 'Hz')}" if at_ramp else
+           f"largest |f - 50 Hz| around the trip {fixed(dev45, 4, 'Hz')}"),
         abs(c1["P_sg_at_trip_MW"]) < 0.01 and dev45 < 0.01,
         "no electromagnetic transients in this active-power model, so no spikes; true by "
         "construction: the load torque is matched to the turbine's power at the trip",
@@ -563,7 +558,7 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
     up = (c1["f_at_end_Hz"] or 0) - (c1["f_at_ramp_start_Hz"] or 0)
     row("Load-torque decrease raises the frequency without control (7.2.1)",
         "yes: 'an undesired increase in the system frequency' (Fig. 7.3)",
-        f"{_fmt(c1['f_at_ramp_start_Hz'], 3)} -> {_fmt(c1['f_at_end_Hz'], 3)} Hz; run "
+        f"{fixed(c1['f_at_ramp_start_Hz'], 3)} -> {fixed(c1['f_at_end_Hz'], 3)} Hz; run "
         f"{c1['status']}",
         c1["status"] == "ok" and up > 0.05,
         "constant turbine power, constant-torque load: omega_m rises by ~1/0.9; holds if the "
@@ -577,11 +572,11 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
     row("Without control the motor power stays constant while its speed rises and its "
         "torque falls (7.2.1)", "yes: 'the product of the torque and speed, being power, "
         "remains constant'",
-        f"P_motor {_fmt(c1['P_motor_at_ramp_start_MW'], 4)} -> "
-        f"{_fmt(c1['P_motor_at_end_MW'], 4)} MW ({_fmt(None if p_chg is None else p_chg * 100, 3)}"
-        f" %), omega_m {_fmt(c1['omega_m_at_ramp_start_pu'], 4)} -> "
-        f"{_fmt(c1['omega_m_at_end_pu'], 4)} pu, T_e {_fmt(c1['T_motor_at_ramp_start_pu'], 3)}"
-        f" -> {_fmt(c1['T_motor_at_end_pu'], 3)} pu",
+        f"P_motor {fixed(c1['P_motor_at_ramp_start_MW'], 4)} -> "
+        f"{fixed(c1['P_motor_at_end_MW'], 4)} MW ({fixed(None if p_chg is None else p_chg * 100, 3)}"
+        f" %), omega_m {fixed(c1['omega_m_at_ramp_start_pu'], 4)} -> "
+        f"{fixed(c1['omega_m_at_end_pu'], 4)} pu, T_e {fixed(c1['T_motor_at_ramp_start_pu'], 3)}"
+        f" -> {fixed(c1['T_motor_at_end_pu'], 3)} pu",
         p_chg is not None and abs(p_chg) < 0.005
         and c1["omega_m_at_end_pu"] > c1["omega_m_at_ramp_start_pu"]
         and c1["T_motor_at_end_pu"] < c1["T_motor_at_ramp_start_pu"],
@@ -593,21 +588,21 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
                 "t0": c1["T_motor_at_ramp_start_pu"], "t1": c1["T_motor_at_end_pu"]},
         rule="dp is not None and abs(dp) < 0.5 and w1 > w0 and t1 < t0")
     row("The motor stays subsynchronous (motoring) before and after the torque change "
-        "(7.2.1)", "yes", f"slip after the trip {_fmt(c1['slip_after_trip_min'], 4)} - "
-        f"{_fmt(c1['slip_after_trip_max'], 4)}", c1["slip_after_trip_min"] > 0,
+        "(7.2.1)", "yes", f"slip after the trip {fixed(c1['slip_after_trip_min'], 4)} - "
+        f"{fixed(c1['slip_after_trip_max'], 4)}", c1["slip_after_trip_min"] > 0,
         "smallest slip after the trip > 0", values={"s": c1["slip_after_trip_min"]},
         rule="s > 0")
     e1, e2 = c1["ramp_excursion_max_Hz"], c2["ramp_excursion_max_Hz"]
     row("f-reg limits the frequency excursion vs no control (7.2.2)",
         "yes: 'the system frequency deviation is less than in the unregulated case'",
-        f"max abs(f - f(100 s)): MPPT {_fmt(e1, 3)} Hz, f-reg {_fmt(e2, 3)} Hz",
+        f"max abs(f - f(100 s)): MPPT {fixed(e1, 3)} Hz, f-reg {fixed(e2, 3)} Hz",
         e1 is not None and e2 is not None and e2 < e1, "smaller excursion with f-reg",
         values={"e1": e1, "e2": e2}, rule="e1 is not None and e2 is not None and e2 < e1")
     row("With f-reg the turbine power falls during the ramp, through the pitch rising "
         "(7.2.2)", "yes (Fig. 7.6)",
-        f"P_wind {_fmt(c2['P_wind_at_ramp_start_MW'], 3)} -> {_fmt(c2['P_wind_at_end_MW'], 3)}"
-        f" MW, pitch {_fmt(c2['beta_at_ramp_start_deg'], 2)} -> "
-        f"{_fmt(c2['beta_at_end_deg'], 2)} deg; run {c2['status']}",
+        f"P_wind {fixed(c2['P_wind_at_ramp_start_MW'], 3)} -> {fixed(c2['P_wind_at_end_MW'], 3)}"
+        f" MW, pitch {fixed(c2['beta_at_ramp_start_deg'], 2)} -> "
+        f"{fixed(c2['beta_at_end_deg'], 2)} deg; run {c2['status']}",
         c2["status"] == "ok" and c2["P_wind_at_end_MW"] < c2["P_wind_at_ramp_start_MW"]
         and c2["beta_at_end_deg"] > c2["beta_at_ramp_start_deg"] + 0.5,
         "holds if the run ends ok, P_wind falls and the pitch rises by more than 0.5 deg",
@@ -618,19 +613,19 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
     ts = c2["settled_after_s"]
     row("With f-reg a new steady state is reached soon after the ramp ends (7.2.2)",
         "yes: 'after approximately 125 seconds'",
-        f"within 0.05 Hz of the final value from {_fmt(ts, 1)} s (ramp ends at "
+        f"within 0.05 Hz of the final value from {fixed(ts, 1)} s (ramp ends at "
         f"{RAMP[1]:g} s)", ts is not None and ts <= RAMP[1] + 25.0,
         "f-reg is a proportional droop: the frequency settles above 50 Hz; holds if settled "
         "within 25 s of the ramp's end", values={"ts": ts, "ramp_end": float(RAMP[1])},
         rule="ts is not None and ts <= ramp_end + 25.0")
     fmin3 = c3["f_after_trip_min_Hz"]
     p_m = c3["load_matching"].get("P_matched_MW")
-    setup = (f"motor matched to the deloaded power {_fmt(p_m, 2, 'MW')} at {V_CONSTANT:g} m/s; "
-             f"P_sg at the trip {_fmt(c3['P_sg_at_trip_MW'], 2, 'MW')} in the reference trace")
-    ref = (f"reference trace: min f {_fmt(fmin3, 2)} Hz, {c3['status']}"
-           + (f" at {_fmt(c3['events'][-1]['t'], 1)} s" if c3["events"] else "")
-           + f" (wind {_fmt(c3['wind_at_trip_ms'], 1)} -> "
-           f"{_fmt(c3['wind_min_15s_after_trip_ms'], 1)} m/s within 15 s of the trip)")
+    setup = (f"motor matched to the deloaded power {fixed(p_m, 2, 'MW')} at {V_CONSTANT:g} m/s; "
+             f"P_sg at the trip {fixed(c3['P_sg_at_trip_MW'], 2, 'MW')} in the reference trace")
+    ref = (f"reference trace: min f {fixed(fmin3, 2)} Hz, {c3['status']}"
+           + (f" at {fixed(c3['events'][-1]['t'], 1)} s" if c3["events"] else "")
+           + f" (wind {fixed(c3['wind_at_trip_ms'], 1)} -> "
+           f"{fixed(c3['wind_min_15s_after_trip_ms'], 1)} m/s within 15 s of the trip)")
     if ensemble and ensemble["n"]:
         n = ensemble["n"]
         dip, k = ensemble["dips_below_0.9pu"], ensemble["ride_through"]
@@ -660,7 +655,7 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
             values={"fmin": fmin3}, rule=f"fmin < {0.9 * F_NOMINAL_HZ!r}")
         row("With beta0 = 6 deg the system rides through the fluctuating wind without a "
             "collapse (7.2.3)", "yes, implicitly: Fig. 7.7 runs on past 160 s, with f below "
-            "0.9 pu at times", f"{c3['status']}, run ends at {_fmt(c3['t_end_s'], 1)} s "
+            "0.9 pu at times", f"{c3['status']}, run ends at {fixed(c3['t_end_s'], 1)} s "
             f"(needs {RIDE_THROUGH_S:g} s)",
             c3["status"] == "ok" and c3["t_end_s"] >= RIDE_THROUGH_S,
             f"one trace only; holds if the run reaches {RIDE_THROUGH_S:g} s ok; {setup}",
@@ -669,13 +664,13 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
             rule="status == 'ok' and t_end >= t_need")
     tz = c3["pitch_first_zero_after_trip_s"]
     row("The pitch decreases rapidly to zero after the trip under fluctuating wind (7.2.3)",
-        "yes; down to zero between 85 and 160 s", f"first zero at {_fmt(tz, 1)} s; zero "
+        "yes; down to zero between 85 and 160 s", f"first zero at {fixed(tz, 1)} s; zero "
         f"intervals {c3['pitch_zero_intervals_s'][:4]}", tz is not None,
         "different wind series: times differ; holds if the pitch reaches zero",
         values={"tz": tz}, rule="tz is not None")
     td = c3["f_first_below_0.98pu_s"]
     row("The large frequency drop starts when the blades are completely unpitched (7.2.3)",
-        "yes: both at ~85 s", f"pitch zero at {_fmt(tz, 1)} s, f < 0.98 pu at {_fmt(td, 1)} s",
+        "yes: both at ~85 s", f"pitch zero at {fixed(tz, 1)} s, f < 0.98 pu at {fixed(td, 1)} s",
         tz is not None and td is not None and tz - 1.0 <= td <= tz + 10.0,
         "holds if the drop starts between 1 s before and 10 s after the pitch reaches zero",
         values={"tz": tz, "td": td},
@@ -684,9 +679,9 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
     if surv is not None and tight is not None:
         row("A larger deloading could mitigate the frequency deviation (7.2.3)",
             "'possibly'", f"least beta0 for 47.5-51.5 Hz: "
-            f"{_fmt(surv['beta0_deg'] if surv['found'] else None, 2)} deg (the thesis's "
+            f"{fixed(surv['beta0_deg'] if surv['found'] else None, 2)} deg (the thesis's "
             f"{BETA0_FLUCT:g} deg); for 49.5-50.5 Hz: "
-            f"{_fmt(tight['beta0_deg'] if tight['found'] else None, 2)} deg",
+            f"{fixed(tight['beta0_deg'] if tight['found'] else None, 2)} deg",
             bool(surv["found"]) and (surv["beta0_deg"] or 0) > BETA0_FLUCT,
             "beyond the thesis: bisection over beta0 (least_pitch_offset); holds if an offset "
             f"above {BETA0_FLUCT:g} deg keeps 47.5-51.5 Hz",
@@ -694,15 +689,15 @@ def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
                     "b_thesis": float(BETA0_FLUCT)},
             rule="b is not None and b > b_thesis")
         if tight["found"]:
-            ours = (f"at the least offset for +-1 % ({_fmt(tight['beta0_deg'], 2)} deg, the "
+            ours = (f"at the least offset for +-1 % ({fixed(tight['beta0_deg'], 2)} deg, the "
                     f"thesis's {BETA0_FLUCT:g} deg) the "
-                    f"turbine gives {_fmt(tight.get('P_matched_MW'), 2)} MW at {V_CONSTANT:g} "
-                    f"m/s vs {_fmt(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg")
+                    f"turbine gives {fixed(tight.get('P_matched_MW'), 2)} MW at {V_CONSTANT:g} "
+                    f"m/s vs {fixed(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg")
             vals = {"b": tight["beta0_deg"], "b_thesis": float(BETA0_FLUCT)}
             rule = "b is not None and b > b_thesis"
         else:
             ours = (f"no offset up to {tight['beta_range_deg'][1]:g} deg keeps +-1 %; "
-                    f"{_fmt(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg")
+                    f"{fixed(c3['load_matching'].get('P_matched_MW'), 2)} MW at 6 deg")
             vals = {"none": "no offset"}
             rule = "none == 'no offset'"
         row("Fluctuating wind demands a large power reserve (7.2.4, Ch. 8)", "yes", ours,
@@ -968,12 +963,12 @@ def report_section(summary: dict[str, Any], prefix: str = "ch7/") -> str:
         c = cs[key]
         st = c["status"] + (f" at {c['events'][-1]['t']:.1f} s" if c["events"] else "")
         lines.append(
-            f"| {key} {c['title']} | {st} | {_fmt(c['f_after_trip_min_Hz'], 2)} / "
-            f"{_fmt(c['f_after_trip_max_Hz'], 2)} | {_fmt(c['f_at_ramp_start_Hz'], 2)} -> "
-            f"{_fmt(c['f_at_end_Hz'], 2)} | {_fmt(c['ramp_excursion_max_Hz'], 3)} | "
-            f"{_fmt(c['omega_m_at_ramp_start_pu'], 4)} -> {_fmt(c['omega_m_at_end_pu'], 4)} | "
-            f"{_fmt(c['P_wind_at_ramp_start_MW'], 3)} -> {_fmt(c['P_wind_at_end_MW'], 3)} | "
-            f"{_fmt(c['beta_after_trip_min_deg'], 2)} / {_fmt(c['beta_after_trip_max_deg'], 2)} |")
+            f"| {key} {c['title']} | {st} | {fixed(c['f_after_trip_min_Hz'], 2)} / "
+            f"{fixed(c['f_after_trip_max_Hz'], 2)} | {fixed(c['f_at_ramp_start_Hz'], 2)} -> "
+            f"{fixed(c['f_at_end_Hz'], 2)} | {fixed(c['ramp_excursion_max_Hz'], 3)} | "
+            f"{fixed(c['omega_m_at_ramp_start_pu'], 4)} -> {fixed(c['omega_m_at_end_pu'], 4)} | "
+            f"{fixed(c['P_wind_at_ramp_start_MW'], 3)} -> {fixed(c['P_wind_at_end_MW'], 3)} | "
+            f"{fixed(c['beta_after_trip_min_deg'], 2)} / {fixed(c['beta_after_trip_max_deg'], 2)} |")
     lines += [""] + figs(_CASE_FIGURES)
     val = [r for r in summary["claims"] if r.get("kind", "validation") == "validation"]
     lines += ["", f"Claims of Sec. 7.2 / 7.2.4 ({sum(r['holds'] for r in val)} of {len(val)} "
@@ -988,7 +983,7 @@ def report_section(summary: dict[str, Any], prefix: str = "ch7/") -> str:
     lines += ["", "Set-up of 7.2.3 (as the thesis describes it): beta0 = "
               f"{c3['beta0_deg']:g} deg, f-reg; motor loading matched to the deloaded "
               f"turbine's steady power at {V_CONSTANT:g} m/s, "
-              f"{_fmt(c3['load_matching'].get('P_matched_MW'), 2, 'MW')} (undeloaded 1.83 MW); "
+              f"{fixed(c3['load_matching'].get('P_matched_MW'), 2, 'MW')} (undeloaded 1.83 MW); "
               f"wind: {w['source']}, rotor filter only (no farm filter), **scaled by "
               f"{w['scale_factor']:.4f}** so that its mean over 0-{w['window_s']:g} s is "
               f"{w['mean_ms']:.2f} m/s."]
@@ -1001,17 +996,17 @@ def report_section(summary: dict[str, Any], prefix: str = "ch7/") -> str:
                   "matched power [MW] |", "|---|---|---|---|---|---|"]
         for load, e in ens.items():
             lines.append(f"| {load} | {e['n']} | {e['ride_through']} | "
-                         f"{_fmt(e['share'], 2)} | {e['dips_below_0.9pu']} | "
-                         f"{_fmt(e['P_matched_MW'], 3)} |")
+                         f"{fixed(e['share'], 2)} | {e['dips_below_0.9pu']} | "
+                         f"{fixed(e['P_matched_MW'], 3)} |")
     lo = summary["least_pitch_offset"]
     lines += ["", "Least pitch offset under the fluctuating wind (beyond the thesis): "
               + lo["tight"]["criterion"] + ".", ""]
     for key, name in (("tight", "49.5-50.5 Hz (+-1 %)"), ("survival", "47.5-51.5 Hz")):
         r = lo[key]
         if r["found"]:
-            lines.append(f"- {name}: beta0 = {r['beta0_deg']:.2f} deg (f {_fmt(r['f_min_Hz'], 2)}"
-                         f"-{_fmt(r['f_max_Hz'], 2)} Hz; deloaded power at {V_CONSTANT:g} "
-                         f"m/s {_fmt(r['P_matched_MW'], 2)} MW; every grid point above "
+            lines.append(f"- {name}: beta0 = {r['beta0_deg']:.2f} deg (f {fixed(r['f_min_Hz'], 2)}"
+                         f"-{fixed(r['f_max_Hz'], 2)} Hz; deloaded power at {V_CONSTANT:g} "
+                         f"m/s {fixed(r['P_matched_MW'], 2)} MW; every grid point above "
                          f"passes: {'yes' if r['monotone_above'] else 'no'})")
         else:
             lines.append(f"- {name}: not found up to {r['beta_range_deg'][1]:g} deg")

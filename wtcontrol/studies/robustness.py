@@ -51,11 +51,12 @@ from typing import Any
 import numpy as np
 
 from wtcontrol.analysis import uncertainty as rb
+from wtcontrol.core.names import REGULATORS
 from wtcontrol.runtime.files import write_json_atomic
 from wtcontrol.studies import ch6_island
 from wtcontrol.studies.criteria import CRITERIA as _CRIT
 
-REGS = ("mppt", "f-reg", "p-reg", "c-reg")
+REGS = REGULATORS
 LAB = ch6_island.REG_LABEL
 OFF = ch6_island.OFFSETS  # "0°" -> -1, "3.3°", "6.0°"
 FULL: dict[str, Any] = {"design": "lhs", "n": 200, "seeds": 20, "duration": 600.0}

@@ -38,22 +38,24 @@ from typing import Any
 import numpy as np
 
 from wtcontrol.analysis import linear as wl
+from wtcontrol.core.names import REGULATORS
 from wtcontrol.core.params import PitchParams, RegulatorParams, SetPointParams, SpeedParams
 from wtcontrol.models.island import build_island, island_inputs
 from wtcontrol.models.wind import reference_series
 from wtcontrol.plotting import save_figure
 from wtcontrol.runtime.files import (
+    json_number,
     provenance,
     provenance_line,
     write_json_atomic,
     write_text_atomic,
 )
 from wtcontrol.simulation.run import simulate
+from wtcontrol.studies.formatting import number
 
 __all__ = ["main", "report_section", "GRID_V", "GRID_BETA0", "REGULATORS", "TARGETS",
            "PREVIOUS_DEFAULTS", "TUNED_KEYS"]
 
-REGULATORS = ("mppt", "f-reg", "p-reg", "c-reg")
 GRID_V = (6.0, 8.0, 9.6, 11.0, 13.0, 16.0)
 GRID_BETA0 = (-1.0, 0.0, 3.3, 6.0)
 QUICK_V = (8.0, 13.0)
@@ -109,23 +111,6 @@ def _file_label(reg: str) -> str:
 
 def _inputs(asm, v: float) -> dict[str, float]:
     return {"v": float(v), "P_load": float(asm.meta["p_load_MW"])}
-
-
-def _fmt(x: Any, nd: int = 3) -> str:
-    if x is None:
-        return "–"
-    if isinstance(x, bool):
-        return "yes" if x else "NO"
-    if isinstance(x, (int, float, np.floating)):
-        x = float(x)
-        if math.isnan(x):
-            return "–"
-        if math.isinf(x):
-            return "∞" if x > 0 else "−∞"
-        if x != 0 and (abs(x) >= 1e4 or abs(x) < 10 ** (-nd)):
-            return f"{x:.{nd - 1}e}"
-        return f"{x:.{nd}g}"
-    return str(x)
 
 
 #: below this frequency [rad/s] a crossover python-control reports is at DC (``ss`` path)
@@ -868,14 +853,13 @@ def _loop_cell(d: dict | None) -> str:
         return "off"
     if not d["closed_stable"]:
         return "**UNSTABLE**"
-    gm = d["gm"]
-    gm = math.inf if gm == "inf" else gm
+    gm = json_number(d["gm"])
     low = d["gm_low"]
-    gms = _fmt(gm)
+    gms = number(gm)
     if low:
-        gms += f" (↓{_fmt(low, 2)})"
-    return (f"{gms} / {_fmt(d['pm'])}° @{_fmt(d['w_gc'], 2)} / "
-            f"{_fmt(math.inf if d['dm'] == 'inf' else d['dm'], 2)} s / {_fmt(d['ms'])}")
+        gms += f" (↓{number(low, 2)})"
+    return (f"{gms} / {number(d['pm'])}° @{number(d['w_gc'], 2)} / "
+            f"{number(json_number(d['dm']), 2)} s / {number(d['ms'])}")
 
 
 def _markdown(res: dict[str, Any]) -> str:
@@ -902,8 +886,8 @@ def _markdown(res: dict[str, Any]) -> str:
     for reg in res.get("regulators", REGULATORS):
         for lab in ("previous", "now"):
             s = t[lab][reg]
-            L.append(f"| {reg} | {lab} | {_fmt(s['zeta_min'])} ({s['zeta_where']}) | "
-                     f"{_fmt(s['pm_min'])} ({s['pm_where']}) | {s['f_std_Hz'] * 1e3:.1f} | "
+            L.append(f"| {reg} | {lab} | {number(s['zeta_min'])} ({s['zeta_where']}) | "
+                     f"{number(s['pm_min'])} ({s['pm_where']}) | {s['f_std_Hz'] * 1e3:.1f} | "
                      f"{s['f_min_Hz']:.3f} | {s['beta_max']:.1f} |")
     L.append("")
     if res.get("island36"):
@@ -912,15 +896,15 @@ def _markdown(res: dict[str, Any]) -> str:
         L.append("| regulator | worst ζ (where) | min PM [°] (where) | std f [mHz] |\n"
                  "|---|---|---|---|")
         for reg, s in res["island36"].items():
-            L.append(f"| {reg} | {_fmt(s['zeta_min'])} ({s['zeta_where']}) | "
-                     f"{_fmt(s['pm_min'])} ({s['pm_where']}) | {s['f_std_Hz'] * 1e3:.1f} |")
+            L.append(f"| {reg} | {number(s['zeta_min'])} ({s['zeta_where']}) | "
+                     f"{number(s['pm_min'])} ({s['pm_where']}) | {s['f_std_Hz'] * 1e3:.1f} |")
         L.append("")
     L.append("Trade-off (one gain varied, the others at the new defaults):\n")
     L.append("| regulator | gain | value | worst ζ | min PM [°] | std f [mHz] | β max [°] |\n"
              "|---|---|---|---|---|---|---|")
     for s in t["sweeps"]:
-        L.append(f"| {s['regulator']} | `{s['key']}` | {s['value']:g} | {_fmt(s['zeta_min'])} | "
-                 f"{_fmt(s['pm_min'])} | {s['f_std_Hz'] * 1e3:.1f} | {s['beta_max']:.1f} |")
+        L.append(f"| {s['regulator']} | `{s['key']}` | {s['value']:g} | {number(s['zeta_min'])} | "
+                 f"{number(s['pm_min'])} | {s['f_std_Hz'] * 1e3:.1f} | {s['beta_max']:.1f} |")
     L.append("\n![trade-off](tradeoff.png)\n")
 
     L.append("## Operating points\n")
@@ -981,7 +965,7 @@ def _markdown(res: dict[str, Any]) -> str:
              "default, + the previous one; dashed: ζ = 0.3.\n")
     for lo in res["loci"]:
         L.append(f"- `{lo['key']}` ({lo['regulator']}, {lo['point'][0]:g} m/s, "
-                 f"{lo['point'][1]:g}°): worst ζ {_fmt(lo['zeta_at_chosen'])} at the chosen "
+                 f"{lo['point'][1]:g}°): worst ζ {number(lo['zeta_at_chosen'])} at the chosen "
                  f"{lo['chosen']:g}; ζ ≥ {TARGETS['zeta']:g} for {lo['range_ok']}; "
                  f"unstable for {lo['unstable']} (swept {lo['swept'][0]:.3g}–"
                  f"{lo['swept'][1]:.3g}).")
@@ -1001,8 +985,8 @@ def _markdown(res: dict[str, Any]) -> str:
                  "|---|---|---|---|---|---|---|---|")
         for x in d[:60]:
             L.append(f"| {x['loop']} | {x['point']} | {x['method']} | {x['quantity']} | "
-                     f"{x.get('kind') or _kind(x)} | {_fmt(x['ours'])} | "
-                     f"{_fmt(x['python_control'])} | {_fmt(x.get('w_python_control'))} |")
+                     f"{x.get('kind') or _kind(x)} | {number(x['ours'])} | "
+                     f"{number(x['python_control'])} | {number(x.get('w_python_control'))} |")
         if len(d) > 60:
             L.append(f"\n… and {len(d) - 60} more in stability.json.")
     L.append("")
@@ -1081,7 +1065,7 @@ def report_section(res: dict[str, Any], prefix: str = "stability/") -> str:
              "| regulator | worst ζ | min PM [°] | std f [mHz] |\n|---|---|---|---|"]
     for reg in REGULATORS:
         s = t[reg]
-        lines.append(f"| {reg} | {_fmt(s['zeta_min'])} | {_fmt(s['pm_min'])} | "
+        lines.append(f"| {reg} | {number(s['zeta_min'])} | {number(s['pm_min'])} | "
                      f"{s['f_std_Hz'] * 1e3:.1f} |")
     lines.append("")
     lines.append(figure_md(f"{prefix}tradeoff.png", FIGURE_CAPTIONS["tradeoff.png"]))
