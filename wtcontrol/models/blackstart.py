@@ -131,9 +131,10 @@ BLACK_START_OUTPUTS = ["P_wind", "P_inj", "f", "f_relay", "omega_m", "T_motor", 
 # ------------------------------------------------------------------------------------------
 @kernel
 def gain_output(x, u, p, y):
-    # y_i = k u_i;  p: [k]
+    # y_i = k u_i;  p: [k] (the block's one key names the bases it changes between)
+    k = p[0]
     for i in range(y.size):
-        y[i] = p[0] * u[i]
+        y[i] = k * u[i]
 
 
 def base_change(name: str, inputs: tuple[str, ...], outputs: tuple[str, ...], key: str,

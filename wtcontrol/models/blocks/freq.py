@@ -26,14 +26,18 @@ REG_KEYS = tuple(RegulatorParams.keys())  # k_fs, k_fp, k_ps, k_pp, t_fm, pitch_
 @kernel
 def freg_update(x, u, p, dx):
     # x: [f_m (pu)];  u: [f (pu)]
-    dx[0] = (u[0] - x[0]) / p[4]
+    # the parameters, named in their BlockSpec.param_keys order
+    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
+    dx[0] = (u[0] - x[0]) / t_fm
 
 
 @kernel
 def freg_output(x, u, p, y):
+    # the parameters, named in their BlockSpec.param_keys order
+    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
     df = x[0] - 1.0
-    y[0] = -p[0] * df
-    y[1] = p[5] * p[1] * df
+    y[0] = -k_fs * df
+    y[1] = pitch_on * k_fp * df
 
 
 FREG_SPEC = BlockSpec(
@@ -63,12 +67,16 @@ def f_regulator(rp: RegulatorParams | None = None, name: str = "freg"):
 @kernel
 def rocof_update(x, u, p, dx):
     # x: [f_f (pu)];  u: [f (pu)];  p: [t_f]
-    dx[0] = (u[0] - x[0]) / p[0]
+    # the parameters, named in their BlockSpec.param_keys order
+    t_f = p[0]
+    dx[0] = (u[0] - x[0]) / t_f
 
 
 @kernel
 def rocof_output(x, u, p, y):
-    y[0] = (u[0] - x[0]) / p[0]
+    # the parameters, named in their BlockSpec.param_keys order
+    t_f = p[0]
+    y[0] = (u[0] - x[0]) / t_f
 
 
 ROCOF_SPEC = BlockSpec(

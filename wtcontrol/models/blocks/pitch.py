@@ -48,22 +48,32 @@ def pitch_update(x, u, p, dx):
     # x: [x_int (deg), beta_f (deg)];  u: [domega (pu), beta_aux (deg), P_head (pu)]
     # p: [kp, ki, beta0, t_f, beta_min, beta_max, rate_max, int_min, int_max, t_int,
     #     antiwindup, t_aw, t_leak, leak_band]
+    # the parameters, named in their BlockSpec.param_keys order
+    (
+        kp, ki, beta0, t_filter, beta_min, beta_max, rate_max, int_min, int_max, t_int, antiwindup,
+        t_aw, t_leak, leak_band
+    ) = p
     x_int = x[0]
     beta_f = x[1]
     domega = u[0]
     beta_aux = u[1]
     p_head = u[2]
-    cmd = p[0] * domega + x_int + p[2] + beta_aux
-    dx[0] = (p[1] * domega + (clip(x_int, p[7], p[8]) - x_int) / p[9]
-             + p[10] * (clip(cmd, p[4], p[5]) - cmd) / p[11])
-    if p[12] > 0.0:
-        dx[0] -= x_int / p[12] * clip(p_head / p[13], 0.0, 1.0)
-    dx[1] = clip((cmd - beta_f) / p[3], -p[6], p[6])
+    cmd = kp * domega + x_int + beta0 + beta_aux
+    dx[0] = (ki * domega + (clip(x_int, int_min, int_max) - x_int) / t_int
+             + antiwindup * (clip(cmd, beta_min, beta_max) - cmd) / t_aw)
+    if t_leak > 0.0:
+        dx[0] -= x_int / t_leak * clip(p_head / leak_band, 0.0, 1.0)
+    dx[1] = clip((cmd - beta_f) / t_filter, -rate_max, rate_max)
 
 
 @kernel
 def pitch_output(x, u, p, y):
-    y[0] = clip(x[1], p[4], p[5])
+    # the parameters, named in their BlockSpec.param_keys order
+    (
+        kp, ki, beta0, t_filter, beta_min, beta_max, rate_max, int_min, int_max, t_int, antiwindup,
+        t_aw, t_leak, leak_band
+    ) = p
+    y[0] = clip(x[1], beta_min, beta_max)
 
 
 PITCH_KEYS = tuple(PitchParams.keys())

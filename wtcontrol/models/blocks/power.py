@@ -54,27 +54,37 @@ def setpoint_rate(p_g, p_set, d, p):
     p: [t_d, t_lp, d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow, k_fall_mid,
         k_fall_fast, eps_p, eps_d]
     """
+    # the parameters, named in their BlockSpec.param_keys order
+    (
+        t_d, t_lp, d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow, k_fall_mid,
+        k_fall_fast, eps_p, eps_d
+    ) = p
     ad = abs(d)
-    s1 = sigmoid((ad - p[4]) / p[13])
-    s2 = sigmoid((ad - p[5]) / p[13])
-    k_up = p[6] + (p[7] - p[6]) * s1 + (p[8] - p[7]) * s2
-    k_dn = p[9] + (p[10] - p[9]) * s1 + (p[11] - p[10]) * s2
-    up = sigmoid((p_g - p_set) / p[12]) * sigmoid(d / p[13])
-    down = sigmoid((p_set - p_g) / p[12]) * sigmoid(-d / p[13])
+    s1 = sigmoid((ad - d_1) / eps_d)
+    s2 = sigmoid((ad - d_2) / eps_d)
+    k_up = k_slow + (k_mid - k_slow) * s1 + (k_fast - k_mid) * s2
+    k_dn = k_fall_slow + (k_fall_mid - k_fall_slow) * s1 + (k_fall_fast - k_fall_mid) * s2
+    up = sigmoid((p_g - p_set) / eps_p) * sigmoid(d / eps_d)
+    down = sigmoid((p_set - p_g) / eps_p) * sigmoid(-d / eps_d)
     return d * (k_up * up + k_dn * down)
 
 
 @kernel
 def setpoint_update(x, u, p, dx):
     # x: [x_w (washout state, pu), d_f (filtered dP/dt, pu/s), P_set (pu)];  u: [P_g]
+    # the parameters, named in their BlockSpec.param_keys order
+    (
+        t_d, t_lp, d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow, k_fall_mid,
+        k_fall_fast, eps_p, eps_d
+    ) = p
     x_w = x[0]
     d_f = x[1]
     p_set = x[2]
     p_g = u[0]
-    d_raw = (p_g - x_w) / p[0]
+    d_raw = (p_g - x_w) / t_d
     dx[0] = d_raw
-    dx[1] = (d_raw - d_f) / p[1]
-    dx[2] = setpoint_rate(p_g, p_set, clip(d_f, p[2], p[3]), p)
+    dx[1] = (d_raw - d_f) / t_lp
+    dx[2] = setpoint_rate(p_g, p_set, clip(d_f, d_min, d_max), p)
 
 
 @kernel
@@ -109,9 +119,11 @@ def set_point(sp: SetPointParams | None = None, name: str = "pset"):
 @kernel
 def preg_output(x, u, p, y):
     # u: [P_g, P_set];  p = REG_KEYS: [k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on]
+    # the parameters, named in their BlockSpec.param_keys order
+    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
     e = u[0] - u[1]
-    y[0] = -p[2] * e
-    y[1] = p[5] * p[3] * e
+    y[0] = -k_ps * e
+    y[1] = pitch_on * k_pp * e
 
 
 PREG_SPEC = BlockSpec(
@@ -141,15 +153,19 @@ def p_regulator(rp: RegulatorParams | None = None, name: str = "preg"):
 @kernel
 def creg_update(x, u, p, dx):
     # x: [f_m];  u: [f, P_g, P_set]
-    dx[0] = (u[0] - x[0]) / p[4]
+    # the parameters, named in their BlockSpec.param_keys order
+    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
+    dx[0] = (u[0] - x[0]) / t_fm
 
 
 @kernel
 def creg_output(x, u, p, y):
+    # the parameters, named in their BlockSpec.param_keys order
+    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
     df = x[0] - 1.0
     e = u[1] - u[2]
-    y[0] = -p[0] * df - p[2] * e
-    y[1] = p[5] * (p[1] * df + p[3] * e)
+    y[0] = -k_fs * df - k_ps * e
+    y[1] = pitch_on * (k_fp * df + k_pp * e)
 
 
 CREG_SPEC = BlockSpec(

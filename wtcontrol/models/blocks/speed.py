@@ -40,8 +40,12 @@ def reference_speed(p_g, p):
     """The speed reference omega_ref [pu] of the power P_g [pu] (eq. 3.4, the quadratic
     curve held from its vertex and clipped to [omega_min, omega_max])."""
     # p: [a0, a1, a2, p_vertex, omega_min, omega_max, ...]
-    pc = p_g if p_g < p[3] else p[3]
-    return clip(p[0] + p[1] * pc + p[2] * pc * pc, p[4], p[5])
+    # the parameters, named in their BlockSpec.param_keys order
+    (
+        a0, a1, a2, p_vertex, omega_min, omega_max, kp, ki, t_filter, p_min, p_max, t_aw
+    ) = p
+    pc = p_g if p_g < p_vertex else p_vertex
+    return clip(a0 + a1 * pc + a2 * pc * pc, omega_min, omega_max)
 
 
 @kernel
@@ -49,27 +53,35 @@ def speed_update(x, u, p, dx):
     # x: [x_int (torque integral, pu), p_f (filtered power order, pu)]
     # u: [omega, P_g, P_aux];  p: [a0, a1, a2, p_vertex, w_min, w_max, kp, ki, t_f, p_min,
     #                               p_max, t_aw]
+    # the parameters, named in their BlockSpec.param_keys order
+    (
+        a0, a1, a2, p_vertex, omega_min, omega_max, kp, ki, t_filter, p_min, p_max, t_aw
+    ) = p
     x_int = x[0]
     p_f = x[1]
     omega = u[0]
     p_g = u[1]
     p_aux = u[2]
     domega = omega - reference_speed(p_g, p)
-    tau = p[6] * domega + x_int
+    tau = kp * domega + x_int
     p_order = tau * omega + p_aux
-    p_ref = clip(p_f, p[9], p[10])
-    dx[0] = p[7] * domega + (p_ref - p_f) / (p[11] * floor(omega, _OMEGA_FLOOR))
-    dx[1] = (p_order - p_f) / p[8]
+    p_ref = clip(p_f, p_min, p_max)
+    dx[0] = ki * domega + (p_ref - p_f) / (t_aw * floor(omega, _OMEGA_FLOOR))
+    dx[1] = (p_order - p_f) / t_filter
 
 
 @kernel
 def speed_output(x, u, p, y):
     # y: [omega_ref, domega, P_ref, P_head]
+    # the parameters, named in their BlockSpec.param_keys order
+    (
+        a0, a1, a2, p_vertex, omega_min, omega_max, kp, ki, t_filter, p_min, p_max, t_aw
+    ) = p
     w_ref = reference_speed(u[1], p)
     y[0] = w_ref
     y[1] = u[0] - w_ref
-    y[2] = clip(x[1], p[9], p[10])
-    y[3] = p[10] - x[1]
+    y[2] = clip(x[1], p_min, p_max)
+    y[3] = p_max - x[1]
 
 
 SPEED_KEYS = ("speed_a0", "speed_a1", "speed_a2", "speed_p_vertex", "speed_omega_min",

@@ -24,12 +24,16 @@ __all__ = ["converter", "CONVERTER_SPEC"]
 @kernel
 def converter_update(x, u, p, dx):
     # x: [P_g];  u: [P_ref];  p: [t_conv, p_loss]
-    dx[0] = (u[0] - x[0]) / p[0]
+    # the parameters, named in their BlockSpec.param_keys order
+    t_conv, p_loss = p
+    dx[0] = (u[0] - x[0]) / t_conv
 
 
 @kernel
 def converter_output(x, u, p, y):
-    y[0] = x[0] - p[1]
+    # the parameters, named in their BlockSpec.param_keys order
+    t_conv, p_loss = p
+    y[0] = x[0] - p_loss
 
 
 CONVERTER_SPEC = BlockSpec(

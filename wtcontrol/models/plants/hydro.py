@@ -193,6 +193,10 @@ def hydro_update(x, u, p, dx):
     # x: [x_d (derivative filter, pu), g (gate, pu), x_w (water column, pu)]
     # u: [f (pu), z_gov (pu)] or [f, z_gov, on]
     # p: [rating, H, kp, kd, t_d, t_g, rate_open, rate_close, g_min, g_max, t_w]
+    # the parameters, named in their BlockSpec.param_keys order
+    (
+        rating, h_inertia, kp, kd, t_d, t_g, rate_open, rate_close, g_min, g_max, t_w
+    ) = p
     x_d = x[0]
     g = x[1]
     x_w = x[2]
@@ -200,20 +204,24 @@ def hydro_update(x, u, p, dx):
     z = u[1]
     on = u[2] if u.size > 2 else 1.0
     e = on * (1.0 - f)
-    de = (e - x_d) / p[4]
-    c = on * z + p[2] * e + p[3] * de
+    de = (e - x_d) / t_d
+    c = on * z + kp * e + kd * de
     dx[0] = de
-    dx[1] = clip((clip(c, p[8], p[9]) - g) / p[5], -p[7], p[6])
-    dx[2] = (clip(g, p[8], p[9]) - x_w) / (0.5 * p[10])
+    dx[1] = clip((clip(c, g_min, g_max) - g) / t_g, -rate_close, rate_open)
+    dx[2] = (clip(g, g_min, g_max) - x_w) / (0.5 * t_w)
 
 
 @kernel
 def hydro_output(x, u, p, y):
     # y: [P_h (MW), E_h (MWs)]
+    # the parameters, named in their BlockSpec.param_keys order
+    (
+        rating, h_inertia, kp, kd, t_d, t_g, rate_open, rate_close, g_min, g_max, t_w
+    ) = p
     on = u[2] if u.size > 2 else 1.0
-    p_pu = 3.0 * x[2] - 2.0 * clip(x[1], p[8], p[9])
-    y[0] = on * p[0] * p_pu
-    y[1] = on * p[0] * p[1]
+    p_pu = 3.0 * x[2] - 2.0 * clip(x[1], g_min, g_max)
+    y[0] = on * rating * p_pu
+    y[1] = on * rating * h_inertia
 
 
 def hydro_spec(i: int, trips: bool = False) -> BlockSpec:

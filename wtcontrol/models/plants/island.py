@@ -93,9 +93,11 @@ BUS_KEYS = ("isl_d_load",)
 @kernel
 def bus_update(x, u, p, dx):
     # x: [f (pu)];  u: [P_wind, P_load, P_h..., E_h...] (MW, MW, n x MW, n x MWs);  p: [d_load]
+    # the parameters, named in their BlockSpec.param_keys order
+    d_load = p[0]
     f = x[0]
     n = (u.size - 2) // 2
-    p_sum = u[0] - u[1] * (1.0 + p[0] * (f - 1.0))
+    p_sum = u[0] - u[1] * (1.0 + d_load * (f - 1.0))
     ek = 0.0
     for k in range(n):
         p_sum += u[2 + k]
@@ -140,8 +142,10 @@ def island_bus(units: tuple[int, ...], ip: IslandParams | None = None):
 @kernel
 def gov_update(x, u, p, dx):
     # x: [z (pu)];  u: [f (pu)];  p: [ki, z_min, z_max, t_aw]
+    # the parameters, named in their BlockSpec.param_keys order
+    ki, z_min, z_max, t_aw = p
     z = x[0]
-    dx[0] = p[0] * (1.0 - u[0]) + (clip(z, p[1], p[2]) - z) / p[3]
+    dx[0] = ki * (1.0 - u[0]) + (clip(z, z_min, z_max) - z) / t_aw
 
 
 @kernel
@@ -177,7 +181,9 @@ def governor_integral(ip: IslandParams | None = None):
 @kernel
 def farm_output(x, u, p, y):
     # u: [P_g (pu of farm base)];  p: [S_farm (MVA)]
-    y[0] = p[0] * u[0]
+    # the parameters, named in their BlockSpec.param_keys order
+    s_base = p[0]
+    y[0] = s_base * u[0]
 
 
 FARM_SPEC = BlockSpec(

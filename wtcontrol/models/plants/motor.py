@@ -119,18 +119,18 @@ def motor_circuit_params(mp: MotorParams) -> dict[str, float]:
 @kernel
 def _thevenin(f, p):
     """(|V_th|^2, R_th, X_th) at frequency f [pu] (reactances scale with f)."""
-    rs = p[0]
-    xls = f * p[1]
-    xm = f * p[2]
-    v = p[5]
+    # the parameters, named in their BlockSpec.param_keys order
+    r_s, x_ls, x_m, x_lr, r_r, v = p
+    xls = f * x_ls
+    xm = f * x_m
     d = xls + xm
-    den = rs * rs + d * d
+    den = r_s * r_s + d * d
     vth2 = v * v * xm * xm / den
-    # Z_th = (a + jb) / (c + jd) with a + jb = jxm (rs + jxls), c + jd = rs + j(xls + xm)
+    # Z_th = (a + jb) / (c + jd) with a + jb = jxm (r_s + jxls), c + jd = r_s + j(xls + xm)
     a = -xm * xls
-    b = xm * rs
-    rth = (a * rs + b * d) / den
-    xth = (b * rs - a * d) / den
+    b = xm * r_s
+    rth = (a * r_s + b * d) / den
+    xth = (b * r_s - a * d) / den
     return vth2, rth, xth
 
 
@@ -141,28 +141,28 @@ def thevenin_torque(s, f, p):
     Written with s in the numerator so that it is smooth through s = 0 (and negative in
     generating mode, s < 0).
     """
+    # the parameters, named in their BlockSpec.param_keys order
+    r_s, x_ls, x_m, x_lr, r_r, v = p
     f = f if f > _F_FLOOR else _F_FLOOR
     vth2, rth, xth = _thevenin(f, p)
-    rr = p[4]
-    x = xth + f * p[3]
-    a = rth * s + rr
-    return vth2 * rr * s / (f * (a * a + s * s * x * x))
+    x = xth + f * x_lr
+    a = rth * s + r_r
+    return vth2 * r_r * s / (f * (a * a + s * s * x * x))
 
 
 @kernel
 def _stator_current_sq(s, f, p):
     """|I_s|^2 [pu] from the full circuit, rotor branch as admittance s/(r_r + j s f X_lr)."""
-    rs = p[0]
-    xls = f * p[1]
-    xm = f * p[2]
-    xlr = f * p[3]
-    rr = p[4]
-    v = p[5]
-    d = rr * rr + s * s * xlr * xlr
-    g = s * rr / d
+    # the parameters, named in their BlockSpec.param_keys order
+    r_s, x_ls, x_m, x_lr, r_r, v = p
+    xls = f * x_ls
+    xm = f * x_m
+    xlr = f * x_lr
+    d = r_r * r_r + s * s * xlr * xlr
+    g = s * r_r / d
     b = -s * s * xlr / d - 1.0 / xm
     dd = g * g + b * b
-    r_in = rs + g / dd
+    r_in = r_s + g / dd
     x_in = xls - b / dd
     return v * v / (r_in * r_in + x_in * x_in)
 
@@ -171,18 +171,22 @@ def _stator_current_sq(s, f, p):
 def motor_power(s, f, p):
     """(T_e, P_in) at slip s, frequency f [pu]: torque [pu] and active power drawn [pu]
     (air-gap power f T_e plus stator copper loss r_s |I_s|^2)."""
+    # the parameters, named in their BlockSpec.param_keys order
+    r_s, x_ls, x_m, x_lr, r_r, v = p
     f = f if f > _F_FLOOR else _F_FLOOR
     t_e = thevenin_torque(s, f, p)
-    return t_e, f * t_e + p[0] * _stator_current_sq(s, f, p)
+    return t_e, f * t_e + r_s * _stator_current_sq(s, f, p)
 
 
 @kernel
 def pullout_slip(f, p):
     """Slip of maximum torque r_r / sqrt(R_th^2 + (X_th + f X_lr)^2) at frequency f."""
+    # the parameters, named in their BlockSpec.param_keys order
+    r_s, x_ls, x_m, x_lr, r_r, v = p
     f = f if f > _F_FLOOR else _F_FLOOR
     vth2, rth, xth = _thevenin(f, p)
-    x = xth + f * p[3]
-    return p[4] / math.sqrt(rth * rth + x * x)
+    x = xth + f * x_lr
+    return r_r / math.sqrt(rth * rth + x * x)
 
 
 @kernel
@@ -203,6 +207,8 @@ def bus_slip(p_inj, omega_m, p):
     ``p_inj`` exceeds what the motor can absorb on that branch, the bracket edge is
     returned (the balance then fails visibly: P_motor < P_inj).
     """
+    # the parameters, named in their BlockSpec.param_keys order
+    r_s, x_ls, x_m, x_lr, r_r, v = p
     w = omega_m if omega_m > _W_FLOOR else _W_FLOOR
     s_hi = 0.9 * pullout_slip(w, p)
     lo = -s_hi
@@ -214,7 +220,7 @@ def bus_slip(p_inj, omega_m, p):
     if g_lo >= 0.0:
         return lo
     # start from the small-slip approximation P ~ V^2 s / r_r
-    s = p_inj * p[4] / (p[5] * p[5])
+    s = p_inj * r_r / (v * v)
     if s <= lo or s >= hi:
         s = 0.5 * (lo + hi)
     h = 1e-7 * s_hi
@@ -240,11 +246,13 @@ def bus_slip(p_inj, omega_m, p):
 @kernel
 def motor_update(x, u, p, dx):
     # x: [omega_m];  u: [T_motor, T_load];  p: [h, load_exp]
+    # the parameters, named in their BlockSpec.param_keys order
+    h, load_exp = p
     omega_m = x[0]
     t_e = u[0]
     t_load = u[1]
     w = omega_m if omega_m > 0.0 else 0.0
-    dx[0] = (t_e - t_load * w ** p[1]) / (2.0 * p[0])
+    dx[0] = (t_e - t_load * w ** load_exp) / (2.0 * h)
 
 
 @kernel

@@ -39,11 +39,13 @@ _cp_eval = inline_kernel(cp_eval)
 @kernel
 def aero_output(x, u, p, y):
     # u: [v (m/s), omega (pu), beta (deg)];  p: [tip_speed_1pu (m/s), k_power, cp packed...]
+    # the parameters, named in their BlockSpec.param_keys order (aero_cp: the packed surface)
+    tip_speed, k_power, cp_surface = p[0], p[1], p[2:]
     v = floor(u[0], _V_FLOOR)
     omega = u[1]
-    lam = p[0] * omega / v
-    cp = _cp_eval(lam, u[2], p[2:])
-    p_aero = p[1] * cp * v * v * v
+    lam = tip_speed * omega / v
+    cp = _cp_eval(lam, u[2], cp_surface)
+    p_aero = k_power * cp * v * v * v
     y[0] = p_aero / floor(omega, _OMEGA_FLOOR)
     y[1] = p_aero
     y[2] = cp
@@ -94,8 +96,10 @@ def aerodynamics(tp: TurbineParams | None = None, surface: CpSurface | None = No
 @kernel
 def rotor_update(x, u, p, dx):
     # x: [omega];  u: [T_m, P_g];  p: [H]
+    # the parameters, named in their BlockSpec.param_keys order
+    h_inertia = p[0]
     omega = x[0]
-    dx[0] = (u[0] - u[1] / floor(omega, _OMEGA_FLOOR)) / (2.0 * p[0])
+    dx[0] = (u[0] - u[1] / floor(omega, _OMEGA_FLOOR)) / (2.0 * h_inertia)
 
 
 @kernel

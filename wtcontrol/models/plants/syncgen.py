@@ -109,16 +109,18 @@ class RelayParams(ParamSet):
 @kernel
 def sg_update(x, u, p, dx):
     # x: [omega_sg, x_gov, p_m];  u: [P_sg_pu];  p: [h, kp, ki, t_servo, p_min, p_max, t_aw]
+    # the parameters, named in their BlockSpec.param_keys order
+    h, kp, ki, t_servo, p_min, p_max, t_aw = p
     omega = x[0]
     x_gov = x[1]
     p_m = x[2]
     p_e = u[0]
     e = 1.0 - omega
-    p_gv = p[1] * e + x_gov
-    p_c = clip(p_gv, p[4], p[5])
-    dx[0] = (p_m - p_e) / (2.0 * p[0] * floor(omega, _OMEGA_FLOOR))
-    dx[1] = p[2] * e + (p_c - p_gv) / p[6]
-    dx[2] = (p_c - p_m) / p[3]
+    p_gv = kp * e + x_gov
+    p_c = clip(p_gv, p_min, p_max)
+    dx[0] = (p_m - p_e) / (2.0 * h * floor(omega, _OMEGA_FLOOR))
+    dx[1] = ki * e + (p_c - p_gv) / t_aw
+    dx[2] = (p_c - p_m) / t_servo
 
 
 @kernel
@@ -226,7 +228,9 @@ def black_start_bus(mp: MotorParams | None = None, name: str = "bus"):
 @kernel
 def relay_update(x, u, p, dx):
     # x: [f_meter];  u: [f];  p: [t_meas]
-    dx[0] = (u[0] - x[0]) / p[0]
+    # the parameters, named in their BlockSpec.param_keys order
+    t_meas = p[0]
+    dx[0] = (u[0] - x[0]) / t_meas
 
 
 @kernel
