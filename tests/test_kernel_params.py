@@ -1,7 +1,9 @@
-"""Kernels read their parameters by name: each kernel that reads ``p`` unpacks it once into
-locals named after its block's ``BlockSpec.param_keys`` (the key without its block prefix),
-in that order, and reads no ``p[i]`` besides.  A reordered key or a kernel reading the wrong
-slot fails here instead of silently using another parameter."""
+"""Kernels read their parameters by name: each kernel that reads ``p`` first binds the slots it
+uses to locals named after its block's ``BlockSpec.param_keys`` (the key without its block
+prefix), in slot order, and reads no ``p[i]`` besides.  A reordered key or a kernel reading
+the wrong slot fails here instead of silently using another parameter.  (Only the slots a
+kernel uses are bound: the generated right-hand side inlines every kernel, and unpacking the
+whole vector would cost the fast path ~10 %.)"""
 
 from __future__ import annotations
 
@@ -27,35 +29,39 @@ def _expected(keys) -> list[str]:
     return [RENAMED.get(k, k.split("_", 1)[1]) for k in keys]
 
 
-def _unpack(fn) -> tuple[list[str] | None, list[int], list[int]]:
-    """(names bound by the unpack of p or None, their slot indices, other p[i] reads)."""
+def _unpack(fn) -> tuple[list[str], list[int], list[int]]:
+    """(names bound from slots of p, their slots, the p[i] read anywhere else)."""
     py = getattr(fn, "py_func", fn)
     tree = ast.parse(textwrap.dedent(inspect.getsource(py)))
-    names, slots, unpack_nodes = None, [], set()
+    names, slots, bound = [], [], set()
     for node in ast.walk(tree):
-        if not (isinstance(node, ast.Assign) and len(node.targets) == 1) or names is not None:
+        if not (isinstance(node, ast.Assign) and len(node.targets) == 1):
             continue
         tgt, val = node.targets[0], node.value
         elts_t = tgt.elts if isinstance(tgt, ast.Tuple) else [tgt]
-        if not all(isinstance(t, ast.Name) for t in elts_t):
-            continue
-        if isinstance(val, ast.Name) and val.id == "p" and isinstance(tgt, ast.Tuple):
-            names, slots = [t.id for t in elts_t], list(range(len(elts_t)))  # a, b = p
-            continue
         elts_v = val.elts if isinstance(val, ast.Tuple) else [val]
-        if elts_v and all(isinstance(v, ast.Subscript) and isinstance(v.value, ast.Name)
-                          and v.value.id == "p" for v in elts_v):
-            names = [t.id for t in elts_t]  # a = p[0], or a, b, c = p[0], p[1], p[2:]
-            for v in elts_v:
-                unpack_nodes.add(id(v))
+        if len(elts_t) != len(elts_v) or not all(isinstance(t, ast.Name) for t in elts_t):
+            continue
+        if all(isinstance(v, ast.Subscript) and isinstance(v.value, ast.Name) and v.value.id == "p"
+               for v in elts_v):  # a = p[0], or a, b, c = p[0], p[1], p[2:]
+            for t, v in zip(elts_t, elts_v, strict=True):
+                bound.add(id(v))
                 sl = v.slice
+                names.append(t.id)
                 slots.append(sl.value if isinstance(sl, ast.Constant) else
                              sl.lower.value if isinstance(sl, ast.Slice) else -1)
     other = [n.slice.value for n in ast.walk(tree)
              if isinstance(n, ast.Subscript) and isinstance(n.value, ast.Name)
-             and n.value.id == "p" and isinstance(n.slice, ast.Constant)
-             and id(n) not in unpack_nodes]
+             and n.value.id == "p" and isinstance(n.slice, ast.Constant) and id(n) not in bound]
     return names, slots, other
+
+
+def _check(names, slots, other, keys) -> None:
+    expected = _expected(keys)
+    assert other == [], f"reads p{other} by position"
+    assert [expected[s] if 0 <= s < len(expected) else None for s in slots] == names, \
+        f"slots {slots} hold {[expected[s] for s in slots if 0 <= s < len(expected)]}, named {names}"
+    assert slots == sorted(set(slots)), "bound in slot order, each slot once"
 
 
 def _specs():
@@ -79,12 +85,7 @@ def test_block_kernel_unpacks_its_keys_in_order(block_role) -> None:
     fn, keys = SPECS[block_role]
     if getattr(fn, "py_func", fn).__name__ in GENERIC:
         pytest.skip("p holds data, not named parameters")
-    names, slots, other = _unpack(fn)
-    assert other == [], f"reads p{other} by position"
-    if names is None:  # reads no parameter itself (or hands p to a helper, checked below)
-        return
-    assert names == _expected(keys)
-    assert slots == list(range(len(keys)))
+    _check(*_unpack(fn), keys)
 
 
 @pytest.mark.parametrize("helper, keys", [
@@ -96,16 +97,19 @@ def test_block_kernel_unpacks_its_keys_in_order(block_role) -> None:
 ], ids=lambda v: getattr(getattr(v, "py_func", v), "__name__", ""))
 def test_helper_kernel_unpacks_its_blocks_keys(helper, keys) -> None:
     names, slots, other = _unpack(helper)
-    assert other == [] and names == _expected(keys) and slots == list(range(len(keys)))
+    assert names, "reads no parameter by name"
+    _check(names, slots, other, keys)
 
 
-def test_the_check_sees_a_swapped_name() -> None:
-    src = "def k(x, u, p, y):\n    kp, ki = p\n    y[0] = p[1] * x[0]\n"
-    ns: dict = {}
-    exec(compile(src, "<k>", "exec"), ns)
+def test_the_check_sees_a_swapped_name(monkeypatch) -> None:
     import linecache
 
+    src = "def k(x, u, p, y):\n    kp, ki = p[1], p[0]\n    y[0] = p[1] * x[0]\n"
+    ns: dict = {}
+    exec(compile(src, "<k>", "exec"), ns)
     linecache.cache["<k>"] = (len(src), None, src.splitlines(True), "<k>")
     names, slots, other = _unpack(ns["k"])
-    assert names == ["kp", "ki"] and slots == [0, 1] and other == [1]
-    assert names != _expected(("pitch_ki", "pitch_kp"))
+    assert names == ["kp", "ki"] and slots == [1, 0] and other == [1]
+    with pytest.raises(AssertionError):
+        _check(names, slots, [], ("pitch_kp", "pitch_ki"))
+    _check(["ki"], [1], [], ("pitch_kp", "pitch_ki"))

@@ -22,7 +22,7 @@ def clip(x, lo, hi):
 @kernel
 def floor(x, lo):
     """max(x, lo): a floor that guards divisions (python-control evaluates blocks with zero
-    inputs while resolving connections, STYLE.md)."""
+    inputs while resolving connections; docs/model.md, Simulation and numerical choices)."""
     return x if x > lo else lo
 
 

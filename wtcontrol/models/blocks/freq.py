@@ -26,15 +26,15 @@ REG_KEYS = tuple(RegulatorParams.keys())  # k_fs, k_fp, k_ps, k_pp, t_fm, pitch_
 @kernel
 def freg_update(x, u, p, dx):
     # x: [f_m (pu)];  u: [f (pu)]
-    # the parameters, named in their BlockSpec.param_keys order
-    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    t_fm = p[4]
     dx[0] = (u[0] - x[0]) / t_fm
 
 
 @kernel
 def freg_output(x, u, p, y):
-    # the parameters, named in their BlockSpec.param_keys order
-    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    k_fs, k_fp, pitch_on = p[0], p[1], p[5]
     df = x[0] - 1.0
     y[0] = -k_fs * df
     y[1] = pitch_on * k_fp * df
@@ -67,14 +67,14 @@ def f_regulator(rp: RegulatorParams | None = None, name: str = "freg"):
 @kernel
 def rocof_update(x, u, p, dx):
     # x: [f_f (pu)];  u: [f (pu)];  p: [t_f]
-    # the parameters, named in their BlockSpec.param_keys order
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     t_f = p[0]
     dx[0] = (u[0] - x[0]) / t_f
 
 
 @kernel
 def rocof_output(x, u, p, y):
-    # the parameters, named in their BlockSpec.param_keys order
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     t_f = p[0]
     y[0] = (u[0] - x[0]) / t_f
 
@@ -92,7 +92,7 @@ ROCOF_SPEC = BlockSpec(
 
 
 def rocof_meter(rp: RocofParams | None = None):
-    """Rate-of-change-of-frequency measurement for a user's regulator (issue 16).
+    """Rate-of-change-of-frequency measurement for a user's regulator.
 
     ::
 

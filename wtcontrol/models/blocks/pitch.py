@@ -16,7 +16,7 @@ explain why beta0 > 0 smooths the frequency.  ``pitch_antiwindup = 1`` adds trac
 anti-windup from the command limiter (not in the thesis).
 
 Hand-over between the speed and the pitch controller (chosen, not in the thesis; see
-:class:`~wtcontrol.params.PitchParams`): both PIs integrate the same domega, so a pure PI
+:class:`~wtcontrol.core.params.PitchParams`): both PIs integrate the same domega, so a pure PI
 leaves a continuum of equilibria (any pitch with the power order below its limit).  The
 pitch integral therefore leaks towards 0 with time constant ``t_leak``, but only while the
 speed controller's power order has headroom ``P_head = p_max - p_f`` > 0 (partial load),
@@ -48,11 +48,10 @@ def pitch_update(x, u, p, dx):
     # x: [x_int (deg), beta_f (deg)];  u: [domega (pu), beta_aux (deg), P_head (pu)]
     # p: [kp, ki, beta0, t_f, beta_min, beta_max, rate_max, int_min, int_max, t_int,
     #     antiwindup, t_aw, t_leak, leak_band]
-    # the parameters, named in their BlockSpec.param_keys order
-    (
-        kp, ki, beta0, t_filter, beta_min, beta_max, rate_max, int_min, int_max, t_int, antiwindup,
-        t_aw, t_leak, leak_band
-    ) = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    kp, ki, beta0, t_filter, beta_min, beta_max, rate_max = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
+    int_min, int_max, t_int, antiwindup, t_aw, t_leak = p[7], p[8], p[9], p[10], p[11], p[12]
+    leak_band = p[13]
     x_int = x[0]
     beta_f = x[1]
     domega = u[0]
@@ -68,11 +67,8 @@ def pitch_update(x, u, p, dx):
 
 @kernel
 def pitch_output(x, u, p, y):
-    # the parameters, named in their BlockSpec.param_keys order
-    (
-        kp, ki, beta0, t_filter, beta_min, beta_max, rate_max, int_min, int_max, t_int, antiwindup,
-        t_aw, t_leak, leak_band
-    ) = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    beta_min, beta_max = p[4], p[5]
     y[0] = clip(x[1], beta_min, beta_max)
 
 

@@ -54,11 +54,9 @@ def setpoint_rate(p_g, p_set, d, p):
     p: [t_d, t_lp, d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow, k_fall_mid,
         k_fall_fast, eps_p, eps_d]
     """
-    # the parameters, named in their BlockSpec.param_keys order
-    (
-        t_d, t_lp, d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow, k_fall_mid,
-        k_fall_fast, eps_p, eps_d
-    ) = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow = p[4], p[5], p[6], p[7], p[8], p[9]
+    k_fall_mid, k_fall_fast, eps_p, eps_d = p[10], p[11], p[12], p[13]
     ad = abs(d)
     s1 = sigmoid((ad - d_1) / eps_d)
     s2 = sigmoid((ad - d_2) / eps_d)
@@ -72,11 +70,8 @@ def setpoint_rate(p_g, p_set, d, p):
 @kernel
 def setpoint_update(x, u, p, dx):
     # x: [x_w (washout state, pu), d_f (filtered dP/dt, pu/s), P_set (pu)];  u: [P_g]
-    # the parameters, named in their BlockSpec.param_keys order
-    (
-        t_d, t_lp, d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow, k_fall_mid,
-        k_fall_fast, eps_p, eps_d
-    ) = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    t_d, t_lp, d_min, d_max = p[0], p[1], p[2], p[3]
     x_w = x[0]
     d_f = x[1]
     p_set = x[2]
@@ -119,8 +114,8 @@ def set_point(sp: SetPointParams | None = None, name: str = "pset"):
 @kernel
 def preg_output(x, u, p, y):
     # u: [P_g, P_set];  p = REG_KEYS: [k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on]
-    # the parameters, named in their BlockSpec.param_keys order
-    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    k_ps, k_pp, pitch_on = p[2], p[3], p[5]
     e = u[0] - u[1]
     y[0] = -k_ps * e
     y[1] = pitch_on * k_pp * e
@@ -153,15 +148,15 @@ def p_regulator(rp: RegulatorParams | None = None, name: str = "preg"):
 @kernel
 def creg_update(x, u, p, dx):
     # x: [f_m];  u: [f, P_g, P_set]
-    # the parameters, named in their BlockSpec.param_keys order
-    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    t_fm = p[4]
     dx[0] = (u[0] - x[0]) / t_fm
 
 
 @kernel
 def creg_output(x, u, p, y):
-    # the parameters, named in their BlockSpec.param_keys order
-    k_fs, k_fp, k_ps, k_pp, t_fm, pitch_on = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    k_fs, k_fp, k_ps, k_pp, pitch_on = p[0], p[1], p[2], p[3], p[5]
     df = x[0] - 1.0
     e = u[1] - u[2]
     y[0] = -k_fs * df - k_ps * e

@@ -40,10 +40,8 @@ def reference_speed(p_g, p):
     """The speed reference omega_ref [pu] of the power P_g [pu] (eq. 3.4, the quadratic
     curve held from its vertex and clipped to [omega_min, omega_max])."""
     # p: [a0, a1, a2, p_vertex, omega_min, omega_max, ...]
-    # the parameters, named in their BlockSpec.param_keys order
-    (
-        a0, a1, a2, p_vertex, omega_min, omega_max, kp, ki, t_filter, p_min, p_max, t_aw
-    ) = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    a0, a1, a2, p_vertex, omega_min, omega_max = p[0], p[1], p[2], p[3], p[4], p[5]
     pc = p_g if p_g < p_vertex else p_vertex
     return clip(a0 + a1 * pc + a2 * pc * pc, omega_min, omega_max)
 
@@ -53,10 +51,8 @@ def speed_update(x, u, p, dx):
     # x: [x_int (torque integral, pu), p_f (filtered power order, pu)]
     # u: [omega, P_g, P_aux];  p: [a0, a1, a2, p_vertex, w_min, w_max, kp, ki, t_f, p_min,
     #                               p_max, t_aw]
-    # the parameters, named in their BlockSpec.param_keys order
-    (
-        a0, a1, a2, p_vertex, omega_min, omega_max, kp, ki, t_filter, p_min, p_max, t_aw
-    ) = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    kp, ki, t_filter, p_min, p_max, t_aw = p[6], p[7], p[8], p[9], p[10], p[11]
     x_int = x[0]
     p_f = x[1]
     omega = u[0]
@@ -73,10 +69,8 @@ def speed_update(x, u, p, dx):
 @kernel
 def speed_output(x, u, p, y):
     # y: [omega_ref, domega, P_ref, P_head]
-    # the parameters, named in their BlockSpec.param_keys order
-    (
-        a0, a1, a2, p_vertex, omega_min, omega_max, kp, ki, t_filter, p_min, p_max, t_aw
-    ) = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    p_min, p_max = p[9], p[10]
     w_ref = reference_speed(u[1], p)
     y[0] = w_ref
     y[1] = u[0] - w_ref

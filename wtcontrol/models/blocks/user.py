@@ -1,6 +1,6 @@
 """A regulator of the user's own: any python-control system plugged in where f-reg and P-reg
 sit (Figs. 4.1-4.4), at the two injection points ``P_aux`` (the speed controller's power
-order, Fig. 4.1) and ``beta_aux`` (the pitch command, Fig. 4.2).  Issue 16.
+order, Fig. 4.1) and ``beta_aux`` (the pitch command, Fig. 4.2).
 
 ::
 

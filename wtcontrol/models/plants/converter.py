@@ -7,7 +7,7 @@ the mechanics studied here, so the closed current loop is a first-order lag::
     T_conv dP_g/dt = P_ref - P_g,    P_grid = P_g - P_L
 
 with no-load losses P_L (chosen 0).  The converter decouples the generator from the
-grid: the farm adds no inertia to the island (DESIGN.md).
+grid: the farm adds no inertia to the island (docs/model.md, Turbine).
 """
 
 from __future__ import annotations
@@ -24,15 +24,15 @@ __all__ = ["converter", "CONVERTER_SPEC"]
 @kernel
 def converter_update(x, u, p, dx):
     # x: [P_g];  u: [P_ref];  p: [t_conv, p_loss]
-    # the parameters, named in their BlockSpec.param_keys order
-    t_conv, p_loss = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    t_conv = p[0]
     dx[0] = (u[0] - x[0]) / t_conv
 
 
 @kernel
 def converter_output(x, u, p, y):
-    # the parameters, named in their BlockSpec.param_keys order
-    t_conv, p_loss = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    p_loss = p[1]
     y[0] = x[0] - p_loss
 
 

@@ -25,12 +25,13 @@ response -- then settles at P_pu = g).  T_w is the effective water starting time
 operating point; the linear model is the IEEE WG 1992 small-signal model, adequate for the
 thesis's +-1 Hz, +-10 % power variations.
 
-Limits (STYLE.md: no clamped state): the gate command is clipped to [g_min, g_max] before the
-servo, so the gate state approaches a target inside its limits and cannot leave them; the
-gate speed is a clipped derivative (+r_open, -r_close); the output is clipped too.
+Limits (no clamped state: docs/model.md, Simulation and numerical choices): the gate command
+is clipped to [g_min, g_max] before the servo, so the gate state approaches a target inside
+its limits and cannot leave them; the gate speed is a clipped derivative (+r_open,
+-r_close); the output is clipped too.
 
 Integral part: shared.  Six isochronous PI(D) governors in parallel have no unique load split
-(DESIGN.md, "Island grid"): the integral of the frequency error is one island state
+(docs/model.md, Island grid): the integral of the frequency error is one island state
 ``z_gov`` [pu of unit rating], computed by :func:`governor_integral` and added by every unit to
 its gate command, so load is shared in proportion to rating.  The proportional and derivative
 parts are local.  Why the frequency does not depend on this rule: every unit sees the same
@@ -98,15 +99,14 @@ M_22 = 2.0 * 750.0 / 285.0
 (Table 6.1), the inertia the default governor gains are tuned for."""
 
 T_W_CALIBRATED = 2.2
-"""Water starting time T_w [s] of every unit: the island's one calibrated knob (issue 11).
+"""Water starting time T_w [s] of every unit: the island's one calibrated knob.
 Calibrated so that MPPT at "0 deg" (beta0 = -1 deg) in the 22 % island with the normal wind
-(:data:`wtcontrol.wind.NORMAL_TURBULENCE`, coherent farm field) dips to 49.6 Hz as the median
+(:data:`wtcontrol.models.wind.NORMAL_TURBULENCE`, coherent farm field) dips to 49.6 Hz as the median
 nadir over 50 seeds (thesis Sec. 6.3.1); governor gains from :func:`kundur_gains` at this T_w
 and M = :data:`M_22` (K_p 1.128, K_i 0.1166 /s).  Found: 2.2002 s (Brent, 1 ms), median nadir
 49.600 Hz, 5-95 % over the seeds 49.49-49.69 Hz; rounded to 2.2 s.  It lies above the 1-2 s
 often quoted as typical (IEEE WG 1992) and inside the 0.5-4 s range Kundur (1994, Ch. 9) gives.
-Before issue 11: 1.5 s ("chosen: middle of the typical 1-2 s").  See
-:mod:`wtcontrol.calibration`."""
+See :mod:`wtcontrol.analysis.calibration`."""
 
 _KP0, _KI0 = kundur_gains(T_W_CALIBRATED, M_22)
 
@@ -117,7 +117,7 @@ class HydroParams(ParamSet):
 
     Keys in a system are per unit: ``h{i}_<field>`` (``h1_kp``, ``h5_t_w``), so that the
     six units' parameters never collide.  The governor's integral gain is an island
-    parameter (``isl_ki``, :class:`~wtcontrol.plants.island.IslandParams`): the integral is
+    parameter (``isl_ki``, :class:`~wtcontrol.models.plants.island.IslandParams`): the integral is
     shared (load-sharing rule).
 
     Gains are in pu of the unit's rating per pu of frequency.  Tuning (chosen, for the
@@ -145,13 +145,13 @@ class HydroParams(ParamSet):
     t_d: float = param(0.2, "s", "chosen: derivative filter time constant (limits the "
                        "high-frequency gain to K_d/T_d = 2.5 pu/pu)", 1e-3, 10.0)
     t_g: float = param(0.35, "s", "IEC 61970-302 GovHydroPID typical gate-servo time constant "
-                       "Tp = 0.35 s (DESIGN.md range 0.2-0.5 s)", 1e-3, 5.0)
-    rate_open: float = param(0.1, "pu/s", "DESIGN.md / IEEE WG 1992 typical gate opening rate "
+                       "Tp = 0.35 s (IEEE WG 1992 typical range 0.2-0.5 s)", 1e-3, 5.0)
+    rate_open: float = param(0.1, "pu/s", "IEEE WG 1992 typical gate opening rate "
                              "0.1 pu/s (GovHydroPID typical Velop 0.09)", 1e-3, 10.0)
-    rate_close: float = param(0.1, "pu/s", "DESIGN.md typical gate closing rate 0.1 pu/s "
+    rate_close: float = param(0.1, "pu/s", "IEEE WG 1992 typical gate closing rate 0.1 pu/s "
                               "(GovHydroPID typical Velcl 0.14)", 1e-3, 10.0)
-    g_min: float = param(0.0, "pu", "DESIGN.md: gate position limits [0, 1]", 0.0, 1.0)
-    g_max: float = param(1.0, "pu", "DESIGN.md: gate position limits [0, 1]", 0.0, 1.5)
+    g_min: float = param(0.0, "pu", "IEEE WG 1992 / PSS/E HYGOV: gate position limits [0, 1]", 0.0, 1.0)
+    g_max: float = param(1.0, "pu", "IEEE WG 1992 / PSS/E HYGOV: gate position limits [0, 1]", 0.0, 1.5)
     t_w: float = param(T_W_CALIBRATED, "s", "calibrated: MPPT 0 deg normal-wind median nadir "
                        "49.6 Hz over 50 seeds (thesis Sec. 6.3.1; wtcontrol.calibration); "
                        "typical range 0.5-4 s (Kundur 1994 Ch. 9)", 0.05, 10.0)
@@ -193,10 +193,9 @@ def hydro_update(x, u, p, dx):
     # x: [x_d (derivative filter, pu), g (gate, pu), x_w (water column, pu)]
     # u: [f (pu), z_gov (pu)] or [f, z_gov, on]
     # p: [rating, H, kp, kd, t_d, t_g, rate_open, rate_close, g_min, g_max, t_w]
-    # the parameters, named in their BlockSpec.param_keys order
-    (
-        rating, h_inertia, kp, kd, t_d, t_g, rate_open, rate_close, g_min, g_max, t_w
-    ) = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    kp, kd, t_d, t_g, rate_open, rate_close, g_min = p[2], p[3], p[4], p[5], p[6], p[7], p[8]
+    g_max, t_w = p[9], p[10]
     x_d = x[0]
     g = x[1]
     x_w = x[2]
@@ -214,10 +213,8 @@ def hydro_update(x, u, p, dx):
 @kernel
 def hydro_output(x, u, p, y):
     # y: [P_h (MW), E_h (MWs)]
-    # the parameters, named in their BlockSpec.param_keys order
-    (
-        rating, h_inertia, kp, kd, t_d, t_g, rate_open, rate_close, g_min, g_max, t_w
-    ) = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    rating, h_inertia, g_min, g_max = p[0], p[1], p[8], p[9]
     on = u[2] if u.size > 2 else 1.0
     p_pu = 3.0 * x[2] - 2.0 * clip(x[1], g_min, g_max)
     y[0] = on * rating * p_pu

@@ -1,7 +1,7 @@
 """The island bus (Sec. 6.1): one lumped inertia, the shared governor integral, the wind
 farm's base change.
 
-Bus (swing equation of the whole island, one frequency, DESIGN.md "Island grid")::
+Bus (swing equation of the whole island, one frequency; docs/model.md, Island grid)::
 
     P_h1 ... P_h6 --+
     P_wind ---------(+)--> sum P [MW] --> [1 / (2 E_k f s)] --> f [pu of 50 Hz]
@@ -16,7 +16,7 @@ out (36 %).  Loads are constant power, without frequency dependence and without 
 (Sec. 6.1: ``isl_d_load`` = 0 by default); the full-converter wind farm adds no inertia.
 A tripped unit's kinetic energy leaves with it (its ``E_h{i}`` input drops to 0).
 
-Shared governor integral (the load-sharing rule, ours, DESIGN.md "Island grid")::
+Shared governor integral (the load-sharing rule, ours; docs/model.md, Island grid)::
 
     f --> (1 - f) --> [K_i / s, limits z_min..z_max by back-calculation] --> z_gov [pu of rating]
 
@@ -25,7 +25,7 @@ integrator settles wherever the others leave it (the linearisation has a zero ei
 ``find_operating_point`` lands on an arbitrary split).  Here one integral of the frequency
 error is shared: every unit adds ``z_gov`` to its gate command (participation by rating:
 z_gov is in pu of each unit's rating), proportional and derivative parts stay local
-(:mod:`wtcontrol.plants.hydro`).  The frequency behaviour does not depend on the rule: all
+(:mod:`wtcontrol.models.plants.hydro`).  The frequency behaviour does not depend on the rule: all
 units see the same frequency and have the same per-unit dynamics, so individual integrators
 started at the same per-unit value would stay equal -- the shared integral is that solution;
 another split changes only which unit delivers the MW, not their sum.
@@ -67,7 +67,8 @@ class IslandParams(ParamSet):
     z_max: float = param(1.0, "pu", "chosen: upper limit of the shared integral = gate limit",
                          0.0, 2.0)
     t_aw: float = param(1.0, "s", "chosen: back-calculation time of the integral limits (a "
-                        "clamp wrecks the solvers, STYLE.md)", 1e-3, 100.0)
+                        "clamp wrecks the solvers: docs/model.md, Simulation and numerical "
+                        "choices)", 1e-3, 100.0)
     d_load: float = param(0.0, "pu/pu", "thesis Sec. 6.1: loads not frequency dependent (D = 0); "
                           "dP_load/P_load per df", 0.0, 10.0)
     f_low: float = param(0.9, "pu", "chosen: frequency-collapse monitor, 45 Hz (well below "
@@ -93,7 +94,7 @@ BUS_KEYS = ("isl_d_load",)
 @kernel
 def bus_update(x, u, p, dx):
     # x: [f (pu)];  u: [P_wind, P_load, P_h..., E_h...] (MW, MW, n x MW, n x MWs);  p: [d_load]
-    # the parameters, named in their BlockSpec.param_keys order
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     d_load = p[0]
     f = x[0]
     n = (u.size - 2) // 2
@@ -142,8 +143,8 @@ def island_bus(units: tuple[int, ...], ip: IslandParams | None = None):
 @kernel
 def gov_update(x, u, p, dx):
     # x: [z (pu)];  u: [f (pu)];  p: [ki, z_min, z_max, t_aw]
-    # the parameters, named in their BlockSpec.param_keys order
-    ki, z_min, z_max, t_aw = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    ki, z_min, z_max, t_aw = p[0], p[1], p[2], p[3]
     z = x[0]
     dx[0] = ki * (1.0 - u[0]) + (clip(z, z_min, z_max) - z) / t_aw
 
@@ -181,7 +182,7 @@ def governor_integral(ip: IslandParams | None = None):
 @kernel
 def farm_output(x, u, p, y):
     # u: [P_g (pu of farm base)];  p: [S_farm (MVA)]
-    # the parameters, named in their BlockSpec.param_keys order
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     s_base = p[0]
     y[0] = s_base * u[0]
 

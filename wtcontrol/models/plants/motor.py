@@ -22,7 +22,7 @@ its mechanical side a one-mass rotor::
 
 All quantities are per unit of the motor rating (power on 3 MVA, torque on 3 MVA /
 synchronous speed at 50 Hz, speed and frequency on 50 Hz).  The conversion to MW is an
-explicit gain in the builder (:mod:`wtcontrol.blackstart`), not here.
+explicit gain in the builder (:mod:`wtcontrol.models.blackstart`), not here.
 
 The circuit is the *steady-state* one: the stator and rotor flux transients (rotor open-
 circuit time constant ~1.6 s for these data) are not modelled, as usual for load models in
@@ -33,7 +33,7 @@ trip, Fig. 7.4).  With |V| fixed and the reactances growing with f, the flux fal
 The two roles of the circuit are split so that the fused layout has no algebraic loop:
 :func:`induction_motor` is the rotor (state omega_m, input the electrical torque
 ``T_motor``); the circuit is evaluated by the black-start bus
-(:func:`wtcontrol.plants.syncgen.black_start_bus`), which after the generator trip also
+(:func:`wtcontrol.models.plants.syncgen.black_start_bus`), which after the generator trip also
 solves the power balance for the network frequency with :func:`bus_slip`.
 """
 
@@ -69,6 +69,11 @@ _F_FLOOR = 0.05  # [pu] guard of the 1/f in the torque (python-control evaluates
 _W_FLOOR = 0.05  # [pu] guard of f = omega_m / (1 - s) when solving the bus balance
 
 
+#: the source of the motor data: P. C. Krause, O. Wasynczuk, S. D. Sudhoff, *Analysis of
+#: Electric Machinery*, the 2250 hp machine in per unit
+_KRAUSE = "Krause 2250 hp machine (Krause, Wasynczuk & Sudhoff, Analysis of Electric Machinery)"
+
+
 @dataclass(frozen=True)
 class MotorParams(ParamSet):
     """The 3 MVA induction motor of Sec. 7.2 (data of Krause's 2250 hp machine)."""
@@ -76,12 +81,12 @@ class MotorParams(ParamSet):
     prefix: ClassVar[str] = "motor"
 
     s_base_MVA: float = param(3.0, "MVA", "thesis Sec. 7.2: rated power 3 MVA", 0.01, 1000.0)
-    r_s: float = param(0.0092, "pu", "Krause 2250 hp machine (DESIGN.md)", 1e-5, 1.0)
-    x_ls: float = param(0.0717, "pu", "Krause 2250 hp machine (DESIGN.md)", 1e-4, 2.0)
-    x_m: float = param(4.136, "pu", "Krause 2250 hp machine (DESIGN.md)", 0.1, 50.0)
-    x_lr: float = param(0.0717, "pu", "Krause 2250 hp machine (DESIGN.md)", 1e-4, 2.0)
-    r_r: float = param(0.0070, "pu", "Krause 2250 hp machine (DESIGN.md)", 1e-5, 1.0)
-    h: float = param(0.7, "s", "chosen: 0.7 s, middle of DESIGN.md's 0.5-1 s for the motor "
+    r_s: float = param(0.0092, "pu", _KRAUSE, 1e-5, 1.0)
+    x_ls: float = param(0.0717, "pu", _KRAUSE, 1e-4, 2.0)
+    x_m: float = param(4.136, "pu", _KRAUSE, 0.1, 50.0)
+    x_lr: float = param(0.0717, "pu", _KRAUSE, 1e-4, 2.0)
+    r_r: float = param(0.0070, "pu", _KRAUSE, 1e-5, 1.0)
+    h: float = param(0.7, "s", "chosen: 0.7 s, middle of the 0.5-1 s usual for the motor "
                      "and its driven machine (pump/fan) on the 3 MVA rating", 0.05, 10.0)
     v: float = param(1.0, "pu", "chosen: terminal voltage held at 1 pu; voltage and reactive "
                      "power are not modelled (the thesis's drops to ~0.9 pu at the trip, "
@@ -119,8 +124,8 @@ def motor_circuit_params(mp: MotorParams) -> dict[str, float]:
 @kernel
 def _thevenin(f, p):
     """(|V_th|^2, R_th, X_th) at frequency f [pu] (reactances scale with f)."""
-    # the parameters, named in their BlockSpec.param_keys order
-    r_s, x_ls, x_m, x_lr, r_r, v = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    r_s, x_ls, x_m, v = p[0], p[1], p[2], p[5]
     xls = f * x_ls
     xm = f * x_m
     d = xls + xm
@@ -141,8 +146,8 @@ def thevenin_torque(s, f, p):
     Written with s in the numerator so that it is smooth through s = 0 (and negative in
     generating mode, s < 0).
     """
-    # the parameters, named in their BlockSpec.param_keys order
-    r_s, x_ls, x_m, x_lr, r_r, v = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    x_lr, r_r = p[3], p[4]
     f = f if f > _F_FLOOR else _F_FLOOR
     vth2, rth, xth = _thevenin(f, p)
     x = xth + f * x_lr
@@ -153,8 +158,8 @@ def thevenin_torque(s, f, p):
 @kernel
 def _stator_current_sq(s, f, p):
     """|I_s|^2 [pu] from the full circuit, rotor branch as admittance s/(r_r + j s f X_lr)."""
-    # the parameters, named in their BlockSpec.param_keys order
-    r_s, x_ls, x_m, x_lr, r_r, v = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    r_s, x_ls, x_m, x_lr, r_r, v = p[0], p[1], p[2], p[3], p[4], p[5]
     xls = f * x_ls
     xm = f * x_m
     xlr = f * x_lr
@@ -171,8 +176,8 @@ def _stator_current_sq(s, f, p):
 def motor_power(s, f, p):
     """(T_e, P_in) at slip s, frequency f [pu]: torque [pu] and active power drawn [pu]
     (air-gap power f T_e plus stator copper loss r_s |I_s|^2)."""
-    # the parameters, named in their BlockSpec.param_keys order
-    r_s, x_ls, x_m, x_lr, r_r, v = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    r_s = p[0]
     f = f if f > _F_FLOOR else _F_FLOOR
     t_e = thevenin_torque(s, f, p)
     return t_e, f * t_e + r_s * _stator_current_sq(s, f, p)
@@ -181,8 +186,8 @@ def motor_power(s, f, p):
 @kernel
 def pullout_slip(f, p):
     """Slip of maximum torque r_r / sqrt(R_th^2 + (X_th + f X_lr)^2) at frequency f."""
-    # the parameters, named in their BlockSpec.param_keys order
-    r_s, x_ls, x_m, x_lr, r_r, v = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    x_lr, r_r = p[3], p[4]
     f = f if f > _F_FLOOR else _F_FLOOR
     vth2, rth, xth = _thevenin(f, p)
     x = xth + f * x_lr
@@ -207,8 +212,8 @@ def bus_slip(p_inj, omega_m, p):
     ``p_inj`` exceeds what the motor can absorb on that branch, the bracket edge is
     returned (the balance then fails visibly: P_motor < P_inj).
     """
-    # the parameters, named in their BlockSpec.param_keys order
-    r_s, x_ls, x_m, x_lr, r_r, v = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    r_r, v = p[4], p[5]
     w = omega_m if omega_m > _W_FLOOR else _W_FLOOR
     s_hi = 0.9 * pullout_slip(w, p)
     lo = -s_hi
@@ -246,8 +251,8 @@ def bus_slip(p_inj, omega_m, p):
 @kernel
 def motor_update(x, u, p, dx):
     # x: [omega_m];  u: [T_motor, T_load];  p: [h, load_exp]
-    # the parameters, named in their BlockSpec.param_keys order
-    h, load_exp = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    h, load_exp = p[0], p[1]
     omega_m = x[0]
     t_e = u[0]
     t_load = u[1]

@@ -32,7 +32,7 @@ __all__ = ["aerodynamics", "rotor", "AERO_SPEC", "ROTOR_SPEC", "aero_params"]
 _V_FLOOR = 0.1  # [m/s] guard of lambda = omega R / v
 _OMEGA_FLOOR = 0.05  # [pu] guard of T = P / omega
 # c_p inlined into the aerodynamics kernel (no call, no reference count of its slice of p:
-# ~5 % of an island evaluation; issue 13)
+# ~5 % of an island evaluation)
 _cp_eval = inline_kernel(cp_eval)
 
 
@@ -96,7 +96,7 @@ def aerodynamics(tp: TurbineParams | None = None, surface: CpSurface | None = No
 @kernel
 def rotor_update(x, u, p, dx):
     # x: [omega];  u: [T_m, P_g];  p: [H]
-    # the parameters, named in their BlockSpec.param_keys order
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     h_inertia = p[0]
     omega = x[0]
     dx[0] = (u[0] - u[1] / floor(omega, _OMEGA_FLOOR)) / (2.0 * h_inertia)

@@ -15,7 +15,7 @@ lines and an active-power model make it one bus with one frequency.  Three block
 
 :func:`black_start_bus`
     The network with the SG breaker (input ``breaker``: 1 closed, 0 open).  It evaluates
-    the motor's equivalent circuit (:mod:`wtcontrol.plants.motor`) at the bus frequency:
+    the motor's equivalent circuit (:mod:`wtcontrol.models.plants.motor`) at the bus frequency:
 
     * breaker closed: the SG is the only synchronous source, f = omega_sg (lossless, stiff
       connection); the SG takes up the imbalance P_sg = P_motor(f, omega_m) - P_inj;
@@ -23,7 +23,7 @@ lines and an active-power model make it one bus with one frequency.  Three block
       source and the motor's rotor the only rotating mass.  The converter injects P_inj
       whatever the frequency, so the frequency is the one at which the motor, at its
       present speed, absorbs exactly that power: P_motor(f, omega_m) = P_inj, solved for
-      the slip by Newton's method inside the kernel (:func:`~wtcontrol.plants.motor.bus_slip`),
+      the slip by Newton's method inside the kernel (:func:`~wtcontrol.models.plants.motor.bus_slip`),
       f = omega_m / (1 - s).  No fictitious inertia: the relation is algebraic and exact.
 
     The breaker is a switch on an input: give it as ``{"steps": [(0, 1), (45, 0)]}`` so
@@ -36,7 +36,7 @@ lines and an active-power model make it one bus with one frequency.  Three block
     the frequency-collapse monitor watches (protection relays measure over a few cycles).
 
 Powers on the bus are in pu of the motor rating (the bus's base); the SG block works on
-its own rating.  Base changes are explicit gains in :mod:`wtcontrol.blackstart`.
+its own rating.  Base changes are explicit gains in :mod:`wtcontrol.models.blackstart`.
 """
 
 from __future__ import annotations
@@ -84,7 +84,8 @@ class SyncGenParams(ParamSet):
                          "mismatched motor loading is still an equilibrium", -1.0, 0.0)
     p_max: float = param(1.0, "pu", "chosen: rated power", 0.1, 2.0)
     t_aw: float = param(1.0, "s", "chosen: back-calculation anti-windup of the governor "
-                        "integral (a clamp wrecks the solvers, STYLE.md)", 1e-3, 100.0)
+                        "integral (a clamp wrecks the solvers: docs/model.md, Simulation and "
+                        "numerical choices)", 1e-3, 100.0)
 
     def _check(self) -> None:
         if not self.p_min < self.p_max:
@@ -109,8 +110,8 @@ class RelayParams(ParamSet):
 @kernel
 def sg_update(x, u, p, dx):
     # x: [omega_sg, x_gov, p_m];  u: [P_sg_pu];  p: [h, kp, ki, t_servo, p_min, p_max, t_aw]
-    # the parameters, named in their BlockSpec.param_keys order
-    h, kp, ki, t_servo, p_min, p_max, t_aw = p
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
+    h, kp, ki, t_servo, p_min, p_max, t_aw = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
     omega = x[0]
     x_gov = x[1]
     p_m = x[2]
@@ -228,7 +229,7 @@ def black_start_bus(mp: MotorParams | None = None, name: str = "bus"):
 @kernel
 def relay_update(x, u, p, dx):
     # x: [f_meter];  u: [f];  p: [t_meas]
-    # the parameters, named in their BlockSpec.param_keys order
+    # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     t_meas = p[0]
     dx[0] = (u[0] - x[0]) / t_meas
 
