@@ -1,4 +1,4 @@
-"""Accuracy of the solver settings on the 600-s island cases (issue 7, point 2).
+"""Accuracy of the solver settings on the 600-s island cases.
 
 For each case -- the Sec. 6.4 set: MPPT at the thesis's 0° (beta0 = -1) and f-reg, P-reg,
 c-reg at 3.3°, in the normal and the extreme reference wind, 22 % island (``--case 36%``

@@ -1,4 +1,4 @@
-"""Cold and warm start of a new user's first commands (issue 13, item 4).
+"""Cold and warm start of a new user's first commands.
 
 Each command runs in a fresh Python process: *cold* with an empty ``WTCONTROL_CACHE`` (a
 new user, or the first run after any source edit: every numba kernel compiles), *warm*

@@ -1,5 +1,4 @@
-"""Cost of the individual-turbine farm on the fast path, against the number of states
-(issue 13, item 5; issue 11, item 3).
+"""Cost of the individual-turbine farm on the fast path, against the number of states.
 
 600-s runs of the 22 % island in normal wind (the coherent field of the normal reference
 seed: each turbine its own rotor-effective wind, :func:`wtcontrol.wind.turbine_winds`) for
@@ -9,7 +8,7 @@ side evaluations and steps of the compiled default integrator (BS23; DP5 for 10 
 individual turbines), wall time of ``simulate`` (median of
 repeats, kernels compiled and the field cached beforehand), the ratio to real time, the cost
 per right-hand side evaluation and per state and evaluation (on the process's CPU time,
-which a loaded machine disturbs less than the wall time), and the goal line (issue 13: the
+which a loaded machine disturbs less than the wall time), and the goal line (the
 20-turbine farm at >= 2000x real time).
 
     python benchmarks/bench_farm.py [--regulator f-reg] [--repeat 3] [--counts 1 5 20 50]
@@ -29,7 +28,7 @@ from wtcontrol.simulation import simulate
 from wtcontrol.simulation.run import DP5_FROM_TURBINES
 
 T_END = 600.0
-GOAL_X_REAL_TIME = 2000.0  # issue 13's table: 20-turbine individual farm, 600 s
+GOAL_X_REAL_TIME = 2000.0  # the performance goal: 20-turbine individual farm, 600 s
 
 
 def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> list[dict]:

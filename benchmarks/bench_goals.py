@@ -1,6 +1,6 @@
-"""The goal rows of issue 13 in one run, each with its goal and a baseline beside it.
+"""The performance goals in one run, each with its goal and a baseline beside it.
 
-Rows (the issue's table):
+Rows:
 
 1. ``island``: a 600-s island case (f-reg, 22 %, reference normal wind, +5 MW at 300 s) on
    the fast path (default policy, compiled BS23): wall time (median of ``--repeat``), ratio
@@ -10,9 +10,9 @@ Rows (the issue's table):
    reference (rtol 1e-10).  Goal: >= 50 000x
    real time, within 1 mHz.
 2. ``reproduce``: ``wtcontrol reproduce`` from scratch into a temporary folder (minutes;
-   ``--skip-reproduce``).  Goal: <= 60 s.  Baseline: the issue's measurement (214 s).
+   ``--skip-reproduce``).  Goal: <= 60 s.  Baseline: the wall time before the performance work (214 s).
 3. ``stability``: ``wtcontrol stability`` (96 operating points).  Goal: <= 15 s.  Baseline:
-   the issue's measurement (109 s).
+   the wall time before the performance work (109 s).
 4. ``sweep``: ``--sweep-cases`` (default 1000) 600-s island cases through
    :func:`wtcontrol.sweep.run_sweep` on 2 local worker processes (``bench_sweep.py``'s
    cases), scaled to 1000 cases; baseline in the same run: the same cases handed to the
@@ -52,12 +52,12 @@ from wtcontrol.simulation import SolverPolicy, simulate
 
 T_END = 600.0
 REFERENCE = SolverPolicy(method="DOP853", rtol=1e-10, atol=1e-12)
-#: the issue's table: goal and the baseline measured when the issue was filed
+#: each goal and the wall time measured before the performance work
 GOALS = {
     "island": {"goal": ">= 50 000x real time, <= 1 mHz from DOP853", "x_real": 50_000.0},
-    "reproduce": {"goal": "<= 60 s", "limit_s": 60.0, "issue_s": 214.0},
-    "stability": {"goal": "<= 15 s", "limit_s": 15.0, "issue_s": 109.0},
-    "sweep": {"goal": "<= 8 s per 1000 cases", "limit_s": 8.0, "issue_s": 26.0},
+    "reproduce": {"goal": "<= 60 s", "limit_s": 60.0, "before_s": 214.0},
+    "stability": {"goal": "<= 15 s", "limit_s": 15.0, "before_s": 109.0},
+    "sweep": {"goal": "<= 8 s per 1000 cases", "limit_s": 8.0, "before_s": 26.0},
     "farm20": {"goal": ">= 2000x real time", "x_real": 2000.0},
 }
 
@@ -115,7 +115,7 @@ def row_command(name: str, args: list[str]) -> dict:
     wall = _timed_cli(args)
     g = GOALS[name]
     return {"row": name, "now": f"{wall:.0f} s",
-            "baseline": f"{g['issue_s']:.0f} s (issue 13, when filed)",
+            "baseline": f"{g['before_s']:.0f} s before the performance work",
             "met": bool(wall <= g["limit_s"]), "wall_s": wall}
 
 
@@ -148,13 +148,13 @@ def row_sweep(n_cases: int) -> dict:
     base = out["one case at a time"][0] / n_cases * 1000
     return {"row": "sweep", "now": f"{now:.1f} s per 1000 cases (batches; {n_cases} run)",
             "baseline": f"{base:.1f} s one case at a time, this run "
-                        f"({GOALS['sweep']['issue_s']:.0f} s in the issue)",
+                        f"({GOALS['sweep']['before_s']:.0f} s before the performance work)",
             "met": bool(now <= GOALS["sweep"]["limit_s"]), "per_1000_s": now,
             "baseline_per_1000_s": base, "status": out["batches"][1]}
 
 
 def row_farm20(repeat: int) -> dict:
-    """20 individual turbines (issue 11, item 3), each driven by its own rotor-effective wind
+    """20 individual turbines, each driven by its own rotor-effective wind
     from the coherent field of the normal reference seed; the baseline is the aggregated farm
     on the same field's farm mean."""
     field = turbine_winds("normal", REFERENCE_SEEDS["normal"], duration=T_END)
@@ -194,7 +194,7 @@ def main(repeat: int = 5, ic_solvers=("BDF",), skip_reproduce: bool = False,
         rows.append(row_sweep(sweep_cases))
     if "farm20" in want:
         rows.append(row_farm20(repeat))
-    print(f"issue 13 goal rows (this machine, {os.cpu_count()} cores, load average "
+    print(f"performance goals (this machine, {os.cpu_count()} cores, load average "
           f"{load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end)")
     print(f"| {'what':9s} | {'now':70s} | {'baseline':48s} | {'goal':42s} | met |")
     print(f"|{'-' * 11}|{'-' * 72}|{'-' * 50}|{'-' * 44}|-----|")

@@ -1,5 +1,5 @@
 """Speed of a 600-s island run (Sec. 6.1, 22 % case) with a 1-s wind series and a load step,
-through the plain interconnected path and the fast path (issue 7, item 6).
+through the plain interconnected path and the fast path.
 
 Prints, for each path and solver, the wall time (median of repeats), the ratio to real time
 and to the fastest interconnected run that meets the accuracy bounds, and the largest

@@ -1,4 +1,4 @@
-"""Run time of the robustness map (issue 14): a medium map measured, the full map estimated.
+"""Run time of the robustness map: a medium map measured, the full map estimated.
 
 Runs :func:`wtcontrol.studies.robustness.main` on a Latin hypercube of ``--points`` points x
 ``--seeds`` seed pairs of 600-s runs into a fresh temporary folder (or ``--out``), in this

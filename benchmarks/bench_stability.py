@@ -1,4 +1,4 @@
-"""Wall and CPU time of the full stability report (issue 13, item 3: `wtcontrol stability`,
+"""Wall and CPU time of the full stability report (`wtcontrol stability`,
 96 operating points, goal <= 15 s; 109 s before, one quiet run, commit fa66a24).
 
 Runs :func:`wtcontrol.studies.stability.main` into a temporary folder (or ``--out``) with
@@ -20,8 +20,8 @@ import time
 from wtcontrol.studies.stability import default_workers
 from wtcontrol.studies.stability import main as stability
 
-GOAL_S = 15.0  # issue 13: the stability report
-BASELINE_S = 109.0  # issue 13's table: wall time before, one quiet run
+GOAL_S = 15.0  # the performance goal of the stability report
+BASELINE_S = 109.0  # wall time before the performance work, one quiet run
 
 
 def main(workers: int | None = None, out: str | None = None) -> dict:

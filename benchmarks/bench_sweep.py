@@ -1,4 +1,4 @@
-"""Throughput of a sweep of 600-s island cases (issue 7: 1000 cases within 10 minutes on
+"""Throughput of a sweep of 600-s island cases (1000 cases within 10 minutes on
 2 cores).
 
 The cases: wind seeds x {normal, extreme} x {mppt, f-reg, p-reg, c-reg} at beta0 3.3 deg
@@ -24,8 +24,8 @@ import time
 from wtcontrol.core.names import REGULATORS
 from wtcontrol.runs.sweep import run_sweep, sweep_from_mapping
 
-LIMIT_S = 600.0  # issue 7: 1000 cases within 10 minutes
-GOAL_S = 8.0  # issue 13: 1000 cases within 8 s on 2 cores
+LIMIT_S = 600.0  # the sweep requirement: 1000 cases within 10 minutes
+GOAL_S = 8.0  # the performance goal: 1000 cases within 8 s on 2 cores
 
 
 def spec_for(n_cases: int, duration: float = 600.0):
@@ -83,7 +83,7 @@ def main(n_cases: int = 100, workers: int | None = None, scheduler: str | None =
         print(f"CPU time (one process runs every case): {cpu:.1f} s, "
               f"{cpu / n * 1e3:.0f} ms per case (load {os.getloadavg()[0]:.1f})")
     print(f"-> 1000 cases: {per_1000:.0f} s (limit {LIMIT_S:.0f} s on 2 cores: "
-          f"{'met' if per_1000 <= LIMIT_S else 'NOT met'}; issue 13 goal {GOAL_S:.0f} s: "
+          f"{'met' if per_1000 <= LIMIT_S else 'NOT met'}; performance goal {GOAL_S:.0f} s: "
           f"{'met' if per_1000 <= GOAL_S else 'NOT met'})")
     return {"cases": n, "wall_s": wall, "per_1000_s": per_1000, "where": where,
             "status": status, "cpu_s": cpu if not scheduler else float("nan")}

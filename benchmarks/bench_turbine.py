@@ -1,4 +1,4 @@
-"""Speed of a 600-s closed-turbine-loop run with a 1-s wind series (issue: >= 300x real time).
+"""Speed of a 600-s closed-turbine-loop run with a 1-s wind series (goal: >= 300x real time).
 
 Prints, for each path, the wall time (median of repeats), the ratio to real time and the
 ratio to the python-control interconnected baseline in the same run, and the largest

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 06 · Bring your own regulator (issue 16)
+# # 06 · Bring your own regulator
 #
 # The thesis compares three regulators (Ch. 4). Any python-control system can take their
 # place: its inputs are published signals (`wtcontrol.signals`: `f`, `dfdt`, `P_g`, `omega`,

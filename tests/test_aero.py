@@ -1,4 +1,4 @@
-"""c_p surfaces (DESIGN.md "Turbine"; thesis Sec. 5.1, 6.2) and the Cp_Ct_Cq reader."""
+"""c_p surfaces (docs/model.md, Turbine; thesis Sec. 5.1, 6.2) and the Cp_Ct_Cq reader."""
 
 import numpy as np
 import pytest
@@ -90,14 +90,14 @@ def test_rosco_style_header(tmp_path):
 
 
 def _raw_fit(lam, beta):
-    """The analytic fit's formula without its softplus floor (DESIGN.md coefficients):
+    """The analytic fit's formula without its softplus floor (the coefficients of docs/model.md, Turbine):
     negative at high pitch, like the braking region of public rotor-performance tables."""
     x = 1.0 / lam - 0.035
     return 0.2861 * (116.0 * x - 0.02 * beta - 0.015 * beta**2.5 - 2.204) * np.exp(-17.51 * x)
 
 
 def test_negative_cp_entries_are_kept(tmp_path):
-    """Issue 12, item 6: negative c_p (aerodynamic braking) in a Cp_Ct_Cq table is kept,
+    """Negative c_p (aerodynamic braking) in a Cp_Ct_Cq table is kept,
     not floored to ~0: the nodes come back exactly, negative ones included, and the
     interpolant is negative between negative nodes."""
     lam = np.array([2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0])
@@ -150,7 +150,7 @@ def test_closed_loop_copes_with_braking_torque(tmp_path):
 
 
 def test_softplus_shortcut_is_the_full_formula_bit_for_bit():
-    """Far above the floor the compiled softplus returns x without exp and log1p (issue 13):
+    """Far above the floor the compiled softplus returns x without exp and log1p:
     the term it drops is below half an ulp of x, so the value is the full formula's."""
     import math
 

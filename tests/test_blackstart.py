@@ -283,7 +283,7 @@ def test_analysis_quick_writes_summary(tmp_path):
 
 
 # ------------------------------------------------------------------------------------------
-# Sec. 7.2.3 as the thesis describes it (issue 12, item 5)
+# Sec. 7.2.3 as the thesis describes it
 # ------------------------------------------------------------------------------------------
 def test_load_types_and_errors():
     from wtcontrol.models.blackstart import LOAD_TYPES, load_params
@@ -310,7 +310,7 @@ def test_ride_through_ensemble_setup():
         w = synthesise("normal", r["seed"], duration=160.0, farm=False, v_mean=9.6, band=None)
         assert r["wind_mean_ms"] == pytest.approx(float(np.mean(w.v)))
         assert r["rides_through"] == (r["status"] == "ok" and r["t_end_s"] >= 160.0 - 1e-6)
-    # seed 4 (coherent-field wind of issue 11): the wind is at 7.5 m/s at the trip, below
+    # seed 4 (the coherent-field wind): the wind is at 7.5 m/s at the trip, below
     # what the deloaded turbine needs to supply 1.49 MW even unpitched; the constant-torque
     # motor collapses the frequency
     r4 = e["rows"][1]

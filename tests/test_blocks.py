@@ -242,7 +242,7 @@ def test_set_point_gain_three_levels_and_limit():
 
 
 def test_set_point_falling_side_follows_drops_fully():
-    """Sec. 4.2.1 / issue 12, item 2: on a steep drop (D at d_min) P_set falls with P_g at
+    """Sec. 4.2.1: on a steep drop (D at d_min) P_set falls with P_g at
     k_fall_fast = 1, while a steep rise is still followed at k_fast = 0.3 only."""
     sp = SetPointParams()
     s = set_point(sp)

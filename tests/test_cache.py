@@ -1,4 +1,4 @@
-"""The compiled-code cache follows the sources (issue 10, item 1).
+"""The compiled-code cache follows the sources.
 
 A copy of the package is edited -- one constant in a kernel helper of another file than the
 kernel that calls it, the case numba's own ``cache=True`` misses -- and run in a fresh

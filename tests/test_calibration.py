@@ -1,4 +1,4 @@
-"""The one declared calibration (issue 11, item 4): T_w against the Sec. 6.3.1 MPPT nadir."""
+"""The one declared calibration: T_w against the Sec. 6.3.1 MPPT nadir."""
 
 from __future__ import annotations
 

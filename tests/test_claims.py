@@ -1,4 +1,4 @@
-"""The claim checker (issue 11, item 5): a claim whose shown numbers contradict its verdict
+"""The claim checker: a claim whose shown numbers contradict its verdict
 fails.  Hand-made rows here; every row the studies produce is checked in
 tests/test_reproduce.py (Ch. 6, Ch. 7, quick mode) and tests/test_statistics.py (over seeds).
 """
@@ -35,7 +35,7 @@ def test_verdict_contradicting_the_numbers_is_caught():
 
 
 def test_the_extreme_wind_row_of_the_issue_is_caught():
-    # issue 11, item 5: lower std shown for all three, "does not hold" decided by the
+    # lower std shown for all three, "does not hold" decided by the
     # unshown max |Δf|
     c = claim("extreme wind: all three regulators better than MPPT", "yes",
               "f-reg std 95 mHz; MPPT 0° 140 mHz", False,

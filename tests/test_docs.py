@@ -1,5 +1,5 @@
 """Every code block of README.md and every docstring example runs -- twice in one process,
-as a notebook cell that is run again would (issue 10, item 3)."""
+as a notebook cell that is run again would."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The individual-turbine farm (issue 11, item 3): ``build_island(farm="individual")``.
+"""The individual-turbine farm: ``build_island(farm="individual")``.
 
 Checks, with their tolerances:
 

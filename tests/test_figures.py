@@ -1,4 +1,4 @@
-"""The study figures an engineer would publish (issue 15, item 4): every axis a quantity and a
+"""The study figures an engineer would publish: every axis a quantity and a
 unit, legends off the data, distinct colours and line styles, named lines and colour bars."""
 
 import re

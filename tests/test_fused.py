@@ -1,5 +1,5 @@
-"""The fused forms of every study system against python-control's interconnected system
-(issue 7, point 1), and the solver policy of the fast path (point 2).
+"""The fused forms of every study system against python-control's interconnected system,
+and the solver policy of the fast path.
 
 Systems: the turbine, the 22 % and 36 % islands (each with every regulator) and the black
 start (mppt, f-reg).  Chain of checks, with stated tolerances:
@@ -268,7 +268,7 @@ def test_default_policy_within_the_frequency_bound_in_extreme_wind():
     """The default (BS23 at rtol 1e-5, steps ending on the wind samples) against DOP853 at
     rtol 1e-10 over the first 120 s of the extreme reference wind, c-reg on the 36 %
     island (the scan's worst kind of case): within 0.25 of the 1-mHz bound in frequency
-    (measured 2026-12-21: 0.04 mHz over the whole 600 s) and 0.1 % of the farm rating in
+    (0.04 mHz over the whole 600 s) and 0.1 % of the farm rating in
     wind power."""
     asm = build_island(regulator="c-reg", case="36%")
     inputs = island_inputs(asm, reference_series("extreme", duration=120.0))
@@ -313,7 +313,7 @@ def test_auto_method_for_individual_farms():
 
 def test_python_jacobian_equals_the_compiled_one(isl):
     """FusedSystem.jacobian (a Python loop over the compiled right-hand side, so that the
-    default run compiles no Jacobian kernel: issue 13, item 4) gives jac_fd's numbers."""
+    default run compiles no Jacobian kernel) gives jac_fd's numbers."""
     from wtcontrol.engine.jacobian import jac_fd
     from wtcontrol.simulation import prepare_inputs
 
@@ -329,7 +329,7 @@ def test_python_jacobian_equals_the_compiled_one(isl):
 
 
 def test_borrowed_views_read_and_write_the_array():
-    """wtcontrol._jit.borrow (the generated right-hand side slices borrowed arrays, issue 13):
+    """wtcontrol._jit.borrow (the generated right-hand side slices borrowed arrays):
     a view of the same memory, its slices read and write the caller's array."""
     from wtcontrol.runtime.jit import JIT, borrow
 

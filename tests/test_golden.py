@@ -1,4 +1,4 @@
-"""Golden traces of one case per study system (issue 10, item 9): a model change shows up
+"""Golden traces of one case per study system: a model change shows up
 as a diff, column by column, with the time of the first difference."""
 
 from __future__ import annotations

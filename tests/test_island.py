@@ -90,7 +90,7 @@ def test_power_balance_and_proportional_split(isl22, v):
     assert_allclose(share, share[0], rtol=1e-12)  # proportional to rating
     if v > 12.0:
         # full load: the farm's 60 MW (Sec. 6.1: "61.5 MVA or 60 MW", production set to
-        # 60 MW), not 1 pu of the 61.5 MVA base (issue 12, item 4)
+        # 60 MW), not 1 pu of the 61.5 MVA base
         assert op["P_wind"] == pytest.approx(60.0, rel=1e-9)
 
 
@@ -337,7 +337,7 @@ def test_hydro_parameter_override_and_typos(isl22):
 
 
 def test_set_point_follows_power_drops_in_the_normal_series():
-    """Sec. 4.2.1 (issue 12, item 2): "P_set also has to follow P_g adequately fast" when
+    """Sec. 4.2.1: "P_set also has to follow P_g adequately fast" when
     the wind falls.  P-reg, beta0 = 3.3 deg, the normal reference series: P_set stays more
     than 0.02 pu above P_g for less than 0.5 s and less than 0.0195 pu at most, and the rotor
     stays above its
@@ -360,11 +360,11 @@ def test_set_point_follows_power_drops_in_the_normal_series():
 
 
 def test_preg_pitch_gain_checked_on_the_nonlinear_model():
-    """Issue 12, item 3: the P-reg gains checked on the nonlinear island, and the linear
+    """The P-reg gains checked on the nonlinear island, and the linear
     model kept where it agrees.  Doubling the pitch-side gain (k_pp 45 -> 90 deg/pu at
     k_ps 0.3) drops the worst damping at 11 m/s, beta0 6 deg below 0.2 in every set-point
     linearisation (measured 0.19; 0.37 at the default), and the nonlinear pitch moves more
-    on both reference series: with the sourced wind of issue 11 (farm std 0.2-0.4 m/s, the
+    on both reference series: with the sourced wind (farm std 0.2-0.4 m/s, the
     extreme series below rated) travel 193 -> 240 deg (extreme, seed 115) and 25 -> 40 deg
     (normal) per 600 s -- 10 % is asked for (the runs are deterministic; the margin covers
     platform rounding); with the earlier, stronger series it hunted (107 -> 481 deg)."""

@@ -83,7 +83,7 @@ def test_pitch_pi_and_lag_between_limits(turbines):
 
 
 def test_full_load_pitch_is_a_pure_pi_on_the_limit_side(turbines):
-    """Full load (issue 12, item 1): the power order sits exactly on its limit (P_head = 0),
+    """Full load: the power order sits exactly on its limit (P_head = 0),
     so the gated leak is off on the limit-active side that the forward Jacobian takes: the
     pitch block linearises to (kp + ki/s) / (1 + s t_f), with no neutral mode."""
     pp = PitchParams()
@@ -133,7 +133,7 @@ def test_neutral_modes_are_held_and_reported(turbines):
 
 
 def test_branch_check_catches_a_crude_start(turbines):
-    """STYLE.md trap: from a crude guess find_operating_point lands off the branch."""
+    """docs/model.md, Linear analysis: from a crude guess find_operating_point lands off the branch."""
     asm = turbines["mppt"]
     prm = asm.check_params({"pitch_beta0": 3.3})
     x0, info = asm.equilibrium({"v": 13.0}, prm)
@@ -195,7 +195,7 @@ def test_island_loops_exist_and_regulator_break_is_consumer_specific(island_freg
 
 
 def test_one_finite_difference_jacobian(island_freg):
-    """Issue 15, item 2: one finite-difference Jacobian.  The generated module's ``jac_t``
+    """One finite-difference Jacobian.  The generated module's ``jac_t``
     (scipy's implicit methods), ``jac_fd`` / ``fd_jacobian_into`` (the Rosenbrock
     integrator) and ``linearize_fd`` (linear.py) give the same matrix to the last bit, and
     linear.py's models are python-control's ``linearize`` quotients to the last bit: the
@@ -327,7 +327,7 @@ def test_python_control_disagreements_are_the_w0_artefact(turbines):
     """control 0.10.2's polynomial path counts w = 0 as a phase crossover whenever L(0) is
     real and <= 0: with L(0) ~ 0 (loops whose integrators cancel at DC) the sign is rounding
     noise and it reports gain margins of 1e13-1e15 instead of inf; with L(0) -> -inf it
-    reports ~1e-14 (STYLE.md: infinite gain margins reported as tiny numbers).  Every
+    reports ~1e-14 (docs/model.md, Linear analysis: infinite gain margins reported as tiny numbers).  Every
     gain-margin disagreement with ours must be that artefact, and its frd path must agree."""
     for v in (6.0, 8.0, 11.0):
         opp = _op(turbines["mppt"], v, 3.3)
@@ -453,7 +453,7 @@ def test_stability_report_quick(tmp_path):
     from wtcontrol.examples import saturated_droop
     from wtcontrol.studies import stability
 
-    # with a user's control.tf (by factory name) and a user's control.nlsys (issue 16)
+    # with a user's control.tf (by factory name) and a user's control.nlsys
     res = stability.main(quick=True, out=tmp_path,
                          regulators=["wtcontrol.examples:synthetic_inertia",
                                      saturated_droop()])

@@ -193,7 +193,7 @@ def test_summary_without_reference_and_short_record() -> None:
 
 def test_summary_checks_once_and_the_metrics_still_check_alone() -> None:
     """summary checks its arrays once and lets the metrics it calls skip the same checks
-    (issue 13); the skip ends with the call: the metrics alone still reject bad input, and
+   ; the skip ends with the call: the metrics alone still reject bad input, and
     summary gives each metric's own value."""
     t = np.linspace(0.0, 100.0, 1001)
     f = 50.0 + 0.05 * np.sin(t / 3.0)

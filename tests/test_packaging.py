@@ -1,4 +1,4 @@
-"""What pyproject.toml promises a user (issue 15, item 5): the ``notebooks`` extra brings
+"""What pyproject.toml promises a user: the ``notebooks`` extra brings
 JupyterLab, so ``pip install -e ".[notebooks]" && jupyter lab`` opens the walk-throughs."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Parameter sets (STYLE.md "Parameters") and turbine TOML files."""
+"""Parameter sets (docs/model.md, Simulation and numerical choices) and turbine TOML files."""
 
 import numpy as np
 import pytest

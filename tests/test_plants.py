@@ -1,4 +1,4 @@
-"""Plant blocks of the island and the black start, block by block (issue 10, item 9):
+"""Plant blocks of the island and the black start, block by block:
 static maps, limits, the equilibrium formula, and the linearisation against the transfer
 function derived by hand from the docstring's equations."""
 

@@ -1,4 +1,4 @@
-"""Progress of long stages (issue 15, item 6): a bar on a terminal, one line per stage
+"""Progress of long stages: a bar on a terminal, one line per stage
 when piped."""
 
 from __future__ import annotations

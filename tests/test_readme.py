@@ -1,4 +1,5 @@
-"""The README's "Your own regulator" block runs (twice in one process: STYLE.md)."""
+"""The README's "Your own regulator" block runs (twice in one process: a second run must not
+depend on what the first left behind)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ def _block(title: str) -> str:
 
 def test_own_regulator_block_runs_twice():
     code = _block("Your own regulator")
-    assert len(code.strip().splitlines()) <= 10  # "the plug in ten lines" (issue 16)
+    assert len(code.strip().splitlines()) <= 10  # "the plug in ten lines"
     for _ in range(2):
         ns: dict = {}
         exec(compile(code, str(README), "exec"), ns)  # noqa: S102 - our own README

@@ -28,8 +28,7 @@ def out(run):
 
 
 def test_piped_progress_is_one_line_per_stage(run):
-    """Piped, ``wtcontrol reproduce`` logs one line per stage and draws no bar (issue 15,
-    item 6)."""
+    """Piped, ``wtcontrol reproduce`` logs one line per stage and draws no bar."""
     lines = run[1].splitlines()
     assert "\r" not in run[1]  # no tqdm redraws in a log
     stages = [ln for ln in lines if ln.startswith("wtcontrol: ")]
@@ -206,7 +205,7 @@ def test_report_embeds_every_figure_with_a_caption(out):
     # beside what it supports: Fig. 6.3 follows the Sec. 6.3 claims, before Sec. 6.4's
     assert (report.index("#### Sec. 6.3") < report.index("sec6_3/fig_6_3_frequency_mppt.png")
             < report.index("#### Sec. 6.4"))
-    assert "DESIGN" not in report  # the project has no DESIGN.md to cite
+    assert "DESIGN" not in report  # no citation of a file outside the repository
 
 
 def test_stability_disagreements_explained(out):
@@ -317,7 +316,7 @@ def test_claims_are_grouped_with_the_section_they_cite():
 
 
 def test_report_compares_aggregated_and_individual_farms(out):
-    # issue 11, item 3: both farms on the same seeds, for every regulator
+    # both farms on the same seeds, for every regulator
     report = (out / "report.md").read_text()
     assert "## Aggregated against individual turbines" in report
     s = json.loads((out / "farm" / "summary.json").read_text())
@@ -342,7 +341,7 @@ def test_report_compares_aggregated_and_individual_farms(out):
 
 
 def test_every_claim_agrees_with_its_shown_numbers(out):
-    # issue 11, item 5: each claim row's rule, recomputed from the values it shows, gives its
+    # each claim row's rule, recomputed from the values it shows, gives its
     # verdict -- Ch. 6 (single series) and Ch. 7 (the rows over seeds: test_statistics.py)
     from wtcontrol.studies.claims import check_claims
 

@@ -1,4 +1,4 @@
-"""Results as python-control results (issue 15, item 2) with unit-named columns (item 6):
+"""Results as python-control results with unit-named columns (item 6):
 :class:`wtcontrol.simulation.Result` is a ``control.TimeResponseData``."""
 
 from __future__ import annotations

@@ -1,9 +1,10 @@
-"""The robustness map (issue 14): design generator, verdict rule, crossover finder, least
+"""The robustness map: design generator, verdict rule, crossover finder, least
 deloading, sensitivity indices and a resumed tiny map."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -317,8 +318,8 @@ def test_publish_script_refuses_a_reduced_map_and_records_the_publication(tmp_pa
 
 
 def test_published_full_map_is_complete():
-    """The full map shipped with wtcontrol (wtcontrol/data/robustness_full.json): the
-    issue's >= 200 points x >= 20 seed pairs, every claim judged at every point, the
+    """The full map shipped with wtcontrol (wtcontrol/data/robustness_full.json): at least
+    200 points x 20 seed pairs, every claim judged at every point, the
     crossover from nearly every point x pair, both deloading bands over every point, and a
     publication record the report quotes."""
     import re
@@ -327,6 +328,10 @@ def test_published_full_map_is_complete():
 
     pub = study.published()
     assert pub is not None and pub["full"] is True and pub["quick"] is False
+    # it loads under the study's own name, and speaks of the project alone
+    assert pub["study"] == "robustness map"
+    text = (Path(study.__file__).parents[1] / "data" / study.PUBLISHED_NAME).read_text()
+    assert not re.search(r"[Ii]ssue \d|[Ss]ession", text)
     npts = len(pub["design"])
     assert npts >= 200 and pub["pairs"] >= 20
     assert {k: pub["settings"][k] for k in study.FULL} == study.FULL

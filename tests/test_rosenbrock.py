@@ -1,4 +1,4 @@
-"""The compiled Rosenbrock-W integrator ROS34PW2 of the fast path (issue 13, item 1)."""
+"""The compiled Rosenbrock-W integrator ROS34PW2 of the fast path."""
 
 from __future__ import annotations
 

@@ -49,7 +49,7 @@ def test_bad_scenarios(tmp_path, text, match):
 
 
 def test_unknown_parameter_in_scenario(tmp_path):
-    # caught when the file is read, naming the file and the [params] table (issue 10, item 8)
+    # caught when the file is read, naming the file and the [params] table
     with pytest.raises(ParameterError, match=r"s\.toml \[params\]: unknown parameter.*'reg_kfs'"):
         load_scenario(write(tmp_path, "duration = 10\n[params]\nreg_kfs = 1\n"))
 

@@ -1,4 +1,4 @@
-"""simulation.prepare_inputs' sampling (issue 13, item 2: vectorised, the same numbers)."""
+"""simulation.prepare_inputs' sampling (vectorised, the same numbers)."""
 
 from __future__ import annotations
 

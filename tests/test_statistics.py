@@ -1,4 +1,4 @@
-"""The statistical Chapter 6 (issue 7, points 4-5): quick mode, verdicts, Pareto, resume."""
+"""The statistical Chapter 6: quick mode, verdicts, Pareto, resume."""
 
 from __future__ import annotations
 
@@ -46,7 +46,7 @@ def test_every_claim_of_the_single_series_study_is_judged(quick):
     for c in res["claims"]:
         assert c["n"] == 4 and 0 <= c["holds"] <= 4 and c["verdict"] in VERDICTS
         assert c["fraction"] == pytest.approx(c["holds"] / 4)
-    # the verdict counts cover the validation rows only (issue 11, item 5)
+    # the verdict counts cover the validation rows only
     val = [c for c in res["claims"] if c["kind"] == "validation"]
     assert 0 < len(val) < len(texts)
     assert sum(res["verdict_counts"].values()) == len(val)
@@ -205,8 +205,8 @@ def _quick_design(out):
 
 
 def test_row_index_finds_the_rows_of_the_selection(quick):
-    # the claims over the seeds look their runs up in one index of the table (session 8:
-    # ~1300 boolean selections took ~2 s); every key finds exactly _select's rows
+    # the claims over the seeds look their runs up in one index of the table (~1300
+    # boolean selections took ~2 s); every key finds exactly _select's rows
     d, _ = _quick_design(quick[0])
     index = ch6_statistics._row_index(d)
     assert sum(len(v) for v in index.values()) == len(d)

@@ -1,4 +1,4 @@
-"""Sweeps (issue 7, point 3): the sweep file, local and Dask runs, resuming."""
+"""Sweeps: the sweep file, local and Dask runs, resuming."""
 
 from __future__ import annotations
 
@@ -152,7 +152,7 @@ def test_resume_after_deleting_results(local_run):
 
 def test_resume_recomputes_cases_of_other_code(tmp_path, capsys):
     """A case file written by wtcontrol code with another source fingerprint is recomputed
-    on resume (and counted), unless the user keeps it (issue 10, item 4)."""
+    on resume (and counted), unless the user keeps it."""
     spec_file = write(tmp_path, SWEEP.replace("stop = 2", "stop = 1"))
     out = tmp_path / "out"
     first = run_sweep(spec_file, out, workers=1, progress=False)
@@ -258,7 +258,7 @@ def test_a_case_that_raises_is_recorded_and_retried(tmp_path, monkeypatch):
 
 
 # ------------------------------------------------------------------------------------------
-# The table: units, messages, energy yield (issue 15, item 6); batches (issue 13, item 2)
+# The table: units, messages, energy yield; batches
 # ------------------------------------------------------------------------------------------
 def test_factor_columns_carry_their_units():
     from wtcontrol.runs.sweep import factor_column

@@ -1,4 +1,4 @@
-"""Tests for wtcontrol.testing (issue 16, item 4): each check passes where the requirement
+"""Tests for wtcontrol.testing: each check passes where the requirement
 holds, fails where it does not, and its message says what, by how much and when.  Hand-made
 traces with known answers; one island run for the stability check."""
 

@@ -1,4 +1,4 @@
-"""Results a user can trust (issue 10): an independent reference path, provenance and
+"""Results a user can trust: an independent reference path, provenance and
 permissions of result files, errors a user can act on, the public API on every call."""
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ def test_steady_state_at_rated_wind(asm):
 
 
 def test_farm_capped_at_60_MW_in_wind_above_rated():
-    """Issue 12, item 4: a gust above rated wind gives the farm 60 MW, never 61.5 MW."""
+    """A gust above rated wind gives the farm 60 MW, never 61.5 MW."""
     from wtcontrol.models.island import build_island, island_inputs
 
     isl = build_island()
@@ -185,7 +185,7 @@ def test_result_dataframe_and_names(asm):
     assert res.meta["versions"]["control"] == ct.__version__
 
 
-# -- full-load equilibrium and the pitch hand-over (issue 12, item 1) -------------------------
+# -- full-load equilibrium and the pitch hand-over -------------------------
 def _table_config(tmp_path):
     """A Cp_Ct_Cq turbine: a table sampled from another c_p shape (stronger pitch terms) on
     a coarse grid, read back through the Cp_Ct_Cq reader."""
@@ -213,7 +213,7 @@ def _rated_pitch(cfg, v):
 
 @pytest.mark.parametrize("which", ["thesis", "table"])
 def test_full_load_has_no_steady_error(which, tmp_path):
-    """Done criterion of issue 12, item 1: after a step into full load the pitch settles at
+    """After a step into full load the pitch settles at
     the c_p surface's own rated-speed, rated-power pitch within 0.02 deg and omega within
     0.1 % of rated.  (The always-on leak of before left 0.8-1.3 % overspeed and up to
     0.13 deg pitch error, because x_int/t_leak had to be balanced by ki domega.)"""

@@ -1,4 +1,4 @@
-"""A turbine described as its datasheet describes it (issue 15, item 1): the shipped
+"""A turbine described as its datasheet describes it: the shipped
 IEA-15-240-RWT file (ROSCO turbine_params names, physical units) reaches the steady
 operating points it must, and bad files are refused naming the file and the key."""
 

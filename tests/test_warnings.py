@@ -1,4 +1,4 @@
-"""No warning is silenced wholesale (issue 10, item 6): python-control's warnings in the
+"""No warning is silenced wholesale: python-control's warnings in the
 margin cross-check and in assembling a system reach the user."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Local worker processes (issue 10, item 5): a safe start method, one BLAS thread each."""
+"""Local worker processes: a safe start method, one BLAS thread each."""
 
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ def _pid() -> int:
 def test_shared_pool_serves_every_study_from_one_set_of_workers() -> None:
     """Inside shared_pool (wtcontrol reproduce) each process_pool is a view of one pool: the
     same worker processes serve every view, a view's shutdown leaves the pool running, and
-    outside the block process_pool starts its own workers again (issue 13)."""
+    outside the block process_pool starts its own workers again."""
     from concurrent.futures import ProcessPoolExecutor
 
     with _workers.shared_pool(2):

@@ -245,7 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised in the main thread (``kill``, a batch system's time limit), so that
     a command stops as on Ctrl-C: its worker processes are stopped
-    (:func:`wtcontrol._workers.terminate`) and no partial result file is left."""
+    (:func:`wtcontrol.runtime.workers.terminate`) and no partial result file is left."""
 
 
 def _on_sigterm(signum, frame):

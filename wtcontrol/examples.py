@@ -1,4 +1,4 @@
-"""Worked examples of a user's own regulator (issue 16, item 3), as importable factories:
+"""Worked examples of a user's own regulator, as importable factories:
 a scenario or sweep file names them ``regulator = "wtcontrol.examples:synthetic_inertia"``.
 
 * :func:`synthetic_inertia` -- the textbook fast-frequency response the thesis does not
@@ -105,7 +105,7 @@ def loopshaped_droop(gm_target: float = LS_GM_TARGET, case: str = "22%", v: floa
     (the hydro governor mode, ~0.3 rad/s at 9 m/s on the 22 % island), t_m = 0.05 s is the
     measurement lag, and k is set so that the loop opened at the frequency into the
     regulator has the gain margin ``gm_target`` (default 2.5, 8 dB) -- margins from
-    :func:`wtcontrol.linear.margins` (frequency response, not polynomials).  The pitch side
+    :func:`wtcontrol.analysis.linear.margins` (frequency response, not polynomials).  The pitch side
     gets the same shape scaled by 50 deg/pu (f-reg's K_fp/K_fs ratio is 62.5: chosen
     smaller, the pitch side is the stronger one near rated).
 

@@ -4,7 +4,7 @@ Each study's ``report_section`` embeds a figure beside the table or claim it sup
 :func:`figure_md` (a relative image link and an italic caption line); :func:`write_report`
 writes ``report.md`` and ``report.html`` -- the same text rendered by markdown-it-py
 (CommonMark + tables), every image inlined as a base64 ``data:`` URI, each figure in a
-``<figure>`` with its ``<figcaption>`` -- both atomically (:mod:`wtcontrol.io`).
+``<figure>`` with its ``<figcaption>`` -- both atomically (:mod:`wtcontrol.runtime.files`).
 
 A link to a picture that does not exist is an error naming the link, never a broken image.
 """

@@ -1,4 +1,4 @@
-"""Assertions for users' own tests (issue 16, item 4): write pytest tests of a regulator
+"""Assertions for users' own tests: write pytest tests of a regulator
 against grid-code style requirements.
 
 Each ``check_*`` returns a :class:`Check` -- true when the requirement holds, with a message
@@ -13,7 +13,7 @@ that says what was measured, against which limit, by how much it fails and when 
         assert_nadir_above(res, 49.0)
 
 Frequencies in Hz, powers as the result holds them, fractions 0-1 (percent only in the
-messages).  Metrics are those of :mod:`wtcontrol.metrics` (piecewise-linear traces).
+messages).  Metrics are those of :mod:`wtcontrol.analysis.metrics` (piecewise-linear traces).
 """
 
 from __future__ import annotations
@@ -139,7 +139,7 @@ def check_nadir_above(res, limit_Hz: float) -> Check:
 
 def check_rocof_below(res, limit_Hz_per_s: float, window: float = 0.5) -> Check:
     """The largest |df/dt| over a sliding ``window`` [s] (least-squares slope,
-    :func:`wtcontrol.metrics.rocof_max`) stays at or below ``limit_Hz_per_s``."""
+    :func:`wtcontrol.analysis.metrics.rocof_max`) stays at or below ``limit_Hz_per_s``."""
     t, f = _tf(res)
     r = metrics.rocof_max(t, f, window)
     # when: the window with the steepest slope (the same regression, located)
@@ -183,10 +183,10 @@ def check_stable(asm_or_opp, inputs: Mapping[str, float] | None = None, *,
                  gm: float = 2.0, pm_deg: float = 30.0, loops: Iterable[str] | None = None,
                  params: Mapping[str, Any] | None = None) -> Check:
     """The closed loop at the operating point is stable, and every active loop (default
-    :func:`wtcontrol.linear.standard_loops`; or the names in ``loops``) has gain margin at
+    :func:`wtcontrol.analysis.linear.standard_loops`; or the names in ``loops``) has gain margin at
     least ``gm`` [-] and phase margin at least ``pm_deg`` [deg].
 
-    ``asm_or_opp``: an :class:`~wtcontrol.linear.OperatingPoint`, or an Assembly with
+    ``asm_or_opp``: an :class:`~wtcontrol.analysis.linear.OperatingPoint`, or an Assembly with
     ``inputs`` (and ``params``).  The message names each failing loop, its margin, the
     shortfall and the crossover frequency, and the unstable eigenvalues if any.
     """

@@ -1,19 +1,19 @@
-"""The island's one declared calibration (issue 11, item 4): T_w against the Sec. 6.3.1 nadir.
+"""The island's one declared calibration: T_w against the Sec. 6.3.1 nadir.
 
 Knob
     The water starting time T_w of every hydro unit, with the governor gains recomputed by the
-    rule they come from (:func:`wtcontrol.plants.hydro.kundur_gains`, M = 5.26 s).  Nothing else
+    rule they come from (:func:`wtcontrol.models.plants.hydro.kundur_gains`, M = 5.26 s).  Nothing else
     is tuned to the thesis's island results: the wind is fixed from its sources first
-    (:data:`wtcontrol.wind.NORMAL_TURBULENCE`, the coherent farm field).
+    (:data:`wtcontrol.models.wind.NORMAL_TURBULENCE`, the coherent farm field).
 Anchor
-    MPPT at the thesis's "0 deg" (beta0 = -1 deg, :data:`wtcontrol.scenario.THESIS_OFFSETS`) in
+    MPPT at the thesis's "0 deg" (beta0 = -1 deg, :data:`wtcontrol.runs.scenario.THESIS_OFFSETS`) in
     normal wind, 22 % island, 600 s, dips to about 49.6 Hz (thesis Sec. 6.3.1): here the
     *median* nadir over the 50 seeds 0-49 of the normal kind.
 Method
     Brent's method on median_nadir(T_w) - 49.6 Hz over T_w in [1, 3] s, to 1 ms in T_w; each
     evaluation is 50 island runs on the fast path (~0.05 s each).
 Result
-    :data:`wtcontrol.plants.hydro.T_W_CALIBRATED` (the default T_w) and :data:`RESULT`.
+    :data:`wtcontrol.models.plants.hydro.T_W_CALIBRATED` (the default T_w) and :data:`RESULT`.
 
 The reference series are then chosen to be representative, not for their events: the seed
 whose MPPT "0 deg" nadir at the calibrated T_w is the 50-seed median (of the two middle seeds
@@ -52,8 +52,8 @@ RESULT: dict[str, Any] = {
     "nadir_5_95_Hz": [49.487, 49.687],
     "bracket_median_Hz": {"1.0": 49.866, "3.0": 49.383},
 }
-"""What :func:`calibrate` found (``python -m wtcontrol.calibration``, 2026-12-15); the default
-:data:`~wtcontrol.plants.hydro.T_W_CALIBRATED` is this T_w rounded to 2.2 s.  The median moves
+"""What :func:`calibrate` found (``python -m wtcontrol.analysis.calibration``); the default
+:data:`~wtcontrol.models.plants.hydro.T_W_CALIBRATED` is this T_w rounded to 2.2 s.  The median moves
 ~0.23 Hz per second of T_w near the solution."""
 
 
@@ -68,7 +68,7 @@ def mppt_nadirs(t_w: float | None = None, seeds: Iterable[int] = CALIBRATION_SEE
                 kind: str = "normal", duration: float = 600.0,
                 method: str = "coherent") -> dict[int, float]:
     """Nadir [Hz] of MPPT "0 deg" in the 22 % island per seed (fast path), at ``t_w`` [s]
-    with the gains by :func:`~wtcontrol.plants.hydro.kundur_gains` (default: the defaults)."""
+    with the gains by :func:`~wtcontrol.models.plants.hydro.kundur_gains` (default: the defaults)."""
     from ..core.names import THESIS_OFFSETS
     from ..models.island import build_island, island_inputs
     from ..models.wind import synthesise
@@ -116,7 +116,7 @@ def calibrate(seeds: Sequence[int] = CALIBRATION_SEEDS, target: float = ANCHOR["
 
 def reference_seeds(t_w: float | None = None) -> dict[str, Any]:
     """The representative reference seeds: per kind, the median seed
-    (:func:`~wtcontrol.wind.median_seed`) of the MPPT "0 deg" nadir over the 50 seeds (normal
+    (:func:`~wtcontrol.models.wind.median_seed`) of the MPPT "0 deg" nadir over the 50 seeds (normal
     0-49, extreme 100-149).  A normal seed qualifies only if its single-turbine series
     (``normal_turbine``) stays in the normal band; otherwise the qualifying seed nearest the
     median is taken."""

@@ -3,15 +3,16 @@ gains opened at a named signal, margins, modes and root loci (thesis Ch. 3-4, 6)
 
 Operating points
     :func:`operating_point` starts ``control.find_operating_point`` from the assembly's
-    analytic equilibrium (``asm.equilibrium``; STYLE.md: a crude guess lands on a wrong
-    branch) and checks the branch it found (:func:`check_turbine_branch`: partial load,
-    speed limit, full load).  *Neutral modes* -- directions along which the model has a
-    continuum of equilibria, seen as zero eigenvalues -- are detected from the null space of
-    the Jacobian and handled by holding one state per mode at its conventional value (the
-    variable set point ``pset_P_set`` = P_g, Sec. 4.2.1; the pitch integral
-    ``pitch_x_int`` = 0 when the pitch integral does not leak, t_leak = 0) and dropping one
-    dependent equation (``find_operating_point``'s ``ix``/``idx``).  They are reported, never hidden:
-    :attr:`OperatingPoint.neutral` names them and :func:`modes` flags their eigenvalues.
+    analytic equilibrium (``asm.equilibrium``; a crude guess lands on a wrong branch:
+    docs/model.md, Linear analysis) and checks the branch it found
+    (:func:`check_turbine_branch`: partial load, speed limit, full load).  *Neutral modes*
+    -- directions along which the model has a continuum of equilibria, seen as zero
+    eigenvalues -- are detected from the null space of the Jacobian and handled by holding
+    one state per mode at its conventional value (the variable set point ``pset_P_set`` =
+    P_g, Sec. 4.2.1; the pitch integral ``pitch_x_int`` = 0 when the pitch integral does not
+    leak, t_leak = 0) and dropping one dependent equation (``find_operating_point``'s
+    ``ix``/``idx``).  They are reported, never hidden: :attr:`OperatingPoint.neutral` names
+    them and :func:`modes` flags their eigenvalues.
 
 Linear models
     :func:`linearize` linearises the fused ``nlsys`` (``asm.fused_nlsys``, same names as
@@ -36,7 +37,7 @@ Margins
     From the frequency response on a dense logarithmic grid, crossings bracketed on the
     grid and refined on the exact response (:func:`margins`); python-control's
     ``stability_margins`` goes through transfer-function polynomials and is wrong on
-    systems of 30+ states (STYLE.md), so it is only a cross-check (:func:`ct_margins`).
+    systems of 30+ states (docs/model.md, Linear analysis), so it is only a cross-check (:func:`ct_margins`).
 
 Modes and root loci
     Eigenvalues of the closed state-space matrix with damping, frequency and participation
@@ -194,7 +195,7 @@ def _rhs(asm, x, u, params, packed: np.ndarray | None = None) -> np.ndarray:
 def _fd(asm, x, u, p, out_idx=None, ncol: int | None = None, eps: float = _EPS) -> np.ndarray:
     """``[[A, B], [C, D]]`` of the fused system at (x, u), packed parameters ``p``, outputs
     the signals ``out_idx``, first ``ncol`` columns (default the states), by the package's
-    one finite-difference Jacobian :func:`wtcontrol.fused.fd_partials_into` with
+    one finite-difference Jacobian :func:`wtcontrol.engine.jacobian.fd_partials_into` with
     python-control's absolute step ``eps`` (negative: backward differences): compiled on
     the assembly's generated right-hand side, or its plain-Python form where a block runs
     Python functions (a user's nlsys)."""
@@ -261,7 +262,7 @@ def operating_point(asm, inputs: Mapping[str, float], params: Mapping[str, Any] 
     Parameters
     ----------
     asm : Assembly
-        From :func:`wtcontrol.systems.build_turbine` or another builder.
+        From :func:`wtcontrol.models.turbine.build_turbine` or another builder.
     inputs : dict
         A value for every external input, e.g. ``{"v": 8.0}`` or ``{"v": 8.0, "f": 1.0}``.
     params : dict, optional
@@ -494,7 +495,7 @@ def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None
 
     The block's inputs at ``opp`` are gathered from the fused output evaluation; each block's
     kernels are differentiated by the package's one finite-difference Jacobian
-    (:func:`wtcontrol.fused.fd_partials_into`, as plain Python on the block's kernels) with
+    (:func:`wtcontrol.engine.jacobian.fd_partials_into`, as plain Python on the block's kernels) with
     python-control's step: the same quotients as ``control.linearize`` of the block.
     ``sides`` and ``setpoint_mode`` as in :func:`linearize` (state names with the block
     prefix).
@@ -666,7 +667,7 @@ class Loop:
 
 INACTIVE_GAIN = 1e-6
 """Largest |L| [-] of a loop counted as open (no loop).  Chosen in the gap measured over the
-full stability report (2026-12-15, 359 loops at 96 operating points): loops cut by an active
+full stability report (359 loops at 96 operating points): loops cut by an active
 limit keep |L| ~ 1e-9 from the finite-difference Jacobian's round-off (they were reported
 with gain margins of 2e10), every other loop reaches max |T| >= 1.8e-3 -- three decades on
 either side of this threshold."""
@@ -741,7 +742,7 @@ def standard_loops(asm) -> dict[str, tuple[str, list[str] | None]]:
             out[f"{reg} P"] = ("P_g", [reg] + (["pset"] if "pset" in names else []))
     user = asm.meta.get("user_regulator")
     if user is not None:
-        # a user's regulator (issue 16): opened at each signal it reads that a block makes
+        # a user's regulator: opened at each signal it reads that a block makes
         # (the frequency reaches it directly, or through the RoCoF meter)
         for sig in user.inputs:
             src = "f" if sig == "dfdt" else sig

@@ -37,7 +37,7 @@ __all__ = [
 
 
 #: arrays :func:`summary` has checked (ids, for the duration of its call in this thread):
-#: the metrics it calls do not check the same 6000-sample arrays again (issue 13)
+#: the metrics it calls do not check the same 6000-sample arrays again
 _CHECKED = threading.local()
 
 

@@ -1,4 +1,4 @@
-"""The robustness map's library (issue 14): the uncertain parameters the thesis leaves open,
+"""The robustness map's library: the uncertain parameters the thesis leaves open,
 designs over them, the model overrides of a design point, the verdict rule, Sobol indices,
 the crossover finder and the least-deloading search.
 
@@ -116,7 +116,7 @@ PARAMETERS: tuple[UncertainParameter, ...] = (
         "chosen among stable settings: K_p and K_i by Kundur's rule times 0.6-1.4; the "
         "linearised 22 % and 36 % islands are stable at every corner of "
         "(T_w 1-3 s, scale 0.6-1.4, inertia x0.8-1.6, D 0-2) (checked with "
-        "wtcontrol.island.linearize_island, 2026-12-15; x1.6 destabilises the 36 % island at "
+        "wtcontrol.models.island.linearize_island; x1.6 destabilises the 36 % island at "
         "T_w 3 s, inertia x1.6, D 0)", 0.01),
     UncertainParameter(
         "ti", "normal-wind turbulence intensity", round(_ti("C", "expected"), 4),
@@ -139,7 +139,7 @@ PARAMETERS: tuple[UncertainParameter, ...] = (
         "D = 1-2 (% load per % frequency)", 0.05),
     UncertainParameter(
         "wind_share", "wind share", 0.15, 0.45, "-", 61.5 / 285.0,
-        "issue 14: 15-45 % around the thesis's 22 % and 36 % (Secs. 6.1, 6.5); realised by "
+        "chosen: 15-45 % around the thesis's 22 % and 36 % (Secs. 6.1, 6.5); realised by "
         "scaling the farm rating in the 22 % island (share = S_farm / 285 MVA; the load and "
         "the six units unchanged)", 0.05, used_in="crossover"),
 )
@@ -202,7 +202,7 @@ def model_overrides(point: Mapping[str, float], case: str = "22%") -> dict[str, 
     """The island parameter overrides (``h{i}_t_w``, ``h{i}_kp``, ``h{i}_h_inertia``,
     ``isl_ki``, ``isl_d_load``) of a design point for island ``case``.
 
-    The gains are Kundur's (:func:`~wtcontrol.plants.hydro.kundur_gains`) at the point's T_w
+    The gains are Kundur's (:func:`~wtcontrol.models.plants.hydro.kundur_gains`) at the point's T_w
     and the 22 % island's mechanical starting time M = 5.26 s times ``inertia_scale`` -- the
     governors are tuned once for the full island, as the default model's are, also when units
     are out of service (the 36 % case) -- times ``gov_scale``.  Missing entries take their

@@ -2,9 +2,9 @@
 
 Each block reads its parameters from python-control's ``params`` dict under a prefix
 (``pitch_kp``, ``speed_ki``, ...): python-control merges all blocks' params into one flat
-dict, so prefixes keep them apart (STYLE.md, "Parameters").  A :class:`ParamSet` knows its
-prefix, checks every value against its allowed range on creation, and converts to and
-from such dicts and TOML tables, rejecting unknown keys.
+dict, so prefixes keep them apart (docs/model.md, Simulation and numerical choices).  A
+:class:`ParamSet` knows its prefix, checks every value against its allowed range on
+creation, and converts to and from such dicts and TOML tables, rejecting unknown keys.
 
 Sources: ``"thesis Sec. x.y"`` where the thesis fixes a value, ``"chosen: ..."`` with the
 reason where it does not, or a public reference.
@@ -132,7 +132,7 @@ class TurbineParams(ParamSet):
 
     Rated mechanical power is 1 pu of the per-unit base ``s_base_MVA``: the thesis's
     1.83 MW at 9.6 m/s (Sec. 7.2) is 0.595 pu of 3.075 MVA, so the base of one turbine is
-    61.5/20 MVA (DESIGN.md).  The radius follows from rated power at rated wind with
+    61.5/20 MVA (docs/model.md, Units and bases).  The radius follows from rated power at rated wind with
     c_p,n (eq. 2.4); rated speed from the tip-speed limit (Sec. 5.1).
     """
 
@@ -220,7 +220,7 @@ _NOT_GIVEN = 0.0  # optional datasheet values: 0 = not given (the controller's d
 
 @dataclass(frozen=True)
 class TurbineDatasheet(ParamSet):
-    """A turbine as its datasheet describes it (issue 15, item 1), with the names of ROSCO's
+    """A turbine as its datasheet describes it, with the names of ROSCO's
     ``turbine_params`` where they exist (``rated_rotor_speed``, ``rated_power``,
     ``v_rated``, ``v_min``, ``v_max``, ``rotor_inertia``, ``max_pitch_rate``; units as
     in ROSCO's ``toolbox_schema.yaml``: rad/s, W, m/s, kg m^2, rad/s) plus rotor radius,
@@ -459,7 +459,7 @@ class PitchParams(ParamSet):
     time constant ``t_int``.  ``antiwindup = 1`` adds tracking anti-windup from the output
     limiter (not in the thesis; to show what it changes).  The hand-over to the speed
     controller below rated is the gated leak ``t_leak``/``leak_band`` (see
-    :mod:`wtcontrol.blocks.pitch`).
+    :mod:`wtcontrol.models.blocks.pitch`).
     """
 
     prefix: ClassVar[str] = "pitch"
@@ -485,7 +485,8 @@ class PitchParams(ParamSet):
                            "negative while beta sits at 0 (Sec. 6.3.1)", -90.0, 0.0)
     int_max: float = param(30.0, "deg", "chosen: upper integrator limit = beta_max", 0.0, 90.0)
     t_int: float = param(0.2, "s", "chosen: back-calculation time of the integrator limits "
-                         "(a clamp wrecks the solvers, STYLE.md)", 1e-3, 10.0)
+                         "(a clamp wrecks the solvers: docs/model.md, Simulation and "
+                         "numerical choices)", 1e-3, 10.0)
     antiwindup: float = param(0.0, "-", "chosen: 0 = thesis (integrator limits only), "
                               "1 = tracking anti-windup from the output limiter", 0.0, 1.0)
     t_aw: float = param(1.0, "s", "chosen: tracking time of the optional anti-windup",
@@ -498,7 +499,7 @@ class PitchParams(ParamSet):
         "wind (measured: 4.8 deg and 92 % power at 12 m/s after 13 m/s). The leak acts only "
         "while P_head > 0 (partial load), so beta returns to beta0 there, and is off at full "
         "load, so omega = omega_max and P = p_max exactly (an always-on leak left 0.8-1.3 % "
-        "overspeed and up to 0.13 deg pitch error, issue 12)", 0.0, 1e5)
+        "overspeed and up to 0.13 deg pitch error)", 0.0, 1e5)
     leak_band: float = param(
         0.02, "pu", "chosen: power-order headroom P_head over which the leak fades in "
         "(clip(P_head / leak_band, 0, 1)); 2 % of the base: full leak in the speed-limit "
@@ -553,14 +554,14 @@ class RegulatorParams(ParamSet):
     k_ps: float = param(0.3, "pu/pu", "chosen (wtcontrol/studies/stability.py): speed-side P-reg gain; "
                         "larger, it fights the speed PI at the speed limit with the pitch on "
                         "its limit (P-reg worst damping 0.38 at 0.3, 0.18 at 2.4, 0.25 at 0; "
-                        "c-reg 0.30 at 0.3, 0.29 at 0.5). Checked on the nonlinear island (issue 12, "
+                        "c-reg 0.30 at 0.3, 0.29 at 0.5). Checked on the nonlinear island ("
                         "reference series, beta0 3.3/6 deg, new falling-side set point): "
                         "0.15-1.2 change std f by < 3 % with k_pp = 45", 0.0, 1e3)
     k_pp: float = param(45.0, "deg/pu", "chosen (wtcontrol/studies/stability.py): pitch-side P-reg "
                         "gain, 4.5 deg per 0.1 pu excess power; worst damping 0.38 and phase "
                         "margins >= 48 deg at 45 (0.30 / 41 deg at 60, 0.19 at 90); std f in "
                         "the normal wind 185 mHz (190 at 22.5, 209 without). Kept after a check on the "
-                        "nonlinear island (issue 12; 22 % island, reference series, beta0 3.3/"
+                        "nonlinear island (22 % island, reference series, beta0 3.3/"
                         "6 deg, falling-side set point): k_pp 90 with k_ps 1.2 lowers std f "
                         "5-11 % (normal 3.3 deg 161 -> 153 mHz, extreme 318 -> 292 mHz) but "
                         "deepens the nadir by 0.05-0.14 Hz (extreme 48.25 -> 48.13 Hz) and costs "
@@ -580,7 +581,7 @@ class RegulatorParams(ParamSet):
 @dataclass(frozen=True)
 class RocofParams(ParamSet):
     """The rate-of-change-of-frequency measurement ``dfdt`` offered to a user's regulator
-    (issue 16): a filtered derivative s / (1 + s t_f) of the frequency."""
+   : a filtered derivative s / (1 + s t_f) of the frequency."""
 
     prefix: ClassVar[str] = "rocof"
 
@@ -622,8 +623,8 @@ class SetPointParams(ParamSet):
     k_fall_slow: float = param(
         1.0, "-", "chosen: falling side (P_g below P_set and falling), every |D| level: "
         "follow drops fully (Sec. 4.2.1: 'P_set also has to follow P_g adequately fast'). "
-        "Measured on the reference series, 22 % island, beta0 3.3/6 deg, P-reg and c-reg "
-        "(issue 12): with the rising side's levels (1, 0.6, 0.3) P_set stayed > 0.02 pu "
+        "Measured on the reference series, 22 % island, beta0 3.3/6 deg, P-reg and c-reg: "
+        "with the rising side's levels (1, 0.6, 0.3) P_set stayed > 0.02 pu "
         "above P_g for 240-400 s of 600 s (max 0.09-0.39 pu), the regulator spending the "
         "reserve (P-reg normal 3.3 deg: 4.04 MWh instead of 3.87); with 1 at every level "
         "23-60 s (max 0.04-0.21 pu), std f 185 -> 161 mHz (normal, P-reg 3.3 deg) and "

@@ -2,8 +2,8 @@
 
 Blocks name their inputs and outputs from this table, once; systems are connected by
 matching names.  Per-unit turbine quantities are on the turbine (or aggregated farm)
-base: power on S_n (3.075 MVA per turbine, 61.5 MVA for the farm, DESIGN.md "Units and
-bases"), speed on the rated rotor speed omega_n.  Island powers are in MW.  Frequency is
+base: power on S_n (3.075 MVA per turbine, 61.5 MVA for the farm; docs/model.md, Units and
+bases), speed on the rated rotor speed omega_n.  Island powers are in MW.  Frequency is
 per unit of 50 Hz inside the model, Hz at the edges.
 """
 

@@ -3,9 +3,9 @@
 The thesis's figures are missing from its text; these pictures are generated from the model so
 that they cannot drift from it:
 
-* **System diagrams** (Figs. 3.1, 6.1, 7.1) come from an :class:`~wtcontrol.systems.Assembly`:
+* **System diagrams** (Figs. 3.1, 6.1, 7.1) come from an :class:`~wtcontrol.models.turbine.Assembly`:
   one box per block (name, states, parameter count), one arrow per connection resolved by
-  signal name and labelled ``name [unit]`` (:func:`wtcontrol.signals.unit`), the external
+  signal name and labelled ``name [unit]`` (:func:`wtcontrol.core.signals.unit`), the external
   inputs on the left, the exposed outputs on the right.  Layout: longest-path layers from the
   inputs after the feedback edges are removed (depth-first from the inputs, or named
   feedback signals); feedback edges are routed below the boxes, long forward edges above.
@@ -13,8 +13,8 @@ that they cannot drift from it:
   internal chain of each block (curve, PI, x omega, low-pass, limiter ...) from a small
   declarative description in :mod:`wtcontrol.diagrams.figures`.  The interface -- input and
   output signals with units, states, parameter names with values, units and sources -- is
-  generated from the :class:`~wtcontrol.blocks.BlockSpec` and the
-  :class:`~wtcontrol.params.ParamSet` dataclasses; the description is checked against them
+  generated from the :class:`~wtcontrol.models.blocks.BlockSpec` and the
+  :class:`~wtcontrol.core.params.ParamSet` dataclasses; the description is checked against them
   (:func:`check_block_figure`): every element's parameters and states must exist in its
   block, every input, output, state and parameter of the block must appear (or be declared
   as shown elsewhere), so a renamed signal or parameter fails loudly instead of leaving a

@@ -1,4 +1,4 @@
-"""System-level diagrams (Figs. 3.1, 6.1, 7.1) from an :class:`~wtcontrol.systems.Assembly`:
+"""System-level diagrams (Figs. 3.1, 6.1, 7.1) from an :class:`~wtcontrol.models.turbine.Assembly`:
 the graph (one node per block or collapsed group, one edge per signal resolved by name), a
 layered layout (longest-path layers after the feedback edges are removed), channel and lane
 routing of forward, long and feedback edges, and the drawing.
@@ -510,7 +510,7 @@ def assembly_signature(asm, groups: dict[str, Sequence[str]] | None = None,
 def assembly_diagram(asm, title: str = "", subtitle: str = "",
                      groups: dict[str, Sequence[str]] | None = None,
                      feedback: Iterable[str] = ()) -> Figure:
-    """Draw ``asm`` (an :class:`~wtcontrol.systems.Assembly`) as a block diagram.
+    """Draw ``asm`` (an :class:`~wtcontrol.models.turbine.Assembly`) as a block diagram.
 
     ``groups`` collapses named sets of blocks into one box (its interface: the signals that
     cross the group's boundary).  ``feedback`` names signals to draw as feedback (below)

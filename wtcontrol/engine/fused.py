@@ -1,11 +1,12 @@
 """The fused fast path: one right-hand side that evaluates every block once, in order.
 
 python-control's interconnected system resolves the static connections on every
-right-hand-side call (each output function runs several times per call; PERFORMANCE.md:
-~150 of ~210 us).  Here the connection structure is resolved once, when the system is
-assembled: blocks without feedthrough give their outputs from their states, blocks with
-feedthrough follow in dependency order (an algebraic loop is an error), then every block's
-update runs on its gathered inputs.  The same compiled kernels as the blocks are called.
+right-hand-side call (each output function runs several times per call: most of the call's
+time; docs/model.md, Simulation and numerical choices).  Here the connection structure is
+resolved once, when the system is assembled: blocks without feedthrough give their outputs
+from their states, blocks with feedthrough follow in dependency order (an algebraic loop is
+an error), then every block's update runs on its gathered inputs.  The same compiled kernels
+as the blocks are called.
 
 Two forms:
 
@@ -18,11 +19,11 @@ Two forms:
 
 The fast path's integrators -- :func:`dp5` (Dormand-Prince 5(4) with dense output,
 terminal monitors and a stiffness test), the default Bogacki-Shampine 3(2) of
-:mod:`wtcontrol.bs23` and the Rosenbrock-W of :mod:`wtcontrol.rosenbrock`, all with this
-signature -- and the finite-difference Jacobian :func:`jac_fd` are compiled once for every
-assembly: they take the generated module's ``rhs_c`` as a numba
-first-class function (a plain dispatcher argument would make numba compile, and not cache,
-a copy per assembly).
+:mod:`wtcontrol.engine.integrators.bs23` and the Rosenbrock-W of
+:mod:`wtcontrol.engine.integrators.rosenbrock`, all with this signature -- and the
+finite-difference Jacobian :func:`jac_fd` are compiled once for every assembly: they take
+the generated module's ``rhs_c`` as a numba first-class function (a plain dispatcher
+argument would make numba compile, and not cache, a copy per assembly).
 """
 
 from __future__ import annotations
@@ -112,7 +113,7 @@ class FusedSystem:
         numbers), as a loop in Python over the compiled right-hand side: ~0.1 ms, for
         one-off uses such as the step cap at each segment start -- and it compiles nothing
         beyond the right-hand side (the first run of a new user does not wait for
-        :func:`jac_fd`'s compilation, issue 13, item 4)."""
+        :func:`jac_fd`'s compilation)."""
         x = np.array(x, dtype=float)
         u = np.empty(U.shape[0])
         interp_rows(float(t), tu, U, u)
@@ -123,7 +124,7 @@ class FusedSystem:
         return dp5(self.rhs_c, *args)
 
     def ros34pw2(self, *args):
-        """The compiled Rosenbrock-W integrator (:mod:`wtcontrol.rosenbrock`) on this
+        """The compiled Rosenbrock-W integrator (:mod:`wtcontrol.engine.integrators.rosenbrock`) on this
         system's right-hand side (same arguments as :meth:`dp5`, ``stiff_step`` being the
         number of steps a Jacobian is reused)."""
         from .integrators.rosenbrock import ros34pw2
@@ -131,7 +132,7 @@ class FusedSystem:
         return ros34pw2(self.rhs_c, *args)
 
     def bs23(self, *args):
-        """The compiled Bogacki-Shampine 3(2) integrator (:mod:`wtcontrol.bs23`) on this
+        """The compiled Bogacki-Shampine 3(2) integrator (:mod:`wtcontrol.engine.integrators.bs23`) on this
         system's right-hand side (same arguments as :meth:`dp5`)."""
         from .integrators.bs23 import bs23
 

@@ -24,7 +24,7 @@ def fd_partials_into(rhs, x, u, p, w, f0, y0, out_idx, ncol, h_abs, J, xj, uj, f
     divided by the step actually taken (scipy's rule).  ``xj``, ``uj``, ``fj`` are work
     buffers (``uj`` may be ``u`` itself when ``ncol <= x.size``).  Used by
     :func:`fd_jacobian_into` (the Rosenbrock integrator, :func:`jac_fd`), by
-    :func:`linearize_fd` (:mod:`wtcontrol.linear`) and, as plain Python, for blocks
+    :func:`linearize_fd` (:mod:`wtcontrol.analysis.linear`) and, as plain Python, for blocks
     that run Python functions."""
     nx = x.size
     ny = out_idx.size
@@ -60,7 +60,7 @@ def fd_jacobian_into(rhs, t, x, f0, tu, U, p, w, u, J, xj, fj):
     """Forward-difference Jacobian d rhs/dx at (t, x) into ``J``, given f0 = rhs(t, x); one
     right-hand side per state (``u``, ``xj``, ``fj`` are work buffers): the inputs
     interpolated at ``t``, then :func:`fd_partials_into` on the states.  Shared by
-    :func:`jac_fd` and the Rosenbrock integrator (:mod:`wtcontrol.rosenbrock`)."""
+    :func:`jac_fd` and the Rosenbrock integrator (:mod:`wtcontrol.engine.integrators.rosenbrock`)."""
     interp_rows(t, tu, U, u)
     fd_partials_into(rhs, x, u, p, w, f0, f0, np.empty(0, np.int64), x.size, 0.0, J, xj, u,
                      fj)

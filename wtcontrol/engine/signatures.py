@@ -33,7 +33,7 @@ if JIT:
         """A kernel with an explicit signature, compiled (or loaded from numba's disk
         cache) on its first call rather than when wtcontrol is imported: a command that
         never runs it -- the Rosenbrock integrator when DP5 is used, the integrators in
-        ``wtcontrol stability`` -- does not pay for it (issue 13, item 4)."""
+        ``wtcontrol stability`` -- does not pay for it."""
 
         def __init__(self, sig, func):
             self.sig = sig
@@ -42,7 +42,7 @@ if JIT:
             self.__name__ = func.__name__
             self._disp = None
 
-        #: the name under which a helper process may compile it (:mod:`wtcontrol._precompile`)
+        #: the name under which a helper process may compile it (:mod:`wtcontrol.runtime.precompile`)
         precompiled_as: str | None = None
 
         @property

@@ -2,13 +2,13 @@
 
 A block is described once by a :class:`BlockSpec`: its kernels ``update(x, u, p, dx)`` and
 ``output(x, u, p, y)`` (pure functions of float arrays, compiled by
-:func:`wtcontrol._jit.kernel`), its state, input and output names (from
-:mod:`wtcontrol.signals`), the ordered parameter keys that make up the kernel's parameter
+:func:`wtcontrol.runtime.jit.kernel`), its state, input and output names (from
+:mod:`wtcontrol.core.signals`), the ordered parameter keys that make up the kernel's parameter
 vector ``p`` and whether the outputs depend on the inputs directly (feedthrough).
 
 :func:`make_block` turns the spec into a python-control nonlinear I/O system whose
 ``params`` are the prefixed keys; the spec stays attached as ``sys.wt_spec`` so that the
-fused fast path (:mod:`wtcontrol.fused`) can call the same kernels.
+fused fast path (:mod:`wtcontrol.engine.fused`) can call the same kernels.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ class BlockSpec:
     #: work values the output kernel leaves for the update kernel [count]: the output
     #: kernel then writes ``len(outputs) + scratch`` values, and the update kernel is given
     #: the last ``scratch`` of them in place of the inputs -- for a block whose update needs
-    #: what its output computed (the individual farm, :mod:`wtcontrol.farm`, which would
+    #: what its output computed (the individual farm, :mod:`wtcontrol.models.farm`, which would
     #: otherwise evaluate every turbine's outputs twice per right-hand side)
     scratch: int = 0
 
@@ -62,7 +62,7 @@ def pack(params: Mapping[str, Any], keys: Sequence[str]) -> np.ndarray:
     A missing key is a ``KeyError`` naming it (never a silent default).
     """
     # numbers straight into one list (an array per key cost ~2.5 us each, ~0.3 ms per
-    # island run and 8 % of the stability report; issue 13); arrays flattened into it
+    # island run and 8 % of the stability report); arrays flattened into it
     vals: list[float] = []
     for k in keys:
         try:

@@ -4,7 +4,7 @@ Two kinds of surface, both packed into one flat float vector that the compiled k
 :func:`cp_eval` reads (so that the same kernel serves the python-control blocks and the
 fused fast path):
 
-* :func:`analytic_surface` -- the fit of DESIGN.md "Turbine": with x = 1/lambda - 0.035,
+* :func:`analytic_surface` -- the fit of docs/model.md, Turbine: with x = 1/lambda - 0.035,
   c_p = c1 (c2 x - c3 beta - k beta^2.5 - c4) exp(-c5 x), c1 = 0.2861, c2 = 116,
   c3 = 0.02, k = 0.015, c4 = 2.204, c5 = 17.51.  It meets the thesis's anchors
   c_p,max = 0.50 at lambda = 9 (beta = 0) and c_p(80/12, 0) = 0.4254 (Sec. 5.1), and falls
@@ -50,14 +50,14 @@ __all__ = [
 
 #: coefficients of the analytic fit: (c1, c2, c3, k, c4, c5, x-offset, exponent)
 ANALYTIC_COEFFS = {
-    "c1": (0.2861, "DESIGN.md: fit to the thesis anchors"),
-    "c2": (116.0, "DESIGN.md"),
-    "c3": (0.02, "DESIGN.md: linear pitch term, monotonic shape"),
-    "k": (0.015, "DESIGN.md: beta^2.5 term, meets 95 %/80 % energy at 3.3/6.0 deg"),
-    "c4": (2.204, "DESIGN.md"),
-    "c5": (17.51, "DESIGN.md"),
-    "x0": (0.035, "DESIGN.md: x = 1/lambda - 0.035"),
-    "expo": (2.5, "DESIGN.md"),
+    "c1": (0.2861, "docs/model.md, Turbine: fit to the thesis anchors"),
+    "c2": (116.0, "docs/model.md, Turbine"),
+    "c3": (0.02, "docs/model.md, Turbine: linear pitch term, monotonic shape"),
+    "k": (0.015, "docs/model.md, Turbine: beta^2.5 term, meets 95 %/80 % energy at 3.3/6.0 deg"),
+    "c4": (2.204, "docs/model.md, Turbine"),
+    "c5": (17.51, "docs/model.md, Turbine"),
+    "x0": (0.035, "docs/model.md, Turbine: x = 1/lambda - 0.035"),
+    "expo": (2.5, "docs/model.md, Turbine"),
 }
 _KIND_ANALYTIC = 0.0
 _KIND_TABLE = 1.0
@@ -120,7 +120,7 @@ def _softplus(x, s):
     r = x / s
     if r > 40.0:
         # s log1p(exp(-r)) < x exp(-r) / r < 1e-19 x: below half an ulp of x, so x + it
-        # rounds to x exactly -- the same value without the exp and log1p (issue 13)
+        # rounds to x exactly -- the same value without the exp and log1p
         return x
     if x > 0.0:
         return x + s * math.log1p(math.exp(-r))

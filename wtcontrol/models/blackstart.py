@@ -25,7 +25,7 @@ inertia)::
              |                   --> omega_sg
              +--> [UF relay lag] --> f_relay (frequency-collapse monitor)
 
-Base changes are the explicit gain blocks drawn above (DESIGN.md "Units and bases").
+Base changes are the explicit gain blocks drawn above (docs/model.md, Units and bases).
 
 External inputs: ``v`` [m/s], ``breaker`` [-] (1 closed, 0 open; give it as steps so that
 the integration restarts at the trip) and ``T_load`` [pu of the motor's torque base] (the

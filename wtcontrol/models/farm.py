@@ -1,8 +1,8 @@
-"""An individual-turbine wind farm as one block (issue 11, item 3; thesis Sec. 3.3, Ch. 8).
+"""An individual-turbine wind farm as one block (thesis Sec. 3.3, Ch. 8).
 
 The thesis aggregates the 20 turbines of its farm into one scaled turbine (Sec. 3.3) and
 names individual turbines as future work (Ch. 8).  :func:`individual_farm` is that farm: ``n``
-copies of the closed turbine loop of :func:`wtcontrol.systems.turbine_blocks`
+copies of the closed turbine loop of :func:`wtcontrol.models.turbine.turbine_blocks`
 (aerodynamics, rotor, converter, speed and pitch controllers and the regulator), each with
 its own states and its own wind input ``t{k}_v``, summed into ``P_wind``::
 
@@ -20,7 +20,7 @@ own power.  Every turbine is the thesis turbine in per unit, on the base S_farm 
 turbine, behaves exactly as the aggregated farm.
 
 Compiled form: the n turbines are one block whose kernels loop over the turbines and call
-the generated fused module of one turbine (:class:`wtcontrol.fused.Layout`) on each slice
+the generated fused module of one turbine (:class:`wtcontrol.engine.layout.Layout`) on each slice
 of the state.  The code, and numba's compile time, do not grow with n (the fully unrolled
 assembly of 20 x 7 blocks took ~60 s to compile, this takes a few seconds once per
 regulator and machine).  All turbines share one parameter set (the aggregated turbine's

@@ -16,7 +16,7 @@ Cases (Sec. 6.1, 6.5):
   active-power balance); 60 MW of wind is 22 % of the installed capacity.
 * ``"36%"``: G2 and G5 out, 169 MVA, E_k = 428 MWs, load 143 MW (+ 70 Mvar).
 
-Initial state (the thesis's ``optpow`` step, DESIGN.md): the turbine's analytic equilibrium
+Initial state (the thesis's ``optpow`` step; docs/model.md, Island grid): the turbine's analytic equilibrium
 at v(0), P_wind(0) = S_farm P_g(0); the hydro units share P_load(0) - P_wind(0) in proportion
 to rating (gates, water columns and the shared integral at the common per-unit loading);
 f = 1.  Every block starts in equilibrium: a run with constant inputs stays flat.
@@ -68,7 +68,7 @@ __all__ = [
 ]
 
 #: wind-farm models of :func:`build_island`: the aggregated turbine of Sec. 3.3 (the thesis's)
-#: or every turbine with its own controllers and wind (Ch. 8's future work, issue 11 item 3)
+#: or every turbine with its own controllers and wind (Ch. 8's future work)
 FARM_MODELS = ("aggregated", "individual")
 
 

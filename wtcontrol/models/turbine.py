@@ -74,7 +74,7 @@ __all__ = [
 
 
 def resolve_regulator(regulator) -> str | UserRegulator:
-    """One of :data:`REGULATORS`, or a user's regulator (issue 16): a python-control system
+    """One of :data:`REGULATORS`, or a user's regulator: a python-control system
     (``StateSpace``, ``TransferFunction``, ``NonlinearIOSystem``), a :class:`UserRegulator`
     or ``"module:factory"`` naming an importable factory that returns one."""
     if isinstance(regulator, str):

@@ -112,9 +112,7 @@ REFERENCE_SEEDS: dict[str, int] = {"normal": 29, "extreme": 115}
 middle seeds of 50, the one with the higher nadir) of the MPPT "0 deg" nadir (22 % island,
 calibrated T_w) over the 50 candidates (normal: nadir 49.601 Hz, median 49.600 Hz, the other
 middle seed 11 at 49.599 Hz; extreme: 48.128 Hz, median 48.121 Hz, the other middle seed 125
-at 48.114 Hz -- 125 was the upper one before the controller changes of issue 12); from
-:func:`wtcontrol.calibration.reference_seeds`.  Before issue 11: 40 and 145, chosen for their
-gust-then-drop events."""
+at 48.114 Hz); from :func:`wtcontrol.analysis.calibration.reference_seeds`."""
 
 GAP_FACTOR = 10.0
 """A time step larger than this many median steps is reported as a gap."""
@@ -651,7 +649,7 @@ NORMAL_TURBULENCE = Turbulence("NTM", "B", "expected")
 """The normal series' turbulence: IEC 61400-1 ed. 3, NTM, category B (medium, I_ref 0.14),
 *expected* value of sigma_1 = I_ref (0.75 V_hub + 3.8) (6.3.1.3): sigma 1.42 m/s, TI 16.8 % at
 8.5 m/s.  Source: the expected (mean) sigma of the middle IEC category -- a typical value, not
-the 90 % design quantile that the NTM uses for loads (which gave TI 22 % before, issue 11).
+the 90 % design quantile that the NTM uses for loads (which gave TI 22 % before).
 The cited range of normal-wind TI at 8.5 m/s is class C expected (14.4 %) to class A 90 %
 (22.5 %)."""
 

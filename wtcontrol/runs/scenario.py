@@ -130,7 +130,7 @@ class Scenario:
             if not (isinstance(self.regulator, str) and ":" in self.regulator):
                 raise ParameterError(f"scenario {self.name!r}: regulator = "
                                      f"{self.regulator!r}; allowed {REGULATORS} or "
-                                     "'module:factory' (a user's regulator, issue 16)")
+                                     "'module:factory' (a user's regulator)")
             if not self.pitch_regulated:
                 raise ParameterError(f"scenario {self.name!r}: pitch_regulated = false is the "
                                      "Sec. 6.6 switch of the thesis's regulators; a user's "

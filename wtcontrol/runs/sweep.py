@@ -1,11 +1,11 @@
 """Sweeps: the product of named factors, run locally on all cores or on a Dask cluster,
-resumable, with one tidy table of metrics (issue 7, point 3).
+resumable, with one tidy table of metrics.
 
 The thesis drew each Chapter 6 conclusion from one 10-minute wind series.  A sweep runs
 the same cases over many wind realisations, turbulence levels, wind shares, gains and pitch
 offsets: every combination of the listed factor values becomes one
-:class:`~wtcontrol.scenario.Scenario` (so a case means what it means everywhere else) and
-is run by :func:`~wtcontrol.scenario.run_scenario` on the compiled fast path.
+:class:`~wtcontrol.runs.scenario.Scenario` (so a case means what it means everywhere else) and
+is run by :func:`~wtcontrol.runs.scenario.run_scenario` on the compiled fast path.
 
 Sweep file (TOML; every key is checked, unknown keys and bad values are errors naming the
 file and the key)::
@@ -42,11 +42,11 @@ case that two of them produce is run once.  Factor names: the scenario's ``syste
 ``regulator``, ``case`` (alias ``wind_share``), ``beta0``, ``duration``,
 ``pitch_regulated``; the wind's ``seed``, ``kind``, ``v_mean``, ``i_ref``, ``v_ave``, ``c``,
 ``farm``, ``ti``, ``turb_class``, ``percentile``, ``method``, ``spacing_m`` (the farm row's
-turbine spacing, :func:`wtcontrol.wind.farm_layout`); and any parameter of the
+turbine spacing, :func:`wtcontrol.models.wind.farm_layout`); and any parameter of the
 assembled system.
 
 Results: ``<out>/cases/<case-id>.json`` -- one file per case, written atomically when the
-case finishes, with its factors, status, events and metrics (:func:`wtcontrol.metrics.summary`
+case finishes, with its factors, status, events and metrics (:func:`wtcontrol.analysis.metrics.summary`
 plus the wind statistics).  The case id is a hash of the case's resolved settings, so a
 sweep run again -- after being killed, or with more seeds added -- skips every case whose
 file exists and loses nothing.  At the end ``<out>/results.parquet`` and
@@ -489,7 +489,7 @@ def run_case(case: Mapping[str, Any], assemblies: dict | None = None) -> dict[st
 def run_cases(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Run a batch of cases in this process, in order, and return their records (one per
     case, as :func:`run_case`).  The batch shares one set of assemblies: cases of the same
-    system, regulator and island case build it once (issue 13, item 2)."""
+    system, regulator and island case build it once."""
     assemblies: dict = {}
     return [run_case(c, assemblies) for c in batch]
 
@@ -644,7 +644,7 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
 
 
 def _run_local(jobs: list[dict], workers: int | None, record) -> None:
-    """Local worker processes (:func:`wtcontrol._workers.process_pool`), each given
+    """Local worker processes (:func:`wtcontrol.runtime.workers.process_pool`), each given
     batches of cases (:func:`run_cases`); one process runs the cases itself, recording
     each as it finishes."""
     from concurrent.futures import as_completed

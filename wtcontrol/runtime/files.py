@@ -31,7 +31,7 @@ def file_mode() -> int:
 
 
 def provenance() -> dict[str, str]:
-    """The wtcontrol version and source fingerprint (:func:`wtcontrol.cache.fingerprint`)
+    """The wtcontrol version and source fingerprint (:func:`wtcontrol.runtime.cache.fingerprint`)
     and the versions of the libraries that shape a result (found once per process: a
     sweep case asked twice, ~1 ms each; a fresh dict every call)."""
     return dict(_provenance())

@@ -2,13 +2,13 @@
 
 Every block's update and output arithmetic is a pure function of plain float arrays
 ``(x, u, p, out)`` -- states, inputs, parameter vector, output buffer -- decorated with
-:func:`kernel`.  The python-control wrappers in :mod:`wtcontrol.blocks` and
-:mod:`wtcontrol.plants` call the kernels; the fused fast path (:mod:`wtcontrol.fused`)
+:func:`kernel`.  The python-control wrappers in :mod:`wtcontrol.models.blocks` and
+:mod:`wtcontrol.models.plants` call the kernels; the fused fast path (:mod:`wtcontrol.engine.fused`)
 calls the very same functions from one generated right-hand side.
 
 numba compiles a kernel on its first call and caches the machine code on disk
 (``cache=True``) in the user cache, under the fingerprint of every wtcontrol source file
-and of the numba/numpy/Python versions (:mod:`wtcontrol.cache`): numba alone only notices
+and of the numba/numpy/Python versions (:mod:`wtcontrol.runtime.cache`): numba alone only notices
 edits to the file that defines a function, not to the functions it calls elsewhere, and it
 would write into the package tree.  A new process pays the compile once per fingerprint.
 Set ``WTCONTROL_NO_JIT=1`` to run the plain Python functions (for debugging or
@@ -38,10 +38,10 @@ if JIT:
     def inline_kernel(func):
         """Compile ``func`` (a :func:`kernel` or a plain function) to be inlined into its
         callers at numba's IR level (``inline="always"``).  The fused right-hand side
-        (:mod:`wtcontrol.fused`) calls each block kernel on slices of its state, signal and
+        (:mod:`wtcontrol.engine.fused`) calls each block kernel on slices of its state, signal and
         parameter vectors; as separate calls every slice costs an atomic reference count
         increment and decrement, ~70 of them per island evaluation (847 ns); inlined, the
-        compiler drops them (227 ns, the same results bit for bit; issue 13)."""
+        compiler drops them (227 ns, the same results bit for bit)."""
         return numba.njit(inline="always", cache=True, nogil=True)(
             getattr(func, "py_func", func))
 
@@ -52,12 +52,12 @@ if JIT:
     def borrow(typingctx, arr):
         """``arr`` as a view without its memory-info pointer (compiled code only).
 
-        The generated right-hand side (:mod:`wtcontrol.fused`, :mod:`wtcontrol.farm`) hands
+        The generated right-hand side (:mod:`wtcontrol.engine.fused`, :mod:`wtcontrol.models.farm`) hands
         each inlined block kernel slices of its state, signal and parameter vectors; a slice
         of a borrowed array carries a null memory-info pointer, so its reference count
         increments and decrements are no-ops the compiler removes (those numba cannot
         prune across the kernels' branches: 240 -> 212 ns per island evaluation, the same
-        results bit for bit; issue 13).  Safe only where the caller keeps ``arr`` alive for
+        results bit for bit).  Safe only where the caller keeps ``arr`` alive for
         as long as the view is used and the view is never returned or stored: inside one
         generated function call.
         """

@@ -1,23 +1,23 @@
-"""Compile the shared integrator in a second process on a cold cache (issue 13, item 4).
+"""Compile the shared integrator in a second process on a cold cache.
 
 A new user's first simulation compiles two large kernels one after the other: the system's
-generated right-hand side (``rhs_c``, :mod:`wtcontrol.fused`) and the integrator that runs it
-(BS23, :mod:`wtcontrol.bs23`, shared by every system).  Neither needs the other to compile
+generated right-hand side (``rhs_c``, :mod:`wtcontrol.engine.fused`) and the integrator that runs it
+(BS23, :mod:`wtcontrol.engine.integrators.bs23`, shared by every system).  Neither needs the other to compile
 (the integrator takes the right-hand side as a first-class function), so on a cold cache
-the first :class:`~wtcontrol.fused.FusedSystem` of a process starts this module as a helper
+the first :class:`~wtcontrol.engine.fused.FusedSystem` of a process starts this module as a helper
 process (``python -m wtcontrol.runtime.precompile bs23``) that compiles BS23 into numba's on-disk
 cache while this process compiles the right-hand side; this process waits for the helper
 before its first call of BS23 and then loads it from the cache, and compiles the output
 evaluation while the helper is still at work (before the run rather than after it).
-Measured on the 2-core machine (``benchmarks/bench_cold.py``, paired with
-``WTCONTROL_PRECOMPILE=0``, 2026-12-22): the first 600-s island run 0.70-0.88x of the
-one-process cold start, ``wtcontrol demo --quick`` 0.84-1.02x (its turbine compiles quickly
-and the helper's own start is then on the critical path), for ~2-3 s more CPU (the helper
-imports wtcontrol).  A process that will run
+``benchmarks/bench_cold.py`` times it against the one-process cold start
+(``WTCONTROL_PRECOMPILE=0``; the figures are in ``benchmarks/README.md``): it shortens the first
+600-s island run, less so ``wtcontrol demo --quick`` (its turbine compiles quickly and the
+helper's own start is then on the critical path), for ~2-3 s more CPU (the helper imports
+wtcontrol).  A process that will run
 only DP5 (an individual farm of 10 or more turbines) has BS23 compiled for nothing, once.
 
 * Once per cache: a marker ``<cache>/compiled/bs23`` (the cache folder is per source
-  fingerprint, :mod:`wtcontrol.cache`) says that BS23 is in this cache; it is written by
+  fingerprint, :mod:`wtcontrol.runtime.cache`) says that BS23 is in this cache; it is written by
   the helper, or by this process after its first call.  Only one helper runs per cache: the
   process that starts it holds ``bs23.lock`` (created exclusively, with its process id)
   until the helper ends; another process that finds the lock waits for that helper instead

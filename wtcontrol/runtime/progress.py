@@ -1,4 +1,4 @@
-"""Progress of long stages (issue 15, item 6): a bar in a terminal, one line per stage when
+"""Progress of long stages: a bar in a terminal, one line per stage when
 the output is piped or logged.
 
 * :func:`bar` -- a ``tqdm`` bar on a terminal (``sys.stderr`` is a TTY); disabled when the

@@ -177,7 +177,7 @@ def terminate_all() -> None:
     """:func:`terminate` every pool this process started: the command line's last word on
     Ctrl-C or SIGTERM, which may arrive anywhere (also between starting a pool and the
     ``try`` that would stop it), and of the cold-start compile helper
-    (:mod:`wtcontrol._precompile`) if one is running."""
+    (:mod:`wtcontrol.runtime.precompile`) if one is running."""
     import sys
 
     for pool in list(_POOLS):

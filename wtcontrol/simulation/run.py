@@ -50,11 +50,10 @@ DP5_METHOD = "DP5"
 BS23_METHOD = "BS23"
 #: the compiled integrator of the fast path (see :class:`SolverPolicy`)
 COMPILED_METHOD = BS23_METHOD
-#: individual farms of at least this many turbines run the compiled DP5 under "auto"
-#: (measured, 600-s 22 % island, normal wind, rtol 1e-6, 2026-12-15: BS23 / DP5 wall
-#: 23.7 / 29.4 ms at 1 turbine, 71 / 79 ms at 5, 155 / 151 ms at 10, 317 / 306 ms at 20,
-#: 885 / 794 ms at 50 -- each turbine in its own turbulence, the steps are held by
-#: accuracy, not stability, and the fifth order takes half BS23's steps)
+#: individual farms of at least this many turbines run the compiled DP5 under "auto": each
+#: turbine in its own turbulence, the steps are held by accuracy, not stability, and the
+#: fifth order takes half BS23's steps (``benchmarks/bench_farm.py``; the wall times by
+#: farm size are in ``benchmarks/README.md``)
 DP5_FROM_TURBINES = 10
 #: the compiled linearly implicit integrator (Rosenbrock-W, :mod:`wtcontrol.rosenbrock`)
 ROSENBROCK_METHOD = "ROS34PW2"
@@ -64,7 +63,7 @@ _IMPLICIT = ("LSODA", "BDF", "Radau")
 #: default relative tolerance by method (``SolverPolicy.rtol`` None); every other method
 #: 1e-6.  BS23 1e-5: with its steps ending on the input samples its frequency error over
 #: the 16 cases of ``bench_accuracy.py`` is 0.064 mHz at 1e-5 (bound 1 mHz), below the
-#: 0.092 mHz it had at 1e-6 when it stepped across the samples (2026-12-21), for 2/3 of the
+#: 0.092 mHz it had at 1e-6 when it stepped across the samples, for 2/3 of the
 #: evaluations in extreme wind (see :class:`SolverPolicy`)
 DEFAULT_RTOL = {BS23_METHOD: 1e-5}
 
@@ -554,7 +553,7 @@ def _sample(t, v, tu):
     """Sample (t, v) -- which may hold duplicated times at jumps -- at ``tu``.  Where ``tu``
     holds a time twice, the first takes the left limit and the second the right limit."""
     # vectorised (one searchsorted per side for the whole grid, not a Python loop over
-    # samples: ~6 ms of a 600-s island case before, issue 13 item 2)
+    # samples: ~6 ms of a 600-s island case before)
     first_dup = np.r_[np.diff(tu) == 0, False]
     i = np.where(first_dup, np.searchsorted(t, tu, side="left"),
                  np.searchsorted(t, tu, side="right") - 1)

@@ -1,4 +1,4 @@
-"""Aggregated against individual turbines (issue 11, item 3; thesis Sec. 3.3, Ch. 8).
+"""Aggregated against individual turbines (thesis Sec. 3.3, Ch. 8).
 
 The thesis runs its 60 MW farm as one aggregated turbine (Sec. 3.3) and names individual
 turbines as future work (Ch. 8).  This study runs both on the same coherent wind fields:

@@ -14,7 +14,7 @@ Studies (each writes ``<out>/<study>/summary.json`` and its figures):
 
 Each claim of Secs. 6.3-6.6 and Ch. 8 is judged by a stated, quantitative rule and
 reported as holds / does not hold, beside the thesis's figure.  Our wind series are
-synthetic (IEC Kaimal, DESIGN.md), not the thesis's measured ones, so numbers differ.
+synthetic (IEC Kaimal; docs/model.md, Wind), not the thesis's measured ones, so numbers differ.
 
 "Smoother frequency" is judged on the standard deviation of the frequency over the run
 and on the largest deviation from 50 Hz, peaks and dips apart where the thesis names them;

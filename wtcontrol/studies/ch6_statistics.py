@@ -1,16 +1,16 @@
-"""The statistical Chapter 6: the thesis's comparisons over many wind series (issue 7,
-points 4 and 5; thesis Secs. 6.3-6.6, Tables 6.2-6.3, Ch. 8 and the open question of
+"""The statistical Chapter 6: the thesis's comparisons over many wind series (thesis
+Secs. 6.3-6.6, Tables 6.2-6.3, Ch. 8 and the open question of
 Sec. 8.1).
 
 The thesis drew every Chapter 6 conclusion from one normal and one extreme 10-minute wind
 series.  Here each case runs on ``N_SEEDS`` (50) seeded synthetic series of each kind
 (IEC 61400-1 Kaimal, NTM "normal" and ETM "extreme", rotor- and farm-filtered:
-:func:`wtcontrol.wind.synthesise`), 600 s each, through :func:`wtcontrol.sweep.run_sweep`
+:func:`wtcontrol.models.wind.synthesise`), 600 s each, through :func:`wtcontrol.runs.sweep.run_sweep`
 on all cores.  Seeds: normal 1000, 1001, ... (those whose series stays in the normal band,
 4-12 m/s, below rated: Sec. 6.4.1), extreme 2000, 2001, ...; both ranges are disjoint from
 the seeds scanned to pick the reference series (0-49, 100-149), so the sample is not
 selected.  Pitch offsets: the thesis's "0°" is beta0 = -1 (its default controller,
-:data:`wtcontrol.scenario.THESIS_OFFSETS`).
+:data:`wtcontrol.runs.scenario.THESIS_OFFSETS`).
 
 For every case: median and 5-95 % range over the seeds of the energy yield (relative to
 MPPT at 0° on the same series, same island), the frequency nadir, the time outside
@@ -115,7 +115,7 @@ def gain_params(reg: str, scale: float) -> dict[str, float]:
 
 
 def sweep_mapping(n_seeds: int, duration: float) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The sweep (as a mapping for :func:`wtcontrol.sweep.sweep_from_mapping`) and the
+    """The sweep (as a mapping for :func:`wtcontrol.runs.sweep.sweep_from_mapping`) and the
     seed lists."""
     seeds_n, rejected = normal_seeds(n_seeds, duration)
     seeds_x = list(range(EXTREME_SEED0, EXTREME_SEED0 + n_seeds))
@@ -349,7 +349,7 @@ def claims_over_seeds(d, seeds: dict[str, list[int]]) -> dict[str, Any]:
                          "n": n, "holds": k, "fraction": k / n, "p_holds": p_hold,
                          "p_fails": p_fail, "verdict": v, "lean": lean,
                          "ours": f"{k}/{n}", "values": {"k": k, "n": n}, "rule": VERDICT_RULE})
-    counts: dict[str, int] = {}  # validation rows only (issue 11, item 5)
+    counts: dict[str, int] = {}  # validation rows only
     for r in rows:
         if r["kind"] == "validation":
             counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1

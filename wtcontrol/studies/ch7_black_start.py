@@ -28,7 +28,7 @@ runs use the first 200 s of the scaled series and a few seeds.  A seeded stand-i
 (:func:`stand_in_wind`) can be passed instead of the reference series.
 
 Motor load: constant torque as in the thesis (Sec. 7.2.1), or a fan-type load T ~ omega^2
-(``load="fan"``, beyond the thesis; :data:`wtcontrol.blackstart.LOAD_TYPES`).
+(``load="fan"``, beyond the thesis; :data:`wtcontrol.models.blackstart.LOAD_TYPES`).
 
 Run: ``python wtcontrol/studies/ch7_black_start.py [--quick] [--out results]``.
 """
@@ -203,7 +203,7 @@ def match_load_at_trip(asm: Assembly, wind, t_trip: float = T_TRIP,
     transition when disconnecting the synchronous generator".  Before the trip the SG
     holds the frequency, so the turbine's power at ``t_trip`` hardly depends on the load
     torque: run 0 - ``t_trip`` with the SG connected, take the turbine's power there, set
-    the torque at which the motor draws it (:func:`~wtcontrol.blackstart.torque_for_power`)
+    the torque at which the motor draws it (:func:`~wtcontrol.models.blackstart.torque_for_power`)
     and repeat until |P_sg(t_trip)| < ``tol_MW``.
     """
     t0, v0 = wind if not np.isscalar(wind) else (np.array([0.0]), np.array([wind]))
@@ -240,7 +240,7 @@ def run_case(spec: CaseSpec, wind: tuple[np.ndarray, np.ndarray] | None, t_end: 
     """Simulate one case of Sec. 7.2 for ``t_end`` seconds; returns the result and its
     metrics (:func:`case_metrics`).
 
-    ``load``: a key of :data:`~wtcontrol.blackstart.LOAD_TYPES`.  ``load_match`` (fluctuating
+    ``load``: a key of :data:`~wtcontrol.models.blackstart.LOAD_TYPES`.  ``load_match`` (fluctuating
     case): ``"deloaded"`` (the thesis's: the motor draws the deloaded turbine's steady power
     at 9.6 m/s) or ``"trip"`` (the turbine's power at the trip, :func:`match_load_at_trip`).
     """
@@ -282,7 +282,7 @@ def ride_through_ensemble(seeds=ENSEMBLE_SEEDS, *, t_end: float = RIDE_THROUGH_S
     """The Sec. 7.2.3 case over many seeded wind series: the share that rides through.
 
     Each seed gives a normal-wind series synthesised as the reference one (NTM class A,
-    :func:`wtcontrol.wind.synthesise` with ``farm=False``: the rotor filter only, as the
+    :func:`wtcontrol.models.wind.synthesise` with ``farm=False``: the rotor filter only, as the
     thesis's "not filtered according to the aggregated wind farm model"), at mean parameter
     ``v_mean`` [m/s], not rescaled.  Set-up of the thesis: f-reg, ``beta0`` [deg], the motor
     (``load``) matched to the deloaded steady power at ``v_mean``, SG trip at 45 s, 10 %
@@ -1032,7 +1032,7 @@ def main(quick: bool = False, out: str | Path = "results", wind=None,
         The fluctuating wind of 7.2.3 before scaling (default: the reference normal
         series without the farm filter).
     load : str
-        Motor load of every case, a key of :data:`~wtcontrol.blackstart.LOAD_TYPES`
+        Motor load of every case, a key of :data:`~wtcontrol.models.blackstart.LOAD_TYPES`
         ("constant-torque", the thesis's, or "fan"); the ride-through ensemble is run for
         every load type.
     seeds : sequence of int, optional

@@ -1,4 +1,4 @@
-"""Claim rows and their checker (issue 11, item 5): every claim has a rule, the numbers it
+"""Claim rows and their checker: every claim has a rule, the numbers it
 shows are the ones the rule uses, and its verdict follows from them.
 
 A claim row (:func:`wtcontrol.studies.ch6_island.claim`, the Ch. 7 rows, the rows over
@@ -30,7 +30,7 @@ from ..core.errors import WtcontrolError
 
 __all__ = ["CLAIM_KINDS", "check_claim", "check_claims", "ClaimError", "shown_numbers"]
 
-#: what a claim row is (issue 11, item 5): only validation rows count in "N of M hold"
+#: what a claim row is: only validation rows count in "N of M hold"
 CLAIM_KINDS = {
     "validation": "a result: our model could have come out otherwise",
     "calibrated": "a target we fitted (it holds by how a parameter was chosen)",

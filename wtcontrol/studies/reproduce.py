@@ -142,7 +142,7 @@ OPTIONAL = (("farm", "wtcontrol.studies.ch6_farm"),
             ("ch7", "wtcontrol.studies.ch7_black_start"),
             ("robustness", "wtcontrol.studies.robustness"))
 #: single-core studies that run in a side process, beside the others, when more than one
-#: worker may run (issue 13: ~8 s of one core that otherwise ran alone); their progress
+#: worker may run (~8 s of one core that otherwise ran alone); their progress
 #: lines and report sections keep the order above
 SIDE = ("farm", "ch7")
 
@@ -214,7 +214,7 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
         if mod is None:
             continue
         t = time.perf_counter()
-        with stage(f"{name} ({modname})", progress) as st:  # one line when piped (issue 15)
+        with stage(f"{name} ({modname})", progress) as st:  # one line when piped
             if name in side:  # ran in the side process: collect it (its error is raised)
                 res, st.ran_for = side[name].result()
                 st.note = "beside the other studies"

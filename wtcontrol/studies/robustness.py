@@ -1,4 +1,4 @@
-"""The robustness map (issue 14): which of the thesis's conclusions survive the parameters it
+"""The robustness map: which of the thesis's conclusions survive the parameters it
 left open, the wind share at which f-reg overtakes P-reg, and the least deloading with its
 uncertainty.
 
@@ -60,9 +60,9 @@ REGS = REGULATORS
 LAB = ch6_island.REG_LABEL
 OFF = ch6_island.OFFSETS  # "0°" -> -1, "3.3°", "6.0°"
 FULL: dict[str, Any] = {"design": "lhs", "n": 200, "seeds": 20, "duration": 600.0}
-"""The full map: a Latin hypercube of 200 points, 20 seed pairs, 600-s runs (the issue's
->= 200 points x >= 20 seeds; 228 000 runs).  Chosen over the Saltelli design with 32 base
-samples (256 points, 291 840 runs, ~25 % longer) to fit a 3-hour working session on 2 cores;
+"""The full map: a Latin hypercube of 200 points, 20 seed pairs, 600-s runs (at least
+200 points x 20 seeds; 228 000 runs).  Chosen over the Saltelli design with 32 base
+samples (256 points, 291 840 runs, ~25 % longer) to fit about 3 hours on 2 cores;
 its cost is first-order indices only (RBD-FAST), where Saltelli N = 32 would add total
 indices -- with bootstrap half-widths of the order of the indices at that N.  ``design=
 "saltelli"`` (``wtcontrol robustness --design saltelli --points 32``) runs that design."""
@@ -526,7 +526,7 @@ MEASURED_COSTS: dict[str, Any] = {
     "field_cpu_s": 2.6,
     "coherence_cpu_s": 13.0,
     "spacing_levels": 15,
-    "how": "2026-12-15, on this 2-core machine shared by five sessions (load 7-11, so on the "
+    "how": "on a 2-core machine under a load average of 7-11 (so on the "
            "high side): 52 ms CPU per 600-s case in run_case (19 cases in-process, "
            "time.process_time); 85 s CPU for a 2-point, 1-pair map of 114 cases "
            "(python benchmarks/bench_robustness.py --points 2 --seeds 1), of which 79 s "
@@ -626,7 +626,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     est = full_time_estimate(wall_cases, st["duration"], cores)
     est_components = full_time_components(2)
     summary = {
-        "study": "robustness map (issue 14)", "quick": quick, "full": is_full(st, quick),
+        "study": "robustness map", "quick": quick, "full": is_full(st, quick),
         "settings": st,
         "parameters": [{"name": p.name, "label": p.label, "lo": p.lo, "hi": p.hi,
                         "unit": p.unit, "nominal": p.nominal, "source": p.source,

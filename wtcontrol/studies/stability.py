@@ -5,7 +5,7 @@ farm under MPPT, f-reg, P-reg and c-reg, over wind speed (partial load 6, 8 m/s;
 9.6, 11 m/s; full load 13, 16 m/s) and pitch offset (0, 3.3, 6.0 deg, Sec. 6.3):
 
 * operating points by ``control.find_operating_point`` from the analytic point, branch
-  checked, neutral modes and limit kinks reported (:mod:`wtcontrol.linear`);
+  checked, neutral modes and limit kinks reported (:mod:`wtcontrol.analysis.linear`);
 * the loops that matter, opened at a named signal: speed (at the power order P_ref,
   Fig. 3.3), pitch (at beta, Fig. 3.6), the regulator's own loop (f-reg/c-reg at the
   frequency into the regulator, P-reg/c-reg at the power measurement into the regulator and
@@ -23,7 +23,7 @@ farm under MPPT, f-reg, P-reg and c-reg, over wind speed (partial load 6, 8 m/s;
 
 ``main(quick=False, out="results/stability")`` writes ``<out>/stability.md``,
 ``<out>/stability.json`` and PNG figures into ``out`` directly.  ``regulators=[...]`` adds
-users' own regulators (python-control systems or ``"module:factory"``, issue 16) to the
+users' own regulators (python-control systems or ``"module:factory"``) to the
 grid, the margins tables, the Bode figures, the targets table and the 36 % check; the
 root loci and trade-off sweeps stay on the thesis's gains.
 """
@@ -115,10 +115,10 @@ def _inputs(asm, v: float) -> dict[str, float]:
 
 #: below this frequency [rad/s] a crossover python-control reports is at DC (``ss`` path)
 DC_W = 1e-6
-#: the lower end of our frequency grid [rad/s] (:func:`wtcontrol.linear.default_grid`)
+#: the lower end of our frequency grid [rad/s] (:func:`wtcontrol.analysis.linear.default_grid`)
 GRID_W_MIN = 1e-4
 
-#: why ``control.stability_margins`` disagrees with :func:`wtcontrol.linear.margins`: one
+#: why ``control.stability_margins`` disagrees with :func:`wtcontrol.analysis.linear.margins`: one
 #: sentence per kind (each disagreement is put in exactly one kind by :func:`_kind`)
 DISAGREEMENT_KINDS = {
     "dc": "python-control's polynomial path (`ss`) puts a gain or phase crossover at ω ≈ 0 "
@@ -132,7 +132,8 @@ DISAGREEMENT_KINDS = {
                   "model claims), where we do not look.",
     "ss": "python-control's polynomial path (`ss`) converts the 30+-state loop to "
           "transfer-function polynomials, whose roots are numerically wrong at this order "
-          "(STYLE.md's 35-state example); our crossover comes from the state-space "
+          "(docs/model.md, Linear analysis: the 35-state island loop); our crossover comes "
+          "from the state-space "
           "frequency response.",
     "frd": "python-control's frequency-response path (`frd`) sees only the 800 grid points we "
            "hand it, while ours refines each crossover on the exact response; a disagreement "
@@ -234,7 +235,7 @@ def _summary_of(pa: wl.PointAnalysis) -> dict[str, Any]:
 
 def _point_summary(asm, prm: dict, v: float, b0: float) -> dict[str, Any]:
     """:func:`_summary_of` without the margins that are not needed: the same operating
-    point, modes and phase margins (:func:`wtcontrol.linear.phase_margin`)."""
+    point, modes and phase margins (:func:`wtcontrol.analysis.linear.phase_margin`)."""
     opp = wl.operating_point(asm, _inputs(asm, v), {**prm, "pitch_beta0": b0})
     w = wl.worst_damping(wl.modes(wl.linearize(opp)))
     blocks = wl._linear_blocks(opp)  # matrices only (no python-control objects)
@@ -482,7 +483,7 @@ def _plt():
 # tight bounding box) and titled at a fixed height (``y=1.0``: where matplotlib puts a title
 # anyway when nothing sits above the axes; left to itself it measures every tick label of
 # the axes to check): each of these measuring passes costs more than drawing the figure
-# once (issue 13).
+# once.
 _SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076"
                              "\u2077\u2078\u2079")
 
@@ -603,7 +604,7 @@ def bode_figure(keep: dict, reg: str, points, title: str):
             ax.grid(alpha=0.3, which="major")
     # minor ticks at 2 and 5 of each frequency decade, none on the magnitude axes (up to 14
     # decades): matplotlib builds every tick as artists, and the default eight per decade
-    # made up half of the figure's cost and ~1/4 of the report's CPU (issue 13)
+    # made up half of the figure's cost and ~1/4 of the report's CPU
     axes[0, 0].xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
     for ax in (*axes[0, :], *axes[2, :]):
         ax.yaxis.set_minor_locator(NullLocator())

@@ -1,6 +1,6 @@
-"""The wind model's spectra (issue 11, item 1): coherent field against the cheap filters.
+"""The wind model's spectra: coherent field against the cheap filters.
 
-Compares, for the normal kind (8.5 m/s, :data:`wtcontrol.wind.NORMAL_TURBULENCE`), the power
+Compares, for the normal kind (8.5 m/s, :data:`wtcontrol.models.wind.NORMAL_TURBULENCE`), the power
 spectra of
 
 * the point wind (Kaimal, IEC 61400-1),
@@ -9,8 +9,8 @@ spectra of
 * the farm-average wind: the coherent field (mean of 20 rotors) and the cheap path (through
   the fitted rotor and farm filters),
 
-with the theory lines |F|^2 S(f) of :func:`wtcontrol.wind.rotor_admittance` and
-:func:`wtcontrol.wind.farm_admittance`.  Writes ``<out>/wind_model/spectra.png`` and
+with the theory lines |F|^2 S(f) of :func:`wtcontrol.models.wind.rotor_admittance` and
+:func:`wtcontrol.models.wind.farm_admittance`.  Writes ``<out>/wind_model/spectra.png`` and
 ``summary.json`` (standard deviations and the fitted filter parameters).  Quick mode: 3 seeds.
 """
 

@@ -1,4 +1,4 @@
-"""A compiled Bogacki-Shampine 3(2) integrator for the fast path (issue 13, item 1).
+"""A compiled Bogacki-Shampine 3(2) integrator for the fast path.
 
 Why: on the island the explicit step is held by stability, not accuracy -- the -12 +- 24j /s
 pair of the pitch actuator, speed filter and converter caps DP5 at ~0.12 s -- so what
@@ -10,20 +10,20 @@ DP5 0.128 s for 6 evaluations, RK4 0.100 s for 4, Tsit5 0.133 s for 6, BS23 0.09
 
 Bogacki & Shampine 1989 (Appl. Math. Lett. 2, 321-325): c = (0, 1/2, 3/4, 1), FSAL, third
 order with an embedded second-order solution; error norm as SciPy's (RMS of err / (atol +
-rtol max(|x|, |x_new|))), Gustafsson PI step control as :func:`wtcontrol.fused.dp5` with
+rtol max(|x|, |x_new|))), Gustafsson PI step control as :func:`wtcontrol.engine.integrators.dp5.dp5` with
 the order-3 exponents; dense output the cubic Hermite interpolant of x and f at both ends
 (BS23's own continuous extension); monitors located by bisection on it.  Steps end on the
 input samples (as ROS34PW2's): the linearly interpolated inputs have a kink at each sample,
 and a step across one is only first order there -- ending the steps on them cut the
 frequency error 3-8x over the 16 cases of ``bench_accuracy.py`` (0.092 -> 0.015 mHz at rtol
 1e-6), which let the default rtol go to 1e-5 (0.064 mHz) and extreme-wind runs take 2/3 of
-the evaluations (2026-12-21).  The steps left to the next sample are made equal (the
+the evaluations.  The steps left to the next sample are made equal (the
 proposal h gives ceil(d / h) of them), so no sliver step is left before a sample.  Hairer's
 stiffness test as in DP5 (h |lambda| from the last two stages, near the stability
 boundary with steps below ``stiff_step``, 15 times in a row): the caller hands the rest of
 the segment to an implicit method (status 2).
 
-Same signature and returns as :func:`wtcontrol.fused.dp5`.
+Same signature and returns as :func:`wtcontrol.engine.integrators.dp5.dp5`.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 ROS34PW2 (Rang & Angermann 2005, BIT Numer. Math. 45, 761-787: 4 stages, order 3 with an
 embedded order-2 solution, L-stable, stiffly accurate, a W-method).
 
-Why: the explicit DP5 of :mod:`wtcontrol.fused` is held to steps of a few hundredths of a
+Why: the explicit DP5 of :mod:`wtcontrol.engine.fused` is held to steps of a few hundredths of a
 second by the converter and speed-filter modes (~25-45 rad/s), while the wind is sampled at
 1 s and the frequency needs 1 mHz.  A linearly implicit step is stable for any step on
 those decaying modes, so its step is set by accuracy alone.  As a W-method it keeps its
@@ -24,7 +24,7 @@ stage.  Monitors are located by bisection on it, as in DP5.  The error norm and 
 control are SciPy's (RMS of err / (atol + rtol max(|x|, |x_new|)), factors 0.2-5, safety
 0.9, exponent -1/3).
 
-Returns, like :func:`wtcontrol.fused.dp5`, (status, n_out, t, event, t_event, nfev,
+Returns, like :func:`wtcontrol.engine.integrators.dp5.dp5`, (status, n_out, t, event, t_event, nfev,
 naccept, nreject) with status 0 reached t1, 1 terminal monitor, -1 failure (step too small,
 singular iteration matrix or a state that is not finite).
 """
