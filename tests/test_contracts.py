@@ -190,16 +190,6 @@ def test_sweep_table_reads_an_infinite_metric_back_as_a_number() -> None:
 
 
 # -- the code speaks of the project alone ------------------------------------------------------
-#: lines the documentation branch rewrites (the docstrings of SolverPolicy, Result, the turbine
-#: datasheet field and analytic_surface); an entry that is gone is simply not needed any more
-_BEING_REWRITTEN = (
-    "the default until issue 13",
-    "It *is* a ``control.TimeResponseData`` (issue 15, item 2)",
-    "#: the datasheet the per-unit data were derived from (issue 15, item 1), if any",
-    '"""The analytic c_p fit of DESIGN.md; coefficients can be overridden by name."""',
-)
-
-
 def test_no_tracker_numbers_and_no_files_outside_the_repository() -> None:
     import re
 
@@ -214,6 +204,6 @@ def test_no_tracker_numbers_and_no_files_outside_the_repository() -> None:
         if path.resolve() == Path(__file__).resolve():
             continue
         for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-            if rx.search(line) and not any(b in line for b in _BEING_REWRITTEN):
+            if rx.search(line):
                 found.append(f"{path.relative_to(ROOT)}:{i}: {line.strip()[:80]}")
     assert found == []

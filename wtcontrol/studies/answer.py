@@ -28,10 +28,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from wtcontrol.core.names import REGULATOR_LABELS, REGULATORS
 from wtcontrol.studies.criteria import CRITERIA, KINDS
 
-REGS = ("mppt", "f-reg", "p-reg", "c-reg")
-LAB = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
+REGS = REGULATORS
+LAB = REGULATOR_LABELS
 #: the criteria of the answer, in its order
 ANSWER_CRITERIA = ("limit", "band", "A", "B")
 #: the island cases of the thesis (Sec. 6.1, 6.5); the statistics' offset scan exists at 22 %

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from wtcontrol.core.names import REGULATOR_LABELS, REGULATORS
 from wtcontrol.runtime.files import write_json_atomic
 from wtcontrol.studies import judgement as J
 
@@ -40,8 +41,8 @@ LOAD_STEPS_MW = (5.0, 10.0, -5.0, -10.0)
 #: when the load steps [s] and how long a load-step run lasts [s]: the hydro governors
 #: (T_w 2.2 s, Kundur's PI) settle within about a minute
 T_STEP_S, LOAD_STEP_RUN_S = 30.0, 150.0
-REGS = ("mppt", "f-reg", "p-reg", "c-reg")
-LAB = {"mppt": "MPPT", "f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg"}
+REGS = REGULATORS
+LAB = REGULATOR_LABELS
 OFFSETS = {"0°": -1.0, "3.3°": 3.3}
 FIGS = {"wrong_way": "ch8_wrong_way.png", "load_steps": "ch8_load_steps.png",
         "pitch_share": "ch8_pitch_share.png"}

@@ -24,11 +24,12 @@ from typing import Any
 
 import numpy as np
 
+from wtcontrol.core.names import REGULATOR_LABELS
 from wtcontrol.runtime.files import write_json_atomic
 from wtcontrol.studies import judgement as J
 
 REGS = ("f-reg", "p-reg", "c-reg")
-LAB = {"f-reg": "f-reg", "p-reg": "P-reg", "c-reg": "c-reg", "mppt": "MPPT"}
+LAB = REGULATOR_LABELS
 #: the gains each regulator uses (RegulatorParams): c-reg all four (Sec. 4.3)
 GAINS = {"f-reg": ("reg_k_fs", "reg_k_fp"), "p-reg": ("reg_k_ps", "reg_k_pp"),
          "c-reg": ("reg_k_fs", "reg_k_fp", "reg_k_ps", "reg_k_pp")}
