@@ -10,6 +10,7 @@ import pytest
 
 from wtcontrol.cli import main as cli
 from wtcontrol.core.params import ParameterError
+from wtcontrol.models.farm_wind import DEFAULT_MODEL
 from wtcontrol.runs.sweep import load_sweep, run_sweep, sweep_from_mapping
 from wtcontrol.runtime.cache import fingerprint
 
@@ -44,8 +45,9 @@ def test_factors_product_and_ids(tmp_path):
     c = spec.cases[0]
     assert c.factors == {"system": "island", "regulator": "f-reg", "case": "36%",
                          "beta0": -1.0, "duration": 30.0, "pitch_regulated": True,
-                         "kind": "normal", "seed": 0, "reg_k_fs": 5.0}
-    assert c.scenario.wind == {"kind": "normal", "seed": 0}
+                         "kind": "normal", "seed": 0, "reg_k_fs": 5.0,
+                         "model": DEFAULT_MODEL}  # the wind model resolved into the case
+    assert c.scenario.wind == {"kind": "normal", "seed": 0, "model": DEFAULT_MODEL}
     assert c.scenario.params == {"reg_k_fs": 5.0} and c.scenario.case == "36%"
     # ids depend on the settings only: the same case in another file has the same id
     again = sweep_from_mapping({"base": {"duration": 30, "regulator": "f-reg",
@@ -84,7 +86,8 @@ def test_groups_are_united_without_duplicates():
         ("[factors]\nti = [0.7]\n", r"ti = 0.7: a turbulence intensity TI"),
         ('[factors]\nturb_class = ["D"]\n', r"turb_class = 'D': allowed \['A', 'A\+', 'B', 'C'\]"),
         ('[factors]\npercentile = ["50%"]\n', r"percentile = '50%': allowed"),
-        ('[factors]\nmethod = ["magic"]\n', r"method = 'magic': allowed \['coherent', 'filter'\]"),
+        ('[factors]\nmethod = ["magic"]\n',
+         r"method = 'magic': allowed \['coherent', 'filter', 'direct'\]"),
         ('[base]\nregulator = "f-reg"\n[factors]\nreg_k_fs = [-1.0]\n',
          r"reg_k_fs = -1.0 pu/pu is out of range \[0.0, 1000.0\]"),
         ('[base]\nregulator = "f-reg"\n[factors]\nreg_kfs = [1.0]\n',

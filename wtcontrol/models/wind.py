@@ -1269,7 +1269,11 @@ _KIND_DEFAULTS: dict[str, dict[str, object]] = {
     # higher mean and larger swings (Sec. 6.4.2)
     "extreme": dict(v_mean=10.25, turbulence=EXTREME_TURBULENCE, band=None),
 }
-METHODS = ("coherent", "filter")
+METHODS = ("coherent", "filter", "direct")
+"""How a series is made: ``"coherent"`` (the farm's field: every rotor, the farm their mean),
+``"filter"`` (the IEC model's cheap path: fitted filters on point turbulence), ``"direct"``
+(the farm-scale model's farm average as one series,
+:func:`wtcontrol.models.farm_wind.farm_average_direct`)."""
 
 
 def _resolve_turbulence(kind: str, turbulence: Turbulence | None, i_ref, v_ave, c, ti,
@@ -1322,6 +1326,10 @@ def synthesise(
     spacing_m: float | None = None,
     warmup: float | None = None,
     band: tuple[float, float] | None | str = "default",
+    model: str | None = None,
+    layout: str | None = None,
+    decay_scale: float | None = None,
+    lf_level: float | None = None,
 ) -> WindSeries:
     """A seeded synthetic wind series of the normal (NTM) or the extreme (ETM) kind.
 
@@ -1358,8 +1366,9 @@ def synthesise(
         True: the farm average; False: one turbine's rotor-effective wind.
     turbine : int
         Which turbine's wind (0-based) with ``farm=False``.
-    method : {"coherent", "filter"}
-        The coherent field over the farm's rotor discs, or the cheap filtered point series.
+    method : {"coherent", "filter", "direct"}
+        The coherent field over the farm's rotors, the cheap filtered point series (the IEC
+        model's), or the farm average as one series (the farm-scale model's).
     v_mean : float, optional
         Mean wind speed [m/s] (default: the kind's).
     turbulence : Turbulence, optional
@@ -1390,6 +1399,19 @@ def synthesise(
     band : tuple of float, None or "default"
         ``(low, high)`` [m/s] the series must stay in; ``"default"`` is the kind's (normal:
         4-12 m/s; extreme: none); None checks nothing.
+    model : {"farm-scale", "iec"}, optional
+        The farm's wind model (default :data:`wtcontrol.models.farm_wind.DEFAULT_MODEL`):
+        ``"farm-scale"`` (:mod:`wtcontrol.models.farm_wind`: coherence between turbines after
+        Sorensen et al. 2008, Kaimal + low-frequency spectrum; methods "coherent" and
+        "direct") or ``"iec"`` (the pyconturb field, layout "row" only; methods "coherent"
+        and "filter").
+    layout : {"compact", "row"}, optional
+        The farm's layout (farm-scale model; default "compact"; IEC: "row").
+    decay_scale : float, optional
+        Both coherence decay factors times this (> 0; farm-scale model, default 1).
+    lf_level : float, optional
+        Level of the low-frequency spectrum (>= 0; farm-scale model, default
+        :data:`wtcontrol.models.farm_wind.LF_LEVEL`).
 
     Returns
     -------
@@ -1403,6 +1425,9 @@ def synthesise(
         If the series leaves its band, naming the seed, the time and the value.
     ValueError
         If ``kind`` or ``method`` is unknown or a turbulence argument does not fit the kind.
+    wtcontrol.models.farm_wind.WindModelError
+        A bad wind-model setting (a ParameterError): unknown model or layout, a decay scale
+        <= 0, a method the model does not make.
 
     Examples
     --------
@@ -1413,10 +1438,22 @@ def synthesise(
     >>> bool(4.0 <= wind.v.min() and wind.v.max() <= 12.0)  # the normal band (Sec. 6.4.1)
     True
     """
+    from . import farm_wind
+
     if kind not in _KIND_DEFAULTS:
         raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
     if method not in METHODS:
         raise ValueError(f"unknown wind method {method!r}; expected one of {METHODS}")
+    wm = farm_wind.resolve(farm_wind.DEFAULT_MODEL if model is None else model, layout,
+                           decay_scale, lf_level, where=f"{kind} wind, seed {seed}")
+    allowed = ("coherent", "filter") if wm["model"] == "iec" else ("coherent", "direct")
+    if method not in allowed:
+        raise farm_wind.WindModelError(
+            f"{kind} wind, seed {seed}: method {method!r} with model = {wm['model']!r}; "
+            f"that model makes {list(allowed)}")
+    if method == "direct" and not farm:
+        raise farm_wind.WindModelError(f"{kind} wind, seed {seed}: method 'direct' makes the "
+                                       "farm average only (farm=True)")
     d = _KIND_DEFAULTS[kind]
     vm = float(d["v_mean"] if v_mean is None else v_mean)  # type: ignore[arg-type]
     turb = _resolve_turbulence(kind, turbulence, i_ref, v_ave, c, ti, turb_class, percentile)
@@ -1430,7 +1467,20 @@ def synthesise(
     n_out = int(round(duration / dt)) + 1
     t = np.arange(n_out) * dt
 
-    if method == "coherent":
+    if wm["model"] == "farm-scale":
+        fkw = dict(layout=wm["layout"], n_turbines=n_turbines, spacing_m=spacing_m,
+                   radius_m=r_m, decay_scale=wm["decay_scale"], lf_level=wm["lf_level"],
+                   hub_height=hub_height)
+        if method == "direct":
+            _, v = farm_wind.farm_average_direct(vm, sigma, duration, dt, seed, **fkw)
+            how = (f"farm-scale model, farm average synthesised directly, layout "
+                   f"{wm['layout']!r}, decay_scale {wm['decay_scale']:g}, lf_level "
+                   f"{wm['lf_level']:g}")
+        else:
+            fld = farm_wind.farm_field(vm, sigma, duration, dt, seed, **fkw)
+            v = fld.farm if farm else fld.rotor[:, turbine]
+            how = f"{fld.source}; {'farm mean' if farm else f'turbine {turbine}'}"
+    elif method == "coherent":
         fld = coherent_field(vm, sigma, duration, dt, seed, n_turbines=n_turbines,
                              spacing_m=spacing_m, radius_m=r_m, hub_height=hub_height)
         v = fld.farm if farm else fld.rotor[:, turbine]
@@ -1451,7 +1501,8 @@ def synthesise(
 
     source = (
         f"wtcontrol.wind.synthesise(kind={kind!r}, seed={seed}, duration={duration:g}, "
-        f"dt={dt:g}, farm={farm}, method={method!r}, v_mean={vm:g}); {turb.describe(vm)}; "
+        f"dt={dt:g}, farm={farm}, method={method!r}, model={wm['model']!r}, v_mean={vm:g}); "
+        f"{turb.describe(vm)}; "
         f"{how}"
     )
     name = f"{kind}{'' if farm else '_turbine'}_seed{seed}"
@@ -1476,18 +1527,34 @@ def turbine_winds(
     n_turbines: int = N_TURBINES,
     v_mean: float | None = None,
     turbulence: Turbulence | None = None,
+    model: str | None = None,
+    layout: str | None = None,
+    decay_scale: float | None = None,
+    lf_level: float | None = None,
+    spacing_m: float | None = None,
 ) -> CoherentWind:
     """Every turbine's rotor-effective wind of the coherent field that
     ``synthesise(kind, seed, duration, dt)`` averages (same turbulence, mean, layout and
     cache): ``rotor[:, k]`` drives turbine k + 1 of an individual farm
     (``build_island(farm="individual")``), and its :attr:`CoherentWind.farm` mean is the
-    aggregated farm's series.  No band check: a single rotor may leave the farm's band."""
+    aggregated farm's series.  No band check: a single rotor may leave the farm's band.
+    ``model``, ``layout``, ``decay_scale``, ``lf_level``: as :func:`synthesise`."""
+    from . import farm_wind
+
     if kind not in _KIND_DEFAULTS:
         raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
     d = _KIND_DEFAULTS[kind]
     vm = float(d["v_mean"] if v_mean is None else v_mean)  # type: ignore[arg-type]
     turb = _resolve_turbulence(kind, turbulence, None, None, None, None, None, None)
-    return coherent_field(vm, turb.sigma(vm), duration, dt, seed, n_turbines=n_turbines)
+    wm = farm_wind.resolve(farm_wind.DEFAULT_MODEL if model is None else model, layout,
+                           decay_scale, lf_level, where=f"{kind} wind, seed {seed}")
+    if wm["model"] == "farm-scale":
+        return farm_wind.farm_field(vm, turb.sigma(vm), duration, dt, seed,
+                                    layout=wm["layout"], n_turbines=n_turbines,
+                                    spacing_m=spacing_m, decay_scale=wm["decay_scale"],
+                                    lf_level=wm["lf_level"])
+    return coherent_field(vm, turb.sigma(vm), duration, dt, seed, n_turbines=n_turbines,
+                          spacing_m=spacing_m)
 
 
 # --------------------------------------------------------------------------------------------

@@ -24,7 +24,10 @@ Scenario TOML layout (every key checked; unknown keys are errors)::
                                  # "farm" (what the file is: one anemometer, one rotor's
                                  # effective wind, the farm average; filtered into the wind of
                                  # the farm, or of the turbine, accordingly);
-                                 # or: kind = "normal", seed = 7
+                                 # or: kind = "normal", seed = 7, with optional
+                                 # model = "farm-scale" | "iec" (the wind model,
+                                 # wtcontrol.models.farm_wind; default DEFAULT_MODEL),
+                                 # layout = "compact" | "row", decay_scale, lf_level
     [[load_steps]]               # optional island load events [s], [MW] (new total load)
     t = 100.0
     P_load = 208.0

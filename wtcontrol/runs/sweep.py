@@ -25,7 +25,10 @@ file and the key)::
     seed = 0
     turb_class = "B"                   # IEC class (A+, A, B, C); percentile = "expected"|"90%";
                                        # or ti = 0.15 directly; also i_ref, v_mean, v_ave, c,
-                                       # farm, method = "coherent"|"filter", spacing_m
+                                       # farm, method = "coherent"|"filter"|"direct",
+                                       # spacing_m, model = "farm-scale"|"iec" (the wind
+                                       # model, wtcontrol.models.farm_wind), layout = "compact"|
+                                       # "row", decay_scale, lf_level
     band = false                       # optional: do not enforce the normal-wind band
     [base.params]                      # parameter overrides by prefixed name
     reg_k_fs = 5.0
@@ -41,9 +44,11 @@ Several products can be run together as ``[[factors]]`` tables (an array of tabl
 case that two of them produce is run once.  Factor names: the scenario's ``system``,
 ``regulator``, ``case`` (alias ``wind_share``), ``beta0``, ``duration``,
 ``pitch_regulated``; the wind's ``seed``, ``kind``, ``v_mean``, ``i_ref``, ``v_ave``, ``c``,
-``farm``, ``ti``, ``turb_class``, ``percentile``, ``method``, ``spacing_m`` (the farm row's
-turbine spacing, :func:`wtcontrol.wind.farm_layout`); and any parameter of the
-assembled system.
+``farm``, ``ti``, ``turb_class``, ``percentile``, ``method``, ``spacing_m`` (the farm's
+turbine spacing), ``model`` (the wind model, ``"farm-scale"`` or ``"iec"``:
+:mod:`wtcontrol.models.farm_wind`; resolved to the default into every case), ``layout``
+(``"compact"`` or ``"row"``), ``decay_scale`` and ``lf_level`` (the farm-scale model's
+coherence decay and low-frequency level); and any parameter of the assembled system.
 
 Results: ``<out>/cases/<case-id>.json`` -- one file per case, written atomically when the
 case finishes, with its factors, status, events and metrics (:func:`wtcontrol.metrics.summary`
@@ -101,7 +106,8 @@ __all__ = [
 
 SCENARIO_FACTORS = ("system", "regulator", "case", "beta0", "duration", "pitch_regulated")
 WIND_FACTORS = ("seed", "kind", "v_mean", "i_ref", "v_ave", "c", "farm", "ti", "turb_class",
-                "percentile", "method", "spacing_m")
+                "percentile", "method", "spacing_m", "model", "layout", "decay_scale",
+                "lf_level")
 _ALIASES = {"wind_share": "case"}
 _TOP_KEYS = {"name", "description", "base", "factors"}
 _BASE_KEYS = set(SCENARIO_FACTORS) | {"wind", "params", "turbine"}
@@ -253,7 +259,22 @@ def _check_value(where: str, name: str, v: Any) -> Any:
         v = float(v)
     elif key == "spacing_m":
         if not _is_number(v) or not 10.0 <= v <= 10000.0:
-            raise bad("a turbine spacing of the farm's row in [10, 10000] m")
+            raise bad("a turbine spacing of the farm's layout in [10, 10000] m")
+        v = float(v)
+    elif key in ("model", "layout"):
+        from ..models.farm_wind import LAYOUTS, WIND_MODELS
+
+        allowed = list(WIND_MODELS if key == "model" else LAYOUTS)
+        if v not in allowed:
+            raise bad(f"allowed {allowed}")
+    elif key == "decay_scale":
+        if not _is_number(v) or not 0.0 < v <= 10.0:
+            raise bad("a scale of the coherence decay factors in (0, 10] (> 0: a factor "
+                      "<= 0 makes the coherence grow with distance)")
+        v = float(v)
+    elif key == "lf_level":
+        if not _is_number(v) or not 0.0 <= v <= 10.0:
+            raise bad("a low-frequency level in [0, 10]")
         v = float(v)
     return v
 
@@ -397,6 +418,11 @@ def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
                 else:
                     prm[k] = v
             if fixed_wind_ref is None:
+                # the wind model resolved into the case (its id): a changed default is a
+                # new case, not the old case's result
+                from ..models.farm_wind import DEFAULT_MODEL
+
+                wind.setdefault("model", DEFAULT_MODEL)
                 if wind["kind"] == "normal" and ("v_ave" in wind or "c" in wind):
                     raise ParameterError(f"{gwhere}: v_ave and c belong to the extreme (ETM) "
                                          "wind, not kind = 'normal'")

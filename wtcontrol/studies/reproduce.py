@@ -57,16 +57,15 @@ SEC5_2_FIGURES = {
 def calibration_section() -> str:
     """The wind's source and TI, and the one calibration (knob, anchor, value found)."""
     from wtcontrol.analysis import calibration
-    from wtcontrol.models import wind
+    from wtcontrol.models import farm_wind, wind
 
     lines = [
         "## Wind and calibration",
         "",
         f"- Normal wind: {wind.NORMAL_TURBULENCE.describe(8.5)}.",
         f"- Extreme wind: {wind.EXTREME_TURBULENCE.describe(10.25)}.",
-        "- Field: pyconturb, Kaimal spectra with IEC coherence, 20 turbines in one row across "
-        "the wind 5 D apart, rotor-effective wind = mean of 12 disc points, farm = mean of "
-        "the 20 rotors; reference series: the seed whose MPPT 0° nadir is the 50-seed "
+        f"- Field: {farm_wind.describe()}; reference series: the seed whose MPPT 0° nadir is "
+        "the 50-seed "
         f"median, the upper of the two middle seeds (normal {wind.REFERENCE_SEEDS['normal']}, "
         f"extreme {wind.REFERENCE_SEEDS['extreme']}).",
         f"- {calibration.describe()}",
@@ -134,7 +133,8 @@ def _optional(modname: str):
 
 
 #: the optional studies, in the report's order
-OPTIONAL = (("farm", "wtcontrol.studies.ch6_farm"),
+OPTIONAL = (("farm_wind", "wtcontrol.studies.farm_wind"),
+            ("farm", "wtcontrol.studies.ch6_farm"),
             ("ch8", "wtcontrol.studies.ch8_statements"),
             ("effort", "wtcontrol.studies.equal_effort"),
             ("stats", "wtcontrol.studies.ch6_statistics"),

@@ -31,9 +31,10 @@ def spectra(n_seeds: int = 10, v: float = 8.5, nperseg: int = 128) -> dict[str, 
     """Welch spectra [m^2/s^2/Hz] averaged over seeds 0..n_seeds-1 and the theory lines."""
     sig = wind.NORMAL_TURBULENCE.sigma(v)
     flds = [wind.coherent_field(v, sig, 600.0, 1.0, s) for s in range(n_seeds)]
-    cheap_r = [wind.synthesise("normal", s, farm=False, method="filter", band=None)
+    cheap_r = [wind.synthesise("normal", s, farm=False, method="filter", band=None,
+                               model="iec") for s in range(n_seeds)]
+    cheap_f = [wind.synthesise("normal", s, method="filter", band=None, model="iec")
                for s in range(n_seeds)]
-    cheap_f = [wind.synthesise("normal", s, method="filter", band=None) for s in range(n_seeds)]
 
     def w(x):
         return signal.welch(x, fs=1.0, nperseg=nperseg)
