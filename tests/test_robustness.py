@@ -18,7 +18,8 @@ from wtcontrol.core.params import ParameterError
 def test_parameter_table_has_range_unit_source():
     names = [p.name for p in rb.PARAMETERS]
     assert names == ["t_w", "gov_scale", "ti", "spacing_d", "inertia_scale", "d_load",
-                     "wind_share"]
+                     "wind_share", "layout", "decay_scale", "lf_level", "speed_kp_scale",
+                     "speed_ki_scale", "k_fs_scale", "k_fp_scale", "k_ps_scale", "k_pp_scale"]
     for p in rb.PARAMETERS:
         assert p.lo < p.hi and p.unit and len(p.source) > 20
         assert p.lo <= p.nominal <= p.hi
@@ -32,7 +33,7 @@ def test_parameter_table_has_range_unit_source():
 
 
 @pytest.mark.parametrize("method,n,size", [("lhs", 7, 7), ("sobol", 8, 8),
-                                           ("saltelli", 4, 4 * (6 + 2))])
+                                           ("saltelli", 4, 4 * (15 + 2))])
 def test_design_ranges_size_reproducible(method, n, size):
     X = rb.design(method, n, seed=3)
     assert X.shape == (size, len(rb.MAP_PARAMETERS))
@@ -76,15 +77,35 @@ def test_nominal_point_is_the_default_model():
     hp, ip = HydroParams(), IslandParams()
     for case, units in (("22%", (1, 2, 3, 4, 5, 6)), ("36%", (1, 3, 4, 6))):
         o = rb.model_overrides({}, case)
-        assert sorted(k for k in o if k.endswith("_kp")) == sorted(f"h{i}_kp" for i in units)
+        assert sorted(k for k in o if k.endswith("_kp") and k.startswith("h")) == \
+            sorted(f"h{i}_kp" for i in units)
         for i in units:
             assert o[f"h{i}_kp"] == pytest.approx(hp.kp, rel=1e-9)
             assert o[f"h{i}_t_w"] == hp.t_w
         assert o["h1_h_inertia"] == 2.0 and o["h6_h_inertia"] == 3.0
         assert o["isl_ki"] == pytest.approx(ip.ki, rel=1e-9)
         assert o["isl_d_load"] == 0.0
-    assert rb.wind_overrides({}) == {"ti": rb.parameter("ti").nominal}
-    assert rb.wind_overrides({}, "extreme") == {}
+    farm = {"model": "farm-scale", "layout": "compact", "decay_scale": 1.0, "lf_level": 1.0}
+    assert rb.wind_overrides({}) == {**farm, "ti": rb.parameter("ti").nominal}
+    assert rb.wind_overrides({}, "extreme") == farm
+    assert rb.wind_overrides({"layout": 1.0, "spacing_d": 5.0}, "extreme")["layout"] == "row"
+    assert "spacing_m" not in rb.wind_overrides({"layout": 1.0, "spacing_d": 5.0})  # its 5 D
+    from wtcontrol.wind import rotor_radius
+
+    assert rb.wind_overrides({"spacing_d": 5.0})["spacing_m"] == pytest.approx(
+        10.0 * rotor_radius())
+    # the speed PI's and the regulators' gains at their defaults, +/- 50 % by their scales
+    from wtcontrol.params import RegulatorParams, SpeedParams
+
+    o = rb.model_overrides({}, "22%", "c-reg")
+    assert (o["speed_kp"], o["speed_ki"]) == (SpeedParams().kp, SpeedParams().ki)
+    rp = RegulatorParams()
+    assert [o[k] for k in ("reg_k_fs", "reg_k_fp", "reg_k_ps", "reg_k_pp")] == \
+        [rp.k_fs, rp.k_fp, rp.k_ps, rp.k_pp]
+    assert "reg_k_fs" not in rb.model_overrides({})  # MPPT has no regulator gains
+    o = rb.model_overrides({"k_fp_scale": 0.5, "speed_kp_scale": 1.5}, "22%", "f-reg")
+    assert o["reg_k_fp"] == pytest.approx(0.5 * rp.k_fp)
+    assert o["speed_kp"] == pytest.approx(1.5 * SpeedParams().kp)
     o = rb.model_overrides({"gov_scale": 1.2, "inertia_scale": 1.5})
     assert o["h5_h_inertia"] == pytest.approx(4.5)
     from wtcontrol.models.plants.hydro import M_22, kundur_gains
@@ -187,11 +208,11 @@ def test_sobol_indices_of_an_additive_function():
     assert s["ST"][4] == pytest.approx(0.2, abs=0.1)
     assert max(abs(s["ST"][j]) for j in (1, 2, 3, 5)) < 0.05
     r = rb.sensitivity(rb.design("lhs", 64, seed=0), y[:64] * 0 + np.arange(64), "lhs")
-    assert r["ST"] is None and len(r["S1"]) == 6
+    assert r["ST"] is None and len(r["S1"]) == len(rb.MAP_PARAMETERS)
     assert rb.sensitivity(X, np.ones(len(X)), "saltelli") is None  # constant: nothing
 
 
-@pytest.mark.parametrize("n", [40, 20, 12])
+@pytest.mark.parametrize("n", [60, 40, 30])
 def test_rbd_fast_indices_on_small_lhs_designs(n):
     """RBD-FAST on an n-point Latin hypercube (the medium maps): the harmonics stay below
     n/4, so the bias correction does not divide by zero (it did at n = 40 with SALib's
@@ -199,8 +220,9 @@ def test_rbd_fast_indices_on_small_lhs_designs(n):
     X = rb.design("lhs", n, seed=1)
     u = (X - [p.lo for p in rb.MAP_PARAMETERS]) / [p.hi - p.lo for p in rb.MAP_PARAMETERS]
     r = rb.sensitivity(X, 3.0 * u[:, 0] + 0.1 * u[:, 1], "lhs")
-    assert r is not None and len(r["S1"]) == 6 and np.all(np.isfinite(r["S1"]))
-    if n >= 20:
+    assert r is not None and len(r["S1"]) == len(rb.MAP_PARAMETERS)
+    assert np.all(np.isfinite(r["S1"]))
+    if n >= 40:
         assert int(np.argmax(r["S1"])) == 0, r["S1"]
 
 

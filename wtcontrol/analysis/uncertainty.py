@@ -14,13 +14,19 @@ name               range            unit    what
                                             K_p, K_i recomputed by Kundur's rule
 ``gov_scale``      0.6 - 1.4        -       both governor gains (K_p, K_i) times this factor
 ``ti``             0.144 - 0.225    -       normal-wind turbulence intensity at 8.5 m/s
-``spacing_d``      3 - 10           D       cross-wind turbine spacing of the farm's row
+``spacing_d``      3 - 10           D       turbine spacing of the farm's layout
 ``inertia_scale``  0.8 - 1.6        -       inertia constant H of every hydro unit times this
 ``d_load``         0 - 2            pu/pu   load damping (frequency dependence of the load)
 ``wind_share``     0.15 - 0.45      -       wind farm rating / hydro capacity (crossover only)
+``layout``         0 - 1            -       0 the compact layout, 1 the row (farm_wind)
+``decay_scale``    0.67 - 1.33      -       both coherence decay factors times this
+``lf_level``       0 - 1.5          -       level of the low-frequency spectrum
+``speed_kp_scale`` 0.5 - 1.5        -       the torque PI's k_p times this (+/- 50 %)
+``speed_ki_scale`` 0.5 - 1.5        -       the torque PI's k_i times this
+``k_fs_scale`` ..  0.5 - 1.5        -       k_fs, k_fp, k_ps, k_pp times this (four scales)
 =================  ===============  ======  ===============================================
 
-The first six span the robustness map; the claims of Secs. 6.3-6.6 are defined at the
+All but the wind share span the robustness map; the claims of Secs. 6.3-6.6 are defined at the
 thesis's two wind shares (22 % and 36 %), so the wind share is the axis of the crossover
 search (:func:`crossover_share`) rather than a map parameter.
 
@@ -53,6 +59,8 @@ __all__ = [
     "UncertainParameter",
     "PARAMETERS",
     "MAP_PARAMETERS",
+    "REGULATOR_GAINS",
+    "SPEED_GAINS",
     "parameter",
     "design",
     "DESIGN_METHODS",
@@ -124,10 +132,11 @@ PARAMETERS: tuple[UncertainParameter, ...] = (
         "IEC 61400-1 ed. 3 NTM at 8.5 m/s: class C expected sigma (14.4 %) to class A 90 % "
         "quantile (22.5 %); nominal class B expected (16.8 %, wind.NORMAL_TURBULENCE)", 0.005),
     UncertainParameter(
-        "spacing_d", "farm spacing (coherence)", 3.0, 10.0, "D", 5.0,
-        "cross-wind spacing of the row of 20 turbines in rotor diameters: 3 D (tight rows) to "
-        "10 D; nominal 5 D (wind.FARM_SPACING_D).  Closer rotors are more coherent: the farm "
-        "average keeps more of the fluctuation", 0.5),
+        "spacing_d", "farm spacing (coherence)", 3.0, 10.0, "D", 7.0,
+        "turbine spacing of the farm's layout in rotor diameters: 3 D (tight rows) to 10 D; "
+        "nominal 7 D (the compact layout, Horns Rev 1's grid: farm_wind.COMPACT_SPACING_D).  "
+        "Closer rotors are more coherent: the farm average keeps more of the fluctuation",
+        0.5),
     UncertainParameter(
         "inertia_scale", "island inertia scale", 0.8, 1.6, "-", 1.0,
         "H of every unit times 0.8-1.6: thesis Table 6.1 (H = 2 and 3 s) against Kundur (1994) "
@@ -142,7 +151,49 @@ PARAMETERS: tuple[UncertainParameter, ...] = (
         "issue 14: 15-45 % around the thesis's 22 % and 36 % (Secs. 6.1, 6.5); realised by "
         "scaling the farm rating in the 22 % island (share = S_farm / 285 MVA; the load and "
         "the six units unchanged)", 0.05, used_in="crossover"),
+    # the farm-scale wind model's own parameters (wtcontrol.farm_wind)
+    UncertainParameter(
+        "layout", "farm layout (0 compact, 1 row)", 0.0, 1.0, "-", 0.0,
+        "0: the compact layout, rows of 5 across the wind, 4 deep (farm_wind.layout_xy, "
+        "Horns Rev 1's grid); 1: one row of 20 across the wind (the layout the IEC model was "
+        "used on); the design rounds to one or the other", 1.0),
+    UncertainParameter(
+        "decay_scale", "coherence decay scale", 2.0 / 3.0, 4.0 / 3.0, "-", 1.0,
+        "both decay factors of the coherence between turbines times this: Schlez & Infield "
+        "(1998)'s +/- 5 on A_long = 15 sigma_u / V (x0.67-1.33) and on A_lat = 17.5 sigma_u "
+        "(x0.71-1.29) (farm_wind.DECAY_SCALE_RANGE)", 0.01),
+    UncertainParameter(
+        "lf_level", "low-frequency level", 0.0, 1.5, "-", 1.0,
+        "the low-frequency spectrum's level (farm_wind.LF_LEVEL: 1 continues Kaimal's "
+        "inertial-range law below ~3 h), from none (Kaimal only) to 1.5 (chosen around the "
+        "nominal; the 10-min TI is held at the point's sigma_1)", 0.05),
+    # the turbine's speed PI and the regulators' gains: +/- 50 % around the chosen values
+    UncertainParameter(
+        "speed_kp_scale", "speed-PI k_p scale", 0.5, 1.5, "-", 1.0,
+        "the torque PI's k_p (params.SpeedParams.kp, 8 pu/pu, chosen in "
+        "studies/stability.py) times 0.5-1.5 (+/- 50 %)", 0.01),
+    UncertainParameter(
+        "speed_ki_scale", "speed-PI k_i scale", 0.5, 1.5, "-", 1.0,
+        "the torque PI's k_i (params.SpeedParams.ki, 4 pu/(pu s), chosen) times 0.5-1.5", 0.01),
+    UncertainParameter(
+        "k_fs_scale", "f-reg speed-side gain scale", 0.5, 1.5, "-", 1.0,
+        "k_fs (params.RegulatorParams, 4 pu/pu, chosen in studies/stability.py) times "
+        "0.5-1.5 (+/- 50 %); f-reg and c-reg", 0.01),
+    UncertainParameter(
+        "k_fp_scale", "f-reg pitch-side gain scale", 0.5, 1.5, "-", 1.0,
+        "k_fp (250 deg/pu, chosen) times 0.5-1.5; f-reg and c-reg", 0.01),
+    UncertainParameter(
+        "k_ps_scale", "P-reg speed-side gain scale", 0.5, 1.5, "-", 1.0,
+        "k_ps (0.3 pu/pu, chosen) times 0.5-1.5; P-reg and c-reg", 0.01),
+    UncertainParameter(
+        "k_pp_scale", "P-reg pitch-side gain scale", 0.5, 1.5, "-", 1.0,
+        "k_pp (45 deg/pu, chosen) times 0.5-1.5; P-reg and c-reg", 0.01),
 )
+REGULATOR_GAINS = {"k_fs_scale": "reg_k_fs", "k_fp_scale": "reg_k_fp",
+                   "k_ps_scale": "reg_k_ps", "k_pp_scale": "reg_k_pp"}
+"""The regulator-gain scales and the parameters they multiply (every regulator's system has
+all four; MPPT has none)."""
+SPEED_GAINS = {"speed_kp_scale": "speed_kp", "speed_ki_scale": "speed_ki"}
 MAP_PARAMETERS = tuple(p for p in PARAMETERS if p.used_in == "map")
 
 
@@ -198,9 +249,12 @@ def problem(params: Sequence[UncertainParameter] = MAP_PARAMETERS) -> dict[str, 
 # ------------------------------------------------------------------------------------------
 # A design point as model and wind settings
 # ------------------------------------------------------------------------------------------
-def model_overrides(point: Mapping[str, float], case: str = "22%") -> dict[str, float]:
+def model_overrides(point: Mapping[str, float], case: str = "22%",
+                    regulator: str = "mppt") -> dict[str, float]:
     """The island parameter overrides (``h{i}_t_w``, ``h{i}_kp``, ``h{i}_h_inertia``,
-    ``isl_ki``, ``isl_d_load``) of a design point for island ``case``.
+    ``isl_ki``, ``isl_d_load``, the speed PI's ``speed_kp``, ``speed_ki`` and, for a
+    regulator other than MPPT, ``reg_k_fs``, ``reg_k_fp``, ``reg_k_ps``, ``reg_k_pp``) of a
+    design point for island ``case``.
 
     The gains are Kundur's (:func:`~wtcontrol.plants.hydro.kundur_gains`) at the point's T_w
     and the 22 % island's mechanical starting time M = 5.26 s times ``inertia_scale`` -- the
@@ -220,22 +274,37 @@ def model_overrides(point: Mapping[str, float], case: str = "22%") -> dict[str, 
         out[f"h{i}_h_inertia"] = round(TABLE_6_1[i][1] * v["inertia_scale"], 10)
     out["isl_ki"] = round(ki * v["gov_scale"], 10)
     out["isl_d_load"] = v["d_load"]
+    from ..core.params import RegulatorParams, SpeedParams
+
+    sp, rg = SpeedParams(), RegulatorParams()
+    for scale, name in SPEED_GAINS.items():
+        out[name] = round(getattr(sp, name.split("_", 1)[1]) * v[scale], 10)
+    if regulator != "mppt":
+        for scale, name in REGULATOR_GAINS.items():
+            out[name] = round(getattr(rg, name.split("_", 1)[1]) * v[scale], 10)
     return out
 
 
-def wind_overrides(point: Mapping[str, float], kind: str = "normal") -> dict[str, float]:
-    """The synthetic-wind settings of a design point: the farm spacing [m] (both kinds) and,
-    for the normal kind, the turbulence intensity ``ti``.  The extreme kind keeps its ETM
+def wind_overrides(point: Mapping[str, float], kind: str = "normal") -> dict[str, Any]:
+    """The synthetic-wind settings of a design point: the farm-scale wind model
+    (:mod:`wtcontrol.models.farm_wind`) with the point's layout, spacing [m] (unless the layout's
+    default), coherence decay scale and low-frequency level (both kinds) and, for the
+    normal kind, the turbulence intensity ``ti``.  The extreme kind keeps its ETM
     turbulence (the TI parameter is the normal wind's)."""
+    from ..models.farm_wind import COMPACT_SPACING_D, ROW_SPACING_D
     from ..models.wind import rotor_radius
 
-    sp = float(point.get("spacing_d", parameter("spacing_d").nominal))
-    # the nominal spacing is the wind model's default: no override, so that the fields are
-    # the ones every other study uses (and has cached)
-    out = {} if sp == parameter("spacing_d").nominal else {
-        "spacing_m": round(sp * 2.0 * rotor_radius(), 6)}
+    def val(name: str) -> float:
+        return float(point.get(name, parameter(name).nominal))
+
+    layout = "row" if val("layout") >= 0.5 else "compact"
+    sp = val("spacing_d")
+    out: dict[str, Any] = {"model": "farm-scale", "layout": layout,
+                           "decay_scale": val("decay_scale"), "lf_level": val("lf_level")}
+    if sp != (ROW_SPACING_D if layout == "row" else COMPACT_SPACING_D):
+        out["spacing_m"] = round(sp * 2.0 * rotor_radius(), 6)
     if kind == "normal":
-        out["ti"] = float(point.get("ti", parameter("ti").nominal))
+        out["ti"] = val("ti")
     return out
 
 

@@ -2,9 +2,11 @@
 left open, the wind share at which f-reg overtakes P-reg, and the least deloading with its
 uncertainty.
 
-Design: the six map parameters of :data:`wtcontrol.robustness.MAP_PARAMETERS` (T_w with the
+Design: the map parameters of :data:`wtcontrol.robustness.MAP_PARAMETERS` (T_w with the
 governor gains by Kundur's rule, the governor gain scale, the normal-wind TI, the farm's
-spacing, the island inertia, the load damping), sampled by a Latin hypercube (full: 200
+spacing, the island inertia, the load damping; the farm-scale wind's layout, coherence decay
+and low-frequency level; the speed PI's two gains and the regulators' four, +/- 50 %),
+sampled by a Latin hypercube (full: 200
 points; first-order sensitivity indices by RBD-FAST) or SALib's Saltelli scheme
 (``design="saltelli"``: n (d + 2) points, Sobol first-order and total indices).
 Every point runs on ``seeds`` pairs of wind series (normal seeds from 1000 that stay in the
@@ -65,10 +67,9 @@ samples (256 points, 291 840 runs, ~25 % longer) to fit a 3-hour working session
 its cost is first-order indices only (RBD-FAST), where Saltelli N = 32 would add total
 indices -- with bootstrap half-widths of the order of the indices at that N.  ``design=
 "saltelli"`` (``wtcontrol robustness --design saltelli --points 32``) runs that design."""
-QUICK: dict[str, Any] = {"design": "lhs", "n": 4, "seeds": 2, "duration": 120.0,
-                         "hold": ("spacing_d",)}
-"""Quick: 4 points, 2 seed pairs of 120 s; the farm spacing held at its nominal 5 D (a new
-spacing refactors the field's coherence, 2-5 s per geometry and worker process)."""
+QUICK: dict[str, Any] = {"design": "lhs", "n": 4, "seeds": 2, "duration": 120.0}
+"""Quick: 4 points, 2 seed pairs of 120 s (every parameter varied: the farm-scale wind's
+coherence roots take ~40 ms per geometry and worker process)."""
 OFFSETS = (-1.0, 0.0, 1.0, 2.0, 3.3, 4.5, 6.0, 8.0)
 QUICK_OFFSETS = (-1.0, 3.3, 6.0)
 SHARES = (0.15, 0.20, 0.25, 0.30, 0.35, 0.40, 0.45)
@@ -121,16 +122,22 @@ def sweep_mapping(X: np.ndarray, seeds_n: list[int], seeds_x: list[int], duratio
     ratings = [rb.farm_rating_MVA(s) for s in shares]
     for x in X:
         pt = _point(x)
-        p22, p36 = rb.model_overrides(pt, "22%"), rb.model_overrides(pt, "36%")
+        # MPPT has no regulator gains: its runs in groups of their own
+        m22, m36 = rb.model_overrides(pt, "22%"), rb.model_overrides(pt, "36%")
+        p22, p36 = (rb.model_overrides(pt, "22%", "f-reg"),
+                    rb.model_overrides(pt, "36%", "f-reg"))
         wn, wx = rb.wind_overrides(pt, "normal"), rb.wind_overrides(pt, "extreme")
+        offs = sorted(set(offsets) | {-1.0, 3.3, 6.0})
         n22 = {"seed": seeds_n, **p22, **wn}
         x22 = {"seed": seeds_x, "kind": "extreme", **p22, **wx}
         n36 = {"seed": seeds_n, "case": "36%", **p36, **wn}
         groups += [
-            {**n22, "regulator": list(REGS), "beta0": sorted(set(offsets) | {-1.0, 3.3, 6.0})},
-            {**x22, "regulator": "mppt", "beta0": [-1.0, 3.3]},
+            {"seed": seeds_n, **m22, **wn, "regulator": "mppt", "beta0": offs},
+            {**n22, "regulator": ["f-reg", "p-reg", "c-reg"], "beta0": offs},
+            {"seed": seeds_x, "kind": "extreme", **m22, **wx, "regulator": "mppt",
+             "beta0": [-1.0, 3.3]},
             {**x22, "regulator": ["f-reg", "p-reg", "c-reg"], "beta0": 3.3},
-            {**n36, "regulator": "mppt", "beta0": -1.0},
+            {"seed": seeds_n, "case": "36%", **m36, **wn, "regulator": "mppt", "beta0": -1.0},
             {**n36, "regulator": ["f-reg", "p-reg", "c-reg"], "beta0": 3.3},
             {**n22, "regulator": "p-reg", "pitch_regulated": False, "beta0": [-1.0, 3.3]},
             {**n22, "regulator": ["f-reg", "p-reg"], "beta0": 3.3, "wf_s_base": ratings},
@@ -152,8 +159,18 @@ def seeds_for(n: int, duration: float) -> dict[str, list[int]]:
 # ------------------------------------------------------------------------------------------
 # From the table to the three answers
 # ------------------------------------------------------------------------------------------
+_PARAM_COLS = ("h1_t_w", "h1_kp", "h1_h_inertia", "isl_ki", "isl_d_load", "speed_kp",
+               "speed_ki", "reg_k_fs", "reg_k_fp", "reg_k_ps", "reg_k_pp")
 _KEY_COLS = ("kind", "case", "regulator", "beta0", "pitch_regulated", "wf_s_base", "seed",
-             "h1_t_w", "h1_kp", "h1_h_inertia", "isl_ki", "isl_d_load", "spacing_m", "ti")
+             *_PARAM_COLS, "spacing_m", "ti", "model", "layout", "decay_scale", "lf_level")
+
+
+def _keys(pt: dict[str, float], reg: str, kind: str = "normal", case: str = "22%"
+          ) -> dict[str, Any]:
+    """The table's key columns of a point's run of ``reg`` (its model and wind overrides;
+    MPPT's regulator gains None, as in the table)."""
+    prm = rb.model_overrides(pt, case, reg)
+    return {**{c: prm.get(c) for c in _PARAM_COLS}, **rb.wind_overrides(pt, kind)}
 
 
 def _norm(v):
@@ -190,16 +207,10 @@ def _runs_for(tab: _Table, pt: dict[str, float], sn: int, sx: int) -> dict[str, 
     """The runs of one point and seed pair keyed as ch6_island.evaluate expects; None if one
     is missing or not ok."""
     key = ch6_island.key
-    p22, p36 = rb.model_overrides(pt, "22%"), rb.model_overrides(pt, "36%")
-    wn, wx = rb.wind_overrides(pt, "normal"), rb.wind_overrides(pt, "extreme")
 
     def spec(reg, off, kind="normal", case="22%", pitch=True):
-        prm = p36 if case == "36%" else p22
-        w = wx if kind == "extreme" else wn
         return dict(kind=kind, case=case, regulator=reg, beta0=OFF[off], pitch_regulated=pitch,
-                    seed=sx if kind == "extreme" else sn, h1_t_w=prm["h1_t_w"],
-                    h1_kp=prm["h1_kp"], h1_h_inertia=prm["h1_h_inertia"],
-                    isl_ki=prm["isl_ki"], isl_d_load=prm["isl_d_load"], **w)
+                    seed=sx if kind == "extreme" else sn, **_keys(pt, reg, kind, case))
 
     want = {}
     for reg in ("mppt", "f-reg", "p-reg"):
@@ -294,10 +305,8 @@ def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any
     cross_point = []
     for p in range(npts):
         pt = _point(X[p])
-        p22, wn = rb.model_overrides(pt, "22%"), rb.wind_overrides(pt, "normal")
         base = dict(kind="normal", case="22%", beta0=3.3, pitch_regulated=True,
-                    h1_t_w=p22["h1_t_w"], h1_kp=p22["h1_kp"], h1_h_inertia=p22["h1_h_inertia"],
-                    isl_ki=p22["isl_ki"], isl_d_load=p22["isl_d_load"], **wn)
+                    **_keys(pt, "f-reg"))
         vals = []
         for sn in seeds["normal"][:pairs]:
             m = []
@@ -341,17 +350,14 @@ def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any
             least, cost = [], []
             for p in range(npts):
                 pt = _point(X[p])
-                p22, wn = rb.model_overrides(pt, "22%"), rb.wind_overrides(pt, "normal")
-                base = dict(kind="normal", case="22%", pitch_regulated=True,
-                            h1_t_w=p22["h1_t_w"], h1_kp=p22["h1_kp"],
-                            h1_h_inertia=p22["h1_h_inertia"], isl_ki=p22["isl_ki"],
-                            isl_d_load=p22["isl_d_load"], **wn)
+                base = dict(kind="normal", case="22%", pitch_regulated=True)
+                k_reg, k_mppt = _keys(pt, reg), _keys(pt, "mppt")
                 met, yields = [], []
                 for b in offs:
                     ok_n, n, y = 0, 0, []
                     for sn in seeds["normal"][:pairs]:
-                        r = tab.get(regulator=reg, beta0=b, seed=sn, **base)
-                        ref = tab.get(regulator="mppt", beta0=-1.0, seed=sn, **base)
+                        r = tab.get(regulator=reg, beta0=b, seed=sn, **base, **k_reg)
+                        ref = tab.get(regulator="mppt", beta0=-1.0, seed=sn, **base, **k_mppt)
                         if r is None or r["status"] == "wind rejected":
                             continue
                         n += 1
@@ -379,13 +385,24 @@ FIGS = {"claims": "fig_robust_claims.png", "sobol": "fig_robust_sobol.png",
 _COL = {"robust": "tab:green", "does not hold": "tab:red"}
 
 
-def _claims_figure(cl: list[dict[str, Any]], X: np.ndarray, path: Path) -> str:
+def _map_params(res_params: list[dict[str, Any]] | None) -> list[dict[str, Any]]:
+    """The map's parameters of a result (its ``parameters`` record: a published map may
+    have been made over other parameters than the installed code's), else the installed
+    ones."""
+    if res_params:
+        return [p for p in res_params if p.get("used_in", "map") == "map"]
+    return [{"name": p.name, "label": p.label, "unit": p.unit} for p in rb.MAP_PARAMETERS]
+
+
+def _claims_figure(cl: list[dict[str, Any]], X: np.ndarray, path: Path,
+                   res_params: list[dict[str, Any]] | None = None) -> str:
     """Each claim's seed share against its dominant parameter (one panel a claim)."""
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
 
-    names = [p.name for p in rb.MAP_PARAMETERS]
+    params = _map_params(res_params)
+    names = [p["name"] for p in params]
     nc = 4
     nr = math.ceil(len(cl) / nc)
     fig, axes = plt.subplots(nr, nc, figsize=(15, 2.7 * nr), squeeze=False)
@@ -397,8 +414,7 @@ def _claims_figure(cl: list[dict[str, Any]], X: np.ndarray, path: Path) -> str:
         if c["v_boundary"] is not None and c["v_parameter"] == names[j]:
             ax.axvline(c["v_boundary"], color="0.4", ls="--", lw=0.8)
         ax.set_ylim(-5, 105)
-        ax.set_xlabel(f"{rb.MAP_PARAMETERS[j].label} [{rb.MAP_PARAMETERS[j].unit}]",
-                      fontsize=7)
+        ax.set_xlabel(f"{params[j]['label']} [{params[j]['unit']}]", fontsize=7)
         ax.set_ylabel("series holding [%]", fontsize=7)
         ax.set_title(textwrap.fill(f"C{k}. {c['claim']}", 62) + f"\n[{c['v_verdict']}]",
                      fontsize=6.5)
@@ -434,13 +450,15 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> list[st
     from wtcontrol.plotting import save_figure
 
     files = []
-    names = [p.name for p in rb.MAP_PARAMETERS]
+    params = _map_params(res.get("parameters"))
+    names = [p["name"] for p in params]
     cl = res["claims"]
     if cl:
         # the largest figure (~2 s): in a worker of the shared pool when one is given,
         # beside the others drawn here
-        claims = (pool.submit(_claims_figure, cl, X, out / FIGS["claims"]) if pool is not None
-                  else _claims_figure(cl, X, out / FIGS["claims"]))
+        rp = res.get("parameters")
+        claims = (pool.submit(_claims_figure, cl, X, out / FIGS["claims"], rp)
+                  if pool is not None else _claims_figure(cl, X, out / FIGS["claims"], rp))
         files.append(claims)
         # Sobol
         mat = np.full((len(cl), len(names)), np.nan)
@@ -451,7 +469,7 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> list[st
         fig, ax = plt.subplots(figsize=(8, 0.28 * len(cl) + 1.5))
         im = ax.imshow(np.clip(mat, 0, 1), aspect="auto", cmap="viridis", vmin=0, vmax=1)
         ax.set_xticks(range(len(names)),
-                      [textwrap.fill(p.label, 12) for p in rb.MAP_PARAMETERS], fontsize=6)
+                      [textwrap.fill(p["label"], 12) for p in params], fontsize=6)
         ax.set_yticks(range(len(cl)), [f"C{k}. " + textwrap.shorten(c["claim"], 66,
                                                                    placeholder="…")
                                        for k, c in enumerate(cl, start=1)], fontsize=6)
@@ -829,7 +847,8 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int 
                  f"{p['nominal']:.4g} | {p['source']} | {p['used_in']} |")
     vr = res["verdict_rule"]
     sk = sum(res["skipped_pairs"])
-    L += ["", f"Design: {st['design']} over the six map parameters, {npts} points × "
+    n_map = len(_map_params(res.get("parameters")))
+    L += ["", f"Design: {st['design']} over the {n_map} map parameters, {npts} points × "
           f"{res['pairs']} seed pairs (normal seeds {res['seeds']['normal'][0]}–"
           f"{res['seeds']['normal'][-1]}, extreme {res['seeds']['extreme'][0]}–"
           f"{res['seeds']['extreme'][-1]}), {st['duration']:.0f}-s runs: {res['cases']} runs "
@@ -866,7 +885,7 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int 
                            "it depends on."))
     if FIGS["sobol"] in res["figures"]:
         L.append(figure_md(f"{prefix}{FIGS['sobol']}", "Sensitivity indices of each claim's "
-                           "seed share to the six parameters (total Sobol indices with the "
+                           "seed share to the map's parameters (total Sobol indices with the "
                            "Saltelli design, first-order RBD-FAST otherwise).  Read: a bright "
                            "cell is a parameter that moves the claim's share; a blank row a "
                            "share that did not vary."))
