@@ -69,9 +69,29 @@ def calibration_section() -> str:
         f"median, the upper of the two middle seeds (normal {wind.REFERENCE_SEEDS['normal']}, "
         f"extreme {wind.REFERENCE_SEEDS['extreme']}).",
         f"- {calibration.describe()}",
+        f"- {zero_offset_note()}",
         "",
     ]
     return "\n".join(lines)
+
+
+def zero_offset_note() -> str:
+    """Why the thesis's "0°" runs as beta0 = -1°: its default controller (Sec. 3.7) with the
+    pitch floored at beta_min = 0°, so the blades stay at the c_p optimum (beta = 0 on our
+    surface, which falls monotonically with beta) until the pitch PI asks for more than +1°."""
+    from wtcontrol.models.aero import analytic_surface
+    from wtcontrol.core.params import PitchParams
+
+    surf = analytic_surface()
+    cp = {b: surf.maximum(b)[0] for b in (0.0, 0.5, 1.0)}
+    return ("\"0°\" is β0 = −1°: the thesis's default pitch controller (Sec. 3.7: \"β0 is set "
+            "to -1.  However, ... this does not mean that the blades have an actual pitch angle "
+            "of -1°, since the pitch angle minimum limit β_min = 0°\"); ours has β_min = "
+            f"{PitchParams().beta_min:g}°.  The c_p "
+            "surface's optimum is at β = 0 (it falls monotonically with β: c_p,max "
+            + ", ".join(f"{v:.4f} at {b:g}°" for b, v in cp.items())
+            + "), so the −1° is not an optimum but a margin: the blades stay at 0° until the "
+            "speed PI asks for more than +1° (above rated wind).")
 
 
 def _sec5_2_section(s: dict[str, Any]) -> str:
