@@ -539,32 +539,31 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> list[st
 # Main
 # ------------------------------------------------------------------------------------------
 MEASURED_COSTS: dict[str, Any] = {
-    "sim_cpu_s": 0.052,
-    "field_cpu_s": 2.6,
-    "coherence_cpu_s": 13.0,
-    "spacing_levels": 15,
-    "how": "2026-12-15, on this 2-core machine shared by five sessions (load 7-11, so on the "
-           "high side): 52 ms CPU per 600-s case in run_case (19 cases in-process, "
-           "time.process_time); 85 s CPU for a 2-point, 1-pair map of 114 cases "
-           "(python benchmarks/bench_robustness.py --points 2 --seeds 1), of which 79 s "
-           "outside the simulations went to 5 coherent fields and 5 coherence factorings, "
-           "apportioned 1 : 5 as in a cProfile of a 1-point map: ~2.6 s per 600-s "
-           "240-point field (pyconturb gen_turb), ~13 s per factoring",
+    "sim_cpu_s": 0.014,
+    "field_cpu_s": 0.004,
+    "coherence_cpu_s": 0.04,
+    "geometry_levels": 200,
+    "how": "on this 2-core machine shared by six sessions (load ~12): a 4-point, 2-pair map "
+           "of 456 600-s cases (wtcontrol robustness --points 4 --seeds 2 --duration 600 "
+           "--workers 2) took 31 s of wall time; its cases' CPU time (time.process_time in "
+           "run_case) had a median of 13.7 ms and a mean of 18.0 ms (the first case of a "
+           "worker compiles and factors); a farm-scale field takes ~4 ms a seed, the square "
+           "roots of its coherence ~40 ms per geometry (layout, spacing, TI, decay scale: "
+           "one per design point and wind kind) and worker process",
 }
 """Measured costs the full map's run time is estimated from (:func:`full_time_components`)."""
 
 
 def full_time_components(cores: int = 2) -> dict[str, Any]:
     """The full map's run time from :data:`MEASURED_COSTS`: every case's simulation, one
-    normal-wind and one extreme field per spacing level and seed (a point's TI rescales its
-    seed's cached unit-sigma field, :func:`wtcontrol.wind.coherent_field`), one coherence
-    factoring per spacing level, wind kind and worker process."""
+    normal-wind and one extreme field per design point and seed (a field takes milliseconds:
+    it is made again in every case), one factoring of the coherence per design point, wind
+    kind and worker process."""
     c = MEASURED_COSTS
-    seeds = FULL["seeds"]
-    parts = {"simulation": full_cases_estimate() * c["sim_cpu_s"],
-             "normal fields": c["spacing_levels"] * seeds * c["field_cpu_s"],
-             "extreme fields": c["spacing_levels"] * seeds * c["field_cpu_s"],
-             "coherence": c["spacing_levels"] * 2 * cores * c["coherence_cpu_s"]}
+    n_cases = full_cases_estimate()
+    parts = {"simulation": n_cases * c["sim_cpu_s"],
+             "fields": n_cases * c["field_cpu_s"],
+             "coherence": c["geometry_levels"] * 2 * cores * c["coherence_cpu_s"]}
     cpu = sum(parts.values())
     return {"cpu_s": cpu, "wall_s": cpu / cores, "cores": cores, "parts_cpu_s": parts,
             "basis": c["how"]}
