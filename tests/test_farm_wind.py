@@ -177,7 +177,8 @@ def test_field_statistics_and_window():
     tw = wind.turbine_winds("normal", 7, model="farm-scale")
     assert_allclose(tw.rotor, fld.rotor)
     one = wind.synthesise("normal", 7, model="farm-scale", farm=False, turbine=3, band=None)
-    assert_allclose(one.v, fld.rotor[:, 3])
+    assert_allclose(one.v, fld.rotor[:, 3] - fld.rotor[:, 3].mean() + V, atol=1e-8)
+    assert one.mean == pytest.approx(V, abs=1e-8)  # one rotor: the kind's mean
     assert "model='farm-scale'" in ser.source
 
 

@@ -155,12 +155,12 @@ def test_eigenvalues_stable_and_damped(isl22, isl22_freg):
         osc = ev[(np.abs(ev.imag) > 1e-6) & (np.abs(ev) < 5.0)]
         assert osc.size >= 2
         assert (-osc.real / np.abs(osc)).min() > 0.45, asm.name
-    # the hydro governor mode of the 22 % island at the calibrated T_w = 2.2 s with the Kundur
-    # gains: -0.1403 +- 0.2437j, zeta 0.50 (at T_w = 1.5 s, K_p 1.5, K_i 0.2 it was
+    # the hydro governor mode of the 22 % island at the calibrated T_w = 2.34 s with the Kundur
+    # gains: -0.1312 +- 0.2326j, zeta 0.49 (at T_w = 1.5 s, K_p 1.5, K_i 0.2 it was
     # -0.209 +- 0.298j, zeta 0.58: a longer water column is a slower, less damped governor)
     _, ev = _modes(isl22)
-    gov = ev[np.argmin(np.abs(ev - (-0.1403 + 0.2437j)))]
-    assert gov == pytest.approx(-0.1403 + 0.2437j, abs=2e-3)
+    gov = ev[np.argmin(np.abs(ev - (-0.1312 + 0.2326j)))]
+    assert gov == pytest.approx(-0.1312 + 0.2326j, abs=2e-3)
 
 
 def test_p_reg_has_the_set_point_neutral_mode():
@@ -212,9 +212,9 @@ def test_load_step_matches_linearised_island(isl22):
     df_lin = resp.outputs[lin.output_labels.index("f")]
     df_nl = res["f"][after] - 1.0
     peak = np.abs(df_nl).max()
-    # the dip of the default island (measured 0.017976 pu, 49.101 Hz; 1 %: a change of the
-    # governors or the water column moves it by more)
-    assert peak == pytest.approx(0.017976, rel=0.01)
+    # the dip of the default island (measured 0.018998 pu, 49.050 Hz at the calibrated
+    # T_w = 2.34 s; 1 %: a change of the governors or the water column moves it by more)
+    assert peak == pytest.approx(0.018998, rel=0.01)
     assert np.abs(df_nl - df_lin).max() < 0.02 * peak
     assert np.all(res["f"][~after] == pytest.approx(1.0, abs=1e-9))
     # both start as the swing equation says by hand: df/dt = -dP / (2 E_k), E_k = 750 MWs

@@ -101,8 +101,14 @@ def test_published_summaries_follow_from_its_records(pub):
         s = np.array([np.nan if x is None else x for x in c["shares"]], float)
         assert c["mean_share"] == pytest.approx(float(np.nanmean(s)), abs=1e-9), c["claim"]
     assert pub["cases"] == study.full_cases_estimate() == sum(pub["status_counts"].values())
+    # the design over the map's own parameters (the installed map may span more)
+    from dataclasses import fields
+
+    names = [f.name for f in fields(rb.UncertainParameter)]
+    params = [rb.UncertainParameter(**{k: p[k] for k in names if k in p})
+              for p in pub["parameters"] if p["used_in"] == "map"]
     assert np.asarray(pub["design"]).tolist() == rb.design(
-        "lhs", pub["settings"]["n"], seed=study.DESIGN_SEED).tolist()
+        "lhs", pub["settings"]["n"], seed=study.DESIGN_SEED, params=params).tolist()
 
 
 def test_report_says_prominently_when_the_map_was_made_by_other_code(pub):

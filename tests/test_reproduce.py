@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from wtcontrol.cli import main
+from wtcontrol.models.plants.hydro import T_W_CALIBRATED
 from wtcontrol.studies.ch6_island import OFFSETS, THESIS_TABLE_6_2, THESIS_TABLE_6_3
 
 
@@ -44,8 +45,8 @@ def test_report_has_every_table_and_claim(out):
     report = (out / "report.md").read_text()
     assert "Table 6.2" in report and "Table 6.3" in report
     # the calibration (one knob, one anchor, the value) and the wind's source and TI
-    assert "Calibration (one knob)" in report and "T_w = 2.2 s" in report
-    assert "49.6 Hz" in report and "TI 16.8 %" in report and "pyconturb" in report
+    assert "Calibration (one knob)" in report and f"T_w = {T_W_CALIBRATED:g} s" in report
+    assert "49.6 Hz" in report and "TI 16.8 %" in report and "farm-scale" in report
     for study in ("sec5_2", "sec6_3", "sec6_4", "sec6_5", "sec6_6", "fig4_6"):
         s = json.loads((out / study / "summary.json").read_text())
         assert s, study
@@ -330,9 +331,13 @@ def test_report_compares_aggregated_and_individual_farms(out):
     for case, row in s["table"].items():
         e = row["energy_MWh"]
         # one wind field for both farms (their mean is the aggregated turbine's wind): the
-        # energies agree within 5 % (measured 3-4 % in quick mode), and with one seed the
-        # largest difference is the difference of the two
-        assert e["individual"] == pytest.approx(e["aggregated"], rel=0.05), case
+        # energies agree within 10 % -- on the farm-scale field the rotors' window means
+        # differ (the slow fluctuations are not all coherent across the wind), so the
+        # individual farm's cubic power exceeds the aggregated turbine's on the mean wind
+        # (MPPT +6.5 % over the quick 120 s of the reference field, +4.4 % over 600 s; the
+        # regulators' own power regulation moves P-reg and c-reg the other way, -6 %) --
+        # and with one seed the largest difference is the difference of the two
+        assert e["individual"] == pytest.approx(e["aggregated"], rel=0.10), case
         if s["quick"] and len(s["seeds"]) == 1:
             for m in row.values():
                 assert m["largest_difference"] == pytest.approx(

@@ -70,7 +70,8 @@ def test_design_bad_input():
 
 def test_nominal_point_is_the_default_model():
     """model_overrides at the nominal point reproduce the default governor (Kundur's rule at
-    T_w = 2.2 s, M = 5.26 s) and inertia of Table 6.1; the 36 % case keeps the 22 % gains."""
+    the calibrated T_w, M = 5.26 s) and inertia of Table 6.1; the 36 % case keeps the 22 %
+    gains."""
     from wtcontrol.models.plants.hydro import HydroParams
     from wtcontrol.models.plants.island import IslandParams
 
@@ -90,12 +91,12 @@ def test_nominal_point_is_the_default_model():
     assert rb.wind_overrides({}, "extreme") == farm
     assert rb.wind_overrides({"layout": 1.0, "spacing_d": 5.0}, "extreme")["layout"] == "row"
     assert "spacing_m" not in rb.wind_overrides({"layout": 1.0, "spacing_d": 5.0})  # its 5 D
-    from wtcontrol.wind import rotor_radius
+    from wtcontrol.models.wind import rotor_radius
 
     assert rb.wind_overrides({"spacing_d": 5.0})["spacing_m"] == pytest.approx(
         10.0 * rotor_radius())
     # the speed PI's and the regulators' gains at their defaults, +/- 50 % by their scales
-    from wtcontrol.params import RegulatorParams, SpeedParams
+    from wtcontrol.core.params import RegulatorParams, SpeedParams
 
     o = rb.model_overrides({}, "22%", "c-reg")
     assert (o["speed_kp"], o["speed_ki"]) == (SpeedParams().kp, SpeedParams().ki)
@@ -108,9 +109,9 @@ def test_nominal_point_is_the_default_model():
     assert o["speed_kp"] == pytest.approx(1.5 * SpeedParams().kp)
     o = rb.model_overrides({"gov_scale": 1.2, "inertia_scale": 1.5})
     assert o["h5_h_inertia"] == pytest.approx(4.5)
-    from wtcontrol.models.plants.hydro import M_22, kundur_gains
+    from wtcontrol.models.plants.hydro import M_22, T_W_CALIBRATED, kundur_gains
 
-    kp, ki = kundur_gains(2.2, 1.5 * M_22)
+    kp, ki = kundur_gains(T_W_CALIBRATED, 1.5 * M_22)
     assert o["h2_kp"] == pytest.approx(1.2 * kp) and o["isl_ki"] == pytest.approx(1.2 * ki)
     assert rb.farm_rating_MVA(0.3) == pytest.approx(0.3 * 285.0)
 

@@ -257,11 +257,11 @@ def test_turbulence_is_declared_by_class_and_percentile() -> None:
 
 def test_synthesise_takes_the_turbulence_it_is_given() -> None:
     # the cheap path scales its point series exactly: sigma before the filters is the model's
-    a = wind.synthesise("normal", 3, method="filter", farm=False, band=None)
-    b = wind.synthesise("normal", 3, method="filter", farm=False, band=None,
+    a = wind.synthesise("normal", 3, method="filter", model="iec", farm=False, band=None)
+    b = wind.synthesise("normal", 3, method="filter", model="iec", farm=False, band=None,
                         turb_class="A", percentile="90%")
     assert b.std / a.std == pytest.approx(1.916 / 1.4245, rel=1e-6)
-    c = wind.synthesise("normal", 3, method="filter", farm=False, band=None, ti=0.1)
+    c = wind.synthesise("normal", 3, method="filter", model="iec", farm=False, band=None, ti=0.1)
     assert c.std / a.std == pytest.approx(0.85 / 1.4245, rel=1e-6)
     assert "class A" in b.source and "90 % quantile" in b.source
     with pytest.raises(ValueError, match="ti gives"):
@@ -363,9 +363,10 @@ def test_coherent_field_is_cached_outside_the_package(fields) -> None:
     assert flds[0].rotor.shape == (601, 20)
     assert_allclose(flds[0].farm, flds[0].rotor.mean(axis=1))
     assert not np.allclose(flds[0].rotor, flds[1].rotor)
-    s = wind.synthesise("normal", 0)
+    s = wind.synthesise("normal", 0, model="iec")
     assert_allclose(s.v, flds[0].farm, atol=1e-12)
-    assert_allclose(wind.synthesise("normal", 0, farm=False, band=None).v, flds[0].rotor[:, 0])
+    assert_allclose(wind.synthesise("normal", 0, farm=False, band=None, model="iec").v,
+                    flds[0].rotor[:, 0])
 
 
 def test_damaged_cached_field_is_made_again(fields, tmp_path, monkeypatch) -> None:
@@ -434,7 +435,7 @@ def test_fast_filters_against_the_coherent_field(fields) -> None:
         assert pf[a:b].mean() / (np.abs(hr[a:b] * hf[a:b]) ** 2 * s[a:b]).mean() == pytest.approx(
             1.0, abs=tol_f), ("farm", f[a])
     # and the cheap path's std against the coherent field's (20 seeds of the cheap path)
-    cheap = [wind.synthesise("normal", k, method="filter", band=None).std for k in range(20)]
+    cheap = [wind.synthesise("normal", k, method="filter", model="iec", band=None).std for k in range(20)]
     coher = [fl.farm.std() for fl in flds]
     assert np.mean(cheap) == pytest.approx(np.mean(coher), rel=0.2)
 
@@ -488,21 +489,21 @@ def test_read_wind_csv_represents(tmp_path: Path) -> None:
 
 
 def test_synthesise_output_grid_and_source() -> None:
-    s = wind.synthesise("normal", 40)
+    s = wind.synthesise("normal", 40, model="iec")
     assert s.t[0] == 0.0 and s.duration == pytest.approx(600.0) and s.dt == pytest.approx(1.0)
     assert "seed=40" in s.source and "kind='normal'" in s.source and "pyconturb" in s.source
-    tb = wind.synthesise("normal", 40, farm=False, band=None)
+    tb = wind.synthesise("normal", 40, farm=False, band=None, model="iec")
     assert tb.std > 2 * s.std  # 20 rotors average out
-    fs = wind.synthesise("normal", 40, method="filter")
+    fs = wind.synthesise("normal", 40, method="filter", model="iec")
     assert "fitted rotor and farm filters" in fs.source
 
 
 def test_synthesise_band_is_enforced_not_clipped() -> None:
     with pytest.raises(WindBandError) as exc:
-        wind.synthesise("normal", 1, i_ref=0.5, method="filter", farm=False)
+        wind.synthesise("normal", 1, i_ref=0.5, method="filter", model="iec", farm=False)
     msg = str(exc.value)
     assert "seed 1" in msg and "4-12 m/s" in msg
-    s = wind.synthesise("normal", 1, i_ref=0.5, band=None, method="filter", farm=False)
+    s = wind.synthesise("normal", 1, i_ref=0.5, band=None, method="filter", model="iec", farm=False)
     assert s.v.max() > 12.0 or s.v.min() < 4.0
 
 
@@ -525,7 +526,7 @@ def test_synthesised_std_over_seeds(fields) -> None:
     assert 0.2 < stds.mean() < 0.35
     rot = np.array([fl.rotor.std(axis=0).mean() for fl in flds])
     assert 0.85 < rot.mean() < 1.1
-    ext = np.array([wind.synthesise("extreme", s).std for s in (100, 101)])
+    ext = np.array([wind.synthesise("extreme", s, model="iec").std for s in (100, 101)])
     assert ext.mean() > 2.0 * stds.mean()
 
 
@@ -583,7 +584,7 @@ def test_reference_series_duration_and_errors() -> None:
 def test_regenerate_writes_readable_file(tmp_path: Path) -> None:
     p = wind._write_reference("extreme", tmp_path)
     text = p.read_text()
-    assert "seed=115" in text.splitlines()[0]
+    assert f"seed={wind.REFERENCE_SEEDS['extreme']}" in text.splitlines()[0]
     assert_allclose(wind.read_wind_csv(p).v, wind.reference_series("extreme").v, atol=1e-12)
     assert wind._main([]) == 2
     assert wind._main(["regenerate", "calm"]) == 2

@@ -167,8 +167,8 @@ MUTANTS: tuple[Mutant, ...] = (
        '60.0 / 61.5, "pu", "thesis Sec. 6.1/6.2',
        '1.0, "pu", "thesis Sec. 6.1/6.2',
        T + "test_turbine.py::test_farm_capped_at_60_MW_in_wind_above_rated"),
-    _m("t-w-recalibrated", "the calibrated water starting time moved 0.1 s (2.2 -> 2.1 s)",
-       "T_W_CALIBRATED = 2.2\n", "T_W_CALIBRATED = 2.1\n",
+    _m("t-w-recalibrated", "the calibrated water starting time moved 0.1 s (2.34 -> 2.24 s)",
+       "T_W_CALIBRATED = 2.34\n", "T_W_CALIBRATED = 2.24\n",
        T + "test_calibration.py::test_calibrated_default_reproduces_the_anchor"),
     # -------------------------------------------------------------- the published map
     _m("map-d-load-dropped", "robustness map: the point's load damping not applied",
@@ -179,7 +179,7 @@ MUTANTS: tuple[Mutant, ...] = (
                "judgement rules' crossover margins (it is an expected failure until then)",
        daily=False),
     _m("map-ti-dropped", "robustness map: the point's turbulence intensity not applied",
-       '        out["ti"] = float(point.get("ti", parameter("ti").nominal))',
+       '        out["ti"] = val("ti")',
        "        pass",
        T + "test_published_map.py::test_published_crossover_runs_recomputed_with_the_installed_"
            "code[175]",

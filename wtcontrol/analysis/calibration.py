@@ -4,7 +4,8 @@ Knob
     The water starting time T_w of every hydro unit, with the governor gains recomputed by the
     rule they come from (:func:`wtcontrol.plants.hydro.kundur_gains`, M = 5.26 s).  Nothing else
     is tuned to the thesis's island results: the wind is fixed from its sources first
-    (:data:`wtcontrol.wind.NORMAL_TURBULENCE`, the coherent farm field).
+    (:data:`wtcontrol.wind.NORMAL_TURBULENCE`, the farm-scale field of
+    :mod:`wtcontrol.models.farm_wind`).
 Anchor
     MPPT at the thesis's "0 deg" (beta0 = -1 deg, :data:`wtcontrol.scenario.THESIS_OFFSETS`) in
     normal wind, 22 % island, 600 s, dips to about 49.6 Hz (thesis Sec. 6.3.1): here the
@@ -20,8 +21,8 @@ whose MPPT "0 deg" nadir at the calibrated T_w is the 50-seed median (of the two
 of 50, the one with the higher nadir)
 (:func:`reference_seeds`; normal among 0-49, extreme among 100-149).
 
-Run ``python -m wtcontrol.calibration`` to redo it (a few minutes: the first call of each seed
-computes its coherent field, ~2-5 s, then cached).
+Run ``python -m wtcontrol.calibration`` to redo it (a few minutes: ~450 island runs; the
+farm-scale field of a seed takes ~4 ms).
 """
 
 from __future__ import annotations
@@ -46,14 +47,15 @@ CALIBRATION_SEEDS = range(0, 50)
 """Seeds of the normal kind over which the median is taken (the reference-seed candidates)."""
 
 RESULT: dict[str, Any] = {
-    "t_w_s": 2.2002,
+    "t_w_s": 2.3422,
     "median_nadir_Hz": 49.600,
     "n_seeds": 50,
-    "nadir_5_95_Hz": [49.487, 49.687],
-    "bracket_median_Hz": {"1.0": 49.866, "3.0": 49.383},
+    "nadir_5_95_Hz": [49.386, 49.734],
+    "bracket_median_Hz": {"1.0": 49.852, "3.0": 49.457},
 }
-"""What :func:`calibrate` found (``python -m wtcontrol.calibration``, 2026-12-15); the default
-:data:`~wtcontrol.plants.hydro.T_W_CALIBRATED` is this T_w rounded to 2.2 s.  The median moves
+"""What :func:`calibrate` found (``python -m wtcontrol.calibration``) on the farm-scale wind
+(:mod:`wtcontrol.models.farm_wind`, compact layout); the default
+:data:`~wtcontrol.plants.hydro.T_W_CALIBRATED` is this T_w rounded to 2.34 s.  The median moves
 ~0.23 Hz per second of T_w near the solution."""
 
 

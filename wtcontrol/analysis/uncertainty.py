@@ -116,7 +116,7 @@ def _ti(turb_class: str, percentile: str) -> float:
 
 PARAMETERS: tuple[UncertainParameter, ...] = (
     UncertainParameter(
-        "t_w", "water starting time T_w", 1.0, 3.0, "s", 2.2,
+        "t_w", "water starting time T_w", 1.0, 3.0, "s", 2.34,
         "IEEE WG 1992 typical 1-2 s to 3 s, inside Kundur (1994, Ch. 9) 0.5-4 s; nominal the "
         "calibration (wtcontrol.calibration); governor gains recomputed by kundur_gains", 0.01),
     UncertainParameter(
@@ -151,7 +151,7 @@ PARAMETERS: tuple[UncertainParameter, ...] = (
         "issue 14: 15-45 % around the thesis's 22 % and 36 % (Secs. 6.1, 6.5); realised by "
         "scaling the farm rating in the 22 % island (share = S_farm / 285 MVA; the load and "
         "the six units unchanged)", 0.05, used_in="crossover"),
-    # the farm-scale wind model's own parameters (wtcontrol.farm_wind)
+    # the farm-scale wind model's own parameters (wtcontrol.models.farm_wind)
     UncertainParameter(
         "layout", "farm layout (0 compact, 1 row)", 0.0, 1.0, "-", 0.0,
         "0: the compact layout, rows of 5 across the wind, 4 deep (farm_wind.layout_xy, "

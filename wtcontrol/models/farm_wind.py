@@ -89,6 +89,7 @@ __all__ = [
     "check_model",
     "coherence",
     "decay_factors",
+    "default_model",
     "describe",
     "farm_average_direct",
     "farm_average_psd",
@@ -482,9 +483,16 @@ def spectral_slope(f: np.ndarray, s: np.ndarray, band: Sequence[float]) -> float
     return float(np.polyfit(np.log(f[m]), np.log(s[m]), 1)[0])
 
 
-DEFAULT_MODEL = "iec"
+DEFAULT_MODEL = "farm-scale"
 """The farm's wind model when none is given (:func:`wtcontrol.models.wind.synthesise`,
-:func:`wtcontrol.models.wind.turbine_winds`, scenarios, sweeps)."""
+:func:`wtcontrol.models.wind.turbine_winds`, scenarios, sweeps) -- except with ``method="filter"``,
+the IEC model's cheap path, which implies ``"iec"`` (:func:`default_model`)."""
+
+
+def default_model(method: str | None = None) -> str:
+    """The wind model a series gets when none is given: ``"iec"`` for ``method="filter"``
+    (the filters are fitted to the IEC field), else :data:`DEFAULT_MODEL`."""
+    return "iec" if method == "filter" else DEFAULT_MODEL
 
 
 def describe(model: str | None = None, v_mean: float = 8.5, sigma: float | None = None) -> str:

@@ -8,16 +8,21 @@ seeded synthetic series, built from stated sources:
     turbulence: IEC 61400-1 ed. 3, declared as a :class:`Turbulence` (class and percentile, or TI)
       normal:  NTM, class B, *expected* sigma_1 = I_ref (0.75 V + 3.8)  (TI 16.8 % at 8.5 m/s)
       extreme: ETM, class A, V_ave 10 m/s, c = 2 m/s                   (its stated basis)
-    field: pyconturb (DTU), Kaimal spectra with IEC coherence, at 12 points on each of the 20
-      rotor discs of a stated layout (one row across the wind, 5 D apart, hub 80 m)
+    field (the default, ``model="farm-scale"``): :mod:`wtcontrol.models.farm_wind` -- every
+      turbine's rotor-effective wind with the coherence between turbines of Sorensen et al.
+      (2008), Kaimal + low-frequency spectrum, on the compact layout (rows of 5 across the
+      wind, 4 deep, 7 D apart) -> the farm's = mean of the 20 turbines
+    field (``model="iec"``): pyconturb (DTU), Kaimal spectra with IEC coherence, at 12
+      points on each of the 20 rotor discs of one row across the wind, 5 D apart, hub 80 m
       -> each turbine's rotor-effective wind = mean over its disc points
       -> the farm's = mean of the 20 turbines
 
-The coherent field is computed once per seed (at unit turbulence, rescaled to each level) and
-kept in the user cache (``wtcontrol.cache.shared_dir("wind")``, keyed by this module's text).
-The cheap option (``method="filter"``, and the filtering of measured files in
+The IEC field is computed once per seed (at unit turbulence, rescaled to each level) and
+kept in the user cache (``wtcontrol.cache.shared_dir("wind")``, keyed by this module's text);
+the farm-scale field takes ~4 ms a seed and is not cached.
+The IEC model's cheap option (``method="filter"``, and the filtering of measured files in
 :func:`read_wind_csv`) is one point Kaimal series through a rotor filter and a farm filter
-whose gains and time constants are *fitted* to the coherent field's admittances
+whose gains and time constants are *fitted* to the IEC field's admittances
 (:func:`rotor_filter_params`, :func:`farm_filter_params`).
 
 Reference series (shipped under ``wtcontrol/data``, 600 s at 1 s, regenerated exactly from the
@@ -105,14 +110,12 @@ __all__ = [
 V_MAX = 60.0
 """Largest accepted wind speed [m/s]; anything above is taken to be a unit or data error."""
 
-REFERENCE_SEEDS: dict[str, int] = {"normal": 29, "extreme": 115}
+REFERENCE_SEEDS: dict[str, int] = {"normal": 37, "extreme": 126}
 """Seeds of the reference series: per kind, the median seed (:func:`median_seed`: of the two
 middle seeds of 50, the one with the higher nadir) of the MPPT "0 deg" nadir (22 % island,
-calibrated T_w) over the 50 candidates (normal: nadir 49.601 Hz, median 49.600 Hz, the other
-middle seed 11 at 49.599 Hz; extreme: 48.128 Hz, median 48.121 Hz, the other middle seed 125
-at 48.114 Hz -- 125 was the upper one before the controller changes of issue 12); from
-:func:`wtcontrol.calibration.reference_seeds`.  Before issue 11: 40 and 145, chosen for their
-gust-then-drop events."""
+calibrated T_w, the default farm-scale wind) over the 50 candidates (normal: nadir 49.602 Hz,
+median 49.600 Hz, the other middle seed 2 at 49.598 Hz; extreme: 48.405 Hz, median
+48.402 Hz); from :func:`wtcontrol.calibration.reference_seeds`."""
 
 GAP_FACTOR = 10.0
 """A time step larger than this many median steps is reported as a gap."""
@@ -1341,9 +1344,10 @@ def synthesise(
     ``method="coherent"`` (default): the farm's coherent field (:func:`coherent_field`,
     pyconturb, cached per seed); the farm series (``farm=True``) is the mean of the 20
     rotor-effective winds, ``farm=False`` gives turbine ``turbine``'s rotor-effective wind
-    of the same field.  ``method="filter"`` (the cheap option): point Kaimal turbulence
-    (:func:`kaimal_series`) through the fitted :func:`rotor_filter_tf` and (``farm=True``)
-    :func:`farm_filter_tf`, generated ``warmup`` s longer (default 5 x the slowest filter
+    of the same field (the farm-scale model shifts it to the kind's mean over the window).
+    ``method="filter"`` (the cheap option): point Kaimal turbulence (:func:`kaimal_series`)
+    through the fitted :func:`rotor_filter_tf` and (``farm=True``) :func:`farm_filter_tf`,
+    generated ``warmup`` s longer (default 5 x the slowest filter
     time constant, at least 100 s) with the start dropped.  t runs from 0 to ``duration``
     [s] in steps ``dt`` [s].  Default means: normal 8.5 m/s, extreme 10.25 m/s.
 
@@ -1400,7 +1404,8 @@ def synthesise(
         ``(low, high)`` [m/s] the series must stay in; ``"default"`` is the kind's (normal:
         4-12 m/s; extreme: none); None checks nothing.
     model : {"farm-scale", "iec"}, optional
-        The farm's wind model (default :data:`wtcontrol.models.farm_wind.DEFAULT_MODEL`):
+        The farm's wind model (default :data:`wtcontrol.models.farm_wind.DEFAULT_MODEL`;
+        with ``method="filter"``, whose cheap path it is, ``"iec"``):
         ``"farm-scale"`` (:mod:`wtcontrol.models.farm_wind`: coherence between turbines after
         Sorensen et al. 2008, Kaimal + low-frequency spectrum; methods "coherent" and
         "direct") or ``"iec"`` (the pyconturb field, layout "row" only; methods "coherent"
@@ -1444,7 +1449,7 @@ def synthesise(
         raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
     if method not in METHODS:
         raise ValueError(f"unknown wind method {method!r}; expected one of {METHODS}")
-    wm = farm_wind.resolve(farm_wind.DEFAULT_MODEL if model is None else model, layout,
+    wm = farm_wind.resolve(farm_wind.default_model(method) if model is None else model, layout,
                            decay_scale, lf_level, where=f"{kind} wind, seed {seed}")
     allowed = ("coherent", "filter") if wm["model"] == "iec" else ("coherent", "direct")
     if method not in allowed:
@@ -1478,8 +1483,15 @@ def synthesise(
                    f"{wm['lf_level']:g}")
         else:
             fld = farm_wind.farm_field(vm, sigma, duration, dt, seed, **fkw)
-            v = fld.farm if farm else fld.rotor[:, turbine]
-            how = f"{fld.source}; {'farm mean' if farm else f'turbine {turbine}'}"
+            if farm:
+                v, how = fld.farm, f"{fld.source}; farm mean"
+            else:
+                # one turbine's series stands for a rotor in the kind's mean wind: its own
+                # 10-min mean is shifted to it (across the farm the slow fluctuations are
+                # not all coherent, so a rotor's window mean differs from the farm's)
+                col = fld.rotor[:, turbine]
+                v = np.round(col - col.mean() + vm, 9)
+                how = f"{fld.source}; turbine {turbine}, shifted to mean {vm:g} m/s"
     elif method == "coherent":
         fld = coherent_field(vm, sigma, duration, dt, seed, n_turbines=n_turbines,
                              spacing_m=spacing_m, radius_m=r_m, hub_height=hub_height)

@@ -420,9 +420,9 @@ def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
             if fixed_wind_ref is None:
                 # the wind model resolved into the case (its id): a changed default is a
                 # new case, not the old case's result
-                from ..models.farm_wind import DEFAULT_MODEL
+                from ..models.farm_wind import default_model
 
-                wind.setdefault("model", DEFAULT_MODEL)
+                wind.setdefault("model", default_model(wind.get("method")))
                 if wind["kind"] == "normal" and ("v_ave" in wind or "c" in wind):
                     raise ParameterError(f"{gwhere}: v_ave and c belong to the extreme (ETM) "
                                          "wind, not kind = 'normal'")

@@ -79,8 +79,8 @@ def zero_offset_note() -> str:
     """Why the thesis's "0°" runs as beta0 = -1°: its default controller (Sec. 3.7) with the
     pitch floored at beta_min = 0°, so the blades stay at the c_p optimum (beta = 0 on our
     surface, which falls monotonically with beta) until the pitch PI asks for more than +1°."""
-    from wtcontrol.models.aero import analytic_surface
     from wtcontrol.core.params import PitchParams
+    from wtcontrol.models.aero import analytic_surface
 
     surf = analytic_surface()
     cp = {b: surf.maximum(b)[0] for b in (0.0, 0.5, 1.0)}
