@@ -8,16 +8,21 @@ seeded synthetic series, built from stated sources:
     turbulence: IEC 61400-1 ed. 3, declared as a :class:`Turbulence` (class and percentile, or TI)
       normal:  NTM, class B, *expected* sigma_1 = I_ref (0.75 V + 3.8)  (TI 16.8 % at 8.5 m/s)
       extreme: ETM, class A, V_ave 10 m/s, c = 2 m/s                   (its stated basis)
-    field: pyconturb (DTU), Kaimal spectra with IEC coherence, at 12 points on each of the 20
-      rotor discs of a stated layout (one row across the wind, 5 D apart, hub 80 m)
+    field (the default, ``model="farm-scale"``): :mod:`wtcontrol.models.farm_wind` -- every
+      turbine's rotor-effective wind with the coherence between turbines of Sorensen et al.
+      (2008), Kaimal + low-frequency spectrum, on the compact layout (rows of 5 across the
+      wind, 4 deep, 7 D apart) -> the farm's = mean of the 20 turbines
+    field (``model="iec"``): pyconturb (DTU), Kaimal spectra with IEC coherence, at 12
+      points on each of the 20 rotor discs of one row across the wind, 5 D apart, hub 80 m
       -> each turbine's rotor-effective wind = mean over its disc points
       -> the farm's = mean of the 20 turbines
 
-The coherent field is computed once per seed (at unit turbulence, rescaled to each level) and
-kept in the user cache (``wtcontrol.cache.shared_dir("wind")``, keyed by this module's text).
-The cheap option (``method="filter"``, and the filtering of measured files in
+The IEC field is computed once per seed (at unit turbulence, rescaled to each level) and
+kept in the user cache (``wtcontrol.cache.shared_dir("wind")``, keyed by this module's text);
+the farm-scale field takes ~4 ms a seed and is not cached.
+The IEC model's cheap option (``method="filter"``, and the filtering of measured files in
 :func:`read_wind_csv`) is one point Kaimal series through a rotor filter and a farm filter
-whose gains and time constants are *fitted* to the coherent field's admittances
+whose gains and time constants are *fitted* to the IEC field's admittances
 (:func:`rotor_filter_params`, :func:`farm_filter_params`).
 
 Reference series (shipped under ``wtcontrol/data``, 600 s at 1 s, regenerated exactly from the
@@ -107,12 +112,12 @@ __all__ = [
 V_MAX = 60.0
 """Largest accepted wind speed [m/s]; anything above is taken to be a unit or data error."""
 
-REFERENCE_SEEDS: dict[str, int] = {"normal": 29, "extreme": 115}
+REFERENCE_SEEDS: dict[str, int] = {"normal": 37, "extreme": 126}
 """Seeds of the reference series: per kind, the median seed (:func:`median_seed`: of the two
 middle seeds of 50, the one with the higher nadir) of the MPPT "0 deg" nadir (22 % island,
-calibrated T_w) over the 50 candidates (normal: nadir 49.601 Hz, median 49.600 Hz, the other
-middle seed 11 at 49.599 Hz; extreme: 48.128 Hz, median 48.121 Hz, the other middle seed 125
-at 48.114 Hz); from :func:`wtcontrol.analysis.calibration.reference_seeds`."""
+calibrated T_w, the default farm-scale wind) over the 50 candidates (normal: nadir 49.602 Hz,
+median 49.600 Hz, the other middle seed 2 at 49.598 Hz; extreme: 48.405 Hz, median
+48.402 Hz); from :func:`wtcontrol.analysis.calibration.reference_seeds`."""
 
 GAP_FACTOR = 10.0
 """A time step larger than this many median steps is reported as a gap."""
@@ -1271,7 +1276,11 @@ _KIND_DEFAULTS: dict[str, dict[str, object]] = {
     # higher mean and larger swings (Sec. 6.4.2)
     "extreme": dict(v_mean=10.25, turbulence=EXTREME_TURBULENCE, band=None),
 }
-METHODS = ("coherent", "filter")
+METHODS = ("coherent", "filter", "direct")
+"""How a series is made: ``"coherent"`` (the farm's field: every rotor, the farm their mean),
+``"filter"`` (the IEC model's cheap path: fitted filters on point turbulence), ``"direct"``
+(the farm-scale model's farm average as one series,
+:func:`wtcontrol.models.farm_wind.farm_average_direct`)."""
 
 
 def _resolve_turbulence(kind: str, turbulence: Turbulence | None, i_ref, v_ave, c, ti,
@@ -1324,6 +1333,10 @@ def synthesise(
     spacing_m: float | None = None,
     warmup: float | None = None,
     band: tuple[float, float] | None | str = "default",
+    model: str | None = None,
+    layout: str | None = None,
+    decay_scale: float | None = None,
+    lf_level: float | None = None,
 ) -> WindSeries:
     """A seeded synthetic wind series of the normal (NTM) or the extreme (ETM) kind.
 
@@ -1335,9 +1348,10 @@ def synthesise(
     ``method="coherent"`` (default): the farm's coherent field (:func:`coherent_field`,
     pyconturb, cached per seed); the farm series (``farm=True``) is the mean of the 20
     rotor-effective winds, ``farm=False`` gives turbine ``turbine``'s rotor-effective wind
-    of the same field.  ``method="filter"`` (the cheap option): point Kaimal turbulence
-    (:func:`kaimal_series`) through the fitted :func:`rotor_filter_tf` and (``farm=True``)
-    :func:`farm_filter_tf`, generated ``warmup`` s longer (default 5 x the slowest filter
+    of the same field (the farm-scale model shifts it to the kind's mean over the window).
+    ``method="filter"`` (the cheap option): point Kaimal turbulence (:func:`kaimal_series`)
+    through the fitted :func:`rotor_filter_tf` and (``farm=True``) :func:`farm_filter_tf`,
+    generated ``warmup`` s longer (default 5 x the slowest filter
     time constant, at least 100 s) with the start dropped.  t runs from 0 to ``duration``
     [s] in steps ``dt`` [s].  Default means: normal 8.5 m/s, extreme 10.25 m/s.
 
@@ -1360,8 +1374,9 @@ def synthesise(
         True: the farm average; False: one turbine's rotor-effective wind.
     turbine : int
         Which turbine's wind (0-based) with ``farm=False``.
-    method : {"coherent", "filter"}
-        The coherent field over the farm's rotor discs, or the cheap filtered point series.
+    method : {"coherent", "filter", "direct"}
+        The coherent field over the farm's rotors, the cheap filtered point series (the IEC
+        model's), or the farm average as one series (the farm-scale model's).
     v_mean : float, optional
         Mean wind speed [m/s] (default: the kind's).
     turbulence : Turbulence, optional
@@ -1392,6 +1407,20 @@ def synthesise(
     band : tuple of float, None or "default"
         ``(low, high)`` [m/s] the series must stay in; ``"default"`` is the kind's (normal:
         4-12 m/s; extreme: none); None checks nothing.
+    model : {"farm-scale", "iec"}, optional
+        The farm's wind model (default :data:`wtcontrol.models.farm_wind.DEFAULT_MODEL`;
+        with ``method="filter"``, whose cheap path it is, ``"iec"``):
+        ``"farm-scale"`` (:mod:`wtcontrol.models.farm_wind`: coherence between turbines after
+        Sorensen et al. 2008, Kaimal + low-frequency spectrum; methods "coherent" and
+        "direct") or ``"iec"`` (the pyconturb field, layout "row" only; methods "coherent"
+        and "filter").
+    layout : {"compact", "row"}, optional
+        The farm's layout (farm-scale model; default "compact"; IEC: "row").
+    decay_scale : float, optional
+        Both coherence decay factors times this (> 0; farm-scale model, default 1).
+    lf_level : float, optional
+        Level of the low-frequency spectrum (>= 0; farm-scale model, default
+        :data:`wtcontrol.models.farm_wind.LF_LEVEL`).
 
     Returns
     -------
@@ -1405,6 +1434,9 @@ def synthesise(
         If the series leaves its band, naming the seed, the time and the value.
     ValueError
         If ``kind`` or ``method`` is unknown or a turbulence argument does not fit the kind.
+    wtcontrol.models.farm_wind.WindModelError
+        A bad wind-model setting (a ParameterError): unknown model or layout, a decay scale
+        <= 0, a method the model does not make.
 
     Examples
     --------
@@ -1415,10 +1447,22 @@ def synthesise(
     >>> bool(4.0 <= wind.v.min() and wind.v.max() <= 12.0)  # the normal band (Sec. 6.4.1)
     True
     """
+    from . import farm_wind
+
     if kind not in _KIND_DEFAULTS:
         raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
     if method not in METHODS:
         raise ValueError(f"unknown wind method {method!r}; expected one of {METHODS}")
+    wm = farm_wind.resolve(farm_wind.default_model(method) if model is None else model, layout,
+                           decay_scale, lf_level, where=f"{kind} wind, seed {seed}")
+    allowed = ("coherent", "filter") if wm["model"] == "iec" else ("coherent", "direct")
+    if method not in allowed:
+        raise farm_wind.WindModelError(
+            f"{kind} wind, seed {seed}: method {method!r} with model = {wm['model']!r}; "
+            f"that model makes {list(allowed)}")
+    if method == "direct" and not farm:
+        raise farm_wind.WindModelError(f"{kind} wind, seed {seed}: method 'direct' makes the "
+                                       "farm average only (farm=True)")
     d = _KIND_DEFAULTS[kind]
     vm = float(d["v_mean"] if v_mean is None else v_mean)  # type: ignore[arg-type]
     turb = _resolve_turbulence(kind, turbulence, i_ref, v_ave, c, ti, turb_class, percentile)
@@ -1432,7 +1476,27 @@ def synthesise(
     n_out = int(round(duration / dt)) + 1
     t = np.arange(n_out) * dt
 
-    if method == "coherent":
+    if wm["model"] == "farm-scale":
+        fkw = dict(layout=wm["layout"], n_turbines=n_turbines, spacing_m=spacing_m,
+                   radius_m=r_m, decay_scale=wm["decay_scale"], lf_level=wm["lf_level"],
+                   hub_height=hub_height)
+        if method == "direct":
+            _, v = farm_wind.farm_average_direct(vm, sigma, duration, dt, seed, **fkw)
+            how = (f"farm-scale model, farm average synthesised directly, layout "
+                   f"{wm['layout']!r}, decay_scale {wm['decay_scale']:g}, lf_level "
+                   f"{wm['lf_level']:g}")
+        else:
+            fld = farm_wind.farm_field(vm, sigma, duration, dt, seed, **fkw)
+            if farm:
+                v, how = fld.farm, f"{fld.source}; farm mean"
+            else:
+                # one turbine's series stands for a rotor in the kind's mean wind: its own
+                # 10-min mean is shifted to it (across the farm the slow fluctuations are
+                # not all coherent, so a rotor's window mean differs from the farm's)
+                col = fld.rotor[:, turbine]
+                v = np.round(col - col.mean() + vm, 9)
+                how = f"{fld.source}; turbine {turbine}, shifted to mean {vm:g} m/s"
+    elif method == "coherent":
         fld = coherent_field(vm, sigma, duration, dt, seed, n_turbines=n_turbines,
                              spacing_m=spacing_m, radius_m=r_m, hub_height=hub_height)
         v = fld.farm if farm else fld.rotor[:, turbine]
@@ -1453,7 +1517,8 @@ def synthesise(
 
     source = (
         f"wtcontrol.wind.synthesise(kind={kind!r}, seed={seed}, duration={duration:g}, "
-        f"dt={dt:g}, farm={farm}, method={method!r}, v_mean={vm:g}); {turb.describe(vm)}; "
+        f"dt={dt:g}, farm={farm}, method={method!r}, model={wm['model']!r}, v_mean={vm:g}); "
+        f"{turb.describe(vm)}; "
         f"{how}"
     )
     name = f"{kind}{'' if farm else '_turbine'}_seed{seed}"
@@ -1478,18 +1543,34 @@ def turbine_winds(
     n_turbines: int = N_TURBINES,
     v_mean: float | None = None,
     turbulence: Turbulence | None = None,
+    model: str | None = None,
+    layout: str | None = None,
+    decay_scale: float | None = None,
+    lf_level: float | None = None,
+    spacing_m: float | None = None,
 ) -> CoherentWind:
     """Every turbine's rotor-effective wind of the coherent field that
     ``synthesise(kind, seed, duration, dt)`` averages (same turbulence, mean, layout and
     cache): ``rotor[:, k]`` drives turbine k + 1 of an individual farm
     (``build_island(farm="individual")``), and its :attr:`CoherentWind.farm` mean is the
-    aggregated farm's series.  No band check: a single rotor may leave the farm's band."""
+    aggregated farm's series.  No band check: a single rotor may leave the farm's band.
+    ``model``, ``layout``, ``decay_scale``, ``lf_level``: as :func:`synthesise`."""
+    from . import farm_wind
+
     if kind not in _KIND_DEFAULTS:
         raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
     d = _KIND_DEFAULTS[kind]
     vm = float(d["v_mean"] if v_mean is None else v_mean)  # type: ignore[arg-type]
     turb = _resolve_turbulence(kind, turbulence, None, None, None, None, None, None)
-    return coherent_field(vm, turb.sigma(vm), duration, dt, seed, n_turbines=n_turbines)
+    wm = farm_wind.resolve(farm_wind.DEFAULT_MODEL if model is None else model, layout,
+                           decay_scale, lf_level, where=f"{kind} wind, seed {seed}")
+    if wm["model"] == "farm-scale":
+        return farm_wind.farm_field(vm, turb.sigma(vm), duration, dt, seed,
+                                    layout=wm["layout"], n_turbines=n_turbines,
+                                    spacing_m=spacing_m, decay_scale=wm["decay_scale"],
+                                    lf_level=wm["lf_level"])
+    return coherent_field(vm, turb.sigma(vm), duration, dt, seed, n_turbines=n_turbines,
+                          spacing_m=spacing_m)
 
 
 # --------------------------------------------------------------------------------------------

@@ -57,22 +57,41 @@ SEC5_2_FIGURES = {
 def calibration_section() -> str:
     """The wind's source and TI, and the one calibration (knob, anchor, value found)."""
     from wtcontrol.analysis import calibration
-    from wtcontrol.models import wind
+    from wtcontrol.models import farm_wind, wind
 
     lines = [
         "## Wind and calibration",
         "",
         f"- Normal wind: {wind.NORMAL_TURBULENCE.describe(8.5)}.",
         f"- Extreme wind: {wind.EXTREME_TURBULENCE.describe(10.25)}.",
-        "- Field: pyconturb, Kaimal spectra with IEC coherence, 20 turbines in one row across "
-        "the wind 5 D apart, rotor-effective wind = mean of 12 disc points, farm = mean of "
-        "the 20 rotors; reference series: the seed whose MPPT 0° nadir is the 50-seed "
+        f"- Field: {farm_wind.describe()}; reference series: the seed whose MPPT 0° nadir is "
+        "the 50-seed "
         f"median, the upper of the two middle seeds (normal {wind.REFERENCE_SEEDS['normal']}, "
         f"extreme {wind.REFERENCE_SEEDS['extreme']}).",
         f"- {calibration.describe()}",
+        f"- {zero_offset_note()}",
         "",
     ]
     return "\n".join(lines)
+
+
+def zero_offset_note() -> str:
+    """Why the thesis's "0°" runs as beta0 = -1°: its default controller (Sec. 3.7) with the
+    pitch floored at beta_min = 0°, so the blades stay at the c_p optimum (beta = 0 on our
+    surface, which falls monotonically with beta) until the pitch PI asks for more than +1°."""
+    from wtcontrol.core.params import PitchParams
+    from wtcontrol.models.aero import analytic_surface
+
+    surf = analytic_surface()
+    cp = {b: surf.maximum(b)[0] for b in (0.0, 0.5, 1.0)}
+    return ("\"0°\" is β0 = −1°: the thesis's default pitch controller (Sec. 3.7: \"β0 is set "
+            "to -1.  However, ... this does not mean that the blades have an actual pitch angle "
+            "of -1°, since the pitch angle minimum limit β_min = 0°\"); ours has β_min = "
+            f"{PitchParams().beta_min:g}°.  The c_p "
+            "surface's optimum is at β = 0 (it falls monotonically with β: c_p,max "
+            + ", ".join(f"{v:.4f} at {b:g}°" for b, v in cp.items())
+            + "), so the −1° is not an optimum but a margin: the blades stay at 0° until the "
+            "speed PI asks for more than +1° (above rated wind).")
 
 
 def _sec5_2_section(s: dict[str, Any]) -> str:
@@ -134,7 +153,8 @@ def _optional(modname: str):
 
 
 #: the optional studies, in the report's order
-OPTIONAL = (("farm", "wtcontrol.studies.ch6_farm"),
+OPTIONAL = (("farm_wind", "wtcontrol.studies.farm_wind"),
+            ("farm", "wtcontrol.studies.ch6_farm"),
             ("ch8", "wtcontrol.studies.ch8_statements"),
             ("effort", "wtcontrol.studies.equal_effort"),
             ("stats", "wtcontrol.studies.ch6_statistics"),
