@@ -70,6 +70,14 @@ from typing import Any
 import numpy as np
 
 from ..core.params import ParameterError
+from .turbulence import (
+    NORMAL_TURBULENCE,
+    CoherentWind,
+    kaimal_length_scale,
+    kaimal_psd,
+    rotor_admittance,
+    rotor_radius,
+)
 
 __all__ = [
     "A_LAT_COEF",
@@ -204,8 +212,6 @@ def resolve(model: Any, layout: Any = None, decay_scale: Any = None, lf_level: A
 
 
 def _diameter(radius_m: float | None) -> float:
-    from .wind import rotor_radius
-
     return 2.0 * (rotor_radius() if radius_m is None else float(radius_m))
 
 
@@ -266,8 +272,6 @@ def lf_amplitude(v_mean: float, sigma: float, lf_level: float = LF_LEVEL,
     """A_LF [m/s] of :func:`lf_psd`: ``lf_level`` times the amplitude with which the
     low-frequency term's f^-5/3 range (f << V / (100 z_i)) equals Kaimal's inertial-range
     law sigma^2 4 (L/V) (6 f L/V)^-5/3, i.e. A^2 = 4 sigma^2 6^(-5/3) (z_i / L)^(2/3)."""
-    from .wind import kaimal_length_scale
-
     lu = kaimal_length_scale(hub_height)
     return float(lf_level) * math.sqrt(4.0 * sigma**2 * 6.0 ** (-5.0 / 3.0)
                                        * (Z_I / lu) ** (2.0 / 3.0))
@@ -303,8 +307,6 @@ def point_psd(f: np.ndarray, v_mean: float, sigma: float, lf_level: float = LF_L
               hub_height: float = 80.0, kaimal_scale: float = 1.0) -> np.ndarray:
     """``kaimal_scale`` (S_Kaimal + S_LF) [m^2/s^2/Hz] at the hub (the scale: the record's
     10-min normalisation, :func:`farm_field`)."""
-    from .wind import kaimal_length_scale, kaimal_psd
-
     f = np.asarray(f, dtype=float)
     s = kaimal_psd(f, sigma, v_mean, kaimal_length_scale(hub_height))
     if lf_level > 0:
@@ -316,8 +318,6 @@ def rotor_psd(f: np.ndarray, v_mean: float, sigma: float, lf_level: float = LF_L
               radius_m: float | None = None, hub_height: float = 80.0,
               kaimal_scale: float = 1.0) -> np.ndarray:
     """One rotor's spectrum |F_r|^2 S [m^2/s^2/Hz] (:func:`wtcontrol.models.wind.rotor_admittance`)."""
-    from .wind import rotor_admittance
-
     return (rotor_admittance(f, v_mean, radius_m, hub_height=hub_height) ** 2
             * point_psd(f, v_mean, sigma, lf_level, hub_height, kaimal_scale))
 
@@ -422,8 +422,6 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
     first ``duration`` s (t = 0, dt, ...), shifted so that the farm mean over them is
     ``v_mean``.  ~10 ms a seed after the first of a geometry (~40 ms: the coherence roots).
     """
-    from .wind import CoherentWind
-
     st = resolve("farm-scale", layout, decay_scale, lf_level)
     xy = layout_xy(st["layout"], n_turbines, spacing_m, radius_m)
     n_out, n_rec, k, df = _record(duration, dt)
@@ -499,8 +497,6 @@ def describe(model: str | None = None, v_mean: float = 8.5, sigma: float | None 
     """One line for reports: the farm's wind model ``model`` (default :data:`DEFAULT_MODEL`)
     with its layout and, for the farm-scale model, its decay factors and low-frequency level
     at ``v_mean`` (normal wind: the normal turbulence's sigma)."""
-    from .wind import NORMAL_TURBULENCE
-
     model = check_model(DEFAULT_MODEL if model is None else model)
     if model == "iec":
         return ("wind model 'iec': pyconturb, Kaimal spectra with IEC 61400-1 coherence, 20 "
