@@ -247,7 +247,8 @@ def _check_value(where: str, name: str, v: Any) -> Any:
             raise bad("a turbulence intensity TI = sigma / V in (0, 0.5]")
         v = float(v)
     elif key in ("turb_class", "percentile", "method"):
-        from ..models.wind import METHODS, NTM_OFFSET, TURBULENCE_CLASSES
+        from ..models.turbulence import NTM_OFFSET, TURBULENCE_CLASSES
+        from ..models.wind import METHODS
 
         allowed = {"turb_class": sorted(TURBULENCE_CLASSES), "percentile": sorted(NTM_OFFSET),
                    "method": list(METHODS)}[key]
