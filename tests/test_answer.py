@@ -79,20 +79,89 @@ def test_statistics_and_map_agree_or_disagree_and_which_stands():
     assert _row(ans, "limit", "p-reg")["agreement"] == "agree"
 
 
-def test_the_36_percent_island_is_said_not_computed():
+def _no_gridcode(monkeypatch, *providers):
+    """The answer with only ``providers`` (not the grid-code one found automatically)."""
+    monkeypatch.setattr(A, "_providers", lambda: list(providers))
+
+
+def test_the_36_percent_island_from_the_statistics(monkeypatch):
+    _no_gridcode(monkeypatch)
+    # without a 36 % offset scan in the statistics: said not computed, no rows
     md = A.section(A.answer(stats_summary(), map_summary()))
-    assert "| 36% |" not in md and "At 36 % neither study scans the pitch offset" in md
+    assert "| 36% |" not in md and "At 36 %: the statistics carry no offset scan" in md
+    # with one (c-reg meets every criterion from 1°): rows, the map "22 % only"
+    st = stats_summary()
+    st["pareto_36"] = {"designs": [
+        {"regulator": reg, "beta0": b, "gain_scale": 1.0,
+         "energy_yield_median": 1.0 - 0.02 * (b + 1), "energy_yield_p5": 1.0 - 0.03 * (b + 1),
+         "energy_yield_p95": 1.0 - 0.01 * (b + 1),
+         **{f"share_{c}": 1.0 if (reg == "c-reg" and b >= 1.0) else 0.0
+            for c in A.ANSWER_CRITERIA}}
+        for reg in A.REGS for b in (-1.0, 1.0, 3.3)]}
+    ans = A.answer(st, map_summary())
+    r = _row(ans, "limit", "c-reg", "36%")
+    assert r["statistics"]["met"] and r["statistics"]["beta0"] == 1.0
+    assert not r["map"]["available"]
+    md = A.section(ans)
+    assert "| 36% | limit | c-reg | 1° | 4.0% [2.0%, 6.0%] | 22 % only | 22 % only |" in md
+    assert "| 36% | limit | f-reg | not met up to 3.3° |" in md
+
+
+def test_headline_names_the_cheapest_regulator_per_criterion(monkeypatch):
+    _no_gridcode(monkeypatch)
+    st = stats_summary()
+    # c-reg also meets criterion A, at 1° and so cheaper than f-reg at 3.3°
+    for d in st["pareto"]["designs"]:
+        if d["regulator"] == "c-reg" and d["beta0"] >= 1.0:
+            d["share_A"] = 1.0
+    ans = A.answer(st, map_summary())
+    assert A.best(ans, "22%", "A")["regulator"] == "c-reg"
+    assert A.best(ans, "22%", "limit")["regulator"] == "f-reg"
+    md = A.section(ans)
+    assert "**A** (" in md and "**c-reg at β0 = 1°**, energy cost 3.6%" in md
+    # the map's band beside the nominal value
+    assert "**f-reg at β0 = 3.3°**, energy cost 7.7% (over the uncertain parameters: β0 3.3° " \
+           "[2°, 4.5°])" in md
+    # a criterion no regulator meets is said so
+    for d in st["pareto"]["designs"]:
+        d["share_B"] = 0.0
+    assert "**B** (" in A.section(A.answer(st, None)) and "met by **no regulator** up to β0 = 8°" \
+        in A.section(A.answer(st, None))
 
 
 def test_grid_code_capacity_hook(monkeypatch):
+    _no_gridcode(monkeypatch)
     md = A.section(A.answer(stats_summary(), None))
     assert "no prequalification provider yet" in md
-    monkeypatch.setattr(A, "_PROVIDERS", [])
-    A.register_capacity(lambda reg, b, case: {"FCR-N": 0.5 * b, "FCR-D up": 1.0 * b})
+    _no_gridcode(monkeypatch, lambda reg, b, case: {"fcr-n": 0.5 * b,
+                                                    "fcr-d-up": {"MW": 0.0, "binding": "Req. 2"}})
     ans = A.answer(stats_summary(), None)
-    assert _row(ans, "A", "f-reg")["capacity"] == {"FCR-N": 1.65, "FCR-D up": 3.3}
+    assert _row(ans, "A", "f-reg")["capacity"] == {"fcr-n": {"MW": 1.65, "binding": ""},
+                                                   "fcr-d-up": {"MW": 0.0, "binding": "Req. 2"}}
     assert _row(ans, "A", "p-reg")["capacity"] is None  # not met: no offset to qualify
-    assert "FCR-N 1.6 MW; FCR-D up 3.3 MW" in A.section(ans)
+    assert "FCR-N 1.65 MW; FCR-D up 0 (Req. 2)" in A.section(ans)
+
+
+def test_the_grid_code_provider_is_found_and_qualifies_the_farm():
+    """The provider of wtcontrol.gridcode, on the real farm: MPPT and P-reg read no
+    frequency; f-reg's capacities are those of largest_capacity (a consistency check) and
+    within the headroom; at no deloading (-1°) every product has a capacity (0 MW where
+    there is no headroom), none an error."""
+    from wtcontrol import gridcode as gc
+    from wtcontrol.gridcode.capacity import ANSWER_PRODUCTS, ANSWER_WIND_MS
+
+    assert gc.answer_capacity in A._providers()
+    none = gc.answer_capacity("p-reg", 3.3)
+    assert {v["binding"] for v in none.values()} == {"no frequency input"}
+    cap = gc.answer_capacity("f-reg", 1.0)
+    farm = gc.Farm(None, "f-reg", 1.0, ANSWER_WIND_MS)
+    ref = gc.largest_capacity(farm, "fcr-n")
+    assert cap["fcr-n"]["MW"] == pytest.approx(ref["capacity_MW"], rel=1e-9)
+    for name in ANSWER_PRODUCTS:
+        assert 0.0 <= cap[name]["MW"] <= ref["headroom_MW"] + 1e-6 or name == "fcr-d-down"
+    zero = gc.answer_capacity("f-reg", -1.0)
+    assert all(v["binding"] != "error" for v in zero.values()), zero
+    assert zero["fcr-n"]["MW"] == 0.0 and zero["fcr-d-up"]["MW"] == 0.0
 
 
 def test_figure_is_drawn(tmp_path):

@@ -4,15 +4,15 @@ records, and the report's warning when it was made by other code.
 
 The map stores, for every design point and normal seed, f-reg's margin over P-reg at 3.3°
 at each wind share of the crossover grid (min of the relative std and max |Δf| differences,
-:func:`wtcontrol.studies.robustness._margin`).  Recomputed here for two points at the
-nominal farm spacing (so their wind fields are the cached ones) with the load damping,
-governor gains, inertia, water column and TI of the point -- 14 runs of 600 s each.
+:func:`wtcontrol.studies.robustness._margin`).  Recomputed here for two points (the first
+two of the design whose load damping and turbulence intensity both lie in the upper half of
+their ranges, so that a point's value not applied shows) -- 14 runs of 600 s each.
 
-Tolerance: the map was made with the compiled DP5, the installed default is BS23 (within
-0.2 mHz of it in frequency on the accuracy cases): the margins agree within 2.5e-5
-(measured); 5e-4 is allowed, and the crossover share within 0.002.  A change of the model
-that matters for the map (the load damping's sign, a governor gain, the farm rating's base,
-the TI) moves them by 1e-2 and more.
+Tolerance: the same code gives the same margins to the last digit (the published file keeps
+six significant digits); 5e-4 is allowed, so that a change of the integrator's tolerances
+inside its accuracy bounds does not fail it, and the crossover share within 0.002.  A
+change of the model that matters for the map (the load damping's sign, a governor gain, the
+farm rating's base, the TI) moves them by 1e-2 and more.
 """
 
 from __future__ import annotations
@@ -23,9 +23,8 @@ import pytest
 from wtcontrol.analysis import uncertainty as rb
 from wtcontrol.studies import robustness as study
 
-#: design points recomputed: nominal spacing (5 D), load damping 1.0 and 1.5 pu/pu, T_w
-#: 2.04 and 1.05 s, governor gain scale 0.8 and 0.6
-POINTS = (175, 132)
+#: which design points are recomputed: the first and second of :func:`_points`
+POINTS = ("first", "second")
 MARGIN_TOL = 5e-4
 SHARE_TOL = 2e-3
 
@@ -35,6 +34,18 @@ def pub():
     p = study.published()
     assert p is not None, "wtcontrol/data/robustness_full.json is missing"
     return p
+
+
+def _points(pub) -> tuple[int, int]:
+    """The first two design points whose load damping and TI are both in the upper half of
+    their ranges (values far from the nominal ones: zero damping, the expected TI)."""
+    X = np.asarray(pub["design"], float)
+    names = [p["name"] for p in pub["parameters"] if p["used_in"] == "map"]
+    i_d, i_ti = names.index("d_load"), names.index("ti")
+    mid = {n: 0.5 * (rb.parameter(n).lo + rb.parameter(n).hi) for n in ("d_load", "ti")}
+    pts = [k for k in range(len(X)) if X[k][i_d] > mid["d_load"] and X[k][i_ti] > mid["ti"]]
+    assert len(pts) >= 2, "the design has no two points with high load damping and TI"
+    return pts[0], pts[1]
 
 
 def _recompute(pub, point: int, seed: int) -> list[float]:
@@ -54,15 +65,10 @@ def _recompute(pub, point: int, seed: int) -> list[float]:
                           rec[("p-reg", rb.farm_rating_MVA(s))]) for s in shares]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the published map was made before the crossover margin took the 10 mHz resolution of "
-    "studies/judgement.py; its margins differ from the installed code's until the map is "
-    "published again (the report says the map was made by other code); strict: once it is "
-    "republished this passes and the mark must go"))
-@pytest.mark.parametrize("point", POINTS)
-def test_published_crossover_runs_recomputed_with_the_installed_code(pub, point):
+@pytest.mark.parametrize("which", POINTS)
+def test_published_crossover_runs_recomputed_with_the_installed_code(pub, which):
     X = np.asarray(pub["design"], float)
-    assert X[point][3] == rb.parameter("spacing_d").nominal and X[point][5] > 0.0
+    point = _points(pub)[POINTS.index(which)]
     seed = pub["seeds"]["normal"][0]
     stored = next(v for v in pub["crossover"]["values"]
                   if v["point"] == point and v["seed"] == seed)

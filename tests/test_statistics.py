@@ -158,6 +158,13 @@ def test_pareto_section_in_the_report(quick):
     _, res = quick
     # 4 regulators x 8 offsets + 2 regulators x 2 gain scales x 4 offsets
     assert len(res["pareto"]["designs"]) == 4 * 8 + 2 * 2 * 4
+    # the 36 % island: every regulator at every offset at the thesis's gains, its energy
+    # against MPPT 0° at 36 % (so MPPT at -1° yields exactly 1 on every series)
+    p36 = res["pareto_36"]["designs"]
+    assert len(p36) == 4 * 8 and {d["case"] for d in p36} == {"36%"}
+    ref = next(d for d in p36 if d["regulator"] == "mppt" and d["beta0"] == -1.0)
+    assert ref["energy_yield_p5"] == ref["energy_yield_p95"] == pytest.approx(1.0)
+    assert set(res["pareto_36"]["least_deloading"]) == set(ch6_statistics.CRITERIA)
     text = report_section(res)
     assert "### Pareto front and the least deloading (Sec. 8.1)" in text
     assert "Criterion A" in text and "Criterion B" in text
@@ -184,15 +191,16 @@ def test_report_section(quick):
 def test_runs_are_resumed_and_invalidated(tmp_path, monkeypatch):
     monkeypatch.setattr(ch6_statistics, "QUICK", {"n_seeds": 1, "duration": 30.0})
     first = main(quick=True, out=tmp_path, progress=False)
-    # one normal and one extreme series: 54 normal-wind designs and 5 extreme-wind ones
-    assert first["ran_now"] == first["cases"] == 54 + 5
+    # one normal and one extreme series: 82 normal-wind designs (22 %: 32 at the thesis's
+    # gains, 16 with scaled gains, 2 without the regulated pitch; 36 %: 32) and 5 extreme ones
+    assert first["ran_now"] == first["cases"] == 82 + 5
     again = main(quick=True, out=tmp_path, progress=False)
     assert again["ran_now"] == 0
     import wtcontrol.runtime.cache
 
     monkeypatch.setattr(wtcontrol.runtime.cache, "fingerprint", lambda: "changed sources")
     third = main(quick=True, out=tmp_path, progress=False)
-    assert third["ran_now"] == 59
+    assert third["ran_now"] == 87
 
 
 def _quick_design(out):

@@ -18,7 +18,7 @@ the time series.
 ``wtcontrol gridcode --product fcr-d-up --out DIR`` is the same from the command line.
 """
 
-from .capacity import capacity_table, largest_capacity, least_deloading
+from .capacity import answer_capacity, capacity_table, largest_capacity, least_deloading
 from .editions import (
     FCR_PRODUCTS,
     PRODUCTS,
@@ -36,4 +36,4 @@ from .qualify import Qualification, capacity_bound, qualify
 __all__ = ["Farm", "qualify", "Qualification", "capacity_bound", "largest_capacity",
            "least_deloading", "capacity_table", "FcrEdition", "FfrEdition", "RfgParams",
            "GridcodeError", "PRODUCTS", "FCR_PRODUCTS", "RFG_PRODUCTS", "product",
-           "grid_models"]
+           "grid_models", "answer_capacity"]

@@ -31,7 +31,8 @@ from .farm import Farm
 from .qualify import capacity_bound, qualify
 
 __all__ = ["largest_capacity", "choose_capacity", "least_deloading", "capacity_table", "table_markdown",
-           "LADDER", "REFINE", "WINDS", "DELOADS", "binding_summary"]
+           "LADDER", "REFINE", "WINDS", "DELOADS", "binding_summary", "answer_capacity",
+           "ANSWER_PRODUCTS", "ANSWER_WIND_MS", "prefetch_answer_capacity"]
 
 #: shares of the bound tried, largest first (chosen)
 LADDER = (1.0, 0.75, 0.5, 0.25, 0.1, 0.03)
@@ -259,4 +260,117 @@ def binding_summary(df, name: str = "fcr-d-up", regulator: str = "f-reg") -> dic
                          zip(s["beta0_deg"], s[f"{name}_binding"], s[f"{name}_MW"],
                              strict=True)]
     return out
+
+
+# ------------------------------------------------------------------------------------------
+# The capacity beside the island's answer (wtcontrol.studies.answer)
+# ------------------------------------------------------------------------------------------
+ANSWER_PRODUCTS = ("fcr-n", "fcr-d-up", "fcr-d-down", "ffr")
+"""The products whose capacity the answer of ``wtcontrol reproduce`` states."""
+
+ANSWER_WIND_MS = 8.5
+"""Wind speed [m/s] at which the answer's capacity is computed: the mean of the normal wind
+series the island's answer is judged on (:func:`wtcontrol.models.wind.synthesise`, kind
+``"normal"``), held constant as the prequalification tests are (FCR-TP: tests at a steady
+operating point)."""
+
+_ANSWER_CACHE: dict[tuple[str, float], dict[str, dict[str, Any]]] = {}
+
+
+def answer_capacity(regulator: str, beta0_deg: float, case: str = "22%"
+                    ) -> dict[str, dict[str, Any]]:
+    """The largest prequalifiable capacity of the 60 MW farm per product of
+    :data:`ANSWER_PRODUCTS` with ``regulator`` at pitch offset ``beta0_deg``, at
+    :data:`ANSWER_WIND_MS`: the capacity provider of :mod:`wtcontrol.studies.answer`.
+
+    Parameters
+    ----------
+    regulator : str
+        ``"mppt"``, ``"f-reg"``, ``"p-reg"`` or ``"c-reg"``.
+    beta0_deg : float
+        The pitch offset [deg] (the thesis's "0°" is -1).
+    case : str
+        The island case of the answer's row (``"22%"`` or ``"36%"``).  The tests run the
+        farm alone on a stiff bus with a test frequency, so the capacity does not depend
+        on the island; the argument is accepted for the provider's signature.
+
+    Returns
+    -------
+    dict
+        Per product: ``{"MW": capacity, "binding": what limits it, "why": its numbers}``.
+        MPPT and P-reg do not read the frequency (Sec. 4.2): 0 MW, binding ``"no frequency
+        input"``.  Computed once per (regulator, offset) in a process.
+    """
+    key = (str(regulator), float(beta0_deg))
+    if key in _ANSWER_CACHE:
+        return _ANSWER_CACHE[key]
+    if regulator in ("mppt", "p-reg"):
+        out = {p: {"MW": 0.0, "binding": "no frequency input",
+                   "why": "the regulator does not read the frequency (Sec. 4.2)"}
+               for p in ANSWER_PRODUCTS}
+    else:
+        out = _stored(key)
+        if out is None:
+            out = _answer_cell(key)
+            _store(key, out)
+    _ANSWER_CACHE[key] = out
+    return out
+
+
+def _answer_cell(key: tuple[str, float]) -> dict[str, dict[str, Any]]:
+    row = _cell((None, key[0], ANSWER_WIND_MS, key[1], ANSWER_PRODUCTS, None))
+    return {p: {"MW": float(row[f"{p}_MW"]), "binding": row[f"{p}_binding"],
+                "why": row[f"{p}_why"]} for p in ANSWER_PRODUCTS}
+
+
+def _stored_path(key: tuple[str, float]):
+    from ..runtime.cache import cache_dir
+
+    return cache_dir("gridcode") / f"answer_{key[0]}_{key[1]:g}_{ANSWER_WIND_MS:g}.json"
+
+
+def _stored(key: tuple[str, float]) -> dict[str, dict[str, Any]] | None:
+    """The capacities computed before by this code (the cache folder of its fingerprint)."""
+    import json
+
+    try:
+        return json.loads(_stored_path(key).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _store(key: tuple[str, float], out: dict[str, dict[str, Any]]) -> None:
+    from ..runtime.files import write_json_atomic
+
+    try:
+        write_json_atomic(_stored_path(key), out)
+    except OSError:  # pragma: no cover - a read-only cache: computed again next time
+        pass
+
+
+def prefetch_answer_capacity(pairs, workers: int | None = None) -> None:
+    """Compute :func:`answer_capacity` for every (regulator, beta0_deg) of ``pairs`` not
+    known yet, on ``workers`` processes (default: all cores), so that the calls after it
+    find them.  A regulator that does not read the frequency needs no run."""
+    import os
+
+    todo = sorted({(str(r), float(b)) for r, b in pairs if r not in ("mppt", "p-reg")}
+                  - set(_ANSWER_CACHE))
+    todo = [k for k in todo if _stored(k) is None]
+    n = min(workers if workers is not None else (os.cpu_count() or 1), len(todo))
+    if n <= 1:
+        for k in todo:
+            answer_capacity(*k)
+        return
+    from ..runtime.workers import process_pool, running
+
+    with running(process_pool(n)) as pool:
+        futs = {k: pool.submit(_answer_cell, k) for k in todo}
+        for k, f in futs.items():
+            out = f.result()
+            _store(k, out)
+            _ANSWER_CACHE[k] = out
+
+
+answer_capacity.prefetch = prefetch_answer_capacity  # type: ignore[attr-defined]
 

@@ -122,8 +122,12 @@ class StaticCurve:
         """k [pu] for the requested dP [MW] (monotone cubic, PCHIP, through the curve's
         points); beyond the curve's ends its end."""
         f, x, y = self._pchip
-        d = np.clip(np.asarray(dp_req, float), x[0], x[-1])
-        return np.zeros_like(d) if f is None else f(d)
+        dp_req = np.asarray(dp_req, float)
+        d = np.clip(dp_req, x[0], x[-1])
+        k = np.zeros_like(d) if f is None else f(d)
+        # no request is no deviation: the curve passes through (0, 0) by construction, a
+        # point the PCHIP's de-duplication may have dropped where the curve is flat there
+        return np.where(dp_req == 0.0, 0.0, k)
 
     def slope_inverse(self, dp: float) -> float:
         """dk/d(dP) [pu/MW] at ``dp`` (the PCHIP's derivative)."""
@@ -432,9 +436,11 @@ class Farm:
         f_meas = cache[t_fme]
         dp_req = request(product, sig.t, f_meas, capacity, self.ed, rfg, ffr, f_act, t_act,
                          ramp_s)
-        f_reg = 1.0 - self.static_curve.inverse(dp_req)
         # rounding (f0 - 0.1 - 49.9 is not 0 in floating point) must not move the start
-        # off the equilibrium at 1 pu
+        # off the equilibrium at 1 pu: a request of rounding size is no request (where the
+        # static curve is flat, its inverse would turn 1e-13 MW into a finite frequency)
+        dp_req = np.where(np.abs(dp_req) < 1e-9 * max(1.0, abs(float(capacity))), 0.0, dp_req)
+        f_reg = 1.0 - self.static_curve.inverse(dp_req)
         f_reg = np.where(np.abs(f_reg - 1.0) < 1e-9, 1.0, f_reg)
         if f_reg[0] != 1.0:
             raise GridcodeError(f"{sig.name}: the test must start with no request (it asks "

@@ -10,12 +10,12 @@ robustness map, :mod:`wtcontrol.studies.robustness`: its 5-95 % band over the de
 points).  When the two disagree -- the nominal value outside the map's band -- the answer
 says so and which stands (:data:`WHICH_STANDS`).
 
-Grid-code capacity per product: a hook.  A provider is a callable
-``provider(regulator: str, beta0_deg: float, case: str) -> dict[str, float] | None``
-returning the prequalifiable capacity [MW] per product (e.g. ``{"FCR-N": 1.2, "FCR-D up":
-2.0}``) of the 60 MW farm at that offset; register it with :func:`register_capacity`, or
-give ``wtcontrol.gridcode`` a function ``answer_capacity`` with that signature (found
-automatically).  Without one the column says so.
+Grid-code capacity per product: at the least offset of each row, the largest capacity of
+FCR-N, FCR-D up/down and FFR that passes the prequalification
+(:func:`wtcontrol.gridcode.answer_capacity`, found automatically).  Other providers can be
+added: a callable ``provider(regulator: str, beta0_deg: float, case: str)`` returning per
+product a capacity [MW] or ``{"MW": ..., "binding": ...}``, registered with
+:func:`register_capacity`.
 
 The numbers follow the wind model and the calibration: this module is the mechanism, the
 values are whatever the studies give.
@@ -35,10 +35,10 @@ REGS = REGULATORS
 LAB = REGULATOR_LABELS
 #: the criteria of the answer, in its order
 ANSWER_CRITERIA = ("limit", "band", "A", "B")
-#: the island cases of the thesis (Sec. 6.1, 6.5); the statistics' offset scan exists at 22 %
+#: the island cases of the thesis (Sec. 6.1, 6.5); the map scans the offset at 22 % only
 CASES = ("22%", "36%")
 SEED_SHARE = 0.95
-WHICH_STANDS = ("the map's band stands for the answer's uncertainty (it varies the six "
+WHICH_STANDS = ("the map's band stands for the answer's uncertainty (it varies the "
                 "parameters the thesis leaves open); the statistics stand for the nominal "
                 "parameters (50 series, the finer offset grid).  A nominal value outside the "
                 "band means the nominal parameters are not typical of the range: the band is "
@@ -65,24 +65,52 @@ def _providers() -> list[Callable[..., dict[str, float] | None]]:
     return out
 
 
-def capacity(regulator: str, beta0: float | None, case: str) -> dict[str, float] | None:
-    """The grid-code capacity per product from the providers (None without one or without
-    an offset)."""
+def capacity(regulator: str, beta0: float | None, case: str
+             ) -> dict[str, dict[str, Any]] | None:
+    """The grid-code capacity per product from the providers, each as ``{"MW": ...,
+    "binding": ...}`` (a provider may give a bare number of MW); None without a provider or
+    without an offset."""
     if beta0 is None:
         return None
-    got: dict[str, float] = {}
+    got: dict[str, dict[str, Any]] = {}
     for p in _providers():
         r = p(regulator, beta0, case)
-        if r:
-            got.update(r)
+        for name, v in (r or {}).items():
+            got[name] = dict(v) if isinstance(v, dict) else {"MW": float(v), "binding": ""}
     return got or None
 
 
-def _from_statistics(stats: dict[str, Any] | None, crit: str, reg: str) -> dict[str, Any]:
-    """The least offset at the thesis's gains meeting ``crit`` in >= 95 % of the series."""
-    if not stats or "pareto" not in stats:
+_PRODUCT_LABEL = {"fcr-n": "FCR-N", "fcr-d-up": "FCR-D up", "fcr-d-down": "FCR-D down",
+                  "ffr": "FFR"}
+
+
+def _cap_text(cap: dict[str, dict[str, Any]] | None) -> str:
+    """A row's capacity in one cell: the MW per product, or 0 with what binds it."""
+    if not cap:
+        return "–"
+    if all(v.get("binding") == "no frequency input" for v in cap.values()):
+        return "none (no frequency input)"
+    out = []
+    for name, v in cap.items():
+        lab = _PRODUCT_LABEL.get(name, name)
+        mw = v["MW"]
+        if not math.isfinite(mw):
+            out.append(f"{lab} – ({v.get('binding') or 'not computed'})")
+        elif mw > 0:
+            out.append(f"{lab} {mw:.2f} MW")
+        else:
+            out.append(f"{lab} 0" + (f" ({v['binding']})" if v.get("binding") else ""))
+    return "; ".join(out)
+
+
+def _from_statistics(stats: dict[str, Any] | None, crit: str, reg: str,
+                     case: str = "22%") -> dict[str, Any]:
+    """The least offset at the thesis's gains meeting ``crit`` in >= 95 % of the series of
+    island ``case``."""
+    key = "pareto" if case == "22%" else "pareto_36"
+    if not stats or key not in stats:
         return {"available": False}
-    designs = [d for d in stats["pareto"]["designs"] if d["regulator"] == reg
+    designs = [d for d in stats[key]["designs"] if d["regulator"] == reg
                and d["gain_scale"] == 1.0 and f"share_{crit}" in d]
     if not designs:
         return {"available": False}
@@ -121,18 +149,26 @@ def _agree(s: dict[str, Any], m: dict[str, Any]) -> str:
     return "agree" if lo - 1e-9 <= x <= hi + 1e-9 else "disagree"
 
 
-def answer(stats: dict[str, Any] | None, rmap: dict[str, Any] | None) -> dict[str, Any]:
+def answer(stats: dict[str, Any] | None, rmap: dict[str, Any] | None,
+           workers: int | None = 1) -> dict[str, Any]:
     """The answer's rows from the statistics' summary and the robustness map's summary (the
-    published full map is used when ``rmap`` carries it, ``"published_full"``)."""
+    published full map is used when ``rmap`` carries it, ``"published_full"``); the
+    capacity providers with a ``prefetch(pairs, workers)`` attribute compute every row's
+    (regulator, offset) first on ``workers`` processes."""
     used_map = (rmap or {}).get("published_full") or rmap
+    pairs = {(reg, s["beta0"]) for case in CASES for crit in ANSWER_CRITERIA for reg in REGS
+             for s in [_from_statistics(stats, crit, reg, case)] if s.get("met")}
+    for p in _providers():
+        pre = getattr(p, "prefetch", None)
+        if callable(pre) and pairs:
+            pre(pairs, workers)
     rows = []
     for case in CASES:
         for crit in ANSWER_CRITERIA:
             for reg in REGS:
-                if case == "22%":
-                    s, m = _from_statistics(stats, crit, reg), _from_map(used_map, crit, reg)
-                else:  # neither study scans the offset at 36 %
-                    s, m = {"available": False}, {"available": False}
+                s = _from_statistics(stats, crit, reg, case)
+                # the map scans the offset in the 22 % island only
+                m = _from_map(used_map, crit, reg) if case == "22%" else {"available": False}
                 cap = capacity(reg, s.get("beta0"), case) if s.get("met") else None
                 rows.append({"case": case, "criterion": crit, "regulator": reg,
                              "statistics": s, "map": m, "capacity": cap, "agreement": _agree(s, m)})
@@ -166,9 +202,10 @@ def _band(b, fmt, upper_txt):
 
 
 def figure(ans: dict[str, Any], path: Path) -> str:
-    """One panel per criterion (22 % island): the least offset per regulator, the
-    statistics' value (diamond, its energy cost beside it) and the map's 5-95 % band (bar)
-    with its median (dot)."""
+    """One panel per criterion: the least offset per regulator, the statistics' value in
+    the 22 % island (diamond, its energy cost beside it) and in the 36 % island (square),
+    and the map's 5-95 % band over the uncertain parameters in the 22 % island (bar) with
+    its median (dot)."""
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
@@ -183,7 +220,8 @@ def figure(ans: dict[str, Any], path: Path) -> str:
     for ax in list(axs.flat)[len(crits):]:
         ax.axis("off")
     rows = [r for r in ans["rows"] if r["case"] == "22%"]
-    ups = [r["statistics"]["up_to"] for r in rows if r["statistics"].get("available")]
+    rows36 = [r for r in ans["rows"] if r["case"] == "36%"]
+    ups = [r["statistics"]["up_to"] for r in rows + rows36 if r["statistics"].get("available")]
     ups += [r["map"]["offset"].get("upper", 0) for r in rows if r["map"].get("available")]
     top = (max(ups) if ups else 8.0) + 1.0
     for ax, crit in zip(axes, crits, strict=True):
@@ -203,6 +241,16 @@ def figure(ans: dict[str, Any], path: Path) -> str:
                 if s["met"]:
                     ax.annotate(f"cost {s['cost']:.1%}", (k - 0.12, y), xytext=(-4, 6),
                                 textcoords="offset points", fontsize=7, ha="right")
+            s36 = next((x["statistics"] for x in rows36 if x["criterion"] == crit
+                        and x["regulator"] == reg), {})
+            if s36.get("available"):
+                y = s36["beta0"] if s36["met"] else top
+                ax.plot(k + 0.32, y, "s", color="tab:orange", ms=6,
+                        label="36 % island, nominal parameters (statistics)")
+                if s36["met"]:
+                    ax.annotate(f"{s36['cost']:.1%}", (k + 0.32, y), xytext=(4, 6),
+                                textcoords="offset points", fontsize=7, ha="left",
+                                color="tab:orange")
         ax.axhline(-1.0, color="tab:green", ls="--", lw=0.8,
                    label="β0 = −1°: the thesis's 0°, no deloading")
         ticks = [t for t in range(-1, int(top))] + [top]
@@ -227,6 +275,49 @@ def figure(ans: dict[str, Any], path: Path) -> str:
     return save_figure(fig, path).name
 
 
+def best(ans: dict[str, Any], case: str, crit: str) -> dict[str, Any] | None:
+    """The row of the cheapest regulator that meets ``crit`` in island ``case`` by the
+    statistics (the least energy cost; among equal costs the lower offset), or None if no
+    regulator meets it at any offset tried."""
+    rows = [r for r in ans["rows"] if r["case"] == case and r["criterion"] == crit
+            and r["statistics"].get("met")]
+    if not rows:
+        return None
+    return min(rows, key=lambda r: (round(r["statistics"]["cost"], 6), r["statistics"]["beta0"]))
+
+
+def headline(ans: dict[str, Any]) -> list[str]:
+    """The answer in sentences: per island and criterion the cheapest regulator meeting it,
+    its offset and cost, the map's band beside it, and the grid-code capacity there."""
+    L = []
+    for case in CASES:
+        items = []
+        for crit in ans["criteria"]:
+            c = ans["criteria"][crit]
+            b = best(ans, case, crit)
+            rows = [r for r in ans["rows"] if r["case"] == case and r["criterion"] == crit]
+            if not any(r["statistics"].get("available") for r in rows):
+                continue
+            if b is None:
+                up = max(r["statistics"]["up_to"] for r in rows if r["statistics"].get("available"))
+                items.append(f"**{crit}** ({c['text']}): met by **no regulator** up to β0 = "
+                             f"{up:g}°")
+                continue
+            s, m = b["statistics"], b["map"]
+            txt = (f"**{crit}** ({c['text']}): **{LAB[b['regulator']]} at β0 = "
+                   f"{s['beta0']:g}°**, energy cost {_pct(s['cost'])}")
+            if m.get("available"):
+                o = m["offset"]
+                txt += (f" (over the uncertain parameters: β0 "
+                        f"{_band(o, lambda v: f'{v:g}°', 'not met')})")
+            if b["capacity"]:
+                txt += f"; prequalifiable there: {_cap_text(b['capacity'])}"
+            items.append(txt)
+        if items:
+            L += [f"- **{case} island**: " + "; ".join(items) + "."]
+    return L
+
+
 def section(ans: dict[str, Any], fig: str | None = None) -> str:
     """The ``## The answer`` section (``fig``: the figure's link, relative to the report)."""
     from wtcontrol.report import figure_md
@@ -247,6 +338,20 @@ def section(ans: dict[str, Any], fig: str | None = None) -> str:
             + (", quick: a smoke test" if mp.get("quick") else "") + ")" if mp else "(none)")
          + ", median [5 %, 95 %] over the uncertain parameters.  Our wind is synthetic; "
          "the numbers follow the wind model and its calibration.", ""]
+    head = headline(ans)
+    if head:
+        L += ["**The least deloading that meets each criterion, and the regulator that needs "
+              "the least energy for it** (statistics; the map's band in brackets):", "", *head,
+              ""]
+        if ans["providers"]:
+            from wtcontrol.gridcode.capacity import ANSWER_WIND_MS
+
+            L += [f"Grid-code capacity: the largest capacity per product that passes every "
+                  f"requirement of the Nordic FCR-N/FCR-D and FFR prequalification "
+                  f"(`wtcontrol.gridcode`), the 60 MW farm at that offset in a steady "
+                  f"{ANSWER_WIND_MS:g} m/s wind (the normal series' mean) on a stiff bus — it "
+                  "does not depend on the island; in brackets what binds it (the headroom, "
+                  "or the first requirement that fails above it).", ""]
     L += ["| criterion | what | kind of limit | source |", "|---|---|---|---|"]
     for k, c in ans["criteria"].items():
         L.append(f"| {k} | {c['text']} | {c['kind']} ({KINDS[c['kind']]}) | {c['source']} |")
@@ -264,17 +369,22 @@ def section(ans: dict[str, Any], fig: str | None = None) -> str:
             mcost = _band(m["cost"], _pct, "not met")
         else:
             moff = mcost = "not computed"
-        cap = ("; ".join(f"{p} {v:.1f} MW" for p, v in r["capacity"].items())
-               if r["capacity"] else ("no provider yet" if not ans["providers"] else "–"))
+        cap = (_cap_text(r["capacity"]) if r["capacity"]
+               else ("no provider yet" if not ans["providers"] else "–"))
         if r["case"] == "36%" and not (s.get("available") or m.get("available")):
             continue  # one line says it below
+        if r["case"] == "36%" and not m.get("available"):
+            moff = mcost = "22 % only"
         L.append(f"| {r['case']} | {r['criterion']} | {LAB[r['regulator']]} | {_off(s)} | "
                  f"{cost} | {moff} | {mcost} | {cap} | {r['agreement']} |")
         if r["agreement"] == "disagree":
             notes.append(f"{r['criterion']}, {LAB[r['regulator']]}: the nominal value "
                          f"({_off(s)}) lies outside the map's band ({moff})")
-    L += ["", "At 36 % neither study scans the pitch offset (the 36 % island runs at 3.3° "
-          "only): not computed."]
+    if not any(r["case"] == "36%" and r["statistics"].get("available") for r in ans["rows"]):
+        L += ["", "At 36 %: the statistics carry no offset scan at 36 % here: not computed."]
+    else:
+        L += ["", "At 36 % the statistics scan the offset at the thesis's gains; the map "
+              "scans it in the 22 % island only (\"22 % only\")."]
     if notes:
         L += ["", "**Statistics and map disagree** — " + "; ".join(notes) + ".  Which stands: "
               + WHICH_STANDS + "."]
@@ -289,18 +399,19 @@ def section(ans: dict[str, Any], fig: str | None = None) -> str:
               "`wtcontrol.gridcode.answer_capacity`)."]
     if fig:
         L += ["", figure_md(fig, "The answer — the least pitch offset per regulator for each "
-                            "criterion on the 22 % island: black diamonds the nominal "
+                            "criterion: black diamonds the 22 % island at the nominal "
                             "parameters over the wind series (its energy cost beside it), "
-                            "blue bars the 5–95 % band over the uncertain parameters with its "
-                            "median.  Read: the lower the mark, the less energy is given up; "
+                            "orange squares the same at 36 %, "
+                            "blue bars the 5–95 % band over the uncertain parameters (22 %) "
+                            "with its median.  Read: the lower the mark, the less energy is given up; "
                             "a mark at 'not met' meets the criterion at no offset tried.")]
     return "\n".join(L) + "\n"
 
 
-def for_report(results: dict[str, Any], out: str | Path) -> str:
+def for_report(results: dict[str, Any], out: str | Path, workers: int | None = None) -> str:
     """The section from the reproduction's results (``stats``, ``robustness``), its figure
-    drawn into ``<out>/answer/``."""
-    ans = answer(results.get("stats"), results.get("robustness"))
+    drawn into ``<out>/answer/``; the grid-code capacities on ``workers`` processes."""
+    ans = answer(results.get("stats"), results.get("robustness"), workers=workers)
     fig = None
     if any(r["statistics"].get("available") or r["map"].get("available")
            for r in ans["rows"]):

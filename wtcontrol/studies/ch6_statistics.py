@@ -31,7 +31,8 @@ Pareto front (Sec. 8.1: how much deloading is needed): energy yield against freq
 quality over the pitch offset (-1 ... 8° for every regulator) and the regulator gains (x0.5
 and x2 of both f-reg gains, of both P-reg gains, at 2-6°), normal wind, 22 % island; and
 the least deloading that
-meets a frequency criterion in 95 % of the series.  Criteria (:mod:`wtcontrol.studies.criteria`,
+meets a frequency criterion in 95 % of the series, at 22 % and (the thesis's gains) at 36 %.
+Criteria (:mod:`wtcontrol.studies.criteria`,
 each with its source and kind of limit): A, nadir >= 49.5 Hz and at most 1 % of the time
 outside 49.9-50.1 Hz; B (ours, looser), the frequency within 49.5-50.5 Hz for the whole 10
 minutes; and the robustness map's two, "limit" (never below 49.5 Hz) and "band" (99 % of the
@@ -40,8 +41,7 @@ time within 49.9-50.1 Hz).
 Writes ``<out>/stats/summary.json``, box plots and the Pareto figure in ``<out>/stats/``;
 the runs are kept in ``<out>/stats/runs`` (a sweep: run again, only missing cases run;
 a change to the wtcontrol sources invalidates them).  Quick mode: 4 seeds of 120 s.
-Full mode: 2950 cases of 600 s (~45 ms each on one core, ~70 s on 2 idle cores), so
-``wtcontrol reproduce`` runs it in full within its 5-minute budget.
+Full mode: 4350 cases of 600 s.
 """
 
 from __future__ import annotations
@@ -133,10 +133,9 @@ def sweep_mapping(n_seeds: int, duration: float) -> tuple[dict[str, Any], dict[s
         {"seed": seeds_x, "kind": "extreme", "regulator": "mppt", "beta0": [-1.0, 3.3]},
         {"seed": seeds_x, "kind": "extreme", "regulator": ["f-reg", "p-reg", "c-reg"],
          "beta0": 3.3},
-        # Sec. 6.5 36 % wind share
-        {"seed": seeds_n, "case": "36%", "regulator": "mppt", "beta0": -1.0},
-        {"seed": seeds_n, "case": "36%", "regulator": ["f-reg", "p-reg", "c-reg"],
-         "beta0": 3.3},
+        # Sec. 6.5 36 % wind share (the thesis's MPPT 0° and regulators at 3.3°), and every
+        # regulator at every offset there: the least deloading at 36 %
+        {"seed": seeds_n, "case": "36%", "regulator": list(REGS), "beta0": list(OFFSET_GRID)},
         # Sec. 6.6 P-reg without the regulated pitch controller
         {"seed": seeds_n, "regulator": "p-reg", "pitch_regulated": False,
          "beta0": [-1.0, 3.3]},
@@ -372,17 +371,21 @@ def _passes(sel, crit: dict[str, Any]) -> np.ndarray:
     return m
 
 
-def pareto(d) -> dict[str, Any]:
+def pareto(d, case: str = "22%") -> dict[str, Any]:
+    """The designs (regulator, offset, gain scale) of island ``case`` in normal wind with
+    their statistics over the series, the Pareto front in (energy yield, median frequency
+    std) and the least deloading per criterion.  At 36 % only the thesis's gains run."""
     designs = []
     for reg in REGS:
         scales = GAIN_SCALES if reg in GAINS else (1.0,)
         for scale in scales:
             for b in OFFSET_GRID:
-                sel = _select(d, regulator=reg, beta0=b, scale=scale)
+                sel = _select(d, case=case, regulator=reg, beta0=b, scale=scale)
                 if not len(sel):
                     continue
                 e = _stats(sel["energy_yield"])
-                row = {"regulator": reg, "beta0": b, "gain_scale": scale, "n": int(len(sel)),
+                row = {"regulator": reg, "case": case, "beta0": b, "gain_scale": scale,
+                       "n": int(len(sel)),
                        "failed": int((sel["status"] != "ok").sum()),
                        "energy_yield_median": e.get("median", math.nan),
                        "energy_yield_p5": e.get("p5", math.nan),
@@ -583,6 +586,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     comp_stats = {name: {lab: _case_stats(_select(d, **sel)) for lab, sel in cases.items()}
                   for name, cases in comps.items()}
     par = pareto(d)
+    par36 = pareto(d, case="36%")
     # inside `wtcontrol reproduce` the figures (~3 s of one core) are drawn by the shared
     # workers, idle at this point, while this process judges the claims over the seeds
     from wtcontrol.runtime.workers import shared_view
@@ -602,7 +606,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         "comparisons": comp_stats, **claims,
         "verdict_rule": {"confident_share": CONFIDENT, "sign_test": "one-sided binomial, "
                          "p0 = 0.5, reported as the lean"},
-        "pareto": par, "criteria": CRITERIA, "figures": files,
+        "pareto": par, "pareto_36": par36, "criteria": CRITERIA, "figures": files,
         "runs": str(runs_dir), "wall_s": time.perf_counter() - t0,
     }
     write_json_atomic(out / "summary.json", summary)
@@ -704,6 +708,22 @@ def report_section(res: dict[str, Any], prefix: str = "stats/") -> str:
                      f"{b['energy_yield_median']:.1%}, nadir {b['nadir_p5_Hz']:.2f} Hz in the "
                      f"5 % series, {b['outside_p95']:.0%} of the time outside 49.9-50.1 Hz in "
                      f"the 95 % series).{extra}")
+    p36 = res.get("pareto_36")
+    if p36:
+        L += ["", "At 36 % wind share (Sec. 6.5; the thesis's gains, β0 = "
+              f"{', '.join(f'{b:g}' for b in OFFSET_GRID)}°, normal wind), the least "
+              f"deloading that meets each criterion in ≥ {SEED_SHARE:.0%} of the series, per "
+              "regulator (median energy yield against MPPT 0° at 36 %):", ""]
+        for name, e in p36["least_deloading"].items():
+            if e["met"]:
+                per = "; ".join(f"{LAB[r]}: {_design(x)} ({x['energy_yield_median']:.1%})" if x
+                                else f"{LAB[r]}: not met up to {max(OFFSET_GRID):g}°"
+                                for r, x in e["per_regulator"].items())
+                L.append(f"- Criterion {name} ({e['criterion']}): {per}.")
+            else:
+                b = e["best_achievable"]
+                L.append(f"- Criterion {name} ({e['criterion']}): not met at any offset; "
+                         f"closest {_design(b)}, in {b[f'share_{name}']:.0%} of the series.")
     L += ["", "Non-dominated designs (energy yield against median frequency std):", "",
           "| design | energy yield median [5 %] | f std median [mHz] | nadir 5 % [Hz] | "
           "time outside, 95 % [%] | meets A | meets B |", "|---|---|---|---|---|---|---|"]

@@ -264,7 +264,9 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
     # criterion, from the statistics and the robustness map
     from wtcontrol.studies import answer
 
-    sections.insert(1, answer.for_report(results, out))
+    with stage("answer (least deloading, cost and grid-code capacity)", progress) as st:
+        sections.insert(1, answer.for_report(results, out, workers=workers))
+    timings["answer"] = st.seconds
     total = time.perf_counter() - t0
     sections.append("## Run\n\n" + "\n".join(f"- {k}: {v:.1f} s" for k, v in timings.items())
                     + f"\n- total: {total:.1f} s{' (quick mode)' if quick else ''}\n")
