@@ -62,7 +62,8 @@ pd.DataFrame([{"name": p.name, "range": f"{p.lo:g} - {p.hi:g}", "unit": p.unit,
 # (the one the Sobol indices need); values are rounded to each parameter's grid so that runs
 # and wind fields are shared. A point becomes parameter overrides: T_w with the governor gains
 # recomputed by Kundur's rule, scaled by the gain factor; the inertia of every unit; the load
-# damping; and the normal wind's TI and the farm's spacing.
+# damping; the normal wind's TI; the farm-scale wind's spacing, layout, coherence decay and
+# low-frequency level; and the speed PI's and the regulators' gains.
 
 # %%
 X = rb.design("lhs", 8, seed=1)

@@ -174,27 +174,18 @@ MUTANTS: tuple[Mutant, ...] = (
     _m("map-d-load-dropped", "robustness map: the point's load damping not applied",
        'out["isl_d_load"] = v["d_load"]', 'out["isl_d_load"] = 0.0',
        T + "test_published_map.py::test_published_crossover_runs_recomputed_with_the_installed_"
-           "code[175]",
-       pending="the recomputation test holds once the published map is made again with the "
-               "judgement rules' crossover margins (it is an expected failure until then)",
-       daily=False),
+           "code[first]"),
     _m("map-ti-dropped", "robustness map: the point's turbulence intensity not applied",
        '        out["ti"] = val("ti")',
        "        pass",
        T + "test_published_map.py::test_published_crossover_runs_recomputed_with_the_installed_"
-           "code[175]",
-       pending="the recomputation test holds once the published map is made again with the "
-               "judgement rules' crossover margins (it is an expected failure until then)",
-       daily=False),
+           "code[first]"),
     _m("map-data-margin", "published map: a stored run's margin not what the code gives",
-       '"margins":[-0.0163113,0.0214817,', '"margins":[-0.0163113,0.0314817,',
+       '"margins":[-0.39445,-0.250945,', '"margins":[-0.39445,-0.150945,',
        T + "test_published_map.py::test_published_crossover_runs_recomputed_with_the_installed_"
-           "code[175]",
-       pending="the recomputation test holds once the published map is made again with the "
-               "judgement rules' crossover margins (it is an expected failure until then)",
-       daily=False),
+           "code[first]"),
     _m("map-data-median", "published map: the crossover median not its values' median",
-       '"median":0.2925,"p5"', '"median":0.2525,"p5"',
+       '"median":0.433019,"p5"', '"median":0.393019,"p5"',
        T + "test_published_map.py::test_published_summaries_follow_from_its_records"),
     # -------------------------------------------------------------- engine (the paths)
     _m("bs23-error-scale", "BS23's error estimate scaled by 100 (steps far too small)",
