@@ -159,6 +159,11 @@ def test_the_grid_code_provider_is_found_and_qualifies_the_farm():
     assert cap["fcr-n"]["MW"] == pytest.approx(ref["capacity_MW"], rel=1e-9)
     for name in ANSWER_PRODUCTS:
         assert 0.0 <= cap[name]["MW"] <= ref["headroom_MW"] + 1e-6 or name == "fcr-d-down"
+    # what the cache folder keeps is what was computed
+    from wtcontrol.gridcode import capacity as gcap
+
+    gcap._ANSWER_CACHE.clear()
+    assert gc.answer_capacity("f-reg", 1.0) == cap
     zero = gc.answer_capacity("f-reg", -1.0)
     assert all(v["binding"] != "error" for v in zero.values()), zero
     assert zero["fcr-n"]["MW"] == 0.0 and zero["fcr-d-up"]["MW"] == 0.0

@@ -334,16 +334,19 @@ def _stored(key: tuple[str, float]) -> dict[str, dict[str, Any]] | None:
     import json
 
     try:
-        return json.loads(_stored_path(key).read_text())
-    except (OSError, ValueError):
+        got = json.loads(_stored_path(key).read_text())["capacities"]
+    except (OSError, ValueError, KeyError, TypeError):
         return None
+    return got if isinstance(got, dict) else None
 
 
 def _store(key: tuple[str, float], out: dict[str, dict[str, Any]]) -> None:
     from ..runtime.files import write_json_atomic
 
     try:
-        write_json_atomic(_stored_path(key), out)
+        write_json_atomic(_stored_path(key), {"capacities": out,
+                                              "regulator": key[0], "beta0_deg": key[1],
+                                              "wind_m_s": ANSWER_WIND_MS})
     except OSError:  # pragma: no cover - a read-only cache: computed again next time
         pass
 

@@ -186,7 +186,9 @@ def answer(stats: dict[str, Any] | None, rmap: dict[str, Any] | None,
 
 
 def _pct(x):
-    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.1%}"
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "–"
+    return f"{0.0 if abs(x) < 5e-4 else x:.1%}"  # no "-0.0%" for a cost of rounding size
 
 
 def _off(s):
