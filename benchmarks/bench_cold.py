@@ -12,7 +12,7 @@ Commands timed (wall clock of the whole process, imports included):
   1200-s demonstration).
 
 Each cold run is made twice: as a new user's (BS23 compiling in a helper process beside
-the system's right-hand side, :mod:`wtcontrol._precompile`) and, as the baseline, with
+the system's right-hand side, :mod:`wtcontrol.runtime.precompile`) and, as the baseline, with
 everything compiled in one process (``WTCONTROL_PRECOMPILE=0``).
 
     python benchmarks/bench_cold.py [--full] [--only island|demo] [--repeat N]

@@ -1,7 +1,7 @@
 """Cost of the individual-turbine farm on the fast path, against the number of states.
 
 600-s runs of the 22 % island in normal wind (the coherent field of the normal reference
-seed: each turbine its own rotor-effective wind, :func:`wtcontrol.wind.turbine_winds`) for
+seed: each turbine its own rotor-effective wind, :func:`wtcontrol.models.wind.turbine_winds`) for
 1, 5, 20 and 50 individual turbines, with the aggregated farm (the thesis's, fed the same
 field's farm mean) as the baseline in the same run.  Prints, per row: states, right-hand
 side evaluations and steps of the compiled default integrator (BS23; DP5 for 10 or more

@@ -14,7 +14,7 @@ Rows:
 3. ``stability``: ``wtcontrol stability`` (96 operating points).  Goal: <= 15 s.  Baseline:
    the wall time before the performance work (109 s).
 4. ``sweep``: ``--sweep-cases`` (default 1000) 600-s island cases through
-   :func:`wtcontrol.sweep.run_sweep` on 2 local worker processes (``bench_sweep.py``'s
+   :func:`wtcontrol.runs.sweep.run_sweep` on 2 local worker processes (``bench_sweep.py``'s
    cases), scaled to 1000 cases; baseline in the same run: the same cases handed to the
    workers one at a time (``BATCH_MAX = 1``, the pipeline before the batches).  Goal:
    <= 8 s.  The wind fields of the seeds are made first and the kernels compiled (both

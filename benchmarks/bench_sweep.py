@@ -4,7 +4,7 @@
 The cases: wind seeds x {normal, extreme} x {mppt, f-reg, p-reg, c-reg} at beta0 3.3 deg
 (MPPT at the thesis's 0 deg, -1), 22 % island, 600 s, synthetic wind with the band check
 off (so that every case is simulated, none rejected).  The sweep is run from scratch into a
-temporary folder (or ``--out``) with :func:`wtcontrol.sweep.run_sweep`: local worker
+temporary folder (or ``--out``) with :func:`wtcontrol.runs.sweep.run_sweep`: local worker
 processes (``--workers``, default all cores) or a Dask scheduler (``--scheduler``;
 ``--local-cluster N`` starts a ``distributed.LocalCluster`` of N worker processes).  The
 wall time includes worker start-up, wind synthesis, simulation, metrics and writing every

@@ -175,7 +175,7 @@ print("largest speed difference fast vs python-control:",
 # Linearise the python-control system at the 8 m/s equilibrium with `control.linearize`
 # (`copy_names=True` keeps the signal names). The DC gain from wind to power agrees with
 # the slope of the steady power curve; the poles are the closed loop's modes.
-# Notebook 03 does this properly with `wtcontrol.linear` (checked operating points, loops,
+# Notebook 03 does this properly with `wtcontrol.analysis.linear` (checked operating points, loops,
 # margins, root loci).
 
 # %%

@@ -14,7 +14,7 @@
 # %% [markdown]
 # # 03 · Linear analysis: operating points, Bode, margins, root loci (thesis Ch. 3, 4, 6)
 #
-# The thesis judges its controllers in time-domain simulations. `wtcontrol.linear` adds the
+# The thesis judges its controllers in time-domain simulations. `wtcontrol.analysis.linear` adds the
 # linear view at chosen operating points:
 #
 # 1. **operating points** found by python-control's `find_operating_point`, started from the

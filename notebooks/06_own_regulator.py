@@ -17,7 +17,7 @@
 # # 06 · Bring your own regulator
 #
 # The thesis compares three regulators (Ch. 4). Any python-control system can take their
-# place: its inputs are published signals (`wtcontrol.signals`: `f`, `dfdt`, `P_g`, `omega`,
+# place: its inputs are published signals (`wtcontrol.core.signals`: `f`, `dfdt`, `P_g`, `omega`,
 # `P_set`, `v` ...), its outputs the two injection points the thesis's regulators use --
 # `P_aux` [pu], the correction of the speed controller's power order (Figs. 4.1, 4.3), and
 # `beta_aux` [deg], the correction of the pitch command (Figs. 4.2, 4.4). It sees each

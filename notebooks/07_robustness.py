@@ -19,7 +19,7 @@
 # The thesis's conclusions rest on parameters it never states: the hydro units' water
 # starting time and governor gains, the wind's turbulence, the farm's coherence, the island's
 # inertia and load damping. This notebook walks through the robustness map
-# (`wtcontrol.robustness`, `wtcontrol.studies.robustness`, `wtcontrol robustness`):
+# (`wtcontrol.analysis.uncertainty`, `wtcontrol.studies.robustness`, `wtcontrol robustness`):
 #
 # 1. the table of uncertain parameters, each with its range and where the range comes from;
 # 2. a design over them and what one design point changes in the model;
@@ -79,7 +79,7 @@ print(rb.wind_overrides(point, "normal"))
 # ## 3. A small map
 #
 # `study.main` builds every case the claims, the crossover and the deloading search need for
-# each point and seed pair, runs them through `wtcontrol.sweep.run_sweep` (one file per case:
+# each point and seed pair, runs them through `wtcontrol.runs.sweep.run_sweep` (one file per case:
 # run it again and only the missing cases run) and judges every claim of Secs. 6.3-6.6 and
 # Ch. 8 at every point. The verdict rule is `rb.verdict` (see its docstring).
 

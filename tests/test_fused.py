@@ -329,7 +329,7 @@ def test_python_jacobian_equals_the_compiled_one(isl):
 
 
 def test_borrowed_views_read_and_write_the_array():
-    """wtcontrol._jit.borrow (the generated right-hand side slices borrowed arrays):
+    """wtcontrol.runtime.jit.borrow (the generated right-hand side slices borrowed arrays):
     a view of the same memory, its slices read and write the caller's array."""
     from wtcontrol.runtime.jit import JIT, borrow
 
@@ -384,7 +384,7 @@ def test_compiled_kernels_write_every_scratch_signal_before_reading_it(system):
 
 def test_interpolation_from_a_hint_finds_the_same_interval():
     """bs23 interpolates its inputs starting the search at the previous stage's interval
-    (:func:`wtcontrol.fused.interp_rows_from`); whatever the hint -- steps forward,
+    (:func:`wtcontrol.engine.interp.interp_rows_from`); whatever the hint -- steps forward,
     rejected steps going back, held break times (a sample twice), times outside the
     record -- the values are :func:`interp_rows`'s, bit for bit."""
     from wtcontrol.engine.interp import interp_rows, interp_rows_from

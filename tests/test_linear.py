@@ -1,4 +1,4 @@
-"""Tests of wtcontrol.linear: operating points, named linearisation, loops, margins, modes,
+"""Tests of wtcontrol.analysis.linear: operating points, named linearisation, loops, margins, modes,
 root loci and linear-against-nonlinear steps (thesis Ch. 3-4, 6)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Tests for wtcontrol.metrics: hand-computed sine, ramp and step cases with exact answers."""
+"""Tests for wtcontrol.analysis.metrics: hand-computed sine, ramp and step cases with exact answers."""
 
 from __future__ import annotations
 

@@ -94,5 +94,5 @@ def test_python_m_with_an_old_name_runs_the_new_module() -> None:
     r = subprocess.run([sys.executable, "-m", "wtcontrol.wind"], capture_output=True,
                        text=True, env=env, timeout=300)
     assert r.returncode == 2, r.stderr
-    assert "usage: python -m wtcontrol.wind regenerate" in r.stdout + r.stderr
+    assert "usage: python -m wtcontrol.models.wind regenerate" in r.stdout + r.stderr
     assert "wtcontrol.wind is deprecated: run wtcontrol.models.wind" in r.stderr

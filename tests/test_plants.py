@@ -64,7 +64,7 @@ def test_hydro_gate_limits_rate_and_position() -> None:
 def test_hydro_linearisation_matches_the_hand_transfer_function() -> None:
     """Delta P_h / Delta f = -S (K_p + K_d s/(1 + s T_d)) / (1 + s T_g)
     x (1 - T_w s)/(1 + 0.5 T_w s), and Delta P_h / Delta z_gov = S / (1 + s T_g) x the same
-    water column (docstring of wtcontrol.plants.hydro)."""
+    water column (docstring of wtcontrol.models.plants.hydro)."""
     sys = hydro_unit(5, HP)
     p0 = 0.6
     lin = ct.linearize(sys, [0.0, p0, p0], [1.0, p0])

@@ -1,4 +1,4 @@
-"""The cold-start helper process (wtcontrol._precompile).
+"""The cold-start helper process (wtcontrol.runtime.precompile).
 
 The mechanism (lock, marker, waiting, failures) is tested on tiny stand-in targets in a
 private cache folder; the real target, BS23, is checked on the suite's own cache: after a

@@ -1,4 +1,4 @@
-"""Tests for the user's own regulator: wtcontrol.blocks.user and its plug into
+"""Tests for the user's own regulator: wtcontrol.models.blocks.user and its plug into
 build_turbine, build_island and build_black_start.
 
 The strongest check: f-reg written by hand as a ``control.ss`` (Figs. 4.1, 4.2: P_aux =

@@ -1,4 +1,4 @@
-"""Tests for wtcontrol.wind: CSV checking, demo series, Kaimal synthesis, filters, references."""
+"""Tests for wtcontrol.models.wind: CSV checking, demo series, Kaimal synthesis, filters, references."""
 
 from __future__ import annotations
 

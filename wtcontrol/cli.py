@@ -183,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("simulate", help="run one scenario TOML file; writes the time series, "
                        "summary.json and plots")
-    s.add_argument("scenario", help="scenario TOML file (see wtcontrol.scenario)")
+    s.add_argument("scenario", help="scenario TOML file (see wtcontrol.runs.scenario)")
     s.add_argument("--out", default="results/simulate", help="output folder")
     s.add_argument("--format", choices=("csv", "parquet"), default="csv",
                    help="time-series file format (default csv)")

@@ -118,7 +118,7 @@ PARAMETERS: tuple[UncertainParameter, ...] = (
     UncertainParameter(
         "t_w", "water starting time T_w", 1.0, 3.0, "s", 2.34,
         "IEEE WG 1992 typical 1-2 s to 3 s, inside Kundur (1994, Ch. 9) 0.5-4 s; nominal the "
-        "calibration (wtcontrol.calibration); governor gains recomputed by kundur_gains", 0.01),
+        "calibration (wtcontrol.analysis.calibration); governor gains recomputed by kundur_gains", 0.01),
     UncertainParameter(
         "gov_scale", "governor gain scale", 0.6, 1.4, "-", 1.0,
         "chosen among stable settings: K_p and K_i by Kundur's rule times 0.6-1.4; the "

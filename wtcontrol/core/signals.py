@@ -100,7 +100,7 @@ def unit(name: str) -> str:
     """Unit of a signal in the table (``KeyError`` names the unknown signal)."""
     sig = lookup(name)
     if sig is None:
-        raise KeyError(f"signal {name!r} is not in wtcontrol.signals.SIGNALS")
+        raise KeyError(f"signal {name!r} is not in wtcontrol.core.signals.SIGNALS")
     return sig.unit
 
 
@@ -109,4 +109,4 @@ def check_names(names, where: str) -> None:
     prefixed copy ``t{k}_<name>`` of a signal in the table counts as in it)."""
     for n in names:
         if lookup(n) is None:
-            raise KeyError(f"{where}: signal {n!r} is not in wtcontrol.signals.SIGNALS")
+            raise KeyError(f"{where}: signal {n!r} is not in wtcontrol.core.signals.SIGNALS")

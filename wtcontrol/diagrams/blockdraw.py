@@ -306,7 +306,7 @@ def _draw_param_panel(cv: _Canvas, bf: BlockFigure, sig: dict[str, Any], x: floa
             y += _lh(7)
     y += 0.1
     cv.text(x, y, "Parameters (defaults of the factories; units and sources from "
-            "wtcontrol.params)", size=8, ha="left", va="top", weight="bold")
+            "wtcontrol.core.params)", size=8, ha="left", va="top", weight="bold")
     y += _lh(8) + 0.04
     rows = [(p, v, _param_info(p)) for p, v in sig["_values"].items()]
     wn = max(_measure(p, 7, family="monospace") for p, _, _ in rows) + 0.15

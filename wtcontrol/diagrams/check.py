@@ -27,7 +27,7 @@ _DERIVED: dict[str, tuple[str, str]] = {
     "turb_h_inertia": ("s", "TurbineParams.h_inertia"),
     "aero_tip_speed": ("m/s", "omega_n R from TurbineParams (eq. 2.5, Sec. 3.3)"),
     "aero_k_power": ("pu/(m/s)^3", "0.5 rho A / S_n from TurbineParams (eq. 2.4)"),
-    "aero_cp": ("-", "packed c_p surface (wtcontrol.aero)"),
+    "aero_cp": ("-", "packed c_p surface (wtcontrol.models.aero)"),
 }
 
 

@@ -383,7 +383,7 @@ def _sys_3_1():
     from ..models.turbine import build_turbine
 
     asm = build_turbine(regulator="mppt")
-    return asm, {}, (), "wtcontrol.systems.build_turbine(regulator='mppt')"
+    return asm, {}, (), "wtcontrol.models.turbine.build_turbine(regulator='mppt')"
 
 
 def _sys_6_1():
@@ -391,7 +391,7 @@ def _sys_6_1():
     asm = build_island()
     farm = _turbine_group(asm)
     return (asm, {"wind farm": farm}, ("f",),
-            "wtcontrol.island.build_island() -- the wind farm's blocks collapsed into one box "
+            "wtcontrol.models.island.build_island() -- the wind farm's blocks collapsed into one box "
             "(Fig. 3.1 shows them)")
 
 
@@ -400,7 +400,7 @@ def _sys_7_1():
     asm = build_black_start()
     turbine = _turbine_group(asm)
     return (asm, {"wind turbine": turbine}, ("f",),
-            "wtcontrol.blackstart.build_black_start() -- the turbine's blocks collapsed into one "
+            "wtcontrol.models.blackstart.build_black_start() -- the turbine's blocks collapsed into one "
             "box (Fig. 3.1 shows them)")
 
 
@@ -414,29 +414,35 @@ _SYSTEM_FIGURES: dict[str, tuple[str, Callable]] = {
 
 FIGURES: dict[str, FigureInfo] = {
     "3.1": FigureInfo("3.1", _SYSTEM_FIGURES["3.1"][0], "turbine", "system",
-                      "wtcontrol.systems.build_turbine"),
+                      "wtcontrol.models.turbine.build_turbine"),
     "3.3": FigureInfo("3.3", "Speed controller", "speed_controller", "block",
-                      "wtcontrol.blocks.speed.speed_controller"),
+                      "wtcontrol.models.blocks.speed.speed_controller"),
     "3.6": FigureInfo("3.6", "Pitch controller", "pitch_controller", "block",
-                      "wtcontrol.blocks.pitch.pitch_controller"),
+                      "wtcontrol.models.blocks.pitch.pitch_controller"),
     "4.1": FigureInfo("4.1", "Speed controller with f-reg", "speed_freg", "block",
-                      "wtcontrol.blocks.speed.speed_controller + wtcontrol.blocks.freq.f_regulator"),
+                      "wtcontrol.models.blocks.speed.speed_controller"
+                      " + wtcontrol.models.blocks.freq.f_regulator"),
     "4.2": FigureInfo("4.2", "Pitch controller with f-reg", "pitch_freg", "block",
-                      "wtcontrol.blocks.pitch.pitch_controller + wtcontrol.blocks.freq.f_regulator"),
+                      "wtcontrol.models.blocks.pitch.pitch_controller"
+                      " + wtcontrol.models.blocks.freq.f_regulator"),
     "4.3": FigureInfo("4.3", "Speed controller with P-reg", "speed_preg", "block",
-                      "wtcontrol.blocks.speed.speed_controller + wtcontrol.blocks.power.p_regulator"),
+                      "wtcontrol.models.blocks.speed.speed_controller"
+                      " + wtcontrol.models.blocks.power.p_regulator"),
     "4.4": FigureInfo("4.4", "Pitch controller with P-reg", "pitch_preg", "block",
-                      "wtcontrol.blocks.pitch.pitch_controller + wtcontrol.blocks.power.p_regulator"),
+                      "wtcontrol.models.blocks.pitch.pitch_controller"
+                      " + wtcontrol.models.blocks.power.p_regulator"),
     "4.5": FigureInfo("4.5", "Variable power set point", "set_point", "block",
-                      "wtcontrol.blocks.power.set_point"),
+                      "wtcontrol.models.blocks.power.set_point"),
     "4.7": FigureInfo("4.7", "Speed controller with c-reg", "speed_creg", "block",
-                      "wtcontrol.blocks.speed.speed_controller + wtcontrol.blocks.power.c_regulator"),
+                      "wtcontrol.models.blocks.speed.speed_controller"
+                      " + wtcontrol.models.blocks.power.c_regulator"),
     "4.8": FigureInfo("4.8", "Pitch controller with c-reg", "pitch_creg", "block",
-                      "wtcontrol.blocks.pitch.pitch_controller + wtcontrol.blocks.power.c_regulator"),
+                      "wtcontrol.models.blocks.pitch.pitch_controller"
+                      " + wtcontrol.models.blocks.power.c_regulator"),
     "6.1": FigureInfo("6.1", _SYSTEM_FIGURES["6.1"][0], "island", "system",
-                      "wtcontrol.island.build_island"),
+                      "wtcontrol.models.island.build_island"),
     "7.1": FigureInfo("7.1", _SYSTEM_FIGURES["7.1"][0], "black_start", "system",
-                      "wtcontrol.blackstart.build_black_start"),
+                      "wtcontrol.models.blackstart.build_black_start"),
 }
 
 

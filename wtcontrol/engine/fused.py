@@ -83,7 +83,7 @@ class FusedSystem:
         self.layout = layout
         if JIT:
             # on a cold cache, BS23 compiles in a helper process while this one compiles
-            # the generated right-hand side below (wtcontrol._precompile)
+            # the generated right-hand side below (wtcontrol.runtime.precompile)
             from ..runtime import precompile as _precompile
 
             _precompile.start("bs23")

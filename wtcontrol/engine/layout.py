@@ -217,7 +217,7 @@ class Layout:
         # ``outputs`` and ``rhs_c`` (which repeats the output statements, so that no call
         # and no slice reference count separates them); everything else calls these two.
         # ``outputs_i`` and ``updates_i`` (rhs_c without the output statements) are
-        # inlinable forms for a module that calls this one in a loop (wtcontrol.farm),
+        # inlinable forms for a module that calls this one in a loop (wtcontrol.models.farm),
         # compiled only there.
         out_body = [f"    w[{i}] = u[{i}]" for i in range(len(self.inputs))]
         for sl in self.nft:
@@ -232,7 +232,7 @@ class Layout:
             if not sl.spec.feedthrough and not sl.spec.scratch:
                 upd_body += gather(sl)
             upd_body.append(call(sl, "update", f"dx[{sl.x0}:{sl.x0 + sl.nx}]"))
-        # every slice below is of a borrowed array (wtcontrol._jit.borrow): no reference
+        # every slice below is of a borrowed array (wtcontrol.runtime.jit.borrow): no reference
         # counting per slice
         brw = "    x, u, p, w = borrow(x), borrow(u), borrow(p), borrow(w)"
         body = ["@kernel", "def outputs(x, u, p, w):", brw, *out_body, "    return 0"]

@@ -81,7 +81,7 @@ def spec_of(sys) -> BlockSpec:
     try:
         return sys.wt_spec
     except AttributeError:
-        raise TypeError(f"{sys!r} was not made by wtcontrol.blocks.make_block") from None
+        raise TypeError(f"{sys!r} was not made by wtcontrol.models.blocks.make_block") from None
 
 
 def make_block(spec: BlockSpec, params: Mapping[str, Any]) -> ct.NonlinearIOSystem:

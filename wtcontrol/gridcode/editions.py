@@ -21,7 +21,7 @@ A number checked against a public copy of the document carries "checked: <where>
 that could not be checked carries "as stated in <doc> <section>; not re-verified".  Numbers
 the documents do not give are "chosen: <why>".
 
-The editions are parameter sets (:class:`~wtcontrol.params.ParamSet`: unit, source and
+The editions are parameter sets (:class:`~wtcontrol.core.params.ParamSet`: unit, source and
 allowed range on every field, unknown keys rejected), so a later edition, or a national
 RfG implementation, is a set of changed fields: ``FcrEdition().replace(t_fme=0.5)``.
 """
@@ -58,7 +58,7 @@ __all__ = [
 class GridcodeError(ParameterError):
     """A grid-code test cannot be run as asked: unknown product, a capacity above the
     headroom, a wind below cut-in, a regulator that does not read the frequency, a bad
-    scenario key.  Names what and where (a :class:`~wtcontrol.params.ParameterError`,
+    scenario key.  Names what and where (a :class:`~wtcontrol.core.params.ParameterError`,
     so the command line exits with 2)."""
 
 

@@ -57,8 +57,8 @@ SETTLE_S = 900.0
 
 def wind_spec(spec, duration: float | None = None):
     """A wind for the farm: a number (constant [m/s]), ``"turbulent:V[:SEED]"`` (IEC NTM
-    class B around V m/s, :func:`wtcontrol.wind.synthesise` with the fitted farm filter),
-    a CSV path (the farm average) or a :class:`~wtcontrol.wind.WindSeries`."""
+    class B around V m/s, :func:`wtcontrol.models.wind.synthesise` with the fitted farm filter),
+    a CSV path (the farm average) or a :class:`~wtcontrol.models.wind.WindSeries`."""
     from .. import read_wind_csv
     from ..models.wind import WindSeries
 
@@ -455,7 +455,7 @@ class Farm:
     # -- linear F ------------------------------------------------------------------------
     def operating_point(self, dp_centre: float):
         """The farm settled at the request ``dp_centre`` [MW] (constant mean wind, a held
-        regulator frequency): an :class:`~wtcontrol.linear.OperatingPoint` and the largest
+        regulator frequency): an :class:`~wtcontrol.analysis.linear.OperatingPoint` and the largest
         remaining |dx/dt| (the settling's residual)."""
         from .. import simulate
         from ..analysis.linear import OperatingPoint
@@ -485,7 +485,7 @@ class Farm:
         ``act_slope``: the product law's slope d(dP_req)/d(f_ref - f) [MW/Hz];
         the adapter's slope dk/d(dP_req) from the static curve at ``dp_centre``; times
         F_FME(j omega).  The linear model is python-control's state space of the fused
-        system at the settled point (:func:`wtcontrol.linear.linearize`), its frequency
+        system at the settled point (:func:`wtcontrol.analysis.linear.linearize`), its frequency
         response by ``control.frequency_response``.
         """
         import control as ct

@@ -1,11 +1,11 @@
 """Black start with an induction-motor load (Ch. 7, Fig. 7.1, Sec. 7.1-7.2).
 
-One 3 MW full-converter turbine (not the farm: :class:`~wtcontrol.systems.TurbineConfig`
+One 3 MW full-converter turbine (not the farm: :class:`~wtcontrol.models.turbine.TurbineConfig`
 with ``farm=False``, base 3.075 MVA), lossless lines, a synchronous generator (SG) behind a
 breaker and a 3 MVA induction motor.  The SG trips at 45 s; from then on the turbine is
 the only source and the motor's rotor the only rotating mass, and the bus frequency follows
 from the power balance between the converter's injection and the motor's absorption at its
-slip (:func:`~wtcontrol.plants.syncgen.black_start_bus`, solved exactly, no fictitious
+slip (:func:`~wtcontrol.models.plants.syncgen.black_start_bus`, solved exactly, no fictitious
 inertia)::
 
     v --> [turbine: aero, rotor, converter, speed, pitch, f-reg] --> P_g [pu on 3.075 MVA]
@@ -181,7 +181,7 @@ def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator="mppt"
     -------
     Assembly
         Inputs ``v`` [m/s], ``breaker`` [-], ``T_load`` [pu]; outputs the turbine's
-        (:data:`~wtcontrol.systems.TURBINE_OUTPUTS`) and :data:`BLACK_START_OUTPUTS`.
+        (:data:`~wtcontrol.models.turbine.TURBINE_OUTPUTS`) and :data:`BLACK_START_OUTPUTS`.
         Monitors: turbine stall, wind below cut-in, motor stall (``omega_m`` below
         ``motor.omega_stall``), frequency collapse (relay frequency below
         ``relay.f_collapse``).
@@ -270,7 +270,7 @@ def black_start_equilibrium(u0: dict[str, float], params: dict[str, Any],
                             as_dict: bool = False):
     """Steady state before the trip at inputs ``u0`` (``v``, ``breaker`` = 1, ``T_load``).
 
-    Turbine: :func:`~wtcontrol.systems.turbine_equilibrium` at the wind ``v`` and nominal
+    Turbine: :func:`~wtcontrol.models.turbine.turbine_equilibrium` at the wind ``v`` and nominal
     frequency.  SG: omega_sg = 1 (isochronous), governor and servo at P_sg = P_motor -
     P_wind.  Motor: the slip on the motoring branch where T_e(s, 1) = T_load (1 - s)^k.
     Relay: f_meter = 1.

@@ -22,7 +22,7 @@ to rating (gates, water columns and the shared integral at the common per-unit l
 f = 1.  Every block starts in equilibrium: a run with constant inputs stays flat.
 
 Load sharing (our rule; the frequency does not depend on it): one shared governor
-integral, see :mod:`wtcontrol.plants.island`.
+integral, see :mod:`wtcontrol.models.plants.island`.
 """
 
 from __future__ import annotations
@@ -155,7 +155,7 @@ def tuned_case(case: str | IslandCase = "22%", t_w: float | None = None,
 
     Every unit gets ``t_w`` [s] (default: unchanged) and its inertia constant H multiplied by
     ``inertia_scale`` [-]; then K_p (every unit) and the shared K_i (``isl_ki``) are recomputed
-    by :func:`~wtcontrol.plants.hydro.kundur_gains` for that T_w and the case's mechanical
+    by :func:`~wtcontrol.models.plants.hydro.kundur_gains` for that T_w and the case's mechanical
     starting time M = 2 E_k / sum S (5.26 s for "22%" at the default inertia; 5.07 s for
     "36%").  K_d and T_d are kept.  Returns ``(case, island_params)`` for
     :func:`build_island`.  (Setting ``t_w`` alone, without the gains, warns: the island is
@@ -183,7 +183,7 @@ def _warn_t_w_alone(params: Mapping[str, Any]) -> None:
 
         warnings.warn(f"parameter override {alone} sets T_w without the governor gains "
                       "(h{i}_kp, isl_ki) that go with it: the governor is then mistuned.  Use "
-                      "wtcontrol.island.tuned_case(t_w=...) to build the island instead.",
+                      "wtcontrol.models.island.tuned_case(t_w=...) to build the island instead.",
                       GovernorTuningWarning, stacklevel=4)
 
 
@@ -216,12 +216,12 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
         ``"aggregated"`` (the thesis's, Sec. 3.3): one turbine scaled to the farm.
         ``"individual"``: ``n_turbines`` turbines (default the farm's 20), each with its own
         controllers, regulator and wind input ``t{k}_v`` (see
-        :mod:`wtcontrol.farm` for what each measures); every turbine is the
+        :mod:`wtcontrol.models.farm` for what each measures); every turbine is the
         thesis turbine in per unit on the base farm MVA / n (3.075 MVA for 20), so the farm
         stays 61.5 MVA for any count.  Signals, states and parameters of turbine k carry
         the prefix ``t{k}_`` (``t3_omega``, ``t3_pitch_kp``); ``P_wind`` is the sum.
     n_turbines : int, optional
-        Turbines of the individual farm (default :data:`wtcontrol.wind.N_TURBINES`, 20).
+        Turbines of the individual farm (default :data:`wtcontrol.models.wind.N_TURBINES`, 20).
 
     Returns
     -------
@@ -361,7 +361,7 @@ def island_inputs(asm: Assembly, v, P_load=None, **on) -> dict[str, Any]:
     v : float, WindSeries, tuple of arrays, dict, CoherentWind or list
         Wind speed [m/s]: a constant, a series, a ``(t, values)`` pair or
         ``{"steps": [(t0, v0), ...]}``.  For an individual farm (``farm="individual"``) also
-        a :class:`~wtcontrol.wind.CoherentWind` (turbine k gets its column
+        a :class:`~wtcontrol.models.wind.CoherentWind` (turbine k gets its column
         ``rotor[:, k-1]``) or a list (not a tuple: that is a ``(t, values)`` pair) of one
         wind per turbine; one wind is then seen by every turbine.  For the aggregated farm a
         ``CoherentWind`` gives its farm mean.

@@ -584,7 +584,7 @@ def load_turbine_toml(path) -> TurbineConfig:
     A relative ``table`` path is taken relative to the TOML file.  ``path`` may be the
     name of a shipped turbine (:func:`shipped_turbines`: ``"IEA-15-240-RWT"``).
 
-    A datasheet ``[turbine]`` (:class:`~wtcontrol.params.TurbineDatasheet`: ROSCO's
+    A datasheet ``[turbine]`` (:class:`~wtcontrol.core.params.TurbineDatasheet`: ROSCO's
     ``rated_power`` [W], ``rated_rotor_speed`` [rad/s] or ``rated_rotor_speed_rpm``,
     ``v_rated``, ``v_min``, ``v_max`` [m/s], ``rotor_inertia`` [kg m^2],
     ``max_pitch_rate`` [rad/s], plus ``rotor_radius`` [m], ``gearbox_ratio``,
@@ -759,7 +759,7 @@ def build_turbine(cfg: TurbineConfig | None = None, regulator="mppt") -> Assembl
         Turbine data, c_p surface and controller parameters (defaults: the thesis's).
     regulator : {"mppt", "f-reg", "p-reg", "c-reg"}, control system or str
         The regulator of Ch. 4 plugged into the speed and pitch controllers, or a user's
-        own (:mod:`wtcontrol.blocks.user`).  With f-reg or c-reg (or a user's regulator
+        own (:mod:`wtcontrol.models.blocks.user`).  With f-reg or c-reg (or a user's regulator
         reading ``f`` or ``dfdt``) the grid frequency ``f`` [pu] is a second input.
 
     Returns

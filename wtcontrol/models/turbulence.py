@@ -227,7 +227,7 @@ def kaimal_series(
 
 
 def rotor_radius() -> float:
-    """Rotor radius of one turbine [m]: :attr:`wtcontrol.params.TurbineParams.radius` (46.63 m,
+    """Rotor radius of one turbine [m]: :attr:`wtcontrol.core.params.TurbineParams.radius` (46.63 m,
     from rated power at rated wind with c_p,n, eq. 2.4) -- the one source of that constant."""
     from ..core.params import TurbineParams
 

@@ -27,7 +27,7 @@ whose gains and time constants are *fitted* to the IEC field's admittances
 (:func:`rotor_filter_params`, :func:`farm_filter_params`).
 
 Reference series (shipped under ``wtcontrol/data``, 600 s at 1 s, regenerated exactly from the
-seeds in :data:`REFERENCE` by ``python -m wtcontrol.wind regenerate``):
+seeds in :data:`REFERENCE` by ``python -m wtcontrol.models.wind regenerate``):
 
 ``wind_normal.csv``
     normal kind, farm average.  Chapter 6 normal wind.
@@ -40,7 +40,7 @@ seeds in :data:`REFERENCE` by ``python -m wtcontrol.wind regenerate``):
 Seeds: representative, not selected for events -- the seed (normal among 0-49, extreme among
 100-149, so the kinds do not share phases) whose MPPT "0 deg" island nadir is the median over
 those 50 seeds (of the two middle seeds, the upper: :func:`median_seed`; computed in
-:mod:`wtcontrol.calibration`).
+:mod:`wtcontrol.analysis.calibration`).
 
 Units: time [s], wind speed [m/s], frequency [Hz], lengths [m].
 """
@@ -568,7 +568,7 @@ def demo_series(dt: float = 1.0) -> WindSeries:
     v[:] = v0 + (v1 - v0) * 0.5 * (1.0 - np.cos(np.pi * x))
     knot_text = " ".join(f"({a:g},{b:g})" for a, b in knots)
     return WindSeries(
-        t, v, "demo_sec5_2", f"wtcontrol.wind.demo_series(dt={dt:g}); knots {knot_text}"
+        t, v, "demo_sec5_2", f"wtcontrol.models.wind.demo_series(dt={dt:g}); knots {knot_text}"
     )
 
 
@@ -710,7 +710,7 @@ def coherent_field(
     (the stated layout, ``n_disc`` points per disc), averaged per rotor.
 
     Computed once per seed and geometry at unit sigma, rescaled to ``sigma``, and kept in the
-    user cache (``wtcontrol.cache.shared_dir("wind")``, one ``.npy`` per seed and settings
+    user cache (``wtcontrol.runtime.cache.shared_dir("wind")``, one ``.npy`` per seed and settings
     keyed by the arguments, this module's text and the library versions, written atomically;
     never in the package; kept across source edits elsewhere).  A 600-s, 20-turbine field
     takes ~2 s to factor the coherence (once per process and geometry) and ~0.5 s per seed
@@ -721,7 +721,7 @@ def coherent_field(
     args = dict(v_mean=float(v_mean), sigma=round(float(sigma), 12), duration=float(duration),
                 dt=float(dt), seed=int(seed), n_turbines=int(n_turbines), spacing_m=s_m,
                 radius_m=r_m, n_disc=int(n_disc), hub_height=float(hub_height))
-    source = ("wtcontrol.wind.coherent_field(" + ", ".join(f"{k}={v:g}" for k, v in args.items())
+    source = ("wtcontrol.models.wind.coherent_field(" + ", ".join(f"{k}={v:g}" for k, v in args.items())
               + "): pyconturb, Kaimal spectra, IEC coherence, one row across the wind")
     # The field is v_mean + sigma * (a unit-sigma field of the seed): pyconturb scales the
     # spectrum of every point to sigma and the coherence does not depend on it.  So one
@@ -1224,7 +1224,7 @@ def synthesise(
                f"warmup={n_warm * dt:g}")
 
     source = (
-        f"wtcontrol.wind.synthesise(kind={kind!r}, seed={seed}, duration={duration:g}, "
+        f"wtcontrol.models.wind.synthesise(kind={kind!r}, seed={seed}, duration={duration:g}, "
         f"dt={dt:g}, farm={farm}, method={method!r}, model={wm['model']!r}, v_mean={vm:g}); "
         f"{turb.describe(vm)}; "
         f"{how}"
@@ -1306,7 +1306,7 @@ def median_seed(values: dict[int, float]) -> int:
 _COMMON: dict[str, object] = dict(duration=600.0, dt=1.0)
 REFERENCE: dict[str, dict[str, object]] = {
     # seed: the median seed (median_seed) among 0-49 of the MPPT "0 deg" nadir in the 22 % island
-    # (wtcontrol.calibration.reference_seeds); not chosen for its events
+    # (wtcontrol.analysis.calibration.reference_seeds); not chosen for its events
     "normal": dict(kind="normal", seed=REFERENCE_SEEDS["normal"], farm=True, **_COMMON),
     # the same rule among 100-149 in extreme wind
     "extreme": dict(kind="extreme", seed=REFERENCE_SEEDS["extreme"], farm=True, **_COMMON),
@@ -1388,13 +1388,13 @@ def _write_reference(name: str, directory: Path | None = None) -> Path:
     )
     comment = (
         "synthetic substitute for the thesis's private measured series (Sec. 3.9); "
-        f"regenerate with: python -m wtcontrol.wind regenerate {name}\n{stats}"
+        f"regenerate with: python -m wtcontrol.models.wind regenerate {name}\n{stats}"
     )
     return ser.to_csv(directory / f"wind_{name}.csv", comment=comment)
 
 
 def _main(argv: Sequence[str]) -> int:
-    usage = ("usage: python -m wtcontrol.wind regenerate [--out DIR] ["
+    usage = ("usage: python -m wtcontrol.models.wind regenerate [--out DIR] ["
              + "|".join(REFERENCE) + " ...]   (DIR defaults to the current folder)")
     if not argv or argv[0] != "regenerate":
         sys.stderr.write(usage + "\n")

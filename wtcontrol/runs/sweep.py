@@ -20,7 +20,7 @@ file and the key)::
     beta0 = -1.0                       # pitch offset [deg]; the thesis's "0°" is -1
     duration = 600.0                   # [s]
     pitch_regulated = true             # false: regulator on the speed side only (Sec. 6.6)
-    [base.wind]                        # synthetic wind, wtcontrol.wind.synthesise arguments
+    [base.wind]                        # synthetic wind, wtcontrol.models.wind.synthesise arguments
     kind = "normal"                    # normal (NTM) | extreme (ETM)
     seed = 0
     turb_class = "B"                   # IEC class (A+, A, B, C); percentile = "expected"|"90%";
@@ -136,7 +136,7 @@ class Case:
 
     id: str
     factors: dict[str, Any]
-    scenario: Any  # wtcontrol.scenario.Scenario
+    scenario: Any  # wtcontrol.runs.scenario.Scenario
 
     def to_dict(self) -> dict[str, Any]:
         return {"id": self.id, "factors": dict(self.factors),
@@ -881,7 +881,7 @@ def add_run_arguments(parser) -> None:
 
 def add_arguments(parser) -> None:
     """Arguments of ``wtcontrol sweep``."""
-    parser.add_argument("sweep", help="sweep TOML file (see wtcontrol.sweep)")
+    parser.add_argument("sweep", help="sweep TOML file (see wtcontrol.runs.sweep)")
     parser.add_argument("--out", default=None,
                         help="output folder (default: results/sweeps/<sweep name>)")
     add_run_arguments(parser)

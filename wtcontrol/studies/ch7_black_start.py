@@ -19,7 +19,7 @@ and, beyond the thesis, the least pitch offset that keeps the frequency within +
 
 Fluctuating wind: the thesis uses its normal series "not filtered according to the
 aggregated wind farm model" (Sec. 7.2.3), i.e. with the rotor filter only.  The figure
-trace: ``wtcontrol.wind.reference_series("normal_turbine")`` (or the CSV
+trace: ``wtcontrol.models.wind.reference_series("normal_turbine")`` (or the CSV
 ``wtcontrol/data/wind_normal_turbine.csv``; rotor filter, no farm filter), the first 300 s
 multiplied by one constant (1.117) so that their mean is 9.6 m/s, the operating level of
 the constant-wind cases; the report states the factor.  The ensemble: the same synthesis
@@ -143,7 +143,7 @@ def _reference_normal_turbine() -> tuple[np.ndarray, np.ndarray, str]:
 
         ser = reference_series("normal_turbine")
         return (np.asarray(ser.t, float), np.asarray(ser.v, float),
-                "wtcontrol.wind.reference_series('normal_turbine')")
+                "wtcontrol.models.wind.reference_series('normal_turbine')")
     except (ImportError, AttributeError):
         pass
     with resources.as_file(resources.files("wtcontrol") / "data"
@@ -331,7 +331,7 @@ def ride_through_ensemble(seeds=ENSEMBLE_SEEDS, *, t_end: float = RIDE_THROUGH_S
             "dip_and_ride_through": dip_ride,
             "excluded_no_operating_point": len(rows) - n,
             "T_load0_pu": t_load0, "P_matched_MW": p_match,
-            "wind": f"wtcontrol.wind.synthesise('normal', seed, farm=False, v_mean={v_mean:g},"
+            "wind": f"wtcontrol.models.wind.synthesise('normal', seed, farm=False, v_mean={v_mean:g},"
                     " band=None): NTM class A, rotor filter only, no farm filter, not scaled",
             "rows": rows}
 

@@ -129,7 +129,7 @@ def _sec5_2_section(s: dict[str, Any]) -> str:
     out = ["## Sec. 5.2: the modified speed controller", ""]
     if s.get("quick"):
         out += ["*Quick mode: the demonstration run is cut at 400 s.*", ""]
-    out += ["The demonstration wind series (`wtcontrol.wind.demo_series`) was designed from "
+    out += ["The demonstration wind series (`wtcontrol.models.wind.demo_series`) was designed from "
             "the thesis's description of Fig. 5.2 (13 m/s, dip, rise through 9 m/s at about "
             "220 s, 11 → 12 m/s at about 370 s, steps down to below cut-in), so the timing "
             "rows below check the controller, not an independent prediction.", "",

@@ -2,7 +2,7 @@
 left open, the wind share at which f-reg overtakes P-reg, and the least deloading with its
 uncertainty.
 
-Design: the map parameters of :data:`wtcontrol.robustness.MAP_PARAMETERS` (T_w with the
+Design: the map parameters of :data:`wtcontrol.analysis.uncertainty.MAP_PARAMETERS` (T_w with the
 governor gains by Kundur's rule, the governor gain scale, the normal-wind TI, the farm's
 spacing, the island inertia, the load damping; the farm-scale wind's layout, coherence decay
 and low-frequency level; the speed PI's two gains and the regulators' four, +/- 50 %),
@@ -11,24 +11,24 @@ points; first-order sensitivity indices by RBD-FAST) or SALib's Saltelli scheme
 (``design="saltelli"``: n (d + 2) points, Sobol first-order and total indices).
 Every point runs on ``seeds`` pairs of wind series (normal seeds from 1000 that stay in the
 normal band at the nominal TI, extreme seeds from 2000), through
-:func:`wtcontrol.sweep.run_sweep` (resumable: one file per case; local cores or Dask). Runs
+:func:`wtcontrol.runs.sweep.run_sweep` (resumable: one file per case; local cores or Dask). Runs
 per point and seed pair, shared between the three questions:
 
 * every case :func:`wtcontrol.studies.ch6_island.evaluate` needs (the claims of Secs.
   6.3-6.6 and Ch. 8): 21 runs;
 * MPPT, f-reg, P-reg, c-reg at every offset of :data:`OFFSETS` (least deloading);
 * f-reg and P-reg at 3.3° at every wind share of :data:`SHARES` (crossover), the farm
-  rating scaled in the 22 % island (:func:`wtcontrol.robustness.farm_rating_MVA`).
+  rating scaled in the 22 % island (:func:`wtcontrol.analysis.uncertainty.farm_rating_MVA`).
 
 Per claim and point: the share of seed pairs in which it holds (a pair whose series left
 the normal band at that point's TI, or whose run failed, is left out and counted); the
-verdict by :func:`wtcontrol.robustness.verdict`; the Sobol indices of the share.
+verdict by :func:`wtcontrol.analysis.uncertainty.verdict`; the Sobol indices of the share.
 
 Crossover (Ch. 8: "frequency control is superior when the wind power penetration exceeds
 approximately 25 %"): the report's rule for "f-reg beats P-reg" (Sec. 6.5 claim: lower
 frequency std, max |Δf|, peaks and dips, each beyond the resolution of
 :mod:`wtcontrol.studies.judgement`, at 3.3°); margin = min of the four relative margins;
-crossover by :func:`wtcontrol.robustness.crossover_share` per point and seed pair.
+crossover by :func:`wtcontrol.analysis.uncertainty.crossover_share` per point and seed pair.
 
 Least deloading: per point and regulator, the least offset of :data:`OFFSETS` at which a
 criterion holds in >= 95 % of the seed pairs (normal wind, 22 % island); its energy yield
@@ -118,7 +118,7 @@ def _point(x: np.ndarray) -> dict[str, float]:
 def sweep_mapping(X: np.ndarray, seeds_n: list[int], seeds_x: list[int], duration: float,
                   offsets=OFFSETS, shares=SHARES) -> dict[str, Any]:
     """The sweep of every design point of ``X`` (as a mapping for
-    :func:`wtcontrol.sweep.sweep_from_mapping`)."""
+    :func:`wtcontrol.runs.sweep.sweep_from_mapping`)."""
     groups: list[dict[str, Any]] = []
     ratings = [rb.farm_rating_MVA(s) for s in shares]
     for x in X:
@@ -571,7 +571,7 @@ def full_time_components(cores: int = 2) -> dict[str, Any]:
 
 
 def design_size(method: str, n: int) -> int:
-    """Points of a design (:func:`wtcontrol.robustness.design`): ``n``, or n (d + 2) for
+    """Points of a design (:func:`wtcontrol.analysis.uncertainty.design`): ``n``, or n (d + 2) for
     Saltelli's."""
     return n * (len(rb.MAP_PARAMETERS) + 2) if method == "saltelli" else n
 
@@ -616,7 +616,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
          on_result=None, make_figures: bool = True) -> dict[str, Any]:
     """Run (or resume) the map, write ``<out>/robustness/summary.json`` and the figures
     (``make_figures``), and return the summary.  ``on_result`` is passed to
-    :func:`~wtcontrol.sweep.run_sweep` (called with each finished case)."""
+    :func:`~wtcontrol.runs.sweep.run_sweep` (called with each finished case)."""
     from wtcontrol.runs.sweep import run_sweep, sweep_from_mapping
 
     t0 = time.perf_counter()
@@ -838,7 +838,7 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int 
               f"costs: {comp['basis']})."
               + (f"  Scaled from this run's wall times instead: {est['wall_s'] / 3600:.1f} h "
                  f"({est['basis']})." if est else ""), ""]
-    params_table = ["Uncertain parameters (`wtcontrol.robustness.PARAMETERS`):", "",
+    params_table = ["Uncertain parameters (`wtcontrol.analysis.uncertainty.PARAMETERS`):", "",
                     "| parameter | range | unit | nominal | source of the range | used in |",
                     "|---|---|---|---|---|---|"]
     L += params_table if level == 2 else []

@@ -436,7 +436,7 @@ def island36(quick: bool, extra=(), jobs: _Jobs | None = None,
     return {reg: jobs.summary(reg, "36%", a, {}) for reg, a in asms.items()}
 
 
-# -- worker processes (wtcontrol._workers: forkserver, one BLAS thread) ------------------------
+# -- worker processes (wtcontrol.runtime.workers: forkserver, one BLAS thread) ------------------------
 _WORKER_ASMS: dict[tuple, Any] = {}
 
 

@@ -221,7 +221,7 @@ if JIT:
     # the same signature as the compiled DP5; compiled on its first call (fused._Lazy)
     bs23 = typed("dp5")(_bs23_impl)
     # on a cold cache compiled by a helper process beside the first system's right-hand
-    # side (wtcontrol._precompile)
+    # side (wtcontrol.runtime.precompile)
     bs23.precompiled_as = "bs23"
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     bs23 = _bs23_impl

@@ -15,7 +15,7 @@ order, Fig. 4.1) and ``beta_aux`` (the pitch command, Fig. 4.2).
 Rules (checked when the regulator is made and when it is plugged in; each error names
 the signal):
 
-* **Names.**  Input names are signals of :mod:`wtcontrol.signals`; output names are the
+* **Names.**  Input names are signals of :mod:`wtcontrol.core.signals`; output names are the
   injection points :data:`INJECTIONS`.  A name may carry its unit in brackets,
   ``"f [pu]"``; a unit that differs from the table's is an error.  An input that is not a
   published signal, an output that is not an injection point (it would be unused), an
@@ -154,7 +154,7 @@ def _split(label: str, role: str, who: str) -> str:
                 f"drives only the injection points {', '.join(_fmt(n) for n in INJECTIONS)}")
     elif name not in SIGNALS:
         raise RegulatorError(f"regulator {who!r}: input {name!r} is not a published signal; "
-                             f"see wtcontrol.signals.SIGNALS (e.g. {_examples()})")
+                             f"see wtcontrol.core.signals.SIGNALS (e.g. {_examples()})")
     elif name in _FORBIDDEN_INPUTS:
         raise RegulatorError(f"regulator {who!r}: input {name!r} is the regulator's own "
                              "injection point (an algebraic loop); read the signals it acts "
@@ -202,7 +202,7 @@ class UserRegulator:
         the system's name).
     kind : {"lti", "nonlinear"}
     inputs : tuple of str
-        The published signals it reads (units from :mod:`wtcontrol.signals`).
+        The published signals it reads (units from :mod:`wtcontrol.core.signals`).
     outputs : tuple of str
         The injection points it drives (the others are held at zero).
     block : control.NonlinearIOSystem

@@ -154,7 +154,7 @@ class HydroParams(ParamSet):
     g_min: float = param(0.0, "pu", "IEEE WG 1992 / PSS/E HYGOV: gate position limits [0, 1]", 0.0, 1.0)
     g_max: float = param(1.0, "pu", "IEEE WG 1992 / PSS/E HYGOV: gate position limits [0, 1]", 0.0, 1.5)
     t_w: float = param(T_W_CALIBRATED, "s", "calibrated: MPPT 0 deg normal-wind median nadir "
-                       "49.6 Hz over 50 seeds (thesis Sec. 6.3.1; wtcontrol.calibration); "
+                       "49.6 Hz over 50 seeds (thesis Sec. 6.3.1; wtcontrol.analysis.calibration); "
                        "typical range 0.5-4 s (Kundur 1994 Ch. 9)", 0.05, 10.0)
 
     def _check(self) -> None:
@@ -165,7 +165,7 @@ class HydroParams(ParamSet):
                 f"hydro: T_w = {self.t_w:g} s was set but K_p is still the default's "
                 f"({_KP0:.4g}, tuned for T_w = {T_W_CALIBRATED:g} s): the governor is then "
                 "mistuned (doubling T_w alone collapses the island).  Use "
-                "wtcontrol.island.tuned_case(t_w=...) to recompute K_p and K_i "
+                "wtcontrol.models.island.tuned_case(t_w=...) to recompute K_p and K_i "
                 "(kundur_gains), or set kp explicitly.",
                 GovernorTuningWarning, stacklevel=4)
 
