@@ -21,7 +21,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from wtcontrol.models import farm_wind
+from wtcontrol.models.wind import farm_scale as farm_wind
 from wtcontrol.runtime.files import write_json_atomic, write_text_atomic
 
 

@@ -1,4 +1,4 @@
-"""The farm-scale wind model (wtcontrol.models.farm_wind): coherence, spectra, the field against
+"""The farm-scale wind model (wtcontrol.models.wind.farm_scale): coherence, spectra, the field against
 the model, the direct farm-average series against the field, the compact layout, bad
 settings."""
 
@@ -9,8 +9,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from wtcontrol.core.params import ParameterError
-from wtcontrol.models import farm_wind as fw
 from wtcontrol.models import wind
+from wtcontrol.models.wind import farm_scale as fw
 
 V = 8.5
 SIG = wind.NORMAL_TURBULENCE.sigma(V)

@@ -33,6 +33,8 @@ NAMES = {
     # submodules of the moved packages
     "wtcontrol.blocks.user": "user_regulator", "wtcontrol.blocks.speed": "speed_controller",
     "wtcontrol.plants.hydro": "kundur_gains", "wtcontrol.plants.motor": "induction_motor",
+    # the wind model's modules before its subpackage
+    "wtcontrol.models.farm_wind": "farm_field", "wtcontrol.models.turbulence": "kaimal_psd",
 }
 OLD_FUSED_NAMES = ("Layout", "AssemblyError", "interp_rows", "dp5", "jac_fd", "linearize_fd",
                    "fd_partials_into", "typed_rhs", "PI_BETA", "fused_nlsys")

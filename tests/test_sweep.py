@@ -10,7 +10,7 @@ import pytest
 
 from wtcontrol.cli import main as cli
 from wtcontrol.core.params import ParameterError
-from wtcontrol.models.farm_wind import DEFAULT_MODEL
+from wtcontrol.models.wind.farm_scale import DEFAULT_MODEL
 from wtcontrol.runs.sweep import load_sweep, run_sweep, sweep_from_mapping
 from wtcontrol.runtime.cache import fingerprint
 

@@ -10,8 +10,9 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy import integrate, signal
 
+import wtcontrol
 from wtcontrol.models import wind
-from wtcontrol.models.wind import WindBandError, WindDataError, WindSeries
+from wtcontrol.models.wind import WindBandError, WindDataError, WindSeries, filters, reference
 
 
 def _write(tmp_path: Path, text: str, name: str = "w.csv") -> Path:
@@ -356,7 +357,7 @@ def test_coherent_field_is_cached_outside_the_package(fields) -> None:
     v, sig, flds = fields
     files = list(shared_dir("wind").glob("field-*.npy"))
     assert len(files) >= 6
-    pkg = Path(wind.__file__).resolve().parent
+    pkg = Path(wtcontrol.__file__).resolve().parent
     assert all(pkg not in f.resolve().parents for f in files)
     again = wind.coherent_field(v, sig, 600.0, 1.0, 0)
     assert_allclose(again.rotor, flds[0].rotor, rtol=0, atol=0)
@@ -405,7 +406,7 @@ def test_a_turbulence_level_is_a_rescaling_of_the_unit_field(fields) -> None:
 
 
 def test_fast_filters_fit_the_coherent_admittances() -> None:
-    f = wind._fit_grid()
+    f = filters._fit_grid()
     _, hr = signal.freqs(*wind.rotor_filter_tf(8.5), 2 * np.pi * f)
     assert_allclose(np.abs(hr), wind.rotor_admittance(f, 8.5), rtol=0.08)  # fit: max 7.8 %
     _, hf = signal.freqs(*wind.farm_filter_tf(8.5), 2 * np.pi * f)
@@ -582,12 +583,12 @@ def test_reference_series_duration_and_errors() -> None:
 
 
 def test_regenerate_writes_readable_file(tmp_path: Path) -> None:
-    p = wind._write_reference("extreme", tmp_path)
+    p = reference._write_reference("extreme", tmp_path)
     text = p.read_text()
     assert f"seed={wind.REFERENCE_SEEDS['extreme']}" in text.splitlines()[0]
     assert_allclose(wind.read_wind_csv(p).v, wind.reference_series("extreme").v, atol=1e-12)
-    assert wind._main([]) == 2
-    assert wind._main(["regenerate", "calm"]) == 2
+    assert reference._main([]) == 2
+    assert reference._main(["regenerate", "calm"]) == 2
 
 
 def test_wind_model_study_quick(tmp_path: Path, fields) -> None:

@@ -1,4 +1,5 @@
-"""The import paths of the modules before the package was divided into layers.
+"""The import paths of the modules before the package was divided into layers (and before
+the wind model became a subpackage).
 
 ``import wtcontrol.wind`` (or ``from wtcontrol.systems import build_turbine``) still works: a
 finder on :data:`sys.meta_path` answers each old name with the module at its new place -- the
@@ -46,6 +47,9 @@ MOVED = {
     "wtcontrol.robustness": "wtcontrol.analysis.uncertainty",
     "wtcontrol.scenario": "wtcontrol.runs.scenario",
     "wtcontrol.sweep": "wtcontrol.runs.sweep",
+    # the wind model's modules, now in its subpackage
+    "wtcontrol.models.farm_wind": "wtcontrol.models.wind.farm_scale",
+    "wtcontrol.models.turbulence": "wtcontrol.models.wind.turbulence",
 }
 #: the packages whose submodules moved with them
 _PACKAGES = ("wtcontrol.blocks", "wtcontrol.plants")

@@ -22,8 +22,9 @@ that): a test that fails without a bug would "kill" every mutant.
 
 The copy gets a cache folder of its own (``WTCONTROL_CACHE``; every mutant changes the
 source fingerprint, so numba compiles afresh for each -- 10-30 s) with the user cache's
-wind fields copied in (they are keyed by ``wind.py``'s text, so a mutant of the wind model
-makes its own).  Exit status 1 if any mutant survived, 2 for a mutant that does not apply.
+wind fields copied in (they are keyed by the text of ``models/wind/field.py`` and
+``turbulence.py``, so a mutant of the wind model makes its own).  Exit status 1 if any
+mutant survived, 2 for a mutant that does not apply.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ Knob
     rule they come from (:func:`wtcontrol.models.plants.hydro.kundur_gains`, M = 5.26 s).  Nothing else
     is tuned to the thesis's island results: the wind is fixed from its sources first
     (:data:`wtcontrol.models.wind.NORMAL_TURBULENCE`, the farm-scale field of
-    :mod:`wtcontrol.models.farm_wind`).
+    :mod:`wtcontrol.models.wind.farm_scale`).
 Anchor
     MPPT at the thesis's "0 deg" (beta0 = -1 deg, :data:`wtcontrol.runs.scenario.THESIS_OFFSETS`) in
     normal wind, 22 % island, 600 s, dips to about 49.6 Hz (thesis Sec. 6.3.1): here the
@@ -54,7 +54,7 @@ RESULT: dict[str, Any] = {
     "bracket_median_Hz": {"1.0": 49.852, "3.0": 49.457},
 }
 """What :func:`calibrate` found (``python -m wtcontrol.analysis.calibration``) on the farm-scale wind
-(:mod:`wtcontrol.models.farm_wind`, compact layout); the default
+(:mod:`wtcontrol.models.wind.farm_scale`, compact layout); the default
 :data:`~wtcontrol.models.plants.hydro.T_W_CALIBRATED` is this T_w rounded to 2.34 s.  The median moves
 ~0.23 Hz per second of T_w near the solution."""
 

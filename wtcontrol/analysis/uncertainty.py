@@ -18,7 +18,7 @@ name               range            unit    what
 ``inertia_scale``  0.8 - 1.6        -       inertia constant H of every hydro unit times this
 ``d_load``         0 - 2            pu/pu   load damping (frequency dependence of the load)
 ``wind_share``     0.15 - 0.45      -       wind farm rating / hydro capacity (crossover only)
-``layout``         0 - 1            -       0 the compact layout, 1 the row (farm_wind)
+``layout``         0 - 1            -       0 the compact layout, 1 the row (wind.farm_scale)
 ``decay_scale``    0.67 - 1.33      -       both coherence decay factors times this
 ``lf_level``       0 - 1.5          -       level of the low-frequency spectrum
 ``speed_kp_scale`` 0.5 - 1.5        -       the torque PI's k_p times this (+/- 50 %)
@@ -134,7 +134,7 @@ PARAMETERS: tuple[UncertainParameter, ...] = (
     UncertainParameter(
         "spacing_d", "farm spacing (coherence)", 3.0, 10.0, "D", 7.0,
         "turbine spacing of the farm's layout in rotor diameters: 3 D (tight rows) to 10 D; "
-        "nominal 7 D (the compact layout, Horns Rev 1's grid: farm_wind.COMPACT_SPACING_D).  "
+        "nominal 7 D (the compact layout, Horns Rev 1's grid: wind.farm_scale.COMPACT_SPACING_D).  "
         "Closer rotors are more coherent: the farm average keeps more of the fluctuation",
         0.5),
     UncertainParameter(
@@ -151,20 +151,20 @@ PARAMETERS: tuple[UncertainParameter, ...] = (
         "chosen: 15-45 % around the thesis's 22 % and 36 % (Secs. 6.1, 6.5); realised by "
         "scaling the farm rating in the 22 % island (share = S_farm / 285 MVA; the load and "
         "the six units unchanged)", 0.05, used_in="crossover"),
-    # the farm-scale wind model's own parameters (wtcontrol.models.farm_wind)
+    # the farm-scale wind model's own parameters (wtcontrol.models.wind.farm_scale)
     UncertainParameter(
         "layout", "farm layout (0 compact, 1 row)", 0.0, 1.0, "-", 0.0,
-        "0: the compact layout, rows of 5 across the wind, 4 deep (farm_wind.layout_xy, "
+        "0: the compact layout, rows of 5 across the wind, 4 deep (wind.farm_scale.layout_xy, "
         "Horns Rev 1's grid); 1: one row of 20 across the wind (the layout the IEC model was "
         "used on); the design rounds to one or the other", 1.0),
     UncertainParameter(
         "decay_scale", "coherence decay scale", 2.0 / 3.0, 4.0 / 3.0, "-", 1.0,
         "both decay factors of the coherence between turbines times this: Schlez & Infield "
         "(1998)'s +/- 5 on A_long = 15 sigma_u / V (x0.67-1.33) and on A_lat = 17.5 sigma_u "
-        "(x0.71-1.29) (farm_wind.DECAY_SCALE_RANGE)", 0.01),
+        "(x0.71-1.29) (wind.farm_scale.DECAY_SCALE_RANGE)", 0.01),
     UncertainParameter(
         "lf_level", "low-frequency level", 0.0, 1.5, "-", 1.0,
-        "the low-frequency spectrum's level (farm_wind.LF_LEVEL: 1 continues Kaimal's "
+        "the low-frequency spectrum's level (wind.farm_scale.LF_LEVEL: 1 continues Kaimal's "
         "inertial-range law below ~3 h), from none (Kaimal only) to 1.5 (chosen around the "
         "nominal; the 10-min TI is held at the point's sigma_1)", 0.05),
     # the turbine's speed PI and the regulators' gains: +/- 50 % around the chosen values
@@ -287,12 +287,12 @@ def model_overrides(point: Mapping[str, float], case: str = "22%",
 
 def wind_overrides(point: Mapping[str, float], kind: str = "normal") -> dict[str, Any]:
     """The synthetic-wind settings of a design point: the farm-scale wind model
-    (:mod:`wtcontrol.models.farm_wind`) with the point's layout, spacing [m] (unless the layout's
+    (:mod:`wtcontrol.models.wind.farm_scale`) with the point's layout, spacing [m] (unless the layout's
     default), coherence decay scale and low-frequency level (both kinds) and, for the
     normal kind, the turbulence intensity ``ti``.  The extreme kind keeps its ETM
     turbulence (the TI parameter is the normal wind's)."""
-    from ..models.farm_wind import COMPACT_SPACING_D, ROW_SPACING_D
     from ..models.wind import rotor_radius
+    from ..models.wind.farm_scale import COMPACT_SPACING_D, ROW_SPACING_D
 
     def val(name: str) -> float:
         return float(point.get(name, parameter(name).nominal))

@@ -26,7 +26,7 @@ Scenario TOML layout (every key checked; unknown keys are errors)::
                                  # the farm, or of the turbine, accordingly);
                                  # or: kind = "normal", seed = 7, with optional
                                  # model = "farm-scale" | "iec" (the wind model,
-                                 # wtcontrol.models.farm_wind; default DEFAULT_MODEL),
+                                 # wtcontrol.models.wind.farm_scale; default DEFAULT_MODEL),
                                  # layout = "compact" | "row", decay_scale, lf_level
     [[load_steps]]               # optional island load events [s], [MW] (new total load)
     t = 100.0

@@ -27,7 +27,7 @@ file and the key)::
                                        # or ti = 0.15 directly; also i_ref, v_mean, v_ave, c,
                                        # farm, method = "coherent"|"filter"|"direct",
                                        # spacing_m, model = "farm-scale"|"iec" (the wind
-                                       # model, wtcontrol.models.farm_wind), layout = "compact"|
+                                       # model, wtcontrol.models.wind.farm_scale), layout = "compact"|
                                        # "row", decay_scale, lf_level
     band = false                       # optional: do not enforce the normal-wind band
     [base.params]                      # parameter overrides by prefixed name
@@ -46,7 +46,7 @@ case that two of them produce is run once.  Factor names: the scenario's ``syste
 ``pitch_regulated``; the wind's ``seed``, ``kind``, ``v_mean``, ``i_ref``, ``v_ave``, ``c``,
 ``farm``, ``ti``, ``turb_class``, ``percentile``, ``method``, ``spacing_m`` (the farm's
 turbine spacing), ``model`` (the wind model, ``"farm-scale"`` or ``"iec"``:
-:mod:`wtcontrol.models.farm_wind`; resolved to the default into every case), ``layout``
+:mod:`wtcontrol.models.wind.farm_scale`; resolved to the default into every case), ``layout``
 (``"compact"`` or ``"row"``), ``decay_scale`` and ``lf_level`` (the farm-scale model's
 coherence decay and low-frequency level); and any parameter of the assembled system.
 
@@ -247,8 +247,8 @@ def _check_value(where: str, name: str, v: Any) -> Any:
             raise bad("a turbulence intensity TI = sigma / V in (0, 0.5]")
         v = float(v)
     elif key in ("turb_class", "percentile", "method"):
-        from ..models.turbulence import NTM_OFFSET, TURBULENCE_CLASSES
         from ..models.wind import METHODS
+        from ..models.wind.turbulence import NTM_OFFSET, TURBULENCE_CLASSES
 
         allowed = {"turb_class": sorted(TURBULENCE_CLASSES), "percentile": sorted(NTM_OFFSET),
                    "method": list(METHODS)}[key]
@@ -263,7 +263,7 @@ def _check_value(where: str, name: str, v: Any) -> Any:
             raise bad("a turbine spacing of the farm's layout in [10, 10000] m")
         v = float(v)
     elif key in ("model", "layout"):
-        from ..models.farm_wind import LAYOUTS, WIND_MODELS
+        from ..models.wind.farm_scale import LAYOUTS, WIND_MODELS
 
         allowed = list(WIND_MODELS if key == "model" else LAYOUTS)
         if v not in allowed:
@@ -421,7 +421,7 @@ def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
             if fixed_wind_ref is None:
                 # the wind model resolved into the case (its id): a changed default is a
                 # new case, not the old case's result
-                from ..models.farm_wind import default_model
+                from ..models.wind.farm_scale import default_model
 
                 wind.setdefault("model", default_model(wind.get("method")))
                 if wind["kind"] == "normal" and ("v_ave" in wind or "c" in wind):

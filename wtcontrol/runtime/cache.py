@@ -21,9 +21,9 @@ may still be loading kernels from it).
 A cache whose content depends on far less than the whole package lives in
 ``<root>/shared/<kind>/`` (:func:`shared_dir`), kept across fingerprints and never pruned: its
 files carry their own key.  The coherent wind fields are such a cache -- their key hashes
-``wind.py`` itself, the arguments and the pyconturb, numpy, scipy and pandas versions -- so an
-edit elsewhere does not make a sweep recompute every seed's field.  Remove ``<root>`` to
-clear everything.
+the modules that make them (``models/wind/field.py``, ``turbulence.py``), the arguments
+and the pyconturb, numpy, scipy and pandas versions -- so an edit elsewhere does not make a
+sweep recompute every seed's field.  Remove ``<root>`` to clear everything.
 """
 
 from __future__ import annotations

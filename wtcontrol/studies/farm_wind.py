@@ -1,10 +1,10 @@
-"""Validation of the farm-scale wind model (:mod:`wtcontrol.models.farm_wind`) against what the
+"""Validation of the farm-scale wind model (:mod:`wtcontrol.models.wind.farm_scale`) against what the
 sources publish, beside the IEC model it replaces as the farm's default.
 
 Normal wind, 8.5 m/s, :data:`wtcontrol.models.wind.NORMAL_TURBULENCE`.  Three farms: the IEC model
 on its row (theory: :func:`wtcontrol.models.wind.farm_admittance`, which the pyconturb field
 matches, tests/test_wind.py), the farm-scale model on the same row and on the compact
-layout (theory :func:`wtcontrol.models.farm_wind.farm_average_psd`, and the seeds' 600-s windows).
+layout (theory :func:`wtcontrol.models.wind.farm_scale.farm_average_psd`, and the seeds' 600-s windows).
 
 What is checked (each number in ``<out>/farm_wind/summary.json`` and the report section):
 
@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from wtcontrol.models import farm_wind as fw
 from wtcontrol.models import wind
+from wtcontrol.models.wind import farm_scale as fw
 from wtcontrol.runtime.files import write_json_atomic
 
 V = 8.5  #: [m/s] the normal kind's mean

@@ -57,14 +57,15 @@ SEC5_2_FIGURES = {
 def calibration_section() -> str:
     """The wind's source and TI, and the one calibration (knob, anchor, value found)."""
     from wtcontrol.analysis import calibration
-    from wtcontrol.models import farm_wind, wind
+    from wtcontrol.models import wind
+    from wtcontrol.models.wind import farm_scale
 
     lines = [
         "## Wind and calibration",
         "",
         f"- Normal wind: {wind.NORMAL_TURBULENCE.describe(8.5)}.",
         f"- Extreme wind: {wind.EXTREME_TURBULENCE.describe(10.25)}.",
-        f"- Field: {farm_wind.describe()}; reference series: the seed whose MPPT 0° nadir is "
+        f"- Field: {farm_scale.describe()}; reference series: the seed whose MPPT 0° nadir is "
         "the 50-seed "
         f"median, the upper of the two middle seeds (normal {wind.REFERENCE_SEEDS['normal']}, "
         f"extreme {wind.REFERENCE_SEEDS['extreme']}).",

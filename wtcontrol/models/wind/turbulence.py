@@ -1,7 +1,7 @@
 """Turbulence of the wind at a point and its averages over a rotor and a farm (IEC 61400-1).
 
 The building blocks both wind models share (:mod:`wtcontrol.models.wind` for the series and the
-IEC field, :mod:`wtcontrol.models.farm_wind` for the farm-scale field): the IEC turbulence
+IEC field, :mod:`wtcontrol.models.wind.farm_scale` for the farm-scale field): the IEC turbulence
 categories and models (NTM, ETM) declared as a :class:`Turbulence`, the Kaimal spectrum and its
 length scale, the IEC coherence, a seeded point series, the farm's one-row layout and the
 rotor discs, the rotor and farm admittances of the IEC coherence, and :class:`CoherentWind`,
@@ -229,7 +229,7 @@ def kaimal_series(
 def rotor_radius() -> float:
     """Rotor radius of one turbine [m]: :attr:`wtcontrol.core.params.TurbineParams.radius` (46.63 m,
     from rated power at rated wind with c_p,n, eq. 2.4) -- the one source of that constant."""
-    from ..core.params import TurbineParams
+    from ...core.params import TurbineParams
 
     return TurbineParams().radius
 

@@ -69,7 +69,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.params import ParameterError
+from ...core.params import ParameterError
 from .turbulence import (
     NORMAL_TURBULENCE,
     CoherentWind,
@@ -438,7 +438,7 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
     spec[k] = 0.5 * n_rec * z
     u = _window(np.fft.irfft(spec, n=n_rec, axis=0), n_out)
     t = np.arange(n_out) * dt
-    src = (f"wtcontrol.models.farm_wind.farm_field(v_mean={v_mean:g}, sigma={sigma:.6g}, duration="
+    src = (f"wtcontrol.models.wind.farm_scale.farm_field(v_mean={v_mean:g}, sigma={sigma:.6g}, duration="
            f"{duration:g}, dt={dt:g}, seed={int(seed)}, layout={st['layout']!r}, n_turbines="
            f"{n_turbines}, decay_scale={st['decay_scale']:g}, lf_level={st['lf_level']:g}): "
            "farm-scale coherence (Sorensen 2008), Kaimal + low-frequency spectrum")
@@ -504,7 +504,7 @@ def describe(model: str | None = None, v_mean: float = 8.5, sigma: float | None 
                 "12 disc points, farm = mean of the 20 rotors")
     sig = NORMAL_TURBULENCE.sigma(v_mean) if sigma is None else sigma
     a_long, a_lat = decay_factors(v_mean, sig)
-    return (f"wind model 'farm-scale' (wtcontrol.models.farm_wind): coherence between turbines "
+    return (f"wind model 'farm-scale' (wtcontrol.models.wind.farm_scale): coherence between turbines "
             f"exp(-A f d / V) with the advection delay (Sorensen et al. 2008), A_long "
             f"{a_long:.2f} and A_lat {a_lat:.1f} at {v_mean:g} m/s (Schlez & Infield 1998); "
             f"Kaimal + low-frequency spectrum (level {LF_LEVEL:g}, A_LF "
