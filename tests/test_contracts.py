@@ -166,7 +166,7 @@ def test_one_json_treatment_of_infinity() -> None:
 
     import numpy as np
 
-    from wtcontrol.analysis.linear import _jsonable
+    from wtcontrol.analysis.linear.response import _jsonable
     from wtcontrol.runtime.files import json_number, to_jsonable
 
     data = to_jsonable({"a": math.inf, "b": -np.inf, "c": math.nan, "d": [np.float64(2.5)]})

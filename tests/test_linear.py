@@ -236,7 +236,7 @@ def test_one_finite_difference_jacobian(island_freg):
 
 
 def test_loops_equal_python_control_interconnect(island_freg):
-    """The loops are connected in numpy (:func:`wl._connect`); python-control's
+    """The loops are connected in numpy (:func:`wl.linearisation._connect`); python-control's
     ``interconnect`` of the same linear blocks (the way it was done before, ~20 ms a loop)
     gives the same loop gain (its own numerical linearisation of the linear blocks: ~1e-9)."""
     opp = _op(island_freg, 11.0, 3.3)
@@ -264,9 +264,9 @@ def test_margin_response_is_python_control_frequency_response(island_freg):
         L = wl.open_loop(opp, sig, cons).L
         conds.append(np.linalg.cond(np.linalg.eig(np.asarray(L.A))[1]))
         ref = np.asarray(ct.frequency_response(L, w).complex).ravel()
-        got = wl._Response(L)(w)[:, 0, 0]
+        got = wl.response._Response(L)(w)[:, 0, 0]
         np.testing.assert_allclose(got, ref, rtol=1e-8)
-        assert wl._Response(L).at(w[123]) == pytest.approx(ref[123], rel=1e-8)
+        assert wl.response._Response(L).at(w[123]) == pytest.approx(ref[123], rel=1e-8)
     assert max(conds) > 1e12  # the ill-conditioned case is among them
 
 
@@ -278,7 +278,7 @@ def test_margin_response_on_a_grid_is_the_pointwise_one_to_the_bit(island_freg):
     opp = _op(island_freg, 11.0, 3.3)
     w = wl.default_grid(None, 300)
     for sig, cons in wl.standard_loops(island_freg).values():
-        resp = wl._Response(wl.open_loop(opp, sig, cons).L)
+        resp = wl.response._Response(wl.open_loop(opp, sig, cons).L)
         grid = resp(w)[:, 0, 0]
         assert all(resp.at(w[k]) == grid[k] for k in (0, 57, 150, 299))
 
@@ -391,7 +391,7 @@ def test_matrix_blocks_are_the_named_blocks(island_freg):
     python-control objects): the same matrices and names as linear_blocks' StateSpaces,
     and the same loop gain either way."""
     opp = _op(island_freg, 11.0, 3.3)
-    plain, named = wl._linear_blocks(opp), wl.linear_blocks(opp)
+    plain, named = wl.linearisation._linear_blocks(opp), wl.linear_blocks(opp)
     assert [b.name for b in plain] == [b.name for b in named]
     for p, n in zip(plain, named, strict=True):
         assert list(p.state_labels) == list(n.state_labels)
@@ -413,12 +413,12 @@ def test_step_states_by_doubling_equal_the_recursion(island_freg, n_t):
     at 8 m/s (30 states, a neutral mode and the -12 +- 24j pair) over 60 s at 0.05 s."""
     lin = wl.linearize(_op(island_freg, 8.0, 3.3))
     A, B = np.asarray(lin.A, float), np.asarray(lin.B, float)
-    Ad, Bd = wl._discretise(A, B, 0.05)
+    Ad, Bd = wl.compare._discretise(A, B, 0.05)
     bd = Bd[:, list(lin.input_labels).index("P_load")] * 2.0
     ref = np.zeros((A.shape[0], n_t))
     for k in range(1, n_t):
         ref[:, k] = Ad @ ref[:, k - 1] + bd
-    X = wl._step_states(Ad, bd, n_t)
+    X = wl.compare._step_states(Ad, bd, n_t)
     assert X.shape == ref.shape
     # per state, relative to its largest value (the states differ by orders of magnitude)
     scale = np.maximum(np.max(np.abs(ref), axis=1, keepdims=True), 1e-300)
@@ -512,6 +512,6 @@ def test_loops_cut_by_a_limit_are_not_active(island_freg):
     peak = {}
     for name in ("speed", "freg f", "pitch"):
         lp = wl.open_loop(opp, *loops[name])
-        peak[name] = float(np.max(np.abs(wl._evaluator(lp.L)(np.logspace(-3, 2, 11)))))
+        peak[name] = float(np.max(np.abs(wl.response._evaluator(lp.L)(np.logspace(-3, 2, 11)))))
         assert lp.active == (name == "pitch"), (name, peak)
     assert peak["speed"] < 1e-7 and peak["freg f"] < 1e-7 and peak["pitch"] > 1e-2

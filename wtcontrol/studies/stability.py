@@ -204,7 +204,7 @@ def _close(a: float, b: float, rtol: float, atol: float = 0.0) -> bool:
 
 def _dp_dbeta(opp: wl.OperatingPoint, blocks=None) -> float:
     """dP_aero/dbeta [pu/deg] of the aerodynamics block at the point."""
-    blk = next(b for b in (blocks or wl._linear_blocks(opp)) if b.name == "aero")
+    blk = next(b for b in (blocks or wl.linearisation._linear_blocks(opp)) if b.name == "aero")
     return float(np.asarray(blk.D)[list(blk.output_labels).index("P_aero"),
                                    list(blk.input_labels).index("beta")])
 
@@ -238,7 +238,7 @@ def _point_summary(asm, prm: dict, v: float, b0: float) -> dict[str, Any]:
     point, modes and phase margins (:func:`wtcontrol.analysis.linear.phase_margin`)."""
     opp = wl.operating_point(asm, _inputs(asm, v), {**prm, "pitch_beta0": b0})
     w = wl.worst_damping(wl.modes(wl.linearize(opp)))
-    blocks = wl._linear_blocks(opp)  # matrices only (no python-control objects)
+    blocks = wl.linearisation._linear_blocks(opp)  # matrices only (no python-control objects)
     pm = {}
     for name, (sig, cons) in _target_loops(asm).items():
         lp = wl.open_loop(opp, sig, cons, name=name, blocks=blocks)

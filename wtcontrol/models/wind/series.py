@@ -30,6 +30,7 @@ __all__ = [
     "demo_series",
 ]
 
+
 V_MAX = 60.0
 """Largest accepted wind speed [m/s]; anything above is taken to be a unit or data error."""
 
