@@ -43,7 +43,8 @@ def ch6_claims(M: dict[str, dict[str, float]], t62: dict, t63: dict,
                calib: dict | None) -> list[dict[str, Any]]:
     """Every claim row of Secs. 6.3-6.6 and Ch. 8 from the run metrics ``M`` (by
     :func:`wtcontrol.studies.ch6_island.key`) and the energy tables."""
-    from wtcontrol.studies.ch6_island import OFFSETS, REG_LABEL, claim, key
+    from wtcontrol.studies.ch6_keys import OFFSETS, REG_LABEL, key
+    from wtcontrol.studies.claims import claim
 
     claims: list[dict[str, Any]] = []
 

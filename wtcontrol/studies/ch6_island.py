@@ -27,12 +27,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from wtcontrol.core.names import REGULATOR_LABELS
-from wtcontrol.runs.scenario import THESIS_OFFSETS, Scenario, run_many
+from wtcontrol.runs.scenario import Scenario, run_many
 from wtcontrol.runtime.files import write_json_atomic
-
-OFFSETS = THESIS_OFFSETS  # "0°" -> -1 (default controller), "3.3°", "6.0°"
-REG_LABEL = REGULATOR_LABELS
+from wtcontrol.studies.ch6_keys import OFFSETS, REG_LABEL, key  # noqa: F401 - re-exported
+from wtcontrol.studies.claims import CLAIM_KINDS, claim, claim_counts  # noqa: F401 - re-exported
 
 THESIS_TABLE_6_2 = {  # energy yield, normal wind (Sec. 6.3.4)
     "MPPT": {"0°": 1.00, "3.3°": 0.95, "6.0°": 0.80},
@@ -45,10 +43,6 @@ THESIS_TABLE_6_3 = {  # energy yield at 3.3 deg (Sec. 6.4.3); the MPPT row is th
     "P-reg": {"normal": 0.94, "extreme": 0.92},
     "c-reg": {"normal": 0.94, "extreme": 0.90},
 }
-
-
-def key(reg, off, wind="normal", case="22%", pitch=True, tag=""):
-    return f"{reg}|{off}|{wind}|{case}|{'pitch' if pitch else 'nopitch'}{tag}"
 
 
 def all_cases(duration: float) -> dict[str, Scenario]:
@@ -79,28 +73,6 @@ def all_cases(duration: float) -> dict[str, Scenario]:
     for wind in ("normal", "extreme"):
         add("p-reg", "0°", wind, params={"reg_k_ps": 0.0, "reg_k_pp": 0.0}, tag="|setpoint")
     return c
-
-
-from wtcontrol.studies.claims import CLAIM_KINDS  # noqa: E402 - re-exported
-
-
-def claim(text, thesis, ours, holds, note="", kind="validation", values=None, rule=None):
-    """A claim row: ``values`` (name -> number as shown in ``ours``) and ``rule`` (an
-    expression over them giving ``holds``) let :func:`wtcontrol.studies.claims.check_claim`
-    recompute the verdict from the numbers shown."""
-    if kind not in CLAIM_KINDS:
-        raise ValueError(f"claim kind {kind!r}; choose one of {sorted(CLAIM_KINDS)}")
-    return {"claim": text, "thesis": thesis, "ours": ours, "holds": bool(holds), "note": note,
-            "kind": kind, "values": dict(values or {}), "rule": rule}
-
-
-def claim_counts(claims) -> dict[str, int]:
-    """``hold`` and ``total`` over the validation rows only, and the number of calibrated
-    and consistency rows (shown, never counted)."""
-    val = [c for c in claims if c.get("kind", "validation") == "validation"]
-    return {"hold": sum(c["holds"] for c in val), "total": len(val),
-            "calibrated": sum(c.get("kind") == "calibrated" for c in claims),
-            "consistency": sum(c.get("kind") == "consistency" for c in claims)}
 
 
 def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """Claim rows and their checker: every claim has a rule, the numbers it
 shows are the ones the rule uses, and its verdict follows from them.
 
-A claim row (:func:`wtcontrol.studies.ch6_island.claim`, the Ch. 7 rows, the rows over
+A claim row (:func:`claim`, the Ch. 7 rows, the rows over
 seeds of :mod:`wtcontrol.studies.ch6_statistics`) carries, besides its text:
 
 * ``kind`` -- "validation", "calibrated" or "consistency" (:data:`CLAIM_KINDS`); only
@@ -28,7 +28,8 @@ from typing import Any
 
 from ..core.errors import WtcontrolError
 
-__all__ = ["CLAIM_KINDS", "check_claim", "check_claims", "ClaimError", "shown_numbers"]
+__all__ = ["CLAIM_KINDS", "check_claim", "check_claims", "claim", "claim_counts", "ClaimError",
+           "shown_numbers"]
 
 #: what a claim row is: only validation rows count in "N of M hold"
 CLAIM_KINDS = {
@@ -126,3 +127,62 @@ def check_claims(claims: Iterable[Mapping[str, Any]]) -> None:
     probs = [p for c in claims for p in check_claim(c)]
     if probs:
         raise ClaimError("\n".join(probs))
+
+
+def claim(text, thesis, ours, holds, note="", kind="validation", values=None, rule=None):
+    """A claim row, whose verdict :func:`check_claim` can recompute from the numbers shown.
+
+    Parameters
+    ----------
+    text : str
+        The claim, as the thesis states it.
+    thesis : str
+        What the thesis shows for it (figure, table or section).
+    ours : str
+        What this reproduction finds, with the numbers named in ``values``.
+    holds : bool
+        The verdict.
+    note : str
+        A remark shown beside the row.
+    kind : {"validation", "calibrated", "consistency"}
+        The row's kind (:data:`CLAIM_KINDS`); only validation rows count in "N of M hold".
+    values : dict of str to float, optional
+        Name -> number as shown in ``ours``.
+    rule : str, optional
+        An expression over ``values`` that gives ``holds``.
+
+    Returns
+    -------
+    dict
+        The row: ``claim``, ``thesis``, ``ours``, ``holds``, ``note``, ``kind``, ``values``,
+        ``rule``.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is not one of :data:`CLAIM_KINDS`.
+    """
+    if kind not in CLAIM_KINDS:
+        raise ValueError(f"claim kind {kind!r}; choose one of {sorted(CLAIM_KINDS)}")
+    return {"claim": text, "thesis": thesis, "ours": ours, "holds": bool(holds), "note": note,
+            "kind": kind, "values": dict(values or {}), "rule": rule}
+
+
+def claim_counts(claims) -> dict[str, int]:
+    """How many claim rows hold, counting the validation rows only.
+
+    Parameters
+    ----------
+    claims : iterable of dict
+        Claim rows (:func:`claim`).
+
+    Returns
+    -------
+    dict of str to int
+        ``hold`` and ``total`` over the validation rows, and the number of ``calibrated``
+        and ``consistency`` rows (shown, never counted).
+    """
+    val = [c for c in claims if c.get("kind", "validation") == "validation"]
+    return {"hold": sum(c["holds"] for c in val), "total": len(val),
+            "calibrated": sum(c.get("kind") == "calibrated" for c in claims),
+            "consistency": sum(c.get("kind") == "consistency" for c in claims)}

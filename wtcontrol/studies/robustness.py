@@ -661,7 +661,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     # its own report beside it, readable alone (robustness.md, robustness.html)
     from wtcontrol.studies import robustness_report
 
-    robustness_report.write(summary, out.parent)
+    robustness_report.write(summary, out.parent, report_section(summary, prefix=""))
     return summary
 
 
