@@ -81,12 +81,11 @@ def fingerprint() -> str:
 
 
 def cache_root() -> Path:
-    """The folder that holds every fingerprint folder (see the module docstring)."""
-    env = os.environ.get("WTCONTROL_CACHE")
-    if env:
-        return Path(env).expanduser()
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg).expanduser() if xdg else Path.home() / ".cache") / "wtcontrol"
+    """The folder that holds every fingerprint folder (see the module docstring;
+    ``WTCONTROL_CACHE``, :mod:`wtcontrol.runtime.settings`)."""
+    from .settings import settings
+
+    return settings().cache
 
 
 _PRUNED: set[Path] = set()

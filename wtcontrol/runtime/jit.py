@@ -12,16 +12,16 @@ and of the numba/numpy/Python versions (:mod:`wtcontrol.runtime.cache`): numba a
 edits to the file that defines a function, not to the functions it calls elsewhere, and it
 would write into the package tree.  A new process pays the compile once per fingerprint.
 Set ``WTCONTROL_NO_JIT=1`` to run the plain Python functions (for debugging or
-coverage); results are the same to rounding.
+coverage; :mod:`wtcontrol.runtime.settings`); results are the same to rounding.
 """
 
 from __future__ import annotations
 
-import os
+from .settings import settings
 
 __all__ = ["kernel", "inline_kernel", "borrow", "JIT"]
 
-JIT = os.environ.get("WTCONTROL_NO_JIT", "") in ("", "0")
+JIT = not settings().no_jit  # WTCONTROL_NO_JIT, read once (wtcontrol.runtime.settings)
 
 if JIT:
     import numba

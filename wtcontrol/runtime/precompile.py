@@ -54,11 +54,12 @@ _HELPERS: dict[str, subprocess.Popen] = {}
 
 
 def enabled() -> bool:
-    """Whether helpers are in use (JIT on, ``WTCONTROL_PRECOMPILE`` not 0)."""
+    """Whether helpers are in use (JIT on, ``WTCONTROL_PRECOMPILE`` not off:
+    :mod:`wtcontrol.runtime.settings`)."""
     from .jit import JIT
+    from .settings import settings
 
-    return JIT and os.environ.get("WTCONTROL_PRECOMPILE", "1").strip() not in ("0", "false",
-                                                                              "no")
+    return JIT and settings().precompile
 
 
 def may_start() -> bool:
