@@ -33,6 +33,8 @@ NAMES = {
     # submodules of the moved packages
     "wtcontrol.blocks.user": "user_regulator", "wtcontrol.blocks.speed": "speed_controller",
     "wtcontrol.plants.hydro": "kundur_gains", "wtcontrol.plants.motor": "induction_motor",
+    # the wind model's modules before its subpackage
+    "wtcontrol.models.farm_wind": "farm_field", "wtcontrol.models.turbulence": "kaimal_psd",
 }
 OLD_FUSED_NAMES = ("Layout", "AssemblyError", "interp_rows", "dp5", "jac_fd", "linearize_fd",
                    "fd_partials_into", "typed_rhs", "PI_BETA", "fused_nlsys")
@@ -94,5 +96,5 @@ def test_python_m_with_an_old_name_runs_the_new_module() -> None:
     r = subprocess.run([sys.executable, "-m", "wtcontrol.wind"], capture_output=True,
                        text=True, env=env, timeout=300)
     assert r.returncode == 2, r.stderr
-    assert "usage: python -m wtcontrol.wind regenerate" in r.stdout + r.stderr
+    assert "usage: python -m wtcontrol.models.wind regenerate" in r.stdout + r.stderr
     assert "wtcontrol.wind is deprecated: run wtcontrol.models.wind" in r.stderr

@@ -4,7 +4,7 @@ Everything lives in one versioned folder per *source fingerprint*, outside the p
 (an installed package is never written to)::
 
     <root>/v1-<fingerprint>/numba/    numba's on-disk cache of every kernel
-    <root>/v1-<fingerprint>/fused/    the generated fused modules (wtcontrol.fused)
+    <root>/v1-<fingerprint>/fused/    the generated fused modules (wtcontrol.engine.fused)
     <root>/v1-<fingerprint>/<kind>/   any other cache (e.g. coherent wind fields)
 
 ``<root>`` is ``$WTCONTROL_CACHE`` if set, else ``$XDG_CACHE_HOME/wtcontrol``, else
@@ -21,9 +21,9 @@ may still be loading kernels from it).
 A cache whose content depends on far less than the whole package lives in
 ``<root>/shared/<kind>/`` (:func:`shared_dir`), kept across fingerprints and never pruned: its
 files carry their own key.  The coherent wind fields are such a cache -- their key hashes
-``wind.py`` itself, the arguments and the pyconturb, numpy, scipy and pandas versions -- so an
-edit elsewhere does not make a sweep recompute every seed's field.  Remove ``<root>`` to
-clear everything.
+the modules that make them (``models/wind/field.py``, ``turbulence.py``), the arguments
+and the pyconturb, numpy, scipy and pandas versions -- so an edit elsewhere does not make a
+sweep recompute every seed's field.  Remove ``<root>`` to clear everything.
 """
 
 from __future__ import annotations
@@ -81,12 +81,11 @@ def fingerprint() -> str:
 
 
 def cache_root() -> Path:
-    """The folder that holds every fingerprint folder (see the module docstring)."""
-    env = os.environ.get("WTCONTROL_CACHE")
-    if env:
-        return Path(env).expanduser()
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg).expanduser() if xdg else Path.home() / ".cache") / "wtcontrol"
+    """The folder that holds every fingerprint folder (see the module docstring;
+    ``WTCONTROL_CACHE``, :mod:`wtcontrol.runtime.settings`)."""
+    from .settings import settings
+
+    return settings().cache
 
 
 _PRUNED: set[Path] = set()

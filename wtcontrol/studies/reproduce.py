@@ -57,14 +57,15 @@ SEC5_2_FIGURES = {
 def calibration_section() -> str:
     """The wind's source and TI, and the one calibration (knob, anchor, value found)."""
     from wtcontrol.analysis import calibration
-    from wtcontrol.models import farm_wind, wind
+    from wtcontrol.models import wind
+    from wtcontrol.models.wind import farm_scale
 
     lines = [
         "## Wind and calibration",
         "",
         f"- Normal wind: {wind.NORMAL_TURBULENCE.describe(8.5)}.",
         f"- Extreme wind: {wind.EXTREME_TURBULENCE.describe(10.25)}.",
-        f"- Field: {farm_wind.describe()}; reference series: the seed whose MPPT 0° nadir is "
+        f"- Field: {farm_scale.describe()}; reference series: the seed whose MPPT 0° nadir is "
         "the 50-seed "
         f"median, the upper of the two middle seeds (normal {wind.REFERENCE_SEEDS['normal']}, "
         f"extreme {wind.REFERENCE_SEEDS['extreme']}).",
@@ -129,7 +130,7 @@ def _sec5_2_section(s: dict[str, Any]) -> str:
     out = ["## Sec. 5.2: the modified speed controller", ""]
     if s.get("quick"):
         out += ["*Quick mode: the demonstration run is cut at 400 s.*", ""]
-    out += ["The demonstration wind series (`wtcontrol.wind.demo_series`) was designed from "
+    out += ["The demonstration wind series (`wtcontrol.models.wind.demo_series`) was designed from "
             "the thesis's description of Fig. 5.2 (13 m/s, dip, rise through 9 m/s at about "
             "220 s, 11 → 12 m/s at about 370 s, steps down to below cut-in), so the timing "
             "rows below check the controller, not an independent prediction.", "",

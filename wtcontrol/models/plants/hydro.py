@@ -102,7 +102,7 @@ T_W_CALIBRATED = 2.34
 """Water starting time T_w [s] of every unit: the island's one calibrated knob.
 Calibrated so that MPPT at "0 deg" (beta0 = -1 deg) in the 22 % island with the normal wind
 (:data:`wtcontrol.models.wind.NORMAL_TURBULENCE`, the farm-scale wind on the compact layout,
-:mod:`wtcontrol.models.farm_wind`) dips to 49.6 Hz as the median nadir over 50 seeds (thesis
+:mod:`wtcontrol.models.wind.farm_scale`) dips to 49.6 Hz as the median nadir over 50 seeds (thesis
 Sec. 6.3.1); governor gains from :func:`kundur_gains` at this T_w and M = :data:`M_22`
 (K_p 1.072, K_i 0.1058 /s).  Found: 2.342 s (Brent, 1 ms), median nadir 49.600 Hz, 5-95 %
 over the seeds 49.39-49.73 Hz; rounded to 2.34 s.  It lies above the 1-2 s often quoted as
@@ -154,7 +154,7 @@ class HydroParams(ParamSet):
     g_min: float = param(0.0, "pu", "IEEE WG 1992 / PSS/E HYGOV: gate position limits [0, 1]", 0.0, 1.0)
     g_max: float = param(1.0, "pu", "IEEE WG 1992 / PSS/E HYGOV: gate position limits [0, 1]", 0.0, 1.5)
     t_w: float = param(T_W_CALIBRATED, "s", "calibrated: MPPT 0 deg normal-wind median nadir "
-                       "49.6 Hz over 50 seeds (thesis Sec. 6.3.1; wtcontrol.calibration); "
+                       "49.6 Hz over 50 seeds (thesis Sec. 6.3.1; wtcontrol.analysis.calibration); "
                        "typical range 0.5-4 s (Kundur 1994 Ch. 9)", 0.05, 10.0)
 
     def _check(self) -> None:
@@ -165,7 +165,7 @@ class HydroParams(ParamSet):
                 f"hydro: T_w = {self.t_w:g} s was set but K_p is still the default's "
                 f"({_KP0:.4g}, tuned for T_w = {T_W_CALIBRATED:g} s): the governor is then "
                 "mistuned (doubling T_w alone collapses the island).  Use "
-                "wtcontrol.island.tuned_case(t_w=...) to recompute K_p and K_i "
+                "wtcontrol.models.island.tuned_case(t_w=...) to recompute K_p and K_i "
                 "(kundur_gains), or set kp explicitly.",
                 GovernorTuningWarning, stacklevel=4)
 
