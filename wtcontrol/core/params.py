@@ -13,7 +13,10 @@ reason where it does not, or a public reference.
 from __future__ import annotations
 
 import difflib
+import inspect
 import math
+import re
+import textwrap
 import tomllib
 from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
@@ -48,16 +51,91 @@ class ParameterError(WtcontrolError, ValueError):
 
 def param(default: Any, unit: str, source: str, lo: float = -math.inf, hi: float = math.inf,
           doc: str = ""):
-    """A dataclass field with its unit, source and allowed closed range ``[lo, hi]``."""
+    """A dataclass field with its unit, source and allowed closed range ``[lo, hi]``.
+
+    Parameters
+    ----------
+    default : Any
+        The default value; ``math.nan`` marks a value that must be given.
+    unit : str
+        The unit, e.g. ``"pu"``, ``"s"``, ``"deg/pu"``, ``"-"`` for none.
+    source : str
+        Where the value comes from: ``"thesis Sec. x.y"``, a public reference, or
+        ``"chosen: <why>"``.
+    lo, hi : float, optional
+        The allowed closed range; a value outside it is a :class:`ParameterError`.
+    doc : str, optional
+        A description of the parameter, shown before its unit in the generated docs.
+
+    Returns
+    -------
+    dataclasses.Field
+        The field, with ``unit``, ``source``, ``range`` and ``doc`` in its metadata.
+    """
     return field(default=default,
                  metadata={"unit": unit, "source": source, "range": (lo, hi), "doc": doc})
 
 
+def _number(x: float) -> str:
+    return "inf" if x == math.inf else "-inf" if x == -math.inf else f"{x:.6g}"
+
+
+def _field_entries(cls: type) -> list[str]:
+    """numpydoc ``Parameters`` entries of the fields that ``cls`` declares with
+    :func:`param` (its own and its bases'), in the order of the dataclass's ``__init__``."""
+    declared: dict[str, Any] = {}
+    for klass in reversed(cls.__mro__):
+        for name in vars(klass).get("__annotations__", {}):
+            value = vars(klass).get(name)
+            if hasattr(value, "metadata") and "unit" in value.metadata:
+                declared[name] = value
+    lines = []
+    for name, f in declared.items():
+        meta = f.metadata
+        lo, hi = meta["range"]
+        if isinstance(f.default, float) and math.isnan(f.default):
+            head, what = f"{name} : float", "Required. "
+        else:
+            head, what = f"{name} : float, default {_number(f.default)}", ""
+        text = (f"{meta['doc'].rstrip('.')}. " if meta.get("doc") else "") + what + (
+            f"Unit [{meta['unit']}], allowed range [{_number(lo)}, {_number(hi)}]. "
+            f"Source: {meta['source'].rstrip('.')}.")
+        lines += [head, *(f"    {ln}" for ln in textwrap.wrap(text, 84))]
+    return lines
+
+
+def _document_fields(cls: type) -> None:
+    """Give ``cls`` (a :class:`ParamSet`) a numpydoc ``Parameters`` section generated from
+    its field declarations (unit, default, range, source), before any other section of its
+    docstring; a docstring that has one already is left as it is."""
+    doc = inspect.cleandoc(cls.__doc__ or "")
+    entries = _field_entries(cls)
+    if not entries or re.search(r"^Parameters\n-+$", doc, re.M):
+        return
+    section = ["Parameters", "----------", *entries]
+    lines = doc.splitlines()
+    at = next((i for i in range(len(lines) - 1)
+               if lines[i].strip() and re.fullmatch(r"-{3,}", lines[i + 1].strip())), None)
+    if at is None:
+        lines += ["", *section]
+    else:
+        lines[at:at] = [*section, ""]
+    cls.__doc__ = "\n".join(lines) + "\n"
+
+
 @dataclass(frozen=True)
 class ParamSet:
-    """Base of all parameter sets: range checks, prefixed dicts, TOML tables."""
+    """Base of all parameter sets: range checks, prefixed dicts, TOML tables.
+
+    A subclass is a frozen dataclass whose fields are declared with :func:`param`; its
+    docstring's ``Parameters`` section is generated from those declarations.
+    """
 
     prefix: ClassVar[str] = ""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        _document_fields(cls)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -81,7 +159,13 @@ class ParamSet:
 
     # -- conversions ---------------------------------------------------------------------
     def to_params(self) -> dict[str, float]:
-        """The prefixed python-control parameter dict, e.g. ``{"pitch_kp": 60.0, ...}``."""
+        """The prefixed python-control parameter dict.
+
+        Returns
+        -------
+        dict of str to float
+            ``{f"{prefix}_{field}": value}`` for every field, e.g. ``{"pitch_kp": 130.0, ...}``.
+        """
         return {f"{self.prefix}_{f.name}": getattr(self, f.name) for f in fields(self)}
 
     @classmethod
@@ -91,7 +175,25 @@ class ParamSet:
 
     @classmethod
     def from_mapping(cls, mapping: dict[str, Any], where: str = "") -> ParamSet:
-        """Build from a plain mapping of field names; unknown keys are an error."""
+        """Build from a plain mapping of field names; unknown keys are an error.
+
+        Parameters
+        ----------
+        mapping : dict of str to Any
+            Field names (without the prefix) and their values, e.g. a TOML table.
+        where : str, optional
+            Where the mapping comes from, for the error messages; default ``[<prefix>]``.
+
+        Returns
+        -------
+        ParamSet
+            The parameter set of this class.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown key, a value of the wrong type or outside its range.
+        """
         where = where or f"[{cls.prefix}]"
         names = {f.name for f in fields(cls)}
         unknown = sorted(set(mapping) - names)
@@ -105,10 +207,33 @@ class ParamSet:
             raise ParameterError(f"{where}: {exc}") from None
 
     def replace(self, **changes: Any) -> ParamSet:
-        """A copy with some fields changed (checked again); unknown names are an error."""
+        """A copy with some fields changed (checked again); unknown names are an error.
+
+        Parameters
+        ----------
+        **changes : float
+            New values by field name (without the prefix).
+
+        Returns
+        -------
+        ParamSet
+            The new parameter set, of the same class.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name or a value outside its range.
+        """
         return type(self).from_mapping({**self.as_dict(), **changes}, where=f"[{self.prefix}]")
 
     def as_dict(self) -> dict[str, float]:
+        """The fields by name, without the prefix.
+
+        Returns
+        -------
+        dict of str to float
+            ``{field: value}`` in field order.
+        """
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @classmethod
@@ -189,7 +314,7 @@ class TurbineParams(ParamSet):
 
     @property
     def aggregation_factor(self) -> float:
-        """a = sqrt(S_farm / S_turb) (Sec. 3.3)."""
+        """Aggregation factor a = sqrt(S_farm / S_turb) [-] (Sec. 3.3)."""
         return math.sqrt(self.n_turbines)
 
     @property
@@ -199,7 +324,7 @@ class TurbineParams(ParamSet):
 
     @property
     def farm_omega_n(self) -> float:
-        """omega_n,farm = omega_n,turb / a [rad/s] (Sec. 3.3)."""
+        """Rated speed of the aggregated rotor omega_n,farm = omega_n,turb / a [rad/s] (Sec. 3.3)."""
         return self.omega_n / self.aggregation_factor
 
     @property
@@ -208,7 +333,14 @@ class TurbineParams(ParamSet):
         return self.s_base_MVA * self.n_turbines
 
     def k_power(self) -> float:
-        """P_aero [pu] = k_power * c_p * v^3 with v in m/s: 0.5 rho A / S_n (eq. 3.8)."""
+        """The factor k_power of P_aero [pu] = k_power c_p v^3, v in [m/s] (eq. 3.8).
+
+        Returns
+        -------
+        float
+            0.5 rho A / S_n [pu/(m/s)^3], A the rotor area of one turbine and S_n its rated
+            power.
+        """
         return 0.5 * self.rho * math.pi * self.radius**2 / self.rated_power_W
 
 
@@ -220,14 +352,15 @@ _NOT_GIVEN = 0.0  # optional datasheet values: 0 = not given (the controller's d
 
 @dataclass(frozen=True)
 class TurbineDatasheet(ParamSet):
-    """A turbine as its datasheet describes it, with the names of ROSCO's
-    ``turbine_params`` where they exist (``rated_rotor_speed``, ``rated_power``,
-    ``v_rated``, ``v_min``, ``v_max``, ``rotor_inertia``, ``max_pitch_rate``; units as
-    in ROSCO's ``toolbox_schema.yaml``: rad/s, W, m/s, kg m^2, rad/s) plus rotor radius,
-    gearbox ratio and generator efficiency (ROSCO reads these from OpenFAST's ElastoDyn
-    ``TipRad``, ``GBRatio``, ``GenIner`` and ServoDyn ``GenEff``, the last in %: here a
-    fraction).  In a turbine TOML file ``rated_rotor_speed_rpm`` and
-    ``min_rotor_speed_rpm`` may stand for the rad/s values.
+    """A turbine as its datasheet describes it, in physical units.
+
+    The names are those of ROSCO's ``turbine_params`` where they exist
+    (``rated_rotor_speed``, ``rated_power``, ``v_rated``, ``v_min``, ``v_max``,
+    ``rotor_inertia``, ``max_pitch_rate``; units as in ROSCO's ``toolbox_schema.yaml``:
+    rad/s, W, m/s, kg m^2, rad/s) plus rotor radius, gearbox ratio and generator efficiency
+    (ROSCO reads these from OpenFAST's ElastoDyn ``TipRad``, ``GBRatio``, ``GenIner`` and
+    ServoDyn ``GenEff``, the last in %: here a fraction). In a turbine TOML file
+    ``rated_rotor_speed_rpm`` and ``min_rotor_speed_rpm`` may stand for the rad/s values.
 
     The per-unit bases follow (:meth:`turbine_params`): 1 pu of power is the rated
     *mechanical* power ``rated_power / generator_efficiency`` (the shaft power at which the
@@ -289,8 +422,30 @@ class TurbineDatasheet(ParamSet):
 
     @classmethod
     def from_mapping(cls, mapping: dict[str, Any], where: str = "") -> TurbineDatasheet:
-        """From a datasheet table: the required keys present, rpm variants converted, no
-        per-unit key (:data:`PU_KEYS`) mixed in; errors name ``where`` and the key."""
+        """Build from a datasheet table, converting the ``*_rpm`` variants to rad/s.
+
+        Parameters
+        ----------
+        mapping : dict of str to Any
+            The table: the required keys (``rated_power``, ``rated_rotor_speed``,
+            ``rotor_radius``, ``v_rated``, ``rotor_inertia``), optional fields, and
+            ``rated_rotor_speed_rpm`` / ``min_rotor_speed_rpm`` [rpm] in place of the rad/s
+            values.
+        where : str, optional
+            Where the table comes from, for the error messages; default ``[turbine]``.
+
+        Returns
+        -------
+        TurbineDatasheet
+            The datasheet.
+
+        Raises
+        ------
+        ParameterError
+            For a missing required key, a per-unit key (:data:`PU_KEYS`) mixed in, a value
+            given both in rad/s and rpm, a generator efficiency in % or any value out of
+            range; the message names ``where`` and the key.
+        """
         where = where or "[turbine]"
         m = dict(mapping)
         mixed = sorted(set(m) & set(PU_KEYS))
@@ -327,7 +482,7 @@ class TurbineDatasheet(ParamSet):
 
     @property
     def cp_rated(self) -> float:
-        """c_p that gives the rated mechanical power at v_rated [-] (eq. 2.4)."""
+        """The power coefficient c_p that gives the rated mechanical power at v_rated [-] (eq. 2.4)."""
         area = math.pi * self.rotor_radius**2
         return self.rated_mech_power / (0.5 * self.rho * area * self.v_rated**3)
 
@@ -347,8 +502,15 @@ class TurbineDatasheet(ParamSet):
         return self.gearbox_ratio * self.rated_rotor_speed * 30.0 / math.pi
 
     def turbine_params(self) -> TurbineParams:
-        """The per-unit :class:`TurbineParams` with these bases: its derived radius and
-        rated speed reproduce ``rotor_radius`` and ``rated_rotor_speed``."""
+        """The per-unit :class:`TurbineParams` on this datasheet's bases.
+
+        Returns
+        -------
+        TurbineParams
+            Base ``rated_mech_power``, tip-speed limit rated speed x radius, c_p,n
+            :attr:`cp_rated` and inertia constant :attr:`h_inertia`: its derived radius and
+            rated speed reproduce ``rotor_radius`` and ``rated_rotor_speed``.
+        """
         return TurbineParams(
             s_base_MVA=self.rated_mech_power / 1e6, n_turbines=self.n_turbines,
             v_rated=self.v_rated, v_cut_in=self.v_min, v_cut_out=self.v_max,
@@ -357,7 +519,14 @@ class TurbineDatasheet(ParamSet):
             generator_efficiency=self.generator_efficiency)
 
     def summary(self) -> dict[str, float]:
-        """The datasheet values and what is derived from them, for result files."""
+        """The datasheet values and what is derived from them, for result files.
+
+        Returns
+        -------
+        dict of str to float
+            The fields, ``rated_mech_power_W`` [W], ``cp_rated`` [-], ``h_inertia_s`` [s],
+            ``tip_speed_m_s`` [m/s] and ``rated_generator_speed_rpm`` [rpm].
+        """
         return {**self.as_dict(), "rated_mech_power_W": self.rated_mech_power,
                 "cp_rated": self.cp_rated, "h_inertia_s": self.h_inertia,
                 "tip_speed_m_s": self.rated_rotor_speed * self.rotor_radius,
@@ -373,10 +542,21 @@ def speed_curve_coefficients(k1: float, k2: float, v: tuple[float, float, float]
     Parameters
     ----------
     k1 : float
-        omega_pu / v in optimal operation [1/(m/s)] (eq. 3.7).
+        The ratio omega_pu / v in optimal operation [1/(m/s)] (eq. 3.7).
     k2 : float
-        P_pu / v^3 in optimal operation [1/(m/s)^3] (eq. 3.9).
-    v : three wind speeds in the medium range [m/s].
+        The ratio P_pu / v^3 in optimal operation [1/(m/s)^3] (eq. 3.9).
+    v : tuple of float
+        Three distinct wind speeds in the medium range [m/s].
+
+    Returns
+    -------
+    numpy.ndarray
+        (A0, A1, A2): the speed curve through the three points (k1 v, k2 v^3).
+
+    Raises
+    ------
+    ParameterError
+        If ``v`` is not three distinct speeds.
     """
     vv = np.asarray(v, dtype=float)
     if vv.shape != (3,) or len(set(vv.tolist())) != 3:
@@ -442,7 +622,18 @@ class SpeedParams(ParamSet):
 
     @classmethod
     def default_curve(cls, **changes: Any) -> SpeedParams:
-        """SIMPOW's default curve (Sec. 3.6.1): K1 = 1/12, K2 = 1/12^3, v = 6, 9, 12 m/s."""
+        """SIMPOW's default curve (Sec. 3.6.1): K1 = 1/12, K2 = 1/12^3, v = 6, 9, 12 m/s.
+
+        Parameters
+        ----------
+        **changes : float
+            Other fields to set (or the curve's own, to override it).
+
+        Returns
+        -------
+        SpeedParams
+            The parameter set.
+        """
         base = {"k1": 1 / 12, "k2": 1 / 12**3, "v1": 6.0, "v2": 9.0, "v3": 12.0}
         return cls.from_mapping({**base, **changes})
 
@@ -580,8 +771,10 @@ class RegulatorParams(ParamSet):
 
 @dataclass(frozen=True)
 class RocofParams(ParamSet):
-    """The rate-of-change-of-frequency measurement ``dfdt`` offered to a user's regulator
-   : a filtered derivative s / (1 + s t_f) of the frequency."""
+    """The rate-of-change-of-frequency measurement ``dfdt`` offered to a user's regulator.
+
+    A filtered derivative s / (1 + s t_f) of the frequency.
+    """
 
     prefix: ClassVar[str] = "rocof"
 
@@ -644,8 +837,22 @@ class SetPointParams(ParamSet):
 
 
 def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> None:
-    """Reject keys in ``given`` that ``known`` lacks (python-control ignores them silently),
-    naming each with the closest known keys."""
+    """Reject keys in ``given`` that ``known`` lacks (python-control ignores them silently).
+
+    Parameters
+    ----------
+    given : dict of str to Any
+        The parameters a caller passes.
+    known : dict of str to Any
+        The parameters the system has.
+    where : str
+        What the parameters are for, for the error message.
+
+    Raises
+    ------
+    ParameterError
+        Naming every unknown key with the closest known keys.
+    """
     unknown = sorted(set(given) - set(known))
     if unknown:
         parts = []
@@ -662,7 +869,23 @@ def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> No
 # TOML files
 # ------------------------------------------------------------------------------------------
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file with an error that names the file."""
+    """Read a TOML file with an error that names the file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+
+    Returns
+    -------
+    dict of str to Any
+        The file's tables.
+
+    Raises
+    ------
+    ParameterError
+        If the file does not exist or is not valid TOML.
+    """
     p = Path(path)
     if not p.is_file():
         raise ParameterError(f"{p}: no such file")

@@ -20,6 +20,18 @@ F_NOMINAL_HZ = 50.0  #: nominal grid frequency [Hz] (thesis Sec. 6.1, Nordic sys
 
 @dataclass(frozen=True)
 class Signal:
+    """One row of the signal table.
+
+    Parameters
+    ----------
+    name : str
+        The signal's name, as systems name their inputs and outputs (``"omega"``).
+    unit : str
+        Its unit (``"pu"``, ``"MW"``, ``"deg"``, ``"-"`` for none).
+    description : str
+        What it is, with its per-unit base where it has one.
+    """
+
     name: str
     unit: str
     description: str
@@ -78,15 +90,38 @@ _TURBINE_PREFIX = re.compile(r"^t([1-9][0-9]*)_(.+)$")
 
 
 def turbine_signal(name: str, k: int) -> str:
-    """Signal ``name`` of turbine ``k`` (1-based) of an individual-turbine farm:
-    ``t{k}_{name}`` (e.g. ``t3_omega``), with the unit and base of ``name`` (the turbine's
-    own base)."""
+    """The name of signal ``name`` of turbine ``k`` of an individual-turbine farm.
+
+    Parameters
+    ----------
+    name : str
+        A signal of the table (``"omega"``).
+    k : int
+        The turbine's number, from 1.
+
+    Returns
+    -------
+    str
+        ``t{k}_{name}`` (e.g. ``t3_omega``); it has the unit and base of ``name`` (the
+        turbine's own base).
+    """
     return f"t{int(k)}_{name}"
 
 
 def lookup(name: str) -> Signal | None:
-    """The table's row for ``name``, including a turbine's prefixed copy ``t{k}_<name>``
-    (:func:`turbine_signal`); None if unknown."""
+    """The table's row for a signal name.
+
+    Parameters
+    ----------
+    name : str
+        A signal of the table or a turbine's prefixed copy ``t{k}_<name>``
+        (:func:`turbine_signal`).
+
+    Returns
+    -------
+    Signal or None
+        The row (for a prefixed copy, the row of ``<name>`` renamed); None if unknown.
+    """
     if name in SIGNALS:
         return SIGNALS[name]
     m = _TURBINE_PREFIX.match(name)
@@ -97,7 +132,23 @@ def lookup(name: str) -> Signal | None:
 
 
 def unit(name: str) -> str:
-    """Unit of a signal in the table (``KeyError`` names the unknown signal)."""
+    """Unit of a signal in the table.
+
+    Parameters
+    ----------
+    name : str
+        A signal of the table or a turbine's prefixed copy of one.
+
+    Returns
+    -------
+    str
+        Its unit.
+
+    Raises
+    ------
+    KeyError
+        Naming the signal, if it is not in the table.
+    """
     sig = lookup(name)
     if sig is None:
         raise KeyError(f"signal {name!r} is not in wtcontrol.signals.SIGNALS")
@@ -105,8 +156,21 @@ def unit(name: str) -> str:
 
 
 def check_names(names, where: str) -> None:
-    """Raise ``KeyError`` if any of ``names`` is not in the signal table (a turbine's
-    prefixed copy ``t{k}_<name>`` of a signal in the table counts as in it)."""
+    """Check that every name is in the signal table.
+
+    Parameters
+    ----------
+    names : iterable of str
+        Signal names; a turbine's prefixed copy ``t{k}_<name>`` of a signal in the table
+        counts as in it.
+    where : str
+        What the names belong to, for the error message.
+
+    Raises
+    ------
+    KeyError
+        Naming ``where`` and the first name not in the table.
+    """
     for n in names:
         if lookup(n) is None:
             raise KeyError(f"{where}: signal {n!r} is not in wtcontrol.signals.SIGNALS")
