@@ -12,7 +12,7 @@ Everything lives in one versioned folder per *source fingerprint*, outside the p
 the wtcontrol package together with the wtcontrol, numba, numpy and Python versions, so an edit
 to any function in any file -- or an upgrade of numba or numpy -- starts a fresh folder:
 numba's own ``cache=True`` only notices changes to the file that defines a function, not to
-the functions it calls in other files.  It is computed once per process (~1 ms).
+the functions it calls in other files.  It is computed once per process.
 
 Old fingerprint folders are pruned: the :data:`KEEP` most recently used are kept, and so is
 every folder used within :data:`IN_USE_S` (a long run, or a second checkout of the project,
@@ -67,9 +67,17 @@ def _versions() -> str:
 
 @cache
 def fingerprint() -> str:
-    """Hex digest (16 characters) of every wtcontrol source and data file (``.py``, ``.csv``,
-    ``.toml``, ``.txt``) and the versions of
-    wtcontrol, numba, llvmlite, numpy and Python.  Computed once per process."""
+    """The source fingerprint: what the compiled kernels and generated modules depend on.
+
+    Computed once per process.
+
+    Returns
+    -------
+    str
+        Hex digest (16 characters) of every wtcontrol source and data file (``.py``,
+        ``.csv``, ``.toml``, ``.txt``) and of the versions of wtcontrol, numba, llvmlite,
+        numpy and Python.
+    """
     h = hashlib.sha256()
     h.update(_versions().encode())
     for path in sorted(_PACKAGE_DIR.rglob("*")):
@@ -81,7 +89,14 @@ def fingerprint() -> str:
 
 
 def cache_root() -> Path:
-    """The folder that holds every fingerprint folder (see the module docstring)."""
+    """The folder that holds every fingerprint folder.
+
+    Returns
+    -------
+    pathlib.Path
+        ``$WTCONTROL_CACHE`` if set, else ``$XDG_CACHE_HOME/wtcontrol``, else
+        ``~/.cache/wtcontrol`` (not created here).
+    """
     env = os.environ.get("WTCONTROL_CACHE")
     if env:
         return Path(env).expanduser()
@@ -95,7 +110,24 @@ _PRUNED: set[Path] = set()
 def cache_dir(kind: str) -> Path:
     """The folder for cache ``kind`` under the current fingerprint (created).
 
-    The first call per process also prunes old fingerprint folders (:func:`prune`)."""
+    The first call per process also marks the fingerprint folder as used and prunes old
+    ones (:func:`prune`).
+
+    Parameters
+    ----------
+    kind : str
+        A plain folder name, e.g. ``"numba"`` or ``"fused"``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``<root>/v1-<fingerprint>/<kind>/``.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is empty, contains ``/`` or starts with a dot.
+    """
     if not kind or "/" in kind or kind.startswith("."):
         raise ValueError(f"cache kind must be a plain folder name, got {kind!r}")
     top = cache_root() / f"{LAYOUT_VERSION}-{fingerprint()}"
@@ -114,7 +146,24 @@ def cache_dir(kind: str) -> Path:
 
 def shared_dir(kind: str) -> Path:
     """The folder for cache ``kind`` shared by every fingerprint (created; never pruned).
-    Only for files whose names carry a key of everything their content depends on."""
+
+    Only for files whose names carry a key of everything their content depends on.
+
+    Parameters
+    ----------
+    kind : str
+        A plain folder name, e.g. ``"wind"``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``<root>/shared/<kind>/``.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is empty, contains ``/`` or starts with a dot.
+    """
     if not kind or "/" in kind or kind.startswith("."):
         raise ValueError(f"cache kind must be a plain folder name, got {kind!r}")
     d = cache_root() / "shared" / kind
@@ -123,8 +172,21 @@ def shared_dir(kind: str) -> Path:
 
 
 def prune(keep: int = KEEP) -> list[Path]:
-    """Remove all but the ``keep`` most recently used fingerprint folders (the current one
-    is always kept).  Returns the folders removed."""
+    """Remove all but the ``keep`` most recently used fingerprint folders.
+
+    The current folder is always kept, and so is every folder used within
+    :data:`IN_USE_S`.
+
+    Parameters
+    ----------
+    keep : int, optional
+        How many folders to keep, the current one included; default :data:`KEEP`.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The folders removed.
+    """
     root = cache_root()
     if not root.is_dir():
         return []

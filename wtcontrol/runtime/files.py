@@ -24,16 +24,30 @@ __all__ = ["atomic_path", "write_json_atomic", "write_text_atomic", "write_frame
 
 
 def file_mode() -> int:
-    """The mode ``open()`` gives a new file: 0o666 less the process umask."""
+    """The mode ``open()`` gives a new file.
+
+    Returns
+    -------
+    int
+        0o666 less the process umask.
+    """
     mask = os.umask(0)
     os.umask(mask)
     return 0o666 & ~mask
 
 
 def provenance() -> dict[str, str]:
-    """The wtcontrol version and source fingerprint (:func:`wtcontrol.runtime.cache.fingerprint`)
-    and the versions of the libraries that shape a result (found once per process: a
-    sweep case asked twice, ~1 ms each; a fresh dict every call)."""
+    """What a result file records about the code that made it.
+
+    Found once per process; every call returns a fresh dict.
+
+    Returns
+    -------
+    dict of str to str
+        ``wtcontrol`` (version), ``fingerprint``
+        (:func:`wtcontrol.runtime.cache.fingerprint`) and the versions of ``control``,
+        ``numpy``, ``scipy`` and ``python``.
+    """
     return dict(_provenance())
 
 
@@ -53,7 +67,13 @@ def _provenance() -> dict[str, str]:
 
 
 def provenance_line() -> str:
-    """:func:`provenance` as one line for a Markdown report."""
+    """:func:`provenance` as one line for a Markdown report.
+
+    Returns
+    -------
+    str
+        The versions and the source fingerprint (in backticks) in one sentence.
+    """
     p = provenance()
     return (f"wtcontrol {p['wtcontrol']}, source fingerprint `{p['fingerprint']}` "
             f"(python-control {p['control']}, numpy {p['numpy']}, scipy {p['scipy']}, "
@@ -61,7 +81,17 @@ def provenance_line() -> str:
 
 
 class atomic_path:  # noqa: N801 - used as a context manager like open()
-    """``with atomic_path(dest) as tmp: write(tmp)`` -- ``dest`` appears only on success."""
+    """A temporary path that replaces ``dest`` when its ``with`` block ends without error.
+
+    ``with atomic_path(dest) as tmp: write(tmp)``: the temporary file is in ``dest``'s
+    folder (created if needed); on success it gets the mode of :func:`file_mode` and is
+    renamed over ``dest``, on an error it is removed and ``dest`` is left as it was.
+
+    Parameters
+    ----------
+    dest : str or pathlib.Path
+        The file to write.
+    """
 
     def __init__(self, dest: str | Path):
         self.dest = Path(dest)
@@ -83,10 +113,25 @@ class atomic_path:  # noqa: N801 - used as a context manager like open()
 
 
 def to_jsonable(obj: Any) -> Any:
-    """``obj`` as strict JSON (the project's one encoder): numpy scalars and arrays to Python,
-    paths to strings, an infinity to the string ``"inf"`` or ``"-inf"`` (``float()`` reads
-    it back; an infinite gain margin is a result, not a missing value) and NaN to ``null``.
+    """``obj`` as strict JSON, the project's one encoder.
 
+    An infinity becomes the string ``"inf"`` or ``"-inf"`` (``float()`` reads it back; an
+    infinite gain margin is a result, not a missing value) and NaN ``null``.
+
+    Parameters
+    ----------
+    obj : Any
+        Nested dicts, lists and tuples of numbers, numpy scalars and arrays, paths,
+        strings.
+
+    Returns
+    -------
+    Any
+        The same structure with numpy scalars and arrays as Python numbers and lists,
+        paths as strings, dict keys as strings and the non-finite floats replaced.
+
+    Examples
+    --------
     >>> to_jsonable({"gm": float("inf"), "pm": float("nan"), "n": np.int64(3)})
     {'gm': 'inf', 'pm': None, 'n': 3}
     """
@@ -111,16 +156,42 @@ def to_jsonable(obj: Any) -> Any:
 
 
 def json_number(v: Any) -> float:
-    """A number read back from a file :func:`to_jsonable` wrote: ``null`` is NaN, ``"inf"``
-    and ``"-inf"`` the infinities (older files wrote an infinity as ``null``)."""
+    """A number read back from a file that :func:`to_jsonable` wrote.
+
+    Parameters
+    ----------
+    v : float, str or None
+        The value in the file: a number, ``"inf"``, ``"-inf"`` or ``null`` (None).
+
+    Returns
+    -------
+    float
+        The number; NaN for ``null`` (a file that wrote an infinity as ``null`` reads back
+        NaN).
+    """
     if v is None:
         return math.nan
     return float(v)
 
 
 def write_json_atomic(path: str | Path, data: Any) -> Path:
-    """``data`` as JSON; a mapping without a ``"provenance"`` entry gets one
-    (:func:`provenance`), so every result file says which code made it."""
+    """Write ``data`` as JSON, atomically.
+
+    A mapping without a ``"provenance"`` entry gets one (:func:`provenance`), so every
+    result file says which code made it.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file to write.
+    data : Any
+        What to write, encoded by :func:`to_jsonable` (strict JSON, indented).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     if isinstance(data, dict) and "provenance" not in data:
         data = {**data, "provenance": provenance()}
     with atomic_path(path) as tmp:
@@ -129,13 +200,40 @@ def write_json_atomic(path: str | Path, data: Any) -> Path:
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` to a file, atomically.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file to write.
+    text : str
+        Its content.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     with atomic_path(path) as tmp:
         tmp.write_text(text)
     return Path(path)
 
 
 def write_frame_atomic(path: str | Path, frame) -> Path:
-    """A pandas DataFrame as CSV or Parquet (by the suffix)."""
+    """Write a pandas DataFrame as CSV or Parquet (by the suffix), atomically.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file to write; ``.parquet`` writes Parquet, any other suffix CSV.
+    frame : pandas.DataFrame
+        The table, written with its index.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     path = Path(path)
     with atomic_path(path) as tmp:
         if path.suffix == ".parquet":

@@ -32,16 +32,38 @@ if JIT:
     numba.config.CACHE_DIR = str(cache_dir("numba"))
 
     def kernel(func):
-        """Compile ``func`` with numba (nopython, cached on disk)."""
+        """Compile ``func`` with numba (nopython, cached on disk).
+
+        Parameters
+        ----------
+        func : callable
+            A pure function of floats and float arrays.
+
+        Returns
+        -------
+        numba.core.registry.CPUDispatcher
+            The compiled function (its Python function in ``py_func``).
+        """
         return numba.njit(cache=True, nogil=True)(func)
 
     def inline_kernel(func):
-        """Compile ``func`` (a :func:`kernel` or a plain function) to be inlined into its
-        callers at numba's IR level (``inline="always"``).  The fused right-hand side
-        (:mod:`wtcontrol.engine.fused`) calls each block kernel on slices of its state, signal and
-        parameter vectors; as separate calls every slice costs an atomic reference count
-        increment and decrement, ~70 of them per island evaluation (847 ns); inlined, the
-        compiler drops them (227 ns, the same results bit for bit)."""
+        """Compile ``func`` to be inlined into its callers at numba's IR level.
+
+        The fused right-hand side (:mod:`wtcontrol.engine.fused`) calls each block kernel on
+        slices of its state, signal and parameter vectors; as separate calls every slice
+        costs an atomic reference count increment and decrement; inlined
+        (``inline="always"``), the compiler drops them, with the same results bit for bit.
+
+        Parameters
+        ----------
+        func : callable
+            A :func:`kernel` or a plain function.
+
+        Returns
+        -------
+        numba.core.registry.CPUDispatcher
+            The function compiled for inlining.
+        """
         return numba.njit(inline="always", cache=True, nogil=True)(
             getattr(func, "py_func", func))
 
@@ -52,14 +74,26 @@ if JIT:
     def borrow(typingctx, arr):
         """``arr`` as a view without its memory-info pointer (compiled code only).
 
-        The generated right-hand side (:mod:`wtcontrol.engine.fused`, :mod:`wtcontrol.models.farm`) hands
-        each inlined block kernel slices of its state, signal and parameter vectors; a slice
-        of a borrowed array carries a null memory-info pointer, so its reference count
-        increments and decrements are no-ops the compiler removes (those numba cannot
-        prune across the kernels' branches: 240 -> 212 ns per island evaluation, the same
-        results bit for bit).  Safe only where the caller keeps ``arr`` alive for
+        The generated right-hand side (:mod:`wtcontrol.engine.fused`,
+        :mod:`wtcontrol.models.farm`) hands each inlined block kernel slices of its state,
+        signal and parameter vectors; a slice of a borrowed array carries a null
+        memory-info pointer, so its reference count increments and decrements are no-ops
+        the compiler removes (those numba cannot prune across the kernels' branches), with
+        the same results bit for bit.  Safe only where the caller keeps ``arr`` alive for
         as long as the view is used and the view is never returned or stored: inside one
         generated function call.
+
+        Parameters
+        ----------
+        typingctx : numba.core.typing.Context
+            The typing context of numba (passed by numba, not by the caller).
+        arr : numba.types.Array
+            The array's type; the compiled call takes the array itself.
+
+        Returns
+        -------
+        tuple
+            The signature and the code generator of the intrinsic (numba's protocol).
         """
         if not isinstance(arr, _types.Array):
             return None
@@ -81,13 +115,46 @@ if JIT:
 else:  # pragma: no cover - exercised only with WTCONTROL_NO_JIT=1
 
     def borrow(arr):
-        """Return ``arr`` (JIT disabled)."""
+        """Return ``arr`` (JIT disabled).
+
+        Parameters
+        ----------
+        arr : numpy.ndarray
+            An array.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``arr``.
+        """
         return arr
 
     def kernel(func):
-        """Return ``func`` unchanged (JIT disabled)."""
+        """Return ``func`` unchanged (JIT disabled).
+
+        Parameters
+        ----------
+        func : callable
+            A pure function of floats and float arrays.
+
+        Returns
+        -------
+        callable
+            ``func``.
+        """
         return func
 
     def inline_kernel(func):
-        """Return the plain function of ``func`` (JIT disabled)."""
+        """Return the plain function of ``func`` (JIT disabled).
+
+        Parameters
+        ----------
+        func : callable
+            A :func:`kernel` or a plain function.
+
+        Returns
+        -------
+        callable
+            The Python function.
+        """
         return getattr(func, "py_func", func)

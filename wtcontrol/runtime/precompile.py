@@ -47,14 +47,20 @@ __all__ = ["start", "wait", "running", "mark", "enabled", "may_start", "TARGETS"
 #: what a helper can compile: name -> (module, attribute with a ``dispatcher`` to compile:
 #: a ``fused._Lazy`` kernel)
 TARGETS = {"bs23": ("wtcontrol.engine.integrators.bs23", "bs23")}
-#: longest wait for a helper [s] (a cold BS23 compiles in 6-9 s on the 2-core machine)
+#: longest wait for a helper [s] (chosen: many times a cold compile of BS23)
 WAIT_S = 180.0
 
 _HELPERS: dict[str, subprocess.Popen] = {}
 
 
 def enabled() -> bool:
-    """Whether helpers are in use (JIT on, ``WTCONTROL_PRECOMPILE`` not 0)."""
+    """Whether helpers are in use.
+
+    Returns
+    -------
+    bool
+        True with the JIT on and ``WTCONTROL_PRECOMPILE`` not ``0``, ``false`` or ``no``.
+    """
     from .jit import JIT
 
     return JIT and os.environ.get("WTCONTROL_PRECOMPILE", "1").strip() not in ("0", "false",
@@ -62,8 +68,14 @@ def enabled() -> bool:
 
 
 def may_start() -> bool:
-    """Whether this process may start a helper: helpers in use, and not a worker process
-    (a worker waits for a helper another process started, but starts none)."""
+    """Whether this process may start a helper.
+
+    Returns
+    -------
+    bool
+        True if helpers are in use (:func:`enabled`) and this is not a worker process (a
+        worker waits for a helper another process started, but starts none).
+    """
     return enabled() and mp.parent_process() is None
 
 
@@ -99,7 +111,13 @@ def _lock_pid(lock: Path) -> int:
 
 
 def mark(name: str) -> None:
-    """Record that kernel ``name`` is in this cache (no helper will start for it)."""
+    """Record that kernel ``name`` is in this cache (no helper will start for it).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`TARGETS`.
+    """
     from .files import write_text_atomic
 
     try:
@@ -111,7 +129,13 @@ def mark(name: str) -> None:
 
 
 def start(name: str) -> None:
-    """Start the helper for ``name`` unless it is cached, running, or not wanted here."""
+    """Start the helper for ``name`` unless it is cached, running, or not wanted here.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`TARGETS`.
+    """
     if name in _HELPERS or not may_start():
         return
     try:
@@ -153,7 +177,18 @@ def start(name: str) -> None:
 
 
 def running(name: str) -> bool:
-    """Whether this process's helper for ``name`` is still at work."""
+    """Whether this process's helper for ``name`` is still at work.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`TARGETS`.
+
+    Returns
+    -------
+    bool
+        True while the helper this process started runs.
+    """
     proc = _HELPERS.get(name)
     return proc is not None and proc.poll() is None
 
@@ -166,8 +201,16 @@ def _mtime(path: Path) -> float:
 
 
 def wait(name: str) -> None:
-    """Wait (at most :data:`WAIT_S`) for a helper compiling ``name``: this process's own,
-    or another process's that holds the lock.  Returns at once when there is none."""
+    """Wait (at most :data:`WAIT_S`) for a helper compiling ``name``.
+
+    The helper is this process's own, or another process's that holds the lock; a helper
+    of this process that takes longer is killed.  Returns at once when there is none.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`TARGETS`.
+    """
     proc = _HELPERS.pop(name, None)
     if proc is not None:
         try:

@@ -23,7 +23,18 @@ PREFIX = "wtcontrol"
 
 
 def is_tty(stream=None) -> bool:
-    """Whether ``stream`` (default ``sys.stderr``) is a terminal."""
+    """Whether a stream is a terminal.
+
+    Parameters
+    ----------
+    stream : file-like, optional
+        The stream; default ``sys.stderr``.
+
+    Returns
+    -------
+    bool
+        True if it is a terminal; False if not, if it has no ``isatty`` or is closed.
+    """
     stream = sys.stderr if stream is None else stream
     try:
         return bool(stream.isatty())
@@ -32,7 +43,26 @@ def is_tty(stream=None) -> bool:
 
 
 def bar(total: int, desc: str, unit: str = "it", enabled: bool = True, **kw: Any):
-    """A ``tqdm`` progress bar, shown only on a terminal (and when ``enabled``)."""
+    """A ``tqdm`` progress bar, shown only on a terminal (and when ``enabled``).
+
+    Parameters
+    ----------
+    total : int
+        The number of steps.
+    desc : str
+        The label before the bar.
+    unit : str, optional
+        The name of a step; default ``"it"``.
+    enabled : bool, optional
+        False disables the bar (``--no-progress``).
+    **kw : Any
+        Further arguments of ``tqdm.tqdm``.
+
+    Returns
+    -------
+    tqdm.tqdm
+        The bar (disabled unless ``enabled`` and ``sys.stderr`` is a terminal).
+    """
     from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, unit=unit, disable=not (enabled and is_tty()), **kw)
@@ -48,8 +78,20 @@ def _write(line: str) -> None:
 
 
 class stage:  # noqa: N801 - used as a context manager, like a function
-    """``with stage("ch6 island"): ...`` -- one line when the stage ends; ``note`` (set
-    inside, e.g. ``st.note = "27 cases"``) is added to it."""
+    """A context manager around one stage of a long run that reports its duration.
+
+    ``with stage("ch6 island") as st: ...`` writes one line to ``sys.stderr`` when the
+    block ends: ``wtcontrol: ch6 island: done in 12.3 s`` or ``failed after 1.2 s:
+    <error>``; ``st.note`` (set inside, e.g. ``"27 cases"``) is added in parentheses.  The
+    duration is in ``st.seconds`` afterwards.
+
+    Parameters
+    ----------
+    name : str
+        The stage's name in the line.
+    enabled : bool, optional
+        False writes nothing.
+    """
 
     def __init__(self, name: str, enabled: bool = True) -> None:
         self.name = name

@@ -7,7 +7,7 @@ thread per worker.
   parents since Python 3.12.
 * Threads: two worker processes whose small linear-algebra calls (the eigenvalues for the
   step cap, the wind filters) each woke two OpenBLAS threads on two cores ran every case
-  ~2x slower than one process alone (measured: 97 against 46 ms per 600-s island case).
+  about twice as slowly as one process alone.
   Every worker limits each loaded BLAS/OpenMP library to one thread with threadpoolctl,
   once at start and again after its first cases (libraries that load later, e.g.
   slycot's, are caught then).  Dask's nanny already sets ``OPENBLAS_NUM_THREADS=1``.
@@ -43,7 +43,13 @@ _STATE = {"worker": False, "limited_calls": 0}
 
 
 def limit_threads(n: int = 1) -> None:
-    """Limit every loaded BLAS and OpenMP library of this process to ``n`` threads."""
+    """Limit every loaded BLAS and OpenMP library of this process to ``n`` threads.
+
+    Parameters
+    ----------
+    n : int, optional
+        The number of threads; default 1.
+    """
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=n)
@@ -60,8 +66,16 @@ def _init() -> None:
 
 
 def in_worker() -> bool:
-    """True in a worker process of :func:`process_pool`.  The first three calls in a worker
-    also limit the libraries loaded since it started (the case code loads them)."""
+    """Whether this is a worker process of :func:`process_pool`.
+
+    The first three calls in a worker also limit the libraries loaded since it started (the
+    case code loads them) to one thread.
+
+    Returns
+    -------
+    bool
+        True in a worker process.
+    """
     if _STATE["worker"] and _STATE["limited_calls"] < 3:
         _STATE["limited_calls"] += 1
         limit_threads(1)
@@ -109,9 +123,20 @@ class _PoolView:
 
 
 def process_pool(workers: int):
-    """A pool of ``workers`` processes started with :data:`START_METHOD`, each limited to
-    one BLAS thread; inside :func:`shared_pool` (of at least ``workers`` processes) a view
-    of that pool."""
+    """A pool of worker processes, each limited to one BLAS thread.
+
+    Parameters
+    ----------
+    workers : int
+        The number of processes.
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor or view
+        A new pool started with :data:`START_METHOD`; inside :func:`shared_pool` of at
+        least ``workers`` processes, a view of that pool (``submit``, ``shutdown`` and
+        ``with`` as the pool's, for its own tasks only).
+    """
     shared = _SHARED.get("pool")
     if shared is not None and workers <= _SHARED["workers"]:
         return _PoolView(shared)
@@ -119,12 +144,19 @@ def process_pool(workers: int):
 
 
 def terminate(pool) -> None:
-    """Stop ``pool`` now, for a run being abandoned (an error, Ctrl-C, SIGTERM): its queued
-    tasks are cancelled and its worker processes killed, so that none goes on computing --
-    or writing result files -- after the caller has stopped (a plain ``shutdown`` lets each
-    worker finish its task: a whole side study in ``wtcontrol reproduce``).  A view of the
-    shared pool cancels its own tasks only; the pool's owner (:func:`shared_pool`) stops
-    the workers."""
+    """Stop a pool now, for a run being abandoned (an error, Ctrl-C, SIGTERM).
+
+    Its queued tasks are cancelled and its worker processes killed, so that none goes on
+    computing -- or writing result files -- after the caller has stopped (a plain
+    ``shutdown`` lets each worker finish its task: a whole side study in ``wtcontrol
+    reproduce``).  A view of the shared pool cancels its own tasks only; the pool's owner
+    (:func:`shared_pool`) stops the workers.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.ProcessPoolExecutor or view
+        A pool or view from :func:`process_pool`.
+    """
     if isinstance(pool, _PoolView):
         pool.shutdown(wait=False, cancel_futures=True)
         return
@@ -140,11 +172,27 @@ def terminate(pool) -> None:
 
 @contextmanager
 def running(pool, *, wait: bool = True, cancel: bool = False):
-    """``with running(pool):`` -- the pool's lifetime for one run: shut down on leaving the
-    block (``wait`` for its tasks, ``cancel`` the queued ones), stopped by :func:`terminate`
-    if the block raises (an error, Ctrl-C, SIGTERM), so that no worker goes on with an
-    abandoned run.  (An executor's own ``with`` waits for every queued task instead.)
-    ``pool`` None (a run without workers): nothing to manage."""
+    """The pool's lifetime for one run, as a context manager: ``with running(pool):``.
+
+    The pool is shut down on leaving the block, and stopped by :func:`terminate` if the
+    block raises (an error, Ctrl-C, SIGTERM), so that no worker goes on with an abandoned
+    run (an executor's own ``with`` waits for every queued task instead).
+
+    Parameters
+    ----------
+    pool : concurrent.futures.ProcessPoolExecutor, view or None
+        A pool or view from :func:`process_pool`; None (a run without workers): nothing to
+        manage.
+    wait : bool, optional
+        Wait for the pool's tasks on leaving the block.
+    cancel : bool, optional
+        Cancel the queued tasks on leaving the block.
+
+    Yields
+    ------
+    concurrent.futures.ProcessPoolExecutor, view or None
+        ``pool``.
+    """
     try:
         yield pool
     except BaseException:
@@ -156,8 +204,16 @@ def running(pool, *, wait: bool = True, cancel: bool = False):
 
 
 def shared_view() -> _PoolView | None:
-    """A view of the :func:`shared_pool` when one is running (else None): for work that
-    pays off in other processes only when their workers are already up."""
+    """A view of the :func:`shared_pool` when one is running.
+
+    For work that pays off in other processes only when their workers are already up.
+
+    Returns
+    -------
+    view or None
+        A view of the shared pool (``submit``, ``shutdown`` and ``with`` for its own tasks);
+        None outside :func:`shared_pool`.
+    """
     shared = _SHARED.get("pool")
     return None if shared is None else _PoolView(shared)
 
@@ -174,10 +230,12 @@ def _new_pool(workers: int) -> ProcessPoolExecutor:
 
 
 def terminate_all() -> None:
-    """:func:`terminate` every pool this process started: the command line's last word on
-    Ctrl-C or SIGTERM, which may arrive anywhere (also between starting a pool and the
-    ``try`` that would stop it), and of the cold-start compile helper
-    (:mod:`wtcontrol.runtime.precompile`) if one is running."""
+    """Stop every pool this process started (:func:`terminate`) and the compile helpers.
+
+    The command line's last word on Ctrl-C or SIGTERM, which may arrive anywhere (also
+    between starting a pool and the ``try`` that would stop it); it also stops the
+    cold-start compile helper (:mod:`wtcontrol.runtime.precompile`) if one is running.
+    """
     import sys
 
     for pool in list(_POOLS):
@@ -188,8 +246,22 @@ def terminate_all() -> None:
 
 @contextmanager
 def shared_pool(workers: int):
-    """Within the block every :func:`process_pool` of at most ``workers`` processes shares
-    one pool (started on entry, shut down on exit).  Nested use keeps the outer pool."""
+    """One pool for a run of studies, as a context manager.
+
+    Within the block every :func:`process_pool` of at most ``workers`` processes is a view
+    of one pool, started on entry and shut down on exit (stopped if the block raises).
+    Nested use keeps the outer pool; fewer than 2 workers start none.
+
+    Parameters
+    ----------
+    workers : int
+        The number of processes of the shared pool.
+
+    Yields
+    ------
+    None
+        Nothing: the block's :func:`process_pool` calls find the pool.
+    """
     if _SHARED.get("pool") is not None or workers < 2:
         yield
         return
