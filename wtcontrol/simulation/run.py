@@ -476,12 +476,35 @@ def column_name(name: str) -> str:
 
 # ------------------------------------------------------------------------------------------
 def prepare_inputs(asm, inputs: dict[str, Any], t_end: float):
-    """Sample every external input on one time grid ``tu`` (with duplicated times at
-    discontinuities) and return ``(tu, U, breaks)``.
+    """Sample every external input of an assembly on one time grid.
 
-    Each input may be a number (constant), a :class:`wtcontrol.wind.WindSeries`, a pair
-    ``(t, values)`` of arrays, or a list of ``(t, value)`` steps given as
-    ``{"steps": [(t0, value0), (t1, value1), ...]}`` (piecewise constant).
+    Parameters
+    ----------
+    asm : Assembly
+        The system; every one of its ``inputs`` must be given, no other.
+    inputs : dict of str to Any
+        Each input by name: a number (constant), a :class:`wtcontrol.models.wind.WindSeries`,
+        a pair ``(t, values)`` of arrays [s, input's unit], or ``{"steps": [(t0, value0),
+        (t1, value1), ...]}`` (piecewise constant from ``t0``, the first value from 0 s).
+    t_end : float
+        End of the run [s]; every input must cover 0 to ``t_end``.
+
+    Returns
+    -------
+    tu : numpy.ndarray
+        The union of the inputs' sample times in [0, ``t_end``] [s], a time of a jump
+        (a step, or a time given twice) twice: the left and the right limit.
+    U : numpy.ndarray
+        The inputs on ``tu``, one row per input in the order of ``asm.inputs``.
+    breaks : list of float
+        The jump times strictly inside (0, ``t_end``) [s], sorted.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown or missing input, a ``t_end`` that is not positive, an input that is
+        not one of the forms above, has non-finite values, decreasing times or does not
+        cover the run.
     """
     unknown = sorted(set(inputs) - set(asm.inputs))
     if unknown:
@@ -552,8 +575,7 @@ def prepare_inputs(asm, inputs: dict[str, Any], t_end: float):
 def _sample(t, v, tu):
     """Sample (t, v) -- which may hold duplicated times at jumps -- at ``tu``.  Where ``tu``
     holds a time twice, the first takes the left limit and the second the right limit."""
-    # vectorised (one searchsorted per side for the whole grid, not a Python loop over
-    # samples: ~6 ms of a 600-s island case before)
+    # vectorised: one searchsorted per side for the whole grid, not a Python loop over samples
     first_dup = np.r_[np.diff(tu) == 0, False]
     i = np.where(first_dup, np.searchsorted(t, tu, side="left"),
                  np.searchsorted(t, tu, side="right") - 1)
