@@ -177,7 +177,31 @@ _KEYS = {"name", "system", "regulator", "beta0", "pitch_regulated", "case", "win
 
 def scenario_from_mapping(data: dict[str, Any], where: str = "<scenario>",
                           base_dir: Path | None = None) -> Scenario:
-    """A :class:`Scenario` from a parsed TOML mapping; unknown keys are errors."""
+    """A :class:`Scenario` from a parsed TOML mapping; unknown keys are errors.
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The scenario file's tables: the fields of :class:`Scenario`, ``description``,
+        ``[wind]`` (``reference``, ``file`` with ``represents``, or ``kind`` with ``seed``)
+        and ``[[load_steps]]`` (``t`` [s], ``P_load`` [MW]).
+    where : str, optional
+        Where the mapping comes from, for the error messages.
+    base_dir : pathlib.Path, optional
+        The folder relative wind and turbine file names are resolved against (a shipped
+        turbine's name is kept when no such file is there); None keeps them as given.
+
+    Returns
+    -------
+    Scenario
+        The scenario.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown key, a malformed ``[wind]`` table or load step, or a value of the
+        wrong type or out of range; the message names ``where``.
+    """
     unknown = sorted(set(data) - _KEYS)
     if unknown:
         raise ParameterError(f"{where}: unknown key(s) {unknown}; allowed {sorted(_KEYS)}")
@@ -287,7 +311,28 @@ def load_scenario(path: str | Path) -> Scenario:
 
 # ------------------------------------------------------------------------------------------
 def wind_for(sc: Scenario):
-    """The wind series of a scenario, cut to its duration."""
+    """The wind series of a scenario.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The run: its ``wind`` is a reference name, a CSV file (with what it
+        ``represents``), a synthetic wind (``kind`` and ``seed``, with the rotor radius of
+        the scenario's turbine file) or a series.
+
+    Returns
+    -------
+    WindSeries
+        The series, as the farm's wind for the island and as a rotor's for a turbine; it
+        covers at least the scenario's duration.
+
+    Raises
+    ------
+    ParameterError
+        For a wind the scenario cannot use (unknown name, synthetic without kind or seed).
+    WindDataError
+        If the series is shorter than the scenario.
+    """
     from ..models.wind import WindDataError, read_wind_csv, reference_series, synthesise
 
     w = sc.wind
@@ -329,9 +374,26 @@ def wind_for(sc: Scenario):
 
 
 def build_system(sc: Scenario, assemblies: dict | None = None):
-    """The Assembly and the parameter overrides for a scenario.  ``assemblies``: a dict
-    that keeps the assemblies built so far, by system, regulator, case and turbine file
-    (a sweep's batch of cases reuses them: an Assembly holds no run's state)."""
+    """The assembly and the parameter overrides for a scenario.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The run.
+    assemblies : dict, optional
+        The assemblies built so far, by system, regulator, case and turbine file: reused
+        and filled (a sweep's batch of cases reuses them: an assembly holds no run's
+        state).
+
+    Returns
+    -------
+    asm : Assembly
+        The island (:func:`~wtcontrol.models.island.build_island`) or the single turbine
+        (:func:`~wtcontrol.models.turbine.build_turbine`) with the scenario's regulator.
+    params : dict of str to float
+        ``pitch_beta0`` [deg], ``reg_pitch_on`` for a regulator, then the scenario's own
+        ``params``.
+    """
     from ..models.turbine import TurbineConfig, build_turbine, load_turbine_toml
 
     key = (sc.system, sc.regulator, sc.case, sc.turbine)

@@ -131,21 +131,54 @@ BATCH_MAX = 8
 # ------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Case:
-    """One case of a sweep: its id, its resolved settings (flat: scenario fields, wind
-    settings and parameter overrides by name) and the scenario that runs it."""
+    """One case of a sweep.
+
+    Parameters
+    ----------
+    id : str
+        The case id: a hash of its resolved settings, the name of its result file.
+    factors : dict of str to Any
+        Its resolved settings, flat: scenario fields, wind settings and parameter
+        overrides by name.
+    scenario : Scenario
+        The scenario that runs it.
+    """
 
     id: str
     factors: dict[str, Any]
     scenario: Any  # wtcontrol.scenario.Scenario
 
     def to_dict(self) -> dict[str, Any]:
+        """The case as plain data, for a worker process or a result file.
+
+        Returns
+        -------
+        dict of str to Any
+            ``id``, ``factors`` and ``scenario`` (:meth:`Scenario.to_dict`).
+        """
         return {"id": self.id, "factors": dict(self.factors),
                 "scenario": self.scenario.to_dict()}
 
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A parsed sweep: its name, the factor names it varies and the cases, in order."""
+    """A parsed sweep.
+
+    Parameters
+    ----------
+    name : str
+        The sweep's name (default output folder ``results/sweeps/<name>``).
+    cases : tuple of Case
+        The cases, in order.
+    factor_names : tuple of str
+        The names of the factors it varies.
+    source : str, optional
+        Where it was read from.
+    description : str, optional
+        The sweep file's description.
+    meta : dict of str to Any, optional
+        Free-form information a caller attaches to the sweep (kept by :meth:`subset`).
+    """
 
     name: str
     cases: tuple[Case, ...]
@@ -158,14 +191,43 @@ class SweepSpec:
         return len(self.cases)
 
     def subset(self, ids: Iterable[str]) -> SweepSpec:
-        """The same sweep restricted to the cases ``ids`` (kept in sweep order)."""
+        """The same sweep restricted to some cases.
+
+        Parameters
+        ----------
+        ids : iterable of str
+            The ids of the cases to keep.
+
+        Returns
+        -------
+        SweepSpec
+            The sweep with those cases, in sweep order.
+        """
         keep = set(ids)
         return SweepSpec(self.name, tuple(c for c in self.cases if c.id in keep),
                          self.factor_names, self.source, self.description, dict(self.meta))
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
-    """Read and check a sweep TOML file (layout in the module docstring)."""
+    """Read and check a sweep TOML file (layout in the module docstring).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file; relative file names in it are resolved against its folder, and its name
+        (without ``.toml``) is the sweep's name unless the file gives one.
+
+    Returns
+    -------
+    SweepSpec
+        The sweep.
+
+    Raises
+    ------
+    ParameterError
+        For a missing or malformed file, an unknown key or a value out of range; the
+        message names the file.
+    """
     p = Path(path)
     data = read_toml(p)
     data.setdefault("name", p.stem)
@@ -315,8 +377,29 @@ def _case_id(resolved: Mapping[str, Any]) -> str:
 
 def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
                        base_dir: Path | None = None) -> SweepSpec:
-    """A :class:`SweepSpec` from a parsed TOML mapping (or an equivalent dict built in
-    code: ``factors`` may be a dict or a list of dicts)."""
+    """A :class:`SweepSpec` from a parsed TOML mapping or an equivalent dict built in code.
+
+    Parameters
+    ----------
+    data : mapping of str to Any
+        The sweep file's tables (layout in the module docstring); ``factors`` may be a
+        dict or a list of dicts.
+    where : str, optional
+        Where the mapping comes from, for the error messages.
+    base_dir : pathlib.Path, optional
+        The folder relative file names are resolved against; None keeps them as given.
+
+    Returns
+    -------
+    SweepSpec
+        The sweep, its cases the product of the factors over the base settings.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown key, a factor or value of the wrong type or out of range; the
+        message names ``where``.
+    """
     from .scenario import Scenario
 
     unknown = sorted(set(data) - _TOP_KEYS)
@@ -464,11 +547,27 @@ def _system_params(sc_kw: Mapping[str, Any], turbine: str | None) -> set[str]:
 # One case
 # ------------------------------------------------------------------------------------------
 def run_case(case: Mapping[str, Any], assemblies: dict | None = None) -> dict[str, Any]:
-    """Run one case (a :meth:`Case.to_dict`) and return its result record.  Never raises:
-    a wind series that leaves its band gives status ``"wind rejected"``, any other
-    exception status ``"error"`` with the traceback (such a case runs again on resume).
-    ``assemblies``: a dict that keeps the systems built for earlier cases of the same batch
-    (:func:`run_cases`)."""
+    """Run one case and return its result record.
+
+    Never raises: a wind series that leaves its band gives status ``"wind rejected"``, any
+    other exception status ``"error"`` with the traceback (such a case runs again on
+    resume).
+
+    Parameters
+    ----------
+    case : mapping of str to Any
+        The case as :meth:`Case.to_dict` gives it.
+    assemblies : dict, optional
+        The systems built for earlier cases of the same batch (:func:`run_cases`), reused
+        and filled.
+
+    Returns
+    -------
+    dict of str to Any
+        ``case_id``, ``factors``, ``scenario``, ``status``, ``message`` (when not ok),
+        ``events``, ``metrics``, the wind statistics (``wind``), ``t_end_s``, ``wall_s``
+        and ``cpu_s`` [s], ``host``, ``pid`` and ``provenance``.
+    """
     from dataclasses import replace
 
     from ..models.wind import WindBandError
@@ -514,9 +613,21 @@ def run_case(case: Mapping[str, Any], assemblies: dict | None = None) -> dict[st
 
 
 def run_cases(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Run a batch of cases in this process, in order, and return their records (one per
-    case, as :func:`run_case`).  The batch shares one set of assemblies: cases of the same
-    system, regulator and island case build it once."""
+    """Run a batch of cases in this process, in order.
+
+    The batch shares one set of assemblies: cases of the same system, regulator and
+    island case build it once.
+
+    Parameters
+    ----------
+    batch : list of mapping of str to Any
+        The cases as :meth:`Case.to_dict` gives them.
+
+    Returns
+    -------
+    list of dict of str to Any
+        One record per case, as :func:`run_case`.
+    """
     assemblies: dict = {}
     return [run_case(c, assemblies) for c in batch]
 
@@ -585,17 +696,24 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
 
     Parameters
     ----------
-    spec : SweepSpec, path of a sweep TOML file, or an equivalent mapping
-    out_dir : folder for ``cases/<case-id>.json``, ``results.parquet``, ``results.csv``
-        and ``sweep.json``
-    scheduler : None (local processes), a Dask scheduler address ``"tcp://host:port"``
-        or a ``distributed.Client``
-    workers : local worker processes (default: all cores); ignored with a scheduler
-    progress : show a progress bar (tqdm)
-    on_result : called with each new result record after its file is written (a
-        progress hook; an exception raised there stops the sweep, as a kill would)
-    keep_stale : keep finished cases computed by wtcontrol code with another source
-        fingerprint (default: recompute them; their count is reported)
+    spec : SweepSpec, str, pathlib.Path or mapping
+        The sweep, the path of a sweep TOML file, or an equivalent mapping.
+    out_dir : str or pathlib.Path
+        The folder for ``cases/<case-id>.json``, ``results.parquet``, ``results.csv`` and
+        ``sweep.json``.
+    scheduler : str or distributed.Client, optional
+        None runs local processes; a Dask scheduler address ``"tcp://host:port"`` or a
+        ``distributed.Client`` runs on that cluster.
+    workers : int, optional
+        Local worker processes (default: all cores); ignored with a scheduler.
+    progress : bool, optional
+        Show a progress bar (tqdm).
+    on_result : callable, optional
+        Called with each new result record after its file is written (a progress hook;
+        an exception raised there stops the sweep, as a kill would).
+    keep_stale : bool, optional
+        Keep finished cases computed by wtcontrol code with another source fingerprint
+        (default: recompute them; their count is reported).
 
     Returns
     -------
@@ -751,9 +869,20 @@ def _unit_suffix(unit: str) -> str:
 
 
 def factor_column(name: str) -> str:
-    """The table column of a factor: its name with its unit (``beta0_deg``,
-    ``duration_s``, ``v_mean_ms``, ``reg_k_fs_pu_per_pu``); names without a unit (seed,
-    kind, regulator, case, a dimensionless ``ti``) stay as they are."""
+    """The table column of a factor: its name with its unit.
+
+    Parameters
+    ----------
+    name : str
+        A factor: a scenario field, a wind setting or a parameter key.
+
+    Returns
+    -------
+    str
+        E.g. ``beta0_deg``, ``duration_s``, ``v_mean_ms``, ``reg_k_fs_pu_per_pu``; names
+        without a unit (seed, kind, regulator, case, a dimensionless ``ti``) stay as they
+        are.
+    """
     if name in FACTOR_UNITS:
         unit = FACTOR_UNITS[name]
     elif name in SCENARIO_FACTORS or name in WIND_FACTORS or name in ("wind", "turbine",
@@ -814,18 +943,31 @@ def _row(case: Case, rec: Mapping[str, Any] | None) -> dict[str, Any]:
 
 
 def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path):
-    """The tidy table of a sweep's cases from the result files (pending cases get status
-    ``"pending"``), written atomically to ``results.parquet`` and ``results.csv``.
+    """The tidy table of a sweep's cases from the result files.
 
-    Columns: the factors with their units (:func:`factor_column`: ``beta0_deg``,
-    ``duration_s``, ...), ``status`` and ``message`` (why a case is not "ok": "wind
-    rejected: <reason>", "frequency collapse: at t = ... s: ...", the exception of a case
-    that raised), the metrics (units in their names), the wind statistics, ``t_end_s``,
-    ``wall_s``.  ``energy_yield`` is the case's energy over that of its reference --
-    MPPT at 0° (beta0 = -1) on the same wind series, island case and duration, without
-    parameter overrides (Sec. 6.3) -- when the sweep holds that reference and it ran
-    "ok" (``energy_reference`` names its case id); NaN otherwise.  ``attrs``:
-    ``factor_columns`` maps each factor name to its column."""
+    Written atomically to ``results.parquet`` and ``results.csv`` in ``out_dir``.
+
+    Parameters
+    ----------
+    spec : SweepSpec, str, pathlib.Path or mapping
+        The sweep, the path of a sweep TOML file, or an equivalent mapping.
+    out_dir : str or pathlib.Path
+        The sweep's output folder (``cases/<case-id>.json``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case (index ``case_id``; a case without a result file has status
+        ``"pending"``).  Columns: the factors with their units (:func:`factor_column`:
+        ``beta0_deg``, ``duration_s``, ...), ``status`` and ``message`` (why a case is not
+        "ok": "wind rejected: <reason>", "frequency collapse: at t = ... s: ...", the
+        exception of a case that raised), the metrics (units in their names), the wind
+        statistics, ``t_end_s``, ``wall_s``.  ``energy_yield`` is the case's energy over
+        that of its reference -- MPPT at 0° (beta0 = -1) on the same wind series, island
+        case and duration, without parameter overrides (Sec. 6.3) -- when the sweep holds
+        that reference and it ran "ok" (``energy_reference`` names its case id); NaN
+        otherwise.  ``attrs["factor_columns"]`` maps each factor name to its column.
+    """
     import pandas as pd
 
     from ..runtime.files import write_frame_atomic
@@ -869,8 +1011,16 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
 # Command line (wired in wtcontrol/cli.py as `wtcontrol sweep`)
 # ------------------------------------------------------------------------------------------
 def add_run_arguments(parser) -> None:
-    """Where and how a batch of cases runs: ``--scheduler``, ``--workers``, ``--no-progress``
-    (``wtcontrol sweep`` and ``wtcontrol robustness``)."""
+    """Add the options of where and how a batch of cases runs to a parser.
+
+    ``--scheduler``, ``--workers``, ``--no-progress`` (``wtcontrol sweep`` and
+    ``wtcontrol robustness``).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    """
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (default: "
                              "local processes)")
@@ -880,7 +1030,13 @@ def add_run_arguments(parser) -> None:
 
 
 def add_arguments(parser) -> None:
-    """Arguments of ``wtcontrol sweep``."""
+    """Add the arguments of ``wtcontrol sweep`` to a parser.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    """
     parser.add_argument("sweep", help="sweep TOML file (see wtcontrol.sweep)")
     parser.add_argument("--out", default=None,
                         help="output folder (default: results/sweeps/<sweep name>)")
@@ -893,7 +1049,19 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    """``wtcontrol sweep``: run (or resume) a sweep file; 0 on success, 3 if cases raised."""
+    """``wtcontrol sweep``: run (or resume) a sweep file, or list its cases.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 3 if cases raised (their result files hold the
+        traceback; running the sweep again retries them).
+    """
     spec = load_sweep(args.sweep)
     out = Path(args.out) if args.out else Path("results") / "sweeps" / spec.name
     if args.list:
