@@ -11,7 +11,22 @@ __all__ = ["clip", "sigmoid", "floor"]
 
 @kernel
 def clip(x, lo, hi):
-    """x limited to [lo, hi]."""
+    """The value ``x`` limited to ``[lo, hi]``.
+
+    Parameters
+    ----------
+    x : float
+        The value.
+    lo : float
+        The lower limit.
+    hi : float
+        The upper limit (not below ``lo``).
+
+    Returns
+    -------
+    float
+        ``lo`` if ``x < lo``, ``hi`` if ``x > hi``, else ``x``.
+    """
     if x < lo:
         return lo
     if x > hi:
@@ -21,14 +36,40 @@ def clip(x, lo, hi):
 
 @kernel
 def floor(x, lo):
-    """max(x, lo): a floor that guards divisions (python-control evaluates blocks with zero
-    inputs while resolving connections; docs/model.md, Simulation and numerical choices)."""
+    """The value ``x`` floored at ``lo``: a guard of divisions.
+
+    python-control evaluates blocks with zero inputs while resolving connections
+    (docs/model.md, Simulation and numerical choices).
+
+    Parameters
+    ----------
+    x : float
+        The value.
+    lo : float
+        The floor.
+
+    Returns
+    -------
+    float
+        The larger of x and lo.
+    """
     return x if x > lo else lo
 
 
 @kernel
 def sigmoid(z):
-    """Logistic function 1/(1 + exp(-z)), overflow-safe: the smooth gate of the switches."""
+    """Logistic function 1/(1 + exp(-z)), overflow-safe: the smooth gate of the switches.
+
+    Parameters
+    ----------
+    z : float
+        The argument; a switch's condition divided by its gate width.
+
+    Returns
+    -------
+    float
+        A value in [0, 1]: 0.5 at ``z = 0``, towards 1 for large positive ``z``.
+    """
     if z >= 0.0:
         return 1.0 / (1.0 + math.exp(-z))
     e = math.exp(z)

@@ -53,11 +53,24 @@ FREG_SPEC = BlockSpec(
 
 
 def f_regulator(rp: RegulatorParams | None = None, name: str = "freg"):
-    """f-reg as ``control.nlsys``.
+    """The frequency regulator f-reg of Figs. 4.1 and 4.2 (Sec. 4.1) as ``control.nlsys``.
 
     Input: ``f`` [pu of 50 Hz].  Outputs: ``P_aux`` = -K_fs (f_m - 1) [pu],
-    ``beta_aux`` = +K_fp (f_m - 1) [deg].  State: ``f_m`` measured frequency [pu].
-    Equilibrium: f_m = f; at nominal frequency both outputs are zero.
+    ``beta_aux`` = +K_fp (f_m - 1) [deg] (times ``reg_pitch_on``).  State: ``f_m``
+    measured frequency [pu].  Equilibrium: f_m = f; at nominal frequency both outputs are
+    zero.
+
+    Parameters
+    ----------
+    rp : RegulatorParams, optional
+        The gains K_fs, K_fp and the measurement lag t_fm; default ``RegulatorParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (``reg_*``) as default ``params``.
     """
     rp = rp or RegulatorParams()
     spec = FREG_SPEC if name == "freg" else replace(FREG_SPEC, name=name)
@@ -100,5 +113,15 @@ def rocof_meter(rp: RocofParams | None = None):
 
     Input ``f`` [pu]; output ``dfdt`` = (f - f_f) / t_f [pu/s]; state ``f_f`` the lagged
     frequency [pu].  Equilibrium: f_f = f, dfdt = 0.
+
+    Parameters
+    ----------
+    rp : RocofParams, optional
+        The filter time constant t_f; default ``RocofParams()``.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block ``rocof``, its parameter ``rocof_t_f`` as default ``params``.
     """
     return make_block(ROCOF_SPEC, (rp or RocofParams()).to_params())

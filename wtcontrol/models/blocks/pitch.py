@@ -97,6 +97,18 @@ def pitch_controller(pp: PitchParams | None = None, name: str = "pitch"):
     beta0 (beta = max(beta0, beta_min)); at full load (P_head = 0, leak off) x_int = beta -
     beta0 with beta the pitch at which P_aero(v, omega_max, beta) = p_max.
     Sign: overspeed (domega > 0) raises the pitch.
+
+    Parameters
+    ----------
+    pp : PitchParams, optional
+        The controller's parameters; default ``PitchParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (``pitch_*``) as default ``params``.
     """
     pp = pp or PitchParams()
     spec = PITCH_SPEC if name == "pitch" else replace(PITCH_SPEC, name=name)

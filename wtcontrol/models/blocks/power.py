@@ -49,10 +49,29 @@ PSET_KEYS = tuple(SetPointParams.keys())
 
 @kernel
 def setpoint_rate(p_g, p_set, d, p):
-    """dP_set/dt [pu/s] for generated power, set point [pu] and limited derivative D [pu/s].
+    """The rate dP_set/dt of the variable set point (Fig. 4.5, Sec. 4.2.1).
 
-    p: [t_d, t_lp, d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow, k_fall_mid,
-        k_fall_fast, eps_p, eps_d]
+    dP_set/dt = k(|D|) D while P_g moves away from P_set, with the rising side's gain
+    levels while P_g is above P_set and rising and the falling side's while it is below and
+    falling, each switch a smooth gate (:func:`~wtcontrol.models.blocks.common.sigmoid`).
+
+    Parameters
+    ----------
+    p_g : float
+        The generated power P_g [pu].
+    p_set : float
+        The set point P_set [pu].
+    d : float
+        The limited, filtered derivative D of P_g [pu/s].
+    p : numpy.ndarray
+        The block's parameter vector in the order of :class:`SetPointParams`: t_d, t_lp,
+        d_min, d_max, d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow, k_fall_mid,
+        k_fall_fast, eps_p, eps_d.
+
+    Returns
+    -------
+    float
+        The rate dP_set/dt [pu/s].
     """
     # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow = p[4], p[5], p[6], p[7], p[8], p[9]
@@ -105,6 +124,18 @@ def set_point(sp: SetPointParams | None = None, name: str = "pset"):
     Input ``P_g`` [pu]; output ``P_set`` [pu].  States: ``x_w`` washout [pu], ``d_f``
     filtered dP_g/dt [pu/s], ``P_set`` [pu].  Equilibrium: x_w = P_g, d_f = 0,
     P_set = P_g(0) (Sec. 4.2.1) -- any P_set is stationary while P_g is constant.
+
+    Parameters
+    ----------
+    sp : SetPointParams, optional
+        The set point's parameters; default ``SetPointParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (``pset_*``) as default ``params``.
     """
     sp = sp or SetPointParams()
     spec = SETPOINT_SPEC if name == "pset" else replace(SETPOINT_SPEC, name=name)
@@ -138,7 +169,20 @@ def p_regulator(rp: RegulatorParams | None = None, name: str = "preg"):
 
     Inputs ``P_g``, ``P_set`` [pu].  Outputs ``P_aux`` = -K_ps (P_g - P_set) [pu],
     ``beta_aux`` = +K_pp (P_g - P_set) [deg]: more power than the set point lowers the
-    power order and raises the pitch (Sec. 4.2).
+    power order and raises the pitch (Sec. 4.2).  ``beta_aux`` is multiplied by
+    ``reg_pitch_on``.
+
+    Parameters
+    ----------
+    rp : RegulatorParams, optional
+        The gains K_ps and K_pp; default ``RegulatorParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (``reg_*``) as default ``params``.
     """
     rp = rp or RegulatorParams()
     spec = PREG_SPEC if name == "preg" else replace(PREG_SPEC, name=name)
@@ -176,10 +220,23 @@ CREG_SPEC = BlockSpec(
 
 
 def c_regulator(rp: RegulatorParams | None = None, name: str = "creg"):
-    """c-reg of Figs. 4.7/4.8: f-reg's droop plus P-reg's power feedback.
+    """The combined regulator c-reg of Figs. 4.7/4.8: f-reg's droop plus P-reg's feedback.
 
-    Inputs ``f`` [pu], ``P_g``, ``P_set`` [pu]; outputs ``P_aux`` [pu], ``beta_aux`` [deg];
-    state ``f_m`` [pu].
+    Inputs ``f`` [pu], ``P_g``, ``P_set`` [pu]; outputs ``P_aux`` = -K_fs (f_m - 1) -
+    K_ps (P_g - P_set) [pu], ``beta_aux`` = K_fp (f_m - 1) + K_pp (P_g - P_set) [deg]
+    (times ``reg_pitch_on``); state ``f_m`` measured frequency [pu].
+
+    Parameters
+    ----------
+    rp : RegulatorParams, optional
+        The gains and the measurement lag t_fm; default ``RegulatorParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (``reg_*``) as default ``params``.
     """
     rp = rp or RegulatorParams()
     spec = CREG_SPEC if name == "creg" else replace(CREG_SPEC, name=name)
@@ -205,6 +262,17 @@ NOREG_SPEC = BlockSpec(
 
 
 def no_regulator(name: str = "mppt"):
-    """The unregulated turbine (MPPT): ``P_aux`` = 0, ``beta_aux`` = 0."""
+    """The unregulated turbine (MPPT): ``P_aux`` = 0, ``beta_aux`` = 0.
+
+    Parameters
+    ----------
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        A block without inputs, states or parameters.
+    """
     spec = NOREG_SPEC if name == "mppt" else replace(NOREG_SPEC, name=name)
     return make_block(spec, {})

@@ -37,8 +37,24 @@ _OMEGA_FLOOR = 0.05  # [pu] guard of the anti-windup division
 
 @kernel
 def reference_speed(p_g, p):
-    """The speed reference omega_ref [pu] of the power P_g [pu] (eq. 3.4, the quadratic
-    curve held from its vertex and clipped to [omega_min, omega_max])."""
+    """The speed reference omega_ref of the generated power (eq. 3.4).
+
+    The quadratic curve, held constant from its vertex on and clipped to [omega_min,
+    omega_max].
+
+    Parameters
+    ----------
+    p_g : float
+        The generated power P_g [pu].
+    p : numpy.ndarray
+        The block's parameter vector in the order of ``SPEED_KEYS``: a0, a1, a2,
+        p_vertex, omega_min, omega_max, ... (:func:`speed_block_params`).
+
+    Returns
+    -------
+    float
+        The reference omega_ref [pu].
+    """
     # p: [a0, a1, a2, p_vertex, omega_min, omega_max, ...]
     # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     a0, a1, a2, p_vertex, omega_min, omega_max = p[0], p[1], p[2], p[3], p[4], p[5]
@@ -95,7 +111,20 @@ SPEED_SPEC = BlockSpec(
 
 
 def speed_block_params(sp: SpeedParams) -> dict[str, float]:
-    """The block's python-control params: curve coefficients computed from eq. 3.10."""
+    """The block's python-control params, the curve coefficients computed from eq. 3.10.
+
+    Parameters
+    ----------
+    sp : SpeedParams
+        The speed controller's parameters.
+
+    Returns
+    -------
+    dict of str to float
+        The keys of ``SPEED_KEYS``: the coefficients ``speed_a0``, ``speed_a1``,
+        ``speed_a2`` of eq. 3.4, the power ``speed_p_vertex`` [pu] from which the curve is
+        held (the vertex of a downward parabola, else none), and the parameters of ``sp``.
+    """
     a0, a1, a2 = sp.coefficients
     p_vertex = -a1 / (2 * a2) if a2 < 0 else np.inf
     return {
@@ -108,7 +137,20 @@ def speed_block_params(sp: SpeedParams) -> dict[str, float]:
 
 
 def speed_reference(p_g, sp: SpeedParams | None = None):
-    """omega_ref [pu] of eq. 3.4 at generated power ``p_g`` [pu] (vectorised, for plots)."""
+    """The speed reference omega_ref of eq. 3.4 at generated power ``p_g`` (for plots).
+
+    Parameters
+    ----------
+    p_g : float or array_like
+        The generated power [pu].
+    sp : SpeedParams, optional
+        The speed curve; default ``SpeedParams()``.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The reference [pu], of the shape of ``p_g`` (a float for a scalar).
+    """
     sp = sp or SpeedParams()
     p = np.array([speed_block_params(sp)[k] for k in SPEED_KEYS])
     pg = np.asarray(p_g, dtype=float)
@@ -129,6 +171,18 @@ def speed_controller(sp: SpeedParams | None = None, name: str = "speed"):
     x_int = P_g/omega, p_f = P_g; at full load p_f = p_max exactly (P_head = 0: the speed
     integral is held by the anti-windup, the pitch integral takes domega, Fig. 3.6).
     Sign: omega above its reference raises the torque, hence the power order.
+
+    Parameters
+    ----------
+    sp : SpeedParams, optional
+        The controller's parameters; default ``SpeedParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (:func:`speed_block_params`) as default ``params``.
     """
     sp = sp or SpeedParams()
     spec = SPEED_SPEC if name == "speed" else _renamed(SPEED_SPEC, name)

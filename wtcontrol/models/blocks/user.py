@@ -101,7 +101,21 @@ __all__.append("RegulatorError")
 
 @kernel
 def lti_update(x, u, p, dx):
-    # dx = A x + B (u - u_ref)
+    """The state derivative of an LTI regulator: dx = A x + B (u - u_ref).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The regulator's states.
+    u : numpy.ndarray
+        Its inputs (published signals, in their units).
+    p : numpy.ndarray
+        ``[nx, nu, ny, gain, u_ref (nu), A (nx*nx), B (nx*nu), C (ny*nx), D (ny*nu)]``,
+        the matrices row-major (the keys ``user_dims``, ``user_gain``,
+        ``user_ref_<signal>``, ``user_A`` ... ``user_D``).
+    dx : numpy.ndarray
+        Output buffer: the state derivative, written in place.
+    """
     nx = int(p[0])
     nu = int(p[1])
     r = 4
@@ -118,7 +132,20 @@ def lti_update(x, u, p, dx):
 
 @kernel
 def lti_output(x, u, p, y):
-    # y = gain (C x + D (u - u_ref))
+    """The outputs of an LTI regulator: y = gain (C x + D (u - u_ref)).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The regulator's states.
+    u : numpy.ndarray
+        Its inputs (published signals, in their units).
+    p : numpy.ndarray
+        The parameter vector, as for :func:`lti_update`.
+    y : numpy.ndarray
+        Output buffer: the injections (C, D padded to both injection points), written in
+        place.
+    """
     nx = int(p[0])
     nu = int(p[1])
     ny = int(p[2])
@@ -195,21 +222,36 @@ def _state_name(label: str, i: int) -> str:
 class UserRegulator:
     """A user's python-control system made into a wtcontrol regulator block.
 
-    Attributes
+    Made by :func:`user_regulator` (or :func:`load_factory`), not by hand.
+
+    Parameters
     ----------
     label : str
         Name used in system names, tables and results (the factory's ``"module:name"`` or
         the system's name).
     kind : {"lti", "nonlinear"}
+        Compiled state-space kernels, or the user's Python functions.
     inputs : tuple of str
-        The published signals it reads (units from :mod:`wtcontrol.signals`).
+        The published signals it reads (units from :mod:`wtcontrol.core.signals`).
     outputs : tuple of str
         The injection points it drives (the others are held at zero).
     block : control.NonlinearIOSystem
         The wtcontrol block (name ``"user"``, parameters ``user_*``).
-    feedthrough : dict
+    feedthrough : dict of str to bool
         Per input: whether an output depends on it directly (D column nonzero).
-    source : the user's system.
+    source : control.InputOutputSystem
+        The user's system.
+    x_guess : numpy.ndarray, optional
+        Guess for a nonlinear regulator's steady state.
+    _nl : dict, optional
+        Internal: the parameter names of a nonlinear regulator's functions.
+    factory : callable, optional
+        An LTI regulator's factory, whose keyword arguments are parameters: a changed
+        value rebuilds the matrices (:meth:`expand`).
+    factory_args : dict of str to str, optional
+        The factory's arguments by parameter key (``user_<arg>``: ``<arg>``).
+    _built : dict, optional
+        Internal: the matrices built so far, by argument values.
     """
 
     label: str
@@ -228,7 +270,26 @@ class UserRegulator:
     _built: dict[tuple, dict] = field(default_factory=dict, repr=False)
 
     def expand(self, params: dict[str, Any]) -> dict[str, Any]:
-        """``params`` with the LTI matrices of the factory's arguments in ``params``."""
+        """The parameters with the LTI matrices for the factory's arguments in them.
+
+        Parameters
+        ----------
+        params : dict of str to Any
+            A system's parameters, with the factory's arguments (``user_<arg>``).
+
+        Returns
+        -------
+        dict of str to Any
+            ``params`` and the matrices ``user_dims``, ``user_A`` ... ``user_D`` the
+            factory gives for those arguments (built once per set of values); ``params``
+            itself for a regulator without factory arguments.
+
+        Raises
+        ------
+        RegulatorError
+            If the factory returns no state-space system, other signals or another number
+            of states for these arguments.
+        """
         if self.factory is None or not self.factory_args:
             return params
         key = tuple(float(params[k]) for k in self.factory_args)
@@ -262,6 +323,7 @@ class UserRegulator:
 
     @property
     def ref_keys(self) -> tuple[str, ...]:
+        """The parameter keys of the inputs' operating points (``user_ref_<signal>``)."""
         return tuple(f"{PREFIX}_ref_{n}" for n in self.inputs)
 
     @property
@@ -270,12 +332,37 @@ class UserRegulator:
         return [f"{PREFIX}_{s}" for s in self.block.state_labels]
 
     def fast_path_note(self) -> str:
+        """Why a nonlinear regulator runs on the fused path, for warnings and reports.
+
+        Returns
+        -------
+        str
+            One sentence naming the regulator.
+        """
         return (f"regulator {self.label!r} is a Python nlsys: the fast path needs compiled "
                 "kernels (numba cannot compile its Python functions), so the fused path "
                 "runs it")
 
     def state_values(self, params: Mapping[str, Any]) -> dict[str, float]:
-        """The regulator's equilibrium at zero input deviation, by assembly state name."""
+        """The regulator's equilibrium at zero input deviation, by assembly state name.
+
+        Parameters
+        ----------
+        params : mapping of str to Any
+            The system's parameters (``user_*``).
+
+        Returns
+        -------
+        dict of str to float
+            Zeros for an LTI regulator; a nonlinear one's steady state, solved from
+            ``x_guess``.
+
+        Raises
+        ------
+        RegulatorError
+            If a nonlinear regulator has no steady state near ``x_guess`` or a nonzero
+            output there.
+        """
         names = self.state_names
         if self.kind == "lti" or not names:
             x = np.zeros(len(names))
@@ -521,8 +608,26 @@ def user_regulator(sys, *, name: str | None = None, x0=None,
 
 
 def load_factory(spec: str):
-    """``"package.module:factory"`` -> ``factory()`` (a python-control system or a
-    :class:`UserRegulator`), labelled with ``spec``."""
+    """The regulator a ``"package.module:factory"`` names.
+
+    Parameters
+    ----------
+    spec : str
+        ``"package.module:factory"``: a python-control system, or a function without
+        required arguments that returns one; an LTI factory's numeric keyword arguments
+        become parameters ``user_<arg>``.
+
+    Returns
+    -------
+    UserRegulator
+        The regulator, labelled with ``spec``.
+
+    Raises
+    ------
+    RegulatorError
+        If the module cannot be imported, has no such name, or a factory argument clashes
+        with wtcontrol's own ``user_*`` parameters.
+    """
     mod_name, _, attr = spec.partition(":")
     if not mod_name or not attr:
         raise RegulatorError(f"regulator {spec!r}: write 'module:factory'")
