@@ -49,9 +49,22 @@ CONVERTER_SPEC = BlockSpec(
 
 
 def converter(cp: ConverterParams | None = None, name: str = "conv"):
-    """Generator + full converter as ``control.nlsys``.
+    """Generator and full converter (Sec. 3.5) as ``control.nlsys``.
 
-    Input ``P_ref`` [pu]; output ``P_g`` [pu]; state ``P_g`` [pu].  Equilibrium P_g = P_ref.
+    Input ``P_ref`` [pu]; output ``P_g`` = state - p_loss [pu]; state ``P_g`` [pu], a
+    first-order lag t_conv behind ``P_ref``.  Equilibrium: state = P_ref.
+
+    Parameters
+    ----------
+    cp : ConverterParams, optional
+        The lag t_conv and the no-load loss p_loss; default ``ConverterParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (``conv_*``) as default ``params``.
     """
     cp = cp or ConverterParams()
     spec = CONVERTER_SPEC if name == "conv" else replace(CONVERTER_SPEC, name=name)

@@ -79,9 +79,34 @@ def kundur_gains(t_w: float, m_s: float) -> tuple[float, float]:
         T_R = [5.0 - 0.50 (T_w - 1)] T_w          reset time [s]
         K_p = 1 / R_T,   K_i = 1 / (R_T T_R)
 
-    ``t_w`` [s] water starting time, ``m_s`` [s] mechanical starting time M = 2 H of the
-    machines the governors control (the island's 2 E_k / sum S).  Example: T_w = 1.5 s,
-    M = 5.26 s give R_T = 0.6345, T_R = 7.125 s, K_p = 1.576, K_i = 0.2212 /s.
+    Parameters
+    ----------
+    t_w : float
+        Water starting time T_w [s], in (0, 10].
+    m_s : float
+        Mechanical starting time M = 2 H [s] of the machines the governors control (the
+        island's 2 E_k / sum S).
+
+    Returns
+    -------
+    kp : float
+        K_p = 1 / R_T [pu/pu].
+    ki : float
+        K_i = 1 / (R_T T_R) [pu/(pu s)].
+
+    Raises
+    ------
+    ParameterError
+        If T_w or M is out of range, or T_w so large that the rule gives no positive
+        droop or reset time.
+
+    Examples
+    --------
+    T_w = 1.5 s and M = 5.26 s give R_T = 0.6345 and T_R = 7.125 s:
+
+    >>> kp, ki = kundur_gains(1.5, 5.26)
+    >>> round(kp, 3), round(ki, 4)
+    (1.576, 0.2212)
     """
     if not (math.isfinite(t_w) and 0.0 < t_w <= 10.0):
         raise ParameterError(f"kundur_gains: T_w = {t_w!r} s; need 0 < T_w <= 10 s")
@@ -104,7 +129,7 @@ Calibrated so that MPPT at "0 deg" (beta0 = -1 deg) in the 22 % island with the 
 (:data:`wtcontrol.models.wind.NORMAL_TURBULENCE`, the farm-scale wind on the compact layout,
 :mod:`wtcontrol.models.farm_wind`) dips to 49.6 Hz as the median nadir over 50 seeds (thesis
 Sec. 6.3.1); governor gains from :func:`kundur_gains` at this T_w and M = :data:`M_22`
-(K_p 1.072, K_i 0.1058 /s).  Found: 2.342 s (Brent, 1 ms), median nadir 49.600 Hz, 5-95 %
+(K_p 1.072, K_i 0.1058 /s).  Found: 2.342 s (Brent's method), median nadir 49.600 Hz, 5-95 %
 over the seeds 49.39-49.73 Hz; rounded to 2.34 s.  It lies above the 1-2 s often quoted as
 typical (IEEE WG 1992) and inside the 0.5-4 s range Kundur (1994, Ch. 9) gives.  See
 :mod:`wtcontrol.analysis.calibration`."""
@@ -122,14 +147,12 @@ class HydroParams(ParamSet):
     shared (load-sharing rule).
 
     Gains are in pu of the unit's rating per pu of frequency.  Tuning (chosen, for the
-    aggregate of the 22 % case, M = 2 E_k / S = 2 x 750 / 285 = 5.26 s): Kundur's rule for
-    isochronous hydro governors in isolated operation (Kundur 1994, Ch. 9, hydraulic-turbine
-    governors: temporary droop R_T = [2.3 - 0.15 (T_w - 1)] T_w / M, reset time
-    T_R = [5 - 0.5 (T_w - 1)] T_w) gives K_p = 1/R_T = 1.57, K_i = 1/(R_T T_R) = 0.22 /s at
-    T_w = 1.5 s; we round to 1.5 / 0.2 and add a filtered derivative K_d = 0.5 s,
-    T_d = 0.2 s, which raises the damping of the dominant governor mode from 0.31 to 0.58
-    while keeping a gain margin of 2.0 (phase margin 27 deg; the water column's
-    non-minimum phase caps it below ~30 deg).
+    aggregate of the 22 % case, M = 2 E_k / S = 2 x 750 / 285 = 5.26 s, :data:`M_22`):
+    Kundur's rule for isochronous hydro governors in isolated operation (Kundur 1994,
+    Ch. 9, hydraulic-turbine governors; :func:`kundur_gains`) at the calibrated water
+    starting time :data:`T_W_CALIBRATED` gives K_p and the island's K_i, and a filtered
+    derivative K_d = 0.5 s, T_d = 0.2 s adds damping to the dominant governor mode (the
+    water column's non-minimum phase caps the phase margin).
     """
 
     prefix: ClassVar[str] = "hydro"
@@ -170,7 +193,19 @@ class HydroParams(ParamSet):
                 GovernorTuningWarning, stacklevel=4)
 
     def to_unit_params(self, i: int) -> dict[str, float]:
-        """The block's python-control params for unit ``i``: ``{"h{i}_kp": ..., ...}``."""
+        """The block's python-control params for unit ``i``.
+
+        Parameters
+        ----------
+        i : int
+            The unit number, 1-6.
+
+        Returns
+        -------
+        dict of str to float
+            ``{"h{i}_rating": ..., "h{i}_kp": ..., ...}`` in the order of
+            :data:`HYDRO_FIELDS`.
+        """
         return {k: getattr(self, f) for k, f in zip(unit_keys(i), HYDRO_FIELDS, strict=True)}
 
     @property
@@ -185,7 +220,18 @@ HYDRO_FIELDS = ("rating", "h_inertia", "kp", "kd", "t_d", "t_g", "rate_open", "r
 
 
 def unit_keys(i: int) -> tuple[str, ...]:
-    """Prefixed parameter keys of unit ``i`` in kernel order."""
+    """Prefixed parameter keys of unit ``i`` in kernel order.
+
+    Parameters
+    ----------
+    i : int
+        The unit number, 1-6.
+
+    Returns
+    -------
+    tuple of str
+        ``h{i}_<field>`` for the fields of :data:`HYDRO_FIELDS`.
+    """
     return tuple(f"h{i}_{f}" for f in HYDRO_FIELDS)
 
 
@@ -223,7 +269,26 @@ def hydro_output(x, u, p, y):
 
 
 def hydro_spec(i: int, trips: bool = False) -> BlockSpec:
-    """The :class:`BlockSpec` of unit ``i`` (1-6); with ``trips`` it reads ``on_h{i}``."""
+    """The :class:`~wtcontrol.engine.spec.BlockSpec` of hydro unit ``i``.
+
+    Parameters
+    ----------
+    i : int
+        The unit number, 1-6 (Table 6.1).
+    trips : bool, optional
+        Add the input ``on_h{i}`` (1 connected, 0 tripped).
+
+    Returns
+    -------
+    BlockSpec
+        Block ``h{i}``: states ``x_d``, ``g``, ``x_w``; inputs ``f``, ``z_gov`` (and
+        ``on_h{i}``); outputs ``P_h{i}``, ``E_h{i}``.
+
+    Raises
+    ------
+    ParameterError
+        If ``i`` is not 1-6.
+    """
     if not 1 <= i <= 6:
         raise ParameterError(f"hydro unit number must be 1-6 (Table 6.1), got {i!r}")
     return BlockSpec(
@@ -241,15 +306,6 @@ def hydro_spec(i: int, trips: bool = False) -> BlockSpec:
 def hydro_unit(i: int, hp: HydroParams | None = None, trips: bool = False):
     """Hydro unit G{i} of Table 6.1 (PID governor, gate servo, water column) as ``control.nlsys``.
 
-    Parameters
-    ----------
-    i : int
-        Unit number 1-6; block name ``h{i}``, parameter keys ``h{i}_<field>``.
-    hp : HydroParams
-        The unit's data (default: G1's rating and inertia with the common governor).
-    trips : bool
-        Add the input ``on_h{i}`` (1 connected, 0 tripped).
-
     Inputs: ``f`` island frequency [pu of 50 Hz], ``z_gov`` shared governor integral
     [pu of rating], (``on_h{i}`` [-]).
     Outputs: ``P_h{i}`` mechanical power [MW] = on S (3 x_w - 2 g); ``E_h{i}`` rotating
@@ -259,6 +315,20 @@ def hydro_unit(i: int, hp: HydroParams | None = None, trips: bool = False):
 
     Equilibrium at nominal frequency with load P0 [pu of rating]: x_d = 0, g = x_w = z_gov = P0
     (tripped unit: g = x_w = g_min).  Sign: frequency below nominal opens the gate.
+
+    Parameters
+    ----------
+    i : int
+        Unit number 1-6; block name ``h{i}``, parameter keys ``h{i}_<field>``.
+    hp : HydroParams, optional
+        The unit's data (default: G1's rating and inertia with the common governor).
+    trips : bool, optional
+        Add the input ``on_h{i}`` (1 connected, 0 tripped).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (``h{i}_*``) as default ``params``.
     """
     hp = hp or HydroParams()
     return make_block(hydro_spec(i, trips), hp.to_unit_params(i))

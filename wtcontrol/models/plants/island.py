@@ -80,9 +80,23 @@ class IslandParams(ParamSet):
             raise ParameterError("isl: need z_min < z_max")
 
     def gov_params(self) -> dict[str, float]:
+        """The shared governor integral's python-control params.
+
+        Returns
+        -------
+        dict of str to float
+            The keys of :data:`GOV_KEYS`.
+        """
         return {k: getattr(self, k[len("isl_"):]) for k in GOV_KEYS}
 
     def bus_params(self) -> dict[str, float]:
+        """The island bus's python-control params.
+
+        Returns
+        -------
+        dict of str to float
+            The keys of :data:`BUS_KEYS`.
+        """
         return {k: getattr(self, k[len("isl_"):]) for k in BUS_KEYS}
 
 
@@ -112,7 +126,19 @@ def bus_output(x, u, p, y):
 
 
 def bus_spec(units: tuple[int, ...]) -> BlockSpec:
-    """The bus's :class:`BlockSpec` for the hydro units ``units`` (numbers 1-6)."""
+    """The island bus's :class:`~wtcontrol.engine.spec.BlockSpec` for some hydro units.
+
+    Parameters
+    ----------
+    units : tuple of int
+        The hydro units' numbers (1-6).
+
+    Returns
+    -------
+    BlockSpec
+        Block ``bus``: state ``f``; inputs ``P_wind``, ``P_load``, then ``P_h{i}`` and
+        ``E_h{i}`` of each unit; output ``f``.
+    """
     return BlockSpec(
         name="bus",
         update=bus_update,
@@ -131,6 +157,23 @@ def island_bus(units: tuple[int, ...], ip: IslandParams | None = None):
     Inputs: ``P_wind`` [MW], ``P_load`` [MW], ``P_h{i}`` [MW] and ``E_h{i}`` [MWs] for each
     unit in ``units``.  Output/state: ``f`` [pu of 50 Hz] (state name ``bus_f``).
     Equilibrium: sum P_h + P_wind = P_load at f = 1.  Sign: a power surplus raises f.
+
+    Parameters
+    ----------
+    units : tuple of int
+        The hydro units' numbers (1-6), distinct.
+    ip : IslandParams, optional
+        The load's frequency dependence ``d_load``; default ``IslandParams()``.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block ``bus``, its parameter ``isl_d_load`` as default ``params``.
+
+    Raises
+    ------
+    ParameterError
+        If ``units`` is empty or repeats a unit.
     """
     ip = ip or IslandParams()
     units = tuple(units)
@@ -173,6 +216,16 @@ def governor_integral(ip: IslandParams | None = None):
     dz/dt = K_i (1 - f) + (clip(z, z_min, z_max) - z)/t_aw.
     Equilibrium: f = 1, z = the hydro units' common loading (P_load - P_wind) / sum S.
     Sign: frequency below nominal raises z (opens every gate).
+
+    Parameters
+    ----------
+    ip : IslandParams, optional
+        The gain K_i, the limits and the anti-windup time; default ``IslandParams()``.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block ``gov``, its parameters (:data:`GOV_KEYS`) as default ``params``.
     """
     ip = ip or IslandParams()
     return make_block(GOV_SPEC, ip.gov_params())
@@ -202,7 +255,20 @@ FARM_SPEC = BlockSpec(
 def farm_power(s_base_MVA: float):
     """Base change of the wind farm's power: P_wind [MW] = S_base [MVA] x P_g [pu].
 
-    Parameter ``wf_s_base`` [MVA] (61.5 MVA for the farm of Sec. 6.1: 20 x 3.075 MVA).
+    Parameters
+    ----------
+    s_base_MVA : float
+        The farm's base S_base [MVA] (61.5 MVA for the farm of Sec. 6.1: 20 x 3.075 MVA).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The static block ``wf``, its parameter ``wf_s_base`` [MVA] as default ``params``.
+
+    Raises
+    ------
+    ParameterError
+        If ``s_base_MVA`` is not positive.
     """
     if not s_base_MVA > 0:
         raise ParameterError(f"farm base must be positive, got {s_base_MVA!r} MVA")

@@ -113,7 +113,20 @@ MOTOR_CIRCUIT_KEYS = ("motor_r_s", "motor_x_ls", "motor_x_m", "motor_x_lr", "mot
 
 
 def motor_circuit_params(mp: MotorParams) -> dict[str, float]:
-    """The circuit's python-control params (used by the block that evaluates the circuit)."""
+    """The equivalent circuit's python-control params.
+
+    Used by the block that evaluates the circuit (the black-start bus).
+
+    Parameters
+    ----------
+    mp : MotorParams
+        The motor.
+
+    Returns
+    -------
+    dict of str to float
+        The keys of :data:`MOTOR_CIRCUIT_KEYS`.
+    """
     d = mp.to_params()
     return {k: d[k] for k in MOTOR_CIRCUIT_KEYS}
 
@@ -145,6 +158,20 @@ def thevenin_torque(s, f, p):
 
     Written with s in the numerator so that it is smooth through s = 0 (and negative in
     generating mode, s < 0).
+
+    Parameters
+    ----------
+    s : float
+        The slip [-].
+    f : float
+        The network frequency [pu] (floored at 0.05 pu); the reactances scale with it.
+    p : numpy.ndarray
+        The circuit [r_s, x_ls, x_m, x_lr, r_r, v] [pu] (:attr:`MotorParams.circuit`).
+
+    Returns
+    -------
+    float
+        T_e [pu, motor base].
     """
     # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     x_lr, r_r = p[3], p[4]
@@ -174,8 +201,25 @@ def _stator_current_sq(s, f, p):
 
 @kernel
 def motor_power(s, f, p):
-    """(T_e, P_in) at slip s, frequency f [pu]: torque [pu] and active power drawn [pu]
-    (air-gap power f T_e plus stator copper loss r_s |I_s|^2)."""
+    """Torque and active power drawn by the motor at slip s and frequency f.
+
+    Parameters
+    ----------
+    s : float
+        The slip [-].
+    f : float
+        The network frequency [pu] (floored at 0.05 pu).
+    p : numpy.ndarray
+        The circuit [r_s, x_ls, x_m, x_lr, r_r, v] [pu] (:attr:`MotorParams.circuit`).
+
+    Returns
+    -------
+    t_e : float
+        The electrical torque [pu, motor base] (:func:`thevenin_torque`).
+    p_in : float
+        The active power drawn [pu, motor base]: air-gap power f T_e plus the stator
+        copper loss r_s abs(I_s)^2.
+    """
     # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     r_s = p[0]
     f = f if f > _F_FLOOR else _F_FLOOR
@@ -185,7 +229,20 @@ def motor_power(s, f, p):
 
 @kernel
 def pullout_slip(f, p):
-    """Slip of maximum torque r_r / sqrt(R_th^2 + (X_th + f X_lr)^2) at frequency f."""
+    """Slip of maximum torque r_r / sqrt(R_th^2 + (X_th + f X_lr)^2) at frequency f.
+
+    Parameters
+    ----------
+    f : float
+        The network frequency [pu] (floored at 0.05 pu).
+    p : numpy.ndarray
+        The circuit [r_s, x_ls, x_m, x_lr, r_r, v] [pu] (:attr:`MotorParams.circuit`).
+
+    Returns
+    -------
+    float
+        The pull-out slip [-].
+    """
     # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     x_lr, r_r = p[3], p[4]
     f = f if f > _F_FLOOR else _F_FLOOR
@@ -203,14 +260,29 @@ def _p_along(s, omega_m, p):
 
 @kernel
 def bus_slip(p_inj, omega_m, p):
-    """Slip s at which the motor at speed ``omega_m`` draws exactly ``p_inj`` [pu]: the
-    network frequency is then f = omega_m / (1 - s).
+    """Slip s at which the motor at speed ``omega_m`` draws exactly ``p_inj``.
+
+    The network frequency is then f = omega_m / (1 - s).
 
     Solves P_in(s, omega_m / (1 - s)) = p_inj on the stable (normal motor/generator)
     branch |s| < 0.9 s_pullout by Newton's method with a numerical derivative, kept
     inside a bisection bracket; converges to machine precision in a few steps.  If
     ``p_inj`` exceeds what the motor can absorb on that branch, the bracket edge is
     returned (the balance then fails visibly: P_motor < P_inj).
+
+    Parameters
+    ----------
+    p_inj : float
+        The power injected into the bus [pu, motor base].
+    omega_m : float
+        The motor speed [pu] (floored at 0.05 pu).
+    p : numpy.ndarray
+        The circuit [r_s, x_ls, x_m, x_lr, r_r, v] [pu] (:attr:`MotorParams.circuit`).
+
+    Returns
+    -------
+    float
+        The slip [-], within +-0.9 of the pull-out slip at f = omega_m.
     """
     # the parameters it reads, named after their BlockSpec.param_keys (in slot order)
     r_r, v = p[4], p[5]
@@ -292,6 +364,19 @@ def induction_motor(mp: MotorParams | None = None, name: str = "motor"):
     Equilibrium: T_e(s) = T_load omega_m^k with s = 1 - omega_m / f on the motoring
     branch 0 < s < s_pullout (:func:`slip_for_torque`).
     Sign: motoring torque and load torque positive; the motor draws P_motor > 0.
+
+    Parameters
+    ----------
+    mp : MotorParams, optional
+        The motor; default ``MotorParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters ``motor_h`` and ``motor_load_exp`` as default
+        ``params``.
     """
     mp = mp or MotorParams()
     spec = MOTOR_SPEC if name == "motor" else replace(MOTOR_SPEC, name=name)
@@ -306,8 +391,20 @@ def torque_speed_curve(mp: MotorParams | None = None, f: float = 1.0,
                        n: int = 400) -> dict[str, np.ndarray]:
     """Fig. 7.2: torque, power drawn and current against speed at frequency ``f`` [pu].
 
-    Returns arrays ``omega_m`` [pu], ``slip`` [-], ``T_e`` [pu], ``P_in`` [pu],
-    ``I_s`` [pu] for speeds from standstill to 1.2 f (motor and generator regions).
+    Parameters
+    ----------
+    mp : MotorParams, optional
+        The motor; default ``MotorParams()``.
+    f : float, optional
+        The network frequency [pu].
+    n : int, optional
+        The number of speeds.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``omega_m`` [pu], ``slip`` [-], ``T_e`` [pu], ``P_in`` [pu], ``I_s`` [pu] for
+        ``n`` speeds from standstill to 1.2 f (motor and generator regions).
     """
     mp = mp or MotorParams()
     p = mp.circuit
@@ -320,8 +417,27 @@ def torque_speed_curve(mp: MotorParams | None = None, f: float = 1.0,
 
 
 def slip_for_power(p_in: float, f: float, circuit: np.ndarray) -> float:
-    """Slip on the motoring branch (0 < s < s_pullout) at which the motor draws ``p_in``
-    [pu] at frequency ``f`` [pu]; ``ParameterError`` if it cannot."""
+    """Slip on the motoring branch (0 < s < s_pullout) at which the motor draws ``p_in``.
+
+    Parameters
+    ----------
+    p_in : float
+        The active power drawn [pu, motor base].
+    f : float
+        The network frequency [pu].
+    circuit : numpy.ndarray
+        The circuit [r_s, x_ls, x_m, x_lr, r_r, v] [pu] (:attr:`MotorParams.circuit`).
+
+    Returns
+    -------
+    float
+        The slip [-].
+
+    Raises
+    ------
+    ParameterError
+        If the motor cannot draw ``p_in`` on the motoring branch at ``f``.
+    """
     s_pk = pullout_slip(f, circuit)
     p_max = motor_power(s_pk, f, circuit)[1]
     p0 = motor_power(0.0, f, circuit)[1]
@@ -334,8 +450,29 @@ def slip_for_power(p_in: float, f: float, circuit: np.ndarray) -> float:
 
 def slip_for_torque(t_load: float, f: float, circuit: np.ndarray,
                     load_exp: float = 0.0) -> float:
-    """Slip on the motoring branch at which T_e(s, f) = t_load (omega_m)^k, omega_m =
-    f (1 - s); ``ParameterError`` above the pull-out torque."""
+    """Slip on the motoring branch at which T_e(s, f) = t_load omega_m^k, omega_m = f (1 - s).
+
+    Parameters
+    ----------
+    t_load : float
+        The load torque at nominal speed [pu, motor base], positive.
+    f : float
+        The network frequency [pu].
+    circuit : numpy.ndarray
+        The circuit [r_s, x_ls, x_m, x_lr, r_r, v] [pu] (:attr:`MotorParams.circuit`).
+    load_exp : float, optional
+        The load's speed exponent k (0: constant torque).
+
+    Returns
+    -------
+    float
+        The slip [-].
+
+    Raises
+    ------
+    ParameterError
+        If ``t_load`` is not positive or exceeds the pull-out torque.
+    """
     s_pk = pullout_slip(f, circuit)
 
     def g(s):

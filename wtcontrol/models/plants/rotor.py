@@ -31,8 +31,7 @@ __all__ = ["aerodynamics", "rotor", "AERO_SPEC", "ROTOR_SPEC", "aero_params"]
 
 _V_FLOOR = 0.1  # [m/s] guard of lambda = omega R / v
 _OMEGA_FLOOR = 0.05  # [pu] guard of T = P / omega
-# c_p inlined into the aerodynamics kernel (no call, no reference count of its slice of p:
-# ~5 % of an island evaluation)
+# c_p inlined into the aerodynamics kernel (no call, no reference count of its slice of p)
 _cp_eval = inline_kernel(cp_eval)
 
 
@@ -67,8 +66,21 @@ AERO_SPEC = BlockSpec(
 def aero_params(tp: TurbineParams, surface: CpSurface, farm: bool = True) -> dict:
     """Parameters of the aerodynamics block from the turbine data (Sec. 3.3 aggregation).
 
-    ``aero_tip_speed`` = omega_n R [m/s] (farm: (omega_n/a)(a R), the same);
-    ``aero_k_power`` = 0.5 rho A / S_n [pu per (m/s)^3] (farm: a^2 A / (a^2 S_n), the same).
+    Parameters
+    ----------
+    tp : TurbineParams
+        The turbine (and the farm's number of turbines).
+    surface : CpSurface
+        The c_p(lambda, beta) surface.
+    farm : bool, optional
+        The aggregated farm's rotor (Sec. 3.3) rather than one turbine's.
+
+    Returns
+    -------
+    dict
+        ``aero_tip_speed`` = omega_n R [m/s] (farm: (omega_n/a)(a R), the same);
+        ``aero_k_power`` = 0.5 rho A / S_n [pu per (m/s)^3] (farm: a^2 A / (a^2 S_n), the
+        same); ``aero_cp`` the packed surface (numpy.ndarray).
     """
     if farm:
         tip = tp.farm_omega_n * tp.farm_radius
@@ -86,6 +98,22 @@ def aerodynamics(tp: TurbineParams | None = None, surface: CpSurface | None = No
 
     Inputs: ``v`` [m/s], ``omega`` [pu], ``beta`` [deg].
     Outputs: ``T_m`` [pu], ``P_aero`` [pu], ``c_p`` [-], ``lam`` [-].
+
+    Parameters
+    ----------
+    tp : TurbineParams, optional
+        The turbine; default ``TurbineParams()``.
+    surface : CpSurface, optional
+        The c_p(lambda, beta) surface; default :func:`~wtcontrol.models.aero.analytic_surface`.
+    farm : bool, optional
+        The aggregated farm's rotor (Sec. 3.3) rather than one turbine's.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (:func:`aero_params`) as default ``params``.
     """
     tp = tp or TurbineParams()
     surface = surface or analytic_surface()
@@ -124,6 +152,18 @@ def rotor(tp: TurbineParams | None = None, name: str = "rotor"):
 
     Inputs: ``T_m`` [pu], ``P_g`` [pu].  Output/state: ``omega`` [pu].
     Equilibrium: T_m omega = P_g.
+
+    Parameters
+    ----------
+    tp : TurbineParams, optional
+        The turbine's inertia constant H; default ``TurbineParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameter ``turb_h_inertia`` [s] as default ``params``.
     """
     tp = tp or TurbineParams()
     spec = ROTOR_SPEC if name == "rotor" else replace(ROTOR_SPEC, name=name)

@@ -153,6 +153,18 @@ def synchronous_generator(sp: SyncGenParams | None = None, name: str = "sg"):
 
     Equilibrium: omega_sg = 1, x_gov = p_m = P_sg_pu (inside [p_min, p_max]).
     Sign: generation positive; the governor raises P_m when the speed falls.
+
+    Parameters
+    ----------
+    sp : SyncGenParams, optional
+        The generator and its governor; default ``SyncGenParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameters (``sg_*``) as default ``params``.
     """
     sp = sp or SyncGenParams()
     spec = SG_SPEC if name == "sg" else replace(SG_SPEC, name=name)
@@ -212,11 +224,24 @@ def black_start_bus(mp: MotorParams | None = None, name: str = "bus"):
     50 Hz], ``T_motor`` motor electrical torque [pu], ``P_motor_pu`` motor power drawn
     [pu, motor base], ``P_sg_m`` SG electrical power [pu, motor base].
 
-    Parameters: the motor's equivalent circuit (``motor_r_s`` ... ``motor_v``): the bus is
-    where the circuit is evaluated, so it owns those keys; the motor's rotor block owns
-    ``motor_h`` and ``motor_load_exp``.
+    The block's parameters are the motor's equivalent circuit (``motor_r_s`` ...
+    ``motor_v``): the bus is where the circuit is evaluated, so it owns those keys; the
+    motor's rotor block owns ``motor_h`` and ``motor_load_exp``.
     Equilibrium: static.  Sign: generation (P_inj, P_sg) and consumption (P_motor)
     positive; P_inj + P_sg = P_motor always.
+
+    Parameters
+    ----------
+    mp : MotorParams, optional
+        The motor whose circuit the bus evaluates; default ``MotorParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The static block, the circuit's parameters (:func:`motor_circuit_params`) as
+        default ``params``.
     """
     mp = mp or MotorParams()
     spec = BUS_SPEC if name == "bus" else replace(BUS_SPEC, name=name)
@@ -256,6 +281,18 @@ def frequency_relay(rp: RelayParams | None = None, name: str = "relay"):
 
     Input ``f`` [pu]; output/state ``f_relay`` / ``f_meter`` [pu], a lag of ``t_meas``.
     Equilibrium: f_meter = f.
+
+    Parameters
+    ----------
+    rp : RelayParams, optional
+        The measurement lag ``t_meas``; default ``RelayParams()``.
+    name : str, optional
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, its parameter ``relay_t_meas`` [s] as default ``params``.
     """
     rp = rp or RelayParams()
     spec = RELAY_SPEC if name == "relay" else replace(RELAY_SPEC, name=name)
