@@ -75,14 +75,20 @@ class CpTableError(WtcontrolError, ValueError):
 class CpSurface:
     """A c_p(lambda, beta) surface packed for the compiled kernel.
 
-    Attributes
+    Made by :func:`analytic_surface`, :func:`table_surface` or :func:`read_cp_ct_cq`.
+    Calling it, ``surface(lam, beta)``, evaluates c_p [-] at tip-speed ratio ``lam`` [-]
+    and pitch ``beta`` [deg] (broadcast; a float for scalars).
+
+    Parameters
     ----------
     name : str
         Where it came from (``"analytic"`` or the file path).
-    packed : np.ndarray
+    packed : numpy.ndarray
         Flat float vector read by :func:`cp_eval`.
-    lam_range, beta_range : tuple
-        The range over which the surface is defined [-], [deg].
+    lam_range : tuple of float
+        The range of tip-speed ratios over which the surface is defined [-].
+    beta_range : tuple of float
+        The range of pitch angles over which the surface is defined [deg].
     """
 
     name: str
@@ -100,7 +106,20 @@ class CpSurface:
         return out if out.ndim else float(out)
 
     def maximum(self, beta: float = 0.0) -> tuple[float, float]:
-        """(c_p,max, lambda_opt) at pitch ``beta`` [deg], by a fine search then refinement."""
+        """The maximum power coefficient at a pitch angle, by a fine search then refinement.
+
+        Parameters
+        ----------
+        beta : float, optional
+            The pitch angle [deg].
+
+        Returns
+        -------
+        cp_max : float
+            The maximum c_p,max [-].
+        lam_opt : float
+            The tip-speed ratio lambda_opt at which it is reached [-].
+        """
         from scipy.optimize import minimize_scalar
 
         grid = np.linspace(max(self.lam_range[0], 1.0), self.lam_range[1], 400)
@@ -129,7 +148,25 @@ def _softplus(x, s):
 
 @kernel
 def cp_eval(lam, beta, cpv):
-    """c_p(lambda [-], beta [deg]) from a packed surface vector (see :class:`CpSurface`)."""
+    """The power coefficient c_p(lambda, beta) from a packed surface vector.
+
+    An analytic fit (floored smoothly near 0 by a softplus) or a bicubic Hermite
+    interpolation of a table (clamped to the table's range).
+
+    Parameters
+    ----------
+    lam : float
+        The tip-speed ratio lambda [-].
+    beta : float
+        The pitch angle [deg].
+    cpv : numpy.ndarray
+        The packed surface (:attr:`CpSurface.packed`).
+
+    Returns
+    -------
+    float
+        c_p [-].
+    """
     if cpv[0] == 0.0:
         # analytic: [0, c1, c2, c3, k, c4, c5, x0, expo, s]
         lam_s = lam if lam > 0.05 else 0.05
@@ -137,8 +174,7 @@ def cp_eval(lam, beta, cpv):
         x = 1.0 / lam_s - cpv[7]
         # b ** expo without the pow call at b = 0 (below rated, the usual case), where it
         # is 0 for every positive exponent, and as b b sqrt(b) for the usual 2.5 (a
-        # deloaded turbine pitches all the time: the pow call was ~8 % of its right-hand
-        # side; the two differ by at most ~2 ulp, tested)
+        # deloaded turbine pitches all the time; the two differ by at most ~2 ulp, tested)
         if b == 0.0 and cpv[8] > 0.0:
             b_pow = 0.0
         elif cpv[8] == 2.5:
@@ -240,8 +276,31 @@ def table_surface(lam: np.ndarray, beta: np.ndarray, cp: np.ndarray,
                   name: str = "table") -> CpSurface:
     """A surface from a grid: ``cp[i, j]`` at ``lam[i]`` [-] and ``beta[j]`` [deg].
 
-    The values are interpolated as they are: negative entries (aerodynamic braking) stay
-    negative, nodes are reproduced exactly.
+    The values are interpolated as they are (bicubic Hermite, derivatives by finite
+    differences on the grid): negative entries (aerodynamic braking) stay negative, nodes
+    are reproduced exactly.
+
+    Parameters
+    ----------
+    lam : numpy.ndarray
+        The tip-speed ratios [-], strictly increasing, at least 2.
+    beta : numpy.ndarray
+        The pitch angles [deg], strictly increasing, at least 2.
+    cp : numpy.ndarray
+        The power coefficients [-], one row per tip-speed ratio, finite.
+    name : str, optional
+        Where the grid came from, for the surface and the error messages.
+
+    Returns
+    -------
+    CpSurface
+        The surface, defined over the grid's ranges.
+
+    Raises
+    ------
+    CpTableError
+        If the grid is too small, the shapes do not match, a vector is not increasing or
+        a value is not finite.
     """
     lam = np.asarray(lam, float)
     beta = np.asarray(beta, float)

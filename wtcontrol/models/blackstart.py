@@ -1,11 +1,11 @@
 """Black start with an induction-motor load (Ch. 7, Fig. 7.1, Sec. 7.1-7.2).
 
-One 3 MW full-converter turbine (not the farm: :class:`~wtcontrol.systems.TurbineConfig`
+One 3 MW full-converter turbine (not the farm: :class:`~wtcontrol.models.turbine.TurbineConfig`
 with ``farm=False``, base 3.075 MVA), lossless lines, a synchronous generator (SG) behind a
 breaker and a 3 MVA induction motor.  The SG trips at 45 s; from then on the turbine is
 the only source and the motor's rotor the only rotating mass, and the bus frequency follows
 from the power balance between the converter's injection and the motor's absorption at its
-slip (:func:`~wtcontrol.plants.syncgen.black_start_bus`, solved exactly, no fictitious
+slip (:func:`~wtcontrol.models.plants.syncgen.black_start_bus`, solved exactly, no fictitious
 inertia)::
 
     v --> [turbine: aero, rotor, converter, speed, pitch, f-reg] --> P_g [pu on 3.075 MVA]
@@ -115,7 +115,23 @@ LOAD_TYPES = {"constant-torque": 0.0, "fan": 2.0}
 
 
 def load_params(load: str) -> dict[str, float]:
-    """Parameter overrides for a motor load type of :data:`LOAD_TYPES`."""
+    """Parameter overrides for a motor load type of :data:`LOAD_TYPES`.
+
+    Parameters
+    ----------
+    load : str
+        ``"constant-torque"`` (the thesis's) or ``"fan"``.
+
+    Returns
+    -------
+    dict of str to float
+        ``{"motor_load_exp": k}``.
+
+    Raises
+    ------
+    ParameterError
+        For another load type.
+    """
     try:
         return {"motor_load_exp": LOAD_TYPES[load]}
     except KeyError:
@@ -141,8 +157,28 @@ def base_change(name: str, inputs: tuple[str, ...], outputs: tuple[str, ...], ke
                 value: float):
     """A static gain ``outputs = value * inputs`` (a base change) as ``control.nlsys``.
 
-    ``key`` is its parameter name (e.g. ``"base_wt_MVA"``), ``value`` its unit-carrying
-    factor (MW/pu or pu/MW).
+    Parameters
+    ----------
+    name : str
+        The block's name.
+    inputs : tuple of str
+        The signals it reads.
+    outputs : tuple of str
+        The signals it produces, one per input.
+    key : str
+        Its parameter name (e.g. ``"base_wt_MVA"``).
+    value : float
+        Its unit-carrying factor (MW/pu or pu/MW).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The static block, ``{key: value}`` as default ``params``.
+
+    Raises
+    ------
+    ParameterError
+        If ``inputs`` and ``outputs`` differ in length.
     """
     if len(inputs) != len(outputs):
         raise ParameterError(f"base change {name!r}: {len(inputs)} inputs, "
@@ -181,7 +217,7 @@ def build_black_start(turbine_cfg: TurbineConfig | None = None, regulator="mppt"
     -------
     Assembly
         Inputs ``v`` [m/s], ``breaker`` [-], ``T_load`` [pu]; outputs the turbine's
-        (:data:`~wtcontrol.systems.TURBINE_OUTPUTS`) and :data:`BLACK_START_OUTPUTS`.
+        (:data:`~wtcontrol.models.turbine.TURBINE_OUTPUTS`) and :data:`BLACK_START_OUTPUTS`.
         Monitors: turbine stall, wind below cut-in, motor stall (``omega_m`` below
         ``motor.omega_stall``), frequency collapse (relay frequency below
         ``relay.f_collapse``).
@@ -270,14 +306,37 @@ def black_start_equilibrium(u0: dict[str, float], params: dict[str, Any],
                             as_dict: bool = False):
     """Steady state before the trip at inputs ``u0`` (``v``, ``breaker`` = 1, ``T_load``).
 
-    Turbine: :func:`~wtcontrol.systems.turbine_equilibrium` at the wind ``v`` and nominal
-    frequency.  SG: omega_sg = 1 (isochronous), governor and servo at P_sg = P_motor -
-    P_wind.  Motor: the slip on the motoring branch where T_e(s, 1) = T_load (1 - s)^k.
-    Relay: f_meter = 1.
+    Turbine: :func:`~wtcontrol.models.turbine.turbine_equilibrium` at the wind ``v`` and
+    nominal frequency.  SG: omega_sg = 1 (isochronous), governor and servo at P_sg =
+    P_motor - P_wind.  Motor: the slip on the motoring branch where T_e(s, 1) = T_load
+    (1 - s)^k.  Relay: f_meter = 1.
 
-    Returns the state vector in ``state_names`` order (``as_dict``: a dict by state name)
-    and a dict of operating-point quantities (the turbine's plus ``P_wind``, ``P_motor``,
-    ``P_sg`` [MW], ``slip``, ``omega_m``, ``T_load``).
+    Parameters
+    ----------
+    u0 : dict of str to float
+        The inputs at t = 0: ``v`` [m/s], ``breaker`` (1: closed), ``T_load`` [pu].
+    params : dict of str to Any
+        The system's merged parameters.
+    regulator : str or UserRegulator, optional
+        The turbine's regulator.
+    state_names : list of str, optional
+        The order of the state vector; default every state.
+    as_dict : bool, optional
+        Return the states as a dict by name instead of a vector.
+
+    Returns
+    -------
+    x : numpy.ndarray or dict of str to float
+        The state vector in ``state_names`` order, or a dict by state name.
+    op : dict of str to float
+        The operating point: the turbine's quantities plus ``P_wind``, ``P_motor``,
+        ``P_sg`` [MW], ``slip`` [-], ``omega_m`` [pu], ``T_motor``, ``T_load`` [pu].
+
+    Raises
+    ------
+    ParameterError
+        If the breaker is open at t = 0, the load torque exceeds the pull-out torque, the
+        SG would leave its power limits, or a state in ``state_names`` has no value.
     """
     if u0["breaker"] < 0.5:
         raise ParameterError("black start: the run must begin with the SG breaker closed "
@@ -314,8 +373,24 @@ def black_start_equilibrium(u0: dict[str, float], params: dict[str, Any],
 
 def matched_load_torque(asm: Assembly, v: float = V_CONSTANT,
                         params: dict[str, Any] | None = None) -> float:
-    """Load torque [pu] at which the motor, at 1 pu frequency, draws exactly the turbine's
-    steady power at constant wind ``v`` [m/s]: the SG then carries 0 MW (Sec. 7.2)."""
+    """The load torque at which the SG carries 0 MW before the trip (Sec. 7.2).
+
+    The motor, at 1 pu frequency, then draws exactly the turbine's steady power.
+
+    Parameters
+    ----------
+    asm : Assembly
+        The black start (:func:`build_black_start`).
+    v : float, optional
+        The constant wind [m/s]; default :data:`V_CONSTANT`.
+    params : dict of str to Any, optional
+        Parameter overrides.
+
+    Returns
+    -------
+    float
+        The load torque [pu, motor base].
+    """
     prm = asm.check_params(params)
     reg = asm.meta.get("user_regulator") or asm.meta["regulator"]
     _, op = turbine_equilibrium(v, prm, reg, f=1.0, as_dict=True)
@@ -324,8 +399,29 @@ def matched_load_torque(asm: Assembly, v: float = V_CONSTANT,
 
 def torque_for_power(asm: Assembly, p_wind_MW: float, f: float = 1.0,
                      params: dict[str, Any] | None = None) -> float:
-    """Load torque [pu] at which the motor draws ``p_wind_MW`` [MW] at frequency ``f`` [pu]
-    in steady state (motoring branch); ``ParameterError`` if it cannot (e.g. no power)."""
+    """The load torque at which the motor draws a given power in steady state.
+
+    Parameters
+    ----------
+    asm : Assembly
+        The black start (:func:`build_black_start`).
+    p_wind_MW : float
+        The power drawn [MW].
+    f : float, optional
+        The network frequency [pu].
+    params : dict of str to Any, optional
+        Parameter overrides.
+
+    Returns
+    -------
+    float
+        The load torque at nominal speed [pu, motor base], on the motoring branch.
+
+    Raises
+    ------
+    ParameterError
+        If the motor cannot draw that power (e.g. none).
+    """
     prm = asm.check_params(params)
     circuit = _circuit(prm)
     s = slip_for_power(p_wind_MW * prm["base_bus_per_MW"], f, circuit)
@@ -338,10 +434,24 @@ def torque_for_power(asm: Assembly, p_wind_MW: float, f: float = 1.0,
 # ------------------------------------------------------------------------------------------
 def check_event_times(t_end: float, t_trip: float | None = T_TRIP,
                       ramp: tuple[float, float] | None = RAMP) -> None:
-    """Reject event times that do not fit a run of ``t_end`` seconds (``ParameterError``).
+    """Reject event times that do not fit a run of ``t_end`` seconds.
 
     The breaker must open strictly inside the run (0 < t_trip < t_end); the ramp must start
     at a non-negative time, end after it starts and end within the run.
+
+    Parameters
+    ----------
+    t_end : float
+        The run's length [s], positive.
+    t_trip : float or None, optional
+        The SG breaker's opening [s]; None: no trip.
+    ramp : tuple of float or None, optional
+        The load-torque ramp's start and end [s]; None: no ramp.
+
+    Raises
+    ------
+    ParameterError
+        Naming the event time that does not fit.
     """
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
         raise ParameterError(f"black start: t_end must be a positive number of seconds, "
@@ -380,17 +490,31 @@ def black_start_inputs(wind, t_load0: float, t_end: float, *,
 
     Parameters
     ----------
-    wind : float, WindSeries or (t, v) arrays
-        Wind speed [m/s] (9.6 m/s constant in Sec. 7.2.1-7.2.2).
+    wind : float, WindSeries or tuple of numpy.ndarray
+        Wind speed [m/s] (9.6 m/s constant in Sec. 7.2.1-7.2.2), or ``(t, v)`` arrays.
     t_load0 : float
-        Initial load torque [pu] (e.g. :func:`matched_load_torque`).
-    t_trip : float or None
+        Initial load torque [pu] (e.g. :func:`matched_load_torque`), positive.
+    t_end : float
+        The run's length [s].
+    t_trip : float or None, optional
         SG breaker opening [s] (45 s, Sec. 7.1); None keeps it closed.
-    ramp : (t0, t1) or None
-        The load torque falls linearly by ``ramp_fraction`` between t0 and t1 [s]
-        (10 % between 100 and 125 s, Sec. 7.2); None keeps it constant.
+    ramp : tuple of float or None, optional
+        ``(t0, t1)``: the load torque falls linearly by ``ramp_fraction`` between t0 and
+        t1 [s] (10 % between 100 and 125 s, Sec. 7.2); None keeps it constant.
+    ramp_fraction : float, optional
+        The fraction the ramp takes off the load torque, in [0, 1).
 
-    Returns ``{"v": ..., "breaker": {"steps": ...}, "T_load": (t, values)}``.
+    Returns
+    -------
+    dict of str to Any
+        ``{"v": wind, "breaker": {"steps": ...}, "T_load": (t, values)}`` for
+        :func:`~wtcontrol.simulation.simulate`.
+
+    Raises
+    ------
+    ParameterError
+        For event times that do not fit the run (:func:`check_event_times`), a ramp
+        fraction outside [0, 1) or a load torque that is not positive.
     """
     check_event_times(t_end, t_trip, ramp)
     if not 0.0 <= ramp_fraction < 1.0:

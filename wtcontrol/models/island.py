@@ -22,7 +22,7 @@ to rating (gates, water columns and the shared integral at the common per-unit l
 f = 1.  Every block starts in equilibrium: a run with constant inputs stays flat.
 
 Load sharing (our rule; the frequency does not depend on it): one shared governor
-integral, see :mod:`wtcontrol.plants.island`.
+integral, see :mod:`wtcontrol.models.plants.island`.
 """
 
 from __future__ import annotations
@@ -86,7 +86,26 @@ TABLE_6_1: dict[int, tuple[float, float]] = {
 
 @dataclass(frozen=True)
 class IslandCase:
-    """Which hydro units run, with their data, and the load of one island case."""
+    """Which hydro units run, with their data, and the load of one island case.
+
+    Parameters
+    ----------
+    name : str
+        The case's name (``"22%"``, ``"36%"``).
+    description : str
+        One line on the case, with its thesis section.
+    units : tuple of (int, HydroParams)
+        The running units: number (1-6, distinct) and data.
+    p_load_MW : float
+        The island load [MW], not negative.
+    q_load_Mvar : float
+        The reactive load [Mvar] (recorded; voltage and reactive power are not modelled).
+
+    Raises
+    ------
+    ParameterError
+        For unit numbers that are not distinct numbers 1-6, or a negative load.
+    """
 
     name: str
     description: str
@@ -104,6 +123,7 @@ class IslandCase:
 
     @property
     def unit_numbers(self) -> tuple[int, ...]:
+        """The running units' numbers, in order."""
         return tuple(i for i, _ in self.units)
 
     @property
@@ -117,7 +137,19 @@ class IslandCase:
         return sum(hp.kinetic_energy_MWs for _, hp in self.units)
 
     def with_hydro(self, **changes: Any) -> IslandCase:
-        """The same case with ``changes`` applied to every unit (e.g. ``kp=2.0``, ``t_w=2.0``)."""
+        """The same case with ``changes`` applied to every unit.
+
+        Parameters
+        ----------
+        **changes : float
+            Fields of :class:`~wtcontrol.models.plants.hydro.HydroParams` (e.g. ``kp=2.0``,
+            ``t_w=2.0``).
+
+        Returns
+        -------
+        IslandCase
+            The new case.
+        """
         units = tuple((i, hp.replace(**changes)) for i, hp in self.units)
         return replace(self, units=units)
 
@@ -125,8 +157,24 @@ class IslandCase:
 def island_case(case: str | IslandCase = "22%", hydro: HydroParams | None = None) -> IslandCase:
     """The island of Sec. 6.1 (``"22%"``) or of Sec. 6.5 (``"36%"``, G2 and G5 out).
 
-    ``hydro`` gives the governor, servo and water-column data common to all units (default
-    :class:`HydroParams`); rating and inertia come from Table 6.1.
+    Parameters
+    ----------
+    case : str or IslandCase, optional
+        ``"22%"`` or ``"36%"``; an :class:`IslandCase` is returned as it is.
+    hydro : HydroParams, optional
+        The governor, servo and water-column data common to all units (default
+        :class:`~wtcontrol.models.plants.hydro.HydroParams`); rating and inertia come from
+        Table 6.1.
+
+    Returns
+    -------
+    IslandCase
+        The case: 22 %: G1-G6, 203 MW + 99 Mvar; 36 %: G1, G3, G4, G6, 143 MW + 70 Mvar.
+
+    Raises
+    ------
+    ParameterError
+        For another case name.
     """
     if isinstance(case, IslandCase):
         return case
@@ -153,13 +201,35 @@ def tuned_case(case: str | IslandCase = "22%", t_w: float | None = None,
                ) -> tuple[IslandCase, IslandParams]:
     """The island case with a new water starting time and/or inertia, governor gains retuned.
 
-    Every unit gets ``t_w`` [s] (default: unchanged) and its inertia constant H multiplied by
-    ``inertia_scale`` [-]; then K_p (every unit) and the shared K_i (``isl_ki``) are recomputed
-    by :func:`~wtcontrol.plants.hydro.kundur_gains` for that T_w and the case's mechanical
-    starting time M = 2 E_k / sum S (5.26 s for "22%" at the default inertia; 5.07 s for
-    "36%").  K_d and T_d are kept.  Returns ``(case, island_params)`` for
-    :func:`build_island`.  (Setting ``t_w`` alone, without the gains, warns: the island is
-    then mistuned.)
+    Every unit gets ``t_w`` and its inertia constant H multiplied by ``inertia_scale``;
+    then K_p (every unit) and the shared K_i (``isl_ki``) are recomputed by
+    :func:`~wtcontrol.models.plants.hydro.kundur_gains` for that T_w and the case's
+    mechanical starting time M = 2 E_k / sum S (5.26 s for "22%" at the default inertia;
+    5.07 s for "36%").  K_d and T_d are kept.  (Setting ``t_w`` alone, without the gains,
+    warns: the island is then mistuned.)
+
+    Parameters
+    ----------
+    case : str or IslandCase, optional
+        The island case (:func:`island_case`).
+    t_w : float, optional
+        The water starting time of every unit [s]; default unchanged.
+    inertia_scale : float, optional
+        The factor on every unit's H [-], positive.
+    island_params : IslandParams, optional
+        The island parameters to retune K_i in; default ``IslandParams()``.
+
+    Returns
+    -------
+    case : IslandCase
+        The retuned case.
+    island_params : IslandParams
+        The island parameters with the new K_i; pass both to :func:`build_island`.
+
+    Raises
+    ------
+    ParameterError
+        If ``inertia_scale`` is not positive or T_w is outside the tuning rule's range.
     """
     ic = island_case(case)
     if not (math.isfinite(inertia_scale) and inertia_scale > 0):
@@ -216,12 +286,12 @@ def build_island(turbine_cfg: TurbineConfig | None = None, regulator="mppt",
         ``"aggregated"`` (the thesis's, Sec. 3.3): one turbine scaled to the farm.
         ``"individual"``: ``n_turbines`` turbines (default the farm's 20), each with its own
         controllers, regulator and wind input ``t{k}_v`` (see
-        :mod:`wtcontrol.farm` for what each measures); every turbine is the
+        :mod:`wtcontrol.models.farm` for what each measures); every turbine is the
         thesis turbine in per unit on the base farm MVA / n (3.075 MVA for 20), so the farm
         stays 61.5 MVA for any count.  Signals, states and parameters of turbine k carry
         the prefix ``t{k}_`` (``t3_omega``, ``t3_pitch_kp``); ``P_wind`` is the sum.
     n_turbines : int, optional
-        Turbines of the individual farm (default :data:`wtcontrol.wind.N_TURBINES`, 20).
+        Turbines of the individual farm (default :data:`wtcontrol.models.wind.N_TURBINES`, 20).
 
     Returns
     -------
@@ -361,7 +431,7 @@ def island_inputs(asm: Assembly, v, P_load=None, **on) -> dict[str, Any]:
     v : float, WindSeries, tuple of arrays, dict, CoherentWind or list
         Wind speed [m/s]: a constant, a series, a ``(t, values)`` pair or
         ``{"steps": [(t0, v0), ...]}``.  For an individual farm (``farm="individual"``) also
-        a :class:`~wtcontrol.wind.CoherentWind` (turbine k gets its column
+        a :class:`~wtcontrol.models.wind.CoherentWind` (turbine k gets its column
         ``rotor[:, k-1]``) or a list (not a tuple: that is a ``(t, values)`` pair) of one
         wind per turbine; one wind is then seen by every turbine.  For the aggregated farm a
         ``CoherentWind`` gives its farm mean.
@@ -412,10 +482,32 @@ def island_equilibrium(asm: Assembly, u0: Mapping[str, float], params: Mapping[s
     per-unit loading L = (P_load - P_wind) / sum(S_i on_i): gate g = x_w = z_gov = L, derivative
     filter 0.  A tripped unit (on = 0) sits with its gate at g_min.
 
-    Returns ``(x0, op)``: the state vector in ``asm.state_names`` order and the operating
-    point (turbine quantities, ``P_wind``, ``P_load``, ``loading``, ``P_h{i}``).  An
-    individual farm: each turbine's equilibrium at its own ``t{k}_v(0)`` (quantities
+    An individual farm: each turbine's equilibrium at its own ``t{k}_v(0)`` (quantities
     ``t{k}_omega`` ...), P_wind = S_turbine sum_k P_g,k.
+
+    Parameters
+    ----------
+    asm : Assembly
+        The island (:func:`build_island`).
+    u0 : mapping of str to float
+        The inputs at t = 0: ``v`` [m/s] (or each turbine's ``t{k}_v``), ``P_load`` [MW],
+        and ``on_h{i}`` (0 or 1, default 1) where units can trip.
+    params : mapping of str to Any
+        The system's merged parameters.
+
+    Returns
+    -------
+    x0 : numpy.ndarray
+        The state vector in ``asm.state_names`` order.
+    op : dict of str to float
+        The operating point: the turbine quantities, ``P_wind`` [MW], ``P_load`` [MW],
+        ``loading`` [pu of the connected rating], ``P_h{i}`` [MW].
+
+    Raises
+    ------
+    ParameterError
+        If ``on_h{i}`` is not 0 or 1, no unit is connected, or the hydro loading is
+        outside a gate range or the shared integral's limits.
     """
     regulator = asm.meta.get("user_regulator") or asm.meta["regulator"]
     if asm.meta.get("farm", "aggregated") == "aggregated":
@@ -469,9 +561,32 @@ def linearize_island(asm: Assembly, u0: Mapping[str, float], params: Mapping[str
                      fused: bool = True):
     """Linearise the island at its equilibrium for inputs ``u0``.
 
-    Returns ``(lin, x0, op)``: a named ``control.StateSpace`` (``copy_names=True``) of the
-    fused ``nlsys`` (``fused=False``: of python-control's interconnected system), the
-    equilibrium state and the operating point.
+    Parameters
+    ----------
+    asm : Assembly
+        The island (:func:`build_island`).
+    u0 : mapping of str to float
+        The inputs at the operating point (``on_h{i}`` default 1; every other input must
+        be given).
+    params : mapping of str to Any, optional
+        Parameter overrides.
+    fused : bool, optional
+        Linearise the fused ``nlsys`` (True) or python-control's interconnected system.
+
+    Returns
+    -------
+    lin : control.StateSpace
+        The linearisation, with the system's state, input and output names
+        (``copy_names=True``).
+    x0 : numpy.ndarray
+        The equilibrium state.
+    op : dict of str to Any
+        The operating point (:func:`island_equilibrium`).
+
+    Raises
+    ------
+    ParameterError
+        For a missing input, an unknown parameter or an infeasible operating point.
     """
     prm = asm.check_params(dict(params or {}))
     u = {n: float(u0[n]) if n in u0 else (1.0 if n.startswith("on_h") else math.nan)

@@ -74,9 +74,26 @@ __all__ = [
 
 
 def resolve_regulator(regulator) -> str | UserRegulator:
-    """One of :data:`REGULATORS`, or a user's regulator: a python-control system
-    (``StateSpace``, ``TransferFunction``, ``NonlinearIOSystem``), a :class:`UserRegulator`
-    or ``"module:factory"`` naming an importable factory that returns one."""
+    """The regulator a ``regulator=`` argument names.
+
+    Parameters
+    ----------
+    regulator : str, control.InputOutputSystem or UserRegulator
+        One of :data:`REGULATORS`, a python-control system (``StateSpace``,
+        ``TransferFunction``, ``NonlinearIOSystem``), a :class:`UserRegulator`, or
+        ``"module:factory"`` naming an importable factory that returns one.
+
+    Returns
+    -------
+    str or UserRegulator
+        The name of a built-in regulator, or the user's regulator block.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name; :class:`RegulatorError` for a system that cannot be plugged
+        in.
+    """
     if isinstance(regulator, str):
         if regulator in REGULATORS:
             return regulator
@@ -88,7 +105,18 @@ def resolve_regulator(regulator) -> str | UserRegulator:
 
 
 def regulator_label(regulator) -> str:
-    """The regulator's name in system names and results tables."""
+    """The regulator's name in system names and results tables.
+
+    Parameters
+    ----------
+    regulator : str or UserRegulator
+        A resolved regulator (:func:`resolve_regulator`).
+
+    Returns
+    -------
+    str
+        The name, or the user's regulator's label.
+    """
     return regulator.label if isinstance(regulator, UserRegulator) else str(regulator)
 
 
@@ -101,7 +129,21 @@ def _reads(regulator, signal: str) -> bool:
 
 @dataclass(frozen=True)
 class Monitor:
-    """A model failure to watch for: ``state`` falling below / rising above ``threshold``."""
+    """A model failure to watch for: ``state`` falling below / rising above ``threshold``.
+
+    Parameters
+    ----------
+    state : str
+        The state watched (an assembly state name, e.g. ``"rotor_omega"``).
+    threshold : float
+        The threshold, in the state's unit.
+    direction : int
+        -1: report when the state falls below the threshold, +1: when it rises above.
+    kind : str
+        The failure's status in results (``"stall"``, ``"frequency collapse"``, ...).
+    message : str
+        What it means, for the event's message.
+    """
 
     state: str
     threshold: float
@@ -112,7 +154,37 @@ class Monitor:
 
 @dataclass
 class Assembly:
-    """A closed loop made of wtcontrol blocks, connected by signal name."""
+    """A closed loop made of wtcontrol blocks, connected by signal name.
+
+    Made by the builders (:func:`build_turbine`,
+    :func:`~wtcontrol.models.island.build_island`,
+    :func:`~wtcontrol.models.blackstart.build_black_start`).  On creation the blocks'
+    parameters are merged into ``params`` (each key owned by one block) and the signal
+    layout is built.
+
+    Parameters
+    ----------
+    name : str
+        The system's name.
+    blocks : list of control.NonlinearIOSystem
+        The blocks.
+    inputs : list of str
+        The external inputs (signal names), in order.
+    outputs : list of str
+        The signals reported as outputs.
+    equilibrium : callable
+        ``equilibrium(u0, params) -> (x0, op)``: the state at the inputs ``u0`` and the
+        operating point's values by name.
+    meta : dict of str to Any, optional
+        What the builder records (configuration, regulator, case, hooks).
+    monitors : list of Monitor, optional
+        The model failures watched during a simulation.
+
+    Raises
+    ------
+    AssemblyError
+        If two blocks define the same parameter or an output is produced by no block.
+    """
 
     name: str
     blocks: list
@@ -205,8 +277,20 @@ class Assembly:
 
     # -- evaluation on either form (compiled, or plain Python for a user's nlsys) ----------
     def eval_outputs(self, x, u, p, w) -> None:
-        """Fill the work array ``w`` with every signal at state ``x``, inputs ``u``, packed
-        parameters ``p``."""
+        """Fill the work array ``w`` with every signal, compiled where possible.
+
+        Parameters
+        ----------
+        x : array_like
+            The state, in the order of :attr:`state_names`.
+        u : array_like
+            The external inputs, in the order of ``inputs``.
+        p : numpy.ndarray
+            The packed parameters (``layout.pack_params``).
+        w : numpy.ndarray
+            Output buffer: every signal, in layout order (:meth:`signal_index`), written in
+            place.
+        """
         x, u = np.asarray(x, float), np.asarray(u, float)
         if self.layout.compilable:
             self.fast.outputs(x, u, p, w)
@@ -214,7 +298,21 @@ class Assembly:
             self.layout.outputs_into(x, u, p, w)
 
     def eval_rhs(self, x, u, p, w, dx) -> None:
-        """dx/dt at state ``x``, inputs ``u``, packed parameters ``p``."""
+        """The state derivative dx/dt, compiled where possible.
+
+        Parameters
+        ----------
+        x : array_like
+            The state, in the order of :attr:`state_names`.
+        u : array_like
+            The external inputs, in the order of ``inputs``.
+        p : numpy.ndarray
+            The packed parameters (``layout.pack_params``).
+        w : numpy.ndarray
+            Work array of every signal, overwritten.
+        dx : numpy.ndarray
+            Output buffer: the derivative, written in place.
+        """
         # the compiled rhs takes contiguous arrays only (FusedSystem.rhs is rhs_c)
         x, u = np.ascontiguousarray(x, float), np.ascontiguousarray(u, float)
         if self.layout.compilable:
@@ -223,7 +321,28 @@ class Assembly:
             self.layout.rhs_into(x, u, p, w, dx)
 
     def outputs_grid(self, T, X, tu, U, p, sig_idx) -> np.ndarray:
-        """Signals ``sig_idx`` at every time of ``T`` (states ``X``), inputs interpolated."""
+        """Some signals at every time of a solution, the inputs interpolated linearly.
+
+        Parameters
+        ----------
+        T : numpy.ndarray
+            The times [s].
+        X : numpy.ndarray
+            The states, one column per time.
+        tu : numpy.ndarray
+            The input grid's times [s] (:func:`~wtcontrol.simulation.prepare_inputs`).
+        U : numpy.ndarray
+            The inputs on ``tu``, one row per input.
+        p : numpy.ndarray
+            The packed parameters.
+        sig_idx : numpy.ndarray
+            The signals' indices (:meth:`signal_index`).
+
+        Returns
+        -------
+        numpy.ndarray
+            One row per signal, one column per time.
+        """
         w = np.zeros(self.layout.nw)
         if self.layout.compilable:
             return self.fast.outputs_grid(T, np.ascontiguousarray(X), tu, U, p, w, sig_idx)
@@ -238,12 +357,34 @@ class Assembly:
 
     def start(self, u0: dict[str, float], params: dict[str, Any],
               given: dict[str, Any] | None = None):
-        """The equilibrium at the inputs ``u0`` and the parameters to run from it:
-        ``(x0, op, params)``.
+        """The equilibrium at the inputs ``u0`` and the parameters to run from it.
 
         With a user's regulator its references ``user_ref_<signal>`` are set to the
         signals' values at the equilibrium (the regulator acts on deviations from the
         operating point at t = 0); giving one in ``given`` is an error.
+
+        Parameters
+        ----------
+        u0 : dict of str to float
+            The inputs at t = 0, by name.
+        params : dict of str to Any
+            The merged parameters (:meth:`check_params`).
+        given : dict of str to Any, optional
+            The parameters the caller set.
+
+        Returns
+        -------
+        x0 : numpy.ndarray
+            The equilibrium state.
+        op : dict of str to Any
+            The operating point's values by name (and ``regulator_refs``).
+        params : dict of str to Any
+            The parameters with the regulator's references set.
+
+        Raises
+        ------
+        RegulatorError
+            If ``given`` sets a regulator reference.
         """
         reg = self.meta.get("user_regulator")
         x0, op = self.equilibrium(u0, params)
@@ -259,9 +400,32 @@ class Assembly:
 
     def bind_refs(self, x0, u0: dict[str, float], params: dict[str, Any],
                   given: dict[str, Any] | None = None) -> dict[str, Any]:
-        """``params`` with a user's regulator's references ``user_ref_<signal>`` set to the
-        signals' values at state ``x0`` and inputs ``u0`` (those in ``given`` are kept: a
-        run from a given state may carry the references of the point it left)."""
+        """Set a user's regulator's references to the signals' values at a state.
+
+        Parameters
+        ----------
+        x0 : array_like
+            The state.
+        u0 : dict of str to float
+            The inputs, by name.
+        params : dict of str to Any
+            The merged parameters.
+        given : dict of str to Any, optional
+            Parameters whose references are kept as they are (a run from a given state may
+            carry the references of the point it left).
+
+        Returns
+        -------
+        dict of str to Any
+            ``params`` with ``user_ref_<signal>`` set; ``params`` itself without a user's
+            regulator.
+
+        Raises
+        ------
+        RegulatorError
+            If the references do not settle (a signal that depends on the regulator's
+            output).
+        """
         reg = self.meta.get("user_regulator")
         if reg is None:
             return params
@@ -283,10 +447,29 @@ class Assembly:
 
     @property
     def state_names(self) -> list[str]:
+        """The state names in the order of the state vector (``<block>_<state>``)."""
         return self.layout.state_names
 
     def check_params(self, params: dict[str, Any] | None) -> dict[str, Any]:
-        """Merged parameters; unknown keys are an error (python-control ignores them)."""
+        """The blocks' parameters with the overrides; unknown keys are an error.
+
+        Parameters
+        ----------
+        params : dict of str to Any or None
+            Overrides by key (python-control would ignore unknown ones silently).
+
+        Returns
+        -------
+        dict of str to Any
+            Every parameter of the system, with a user regulator's factory matrices
+            rebuilt for its arguments.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown key (naming the closest known keys) or an override the builder
+            rejects.
+        """
         params = dict(params or {})
         check_params(params, self.params, self.name)
         hook = self.meta.get("check_overrides")
@@ -300,6 +483,23 @@ class Assembly:
         return out
 
     def signal_index(self, name: str) -> int:
+        """The index of a signal in the work array.
+
+        Parameters
+        ----------
+        name : str
+            The signal's name.
+
+        Returns
+        -------
+        int
+            Its index in the layout's signal vector.
+
+        Raises
+        ------
+        KeyError
+            Naming the signals, if there is no such signal.
+        """
         try:
             return self.layout.sig_index[name]
         except KeyError:
@@ -307,6 +507,23 @@ class Assembly:
                            f"{sorted(n for n in self.layout.signal_names if n)}") from None
 
     def state_index(self, name: str) -> int:
+        """The index of a state in the state vector.
+
+        Parameters
+        ----------
+        name : str
+            The state's name (``<block>_<state>``).
+
+        Returns
+        -------
+        int
+            Its index.
+
+        Raises
+        ------
+        KeyError
+            Naming the states, if there is no such state.
+        """
         try:
             return self.layout.state_names.index(name)
         except ValueError:
@@ -426,8 +643,29 @@ DATASHEET_KEYS = ("rated_power", "rated_rotor_speed", "rated_rotor_speed_rpm", "
 
 def turbine_config_from_mapping(data: dict[str, Any], where: str = "<mapping>",
                                 base_dir=None) -> TurbineConfig:
-    """Build a :class:`TurbineConfig` from a parsed TOML mapping (see
-    :func:`load_turbine_toml` for the layout); every unknown key is an error."""
+    """Build a :class:`TurbineConfig` from a parsed TOML mapping; unknown keys are errors.
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The turbine file's tables (layout in :func:`load_turbine_toml`).
+    where : str, optional
+        Where the mapping comes from, for the error messages.
+    base_dir : pathlib.Path, optional
+        The folder a c_p table's file name is resolved against.
+
+    Returns
+    -------
+    TurbineConfig
+        The configuration.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown key or section, a section that is not a table, an unknown speed
+        curve, a pitch rate given twice, or a value of the wrong type or out of range; the
+        message names ``where``.
+    """
     allowed = set(_TOML_SECTIONS) | {"aero", "farm", "name", "description"}
     unknown = sorted(set(data) - allowed)
     if unknown:
@@ -529,6 +767,27 @@ def optimum_speed_curve(tp: TurbineParams, surface: CpSurface, beta: float,
     raised so that the curve reaches ``omega_max`` at :data:`RATED_SPEED_AT` x ``p_max``:
     the turbine runs at a tip-speed ratio a few per cent above lambda_opt (c_p within
     ~1 % of c_p,max on a flat optimum), and rated power comes at rated speed.
+
+    Parameters
+    ----------
+    tp : TurbineParams
+        The turbine.
+    surface : CpSurface
+        Its c_p surface.
+    beta : float
+        The pitch angle of partial load [deg].
+    omega_min : float
+        The speed curve's lower limit [pu].
+    omega_max : float, optional
+        Its upper limit [pu].
+    p_max : float, optional
+        The power order's limit [pu].
+
+    Returns
+    -------
+    dict of str to float
+        The fields ``k1`` [1/(m/s)], ``k2`` [1/(m/s)^3], ``v1``, ``v2``, ``v3`` [m/s] of
+        :class:`~wtcontrol.core.params.SpeedParams`.
     """
     cp_max, lam_opt = surface.maximum(beta)
     tip = tp.omega_n * tp.radius
@@ -584,7 +843,7 @@ def load_turbine_toml(path) -> TurbineConfig:
     A relative ``table`` path is taken relative to the TOML file.  ``path`` may be the
     name of a shipped turbine (:func:`shipped_turbines`: ``"IEA-15-240-RWT"``).
 
-    A datasheet ``[turbine]`` (:class:`~wtcontrol.params.TurbineDatasheet`: ROSCO's
+    A datasheet ``[turbine]`` (:class:`~wtcontrol.core.params.TurbineDatasheet`: ROSCO's
     ``rated_power`` [W], ``rated_rotor_speed`` [rad/s] or ``rated_rotor_speed_rpm``,
     ``v_rated``, ``v_min``, ``v_max`` [m/s], ``rotor_inertia`` [kg m^2],
     ``max_pitch_rate`` [rad/s], plus ``rotor_radius`` [m], ``gearbox_ratio``,
@@ -626,16 +885,32 @@ def load_turbine_toml(path) -> TurbineConfig:
 
 
 def shipped_turbines() -> list[str]:
-    """Names of the turbine files shipped with wtcontrol (``wtcontrol/data/turbines``)."""
+    """Names of the turbine files shipped with wtcontrol (``wtcontrol/data/turbines``).
+
+    Returns
+    -------
+    list of str
+        The file names without ``.toml``, sorted (e.g. ``"IEA-15-240-RWT"``).
+    """
     from pathlib import Path
 
     return sorted(p.stem for p in (Path(__file__).parent.parent / "data" / "turbines").glob("*.toml"))
 
 
 def turbine_file(path):
-    """The turbine TOML file ``path``, or the shipped one of that name
-    (``"IEA-15-240-RWT"``, see :func:`shipped_turbines`) when ``path`` is a bare name
-    without suffix that names no file."""
+    """The turbine TOML file ``path``, or the shipped one of that name.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A file, or the name of a shipped turbine (``"IEA-15-240-RWT"``, see
+        :func:`shipped_turbines`): a bare name without suffix that names no file.
+
+    Returns
+    -------
+    pathlib.Path
+        The file (not checked to exist).
+    """
     from pathlib import Path
 
     p = Path(path)
@@ -651,9 +926,27 @@ def _replace(obj, **kw):
 
 
 def regulator_blocks(regulator, cfg: TurbineConfig) -> list:
-    """The regulator blocks for ``regulator`` in :data:`REGULATORS` or a user's regulator
-    (with the measurements it reads: the RoCoF meter for ``dfdt``, the variable set point
-    of Fig. 4.5 for ``P_set``)."""
+    """The regulator blocks of a turbine, with the measurements the regulator reads.
+
+    Parameters
+    ----------
+    regulator : str or UserRegulator
+        One of :data:`REGULATORS` or a user's regulator.
+    cfg : TurbineConfig
+        The turbine, for the regulator's, set point's and RoCoF meter's parameters.
+
+    Returns
+    -------
+    list of control.NonlinearIOSystem
+        MPPT: the zero regulator; f-reg: f-reg; P-reg and c-reg: the regulator and the
+        variable set point of Fig. 4.5; a user's regulator: its block, after the RoCoF
+        meter if it reads ``dfdt`` and the set point if it reads ``P_set``.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown regulator name.
+    """
     if isinstance(regulator, UserRegulator):
         extra = []
         if "dfdt" in regulator.inputs:
@@ -673,7 +966,21 @@ def regulator_blocks(regulator, cfg: TurbineConfig) -> list:
 
 
 def turbine_blocks(cfg: TurbineConfig, regulator) -> list:
-    """The turbine's blocks in a fixed order (states follow this order)."""
+    """The turbine's blocks in a fixed order (states follow this order).
+
+    Parameters
+    ----------
+    cfg : TurbineConfig
+        The turbine.
+    regulator : str, control.InputOutputSystem or UserRegulator
+        The regulator (:func:`resolve_regulator`).
+
+    Returns
+    -------
+    list of control.NonlinearIOSystem
+        Aerodynamics, rotor, converter, speed controller, pitch controller, then the
+        regulator's blocks (:func:`regulator_blocks`).
+    """
     regulator = resolve_regulator(regulator)
     return [
         aerodynamics(cfg.turbine, cfg.surface, farm=cfg.farm),
@@ -759,7 +1066,7 @@ def build_turbine(cfg: TurbineConfig | None = None, regulator="mppt") -> Assembl
         Turbine data, c_p surface and controller parameters (defaults: the thesis's).
     regulator : {"mppt", "f-reg", "p-reg", "c-reg"}, control system or str
         The regulator of Ch. 4 plugged into the speed and pitch controllers, or a user's
-        own (:mod:`wtcontrol.blocks.user`).  With f-reg or c-reg (or a user's regulator
+        own (:mod:`wtcontrol.models.blocks.user`).  With f-reg or c-reg (or a user's regulator
         reading ``f`` or ``dfdt``) the grid frequency ``f`` [pu] is a second input.
 
     Returns
@@ -814,7 +1121,19 @@ def build_turbine(cfg: TurbineConfig | None = None, regulator="mppt") -> Assembl
 
 
 def turbine_monitors(cfg: TurbineConfig) -> list[Monitor]:
-    """A stalled rotor, and the wind falling below cut-in (the turbine shuts down, Sec. 5.2)."""
+    """A stalled rotor, and the wind falling below cut-in (the turbine shuts down, Sec. 5.2).
+
+    Parameters
+    ----------
+    cfg : TurbineConfig
+        The turbine, for its stall speed and cut-in wind speed.
+
+    Returns
+    -------
+    list of Monitor
+        ``stall`` (rotor speed below ``omega_stall``) and ``shutdown`` (wind below
+        ``v_cut_in``).
+    """
     return [
         Monitor("rotor_omega", cfg.turbine.omega_stall, -1, "stall",
                 "rotor speed collapsed below the stall threshold"),
@@ -844,9 +1163,36 @@ def turbine_equilibrium(v: float, params: dict[str, Any], regulator: str = "mppt
       (P_head = 0: the gated pitch leak is off, so there is no steady speed error);
     * minimum speed: omega = omega_min where the curve asks for less.
 
-    Returns the state vector (in ``state_names`` order; with ``as_dict`` a dict of every
-    turbine-side state value by state name) and a dict of operating-point quantities
-    (omega, beta, P_g, c_p, lam, branch).
+    Parameters
+    ----------
+    v : float
+        The wind speed [m/s], positive.
+    params : dict of str to Any
+        The system's merged parameters.
+    regulator : str or UserRegulator, optional
+        The regulator (its states are at rest).
+    f : float, optional
+        The grid frequency [pu]; 1 with a frequency-reading regulator.
+    state_names : list of str, optional
+        The order of the state vector; default every turbine-side state.
+    as_dict : bool, optional
+        Return the states as a dict by name instead of a vector.
+
+    Returns
+    -------
+    x : numpy.ndarray or dict of str to float
+        The state vector in ``state_names`` order, or with ``as_dict`` every turbine-side
+        state value by state name.
+    op : dict of str to Any
+        The operating point: ``v`` [m/s], ``omega`` [pu], ``beta`` [deg], ``P_g`` [pu],
+        ``lam`` [-], ``c_p`` [-], ``branch`` (``"partial load"``,
+        ``"speed limit"``, ``"full load"`` or ``"minimum speed"``).
+
+    Raises
+    ------
+    ParameterError
+        For a wind speed that is not positive, below cut-in or too strong to limit, or a
+        frequency-reading regulator off nominal frequency.
     """
     if not math.isfinite(v) or v <= 0:
         raise ParameterError(f"equilibrium: wind speed must be positive, got {v!r} m/s")

@@ -15,7 +15,7 @@ order, Fig. 4.1) and ``beta_aux`` (the pitch command, Fig. 4.2).
 Rules (checked when the regulator is made and when it is plugged in; each error names
 the signal):
 
-* **Names.**  Input names are signals of :mod:`wtcontrol.signals`; output names are the
+* **Names.**  Input names are signals of :mod:`wtcontrol.core.signals`; output names are the
   injection points :data:`INJECTIONS`.  A name may carry its unit in brackets,
   ``"f [pu]"``; a unit that differs from the table's is an error.  An input that is not a
   published signal, an output that is not an injection point (it would be unused), an
