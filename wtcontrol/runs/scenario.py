@@ -439,7 +439,7 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
     dict
         ``name``, ``scenario``, ``status``, ``events``, ``t_end_s`` and ``metrics`` (energy,
         frequency nadir and zenith, standard deviation, time outside 49.9-50.1 Hz, pitch
-        travel and more: :func:`wtcontrol.metrics.summary`); with ``traces`` also
+        travel and more: :func:`wtcontrol.analysis.metrics.summary`); with ``traces`` also
         ``result``.
 
     Raises
@@ -512,7 +512,7 @@ def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: b
              progress: bool = True, desc: str = "cases") -> list[dict[str, Any]]:
     """Run independent scenarios in parallel processes (all cores by default), with a
     progress bar on a terminal (none when the output is piped:
-    :func:`wtcontrol.progress.bar`); results in the order given."""
+    :func:`wtcontrol.runtime.progress.bar`); results in the order given."""
     import os
     from concurrent.futures import as_completed
 

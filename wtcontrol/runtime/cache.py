@@ -4,7 +4,7 @@ Everything lives in one versioned folder per *source fingerprint*, outside the p
 (an installed package is never written to)::
 
     <root>/v1-<fingerprint>/numba/    numba's on-disk cache of every kernel
-    <root>/v1-<fingerprint>/fused/    the generated fused modules (wtcontrol.fused)
+    <root>/v1-<fingerprint>/fused/    the generated fused modules (wtcontrol.engine.fused)
     <root>/v1-<fingerprint>/<kind>/   any other cache (e.g. coherent wind fields)
 
 ``<root>`` is ``$WTCONTROL_CACHE`` if set, else ``$XDG_CACHE_HOME/wtcontrol``, else

@@ -44,9 +44,9 @@ class SimulationError(WtcontrolError, RuntimeError):
     exit_code = EXIT_INPUT
 
 
-#: the compiled Dormand-Prince 5(4) (:func:`wtcontrol.fused.dp5`)
+#: the compiled Dormand-Prince 5(4) (:mod:`wtcontrol.engine.integrators.dp5`)
 DP5_METHOD = "DP5"
-#: the compiled Bogacki-Shampine 3(2) (:mod:`wtcontrol.bs23`)
+#: the compiled Bogacki-Shampine 3(2) (:mod:`wtcontrol.engine.integrators.bs23`)
 BS23_METHOD = "BS23"
 #: the compiled integrator of the fast path (see :class:`SolverPolicy`)
 COMPILED_METHOD = BS23_METHOD
@@ -55,7 +55,7 @@ COMPILED_METHOD = BS23_METHOD
 #: fifth order takes half BS23's steps (``benchmarks/bench_farm.py``; the wall times by
 #: farm size are in ``benchmarks/README.md``)
 DP5_FROM_TURBINES = 10
-#: the compiled linearly implicit integrator (Rosenbrock-W, :mod:`wtcontrol.rosenbrock`)
+#: the compiled linearly implicit integrator (Rosenbrock-W, :mod:`wtcontrol.engine.integrators.rosenbrock`)
 ROSENBROCK_METHOD = "ROS34PW2"
 COMPILED_METHODS = (DP5_METHOD, BS23_METHOD, ROSENBROCK_METHOD)
 #: scipy methods that get the compiled finite-difference Jacobian on the fast path
@@ -400,7 +400,7 @@ class Result(ct.TimeResponseData):
         Returns
         -------
         str
-            The name with its unit from :mod:`wtcontrol.signals` (``f`` -> ``f_pu``,
+            The name with its unit from :mod:`wtcontrol.core.signals` (``f`` -> ``f_pu``,
             ``v`` -> ``v_m_per_s``); a state named ``block_signal`` takes the unit of that
             signal (``rotor_omega`` -> ``rotor_omega_pu``); dimensionless signals, derived
             names that carry a unit already (``f_Hz``) and internal states of no published
@@ -594,7 +594,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
              x0: np.ndarray | None = None, path: str = "fast",
              policy: SolverPolicy | None = None, t_out: np.ndarray | None = None,
              monitors: bool = True) -> Result:
-    """Simulate an :class:`~wtcontrol.systems.Assembly` from ``t = 0`` to ``t_end`` [s].
+    """Simulate an :class:`~wtcontrol.models.turbine.Assembly` from ``t = 0`` to ``t_end`` [s].
 
     Parameters
     ----------
