@@ -15,8 +15,8 @@ Paths: ``"fast"`` (default) -- the compiled fused right-hand side integrated by 
 compiled DP5 integrator (or by SciPy's ``solve_ivp`` with the compiled Jacobian, for a named
 SciPy method); ``"fused"`` -- the fused ``control.nlsys`` through
 ``control.input_output_response``; ``"interconnect"`` -- python-control's interconnected
-system, the reference the others are tested against.  A 600-s island run takes ~0.05 s on
-the fast path and ~30 s on the interconnect (``benchmarks/bench_island.py``).
+system, the reference the others are tested against and by far the slowest
+(``benchmarks/bench_island.py`` times the paths; its figures are in ``benchmarks/README.md``).
 """
 
 from __future__ import annotations
