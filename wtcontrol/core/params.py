@@ -223,6 +223,15 @@ class ParamSet:
         ------
         ParameterError
             For an unknown name or a value outside its range.
+
+        Examples
+        --------
+        >>> PitchParams().replace(beta0=3.3).beta0
+        3.3
+        >>> PitchParams().replace(beta0=99.0)
+        Traceback (most recent call last):
+        ...
+        wtcontrol.core.params.ParameterError: [pitch]: pitch.beta0 = 99.0 deg is out of range ...
         """
         return type(self).from_mapping({**self.as_dict(), **changes}, where=f"[{self.prefix}]")
 
@@ -557,6 +566,15 @@ def speed_curve_coefficients(k1: float, k2: float, v: tuple[float, float, float]
     ------
     ParameterError
         If ``v`` is not three distinct speeds.
+
+    Examples
+    --------
+    SIMPOW's default curve (Sec. 3.6.1) passes through omega = v / 12 at P = (v / 12)^3:
+
+    >>> a0, a1, a2 = speed_curve_coefficients(1 / 12, 1 / 12**3, (6.0, 9.0, 12.0))
+    >>> p = (9.0 / 12) ** 3
+    >>> round(float(a0 + a1 * p + a2 * p**2), 9)
+    0.75
     """
     vv = np.asarray(v, dtype=float)
     if vv.shape != (3,) or len(set(vv.tolist())) != 3:
@@ -687,7 +705,8 @@ class PitchParams(ParamSet):
         "headroom (0 = pure PI as in Fig. 3.6). The speed and pitch PIs integrate the same "
         "domega, so with a pure PI every pitch between beta0 and the limits is an "
         "equilibrium below rated power and the blades stay pitched after a gust above rated "
-        "wind (measured: 4.8 deg and 92 % power at 12 m/s after 13 m/s). The leak acts only "
+        "wind (with a pure PI: 4.8 deg and 92 % power at 12 m/s after a gust to 13 m/s). "
+        "The leak acts only "
         "while P_head > 0 (partial load), so beta returns to beta0 there, and is off at full "
         "load, so omega = omega_max and P = p_max exactly (an always-on leak left 0.8-1.3 % "
         "overspeed and up to 0.13 deg pitch error)", 0.0, 1e5)

@@ -148,6 +148,11 @@ def unit(name: str) -> str:
     ------
     KeyError
         Naming the signal, if it is not in the table.
+
+    Examples
+    --------
+    >>> unit("P_wind"), unit("t3_omega")
+    ('MW', 'pu')
     """
     sig = lookup(name)
     if sig is None:

@@ -301,6 +301,15 @@ def table_surface(lam: np.ndarray, beta: np.ndarray, cp: np.ndarray,
     CpTableError
         If the grid is too small, the shapes do not match, a vector is not increasing or
         a value is not finite.
+
+    Examples
+    --------
+    >>> lam = np.array([4.0, 8.0, 12.0])
+    >>> beta = np.array([0.0, 10.0])
+    >>> cp = np.array([[0.30, 0.10], [0.45, 0.20], [0.35, 0.05]])
+    >>> surface = table_surface(lam, beta, cp, name="demo")
+    >>> surface(8.0, 0.0), surface.lam_range
+    (0.45, (4.0, 12.0))
     """
     lam = np.asarray(lam, float)
     beta = np.asarray(beta, float)

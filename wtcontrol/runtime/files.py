@@ -168,6 +168,11 @@ def json_number(v: Any) -> float:
     float
         The number; NaN for ``null`` (a file that wrote an infinity as ``null`` reads back
         NaN).
+
+    Examples
+    --------
+    >>> json_number("inf"), json_number(None), json_number(2)
+    (inf, nan, 2.0)
     """
     if v is None:
         return math.nan
