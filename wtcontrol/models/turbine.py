@@ -134,9 +134,11 @@ class Monitor:
     Parameters
     ----------
     state : str
-        The state watched (an assembly state name, e.g. ``"rotor_omega"``).
-    threshold : float
-        The threshold, in the state's unit.
+        What is watched: an assembly state (e.g. ``"rotor_omega"``) or an external input
+        (``"v"``).
+    threshold : float or str
+        The threshold in the watched quantity's unit, or the key of the parameter that
+        holds it.
     direction : int
         -1: report when the state falls below the threshold, +1: when it rises above.
     kind : str
