@@ -69,8 +69,36 @@ def _island(t_w: float):
 def mppt_nadirs(t_w: float | None = None, seeds: Iterable[int] = CALIBRATION_SEEDS,
                 kind: str = "normal", duration: float = 600.0,
                 method: str = "coherent") -> dict[int, float]:
-    """Nadir [Hz] of MPPT "0 deg" in the 22 % island per seed (fast path), at ``t_w`` [s]
-    with the gains by :func:`~wtcontrol.models.plants.hydro.kundur_gains` (default: the defaults)."""
+    """Frequency nadir of MPPT at "0 deg" in the 22 % island, per wind seed.
+
+    Each run is 600 s (by default) of the island with the unregulated farm at the thesis's
+    "0 deg" offset (beta0 = -1 deg) on the seed's synthetic wind, on the fast path.
+
+    Parameters
+    ----------
+    t_w : float, optional
+        The water starting time of every hydro unit [s], with the governor gains by
+        :func:`~wtcontrol.models.plants.hydro.kundur_gains`; default: the island's defaults.
+    seeds : iterable of int
+        The wind seeds (default :data:`CALIBRATION_SEEDS`, 0-49).
+    kind : str
+        The wind kind, ``"normal"`` or ``"extreme"``.
+    duration : float
+        The length of each run and wind series [s].
+    method : str
+        The wind synthesis method of :func:`~wtcontrol.models.wind.synthesise`
+        (``"coherent"``, the farm's field, or ``"filter"``).
+
+    Returns
+    -------
+    dict of int to float
+        The nadir [Hz] of each seed's run.
+
+    Raises
+    ------
+    RuntimeError
+        If a run does not end with status ``"ok"``.
+    """
     from ..core.names import THESIS_OFFSETS
     from ..models.island import build_island, island_inputs
     from ..models.wind import synthesise
@@ -91,13 +119,63 @@ def mppt_nadirs(t_w: float | None = None, seeds: Iterable[int] = CALIBRATION_SEE
 
 def median_nadir(t_w: float | None = None, seeds: Iterable[int] = CALIBRATION_SEEDS,
                  **kw: Any) -> float:
-    """Median over ``seeds`` of :func:`mppt_nadirs` [Hz]."""
+    """Median over the seeds of the MPPT "0 deg" island nadir of :func:`mppt_nadirs`.
+
+    Parameters
+    ----------
+    t_w : float, optional
+        The water starting time of every hydro unit [s]; default: the island's defaults.
+    seeds : iterable of int
+        The wind seeds (default :data:`CALIBRATION_SEEDS`).
+    **kw : Any
+        Further arguments of :func:`mppt_nadirs` (``kind``, ``duration``, ``method``).
+
+    Returns
+    -------
+    float
+        The median nadir [Hz].
+
+    Raises
+    ------
+    RuntimeError
+        If a run does not end with status ``"ok"``.
+    """
     return float(np.median(list(mppt_nadirs(t_w, seeds, **kw).values())))
 
 
 def calibrate(seeds: Sequence[int] = CALIBRATION_SEEDS, target: float = ANCHOR["target_Hz"],
               bracket: tuple[float, float] = (1.0, 3.0), xtol: float = 1e-3) -> dict[str, Any]:
-    """T_w [s] at which the median MPPT "0 deg" nadir over ``seeds`` is ``target`` [Hz]."""
+    """The water starting time at which the median MPPT "0 deg" nadir is the anchor's.
+
+    Brent's method on ``median_nadir(T_w) - target`` over the bracket (see the module's
+    Method).
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        The wind seeds of the median (default :data:`CALIBRATION_SEEDS`).
+    target : float
+        The median nadir to reach [Hz] (default 49.6 Hz, thesis Sec. 6.3.1: :data:`ANCHOR`).
+    bracket : tuple of float
+        The T_w interval searched [s].
+    xtol : float
+        The tolerance on T_w [s].
+
+    Returns
+    -------
+    dict
+        ``t_w_s`` the water starting time found [s], ``median_nadir_Hz`` and
+        ``nadir_5_95_Hz`` (the 5th and 95th percentiles) of the seeds' nadirs there,
+        ``n_seeds``, ``target_Hz``, ``evaluations`` (the (T_w, median nadir) pairs tried) and
+        ``nadirs`` (seed to nadir [Hz] at the T_w found).
+
+    Raises
+    ------
+    ValueError
+        If the median nadir minus ``target`` has the same sign at both ends of ``bracket``.
+    RuntimeError
+        If a run does not end with status ``"ok"``.
+    """
     from scipy.optimize import brentq
 
     seeds = list(seeds)
@@ -117,11 +195,30 @@ def calibrate(seeds: Sequence[int] = CALIBRATION_SEEDS, target: float = ANCHOR["
 
 
 def reference_seeds(t_w: float | None = None) -> dict[str, Any]:
-    """The representative reference seeds: per kind, the median seed
-    (:func:`~wtcontrol.models.wind.median_seed`) of the MPPT "0 deg" nadir over the 50 seeds (normal
-    0-49, extreme 100-149).  A normal seed qualifies only if its single-turbine series
-    (``normal_turbine``) stays in the normal band; otherwise the qualifying seed nearest the
-    median is taken."""
+    """The representative reference seeds: per wind kind, the median seed of the MPPT nadir.
+
+    Per kind, the median seed (:func:`~wtcontrol.models.wind.median_seed`) of the MPPT
+    "0 deg" island nadir over the 50 candidates (normal 0-49, extreme 100-149).  A normal seed
+    qualifies only if its single-turbine series (``farm=False``) stays in the normal band;
+    otherwise the qualifying seed nearest the median is taken.
+
+    Parameters
+    ----------
+    t_w : float, optional
+        The water starting time of every hydro unit [s]; default: the island's defaults.
+
+    Returns
+    -------
+    dict
+        Per kind (``"normal"``, ``"extreme"``): ``seed`` the seed chosen, ``nadir_Hz`` its
+        nadir, ``median_Hz`` the median nadir and ``median_seed_all`` the median seed before
+        the band check.
+
+    Raises
+    ------
+    RuntimeError
+        If a run does not end with status ``"ok"``.
+    """
     from ..models.wind import SEED_CANDIDATES, WindBandError, median_seed, synthesise
 
     out: dict[str, Any] = {}
@@ -144,7 +241,13 @@ def reference_seeds(t_w: float | None = None) -> dict[str, Any]:
 
 
 def describe() -> str:
-    """One paragraph for reports: knob, anchor, value found."""
+    """One paragraph for reports: the calibration's knob, anchor and the value found.
+
+    Returns
+    -------
+    str
+        The paragraph, with the calibrated T_w [s] and its governor gains.
+    """
     from ..models.plants.hydro import M_22 as m22
     from ..models.plants.hydro import T_W_CALIBRATED, kundur_gains
 

@@ -24,6 +24,21 @@ __all__ = ["Calibration", "energy_at_offset", "calibrate_pitch_offset"]
 
 @dataclass(frozen=True)
 class Calibration:
+    """The pitch offset found by :func:`calibrate_pitch_offset` and the runs that found it.
+
+    Parameters
+    ----------
+    target : float
+        The energy share asked for, 0-1 (thesis Sec. 6.3: 0.95 and 0.80).
+    beta0_deg : float
+        The pitch offset found [deg].
+    energy_share : float
+        The energy of the run at ``beta0_deg`` as a share of the reference run's (0-1).
+    reference_beta0_deg : float
+        The offset of the reference run [deg] (the thesis's "0 deg", beta0 = -1 deg).
+    runs : list of tuple of float
+        The (offset [deg], energy share) pairs tried, in the order tried.
+    """
     target: float  # energy share 0-1
     beta0_deg: float
     energy_share: float
@@ -32,7 +47,30 @@ class Calibration:
 
 
 def energy_at_offset(asm, wind, beta0: float, params: dict | None = None) -> float:
-    """Energy [pu s] of the assembly's P_g over the wind series at pitch offset ``beta0``."""
+    """Energy of an assembly's generator power over a wind series at one pitch offset.
+
+    Parameters
+    ----------
+    asm : Assembly
+        The system simulated (usually ``build_turbine()``); a frequency input, where it has
+        one, is held at 1 pu.
+    wind : WindSeries
+        The wind of the run; the run lasts until its last sample.
+    beta0 : float
+        The pitch offset [deg] (parameter ``pitch_beta0``).
+    params : dict, optional
+        Further parameter overrides of the run.
+
+    Returns
+    -------
+    float
+        The trapezoidal integral of ``P_g`` [pu s].
+
+    Raises
+    ------
+    RuntimeError
+        If the run fails (other than the turbine shutting down below cut-in).
+    """
     from ..simulation.run import simulate
 
     inputs = {"v": wind} | ({"f": 1.0} if "f" in asm.inputs else {})

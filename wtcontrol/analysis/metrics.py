@@ -83,21 +83,82 @@ def _pair(t: object, y: object, name: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def energy(t: object, p: object) -> float:
-    """Trapezoidal integral of ``p`` over ``t`` [unit of p x s]: MW -> MJ (MWs), pu -> pu s."""
+    """Trapezoidal integral of a power trace over time.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], 1-D, strictly increasing, at least two samples.
+    p : array_like
+        Power, one sample per time [MW or pu].
+
+    Returns
+    -------
+    float
+        The energy [unit of p x s]: MJ (MW s) for p in MW, pu s for p in pu.
+
+    Raises
+    ------
+    ValueError
+        If ``t`` or ``p`` is not 1-D and finite, ``t`` is not strictly increasing, or their
+        lengths differ.
+    """
     ta, pa = _pair(t, p, "p")
     return float(np.sum(0.5 * (pa[1:] + pa[:-1]) * np.diff(ta)))
 
 
 def energy_mwh(t: object, p_mw: object) -> float:
-    """Energy [MWh] of a power trace ``p_mw`` [MW] over ``t`` [s]."""
+    """Energy of a power trace in MWh.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], 1-D, strictly increasing.
+    p_mw : array_like
+        Power [MW], one sample per time.
+
+    Returns
+    -------
+    float
+        The trapezoidal integral of ``p_mw`` over ``t`` [MWh].
+
+    Raises
+    ------
+    ValueError
+        If the arrays are not 1-D and finite, ``t`` is not strictly increasing, or their
+        lengths differ.
+    """
     return energy(t, p_mw) / 3600.0
 
 
 def energy_yield(t: object, p: object, t_ref: object, p_ref: object) -> float:
-    """Energy of (t, p) as a fraction (0-1 float) of the reference run's (t_ref, p_ref).
+    """Energy of a run as a fraction of a reference run's energy.
 
-    Tables 6.2-6.3 (energy relative to MPPT at 0 deg).  The two runs should cover the same
-    time span; a mismatch larger than one reference sample step is an error.
+    The yield of Tables 6.2-6.3 (energy relative to MPPT at 0 deg).  The two runs should cover
+    the same time span.
+
+    Parameters
+    ----------
+    t : array_like
+        Time of the run [s], strictly increasing.
+    p : array_like
+        Power of the run [MW or pu].
+    t_ref : array_like
+        Time of the reference run [s], strictly increasing.
+    p_ref : array_like
+        Power of the reference run, in the unit of ``p``.
+
+    Returns
+    -------
+    float
+        The ratio of the two trapezoidal energies (0-1 for a deloaded run against MPPT).
+
+    Raises
+    ------
+    ValueError
+        If an array is malformed (see :func:`energy`), the runs' first or last times differ
+        by more than the reference's largest time step, or the reference energy is not
+        positive.
     """
     ta, _ = _pair(t, p, "p")
     tr, _ = _pair(t_ref, p_ref, "p_ref")
@@ -117,40 +178,131 @@ def energy_yield(t: object, p: object, t_ref: object, p_ref: object) -> float:
 
 
 def nadir(t: object, f: object) -> tuple[float, float]:
-    """(minimum of f, time of its first occurrence [s])."""
+    """Minimum of a frequency trace and the time it is first reached.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], strictly increasing.
+    f : array_like
+        Frequency, one sample per time [Hz].
+
+    Returns
+    -------
+    tuple of float
+        The minimum of ``f`` [unit of f] and the time of its first occurrence [s].
+
+    Raises
+    ------
+    ValueError
+        If the arrays are not 1-D and finite, ``t`` is not strictly increasing, or their
+        lengths differ.
+    """
     ta, fa = _pair(t, f, "f")
     i = int(np.argmin(fa))
     return float(fa[i]), float(ta[i])
 
 
 def zenith(t: object, f: object) -> tuple[float, float]:
-    """(maximum of f, time of its first occurrence [s])."""
+    """Maximum of a frequency trace and the time it is first reached.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], strictly increasing.
+    f : array_like
+        Frequency, one sample per time [Hz].
+
+    Returns
+    -------
+    tuple of float
+        The maximum of ``f`` [unit of f] and the time of its first occurrence [s].
+
+    Raises
+    ------
+    ValueError
+        If the arrays are not 1-D and finite, ``t`` is not strictly increasing, or their
+        lengths differ.
+    """
     ta, fa = _pair(t, f, "f")
     i = int(np.argmax(fa))
     return float(fa[i]), float(ta[i])
 
 
 def max_abs_deviation(f: object, f0: float = 50.0) -> float:
-    """max |f - f0| [unit of f]."""
+    """Largest deviation of the frequency from its nominal value, max abs(f - f0).
+
+    Parameters
+    ----------
+    f : array_like
+        Frequency samples [Hz], 1-D, finite, at least one.
+    f0 : float
+        The nominal frequency [Hz] (default 50, the Nordic system's).
+
+    Returns
+    -------
+    float
+        The largest absolute deviation [unit of f].
+
+    Raises
+    ------
+    ValueError
+        If ``f`` is empty, not 1-D or not finite.
+    """
     fa = _vec("f", f, min_len=1)
     return float(np.max(np.abs(fa - f0)))
 
 
 def std(f: object) -> float:
-    """Standard deviation of the samples (ddof = 0) [unit of f]; unweighted by time step."""
+    """Standard deviation of the samples, unweighted by the time step.
+
+    Parameters
+    ----------
+    f : array_like
+        Samples [Hz or any unit], 1-D, finite, at least one.
+
+    Returns
+    -------
+    float
+        The population standard deviation (ddof = 0) [unit of f].
+
+    Raises
+    ------
+    ValueError
+        If ``f`` is empty, not 1-D or not finite.
+    """
     return float(np.std(_vec("f", f, min_len=1)))
 
 
 def rocof_max(t: object, f: object, window: float = 0.5) -> float:
-    """Largest |df/dt| [Hz/s] as the least-squares slope over a sliding ``window`` [s].
+    """Largest rate of change of frequency, as the least-squares slope over a sliding window.
 
-    f is resampled (linear interpolation) onto a uniform grid of step window/10 spanning the
+    ``f`` is resampled (linear interpolation) onto a uniform grid of step window/10 spanning the
     record; on every run of 11 consecutive grid points (one window) the least-squares line is
     fitted, and the largest absolute slope is returned.  The regression suppresses the
     sample-to-sample noise of a plain difference.  A linear ramp gives its slope exactly; a
     sine A sin(w t) gives A sum(x_k sin(w x_k)) / sum(x_k^2) over the 11 offsets x_k, close
-    to A w 3 (sin z - z cos z)/z^3 with z = w window/2 (-> A w for short windows).  The record
-    must be at least one window long.
+    to A w 3 (sin z - z cos z)/z^3 with z = w window/2 (-> A w for short windows).
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], strictly increasing; the record must be at least one window long.
+    f : array_like
+        Frequency, one sample per time [Hz].
+    window : float
+        The regression window [s] (default 0.5).
+
+    Returns
+    -------
+    float
+        The largest absolute slope [Hz/s].
+
+    Raises
+    ------
+    ValueError
+        If the arrays are malformed, ``window`` is not positive, or the record is shorter
+        than the window.
     """
     ta, fa = _pair(t, f, "f")
     if not window > 0.0:
@@ -180,10 +332,31 @@ def _frac_above(a: np.ndarray, b: np.ndarray, c: float) -> np.ndarray:
 
 
 def time_outside_band(t: object, f: object, lo: float = 49.9, hi: float = 50.1) -> float:
-    """Time [s] with f < lo or f > hi, exact for linear interpolation between samples.
+    """Time with the frequency below ``lo`` or above ``hi``, exact for linear interpolation.
 
-    Crossings inside a step are located by linear interpolation; a sample exactly on a limit
-    counts as inside.
+    Crossings inside a step are located by linear interpolation between the samples; a sample
+    exactly on a limit counts as inside.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], strictly increasing.
+    f : array_like
+        Frequency, one sample per time [Hz].
+    lo : float
+        The band's lower limit [Hz] (default 49.9, the Nordic normal band).
+    hi : float
+        The band's upper limit [Hz] (default 50.1).
+
+    Returns
+    -------
+    float
+        The time outside the band [s].
+
+    Raises
+    ------
+    ValueError
+        If the arrays are malformed or ``lo`` is not below ``hi``.
     """
     ta, fa = _pair(t, f, "f")
     if not lo < hi:
@@ -194,7 +367,29 @@ def time_outside_band(t: object, f: object, lo: float = 49.9, hi: float = 50.1) 
 
 
 def fraction_outside_band(t: object, f: object, lo: float = 49.9, hi: float = 50.1) -> float:
-    """:func:`time_outside_band` divided by the record length (0-1 float)."""
+    """Fraction of the record with the frequency outside the band.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], strictly increasing.
+    f : array_like
+        Frequency, one sample per time [Hz].
+    lo : float
+        The band's lower limit [Hz] (default 49.9).
+    hi : float
+        The band's upper limit [Hz] (default 50.1).
+
+    Returns
+    -------
+    float
+        :func:`time_outside_band` divided by the record length (0-1).
+
+    Raises
+    ------
+    ValueError
+        If the arrays are malformed or ``lo`` is not below ``hi``.
+    """
     ta = _time(t)
     return time_outside_band(ta, f, lo, hi) / float(ta[-1] - ta[0])
 
@@ -203,21 +398,76 @@ def fraction_outside_band(t: object, f: object, lo: float = 49.9, hi: float = 50
 
 
 def max_pitch(beta: object) -> float:
-    """Largest pitch angle [deg]."""
+    """Largest pitch angle.
+
+    Parameters
+    ----------
+    beta : array_like
+        Pitch angle samples [deg], 1-D, finite, at least one.
+
+    Returns
+    -------
+    float
+        The maximum of ``beta`` [deg].
+
+    Raises
+    ------
+    ValueError
+        If ``beta`` is empty, not 1-D or not finite.
+    """
     return float(np.max(_vec("beta", beta, min_len=1)))
 
 
 def pitch_travel(t: object, beta: object) -> float:
-    """Total pitch travel, integral of |d beta/dt| dt = sum |delta beta| [deg] (actuator duty)."""
+    """Total pitch travel, the integral of abs(d beta/dt), a measure of the actuator's duty.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], strictly increasing.
+    beta : array_like
+        Pitch angle, one sample per time [deg].
+
+    Returns
+    -------
+    float
+        The sum of the absolute changes of ``beta`` between samples [deg].
+
+    Raises
+    ------
+    ValueError
+        If the arrays are not 1-D and finite, ``t`` is not strictly increasing, or their
+        lengths differ.
+    """
     _, ba = _pair(t, beta, "beta")
     return float(np.sum(np.abs(np.diff(ba))))
 
 
 def max_ramp(t: object, p: object, window: float) -> float:
-    """max |p(s + window) - p(s)| over all s in the record [unit of p].
+    """Largest power change over a time window, max abs(p(s + window) - p(s)) over the record.
 
     Exact for linear interpolation: the difference is piecewise linear in s with breaks at the
     sample times and at the sample times minus ``window``, so it is evaluated there.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], strictly increasing.
+    p : array_like
+        Power, one sample per time [MW or pu].
+    window : float
+        The ramp window [s], positive and no longer than the record.
+
+    Returns
+    -------
+    float
+        The largest absolute change [unit of p].
+
+    Raises
+    ------
+    ValueError
+        If the arrays are malformed, ``window`` is not positive, or it is longer than the
+        record.
     """
     ta, pa = _pair(t, p, "p")
     if not window > 0.0:
@@ -260,13 +510,55 @@ def summary(
 ) -> dict[str, float]:
     """All metrics of one run as a flat dict, units in the keys.
 
-    Keys: ``energy_MWh``, ``energy_yield`` (0-1; NaN without a reference run ``t_ref``,
-    ``p_ref_MW``), ``nadir_Hz``, ``nadir_time_s``, ``zenith_Hz``, ``zenith_time_s``,
-    ``max_abs_deviation_Hz``, ``f_std_Hz``, ``rocof_max_Hz_per_s``,
-    ``time_outside_49_9_50_1_s``, ``fraction_outside_49_9_50_1`` (for the default band),
-    ``max_pitch_deg``, ``pitch_travel_deg``, ``p_mean_MW``, ``p_std_MW``,
-    ``max_ramp_1s_MW``, ``max_ramp_60s_MW`` (for the default windows).
     Windows longer than the record give NaN for their ramp and RoCoF entries.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s], strictly increasing.
+    f_Hz : array_like
+        Frequency [Hz], one sample per time.
+    p_MW : array_like
+        Power [MW], one sample per time.
+    beta_deg : array_like
+        Pitch angle [deg], one sample per time.
+    t_ref : array_like, optional
+        Time of a reference run [s] (MPPT at 0 deg, Tables 6.2-6.3), for ``energy_yield``.
+    p_ref_MW : array_like, optional
+        Power of the reference run [MW]; given with ``t_ref`` or not at all.
+    f0_Hz : float
+        The nominal frequency [Hz] of ``max_abs_deviation_Hz`` (default 50).
+    band_Hz : tuple of float
+        The frequency band (lo, hi) [Hz] of the time outside (default 49.9-50.1 Hz).
+    rocof_window_s : float
+        The window [s] of :func:`rocof_max` (default 0.5).
+    ramp_windows_s : tuple of float
+        The windows [s] of :func:`max_ramp` (default 1 s and 60 s).
+
+    Returns
+    -------
+    dict of str to float
+        ``energy_MWh``, ``energy_yield`` (0-1; NaN without a reference run), ``nadir_Hz``,
+        ``nadir_time_s``, ``zenith_Hz``, ``zenith_time_s``, ``max_abs_deviation_Hz``,
+        ``f_std_Hz``, ``rocof_max_Hz_per_s``, ``time_outside_49_9_50_1_s`` and
+        ``fraction_outside_49_9_50_1`` (named after the band), ``max_pitch_deg``,
+        ``pitch_travel_deg``, ``p_mean_MW``, ``p_std_MW``, ``max_ramp_1s_MW`` and
+        ``max_ramp_60s_MW`` (named after the windows).
+
+    Raises
+    ------
+    ValueError
+        If an array is malformed or their lengths differ, or only one of ``t_ref`` and
+        ``p_ref_MW`` is given.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from wtcontrol.analysis.metrics import summary
+    >>> t = np.linspace(0.0, 120.0, 1201)
+    >>> m = summary(t, 50.0 - 0.2 * np.sin(t / 20.0), np.full_like(t, 30.0), np.zeros_like(t))
+    >>> round(m["energy_MWh"], 3), round(m["nadir_Hz"], 2)
+    (1.0, 49.8)
     """
     ta, fa = _pair(t, f_Hz, "f_Hz")
     _, pa = _pair(ta, p_MW, "p_MW")

@@ -82,10 +82,36 @@ __all__ = [
 
 @dataclass(frozen=True)
 class UncertainParameter:
-    """One parameter the thesis leaves open: its range [lo, hi] in ``unit``, where the range
-    comes from (``source``), its nominal value in our model, the grid its design values are
-    rounded to (``step``, so that runs are shared between design points and wind fields
-    between cases) and whether it spans the map or the crossover search (``used_in``)."""
+    """One parameter the thesis leaves open, with its range, unit, nominal value and source.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name in designs and points (``"t_w"``, ``"gov_scale"``, ...).
+    label : str
+        Its name in reports.
+    lo : float
+        The lower end of its range [unit].
+    hi : float
+        The upper end of its range [unit].
+    unit : str
+        Its unit (``"s"``, ``"D"``, ``"pu/pu"``; ``"-"`` for a factor).
+    nominal : float
+        Its value in the default model [unit], inside [lo, hi].
+    source : str
+        Where the range comes from (a public reference, thesis section, or "chosen: why").
+    step : float
+        The grid the design values are rounded to [unit], so that runs are shared between
+        design points and wind fields between cases.
+    used_in : str
+        ``"map"`` (a parameter of the robustness map) or ``"crossover"`` (the axis of the
+        crossover search).
+
+    Raises
+    ------
+    ParameterError
+        If not ``lo < hi``, ``step > 0`` and ``lo <= nominal <= hi``.
+    """
 
     name: str
     label: str
@@ -103,7 +129,18 @@ class UncertainParameter:
                                  f"lo <= nominal <= hi, got {self}")
 
     def round(self, x: np.ndarray) -> np.ndarray:
-        """Values rounded to the parameter's grid and kept inside [lo, hi]."""
+        """Values rounded to the parameter's grid and kept inside its range.
+
+        Parameters
+        ----------
+        x : array_like
+            Values [unit].
+
+        Returns
+        -------
+        numpy.ndarray
+            ``x`` rounded to multiples of :attr:`step` and clipped to [lo, hi].
+        """
         r = np.round(np.asarray(x, float) / self.step) * self.step
         return np.clip(np.round(r, 10), self.lo, self.hi)
 
@@ -198,6 +235,23 @@ MAP_PARAMETERS = tuple(p for p in PARAMETERS if p.used_in == "map")
 
 
 def parameter(name: str) -> UncertainParameter:
+    """The uncertain parameter of :data:`PARAMETERS` with a given name.
+
+    Parameters
+    ----------
+    name : str
+        Its name (``"t_w"``, ``"ti"``, ...).
+
+    Returns
+    -------
+    UncertainParameter
+        The parameter.
+
+    Raises
+    ------
+    ParameterError
+        If no parameter has that name.
+    """
     for p in PARAMETERS:
         if p.name == name:
             return p
@@ -210,13 +264,35 @@ DESIGN_METHODS = ("lhs", "sobol", "saltelli")
 
 def design(method: str, n: int, seed: int = 0,
            params: Sequence[UncertainParameter] = MAP_PARAMETERS) -> np.ndarray:
-    """Design points over ``params`` in physical units, shape (points, len(params)), each
-    column rounded to its parameter's grid (:attr:`UncertainParameter.step`).
+    """Design points over the uncertain parameters, in physical units.
 
-    ``method``: ``"lhs"`` (scipy.stats.qmc Latin hypercube, ``n`` points), ``"sobol"``
-    (scrambled Sobol sequence, ``n`` points; n a power of 2 keeps its balance) or
-    ``"saltelli"`` (SALib's Saltelli/Sobol sample for first-order and total Sobol indices,
-    ``n`` base samples, n (d + 2) points).  The same ``seed`` gives the same design.
+    Each column is rounded to its parameter's grid (:attr:`UncertainParameter.step`).  The
+    same ``seed`` gives the same design.
+
+    Parameters
+    ----------
+    method : str
+        ``"lhs"`` (scipy.stats.qmc Latin hypercube, ``n`` points), ``"sobol"`` (scrambled
+        Sobol sequence, ``n`` points; n a power of 2 keeps its balance) or ``"saltelli"``
+        (SALib's Saltelli/Sobol sample for first-order and total Sobol indices, ``n`` base
+        samples, n (d + 2) points for d parameters).
+    n : int
+        The number of points (or base samples), positive.
+    seed : int
+        The seed of the sequence.
+    params : sequence of UncertainParameter
+        The parameters spanned (default :data:`MAP_PARAMETERS`).
+
+    Returns
+    -------
+    numpy.ndarray
+        The points, shape (points, len(params)).
+
+    Raises
+    ------
+    ParameterError
+        If ``method`` is not one of :data:`DESIGN_METHODS` or ``n`` is not a positive
+        integer.
     """
     if method not in DESIGN_METHODS:
         raise ParameterError(f"design method {method!r}; choose one of {DESIGN_METHODS}")
@@ -251,16 +327,30 @@ def problem(params: Sequence[UncertainParameter] = MAP_PARAMETERS) -> dict[str, 
 # ------------------------------------------------------------------------------------------
 def model_overrides(point: Mapping[str, float], case: str = "22%",
                     regulator: str = "mppt") -> dict[str, float]:
-    """The island parameter overrides (``h{i}_t_w``, ``h{i}_kp``, ``h{i}_h_inertia``,
-    ``isl_ki``, ``isl_d_load``, the speed PI's ``speed_kp``, ``speed_ki`` and, for a
-    regulator other than MPPT, ``reg_k_fs``, ``reg_k_fp``, ``reg_k_ps``, ``reg_k_pp``) of a
-    design point for island ``case``.
+    """The island parameter overrides of a design point.
 
-    The gains are Kundur's (:func:`~wtcontrol.models.plants.hydro.kundur_gains`) at the point's T_w
-    and the 22 % island's mechanical starting time M = 5.26 s times ``inertia_scale`` -- the
-    governors are tuned once for the full island, as the default model's are, also when units
-    are out of service (the 36 % case) -- times ``gov_scale``.  Missing entries take their
-    nominal value, so ``model_overrides({})`` is the default model (up to rounding).
+    The gains are Kundur's (:func:`~wtcontrol.models.plants.hydro.kundur_gains`) at the
+    point's T_w and the 22 % island's mechanical starting time M = 5.26 s times
+    ``inertia_scale`` -- the governors are tuned once for the full island, as the default
+    model's are, also when units are out of service (the 36 % case) -- times ``gov_scale``.
+    Missing entries take their nominal value, so ``model_overrides({})`` is the default model
+    (up to rounding).
+
+    Parameters
+    ----------
+    point : mapping of str to float
+        The design point, parameter name to value (:data:`MAP_PARAMETERS`).
+    case : str
+        The island case (``"22%"`` or ``"36%"``), whose units in service are set.
+    regulator : str
+        The farm's regulator; for any but ``"mppt"`` the regulator gains are set too.
+
+    Returns
+    -------
+    dict of str to float
+        ``h{i}_t_w``, ``h{i}_kp``, ``h{i}_h_inertia`` per unit in service, ``isl_ki``,
+        ``isl_d_load``, the speed PI's ``speed_kp`` and ``speed_ki`` and, for a regulator,
+        ``reg_k_fs``, ``reg_k_fp``, ``reg_k_ps`` and ``reg_k_pp``.
     """
     from ..models.island import TABLE_6_1, island_case
     from ..models.plants.hydro import M_22, kundur_gains
@@ -286,11 +376,27 @@ def model_overrides(point: Mapping[str, float], case: str = "22%",
 
 
 def wind_overrides(point: Mapping[str, float], kind: str = "normal") -> dict[str, Any]:
-    """The synthetic-wind settings of a design point: the farm-scale wind model
-    (:mod:`wtcontrol.models.farm_wind`) with the point's layout, spacing [m] (unless the layout's
-    default), coherence decay scale and low-frequency level (both kinds) and, for the
-    normal kind, the turbulence intensity ``ti``.  The extreme kind keeps its ETM
-    turbulence (the TI parameter is the normal wind's)."""
+    """The synthetic-wind settings of a design point.
+
+    The farm-scale wind model (:mod:`wtcontrol.models.farm_wind`) with the point's layout,
+    spacing (unless the layout's default), coherence decay scale and low-frequency level (both
+    kinds) and, for the normal kind, the turbulence intensity.  The extreme kind keeps its ETM
+    turbulence (the TI parameter is the normal wind's).
+
+    Parameters
+    ----------
+    point : mapping of str to float
+        The design point, parameter name to value; missing entries take their nominal value.
+    kind : str
+        The wind kind, ``"normal"`` or ``"extreme"``.
+
+    Returns
+    -------
+    dict
+        ``model`` (``"farm-scale"``), ``layout`` (``"compact"`` or ``"row"``),
+        ``decay_scale``, ``lf_level``, ``spacing_m`` [m] where the spacing is not the
+        layout's default, and ``ti`` for the normal kind.
+    """
     from ..models.farm_wind import COMPACT_SPACING_D, ROW_SPACING_D
     from ..models.wind import rotor_radius
 
@@ -309,8 +415,25 @@ def wind_overrides(point: Mapping[str, float], kind: str = "normal") -> dict[str
 
 
 def farm_rating_MVA(share: float, case: str = "22%") -> float:
-    """The farm rating [MVA] that gives wind ``share`` = S_farm / S_hydro in island ``case``
-    (22 %: 285 MVA of hydro)."""
+    """The farm rating that gives a wind share (S_farm / S_hydro) in an island case.
+
+    Parameters
+    ----------
+    share : float
+        The wind share, 0 < share < 2.
+    case : str
+        The island case (``"22%"``: 285 MVA of hydro).
+
+    Returns
+    -------
+    float
+        The farm rating [MVA].
+
+    Raises
+    ------
+    ParameterError
+        If ``share`` is not finite or not in (0, 2).
+    """
     from ..models.island import island_case
 
     if not (math.isfinite(share) and 0.0 < share < 2.0):
@@ -344,13 +467,28 @@ def _fmt_value(p: UncertainParameter | None, c: float) -> str:
 
 def verdict(shares: Sequence[float], X: np.ndarray | None = None,
             params: Sequence[UncertainParameter] = MAP_PARAMETERS) -> dict[str, Any]:
-    """The verdict of one claim from its seed share at each design point (module docstring).
+    """The verdict of one claim from its seed share at each design point.
 
-    ``shares``: s_p per point (NaN: not evaluated there, ignored); ``X``: the points'
-    parameter values (points x len(params)).  Returns ``verdict`` ("robust", "does not hold",
-    "depends on <name>", "depends on the series", "not evaluated"), ``text`` (with the
-    boundary), ``parameter``, ``boundary``, ``holds_below`` (True: holds for X < c),
-    ``accuracy``, ``mean_share``, ``n_points``.
+    The rule is the module's (robust, does not hold, depends on X, depends on the series).
+
+    Parameters
+    ----------
+    shares : sequence of float
+        The claim's seed share s_p (0-1) at each design point; NaN where not evaluated
+        (ignored).
+    X : numpy.ndarray, optional
+        The points' parameter values, shape (points, len(params)); without it no parameter
+        boundary is sought.
+    params : sequence of UncertainParameter
+        The parameters of the columns of ``X`` (default :data:`MAP_PARAMETERS`).
+
+    Returns
+    -------
+    dict
+        ``verdict`` (``"robust"``, ``"does not hold"``, ``"depends on <name>"``,
+        ``"depends on the series"`` or ``"not evaluated"``), ``text`` (with the boundary),
+        ``parameter``, ``boundary``, ``holds_below`` (True: holds for X < boundary),
+        ``accuracy`` (of the boundary), ``mean_share`` and ``n_points``.
     """
     s = np.asarray(shares, float)
     ok = np.isfinite(s)
@@ -409,15 +547,30 @@ def verdict(shares: Sequence[float], X: np.ndarray | None = None,
 def sensitivity(X: np.ndarray, Y: Sequence[float], method: str,
                 params: Sequence[UncertainParameter] = MAP_PARAMETERS,
                 seed: int = 0) -> dict[str, Any] | None:
-    """Global sensitivity indices of the output ``Y`` (one value per design point) to each
-    parameter, by SALib.
+    """Global sensitivity indices of an output to each parameter, by SALib.
 
-    ``method="saltelli"`` (X is :func:`design`'s Saltelli sample in its order): Sobol
-    first-order ``S1`` and total ``ST`` indices (:func:`SALib.analyze.sobol.analyze`,
-    ``calc_second_order=False``) with their 95 % bootstrap half-widths.  Any other design:
-    first-order indices by RBD-FAST (:func:`SALib.analyze.rbd_fast.analyze`), no total
-    indices.  None if Y has non-finite values or is constant (nothing to apportion), or the
-    design is too small (< 2 d points).
+    Parameters
+    ----------
+    X : numpy.ndarray
+        The design points, shape (points, len(params)).
+    Y : sequence of float
+        The output, one value per design point.
+    method : str
+        ``"saltelli"`` (X is :func:`design`'s Saltelli sample, in its order): Sobol
+        first-order ``S1`` and total ``ST`` indices (SALib's ``sobol.analyze``,
+        ``calc_second_order=False``) with their 95 % bootstrap half-widths; any other design:
+        first-order indices by RBD-FAST (SALib's ``rbd_fast.analyze``), no total indices.
+    params : sequence of UncertainParameter
+        The parameters of the columns of ``X`` (default :data:`MAP_PARAMETERS`).
+    seed : int
+        The seed of SALib's bootstrap.
+
+    Returns
+    -------
+    dict or None
+        ``method``, ``names``, ``S1``, ``S1_conf``, ``ST`` and ``ST_conf`` (None for
+        RBD-FAST); None if ``Y`` has non-finite values, is constant (nothing to apportion),
+        does not match ``X`` or has fewer than 2 d points.
     """
     y = np.asarray(Y, float)
     X = np.asarray(X, float)
@@ -452,14 +605,32 @@ def sensitivity(X: np.ndarray, Y: Sequence[float], method: str,
 # Crossover and least deloading
 # ------------------------------------------------------------------------------------------
 def crossover_share(shares: Sequence[float], margin: Sequence[float]) -> dict[str, Any]:
-    """The wind share at which a comparison turns in favour (``margin`` > 0) and stays so.
+    """The wind share at which a comparison turns in favour and stays so.
 
-    ``shares`` ascending, ``margin`` the comparison's margin at each (here: f-reg over P-reg,
-    > 0 when f-reg has both the lower frequency std and the lower max |Δf|).  The crossover
-    is the lowest share above which the margin is positive at every grid share: linearly
-    interpolated between the last share where it is <= 0 and the next.  ``censored``:
-    ``"below"`` (positive at every share: the crossover is at or below the lowest share),
-    ``"above"`` (positive at none, or not at the highest: above the highest), else ``""``.
+    The crossover is the lowest share above which the margin is positive at every grid share:
+    linearly interpolated between the last share where it is <= 0 and the next.
+
+    Parameters
+    ----------
+    shares : sequence of float
+        The wind shares, ascending, at least two.
+    margin : sequence of float
+        The comparison's margin at each share, > 0 in favour (in the robustness study: f-reg
+        over P-reg, > 0 when f-reg has both the lower frequency standard deviation and the
+        lower largest frequency deviation).
+
+    Returns
+    -------
+    dict
+        ``share`` the crossover and ``censored``: ``"below"`` (positive at every share: the
+        crossover is at or below the lowest), ``"above"`` (not positive at the highest share:
+        above it), ``"not evaluated"`` (a margin is not finite; ``share`` NaN) or ``""``.
+
+    Raises
+    ------
+    ParameterError
+        If there are fewer than two shares, they are not ascending, or the margins do not
+        match them.
     """
     s = np.asarray(shares, float)
     m = np.asarray(margin, float)
@@ -479,8 +650,25 @@ def crossover_share(shares: Sequence[float], margin: Sequence[float]) -> dict[st
 
 
 def least_offset(offsets: Sequence[float], met: Sequence[bool]) -> float | None:
-    """The least pitch offset of ``offsets`` at which the criterion is met (``met``), or None
-    if it is met at none."""
+    """The least pitch offset at which a criterion is met.
+
+    Parameters
+    ----------
+    offsets : sequence of float
+        The pitch offsets tried [deg].
+    met : sequence of bool
+        Whether the criterion is met at each offset.
+
+    Returns
+    -------
+    float or None
+        The least offset [deg] with ``met`` true, or None if it is met at none.
+
+    Raises
+    ------
+    ParameterError
+        If ``met`` does not have one entry per offset.
+    """
     o = np.asarray(offsets, float)
     ok = np.asarray(met, bool)
     if o.shape != ok.shape:
@@ -489,9 +677,24 @@ def least_offset(offsets: Sequence[float], met: Sequence[bool]) -> float | None:
 
 
 def band(values: Sequence[float | None], upper: float) -> dict[str, Any]:
-    """5 / 50 / 95 % of ``values`` over the design points, a None (not met up to ``upper``)
-    counting as above every value: a percentile that falls on those is reported as
-    ``"> upper"``."""
+    """The 5th, 50th and 95th percentiles of values over the design points.
+
+    A None (not met up to ``upper``) counts as above every value; a percentile that falls on
+    those is None.
+
+    Parameters
+    ----------
+    values : sequence of float or None
+        One value per design point, None where not met up to ``upper``.
+    upper : float
+        The largest value searched (reported with the band).
+
+    Returns
+    -------
+    dict
+        ``n``, ``not_met`` (the count of None), ``upper`` and ``p5``, ``p50``, ``p95``
+        (inverted-CDF percentiles, None above every value); only ``n`` for no values.
+    """
     v = np.array([np.inf if x is None else float(x) for x in values])
     if v.size == 0:
         return {"n": 0}
