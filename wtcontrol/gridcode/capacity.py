@@ -52,13 +52,39 @@ def _sides(name: str) -> str:
 
 def largest_capacity(farm: Farm, name: str, ed: FcrEdition | None = None, *,
                      sine: bool = SEARCH_SINE) -> dict[str, Any]:
-    """The largest capacity [MW] of product ``name`` that passes every requirement on
-    ``farm``, the requirement that binds, and the search's steps.
+    """The largest capacity of a product that passes every requirement on a farm.
 
-    ``binding`` is ``"headroom"`` when the farm's bound (headroom, or the steady response
-    its regulator reaches, or the 70-MW limit) passes; else the key of the first
-    requirement that fails just above the capacity found (``capacity_MW`` 0 when even the
-    smallest share fails)."""
+    The search tries the shares :data:`LADDER` of the farm's bound (:func:`capacity_bound`),
+    largest first, and bisects :data:`REFINE` times between the first share that passes and
+    the one above it, on the main test condition.
+
+    Parameters
+    ----------
+    farm : Farm
+        The farm, its regulator, deloading and wind.
+    name : str
+        An FCR product or ``"ffr"``.
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    sine : bool
+        Judge Req. 8-10 on simulated sine tests (default: Req. 8 and 9 on the linearised
+        farm, faster).
+
+    Returns
+    -------
+    dict
+        ``capacity_MW`` the capacity found [MW] (0 when even the smallest share fails),
+        ``binding`` (``"headroom"`` when the farm's bound -- headroom, the steady response its
+        regulator reaches or the 70-MW limit -- passes; else the key of the first requirement
+        that fails just above the capacity found), ``why``, ``product``, ``bound_MW``,
+        ``headroom_MW``, ``baseline_MW``, ``available_MW``, ``energy_cost`` and ``steps`` (the
+        capacities tried and their verdicts).
+
+    Raises
+    ------
+    GridcodeError
+        If ``name`` is not an FCR product or FFR (an RfG mode is a connection requirement).
+    """
     ed = ed or FcrEdition()
     prod = product(name)
     if prod.family != "fcr" and prod.name != "ffr":
@@ -122,9 +148,25 @@ def largest_capacity(farm: Farm, name: str, ed: FcrEdition | None = None, *,
 
 def choose_capacity(farm: Farm, name: str, ed: FcrEdition | None = None
                     ) -> tuple[float | None, str]:
-    """The capacity to show a product test at, and why: the largest that passes
-    (:func:`largest_capacity`); if none passes, half the bound (inside the farm's linear
-    range, where the failing requirement shows); None without headroom."""
+    """The capacity to show a product test at, and why.
+
+    The largest that passes (:func:`largest_capacity`); if none passes, half the bound
+    (inside the farm's linear range, where the failing requirement shows).
+
+    Parameters
+    ----------
+    farm : Farm
+        The farm.
+    name : str
+        An FCR product or ``"ffr"``.
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+
+    Returns
+    -------
+    tuple of float or None and str
+        The capacity [MW] (None without headroom) and the reason, in words.
+    """
     found = largest_capacity(farm, name, ed)
     c = found["capacity_MW"]
     if c > 0:
@@ -139,10 +181,39 @@ def choose_capacity(farm: Farm, name: str, ed: FcrEdition | None = None
 def least_deloading(wanted_MW: float, name: str, *, turbine=None, regulator="f-reg",
                     wind=12.0, deloads=tuple(0.5 * i for i in range(17)),
                     ed: FcrEdition | None = None) -> dict[str, Any]:
-    """The least pitch offset [deg] among ``deloads`` at which ``wanted_MW`` of product
-    ``name`` passes every requirement (None if none does), with the capacity and energy
-    cost at each offset tried (in increasing order; the search stops at the first
-    passing offset)."""
+    """The least pitch offset at which a wanted capacity of a product passes every requirement.
+
+    The offsets are tried in increasing order; the search stops at the first that passes.
+
+    Parameters
+    ----------
+    wanted_MW : float
+        The capacity wanted [MW], positive.
+    name : str
+        The product.
+    turbine : TurbineConfig or str, optional
+        The turbine/farm (default the thesis's 60 MW farm).
+    regulator : str
+        The regulator (``"f-reg"``, ``"c-reg"`` or a user's).
+    wind : float or str
+        The wind (see :func:`~wtcontrol.gridcode.farm.wind_spec`).
+    deloads : sequence of float
+        The pitch offsets tried [deg] (default 0-8 deg in steps of 0.5 deg).
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+
+    Returns
+    -------
+    dict
+        ``wanted_MW``, ``product``, ``beta0_deg`` (the least offset that passes [deg], None
+        if none does), its ``energy_cost`` and ``tried``: per offset tried ``beta0_deg``,
+        ``bound_MW``, ``energy_cost``, ``passed`` and ``why``.
+
+    Raises
+    ------
+    GridcodeError
+        If ``wanted_MW`` is not positive, or a farm cannot be built as asked.
+    """
     if not wanted_MW > 0:
         raise GridcodeError(f"wanted capacity {wanted_MW!r} MW: must be positive")
     rows = []
@@ -187,10 +258,42 @@ def _cell(args) -> dict[str, Any]:
 def capacity_table(*, turbine=None, regulators=("f-reg", "c-reg"), winds=WINDS,
                    deloads=DELOADS, products=("fcr-d-up",), ed: FcrEdition | None = None,
                    workers: int | None = None, progress: bool = True):
-    """The largest capacity per product over ``winds`` [m/s] x ``deloads`` [deg] for each
-    regulator, constant wind, with the energy cost and the headroom beside it: a pandas
-    DataFrame, one row per (regulator, wind, deloading).  Cells run on ``workers``
-    processes (default all cores; 1: in this process)."""
+    """The largest capacity per product over winds and deloadings for each regulator.
+
+    Constant wind, the main test condition, with the energy cost and the headroom beside each
+    capacity.
+
+    Parameters
+    ----------
+    turbine : TurbineConfig or str, optional
+        The turbine/farm (default the thesis's 60 MW farm).
+    regulators : sequence
+        The regulators (names or a user's).
+    winds : sequence of float
+        The wind speeds [m/s] (default :data:`WINDS`, 6-16 m/s).
+    deloads : sequence of float
+        The pitch offsets [deg] (default :data:`DELOADS`, 0-8 deg).
+    products : sequence of str
+        FCR products or ``"ffr"``.
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    workers : int, optional
+        Processes the cells run on (default all cores; 1: in this process).
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (regulator, wind, deloading): ``regulator``, ``wind_m_s``, ``beta0_deg``,
+        per product ``<name>_MW``, ``<name>_binding`` and ``<name>_why``, and
+        ``energy_cost``, ``headroom_MW`` and ``baseline_MW``.
+
+    Raises
+    ------
+    GridcodeError
+        If a product is not an FCR product or FFR.
+    """
     import os
 
     import pandas as pd
@@ -222,8 +325,24 @@ def capacity_table(*, turbine=None, regulators=("f-reg", "c-reg"), winds=WINDS,
 
 
 def table_markdown(df, name: str = "fcr-d-up", regulator: str = "f-reg") -> str:
-    """One regulator's capacity table for one product as Markdown: rows wind speed,
-    columns deloading, each cell 'MW (binding) / energy cost'."""
+    """One regulator's capacity table for one product as Markdown.
+
+    Rows wind speed, columns deloading, each cell "MW (binding) / energy cost".
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table of :func:`capacity_table`.
+    name : str
+        The product.
+    regulator : str
+        The regulator.
+
+    Returns
+    -------
+    str
+        The Markdown table (a note when the regulator has no rows).
+    """
     sub = df[df["regulator"] == regulator]
     if sub.empty:
         return f"*(no rows for {regulator})*\n"
@@ -248,9 +367,25 @@ def table_markdown(df, name: str = "fcr-d-up", regulator: str = "f-reg") -> str:
 
 
 def binding_summary(df, name: str = "fcr-d-up", regulator: str = "f-reg") -> dict:
-    """For each wind speed, the binding requirement from the largest deloading down to the
-    smallest: which binds first as the deloading shrinks (the first change away from the
-    largest offset's binding, and what binds at the smallest offset with headroom)."""
+    """For each wind speed, the binding requirement from the largest deloading to the smallest.
+
+    Which requirement binds first as the deloading shrinks.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table of :func:`capacity_table`.
+    name : str
+        The product.
+    regulator : str
+        The regulator.
+
+    Returns
+    -------
+    dict of float to list of tuple
+        Per wind speed [m/s], the (offset [deg], binding requirement, capacity [MW]) of each
+        deloading, largest offset first.
+    """
     sub = df[df["regulator"] == regulator]
     out = {}
     for v in sorted(sub["wind_m_s"].unique()):

@@ -38,6 +38,13 @@ SCENARIO_KEYS = {
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``wtcontrol gridcode`` to a parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The parser (the ``gridcode`` subcommand's).
+    """
     p.add_argument("--product", choices=PRODUCT_NAMES, default=None,
                    help="the product to test (required here or in --scenario)")
     p.add_argument("--scenario", metavar="FILE", default=None,
@@ -78,9 +85,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def load_gridcode_scenario(path: str | Path) -> dict[str, Any]:
-    """A gridcode scenario file: its keys checked against :data:`SCENARIO_KEYS` (an
-    unknown one is an error naming it and the file), relative paths taken from the file's
-    folder."""
+    """Read a gridcode scenario file (TOML), its keys checked against :data:`SCENARIO_KEYS`.
+
+    Relative paths of ``turbine`` and ``wind`` are taken from the file's folder.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+
+    Returns
+    -------
+    dict
+        The scenario's keys and values.
+
+    Raises
+    ------
+    GridcodeError
+        If a key is unknown (the message names it and the file), ``fcr``, ``rfg`` or
+        ``params`` is not a table, ``table`` has an unknown key, or the product is unknown.
+    ParameterError
+        If the file cannot be read as TOML.
+    """
     from ..core.params import read_toml
     from ..models.turbine import shipped_turbines
     from .editions import GridcodeError
@@ -140,6 +166,23 @@ def _text_table(q) -> str:
 
 
 def main(args) -> int:
+    """Run ``wtcontrol gridcode``: one product's tests, their report and, if asked, the capacity table.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: 0, or 3 if a test run failed.
+
+    Raises
+    ------
+    GridcodeError
+        If no product is given, or an option or scenario value cannot be used.
+    """
     from ..runtime import progress as prog
     from .capacity import DELOADS, WINDS, capacity_table, choose_capacity
     from .editions import FcrEdition, GridcodeError, RfgParams, product

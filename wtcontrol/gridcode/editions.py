@@ -56,10 +56,12 @@ __all__ = [
 
 
 class GridcodeError(ParameterError):
-    """A grid-code test cannot be run as asked: unknown product, a capacity above the
-    headroom, a wind below cut-in, a regulator that does not read the frequency, a bad
-    scenario key.  Names what and where (a :class:`~wtcontrol.params.ParameterError`,
-    so the command line exits with 2)."""
+    """A grid-code test cannot be run as asked.
+
+    An unknown product, a capacity above the headroom, a wind below cut-in, a regulator that
+    does not read the frequency, a bad scenario key: the message names what and where.  A
+    :class:`~wtcontrol.core.params.ParameterError`, so the command line exits with 2.
+    """
 
 
 DOCUMENTS = {
@@ -82,7 +84,109 @@ _SUMMARY_2023 = ("checked: public summary of the FCR-TR edition of 2023-05-26, w
 # ------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class FcrEdition(ParamSet):
-    """The numbers of FCR-TR v1.1 and FCR-TP 2025 that the tests and requirements use."""
+    """The numbers of FCR-TR v1.1 and FCR-TP 2025 that the tests and requirements use.
+
+    Parameters
+    ----------
+    f0 : float
+        Default 50 [Hz], allowed [40, 70]. FCR-TR v1.1 §3.2-3.3 (f_0 of the grid model,
+        Table 7).
+    t_fme : float
+        Default 1 [s], allowed [0, 10]. As stated in FCR-TR v1.1 §4.4 (frequency-measurement
+        model F_FME(s) = 1/(T_FME s + 1) for a test signal injected in software); not
+        re-verified.
+    n_band : float
+        Default 0.1 [Hz], allowed [0.01, 1]. FCR-N full activation at f0 -/+ 0.1 Hz;
+        checked: public summary of the FCR-TR edition of 2023-05-26, whose requirements v1.1
+        keeps.
+    d_start : float
+        Default 0.1 [Hz], allowed [0, 1]. FCR-D activation starts 0.1 Hz from f0 (49.9 /
+        50.1 Hz); checked: public summary of the FCR-TR edition of 2023-05-26, whose
+        requirements v1.1 keeps.
+    d_full : float
+        Default 0.4 [Hz], allowed [0.05, 2]. FCR-D fully activated 0.4 Hz beyond the start
+        (49.5 / 50.5 Hz); checked: public summary of the FCR-TR edition of 2023-05-26, whose
+        requirements v1.1 keeps.
+    req1_lo : float
+        Default 0.95, allowed [0, 1]. As stated in FCR-TR v1.1 Req. 1 (steady-state response
+        at least -5 % of the theoretical); not re-verified.
+    req1_hi : float
+        Default 1.2, allowed [1, 3]. As stated in FCR-TR v1.1 Req. 1 (at most +20 %); not
+        re-verified.
+    req2_share : float
+        Default 0.86, allowed [0, 1]. As stated in FCR-TR v1.1 Req. 2: dP(7.5 s) >= 0.86
+        dP_ss,theo on ramp 5; not re-verified.
+    t_req : float
+        Default 7.5 [s], allowed [0.5, 60]. As stated in FCR-TR v1.1 Req. 2-3 (the 7.5-s
+        mark after the start of ramp 5); not re-verified.
+    req3_energy : float
+        Default 3.2 [s], allowed [0, 7.5]. As stated in FCR-TR v1.1 Req. 3: the energy of
+        the first 7.5 s >= 3.2 s x dP_ss,theo; not re-verified.
+    req4_nadir : float
+        Default 4.4 [s], allowed [0, 60]. As stated in FCR-TR v1.1 Req. 4 (the frequency
+        nadir assumed 4.4 s after the start of ramp 1); not re-verified.
+    req4_window : float
+        Default 40 [s], allowed [1, 600]. As stated in FCR-TR v1.1 Req. 4 (evaluated over
+        the 40 s after the nadir); not re-verified.
+    req4_share : float
+        Default 0.5, allowed [0, 1]. As stated in FCR-TR v1.1 Req. 4 (reference
+        min(|dP_nadir|, 0.5 dP_ss)); not re-verified.
+    req4_energy : float
+        Default 2.5 [s], allowed [0, 60]. As stated in FCR-TR v1.1 Req. 4 (excess energy <=
+        2.5 s x dP_ss); not re-verified.
+    stab_radius : float
+        Default 0.43, allowed [0, 1]. As stated in FCR-TR v1.1 Req. 8 (§3.2-3.3, eqs. 9-11):
+        the Nyquist curve of F G outside the circle of radius 0.43 about -1; not
+        re-verified.
+    stab_accept : float
+        Default 0.95, allowed [0.5, 1]. As stated in FCR-TR v1.1 Req. 8: a distance of 0.43
+        x 0.95 is accepted (measurement uncertainty); not re-verified.
+    perf_margin : float
+        Default 0.95, allowed [0.1, 1]. As stated in FCR-TR v1.1 Req. 9 (§3.2-3.3, eqs.
+        9-11): 0.95 |G/(1 + F G)| < |1/D(j w)|; not re-verified.
+    t_d : float
+        Default 70 [s], allowed [1, 1000]. As stated in FCR-TR v1.1 Req. 9: D(s) = 1/(70 s +
+        1); not re-verified.
+    k_red_min_n : float
+        Default 0.9, allowed [0, 1]. As stated in FCR-TR v1.1 §3.2-3.3 (FCR-N capacity
+        reduction K_red >= 0.9 when Req. 9 fails); not re-verified.
+    k_red_min_d : float
+        Default 0.75, allowed [0, 1]. As stated in FCR-TR v1.1 §3.2-3.3 (FCR-D: K_red
+        0.75-1); not re-verified.
+    linearity_max : float
+        Default 1, allowed [0, 10]. As stated in FCR-TR v1.1 Req. 10 (dynamic linearity:
+        RMS(P - fitted sine) / std(fitted sine) < 1 at every period); not re-verified.
+    k_f : float
+        Default 0.01 [pu/Hz], allowed [0, 1]. As stated in FCR-TR v1.1 Table 7 (load
+        frequency dependence K_f); not re-verified.
+    sine_amplitude : float
+        Default 0.1 [Hz], allowed [0.001, 1]. As stated in FCR-TP 2025 (sine tests of +-100
+        mHz); not re-verified.
+    max_capacity : float
+        Default 70 [MW], allowed [0, 10000]. Largest FCR capacity per single point of
+        failure and direction; checked: public summary of the FCR-TR edition of 2023-05-26,
+        whose requirements v1.1 keeps.
+    n_step_short : float
+        Default 30 [s], allowed [1, 3600]. As stated in FCR-TP 2025 (FCR-N step test: 0.5
+        min at 50.0 Hz and at the 49.95 Hz backlash step); not re-verified.
+    n_step_long : float
+        Default 300 [s], allowed [1, 3600]. As stated in FCR-TP 2025 (FCR-N step test: 5 min
+        at each further level); not re-verified.
+    n_step_endurance : float
+        Default 900 [s], allowed [1, 7200]. As stated in FCR-TP 2025 (the endurance variant
+        holds 50.1 Hz for 15 min); not re-verified.
+    n_backlash : float
+        Default 0.05 [Hz], allowed [0, 0.1]. As stated in FCR-TP 2025 (the backlash step to
+        49.95 Hz); not re-verified.
+    d_endurance : float
+        Default 900 [s], allowed [1, 7200]. As stated in FCR-TP 2025 (FCR-D endurance
+        variant: ramp 3's hold 900 s instead of 300 s); not re-verified.
+
+    Raises
+    ------
+    ParameterError
+        If a value is not a finite number in its allowed range.
+    """
 
     prefix: ClassVar[str] = "fcr"
 
@@ -162,15 +266,39 @@ class FcrEdition(ParamSet):
             raise ParameterError("fcr: need req1_lo < req1_hi")
 
     def rows(self) -> list[dict]:
-        """Every number with unit and source (for reports)."""
+        """Every number of the edition with its unit and source, for reports.
+
+        Returns
+        -------
+        list of dict
+            One dict per number: ``name`` (prefixed, ``fcr.f0``), ``value``, ``unit`` and
+            ``source``.
+        """
         return [{"name": r["name"], "value": getattr(self, r["name"][len(self.prefix) + 1:]),
                  "unit": r["unit"], "source": r["source"]} for r in self.describe()]
 
 
 @dataclass(frozen=True)
 class GridModel:
-    """One column of Table 7 of FCR-TR v1.1: the Nordic system seen by one unit,
-    G(s) = (dP_X/df_X)(f0/S_n) / (2 H s + K_f f0), with H = E_k / S_n."""
+    """One column of Table 7 of FCR-TR v1.1: the Nordic system seen by one unit.
+
+    G(s) = (dP_X/df_X)(f0/S_n) / (2 H s + K_f f0), with H = E_k / S_n.
+
+    Parameters
+    ----------
+    name : str
+        The column's name (``"N_stab"``, ``"N_perf"``, ``"D_stab"``, ``"D_perf"``).
+    dp_x_MW : float
+        The dimensioning power step dP_X [MW].
+    df_x_Hz : float
+        The frequency deviation df_X of full activation [Hz].
+    s_n_MW : float
+        The system's rating S_n [MW].
+    e_k_MWs : float
+        The system's kinetic energy E_k [MW s].
+    source : str
+        Where the numbers come from.
+    """
 
     name: str
     dp_x_MW: float
@@ -185,13 +313,35 @@ class GridModel:
         return self.e_k_MWs / self.s_n_MW
 
     def coefficients(self, ed: FcrEdition | None = None) -> tuple[float, float, float]:
-        """(numerator, 2H, K_f f0) of G(s) = num / (2H s + K_f f0)."""
+        """The coefficients (numerator, 2H, K_f f0) of G(s) = num / (2H s + K_f f0).
+
+        Parameters
+        ----------
+        ed : FcrEdition, optional
+            The edition, for f0 and K_f (default ``FcrEdition()``).
+
+        Returns
+        -------
+        tuple of float
+            The numerator [Hz/MW], 2H [s] and K_f f0 [-].
+        """
         ed = ed or FcrEdition()
         num = self.dp_x_MW / self.df_x_Hz * ed.f0 / self.s_n_MW
         return num, 2.0 * self.h_s, ed.k_f * ed.f0
 
     def tf(self, ed: FcrEdition | None = None):
-        """G(s) as a python-control transfer function."""
+        """G(s) as a python-control transfer function.
+
+        Parameters
+        ----------
+        ed : FcrEdition, optional
+            The edition, for f0 and K_f (default ``FcrEdition()``).
+
+        Returns
+        -------
+        control.TransferFunction
+            G(s) from ``dP`` [MW] to ``df`` [Hz], named ``G_<name>``.
+        """
         import control as ct
 
         num, a, b = self.coefficients(ed)
@@ -208,7 +358,13 @@ _T7_CHECKED = (f"{_T7}: dP_X, S_n {_SUMMARY_2023}; df_X the full activation (FCR
 
 
 def grid_models() -> dict[str, GridModel]:
-    """Table 7: N/D x stability/performance."""
+    """The four grid models of FCR-TR v1.1 Table 7: FCR-N and FCR-D, stability and performance.
+
+    Returns
+    -------
+    dict of str to GridModel
+        ``"N stability"``, ``"N performance"``, ``"D stability"`` and ``"D performance"``.
+    """
     return {
         "N stability": GridModel("N_stab", 600.0, 0.1, 23000.0, 120000.0, _T7_CHECKED),
         "N performance": GridModel("N_perf", 600.0, 0.1, 42000.0, 190000.0, _T7_CHECKED),
@@ -219,10 +375,28 @@ def grid_models() -> dict[str, GridModel]:
 
 @dataclass(frozen=True)
 class RampSegment:
-    """One ramp of the FCR-D programme: from ``start_s`` the frequency ramps at ``rate``
-    to ``target_Hz`` and stays there until the next segment starts ``duration_s`` after
-    this one started.  The ramp's end is *built* from rate and target, start +
-    |target - previous| / rate, not taken from the printed table."""
+    """One ramp of the FCR-D test programme (FCR-TP 2025).
+
+    From ``start_s`` the frequency ramps at ``rate_Hz_s`` to ``target_Hz`` and stays there
+    until the next segment starts, ``duration_s`` after this one started.  The ramp's end is
+    built from rate and target, start + abs(target - previous) / rate, not taken from the
+    printed table.
+
+    Parameters
+    ----------
+    start_s : float
+        The segment's start [s].
+    target_Hz : float
+        The frequency ramped to [Hz].
+    rate_Hz_s : float
+        The ramp rate [Hz/s] (0 for the starting level).
+    duration_s : float
+        The time to the next segment's start [s].
+    label : str
+        The segment's name in the programme (``"ramp 3 (full activation; Req. 1)"``).
+    source : str
+        Where the numbers come from.
+    """
 
     start_s: float
     target_Hz: float
@@ -250,9 +424,28 @@ _D_UP = (
 
 def ramp_segments(direction: int = 1, endurance: bool = False,
                   ed: FcrEdition | None = None) -> tuple[RampSegment, ...]:
-    """The FCR-D ramp programme for ``direction`` +1 (up) or -1 (down, mirrored about f0);
-    ``endurance`` holds ramp 3's level :attr:`FcrEdition.d_endurance` instead of 300 s
-    (the later ramps move by the difference)."""
+    """The FCR-D ramp programme of FCR-TP 2025, upwards or mirrored about f0.
+
+    Parameters
+    ----------
+    direction : int
+        +1 for FCR-D up, -1 for FCR-D down (mirrored about f0).
+    endurance : bool
+        Hold ramp 3's level for :attr:`FcrEdition.d_endurance` instead of 300 s (the later
+        ramps move by the difference).
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+
+    Returns
+    -------
+    tuple of RampSegment
+        The segments in order, the first the starting level.
+
+    Raises
+    ------
+    GridcodeError
+        If ``direction`` is not +1 or -1.
+    """
     ed = ed or FcrEdition()
     if direction not in (1, -1):
         raise GridcodeError(f"ramp programme direction must be +1 or -1, got {direction!r}")
@@ -278,8 +471,19 @@ SINE_SOURCE = f"as stated in FCR-TP 2025 (sine tests: periods and stationary cyc
 
 
 def sine_cycles(period: float) -> int:
-    """Stationary cycles evaluated at ``period`` [s] (FCR-TP 2025; 5 for a period not in
-    the table up to 90 s, 3 up to 150 s, else 2)."""
+    """The number of stationary cycles evaluated in a sine test of a given period (FCR-TP 2025).
+
+    Parameters
+    ----------
+    period : float
+        The sine period [s].
+
+    Returns
+    -------
+    int
+        The table's count for a period in :data:`SINE_CYCLES`; otherwise 5 up to 90 s, 3 up
+        to 150 s, else 2.
+    """
     if period in SINE_CYCLES:
         return SINE_CYCLES[period]
     return 5 if period <= 90 else 3 if period <= 150 else 2
@@ -293,7 +497,45 @@ _FFR_CHECKED = "checked: Fingrid FFR pages (activation options; support duration
 
 @dataclass(frozen=True)
 class FfrEdition(ParamSet):
-    """The Nordic FFR product (Fingrid's technical requirements)."""
+    """The Nordic FFR product's numbers (Fingrid's technical requirements).
+
+    Parameters
+    ----------
+    support_short : float
+        Default 5 [s], allowed [0, 600]. Minimum support duration when the deactivation is
+        at most 20 %/s of the capacity; checked: Fingrid FFR pages (activation options;
+        support duration).
+    support_long : float
+        Default 30 [s], allowed [0, 600]. Minimum support duration otherwise; checked:
+        Fingrid FFR pages (activation options; support duration).
+    deact_rate : float
+        Default 0.2 [1/s], allowed [0, 10]. Deactivation at most 20 % of the FFR capacity
+        per second for the short support; checked: Fingrid FFR pages (activation options;
+        support duration).
+    ready_again : float
+        Default 900 [s], allowed [0, 7200]. Ready to activate again within 15 min; checked:
+        Fingrid FFR pages (activation options; support duration).
+    t_fme : float
+        Default 0.1 [s], allowed [0, 10]. Chosen: the frequency measurement's lag for the
+        FFR test. FCR-TR's F_FME (T_FME = 1 s) alone would put the measured crossing of 49.7
+        Hz 1.39 s after a step to 49.6 Hz, later than the 1.3-s activation time, whatever
+        the unit; an FFR unit measures faster (no FFR measurement model was found in the
+        documents read).
+    step_below : float
+        Default 0.1 [Hz], allowed [0, 1]. Chosen: the test steps the frequency from f0 to
+        0.1 Hz below the activation frequency (no FFR test profile was found in the
+        documents read).
+    deactivation_s : float
+        Default 5 [s], allowed [0, 600]. Chosen: the unit ramps its FFR power down over at
+        least 5 s after the support (20 %/s of the request, the largest rate that keeps the
+        5-s support; longer where it delivers less than it requests, so that the rate stays
+        within 20 %/s of what it delivers).
+
+    Raises
+    ------
+    ParameterError
+        If a value is not a finite number in its allowed range.
+    """
 
     prefix: ClassVar[str] = "ffr"
 
@@ -337,9 +579,69 @@ _RFG_NR = "not re-verified"
 
 @dataclass(frozen=True)
 class RfgParams(ParamSet):
-    """The RfG frequency modes for a power park module with the national choices inside
-    the ranges RfG allows.  Defaults are typical choices inside the ranges (each says so);
-    a TSO's national implementation sets them."""
+    """The RfG frequency modes of a power park module, with national choices inside RfG's ranges.
+
+    The defaults are typical choices inside the ranges (each says so); a TSO's national
+    implementation sets them.
+
+    Parameters
+    ----------
+    lfsm_o_threshold : float
+        Default 50.2 [Hz], allowed [50.2, 50.5]. RfG Art. 13(2)(a): LFSM-O threshold between
+        50.2 and 50.5 Hz; default its lower end; not re-verified.
+    lfsm_o_droop : float
+        Default 0.05, allowed [0.02, 0.12]. RfG Art. 13(2)(a): droop 2-12 %; default 5 %
+        (chosen: a common national value); not re-verified.
+    lfsm_u_threshold : float
+        Default 49.8 [Hz], allowed [49.5, 49.8]. RfG Art. 15(2)(c): LFSM-U threshold between
+        49.8 and 49.5 Hz; default its upper end; not re-verified.
+    lfsm_u_droop : float
+        Default 0.05, allowed [0.02, 0.12]. RfG Art. 15(2)(c): droop 2-12 %; default 5 %
+        (chosen); not re-verified.
+    fsm_droop : float
+        Default 0.05, allowed [0.02, 0.12]. RfG Art. 15(2)(d), Table 4: droop 2-12 %;
+        default 5 % (chosen); not re-verified.
+    fsm_deadband : float
+        Default 0 [Hz], allowed [0, 0.5]. RfG Table 4: frequency response deadband 0-500
+        mHz; default 0 (chosen); not re-verified.
+    fsm_insensitivity : float
+        Default 0.01 [Hz], allowed [0, 0.03]. RfG Table 4: insensitivity 10-30 mHz; default
+        10 mHz (chosen); not re-verified; carried as data: the model measures the frequency
+        without one.
+    fsm_range : float
+        Default 0.1, allowed [0.015, 0.1]. RfG Table 4: active power range 1.5-10 % of
+        P_max; default 10 % (chosen: its upper end); not re-verified.
+    t1 : float
+        Default 2 [s], allowed [0, 10]. RfG Table 5: initial delay t1 at most 2 s (the TSO
+        may set it for modules without inertia); not re-verified.
+    t2 : float
+        Default 30 [s], allowed [1, 300]. RfG Table 5: full activation t2 at most 30 s; not
+        re-verified.
+    test_share : float
+        Default 0.1, allowed [0.01, 1]. RfG Arts. 47, 55: compliance tests move at least 10
+        % of maximum capacity; not re-verified.
+    droop_tolerance : float
+        Default 0.1, allowed [0, 1]. Chosen: measured droop within 10 % of the set droop
+        (RfG sets no tolerance; a national test specification does).
+    deadband_tolerance : float
+        Default 0.005, allowed [0, 0.1]. Chosen: no response inside the deadband means |dP|
+        below 0.5 % of P_max (the power accuracy FCR-TR asks of units >= 10 MW).
+    t1_share : float
+        Default 0.1, allowed [0, 1]. Chosen: the initial delay ends when 10 % of the step's
+        steady response is reached.
+    t2_share : float
+        Default 0.9, allowed [0.5, 1]. Chosen: full activation is 90 % of the step's steady
+        response.
+    ramp_rate : float
+        Default 0.1 [Hz/s], allowed [0.001, 10]. Chosen: rate of the ramp tests.
+    hold : float
+        Default 120 [s], allowed [10, 3600]. Chosen: hold of each test level (beyond t2).
+
+    Raises
+    ------
+    ParameterError
+        If a value is not a finite number in its allowed range.
+    """
 
     prefix: ClassVar[str] = "rfg"
 
@@ -392,8 +694,30 @@ class RfgParams(ParamSet):
 class Product:
     """One product: its activation law, its tests and what its requirements are judged on.
 
-    ``direction``: +1 an upward product (more power at low frequency), -1 downward, 0 both
-    (FCR-N, FSM).  ``family``: "fcr", "ffr" or "rfg".
+    Parameters
+    ----------
+    name : str
+        The product's name (``"fcr-n"``, ``"fcr-d-up"``, ``"ffr"``, ``"lfsm-o"``, ...).
+    family : str
+        ``"fcr"``, ``"ffr"`` or ``"rfg"``.
+    direction : int
+        +1 an upward product (more power at low frequency), -1 downward, 0 both (FCR-N,
+        FSM).
+    description : str
+        One line for reports.
+    sine_centre_Hz : float, optional
+        The centre frequency of its sine tests [Hz] (FCR products).
+    df_x_Hz : float, optional
+        Its full-activation deviation [Hz] (FCR products).
+    stability : str, optional
+        The grid model of its stability requirement (a key of :func:`grid_models`).
+    performance : str, optional
+        The grid model of its performance requirement.
+    performance_required : bool
+        Whether the performance requirement (Req. 9) must pass (FCR-N) or only reduces the
+        capacity.
+    requirements : tuple of str
+        The requirements it is judged on (``"Req. 1"``, ...).
     """
 
     name: str
@@ -408,8 +732,29 @@ class Product:
     requirements: tuple[str, ...] = field(default_factory=tuple)
 
     def activation(self, f_Hz, ed: FcrEdition | None = None, rfg: RfgParams | None = None):
-        """The requested power as a share of the capacity (FCR: -1..1) or of P_ref (RfG:
-        the droop law) at measured frequency ``f_Hz`` (array)."""
+        """The requested power as a share at a measured frequency, by the product's static law.
+
+        Parameters
+        ----------
+        f_Hz : array_like
+            The measured frequency [Hz].
+        ed : FcrEdition, optional
+            The FCR edition, for f0 and the activation bands (default ``FcrEdition()``).
+        rfg : RfgParams, optional
+            The RfG modes' parameters (default ``RfgParams()``).
+
+        Returns
+        -------
+        numpy.ndarray
+            The request as a share of the capacity (FCR: -1 to 1, positive upwards) or of P_ref
+            (RfG: the droop law).
+
+        Raises
+        ------
+        GridcodeError
+            If the product has no static law (FFR activates on a threshold:
+            :func:`~wtcontrol.gridcode.signals.ffr_request`).
+        """
         import numpy as np
 
         f = np.asarray(f_Hz, dtype=float)
@@ -461,8 +806,24 @@ RFG_PRODUCTS = ("lfsm-o", "lfsm-u", "fsm")
 
 
 def product(name: str) -> Product:
-    """The product called ``name``; an unknown name is a :class:`GridcodeError` naming
-    the products there are."""
+    """The product of :data:`PRODUCTS` with a given name.
+
+    Parameters
+    ----------
+    name : str
+        The product's name (``"fcr-n"``, ``"fcr-d-up"``, ``"fcr-d-down"``, ``"ffr"``,
+        ``"lfsm-o"``, ``"lfsm-u"``, ``"fsm"``).
+
+    Returns
+    -------
+    Product
+        The product.
+
+    Raises
+    ------
+    GridcodeError
+        If no product has that name (the message names the products there are).
+    """
     try:
         return PRODUCTS[str(name)]
     except KeyError:

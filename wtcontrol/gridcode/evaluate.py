@@ -50,8 +50,31 @@ LEVEL_WINDOW_S = 10.0
 
 @dataclass
 class Requirement:
-    """One requirement, judged: ``value`` against ``limit`` (``relation`` ">=" or "<="),
-    in ``unit``; ``source`` the document and section; ``condition`` the test condition."""
+    """One requirement, judged: a value against a limit, with its unit, source and condition.
+
+    Parameters
+    ----------
+    key : str
+        The requirement's key (``"Req. 1"``, ``"Req. 8"``, ``"activation"``, ``"droop"``, ...).
+    what : str
+        What is measured, in words.
+    value : float
+        The measured value [unit].
+    limit : float
+        The limit [unit].
+    relation : str
+        ``">="`` or ``"<="``: how the value must stand to the limit.
+    unit : str
+        The unit of value and limit (``"-"`` for a ratio).
+    source : str
+        The document and section the limit comes from.
+    condition : str
+        The test condition (wind, deloading, variant).
+    note : str
+        A remark for reports.
+    informative : bool
+        Shown but not judged (does not count towards the verdict).
+    """
 
     key: str
     what: str
@@ -66,17 +89,33 @@ class Requirement:
 
     @property
     def passed(self) -> bool:
+        """Whether the value stands to the limit as the relation asks; False for a missing value."""
         if self.value is None or not np.isfinite(self.value):
             return False
         return bool(self.value >= self.limit) if self.relation == ">=" else \
             bool(self.value <= self.limit)
 
     def as_dict(self) -> dict:
+        """The requirement's fields and its verdict as a dict, for result files.
+
+        Returns
+        -------
+        dict
+            Every field and ``passed``.
+        """
         d = asdict(self)
         d["passed"] = self.passed
         return d
 
     def row(self) -> str:
+        """The requirement as one row of a Markdown table.
+
+        Returns
+        -------
+        str
+            ``| condition | key | what | value | limit | unit | verdict |``; the verdict
+            ``pass``, ``**fail**`` or ``(shown)`` for an informative row.
+        """
         verdict = ("pass" if self.passed else "**fail**") if not self.informative else (
             "(shown)")
         lim = f"{self.relation} {self.limit:.4g}"
@@ -107,10 +146,33 @@ def _integral(t, y, t0, t1) -> float:
 # ------------------------------------------------------------------------------------------
 def fcr_d_requirements(t, dp, capacity: float, marks: dict, windows: dict, direction: int,
                        ed: FcrEdition | None = None, condition: str = "") -> list[Requirement]:
-    """Req. 1-4 and the no-fall rule on the FCR-D ramp programme's response.
+    """Req. 1-4 and the no-fall rule of FCR-TR v1.1 on the FCR-D ramp programme's response.
 
-    ``dp`` [MW] is the response against the baseline; ``direction`` +1 (up) or -1 (down)
-    signs it; ``capacity`` [MW] is dP_ss,theo (full activation at ramps 3 and 5).
+    Parameters
+    ----------
+    t : array_like
+        Times of the response [s].
+    dp : array_like
+        The response against the baseline [MW].
+    capacity : float
+        The capacity dP_ss,theo [MW] (full activation at ramps 3 and 5).
+    marks : dict
+        The test signal's marks [s] (``ramp5_start``, ``nadir``, ...:
+        :func:`~wtcontrol.gridcode.signals.ramp_programme`).
+    windows : dict
+        The test signal's windows (``ramp1`` ... ``ramp6``) [s].
+    direction : int
+        +1 (FCR-D up) or -1 (down), the sign of the response.
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    condition : str
+        The test condition, for the rows.
+
+    Returns
+    -------
+    list of Requirement
+        Req. 1 (lower and upper limit), Req. 2, Req. 3, the no-fall rule after the 7.5-s
+        mark and Req. 4.
     """
     ed = ed or FcrEdition()
     t = np.asarray(t, float)
@@ -165,9 +227,33 @@ def fcr_d_requirements(t, dp, capacity: float, marks: dict, windows: dict, direc
 
 def fcrn_requirements(t, dp, capacity: float, windows: dict, ed: FcrEdition | None = None,
                       condition: str = "") -> tuple[list[Requirement], dict]:
-    """Req. 1 on the FCR-N step test: the stationary response at 49.9 Hz and at 50.1 Hz
-    against +-dP_ss,theo, and the backlash step's (49.95 Hz) against half of it (shown).
-    Returns the rows and the levels."""
+    """Req. 1 of FCR-TR v1.1 on the FCR-N step test.
+
+    The stationary response at 49.9 Hz and at 50.1 Hz against dP_ss,theo, and the backlash
+    step's (49.95 Hz) against half of it (shown, not judged).
+
+    Parameters
+    ----------
+    t : array_like
+        Times of the response [s].
+    dp : array_like
+        The response against the baseline [MW].
+    capacity : float
+        The capacity dP_ss,theo [MW].
+    windows : dict
+        The step test's windows ``level0`` ... ``level5`` [s]
+        (:func:`~wtcontrol.gridcode.signals.fcrn_steps`).
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    condition : str
+        The test condition, for the rows.
+
+    Returns
+    -------
+    tuple of list of Requirement and dict
+        The rows, and ``levels_MW`` (the stationary level of each hold), ``up_MW`` and
+        ``down_MW`` (the responses at 49.9 and 50.1 Hz).
+    """
     ed = ed or FcrEdition()
     t = np.asarray(t, float)
     y = np.asarray(dp, float)
@@ -197,8 +283,27 @@ def fcrn_requirements(t, dp, capacity: float, windows: dict, ed: FcrEdition | No
 # ------------------------------------------------------------------------------------------
 @dataclass
 class SinePoint:
-    """One sine test evaluated: period [s], omega [rad/s], gain (eq. 7) [-], phase from the
-    peak times (eq. 8) and from the least-squares fit [deg], linearity ratio [-]."""
+    """One sine test evaluated by FCR-TP 2025's rules: gain, phase and linearity.
+
+    Parameters
+    ----------
+    period : float
+        The sine period [s].
+    omega : float
+        Its angular frequency [rad/s].
+    gain : float
+        The normalised gain (FCR-TP eq. 7) [-].
+    phase_deg : float
+        The phase from the peak times (eq. 8) [deg].
+    phase_lsq_deg : float
+        The phase from the least-squares sine fits [deg].
+    linearity : float
+        RMS(P - fitted sine) / std(fitted sine) (Req. 10) [-].
+    amp_p_MW : float
+        The power's fitted amplitude [MW].
+    amp_f_Hz : float
+        The input's fitted amplitude [Hz].
+    """
 
     period: float
     omega: float
@@ -211,6 +316,7 @@ class SinePoint:
 
     @property
     def F(self) -> complex:
+        """The point of F(j omega): gain times exp(j phase), with the peak-time phase."""
         return self.gain * np.exp(1j * np.deg2rad(self.phase_deg))
 
 
@@ -241,14 +347,32 @@ def _peaks(t, y, period, t0, n):
 
 def sine_point(t, x, y, period: float, window: tuple[float, float], norm: float
                ) -> SinePoint:
-    """Gain and phase of the response ``y`` [MW] to the input deviation ``x`` = f_ref - f
-    [Hz] over the stationary ``window`` (FCR-TP 2025's evaluation).
+    """Gain and phase of a response to a sine test over its stationary window (FCR-TP 2025).
 
-    Gain (eq. 7): (A_P / A_f) / ``norm`` with ``norm`` the stationary response per Hz
-    [MW/Hz] (dP_ss / df_X), the amplitudes from a least-squares sine fit over the window.
-    Phase (eq. 8): -360 deg x the mean delay of the power's peaks after the input's, one
-    per cycle; the least-squares phase beside it.  Linearity (Req. 10): RMS(y - fitted sine)
-    / std(fitted sine).
+    Gain (eq. 7): (A_P / A_f) / ``norm``, the amplitudes from a least-squares sine fit over
+    the window.  Phase (eq. 8): -360 deg times the mean delay of the power's peaks after the
+    input's, one per cycle; the least-squares phase beside it.  Linearity (Req. 10):
+    RMS(y - fitted sine) / std(fitted sine).
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s].
+    x : array_like
+        The input deviation f_ref - f [Hz].
+    y : array_like
+        The response [MW].
+    period : float
+        The sine period [s].
+    window : tuple of float
+        The stationary window (t0, t1) [s].
+    norm : float
+        The stationary response per Hz, dP_ss / df_X [MW/Hz].
+
+    Returns
+    -------
+    SinePoint
+        The evaluated point.
     """
     t = np.asarray(t, float)
     m = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
@@ -282,9 +406,22 @@ def sine_point(t, x, y, period: float, window: tuple[float, float], norm: float
 
 
 def interpolate_F(points: list[SinePoint], omega: np.ndarray) -> np.ndarray:
-    """F between the tested frequencies: log-gain and unwrapped phase linear in
-    log(omega) (the curve "interpolated between the test points", FCR-TR v1.1 Req. 8);
-    ``omega`` must lie in the tested range."""
+    """F between the tested frequencies: log-gain and unwrapped phase linear in log(omega).
+
+    The curve "interpolated between the test points" of FCR-TR v1.1 Req. 8.
+
+    Parameters
+    ----------
+    points : list of SinePoint
+        The evaluated sine tests.
+    omega : numpy.ndarray
+        Angular frequencies [rad/s], inside the tested range.
+
+    Returns
+    -------
+    numpy.ndarray
+        F(j omega), complex.
+    """
     pts = sorted(points, key=lambda p: p.omega)
     lw = np.log([p.omega for p in pts])
     lg = np.log([p.gain for p in pts])
@@ -294,7 +431,22 @@ def interpolate_F(points: list[SinePoint], omega: np.ndarray) -> np.ndarray:
 
 
 def nyquist_distance(F: np.ndarray, G: np.ndarray, omega: np.ndarray) -> tuple[float, float]:
-    """min |1 + F G| over ``omega`` and the omega [rad/s] where it is reached."""
+    """The smallest distance abs(1 + F G) of the Nyquist curve from -1 and where it is reached.
+
+    Parameters
+    ----------
+    F : numpy.ndarray
+        The unit's F(j omega), complex.
+    G : numpy.ndarray
+        The grid model's G(j omega), complex.
+    omega : numpy.ndarray
+        The angular frequencies [rad/s].
+
+    Returns
+    -------
+    tuple of float
+        The smallest distance [-] and the omega where it is reached [rad/s].
+    """
     d = np.abs(1.0 + np.asarray(F) * np.asarray(G))
     i = int(np.argmin(d))
     return float(d[i]), float(np.asarray(omega)[i])
@@ -303,8 +455,31 @@ def nyquist_distance(F: np.ndarray, G: np.ndarray, omega: np.ndarray) -> tuple[f
 def stability_requirement(F: np.ndarray, omega: np.ndarray, grid: GridModel,
                           ed: FcrEdition | None = None, condition: str = "",
                           what: str = "") -> Requirement:
-    """Req. 8: the Nyquist curve of F G stays outside the circle of radius 0.43 about -1
-    (a distance of 0.43 x 0.95 accepted) over ``omega``."""
+    """Req. 8 of FCR-TR v1.1: the Nyquist curve of F G stays outside a circle about -1.
+
+    The circle's radius is 0.43 (:attr:`FcrEdition.stab_radius`); a distance of 0.43 x 0.95 is
+    accepted (:attr:`FcrEdition.stab_accept`).
+
+    Parameters
+    ----------
+    F : numpy.ndarray
+        The unit's F(j omega), complex.
+    omega : numpy.ndarray
+        The angular frequencies [rad/s].
+    grid : GridModel
+        The stability grid model (Table 7).
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    condition : str
+        The test condition, for the row.
+    what : str
+        Which F (simulated or linear), for the row.
+
+    Returns
+    -------
+    Requirement
+        The smallest distance against the accepted radius.
+    """
     ed = ed or FcrEdition()
     G = grid(1j * np.asarray(omega), ed)
     d, w = nyquist_distance(F, G, omega)
@@ -317,8 +492,24 @@ def stability_requirement(F: np.ndarray, omega: np.ndarray, grid: GridModel,
 
 def performance(F: np.ndarray, omega: np.ndarray, grid: GridModel,
                 ed: FcrEdition | None = None) -> np.ndarray:
-    """0.95 |G/(1 + F G)| |D(j omega)| -- Req. 9 holds where it is below 1
-    (D(s) = 1/(T_D s + 1))."""
+    """Req. 9's measure 0.95 abs(G/(1 + F G)) abs(D(j omega)), which must stay below 1.
+
+    Parameters
+    ----------
+    F : numpy.ndarray
+        The unit's F(j omega), complex.
+    omega : numpy.ndarray
+        The angular frequencies [rad/s].
+    grid : GridModel
+        The performance grid model (Table 7).
+    ed : FcrEdition, optional
+        The edition, for the margin 0.95 and D(s) = 1/(T_D s + 1) (default ``FcrEdition()``).
+
+    Returns
+    -------
+    numpy.ndarray
+        The measure at each ``omega`` [-].
+    """
     ed = ed or FcrEdition()
     s = 1j * np.asarray(omega)
     G = grid(s, ed)
@@ -330,8 +521,34 @@ def performance_requirement(F: np.ndarray, omega: np.ndarray, grid: GridModel,
                             k_red_min: float, ed: FcrEdition | None = None,
                             condition: str = "", what: str = ""
                             ) -> tuple[Requirement, float]:
-    """Req. 9 and the capacity reduction K_red: the largest K in [``k_red_min``, 1] for
-    which the reduced capacity's response F / K passes (1 if F passes; NaN if none)."""
+    """Req. 9 of FCR-TR v1.1 and the capacity reduction K_red.
+
+    K_red is the largest K in [``k_red_min``, 1] for which the reduced capacity's response
+    F / K passes (by bisection).
+
+    Parameters
+    ----------
+    F : numpy.ndarray
+        The unit's F(j omega), complex.
+    omega : numpy.ndarray
+        The angular frequencies [rad/s].
+    grid : GridModel
+        The performance grid model (Table 7).
+    k_red_min : float
+        The least reduction allowed (FCR-N 0.9, FCR-D 0.75).
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    condition : str
+        The test condition, for the row.
+    what : str
+        Which F (simulated or linear), for the row.
+
+    Returns
+    -------
+    tuple of Requirement and float
+        The requirement (the largest measure against 1) and K_red: 1 if F passes, NaN if
+        no K in the range does.
+    """
     ed = ed or FcrEdition()
     r = performance(F, omega, grid, ed)
     worst = float(np.max(r))
@@ -361,7 +578,22 @@ def performance_requirement(F: np.ndarray, omega: np.ndarray, grid: GridModel,
 
 def linearity_requirement(points: list[SinePoint], ed: FcrEdition | None = None,
                           condition: str = "") -> Requirement:
-    """Req. 10: the worst period's RMS(P - fitted sine) / std(fitted sine)."""
+    """Req. 10 of FCR-TR v1.1: the worst period's RMS(P - fitted sine) / std(fitted sine).
+
+    Parameters
+    ----------
+    points : list of SinePoint
+        The evaluated sine tests.
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    condition : str
+        The test condition, for the row.
+
+    Returns
+    -------
+    Requirement
+        The worst period's ratio against :attr:`FcrEdition.linearity_max`.
+    """
     ed = ed or FcrEdition()
     worst = max(points, key=lambda p: p.linearity)
     return Requirement("Req. 10", f"dynamic linearity, worst period ({worst.period:g} s): "
@@ -376,10 +608,38 @@ def linearity_requirement(points: list[SinePoint], ed: FcrEdition | None = None,
 def ffr_requirements(t, dp, capacity: float, marks: dict, f_act: float, t_act: float,
                      ffr: FfrEdition | None = None, condition: str = ""
                      ) -> tuple[list[Requirement], dict]:
-    """FFR (Fingrid): full activation by the deadline (``t_act`` after the frequency
-    crosses ``f_act``) and support from there: 5 s if the deactivation is at most 20 % of
-    the capacity per second, else 30 s.  The deliverable FFR capacity is the smallest
-    response over the 5 s from the deadline (returned with the deactivation rate)."""
+    """The FFR requirements (Fingrid): full activation by the deadline and support from there.
+
+    The support lasts 5 s if the deactivation is at most 20 % of the capacity per second,
+    else 30 s.  The deliverable FFR capacity is the smallest response over the 5 s from the
+    deadline.
+
+    Parameters
+    ----------
+    t : array_like
+        Times of the response [s].
+    dp : array_like
+        The response against the baseline [MW].
+    capacity : float
+        The FFR capacity tested [MW].
+    marks : dict
+        The test signal's marks [s] (``deadline``: :func:`~wtcontrol.gridcode.signals.ffr_step`).
+    f_act : float
+        The activation frequency [Hz].
+    t_act : float
+        The full-activation time [s].
+    ffr : FfrEdition, optional
+        The FFR edition (default ``FfrEdition()``).
+    condition : str
+        The test condition, for the rows.
+
+    Returns
+    -------
+    tuple of list of Requirement and dict
+        The rows (activation, support, deactivation rate) and ``dp_deadline_MW``,
+        ``dp_support_min_MW``, ``deactivation_rate_per_s``, ``support_needed_s``,
+        ``deliverable_MW`` and ``recovery_dip_MW``.
+    """
     ffr = ffr or FfrEdition()
     t = np.asarray(t, float)
     y = np.asarray(dp, float)
@@ -429,9 +689,37 @@ def ffr_requirements(t, dp, capacity: float, marks: dict, f_act: float, t_act: f
 def rfg_requirements(name: str, t, dp, dp_theo, levels: list[dict], windows: dict,
                      p_ref: float, rfg: RfgParams | None = None, condition: str = ""
                      ) -> list[Requirement]:
-    """RfG mode ``name``: at each level that expects a response, the measured droop against
-    the set one and the step's t1 and t2; at each level that expects none, |dP| against the
-    tolerance.  ``dp_theo`` [MW] is the droop law's response to the test frequency."""
+    """The requirements of an RfG frequency mode on its steps and ramps.
+
+    At each level that expects a response, the measured droop against the set one and the
+    step's t1 and t2; at each level that expects none, abs(dP) against the tolerance.
+
+    Parameters
+    ----------
+    name : str
+        The mode (``"lfsm-o"``, ``"lfsm-u"`` or ``"fsm"``).
+    t : array_like
+        Times of the response [s].
+    dp : array_like
+        The response against the baseline [MW].
+    dp_theo : array_like
+        The droop law's response to the test frequency [MW].
+    levels : list of dict
+        The test's levels (:func:`~wtcontrol.gridcode.signals.rfg_test`'s ``meta["levels"]``).
+    windows : dict
+        The test's windows, one per level [s].
+    p_ref : float
+        The reference power P_ref [MW] (the farm's maximum capacity).
+    rfg : RfgParams, optional
+        The modes' parameters (default ``RfgParams()``).
+    condition : str
+        The test condition, for the rows.
+
+    Returns
+    -------
+    list of Requirement
+        The rows, level by level.
+    """
     rfg = rfg or RfgParams()
     t = np.asarray(t, float)
     y = np.asarray(dp, float)
@@ -478,8 +766,24 @@ def rfg_requirements(name: str, t, dp, dp_theo, levels: list[dict], windows: dic
 # An ideal unit: the closed forms the tests check the evaluation against
 # ------------------------------------------------------------------------------------------
 def ramp_first_order(t, t_ramp: float, tau: float):
-    """Response of 1/(tau s + 1) to a ramp from 0 to 1 over [0, t_ramp] held at 1
-    afterwards (closed form), and its integral from 0 to t."""
+    """Closed-form response of 1/(tau s + 1) to a ramp from 0 to 1, held at 1, and its integral.
+
+    The ramp rises over [0, t_ramp] and is held at 1 afterwards.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s].
+    t_ramp : float
+        The ramp's length [s].
+    tau : float
+        The time constant [s].
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The response (closed form) and its integral from 0 to t [s].
+    """
     t = np.asarray(t, float)
     tr, T = float(t_ramp), float(tau)
 

@@ -56,9 +56,27 @@ SETTLE_S = 900.0
 
 
 def wind_spec(spec, duration: float | None = None):
-    """A wind for the farm: a number (constant [m/s]), ``"turbulent:V[:SEED]"`` (IEC NTM
-    class B around V m/s, :func:`wtcontrol.wind.synthesise` with the fitted farm filter),
-    a CSV path (the farm average) or a :class:`~wtcontrol.wind.WindSeries`."""
+    """A wind for the farm from a number, a turbulent specification, a CSV file or a series.
+
+    Parameters
+    ----------
+    spec : float, str or WindSeries
+        A number (a constant wind [m/s], also as a string), ``"turbulent:V[:SEED]"`` (IEC NTM
+        class B around V m/s, seed SEED, default 0), the path of a wind CSV file (time_s,
+        wind_ms: the farm average) or a :class:`~wtcontrol.models.wind.WindSeries`.
+    duration : float, optional
+        Not used (the length of a turbulent series is set by :meth:`Farm.wind_input`).
+
+    Returns
+    -------
+    float, tuple or WindSeries
+        The constant wind [m/s], ``("turbulent", V, SEED)``, or the series.
+
+    Raises
+    ------
+    GridcodeError
+        If ``spec`` is none of these, or a turbulent specification is malformed.
+    """
     from .. import read_wind_csv
     from ..models.wind import WindSeries
 
@@ -90,9 +108,21 @@ def wind_spec(spec, duration: float | None = None):
 
 @dataclass
 class StaticCurve:
-    """The farm's steady-state response dP_ss [MW] to a held regulator frequency deviation
-    k [pu] (f = 1 - k), both signs, monotone (made so: a step that gives less than the one
-    before, at the saturation, counts as the one before)."""
+    """The farm's steady-state response to a held regulator frequency deviation.
+
+    The response dP_ss [MW] to a held deviation k [pu] (f = 1 - k), both signs, monotone (made
+    so: a step that gives less than the one before, at the saturation, counts as the one
+    before).
+
+    Parameters
+    ----------
+    k : numpy.ndarray
+        The held deviations [pu], ascending, 0 included.
+    dp : numpy.ndarray
+        The steady responses [MW], monotone, one per deviation.
+    raw : numpy.ndarray
+        The responses as simulated, before they were made monotone [MW].
+    """
 
     k: np.ndarray
     dp: np.ndarray
@@ -119,23 +149,76 @@ class StaticCurve:
         return PchipInterpolator(x[keep], y[keep], extrapolate=False), x[keep], y[keep]
 
     def inverse(self, dp_req):
-        """k [pu] for the requested dP [MW] (monotone cubic, PCHIP, through the curve's
-        points); beyond the curve's ends its end."""
+        """The deviation k [pu] that gives a requested response, by the curve's monotone inverse.
+
+        Parameters
+        ----------
+        dp_req : array_like
+            The requested response [MW].
+
+        Returns
+        -------
+        numpy.ndarray
+            The deviation k [pu], by monotone cubic (PCHIP) interpolation through the
+            curve's points; beyond the curve's ends its end; zero for a curve without any
+            response.
+        """
         f, x, y = self._pchip
         d = np.clip(np.asarray(dp_req, float), x[0], x[-1])
         return np.zeros_like(d) if f is None else f(d)
 
     def slope_inverse(self, dp: float) -> float:
-        """dk/d(dP) [pu/MW] at ``dp`` (the PCHIP's derivative)."""
+        """The slope dk/d(dP) [pu/MW] of the inverse curve at a response.
+
+        Parameters
+        ----------
+        dp : float
+            The response [MW] (clipped to the curve's range).
+
+        Returns
+        -------
+        float
+            The PCHIP's derivative [pu/MW]; zero for a curve without any response.
+        """
         f, x, _ = self._pchip
         return 0.0 if f is None else float(f.derivative()(np.clip(dp, x[0], x[-1])))
 
 
 @dataclass
 class Response:
-    """One test run against its baseline: times [s], test and measured frequency [Hz],
-    request [MW], the regulator's frequency input [pu], power of test and baseline and
-    their difference [MW], pitch [deg], rotor speed [pu]."""
+    """One test run against its baseline.
+
+    Parameters
+    ----------
+    signal : TestSignal
+        The test signal run.
+    capacity : float
+        The capacity tested [MW] (RfG: the reference power P_ref).
+    t : numpy.ndarray
+        Times of the run [s].
+    f_test : numpy.ndarray
+        The test frequency [Hz].
+    f_meas : numpy.ndarray
+        The measured frequency, after the measurement model F_FME [Hz].
+    dp_req : numpy.ndarray
+        The product law's request [MW].
+    f_reg : numpy.ndarray
+        The regulator's frequency input [pu], from the adapter.
+    p : numpy.ndarray
+        The farm's delivered power in the test [MW].
+    p_base : numpy.ndarray
+        The baseline's power (same farm and wind at 50 Hz) [MW].
+    beta : numpy.ndarray
+        Pitch angle [deg].
+    omega : numpy.ndarray
+        Rotor speed [pu].
+    status : str
+        The run's status (``"ok"`` or why it stopped).
+    message : str
+        The run's summary line.
+    meta : dict
+        Further information (the run's ``events``).
+    """
 
     signal: TestSignal
     capacity: float
@@ -158,6 +241,14 @@ class Response:
         return self.p - self.p_base
 
     def to_frame(self):
+        """The run's traces as a table indexed by time.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``f_test_Hz``, ``f_meas_Hz``, ``dP_req_MW``, ``f_reg_pu``, ``P_MW``,
+            ``P_baseline_MW``, ``dP_MW``, ``beta_deg`` and ``omega_pu``; index ``t_s`` [s].
+        """
         import pandas as pd
 
         return pd.DataFrame({
@@ -168,8 +259,7 @@ class Response:
 
 
 class Farm:
-    """A farm (or one turbine) with a regulator at a deloading and a wind, alone on a
-    stiff bus.
+    """A farm (or one turbine) with a regulator at a deloading and a wind, alone on a stiff bus.
 
     Parameters
     ----------
@@ -180,16 +270,26 @@ class Farm:
         ``"f-reg"``, ``"c-reg"`` or a user's regulator reading ``f`` (P-reg and MPPT do
         not read the frequency: an error).
     beta0 : float
-        Pitch offset [deg] (the deloading, Sec. 6.3).
+        Pitch offset [deg], in [-10, 45] (the deloading, Sec. 6.3).
     wind : float, str or WindSeries
-        See :func:`wind_spec`.
+        See :func:`wind_spec`; its mean must lie between cut-in and cut-out.
     params : dict, optional
         Further parameter overrides by prefixed name.
-    ed : FcrEdition
-        For T_FME and f0.
+    ed : FcrEdition, optional
+        The FCR edition, for T_FME and f0 (default ``FcrEdition()``).
+    label : str, optional
+        The farm's name in reports (default: turbine, regulator, offset and wind).
     static_sides : {"both", "up", "down"}
         Which side of the static curve to compute (an upward product needs only "up";
         a request on the side not computed gets no response).
+
+    Raises
+    ------
+    GridcodeError
+        If the regulator does not read the frequency, ``beta0`` or ``static_sides`` is out
+        of range, or the wind is below cut-in, not below cut-out or malformed.
+    ParameterError
+        If ``params`` names a parameter the system does not have.
     """
 
     def __init__(self, cfg=None, regulator="f-reg", beta0: float = 3.3, wind=12.0,
@@ -233,11 +333,13 @@ class Farm:
     # -- the farm's data ---------------------------------------------------------------
     @property
     def base_MVA(self) -> float:
+        """The power base of the model [MVA]: the farm's rating, or one turbine's."""
         t = self.cfg.turbine
         return t.farm_MVA if self.cfg.farm else t.s_base_MVA
 
     @property
     def eta(self) -> float:
+        """The generator efficiency (1 for the thesis's turbine; a datasheet's value otherwise)."""
         return float(self.cfg.turbine.generator_efficiency)
 
     @property
@@ -247,10 +349,12 @@ class Farm:
 
     @property
     def turbulent(self) -> bool:
+        """Whether the wind varies (a turbulent specification or a series), not a constant."""
         return not isinstance(self._wind, float)
 
     @property
     def v_mean(self) -> float:
+        """The mean wind speed [m/s]."""
         w = self._wind
         if isinstance(w, float):
             return w
@@ -276,8 +380,26 @@ class Farm:
                                 f"{t.v_cut_out:g} m/s")
 
     def wind_input(self, duration: float):
-        """The wind input for a run of ``duration`` [s]: the number, or a series covering
-        it (a turbulent series is made long enough on first use)."""
+        """The wind input for a run of a given length.
+
+        A turbulent specification is synthesised on first use (at least 1200 s long).
+
+        Parameters
+        ----------
+        duration : float
+            The run's length [s].
+
+        Returns
+        -------
+        float or WindSeries
+            The constant wind [m/s], or a series covering ``duration``.
+
+        Raises
+        ------
+        GridcodeError
+            If a given series is shorter than ``duration``, or a series' minimum is not above
+            cut-in or not below cut-out.
+        """
         w = self._wind
         if isinstance(w, float):
             return w
@@ -296,14 +418,44 @@ class Farm:
         return w
 
     def power_MW(self, res) -> np.ndarray:
-        """Delivered (electrical) power [MW] of a result."""
+        """Delivered (electrical) power of a result.
+
+        Parameters
+        ----------
+        res : Result
+            A run of the farm's system.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``P_g`` times the power base and the generator efficiency [MW].
+        """
         return np.asarray(res["P_g"]) * self.base_MVA * self.eta
 
     # -- runs ----------------------------------------------------------------------------
     def simulate(self, f_reg, duration: float, asm=None, params=None):
-        """One run with the wind and the regulator's frequency input ``f_reg`` [pu]; the
-        solver's largest step is the test signals' sample time :data:`DT` (the default,
-        the shortest input interval, would be a ramp's corner next to a sample)."""
+        """One run with the wind and a given regulator frequency input.
+
+        The solver's largest step is the test signals' sample time :data:`~.signals.DT` (the
+        default, the shortest input interval, would be a ramp's corner next to a sample).
+
+        Parameters
+        ----------
+        f_reg : float, tuple or dict
+            The regulator's frequency input [pu]: a constant, ``(t, values)`` or any input form
+            of :func:`~wtcontrol.simulation.simulate`.
+        duration : float
+            The run's length [s].
+        asm : Assembly, optional
+            The system run (default the farm's).
+        params : dict, optional
+            Parameter overrides (default the farm's).
+
+        Returns
+        -------
+        Result
+            The simulation result.
+        """
         from .. import SolverPolicy, simulate
 
         asm = asm or self.asm
@@ -341,19 +493,68 @@ class Farm:
         return build_turbine(self.cfg, "mppt")
 
     def baseline(self, t: np.ndarray) -> np.ndarray:
-        """Baseline power [MW] at times ``t``: the same farm, same wind, 50 Hz."""
+        """Baseline power at given times: the same farm and wind at 50 Hz.
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            Times [s].
+
+        Returns
+        -------
+        numpy.ndarray
+            The baseline power [MW], interpolated from one cached run.
+
+        Raises
+        ------
+        GridcodeError
+            If the baseline run fails.
+        """
         tb, pb = self._reference("baseline", float(np.max(t)))
         return np.interp(t, tb, pb)
 
     def available(self, t: np.ndarray) -> np.ndarray:
-        """Available power [MW] at times ``t``: the farm undeloaded (beta0 = -1 deg, the
-        thesis's "0 deg"), same wind."""
+        """Available power at given times: the farm undeloaded in the same wind.
+
+        Undeloaded is the thesis's "0 deg", beta0 = -1 deg (:data:`REFERENCE_BETA0`).
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            Times [s].
+
+        Returns
+        -------
+        numpy.ndarray
+            The available power [MW], interpolated from one cached run.
+
+        Raises
+        ------
+        GridcodeError
+            If the undeloaded run fails.
+        """
         tb, pb = self._reference("available", float(np.max(t)))
         return np.interp(t, tb, pb)
 
     def headroom(self, duration: float = 1200.0) -> dict[str, float]:
-        """Available minus baseline [MW]: its minimum, mean and the baseline's mean over
-        ``duration``; in constant wind the three are constants."""
+        """Available minus baseline power over a time span; constant in constant wind.
+
+        Parameters
+        ----------
+        duration : float
+            The span [s], sampled every second.
+
+        Returns
+        -------
+        dict of str to float
+            ``min_MW`` and ``mean_MW`` of the headroom, ``baseline_MW`` and ``available_MW`` (the
+            means) and ``energy_cost`` (1 - baseline / available, the deloading's energy cost).
+
+        Raises
+        ------
+        GridcodeError
+            If the baseline or the undeloaded run fails.
+        """
         t = np.arange(0.0, duration + 1e-9, 1.0)
         pa, pb = self.available(t), self.baseline(t)
         h = pa - pb
@@ -420,9 +621,40 @@ class Farm:
                 f_act: float | None = None, rfg=None, ffr=None,
                 t_fme: float | None = None, t_act: float = 1.3,
                 ramp_s: float | None = None) -> Response:
-        """Run the test signal ``sig`` for ``product`` at ``capacity`` [MW] (RfG: P_ref)
-        and return the response against the baseline; ``t_fme`` [s] overrides the
-        edition's measurement lag (FFR has its own)."""
+        """Run a test signal for a product at a capacity and return the response against the baseline.
+
+        Parameters
+        ----------
+        sig : TestSignal
+            The test frequency.
+        capacity : float
+            The capacity tested [MW] (RfG: the reference power P_ref).
+        product : str
+            The product whose law turns the measured frequency into a request
+            (:func:`~.signals.request`).
+        f_act : float, optional
+            The FFR activation frequency [Hz].
+        rfg : RfgParams, optional
+            The RfG mode's parameters.
+        ffr : FfrEdition, optional
+            The FFR edition.
+        t_fme : float, optional
+            The measurement lag [s] (default the edition's; FFR has its own).
+        t_act : float
+            The FFR activation time [s].
+        ramp_s : float, optional
+            A ramp time of the request [s] (see :func:`~.signals.request`).
+
+        Returns
+        -------
+        Response
+            The run against its baseline.
+
+        Raises
+        ------
+        GridcodeError
+            If the test does not start with no request, or a reference run fails.
+        """
         from .signals import request
 
         t_fme = self.ed.t_fme if t_fme is None else float(t_fme)
@@ -454,9 +686,19 @@ class Farm:
 
     # -- linear F ------------------------------------------------------------------------
     def operating_point(self, dp_centre: float):
-        """The farm settled at the request ``dp_centre`` [MW] (constant mean wind, a held
-        regulator frequency): an :class:`~wtcontrol.linear.OperatingPoint` and the largest
-        remaining |dx/dt| (the settling's residual)."""
+        """The farm settled at a requested response, in constant mean wind with a held frequency.
+
+        Parameters
+        ----------
+        dp_centre : float
+            The request [MW] the farm is settled at (through the static curve's inverse).
+
+        Returns
+        -------
+        tuple of OperatingPoint and float
+            The :class:`~wtcontrol.analysis.linear.OperatingPoint` and the largest remaining
+            abs(dx/dt) (the settling's residual).
+        """
         from .. import simulate
         from ..analysis.linear import OperatingPoint
 
@@ -478,15 +720,32 @@ class Farm:
 
     def linear_F(self, omega: np.ndarray, dp_centre: float, act_slope: float,
                  norm: float) -> tuple[np.ndarray, dict[str, Any]]:
-        """F(j omega) of the linearised farm, normalised: from the test frequency's
-        deviation (f_ref - f) [Hz] to the delivered power [MW], divided by ``norm``
-        [MW/Hz] (the measured stationary response per Hz, as the sine tests are).
+        """F(j omega) of the linearised farm, normalised, at the sine test's operating point.
 
-        ``act_slope``: the product law's slope d(dP_req)/d(f_ref - f) [MW/Hz];
-        the adapter's slope dk/d(dP_req) from the static curve at ``dp_centre``; times
-        F_FME(j omega).  The linear model is python-control's state space of the fused
-        system at the settled point (:func:`wtcontrol.linear.linearize`), its frequency
-        response by ``control.frequency_response``.
+        From the test frequency's deviation (f_ref - f) [Hz] to the delivered power [MW]: the
+        linear model's frequency response (python-control's state space of the fused system at
+        the settled point, :func:`wtcontrol.analysis.linear.linearize`, evaluated by
+        ``control.frequency_response``), times the adapter's slope dk/d(dP_req) from the static
+        curve at ``dp_centre``, the product law's slope and F_FME(j omega), divided by ``norm``.
+
+        Parameters
+        ----------
+        omega : numpy.ndarray
+            Angular frequencies [rad/s].
+        dp_centre : float
+            The request at the operating point [MW].
+        act_slope : float
+            The product law's slope d(dP_req)/d(f_ref - f) [MW/Hz].
+        norm : float
+            The normalisation [MW/Hz] (the measured stationary response per Hz, as the sine tests
+            are normalised).
+
+        Returns
+        -------
+        tuple of numpy.ndarray and dict
+            F at each ``omega`` (complex, in the caller's order) and ``residual``,
+            ``k_slope_pu_per_MW``, ``dc_gain_MW_per_pu``, ``max_real_eig`` (of the linear
+            model's A), ``states`` and ``f_reg_pu``.
         """
         import control as ct
 

@@ -52,7 +52,31 @@ F_AGREEMENT = 0.05
 
 @dataclass
 class Qualification:
-    """The result of :func:`qualify`."""
+    """The result of :func:`qualify`: the requirements judged and the runs they were judged on.
+
+    Parameters
+    ----------
+    product : str
+        The product.
+    farm : str
+        The farm's label.
+    capacity : float
+        The capacity tested [MW] (RfG: P_ref).
+    requirements : list of Requirement
+        The requirements judged, in order.
+    responses : dict of str to Response
+        The time-domain runs, by test condition.
+    sine : list of SinePoint
+        The evaluated sine tests.
+    sine_responses : dict of float to Response
+        The sine runs, by period [s].
+    linear : dict
+        F from the linearised farm and its comparison with the sine tests.
+    headroom : dict of str to float
+        The farm's bound (:func:`capacity_bound`).
+    meta : dict
+        Further results (test conditions run, K_red, the qualified capacity, notes).
+    """
 
     product: str
     farm: str
@@ -67,14 +91,17 @@ class Qualification:
 
     @property
     def counted(self) -> list[ev.Requirement]:
+        """The requirements that count towards the verdict (the informative ones left out)."""
         return [r for r in self.requirements if not r.informative]
 
     @property
     def passed(self) -> bool:
+        """Whether every counted requirement passes."""
         return all(r.passed for r in self.counted)
 
     @property
     def failed(self) -> list[ev.Requirement]:
+        """The counted requirements that fail, in order."""
         return [r for r in self.counted if not r.passed]
 
     @property
@@ -84,13 +111,28 @@ class Qualification:
         return f[0].key if f else None
 
     def table(self) -> str:
-        """The per-requirement table (Markdown)."""
+        """The per-requirement table as Markdown.
+
+        Returns
+        -------
+        str
+            A header and one row per requirement (:meth:`Requirement.row`).
+        """
         rows = ["| condition | requirement | what | value | limit | unit | verdict |",
                 "|---|---|---|---|---|---|---|"]
         rows += [r.row() for r in self.requirements]
         return "\n".join(rows)
 
     def summary(self) -> dict[str, Any]:
+        """The qualification as plain data, for ``summary.json``.
+
+        Returns
+        -------
+        dict
+            ``product``, ``farm``, ``capacity_MW``, ``passed``, ``binding``, ``failed`` (keys),
+            ``requirements`` (each as a dict), ``sine``, ``headroom``, ``linear`` (without its
+            arrays) and the entries of ``meta``.
+        """
         return {"product": self.product, "farm": self.farm, "capacity_MW": self.capacity,
                 "passed": self.passed, "binding": self.binding,
                 "failed": [r.key for r in self.failed],
@@ -102,11 +144,34 @@ class Qualification:
 
 
 def capacity_bound(farm: Farm, name: str, ed: FcrEdition | None = None) -> dict[str, float]:
-    """The largest capacity [MW] the farm can hold for product ``name``: the steady
-    response the regulator reaches (:attr:`StaticCurve.up_max` / ``down_max``), bounded by
-    the headroom (available - baseline, its minimum over the run) for upward products and
-    by the baseline for downward ones, and by the single-point-of-failure limit
-    (:attr:`FcrEdition.max_capacity`)."""
+    """The largest capacity the farm can hold for a product.
+
+    The steady response the regulator reaches (:attr:`StaticCurve.up_max` or ``down_max``),
+    bounded by the headroom (available - baseline, its minimum over the run) for upward
+    products and by the baseline for downward ones, and by the single-point-of-failure limit
+    (:attr:`FcrEdition.max_capacity`).
+
+    Parameters
+    ----------
+    farm : Farm
+        The farm.
+    name : str
+        The product.
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+
+    Returns
+    -------
+    dict of str to float
+        ``capacity_MW`` the bound [MW], ``up_MW`` and ``down_MW`` (each side's), and the
+        farm's :meth:`~Farm.headroom` (``min_MW``, ``mean_MW``, ``baseline_MW``,
+        ``available_MW``, ``energy_cost``).
+
+    Raises
+    ------
+    GridcodeError
+        If the product is unknown or a reference run fails.
+    """
     ed = ed or FcrEdition()
     prod = product(name)
     h = farm.headroom()
@@ -157,13 +222,49 @@ def qualify(farm: Farm, name: str, capacity: float | None = None, *,
             conditions: str = "all", sine: bool = True,
             periods: tuple[float, ...] = SINE_PERIODS_S, endurance: bool = False,
             progress=None) -> Qualification:
-    """Run product ``name``'s tests on ``farm`` at ``capacity`` [MW] and judge them.
+    """Run a product's tests on a farm at a capacity and judge them.
 
-    ``capacity`` None: the largest the farm can hold (:func:`capacity_bound`); above it
-    is an error.  ``conditions``: "all" (the four of FCR-TP 2025), "high load" (its two
-    droops) or "main" (FCR-D: high load, low droop; FCR-N needs both droops, as "high
-    load"); ``sine`` False skips the sine tests (Req. 8 and 9 then from the linear F,
-    Req. 10 not judged).  ``progress(note)`` is called after each run.
+    Parameters
+    ----------
+    farm : Farm
+        The farm, its regulator, deloading and wind.
+    name : str
+        The product (``"fcr-n"``, ``"fcr-d-up"``, ``"fcr-d-down"``, ``"ffr"``, ``"lfsm-o"``,
+        ``"lfsm-u"``, ``"fsm"``).
+    capacity : float, optional
+        The capacity to test [MW]; None: the largest the farm can hold
+        (:func:`capacity_bound`; FFR: what it delivers).  RfG modes test at P_ref.
+    ed : FcrEdition, optional
+        The FCR edition (default ``FcrEdition()``).
+    rfg : RfgParams, optional
+        The national RfG parameters (default ``RfgParams()``).
+    ffr : FfrEdition, optional
+        The FFR edition (default ``FfrEdition()``).
+    ffr_option : float
+        The FFR activation frequency [Hz] (49.7, 49.6 or 49.5).
+    conditions : str
+        ``"all"`` (the four test conditions of FCR-TP 2025), ``"high load"`` (its two
+        droops) or ``"main"`` (FCR-D: high load, low droop; FCR-N needs both droops, as
+        ``"high load"``).
+    sine : bool
+        Run the sine tests; False: Req. 8 and 9 from the linear F, Req. 10 not judged.
+    periods : tuple of float
+        The sine periods [s] (default the ten of FCR-TP 2025).
+    endurance : bool
+        The endurance variant of the FCR-N or FCR-D test.
+    progress : callable, optional
+        Called as ``progress(note)`` after each run.
+
+    Returns
+    -------
+    Qualification
+        The requirements judged, the runs and the capacity's bound.
+
+    Raises
+    ------
+    GridcodeError
+        If the product or ``conditions`` is unknown, or ``capacity`` is not positive or
+        above what the farm can hold.
     """
     ed = ed or FcrEdition()
     rfg = rfg or RfgParams()

@@ -331,7 +331,19 @@ def _fmt(x, nd=4):
 
 
 def figures_for(q) -> dict[str, str]:
-    """The figure names of a qualification and their captions."""
+    """The figure files of a qualification's report and their captions.
+
+    Parameters
+    ----------
+    q : Qualification
+        The qualification.
+
+    Returns
+    -------
+    dict of str to str
+        File name (``response.png`` and, for an FCR product with a linear F, ``nyquist.png``,
+        ``F.png``, ``performance.png``) to caption.
+    """
     prod = product(q.product)
     figs = {"response.png": _caption_response(q)} if q.responses else {}
     if prod.family == "fcr" and q.linear:
@@ -367,8 +379,26 @@ def _caption_response(q) -> str:
 
 def product_markdown(q, farm, ed: FcrEdition | None = None, figdir: str = "",
                      level: int = 1) -> str:
-    """The report of one product test (``figdir``: the figures' folder relative to the
-    report; ``level``: the heading level of its title)."""
+    """The Markdown report of one product test.
+
+    Parameters
+    ----------
+    q : Qualification
+        The qualification.
+    farm : Farm
+        The farm tested.
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    figdir : str
+        The figures' folder relative to the report (a prefix of the links).
+    level : int
+        The heading level of its title.
+
+    Returns
+    -------
+    str
+        The report's Markdown.
+    """
     ed = ed or FcrEdition()
     h = "#" * level
     prod = product(q.product)
@@ -466,9 +496,30 @@ def edition_markdown(ed: FcrEdition | None = None, level: int = 2) -> str:
 # ------------------------------------------------------------------------------------------
 def write_product(q, farm, out: str | Path, ed: FcrEdition | None = None,
                   fmt: str = "csv") -> dict[str, Any]:
-    """Write ``gridcode.md``, ``gridcode.html``, ``summary.json``, the figures and one
-    time-series file per test run (``timeseries_<run>.csv`` or ``.parquet``) into
-    ``out``."""
+    """Write the report, summary, figures and time series of one product test.
+
+    Writes ``gridcode.md``, ``gridcode.html``, ``summary.json``, the figures and one
+    time-series file per test run (``timeseries_<run>.csv`` or ``.parquet``) into ``out``.
+
+    Parameters
+    ----------
+    q : Qualification
+        The qualification.
+    farm : Farm
+        The farm tested.
+    out : str or pathlib.Path
+        The folder (made if missing).
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    fmt : str
+        The time series' format, ``"csv"`` or ``"parquet"``.
+
+    Returns
+    -------
+    dict
+        What ``summary.json`` holds: :meth:`Qualification.summary`, ``edition``,
+        ``timeseries`` (run to file name) and ``figures``.
+    """
     from ..report import write_report
 
     ed = ed or FcrEdition()
@@ -500,7 +551,24 @@ def write_product(q, farm, out: str | Path, ed: FcrEdition | None = None,
 
 
 def table_section(df, products=("fcr-d-up",), level: int = 2, figdir: str = "") -> str:
-    """The capacity tables as Markdown with their figures (``capacity_<reg>.png``)."""
+    """The capacity tables as Markdown, with their figures (``capacity_<product>_<reg>.png``).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table of :func:`~wtcontrol.gridcode.capacity.capacity_table`.
+    products : sequence of str
+        The products shown.
+    level : int
+        The heading level.
+    figdir : str
+        The figures' folder relative to the report (a prefix of the links).
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     from ..report import figure_md
     from .capacity import table_markdown
 
@@ -521,7 +589,27 @@ def table_section(df, products=("fcr-d-up",), level: int = 2, figdir: str = "") 
 
 
 def write_table(df, out: str | Path, products=("fcr-d-up",), title: str = "") -> Path:
-    """``capacity.md``/``capacity.html``, ``capacity.csv`` and the maps into ``out``."""
+    """Write a capacity table's report, CSV file and maps into a folder.
+
+    Writes ``capacity.md``, ``capacity.html``, ``capacity.csv`` and one map per product and
+    regulator.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table of :func:`~wtcontrol.gridcode.capacity.capacity_table`.
+    out : str or pathlib.Path
+        The folder (made if missing).
+    products : sequence of str
+        The products shown.
+    title : str
+        The report's title (default "wtcontrol grid-code capacity table").
+
+    Returns
+    -------
+    pathlib.Path
+        The path of ``capacity.md``.
+    """
     from ..report import write_report
 
     out = Path(out)
@@ -571,14 +659,27 @@ REPRODUCE_DELOADS = (0.0, 3.3, 6.0)
 
 def reproduce_section(out: str | Path, quick: bool = False,
                       workers: int | None = None) -> tuple[str, list[str]]:
-    """The section of ``wtcontrol reproduce``'s report: the FCR-D up test of the thesis's
-    farm with f-reg at 3.3 deg and 12 m/s (all four test conditions and the ten sine
-    periods), and a coarse FCR-D up capacity table for f-reg (8-12 m/s x 0/3.3/6 deg;
-    ``wtcontrol gridcode --table`` gives the full one for f-reg and c-reg).  Quick: the
-    main condition, four sine periods, a 2 x 2 table.  Writes its files into
-    ``<out>/gridcode/`` (time series as Parquet); returns the Markdown (figure links
-    relative to ``out``) and the figure paths.  The table's cells run on ``workers``
-    processes (default 1: this process)."""
+    """The grid-code section of ``wtcontrol reproduce``'s report, and its files.
+
+    The FCR-D up test of the thesis's farm with f-reg at 3.3 deg and 12 m/s (all four test
+    conditions and the ten sine periods), and a coarse FCR-D up capacity table for f-reg
+    (8-12 m/s x 0/3.3/6 deg; ``wtcontrol gridcode --table`` gives the full one for f-reg and
+    c-reg).  Its files go into ``<out>/gridcode/`` (time series as Parquet).
+
+    Parameters
+    ----------
+    out : str or pathlib.Path
+        The report's folder.
+    quick : bool
+        The main test condition only, four sine periods, a 2 x 2 table.
+    workers : int, optional
+        Processes the table's cells run on (default 1: this process).
+
+    Returns
+    -------
+    tuple of str and list of str
+        The Markdown (figure links relative to ``out``) and the figure paths.
+    """
     from .capacity import capacity_table, choose_capacity
     from .farm import Farm
     from .qualify import qualify

@@ -53,9 +53,26 @@ DT = 0.1
 
 @dataclass
 class TestSignal:
-    """A test frequency ``f`` [Hz] at times ``t`` [s], with named ``marks`` [s] (ramp
-    starts and ends, the 7.5-s mark, the evaluation windows) and ``windows`` -- named
-    ``(t0, t1)`` intervals the requirements are judged on."""
+    """A test frequency with its named marks and evaluation windows.
+
+    Parameters
+    ----------
+    name : str
+        The signal's name in reports (``"fcr-d-up ramp programme"``).
+    kind : str
+        ``"ramps"``, ``"steps"``, ``"sine"``, ``"ffr"`` or ``"rfg"``.
+    t : numpy.ndarray
+        Times [s], from 0, not decreasing (a time given twice is a step).
+    f : numpy.ndarray
+        The test frequency [Hz].
+    marks : dict of str to float
+        Named times [s] (ramp starts and ends, the 7.5-s mark, the FFR deadline).
+    windows : dict of str to tuple of float
+        Named intervals (t0, t1) [s] the requirements are judged on.
+    meta : dict
+        The signal's construction (levels, ramps, period ...); keys with a leading
+        underscore are private caches.
+    """
 
     name: str
     kind: str
@@ -67,18 +84,44 @@ class TestSignal:
 
     @property
     def duration(self) -> float:
+        """The signal's length [s], its last time."""
         return float(self.t[-1])
 
     def public_meta(self) -> dict:
-        """``meta`` without the private caches (for result files)."""
+        """The signal's ``meta`` without the private caches, for result files.
+
+        Returns
+        -------
+        dict
+            The entries of ``meta`` whose keys do not start with an underscore.
+        """
         return {k: v for k, v in self.meta.items() if not k.startswith("_")}
 
 
 def piecewise_linear(corners: list[tuple[float, float]], dt: float = DT
                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Sample the piecewise-linear signal through ``corners`` (``(t, value)``, times not
-    decreasing; a time given twice is a step) on a grid of ``dt`` with every corner added
-    (a step keeps both its values at the same time)."""
+    """Sample the piecewise-linear signal through given corners on a grid, every corner kept.
+
+    A time given twice is a step, which keeps both its values at the same time.
+
+    Parameters
+    ----------
+    corners : list of tuple of float
+        The corners (t [s], value), from t = 0, times not decreasing.
+    dt : float
+        The grid step [s] (default :data:`DT`, 0.1 s).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The times [s] and the values.
+
+    Raises
+    ------
+    GridcodeError
+        If there are fewer than two corners, the first is not at t = 0 or the times
+        decrease.
+    """
     tc = np.array([c[0] for c in corners], dtype=float)
     vc = np.array([c[1] for c in corners], dtype=float)
     if tc.size < 2 or np.any(np.diff(tc) < 0) or tc[0] != 0.0:
@@ -102,10 +145,24 @@ def piecewise_linear(corners: list[tuple[float, float]], dt: float = DT
 
 
 def fme(t: np.ndarray, f: np.ndarray, t_fme: float) -> np.ndarray:
-    """The first-order lag F_FME(s) = 1/(t_fme s + 1) (FCR-TR v1.1 §4.4) of the
-    piecewise-linear signal (t, f), exactly, starting at rest at f[0].
+    """The frequency-measurement model F_FME(s) = 1/(t_fme s + 1) of FCR-TR v1.1 §4.4, exactly.
 
-    On each interval of length h with slope m: y(h) = f1 - m T + (y0 - f0 + m T) e^(-h/T).
+    The lag's response to the piecewise-linear signal (t, f), starting at rest at f[0]: on
+    each interval of length h with slope m, y(h) = f1 - m T + (y0 - f0 + m T) e^(-h/T).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times [s], not decreasing (a repeated time is a step).
+    f : numpy.ndarray
+        The signal [Hz].
+    t_fme : float
+        The time constant T [s]; 0 or less: no lag.
+
+    Returns
+    -------
+    numpy.ndarray
+        The measured signal at the times ``t`` [Hz].
     """
     t = np.asarray(t, float)
     f = np.asarray(f, float)
@@ -129,12 +186,32 @@ def fme(t: np.ndarray, f: np.ndarray, t_fme: float) -> np.ndarray:
 # ------------------------------------------------------------------------------------------
 def ramp_programme(name: str = "fcr-d-up", endurance: bool = False,
                    ed: FcrEdition | None = None, dt: float = DT) -> TestSignal:
-    """The FCR-D ramp programme of FCR-TP 2025 for ``name`` "fcr-d-up" or "fcr-d-down"
-    (mirrored about f0), built from rates and targets.
+    """The FCR-D ramp programme of FCR-TP 2025, built from rates and targets.
 
-    Marks: ``ramp{k}_start``, ``ramp{k}_end`` (built: start + |df|/rate) for k = 1..6;
+    Marks: ``ramp{k}_start``, ``ramp{k}_end`` (built: start + abs(df)/rate) for k = 1..6;
     ``t_7p5`` = ramp 5's start + 7.5 s; ``nadir`` = ramp 1's start + 4.4 s.  Windows:
     ``ramp{k}`` from the start of ramp k to the start of ramp k + 1 (the end for 6).
+
+    Parameters
+    ----------
+    name : str
+        ``"fcr-d-up"`` or ``"fcr-d-down"`` (mirrored about f0).
+    endurance : bool
+        The endurance variant (ramp 3's level held :attr:`FcrEdition.d_endurance`).
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    dt : float
+        The sample step [s].
+
+    Returns
+    -------
+    TestSignal
+        The programme, ``kind`` ``"ramps"``.
+
+    Raises
+    ------
+    GridcodeError
+        If the product is not FCR-D, or a ramp would end after the next one starts.
     """
     ed = ed or FcrEdition()
     prod = product(name)
@@ -176,9 +253,26 @@ def ramp_programme(name: str = "fcr-d-up", endurance: bool = False,
 
 def fcrn_steps(endurance: bool = False, ed: FcrEdition | None = None,
                dt: float = DT) -> TestSignal:
-    """The FCR-N step test of FCR-TP 2025: 50.0 Hz 0.5 min, 49.95 Hz 0.5 min (backlash),
-    50.0 Hz 5 min, 49.9 Hz 5 min, 50.1 Hz 5 min (15 min in the endurance variant), 50.0 Hz
-    5 min.  Windows ``level{k}`` for each hold (k = 0..5)."""
+    """The FCR-N step test of FCR-TP 2025.
+
+    50.0 Hz 0.5 min, 49.95 Hz 0.5 min (backlash), 50.0 Hz 5 min, 49.9 Hz 5 min, 50.1 Hz 5 min
+    (15 min in the endurance variant), 50.0 Hz 5 min; windows ``level{k}`` for each hold
+    (k = 0..5).
+
+    Parameters
+    ----------
+    endurance : bool
+        The endurance variant (50.1 Hz held :attr:`FcrEdition.n_step_endurance`).
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    dt : float
+        The sample step [s].
+
+    Returns
+    -------
+    TestSignal
+        The test, ``kind`` ``"steps"``.
+    """
     ed = ed or FcrEdition()
     levels = [
         (ed.f0, ed.n_step_short, "50.0 Hz"),
@@ -215,11 +309,39 @@ SINE_SETTLE_CYCLES = 1
 
 def sine_test(name: str, period: float, ed: FcrEdition | None = None, dt: float = DT,
               lead: float = SINE_LEAD_S, settle: int = SINE_SETTLE_CYCLES) -> TestSignal:
-    """A sine test of FCR-TP 2025: +-100 mHz about 50.0 Hz (FCR-N), 49.7 Hz (FCR-D up) or
-    50.3 Hz (FCR-D down) at ``period`` [s].  From f0 the frequency ramps to the centre at
-    0.1 Hz/s (chosen), holds ``lead`` s, runs ``settle`` cycles and then the programme's
-    stationary cycles (:func:`~wtcontrol.gridcode.editions.sine_cycles`).  Window
-    ``stationary``: the evaluated cycles."""
+    """A sine test of FCR-TP 2025: 100 mHz about the product's centre frequency.
+
+    The centre is 50.0 Hz (FCR-N), 49.7 Hz (FCR-D up) or 50.3 Hz (FCR-D down).  From f0 the
+    frequency ramps to the centre at 0.1 Hz/s (chosen), holds ``lead`` s, runs ``settle``
+    cycles and then the programme's stationary cycles
+    (:func:`~wtcontrol.gridcode.editions.sine_cycles`); window ``stationary``: the evaluated
+    cycles.
+
+    Parameters
+    ----------
+    name : str
+        The FCR product.
+    period : float
+        The sine period [s], positive.
+    ed : FcrEdition, optional
+        The edition (default ``FcrEdition()``).
+    dt : float
+        The sample step [s] (at most a hundredth of the period is used).
+    lead : float
+        The hold at the centre before the sine [s].
+    settle : int
+        Cycles run before the evaluated ones.
+
+    Returns
+    -------
+    TestSignal
+        The test, ``kind`` ``"sine"``.
+
+    Raises
+    ------
+    GridcodeError
+        If the product has no sine test or the period is not positive.
+    """
     ed = ed or FcrEdition()
     prod = product(name)
     if prod.sine_centre_Hz is None:
@@ -270,9 +392,36 @@ def ffr_option(index_or_freq: float) -> tuple[float, float]:
 
 def ffr_step(option: float = 49.7, ffr: FfrEdition | None = None, f0: float = 50.0,
              dt: float = DT, t_step: float = 10.0) -> TestSignal:
-    """The FFR test (chosen, see :attr:`FfrEdition.step_below`): f0 for ``t_step`` s, a step
-    to 0.1 Hz below the activation frequency held for the long support duration + 30 s,
-    back to f0 for 60 s."""
+    """The FFR test: a step from f0 to below the activation frequency, held, and back.
+
+    Chosen (no FFR test profile was found; see :attr:`FfrEdition.step_below`): f0 for
+    ``t_step`` s, a step to 0.1 Hz below the activation frequency held for the long support
+    duration + 30 s, back to f0 for 60 s.
+
+    Parameters
+    ----------
+    option : float
+        The activation option: its frequency (49.7, 49.6 or 49.5 Hz) or its index 0-2.
+    ffr : FfrEdition, optional
+        The FFR edition (default ``FfrEdition()``).
+    f0 : float
+        The nominal frequency [Hz].
+    dt : float
+        The sample step [s].
+    t_step : float
+        The time of the step [s].
+
+    Returns
+    -------
+    TestSignal
+        The test, ``kind`` ``"ffr"``, with marks ``step``, ``crossing``, ``deadline`` and
+        ``release`` and the window ``support``.
+
+    Raises
+    ------
+    GridcodeError
+        If ``option`` is not an FFR activation option.
+    """
     ffr = ffr or FfrEdition()
     f_act, t_act = ffr_option(option)
     low = f_act - ffr.step_below
@@ -290,10 +439,34 @@ def ffr_step(option: float = 49.7, ffr: FfrEdition | None = None, f0: float = 50
 def ffr_request(t: np.ndarray, f_meas: np.ndarray, capacity: float, f_act: float,
                 ffr: FfrEdition | None = None, t_act: float = 1.3,
                 ramp_s: float | None = None) -> np.ndarray:
-    """The FFR unit's requested power [MW] (chosen logic): ``capacity`` from the first
-    sample with the measured frequency below ``f_act`` (a latch), held until the support
-    window after the activation deadline has passed (``t_act`` + the short support), then
-    ramped down over ``ramp_s`` (default :attr:`FfrEdition.deactivation_s`).  Zero before."""
+    """The FFR unit's requested power (chosen logic): the capacity, latched, held, ramped down.
+
+    The capacity is requested from the first sample with the measured frequency below
+    ``f_act`` (a latch), held until the support window after the activation deadline has
+    passed (``t_act`` + the short support), then ramped down over ``ramp_s``; zero before.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times [s].
+    f_meas : numpy.ndarray
+        The measured frequency [Hz].
+    capacity : float
+        The FFR capacity [MW].
+    f_act : float
+        The activation frequency [Hz].
+    ffr : FfrEdition, optional
+        The FFR edition (default ``FfrEdition()``).
+    t_act : float
+        The full-activation time [s].
+    ramp_s : float, optional
+        The ramp-down time [s] (default :attr:`FfrEdition.deactivation_s`).
+
+    Returns
+    -------
+    numpy.ndarray
+        The request at each time [MW].
+    """
     ffr = ffr or FfrEdition()
     t = np.asarray(t, float)
     below = np.flatnonzero(np.asarray(f_meas) < f_act)
@@ -313,14 +486,37 @@ def ffr_request(t: np.ndarray, f_meas: np.ndarray, capacity: float, f_act: float
 # ------------------------------------------------------------------------------------------
 def rfg_test(name: str, rfg: RfgParams | None = None, f0: float = 50.0,
              dt: float = DT) -> TestSignal:
-    """Steps and ramps for an RfG mode with the national parameters ``rfg`` (RfG Arts. 47,
-    55: the response must move at least :attr:`RfgParams.test_share` of the maximum
-    capacity; levels, holds and ramp rate chosen, see :class:`RfgParams`).
+    """The steps and ramps of an RfG frequency mode's test, with the national parameters.
 
-    LFSM-O (LFSM-U mirrored): f0; a step to 0.05 Hz inside the threshold (no response
-    expected); a step to the level that asks for the test share; f0; a ramp to that level;
-    a ramp back.  FSM: a step inside the deadband (if there is one), steps up and down to
-    the level that asks for the test share, ramps."""
+    RfG Arts. 47, 55: the response must move at least :attr:`RfgParams.test_share` of the
+    maximum capacity; levels, holds and ramp rate are chosen (:class:`RfgParams`).  LFSM-O
+    (LFSM-U mirrored): f0; a step to 0.05 Hz inside the threshold (no response expected); a
+    step to the level that asks for the test share; f0; a ramp to that level; a ramp back.
+    FSM: a step inside the deadband (if there is one), steps down and up to the level that
+    asks for the test share, ramps.
+
+    Parameters
+    ----------
+    name : str
+        The mode: ``"lfsm-o"``, ``"lfsm-u"`` or ``"fsm"``.
+    rfg : RfgParams, optional
+        The modes' parameters (default ``RfgParams()``).
+    f0 : float
+        The nominal frequency [Hz].
+    dt : float
+        The sample step [s].
+
+    Returns
+    -------
+    TestSignal
+        The test, ``kind`` ``"rfg"``, one window per level and the levels in
+        ``meta["levels"]``.
+
+    Raises
+    ------
+    GridcodeError
+        If ``name`` is not an RfG mode.
+    """
     rfg = rfg or RfgParams()
     prod = product(name)
     if prod.family != "rfg":
@@ -383,9 +579,44 @@ def request(name: str, t: np.ndarray, f_meas: np.ndarray, capacity: float,
             ed: FcrEdition | None = None, rfg: RfgParams | None = None,
             ffr: FfrEdition | None = None, f_act: float | None = None,
             t_act: float = 1.3, ramp_s: float | None = None) -> np.ndarray:
-    """The power [MW] the product asks of the farm at measured frequency ``f_meas``:
-    FCR: activation (-1..1) x ``capacity``; RfG: the droop law x ``capacity`` (= P_ref,
-    the farm's maximum capacity); FFR: :func:`ffr_request`."""
+    """The power a product asks of the farm at a measured frequency.
+
+    FCR: the activation (-1 to 1) times ``capacity``; RfG: the droop law times ``capacity``
+    (P_ref, the farm's maximum capacity); FFR: :func:`ffr_request`.
+
+    Parameters
+    ----------
+    name : str
+        The product.
+    t : numpy.ndarray
+        Times [s].
+    f_meas : numpy.ndarray
+        The measured frequency [Hz].
+    capacity : float
+        The capacity [MW] (RfG: P_ref).
+    ed : FcrEdition, optional
+        The FCR edition.
+    rfg : RfgParams, optional
+        The RfG modes' parameters.
+    ffr : FfrEdition, optional
+        The FFR edition.
+    f_act : float, optional
+        The FFR activation frequency [Hz] (required for FFR).
+    t_act : float
+        The FFR full-activation time [s].
+    ramp_s : float, optional
+        The FFR ramp-down time [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        The request at each time [MW].
+
+    Raises
+    ------
+    GridcodeError
+        If the product is unknown, or FFR is asked without ``f_act``.
+    """
     prod = product(name)
     if prod.family == "ffr":
         if f_act is None:
