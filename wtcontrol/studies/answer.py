@@ -49,7 +49,15 @@ _PROVIDERS: list[Callable[..., dict[str, float] | None]] = []
 
 
 def register_capacity(provider: Callable[..., dict[str, float] | None]) -> None:
-    """Add a grid-code capacity provider (module docstring)."""
+    """Add a grid-code capacity provider, asked for the answer's capacity column.
+
+    Parameters
+    ----------
+    provider : callable
+        ``provider(regulator, beta0_deg, case)`` returning the prequalifiable capacity [MW]
+        per product (``{"FCR-N": 1.2, "FCR-D up": 2.0}``) of the 60 MW farm at that offset,
+        or None.
+    """
     _PROVIDERS.append(provider)
 
 
@@ -66,8 +74,23 @@ def _providers() -> list[Callable[..., dict[str, float] | None]]:
 
 
 def capacity(regulator: str, beta0: float | None, case: str) -> dict[str, float] | None:
-    """The grid-code capacity per product from the providers (None without one or without
-    an offset)."""
+    """The grid-code capacity per product at an offset, from the registered providers.
+
+    Parameters
+    ----------
+    regulator : str
+        The regulator.
+    beta0 : float or None
+        The pitch offset [deg]; None (no offset meets the criterion) gives None.
+    case : str
+        The island case (``"22%"`` or ``"36%"``).
+
+    Returns
+    -------
+    dict of str to float or None
+        The capacity [MW] per product, merged over the providers; None without a provider,
+        an offset or an answer.
+    """
     if beta0 is None:
         return None
     got: dict[str, float] = {}
@@ -122,8 +145,26 @@ def _agree(s: dict[str, Any], m: dict[str, Any]) -> str:
 
 
 def answer(stats: dict[str, Any] | None, rmap: dict[str, Any] | None) -> dict[str, Any]:
-    """The answer's rows from the statistics' summary and the robustness map's summary (the
-    published full map is used when ``rmap`` carries it, ``"published_full"``)."""
+    """The answer's rows from the statistics' summary and the robustness map's summary.
+
+    Per island case, criterion (:data:`ANSWER_CRITERIA`) and regulator: the statistics' least
+    offset and energy cost, the map's 5-95 % bands, the capacity and whether the two agree.
+    The published full map is used when ``rmap`` carries it (``"published_full"``).
+
+    Parameters
+    ----------
+    stats : dict or None
+        The summary of :mod:`wtcontrol.studies.ch6_statistics`.
+    rmap : dict or None
+        The summary of :mod:`wtcontrol.studies.robustness`.
+
+    Returns
+    -------
+    dict
+        ``rows`` (``case``, ``criterion``, ``regulator``, ``statistics``, ``map``,
+        ``capacity``, ``agreement``), ``criteria``, ``map`` (points, pairs, whether quick,
+        full, published and current), ``n_series`` and ``providers``.
+    """
     used_map = (rmap or {}).get("published_full") or rmap
     rows = []
     for case in CASES:
@@ -166,9 +207,23 @@ def _band(b, fmt, upper_txt):
 
 
 def figure(ans: dict[str, Any], path: Path) -> str:
-    """One panel per criterion (22 % island): the least offset per regulator, the
-    statistics' value (diamond, its energy cost beside it) and the map's 5-95 % band (bar)
-    with its median (dot)."""
+    """The answer's figure: one panel per criterion for the 22 % island.
+
+    Per regulator the least offset: the statistics' value (diamond, its energy cost beside
+    it) and the map's 5-95 % band (bar) with its median (dot).
+
+    Parameters
+    ----------
+    ans : dict
+        The answer (:func:`answer`).
+    path : pathlib.Path
+        The image file written.
+
+    Returns
+    -------
+    str
+        The file's name.
+    """
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
@@ -228,7 +283,20 @@ def figure(ans: dict[str, Any], path: Path) -> str:
 
 
 def section(ans: dict[str, Any], fig: str | None = None) -> str:
-    """The ``## The answer`` section (``fig``: the figure's link, relative to the report)."""
+    """The ``## The answer`` section of the reproduction report, as Markdown.
+
+    Parameters
+    ----------
+    ans : dict
+        The answer (:func:`answer`).
+    fig : str, optional
+        The figure's link, relative to the report.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     from wtcontrol.report import figure_md
 
     n = ans.get("n_series")
@@ -298,8 +366,20 @@ def section(ans: dict[str, Any], fig: str | None = None) -> str:
 
 
 def for_report(results: dict[str, Any], out: str | Path) -> str:
-    """The section from the reproduction's results (``stats``, ``robustness``), its figure
-    drawn into ``<out>/answer/``."""
+    """The answer section from the reproduction's results, its figure drawn into ``<out>/answer/``.
+
+    Parameters
+    ----------
+    results : dict
+        The reproduction's results (``stats``, ``robustness``).
+    out : str or pathlib.Path
+        The report's folder.
+
+    Returns
+    -------
+    str
+        The section's Markdown (without a figure when neither study is available).
+    """
     ans = answer(results.get("stats"), results.get("robustness"))
     fig = None
     if any(r["statistics"].get("available") or r["map"].get("available")

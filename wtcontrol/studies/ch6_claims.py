@@ -41,8 +41,28 @@ def _text(v: dict[str, float], d: dict[str, int], p: str,
 
 def ch6_claims(M: dict[str, dict[str, float]], t62: dict, t63: dict,
                calib: dict | None) -> list[dict[str, Any]]:
-    """Every claim row of Secs. 6.3-6.6 and Ch. 8 from the run metrics ``M`` (by
-    :func:`wtcontrol.studies.ch6_island.key`) and the energy tables."""
+    """Every claim row of Secs. 6.3-6.6 and Ch. 8 from the run metrics and the energy tables.
+
+    Each row's verdict is its rule of :mod:`wtcontrol.studies.judgement` on its values.
+
+    Parameters
+    ----------
+    M : dict of str to dict
+        The run metrics (:func:`wtcontrol.analysis.metrics.summary`) by case key
+        (:func:`wtcontrol.studies.ch6_island.key`).
+    t62 : dict
+        Table 6.2 as computed: energy yield (0-1) per regulator label and offset.
+    t63 : dict
+        Table 6.3 as computed: energy yield (0-1) per regulator label and wind kind.
+    calib : dict or None
+        The deloading calibration's results (accepted for the caller's signature; the rows
+        do not use it).
+
+    Returns
+    -------
+    list of dict
+        The claim rows (:func:`wtcontrol.studies.ch6_island.claim`), in the thesis's order.
+    """
     from wtcontrol.studies.ch6_island import OFFSETS, REG_LABEL, claim, key
 
     claims: list[dict[str, Any]] = []

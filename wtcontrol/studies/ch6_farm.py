@@ -40,7 +40,18 @@ METRICS = {  # key: (column, unit, format)
 
 
 def seeds(quick: bool = False) -> list[int]:
-    """The normal reference seed and (full mode) the first two other candidate seeds."""
+    """The wind seeds of the comparison: the normal reference seed and two other candidates.
+
+    Parameters
+    ----------
+    quick : bool
+        The reference seed only.
+
+    Returns
+    -------
+    list of int
+        The seeds, the reference first.
+    """
     from wtcontrol.models.wind import REFERENCE_SEEDS, SEED_CANDIDATES
 
     ref = REFERENCE_SEEDS["normal"]
@@ -61,7 +72,25 @@ def _metrics(res, betas: list[str]) -> dict[str, float]:
 
 
 def run_case(reg: str, offset: str, seed: int, duration: float) -> dict[str, dict]:
-    """Both farms under ``reg`` at ``offset`` on the coherent field of ``seed``."""
+    """Both farms, aggregated and individual, under one regulator on one seed's coherent field.
+
+    Parameters
+    ----------
+    reg : str
+        The regulator (``"mppt"``, ``"f-reg"``, ``"p-reg"``, ``"c-reg"``).
+    offset : str
+        The thesis offset's name (``"0°"``, ``"3.3°"``: :data:`~wtcontrol.runs.scenario.THESIS_OFFSETS`).
+    seed : int
+        The wind seed of the farm's 600-s coherent field.
+    duration : float
+        The run's length [s].
+
+    Returns
+    -------
+    dict of str to dict
+        Per farm (``"aggregated"``, ``"individual"``): ``status``, ``events``,
+        ``f_std_mHz``, ``nadir_Hz``, ``energy_MWh`` and ``pitch_travel_deg`` (per turbine).
+    """
     from wtcontrol.models.island import build_island, island_inputs
     from wtcontrol.models.wind import turbine_winds
     from wtcontrol.runs.scenario import THESIS_OFFSETS
@@ -80,7 +109,24 @@ def run_case(reg: str, offset: str, seed: int, duration: float) -> dict[str, dic
 
 
 def main(quick: bool = False, out: str | Path = "results", **_: Any) -> dict[str, Any]:
-    """Run the comparison; write ``<out>/farm/summary.json``; return the summary."""
+    """Run the comparison and write ``<out>/farm/summary.json``.
+
+    Parameters
+    ----------
+    quick : bool
+        The reference seed only, 120 s.
+    out : str or pathlib.Path
+        The results folder.
+    **_ : Any
+        Options of other studies, ignored.
+
+    Returns
+    -------
+    dict
+        ``quick``, ``seeds``, ``duration_s``, ``n_turbines``, ``table`` (per case and metric
+        the median of each farm over the seeds and the largest individual - aggregated
+        difference), ``runs``, ``failures`` and ``wall_s``.
+    """
     t0 = time.perf_counter()
     sd = seeds(quick)
     dur = QUICK_DURATION if quick else DURATION
@@ -108,7 +154,18 @@ def main(quick: bool = False, out: str | Path = "results", **_: Any) -> dict[str
 
 
 def report_section(res: dict[str, Any]) -> str:
-    """Markdown for ``results/report.md``."""
+    """The comparison's section of the reproduction report, as Markdown.
+
+    Parameters
+    ----------
+    res : dict
+        The summary of :func:`main`.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     n, sd = res["n_turbines"], res["seeds"]
     L = ["## Aggregated against individual turbines (Sec. 3.3, Ch. 8)", ""]
     if res["quick"]:

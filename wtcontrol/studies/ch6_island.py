@@ -48,11 +48,44 @@ THESIS_TABLE_6_3 = {  # energy yield at 3.3 deg (Sec. 6.4.3); the MPPT row is th
 
 
 def key(reg, off, wind="normal", case="22%", pitch=True, tag=""):
+    """The key of one Chapter 6 case, ``"reg|offset|wind|case|pitch"`` plus a tag.
+
+    Parameters
+    ----------
+    reg : str
+        The regulator.
+    off : str
+        The thesis offset's name (``"0°"``, ``"3.3°"``, ``"6.0°"``).
+    wind : str
+        The wind kind, ``"normal"`` or ``"extreme"``.
+    case : str
+        The island case, ``"22%"`` or ``"36%"``.
+    pitch : bool
+        The regulated pitch controller on (``pitch``) or off (``nopitch``).
+    tag : str
+        A suffix that tells apart cases otherwise alike (``"|setpoint"``).
+
+    Returns
+    -------
+    str
+        The key.
+    """
     return f"{reg}|{off}|{wind}|{case}|{'pitch' if pitch else 'nopitch'}{tag}"
 
 
 def all_cases(duration: float) -> dict[str, Scenario]:
-    """Every simulation the chapter needs (deduplicated by key)."""
+    """Every simulation the chapter needs, deduplicated by key.
+
+    Parameters
+    ----------
+    duration : float
+        The length of every run [s].
+
+    Returns
+    -------
+    dict of str to Scenario
+        The scenarios by :func:`key`.
+    """
     c: dict[str, Scenario] = {}
 
     def add(reg, off, wind="normal", case="22%", pitch=True, params=None, tag=""):
@@ -85,9 +118,42 @@ from wtcontrol.studies.claims import CLAIM_KINDS  # noqa: E402 - re-exported
 
 
 def claim(text, thesis, ours, holds, note="", kind="validation", values=None, rule=None):
-    """A claim row: ``values`` (name -> number as shown in ``ours``) and ``rule`` (an
-    expression over them giving ``holds``) let :func:`wtcontrol.studies.claims.check_claim`
-    recompute the verdict from the numbers shown."""
+    """A claim row whose verdict can be recomputed from the numbers it shows.
+
+    ``values`` (name to number as shown in ``ours``) and ``rule`` (an expression over them
+    giving ``holds``) let :func:`wtcontrol.studies.claims.check_claim` recompute the verdict.
+
+    Parameters
+    ----------
+    text : str
+        The claim, in words.
+    thesis : str
+        What the thesis says or shows.
+    ours : str
+        What our runs show, with the values.
+    holds : bool
+        The verdict.
+    note : str
+        How it is judged (threshold and source).
+    kind : str
+        One of :data:`~wtcontrol.studies.claims.CLAIM_KINDS` (``"validation"``,
+        ``"calibrated"``, ``"consistency"``).
+    values : dict, optional
+        The values shown, by name.
+    rule : str, optional
+        The expression over ``values`` that gives the verdict.
+
+    Returns
+    -------
+    dict
+        ``claim``, ``thesis``, ``ours``, ``holds``, ``note``, ``kind``, ``values`` and
+        ``rule``.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is unknown.
+    """
     if kind not in CLAIM_KINDS:
         raise ValueError(f"claim kind {kind!r}; choose one of {sorted(CLAIM_KINDS)}")
     return {"claim": text, "thesis": thesis, "ours": ours, "holds": bool(holds), "note": note,
@@ -95,8 +161,19 @@ def claim(text, thesis, ours, holds, note="", kind="validation", values=None, ru
 
 
 def claim_counts(claims) -> dict[str, int]:
-    """``hold`` and ``total`` over the validation rows only, and the number of calibrated
-    and consistency rows (shown, never counted)."""
+    """The counts of claims that hold, over the validation rows only.
+
+    Parameters
+    ----------
+    claims : list of dict
+        The claim rows.
+
+    Returns
+    -------
+    dict of str to int
+        ``hold`` and ``total`` over the validation rows, and the numbers of ``calibrated``
+        and ``consistency`` rows (shown, never counted).
+    """
     val = [c for c in claims if c.get("kind", "validation") == "validation"]
     return {"hold": sum(c["holds"] for c in val), "total": len(val),
             "calibrated": sum(c.get("kind") == "calibrated" for c in claims),
@@ -104,7 +181,23 @@ def claim_counts(claims) -> dict[str, int]:
 
 
 def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
-    """Tables and claims from the run metrics."""
+    """Tables 6.2 and 6.3 and the claims from the run metrics.
+
+    Parameters
+    ----------
+    runs : dict of str to dict
+        The results of :func:`~wtcontrol.runs.scenario.run_scenario` by case key
+        (:func:`all_cases`).
+    calib : dict or None
+        The deloading calibration (targets 0.95 and 0.80).
+
+    Returns
+    -------
+    dict
+        ``table_6_2`` and ``table_6_3`` (energy yields, 0-1), ``claims``,
+        ``reference_energy_MWh``, ``failures`` (cases whose status is not ``"ok"``) and
+        ``metrics``.
+    """
     M = {k: r["metrics"] for k, r in runs.items()}
     status = {k: r["status"] for k, r in runs.items()}
     e = {k: m["energy_MWh"] for k, m in M.items()}
@@ -128,8 +221,20 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
 
 
 def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dict[str, str]]:
-    """Figs. 4.6, 6.3-6.15 as PNG files, grouped by study folder; returns the file names per
-    folder and a caption per ``folder/file``."""
+    """Figs. 4.6 and 6.3-6.15 as PNG files, grouped by study folder.
+
+    Parameters
+    ----------
+    runs : dict of str to dict
+        The results with traces by case key.
+    out : pathlib.Path
+        The results folder (one subfolder per study).
+
+    Returns
+    -------
+    tuple of dict and dict
+        The file names per study folder, and a caption per ``folder/file``.
+    """
     from wtcontrol.plotting import save_figure, traces_figure
 
     R = {k: r["result"] for k, r in runs.items()}
@@ -215,8 +320,28 @@ def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dic
 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
          progress: bool = True) -> dict[str, Any]:
-    """Run every Chapter 6 case (in parallel processes), write the studies' summaries and
-    figures under ``out``, and return the evaluated tables and claims."""
+    """Run every Chapter 6 case, write the studies' summaries and figures, and evaluate the claims.
+
+    Writes ``<out>/<study>/summary.json`` for ``sec6_3``, ``sec6_4``, ``sec6_5``, ``sec6_6``
+    and ``fig4_6``, their figures and ``<out>/ch6_claims.json``.
+
+    Parameters
+    ----------
+    quick : bool
+        150-s runs instead of the thesis's 600 s.
+    out : str or pathlib.Path
+        The results folder.
+    workers : int, optional
+        Processes the cases run on (default: :func:`~wtcontrol.runs.scenario.run_many`'s).
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        :func:`evaluate`'s tables and claims (without ``metrics``), and ``quick``,
+        ``duration_s``, ``files`` and ``captions``.
+    """
     from wtcontrol.analysis.deload import calibrate_pitch_offset
     from wtcontrol.models.turbine import build_turbine
     from wtcontrol.models.wind import reference_series
@@ -306,9 +431,23 @@ def _figures_md(ev: dict[str, Any], study: str, prefix: str) -> list[str]:
 
 
 def report_section(ev: dict[str, Any], prefix: str = "") -> str:
-    """Markdown for the reproduction report: the tables, the claims grouped by section, each
-    group followed by the figures that support it (links relative to the results folder,
-    ``prefix`` before each study folder)."""
+    """The Chapter 6 section of the reproduction report, as Markdown.
+
+    The tables, the claims grouped by section, each group followed by the figures that
+    support it.
+
+    Parameters
+    ----------
+    ev : dict
+        The result of :func:`main`.
+    prefix : str
+        Put before each study folder in the figure links (relative to the results folder).
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     lines = ["## Chapter 6: the island", ""]
     if ev.get("quick"):
         lines += [f"*Quick mode: {ev['duration_s']:.0f}-s runs; the thesis used 600 s.*", ""]

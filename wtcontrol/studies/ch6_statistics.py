@@ -88,8 +88,20 @@ METRICS = {  # column -> (label, unit, scale)
 # The cases
 # ------------------------------------------------------------------------------------------
 def normal_seeds(n: int, duration: float) -> tuple[list[int], list[int]]:
-    """The first ``n`` seeds from 1000 whose normal series stays in the normal band, and
-    those rejected on the way."""
+    """The first seeds from 1000 whose normal series stays in the normal band, and those rejected.
+
+    Parameters
+    ----------
+    n : int
+        The number of seeds wanted.
+    duration : float
+        The series' length [s].
+
+    Returns
+    -------
+    tuple of list of int
+        The seeds kept and the seeds rejected on the way (their series leaves 4-12 m/s).
+    """
     from wtcontrol.models.wind import WindBandError, synthesise
 
     ok, rejected = [], []
@@ -105,7 +117,20 @@ def normal_seeds(n: int, duration: float) -> tuple[list[int], list[int]]:
 
 
 def gain_params(reg: str, scale: float) -> dict[str, float]:
-    """The regulator gains scaled by ``scale`` (empty at 1: the defaults)."""
+    """The regulator's two gains scaled by a factor, as parameter overrides.
+
+    Parameters
+    ----------
+    reg : str
+        ``"f-reg"`` (``reg_k_fs``, ``reg_k_fp``) or ``"p-reg"`` (``reg_k_ps``, ``reg_k_pp``).
+    scale : float
+        The factor on both gains.
+
+    Returns
+    -------
+    dict of str to float
+        The scaled gains; empty at a scale of 1 (the defaults).
+    """
     if scale == 1.0:
         return {}
     from wtcontrol.core.params import RegulatorParams
@@ -115,8 +140,20 @@ def gain_params(reg: str, scale: float) -> dict[str, float]:
 
 
 def sweep_mapping(n_seeds: int, duration: float) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The sweep (as a mapping for :func:`wtcontrol.runs.sweep.sweep_from_mapping`) and the
-    seed lists."""
+    """The study's sweep, as a mapping for :func:`wtcontrol.runs.sweep.sweep_from_mapping`, and its seeds.
+
+    Parameters
+    ----------
+    n_seeds : int
+        The series per case.
+    duration : float
+        The length of every run [s].
+
+    Returns
+    -------
+    tuple of dict and dict
+        The mapping, and the seeds: ``normal``, ``extreme`` and ``normal_rejected``.
+    """
     seeds_n, rejected = normal_seeds(n_seeds, duration)
     seeds_x = list(range(EXTREME_SEED0, EXTREME_SEED0 + n_seeds))
     groups: list[dict[str, Any]] = [
@@ -207,6 +244,14 @@ def _case_stats(sel) -> dict[str, Any]:
 
 # comparisons of the thesis: label -> selection arguments
 def comparisons() -> dict[str, dict[str, dict[str, Any]]]:
+    """The thesis's comparisons: per comparison, the cases it shows and how to select their rows.
+
+    Returns
+    -------
+    dict of str to dict
+        Per comparison (``"deloading (Sec. 6.3, Table 6.2)"``, ...), case label to selection
+        arguments (``kind``, ``case``, ``regulator``, ``beta0``, ``pitch``).
+    """
     c: dict[str, dict[str, dict[str, Any]]] = {"deloading (Sec. 6.3, Table 6.2)": {}}
     for reg in ("mppt", "f-reg", "p-reg"):
         for off, b in OFFSETS.items():
@@ -311,7 +356,23 @@ VERDICT_RULE = (f"'not evaluated' if n == 0 else 'holds with confidence' if k >=
 
 
 def verdict(k: int, n: int) -> tuple[str, str]:
-    """(verdict, lean) for a claim that holds in k of n series (see module docstring)."""
+    """The verdict and lean of a claim that holds in k of n series.
+
+    The rule is the module's (holds with confidence, does not hold, depends on the series);
+    the lean is a one-sided sign test (binomial, p0 = 1/2) at 5 %.
+
+    Parameters
+    ----------
+    k : int
+        The series in which the claim holds.
+    n : int
+        The series evaluated.
+
+    Returns
+    -------
+    tuple of str
+        The verdict (``"not evaluated"`` for n = 0) and the lean, in words.
+    """
     if n == 0:
         return "not evaluated", ""
     p_hold, p_fail = _sign_test(k, n)
@@ -326,6 +387,27 @@ def verdict(k: int, n: int) -> tuple[str, str]:
 
 
 def claims_over_seeds(d, seeds: dict[str, list[int]]) -> dict[str, Any]:
+    """Every claim of Chapter 6 judged over the series pairs, with its share, sign test and verdict.
+
+    Pair i is the i-th normal and the i-th extreme series; a pair missing a run is skipped.
+
+    Parameters
+    ----------
+    d : pandas.DataFrame
+        The sweep's table with its design columns (wind kind, island case, regulator,
+        beta0, regulated pitch, gain scale) and the energy yield against MPPT at 0° on the
+        same series.
+    seeds : dict of str to list of int
+        The seeds, ``normal`` and ``extreme``.
+
+    Returns
+    -------
+    dict
+        ``claims`` (per claim: ``n``, ``holds`` (k), ``fraction``, ``p_holds``, ``p_fails``,
+        ``verdict``, ``lean`` and the single-series row's text, kind and the rule of
+        :func:`verdict`), ``verdict_counts`` (validation rows), ``series_pairs`` and
+        ``skipped_pairs``.
+    """
     per_seed = []
     skipped = []
     index = _row_index(d)
@@ -373,6 +455,27 @@ def _passes(sel, crit: dict[str, Any]) -> np.ndarray:
 
 
 def pareto(d) -> dict[str, Any]:
+    """The Pareto front of energy yield against frequency quality, and the least deloading per criterion.
+
+    The designs are every regulator at every offset of :data:`OFFSET_GRID` and the scaled
+    gains; the front is non-dominated in (median energy yield up, median frequency standard
+    deviation down).  A design meets a criterion if it holds in at least 95 % of the series
+    (Sec. 8.1: how much deloading is needed).
+
+    Parameters
+    ----------
+    d : pandas.DataFrame
+        The sweep's table with its design columns (wind kind, island case, regulator,
+        beta0, regulated pitch, gain scale) and the energy yield against MPPT at 0° on the
+        same series.
+
+    Returns
+    -------
+    dict
+        ``designs`` (per design its medians, percentiles and the share of series meeting
+        each criterion), ``front``, ``least_deloading`` (per criterion the best design that
+        meets it, or the closest) and ``quality_measure``.
+    """
     designs = []
     for reg in REGS:
         scales = GAIN_SCALES if reg in GAINS else (1.0,)
@@ -533,8 +636,28 @@ def _pareto_figure(pareto_res: dict[str, Any], path: Path) -> str:
 
 
 def figure_jobs(d, comps, pareto_res, out: Path, n_seeds: int) -> list[tuple]:
-    """The study's figures as ``(function, *args)`` with plain data (the columns each box
-    plot shows), so that they can be drawn in other processes."""
+    """The study's figures as ``(function, *args)`` with plain data, to be drawn in other processes.
+
+    Parameters
+    ----------
+    d : pandas.DataFrame
+        The sweep's table with its design columns (wind kind, island case, regulator,
+        beta0, regulated pitch, gain scale) and the energy yield against MPPT at 0° on the
+        same series.
+    comps : dict
+        The comparisons (:func:`comparisons`).
+    pareto_res : dict
+        The Pareto front (:func:`pareto`).
+    out : pathlib.Path
+        The study's folder.
+    n_seeds : int
+        The series per case (for the titles).
+
+    Returns
+    -------
+    list of tuple
+        One ``(function, *args)`` per box-plot figure and one for the Pareto figure.
+    """
     cols = [col for col, _, _ in PANELS]
     jobs: list[tuple] = []
     for comp, cases in comps.items():
@@ -548,9 +671,30 @@ def figure_jobs(d, comps, pareto_res, out: Path, n_seeds: int) -> list[tuple]:
 
 
 def figures(d, comps, pareto_res, out: Path, n_seeds: int, pool=None) -> list:
-    """Draw the box plots of every comparison and the Pareto figure; return their file
-    names.  ``pool``: an executor to draw them in (one task a figure); then the return
-    value is their futures, in the same order (their results the names)."""
+    """Draw the box plots of every comparison and the Pareto figure.
+
+    Parameters
+    ----------
+    d : pandas.DataFrame
+        The sweep's table with its design columns (wind kind, island case, regulator,
+        beta0, regulated pitch, gain scale) and the energy yield against MPPT at 0° on the
+        same series.
+    comps : dict
+        The comparisons (:func:`comparisons`).
+    pareto_res : dict
+        The Pareto front (:func:`pareto`).
+    out : pathlib.Path
+        The study's folder.
+    n_seeds : int
+        The series per case.
+    pool : concurrent.futures.Executor, optional
+        An executor to draw them in, one task a figure.
+
+    Returns
+    -------
+    list
+        The file names; with ``pool``, their futures in the same order.
+    """
     jobs = figure_jobs(d, comps, pareto_res, out, n_seeds)
     if pool is None:
         return [fn(*args) for fn, *args in jobs]
@@ -562,8 +706,26 @@ def figures(d, comps, pareto_res, out: Path, n_seeds: int, pool=None) -> list:
 # ------------------------------------------------------------------------------------------
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
          progress: bool | None = None) -> dict[str, Any]:
-    """Run (or resume) the sweep, write ``<out>/stats/summary.json`` and the figures, and
-    return the summary."""
+    """Run (or resume) the sweep, write ``<out>/stats/summary.json`` and the figures.
+
+    Parameters
+    ----------
+    quick : bool
+        4 series of 120 s per case instead of 50 of 600 s.
+    out : str or pathlib.Path
+        The results folder.
+    workers : int, optional
+        Processes of the sweep (default: :func:`~wtcontrol.runs.sweep.run_sweep`'s).
+    progress : bool, optional
+        Show a progress bar (default: when standard error is a terminal).
+
+    Returns
+    -------
+    dict
+        The summary: the seeds, case counts, the comparisons' statistics, the claims over
+        the series and their verdict counts, the Pareto front, the criteria, the figures and
+        ``wall_s``.
+    """
     from wtcontrol.runs.sweep import run_sweep, sweep_from_mapping
 
     t0 = time.perf_counter()
@@ -626,8 +788,22 @@ def _design(r: dict[str, Any]) -> str:
 
 
 def report_section(res: dict[str, Any], prefix: str = "stats/") -> str:
-    """Markdown for ``results/report.md``; each comparison's box plots below its table
-    (links ``prefix`` + file, relative to the results folder)."""
+    """The statistics' section of the reproduction report, as Markdown.
+
+    Each comparison's box plots follow its table.
+
+    Parameters
+    ----------
+    res : dict
+        The summary of :func:`main`.
+    prefix : str
+        Put before each figure's file name in the links (relative to the results folder).
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     from wtcontrol.report import figure_md
 
     n, dur = res["n_seeds"], res["duration_s"]

@@ -54,11 +54,44 @@ def _step_name(dp: float) -> str:
 
 def key(study: str, reg: str, off: str = "3.3°", wind: str = "normal", pitch: bool = True,
         step: float = 0.0) -> str:
+    """The key of one run of the four studies.
+
+    Parameters
+    ----------
+    study : str
+        The study (``"wrong_way"``, ``"steps"``, ``"pitch"``, ...).
+    reg : str
+        The regulator.
+    off : str
+        The thesis offset's name (``"0°"``, ``"3.3°"``).
+    wind : str
+        The wind kind, or the constant wind of the load steps.
+    pitch : bool
+        The regulated pitch controller on or off.
+    step : float
+        The load step [MW] (0 for none).
+
+    Returns
+    -------
+    str
+        ``"ch8|study|reg|off|wind|pitch|step"``.
+    """
     return f"ch8|{study}|{reg}|{off}|{wind}|{'pitch' if pitch else 'nopitch'}|{step:+g}"
 
 
 def all_cases(duration: float) -> dict[str, Any]:
-    """Every run of the four studies (Scenarios by :func:`key`)."""
+    """Every run of the four studies.
+
+    Parameters
+    ----------
+    duration : float
+        The length of the runs in wind series [s].
+
+    Returns
+    -------
+    dict of str to Scenario
+        The scenarios by :func:`key`.
+    """
     from wtcontrol.models.wind import constant_series
     from wtcontrol.runs.scenario import Scenario
 
@@ -91,15 +124,39 @@ def all_cases(duration: float) -> dict[str, Any]:
 # ------------------------------------------------------------------------------------------
 def wrong_way_events(t, f_Hz, p_g_MW, p_set_MW, push_MW, beta_aux_deg, rated_MW: float
                      ) -> dict[str, Any]:
-    """The events where P-reg pushes the power the wrong way: the frequency below 50 Hz by
-    more than :data:`~wtcontrol.studies.judgement.F_RESOLUTION` while the generated power
-    exceeds the set point by more than :data:`~wtcontrol.studies.judgement.P_RESOLUTION` of
-    ``rated_MW``, for at least :data:`~wtcontrol.studies.judgement.EVENT_MIN_S`.
+    """The events where P-reg pushes the power the wrong way, and their totals.
 
-    ``push_MW``: the regulator's term on the power order (-K_ps (P_g - P_set), negative while
-    it lowers the power); ``beta_aux_deg``: its term on the pitch.  Returns the events (start,
-    duration, lowest f, largest P_g - P_set, largest lowering of the power order, largest
-    pitch term, the power order withheld [MWs]) and their totals."""
+    An event: the frequency below 50 Hz by more than
+    :data:`~wtcontrol.studies.judgement.F_RESOLUTION` while the generated power exceeds the set
+    point by more than :data:`~wtcontrol.studies.judgement.P_RESOLUTION` of ``rated_MW``, for at
+    least :data:`~wtcontrol.studies.judgement.EVENT_MIN_S`.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s].
+    f_Hz : array_like
+        The island frequency [Hz].
+    p_g_MW : array_like
+        The generated power [MW].
+    p_set_MW : array_like
+        P-reg's power set point [MW].
+    push_MW : array_like
+        The regulator's term on the power order, -K_ps (P_g - P_set) [MW] (negative while it
+        lowers the power).
+    beta_aux_deg : array_like
+        Its term on the pitch [deg].
+    rated_MW : float
+        The farm's rating [MW].
+
+    Returns
+    -------
+    dict
+        ``n``, ``total_s``, ``under_frequency_s``, ``share_of_under_frequency``,
+        ``push_max_MW``, ``excess_max_MW``, ``beta_aux_max_deg``, ``withheld_MWs`` (the power
+        order withheld [MW s]), ``f_min_Hz`` and ``events`` (each with its start, duration,
+        lowest frequency and the same maxima).
+    """
     t = np.asarray(t, float)
     f = np.asarray(f_Hz, float)
     e = np.asarray(p_g_MW, float) - np.asarray(p_set_MW, float)
@@ -151,10 +208,31 @@ def _wrong_way(res) -> dict[str, Any]:
 # ------------------------------------------------------------------------------------------
 def load_step_metrics(t, f_Hz, p_farm_MW, dp_MW: float, t_step: float = T_STEP_S
                       ) -> dict[str, float]:
-    """After a load step of ``dp_MW`` at ``t_step``: the frequency's extreme in the step's
-    direction (the dip after a load increase, the peak after a decrease) as a deviation from
-    50 Hz [Hz] with its time, the farm's power change at that time and the largest change
-    after the step [MW] (positive: more power)."""
+    """The frequency's extreme after a load step and the farm's power change.
+
+    The extreme is in the step's direction: the dip after a load increase, the peak after a
+    decrease.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s].
+    f_Hz : array_like
+        The island frequency [Hz].
+    p_farm_MW : array_like
+        The farm's power [MW].
+    dp_MW : float
+        The load step [MW] (positive: more load).
+    t_step : float
+        The time of the step [s].
+
+    Returns
+    -------
+    dict of str to float
+        ``deviation_Hz`` (the extreme's distance from 50 Hz), ``t_extreme_s``,
+        ``dP_at_extreme_MW`` and ``dP_max_abs_MW`` (the farm's power change since the step,
+        positive: more power) and ``f_end_Hz``.
+    """
     t = np.asarray(t, float)
     f = np.asarray(f_Hz, float)
     p = np.asarray(p_farm_MW, float)
@@ -173,11 +251,23 @@ def load_step_metrics(t, f_Hz, p_farm_MW, dp_MW: float, t_step: float = T_STEP_S
 # ------------------------------------------------------------------------------------------
 def claims(ww: dict[str, dict], steps: dict[str, dict[str, dict]],
            pitch: dict[str, dict[str, float]]) -> list[dict[str, Any]]:
-    """The judged claims from the study numbers.
+    """The four studies' judged claims from their numbers.
 
-    ``ww``: :func:`wrong_way_events` per "off|wind" ("3.3°|normal", ...); ``steps``: per
-    regulator, per step name (:func:`_step_name`) :func:`load_step_metrics`; ``pitch``: std
-    of the frequency [mHz] per "reg|off|on"/"reg|off|off" and "mppt|off"."""
+    Parameters
+    ----------
+    ww : dict of str to dict
+        :func:`wrong_way_events` per ``"off|wind"`` (``"3.3°|normal"``, ...).
+    steps : dict of str to dict
+        Per regulator, per load step, :func:`load_step_metrics`.
+    pitch : dict of str to dict
+        The frequency's standard deviation [mHz] and largest deviation [Hz] per
+        ``"reg|off|on"``, ``"reg|off|off"`` (pitch input on or off) and ``"mppt|off"``.
+
+    Returns
+    -------
+    list of dict
+        The claim rows (:func:`wtcontrol.studies.ch6_island.claim`).
+    """
     from wtcontrol.studies.ch6_island import claim
 
     rows: list[dict[str, Any]] = []
@@ -398,8 +488,25 @@ def _pitch_share_figure(pitch: dict[str, dict[str, float]], path: Path) -> str:
 # ------------------------------------------------------------------------------------------
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
          progress: bool = False) -> dict[str, Any]:
-    """Run the four studies, write ``<out>/ch8/summary.json`` and the figures; return the
-    summary (with its claims)."""
+    """Run the four studies, write ``<out>/ch8/summary.json`` and the figures.
+
+    Parameters
+    ----------
+    quick : bool
+        150-s runs instead of 600 s.
+    out : str or pathlib.Path
+        The results folder.
+    workers : int, optional
+        Processes the runs use.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        ``study``, ``quick``, ``duration_s``, ``wrong_way``, ``load_steps``, ``pitch``,
+        ``claims``, ``figures`` and ``status`` (runs not ``"ok"``).
+    """
     from wtcontrol.runs.scenario import run_many
 
     out = Path(out) / "ch8"
@@ -437,7 +544,20 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
 
 
 def report_section(res: dict[str, Any], prefix: str = "ch8/") -> str:
-    """Markdown for the reproduction report."""
+    """The Ch. 8 statements' section of the reproduction report, as Markdown.
+
+    Parameters
+    ----------
+    res : dict
+        The summary of :func:`main`.
+    prefix : str
+        Put before each figure's file name in the links (relative to the results folder).
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     from wtcontrol.report import figure_md
     from wtcontrol.studies.ch6_island import claim_counts
 

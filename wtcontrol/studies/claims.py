@@ -48,7 +48,18 @@ class ClaimError(WtcontrolError, AssertionError):
 
 
 def shown_numbers(text: str) -> list[tuple[float, int]]:
-    """Every number in ``text`` as (value, decimals shown)."""
+    """Every number in a text, with the decimals it is shown with.
+
+    Parameters
+    ----------
+    text : str
+        The text.
+
+    Returns
+    -------
+    list of tuple of float and int
+        (value, decimals shown) per number, in order.
+    """
     out = []
     for m in _NUMBER.finditer(text):
         s = m.group(0).replace("−", "-")
@@ -80,7 +91,22 @@ def _as_shown(name: str, v: Any, nums: list[tuple[float, int]], text: str):
 
 
 def check_claim(c: Mapping[str, Any]) -> list[str]:
-    """The problems of claim row ``c`` (empty if none); see the module docstring."""
+    """The problems of one claim row: kind, rule, shown values and verdict checked.
+
+    The checks are the module's: the verdict recomputed from ``values``, every value shown in
+    ``ours`` at the text's precision, and the same verdict on the numbers as shown.
+
+    Parameters
+    ----------
+    c : mapping
+        The claim row (``claim``, ``kind``, ``values``, ``rule``, ``ours`` and ``holds`` or
+        ``verdict``).
+
+    Returns
+    -------
+    list of str
+        The problems, each naming the claim; empty if none.
+    """
     name = c.get("claim", "?")
     probs = []
     kind = c.get("kind")
@@ -122,7 +148,18 @@ def check_claim(c: Mapping[str, Any]) -> list[str]:
 
 
 def check_claims(claims: Iterable[Mapping[str, Any]]) -> None:
-    """Raise :class:`ClaimError` listing every problem of ``claims``."""
+    """Check every claim row and raise one error listing all their problems.
+
+    Parameters
+    ----------
+    claims : iterable of mapping
+        The claim rows.
+
+    Raises
+    ------
+    ClaimError
+        If any row has a problem (:func:`check_claim`).
+    """
     probs = [p for c in claims for p in check_claim(c)]
     if probs:
         raise ClaimError("\n".join(probs))

@@ -44,10 +44,40 @@ FIG = "fig_effort.png"
 
 
 def key(reg: str, scale: float = 1.0, beta0: float = BETA0) -> str:
+    """The key of one run: regulator, gain factor and pitch offset.
+
+    Parameters
+    ----------
+    reg : str
+        The regulator.
+    scale : float
+        The factor on its gains.
+    beta0 : float
+        The pitch offset [deg].
+
+    Returns
+    -------
+    str
+        ``"effort|reg|x<scale>|<beta0>"``.
+    """
     return f"effort|{reg}|x{scale:g}|{beta0:g}"
 
 
 def gain_params(reg: str, scale: float) -> dict[str, float]:
+    """A regulator's gains scaled by one factor, as parameter overrides.
+
+    Parameters
+    ----------
+    reg : str
+        The regulator (its gains: :data:`GAINS`; c-reg all four).
+    scale : float
+        The factor.
+
+    Returns
+    -------
+    dict of str to float
+        The scaled gains; empty at a factor of 1.
+    """
     from wtcontrol.core.params import RegulatorParams
 
     d = RegulatorParams().to_params()
@@ -55,6 +85,18 @@ def gain_params(reg: str, scale: float) -> dict[str, float]:
 
 
 def all_cases(duration: float) -> dict[str, Any]:
+    """Every run of the study: MPPT at 0°, the gain scans at 3.3° and the offset scans.
+
+    Parameters
+    ----------
+    duration : float
+        The length of every run [s].
+
+    Returns
+    -------
+    dict of str to Scenario
+        The scenarios by :func:`key`.
+    """
     from wtcontrol.runs.scenario import Scenario
 
     c: dict[str, Any] = {}
@@ -74,8 +116,22 @@ def all_cases(duration: float) -> dict[str, Any]:
 
 
 def at_target(x, y, target: float) -> float | None:
-    """``y`` linearly interpolated where ``x`` first reaches ``target`` along the scan (None
-    if it never does)."""
+    """The value of ``y`` where ``x`` first reaches a target along the scan, interpolated linearly.
+
+    Parameters
+    ----------
+    x : sequence of float
+        The scanned measure (pitch travel, energy yield), in scan order.
+    y : sequence of float
+        The value read off (gain factor, offset, frequency measure).
+    target : float
+        The target of ``x``.
+
+    Returns
+    -------
+    float or None
+        ``y`` at the first crossing, or None if ``x`` never reaches the target.
+    """
     x, y = np.asarray(x, float), np.asarray(y, float)
     for i in range(len(x) - 1):
         a, b = x[i], x[i + 1]
@@ -87,7 +143,21 @@ def at_target(x, y, target: float) -> float | None:
 
 
 def evaluate(M: dict[str, dict[str, float]]) -> dict[str, Any]:
-    """The scans, the equal-effort points and the claims from run metrics ``M``."""
+    """The scans, the equal-effort points and the claims from the run metrics.
+
+    Parameters
+    ----------
+    M : dict of str to dict
+        The run metrics by :func:`key`.
+
+    Returns
+    -------
+    dict
+        ``thesis_gains``, ``gain_scan``, ``offset_scan``, ``travel_target_deg``,
+        ``energy_target``, ``equal_travel``, ``equal_energy`` (per regulator the
+        interpolated frequency standard deviation [mHz], largest deviation [Hz], travel and
+        yield) and ``claims``.
+    """
     e_ref = M[key("mppt", beta0=-1.0)]["energy_MWh"]
 
     def row(m):
@@ -117,8 +187,21 @@ def evaluate(M: dict[str, dict[str, float]]) -> dict[str, Any]:
 
 
 def claims(res: dict[str, Any]) -> list[dict[str, Any]]:
-    """Which result survives at equal effort: c-reg the smoothest (Sec. 6.4.1), f-reg
-    smoother than P-reg (Sec. 6.4.3)."""
+    """Which result survives at equal effort: c-reg the smoothest, f-reg smoother than P-reg.
+
+    The claims of Sec. 6.4.1 (c-reg) and Sec. 6.4.3 (f-reg against P-reg), judged at the
+    thesis's gains, at equal pitch travel and at equal energy cost.
+
+    Parameters
+    ----------
+    res : dict
+        The scans and equal-effort points (:func:`evaluate`).
+
+    Returns
+    -------
+    list of dict
+        The claim rows (:func:`wtcontrol.studies.ch6_island.claim`).
+    """
     from wtcontrol.studies.ch6_island import claim
 
     rows = []
@@ -155,6 +238,20 @@ def claims(res: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def figure(res: dict[str, Any], path: Path) -> str:
+    """The study's figure: frequency smoothness against pitch travel and against energy yield.
+
+    Parameters
+    ----------
+    res : dict
+        The study's result (:func:`evaluate`).
+    path : pathlib.Path
+        The image file written.
+
+    Returns
+    -------
+    str
+        The file's name.
+    """
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
@@ -190,6 +287,25 @@ def figure(res: dict[str, Any], path: Path) -> str:
 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
          progress: bool = False) -> dict[str, Any]:
+    """Run the study, write ``<out>/effort/summary.json`` and the figure.
+
+    Parameters
+    ----------
+    quick : bool
+        150-s runs instead of 600 s.
+    out : str or pathlib.Path
+        The results folder.
+    workers : int, optional
+        Processes the runs use.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        :func:`evaluate`'s result and ``quick``, ``duration_s``, ``figures`` and ``status``
+        (runs not ``"ok"``).
+    """
     from wtcontrol.runs.scenario import run_many
 
     out = Path(out) / "effort"
@@ -211,6 +327,20 @@ def _f(x, fmt):
 
 
 def report_section(res: dict[str, Any], prefix: str = "effort/") -> str:
+    """The equal-effort section of the reproduction report, as Markdown.
+
+    Parameters
+    ----------
+    res : dict
+        The summary of :func:`main`.
+    prefix : str
+        Put before the figure's file name in the link (relative to the results folder).
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     from wtcontrol.report import figure_md
 
     L = ["## The regulators at equal control effort", ""]

@@ -58,7 +58,24 @@ def _neighbours(rotor: np.ndarray, i: int, j: int) -> dict[str, float]:
 
 
 def analyse(n_seeds: int = SEEDS) -> dict[str, Any]:
-    """Spectra, slopes, std ratios, the low-frequency level and neighbours' correlations."""
+    """The farm-scale wind model's validation numbers over seeds.
+
+    Spectra, slopes, standard-deviation ratios, the low-frequency level and the correlations
+    of neighbouring rotors, for the IEC row and the farm-scale model's row and compact
+    layouts.
+
+    Parameters
+    ----------
+    n_seeds : int
+        The seeds of the 600-s windows.
+
+    Returns
+    -------
+    dict
+        ``theory_f`` [Hz], ``theory``, ``slopes``, ``per_layout``, ``iec_row``,
+        ``low_frequency``, ``decay_factors`` (``A_long``, ``A_lat``), ``n_seeds`` and
+        ``sigma_ms`` [m/s].
+    """
     sig = wind.NORMAL_TURBULENCE.sigma(V)
     n_out, n_rec, k, df = fw._record(600.0, 1.0)
     lines = k * df
@@ -133,6 +150,20 @@ def analyse(n_seeds: int = SEEDS) -> dict[str, Any]:
 
 
 def figure(res: dict[str, Any], path: Path) -> str:
+    """The validation's figure: the farm-average spectra against their theory and the published slopes.
+
+    Parameters
+    ----------
+    res : dict
+        The numbers of :func:`analyse`.
+    path : pathlib.Path
+        The image file written.
+
+    Returns
+    -------
+    str
+        The file's name.
+    """
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
@@ -179,7 +210,21 @@ def _jsonable(res: dict[str, Any]) -> dict[str, Any]:
 
 
 def main(quick: bool = False, out: str | Path = "results") -> dict[str, Any]:
-    """Run the validation; write the summary and the figure; return the summary."""
+    """Run the validation and write ``<out>/farm_wind/summary.json`` and the figure.
+
+    Parameters
+    ----------
+    quick : bool
+        Fewer seeds (:data:`QUICK_SEEDS`).
+    out : str or pathlib.Path
+        The results folder.
+
+    Returns
+    -------
+    dict
+        The summary: the model's description, the band and published slope, the numbers of
+        :func:`analyse`, ``figures`` and ``seconds``.
+    """
     t0 = time.perf_counter()
     out = Path(out) / "farm_wind"
     out.mkdir(parents=True, exist_ok=True)
@@ -194,7 +239,18 @@ def main(quick: bool = False, out: str | Path = "results") -> dict[str, Any]:
 
 
 def report_section(s: dict[str, Any]) -> str:
-    """The report's section: the validation table and the figure."""
+    """The farm wind's section of the reproduction report: the validation table and the figure.
+
+    Parameters
+    ----------
+    s : dict
+        The summary of :func:`main`.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     from wtcontrol.report import figure_md
 
     sl, per, iec = s["slopes"], s["per_layout"], s["iec_row"]

@@ -11,9 +11,25 @@ __all__ = ["number", "fixed"]
 
 
 def number(x: Any, nd: int = 3) -> str:
-    """``x`` with ``nd`` significant digits (scientific below 10^-nd or from 10^4 on); "–"
-    for None and NaN, "∞" / "−∞", "yes" / "NO" for a bool, anything else as ``str``.
+    """A value as shown in reports, with a given number of significant digits.
 
+    Scientific notation below 10^-nd or from 10^4 on; "–" for None and NaN, "∞" / "−∞",
+    "yes" / "NO" for a bool, anything else as ``str``.
+
+    Parameters
+    ----------
+    x : Any
+        The value.
+    nd : int
+        Significant digits.
+
+    Returns
+    -------
+    str
+        The value as text.
+
+    Examples
+    --------
     >>> number(0.012345), number(123456.0), number(math.inf), number(None), number(True)
     ('0.0123', '1.23e+05', '∞', '–', 'yes')
     """
@@ -34,8 +50,24 @@ def number(x: Any, nd: int = 3) -> str:
 
 
 def fixed(x: float | None, nd: int = 3, unit: str = "") -> str:
-    """``x`` with ``nd`` decimals and its ``unit`` after a space; "n/a" for None.
+    """A number with a fixed number of decimals and its unit after a space; "n/a" for None.
 
+    Parameters
+    ----------
+    x : float or None
+        The value.
+    nd : int
+        Decimals.
+    unit : str
+        The unit, appended after a space when given.
+
+    Returns
+    -------
+    str
+        The value as text.
+
+    Examples
+    --------
     >>> fixed(49.61234, 2, "Hz"), fixed(None)
     ('49.61 Hz', 'n/a')
     """

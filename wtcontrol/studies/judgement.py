@@ -56,9 +56,21 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Threshold:
-    """A named threshold of a comparison: ``value`` in ``unit``, where it comes from
-    (``source``), and whether it is a published number (``kind`` "source") or ours
-    ("chosen", with the reason in ``source``)."""
+    """A named threshold of a comparison, with its unit and where it comes from.
+
+    Parameters
+    ----------
+    name : str
+        The threshold's name.
+    value : float
+        Its value [unit].
+    unit : str
+        Its unit.
+    source : str
+        Where it comes from (a published number, or the reason for our choice).
+    kind : str
+        ``"source"`` (a published number) or ``"chosen"`` (ours).
+    """
 
     name: str
     value: float
@@ -67,6 +79,13 @@ class Threshold:
     kind: str = "source"
 
     def describe(self) -> str:
+        """The threshold in one line: name, value, unit and source.
+
+        Returns
+        -------
+        str
+            ``"name: value unit (source)"``, "our choice: " before a chosen one's reason.
+        """
         v = f"{self.value:g} {self.unit}".strip()
         return f"{self.name}: {v} ({'our choice: ' if self.kind == 'chosen' else ''}" \
                f"{self.source})"
@@ -162,8 +181,21 @@ _SAFE = {"abs": abs, "min": min, "max": max, "all": all, "any": any, "len": len,
 
 
 def evaluate(rule: str, values: Mapping[str, Any]) -> Any:
-    """The value of ``rule`` (a Python expression over ``values``; ``abs``, ``min``, ``max``,
-    ``all``, ``any``, ``len`` allowed) -- the evaluator of the claim checker."""
+    """The value of a rule on given values: the evaluator of the claim checker.
+
+    Parameters
+    ----------
+    rule : str
+        A Python expression over the names of ``values``; ``abs``, ``min``, ``max``, ``all``,
+        ``any`` and ``len`` are allowed, no other built-in.
+    values : mapping of str to Any
+        The values, by name.
+
+    Returns
+    -------
+    Any
+        The expression's value (True / False, or a verdict's text).
+    """
     return eval(_compiled(rule), {"__builtins__": {}, **_SAFE}, dict(values))  # noqa: S307
 
 
@@ -175,9 +207,28 @@ def _compiled(rule: str):
 
 def decimals(rule: str, values: Mapping[str, float], base: Mapping[str, int],
              most: int = 6) -> dict[str, int]:
-    """Decimals to show each value with (``base[name]`` at least, ``most`` at most) such that
-    ``rule`` read on the values as shown gives its verdict on the exact values: a reader
-    checking the table comes to the same verdict."""
+    """The decimals to show each value with so that the rule gives the same verdict on them.
+
+    Each value gets ``base[name]`` decimals at least and ``most`` at most, such that ``rule``
+    read on the values as shown gives its verdict on the exact values: a reader checking the
+    table comes to the same verdict.
+
+    Parameters
+    ----------
+    rule : str
+        The rule (:func:`evaluate`).
+    values : mapping of str to float
+        The exact values.
+    base : mapping of str to int
+        The least decimals per value.
+    most : int
+        The most decimals of any value.
+
+    Returns
+    -------
+    dict of str to int
+        The decimals per value.
+    """
     want = bool(evaluate(rule, values))
     extra = 0
     while True:
@@ -193,15 +244,47 @@ def _g(x: float) -> str:
 
 
 def lower(a: str, b: str, res: Threshold) -> str:
-    """``a`` lower than ``b`` by more than ``res``."""
+    """The rule "``a`` lower than ``b`` by more than a resolution".
+
+    Parameters
+    ----------
+    a : str
+        The name of the first value.
+    b : str
+        The name of the second value.
+    res : Threshold
+        The resolution.
+
+    Returns
+    -------
+    str
+        The rule, an expression over the names (``"a + res < b"``).
+    """
     return f"{a} + {_g(res.value)} < {b}"
 
 
 def smoother(a: str, b: str, clearly: bool = False) -> str:
-    """Run ``a``'s frequency smoother than run ``b``'s: std ``{a}_std`` [mHz] lower by more
-    than :data:`STD_RESOLUTION` and largest deviation ``{a}_max`` [Hz] lower by more than
-    :data:`F_RESOLUTION`; ``clearly``: besides, std at most (1 - :data:`CLEARLY`) of
-    ``b``'s ("clearly" qualifies the curve as a whole, its spread)."""
+    """The rule "run a's frequency smoother than run b's".
+
+    Standard deviation ``{a}_std`` [mHz] lower by more than :data:`STD_RESOLUTION` and largest
+    deviation ``{a}_max`` [Hz] lower by more than :data:`F_RESOLUTION`; "clearly" also asks
+    the standard deviation to be at most (1 - :data:`CLEARLY`) of b's ("clearly" qualifies the
+    curve as a whole, its spread).
+
+    Parameters
+    ----------
+    a : str
+        The prefix of the first run's values (``a`` for ``a_std``, ``a_max`` ...).
+    b : str
+        The prefix of the second run's values.
+    clearly : bool
+        Ask for a clearly smoother frequency.
+
+    Returns
+    -------
+    str
+        The rule, an expression over the names.
+    """
     r = (f"{lower(f'{a}_std', f'{b}_std', STD_RESOLUTION)} and "
          f"{lower(f'{a}_max', f'{b}_max', F_RESOLUTION)}")
     if clearly:
@@ -219,20 +302,66 @@ def smoother_note(clearly: bool = False) -> str:
 
 
 def peaks_lower(a: str, b: str) -> str:
-    """Run ``a``'s peaks lower than ``b``'s: zenith ``{a}_zen`` [Hz] (max f; the high is
-    max f - 50) below ``b``'s by more than :data:`F_RESOLUTION`."""
+    """The rule "run a's peaks lower than run b's": a's zenith lower by more than the resolution.
+
+    The zenith ``{a}_zen`` [Hz] is the maximum frequency; it must lie below b's by more than
+    :data:`F_RESOLUTION`.
+
+    Parameters
+    ----------
+    a : str
+        The prefix of the first run's values (``a`` for ``a_std``, ``a_max`` ...).
+    b : str
+        The prefix of the second run's values.
+
+    Returns
+    -------
+    str
+        The rule, an expression over the names.
+    """
     return lower(f"{a}_zen", f"{b}_zen", F_RESOLUTION)
 
 
 def dips_shallower(a: str, b: str) -> str:
-    """Run ``a``'s dips shallower than ``b``'s: nadir ``{a}_nad`` [Hz] (min f; the low is
-    50 - min f) above ``b``'s by more than :data:`F_RESOLUTION`."""
+    """The rule "run a's dips shallower than run b's": a's nadir higher by more than the resolution.
+
+    The nadir ``{a}_nad`` [Hz] is the minimum frequency; it must lie above b's by more than
+    :data:`F_RESOLUTION`.
+
+    Parameters
+    ----------
+    a : str
+        The prefix of the first run's values (``a`` for ``a_std``, ``a_max`` ...).
+    b : str
+        The prefix of the second run's values.
+
+    Returns
+    -------
+    str
+        The rule, an expression over the names.
+    """
     return lower(f"{b}_nad", f"{a}_nad", F_RESOLUTION)
 
 
 def similar(a: str, b: str, res: Threshold = STD_RESOLUTION) -> str:
-    """``a`` and ``b`` not clearly different: apart by at most the resolution ``res`` or by
-    less than :data:`CLEARLY` of the larger."""
+    """The rule "a and b not clearly different".
+
+    Apart by at most the resolution or by less than :data:`CLEARLY` of the larger.
+
+    Parameters
+    ----------
+    a : str
+        The name of the first value.
+    b : str
+        The name of the second value.
+    res : Threshold
+        The resolution (default :data:`STD_RESOLUTION`).
+
+    Returns
+    -------
+    str
+        The rule, an expression over the names.
+    """
     return (f"(abs({a} - {b}) <= {_g(res.value)} or abs({a} - {b}) < "
             f"{_g(CLEARLY.value)} * max({a}, {b}))")
 
@@ -251,13 +380,36 @@ def similar_note() -> str:
 
 
 def about(x: str, target: float, tol: Threshold, relative: bool = False) -> str:
-    """``x`` within ``tol`` of ``target`` (``relative``: of ``tol`` times the target)."""
+    """The rule "a value within a tolerance of a target".
+
+    Parameters
+    ----------
+    x : str
+        The name of the value.
+    target : float
+        The target.
+    tol : Threshold
+        The tolerance (absolute, or relative to the target).
+    relative : bool
+        The tolerance is ``tol`` times the target.
+
+    Returns
+    -------
+    str
+        The rule, an expression over the name.
+    """
     t = tol.value * abs(target) if relative else tol.value
     return f"abs({x} - {_g(target)}) <= {_g(t)}"
 
 
 def rules_table() -> str:
-    """The thresholds as a Markdown table (name, value, source), for the report."""
+    """The thresholds as a Markdown table, for the report.
+
+    Returns
+    -------
+    str
+        One row per threshold: name, value, source.
+    """
     lines = ["| threshold | value | kind | source or reason |", "|---|---|---|---|"]
     for t in THRESHOLDS:
         lines.append(f"| {t.name} | {t.value:g} {t.unit} | "

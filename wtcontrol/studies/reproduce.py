@@ -55,7 +55,14 @@ SEC5_2_FIGURES = {
 
 
 def calibration_section() -> str:
-    """The wind's source and TI, and the one calibration (knob, anchor, value found)."""
+    """The report's section on the wind's source and turbulence and the one calibration.
+
+    Returns
+    -------
+    str
+        The section's Markdown: the wind model and its TI, and the calibration's knob,
+        anchor and value found (:mod:`wtcontrol.analysis.calibration`).
+    """
     from wtcontrol.analysis import calibration
     from wtcontrol.models import farm_wind, wind
 
@@ -76,9 +83,17 @@ def calibration_section() -> str:
 
 
 def zero_offset_note() -> str:
-    """Why the thesis's "0°" runs as beta0 = -1°: its default controller (Sec. 3.7) with the
-    pitch floored at beta_min = 0°, so the blades stay at the c_p optimum (beta = 0 on our
-    surface, which falls monotonically with beta) until the pitch PI asks for more than +1°."""
+    """Why the thesis's "0°" runs as beta0 = -1°, as a note for the report.
+
+    Its default controller (Sec. 3.7) with the pitch floored at beta_min = 0°, so the blades
+    stay at the c_p optimum (beta = 0 on our surface, which falls monotonically with beta)
+    until the speed PI asks for more than +1° (above rated wind).
+
+    Returns
+    -------
+    str
+        The note's Markdown, with the surface's c_p maxima at 0, 0.5 and 1°.
+    """
     from wtcontrol.core.params import PitchParams
     from wtcontrol.models.aero import analytic_surface
 
@@ -183,8 +198,26 @@ def _side_published(out: Path) -> dict[str, Any] | None:
 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
          progress: bool = True) -> dict[str, Any]:
-    """Run all studies and write ``<out>/report.md`` and ``<out>/report.html``; return a
-    dict of what ran."""
+    """Run all studies and write ``<out>/report.md``, ``<out>/report.html`` and ``reproduce.json``.
+
+    Parameters
+    ----------
+    quick : bool
+        Every study in its quick mode.
+    out : str or pathlib.Path
+        The results folder.
+    workers : int, optional
+        Processes the studies use (default: all cores).
+    progress : bool
+        Show per-stage lines and progress bars.
+
+    Returns
+    -------
+    dict
+        What ran: ``quick``, ``timings_s`` per study, ``total_s``, ``ran`` (study to whether
+        it ran), ``claims_ch6`` (:func:`~wtcontrol.studies.ch6_island.claim_counts`) and the
+        studies' further entries.
+    """
     from wtcontrol.runtime.workers import process_pool, running, shared_pool
 
     out = Path(out)

@@ -87,9 +87,32 @@ NORMAL_SEED0, EXTREME_SEED0 = 1000, 2000
 # ------------------------------------------------------------------------------------------
 def settings(quick: bool = False, points: int | None = None, seeds: int | None = None,
              duration: float | None = None, design: str | None = None) -> dict[str, Any]:
-    """The run's settings: quick or full, with ``points`` (design points: Latin hypercube of
-    that many unless ``design`` says otherwise; for ``"saltelli"`` the number of base
-    samples), ``seeds`` (seed pairs per point) and ``duration`` [s] overriding."""
+    """The run's settings: quick or full, with the given entries overriding.
+
+    Parameters
+    ----------
+    quick : bool
+        Start from the quick settings instead of :data:`FULL`.
+    points : int, optional
+        Design points: a Latin hypercube of that many unless ``design`` says otherwise (for
+        ``"saltelli"`` the number of base samples).
+    seeds : int, optional
+        Seed pairs (normal, extreme) per point.
+    duration : float, optional
+        The length of every run [s], 10-3600 s.
+    design : str, optional
+        The design method (:data:`~wtcontrol.analysis.uncertainty.DESIGN_METHODS`).
+
+    Returns
+    -------
+    dict
+        ``n``, ``design``, ``seeds``, ``duration``, ``hold``, ``offsets`` [deg] and ``shares``.
+
+    Raises
+    ------
+    ParameterError
+        If points or seeds are below 1 or the duration is outside 10-3600 s.
+    """
     base = dict(QUICK if quick else FULL)
     if points is not None:
         base["n"] = int(points)
@@ -117,8 +140,29 @@ def _point(x: np.ndarray) -> dict[str, float]:
 
 def sweep_mapping(X: np.ndarray, seeds_n: list[int], seeds_x: list[int], duration: float,
                   offsets=OFFSETS, shares=SHARES) -> dict[str, Any]:
-    """The sweep of every design point of ``X`` (as a mapping for
-    :func:`wtcontrol.sweep.sweep_from_mapping`)."""
+    """The sweep of every design point, as a mapping for :func:`wtcontrol.runs.sweep.sweep_from_mapping`.
+
+    Parameters
+    ----------
+    X : numpy.ndarray
+        The design points, shape (points, parameters): the map's parameters
+        (:data:`~wtcontrol.analysis.uncertainty.MAP_PARAMETERS`).
+    seeds_n : list of int
+        The normal-wind seeds.
+    seeds_x : list of int
+        The extreme-wind seeds.
+    duration : float
+        The length of every run [s].
+    offsets : sequence of float
+        The pitch offsets of the deloading scan [deg].
+    shares : sequence of float
+        The wind shares of the crossover search (0-1).
+
+    Returns
+    -------
+    dict
+        The sweep's mapping (``name``, ``description``, ``base``, ``factors``).
+    """
     groups: list[dict[str, Any]] = []
     ratings = [rb.farm_rating_MVA(s) for s in shares]
     for x in X:
@@ -150,6 +194,21 @@ def sweep_mapping(X: np.ndarray, seeds_n: list[int], seeds_x: list[int], duratio
 
 
 def seeds_for(n: int, duration: float) -> dict[str, list[int]]:
+    """The wind seeds of the map: normal seeds that stay in the band, and extreme seeds.
+
+    Parameters
+    ----------
+    n : int
+        Seeds of each kind.
+    duration : float
+        The series' length [s].
+
+    Returns
+    -------
+    dict of str to list of int
+        ``normal`` (:func:`~wtcontrol.studies.ch6_statistics.normal_seeds`), ``extreme``
+        (from 2000) and ``normal_rejected``.
+    """
     from wtcontrol.studies.ch6_statistics import normal_seeds
 
     ok, rejected = normal_seeds(n, duration)
@@ -263,7 +322,27 @@ def _meets(r, crit) -> bool:
 
 def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any]
             ) -> dict[str, Any]:
-    """Claims map, crossover and deloading bands from the sweep table."""
+    """The claims map, crossover and deloading bands from the sweep's table.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The sweep's table (:func:`~wtcontrol.runs.sweep.run_sweep`).
+    X : numpy.ndarray
+        The design points, shape (points, parameters): the map's parameters
+        (:data:`~wtcontrol.analysis.uncertainty.MAP_PARAMETERS`).
+    seeds : dict of str to list of int
+        The seeds (:func:`seeds_for`).
+    st : dict
+        The settings (:func:`settings`).
+
+    Returns
+    -------
+    dict
+        ``claims`` (per claim its seed share at each point and its verdict,
+        :func:`~wtcontrol.analysis.uncertainty.verdict`), ``skipped_pairs``, ``pairs``,
+        ``crossover``, ``deloading`` and ``offsets``.
+    """
     tab = _Table(frame)
     npts = len(X)
     pairs = min(len(seeds["normal"]), len(seeds["extreme"]))
@@ -444,8 +523,25 @@ def _claims_figure(cl: list[dict[str, Any]], X: np.ndarray, path: Path,
 
 
 def figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> list[str]:
-    """Draw the map's figures into ``out``; return their file names.  ``pool``: an
-    executor (the shared workers of ``wtcontrol reproduce``) for the claims figure."""
+    """Draw the map's figures into a folder.
+
+    Parameters
+    ----------
+    res : dict
+        The analysis (:func:`analyse`) with the map's parameters.
+    X : numpy.ndarray
+        The design points, shape (points, parameters): the map's parameters
+        (:data:`~wtcontrol.analysis.uncertainty.MAP_PARAMETERS`).
+    out : pathlib.Path
+        The folder.
+    pool : concurrent.futures.Executor, optional
+        An executor (the shared workers of ``wtcontrol reproduce``) for the claims figure.
+
+    Returns
+    -------
+    list of str
+        The figures' file names.
+    """
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
@@ -556,10 +652,22 @@ MEASURED_COSTS: dict[str, Any] = {
 
 
 def full_time_components(cores: int = 2) -> dict[str, Any]:
-    """The full map's run time from :data:`MEASURED_COSTS`: every case's simulation, one
-    normal-wind and one extreme field per design point and seed (a field takes milliseconds:
-    it is made again in every case), one factoring of the coherence per design point, wind
-    kind and worker process."""
+    """The full map's run time from :data:`MEASURED_COSTS`, part by part.
+
+    Every case's simulation, one normal-wind and one extreme field per design point and seed
+    (a field takes milliseconds: it is made again in every case), one factoring of the
+    coherence per design point, wind kind and worker process.
+
+    Parameters
+    ----------
+    cores : int
+        The worker processes.
+
+    Returns
+    -------
+    dict
+        ``cpu_s``, ``wall_s``, ``cores``, ``parts_cpu_s`` and ``basis``.
+    """
     c = MEASURED_COSTS
     n_cases = full_cases_estimate()
     parts = {"simulation": n_cases * c["sim_cpu_s"],
@@ -571,29 +679,81 @@ def full_time_components(cores: int = 2) -> dict[str, Any]:
 
 
 def design_size(method: str, n: int) -> int:
-    """Points of a design (:func:`wtcontrol.robustness.design`): ``n``, or n (d + 2) for
-    Saltelli's."""
+    """The number of points of a design: n, or n (d + 2) for Saltelli's.
+
+    Parameters
+    ----------
+    method : str
+        The design method (:func:`~wtcontrol.analysis.uncertainty.design`).
+    n : int
+        Its points, or base samples for ``"saltelli"``.
+
+    Returns
+    -------
+    int
+        The design points.
+    """
     return n * (len(rb.MAP_PARAMETERS) + 2) if method == "saltelli" else n
 
 
 def is_full(st: dict[str, Any], quick: bool = False) -> bool:
-    """Whether settings ``st`` are those of the full map (:data:`FULL`)."""
+    """Whether settings are those of the full map (:data:`FULL`).
+
+    Parameters
+    ----------
+    st : dict
+        The settings (:func:`settings`).
+    quick : bool
+        The run is quick (never full).
+
+    Returns
+    -------
+    bool
+        True for the full map's settings without held parameters.
+    """
     return not quick and all(st.get(k) == v for k, v in FULL.items()) and not st.get("hold")
 
 
 def full_cases_estimate(n_seeds: int = FULL["seeds"]) -> int:
-    """Cases of the full map (counted from its sweep mapping, without building it)."""
+    """The cases of the full map, counted from its sweep mapping without building it.
+
+    Parameters
+    ----------
+    n_seeds : int
+        Seed pairs per design point.
+
+    Returns
+    -------
+    int
+        The number of cases.
+    """
     pts = design_size(FULL["design"], FULL["n"])
     per_pair = (len(REGS) * len(OFFSETS) + 5 + 4 + 2 + 2 * len(SHARES))
     return pts * n_seeds * per_pair
 
 
 def full_time_estimate(wall_s, duration: float, cores: int) -> dict[str, Any] | None:
-    """The full map's run time from the measured wall times per case ``wall_s`` of a run of
-    ``duration``-s cases: each case's time up to the median is simulation (scaled to 600 s),
-    the excess over the median is duration-independent overhead (wind field, compiled-code
-    load; kept as is); the mean of that per case times the full map's cases over ``cores``.
-    None without measured cases."""
+    """The full map's run time from the measured wall times per case of a shorter run.
+
+    Each case's time up to the median is simulation (scaled to 600 s), the excess over the
+    median is duration-independent overhead (wind field, compiled-code load; kept as is); the
+    mean of that per case times the full map's cases over ``cores``.
+
+    Parameters
+    ----------
+    wall_s : array_like
+        The wall time of each case [s].
+    duration : float
+        The cases' length [s].
+    cores : int
+        The worker processes.
+
+    Returns
+    -------
+    dict or None
+        ``cases``, ``per_case_s``, ``cores``, ``wall_s`` and ``basis``; None without
+        measured cases.
+    """
     w = np.asarray(wall_s, float)
     w = w[np.isfinite(w)]
     if not w.size:
@@ -614,9 +774,45 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
          progress: bool | None = None, scheduler: Any = None, points: int | None = None,
          seeds: int | None = None, duration: float | None = None, design: str | None = None,
          on_result=None, make_figures: bool = True) -> dict[str, Any]:
-    """Run (or resume) the map, write ``<out>/robustness/summary.json`` and the figures
-    (``make_figures``), and return the summary.  ``on_result`` is passed to
-    :func:`~wtcontrol.sweep.run_sweep` (called with each finished case)."""
+    """Run (or resume) the map, write ``<out>/robustness/summary.json``, the figures and its report.
+
+    Parameters
+    ----------
+    quick : bool
+        The quick settings.
+    out : str or pathlib.Path
+        The results folder.
+    workers : int, optional
+        Processes of the sweep (default all cores).
+    progress : bool, optional
+        Show a progress bar.
+    scheduler : Any, optional
+        The sweep's scheduler (:func:`~wtcontrol.runs.sweep.run_sweep`).
+    points : int, optional
+        Design points (:func:`settings`).
+    seeds : int, optional
+        Seed pairs per point.
+    duration : float, optional
+        The length of every run [s].
+    design : str, optional
+        The design method.
+    on_result : callable, optional
+        Passed to :func:`~wtcontrol.runs.sweep.run_sweep`, called with each finished case.
+    make_figures : bool
+        Draw the figures.
+
+    Returns
+    -------
+    dict
+        The summary: ``settings``, ``parameters``, ``design``, ``seeds``, case counts, the
+        ``verdict_rule``, :func:`analyse`'s entries, ``criteria``, ``figures``, the full
+        map's time estimates and ``wall_s``.
+
+    Raises
+    ------
+    ParameterError
+        If the settings are out of range.
+    """
     from wtcontrol.runs.sweep import run_sweep, sweep_from_mapping
 
     t0 = time.perf_counter()
@@ -670,12 +866,18 @@ PUBLISHED_NAME = "robustness_full.json"
 
 
 def published() -> dict[str, Any] | None:
-    """The full map published with wtcontrol (``wtcontrol/data/robustness_full.json``): the
-    summary of a ``wtcontrol robustness`` run with :data:`FULL` settings, with a
-    ``publication`` record (the commit that made it, date, machine, workers, wall time).
-    None if the package carries none.  The map was made by the code at that commit; its
-    ``provenance.fingerprint`` says whether the installed code is the same
-    (:func:`published_is_current`)."""
+    """The full map published with wtcontrol (``wtcontrol/data/robustness_full.json``).
+
+    The summary of a ``wtcontrol robustness`` run with :data:`FULL` settings, with a
+    ``publication`` record (the commit that made it, date, machine, workers, wall time).  The
+    map was made by the code at that commit; its ``provenance.fingerprint`` says whether the
+    installed code is the same (:func:`published_is_current`).
+
+    Returns
+    -------
+    dict or None
+        The published summary, or None if the package carries none.
+    """
     import json
     from importlib import resources
 
@@ -687,16 +889,36 @@ def published() -> dict[str, Any] | None:
 
 
 def published_is_current(pub: dict[str, Any]) -> bool:
-    """Whether the published map ``pub`` was made by the installed code (same source
-    fingerprint)."""
+    """Whether a published map was made by the installed code (the same source fingerprint).
+
+    Parameters
+    ----------
+    pub : dict
+        The published map (:func:`published`).
+
+    Returns
+    -------
+    bool
+        True if its fingerprint is the installed code's.
+    """
     from wtcontrol.runtime.cache import fingerprint
 
     return (pub.get("provenance") or {}).get("fingerprint") == fingerprint()
 
 
 def other_code_warning(pub: dict[str, Any]) -> str:
-    """The report's warning that the published map ``pub`` was made by other code than the
-    installed one (another source fingerprint), as a Markdown block quote."""
+    """The report's warning that a published map was made by other code than the installed one.
+
+    Parameters
+    ----------
+    pub : dict
+        The published map (:func:`published`).
+
+    Returns
+    -------
+    str
+        A Markdown block quote naming the commit that made it.
+    """
     from wtcontrol.runtime.cache import fingerprint
 
     pb = pub.get("publication") or {}
@@ -727,9 +949,19 @@ def _local_full_map(out: str | Path) -> dict[str, Any] | None:
 
 
 def published_for_report(out: str | Path = "results") -> dict[str, Any] | None:
-    """The published full map (:func:`published`) with its figures drawn into
-    ``<out>/robustness/full/`` -- None if there is none, or if a full map made by this code
-    is in ``<out>/robustness/`` (the report shows that one instead)."""
+    """The published full map with its figures drawn into ``<out>/robustness/full/``.
+
+    Parameters
+    ----------
+    out : str or pathlib.Path
+        The results folder.
+
+    Returns
+    -------
+    dict or None
+        The map (:func:`published`); None if there is none, or if a full map made by this
+        code is in ``<out>/robustness/`` (the report shows that one instead).
+    """
     if _local_full_map(out) is not None:
         return None
     pub = published()
@@ -743,12 +975,27 @@ def published_for_report(out: str | Path = "results") -> dict[str, Any] | None:
 
 def for_reproduce(out: str | Path = "results", workers: int | None = None,
                   published_full: Any = None) -> dict[str, Any]:
-    """What ``wtcontrol reproduce`` reports: the full map's summary if one made by this code
-    (same source fingerprint) is in ``<out>/robustness/``, else the quick version, run now,
-    with the published full map (:func:`published_for_report`, its figures drawn into
-    ``<out>/robustness/full/``) under ``"published_full"``.  ``published_full``: that
-    result, computed elsewhere (``reproduce`` draws it in a side process), or None to
-    compute it here."""
+    """What ``wtcontrol reproduce`` reports of the robustness map.
+
+    The full map's summary if one made by this code (same source fingerprint) is in
+    ``<out>/robustness/``, else the quick version, run now, with the published full map
+    (:func:`published_for_report`) under ``"published_full"``.
+
+    Parameters
+    ----------
+    out : str or pathlib.Path
+        The results folder.
+    workers : int, optional
+        Processes of the quick run.
+    published_full : Any, optional
+        The published map's result computed elsewhere (``reproduce`` draws it in a side
+        process), or None to compute it here.
+
+    Returns
+    -------
+    dict
+        The map's summary.
+    """
     prev = _local_full_map(out)
     if prev is not None:
         return prev
@@ -785,9 +1032,25 @@ def _verdict_rule_text(vr: dict[str, Any]) -> list[str]:
 
 
 def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int = 2) -> str:
-    """Markdown for ``results/report.md`` (headings at ``level``).  A result carrying the
-    published full map (``"published_full"``, :func:`for_reproduce`) reports that map first
-    and this run after it as a smoke test."""
+    """The robustness map's section of the reproduction report, as Markdown.
+
+    A result carrying the published full map (``"published_full"``, :func:`for_reproduce`)
+    reports that map first and this run after it as a smoke test.
+
+    Parameters
+    ----------
+    res : dict
+        The map's summary.
+    prefix : str
+        Put before each figure's file name in the links (relative to the results folder).
+    level : int
+        The heading level.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     from wtcontrol.report import figure_md
 
     pub = res.get("published_full")

@@ -21,7 +21,18 @@ rules of the reproduction report (`wtcontrol/studies/judgement.py`), thresholds 
 
 
 def markdown(res: dict[str, Any]) -> str:
-    """The report's Markdown (figure links relative to the robustness folder)."""
+    """The robustness report's Markdown.
+
+    Parameters
+    ----------
+    res : dict
+        The robustness map's summary (:func:`wtcontrol.studies.robustness.main`).
+
+    Returns
+    -------
+    str
+        The report, figure links relative to the robustness folder.
+    """
     from wtcontrol.runtime.files import provenance_line
     from wtcontrol.studies.judgement import rules_table
     from wtcontrol.studies.robustness import report_section
@@ -32,8 +43,27 @@ def markdown(res: dict[str, Any]) -> str:
 
 
 def write(res: dict[str, Any], out: str | Path) -> tuple[Path, Path]:
-    """Write ``<out>/robustness/robustness.md`` and ``robustness.html`` (atomically; every
-    figure link checked first); return their paths."""
+    """Write ``<out>/robustness/robustness.md`` and ``robustness.html``.
+
+    Written atomically, every figure link checked first.
+
+    Parameters
+    ----------
+    res : dict
+        The robustness map's summary.
+    out : str or pathlib.Path
+        The results folder.
+
+    Returns
+    -------
+    tuple of pathlib.Path
+        The paths of the Markdown and HTML files.
+
+    Raises
+    ------
+    ReportError
+        If a figure link names a missing file.
+    """
     from wtcontrol.report import write_report
 
     return write_report(Path(out) / "robustness", markdown(res), stem="robustness",

@@ -40,14 +40,45 @@ THESIS = {
 
 
 def steady_curve(cfg: TurbineConfig, winds: np.ndarray) -> dict[str, np.ndarray]:
-    """Equilibrium omega, beta, P_g, c_p over wind speed (quasi-static power curve)."""
+    """The quasi-static power curve: the turbine's equilibrium over wind speed.
+
+    Parameters
+    ----------
+    cfg : TurbineConfig
+        The turbine.
+    winds : numpy.ndarray
+        Wind speeds [m/s].
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``omega`` [pu], ``beta`` [deg], ``P_g`` [pu], ``c_p`` and ``lam`` (tip-speed ratio)
+        at each wind speed.
+    """
     asm = build_turbine(cfg)
     rows = [turbine_equilibrium(float(v), asm.params)[1] for v in winds]
     return {k: np.array([r[k] for r in rows]) for k in ("omega", "beta", "P_g", "c_p", "lam")}
 
 
 def main(quick: bool = False, out: str | Path = "results") -> dict:
-    """Run the Sec. 5.2 study; return the summary dict (also written to summary.json)."""
+    """Run the Sec. 5.2 demonstration of the modified speed controller on one 3 MW turbine.
+
+    Writes ``<out>/sec5_2/summary.json``, ``timeseries.csv`` and Figs. 3.5, 5.1, 5.2 and 6.2.
+
+    Parameters
+    ----------
+    quick : bool
+        Accepted for the studies' common signature; the study is the same.
+    out : str or pathlib.Path
+        The results folder.
+
+    Returns
+    -------
+    dict
+        The summary: the speed curves' coefficients, c_p checks, the times at and back to
+        rated speed, the shutdown (if any), the steady power at 9.6 m/s, the turbine's data,
+        the thesis's values and the figures.
+    """
     out = Path(out) / "sec5_2"
     out.mkdir(parents=True, exist_ok=True)
     cfg = TurbineConfig(farm=False)  # one 3 MW turbine as in Sec. 5.2

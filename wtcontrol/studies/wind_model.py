@@ -28,7 +28,24 @@ from wtcontrol.runtime.files import write_json_atomic
 
 
 def spectra(n_seeds: int = 10, v: float = 8.5, nperseg: int = 128) -> dict[str, Any]:
-    """Welch spectra [m^2/s^2/Hz] averaged over seeds 0..n_seeds-1 and the theory lines."""
+    """Welch spectra of the point, rotor and farm winds averaged over seeds, and the theory lines.
+
+    Parameters
+    ----------
+    n_seeds : int
+        Seeds 0 to n_seeds - 1.
+    v : float
+        The mean wind [m/s] (default 8.5, the normal kind's).
+    nperseg : int
+        Welch's segment length [samples at 1 Hz].
+
+    Returns
+    -------
+    dict
+        ``f`` [Hz]; the spectra [m^2/s^2/Hz] ``point``, ``rotor_theory``, ``farm_theory``,
+        ``rotor_coherent``, ``farm_coherent``, ``rotor_filter`` and ``farm_filter``; and
+        ``std``, the standard deviations [m/s].
+    """
     sig = wind.NORMAL_TURBULENCE.sigma(v)
     flds = [wind.coherent_field(v, sig, 600.0, 1.0, s) for s in range(n_seeds)]
     cheap_r = [wind.synthesise("normal", s, farm=False, method="filter", band=None,
@@ -65,6 +82,18 @@ def spectra(n_seeds: int = 10, v: float = 8.5, nperseg: int = 128) -> dict[str, 
 
 
 def spectra_figure(sp: dict[str, Any]):
+    """The figure of :func:`spectra`: rotor and farm spectra against their theory lines.
+
+    Parameters
+    ----------
+    sp : dict
+        The spectra (:func:`spectra`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 5.0))
@@ -87,7 +116,21 @@ def spectra_figure(sp: dict[str, Any]):
 
 
 def main(quick: bool = False, out: str | Path = "results") -> dict[str, Any]:
-    """Write the spectra figure and summary; return the summary."""
+    """Write the spectra figure and summary into ``<out>/wind_model/``.
+
+    Parameters
+    ----------
+    quick : bool
+        3 seeds instead of 10.
+    out : str or pathlib.Path
+        The results folder.
+
+    Returns
+    -------
+    dict
+        ``quick``, ``turbulence``, ``std_ms``, the fitted ``rotor_filter`` and
+        ``farm_filter`` parameters and ``figures``.
+    """
     out = Path(out) / "wind_model"
     out.mkdir(parents=True, exist_ok=True)
     sp = spectra(3 if quick else 10)
