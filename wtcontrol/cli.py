@@ -253,6 +253,24 @@ def _on_sigterm(signum, frame):
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``wtcontrol`` command line and return its exit status.
+
+    An error of the project is printed and gives its class's exit code
+    (:data:`~wtcontrol.core.errors.EXIT_INPUT` 2 for bad input,
+    :data:`~wtcontrol.core.errors.EXIT_MODEL` 3 for a failed model); a missing or unwritable
+    file gives 2; an interrupt stops every worker and gives 130 (143 on SIGTERM), leaving no
+    partial result files.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success.
+    """
     import signal
     import threading
 

@@ -22,9 +22,25 @@ __all__ = [
 
 
 def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Save ``fig`` to ``path`` atomically (temp file + rename) and close it.  The bounding
-    box is made tight unless the figure says it is laid out already (``fig.wt_tight =
-    False``: one drawing pass instead of two)."""
+    """Save a figure atomically (a temporary file, then a rename) and close it.
+
+    The bounding box is made tight unless the figure says it is laid out already
+    (``fig.wt_tight = False``: one drawing pass instead of two).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or pathlib.Path
+        The image file; its folder is made if missing.
+    dpi : int
+        The resolution [dots per inch].
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
@@ -36,7 +52,24 @@ def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
 
 
 def speed_curve_figure(p_g, omega_ref, title: str, knee: float | None = None):
-    """omega_ref against P_g (Figs. 3.5, 5.1)."""
+    """The speed reference against the generated power, as in Figs. 3.5 and 5.1.
+
+    Parameters
+    ----------
+    p_g : array_like
+        Generated power [pu].
+    omega_ref : array_like
+        Speed reference [pu].
+    title : str
+        The title.
+    knee : float, optional
+        The power [pu] from which the reference is 1.0 pu, marked.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
     ax.plot(p_g, omega_ref, lw=2)
     if knee is not None:
@@ -52,7 +85,22 @@ def speed_curve_figure(p_g, omega_ref, title: str, knee: float | None = None):
 
 
 def cp_surface_figure(surface, betas=(0, 2, 3.3, 4, 6, 8, 10, 15), lam=None):
-    """c_p(lambda) curves at fixed pitch (like Fig. 6.2)."""
+    """Power-coefficient curves c_p(lambda) at fixed pitch angles, as in Fig. 6.2.
+
+    Parameters
+    ----------
+    surface : callable
+        The c_p surface, ``surface(lam, beta)`` (:func:`~wtcontrol.models.aero.analytic_surface`).
+    betas : sequence of float
+        The pitch angles of the curves [deg].
+    lam : array_like, optional
+        The tip-speed ratios [-] (default 1-16).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     lam = np.linspace(1.0, 16.0, 300) if lam is None else lam
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
     for b in betas:
@@ -67,7 +115,24 @@ def cp_surface_figure(surface, betas=(0, 2, 3.3, 4, 6, 8, 10, 15), lam=None):
 
 
 def demo_figure(res, wind_t, wind_v, title: str = "Sec. 5.2 demonstration (cf. Fig. 5.2)"):
-    """Wind, c_p and pitch (top); speed vs reference and power (bottom), like Fig. 5.2."""
+    """The Sec. 5.2 demonstration as in Fig. 5.2: wind, c_p and pitch; speed, reference and power.
+
+    Parameters
+    ----------
+    res : Result
+        The run (signals ``beta``, ``c_p``, ``omega``, ``omega_ref``, ``P_g``).
+    wind_t : array_like
+        The wind's times [s].
+    wind_v : array_like
+        The wind speed [m/s].
+    title : str
+        The title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure, two panels.
+    """
     fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     ax = axes[0]
     ax.plot(wind_t, wind_v, color="tab:blue", label="wind speed [m/s]")
@@ -98,7 +163,28 @@ def demo_figure(res, wind_t, wind_v, title: str = "Sec. 5.2 demonstration (cf. F
 
 def traces_figure(results: dict, signal: str, ylabel: str, title: str = "",
                   scale: float = 1.0, reference: dict | None = None):
-    """One signal from several labelled results (e.g. frequency for several regulators)."""
+    """One signal from several labelled results, for instance the frequency under each regulator.
+
+    Parameters
+    ----------
+    results : dict
+        Label to :class:`~wtcontrol.simulation.Result`.
+    signal : str
+        The signal plotted.
+    ylabel : str
+        The axis label, with the unit.
+    title : str
+        The title.
+    scale : float
+        A factor on the signal (a unit change).
+    reference : dict, optional
+        Label to (level, line style) of horizontal reference lines.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = plt.subplots(figsize=(8, 3.6))
     for label, res in results.items():
         ax.plot(res.t, res[signal] * scale, lw=1.1, label=label)

@@ -47,9 +47,24 @@ class ReportError(WtcontrolError, ValueError):
 
 
 def figure_md(path: str | PurePosixPath, caption: str) -> str:
-    """Markdown for one figure: the image (relative link ``path``) and its caption below.
+    """Markdown for one figure: the image and its caption below.
 
-    ``caption`` is one sentence or two: what the figure shows and what to read from it.
+    Parameters
+    ----------
+    path : str or pathlib.PurePosixPath
+        The image's link, relative to the report's folder.
+    caption : str
+        One sentence or two: what the figure shows and what to read from it.
+
+    Returns
+    -------
+    str
+        The image and the caption in italics.
+
+    Raises
+    ------
+    ReportError
+        If ``path`` is absolute or a URL.
     """
     p = str(PurePosixPath(path))
     if p.startswith("/") or "://" in p:
@@ -60,7 +75,18 @@ def figure_md(path: str | PurePosixPath, caption: str) -> str:
 
 
 def image_links(markdown: str) -> list[str]:
-    """Every image link of ``markdown``, in order."""
+    """Every image link of a Markdown text, in order.
+
+    Parameters
+    ----------
+    markdown : str
+        The text.
+
+    Returns
+    -------
+    list of str
+        The links.
+    """
     return _IMG_LINK.findall(markdown)
 
 
@@ -72,9 +98,26 @@ def _data_uri(path: Path) -> str:
 
 
 def render_html(markdown: str, base: str | Path, title: str = "wtcontrol report") -> str:
-    """``markdown`` as one self-contained HTML page, images under ``base`` inlined.
+    """A Markdown report as one self-contained HTML page, its images inlined.
 
-    Raises :class:`ReportError` for an image link whose file does not exist under ``base``.
+    Parameters
+    ----------
+    markdown : str
+        The report.
+    base : str or pathlib.Path
+        The folder the image links are relative to.
+    title : str
+        The page's title.
+
+    Returns
+    -------
+    str
+        The HTML page.
+
+    Raises
+    ------
+    ReportError
+        If an image link names a file that does not exist under ``base``.
     """
     from markdown_it import MarkdownIt
 
@@ -109,7 +152,29 @@ def write_report(out_dir: str | Path, markdown: str, stem: str = "report",
                  title: str = "wtcontrol reproduction report") -> tuple[Path, Path]:
     """Write ``<out_dir>/<stem>.md`` and the self-contained ``<out_dir>/<stem>.html``.
 
-    Every image link must resolve inside ``out_dir`` (checked before either file is written).
+    Every image link must resolve inside ``out_dir``; it is checked before either file is
+    written, and both are written atomically.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        The report's folder.
+    markdown : str
+        The report.
+    stem : str
+        The files' name without extension.
+    title : str
+        The HTML page's title.
+
+    Returns
+    -------
+    tuple of pathlib.Path
+        The Markdown and HTML files.
+
+    Raises
+    ------
+    ReportError
+        If an image link does not resolve inside ``out_dir``.
     """
     out_dir = Path(out_dir)
     page = render_html(markdown, out_dir, title)

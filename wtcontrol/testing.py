@@ -45,7 +45,23 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Check:
-    """The outcome of one requirement: ``bool(check)`` is whether it holds."""
+    """The outcome of one requirement: ``bool(check)`` is whether it holds.
+
+    Parameters
+    ----------
+    ok : bool
+        Whether the requirement holds.
+    message : str
+        What was measured, against which limit, by how much it fails and when.
+    value : float
+        The measured value (the unit of the check).
+    limit : float
+        The limit, in the same unit.
+    t : float, optional
+        When it failed, or the worst instant [s].
+    details : dict
+        Further results (``check_stable``: the ``analysis``).
+    """
 
     ok: bool
     message: str
@@ -58,7 +74,18 @@ class Check:
         return self.ok
 
     def require(self) -> Check:
-        """Raise ``AssertionError(message)`` unless the requirement holds."""
+        """Raise ``AssertionError(message)`` unless the requirement holds.
+
+        Returns
+        -------
+        Check
+            The check itself, when it holds.
+
+        Raises
+        ------
+        AssertionError
+            If it does not hold, with its message.
+        """
         if not self.ok:
             raise AssertionError(self.message)
         return self
@@ -90,11 +117,33 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 # ------------------------------------------------------------------------------ frequency
 def check_frequency_in_band(res, lo_Hz: float = 49.9, hi_Hz: float = 50.1,
                             share: float = 0.95) -> Check:
-    """The frequency stays inside [lo_Hz, hi_Hz] for at least ``share`` (0-1) of the time.
+    """Whether the frequency stays inside a band for at least a share of the time.
 
-    ``res``: a :class:`~wtcontrol.simulation.Result` (its ``f`` [pu]) or ``(t, f_Hz)``.
     The message names the shortfall in time and the longest excursion (start, end, worst
     value and its time).
+
+    Parameters
+    ----------
+    res : Result or tuple of array_like
+        A :class:`~wtcontrol.simulation.Result` (its frequency ``f`` [pu]) or a pair
+        ``(t [s], f [Hz])``.
+    lo_Hz : float
+        The band's lower limit [Hz].
+    hi_Hz : float
+        The band's upper limit [Hz].
+    share : float
+        The least share of the time inside (0-1).
+
+    Returns
+    -------
+    Check
+        ``value`` the share inside (0-1), ``limit`` ``share``, ``t`` the worst instant of the
+        longest excursion.
+
+    Raises
+    ------
+    ValueError
+        If ``share`` is not in [0, 1] or ``lo_Hz`` is not below ``hi_Hz``.
     """
     if not (0.0 <= share <= 1.0 and lo_Hz < hi_Hz):
         raise ValueError(f"check_frequency_in_band: share {share!r} must be in [0, 1] and "
@@ -123,8 +172,32 @@ def check_frequency_in_band(res, lo_Hz: float = 49.9, hi_Hz: float = 50.1,
 
 
 def check_nadir_above(res, limit_Hz: float) -> Check:
-    """The lowest frequency stays at or above ``limit_Hz``; the message gives the nadir, its
-    time and how long the frequency was below the limit."""
+    """Whether the lowest frequency stays at or above a limit.
+
+    The message gives the nadir, its time and how long the frequency was below the limit.
+
+    Parameters
+    ----------
+    res : Result or tuple of array_like
+        A :class:`~wtcontrol.simulation.Result` (its frequency ``f`` [pu]) or a pair
+        ``(t [s], f [Hz])``.
+    limit_Hz : float
+        The limit [Hz].
+
+    Returns
+    -------
+    Check
+        ``value`` the nadir [Hz], ``t`` its time [s].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from wtcontrol.testing import check_nadir_above
+    >>> t = np.linspace(0.0, 10.0, 101)
+    >>> c = check_nadir_above((t, 50.0 - 0.3 * np.sin(t)), 49.5)
+    >>> bool(c), round(c.value, 2)
+    (True, 49.7)
+    """
     t, f = _tf(res)
     fmin, tmin = metrics.nadir(t, f)
     ok = fmin >= limit_Hz
@@ -138,8 +211,26 @@ def check_nadir_above(res, limit_Hz: float) -> Check:
 
 
 def check_rocof_below(res, limit_Hz_per_s: float, window: float = 0.5) -> Check:
-    """The largest |df/dt| over a sliding ``window`` [s] (least-squares slope,
-    :func:`wtcontrol.analysis.metrics.rocof_max`) stays at or below ``limit_Hz_per_s``."""
+    """Whether the largest rate of change of frequency stays at or below a limit.
+
+    The rate is the least-squares slope over a sliding window
+    (:func:`wtcontrol.analysis.metrics.rocof_max`).
+
+    Parameters
+    ----------
+    res : Result or tuple of array_like
+        A :class:`~wtcontrol.simulation.Result` (its frequency ``f`` [pu]) or a pair
+        ``(t [s], f [Hz])``.
+    limit_Hz_per_s : float
+        The limit [Hz/s].
+    window : float
+        The regression window [s].
+
+    Returns
+    -------
+    Check
+        ``value`` the largest rate [Hz/s], ``t`` the middle of the steepest window [s].
+    """
     t, f = _tf(res)
     r = metrics.rocof_max(t, f, window)
     # when: the window with the steepest slope (the same regression, located)
@@ -160,9 +251,26 @@ def check_rocof_below(res, limit_Hz_per_s: float, window: float = 0.5) -> Check:
 
 # ------------------------------------------------------------------------------ energy
 def check_energy_yield(res, reference, at_least: float, signal: str = "P_g") -> Check:
-    """The run's energy (integral of ``signal``, default the turbine/farm power ``P_g``) is
-    at least ``at_least`` (0-1) of the reference run's (e.g. the same wind under MPPT:
-    Tables 6.2, 6.3)."""
+    """Whether a run's energy is at least a share of a reference run's.
+
+    Parameters
+    ----------
+    res : Result
+        The run.
+    reference : Result
+        The reference run (e.g. the same wind under MPPT at 0°: Tables 6.2, 6.3), over the
+        same time span.
+    at_least : float
+        The least share of the reference's energy (0-1).
+    signal : str
+        The power signal integrated (default the turbine/farm power ``P_g``).
+
+    Returns
+    -------
+    Check
+        ``value`` the energy yield (0-1); the message in MWh where the result carries its
+        power base, else in pu s.
+    """
     y = metrics.energy_yield(res.t, res[signal], reference.t, reference[signal])
     ok = y >= at_least - 1e-12
     e, e_ref = metrics.energy(res.t, res[signal]), metrics.energy(reference.t, reference[signal])
@@ -182,13 +290,39 @@ def check_energy_yield(res, reference, at_least: float, signal: str = "P_g") -> 
 def check_stable(asm_or_opp, inputs: Mapping[str, float] | None = None, *,
                  gm: float = 2.0, pm_deg: float = 30.0, loops: Iterable[str] | None = None,
                  params: Mapping[str, Any] | None = None) -> Check:
-    """The closed loop at the operating point is stable, and every active loop (default
-    :func:`wtcontrol.analysis.linear.standard_loops`; or the names in ``loops``) has gain margin at
-    least ``gm`` [-] and phase margin at least ``pm_deg`` [deg].
+    """Whether the closed loop at an operating point is stable, with the loops' margins.
 
-    ``asm_or_opp``: an :class:`~wtcontrol.analysis.linear.OperatingPoint`, or an Assembly with
-    ``inputs`` (and ``params``).  The message names each failing loop, its margin, the
-    shortfall and the crossover frequency, and the unstable eigenvalues if any.
+    Every active loop (default :func:`wtcontrol.analysis.linear.standard_loops`; or the names
+    in ``loops``) must have a gain margin of at least ``gm`` and a phase margin of at least
+    ``pm_deg``.  The message names each failing loop, its margin, the shortfall and the
+    crossover frequency, and the unstable eigenvalues if any.
+
+    Parameters
+    ----------
+    asm_or_opp : OperatingPoint or Assembly
+        An :class:`~wtcontrol.analysis.linear.OperatingPoint`, or an assembled system whose
+        operating point is found from ``inputs`` (and ``params``).
+    inputs : mapping of str to float, optional
+        The constant inputs of the operating point (with an Assembly).
+    gm : float
+        The least gain margin [-].
+    pm_deg : float
+        The least phase margin [deg].
+    loops : iterable of str, optional
+        The loops checked (default every loop of the analysis).
+    params : mapping, optional
+        Parameter overrides (with an Assembly).
+
+    Returns
+    -------
+    Check
+        ``value`` the worst margin relative to its limit (>= 1 passes), ``details``
+        ``{"analysis": ...}`` the point's analysis.
+
+    Raises
+    ------
+    ValueError
+        If ``loops`` names a loop the analysis does not have.
     """
     from .analysis.linear import OperatingPoint, analyse_point, operating_point
 
@@ -227,25 +361,132 @@ def check_stable(asm_or_opp, inputs: Mapping[str, float] | None = None, *,
 # ------------------------------------------------------------------------------ asserts
 def assert_frequency_in_band(res, lo_Hz: float = 49.9, hi_Hz: float = 50.1,
                              share: float = 0.95) -> Check:
-    """:func:`check_frequency_in_band`, raising ``AssertionError`` with its message."""
+    """Assert that the frequency stays inside a band (:func:`check_frequency_in_band`).
+
+    Parameters
+    ----------
+    res : Result or tuple of array_like
+        A :class:`~wtcontrol.simulation.Result` (its frequency ``f`` [pu]) or a pair
+        ``(t [s], f [Hz])``.
+    lo_Hz : float
+        The band's lower limit [Hz].
+    hi_Hz : float
+        The band's upper limit [Hz].
+    share : float
+        The least share of the time inside (0-1).
+
+    Returns
+    -------
+    Check
+        The check, when it holds.
+
+    Raises
+    ------
+    AssertionError
+        If it does not hold, with the check's message.
+    """
     return check_frequency_in_band(res, lo_Hz, hi_Hz, share).require()
 
 
 def assert_nadir_above(res, limit_Hz: float) -> Check:
-    """:func:`check_nadir_above`, raising ``AssertionError`` with its message."""
+    """Assert that the lowest frequency stays at or above a limit (:func:`check_nadir_above`).
+
+    Parameters
+    ----------
+    res : Result or tuple of array_like
+        A :class:`~wtcontrol.simulation.Result` (its frequency ``f`` [pu]) or a pair
+        ``(t [s], f [Hz])``.
+    limit_Hz : float
+        The limit [Hz].
+
+    Returns
+    -------
+    Check
+        The check, when it holds.
+
+    Raises
+    ------
+    AssertionError
+        If it does not hold, with the check's message.
+    """
     return check_nadir_above(res, limit_Hz).require()
 
 
 def assert_rocof_below(res, limit_Hz_per_s: float, window: float = 0.5) -> Check:
-    """:func:`check_rocof_below`, raising ``AssertionError`` with its message."""
+    """Assert that the rate of change of frequency stays at or below a limit (:func:`check_rocof_below`).
+
+    Parameters
+    ----------
+    res : Result or tuple of array_like
+        A :class:`~wtcontrol.simulation.Result` (its frequency ``f`` [pu]) or a pair
+        ``(t [s], f [Hz])``.
+    limit_Hz_per_s : float
+        The limit [Hz/s].
+    window : float
+        The regression window [s].
+
+    Returns
+    -------
+    Check
+        The check, when it holds.
+
+    Raises
+    ------
+    AssertionError
+        If it does not hold, with the check's message.
+    """
     return check_rocof_below(res, limit_Hz_per_s, window).require()
 
 
 def assert_energy_yield(res, reference, at_least: float, signal: str = "P_g") -> Check:
-    """:func:`check_energy_yield`, raising ``AssertionError`` with its message."""
+    """Assert that a run's energy is at least a share of a reference's (:func:`check_energy_yield`).
+
+    Parameters
+    ----------
+    res : Result
+        The run.
+    reference : Result
+        The reference run (e.g. the same wind under MPPT at 0°: Tables 6.2, 6.3), over the
+        same time span.
+    at_least : float
+        The least share of the reference's energy (0-1).
+    signal : str
+        The power signal integrated (default the turbine/farm power ``P_g``).
+
+    Returns
+    -------
+    Check
+        The check, when it holds.
+
+    Raises
+    ------
+    AssertionError
+        If it does not hold, with the check's message.
+    """
     return check_energy_yield(res, reference, at_least, signal).require()
 
 
 def assert_stable(asm_or_opp, inputs: Mapping[str, float] | None = None, **kw) -> Check:
-    """:func:`check_stable`, raising ``AssertionError`` with its message."""
+    """Assert that the closed loop is stable with the margins asked (:func:`check_stable`).
+
+    Parameters
+    ----------
+    asm_or_opp : OperatingPoint or Assembly
+        An :class:`~wtcontrol.analysis.linear.OperatingPoint`, or an assembled system whose
+        operating point is found from ``inputs`` (and ``params``).
+    inputs : mapping of str to float, optional
+        The constant inputs of the operating point (with an Assembly).
+    **kw : Any
+        ``gm``, ``pm_deg``, ``loops`` and ``params`` of :func:`check_stable`.
+
+    Returns
+    -------
+    Check
+        The check, when it holds.
+
+    Raises
+    ------
+    AssertionError
+        If it does not hold, with the check's message.
+    """
     return check_stable(asm_or_opp, inputs, **kw).require()
