@@ -251,8 +251,22 @@ def _seg_hits(seg, b: _BBox, tol: float = 0.02) -> bool:
 
 
 def block_overlaps(figure: str | BlockFigure) -> list[str]:
-    """Pairs of drawn items (boxes, junctions, labels, signs) that overlap in a controller
-    figure, and block outlines that cut through an element; empty when the picture is clean."""
+    """The overlaps in a drawn controller figure; empty when the picture is clean.
+
+    Pairs of drawn items (boxes, junctions, labels, signs) that overlap, wires that cross
+    an item, interface ports inside a block outline, and block outlines that cut through an
+    element.
+
+    Parameters
+    ----------
+    figure : str or BlockFigure
+        A controller figure's id (``"3.3"``) or its description.
+
+    Returns
+    -------
+    list of str
+        One line per overlap, naming the items.
+    """
     bf = figure if isinstance(figure, BlockFigure) else block_figure(figure)
     items = _draw_block_elements(_Canvas(), bf)
     out = []
@@ -332,7 +346,18 @@ def _draw_param_panel(cv: _Canvas, bf: BlockFigure, sig: dict[str, Any], x: floa
 
 
 def draw_block_figure(bf: BlockFigure) -> Figure:
-    """Render a controller figure (chain, block outlines, interface, parameter table)."""
+    """Render a controller figure: its chain, block outlines, interface and parameter table.
+
+    Parameters
+    ----------
+    bf : BlockFigure
+        The figure's description (:func:`~wtcontrol.diagrams.figures.block_figure`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The picture (no pyplot state).
+    """
     sig = _block_signature(bf)
     cv = _Canvas()
     _draw_block_elements(cv, bf)

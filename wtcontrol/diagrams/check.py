@@ -71,11 +71,24 @@ def _qualname(fn: Callable) -> str:
 
 
 def check_block_figure(bf: BlockFigure) -> dict[str, Any]:
-    """Check ``bf`` against its blocks' specs; returns the specs and systems by block name.
+    """Check a controller figure's description against its blocks' specs.
 
-    Raises :class:`DiagramError` naming every mismatch: an element using a parameter or state
-    its block does not have, a port or wire naming a signal the block does not have, an input,
-    output, state or parameter of a drawn block that appears nowhere in the figure.
+    Parameters
+    ----------
+    bf : BlockFigure
+        The figure's description.
+
+    Returns
+    -------
+    dict
+        ``specs`` and ``systems``, the blocks' specs and python-control systems by block name.
+
+    Raises
+    ------
+    DiagramError
+        Naming every mismatch: an element using a parameter or state its block does not have,
+        a port or wire naming a signal the block does not have, an input, output, state or
+        parameter of a drawn block that appears nowhere in the figure.
     """
     systems = bf.systems()
     specs = {n: spec_of(s) for n, s in systems.items()}

@@ -331,7 +331,23 @@ _BLOCK_FIGURES: dict[str, Callable[[], BlockFigure]] = {
 
 
 def block_figure(figure_id: str) -> BlockFigure:
-    """The declarative description of a controller figure (``"3.3"``, ``"4.7"``, ...)."""
+    """The declarative description of a controller figure.
+
+    Parameters
+    ----------
+    figure_id : str
+        The thesis figure (``"3.3"``, ``"4.7"``, ...; ``"Fig. 3.3"`` also).
+
+    Returns
+    -------
+    BlockFigure
+        Its description.
+
+    Raises
+    ------
+    KeyError
+        If there is no controller figure of that id.
+    """
     fid = _norm_id(figure_id)
     try:
         return _BLOCK_FIGURES[fid]()
@@ -345,7 +361,21 @@ def block_figure(figure_id: str) -> BlockFigure:
 # ==========================================================================================
 @dataclass(frozen=True)
 class FigureInfo:
-    """One thesis figure: its id, title, picture file and the factory that makes it."""
+    """One thesis figure: its id, title, picture file and the factory that makes it.
+
+    Parameters
+    ----------
+    id : str
+        The thesis figure's number (``"3.1"``).
+    title : str
+        Its title.
+    slug : str
+        The short name in its file name.
+    kind : str
+        ``"block"`` (a controller figure) or ``"system"`` (an assembled system).
+    factory : str
+        The function that builds what it draws, ``module.function``.
+    """
 
     id: str
     title: str
@@ -355,6 +385,7 @@ class FigureInfo:
 
     @property
     def filename(self) -> str:
+        """The picture's file name, ``fig_<id>_<slug>.png``."""
         return f"fig_{self.id.replace('.', '_')}_{self.slug}.png"
 
 
@@ -451,5 +482,11 @@ def _norm_id(figure_id: str) -> str:
 
 
 def figure_ids() -> list[str]:
-    """Every thesis figure this module can draw, available or not."""
+    """Every thesis figure this package can draw, available now or not.
+
+    Returns
+    -------
+    list of str
+        The figure ids, in the thesis's order.
+    """
     return list(FIGURES)

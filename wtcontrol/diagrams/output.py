@@ -21,7 +21,13 @@ from .model import FigureUnavailable
 
 
 def available_figures() -> dict[str, str | None]:
-    """Figure id -> ``None`` if it can be drawn now, else why not (missing builder)."""
+    """Which figures can be drawn now, and why not the others.
+
+    Returns
+    -------
+    dict of str to str or None
+        Figure id to None if it can be drawn now, else the reason (a missing builder).
+    """
     out: dict[str, str | None] = {}
     for fid in FIGURES:
         if fid in _SYSTEM_FIGURES:
@@ -39,12 +45,28 @@ def _system(fid: str):
 
 
 def signature(figure_id: str) -> dict[str, Any]:
-    """What the picture of ``figure_id`` shows, as JSON-ready data.
+    """What the picture of a figure shows, as JSON-ready data.
 
     Signals (inputs, outputs with units), connections (signal, unit, from, to), the blocks'
-    states and parameter names (with units for controller figures).  Parameter *values*
-    are drawn but not part of the signature.  Raises :class:`FigureUnavailable` for a system
-    figure whose builder does not exist yet.
+    states and parameter names (with units for controller figures).  Parameter values are
+    drawn but not part of the signature.
+
+    Parameters
+    ----------
+    figure_id : str
+        The thesis figure (``"3.1"``, ``"3.3"``, ..., ``"7.1"``).
+
+    Returns
+    -------
+    dict
+        The signature, with the picture's ``file`` name.
+
+    Raises
+    ------
+    KeyError
+        If there is no figure of that id.
+    FigureUnavailable
+        For a system figure whose builder does not exist yet.
     """
     fid = _norm_id(figure_id)
     if fid not in FIGURES:
@@ -62,12 +84,36 @@ def signature(figure_id: str) -> dict[str, Any]:
 
 
 def signatures() -> dict[str, dict[str, Any]]:
-    """The signatures of every figure that can be drawn now."""
+    """The signatures of every figure that can be drawn now.
+
+    Returns
+    -------
+    dict of str to dict
+        Figure id to its :func:`signature`.
+    """
     return {fid: signature(fid) for fid, why in available_figures().items() if why is None}
 
 
 def draw(figure_id: str) -> Figure:
-    """The picture of a thesis figure (``"3.1"``, ``"3.3"``, ..., ``"7.1"``)."""
+    """The picture of a thesis figure.
+
+    Parameters
+    ----------
+    figure_id : str
+        The thesis figure (``"3.1"``, ``"3.3"``, ..., ``"7.1"``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The picture.
+
+    Raises
+    ------
+    KeyError
+        If there is no figure of that id.
+    FigureUnavailable
+        For a system figure whose builder does not exist yet.
+    """
     fid = _norm_id(figure_id)
     if fid not in FIGURES:
         raise KeyError(f"no figure {figure_id!r}; have {list(FIGURES)}")
@@ -172,11 +218,30 @@ def _readme(avail: dict[str, str | None]) -> str:
 
 def write_all(out_dir: str | os.PathLike, dpi: int = DPI,
               figures: Iterable[str] | None = None) -> list[Path]:
-    """Write the PNG of every available figure (or of ``figures``), ``signatures.json`` and
-    ``README.md`` to ``out_dir``, each atomically (temp file + ``os.replace``).
+    """Write the pictures, their signatures and an index into a folder.
 
-    A system figure whose builder does not exist yet is listed as waiting in the README.
-    Returns the paths written.
+    The PNG of every available figure (or of ``figures``), ``signatures.json`` and
+    ``README.md``, each atomically (a temporary file, then ``os.replace``).  A system figure
+    whose builder does not exist yet is listed as waiting in the README.
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        The folder.
+    dpi : int
+        The pictures' resolution [dots per inch].
+    figures : iterable of str, optional
+        The figures to draw (default every available one).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The paths written.
+
+    Raises
+    ------
+    KeyError
+        If ``figures`` names a figure that does not exist.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
