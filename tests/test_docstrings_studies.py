@@ -138,3 +138,26 @@ def test_public_docstring(path, obj):
 def test_member_docstring(path):
     failures = _failures(path, CHECKS - MEMBER_EXEMPT)
     assert not failures, f"{path}:\n  " + "\n  ".join(failures)
+
+
+@pytest.mark.parametrize("name", ["FcrEdition", "FfrEdition", "RfgParams"])
+def test_edition_docstrings_follow_their_fields(name):
+    """Each documented parameter of a grid-code edition states the field's default, unit,
+    allowed range and source as the field declares them: a changed number fails here."""
+    import dataclasses
+
+    from numpydoc.docscrape import ClassDoc
+
+    from wtcontrol.gridcode import editions
+
+    cls = getattr(editions, name)
+    documented = {p.name: " ".join(p.desc) for p in ClassDoc(cls)["Parameters"]}
+    for f in dataclasses.fields(cls):
+        unit = f.metadata["unit"]
+        lo, hi = f.metadata["range"]
+        want = (f"Default {f.default:g}{'' if unit in ('-', '') else f' [{unit}]'}, "
+                f"allowed [{lo:g}, {hi:g}].")
+        src = " ".join(f.metadata["source"].split())
+        got = " ".join(documented[f.name].split())
+        assert got.startswith(want), (name, f.name, got)
+        assert src[1:].rstrip(".") in got, (name, f.name, "source differs", got)
