@@ -59,13 +59,14 @@ def key(study: str, reg: str, off: str = "3.3°", wind: str = "normal", pitch: b
     Parameters
     ----------
     study : str
-        The study (``"wrong_way"``, ``"steps"``, ``"pitch"``, ...).
+        The study: ``"wrong"`` (the wrong-way push), ``"step"`` (load steps) or
+        ``"pitch"`` (with and without the pitch input).
     reg : str
         The regulator.
     off : str
         The thesis offset's name (``"0°"``, ``"3.3°"``).
     wind : str
-        The wind kind, or the constant wind of the load steps.
+        The wind kind (``"normal"``, ``"extreme"``).
     pitch : bool
         The regulated pitch controller on or off.
     step : float
@@ -85,7 +86,8 @@ def all_cases(duration: float) -> dict[str, Any]:
     Parameters
     ----------
     duration : float
-        The length of the runs in wind series [s].
+        The length of the runs in the wind series [s] (the load-step runs have their own,
+        :data:`LOAD_STEP_RUN_S`).
 
     Returns
     -------
