@@ -49,7 +49,15 @@ _PROVIDERS: list[Callable[..., dict[str, float] | None]] = []
 
 
 def register_capacity(provider: Callable[..., dict[str, float] | None]) -> None:
-    """Add a grid-code capacity provider (module docstring)."""
+    """Add a grid-code capacity provider, asked for the answer's capacity column.
+
+    Parameters
+    ----------
+    provider : callable
+        ``provider(regulator, beta0_deg, case)`` returning the prequalifiable capacity [MW]
+        per product (``{"FCR-N": 1.2, "FCR-D up": 2.0}``) of the 60 MW farm at that offset,
+        or None.
+    """
     _PROVIDERS.append(provider)
 
 
@@ -67,9 +75,24 @@ def _providers() -> list[Callable[..., dict[str, float] | None]]:
 
 def capacity(regulator: str, beta0: float | None, case: str
              ) -> dict[str, dict[str, Any]] | None:
-    """The grid-code capacity per product from the providers, each as ``{"MW": ...,
-    "binding": ...}`` (a provider may give a bare number of MW); None without a provider or
-    without an offset."""
+    """The grid-code capacity per product at an offset, from the registered providers.
+
+    Parameters
+    ----------
+    regulator : str
+        The regulator.
+    beta0 : float or None
+        The pitch offset [deg]; None (no offset meets the criterion) gives None.
+    case : str
+        The island case (``"22%"`` or ``"36%"``).
+
+    Returns
+    -------
+    dict of str to dict or None
+        Per product ``{"MW": capacity, "binding": what binds it}`` (a provider may give a
+        bare number of MW), merged over the providers; None without a provider, an offset
+        or an answer.
+    """
     if beta0 is None:
         return None
     got: dict[str, dict[str, Any]] = {}
@@ -151,10 +174,30 @@ def _agree(s: dict[str, Any], m: dict[str, Any]) -> str:
 
 def answer(stats: dict[str, Any] | None, rmap: dict[str, Any] | None,
            workers: int | None = 1) -> dict[str, Any]:
-    """The answer's rows from the statistics' summary and the robustness map's summary (the
-    published full map is used when ``rmap`` carries it, ``"published_full"``); the
-    capacity providers with a ``prefetch(pairs, workers)`` attribute compute every row's
-    (regulator, offset) first on ``workers`` processes."""
+    """The answer's rows from the statistics' summary and the robustness map's summary.
+
+    Per island case, criterion (:data:`ANSWER_CRITERIA`) and regulator: the statistics' least
+    offset and energy cost, the map's 5-95 % bands (22 % island), the capacity and whether
+    the two agree.  The published full map is used when ``rmap`` carries it
+    (``"published_full"``).  Capacity providers with a ``prefetch(pairs, workers)``
+    attribute first compute every row's (regulator, offset).
+
+    Parameters
+    ----------
+    stats : dict or None
+        The summary of :mod:`wtcontrol.studies.ch6_statistics`.
+    rmap : dict or None
+        The summary of :mod:`wtcontrol.studies.robustness`.
+    workers : int or None, optional
+        Processes for the providers' prefetch (None: all cores).
+
+    Returns
+    -------
+    dict
+        ``rows`` (``case``, ``criterion``, ``regulator``, ``statistics``, ``map``,
+        ``capacity``, ``agreement``), ``criteria``, ``map`` (points, pairs, whether quick,
+        full, published and current), ``n_series`` and ``providers``.
+    """
     used_map = (rmap or {}).get("published_full") or rmap
     pairs = {(reg, s["beta0"]) for case in CASES for crit in ANSWER_CRITERIA for reg in REGS
              for s in [_from_statistics(stats, crit, reg, case)] if s.get("met")}
@@ -204,10 +247,24 @@ def _band(b, fmt, upper_txt):
 
 
 def figure(ans: dict[str, Any], path: Path) -> str:
-    """One panel per criterion: the least offset per regulator, the statistics' value in
-    the 22 % island (diamond, its energy cost beside it) and in the 36 % island (square),
-    and the map's 5-95 % band over the uncertain parameters in the 22 % island (bar) with
-    its median (dot)."""
+    """The answer's figure: one panel per criterion.
+
+    Per regulator the least offset: the statistics' value in the 22 % island (diamond, its
+    energy cost beside it) and in the 36 % island (square), and the map's 5-95 % band over
+    the uncertain parameters in the 22 % island (bar) with its median (dot).
+
+    Parameters
+    ----------
+    ans : dict
+        The answer (:func:`answer`).
+    path : pathlib.Path
+        The image file written.
+
+    Returns
+    -------
+    str
+        The file's name.
+    """
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
@@ -321,7 +378,20 @@ def headline(ans: dict[str, Any]) -> list[str]:
 
 
 def section(ans: dict[str, Any], fig: str | None = None) -> str:
-    """The ``## The answer`` section (``fig``: the figure's link, relative to the report)."""
+    """The ``## The answer`` section of the reproduction report, as Markdown.
+
+    Parameters
+    ----------
+    ans : dict
+        The answer (:func:`answer`).
+    fig : str, optional
+        The figure's link, relative to the report.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     from wtcontrol.report import figure_md
 
     n = ans.get("n_series")
@@ -411,8 +481,22 @@ def section(ans: dict[str, Any], fig: str | None = None) -> str:
 
 
 def for_report(results: dict[str, Any], out: str | Path, workers: int | None = None) -> str:
-    """The section from the reproduction's results (``stats``, ``robustness``), its figure
-    drawn into ``<out>/answer/``; the grid-code capacities on ``workers`` processes."""
+    """The answer section from the reproduction's results, its figure drawn into ``<out>/answer/``.
+
+    Parameters
+    ----------
+    results : dict
+        The reproduction's results (``stats``, ``robustness``).
+    out : str or pathlib.Path
+        The report's folder.
+    workers : int or None, optional
+        Processes for the grid-code capacities (None: all cores).
+
+    Returns
+    -------
+    str
+        The section's Markdown (without a figure when neither study is available).
+    """
     ans = answer(results.get("stats"), results.get("robustness"), workers=workers)
     fig = None
     if any(r["statistics"].get("available") or r["map"].get("available")
