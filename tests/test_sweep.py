@@ -325,20 +325,56 @@ def test_the_table_says_why_a_case_is_not_ok(tmp_path, monkeypatch):
     assert list(frame["message"]) == ["error: RuntimeError: boom"]
 
 
-def test_batches_keep_one_system_together():
-    from wtcontrol.runs.sweep import _batches, _system_key
+def test_batches_keep_one_wind_together():
+    from wtcontrol.runs.sweep import _batches, _group_key, _system_key
 
     spec = sweep_from_mapping({"base": {"duration": 10.0},
                                "factors": {"seed": {"stop": 7},
-                                           "regulator": ["mppt", "f-reg"]}})
+                                           "regulator": ["mppt", "f-reg", "p-reg"]}})
     jobs = [c.to_dict() for c in spec.cases]
-    batches = _batches(jobs, slots=2, size=3)
+    batches = _batches(jobs, slots=2, size=2)
     assert sorted(j["id"] for b in batches for j in b) == sorted(j["id"] for j in jobs)
-    assert all(len(b) <= 3 and len({_system_key(j) for j in b}) == 1 for b in batches)
-    assert len(batches) == 6  # 7 mppt cases in 3 batches, 7 f-reg cases in 3
+    # one wind (seed) a batch, its systems in order within it: 7 seeds x 3 regulators in
+    # batches of at most 2 -> 2 batches per seed
+    assert all(len(b) <= 2 and len({_group_key(j) for j in b}) == 1 for b in batches)
+    assert len(batches) == 14
+    flat = [j for b in batches for j in b]
+    assert [_system_key(j) for j in flat[:3]] == sorted(_system_key(j) for j in flat[:3])
     # default size: at least eight batches per worker, at most BATCH_MAX cases
-    assert max(len(b) for b in _batches(jobs, slots=2)) == 1
+    assert max(len(b) for b in _batches(jobs, slots=2)) == 2  # ceil(21 / 16)
     from wtcontrol.runs.sweep import BATCH_MAX
 
     many = jobs * 100  # (ids repeat; only the sizes matter here)
     assert max(len(b) for b in _batches(many, slots=2)) == BATCH_MAX
+
+
+def test_a_worker_reuses_its_systems_and_winds_with_the_same_results(monkeypatch):
+    """The cases of one process share its assemblies and the wind of their seed (made
+    once, not once a case) and give the same records, bit for bit, as cases run alone."""
+    import wtcontrol.runs.scenario as scenario
+    import wtcontrol.runs.sweep as sweep
+
+    spec = sweep_from_mapping({"base": {"duration": 30.0},
+                               "factors": {"seed": [0, 1],
+                                           "regulator": ["mppt", "f-reg"]}})
+    jobs = [c.to_dict() for c in spec.cases]
+    alone = []
+    for j in jobs:
+        sweep._WINDS.clear()
+        alone.append(sweep.run_case(j))
+    made = []
+    real = scenario.wind_for
+    def counted(sc):  # a synthesis (run_scenario passes the series made on)
+        if isinstance(sc.wind, dict):
+            made.append(sc.wind)
+        return real(sc)
+
+    monkeypatch.setattr(scenario, "wind_for", counted)
+    sweep._WINDS.clear()
+    together = [r for b in sweep._batches(jobs, 1) for r in sweep.run_cases(b)]
+    assert len(made) == 2  # one wind per seed, 4 cases
+    by_id = {r["case_id"]: r for r in together}
+    for r in alone:
+        assert r["status"] == by_id[r["case_id"]]["status"] == "ok"
+        assert (json.dumps(r["metrics"], sort_keys=True)  # (NaN != NaN: compare the text)
+                == json.dumps(by_id[r["case_id"]]["metrics"], sort_keys=True))

@@ -485,7 +485,7 @@ def run_case(case: Mapping[str, Any], assemblies: dict | None = None) -> dict[st
                            "scenario": case["scenario"], "host": platform.node(),
                            "pid": os.getpid()}
     try:
-        wind = wind_for(sc)
+        wind = _case_wind(sc, wind_for)
     except WindBandError as exc:
         out.update(status="wind rejected", message=str(exc), events=[], metrics={},
                    wind={}, wall_s=time.perf_counter() - t0, provenance=provenance())
@@ -495,7 +495,7 @@ def run_case(case: Mapping[str, Any], assemblies: dict | None = None) -> dict[st
                    wind={}, wall_s=time.perf_counter() - t0, provenance=provenance())
         return out
     try:
-        kw = {} if assemblies is None else {"assemblies": assemblies}
+        kw = {} if assemblies is None else {"assemblies": _fresh(assemblies, sc.turbine)}
         r = _scenario.run_scenario(replace(sc, wind=wind), **kw)
     except Exception:  # noqa: BLE001
         out.update(status=ERROR, message=traceback.format_exc(), events=[], metrics={},
@@ -513,12 +513,79 @@ def run_case(case: Mapping[str, Any], assemblies: dict | None = None) -> dict[st
     return out
 
 
+#: the systems built by this process's cases, by system, regulator, island case and turbine
+#: file (:func:`wtcontrol.runs.scenario.build_system`): an Assembly holds no run's state, so
+#: a worker builds each system once for all its batches, not once a batch
+_ASSEMBLIES: dict = {}
+#: the synthetic wind series of this process's latest cases, by the case's wind settings
+#: (:func:`_case_wind`): the cases of one design point and seed share their wind
+_WINDS: dict[str, Any] = {}
+#: how many wind series a process keeps (a 600-s series is ~5 kB; the cases of one wind
+#: come together, :func:`_batches`)
+WIND_CACHE_SIZE = 32
+
+
+_TURBINE_STAMPS: dict[str, Any] = {}
+
+
+def _stamp(path: str | None) -> Any:
+    """A turbine file's modification time and size (None without a file)."""
+    if not path:
+        return None
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return [st.st_mtime_ns, st.st_size]
+
+
+def _fresh(assemblies: dict, turbine: str | None) -> dict:
+    """``assemblies`` without the systems built from an older version of the turbine file
+    ``turbine`` (a file edited between two sweeps of one process)."""
+    if turbine:
+        stamp = _stamp(turbine)
+        if _TURBINE_STAMPS.get(turbine) != stamp:
+            for k in [k for k in assemblies if k[3] == turbine]:
+                del assemblies[k]
+            _TURBINE_STAMPS[turbine] = stamp
+    return assemblies
+
+
+def _wind_key(sc_dict: Mapping[str, Any]) -> str | None:
+    """The settings a case's wind depends on (:func:`wtcontrol.runs.scenario.wind_for`:
+    the wind, system, duration and turbine file, with the file's stamp) as a string; None
+    for a wind read from a file (the file may change)."""
+    w = sc_dict.get("wind")
+    if (isinstance(w, dict) and "file" in w) or (
+            isinstance(w, str) and (w.endswith(".csv") or "/" in w)):
+        return None
+    tb = sc_dict.get("turbine")
+    return json.dumps([sc_dict.get("system"), w, sc_dict.get("duration"), tb, _stamp(tb)],
+                      sort_keys=True, default=str)
+
+
+def _case_wind(sc, make):
+    """``make(sc)`` (the scenario's wind series), kept for the next cases of this process
+    that ask for the same wind (:data:`WIND_CACHE_SIZE` series; a series is read-only).  A
+    wind that raises (a seed out of its band) is made again each time."""
+    key = _wind_key({"system": sc.system, "wind": sc.wind, "duration": sc.duration,
+                     "turbine": sc.turbine})
+    if key is None:
+        return make(sc)
+    hit = _WINDS.get(key)
+    if hit is None:
+        hit = make(sc)
+        if len(_WINDS) >= WIND_CACHE_SIZE:
+            _WINDS.pop(next(iter(_WINDS)))
+        _WINDS[key] = hit
+    return hit
+
+
 def run_cases(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Run a batch of cases in this process, in order, and return their records (one per
-    case, as :func:`run_case`).  The batch shares one set of assemblies: cases of the same
-    system, regulator and island case build it once."""
-    assemblies: dict = {}
-    return [run_case(c, assemblies) for c in batch]
+    case, as :func:`run_case`).  The cases share the process's assemblies (each system is
+    built once per process) and its latest wind series (the cases of one wind made once)."""
+    return [run_case(c, _ASSEMBLIES) for c in batch]
 
 
 def _system_key(job: Mapping[str, Any]) -> tuple:
@@ -526,20 +593,27 @@ def _system_key(job: Mapping[str, Any]) -> tuple:
     return (sc["system"], str(sc["regulator"]), sc["case"], str(sc.get("turbine")))
 
 
+def _group_key(job: Mapping[str, Any]) -> str:
+    return _wind_key(job["scenario"]) or ""
+
+
 def _batches(jobs: list[dict], slots: int, size: int | None = None) -> list[list[dict]]:
-    """The jobs in batches for ``slots`` parallel workers: cases of one system together
-    (they share its assembly), at most ``size`` cases a batch (default: at least eight
-    batches per worker, and at most :data:`BATCH_MAX` cases), so that the workers stay
-    busy to the end and a killed sweep loses at most the batches in flight."""
+    """The jobs in batches for ``slots`` parallel workers: cases of one wind together (a
+    batch makes its wind once, :func:`_case_wind`), by system within it, at most ``size``
+    cases a batch (default: at least eight batches per worker, and at most
+    :data:`BATCH_MAX` cases), so that the workers stay busy to the end and a killed sweep
+    loses at most the batches in flight."""
     if size is None:
         size = max(1, min(BATCH_MAX, math.ceil(len(jobs) / (8 * max(1, slots)))))
-    order = sorted(range(len(jobs)), key=lambda i: (_system_key(jobs[i]), i))
+    keys = [(_group_key(j), _system_key(j)) for j in jobs]
+    order = sorted(range(len(jobs)), key=lambda i: (keys[i], i))
     out: list[list[dict]] = []
+    last = None
     for i in order:
-        if not out or len(out[-1]) >= size or (
-                _system_key(out[-1][-1]) != _system_key(jobs[i])):
+        if not out or len(out[-1]) >= size or keys[i][0] != last:
             out.append([])
         out[-1].append(jobs[i])
+        last = keys[i][0]
     return out
 
 
@@ -680,9 +754,9 @@ def _run_local(jobs: list[dict], workers: int | None, record) -> None:
 
     workers = max(1, workers or os.cpu_count() or 1)
     if workers == 1 or len(jobs) == 1:
-        assemblies: dict = {}
-        for j in jobs:
-            record(run_case(j, assemblies))
+        for batch in _batches(jobs, 1):
+            for j in batch:
+                record(run_case(j, _ASSEMBLIES))
         return
     # on an error or interrupt the batches in flight are lost anyway: running() stops them
     with running(process_pool(min(workers, len(jobs)))) as pool:
