@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pandas as pd
@@ -378,3 +379,58 @@ def test_a_worker_reuses_its_systems_and_winds_with_the_same_results(monkeypatch
         assert r["status"] == by_id[r["case_id"]]["status"] == "ok"
         assert (json.dumps(r["metrics"], sort_keys=True)  # (NaN != NaN: compare the text)
                 == json.dumps(by_id[r["case_id"]]["metrics"], sort_keys=True))
+
+
+def _tcp_cluster(tmp_path, n_workers: int):
+    """A Dask scheduler and ``n_workers`` workers (one thread each) as separate processes
+    (the ``dask scheduler`` / ``dask worker`` commands) talking over TCP on this host;
+    returns the processes and the scheduler's address."""
+    import subprocess
+    import sys
+    import time as _time
+
+    pytest.importorskip("distributed")
+    sfile = tmp_path / "scheduler.json"
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
+                               "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(sfile)], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    t0 = _time.monotonic()
+    while not sfile.exists():
+        assert _time.monotonic() - t0 < 60, "the Dask scheduler did not start"
+        _time.sleep(0.2)
+    _time.sleep(0.2)  # (the file is written whole; give it a moment anyway)
+    address = json.loads(sfile.read_text())["address"]
+    for _ in range(n_workers):
+        procs.append(subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+             "--nworkers", "1", "--no-dashboard", "--memory-limit", "0"], env=env,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    return procs, address
+
+
+def test_dask_scheduler_and_workers_as_processes_over_tcp(local_run, tmp_path):
+    """The sweep on a cluster whose scheduler and two workers are processes of their own
+    (as on a real cluster, e.g. started by dask-jobqueue), reached by its tcp:// address
+    (``--scheduler``): the same table as the local run, every case run in a worker
+    process."""
+    distributed = pytest.importorskip("distributed")
+    spec_file, _, frame = local_run
+    procs, address = _tcp_cluster(tmp_path, 2)
+    try:
+        assert address.startswith("tcp://127.0.0.1:")
+        with distributed.Client(address, timeout=60) as client:
+            client.wait_for_workers(2, timeout=120)
+            dframe = run_sweep(spec_file, tmp_path / "tcp", scheduler=client,
+                               progress=False)
+            worker_pids = set(client.run(os.getpid).values())
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+    assert dframe.attrs["ran"] == 4
+    pids = {json.loads(f.read_text())["pid"] for f in (tmp_path / "tcp" / "cases").glob("*.json")}
+    assert pids <= worker_pids and os.getpid() not in pids
+    pd.testing.assert_frame_equal(dframe[METRICS], frame[METRICS])

@@ -64,8 +64,9 @@ on the next resume.
 Where it runs: locally in worker processes (all cores by default; numba's on-disk cache
 makes a worker's start cheap), or given a Dask scheduler address (``tcp://host:8786``) or a
 ``distributed.Client`` on that cluster (``submit`` / ``as_completed``).  Workers are handed
-batches of cases (:func:`run_cases`, at most :data:`BATCH_MAX`, cases of one system
-together so that they share its assembly), not single cases; the client writes every
+batches of cases (:func:`run_cases`, at most :data:`BATCH_MAX`, the cases of one wind
+together so that a worker makes it once; a worker builds each system once), not single
+cases; the client writes every
 result file as its batch comes back, so the workers need no access to the output folder,
 and a killed sweep loses at most the batches in flight.
 """
@@ -122,7 +123,8 @@ ERROR = "error"
 #: ~45 ms: a batch of 8 is ~0.4 s of work -- the most a killed sweep loses per worker, and
 #: the most one worker can still be busy with after the other has finished (batches of 25
 #: left 1-2 s of such a tail and made 200 cases on 2 workers slower than one case at a
-#: time); the shared assembly is built once per batch (~3 ms), so small batches cost little
+#: time); a worker keeps its systems and latest winds between batches, so small batches
+#: cost little
 BATCH_MAX = 8
 
 
@@ -588,16 +590,34 @@ def run_cases(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
     return [run_case(c, _ASSEMBLIES) for c in batch]
 
 
-def _system_key(job: Mapping[str, Any]) -> tuple:
-    sc = job["scenario"]
+def _as_job(job: Case | Mapping[str, Any]) -> Mapping[str, Any]:
+    """A case as :func:`run_case` takes it (a :class:`Case`'s :meth:`Case.to_dict`)."""
+    return job.to_dict() if isinstance(job, Case) else job
+
+
+def _scenario_fields(job: Case | Mapping[str, Any]) -> Mapping[str, Any]:
+    if isinstance(job, Case):
+        sc = job.scenario
+        return {"system": sc.system, "regulator": sc.regulator, "case": sc.case,
+                "turbine": sc.turbine, "wind": sc.wind, "duration": sc.duration}
+    return job["scenario"]
+
+
+def _system_key(job: Case | Mapping[str, Any]) -> tuple:
+    sc = _scenario_fields(job)
     return (sc["system"], str(sc["regulator"]), sc["case"], str(sc.get("turbine")))
 
 
-def _group_key(job: Mapping[str, Any]) -> str:
-    return _wind_key(job["scenario"]) or ""
+def _group_key(job: Case | Mapping[str, Any]) -> str:
+    """The settings of a case's wind as a string (cheaper than :func:`_wind_key`: only
+    for grouping the cases of one wind)."""
+    sc = _scenario_fields(job)
+    w = sc.get("wind")
+    w = repr(sorted(w.items())) if isinstance(w, dict) else repr(w)
+    return f"{sc.get('system')}|{sc.get('duration')!r}|{sc.get('turbine')}|{w}"
 
 
-def _batches(jobs: list[dict], slots: int, size: int | None = None) -> list[list[dict]]:
+def _batches(jobs: list, slots: int, size: int | None = None) -> list[list]:
     """The jobs in batches for ``slots`` parallel workers: cases of one wind together (a
     batch makes its wind once, :func:`_case_wind`), by system within it, at most ``size``
     cases a batch (default: at least eight batches per worker, and at most
@@ -605,9 +625,10 @@ def _batches(jobs: list[dict], slots: int, size: int | None = None) -> list[list
     loses at most the batches in flight."""
     if size is None:
         size = max(1, min(BATCH_MAX, math.ceil(len(jobs) / (8 * max(1, slots)))))
-    keys = [(_group_key(j), _system_key(j)) for j in jobs]
+    group: dict[str, int] = {}  # the winds in the order of their first case
+    keys = [(group.setdefault(_group_key(j), len(group)), _system_key(j)) for j in jobs]
     order = sorted(range(len(jobs)), key=lambda i: (keys[i], i))
-    out: list[list[dict]] = []
+    out: list[list] = []
     last = None
     for i in order:
         if not out or len(out[-1]) >= size or keys[i][0] != last:
@@ -717,7 +738,7 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
         if on_result is not None:
             on_result(rec)
 
-    jobs = [c.to_dict() for c in pending]
+    jobs = pending  # each case turned into its dict as its batch is sent (_feed)
     try:
         if not jobs:
             pass
@@ -744,11 +765,30 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     return frame
 
 
-def _run_local(jobs: list[dict], workers: int | None, record) -> None:
+#: batches in flight per worker slot: enough that no worker waits for the next, few
+#: enough that the client holds little (a full map is ~28 000 batches) and turns the cases
+#: into their dicts while the workers compute (not all of them before the first is sent)
+IN_FLIGHT = 4
+
+
+def _feed(batches: Iterable[list], slots: int, submit: Callable[[list[dict]], Any]):
+    """Submit the first batches (:data:`IN_FLIGHT` per slot) and return a function that
+    submits the next one (None when there is none left)."""
+    it = iter(batches)
+
+    def more():
+        b = next(it, None)
+        return None if b is None else submit([_as_job(c) for c in b])
+
+    first = [f for f in (more() for _ in range(IN_FLIGHT * max(1, slots))) if f is not None]
+    return first, more
+
+
+def _run_local(jobs: list, workers: int | None, record) -> None:
     """Local worker processes (:func:`wtcontrol.runtime.workers.process_pool`), each given
-    batches of cases (:func:`run_cases`); one process runs the cases itself, recording
-    each as it finishes."""
-    from concurrent.futures import as_completed
+    batches of cases (:func:`run_cases`), a few in flight per worker (:func:`_feed`); one
+    process runs the cases itself, recording each as it finishes."""
+    from concurrent.futures import FIRST_COMPLETED, wait
 
     from ..runtime.workers import process_pool, running
 
@@ -756,15 +796,23 @@ def _run_local(jobs: list[dict], workers: int | None, record) -> None:
     if workers == 1 or len(jobs) == 1:
         for batch in _batches(jobs, 1):
             for j in batch:
-                record(run_case(j, _ASSEMBLIES))
+                record(run_case(_as_job(j), _ASSEMBLIES))
         return
     # on an error or interrupt the batches in flight are lost anyway: running() stops them
     with running(process_pool(min(workers, len(jobs)))) as pool:
-        futs = [pool.submit(run_cases, b) for b in _batches(jobs, workers)]
+        pending, more = _feed(_batches(jobs, workers), workers,
+                              lambda b: pool.submit(run_cases, b))
+        pending = set(pending)
         _import_table_libraries()  # while the workers start
-        for fut in as_completed(futs):
-            for rec in fut.result():
-                record(rec)
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                pending.discard(fut)
+                nxt = more()  # the next batch first: the worker is fed before the writing
+                if nxt is not None:
+                    pending.add(nxt)
+                for rec in fut.result():
+                    record(rec)
 
 
 def _import_table_libraries() -> None:
@@ -775,28 +823,40 @@ def _import_table_libraries() -> None:
     import pyarrow.parquet  # noqa: F401
 
 
-def _run_dask(jobs: list[dict], scheduler: Any, record, errors: list[str]) -> None:
-    """The same cases on a Dask distributed cluster; the client writes the results."""
+def _run_dask(jobs: list, scheduler: Any, record, errors: list[str]) -> None:
+    """The same cases on a Dask distributed cluster, a few batches in flight per worker
+    thread (:func:`_feed`); the client writes the results."""
     from distributed import Client, as_completed
 
     own = not isinstance(scheduler, Client)
     client = Client(scheduler) if own else scheduler
+    ids: dict = {}
+
+    def submit(batch):
+        fut = client.submit(run_cases, batch, pure=False)
+        ids[fut] = [j["id"] for j in batch]
+        return fut
+
     try:
         slots = sum(client.nthreads().values()) or 1
-        futs = {client.submit(run_cases, b, pure=False): [j["id"] for j in b]
-                for b in _batches(jobs, slots)}
+        first, more = _feed(_batches(jobs, slots), slots, submit)
         _import_table_libraries()
         try:
-            for fut in as_completed(futs):
+            queue = as_completed(first)
+            for fut in queue:
+                nxt = more()
+                if nxt is not None:
+                    queue.add(nxt)
                 try:
                     recs = fut.result()
                 except Exception:  # noqa: BLE001 - a lost worker: its cases stay pending
-                    errors.extend(futs[fut])
+                    errors.extend(ids.pop(fut))
                     continue
+                ids.pop(fut, None)
                 for rec in recs:
                     record(rec)
         except BaseException:
-            client.cancel(list(futs))
+            client.cancel(list(ids))
             raise
     finally:
         if own:
