@@ -7,29 +7,49 @@ Rows:
    to real time and to the best python-control run *of this same run* (the interconnect
    with ``--ic-solvers``, default BDF, the fastest in ``bench_island.py``) and to the
    compiled DP5 (the default before), and the largest frequency deviation from a DOP853
-   reference (rtol 1e-10).  Goal: >= 50 000x
-   real time, within 1 mHz.
-2. ``reproduce``: ``wtcontrol reproduce`` from scratch into a temporary folder (minutes;
-   ``--skip-reproduce``).  Goal: <= 60 s.  Baseline: the wall time before the performance work (214 s).
-3. ``stability``: ``wtcontrol stability`` (96 operating points).  Goal: <= 15 s.  Baseline:
+   reference (rtol 1e-10).  Goal: >= 50 000x real time, within 1 mHz.
+2. ``map_case``: the cost of one robustness-map run against the island run of row 1: the
+   cases of a small map (``--map-points``, ``--map-seeds``, 600 s; every regulator, wind
+   kind, offset and share of the full map) run in this process as a worker runs them
+   (:func:`wtcontrol.runs.sweep.run_case`, its wind synthesised, metrics, the result file
+   written), CPU time per case (median of ``--map-passes`` passes) over the island run's
+   CPU time measured between the passes.  Baseline in the same run: the same cases each
+   making its own wind (the pipeline before a worker kept its winds).  Goal: <= 1.5x.
+3. ``map_full``: the full map (:data:`wtcontrol.studies.robustness.FULL`: 200 points x 20
+   seed pairs, 228 000 600-s runs) *estimated* from row 2's CPU per case on 2 cores (the
+   sweep keeps both busy: a few batches in flight per worker); baseline the same estimate
+   from row 2's baseline.  Goal: <= 10 min.
+4. ``reproduce_cold``: ``wtcontrol reproduce`` on an empty cache (``WTCONTROL_CACHE`` a new
+   folder: every kernel compiled; the install excluded).  Goal: <= 120 s.  Baseline: 231 s
+   before this work.  ``--skip-reproduce`` skips rows 4 and 5.
+5. ``reproduce``: ``wtcontrol reproduce`` again on the cache row 4 filled (warm).  Goal:
+   <= 15 s.  Baseline: 29 s on a quiet machine before this work (35 s in an earlier run).
+6. ``stability``: ``wtcontrol stability`` (96 operating points).  Goal: <= 15 s.  Baseline:
    the wall time before the performance work (109 s).
-4. ``sweep``: ``--sweep-cases`` (default 1000) 600-s island cases through
+7. ``sweep``: ``--sweep-cases`` (default 1000) 600-s island cases through
    :func:`wtcontrol.sweep.run_sweep` on 2 local worker processes (``bench_sweep.py``'s
    cases), scaled to 1000 cases; baseline in the same run: the same cases handed to the
-   workers one at a time (``BATCH_MAX = 1``, the pipeline before the batches).  Goal:
-   <= 8 s.  The wind fields of the seeds are made first and the kernels compiled (both
-   cached on disk), so that neither run pays for them.
-5. ``farm20``: the island with 20 individual turbines, 600 s on the fast path, each turbine
+   workers one at a time (``BATCH_MAX = 1``).  Goal: <= 8 s.  The wind fields of the seeds
+   are made first and the kernels compiled (both cached on disk), so that neither run pays
+   for them.
+8. ``farm20``: the island with 20 individual turbines, 600 s on the fast path, each turbine
    driven by its own rotor-effective wind of the coherent field, with the default
    integrator (DP5 from 10 individual turbines, SolverPolicy); the baselines are the
    aggregated farm on the same field's mean, and the other compiled explicit pair (BS23).
-   Goal: >= 2000x real time.
+   Goal: >= 20 000x real time (5 900x before).
+9. ``dask``: ``--dask-cases`` island cases (``bench_sweep.py``'s) on a Dask cluster whose
+   scheduler and workers are processes of their own over TCP (``benchmarks/_cluster.py``:
+   the ``dask scheduler`` and ``dask worker`` commands), with 1 and then 2 single-threaded
+   workers, each cluster warmed by a first small sweep (the workers' imports and kernel
+   loads not timed); the ratio of the two wall times.  Goal: >= 1.8x.
 
 Every command runs on this machine as it is: on a shared machine the wall times carry the
-other load (printed).
+other load (printed at the start and the end); the ratios of rows 2, 7 and 9 compare runs of
+the same sitting.
 
     python benchmarks/bench_goals.py [--skip-reproduce] [--skip-stability] [--sweep-cases N]
-                                     [--only island sweep ...] [--json out.json]
+                                     [--map-points 2] [--map-seeds 1] [--dask-cases 400]
+                                     [--only island map_case dask ...] [--json out.json]
 """
 
 from __future__ import annotations
@@ -55,10 +75,14 @@ REFERENCE = SolverPolicy(method="DOP853", rtol=1e-10, atol=1e-12)
 #: each goal and the wall time measured before the performance work
 GOALS = {
     "island": {"goal": ">= 50 000x real time, <= 1 mHz from DOP853", "x_real": 50_000.0},
-    "reproduce": {"goal": "<= 60 s", "limit_s": 60.0, "before_s": 214.0},
+    "map_case": {"goal": "<= 1.5x the island run", "limit": 1.5},
+    "map_full": {"goal": "<= 10 min on 2 cores", "limit_s": 600.0, "before_s": 1.7 * 3600},
+    "reproduce_cold": {"goal": "<= 120 s (empty cache)", "limit_s": 120.0, "before_s": 231.0},
+    "reproduce": {"goal": "<= 15 s (warm)", "limit_s": 15.0, "before_s": 29.0},
     "stability": {"goal": "<= 15 s", "limit_s": 15.0, "before_s": 109.0},
     "sweep": {"goal": "<= 8 s per 1000 cases", "limit_s": 8.0, "before_s": 26.0},
-    "farm20": {"goal": ">= 2000x real time", "x_real": 2000.0},
+    "farm20": {"goal": ">= 20 000x real time", "x_real": 20_000.0},
+    "dask": {"goal": ">= 1.8x from 1 to 2 workers", "limit": 1.8},
 }
 
 
@@ -103,20 +127,132 @@ def row_island(repeat: int, ic_solvers) -> dict:
             "dp5_df_mHz": df_dp5}
 
 
-def _timed_cli(args: list[str]) -> float:
+def _timed_cli(args: list[str], env: dict | None = None) -> float:
     with tempfile.TemporaryDirectory(prefix="wtcontrol_goals_") as tmp:
         t0 = time.perf_counter()
         subprocess.run([_cli(), *args, "--out", os.path.join(tmp, "out")], cwd=tmp,
-                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                       env=None if env is None else {**os.environ, **env})
         return time.perf_counter() - t0
 
 
-def row_command(name: str, args: list[str]) -> dict:
-    wall = _timed_cli(args)
+def row_command(name: str, args: list[str], env: dict | None = None, note: str = "") -> dict:
+    wall = _timed_cli(args, env)
     g = GOALS[name]
-    return {"row": name, "now": f"{wall:.0f} s",
-            "baseline": f"{g['before_s']:.0f} s before the performance work",
+    return {"row": name, "now": f"{wall:.0f} s{note}",
+            "baseline": f"{g['before_s']:.0f} s before this work",
             "met": bool(wall <= g["limit_s"]), "wall_s": wall}
+
+
+def rows_reproduce() -> list[dict]:
+    """Rows 4 and 5: the first ``wtcontrol reproduce`` on an empty cache, then again warm."""
+    with tempfile.TemporaryDirectory(prefix="wtcontrol_goals_cache_") as cache:
+        env = {"WTCONTROL_CACHE": cache}
+        cold = row_command("reproduce_cold", ["reproduce", "--no-progress"], env)
+        warm = row_command("reproduce", ["reproduce", "--no-progress"], env)
+    return [cold, warm]
+
+
+def _map_jobs(points: int, seeds: int) -> list[dict]:
+    """The cases of a small robustness map, in the order a worker gets them."""
+    import wtcontrol.analysis.uncertainty as rb
+    from wtcontrol.runs import sweep
+    from wtcontrol.studies import robustness as rob
+
+    st = rob.settings(False, points, seeds, T_END)
+    X = rb.design(st["design"], st["n"], seed=rob.DESIGN_SEED)
+    sd = rob.seeds_for(st["seeds"], st["duration"])
+    spec = sweep.sweep_from_mapping(rob.sweep_mapping(X, sd["normal"], sd["extreme"], T_END,
+                                                      st["offsets"], st["shares"]))
+    return [sweep._as_job(c) for b in sweep._batches(list(spec.cases), 1) for c in b]
+
+
+def row_map(points: int, seeds: int, passes: int) -> list[dict]:
+    """Rows 2 and 3: CPU per robustness-map case against the island run, and the full map
+    estimated from it."""
+    from wtcontrol.runs import sweep
+    from wtcontrol.runtime.files import write_json_atomic
+    from wtcontrol.studies.robustness import full_cases_estimate
+
+    jobs = _map_jobs(points, seeds)
+    asm, inputs = _island_case()
+
+    def island_cpu() -> float:
+        c0 = time.process_time()
+        simulate(asm, inputs, T_END)
+        return time.process_time() - c0
+
+    def one_pass(tmp: str, own_wind: bool) -> float:
+        sweep._WINDS.clear()
+        c0 = time.process_time()
+        for j in jobs:
+            if own_wind:
+                sweep._WINDS.clear()
+            rec = sweep.run_case(j, sweep._ASSEMBLIES)
+            write_json_atomic(os.path.join(tmp, f"{j['id']}.json"), rec)
+        return (time.process_time() - c0) / len(jobs)
+
+    new, old, isl = [], [], []
+    with tempfile.TemporaryDirectory(prefix="wtcontrol_goals_map_") as tmp:
+        one_pass(tmp, False)  # kernels loaded, systems built
+        for _ in range(passes):
+            isl += [island_cpu() for _ in range(10)]
+            new.append(one_pass(tmp, False))
+            old.append(one_pass(tmp, True))
+    isl_s, new_s, old_s = (float(np.median(x)) for x in (isl, new, old))
+    n_full = full_cases_estimate()
+    full_s, full_old_s = n_full * new_s / 2, n_full * old_s / 2
+    g = GOALS["map_full"]
+    return [
+        {"row": "map_case", "now": f"{new_s * 1e3:.1f} ms CPU a case, {new_s / isl_s:.2f}x "
+                                   f"the island run ({isl_s * 1e3:.1f} ms; {len(jobs)} cases)",
+         "baseline": f"each case making its own wind {old_s * 1e3:.1f} ms, "
+                     f"{old_s / isl_s:.2f}x (~4x before this work)",
+         "met": bool(new_s / isl_s <= GOALS["map_case"]["limit"]), "case_cpu_s": new_s,
+         "island_cpu_s": isl_s, "baseline_case_cpu_s": old_s, "cases": len(jobs)},
+        {"row": "map_full", "now": f"~{full_s / 60:.0f} min estimated ({n_full:,} cases x "
+                                   f"{new_s * 1e3:.1f} ms / 2 cores)",
+         "baseline": f"~{full_old_s / 60:.0f} min the same way with a wind per case; "
+                     f"{g['before_s'] / 3600:.1f} h before this work",
+         "met": bool(full_s <= g["limit_s"]), "estimate_s": full_s,
+         "baseline_estimate_s": full_old_s, "cases": n_full},
+    ]
+
+
+def row_dask(n_cases: int) -> dict:
+    """Row 9: the same island cases on a Dask cluster over TCP with 1, then 2 workers."""
+    import bench_sweep
+    from _cluster import tcp_cluster
+
+    import wtcontrol.runs.sweep as sweep
+
+    spec = bench_sweep.spec_for(n_cases)
+    warm = spec.subset([c.id for c in spec.cases[:8]])
+    from distributed import Client
+
+    wall, cpu = {}, {}
+    for n in (1, 2):
+        with tcp_cluster(n) as address, Client(address) as client, \
+                tempfile.TemporaryDirectory(prefix="wtcontrol_goals_dask_") as tmp:
+            sweep.run_sweep(warm, os.path.join(tmp, "warm"), scheduler=client,
+                            progress=False)
+            c0 = client.run(time.process_time)
+            t0 = time.perf_counter()
+            frame = sweep.run_sweep(spec, os.path.join(tmp, "run"), scheduler=client,
+                                    progress=False)
+            wall[n] = time.perf_counter() - t0
+            c1 = client.run(time.process_time)
+            cpu[n] = sum(c1[w] - c0[w] for w in c1)  # the workers' CPU seconds
+            assert frame.attrs["ran"] == len(spec) and not frame.attrs["errors"]
+    ratio = wall[1] / wall[2]
+    # how much of a core each worker had: on a loaded machine, not 1
+    busy = {n: cpu[n] / (n * wall[n]) for n in wall}
+    return {"row": "dask", "now": f"{ratio:.2f}x: 2 workers {wall[2]:.1f} s for {len(spec)} "
+                                  f"cases (TCP, processes of their own; each worker "
+                                  f"{busy[2]:.0%} of a core)",
+            "baseline": f"1 worker {wall[1]:.1f} s ({busy[1]:.0%} of a core), this run",
+            "met": bool(ratio >= GOALS["dask"]["limit"]), "wall_s": wall, "ratio": ratio,
+            "worker_cpu_s": cpu, "busy": busy}
 
 
 def row_sweep(n_cases: int) -> dict:
@@ -173,38 +309,46 @@ def row_farm20(repeat: int) -> dict:
     return {"row": "farm20", "now": f"{wall:.3f} s, {x_real:,.0f}x real time "
                                     f"({asm.layout.nx} states, {method})",
             "baseline": f"compiled {other} {wall_o:.3f} s; aggregated farm {wall_agg:.3f} s "
-                        f"({agg.layout.nx} states)",
+                        f"({agg.layout.nx} states); 5 900x before this work",
             "met": bool(x_real >= GOALS["farm20"]["x_real"] and res.ok), "wall_s": wall,
             "x_real_time": x_real, "states": asm.layout.nx}
 
 
 def main(repeat: int = 5, ic_solvers=("BDF",), skip_reproduce: bool = False,
          skip_stability: bool = False, sweep_cases: int = 1000, only=None,
-         json_path: str | None = None) -> list[dict]:
+         json_path: str | None = None, map_points: int = 2, map_seeds: int = 1,
+         map_passes: int = 3, dask_cases: int = 400) -> list[dict]:
     want = set(only or GOALS)
     rows = []
-    load0 = os.getloadavg()[0]
+    load0 = os.getloadavg()
     if "island" in want:
         rows.append(row_island(repeat, ic_solvers))
-    if "reproduce" in want and not skip_reproduce:
-        rows.append(row_command("reproduce", ["reproduce", "--no-progress"]))
+    if want & {"map_case", "map_full"}:
+        rows += [r for r in row_map(map_points, map_seeds, map_passes) if r["row"] in want]
+    if want & {"reproduce_cold", "reproduce"} and not skip_reproduce:
+        rows += [r for r in rows_reproduce() if r["row"] in want]
     if "stability" in want and not skip_stability:
         rows.append(row_command("stability", ["stability"]))
     if "sweep" in want:
         rows.append(row_sweep(sweep_cases))
     if "farm20" in want:
         rows.append(row_farm20(repeat))
+    if "dask" in want:
+        rows.append(row_dask(dask_cases))
+    load1 = os.getloadavg()
     print(f"performance goals (this machine, {os.cpu_count()} cores, load average "
-          f"{load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end)")
-    print(f"| {'what':9s} | {'now':70s} | {'baseline':48s} | {'goal':42s} | met |")
-    print(f"|{'-' * 11}|{'-' * 72}|{'-' * 50}|{'-' * 44}|-----|")
+          f"{load0[0]:.1f} / {load0[1]:.1f} (1 / 5 min) at the start, {load1[0]:.1f} / "
+          f"{load1[1]:.1f} at the end)")
+    print("| what | now | baseline (same run unless said) | goal | met |")
+    print("|---|---|---|---|---|")
     for r in rows:
         met = "-" if r["met"] is None else ("yes" if r["met"] else "no")
-        print(f"| {r['row']:9s} | {r['now']:70s} | {r['baseline']:48s} | "
-              f"{GOALS[r['row']]['goal']:42s} | {met:3s} |")
+        print(f"| {r['row']} | {r['now']} | {r['baseline']} | {GOALS[r['row']]['goal']} | "
+              f"{met} |")
     if json_path:
         with open(json_path, "w") as fh:
-            json.dump(rows, fh, indent=1)
+            json.dump({"load_start": load0, "load_end": load1, "rows": rows}, fh, indent=1,
+                      default=str)
     return rows
 
 
@@ -214,11 +358,15 @@ if __name__ == "__main__":
     ap.add_argument("--ic-solvers", nargs="+", default=["BDF"],
                     help="python-control solvers of the island baseline (default BDF)")
     ap.add_argument("--skip-reproduce", action="store_true",
-                    help="skip the full `wtcontrol reproduce` (minutes)")
+                    help="skip the two `wtcontrol reproduce` rows (minutes)")
     ap.add_argument("--skip-stability", action="store_true")
     ap.add_argument("--sweep-cases", type=int, default=1000)
+    ap.add_argument("--map-points", type=int, default=2)
+    ap.add_argument("--map-seeds", type=int, default=1)
+    ap.add_argument("--map-passes", type=int, default=3)
+    ap.add_argument("--dask-cases", type=int, default=400)
     ap.add_argument("--only", nargs="+", choices=list(GOALS), default=None)
     ap.add_argument("--json", default=None, help="write the rows to this JSON file")
     a = ap.parse_args()
     main(a.repeat, tuple(a.ic_solvers), a.skip_reproduce, a.skip_stability, a.sweep_cases,
-         a.only, a.json)
+         a.only, a.json, a.map_points, a.map_seeds, a.map_passes, a.dask_cases)
