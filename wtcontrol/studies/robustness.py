@@ -557,13 +557,14 @@ MEASURED_COSTS: dict[str, Any] = {
 
 def full_time_components(cores: int = 2) -> dict[str, Any]:
     """The full map's run time from :data:`MEASURED_COSTS`: every case's simulation, one
-    normal-wind and one extreme field per design point and seed (a field takes milliseconds:
-    it is made again in every case), one factoring of the coherence per design point, wind
-    kind and worker process."""
+    normal-wind and one extreme field per design point and seed (a worker keeps the field
+    for the cases of its point and seed, :func:`wtcontrol.runs.sweep.run_cases`), one
+    factoring of the coherence per design point, wind kind and worker process."""
     c = MEASURED_COSTS
     n_cases = full_cases_estimate()
+    n_fields = design_size(FULL["design"], FULL["n"]) * FULL["seeds"] * 2
     parts = {"simulation": n_cases * c["sim_cpu_s"],
-             "fields": n_cases * c["field_cpu_s"],
+             "fields": n_fields * c["field_cpu_s"],
              "coherence": c["geometry_levels"] * 2 * cores * c["coherence_cpu_s"]}
     cpu = sum(parts.values())
     return {"cpu_s": cpu, "wall_s": cpu / cores, "cores": cores, "parts_cpu_s": parts,
