@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pandas as pd
@@ -325,20 +326,111 @@ def test_the_table_says_why_a_case_is_not_ok(tmp_path, monkeypatch):
     assert list(frame["message"]) == ["error: RuntimeError: boom"]
 
 
-def test_batches_keep_one_system_together():
-    from wtcontrol.runs.sweep import _batches, _system_key
+def test_batches_keep_one_wind_together():
+    from wtcontrol.runs.sweep import _batches, _group_key, _system_key
 
     spec = sweep_from_mapping({"base": {"duration": 10.0},
                                "factors": {"seed": {"stop": 7},
-                                           "regulator": ["mppt", "f-reg"]}})
+                                           "regulator": ["mppt", "f-reg", "p-reg"]}})
     jobs = [c.to_dict() for c in spec.cases]
-    batches = _batches(jobs, slots=2, size=3)
+    batches = _batches(jobs, slots=2, size=2)
     assert sorted(j["id"] for b in batches for j in b) == sorted(j["id"] for j in jobs)
-    assert all(len(b) <= 3 and len({_system_key(j) for j in b}) == 1 for b in batches)
-    assert len(batches) == 6  # 7 mppt cases in 3 batches, 7 f-reg cases in 3
+    # one wind (seed) a batch, its systems in order within it: 7 seeds x 3 regulators in
+    # batches of at most 2 -> 2 batches per seed
+    assert all(len(b) <= 2 and len({_group_key(j) for j in b}) == 1 for b in batches)
+    assert len(batches) == 14
+    flat = [j for b in batches for j in b]
+    assert [_system_key(j) for j in flat[:3]] == sorted(_system_key(j) for j in flat[:3])
     # default size: at least eight batches per worker, at most BATCH_MAX cases
-    assert max(len(b) for b in _batches(jobs, slots=2)) == 1
+    assert max(len(b) for b in _batches(jobs, slots=2)) == 2  # ceil(21 / 16)
     from wtcontrol.runs.sweep import BATCH_MAX
 
     many = jobs * 100  # (ids repeat; only the sizes matter here)
     assert max(len(b) for b in _batches(many, slots=2)) == BATCH_MAX
+
+
+def test_a_worker_reuses_its_systems_and_winds_with_the_same_results(monkeypatch):
+    """The cases of one process share its assemblies and the wind of their seed (made
+    once, not once a case) and give the same records, bit for bit, as cases run alone."""
+    import wtcontrol.runs.scenario as scenario
+    import wtcontrol.runs.sweep as sweep
+
+    spec = sweep_from_mapping({"base": {"duration": 30.0},
+                               "factors": {"seed": [0, 1],
+                                           "regulator": ["mppt", "f-reg"]}})
+    jobs = [c.to_dict() for c in spec.cases]
+    alone = []
+    for j in jobs:
+        sweep._WINDS.clear()
+        alone.append(sweep.run_case(j))
+    made = []
+    real = scenario.wind_for
+    def counted(sc):  # a synthesis (run_scenario passes the series made on)
+        if isinstance(sc.wind, dict):
+            made.append(sc.wind)
+        return real(sc)
+
+    monkeypatch.setattr(scenario, "wind_for", counted)
+    sweep._WINDS.clear()
+    together = [r for b in sweep._batches(jobs, 1) for r in sweep.run_cases(b)]
+    assert len(made) == 2  # one wind per seed, 4 cases
+    by_id = {r["case_id"]: r for r in together}
+    for r in alone:
+        assert r["status"] == by_id[r["case_id"]]["status"] == "ok"
+        assert (json.dumps(r["metrics"], sort_keys=True)  # (NaN != NaN: compare the text)
+                == json.dumps(by_id[r["case_id"]]["metrics"], sort_keys=True))
+
+
+def _tcp_cluster(tmp_path, n_workers: int):
+    """A Dask scheduler and ``n_workers`` workers (one thread each) as separate processes
+    (the ``dask scheduler`` / ``dask worker`` commands) talking over TCP on this host;
+    returns the processes and the scheduler's address."""
+    import subprocess
+    import sys
+    import time as _time
+
+    pytest.importorskip("distributed")
+    sfile = tmp_path / "scheduler.json"
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
+                               "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(sfile)], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    t0 = _time.monotonic()
+    while not sfile.exists():
+        assert _time.monotonic() - t0 < 60, "the Dask scheduler did not start"
+        _time.sleep(0.2)
+    _time.sleep(0.2)  # (the file is written whole; give it a moment anyway)
+    address = json.loads(sfile.read_text())["address"]
+    for _ in range(n_workers):
+        procs.append(subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+             "--nworkers", "1", "--no-dashboard", "--memory-limit", "0"], env=env,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    return procs, address
+
+
+def test_dask_scheduler_and_workers_as_processes_over_tcp(local_run, tmp_path):
+    """The sweep on a cluster whose scheduler and two workers are processes of their own
+    (as on a real cluster, e.g. started by dask-jobqueue), reached by its tcp:// address
+    (``--scheduler``): the same table as the local run, every case run in a worker
+    process."""
+    distributed = pytest.importorskip("distributed")
+    spec_file, _, frame = local_run
+    procs, address = _tcp_cluster(tmp_path, 2)
+    try:
+        assert address.startswith("tcp://127.0.0.1:")
+        with distributed.Client(address, timeout=60) as client:
+            client.wait_for_workers(2, timeout=120)
+            dframe = run_sweep(spec_file, tmp_path / "tcp", scheduler=client,
+                               progress=False)
+            worker_pids = set(client.run(os.getpid).values())
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+    assert dframe.attrs["ran"] == 4
+    pids = {json.loads(f.read_text())["pid"] for f in (tmp_path / "tcp" / "cases").glob("*.json")}
+    assert pids <= worker_pids and os.getpid() not in pids
+    pd.testing.assert_frame_equal(dframe[METRICS], frame[METRICS])
