@@ -683,11 +683,10 @@ def _case_wind(sc, make):
 
 
 def run_cases(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
-<<<<<<< HEAD
     """Run a batch of cases in this process, in order.
 
-    The batch shares one set of assemblies: cases of the same system, regulator and
-    island case build it once.
+    The cases share the process's assemblies (each system is built once per process) and
+    its latest wind series (the cases of one wind make it once).
 
     Parameters
     ----------
@@ -699,14 +698,7 @@ def run_cases(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
     list of dict of str to Any
         One record per case, as :func:`run_case`.
     """
-    assemblies: dict = {}
-    return [run_case(c, assemblies) for c in batch]
-=======
-    """Run a batch of cases in this process, in order, and return their records (one per
-    case, as :func:`run_case`).  The cases share the process's assemblies (each system is
-    built once per process) and its latest wind series (the cases of one wind made once)."""
     return [run_case(c, _ASSEMBLIES) for c in batch]
->>>>>>> speed
 
 
 def _as_job(job: Case | Mapping[str, Any]) -> Mapping[str, Any]:

@@ -652,12 +652,12 @@ MEASURED_COSTS: dict[str, Any] = {
 
 
 def full_time_components(cores: int = 2) -> dict[str, Any]:
-<<<<<<< HEAD
     """The full map's run time from :data:`MEASURED_COSTS`, part by part.
 
     Every case's simulation, one normal-wind and one extreme field per design point and seed
-    (a field takes milliseconds: it is made again in every case), one factoring of the
-    coherence per design point, wind kind and worker process.
+    (a worker keeps the field for the cases of its point and seed,
+    :func:`wtcontrol.runs.sweep.run_cases`), one factoring of the coherence per design
+    point, wind kind and worker process.
 
     Parameters
     ----------
@@ -669,12 +669,6 @@ def full_time_components(cores: int = 2) -> dict[str, Any]:
     dict
         ``cpu_s``, ``wall_s``, ``cores``, ``parts_cpu_s`` and ``basis``.
     """
-=======
-    """The full map's run time from :data:`MEASURED_COSTS`: every case's simulation, one
-    normal-wind and one extreme field per design point and seed (a worker keeps the field
-    for the cases of its point and seed, :func:`wtcontrol.runs.sweep.run_cases`), one
-    factoring of the coherence per design point, wind kind and worker process."""
->>>>>>> speed
     c = MEASURED_COSTS
     n_cases = full_cases_estimate()
     n_fields = design_size(FULL["design"], FULL["n"]) * FULL["seeds"] * 2
