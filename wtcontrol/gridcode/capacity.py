@@ -414,9 +414,11 @@ _ANSWER_CACHE: dict[tuple[str, float], dict[str, dict[str, Any]]] = {}
 
 def answer_capacity(regulator: str, beta0_deg: float, case: str = "22%"
                     ) -> dict[str, dict[str, Any]]:
-    """The largest prequalifiable capacity of the 60 MW farm per product of
-    :data:`ANSWER_PRODUCTS` with ``regulator`` at pitch offset ``beta0_deg``, at
-    :data:`ANSWER_WIND_MS`: the capacity provider of :mod:`wtcontrol.studies.answer`.
+    """The largest prequalifiable capacity per product at an offset, for the answer.
+
+    The 60 MW farm with ``regulator`` at pitch offset ``beta0_deg``, in a steady
+    :data:`ANSWER_WIND_MS`, for each product of :data:`ANSWER_PRODUCTS`: the capacity
+    provider of :mod:`wtcontrol.studies.answer`.
 
     Parameters
     ----------
@@ -487,9 +489,19 @@ def _store(key: tuple[str, float], out: dict[str, dict[str, Any]]) -> None:
 
 
 def prefetch_answer_capacity(pairs, workers: int | None = None) -> None:
-    """Compute :func:`answer_capacity` for every (regulator, beta0_deg) of ``pairs`` not
-    known yet, on ``workers`` processes (default: all cores), so that the calls after it
-    find them.  A regulator that does not read the frequency needs no run."""
+    """Compute :func:`answer_capacity` ahead for several (regulator, offset) pairs.
+
+    The pairs not known yet (in this process or the cache folder) run on ``workers``
+    processes, so that the calls after it find them.  A regulator that does not read the
+    frequency needs no run.
+
+    Parameters
+    ----------
+    pairs : iterable of (str, float)
+        The (regulator, beta0 [deg]) pairs.
+    workers : int or None, optional
+        Processes (None: all cores; 1: this process).
+    """
     import os
 
     todo = sorted({(str(r), float(b)) for r, b in pairs if r not in ("mppt", "p-reg")}

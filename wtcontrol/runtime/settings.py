@@ -50,7 +50,21 @@ class SettingsError(WtcontrolError, ValueError):
 
 @dataclass(frozen=True)
 class Setting:
-    """One environment variable: its name, type, default and meaning (for the docs)."""
+    """One environment variable: its name, type, default and meaning (for the docs).
+
+    Parameters
+    ----------
+    env : str
+        The variable's name (``"WTCONTROL_CACHE"``).
+    field : str
+        The attribute of :class:`Settings` it sets.
+    kind : str
+        Its type as the docs name it (``"path"``, ``"bool"``).
+    default : str
+        The value without it, in words.
+    meaning : str
+        What it does.
+    """
 
     env: str
     field: str
@@ -73,7 +87,17 @@ SETTINGS: tuple[Setting, ...] = (
 
 @dataclass(frozen=True)
 class Settings:
-    """The ``WTCONTROL_*`` settings of this process (see the module docstring)."""
+    """The ``WTCONTROL_*`` settings of this process (see the module docstring).
+
+    Parameters
+    ----------
+    cache : pathlib.Path
+        The user cache's root folder (``WTCONTROL_CACHE``).
+    no_jit : bool
+        Kernels run as plain Python (``WTCONTROL_NO_JIT``).
+    precompile : bool
+        The cold-start helper may be started (``WTCONTROL_PRECOMPILE``).
+    """
 
     cache: Path
     """The user cache's root folder (``WTCONTROL_CACHE``), user home expanded."""

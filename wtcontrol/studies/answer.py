@@ -335,9 +335,24 @@ def figure(ans: dict[str, Any], path: Path) -> str:
 
 
 def best(ans: dict[str, Any], case: str, crit: str) -> dict[str, Any] | None:
-    """The row of the cheapest regulator that meets ``crit`` in island ``case`` by the
-    statistics (the least energy cost; among equal costs the lower offset), or None if no
-    regulator meets it at any offset tried."""
+    """The row of the cheapest regulator that meets a criterion in an island case.
+
+    By the statistics: the least energy cost, among equal costs the lower offset.
+
+    Parameters
+    ----------
+    ans : dict
+        The answer (:func:`answer`).
+    case : str
+        The island case, ``"22%"`` or ``"36%"``.
+    crit : str
+        The criterion, a key of :data:`ANSWER_CRITERIA`.
+
+    Returns
+    -------
+    dict or None
+        The row, or None if no regulator meets it at any offset tried.
+    """
     rows = [r for r in ans["rows"] if r["case"] == case and r["criterion"] == crit
             and r["statistics"].get("met")]
     if not rows:
@@ -346,8 +361,21 @@ def best(ans: dict[str, Any], case: str, crit: str) -> dict[str, Any] | None:
 
 
 def headline(ans: dict[str, Any]) -> list[str]:
-    """The answer in sentences: per island and criterion the cheapest regulator meeting it,
-    its offset and cost, the map's band beside it, and the grid-code capacity there."""
+    """The answer in sentences, one per island case.
+
+    Per criterion the cheapest regulator meeting it (:func:`best`), its offset and cost,
+    the map's band beside it, and the grid-code capacity there.
+
+    Parameters
+    ----------
+    ans : dict
+        The answer (:func:`answer`).
+
+    Returns
+    -------
+    list of str
+        One Markdown list item per island case that the statistics cover.
+    """
     L = []
     for case in CASES:
         items = []
