@@ -291,12 +291,12 @@ def figure(ans: dict[str, Any], path: Path) -> str:
                 b = m["offset"]
                 lo, hi, med = (top if v is None else v for v in (b["p5"], b["p95"], b["p50"]))
                 ax.plot([k + 0.12] * 2, [lo, hi], color="tab:blue", lw=7, alpha=0.4,
-                        label="over the uncertain parameters: 5–95 % (map)")
+                        label="22 % island over the uncertain parameters: 5–95 % (map)")
                 ax.plot(k + 0.12, med, "o", color="tab:blue", label="… its median")
             if s.get("available"):
                 y = s["beta0"] if s["met"] else top
                 ax.plot(k - 0.12, y, "D", color="k", ms=6,
-                        label="nominal parameters, ≥ 95 % of the series (statistics)")
+                        label="22 % island, nominal parameters, ≥ 95 % of the series (statistics)")
                 if s["met"]:
                     ax.annotate(f"cost {s['cost']:.1%}", (k - 0.12, y), xytext=(-4, 6),
                                 textcoords="offset points", fontsize=7, ha="right")
