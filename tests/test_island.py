@@ -338,25 +338,27 @@ def test_hydro_parameter_override_and_typos(isl22):
 
 def test_set_point_follows_power_drops_in_the_normal_series():
     """Sec. 4.2.1: "P_set also has to follow P_g adequately fast" when
-    the wind falls.  P-reg, beta0 = 3.3 deg, the normal reference series: P_set stays more
-    than 0.02 pu above P_g for less than 0.5 s and less than 0.0195 pu at most, and the rotor
-    stays above its
-    minimum-speed reference less 0.1 pu.  Measured on the default model: never more than
-    0.0186 pu above (0.0 s beyond 0.02 pu; 10.6 s beyond 0.01 pu); with the rising side's
-    gains on drops P_set stays above for 5.7 s beyond 0.02 pu."""
+    the wind falls.  P-reg, beta0 = 3.3 deg, on both reference series.  Default model:
+    normal, P_set more than 0.01 pu above P_g for 2.8 s and at most 0.0103 pu above; extreme
+    (larger, faster drops), more than 0.02 pu above for 61 s of 600 and at most 0.068 pu.
+    With the rising side's gains on drops (the falling side of Sec. 4.2.1 not modelled):
+    8.5 s and 0.0125 pu (normal), 239 s and 0.21 pu (extreme).  The limits sit between the
+    two; the rotor stays above its minimum-speed reference less 0.1 pu."""
     from wtcontrol.models.wind import reference_series
     from wtcontrol.simulation import simulate
 
     isl = build_island(regulator="p-reg")
-    w = reference_series("normal")
-    res = simulate(isl, island_inputs(isl, w), float(w.t[-1]), params={"pitch_beta0": 3.3})
-    assert res.ok
-    exc = res["P_set"] - res["P_g"]
-    dt = float(np.mean(np.diff(res.t)))
-    assert (exc > 0.02).sum() * dt < 0.5
-    assert (exc > 0.01).sum() * dt < 15.0
-    assert exc.max() < 0.0195
-    assert res["omega"].min() > 0.6 - 0.1
+    for name, (level, t_max, exc_max) in {"normal": (0.01, 5.0, 0.0115),
+                                          "extreme": (0.02, 120.0, 0.1)}.items():
+        w = reference_series(name)
+        res = simulate(isl, island_inputs(isl, w), float(w.t[-1]),
+                       params={"pitch_beta0": 3.3})
+        assert res.ok, name
+        exc = res["P_set"] - res["P_g"]
+        dt = float(np.mean(np.diff(res.t)))
+        assert (exc > level).sum() * dt < t_max, name
+        assert exc.max() < exc_max, name
+        assert res["omega"].min() > 0.6 - 0.1, name
 
 
 def test_preg_pitch_gain_checked_on_the_nonlinear_model():
