@@ -301,6 +301,7 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
     with stage("answer (least deloading, cost and grid-code capacity)", progress) as st:
         sections.insert(1, answer.for_report(results, out, workers=workers))
     timings["answer"] = st.seconds
+    ran["answer"] = True
     total = time.perf_counter() - t0
     sections.append("## Run\n\n" + "\n".join(f"- {k}: {v:.1f} s" for k, v in timings.items())
                     + f"\n- total: {total:.1f} s{' (quick mode)' if quick else ''}\n")
