@@ -74,20 +74,52 @@ def point_field(
     seed: int,
     hub_height: float = HUB_HEIGHT,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Longitudinal wind [m/s] at ``points`` (y, z) [m]: pyconturb's unconstrained field.
+    """Longitudinal wind at ``points``: pyconturb's unconstrained field.
 
     ``pyconturb.gen_turb`` with the IEC coherence (``coh_model="iec"``, L_c from
-    :func:`kaimal_length_scale`), the Kaimal spectrum :func:`kaimal_psd` at every point with the
-    hub-height length scale, standard deviation ``sigma`` at every point and a uniform mean
-    ``v_mean`` (no shear: the mean is the hub's).  n = round(duration/dt) + 1 samples at t =
-    0, dt, ...; like any such synthesis the record is periodic and each point's sample std is
-    ``sigma`` (the spectrum is scaled to the resolved band 1/(n dt) .. 1/(2 dt)).
+    :func:`~wtcontrol.models.wind.turbulence.kaimal_length_scale`), the Kaimal spectrum
+    :func:`~wtcontrol.models.wind.turbulence.kaimal_psd` at every point with the hub-height
+    length scale, standard deviation ``sigma`` at every point and a uniform mean ``v_mean`` (no
+    shear: the mean is the hub's).  Like any such synthesis the record is periodic and each
+    point's sample std is ``sigma`` (the spectrum is scaled to the resolved band 1/(n dt) ..
+    1/(2 dt)).
 
-    The coherence is factored once (:func:`_coherence_file`) and ``gen_turb`` reads it one
-    frequency at a time (``nf_chunk=1``): with a larger ``nf_chunk``, pyconturb 2.7's
-    ``gen_turb`` takes every nf_chunk-th frequency's coherence from the previous chunk's first
-    line (f = 0 for the first chunk).  pyconturb seeds numpy's global generator; its state is
-    restored afterwards.  Returns (t, v) with v of shape (n, n_points).
+    The coherence is factored once per process and geometry (:func:`_coherence_file`) and
+    ``gen_turb`` reads it one frequency at a time (``nf_chunk=1``): with a larger ``nf_chunk``,
+    pyconturb 2.7's ``gen_turb`` takes every nf_chunk-th frequency's coherence from the
+    previous chunk's first line (f = 0 for the first chunk).  pyconturb seeds numpy's global
+    generator; its state is restored afterwards.
+
+    Parameters
+    ----------
+    points : array_like
+        (n_points >= 2, 2) lateral and vertical positions (y, z) [m].
+    v_mean : float
+        Mean wind speed [m/s].
+    sigma : float
+        Standard deviation at every point [m/s].
+    duration : float
+        Length [s].
+    dt : float
+        Sample time [s].
+    seed : int
+        The random seed.
+    hub_height : float
+        Hub height [m] (the Kaimal length scale's).
+
+    Returns
+    -------
+    t : numpy.ndarray
+        The n = round(duration / dt) + 1 times [s] from 0.
+    v : numpy.ndarray
+        (n, n_points) wind speed [m/s].
+
+    Raises
+    ------
+    ValueError
+        If ``points`` is not an (n >= 2, 2) array.
+    ImportError
+        If pyconturb is not installed.
     """
     try:
         import pandas as pd
@@ -166,15 +198,47 @@ def coherent_field(
     hub_height: float = HUB_HEIGHT,
     cache: bool = True,
 ) -> CoherentWind:
-    """The farm's coherent wind for one seed: :func:`point_field` over :func:`field_points`
-    (the stated layout, ``n_disc`` points per disc), averaged per rotor.
+    """The farm's coherent wind for one seed (the IEC model).
 
-    Computed once per seed and geometry at unit sigma, rescaled to ``sigma``, and kept in the
-    user cache (``wtcontrol.runtime.cache.shared_dir("wind")``, one ``.npy`` per seed and settings
-    keyed by the arguments, this module's text and the library versions, written atomically;
-    never in the package; kept across source edits elsewhere).  A 600-s, 20-turbine field
-    takes ~2 s to factor the coherence (once per process and geometry) and ~0.5 s per seed
-    (2-core machine, unloaded).
+    :func:`point_field` over :func:`~wtcontrol.models.wind.turbulence.field_points` (the
+    stated layout, ``n_disc`` points per disc), averaged per rotor.  Computed once per seed
+    and geometry at unit sigma, rescaled to ``sigma``, and kept in the user cache
+    (``wtcontrol.runtime.cache.shared_dir("wind")``, one ``.npy`` per seed and settings keyed
+    by the arguments, the text of this module and of :mod:`~wtcontrol.models.wind.turbulence`
+    and the library versions, written atomically; never in the package).  A 600-s,
+    20-turbine field takes ~2 s to factor the coherence (once per process and geometry) and
+    ~0.5 s per seed (2-core machine, unloaded).
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s].
+    sigma : float
+        Standard deviation of the point wind [m/s].
+    duration : float
+        Length [s].
+    dt : float
+        Sample time [s].
+    seed : int
+        The random seed.
+    n_turbines : int
+        Turbines of the row.
+    spacing_m : float, optional
+        Distance between neighbouring turbines [m] (default: ``FARM_SPACING_D`` rotor
+        diameters).
+    radius_m : float, optional
+        Rotor radius [m] (default: the thesis turbine's).
+    n_disc : int
+        Points per rotor disc.
+    hub_height : float
+        Hub height [m].
+    cache : bool
+        Read and write the user cache (False: compute, keep nothing).
+
+    Returns
+    -------
+    CoherentWind
+        Every turbine's rotor-effective wind [m/s] and their farm mean.
     """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     s_m = FARM_SPACING_D * 2.0 * r_m if spacing_m is None else float(spacing_m)

@@ -87,8 +87,29 @@ def rotor_filter_params(
     v_mean: float, radius_m: float | None = None, n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
 ) -> tuple[float, float]:
-    """(k_r, tau_r [s]) of :func:`rotor_filter_tf`: least-squares fit (log magnitude, 80
-    log-spaced frequencies 1/600 .. 0.5 Hz) to :func:`rotor_admittance`."""
+    """The fitted gain and time scale of :func:`rotor_filter_tf`.
+
+    Least-squares fit (log magnitude, 80 log-spaced frequencies 1/600 .. 0.5 Hz) to
+    :func:`~wtcontrol.models.wind.turbulence.rotor_admittance`; cached per process.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s].
+    radius_m : float, optional
+        Rotor radius [m] (default: the thesis turbine's).
+    n_disc : int
+        Points per rotor disc of the admittance.
+    hub_height : float
+        Hub height [m].
+
+    Returns
+    -------
+    k_r : float
+        Gain [-].
+    tau_r : float
+        Time scale [s].
+    """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     key = (round(v_mean, 9), r_m, n_disc, hub_height)
     grid = _fit_grid()
@@ -115,12 +136,35 @@ def rotor_filter_tf(
 
         u_point --> [ k_r (sqrt2 + b tau s)/((sqrt2 + a tau s)(1 + b tau s/sqrt a)) + 1/sqrt n ] --> u_rotor
 
-    The Sorensen et al. (2002) rational form (a = 0.55, b = 1.3) with its gain k_r and time
-    scale tau fitted to the admittance of the coherent field's rotor average
-    (:func:`rotor_admittance`, IEC coherence over n = :data:`DISC_POINTS` points), see
-    :func:`rotor_filter_params`; the constant 1/sqrt n is that admittance's high-frequency
-    limit (n independent points).  It acts on the fluctuation about the mean (k_r < 1: the IEC
-    coherence is below 1 even at f = 0); :func:`rotor_average` adds the mean back.
+    The Sorensen et al. (2002) rational form (a = :data:`ROTOR_A`, b = :data:`ROTOR_B`) with
+    its gain k_r and time scale tau fitted to the admittance of the coherent field's rotor
+    average (IEC coherence over n = ``n_disc`` points, :func:`rotor_filter_params`); the
+    constant 1/sqrt n is that admittance's high-frequency limit (n independent points).  It
+    acts on the fluctuation about the mean (k_r < 1: the IEC coherence is below 1 even at
+    f = 0); :func:`rotor_average` adds the mean back.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s].
+    radius_m : float, optional
+        Rotor radius [m] (default: the thesis turbine's).
+    n_disc : int
+        Points per rotor disc.
+    hub_height : float
+        Hub height [m].
+
+    Returns
+    -------
+    num : numpy.ndarray
+        Numerator polynomial coefficients in s, highest power first.
+    den : numpy.ndarray
+        Denominator polynomial coefficients in s, highest power first.
+
+    Raises
+    ------
+    ValueError
+        If ``v_mean`` or ``radius_m`` is not positive.
     """
     if v_mean <= 0 or (radius_m is not None and radius_m <= 0):
         raise ValueError(f"radius_m and v_mean must be positive, got {radius_m}, {v_mean}")
@@ -136,8 +180,36 @@ def farm_filter_params(
     n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
 ) -> tuple[float, float, float]:
-    """(k_0, g, tau_f [s]) of :func:`farm_filter_tf`: least-squares fit (log magnitude, same
-    grid as the rotor's) to :func:`farm_admittance` / :func:`rotor_admittance`."""
+    """The fitted constants of :func:`farm_filter_tf`.
+
+    Least-squares fit (log magnitude, the rotor filter's frequency grid) to the farm/rotor
+    admittance ratio of the IEC field; cached per process.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s].
+    n_turbines : int
+        Turbines of the row.
+    spacing_m : float, optional
+        Distance between neighbouring turbines [m] (default: ``FARM_SPACING_D`` rotor
+        diameters).
+    radius_m : float, optional
+        Rotor radius [m] (default: the thesis turbine's).
+    n_disc : int
+        Points per rotor disc.
+    hub_height : float
+        Hub height [m].
+
+    Returns
+    -------
+    k_0 : float
+        Gain at f = 0 [-].
+    g : float
+        High-frequency gain [-].
+    tau_f : float
+        Time constant [s].
+    """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     s_m = FARM_SPACING_D * 2.0 * r_m if spacing_m is None else float(spacing_m)
     key = (round(v_mean, 9), n_turbines, s_m, r_m, n_disc, hub_height)
@@ -168,6 +240,34 @@ def farm_filter_tf(
 
     k_0, g, tau_f fitted to the coherent field's farm/rotor admittance ratio
     (:func:`farm_filter_params`); for one turbine the filter is 1.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s].
+    n_turbines : int
+        Turbines of the row.
+    spacing_m : float, optional
+        Distance between neighbouring turbines [m] (default: ``FARM_SPACING_D`` rotor
+        diameters).
+    radius_m : float, optional
+        Rotor radius [m] (default: the thesis turbine's).
+    n_disc : int
+        Points per rotor disc.
+    hub_height : float
+        Hub height [m].
+
+    Returns
+    -------
+    num : numpy.ndarray
+        Numerator polynomial coefficients in s, highest power first.
+    den : numpy.ndarray
+        Denominator polynomial coefficients in s, highest power first.
+
+    Raises
+    ------
+    ValueError
+        If ``n_turbines`` < 1 or ``v_mean`` is not positive.
     """
     if n_turbines < 1 or v_mean <= 0:
         raise ValueError("n_turbines >= 1 and a positive v_mean required")
@@ -205,9 +305,27 @@ def rotor_average(
 ) -> WindSeries:
     """Rotor-effective wind from a point (hub) series through :func:`rotor_filter_tf`.
 
-    ``radius_m`` [m] defaults to :func:`rotor_radius`; ``v_mean`` [m/s] sets the time scale
-    and defaults to the series mean, about which the fluctuation is filtered.  The filter
-    starts in steady state at the first sample.
+    The fluctuation about the series mean is filtered, the filter started in steady state at
+    the first sample.
+
+    Parameters
+    ----------
+    series : WindSeries
+        A uniformly sampled point series.
+    radius_m : float, optional
+        Rotor radius [m] (default: the thesis turbine's).
+    v_mean : float, optional
+        Mean wind speed [m/s] that sets the filter's time scale (default: the series mean).
+
+    Returns
+    -------
+    WindSeries
+        The same times, the rotor-effective wind [m/s]; its ``source`` names the filter.
+
+    Raises
+    ------
+    WindDataError
+        If the series is not uniformly sampled.
     """
     dt = _require_uniform(series)
     r_m = rotor_radius() if radius_m is None else float(radius_m)
@@ -223,7 +341,30 @@ def farm_average(
     spacing_m: float | None = None,
     v_mean: float | None = None,
 ) -> WindSeries:
-    """Farm-average wind from one rotor-effective series through :func:`farm_filter_tf`."""
+    """Farm-average wind from one rotor-effective series through :func:`farm_filter_tf`.
+
+    Parameters
+    ----------
+    series : WindSeries
+        A uniformly sampled rotor-effective series.
+    n_turbines : int
+        Turbines of the farm.
+    spacing_m : float, optional
+        Distance between neighbouring turbines [m] (default: ``FARM_SPACING_D`` rotor
+        diameters).
+    v_mean : float, optional
+        Mean wind speed [m/s] that sets the filter's time scale (default: the series mean).
+
+    Returns
+    -------
+    WindSeries
+        The same times, the farm-average wind [m/s]; its ``source`` names the filter.
+
+    Raises
+    ------
+    WindDataError
+        If the series is not uniformly sampled.
+    """
     dt = _require_uniform(series)
     vm = series.mean if v_mean is None else v_mean
     y = _apply_fluct(series.v, dt, series.mean, *farm_filter_tf(vm, n_turbines, spacing_m))

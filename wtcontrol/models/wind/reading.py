@@ -37,8 +37,7 @@ anemometer), one rotor's effective wind (``"rotor"``), or the farm-average wind 
 
 
 def represent(series: WindSeries, represents: str, target: str = "farm") -> WindSeries:
-    """The series as the wind that drives ``target`` ("farm": the aggregated farm of the
-    island, Sec. 3.3; "rotor": one turbine), given what it ``represents``.
+    """The series as the wind that drives ``target``, given what it ``represents``.
 
     Filtering applied (the fitted cheap filters, about the series mean)::
 
@@ -49,6 +48,26 @@ def represent(series: WindSeries, represents: str, target: str = "farm") -> Wind
 
     A point series is not what a rotor sees: one anemometer's 3-s dip would otherwise take
     all 20 rotors down at once.
+
+    Parameters
+    ----------
+    series : WindSeries
+        A uniformly sampled series.
+    represents : {"point", "rotor", "farm"}
+        What the series is (:data:`REPRESENTS`).
+    target : {"farm", "rotor"}
+        What it is to drive: the aggregated farm of the island (Sec. 3.3) or one turbine.
+
+    Returns
+    -------
+    WindSeries
+        The filtered series (the same object when no filter applies).
+
+    Raises
+    ------
+    WindDataError
+        If ``represents`` or ``target`` is unknown, a farm series is to drive one turbine, or
+        the series is not uniformly sampled.
     """
     if represents not in REPRESENTS:
         raise WindDataError(f"{series.source}: represents = {represents!r}; expected one of "

@@ -100,11 +100,25 @@ def _check(t: np.ndarray, v: np.ndarray, where: str, labels: Sequence[str] | Non
 
 
 def check_wind(t: np.ndarray, v: np.ndarray, where: str = "<array>") -> None:
-    """Raise :class:`WindDataError` unless (t [s], v [m/s]) is a usable wind series.
+    """Raise :class:`WindDataError` unless (t, v) is a usable wind series.
 
     Rejected: fewer than 2 samples; t and v of different length; NaN/inf; time not strictly
-    increasing; a gap (a step larger than 10 x the median step); speed outside 0-60 m/s.
-    Messages name ``where`` (a file path or ``"<array>"``), the sample index and the value.
+    increasing; a gap (a step larger than :data:`GAP_FACTOR` x the median step); speed outside
+    0-:data:`V_MAX` m/s.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s].
+    v : array_like
+        Wind speed [m/s], one per time.
+    where : str
+        What the series is, for the messages (a file path, or ``"<array>"``).
+
+    Raises
+    ------
+    WindDataError
+        If the series is not usable, naming ``where``, the sample index and the value.
     """
     _check(np.asarray(t, dtype=float), np.asarray(v, dtype=float), where, None)
 
@@ -200,7 +214,29 @@ class WindSeries:
 
 
 def constant_series(v: float, duration: float, dt: float = 1.0, name: str = "") -> WindSeries:
-    """Constant wind ``v`` [m/s] from 0 to ``duration`` [s] (e.g. 9.6 m/s, Sec. 7.2.1)."""
+    """Constant wind from 0 to ``duration`` (e.g. 9.6 m/s, Sec. 7.2.1).
+
+    Parameters
+    ----------
+    v : float
+        Wind speed [m/s].
+    duration : float
+        Length [s].
+    dt : float
+        Sample time [s].
+    name : str
+        The series' name (default ``"constant <v> m/s"``).
+
+    Returns
+    -------
+    WindSeries
+        The round(duration / dt) + 1 samples of ``v``.
+
+    Raises
+    ------
+    WindDataError
+        If ``v`` is outside 0-:data:`V_MAX` m/s or the series has fewer than 2 samples.
+    """
     n = int(round(duration / dt)) + 1
     t = np.arange(n) * dt
     return WindSeries(t, np.full(n, float(v)), name or f"constant {v:g} m/s", "constant_series")

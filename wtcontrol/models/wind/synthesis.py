@@ -311,12 +311,53 @@ def turbine_winds(
     lf_level: float | None = None,
     spacing_m: float | None = None,
 ) -> CoherentWind:
-    """Every turbine's rotor-effective wind of the coherent field that
-    ``synthesise(kind, seed, duration, dt)`` averages (same turbulence, mean, layout and
-    cache): ``rotor[:, k]`` drives turbine k + 1 of an individual farm
+    """Every turbine's rotor-effective wind of the field that :func:`synthesise` averages.
+
+    Same turbulence, mean, layout and cache as ``synthesise(kind, seed, duration, dt)``:
+    ``rotor[:, k]`` drives turbine k + 1 of an individual farm
     (``build_island(farm="individual")``), and its :attr:`CoherentWind.farm` mean is the
     aggregated farm's series.  No band check: a single rotor may leave the farm's band.
-    ``model``, ``layout``, ``decay_scale``, ``lf_level``: as :func:`synthesise`."""
+
+    Parameters
+    ----------
+    kind : {"normal", "extreme"}
+        The wind kind.
+    seed : int
+        The random seed.
+    duration : float
+        Length [s].
+    dt : float
+        Sample time [s].
+    n_turbines : int
+        Turbines of the farm.
+    v_mean : float, optional
+        Mean wind speed [m/s] (default: the kind's).
+    turbulence : Turbulence, optional
+        The declared turbulence (default: the kind's).
+    model : {"farm-scale", "iec"}, optional
+        The farm's wind model (default
+        :data:`wtcontrol.models.wind.farm_scale.DEFAULT_MODEL`).
+    layout : {"compact", "row"}, optional
+        The farm's layout (farm-scale model).
+    decay_scale : float, optional
+        Both coherence decay factors times this (farm-scale model).
+    lf_level : float, optional
+        Level of the low-frequency spectrum (farm-scale model).
+    spacing_m : float, optional
+        Distance between neighbouring turbines [m] (default: the layout's).
+
+    Returns
+    -------
+    CoherentWind
+        ``rotor`` (n, n_turbines) [m/s] and its mean ``farm``.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is unknown.
+    wtcontrol.models.wind.farm_scale.WindModelError
+        A bad wind-model setting (unknown model or layout, a decay scale <= 0).
+    """
     if kind not in _KIND_DEFAULTS:
         raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
     d = _KIND_DEFAULTS[kind]
