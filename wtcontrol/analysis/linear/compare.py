@@ -93,12 +93,38 @@ def step_compare(opp: OperatingPoint, input: str, size: float, t_end: float = 60
                  outputs: Sequence[str] = ("omega", "P_g", "beta"), dt: float = 0.05,
                  min_peak: Mapping[str, float] | None = None,
                  **lin_kw) -> StepComparison:
-    """Step ``input`` by ``size`` at t = 0 from the equilibrium ``opp``; simulate it on the
-    nonlinear assembly (:func:`wtcontrol.simulation.simulate`, fast path) and on
-    :func:`linearize` (exact discretisation of the constant input); compare ``outputs``.
+    """A step of an input simulated on the nonlinear assembly and on its linearisation.
 
-    Outputs whose nonlinear peak deviation is below ``min_peak`` (default 1e-9) are left out
-    of the relative errors (their ratio is noise).
+    Step ``input`` by ``size`` at t = 0 from the equilibrium ``opp``; simulate it on the
+    nonlinear assembly (:func:`wtcontrol.simulation.simulate`, fast path) and on
+    :func:`~wtcontrol.analysis.linear.linearisation.linearize` (exact discretisation of the
+    constant input); compare ``outputs``.
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The equilibrium stepped from.
+    input : str
+        The input stepped (``"v"``, ``"f"``, ...).
+    size : float
+        The step, in the input's unit.
+    t_end : float
+        Length [s].
+    outputs : sequence of str
+        The outputs compared.
+    dt : float
+        Sample time [s] of the comparison.
+    min_peak : dict of str to float, optional
+        Outputs whose nonlinear peak deviation is below this (default 1e-9) are left out of
+        the relative errors (their ratio is noise).
+    **lin_kw
+        Passed to :func:`~wtcontrol.analysis.linear.linearisation.linearize` (``path``,
+        ``sides``, ``setpoint_mode``).
+
+    Returns
+    -------
+    StepComparison
+        Both responses on the same time grid and their relative errors.
     """
     from ...simulation.run import SolverPolicy, simulate
 

@@ -55,6 +55,8 @@ def linearize(opp: OperatingPoint, *, path: str = "fused",
 
     Parameters
     ----------
+    opp : OperatingPoint
+        The operating point.
     path : {"fused", "interconnect"}
         Linearise ``asm.fused_nlsys`` (default, cheap) or python-control's ``asm.ios``.
     sides : dict, optional
@@ -67,7 +69,8 @@ def linearize(opp: OperatingPoint, *, path: str = "fused",
 
     Returns
     -------
-    control.StateSpace with the assembly's state, input and output names.
+    control.StateSpace
+        The linear model with the assembly's state, input and output names.
     """
     asm = opp.asm
     if path == "fused":
@@ -131,10 +134,24 @@ def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None
 
     The block's inputs at ``opp`` are gathered from the fused output evaluation; each block's
     kernels are differentiated by the package's one finite-difference Jacobian
-    (:func:`wtcontrol.engine.jacobian.fd_partials_into`, as plain Python on the block's kernels) with
-    python-control's step: the same quotients as ``control.linearize`` of the block.
-    ``sides`` and ``setpoint_mode`` as in :func:`linearize` (state names with the block
-    prefix).
+    (:func:`wtcontrol.engine.jacobian.fd_partials_into`, as plain Python on the block's
+    kernels) with python-control's step: the same quotients as ``control.linearize`` of the
+    block.
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The operating point.
+    sides : dict, optional
+        ``{state: -1}`` (state names with the block prefix): backward differences in that
+        state's column, as in :func:`linearize`.
+    setpoint_mode : {"surface", "track", "hold"}
+        The variable set point's linearisation, as in :func:`linearize`.
+
+    Returns
+    -------
+    list of control.StateSpace
+        One per block, with the block's state, input and output names.
     """
     return [b.ss() for b in _linear_blocks(opp, sides=sides, setpoint_mode=setpoint_mode)]
 
@@ -243,8 +260,22 @@ def _connect(blocks, inputs: Sequence[str], outputs: Sequence[str],
 
 
 def closed_loop(opp: OperatingPoint, **kw) -> ct.StateSpace:
-    """The linear blocks reconnected by name (:func:`_connect`, as the loops are; equals
-    :func:`linearize`: a check)."""
+    """The linear blocks reconnected by name, as the loops are.
+
+    Equal to :func:`linearize` (a check of the reconnection, :func:`_connect`).
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The operating point.
+    **kw
+        Passed to :func:`linear_blocks` (``sides``, ``setpoint_mode``).
+
+    Returns
+    -------
+    control.StateSpace
+        The closed loop with the assembly's state, input and output names.
+    """
     asm = opp.asm
     blocks = linear_blocks(opp, **kw)
     A, B, C, D = _connect(blocks, asm.inputs, asm.outputs)
@@ -306,22 +337,31 @@ def open_loop(opp: OperatingPoint, signal: str, consumers: Iterable[str] | None 
               name: str | None = None, blocks: list | None = None, **kw) -> Loop:
     """Open the loop at ``signal`` and return its loop gain L, S and T.
 
+    The chosen consumers read ``<signal>_brk`` instead of ``signal``; the blocks are
+    connected by :func:`_connect` (numpy, exact; python-control's ``interconnect`` gives
+    the same system by numerical linearisation, ~20 ms a loop -- a test compares them).
+
     Parameters
     ----------
+    opp : OperatingPoint
+        The operating point.
     signal : str
         A signal produced by a block of the assembly (``"P_ref"``, ``"beta"``, ``"f"``,
         ``"P_aux"``...).
     consumers : list of block names, optional
         The blocks whose input ``signal`` is cut (default: all consumers).  E.g. the
         frequency into the regulator only (``["freg"]``), not into the hydro governors.
+    name : str, optional
+        The loop's name (default: ``signal``).
     blocks : list, optional
         Precomputed :func:`linear_blocks` (saves re-linearising for several loops).
     **kw
         ``sides``, ``setpoint_mode`` for :func:`linear_blocks`.
 
-    The chosen consumers read ``<signal>_brk`` instead of ``signal``; the blocks are
-    connected by :func:`_connect` (numpy, exact; python-control's ``interconnect`` gives
-    the same system by numerical linearisation, ~20 ms a loop -- a test compares them).
+    Returns
+    -------
+    Loop
+        The loop gain L (negative feedback), with S = 1/(1 + L) and T = L/(1 + L).
     """
     asm = opp.asm
     if signal not in asm.layout.sig_index or signal in asm.inputs:
@@ -346,7 +386,7 @@ def _block(asm, name: str):
 
 
 def standard_loops(asm) -> dict[str, tuple[str, list[str] | None]]:
-    """The loops that matter for an assembly: ``{loop name: (signal, consumers)}``.
+    """The loops that matter for an assembly.
 
     speed (open at the power order P_ref, Fig. 3.3); pitch (open at beta, Fig. 3.6); the
     regulator's own loop, opened at its measurement: f-reg/c-reg at the frequency into the
@@ -354,6 +394,17 @@ def standard_loops(asm) -> dict[str, tuple[str, list[str] | None]]:
     P-reg/c-reg at the power measurement P_g into the regulator and the set point; on the
     island, the frequency loop opened at f for every consumer (hydro governors and
     regulator) and the hydro loop (f into the governors only).
+
+    Parameters
+    ----------
+    asm : Assembly
+        A turbine, farm or island assembly.
+
+    Returns
+    -------
+    dict
+        ``{loop name: (signal, consumers)}``, consumers None for every consumer of the
+        signal; the arguments of :func:`open_loop`.
     """
     names = [b.name for b in asm.blocks]
     sig = asm.layout.sig_index

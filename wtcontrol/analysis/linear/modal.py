@@ -76,6 +76,20 @@ def modes(sys_or_A, state_names: Sequence[str] | None = None,
     Participation factor of state k in mode i: p_ki = w_ki v_ki with right eigenvector v_i
     and left eigenvector w_i normalised so that w_i^T v_i = 1 (Kundur, Power System
     Stability and Control, Sec. 12.2); reported as |p_ki| / sum_k |p_ki|.
+
+    Parameters
+    ----------
+    sys_or_A : control.StateSpace or array_like
+        The system or its (n, n) state matrix.
+    state_names : sequence of str, optional
+        The states' names (default: the system's state labels, else ``x0``, ``x1``, ...).
+    neutral_tol : float
+        Eigenvalues with |lambda| below this [rad/s] are flagged neutral.
+
+    Returns
+    -------
+    list of Mode
+        One per eigenvalue (a complex pair once), slowest first; empty for no states.
     """
     if isinstance(sys_or_A, ct.StateSpace):
         A = np.asarray(sys_or_A.A, float)
@@ -117,7 +131,18 @@ def modes(sys_or_A, state_names: Sequence[str] | None = None,
 
 
 def worst_damping(ms: Sequence[Mode]) -> Mode | None:
-    """The least-damped non-neutral mode (ties: the slower)."""
+    """The least-damped non-neutral mode (ties: the slower).
+
+    Parameters
+    ----------
+    ms : sequence of Mode
+        Modes (:func:`modes`).
+
+    Returns
+    -------
+    Mode or None
+        The mode, or None if every mode is neutral.
+    """
     live = [m for m in ms if not m.neutral]
     if not live:
         return None
@@ -129,11 +154,28 @@ def worst_damping(ms: Sequence[Mode]) -> Mode | None:
 # ------------------------------------------------------------------------------------------
 def gain_locus(opp: OperatingPoint, key: str, gains: Sequence[float],
                **lin_kw) -> np.ndarray:
-    """Closed-loop eigenvalues for each value of parameter ``key``: (len(gains), nx) complex.
+    """Closed-loop eigenvalues for each value of parameter ``key`` (a root locus).
 
     For each gain the analytic equilibrium is recomputed (it may depend on the gain, e.g.
     a regulator's or the set point's) and the fused system re-linearised; the eigenvalues
     are those of A(k), sorted by real part.
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The operating point whose inputs and other parameters are kept.
+    key : str
+        The parameter's prefixed name (``"reg_k_fs"``).
+    gains : sequence of float
+        Its values.
+    **lin_kw
+        Passed to :func:`~wtcontrol.analysis.linear.linearisation.linearize` (``path``,
+        ``sides``, ``setpoint_mode``).
+
+    Returns
+    -------
+    numpy.ndarray
+        (len(gains), nx) complex eigenvalues [rad/s].
     """
     asm = opp.asm
     out = np.empty((len(gains), asm.layout.nx), dtype=complex)

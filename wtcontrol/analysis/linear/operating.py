@@ -147,8 +147,28 @@ def _jacobian(asm, x, u, params, eps=_EPS) -> np.ndarray:
 
 
 def jacobian_sides(asm, x, u, params, tol: float = 1e-3) -> dict[str, float]:
-    """States whose forward and backward Jacobian columns differ (a limit is active exactly
-    at the point): ``{state: relative difference}``."""
+    """The states whose forward and backward Jacobian columns differ.
+
+    A limit is active exactly at the point (the pitch at beta_min with beta0 = 0).
+
+    Parameters
+    ----------
+    asm : Assembly
+        The assembled system.
+    x : array_like
+        State vector.
+    u : array_like
+        Input vector.
+    params : dict
+        The assembly's parameters by name.
+    tol : float
+        Relative difference [-] above which two columns differ (and 1e-7 absolute).
+
+    Returns
+    -------
+    dict of str to float
+        ``{state: largest relative difference of its column}``.
+    """
     p = asm.layout.pack_params(params)
     Jf = _fd(asm, x, u, p, eps=_EPS)
     Jb = _fd(asm, x, u, p, eps=-_EPS)
@@ -204,10 +224,14 @@ def operating_point(asm, inputs: Mapping[str, float], params: Mapping[str, Any] 
         the analytic one (:func:`check_turbine_branch` for turbines).
     tol : float
         Largest accepted residual max |dx/dt|.
+    root_method : str
+        The root finder of ``scipy.optimize.root`` that ``find_operating_point`` uses.
 
     Returns
     -------
     OperatingPoint
+        The states, inputs, outputs and parameters at the equilibrium, its neutral modes
+        and the states at a limit (kinks).
 
     Notes
     -----
@@ -290,10 +314,24 @@ def _state_deviation(asm, x, x0) -> float:
 
 
 def check_turbine_branch(opp: OperatingPoint, tol: float = 1e-6) -> None:
-    """Raise :class:`OperatingPointError` unless the found turbine point lies on the analytic
-    branch (Fig. 3.4): partial load omega_min < omega < omega_max and beta = max(beta0,
-    beta_min); speed limit omega = omega_max, P_g < p_max; full load P_g = p_max, omega >=
-    omega_max, beta above the offset; minimum speed omega = omega_min."""
+    """Raise :class:`OperatingPointError` unless the turbine point lies on the analytic branch.
+
+    The branches of Fig. 3.4: partial load omega_min < omega < omega_max and beta =
+    max(beta0, beta_min); speed limit omega = omega_max, P_g < p_max; full load P_g = p_max,
+    omega >= omega_max, beta above the offset; minimum speed omega = omega_min.
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        A found operating point of a turbine, farm or island assembly.
+    tol : float
+        Tolerance [pu] of the comparisons.
+
+    Raises
+    ------
+    OperatingPointError
+        If the point is on no branch, or another than the analytic equilibrium's.
+    """
     p = opp.params
     s = opp.signals()
     omega, beta, p_g = s["omega"], s["beta"], s["P_g"]

@@ -64,8 +64,28 @@ class PointAnalysis:
 def analyse_point(opp: OperatingPoint, loops: Mapping[str, tuple] | None = None, *,
                   omega: np.ndarray | None = None, cross_check: bool = False,
                   **lin_kw) -> PointAnalysis:
-    """Linearise at ``opp``; modes of the closed loop; margins of each loop in ``loops``
-    (default :func:`standard_loops`); with ``cross_check`` also python-control's margins."""
+    """Everything at one operating point: the linear model, its modes and the loops' margins.
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The operating point.
+    loops : dict, optional
+        ``{loop name: (signal, consumers)}`` (default :func:`standard_loops` of the
+        assembly).
+    omega : array_like, optional
+        Frequency grid [rad/s] of the margins (default: each loop's :func:`default_grid`).
+    cross_check : bool
+        Also python-control's margins (:func:`ct_margins`).
+    **lin_kw
+        Passed to :func:`~wtcontrol.analysis.linear.linearisation.linearize` (``path``,
+        ``sides``, ``setpoint_mode``).
+
+    Returns
+    -------
+    PointAnalysis
+        The linear model, its modes, the loops and their margins.
+    """
     lin = linearize(opp, **lin_kw)
     ms = modes(lin)
     loops = standard_loops(opp.asm) if loops is None else loops

@@ -121,10 +121,24 @@ def _evaluator(sys: ct.StateSpace) -> _Response:
 
 
 def freqresp(sys: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
-    """Frequency response of a state-space system at ``omega`` [rad/s]: (ny, nu, nw) complex
-    for MIMO, (nw,) for SISO -- ``control.frequency_response``, which evaluates the state
-    space (Laub's method), not polynomials.  The margins use :class:`_Response`, the same
-    numbers at a twentieth of the cost."""
+    """Frequency response of a state-space system.
+
+    ``control.frequency_response``, which evaluates the state space (Laub's method), not
+    polynomials.  The margins use :class:`_Response`, the same numbers at a twentieth of the
+    cost.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        The system.
+    omega : array_like
+        Frequencies [rad/s].
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex response: (ny, nu, nw) for a MIMO system, (nw,) for a SISO one.
+    """
     w = np.atleast_1d(np.asarray(omega, dtype=float))
     G = np.asarray(ct.frequency_response(sys, w, squeeze=False).complex)
     if G.shape[0] == 1 and G.shape[1] == 1:
@@ -189,7 +203,22 @@ def _jsonable(v):
 
 
 def default_grid(sys: ct.StateSpace | None = None, n: int = 3000) -> np.ndarray:
-    """Dense log grid [rad/s]: 1e-4 .. 1e3, widened to a decade beyond the system's poles."""
+    """Dense logarithmic frequency grid, 1e-4 .. 1e3 rad/s, widened beyond the poles.
+
+    A decade beyond the system's largest and smallest non-neutral eigenvalue.
+
+    Parameters
+    ----------
+    sys : control.StateSpace, optional
+        The system whose non-neutral eigenvalues widen the grid.
+    n : int
+        Number of frequencies.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``n`` log-spaced frequencies [rad/s].
+    """
     lo, hi = 1e-4, 1e3
     if sys is not None and np.asarray(sys.A).size:
         ev = np.abs(np.linalg.eigvals(np.asarray(sys.A, float)))
@@ -227,8 +256,23 @@ def _gain_crossovers(resp: _Response, w: np.ndarray, g: np.ndarray):
 
 
 def phase_margin(L: ct.StateSpace, omega: np.ndarray | None = None) -> float:
-    """The phase margin [deg] of :func:`margins` alone (nan without a gain crossover): the
-    same grid and refinement, without the gain margins and peaks."""
+    """The phase margin of :func:`margins` alone.
+
+    The same grid and refinement, without the gain margins and peaks.
+
+    Parameters
+    ----------
+    L : control.StateSpace
+        A SISO loop gain (negative feedback).
+    omega : array_like, optional
+        Frequency grid [rad/s] (default :func:`default_grid` of ``L``).
+
+    Returns
+    -------
+    float
+        Phase margin [deg] at the gain crossover with the smallest margin; nan without a
+        gain crossover.
+    """
     resp = _Response(L)
     w = _grid(resp) if omega is None else np.asarray(omega, float)
     gcs, pms, _ = _gain_crossovers(resp, w, resp(w)[:, 0, 0])
@@ -244,6 +288,18 @@ def margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> Margins:
     axis) likewise on Im L; the minima of |1 + L| and maxima of |T| refined with a bounded
     scalar search around the best grid point.  The response is the state space's, from its
     Schur form (:class:`_Response`).
+
+    Parameters
+    ----------
+    L : control.StateSpace
+        A SISO loop gain (negative feedback).
+    omega : array_like, optional
+        Frequency grid [rad/s] (default :func:`default_grid` of ``L``).
+
+    Returns
+    -------
+    Margins
+        The margins, their frequencies, the sensitivity peaks and closed-loop stability.
     """
     resp = _Response(L)
     w = _grid(resp) if omega is None else np.asarray(omega, float)
@@ -304,12 +360,24 @@ def _peak(fun, w, vals) -> tuple[float, float]:
 
 
 def ct_margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> dict[str, Any]:
-    """python-control's ``stability_margins`` on L, by its polynomial path (``ss``) and by
-    its frequency-response path (``frd`` on a log grid, 800 points by default: its spline
-    evaluation is slow), for cross-checking :func:`margins`.
+    """The margins by python-control's ``stability_margins``, to cross-check :func:`margins`.
 
-    Returns ``{"ss": (gm, pm, sm, wpc, wgc, wms), "frd": (...)}``; errors are reported as
-    strings rather than raised.
+    By its polynomial path (``ss``) and by its frequency-response path (``frd`` on a log
+    grid, 800 points by default: its spline evaluation is slow).
+
+    Parameters
+    ----------
+    L : control.StateSpace
+        A SISO loop gain.
+    omega : array_like, optional
+        Frequency grid [rad/s] of the ``frd`` path (default :func:`default_grid` of ``L``,
+        800 points).
+
+    Returns
+    -------
+    dict
+        ``{"ss": (gm, pm, sm, wpc, wgc, wms), "frd": (...)}``; a path that raised gives its
+        error as a string instead of the tuple.
     """
     w = default_grid(L, 800) if omega is None else np.asarray(omega, float)
     out: dict[str, Any] = {}
