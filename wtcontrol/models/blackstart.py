@@ -37,7 +37,7 @@ difference P_motor - P_wind.  :func:`matched_load_torque` gives the load torque 
 that difference is zero -- "the induction machine load torque has been matched to this
 power production in order to render a steady state operating point possible after the
 disconnection" -- so that the trip is smooth.  Under fluctuating wind the analysis
-(``wtcontrol/studies/ch7_black_start.py``) matches it to the turbine's power at the trip with
+(``wtcontrol/studies/ch7_black_start/compute.py``) matches it to the turbine's power at the trip with
 :func:`torque_for_power` (a run up to the trip is above this layer).
 
 Not modelled: voltage and reactive power (``|V|`` = ``motor_v``, 1 pu; the thesis's voltage
