@@ -80,8 +80,30 @@ CASES = [
 # ------------------------------------------------------------------------------------------
 def stand_in_wind(duration: float = FULL_T_END, seed: int = 7, mean: float = V_CONSTANT,
                   ti: float = 0.12, dt: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """A seeded stand-in for the normal turbine series: random-phase synthesis from a Kaimal
-    spectrum (L = 340 m, IEC 61400-1), mean ``mean`` [m/s], turbulence intensity ``ti``."""
+    """A seeded stand-in for the normal turbine series (random-phase Kaimal synthesis).
+
+    Kaimal spectrum with L = 340 m (IEC 61400-1).
+
+    Parameters
+    ----------
+    duration : float
+        Length [s].
+    seed : int
+        The random seed.
+    mean : float
+        Mean wind speed [m/s].
+    ti : float
+        Turbulence intensity sigma / mean [-].
+    dt : float
+        Sample time [s].
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Time [s] from 0.
+    v : numpy.ndarray
+        Wind speed [m/s].
+    """
     rng = np.random.default_rng(seed)
     n = int(round(duration / dt)) + 1
     t = np.arange(n) * dt
@@ -117,9 +139,30 @@ def _reference_normal_turbine() -> tuple[np.ndarray, np.ndarray, str]:
 def fluctuating_wind(wind=None, mean: float = V_CONSTANT,
                      window: float = FULL_T_END) -> tuple[tuple[np.ndarray, np.ndarray],
                                                           dict[str, Any]]:
-    """The Sec. 7.2.3 wind: ``wind`` (a WindSeries or ``(t, v)``; default the reference
-    normal turbine series) on [0, ``window``] s, multiplied so that its mean there is
-    ``mean`` [m/s].  Returns ``((t, v), info)``."""
+    """The Sec. 7.2.3 wind, scaled so that its mean over the window is ``mean``.
+
+    Parameters
+    ----------
+    wind : WindSeries or tuple of numpy.ndarray, optional
+        The series, or ``(t, v)`` [s, m/s] (default: the reference normal turbine series,
+        rotor filter only).
+    mean : float
+        Mean wind speed [m/s] over [0, ``window``] after scaling.
+    window : float
+        The window's length [s].
+
+    Returns
+    -------
+    wind : tuple of numpy.ndarray
+        ``(t, v)`` on [0, ``window``] s, scaled.
+    info : dict
+        The source, the scaling factor and the series' statistics (for the report).
+
+    Raises
+    ------
+    ParameterError
+        If the series is shorter than ``window``.
+    """
     if wind is None:
         t, v, source = _reference_normal_turbine()
     elif hasattr(wind, "t") and hasattr(wind, "v"):
@@ -163,8 +206,37 @@ def match_load_at_trip(asm: Assembly, wind, t_trip: float = T_TRIP,
     transition when disconnecting the synchronous generator".  Before the trip the SG
     holds the frequency, so the turbine's power at ``t_trip`` hardly depends on the load
     torque: run 0 - ``t_trip`` with the SG connected, take the turbine's power there, set
-    the torque at which the motor draws it (:func:`~wtcontrol.models.blackstart.torque_for_power`)
-    and repeat until |P_sg(t_trip)| < ``tol_MW``.
+    the torque at which the motor draws it
+    (:func:`~wtcontrol.models.blackstart.torque_for_power`) and repeat until
+    |P_sg(t_trip)| < ``tol_MW``.
+
+    Parameters
+    ----------
+    asm : Assembly
+        The black-start system (:func:`~wtcontrol.models.blackstart.build_black_start`).
+    wind : tuple of numpy.ndarray
+        ``(t, v)`` [s, m/s].
+    t_trip : float
+        Time of the SG trip [s].
+    params : dict, optional
+        Parameter overrides.
+    iterations : int
+        Most runs to the trip.
+    tol_MW : float
+        Accepted SG power at the trip [MW].
+
+    Returns
+    -------
+    t_load : float
+        The motor's load torque [pu].
+    info : dict
+        How the load was matched, the SG's and the turbine's power at the trip [MW] of the
+        last run, and the number of runs.
+
+    Raises
+    ------
+    ParameterError
+        If a run before the trip fails.
     """
     t0, v0 = wind if not np.isscalar(wind) else (np.array([0.0]), np.array([wind]))
     t_load = matched_load_torque(asm, float(np.interp(0.0, t0, v0)), params)
@@ -186,7 +258,22 @@ def match_load_at_trip(asm: Assembly, wind, t_trip: float = T_TRIP,
 
 def deloaded_power_MW(asm: Assembly, v: float = V_CONSTANT,
                       params: dict[str, Any] | None = None) -> float:
-    """The turbine's steady power [MW] at constant wind ``v`` with its pitch offset."""
+    """The turbine's steady power at constant wind ``v`` with its pitch offset.
+
+    Parameters
+    ----------
+    asm : Assembly
+        The black-start system.
+    v : float
+        Wind speed [m/s].
+    params : dict, optional
+        Parameter overrides (the pitch offset ``pitch_beta0``).
+
+    Returns
+    -------
+    float
+        Power [MW].
+    """
     from wtcontrol.models.turbine import turbine_equilibrium
 
     prm = asm.check_params(params)
@@ -197,12 +284,36 @@ def deloaded_power_MW(asm: Assembly, v: float = V_CONSTANT,
 def run_case(spec: CaseSpec, wind: tuple[np.ndarray, np.ndarray] | None, t_end: float,
              asm: Assembly | None = None, load: str = "constant-torque",
              load_match: str = "deloaded") -> tuple[Result, dict[str, Any]]:
-    """Simulate one case of Sec. 7.2 for ``t_end`` seconds; returns the result and its
-    metrics (:func:`case_metrics`).
+    """Simulate one case of Sec. 7.2 and compute its metrics (:func:`case_metrics`).
 
-    ``load``: a key of :data:`~wtcontrol.models.blackstart.LOAD_TYPES`.  ``load_match`` (fluctuating
-    case): ``"deloaded"`` (the thesis's: the motor draws the deloaded turbine's steady power
-    at 9.6 m/s) or ``"trip"`` (the turbine's power at the trip, :func:`match_load_at_trip`).
+    Parameters
+    ----------
+    spec : CaseSpec
+        The case (one of :data:`CASES`).
+    wind : tuple of numpy.ndarray or None
+        ``(t, v)`` [s, m/s] of a fluctuating case (None: constant 9.6 m/s).
+    t_end : float
+        Length of the run [s].
+    asm : Assembly, optional
+        The black-start system (default: built for the case's regulator and ``load``).
+    load : str
+        The motor's load, a key of :data:`~wtcontrol.models.blackstart.LOAD_TYPES`.
+    load_match : {"deloaded", "trip"}
+        Fluctuating case: the motor draws the deloaded turbine's steady power at 9.6 m/s
+        (the thesis's) or the turbine's power at the trip (:func:`match_load_at_trip`).
+
+    Returns
+    -------
+    res : Result
+        The run.
+    metrics : dict
+        Its metrics (:func:`case_metrics`) with the case, regulator, pitch offset, initial
+        load torque and how the load was matched.
+
+    Raises
+    ------
+    ParameterError
+        If ``load_match`` is unknown.
     """
     prm = load_params(load) | (SWING_SG if spec.fluctuating else {})
     cfg = TurbineConfig(farm=False)
@@ -242,14 +353,33 @@ def ride_through_ensemble(seeds=ENSEMBLE_SEEDS, *, t_end: float = RIDE_THROUGH_S
     """The Sec. 7.2.3 case over many seeded wind series: the share that rides through.
 
     Each seed gives a normal-wind series synthesised as the reference one (NTM class A,
-    :func:`wtcontrol.models.wind.synthesise` with ``farm=False``: the rotor filter only, as the
-    thesis's "not filtered according to the aggregated wind farm model"), at mean parameter
-    ``v_mean`` [m/s], not rescaled.  Set-up of the thesis: f-reg, ``beta0`` [deg], the motor
+    :func:`wtcontrol.models.wind.synthesise` with ``farm=False``: the rotor filter only, as
+    the thesis's "not filtered according to the aggregated wind farm model"), at mean
+    parameter ``v_mean``, not rescaled.  Set-up of the thesis: f-reg, ``beta0``, the motor
     (``load``) matched to the deloaded steady power at ``v_mean``, SG trip at 45 s, 10 %
     torque ramp from 100 s.  A seed *rides through* when the run reaches ``t_end`` (160 s,
     Fig. 7.7) without a monitor firing (frequency collapse: relay below 0.8 pu; motor or
     turbine stall).  Before the trip the SG carries the difference (:data:`SWING_SG`); a
     seed that still has no initial operating point is listed and not counted.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        The wind seeds.
+    t_end : float
+        Length of each run [s].
+    load : str
+        The motor's load, a key of :data:`~wtcontrol.models.blackstart.LOAD_TYPES`.
+    beta0 : float
+        Pitch offset [deg].
+    v_mean : float
+        Mean wind speed parameter of the synthesis [m/s].
+
+    Returns
+    -------
+    dict
+        The set-up, the seeds, how many ride through and their share, the dips below
+        0.9 pu, and one row per seed.
     """
     from wtcontrol.models.wind import synthesise
 
@@ -320,7 +450,24 @@ def _intervals(t: np.ndarray, mask: np.ndarray) -> list[list[float]]:
 
 def case_metrics(res: Result, t_trip: float = T_TRIP,
                  ramp: tuple[float, float] = RAMP) -> dict[str, Any]:
-    """Frequency excursions, motor speed, powers and pitch of one black-start run."""
+    """Frequency excursions, motor speed, powers and pitch of one black-start run.
+
+    Parameters
+    ----------
+    res : Result
+        The run.
+    t_trip : float
+        Time of the SG trip [s].
+    ramp : tuple of float
+        Start and end of the load-torque ramp [s].
+
+    Returns
+    -------
+    dict
+        The metrics by name: the run's status and events, the frequency extremes before
+        and after the trip [Hz], the powers [MW], the motor's slip and speed, the pitch
+        [deg] and the wind [m/s] at the trip, the ramp and the end.
+    """
     t = res.t
     f_hz = res["f_Hz"]
     after = t >= t_trip
@@ -429,17 +576,47 @@ def least_pitch_offset(wind, band: tuple[float, float] = BAND_TIGHT, *,
                        t_end: float = FULL_T_END, beta_range: tuple[float, float] = (0.0, 16.0),
                        step: float = 1.0, tol: float = 0.05,
                        evaluator: _OffsetEvaluator | None = None) -> dict[str, Any]:
-    """Smallest pitch offset beta0 [deg] that keeps the frequency inside ``band`` [Hz].
+    """Smallest pitch offset beta0 [deg] that keeps the frequency inside ``band``.
 
     "Keeps" means: the run of the Sec. 7.2.3 case (f-reg, the fluctuating ``wind``, trip at
     45 s, 10 % load-torque ramp 100-125 s, motor loading re-matched for every beta0 to the
-    deloaded turbine's steady power at 9.6 m/s) ends without a monitor firing, and every output sample
-    (0.1 s) of the bus frequency from the trip to ``t_end`` lies inside ``band``.
+    deloaded turbine's steady power at 9.6 m/s) ends without a monitor firing, and every
+    output sample (0.1 s) of the bus frequency from the trip to ``t_end`` lies inside
+    ``band``.
 
     Search: the grid ``beta_range`` in steps of ``step``, then bisection between the last
     failing and the first passing grid point down to ``tol``.  Bisection assumes the pass/
     fail outcome is monotonic between those two points; ``monotone_above`` reports whether
     every grid point above the first passing one passes too.
+
+    Parameters
+    ----------
+    wind : tuple of numpy.ndarray
+        ``(t, v)`` [s, m/s].
+    band : tuple of float
+        The frequency band [Hz].
+    t_end : float
+        Length of each run [s].
+    beta_range : tuple of float
+        The grid's first and last offset [deg].
+    step : float
+        The grid's step [deg].
+    tol : float
+        The bisection's tolerance [deg].
+    evaluator : _OffsetEvaluator, optional
+        Runs shared between bands (the same wind and load).
+
+    Returns
+    -------
+    dict
+        The criterion, ``found`` and the least offset ``beta0_deg`` [deg] (None if no
+        offset in the range passes) with its frequency extremes [Hz], ``monotone_above``,
+        and every evaluation.
+
+    Raises
+    ------
+    ParameterError
+        If the range, step or tolerance is not a positive interval.
     """
     ev = evaluator or _OffsetEvaluator(wind, t_end)
     lo_b, hi_b = beta_range

@@ -73,7 +73,20 @@ def _event_legend(fig, handles) -> None:
 
 
 def fig_grid(res: Result, title: str) -> Figure:
-    """Figs. 7.3, 7.6, 7.7: grid frequency, wind-turbine power and pitch angle."""
+    """Figs. 7.3, 7.6, 7.7: grid frequency, wind-turbine power and pitch angle.
+
+    Parameters
+    ----------
+    res : Result
+        A black-start run (:func:`run_case`).
+    title : str
+        The panel's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (saved by :func:`~wtcontrol.studies.ch7_black_start.main`).
+    """
     fig = Figure(figsize=(7, 7.4), layout="constrained")
     ax = fig.subplots(3, 1, sharex=True)
     ax[0].plot(res.t, res["f_Hz"])
@@ -95,7 +108,20 @@ def fig_grid(res: Result, title: str) -> Figure:
 
 
 def fig_motor(res: Result, title: str) -> Figure:
-    """Fig. 7.4: induction-machine power (absorbed, plotted negative), speed and torque."""
+    """Fig. 7.4: induction-machine power (absorbed, plotted negative), speed and torque.
+
+    Parameters
+    ----------
+    res : Result
+        A black-start run (:func:`run_case`).
+    title : str
+        The panel's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (saved by :func:`~wtcontrol.studies.ch7_black_start.main`).
+    """
     fig = Figure(figsize=(7, 7.6), layout="constrained")
     ax = fig.subplots(3, 1, sharex=True)
     ax[0].plot(res.t, -res["P_motor"])
@@ -123,7 +149,20 @@ def fig_motor(res: Result, title: str) -> Figure:
 
 
 def fig_powers(res: Result, title: str) -> Figure:
-    """Fig. 7.5: active power of the SG and of the wind turbine (reactive not modelled)."""
+    """Fig. 7.5: active power of the SG and of the wind turbine (reactive not modelled).
+
+    Parameters
+    ----------
+    res : Result
+        A black-start run (:func:`run_case`).
+    title : str
+        The panel's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (saved by :func:`~wtcontrol.studies.ch7_black_start.main`).
+    """
     fig = Figure(figsize=(7, 4.4), layout="constrained")
     ax = fig.subplots()
     ax.plot(res.t, res["P_sg"], color="C0", label="synchronous generator P_sg")
@@ -140,7 +179,18 @@ def fig_powers(res: Result, title: str) -> Figure:
 
 
 def fig_compare(results: dict[str, Result]) -> Figure:
-    """Frequency of 7.2.1 against 7.2.2 (cf. Figs. 7.3 and 7.6)."""
+    """Frequency of 7.2.1 against 7.2.2 (cf. Figs. 7.3 and 7.6).
+
+    Parameters
+    ----------
+    results : dict of str to Result
+        The runs by case key (``"7.2.1"``, ``"7.2.2"``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (saved by :func:`~wtcontrol.studies.ch7_black_start.main`).
+    """
     fig = Figure(figsize=(7, 4.4), layout="constrained")
     ax = fig.subplots()
     for (key, label), ls in zip((("7.2.1", "MPPT (7.2.1)"), ("7.2.2", "f-reg (7.2.2)")),
@@ -161,8 +211,22 @@ _OP_MARKERS = (("o", 9, "none"), ("s", 6, None), ("^", 7, None), ("D", 5, None))
 
 
 def fig_torque_speed(mp: MotorParams, ops: list[tuple[str, float]]) -> Figure:
-    """Fig. 7.2: torque-speed curve of the motor, and a zoom on the operating points (they
-    lie within a few per cent of synchronous speed)."""
+    """Fig. 7.2: torque-speed curve of the motor, and a zoom on the operating points.
+
+    The operating points lie within a few per cent of synchronous speed.
+
+    Parameters
+    ----------
+    mp : MotorParams
+        The motor.
+    ops : list of tuple
+        ``(label, load torque [pu])`` of each operating point marked.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (saved by :func:`~wtcontrol.studies.ch7_black_start.main`).
+    """
     c = torque_speed_curve(mp)
     fig = Figure(figsize=(10, 4.4), layout="constrained")
     ax, az = fig.subplots(1, 2, width_ratios=(1.5, 1))
@@ -195,7 +259,18 @@ def fig_torque_speed(mp: MotorParams, ops: list[tuple[str, float]]) -> Figure:
 
 
 def fig_least_offset(offsets: dict[str, Any]) -> Figure:
-    """Post-trip frequency extremes against the pitch offset (the least-offset search)."""
+    """Post-trip frequency extremes against the pitch offset (the least-offset search).
+
+    Parameters
+    ----------
+    offsets : dict
+        ``{"tight": ..., "survival": ...}``, results of :func:`least_pitch_offset`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (saved by :func:`~wtcontrol.studies.ch7_black_start.main`).
+    """
     rows = [r for r in offsets["tight"]["evaluations"] if r.get("f_min_Hz") is not None]
     b = np.array([r["beta0_deg"] for r in rows])
     fig = Figure(figsize=(7, 4), layout="constrained")

@@ -23,10 +23,25 @@ __all__ = ["FIGURE_CAPTIONS", "claims", "report_section"]
 # ------------------------------------------------------------------------------------------
 def claims(cases: dict[str, dict[str, Any]], offsets: dict[str, Any],
            ensemble: dict[str, Any] | None = None) -> list[dict[str, Any]]:
-    """The Ch. 7 statements as rows {claim, thesis, ours, holds, note, kind, values, rule}
-    (:mod:`wtcontrol.studies.claims`).  The 7.2.3
-    statements are judged on the ride-through ``ensemble`` when given (else on the one
-    reference trace)."""
+    """The Ch. 7 statements as claim rows (:mod:`wtcontrol.studies.claims`).
+
+    The 7.2.3 statements are judged on the ride-through ``ensemble`` when given (else on the
+    one reference trace).
+
+    Parameters
+    ----------
+    cases : dict
+        The metrics of each case by key (``"7.2.1"``, ``"7.2.2"``, ``"7.2.3"``).
+    offsets : dict
+        The least-offset results (``"tight"``, ``"survival"``).
+    ensemble : dict, optional
+        The ride-through ensemble of the study's load.
+
+    Returns
+    -------
+    list of dict
+        Rows {claim, thesis, ours, holds, note, kind, values, rule}.
+    """
     c1, c2, c3 = cases["7.2.1"], cases["7.2.2"], cases["7.2.3"]
     rows = []
 
@@ -236,10 +251,22 @@ _CASE_FIGURES = ("fig_7_2_torque_speed.png", "fig_7_3_grid_unregulated.png",
 
 
 def report_section(summary: dict[str, Any], prefix: str = "ch7/") -> str:
-    """The Ch. 7 results as a markdown section for the main report, each figure beside the
-    table or claim it supports (links ``prefix`` + file, relative to the report).
+    """The Ch. 7 results as a Markdown section of the main report.
 
-    Takes the summary (``summary.json``'s content) or what :func:`main` returns.
+    Each figure beside the table or claim it supports.
+
+    Parameters
+    ----------
+    summary : dict
+        The summary (``summary.json``'s content) or what
+        :func:`~wtcontrol.studies.ch7_black_start.main` returns.
+    prefix : str
+        Prefix of the figure links (relative to the report).
+
+    Returns
+    -------
+    str
+        The Markdown.
     """
     from wtcontrol.report import figure_md
 
