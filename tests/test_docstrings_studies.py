@@ -44,7 +44,6 @@ PACKAGES = (
 #: modules under :data:`PACKAGES` validated elsewhere (being restructured)
 SKIPPED_MODULES = frozenset({
     "wtcontrol.studies.stability",
-    "wtcontrol.studies.ch7_black_start",
 })
 
 
@@ -120,8 +119,8 @@ def test_the_walk_finds_the_public_api():
     assert {"wtcontrol.gridcode.farm.Farm", "wtcontrol.gridcode.qualify.qualify",
             "wtcontrol.analysis.metrics.summary", "wtcontrol.cli.main",
             "wtcontrol.report.write_report", "wtcontrol.diagrams.output.write_all"} <= paths
-    assert not any(p.startswith(("wtcontrol.studies.stability.",
-                                 "wtcontrol.studies.ch7_black_start.")) for p in paths)
+    assert not any(p.startswith("wtcontrol.studies.stability.") for p in paths)
+    assert "wtcontrol.studies.ch7_black_start.main" in paths
     assert not any(p.rsplit(".", 1)[-1].startswith("_") for p in paths)
     assert len(OBJECTS) >= 150
     assert "wtcontrol.gridcode.farm.Farm.respond" in MEMBERS

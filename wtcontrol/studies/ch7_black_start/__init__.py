@@ -121,7 +121,11 @@ def main(quick: bool = False, out: str | Path = "results", wind=None,
         Seeds of the ride-through ensemble (default :data:`ENSEMBLE_SEEDS`, quick
         :data:`QUICK_ENSEMBLE_SEEDS`).
 
-    Returns ``{"summary": dict, "figures": {file name: Figure}, "report": str}``.
+    Returns
+    -------
+    dict
+        ``summary`` (the study's summary, as written to ``summary.json``), ``figures``
+        (file name to matplotlib Figure) and ``report`` (its Markdown section).
     """
     load_params(load)  # unknown load type: an error before any run
     t_end = QUICK_T_END if quick else FULL_T_END

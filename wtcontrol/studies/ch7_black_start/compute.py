@@ -59,6 +59,24 @@ SWING_SG = {"sg_p_min": -1.0}
 
 @dataclass(frozen=True)
 class CaseSpec:
+    """One case of Sec. 7.2: its thesis section, title, regulator, wind and figure.
+
+    Parameters
+    ----------
+    key : str
+        The thesis section (``"7.2.1"``).
+    title : str
+        The case in words.
+    regulator : str
+        The turbine's regulator (``"mppt"``, ``"f-reg"``).
+    fluctuating : bool
+        Fluctuating wind (the scaled normal series) instead of a constant 9.6 m/s.
+    beta0 : float or None
+        The pitch offset [deg]; None: the turbine's default (-1 deg, Sec. 3.7).
+    figure : str
+        The thesis figure it reproduces (``"7.3"``).
+    """
+
     key: str
     title: str
     regulator: str
