@@ -556,11 +556,13 @@ def _fresh(assemblies: dict, turbine: str | None) -> dict:
 def _wind_key(sc_dict: Mapping[str, Any]) -> str | None:
     """The settings a case's wind depends on (:func:`wtcontrol.runs.scenario.wind_for`:
     the wind, system, duration and turbine file, with the file's stamp) as a string; None
-    for a wind read from a file (the file may change)."""
+    for a wind read from a file (the file may change) or given as a series object."""
     w = sc_dict.get("wind")
-    if (isinstance(w, dict) and "file" in w) or (
-            isinstance(w, str) and (w.endswith(".csv") or "/" in w)):
-        return None
+    if isinstance(w, dict):
+        if "file" in w:
+            return None
+    elif not isinstance(w, str) or w.endswith(".csv") or "/" in w:
+        return None  # a file, or a series given as an object: not kept
     tb = sc_dict.get("turbine")
     return json.dumps([sc_dict.get("system"), w, sc_dict.get("duration"), tb, _stamp(tb)],
                       sort_keys=True, default=str)
