@@ -36,9 +36,11 @@ PACKAGES = [
 #: modules (with their submodules) inside :data:`PACKAGES` not validated yet: remove an entry
 #: when its module's public docstrings pass
 EXCLUDED_MODULES = frozenset({
-    "wtcontrol.models.wind",
+    # deprecated aliases of wtcontrol.models.wind's modules (wtcontrol/_moved.py; importing
+    # them warns): their objects are checked under wtcontrol.models.wind
     "wtcontrol.models.turbulence",
     "wtcontrol.models.farm_wind",
+    # not validated yet
     "wtcontrol.models.farm",
 })
 

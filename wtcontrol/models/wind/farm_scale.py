@@ -161,15 +161,36 @@ standard deviation)."""
 
 
 class WindModelError(ParameterError):
-    """A bad farm-wind setting: unknown model or layout, a decay factor <= 0, a negative
-    low-frequency level; the message names the setting and what is allowed."""
+    """A bad farm-wind setting; the message names the setting and what is allowed.
+
+    Raised for an unknown model or layout, a decay factor <= 0, a negative low-frequency
+    level.
+    """
 
 
 # ------------------------------------------------------------------------------------------
 # Settings
 # ------------------------------------------------------------------------------------------
 def check_model(model: Any, where: str = "wind") -> str:
-    """``model`` if it is one of :data:`WIND_MODELS`, else :class:`WindModelError`."""
+    """``model`` if it is one of :data:`WIND_MODELS`, else :class:`WindModelError`.
+
+    Parameters
+    ----------
+    model : Any
+        The wind model's name.
+    where : str, optional
+        Where the setting comes from, for the message.
+
+    Returns
+    -------
+    str
+        ``model``.
+
+    Raises
+    ------
+    WindModelError
+        If ``model`` is not one of :data:`WIND_MODELS`.
+    """
     if not isinstance(model, str) or model not in WIND_MODELS:
         raise WindModelError(f"{where}: unknown wind model {model!r}; allowed "
                              f"{list(WIND_MODELS)}")
@@ -178,10 +199,37 @@ def check_model(model: Any, where: str = "wind") -> str:
 
 def resolve(model: Any, layout: Any = None, decay_scale: Any = None, lf_level: Any = None,
             where: str = "wind") -> dict[str, Any]:
-    """The checked farm-wind settings: ``model``, ``layout`` (default: ``"compact"`` for the
-    farm-scale model, ``"row"`` for IEC), ``decay_scale`` (> 0, default 1) and ``lf_level``
-    (>= 0, default :data:`LF_LEVEL`).  IEC takes the row only and neither scale (its
-    coherence has no decay factor of ours and no low-frequency term)."""
+    """The checked farm-wind settings, with their defaults filled in.
+
+    IEC takes the row only and neither scale (its coherence has no decay factor of ours and
+    no low-frequency term).
+
+    Parameters
+    ----------
+    model : Any
+        The wind model, one of :data:`WIND_MODELS`.
+    layout : Any, optional
+        One of :data:`LAYOUTS`; None: ``"compact"`` for the farm-scale model, ``"row"`` for
+        IEC.
+    decay_scale : Any, optional
+        Scale on the decay factors [-], > 0; None: 1 (farm-scale only).
+    lf_level : Any, optional
+        Low-frequency level [-], >= 0; None: :data:`LF_LEVEL` (farm-scale only).
+    where : str, optional
+        Where the settings come from, for the message.
+
+    Returns
+    -------
+    dict
+        ``model`` and ``layout``; for the farm-scale model also ``decay_scale`` and
+        ``lf_level`` (floats).
+
+    Raises
+    ------
+    WindModelError
+        If a setting is unknown or out of range, or the IEC model gets a layout other than
+        ``"row"`` or a farm-scale setting.
+    """
     model = check_model(model, where)
     if layout is None:
         layout = "compact" if model == "farm-scale" else "row"
@@ -223,6 +271,28 @@ def layout_xy(layout: str = "compact", n_turbines: int = 20, spacing_m: float | 
     ``spacing_m`` apart within and between rows (default :data:`COMPACT_SPACING_D` rotor
     diameters, 653 m: 2.6 km across, 2.0 km deep for 20 turbines).  ``"row"``: one row
     across the wind (x = 0), default :data:`ROW_SPACING_D` diameters apart (8.9 km long).
+
+    Parameters
+    ----------
+    layout : {"compact", "row"}, optional
+        The layout.
+    n_turbines : int, optional
+        Number of turbines [-], >= 1.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: the layout's default in rotor diameters.
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`wtcontrol.models.wind.rotor_radius`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Hub positions, shape (n_turbines, 2): x [m], y [m].
+
+    Raises
+    ------
+    WindModelError
+        If ``n_turbines`` is not a positive integer, the layout is unknown or the spacing is
+        not positive.
     """
     if isinstance(n_turbines, bool) or not isinstance(n_turbines, (int, np.integer)) \
             or n_turbines < 1:
@@ -244,8 +314,30 @@ def layout_xy(layout: str = "compact", n_turbines: int = 20, spacing_m: float | 
 # Spectra and coherence
 # ------------------------------------------------------------------------------------------
 def decay_factors(v_mean: float, sigma: float, decay_scale: float = 1.0) -> tuple[float, float]:
-    """(A_long, A_lat) [-]: Schlez & Infield's 15 sigma_u / V and 17.5 (m/s)^-1 sigma_u
-    (:data:`A_LONG_COEF`, :data:`A_LAT_COEF`), both times ``decay_scale``."""
+    """The coherence decay factors (A_long, A_lat) [-] of Schlez & Infield (1998).
+
+    15 sigma_u / V and 17.5 (m/s)^-1 sigma_u (:data:`A_LONG_COEF`, :data:`A_LAT_COEF`), both
+    times ``decay_scale``.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s], > 0.
+    sigma : float
+        Standard deviation of the wind sigma_u [m/s], > 0.
+    decay_scale : float, optional
+        Scale on both factors [-], > 0.
+
+    Returns
+    -------
+    tuple of float
+        (A_long, A_lat) [-].
+
+    Raises
+    ------
+    WindModelError
+        If ``v_mean``, ``sigma`` or ``decay_scale`` is not positive.
+    """
     if not (v_mean > 0 and sigma > 0):
         raise WindModelError(f"decay factors need v_mean > 0 and sigma > 0, got {v_mean}, "
                              f"{sigma}")
@@ -256,9 +348,32 @@ def decay_factors(v_mean: float, sigma: float, decay_scale: float = 1.0) -> tupl
 
 def coherence(f: np.ndarray, dx: np.ndarray, dy: np.ndarray, v_mean: float, sigma: float,
               decay_scale: float = 1.0) -> np.ndarray:
-    """Complex coherence gamma(f) [-] of the wind at two hubs dx [m] apart along the wind
-    and dy [m] across it (module docstring; ``f``, ``dx``, ``dy`` broadcast).  Its modulus
-    exp(-A f d / V) tends to 1 as f -> 0; its phase is the advection delay dx / V."""
+    """Complex coherence gamma(f) [-] of the wind at two hubs (Sorensen 2008).
+
+    The hubs are dx [m] apart along the wind and dy [m] across it (module docstring; ``f``,
+    ``dx``, ``dy`` broadcast).  Its modulus exp(-A f d / V) tends to 1 as f -> 0; its phase
+    is the advection delay dx / V.
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz].
+    dx : array_like
+        Separations along the wind [m].
+    dy : array_like
+        Separations across the wind [m].
+    v_mean : float
+        Mean wind speed [m/s].
+    sigma : float
+        Standard deviation of the wind [m/s] (sets the decay factors).
+    decay_scale : float, optional
+        Scale on the decay factors [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        The coherence gamma [-], complex, the broadcast shape of ``f``, ``dx``, ``dy``.
+    """
     a_long, a_lat = decay_factors(v_mean, sigma, decay_scale)
     f = np.asarray(f, dtype=float)
     dx = np.asarray(dx, dtype=float)
@@ -269,9 +384,28 @@ def coherence(f: np.ndarray, dx: np.ndarray, dy: np.ndarray, v_mean: float, sigm
 
 def lf_amplitude(v_mean: float, sigma: float, lf_level: float = LF_LEVEL,
                  hub_height: float = 80.0) -> float:
-    """A_LF [m/s] of :func:`lf_psd`: ``lf_level`` times the amplitude with which the
-    low-frequency term's f^-5/3 range (f << V / (100 z_i)) equals Kaimal's inertial-range
-    law sigma^2 4 (L/V) (6 f L/V)^-5/3, i.e. A^2 = 4 sigma^2 6^(-5/3) (z_i / L)^(2/3)."""
+    """A_LF [m/s] of :func:`lf_psd`.
+
+    ``lf_level`` times the amplitude with which the low-frequency term's f^-5/3 range
+    (f << V / (100 z_i)) equals Kaimal's inertial-range law sigma^2 4 (L/V) (6 f L/V)^-5/3,
+    i.e. A^2 = 4 sigma^2 6^(-5/3) (z_i / L)^(2/3).
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s] (the amplitude does not depend on it).
+    sigma : float
+        Standard deviation of the wind [m/s].
+    lf_level : float, optional
+        Level of the low-frequency term [-].
+    hub_height : float, optional
+        Hub height [m] (sets L).
+
+    Returns
+    -------
+    float
+        A_LF [m/s].
+    """
     lu = kaimal_length_scale(hub_height)
     return float(lf_level) * math.sqrt(4.0 * sigma**2 * 6.0 ** (-5.0 / 3.0)
                                        * (Z_I / lu) ** (2.0 / 3.0))
@@ -279,11 +413,32 @@ def lf_amplitude(v_mean: float, sigma: float, lf_level: float = LF_LEVEL,
 
 def lf_psd(f: np.ndarray, v_mean: float, sigma: float, lf_level: float = LF_LEVEL,
            hub_height: float = 80.0) -> np.ndarray:
-    """Low-frequency spectrum [m^2/s^2/Hz] (Sorensen 2008's term added to Kaimal's)::
+    """Low-frequency spectrum [m^2/s^2/Hz] (Sorensen 2008's term added to Kaimal's).
+
+    ::
 
         S_LF(f) = A_LF^2 (z_i / V) / ((z_i f / V)^(5/3) (1 + 100 z_i f / V))
 
-    with A_LF from :func:`lf_amplitude` and z_i = :data:`Z_I`.  f > 0."""
+    with A_LF from :func:`lf_amplitude` and z_i = :data:`Z_I`.  f > 0.
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz], > 0.
+    v_mean : float
+        Mean wind speed [m/s].
+    sigma : float
+        Standard deviation of the wind [m/s].
+    lf_level : float, optional
+        Level of the low-frequency term [-].
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        S_LF(f) [m^2/s^2/Hz].
+    """
     f = np.asarray(f, dtype=float)
     a = lf_amplitude(v_mean, sigma, lf_level, hub_height)
     x = Z_I * f / v_mean
@@ -305,8 +460,30 @@ def _kaimal_scale(v_mean: float, hub_height: float, lines: np.ndarray, df: float
 
 def point_psd(f: np.ndarray, v_mean: float, sigma: float, lf_level: float = LF_LEVEL,
               hub_height: float = 80.0, kaimal_scale: float = 1.0) -> np.ndarray:
-    """``kaimal_scale`` (S_Kaimal + S_LF) [m^2/s^2/Hz] at the hub (the scale: the record's
-    10-min normalisation, :func:`farm_field`)."""
+    """The point spectrum ``kaimal_scale`` (S_Kaimal + S_LF) [m^2/s^2/Hz] at the hub.
+
+    The scale is the record's 10-min normalisation (:func:`farm_field`).
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz].
+    v_mean : float
+        Mean wind speed [m/s].
+    sigma : float
+        Standard deviation of the wind [m/s].
+    lf_level : float, optional
+        Level of the low-frequency term [-]; 0: Kaimal only.
+    hub_height : float, optional
+        Hub height [m].
+    kaimal_scale : float, optional
+        Factor on the sum [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        S(f) [m^2/s^2/Hz].
+    """
     f = np.asarray(f, dtype=float)
     s = kaimal_psd(f, sigma, v_mean, kaimal_length_scale(hub_height))
     if lf_level > 0:
@@ -317,7 +494,32 @@ def point_psd(f: np.ndarray, v_mean: float, sigma: float, lf_level: float = LF_L
 def rotor_psd(f: np.ndarray, v_mean: float, sigma: float, lf_level: float = LF_LEVEL,
               radius_m: float | None = None, hub_height: float = 80.0,
               kaimal_scale: float = 1.0) -> np.ndarray:
-    """One rotor's spectrum |F_r|^2 S [m^2/s^2/Hz] (:func:`wtcontrol.models.wind.rotor_admittance`)."""
+    """One rotor's spectrum |F_r|^2 S [m^2/s^2/Hz].
+
+    |F_r|: :func:`wtcontrol.models.wind.rotor_admittance`; S: :func:`point_psd`.
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz].
+    v_mean : float
+        Mean wind speed [m/s].
+    sigma : float
+        Standard deviation of the wind [m/s].
+    lf_level : float, optional
+        Level of the low-frequency term [-].
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`wtcontrol.models.wind.rotor_radius`.
+    hub_height : float, optional
+        Hub height [m].
+    kaimal_scale : float, optional
+        Factor on the point spectrum [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        The rotor spectrum [m^2/s^2/Hz].
+    """
     return (rotor_admittance(f, v_mean, radius_m, hub_height=hub_height) ** 2
             * point_psd(f, v_mean, sigma, lf_level, hub_height, kaimal_scale))
 
@@ -348,8 +550,41 @@ def farm_average_psd(f: np.ndarray, v_mean: float, sigma: float, *, layout: str 
                      radius_m: float | None = None, decay_scale: float = 1.0,
                      lf_level: float = LF_LEVEL, hub_height: float = 80.0,
                      kaimal_scale: float = 1.0) -> np.ndarray:
-    """Spectrum of the farm-average wind [m^2/s^2/Hz]: :func:`rotor_psd` times the mean of
-    Re gamma_ij over every pair of the layout (i = j included)."""
+    """Spectrum of the farm-average wind [m^2/s^2/Hz].
+
+    :func:`rotor_psd` times the mean of Re gamma_ij over every pair of the layout (i = j
+    included).
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz].
+    v_mean : float
+        Mean wind speed [m/s].
+    sigma : float
+        Standard deviation of the wind [m/s].
+    layout : {"compact", "row"}, optional
+        Farm layout (:func:`layout_xy`).
+    n_turbines : int, optional
+        Number of turbines [-].
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: the layout's default (:func:`layout_xy`).
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`wtcontrol.models.wind.rotor_radius`.
+    decay_scale : float, optional
+        Scale on both coherence decay factors [-] (:func:`decay_factors`).
+    lf_level : float, optional
+        Level of the low-frequency term [-] (:data:`LF_LEVEL`).
+    hub_height : float, optional
+        Hub height [m].
+    kaimal_scale : float, optional
+        Factor on the point spectrum [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        The farm-average spectrum [m^2/s^2/Hz].
+    """
     xy = layout_xy(layout, n_turbines, spacing_m, radius_m)
     return (rotor_psd(f, v_mean, sigma, lf_level, radius_m, hub_height, kaimal_scale)
             * _mean_coherence(f, xy, v_mean, sigma, decay_scale))
@@ -410,9 +645,10 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
                layout: str = "compact", n_turbines: int = 20, spacing_m: float | None = None,
                radius_m: float | None = None, decay_scale: float = 1.0,
                lf_level: float = LF_LEVEL, hub_height: float = 80.0):
-    """Every turbine's rotor-effective wind [m/s] for one seed: a
-    :class:`wtcontrol.models.wind.CoherentWind` (``rotor[:, i]`` turbine i of :func:`layout_xy`,
-    ``farm`` their mean).
+    """Every turbine's rotor-effective wind [m/s] for one seed.
+
+    A :class:`wtcontrol.models.wind.CoherentWind` (``rotor[:, i]`` turbine i of
+    :func:`layout_xy`, ``farm`` their mean).
 
     Spectral synthesis over a :data:`RECORD_S` record: at each Fourier line f_k the turbines'
     complex amplitudes are sqrt(2 S_r(f_k) df) D_k L_k xi_k -- S_r :func:`rotor_psd`, L_k a
@@ -421,6 +657,43 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
     ``numpy.random.default_rng(seed)`` -- so that the cross-spectrum is S_r gamma_ij; then the
     first ``duration`` s (t = 0, dt, ...), shifted so that the farm mean over them is
     ``v_mean``.  ~10 ms a seed after the first of a geometry (~40 ms: the coherence roots).
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed over the window [m/s].
+    sigma : float
+        Standard deviation of the point wind over 10 min [m/s] (IEC sigma_1).
+    duration : float
+        Length of the kept window [s], > 0.
+    dt : float
+        Sample step [s], > 0.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    layout : {"compact", "row"}, optional
+        Farm layout (:func:`layout_xy`).
+    n_turbines : int, optional
+        Number of turbines [-].
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: the layout's default (:func:`layout_xy`).
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`wtcontrol.models.wind.rotor_radius`.
+    decay_scale : float, optional
+        Scale on both coherence decay factors [-] (:func:`decay_factors`).
+    lf_level : float, optional
+        Level of the low-frequency term [-] (:data:`LF_LEVEL`).
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    CoherentWind
+        The turbines' winds [m/s] at t = 0, dt, ... [s].
+
+    Raises
+    ------
+    WindModelError
+        If a setting is out of range or ``duration`` or ``dt`` is not positive.
     """
     st = resolve("farm-scale", layout, decay_scale, lf_level)
     xy = layout_xy(st["layout"], n_turbines, spacing_m, radius_m)
@@ -450,9 +723,50 @@ def farm_average_direct(v_mean: float, sigma: float, duration: float, dt: float,
                         spacing_m: float | None = None, radius_m: float | None = None,
                         decay_scale: float = 1.0, lf_level: float = LF_LEVEL,
                         hub_height: float = 80.0) -> tuple[np.ndarray, np.ndarray]:
-    """The farm-average wind directly, one series per seed: random-phase synthesis of
-    :func:`farm_average_psd` over the same record and window as :func:`farm_field` (whose
-    farm mean it equals in distribution, not sample by sample).  Returns (t, v) [s, m/s]."""
+    """The farm-average wind directly, one series per seed.
+
+    Random-phase synthesis of :func:`farm_average_psd` over the same record and window as
+    :func:`farm_field` (whose farm mean it equals in distribution, not sample by sample).
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed over the window [m/s].
+    sigma : float
+        Standard deviation of the point wind over 10 min [m/s] (IEC sigma_1).
+    duration : float
+        Length of the kept window [s], > 0.
+    dt : float
+        Sample step [s], > 0.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    layout : {"compact", "row"}, optional
+        Farm layout (:func:`layout_xy`).
+    n_turbines : int, optional
+        Number of turbines [-].
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: the layout's default (:func:`layout_xy`).
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`wtcontrol.models.wind.rotor_radius`.
+    decay_scale : float, optional
+        Scale on both coherence decay factors [-] (:func:`decay_factors`).
+    lf_level : float, optional
+        Level of the low-frequency term [-] (:data:`LF_LEVEL`).
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Times [s].
+    v : numpy.ndarray
+        Farm-average wind [m/s].
+
+    Raises
+    ------
+    WindModelError
+        If a setting is out of range or ``duration`` or ``dt`` is not positive.
+    """
     st = resolve("farm-scale", layout, decay_scale, lf_level)
     n_out, n_rec, k, df = _record(duration, dt)
     lines = k * df
@@ -472,7 +786,27 @@ def farm_average_direct(v_mean: float, sigma: float, duration: float, dt: float,
 # Validation helpers
 # ------------------------------------------------------------------------------------------
 def spectral_slope(f: np.ndarray, s: np.ndarray, band: Sequence[float]) -> float:
-    """Least-squares slope of log S against log f over ``band`` = (f_lo, f_hi) [Hz]."""
+    """Least-squares slope of log S against log f over ``band`` = (f_lo, f_hi) [Hz].
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz].
+    s : array_like
+        Spectrum at ``f`` [any unit]; lines with S <= 0 are left out.
+    band : sequence of float
+        (f_lo, f_hi) [Hz].
+
+    Returns
+    -------
+    float
+        The slope [-] (Kaimal's inertial range: -5/3).
+
+    Raises
+    ------
+    WindModelError
+        If fewer than 3 lines fall in the band.
+    """
     f = np.asarray(f, dtype=float)
     s = np.asarray(s, dtype=float)
     m = (f >= band[0]) & (f <= band[1]) & (s > 0)
@@ -488,15 +822,46 @@ the IEC model's cheap path, which implies ``"iec"`` (:func:`default_model`)."""
 
 
 def default_model(method: str | None = None) -> str:
-    """The wind model a series gets when none is given: ``"iec"`` for ``method="filter"``
-    (the filters are fitted to the IEC field), else :data:`DEFAULT_MODEL`."""
+    """The wind model a series gets when none is given.
+
+    Parameters
+    ----------
+    method : str or None, optional
+        The synthesis method (:func:`wtcontrol.models.wind.synthesise`).
+
+    Returns
+    -------
+    str
+        ``"iec"`` for ``method="filter"`` (the filters are fitted to the IEC field), else
+        :data:`DEFAULT_MODEL`.
+    """
     return "iec" if method == "filter" else DEFAULT_MODEL
 
 
 def describe(model: str | None = None, v_mean: float = 8.5, sigma: float | None = None) -> str:
-    """One line for reports: the farm's wind model ``model`` (default :data:`DEFAULT_MODEL`)
-    with its layout and, for the farm-scale model, its decay factors and low-frequency level
-    at ``v_mean`` (normal wind: the normal turbulence's sigma)."""
+    """One line for reports: the farm's wind model with its layout.
+
+    For the farm-scale model also its decay factors and low-frequency level at ``v_mean``.
+
+    Parameters
+    ----------
+    model : str or None, optional
+        The wind model; None: :data:`DEFAULT_MODEL`.
+    v_mean : float, optional
+        Mean wind speed [m/s].
+    sigma : float or None, optional
+        Standard deviation of the wind [m/s]; None: the normal turbulence's at ``v_mean``.
+
+    Returns
+    -------
+    str
+        The description.
+
+    Raises
+    ------
+    WindModelError
+        If ``model`` is unknown.
+    """
     model = check_model(DEFAULT_MODEL if model is None else model)
     if model == "iec":
         return ("wind model 'iec': pyconturb, Kaimal spectra with IEC 61400-1 coherence, 20 "

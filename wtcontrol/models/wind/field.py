@@ -87,7 +87,38 @@ def point_field(
     frequency at a time (``nf_chunk=1``): with a larger ``nf_chunk``, pyconturb 2.7's
     ``gen_turb`` takes every nf_chunk-th frequency's coherence from the previous chunk's first
     line (f = 0 for the first chunk).  pyconturb seeds numpy's global generator; its state is
-    restored afterwards.  Returns (t, v) with v of shape (n, n_points).
+    restored afterwards.
+
+    Parameters
+    ----------
+    points : array_like
+        Points (y, z) [m], shape (n_points >= 2, 2).
+    v_mean : float
+        Mean wind speed at every point [m/s].
+    sigma : float
+        Standard deviation at every point [m/s].
+    duration : float
+        Length [s].
+    dt : float
+        Sample step [s].
+    seed : int
+        Seed of the synthesis.
+    hub_height : float, optional
+        Hub height [m] (sets the length scales).
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Times [s], shape (n,).
+    v : numpy.ndarray
+        Wind speeds [m/s], shape (n, n_points).
+
+    Raises
+    ------
+    ImportError
+        If pyconturb is not installed.
+    ValueError
+        If ``points`` is not an (n >= 2, 2) array.
     """
     try:
         import pandas as pd
@@ -166,8 +197,10 @@ def coherent_field(
     hub_height: float = HUB_HEIGHT,
     cache: bool = True,
 ) -> CoherentWind:
-    """The farm's coherent wind for one seed: :func:`point_field` over :func:`field_points`
-    (the stated layout, ``n_disc`` points per disc), averaged per rotor.
+    """The farm's coherent wind for one seed: :func:`point_field`, averaged per rotor.
+
+    The field is made over :func:`field_points` (the stated layout, ``n_disc`` points per
+    disc).
 
     Computed once per seed and geometry at unit sigma, rescaled to ``sigma``, and kept in the
     user cache (``wtcontrol.runtime.cache.shared_dir("wind")``, one ``.npy`` per seed and settings
@@ -175,6 +208,36 @@ def coherent_field(
     never in the package; kept across source edits elsewhere).  A 600-s, 20-turbine field
     takes ~2 s to factor the coherence (once per process and geometry) and ~0.5 s per seed
     (2-core machine, unloaded).
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s].
+    sigma : float
+        Standard deviation of the point wind [m/s].
+    duration : float
+        Length [s].
+    dt : float
+        Sample step [s].
+    seed : int
+        Seed of the synthesis.
+    n_turbines : int, optional
+        Number of turbines [-] in the row.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-].
+    hub_height : float, optional
+        Hub height [m].
+    cache : bool, optional
+        Read and write the unit-sigma field in the user cache.
+
+    Returns
+    -------
+    CoherentWind
+        The turbines' rotor-effective winds [m/s].
     """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     s_m = FARM_SPACING_D * 2.0 * r_m if spacing_m is None else float(spacing_m)

@@ -87,8 +87,28 @@ def rotor_filter_params(
     v_mean: float, radius_m: float | None = None, n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
 ) -> tuple[float, float]:
-    """(k_r, tau_r [s]) of :func:`rotor_filter_tf`: least-squares fit (log magnitude, 80
-    log-spaced frequencies 1/600 .. 0.5 Hz) to :func:`rotor_admittance`."""
+    """(k_r, tau_r [s]) of :func:`rotor_filter_tf`, fitted to :func:`rotor_admittance`.
+
+    Least-squares fit of the log magnitude at 80 log-spaced frequencies 1/600 .. 0.5 Hz.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s], > 0 (sets the time scales).
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-] of the fitted admittance.
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    k_r : float
+        Gain [-].
+    tau_r : float
+        Time scale [s].
+    """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     key = (round(v_mean, 9), r_m, n_disc, hub_height)
     grid = _fit_grid()
@@ -121,6 +141,29 @@ def rotor_filter_tf(
     :func:`rotor_filter_params`; the constant 1/sqrt n is that admittance's high-frequency
     limit (n independent points).  It acts on the fluctuation about the mean (k_r < 1: the IEC
     coherence is below 1 even at f = 0); :func:`rotor_average` adds the mean back.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s], > 0 (sets the time scales).
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-] of the fitted admittance.
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    num : numpy.ndarray
+        Numerator coefficients in s, highest power first.
+    den : numpy.ndarray
+        Denominator coefficients in s, highest power first.
+
+    Raises
+    ------
+    ValueError
+        If ``v_mean`` or ``radius_m`` is not positive.
     """
     if v_mean <= 0 or (radius_m is not None and radius_m <= 0):
         raise ValueError(f"radius_m and v_mean must be positive, got {radius_m}, {v_mean}")
@@ -136,8 +179,35 @@ def farm_filter_params(
     n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
 ) -> tuple[float, float, float]:
-    """(k_0, g, tau_f [s]) of :func:`farm_filter_tf`: least-squares fit (log magnitude, same
-    grid as the rotor's) to :func:`farm_admittance` / :func:`rotor_admittance`."""
+    """(k_0, g, tau_f [s]) of :func:`farm_filter_tf`, fitted to the admittance ratio.
+
+    Least-squares fit of the log magnitude of :func:`farm_admittance` /
+    :func:`rotor_admittance` on the rotor fit's grid.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s], > 0 (sets the time scales).
+    n_turbines : int, optional
+        Number of turbines [-] in the row.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-] of the fitted admittance.
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    k_0 : float
+        Gain at f = 0 [-].
+    g : float
+        Gain at high frequency [-].
+    tau_f : float
+        Time scale [s].
+    """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     s_m = FARM_SPACING_D * 2.0 * r_m if spacing_m is None else float(spacing_m)
     key = (round(v_mean, 9), n_turbines, s_m, r_m, n_disc, hub_height)
@@ -168,6 +238,33 @@ def farm_filter_tf(
 
     k_0, g, tau_f fitted to the coherent field's farm/rotor admittance ratio
     (:func:`farm_filter_params`); for one turbine the filter is 1.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s], > 0 (sets the time scales).
+    n_turbines : int, optional
+        Number of turbines [-] in the row.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-] of the fitted admittance.
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    num : numpy.ndarray
+        Numerator coefficients in s, highest power first.
+    den : numpy.ndarray
+        Denominator coefficients in s, highest power first.
+
+    Raises
+    ------
+    ValueError
+        If ``n_turbines`` < 1 or ``v_mean`` is not positive.
     """
     if n_turbines < 1 or v_mean <= 0:
         raise ValueError("n_turbines >= 1 and a positive v_mean required")
@@ -208,6 +305,25 @@ def rotor_average(
     ``radius_m`` [m] defaults to :func:`rotor_radius`; ``v_mean`` [m/s] sets the time scale
     and defaults to the series mean, about which the fluctuation is filtered.  The filter
     starts in steady state at the first sample.
+
+    Parameters
+    ----------
+    series : WindSeries
+        Point (hub) wind, uniformly sampled.
+    radius_m : float or None, optional
+        Rotor radius [m].
+    v_mean : float or None, optional
+        Mean wind speed of the filter's time scale [m/s]; None: the series mean.
+
+    Returns
+    -------
+    WindSeries
+        The rotor-effective wind [m/s] at the same times.
+
+    Raises
+    ------
+    WindDataError
+        If the series is not uniformly sampled.
     """
     dt = _require_uniform(series)
     r_m = rotor_radius() if radius_m is None else float(radius_m)
@@ -223,7 +339,32 @@ def farm_average(
     spacing_m: float | None = None,
     v_mean: float | None = None,
 ) -> WindSeries:
-    """Farm-average wind from one rotor-effective series through :func:`farm_filter_tf`."""
+    """Farm-average wind from one rotor-effective series through :func:`farm_filter_tf`.
+
+    The fluctuation about the series mean is filtered (from steady state at the first
+    sample) and the mean added back.
+
+    Parameters
+    ----------
+    series : WindSeries
+        One rotor-effective wind, uniformly sampled.
+    n_turbines : int, optional
+        Number of turbines [-].
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
+    v_mean : float or None, optional
+        Mean wind speed of the filter's time scale [m/s]; None: the series mean.
+
+    Returns
+    -------
+    WindSeries
+        The farm-average wind [m/s] at the same times.
+
+    Raises
+    ------
+    WindDataError
+        If the series is not uniformly sampled.
+    """
     dt = _require_uniform(series)
     vm = series.mean if v_mean is None else v_mean
     y = _apply_fluct(series.v, dt, series.mean, *farm_filter_tf(vm, n_turbines, spacing_m))

@@ -37,8 +37,9 @@ anemometer), one rotor's effective wind (``"rotor"``), or the farm-average wind 
 
 
 def represent(series: WindSeries, represents: str, target: str = "farm") -> WindSeries:
-    """The series as the wind that drives ``target`` ("farm": the aggregated farm of the
-    island, Sec. 3.3; "rotor": one turbine), given what it ``represents``.
+    """The series as the wind that drives ``target``, given what it ``represents``.
+
+    ``target`` "farm": the aggregated farm of the island, Sec. 3.3; "rotor": one turbine.
 
     Filtering applied (the fitted cheap filters, about the series mean)::
 
@@ -49,6 +50,26 @@ def represent(series: WindSeries, represents: str, target: str = "farm") -> Wind
 
     A point series is not what a rotor sees: one anemometer's 3-s dip would otherwise take
     all 20 rotors down at once.
+
+    Parameters
+    ----------
+    series : WindSeries
+        The series (uniformly sampled if it is filtered).
+    represents : {"point", "rotor", "farm"}
+        What the series is (:data:`REPRESENTS`).
+    target : {"farm", "rotor"}, optional
+        What it drives.
+
+    Returns
+    -------
+    WindSeries
+        The filtered series [m/s] (``series`` itself if no filter applies).
+
+    Raises
+    ------
+    WindDataError
+        If ``represents`` or ``target`` is unknown, a farm series is to drive one rotor, or a
+        series to filter is not uniformly sampled.
     """
     if represents not in REPRESENTS:
         raise WindDataError(f"{series.source}: represents = {represents!r}; expected one of "

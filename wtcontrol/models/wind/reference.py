@@ -43,11 +43,28 @@ phases."""
 
 
 def median_seed(values: dict[int, float]) -> int:
-    """The median seed of ``values`` (seed -> value): the seed ranked n // 2 (0-based) in
-    ascending value (ties: the smaller seed first).  For an odd count its value is the median;
-    for an even count (50) it is the upper of the two middle seeds, which are equally near the
-    median by construction -- a fixed rule rather than a floating-point tie-break.  How the
-    reference series are chosen to be representative."""
+    """The median seed of ``values``: the seed ranked n // 2 (0-based) in ascending value.
+
+    Ties: the smaller seed first.  For an odd count its value is the median; for an even
+    count (50) it is the upper of the two middle seeds, which are equally near the median by
+    construction -- a fixed rule rather than a floating-point tie-break.  How the reference
+    series are chosen to be representative.
+
+    Parameters
+    ----------
+    values : dict of int to float
+        Seed -> value.
+
+    Returns
+    -------
+    int
+        The median seed.
+
+    Raises
+    ------
+    ValueError
+        If ``values`` is empty.
+    """
     if not values:
         raise ValueError("median_seed needs at least one seed")
     order = sorted(values, key=lambda s: (values[s], s))
@@ -69,7 +86,23 @@ REFERENCE: dict[str, dict[str, object]] = {
 
 
 def regenerate_reference(name: str) -> WindSeries:
-    """Recompute reference series ``name`` ("normal", "extreme", "normal_turbine") from its seed."""
+    """Recompute reference series ``name`` ("normal", "extreme", "normal_turbine") from its seed.
+
+    Parameters
+    ----------
+    name : {"normal", "extreme", "normal_turbine"}
+        A key of :data:`REFERENCE`.
+
+    Returns
+    -------
+    WindSeries
+        The series, named ``name``, from :func:`synthesise` with the reference arguments.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a reference series.
+    """
     if name not in REFERENCE:
         raise ValueError(f"unknown reference series {name!r}; expected one of {sorted(REFERENCE)}")
     args = dict(REFERENCE[name])

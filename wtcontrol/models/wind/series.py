@@ -105,6 +105,20 @@ def check_wind(t: np.ndarray, v: np.ndarray, where: str = "<array>") -> None:
     Rejected: fewer than 2 samples; t and v of different length; NaN/inf; time not strictly
     increasing; a gap (a step larger than 10 x the median step); speed outside 0-60 m/s.
     Messages name ``where`` (a file path or ``"<array>"``), the sample index and the value.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s].
+    v : array_like
+        Wind speeds [m/s].
+    where : str, optional
+        What the series is (a file path), for the message.
+
+    Raises
+    ------
+    WindDataError
+        If the series is not usable (see above).
     """
     _check(np.asarray(t, dtype=float), np.asarray(v, dtype=float), where, None)
 
@@ -115,6 +129,22 @@ class WindSeries:
 
     ``source`` says how it was made: a file path, or generator, seed and parameters.  Arrays are
     stored read-only as float64; validated by :func:`check_wind` on construction.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s], strictly increasing.
+    v : array_like
+        Wind speeds [m/s], 0-:data:`V_MAX`.
+    name : str
+        Name of the series.
+    source : str
+        How it was made.
+
+    Raises
+    ------
+    WindDataError
+        If (t, v) fails :func:`check_wind`.
     """
 
     t: np.ndarray
@@ -145,7 +175,7 @@ class WindSeries:
 
     @property
     def duration(self) -> float:
-        """t[-1] - t[0] [s]."""
+        """Length of the series t[-1] - t[0] [s]."""
         return float(self.t[-1] - self.t[0])
 
     @property
@@ -159,23 +189,81 @@ class WindSeries:
         return float(np.std(self.v))
 
     def at(self, t: float | np.ndarray) -> float | np.ndarray:
-        """Wind speed [m/s] at time(s) ``t`` [s], linear interpolation, held at the ends."""
+        """Wind speed [m/s] at time(s) ``t`` [s], linear interpolation, held at the ends.
+
+        Parameters
+        ----------
+        t : float or numpy.ndarray
+            Time(s) [s].
+
+        Returns
+        -------
+        float or numpy.ndarray
+            Wind speed(s) [m/s], the shape of ``t``.
+        """
         return np.interp(t, self.t, self.v)
 
     def window(self, t0: float, t1: float) -> WindSeries:
-        """The samples with t0 <= t <= t1 (times unchanged)."""
+        """The samples with t0 <= t <= t1 (times unchanged).
+
+        Parameters
+        ----------
+        t0 : float
+            First time kept [s].
+        t1 : float
+            Last time kept [s].
+
+        Returns
+        -------
+        WindSeries
+            The window, its ``source`` noting it.
+
+        Raises
+        ------
+        WindDataError
+            If fewer than 2 samples fall in the window.
+        """
         keep = (self.t >= t0) & (self.t <= t1)
         return WindSeries(
             self.t[keep], self.v[keep], self.name, f"{self.source}; window [{t0:g}, {t1:g}] s"
         )
 
     def shifted(self, to_zero: bool = True, offset: float = 0.0) -> WindSeries:
-        """Times moved so the series starts at 0 (``to_zero``), then by ``offset`` [s]."""
+        """Times moved so the series starts at 0 (``to_zero``), then by ``offset`` [s].
+
+        Parameters
+        ----------
+        to_zero : bool, optional
+            Move the first sample to t = 0 first.
+        offset : float, optional
+            Shift added to the times [s].
+
+        Returns
+        -------
+        WindSeries
+            The same speeds at the moved times.
+        """
         t = self.t - (self.t[0] if to_zero else 0.0) + offset
         return WindSeries(t, self.v, self.name, self.source)
 
     def scaled(self, mean: float) -> WindSeries:
-        """Speeds multiplied so the mean becomes ``mean`` [m/s] (turbulence intensity kept)."""
+        """Speeds multiplied so the mean becomes ``mean`` [m/s] (turbulence intensity kept).
+
+        Parameters
+        ----------
+        mean : float
+            The new mean wind speed [m/s].
+
+        Returns
+        -------
+        WindSeries
+            The scaled series, its ``source`` noting the factor.
+
+        Raises
+        ------
+        WindDataError
+            If a scaled speed leaves 0-:data:`V_MAX`.
+        """
         k = mean / self.mean
         return WindSeries(self.t, self.v * k, self.name, f"{self.source}; scaled x{k:.6g}")
 
@@ -185,6 +273,18 @@ class WindSeries:
         The file starts with ``# <name>: <source>`` (and ``# <comment>``), then the header.
         Written to a temporary file in the same directory and moved into place with
         :func:`os.replace`, so a reader never sees a half-written file.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write.
+        comment : str or None, optional
+            More comment lines, one ``#`` line each.
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
         """
         path = Path(path)
         lines = [f"# {self.name}: {self.source}"]
@@ -200,7 +300,24 @@ class WindSeries:
 
 
 def constant_series(v: float, duration: float, dt: float = 1.0, name: str = "") -> WindSeries:
-    """Constant wind ``v`` [m/s] from 0 to ``duration`` [s] (e.g. 9.6 m/s, Sec. 7.2.1)."""
+    """Constant wind ``v`` [m/s] from 0 to ``duration`` [s] (e.g. 9.6 m/s, Sec. 7.2.1).
+
+    Parameters
+    ----------
+    v : float
+        Wind speed [m/s].
+    duration : float
+        Length [s].
+    dt : float, optional
+        Sample time [s].
+    name : str, optional
+        Name; empty: ``"constant <v> m/s"``.
+
+    Returns
+    -------
+    WindSeries
+        The series: round(duration/dt) + 1 samples from t = 0.
+    """
     n = int(round(duration / dt)) + 1
     t = np.arange(n) * dt
     return WindSeries(t, np.full(n, float(v)), name or f"constant {v:g} m/s", "constant_series")

@@ -311,12 +311,52 @@ def turbine_winds(
     lf_level: float | None = None,
     spacing_m: float | None = None,
 ) -> CoherentWind:
-    """Every turbine's rotor-effective wind of the coherent field that
-    ``synthesise(kind, seed, duration, dt)`` averages (same turbulence, mean, layout and
-    cache): ``rotor[:, k]`` drives turbine k + 1 of an individual farm
+    """Every turbine's rotor-effective wind of the field ``synthesise(kind, seed, ...)`` averages.
+
+    Same turbulence, mean, layout and cache as ``synthesise(kind, seed, duration, dt)``:
+    ``rotor[:, k]`` drives turbine k + 1 of an individual farm
     (``build_island(farm="individual")``), and its :attr:`CoherentWind.farm` mean is the
     aggregated farm's series.  No band check: a single rotor may leave the farm's band.
-    ``model``, ``layout``, ``decay_scale``, ``lf_level``: as :func:`synthesise`."""
+
+    Parameters
+    ----------
+    kind : {"normal", "extreme"}
+        The wind kind (mean and turbulence defaults, Sec. 6.4).
+    seed : int
+        The random seed.
+    duration : float, optional
+        Length [s].
+    dt : float, optional
+        Sample step [s].
+    n_turbines : int, optional
+        Number of turbines [-].
+    v_mean : float or None, optional
+        Mean wind speed [m/s]; None: the kind's.
+    turbulence : Turbulence or None, optional
+        The declared turbulence; None: the kind's.
+    model : {"farm-scale", "iec"} or None, optional
+        The wind model; None: :data:`wtcontrol.models.wind.farm_scale.DEFAULT_MODEL`.
+    layout : str or None, optional
+        Farm layout, as :func:`synthesise`.
+    decay_scale : float or None, optional
+        Scale on the coherence decay factors [-] (farm-scale model), as :func:`synthesise`.
+    lf_level : float or None, optional
+        Low-frequency level [-] (farm-scale model), as :func:`synthesise`.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: the layout's default.
+
+    Returns
+    -------
+    CoherentWind
+        The turbines' rotor-effective winds [m/s].
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is unknown.
+    wtcontrol.models.wind.farm_scale.WindModelError
+        If a wind-model setting is unknown or out of range.
+    """
     if kind not in _KIND_DEFAULTS:
         raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
     d = _KIND_DEFAULTS[kind]

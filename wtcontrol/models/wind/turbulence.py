@@ -59,6 +59,25 @@ def ntm_sigma(v_hub: float, i_ref: float, percentile: str = "90%") -> float:
 
     ``percentile`` "90%" (b = 5.6 m/s, the NTM design value) or "expected" (b = 3.8 m/s, the
     mean value of sigma_1 for that category); see :data:`NTM_OFFSET`.
+
+    Parameters
+    ----------
+    v_hub : float
+        Mean wind speed at the hub [m/s].
+    i_ref : float
+        Reference turbulence intensity I_ref [-] (:data:`TURBULENCE_CLASSES`).
+    percentile : {"90%", "expected"}, optional
+        Which value of sigma_1: the 90 % quantile (default) or the expected value.
+
+    Returns
+    -------
+    float
+        Standard deviation sigma_1 of the longitudinal wind [m/s].
+
+    Raises
+    ------
+    ValueError
+        If ``percentile`` is not a key of :data:`NTM_OFFSET`.
     """
     if percentile not in NTM_OFFSET:
         raise ValueError(f"percentile must be one of {sorted(NTM_OFFSET)}, got {percentile!r}")
@@ -70,6 +89,22 @@ def etm_sigma(v_hub: float, i_ref: float, v_ave: float, c: float = 2.0) -> float
 
     sigma_1 = c I_ref (0.072 (V_ave/c + 3)(V_hub/c - 4) + 10), c = 2 m/s; V_ave is the annual
     mean at hub height (0.2 V_ref: 10 m/s for class I).
+
+    Parameters
+    ----------
+    v_hub : float
+        Mean wind speed at the hub [m/s].
+    i_ref : float
+        Reference turbulence intensity I_ref [-].
+    v_ave : float
+        Annual mean wind speed at hub height V_ave [m/s].
+    c : float, optional
+        The ETM constant c [m/s] (IEC: 2 m/s).
+
+    Returns
+    -------
+    float
+        Standard deviation sigma_1 of the longitudinal wind [m/s].
     """
     return c * i_ref * (0.072 * (v_ave / c + 3.0) * (v_hub / c - 4.0) + 10.0)
 
@@ -81,6 +116,29 @@ class Turbulence:
     ``model``: ``"NTM"`` (sigma from :func:`ntm_sigma` with ``percentile``), ``"ETM"``
     (:func:`etm_sigma` with ``v_ave``, ``c``) or ``"TI"`` (sigma = ``ti`` V_hub).  ``turb_class``
     names the category of :data:`TURBULENCE_CLASSES`; ``i_ref`` overrides its I_ref.
+
+    Parameters
+    ----------
+    model : {"NTM", "ETM", "TI"}, optional
+        The turbulence model.
+    turb_class : str, optional
+        Turbulence category, a key of :data:`TURBULENCE_CLASSES` (NTM, ETM).
+    percentile : {"expected", "90%"}, optional
+        Which sigma_1 of the NTM (:data:`NTM_OFFSET`).
+    i_ref : float or None, optional
+        Reference intensity I_ref [-] in (0, 0.5], overriding the category's.
+    ti : float or None, optional
+        Turbulence intensity [-] in (0, 0.5] of the model "TI" (only there).
+    v_ave : float, optional
+        Annual mean wind speed V_ave of the ETM [m/s].
+    c : float, optional
+        The ETM constant c [m/s].
+
+    Raises
+    ------
+    ValueError
+        If the model is unknown, a field is out of its range, or ``ti`` is given to a model
+        other than "TI".
     """
 
     model: str = "NTM"
@@ -119,7 +177,18 @@ class Turbulence:
         return TURBULENCE_CLASSES[self.turb_class] if self.i_ref is None else float(self.i_ref)
 
     def sigma(self, v_hub: float) -> float:
-        """Standard deviation of the longitudinal wind at the hub [m/s] at mean ``v_hub``."""
+        """Standard deviation of the longitudinal wind at the hub [m/s] at mean ``v_hub``.
+
+        Parameters
+        ----------
+        v_hub : float
+            Mean wind speed at the hub [m/s].
+
+        Returns
+        -------
+        float
+            The standard deviation sigma_1 [m/s]: ``ti`` V_hub, :func:`ntm_sigma` or :func:`etm_sigma`.
+        """
         if self.model == "TI":
             return float(self.ti) * v_hub  # type: ignore[arg-type]
         if self.model == "NTM":
@@ -127,7 +196,18 @@ class Turbulence:
         return etm_sigma(v_hub, self.reference_intensity, self.v_ave, self.c)
 
     def describe(self, v_hub: float) -> str:
-        """One line: the model, its basis and sigma and TI at ``v_hub``."""
+        """One line: the model, its basis and sigma and TI at ``v_hub``.
+
+        Parameters
+        ----------
+        v_hub : float
+            Mean wind speed at the hub [m/s].
+
+        Returns
+        -------
+        str
+            The model, its category or I_ref, sigma [m/s] and TI [%].
+        """
         s = self.sigma(v_hub)
         at = f"sigma {s:.3f} m/s, TI {100 * s / v_hub:.1f} % at {v_hub:g} m/s"
         if self.model == "TI":
@@ -159,23 +239,70 @@ def kaimal_length_scale(hub_height: float) -> float:
 
     Lambda_1 = 0.7 z for z <= 60 m, 42 m above (IEC 61400-1 ed. 3, 6.3.1.3, Annex B); the
     coherence scale L_c of :func:`iec_coherence` has the same value (Annex B, eq. B.4).
+
+    Parameters
+    ----------
+    hub_height : float
+        Hub height z [m].
+
+    Returns
+    -------
+    float
+        L_u [m].
     """
     lam1 = 0.7 * hub_height if hub_height <= 60.0 else 42.0
     return 8.1 * lam1
 
 
 def kaimal_psd(f: np.ndarray, sigma: float, v_hub: float, length_scale: float) -> np.ndarray:
-    """One-sided Kaimal spectrum S(f) = sigma^2 (4L/V) / (1 + 6 f L/V)^(5/3) [m^2/s^2/Hz]."""
+    """One-sided Kaimal spectrum S(f) = sigma^2 (4L/V) / (1 + 6 f L/V)^(5/3) [m^2/s^2/Hz].
+
+    IEC 61400-1 ed. 3, Annex B, eq. B.2.
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz].
+    sigma : float
+        Standard deviation of the wind [m/s].
+    v_hub : float
+        Mean wind speed at the hub [m/s].
+    length_scale : float
+        Integral scale L [m] (:func:`kaimal_length_scale`).
+
+    Returns
+    -------
+    numpy.ndarray
+        S(f) [m^2/s^2/Hz], the shape of ``f``.
+    """
     f = np.asarray(f, dtype=float)
     lv = length_scale / v_hub
     return sigma**2 * 4.0 * lv / (1.0 + 6.0 * f * lv) ** (5.0 / 3.0)
 
 
 def iec_coherence(f: np.ndarray, d: np.ndarray, v_hub: float, l_c: float) -> np.ndarray:
-    """IEC coherence of the longitudinal wind at two points a distance d [m] apart (in the
-    plane across the wind): exp(-12 sqrt((f d / V)^2 + (0.12 d / L_c)^2)) [-] (IEC 61400-1
-    ed. 3, Annex B, eq. B.4; the model pyconturb's ``coh_model="iec"`` implements).
-    ``f`` and ``d`` broadcast."""
+    """IEC coherence of the longitudinal wind at two points a distance d [m] apart.
+
+    The points lie in the plane across the wind:
+    exp(-12 sqrt((f d / V)^2 + (0.12 d / L_c)^2)) [-] (IEC 61400-1 ed. 3, Annex B, eq. B.4;
+    the model pyconturb's ``coh_model="iec"`` implements).  ``f`` and ``d`` broadcast.
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz].
+    d : array_like
+        Distances between the two points [m].
+    v_hub : float
+        Mean wind speed at the hub [m/s].
+    l_c : float
+        Coherence scale L_c [m] (:func:`kaimal_length_scale`).
+
+    Returns
+    -------
+    numpy.ndarray
+        Coherence [-], the broadcast shape of ``f`` and ``d``.
+    """
     f = np.asarray(f, dtype=float)
     d = np.asarray(d, dtype=float)
     return np.exp(-12.0 * np.sqrt((f * d / v_hub) ** 2 + (0.12 * d / l_c) ** 2))
@@ -198,6 +325,34 @@ def kaimal_series(
     the full record is then sigma^2 exactly (not only in expectation).  The same seed with a
     different duration or dt gives a different series.  Returns (t from 0, u).  Used by the
     cheap path (``synthesise(..., method="filter")``); the coherent field is pyconturb's.
+
+    Parameters
+    ----------
+    v_mean : float
+        Mean wind speed [m/s] (sets the spectrum's shape).
+    sigma : float
+        Standard deviation of the series [m/s], >= 0.
+    duration : float
+        Length of the series [s], > 0.
+    dt : float
+        Sample step [s], > 0.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    hub_height : float, optional
+        Hub height [m] (sets the length scale, :func:`kaimal_length_scale`).
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Times [s], from 0 in steps of ``dt``.
+    u : numpy.ndarray
+        Turbulence [m/s], zero mean.
+
+    Raises
+    ------
+    ValueError
+        If ``duration`` or ``dt`` is not positive, ``sigma`` is negative or the series would
+        have fewer than 4 samples.
     """
     if duration <= 0 or dt <= 0:
         raise ValueError(f"duration and dt must be positive, got {duration}, {dt}")
@@ -227,8 +382,16 @@ def kaimal_series(
 
 
 def rotor_radius() -> float:
-    """Rotor radius of one turbine [m]: :attr:`wtcontrol.core.params.TurbineParams.radius` (46.63 m,
-    from rated power at rated wind with c_p,n, eq. 2.4) -- the one source of that constant."""
+    """Rotor radius of one turbine [m].
+
+    :attr:`wtcontrol.core.params.TurbineParams.radius` (46.63 m, from rated power at rated
+    wind with c_p,n, eq. 2.4) -- the one source of that constant.
+
+    Returns
+    -------
+    float
+        Rotor radius R [m].
+    """
     from ...core.params import TurbineParams
 
     return TurbineParams().radius
@@ -257,6 +420,25 @@ def farm_layout(
     rotor diameters, 466 m; the row is 8.9 km long).  A row across the wind is the layout in
     which IEC's cross-wind coherence applies as it stands: turbines one behind the other
     would need an along-wind coherence model (and wakes) that the standard does not give.
+
+    Parameters
+    ----------
+    n_turbines : int, optional
+        Number of turbines [-], >= 1.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        Hub positions, shape (n_turbines, 2): y [m] from 0, z [m].
+
+    Raises
+    ------
+    ValueError
+        If ``n_turbines`` < 1 or the spacing is not positive.
     """
     if n_turbines < 1:
         raise ValueError(f"n_turbines must be >= 1, got {n_turbines}")
@@ -272,6 +454,23 @@ def disc_points(radius_m: float | None = None, n: int = DISC_POINTS) -> np.ndarr
 
     Sunflower layout: r_k = R sqrt((k - 1/2)/n), theta_k = k x golden angle, k = 1..n, so the
     plain mean over the points approximates the disc average.
+
+    Parameters
+    ----------
+    radius_m : float or None, optional
+        Disc radius R [m]; None: :func:`rotor_radius`.
+    n : int, optional
+        Number of points [-], >= 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        Offsets from the hub, shape (n, 2) [m].
+
+    Raises
+    ------
+    ValueError
+        If ``n`` < 1 or the radius is not positive.
     """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     if n < 1 or r_m <= 0:
@@ -289,7 +488,26 @@ def field_points(
     n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
 ) -> np.ndarray:
-    """All points (y, z) [m] of the field, turbine by turbine (n_turbines * n_disc rows)."""
+    """All points (y, z) [m] of the field, turbine by turbine (n_turbines * n_disc rows).
+
+    Parameters
+    ----------
+    n_turbines : int, optional
+        Number of turbines [-] (:func:`farm_layout`).
+    spacing_m : float or None, optional
+        Hub spacing [m] (:func:`farm_layout`).
+    radius_m : float or None, optional
+        Rotor radius [m] (:func:`disc_points`).
+    n_disc : int, optional
+        Points per rotor disc [-] (:func:`disc_points`).
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        Points, shape (n_turbines * n_disc, 2) [m]: turbine 0's disc points first.
+    """
     hubs = farm_layout(n_turbines, spacing_m, hub_height)
     disc = disc_points(radius_m, n_disc)
     return (hubs[:, None, :] + disc[None, :, :]).reshape(-1, 2)
@@ -317,11 +535,32 @@ def rotor_admittance(
     n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
 ) -> np.ndarray:
-    """|F_r(f)| [-]: amplitude ratio of the rotor-effective wind (mean over the disc points) to
-    the point wind for IEC coherence: |F_r|^2 = (1/n^2) sum_pq coh(f, d_pq).
+    """|F_r(f)| [-]: amplitude ratio of the rotor-effective wind to the point wind.
+
+    The rotor-effective wind is the mean over the disc points; for IEC coherence
+    |F_r|^2 = (1/n^2) sum_pq coh(f, d_pq).
 
     Tends to 1/sqrt(n) at high frequency (the points decorrelate) and stays below 1 at f = 0
-    (the 0.12 d / L_c term of the IEC coherence)."""
+    (the 0.12 d / L_c term of the IEC coherence).
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz].
+    v_mean : float
+        Mean wind speed [m/s].
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-].
+    hub_height : float, optional
+        Hub height [m] (sets L_c).
+
+    Returns
+    -------
+    numpy.ndarray
+        |F_r(f)| [-], one value per frequency.
+    """
     pts = disc_points(radius_m, n_disc)
     return np.sqrt(_mean_coherence(f, pts, v_mean, hub_height))
 
@@ -335,8 +574,33 @@ def farm_admittance(
     n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
 ) -> np.ndarray:
-    """|F_farm(f)| [-]: amplitude ratio of the farm-average wind (mean of the rotor-effective
-    winds, i.e. of all field points) to the point wind for IEC coherence."""
+    """|F_farm(f)| [-]: amplitude ratio of the farm-average wind to the point wind.
+
+    The farm-average wind is the mean of the rotor-effective winds, i.e. of all field points,
+    for IEC coherence.
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz].
+    v_mean : float
+        Mean wind speed [m/s].
+    n_turbines : int, optional
+        Number of turbines [-].
+    spacing_m : float or None, optional
+        Hub spacing [m] (:func:`farm_layout`).
+    radius_m : float or None, optional
+        Rotor radius [m] (:func:`disc_points`).
+    n_disc : int, optional
+        Points per rotor disc [-].
+    hub_height : float, optional
+        Hub height [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        |F_farm(f)| [-], one value per frequency.
+    """
     pts = field_points(n_turbines, spacing_m, radius_m, n_disc, hub_height)
     return np.sqrt(_mean_coherence(f, pts, v_mean, hub_height))
 
@@ -347,6 +611,15 @@ class CoherentWind:
 
     ``rotor[:, i]`` [m/s] is turbine i's rotor-effective wind (mean over its disc points);
     :attr:`farm` is their mean; ``t`` [s]; ``source`` says how it was made.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times [s].
+    rotor : numpy.ndarray
+        Rotor-effective winds [m/s], shape (len(t), n_turbines).
+    source : str
+        How the field was made.
     """
 
     t: np.ndarray
@@ -360,4 +633,5 @@ class CoherentWind:
 
     @property
     def n_turbines(self) -> int:
+        """Number of turbines [-]: the columns of ``rotor``."""
         return int(self.rotor.shape[1])
