@@ -28,6 +28,7 @@ from test_docstrings import CHECKS, MEMBER_EXEMPT  # noqa: E402
 PACKAGES = [
     "wtcontrol.core",
     "wtcontrol.runtime",
+    "wtcontrol.engine",
     "wtcontrol.models",
     "wtcontrol.simulation",
     "wtcontrol.runs",
@@ -129,13 +130,28 @@ def test_the_walk_finds_the_public_api():
             "wtcontrol.models.turbine.build_turbine", "wtcontrol.models.plants.rotor.rotor",
             "wtcontrol.simulation.run.simulate", "wtcontrol.simulation.run.Result.to_dataframe",
             "wtcontrol.runs.sweep.load_sweep"} <= set(OBJECTS)
-    assert not any(p.startswith("wtcontrol.engine.") for p in OBJECTS)  # re-exports skipped
+    # a re-export is listed once, under the module that defines it: from outside the
+    # package not at all, from inside under its home
+    assert not any(p.startswith("wtcontrol.engine.") for p in public_objects("wtcontrol.models"))
+    assert "wtcontrol.engine.integrators.dp5.dp5" in OBJECTS
+    assert "wtcontrol.engine.fused.dp5" not in OBJECTS
     assert len(OBJECTS) >= 150
+
+
+def _validated(path: str) -> dict:
+    """numpydoc's result for ``path``; an object that compiles a Python function (``py_func``:
+    a numba dispatcher, or a kernel compiled on its first call, whose own signature is
+    ``(*args)``) is validated as that function, whose signature is the call's."""
+    obj = validate.Validator._load_obj(path)
+    inner = getattr(obj, "py_func", None)
+    if not inspect.isfunction(obj) and inspect.isfunction(inner):
+        return validate.validate(validate.get_doc_object(inner))
+    return validate.validate(path)
 
 
 @pytest.mark.parametrize("path", OBJECTS)
 def test_public_docstring(path):
-    result = validate.validate(path)
+    result = _validated(path)
     failures = [f"{code}: {message}" for code, message in result["errors"] if code in API_CHECKS]
     assert not failures, f"{path}:\n  " + "\n  ".join(failures)
 

@@ -51,8 +51,20 @@ __all__ = ["Layout", "FusedSystem", "fused_nlsys", "AssemblyError", "load_genera
 
 
 def load_generated(source: str):
-    """The module of the generated ``source``, written once into the user cache (so that numba
-    can cache its functions) and imported once per process."""
+    """The module of the generated ``source``, imported once per process.
+
+    Written once into the user cache (so that numba can cache its functions), atomically.
+
+    Parameters
+    ----------
+    source : str
+        The module's source (:meth:`Layout.source`).
+
+    Returns
+    -------
+    module
+        The imported module, named ``wtcontrol_fused_<digest of source>``.
+    """
     digest = hashlib.sha1(source.encode()).hexdigest()[:16]
     modname = f"wtcontrol_fused_{digest}"
     if modname in _sys.modules:
@@ -74,7 +86,18 @@ def load_generated(source: str):
 
 
 class FusedSystem:
-    """Compiled fused right-hand side of an assembly (see module docstring)."""
+    """Compiled fused right-hand side of an assembly (see module docstring).
+
+    Parameters
+    ----------
+    layout : Layout
+        The assembly's resolved structure.
+
+    Raises
+    ------
+    AssemblyError
+        If a block runs plain Python functions (no compiled fast path).
+    """
 
     def __init__(self, layout: Layout):
         if not layout.compilable:
@@ -95,8 +118,9 @@ class FusedSystem:
         self.rhs_c = self.module.rhs_c
 
     def jac_t(self, t, x, tu, U, p, w) -> np.ndarray:
-        """Finite-difference Jacobian d rhs / dx at time ``t`` (compiled in the generated
-        module: cheap to call, for scipy's implicit methods).
+        """Finite-difference Jacobian d rhs / dx at time ``t``, compiled in the generated module.
+
+        Cheap to call, for scipy's implicit methods.
 
         The one place the difference loop of :func:`fd_partials_into` is written out again
         (the same step rule and quotient, equal to the last bit: a test), because it must be:
@@ -105,40 +129,133 @@ class FusedSystem:
         it), and calling the shared kernel from Python (:meth:`jacobian`) costs ~90 us more
         per call for converting the right-hand side to a first-class function, while scipy's
         LSODA asks for ~2900 Jacobians in one 600-s island run (measured: +0.26 s on ~1 s).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : array_like
+            State.
+        tu : numpy.ndarray
+            Sample times of the input record [s].
+        U : numpy.ndarray
+            The input record, one row per input.
+        p : numpy.ndarray
+            Parameter vector.
+        w : numpy.ndarray
+            Work array of the assembly.
+
+        Returns
+        -------
+        numpy.ndarray
+            The Jacobian d rhs/dx, shape (nx, nx).
         """
         return self.module.jac_t(float(t), np.ascontiguousarray(x, dtype=float), tu, U, p, w)
 
     def jacobian(self, t, x, tu, U, p, w) -> np.ndarray:
-        """The same forward-difference Jacobian as :func:`jac_fd` (the same steps, the same
-        numbers), as a loop in Python over the compiled right-hand side: ~0.1 ms, for
+        """The same forward-difference Jacobian as :func:`jac_fd`, as a loop in Python.
+
+        The same steps, the same numbers, over the compiled right-hand side: ~0.1 ms, for
         one-off uses such as the step cap at each segment start -- and it compiles nothing
         beyond the right-hand side (the first run of a new user does not wait for
-        :func:`jac_fd`'s compilation)."""
+        :func:`jac_fd`'s compilation).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : array_like
+            State.
+        tu : numpy.ndarray
+            Sample times of the input record [s].
+        U : numpy.ndarray
+            The input record, one row per input.
+        p : numpy.ndarray
+            Parameter vector.
+        w : numpy.ndarray
+            Work array of the assembly.
+
+        Returns
+        -------
+        numpy.ndarray
+            The Jacobian d rhs/dx, shape (nx, nx).
+        """
         x = np.array(x, dtype=float)
         u = np.empty(U.shape[0])
         interp_rows(float(t), tu, U, u)
         return fd_partials(self.rhs, x, u, p, w, np.empty(0, np.int64), x.size, 0.0)
 
     def dp5(self, *args):
-        """The compiled integrator :func:`dp5` on this system's right-hand side."""
+        """The compiled integrator :func:`dp5` on this system's right-hand side.
+
+        Parameters
+        ----------
+        *args
+            The arguments of :func:`wtcontrol.engine.integrators.dp5.dp5` after ``rhs``,
+            positionally: t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step,
+            mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event.
+
+        Returns
+        -------
+        tuple
+            (status, n_out, t, event, t_event, nfev, naccept, nreject), as
+            :func:`wtcontrol.engine.integrators.dp5.dp5`.
+        """
         return dp5(self.rhs_c, *args)
 
     def ros34pw2(self, *args):
-        """The compiled Rosenbrock-W integrator (:mod:`wtcontrol.engine.integrators.rosenbrock`) on this
-        system's right-hand side (same arguments as :meth:`dp5`, ``stiff_step`` being the
-        number of steps a Jacobian is reused)."""
+        """The compiled Rosenbrock-W integrator ROS34PW2 on this system's right-hand side.
+
+        :mod:`wtcontrol.engine.integrators.rosenbrock`; the same arguments as :meth:`dp5`,
+        ``stiff_step`` being the number of steps a Jacobian is reused.
+
+        Parameters
+        ----------
+        *args
+            The arguments of :func:`wtcontrol.engine.integrators.dp5.dp5` after ``rhs``,
+            positionally: t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_age,
+            mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event.
+
+        Returns
+        -------
+        tuple
+            (status, n_out, t, event, t_event, nfev, naccept, nreject), as
+            :func:`wtcontrol.engine.integrators.dp5.dp5`.
+        """
         from .integrators.rosenbrock import ros34pw2
 
         return ros34pw2(self.rhs_c, *args)
 
     def bs23(self, *args):
-        """The compiled Bogacki-Shampine 3(2) integrator (:mod:`wtcontrol.engine.integrators.bs23`) on this
-        system's right-hand side (same arguments as :meth:`dp5`)."""
+        """The compiled Bogacki-Shampine 3(2) integrator on this system's right-hand side.
+
+        :mod:`wtcontrol.engine.integrators.bs23`; the same arguments as :meth:`dp5`.
+
+        Parameters
+        ----------
+        *args
+            The arguments of :func:`wtcontrol.engine.integrators.dp5.dp5` after ``rhs``,
+            positionally: t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step,
+            mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event.
+
+        Returns
+        -------
+        tuple
+            (status, n_out, t, event, t_event, nfev, naccept, nreject), as
+            :func:`wtcontrol.engine.integrators.dp5.dp5`.
+        """
         from .integrators.bs23 import bs23
 
         return bs23(self.rhs_c, *args)
 
     def work(self) -> np.ndarray:
+        """A zeroed work array for the right-hand side.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``layout.nw`` zeros.
+        """
         return np.zeros(self.layout.nw)
 
 
@@ -147,7 +264,26 @@ def fused_nlsys(layout: Layout, ios: ct.InterconnectedSystem, params: dict,
     """A ``control.nlsys`` equal to ``ios`` but evaluated by the fused right-hand side.
 
     Same states, inputs, outputs and params as the interconnected system ``ios``; outputs
-    are the named signals that ``ios`` exposes.
+    are the named signals that ``ios`` exposes.  Compiled (:class:`FusedSystem`) when JIT is
+    on and every block has kernels, else the plain-Python :meth:`Layout.rhs_into`.
+
+    Parameters
+    ----------
+    layout : Layout
+        The resolved structure of ``ios``'s blocks.
+    ios : control.InterconnectedSystem
+        The interconnected system it replaces.
+    params : dict
+        Default parameter values.
+    compiled : FusedSystem or None, optional
+        An existing compiled system of ``layout``; None: made here if it can be.
+    name : str or None, optional
+        The system's name; None: ``"<ios.name>_fused"``.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The fused system.
     """
     out_idx = np.array([layout.sig_index[n] for n in ios.output_labels], dtype=np.int64)
     nx, nw = layout.nx, layout.nw

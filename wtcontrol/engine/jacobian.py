@@ -13,8 +13,10 @@ __all__ = ["fd_partials_into", "fd_partials", "fd_jacobian_into", "jac_fd", "lin
 
 @kernel
 def fd_partials_into(rhs, x, u, p, w, f0, y0, out_idx, ncol, h_abs, J, xj, uj, fj):
-    """The package's one finite-difference Jacobian: one-sided differences of the fused
-    right-hand side ``rhs(x, u, p, w, dx)`` and of the signals it leaves in ``w``.
+    """The package's one finite-difference Jacobian, into ``J``.
+
+    One-sided differences of the fused right-hand side ``rhs(x, u, p, w, dx)`` and of the
+    signals it leaves in ``w``.
 
     Column k < ``ncol`` differentiates with respect to z_k, z = (x, u); rows are dx/dt
     (``x.size``) then the signals ``w[out_idx]``: ``J = [[A, B], [C, D]]`` cut to ``ncol``
@@ -25,7 +27,39 @@ def fd_partials_into(rhs, x, u, p, w, f0, y0, out_idx, ncol, h_abs, J, xj, uj, f
     buffers (``uj`` may be ``u`` itself when ``ncol <= x.size``).  Used by
     :func:`fd_jacobian_into` (the Rosenbrock integrator, :func:`jac_fd`), by
     :func:`linearize_fd` (:mod:`wtcontrol.analysis.linear`) and, as plain Python, for blocks
-    that run Python functions."""
+    that run Python functions.
+
+    Parameters
+    ----------
+    rhs : callable
+        The fused right-hand side ``rhs(x, u, p, w, dx)``.
+    x : numpy.ndarray
+        State.
+    u : numpy.ndarray
+        Inputs.
+    p : numpy.ndarray
+        Parameter vector.
+    w : numpy.ndarray
+        Work array of the assembly (holds the signals after each call).
+    f0 : numpy.ndarray
+        The derivative dx/dt at (x, u).
+    y0 : numpy.ndarray
+        ``w[out_idx]`` at (x, u).
+    out_idx : numpy.ndarray
+        Indices into ``w`` of the output signals (int64; may be empty).
+    ncol : int
+        Columns to compute (``x.size`` for A only).
+    h_abs : float
+        Absolute step (0: the relative rule).
+    J : numpy.ndarray
+        Filled with the partials, shape (x.size + out_idx.size, >= ncol).
+    xj : numpy.ndarray
+        Work buffer of a state.
+    uj : numpy.ndarray
+        Work buffer of the inputs.
+    fj : numpy.ndarray
+        Work buffer of dx/dt.
+    """
     nx = x.size
     ny = out_idx.size
     # whole-column array operations: the same numbers as element loops, and as plain Python
@@ -57,10 +91,40 @@ def fd_partials_into(rhs, x, u, p, w, f0, y0, out_idx, ncol, h_abs, J, xj, uj, f
 
 @kernel
 def fd_jacobian_into(rhs, t, x, f0, tu, U, p, w, u, J, xj, fj):
-    """Forward-difference Jacobian d rhs/dx at (t, x) into ``J``, given f0 = rhs(t, x); one
-    right-hand side per state (``u``, ``xj``, ``fj`` are work buffers): the inputs
-    interpolated at ``t``, then :func:`fd_partials_into` on the states.  Shared by
-    :func:`jac_fd` and the Rosenbrock integrator (:mod:`wtcontrol.engine.integrators.rosenbrock`)."""
+    """Forward-difference Jacobian d rhs/dx at (t, x) into ``J``, given f0 = rhs(t, x).
+
+    One right-hand side per state: the inputs interpolated at ``t``, then
+    :func:`fd_partials_into` on the states with the relative step rule.  Shared by
+    :func:`jac_fd` and the Rosenbrock integrator
+    (:mod:`wtcontrol.engine.integrators.rosenbrock`).
+
+    Parameters
+    ----------
+    rhs : callable
+        The fused right-hand side ``rhs(x, u, p, w, dx)``.
+    t : float
+        Time [s].
+    x : numpy.ndarray
+        State.
+    f0 : numpy.ndarray
+        The derivative dx/dt at (t, x).
+    tu : numpy.ndarray
+        Sample times of the record [s], increasing.
+    U : numpy.ndarray
+        The record: one row per input, one column per sample of ``tu``.
+    p : numpy.ndarray
+        Parameter vector.
+    w : numpy.ndarray
+        Work array of the assembly.
+    u : numpy.ndarray
+        Work buffer: the inputs at ``t``.
+    J : numpy.ndarray
+        Filled with d rhs/dx, shape (x.size, x.size).
+    xj : numpy.ndarray
+        Work buffer of a state.
+    fj : numpy.ndarray
+        Work buffer of dx/dt.
+    """
     interp_rows(t, tu, U, u)
     fd_partials_into(rhs, x, u, p, w, f0, f0, np.empty(0, np.int64), x.size, 0.0, J, xj, u,
                      fj)
@@ -68,6 +132,33 @@ def fd_jacobian_into(rhs, t, x, f0, tu, U, p, w, u, J, xj, fj):
 
 @typed("jac")
 def jac_fd(rhs, t, x, tu, U, p, w):
+    """Forward-difference Jacobian d rhs/dx at (t, x) (compiled once, on its first call).
+
+    :func:`fd_jacobian_into` on a fresh matrix; under JIT called with these arguments
+    positionally.
+
+    Parameters
+    ----------
+    rhs : numba first-class function
+        The generated module's ``rhs_c(x, u, p, w, dx)``.
+    t : float
+        Time [s].
+    x : numpy.ndarray
+        State.
+    tu : numpy.ndarray
+        Sample times of the record [s], increasing.
+    U : numpy.ndarray
+        The record: one row per input, one column per sample of ``tu``.
+    p : numpy.ndarray
+        Parameter vector.
+    w : numpy.ndarray
+        Work array of the assembly.
+
+    Returns
+    -------
+    numpy.ndarray
+        The Jacobian d rhs/dx, shape (x.size, x.size).
+    """
     u = np.empty(U.shape[0])
     n = x.size
     f0 = np.empty(n)
@@ -79,9 +170,36 @@ def jac_fd(rhs, t, x, tu, U, p, w):
 
 @typed("lin")
 def linearize_fd(rhs, x, u, p, w, out_idx, ncol, h_abs):
-    """``[[A, B], [C, D]]`` (first ``ncol`` columns) of the fused system at (x, u) with the
-    outputs ``w[out_idx]``, by :func:`fd_partials_into` (step ``h_abs``, 0 for the relative
-    rule); compiled once for every assembly, called once per linearisation."""
+    """``[[A, B], [C, D]]`` (first ``ncol`` columns) of the fused system at (x, u).
+
+    The outputs are ``w[out_idx]``; by :func:`fd_partials_into` (step ``h_abs``, 0 for the
+    relative rule); compiled once for every assembly, called once per linearisation (under
+    JIT with these arguments positionally).
+
+    Parameters
+    ----------
+    rhs : numba first-class function
+        The generated module's ``rhs_c(x, u, p, w, dx)``.
+    x : numpy.ndarray
+        State.
+    u : numpy.ndarray
+        Inputs.
+    p : numpy.ndarray
+        Parameter vector.
+    w : numpy.ndarray
+        Work array of the assembly.
+    out_idx : numpy.ndarray
+        Indices into ``w`` of the output signals (int64).
+    ncol : int
+        Columns to compute.
+    h_abs : float
+        Absolute step (0: the relative rule).
+
+    Returns
+    -------
+    numpy.ndarray
+        The partials, shape (x.size + out_idx.size, ncol).
+    """
     nx = x.size
     f0 = np.empty(nx)
     rhs(x, u, p, w, f0)
@@ -95,9 +213,35 @@ def linearize_fd(rhs, x, u, p, w, out_idx, ncol, h_abs):
 
 
 def fd_partials(rhs, x, u, p, w, out_idx, ncol, h_abs) -> np.ndarray:
-    """:func:`fd_partials_into` run as plain Python on any ``rhs(x, u, p, w, dx)`` (a Python
-    function, or a compiled one called from Python, which then compiles nothing more):
-    ``[[A, B], [C, D]]`` cut to ``ncol`` columns, step ``h_abs`` (0: the relative rule)."""
+    """:func:`fd_partials_into` run as plain Python on any ``rhs(x, u, p, w, dx)``.
+
+    ``rhs`` is a Python function, or a compiled one called from Python, which then compiles
+    nothing more.
+
+    Parameters
+    ----------
+    rhs : callable
+        The right-hand side ``rhs(x, u, p, w, dx)``.
+    x : numpy.ndarray
+        State.
+    u : numpy.ndarray
+        Inputs.
+    p : numpy.ndarray
+        Parameter vector.
+    w : numpy.ndarray
+        Work array of the assembly.
+    out_idx : numpy.ndarray
+        Indices into ``w`` of the output signals (int64).
+    ncol : int
+        Columns to compute.
+    h_abs : float
+        Absolute step (0: the relative rule).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[[A, B], [C, D]]`` cut to ``ncol`` columns, shape (x.size + out_idx.size, ncol).
+    """
     nx = x.size
     f0 = np.empty(nx)
     rhs(x, u, p, w, f0)

@@ -62,12 +62,36 @@ if JIT:
             return self.dispatcher(*args)
 
     def typed(name):
-        """Decorator: compile ``func`` with the signature ``name`` of :data:`_SIGS`
-        (``"dp5"`` for every integrator, ``"jac"``, ``"lin"``) on its first call."""
+        """Decorator: compile the function with the signature ``name`` on its first call.
+
+        Parameters
+        ----------
+        name : {"dp5", "jac", "lin"}
+            The signature: ``"dp5"`` for every integrator, ``"jac"`` for
+            :func:`wtcontrol.engine.jacobian.jac_fd`, ``"lin"`` for
+            :func:`wtcontrol.engine.jacobian.linearize_fd`.
+
+        Returns
+        -------
+        callable
+            The decorator: a function to a lazily compiled kernel (called with its
+            arguments positionally).
+        """
         return lambda func: _Lazy(_SIGS[name], func)
 
     def typed_rhs(func):
-        """Compile a generated ``rhs_c`` with :data:`RHS_SIG` (eagerly, cached)."""
+        """Compile a generated ``rhs_c`` with :data:`RHS_SIG` (eagerly, cached).
+
+        Parameters
+        ----------
+        func : callable
+            The generated ``rhs_c(x, u, p, w, dx)``.
+
+        Returns
+        -------
+        numba.core.registry.CPUDispatcher
+            The compiled function.
+        """
         return numba.njit(RHS_SIG, cache=True, nogil=True)(func)
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     RHS_SIG = None

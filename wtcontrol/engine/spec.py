@@ -27,7 +27,37 @@ __all__ = ["BlockSpec", "make_block", "pack", "spec_of"]
 
 @dataclass(frozen=True)
 class BlockSpec:
-    """Everything the interconnected and the fused paths need to know about a block."""
+    """Everything the interconnected and the fused paths need to know about a block.
+
+    Parameters
+    ----------
+    name : str
+        The block's name (unique in an assembly).
+    update : callable or None
+        Kernel ``update(x, u, p, dx)`` writing dx/dt; None for a block without states.
+    output : callable
+        Kernel ``output(x, u, p, y)`` writing the outputs (and ``scratch`` work values).
+    states : tuple of str
+        State names.
+    inputs : tuple of str
+        Input signal names (:mod:`wtcontrol.core.signals`).
+    outputs : tuple of str
+        Output signal names.
+    param_keys : tuple of str
+        Keys of the parameter vector ``p``, in order (arrays flattened, :func:`pack`).
+    feedthrough : bool
+        Whether the outputs depend on the inputs directly.
+    compiled : bool, optional
+        False for plain-Python kernels (the fused module cannot call them).
+    scratch : int, optional
+        Work values the output kernel leaves for the update kernel [count].
+
+    Raises
+    ------
+    ValueError
+        If ``scratch`` is not an integer >= 0, or is given to a block without an update
+        kernel.
+    """
 
     name: str
     update: Callable | None
@@ -60,6 +90,23 @@ def pack(params: Mapping[str, Any], keys: Sequence[str]) -> np.ndarray:
     """The kernel parameter vector: ``params[k]`` for ``k`` in ``keys``, arrays flattened.
 
     A missing key is a ``KeyError`` naming it (never a silent default).
+
+    Parameters
+    ----------
+    params : Mapping
+        Parameter name -> number or array.
+    keys : sequence of str
+        The keys, in order.
+
+    Returns
+    -------
+    numpy.ndarray
+        The values, float64, arrays flattened in place.
+
+    Raises
+    ------
+    KeyError
+        If a key is missing from ``params``.
     """
     # numbers straight into one list (an array per key cost ~2.5 us each, ~0.3 ms per
     # island run and 8 % of the stability report); arrays flattened into it
@@ -77,7 +124,23 @@ def pack(params: Mapping[str, Any], keys: Sequence[str]) -> np.ndarray:
 
 
 def spec_of(sys) -> BlockSpec:
-    """The :class:`BlockSpec` of a block made by :func:`make_block`."""
+    """The :class:`BlockSpec` of a block made by :func:`make_block`.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        The block.
+
+    Returns
+    -------
+    BlockSpec
+        Its ``wt_spec``.
+
+    Raises
+    ------
+    TypeError
+        If ``sys`` was not made by :func:`make_block`.
+    """
     try:
         return sys.wt_spec
     except AttributeError:
@@ -85,7 +148,26 @@ def spec_of(sys) -> BlockSpec:
 
 
 def make_block(spec: BlockSpec, params: Mapping[str, Any]) -> ct.NonlinearIOSystem:
-    """Wrap a :class:`BlockSpec` as ``control.nlsys`` with default ``params``."""
+    """Wrap a :class:`BlockSpec` as ``control.nlsys`` with default ``params``.
+
+    Parameters
+    ----------
+    spec : BlockSpec
+        The block.
+    params : Mapping
+        Values of exactly the spec's ``param_keys``.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The block, with the spec attached as ``wt_spec``.
+
+    Raises
+    ------
+    KeyError
+        If an input or output name is not in :data:`wtcontrol.core.signals.SIGNALS`, a
+        parameter is missing, or one is given that the block does not use.
+    """
     check_names(spec.inputs, f"block {spec.name!r} inputs")
     check_names(spec.outputs, f"block {spec.name!r} outputs")
     missing = [k for k in spec.param_keys if k not in params]

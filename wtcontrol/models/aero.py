@@ -165,7 +165,7 @@ def cp_eval(lam, beta, cpv):
     Returns
     -------
     float
-        c_p [-].
+        The power coefficient c_p [-].
     """
     if cpv[0] == 0.0:
         # analytic: [0, c1, c2, c3, k, c4, c5, x0, expo, s]

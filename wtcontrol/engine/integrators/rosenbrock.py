@@ -62,7 +62,23 @@ ROS_BHAT = np.array([3.7810903145819369e-01, -9.6042292212423178e-02, 0.5,
 
 
 def transformed_tableau():
-    """(a, c, m, e, alpha_i, gamma_i) of the transformed form (see the module docstring)."""
+    """(a, c, m, e, alpha_i, gamma_i) of the transformed form (see the module docstring).
+
+    Returns
+    -------
+    a : numpy.ndarray
+        The matrix alpha Gamma^-1, 4 x 4.
+    c : numpy.ndarray
+        The matrix diag(1/gamma) - Gamma^-1, 4 x 4.
+    m : numpy.ndarray
+        The solution weights b Gamma^-1.
+    e : numpy.ndarray
+        The error weights (b - b^) Gamma^-1.
+    alpha_i : numpy.ndarray
+        Stage times as fractions of the step [-] (row sums of alpha).
+    gamma_i : numpy.ndarray
+        Row sums of Gamma [-] (the df/dt terms).
+    """
     ginv = np.linalg.inv(ROS_GAMMA_MATRIX)
     a = ROS_ALPHA @ ginv
     c = np.diag(1.0 / np.diag(ROS_GAMMA_MATRIX)) - ginv
@@ -128,6 +144,78 @@ def _lu_solve(M, piv, b):
 
 def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_age,
               mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event):
+    """Integrate ``rhs`` from ``t0`` to ``t1`` by the Rosenbrock-W method ROS34PW2.
+
+    Rang & Angermann 2005 (module docstring): the finite-difference Jacobian is reused for
+    ``jac_age`` steps and refreshed after a rejected step.  Under JIT (:data:`ros34pw2`)
+    compiled on its first call and called with these arguments positionally; the same
+    signature as :func:`wtcontrol.engine.integrators.dp5.dp5`.
+
+    Parameters
+    ----------
+    rhs : numba first-class function
+        The generated module's ``rhs_c(x, u, p, w, dx)``
+        (:data:`wtcontrol.engine.signatures.RHS_SIG`).
+    t0 : float
+        Start time [s].
+    t1 : float
+        End time [s].
+    x0 : numpy.ndarray
+        State at ``t0``, float64, contiguous.
+    tu : numpy.ndarray
+        Sample times of the input record [s], increasing.
+    U : numpy.ndarray
+        Input record, one row per input, one column per sample of ``tu``.
+    p : numpy.ndarray
+        Parameter vector (:meth:`wtcontrol.engine.layout.Layout.pack_params`).
+    w : numpy.ndarray
+        Work array of the assembly (``Layout.nw`` values).
+    t_eval : numpy.ndarray
+        Output times [s], increasing.
+    rtol : float
+        Relative tolerance [-].
+    atol : float
+        Absolute tolerance [state units].
+    max_step : float
+        Largest step [s].
+    jac_age : float
+        Steps [-] a Jacobian is reused (in the place of DP5's ``stiff_step``).
+    mon_kind : numpy.ndarray
+        Per terminal monitor: 0 a state, 1 an input row (int64).
+    mon_idx : numpy.ndarray
+        Per monitor the state index or input row (int64).
+    mon_thr : numpy.ndarray
+        Per monitor the threshold [the signal's unit].
+    mon_dir : numpy.ndarray
+        Per monitor the direction of the crossing that ends the run: < 0 falling, > 0
+        rising, 0 either.
+    X_out : numpy.ndarray
+        Filled with the state at ``t_eval``, shape (n_states, len(t_eval)).
+    x_end : numpy.ndarray
+        Filled with the state at the returned time ``t``.
+    x_event : numpy.ndarray
+        Filled with the state at the event (status 1).
+
+    Returns
+    -------
+    status : int
+        0 reached ``t1``, 1 a terminal monitor fired, -1 step too small, a
+        singular iteration matrix or a state that is not finite.
+    n_out : int
+        Columns of ``X_out`` filled (``t_eval[:n_out]``).
+    t : float
+        Time reached [s].
+    event : int
+        Index of the monitor that fired, else -1.
+    t_event : float
+        Time of the event [s] (``t`` without one).
+    nfev : int
+        Right-hand-side evaluations (those of the Jacobians included).
+    naccept : int
+        Accepted steps.
+    nreject : int
+        Rejected steps.
+    """
     n = x0.size
     nmon = mon_kind.size
     u = np.empty(U.shape[0])
