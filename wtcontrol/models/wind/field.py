@@ -84,42 +84,42 @@ def point_field(
     point's sample std is ``sigma`` (the spectrum is scaled to the resolved band 1/(n dt) ..
     1/(2 dt)).
 
-    The coherence is factored once per process and geometry (:func:`_coherence_file`) and
-    ``gen_turb`` reads it one frequency at a time (``nf_chunk=1``): with a larger ``nf_chunk``,
-    pyconturb 2.7's ``gen_turb`` takes every nf_chunk-th frequency's coherence from the
-    previous chunk's first line (f = 0 for the first chunk).  pyconturb seeds numpy's global
-    generator; its state is restored afterwards.
+    The coherence is factored once (:func:`_coherence_file`) and ``gen_turb`` reads it one
+    frequency at a time (``nf_chunk=1``): with a larger ``nf_chunk``, pyconturb 2.7's
+    ``gen_turb`` takes every nf_chunk-th frequency's coherence from the previous chunk's first
+    line (f = 0 for the first chunk).  pyconturb seeds numpy's global generator; its state is
+    restored afterwards.
 
     Parameters
     ----------
     points : array_like
-        (n_points >= 2, 2) lateral and vertical positions (y, z) [m].
+        Points (y, z) [m], shape (n_points >= 2, 2).
     v_mean : float
-        Mean wind speed [m/s].
+        Mean wind speed at every point [m/s].
     sigma : float
         Standard deviation at every point [m/s].
     duration : float
         Length [s].
     dt : float
-        Sample time [s].
+        Sample step [s].
     seed : int
-        The random seed.
-    hub_height : float
-        Hub height [m] (the Kaimal length scale's).
+        Seed of the synthesis.
+    hub_height : float, optional
+        Hub height [m] (sets the length scales).
 
     Returns
     -------
     t : numpy.ndarray
-        The n = round(duration / dt) + 1 times [s] from 0.
+        Times [s], shape (n,).
     v : numpy.ndarray
-        (n, n_points) wind speed [m/s].
+        Wind speeds [m/s], shape (n, n_points).
 
     Raises
     ------
-    ValueError
-        If ``points`` is not an (n >= 2, 2) array.
     ImportError
         If pyconturb is not installed.
+    ValueError
+        If ``points`` is not an (n >= 2, 2) array.
     """
     try:
         import pandas as pd
@@ -198,16 +198,17 @@ def coherent_field(
     hub_height: float = HUB_HEIGHT,
     cache: bool = True,
 ) -> CoherentWind:
-    """The farm's coherent wind for one seed (the IEC model).
+    """The farm's coherent wind for one seed: :func:`point_field`, averaged per rotor.
 
-    :func:`point_field` over :func:`~wtcontrol.models.wind.turbulence.field_points` (the
-    stated layout, ``n_disc`` points per disc), averaged per rotor.  Computed once per seed
-    and geometry at unit sigma, rescaled to ``sigma``, and kept in the user cache
-    (``wtcontrol.runtime.cache.shared_dir("wind")``, one ``.npy`` per seed and settings keyed
-    by the arguments, the text of this module and of :mod:`~wtcontrol.models.wind.turbulence`
-    and the library versions, written atomically; never in the package).  A 600-s,
-    20-turbine field takes ~2 s to factor the coherence (once per process and geometry) and
-    ~0.5 s per seed (2-core machine, unloaded).
+    The field is made over :func:`field_points` (the stated layout, ``n_disc`` points per
+    disc).
+
+    Computed once per seed and geometry at unit sigma, rescaled to ``sigma``, and kept in the
+    user cache (``wtcontrol.runtime.cache.shared_dir("wind")``, one ``.npy`` per seed and settings
+    keyed by the arguments, this module's text and the library versions, written atomically;
+    never in the package; kept across source edits elsewhere).  A 600-s, 20-turbine field
+    takes ~2 s to factor the coherence (once per process and geometry) and ~0.5 s per seed
+    (2-core machine, unloaded).
 
     Parameters
     ----------
@@ -218,27 +219,26 @@ def coherent_field(
     duration : float
         Length [s].
     dt : float
-        Sample time [s].
+        Sample step [s].
     seed : int
-        The random seed.
-    n_turbines : int
-        Turbines of the row.
-    spacing_m : float, optional
-        Distance between neighbouring turbines [m] (default: ``FARM_SPACING_D`` rotor
-        diameters).
-    radius_m : float, optional
-        Rotor radius [m] (default: the thesis turbine's).
-    n_disc : int
-        Points per rotor disc.
-    hub_height : float
+        Seed of the synthesis.
+    n_turbines : int, optional
+        Number of turbines [-] in the row.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-].
+    hub_height : float, optional
         Hub height [m].
-    cache : bool
-        Read and write the user cache (False: compute, keep nothing).
+    cache : bool, optional
+        Read and write the unit-sigma field in the user cache.
 
     Returns
     -------
     CoherentWind
-        Every turbine's rotor-effective wind [m/s] and their farm mean.
+        The turbines' rotor-effective winds [m/s].
     """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     s_m = FARM_SPACING_D * 2.0 * r_m if spacing_m is None else float(spacing_m)

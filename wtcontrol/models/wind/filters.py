@@ -87,20 +87,19 @@ def rotor_filter_params(
     v_mean: float, radius_m: float | None = None, n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
 ) -> tuple[float, float]:
-    """The fitted gain and time scale of :func:`rotor_filter_tf`.
+    """(k_r, tau_r [s]) of :func:`rotor_filter_tf`, fitted to :func:`rotor_admittance`.
 
-    Least-squares fit (log magnitude, 80 log-spaced frequencies 1/600 .. 0.5 Hz) to
-    :func:`~wtcontrol.models.wind.turbulence.rotor_admittance`; cached per process.
+    Least-squares fit of the log magnitude at 80 log-spaced frequencies 1/600 .. 0.5 Hz.
 
     Parameters
     ----------
     v_mean : float
-        Mean wind speed [m/s].
-    radius_m : float, optional
-        Rotor radius [m] (default: the thesis turbine's).
-    n_disc : int
-        Points per rotor disc of the admittance.
-    hub_height : float
+        Mean wind speed [m/s], > 0 (sets the time scales).
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-] of the fitted admittance.
+    hub_height : float, optional
         Hub height [m].
 
     Returns
@@ -136,30 +135,30 @@ def rotor_filter_tf(
 
         u_point --> [ k_r (sqrt2 + b tau s)/((sqrt2 + a tau s)(1 + b tau s/sqrt a)) + 1/sqrt n ] --> u_rotor
 
-    The Sorensen et al. (2002) rational form (a = :data:`ROTOR_A`, b = :data:`ROTOR_B`) with
-    its gain k_r and time scale tau fitted to the admittance of the coherent field's rotor
-    average (IEC coherence over n = ``n_disc`` points, :func:`rotor_filter_params`); the
-    constant 1/sqrt n is that admittance's high-frequency limit (n independent points).  It
-    acts on the fluctuation about the mean (k_r < 1: the IEC coherence is below 1 even at
-    f = 0); :func:`rotor_average` adds the mean back.
+    The Sorensen et al. (2002) rational form (a = 0.55, b = 1.3) with its gain k_r and time
+    scale tau fitted to the admittance of the coherent field's rotor average
+    (:func:`rotor_admittance`, IEC coherence over n = :data:`DISC_POINTS` points), see
+    :func:`rotor_filter_params`; the constant 1/sqrt n is that admittance's high-frequency
+    limit (n independent points).  It acts on the fluctuation about the mean (k_r < 1: the IEC
+    coherence is below 1 even at f = 0); :func:`rotor_average` adds the mean back.
 
     Parameters
     ----------
     v_mean : float
-        Mean wind speed [m/s].
-    radius_m : float, optional
-        Rotor radius [m] (default: the thesis turbine's).
-    n_disc : int
-        Points per rotor disc.
-    hub_height : float
+        Mean wind speed [m/s], > 0 (sets the time scales).
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-] of the fitted admittance.
+    hub_height : float, optional
         Hub height [m].
 
     Returns
     -------
     num : numpy.ndarray
-        Numerator polynomial coefficients in s, highest power first.
+        Numerator coefficients in s, highest power first.
     den : numpy.ndarray
-        Denominator polynomial coefficients in s, highest power first.
+        Denominator coefficients in s, highest power first.
 
     Raises
     ------
@@ -180,25 +179,24 @@ def farm_filter_params(
     n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
 ) -> tuple[float, float, float]:
-    """The fitted constants of :func:`farm_filter_tf`.
+    """(k_0, g, tau_f [s]) of :func:`farm_filter_tf`, fitted to the admittance ratio.
 
-    Least-squares fit (log magnitude, the rotor filter's frequency grid) to the farm/rotor
-    admittance ratio of the IEC field; cached per process.
+    Least-squares fit of the log magnitude of :func:`farm_admittance` /
+    :func:`rotor_admittance` on the rotor fit's grid.
 
     Parameters
     ----------
     v_mean : float
-        Mean wind speed [m/s].
-    n_turbines : int
-        Turbines of the row.
-    spacing_m : float, optional
-        Distance between neighbouring turbines [m] (default: ``FARM_SPACING_D`` rotor
-        diameters).
-    radius_m : float, optional
-        Rotor radius [m] (default: the thesis turbine's).
-    n_disc : int
-        Points per rotor disc.
-    hub_height : float
+        Mean wind speed [m/s], > 0 (sets the time scales).
+    n_turbines : int, optional
+        Number of turbines [-] in the row.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-] of the fitted admittance.
+    hub_height : float, optional
         Hub height [m].
 
     Returns
@@ -206,9 +204,9 @@ def farm_filter_params(
     k_0 : float
         Gain at f = 0 [-].
     g : float
-        High-frequency gain [-].
+        Gain at high frequency [-].
     tau_f : float
-        Time constant [s].
+        Time scale [s].
     """
     r_m = rotor_radius() if radius_m is None else float(radius_m)
     s_m = FARM_SPACING_D * 2.0 * r_m if spacing_m is None else float(spacing_m)
@@ -244,25 +242,24 @@ def farm_filter_tf(
     Parameters
     ----------
     v_mean : float
-        Mean wind speed [m/s].
-    n_turbines : int
-        Turbines of the row.
-    spacing_m : float, optional
-        Distance between neighbouring turbines [m] (default: ``FARM_SPACING_D`` rotor
-        diameters).
-    radius_m : float, optional
-        Rotor radius [m] (default: the thesis turbine's).
-    n_disc : int
-        Points per rotor disc.
-    hub_height : float
+        Mean wind speed [m/s], > 0 (sets the time scales).
+    n_turbines : int, optional
+        Number of turbines [-] in the row.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
+    radius_m : float or None, optional
+        Rotor radius [m]; None: :func:`rotor_radius`.
+    n_disc : int, optional
+        Points per rotor disc [-] of the fitted admittance.
+    hub_height : float, optional
         Hub height [m].
 
     Returns
     -------
     num : numpy.ndarray
-        Numerator polynomial coefficients in s, highest power first.
+        Numerator coefficients in s, highest power first.
     den : numpy.ndarray
-        Denominator polynomial coefficients in s, highest power first.
+        Denominator coefficients in s, highest power first.
 
     Raises
     ------
@@ -305,22 +302,23 @@ def rotor_average(
 ) -> WindSeries:
     """Rotor-effective wind from a point (hub) series through :func:`rotor_filter_tf`.
 
-    The fluctuation about the series mean is filtered, the filter started in steady state at
-    the first sample.
+    ``radius_m`` [m] defaults to :func:`rotor_radius`; ``v_mean`` [m/s] sets the time scale
+    and defaults to the series mean, about which the fluctuation is filtered.  The filter
+    starts in steady state at the first sample.
 
     Parameters
     ----------
     series : WindSeries
-        A uniformly sampled point series.
-    radius_m : float, optional
-        Rotor radius [m] (default: the thesis turbine's).
-    v_mean : float, optional
-        Mean wind speed [m/s] that sets the filter's time scale (default: the series mean).
+        Point (hub) wind, uniformly sampled.
+    radius_m : float or None, optional
+        Rotor radius [m].
+    v_mean : float or None, optional
+        Mean wind speed of the filter's time scale [m/s]; None: the series mean.
 
     Returns
     -------
     WindSeries
-        The same times, the rotor-effective wind [m/s]; its ``source`` names the filter.
+        The rotor-effective wind [m/s] at the same times.
 
     Raises
     ------
@@ -343,22 +341,24 @@ def farm_average(
 ) -> WindSeries:
     """Farm-average wind from one rotor-effective series through :func:`farm_filter_tf`.
 
+    The fluctuation about the series mean is filtered (from steady state at the first
+    sample) and the mean added back.
+
     Parameters
     ----------
     series : WindSeries
-        A uniformly sampled rotor-effective series.
-    n_turbines : int
-        Turbines of the farm.
-    spacing_m : float, optional
-        Distance between neighbouring turbines [m] (default: ``FARM_SPACING_D`` rotor
-        diameters).
-    v_mean : float, optional
-        Mean wind speed [m/s] that sets the filter's time scale (default: the series mean).
+        One rotor-effective wind, uniformly sampled.
+    n_turbines : int, optional
+        Number of turbines [-].
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
+    v_mean : float or None, optional
+        Mean wind speed of the filter's time scale [m/s]; None: the series mean.
 
     Returns
     -------
     WindSeries
-        The same times, the farm-average wind [m/s]; its ``source`` names the filter.
+        The farm-average wind [m/s] at the same times.
 
     Raises
     ------

@@ -39,6 +39,8 @@ anemometer), one rotor's effective wind (``"rotor"``), or the farm-average wind 
 def represent(series: WindSeries, represents: str, target: str = "farm") -> WindSeries:
     """The series as the wind that drives ``target``, given what it ``represents``.
 
+    ``target`` "farm": the aggregated farm of the island, Sec. 3.3; "rotor": one turbine.
+
     Filtering applied (the fitted cheap filters, about the series mean)::
 
         represents   target "farm"                            target "rotor"
@@ -52,22 +54,22 @@ def represent(series: WindSeries, represents: str, target: str = "farm") -> Wind
     Parameters
     ----------
     series : WindSeries
-        A uniformly sampled series.
+        The series (uniformly sampled if it is filtered).
     represents : {"point", "rotor", "farm"}
         What the series is (:data:`REPRESENTS`).
-    target : {"farm", "rotor"}
-        What it is to drive: the aggregated farm of the island (Sec. 3.3) or one turbine.
+    target : {"farm", "rotor"}, optional
+        What it drives.
 
     Returns
     -------
     WindSeries
-        The filtered series (the same object when no filter applies).
+        The filtered series [m/s] (``series`` itself if no filter applies).
 
     Raises
     ------
     WindDataError
-        If ``represents`` or ``target`` is unknown, a farm series is to drive one turbine, or
-        the series is not uniformly sampled.
+        If ``represents`` or ``target`` is unknown, a farm series is to drive one rotor, or a
+        series to filter is not uniformly sampled.
     """
     if represents not in REPRESENTS:
         raise WindDataError(f"{series.source}: represents = {represents!r}; expected one of "

@@ -53,7 +53,7 @@ def median_seed(values: dict[int, float]) -> int:
     Parameters
     ----------
     values : dict of int to float
-        Seed -> value (e.g. the island's frequency nadir [Hz] in that seed's wind).
+        Seed -> value.
 
     Returns
     -------
@@ -86,22 +86,22 @@ REFERENCE: dict[str, dict[str, object]] = {
 
 
 def regenerate_reference(name: str) -> WindSeries:
-    """Recompute a reference series from its seed (:data:`REFERENCE`).
+    """Recompute reference series ``name`` ("normal", "extreme", "normal_turbine") from its seed.
 
     Parameters
     ----------
     name : {"normal", "extreme", "normal_turbine"}
-        The reference series.
+        A key of :data:`REFERENCE`.
 
     Returns
     -------
     WindSeries
-        The series as shipped in ``wtcontrol/data/wind_<name>.csv`` (to its 6 decimals).
+        The series, named ``name``, from :func:`synthesise` with the reference arguments.
 
     Raises
     ------
     ValueError
-        If ``name`` is unknown.
+        If ``name`` is not a reference series.
     """
     if name not in REFERENCE:
         raise ValueError(f"unknown reference series {name!r}; expected one of {sorted(REFERENCE)}")

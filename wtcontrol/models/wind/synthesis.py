@@ -311,7 +311,7 @@ def turbine_winds(
     lf_level: float | None = None,
     spacing_m: float | None = None,
 ) -> CoherentWind:
-    """Every turbine's rotor-effective wind of the field that :func:`synthesise` averages.
+    """Every turbine's rotor-effective wind of the field ``synthesise(kind, seed, ...)`` averages.
 
     Same turbulence, mean, layout and cache as ``synthesise(kind, seed, duration, dt)``:
     ``rotor[:, k]`` drives turbine k + 1 of an individual farm
@@ -321,42 +321,41 @@ def turbine_winds(
     Parameters
     ----------
     kind : {"normal", "extreme"}
-        The wind kind.
+        The wind kind (mean and turbulence defaults, Sec. 6.4).
     seed : int
         The random seed.
-    duration : float
+    duration : float, optional
         Length [s].
-    dt : float
-        Sample time [s].
-    n_turbines : int
-        Turbines of the farm.
-    v_mean : float, optional
-        Mean wind speed [m/s] (default: the kind's).
-    turbulence : Turbulence, optional
-        The declared turbulence (default: the kind's).
-    model : {"farm-scale", "iec"}, optional
-        The farm's wind model (default
-        :data:`wtcontrol.models.wind.farm_scale.DEFAULT_MODEL`).
-    layout : {"compact", "row"}, optional
-        The farm's layout (farm-scale model).
-    decay_scale : float, optional
-        Both coherence decay factors times this (farm-scale model).
-    lf_level : float, optional
-        Level of the low-frequency spectrum (farm-scale model).
-    spacing_m : float, optional
-        Distance between neighbouring turbines [m] (default: the layout's).
+    dt : float, optional
+        Sample step [s].
+    n_turbines : int, optional
+        Number of turbines [-].
+    v_mean : float or None, optional
+        Mean wind speed [m/s]; None: the kind's.
+    turbulence : Turbulence or None, optional
+        The declared turbulence; None: the kind's.
+    model : {"farm-scale", "iec"} or None, optional
+        The wind model; None: :data:`wtcontrol.models.wind.farm_scale.DEFAULT_MODEL`.
+    layout : str or None, optional
+        Farm layout, as :func:`synthesise`.
+    decay_scale : float or None, optional
+        Scale on the coherence decay factors [-] (farm-scale model), as :func:`synthesise`.
+    lf_level : float or None, optional
+        Low-frequency level [-] (farm-scale model), as :func:`synthesise`.
+    spacing_m : float or None, optional
+        Hub spacing [m]; None: the layout's default.
 
     Returns
     -------
     CoherentWind
-        ``rotor`` (n, n_turbines) [m/s] and its mean ``farm``.
+        The turbines' rotor-effective winds [m/s].
 
     Raises
     ------
     ValueError
         If ``kind`` is unknown.
     wtcontrol.models.wind.farm_scale.WindModelError
-        A bad wind-model setting (unknown model or layout, a decay scale <= 0).
+        If a wind-model setting is unknown or out of range.
     """
     if kind not in _KIND_DEFAULTS:
         raise ValueError(f"unknown wind kind {kind!r}; expected one of {sorted(_KIND_DEFAULTS)}")
