@@ -47,6 +47,29 @@ class StepComparison:
     """A step simulated on the nonlinear system and on its linearisation.
 
     ``rel_error[name]`` = max |dy_nl - dy_lin| / max |dy_nl| for each compared output.
+
+    Parameters
+    ----------
+    input : str
+        The external input stepped (a name of ``asm.inputs``).
+    size : float
+        The step of the input [the input's unit, e.g. m/s for ``"v"``, pu for ``"f"``].
+    t : ndarray
+        Sample times [s] from the step at t = 0.
+    y_nl : dict of str to ndarray
+        Deviation of each compared output from its equilibrium value on the nonlinear
+        system, at ``t`` [the output's unit].
+    y_lin : dict of str to ndarray
+        The same deviations on the linear model.
+    y0 : dict of str to float
+        The equilibrium value of each compared output [the output's unit].
+    rel_error : dict of str to float
+        The relative error max |y_nl - y_lin| / max |y_nl| [-] of each output whose nonlinear peak deviation
+        exceeds its floor (the others are left out).
+    peak : dict of str to float
+        The peak deviation max |y_nl| of each compared output [the output's unit].
+    status : str
+        The nonlinear simulation's solver status.
     """
 
     input: str
@@ -61,6 +84,7 @@ class StepComparison:
 
     @property
     def worst(self) -> tuple[str, float]:
+        """The output with the largest relative error and that error [-]: ``(name, error)``."""
         k = max(self.rel_error, key=self.rel_error.get)
         return k, self.rel_error[k]
 
@@ -93,12 +117,43 @@ def step_compare(opp: OperatingPoint, input: str, size: float, t_end: float = 60
                  outputs: Sequence[str] = ("omega", "P_g", "beta"), dt: float = 0.05,
                  min_peak: Mapping[str, float] | None = None,
                  **lin_kw) -> StepComparison:
-    """Step ``input`` by ``size`` at t = 0 from the equilibrium ``opp``; simulate it on the
-    nonlinear assembly (:func:`wtcontrol.simulation.simulate`, fast path) and on
-    :func:`linearize` (exact discretisation of the constant input); compare ``outputs``.
+    """A step of one input simulated on the nonlinear assembly and on its linearisation.
 
-    Outputs whose nonlinear peak deviation is below ``min_peak`` (default 1e-9) are left out
-    of the relative errors (their ratio is noise).
+    Steps ``input`` by ``size`` at t = 0 from the equilibrium ``opp``; simulates it on the
+    nonlinear assembly (:func:`wtcontrol.simulation.simulate`, fast path, rtol 1e-8, atol
+    1e-10) and on :func:`linearize` (exact zero-order-hold discretisation of the constant
+    input); compares ``outputs``.  Outputs whose nonlinear peak deviation is below
+    ``min_peak`` (default 1e-9) are left out of the relative errors (their ratio is noise).
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The equilibrium stepped from (:func:`operating_point`).
+    input : str
+        The external input stepped (a name of ``opp.asm.inputs``).
+    size : float
+        The step [the input's unit, e.g. m/s for ``"v"``, pu for ``"f"``].
+    t_end : float
+        Simulated time after the step [s].
+    outputs : sequence of str
+        The outputs compared (names of ``opp.asm.outputs``).
+    dt : float
+        Sample interval of the comparison and of the discretisation [s].
+    min_peak : dict of str to float, optional
+        Per output, the nonlinear peak deviation [the output's unit] below which it is left
+        out of the relative errors (default 1e-9 for each).
+    **lin_kw
+        ``path``, ``sides``, ``setpoint_mode`` for :func:`linearize`.
+
+    Returns
+    -------
+    StepComparison
+        Both responses, the equilibrium values, the peaks and the relative errors.
+
+    Raises
+    ------
+    ParameterError
+        ``input`` is not an input of the assembly.
     """
     from ...simulation.run import SolverPolicy, simulate
 

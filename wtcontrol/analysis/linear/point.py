@@ -25,7 +25,26 @@ __all__ = [
 
 @dataclass
 class PointAnalysis:
-    """Modes and loop margins at one operating point (see :func:`analyse_point`)."""
+    """Modes and loop margins at one operating point (see :func:`analyse_point`).
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The equilibrium analysed.
+    lin : control.StateSpace
+        The fused system linearised at ``opp`` (:func:`linearize`).
+    modes : list of Mode
+        The modes of ``lin``, slowest first (:func:`modes`).
+    loops : dict of str to Loop
+        The loops opened, by loop name.
+    margins : dict of str to Margins or None
+        The margins of each loop (None for a loop that is not active, :attr:`Loop.active`).
+    ct : dict of str to dict
+        The python-control margins of each active loop (:func:`ct_margins`), empty unless
+        ``cross_check`` was asked of :func:`analyse_point`.
+    blocks : list of control.StateSpace
+        The :func:`linear_blocks` the loops were opened in.
+    """
 
     opp: OperatingPoint
     lin: ct.StateSpace
@@ -38,15 +57,18 @@ class PointAnalysis:
 
     @property
     def worst(self) -> Mode | None:
+        """The least-damped non-neutral mode (:func:`worst_damping`), None if there is none."""
         return worst_damping(self.modes)
 
     @property
     def slowest(self) -> Mode | None:
+        """The non-neutral mode with the largest real part, None if there is none."""
         live = [m for m in self.modes if not m.neutral]
         return max(live, key=lambda m: m.eig.real) if live else None
 
     @property
     def neutral(self) -> Mode | None:
+        """The entry of the neutral modes (:class:`Mode` with ``neutral``), None if none."""
         return next((m for m in self.modes if m.neutral), None)
 
     @property
@@ -55,7 +77,19 @@ class PointAnalysis:
         return all(m.eig.real < 0 for m in self.modes if not m.neutral)
 
     def min_pm(self, names: Iterable[str] | None = None) -> float:
-        """Smallest phase margin [deg] over the active loops ``names`` (default all)."""
+        """Smallest phase margin [deg] over the active loops ``names`` (default all).
+
+        Parameters
+        ----------
+        names : iterable of str, optional
+            Loop names to take the minimum over (default every loop); inactive loops and
+            loops without a gain crossover (phase margin nan) are left out.
+
+        Returns
+        -------
+        float
+            The smallest phase margin [deg]; inf if no loop named has one.
+        """
         vals = [m.pm for n, m in self.margins.items()
                 if m is not None and (names is None or n in names) and not math.isnan(m.pm)]
         return min(vals) if vals else math.inf
@@ -64,8 +98,39 @@ class PointAnalysis:
 def analyse_point(opp: OperatingPoint, loops: Mapping[str, tuple] | None = None, *,
                   omega: np.ndarray | None = None, cross_check: bool = False,
                   **lin_kw) -> PointAnalysis:
-    """Linearise at ``opp``; modes of the closed loop; margins of each loop in ``loops``
-    (default :func:`standard_loops`); with ``cross_check`` also python-control's margins."""
+    """Linear model, modes and loop margins at one operating point.
+
+    Linearises at ``opp`` (:func:`linearize`), takes the modes of the closed loop
+    (:func:`modes`), opens each loop of ``loops`` in the linearised blocks
+    (:func:`open_loop`) and computes the margins of the active ones (:func:`margins`).
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The equilibrium (:func:`operating_point`).
+    loops : dict of str to tuple, optional
+        ``{loop name: (signal, consumers)}`` as :func:`standard_loops` returns it (the
+        default: the standard loops of ``opp.asm``); ``consumers`` None cuts the signal
+        into every block that reads it.
+    omega : ndarray, optional
+        Frequency grid [rad/s] of the margins (default :func:`default_grid`).
+    cross_check : bool
+        Also compute python-control's margins of each active loop (:func:`ct_margins`).
+    **lin_kw
+        ``sides``, ``setpoint_mode`` for :func:`linearize` and :func:`linear_blocks`.
+
+    Returns
+    -------
+    PointAnalysis
+        The linear model, its modes, the loops, their margins (None for an inactive loop)
+        and the blocks.
+
+    Raises
+    ------
+    ParameterError
+        A loop's signal is not produced by a block, or its consumers do not read it
+        (:func:`open_loop`); an unknown ``setpoint_mode``.
+    """
     lin = linearize(opp, **lin_kw)
     ms = modes(lin)
     loops = standard_loops(opp.asm) if loops is None else loops
