@@ -91,7 +91,7 @@ class Mode:
         Returns
         -------
         str
-            E.g. ``"-0.12 +/- 0.8j (zeta 0.15): pitch_x_int 0.61, omega 0.30"``; for the
+            E.g. ``"-0.12 +/- 0.8j (zeta 0.15): pitch_x_int 0.61, rotor_omega 0.30"``; for the
             neutral entry its multiplicity and largest |lambda|.
         """
         parts = ", ".join(f"{k} {v:.2f}" for k, v in self.top())
