@@ -121,10 +121,23 @@ def _evaluator(sys: ct.StateSpace) -> _Response:
 
 
 def freqresp(sys: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
-    """Frequency response of a state-space system at ``omega`` [rad/s]: (ny, nu, nw) complex
-    for MIMO, (nw,) for SISO -- ``control.frequency_response``, which evaluates the state
-    space (Laub's method), not polynomials.  The margins use :class:`_Response`, the same
-    numbers at a twentieth of the cost."""
+    """Frequency response of a state-space system by ``control.frequency_response``.
+
+    python-control evaluates the state space (Laub's method), not polynomials.  The margins
+    use :class:`_Response`, the same numbers at a twentieth of the cost.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        The system.
+    omega : array_like
+        Frequencies [rad/s].
+
+    Returns
+    -------
+    ndarray
+        G(j omega), complex: shape (nw,) for a SISO system, (ny, nu, nw) otherwise.
+    """
     w = np.atleast_1d(np.asarray(omega, dtype=float))
     G = np.asarray(ct.frequency_response(sys, w, squeeze=False).complex)
     if G.shape[0] == 1 and G.shape[1] == 1:
@@ -148,6 +161,37 @@ class Margins:
     * ms = max |S| = 1/min|1 + L|; mt = max |T|.  Frequencies in rad/s.
     * closed_stable: the eigenvalues of the closed loop (neutral ones excluded) lie in the
       open left half plane -- the margins mean what they say only then.
+
+    Parameters
+    ----------
+    gm : float
+        Upper gain margin [-] (inf if none).
+    gm_low : float
+        Lower gain margin [-] (0 if none).
+    w_pc : float
+        Phase-crossover frequency of ``gm`` [rad/s] (nan if none).
+    pm : float
+        Phase margin [deg] (nan without a gain crossover).
+    pm_signed : float
+        The phase margin in python-control's convention [deg], in [-180, 180).
+    w_gc : float
+        Gain-crossover frequency of ``pm`` [rad/s] (nan if none).
+    dm : float
+        Delay margin [s] (inf without a gain crossover).
+    ms : float
+        Peak sensitivity max |S| [-].
+    w_ms : float
+        Frequency of ``ms`` [rad/s].
+    mt : float
+        Peak complementary sensitivity max |T| [-].
+    w_mt : float
+        Frequency of ``mt`` [rad/s].
+    closed_stable : bool
+        The closed loop's non-neutral eigenvalues lie in the open left half plane.
+    gain_crossovers : list of float
+        Every frequency where |L| = 1 [rad/s].
+    phase_crossovers : list of tuple of (float, float)
+        Every ``(frequency [rad/s], |L| [-])`` where L crosses the negative real axis.
     """
 
     gm: float
@@ -167,9 +211,18 @@ class Margins:
 
     @property
     def gm_db(self) -> float:
+        """The upper gain margin in decibels, 20 log10(gm) [dB] (-inf if gm is 0)."""
         return 20 * math.log10(self.gm) if self.gm > 0 else -math.inf
 
     def as_dict(self) -> dict[str, Any]:
+        """The margins as JSON-ready numbers.
+
+        Returns
+        -------
+        dict
+            Every field, with ``gm_db``; infinities as the project's JSON encoder writes
+            them (``"inf"``).
+        """
         d = {k: _jsonable(getattr(self, k)) for k in (
             "gm", "gm_low", "w_pc", "pm", "pm_signed", "w_gc", "dm", "ms", "w_ms", "mt", "w_mt",
             "closed_stable")}
@@ -189,7 +242,20 @@ def _jsonable(v):
 
 
 def default_grid(sys: ct.StateSpace | None = None, n: int = 3000) -> np.ndarray:
-    """Dense log grid [rad/s]: 1e-4 .. 1e3, widened to a decade beyond the system's poles."""
+    """Dense log grid [rad/s]: 1e-4 .. 1e3, widened to a decade beyond the system's poles.
+
+    Parameters
+    ----------
+    sys : control.StateSpace, optional
+        The system whose non-neutral poles (|lambda| > ``NEUTRAL_TOL``) widen the grid.
+    n : int
+        Number of frequencies.
+
+    Returns
+    -------
+    ndarray
+        ``n`` logarithmically spaced frequencies [rad/s].
+    """
     lo, hi = 1e-4, 1e3
     if sys is not None and np.asarray(sys.A).size:
         ev = np.abs(np.linalg.eigvals(np.asarray(sys.A, float)))
@@ -227,8 +293,24 @@ def _gain_crossovers(resp: _Response, w: np.ndarray, g: np.ndarray):
 
 
 def phase_margin(L: ct.StateSpace, omega: np.ndarray | None = None) -> float:
-    """The phase margin [deg] of :func:`margins` alone (nan without a gain crossover): the
-    same grid and refinement, without the gain margins and peaks."""
+    """The phase margin [deg] of :func:`margins` alone (nan without a gain crossover).
+
+    The same grid and refinement, without the gain margins and peaks.
+
+    Parameters
+    ----------
+    L : control.StateSpace
+        SISO loop gain (negative feedback).
+    omega : array_like, optional
+        Frequency grid [rad/s] the crossings are bracketed on (default :func:`default_grid`
+        of ``L``).
+
+    Returns
+    -------
+    float
+        The phase margin [deg], the smallest over the gain crossovers; nan if |L| never
+        crosses 1 on the grid.
+    """
     resp = _Response(L)
     w = _grid(resp) if omega is None else np.asarray(omega, float)
     gcs, pms, _ = _gain_crossovers(resp, w, resp(w)[:, 0, 0])
@@ -244,6 +326,19 @@ def margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> Margins:
     axis) likewise on Im L; the minima of |1 + L| and maxima of |T| refined with a bounded
     scalar search around the best grid point.  The response is the state space's, from its
     Schur form (:class:`_Response`).
+
+    Parameters
+    ----------
+    L : control.StateSpace
+        SISO loop gain (negative feedback, as :func:`open_loop` makes it).
+    omega : array_like, optional
+        Frequency grid [rad/s] (default :func:`default_grid` of ``L``).
+
+    Returns
+    -------
+    Margins
+        Gain, phase and delay margins, peak sensitivities, their frequencies and the
+        closed loop's stability.
     """
     resp = _Response(L)
     w = _grid(resp) if omega is None else np.asarray(omega, float)
@@ -304,12 +399,25 @@ def _peak(fun, w, vals) -> tuple[float, float]:
 
 
 def ct_margins(L: ct.StateSpace, omega: np.ndarray | None = None) -> dict[str, Any]:
-    """python-control's ``stability_margins`` on L, by its polynomial path (``ss``) and by
-    its frequency-response path (``frd`` on a log grid, 800 points by default: its spline
-    evaluation is slow), for cross-checking :func:`margins`.
+    """The margins of python-control's ``stability_margins``, to cross-check :func:`margins`.
 
-    Returns ``{"ss": (gm, pm, sm, wpc, wgc, wms), "frd": (...)}``; errors are reported as
-    strings rather than raised.
+    By its polynomial path (``ss``) and by its frequency-response path (``frd`` on a log
+    grid, 800 points by default: its spline evaluation is slow).
+
+    Parameters
+    ----------
+    L : control.StateSpace
+        SISO loop gain (negative feedback).
+    omega : array_like, optional
+        Frequency grid [rad/s] of the ``frd`` path (default :func:`default_grid` of ``L``
+        with 800 points).
+
+    Returns
+    -------
+    dict
+        ``{"ss": (gm, pm, sm, wpc, wgc, wms), "frd": (...)}``: gain margin [-], phase
+        margin [deg], stability margin [-] and their frequencies [rad/s]; an error of
+        either path is reported as its string rather than raised.
     """
     w = default_grid(L, 800) if omega is None else np.asarray(omega, float)
     out: dict[str, Any] = {}
