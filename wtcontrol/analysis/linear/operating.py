@@ -44,7 +44,13 @@ _EPS = 1e-6  # finite-difference step of python-control's linearize
 
 
 class OperatingPointError(WtcontrolError, RuntimeError):
-    """find_operating_point failed, or landed on another branch than the analytic one."""
+    """The equilibrium search failed, or landed on another branch than the analytic one.
+
+    Raised by :func:`operating_point` (``control.find_operating_point`` did not converge,
+    a neutral mode could not be resolved, or the point moved away from the analytic
+    equilibrium) and by :func:`check_turbine_branch`; the command line exits with
+    ``EXIT_MODEL``.
+    """
 
     exit_code = EXIT_MODEL
 
@@ -53,26 +59,33 @@ class OperatingPointError(WtcontrolError, RuntimeError):
 class OperatingPoint:
     """An equilibrium of an assembly, found and checked.
 
-    Attributes
+    Parameters
     ----------
     asm : Assembly
-    inputs : dict
-        External inputs by name (``{"v": 8.0, "f": 1.0}``).
+        The assembly (:func:`wtcontrol.models.turbine.build_turbine` or another builder).
+    inputs : dict of str to float
+        External inputs by name (``{"v": 8.0, "f": 1.0}``: wind speed [m/s], frequency
+        [pu]).
     x : ndarray
         State vector in ``asm.state_names`` order.
-    params : dict
+    params : dict of str to Any
         The full parameter dict (defaults merged with ``overrides``).
-    overrides : dict
+    overrides : dict of str to Any
         The parameters changed from the assembly's defaults.
-    info : dict
-        The analytic operating point (``omega``, ``beta``, ``P_g``, ``branch``, ...).
+    info : dict of str to Any
+        The analytic operating point (``omega`` [pu], ``beta`` [deg], ``P_g`` [pu],
+        ``branch``, ...).
     neutral : list of dict
-        One entry per neutral mode: the held state, its rule, the dropped equation.
+        One entry per neutral mode: the held state and its value, its rule, the dropped
+        equation.
     residual : float
-        max |dx/dt| over all state equations at ``x`` [state units / s].
-    kinks : dict
+        The largest |dx/dt| over all state equations at ``x`` [state units / s].
+    kinks : dict of str to float
         States on a limit where forward and backward Jacobian columns differ, with the
-        relative difference (python-control's ``linearize`` takes the forward side).
+        relative difference [-] (python-control's ``linearize`` takes the forward side).
+    result : scipy.optimize.OptimizeResult, optional
+        The root finder's result (None for a point not found by
+        :func:`operating_point`).
     """
 
     asm: Any
@@ -93,17 +106,48 @@ class OperatingPoint:
 
     @property
     def branch(self) -> str:
+        """The analytic branch of a turbine (Fig. 3.4: ``"partial load"``, ``"full load"``...).
+
+        Empty if the assembly's operating point names none.
+        """
         return str(self.info.get("branch", ""))
 
     def state(self, name: str) -> float:
+        """The value of one state at this point.
+
+        Parameters
+        ----------
+        name : str
+            A state name of ``asm.state_names`` (``"rotor_omega"``, ``"pitch_x_int"``...).
+
+        Returns
+        -------
+        float
+            The state's value [its unit].
+        """
         return float(self.x[self.asm.state_index(name)])
 
     def signals(self) -> dict[str, float]:
-        """Every named signal of the assembly at this point (compiled output evaluation)."""
+        """Every named signal of the assembly at this point (compiled output evaluation).
+
+        Returns
+        -------
+        dict of str to float
+            The value of each named signal (``omega`` [pu], ``beta`` [deg], ``P_g`` [pu],
+            ...).
+        """
         w = _signals(self.asm, self.x, self.u, self.params)
         return {n: float(w[i]) for i, n in enumerate(self.asm.layout.signal_names) if n}
 
     def label(self) -> str:
+        """A one-line label: the assembly, the inputs, the pitch offset beta0 and the branch.
+
+        Returns
+        -------
+        str
+            E.g. ``"turbine_mppt (v = 8, beta0 = -1 deg; partial load)"`` (beta0 only
+            where the assembly has a pitch offset).
+        """
         ins = ", ".join(f"{k} = {v:g}" for k, v in self.inputs.items())
         b0 = self.params.get("pitch_beta0")
         extra = f", beta0 = {b0:g} deg" if b0 is not None else ""
@@ -147,8 +191,27 @@ def _jacobian(asm, x, u, params, eps=_EPS) -> np.ndarray:
 
 
 def jacobian_sides(asm, x, u, params, tol: float = 1e-3) -> dict[str, float]:
-    """States whose forward and backward Jacobian columns differ (a limit is active exactly
-    at the point): ``{state: relative difference}``."""
+    """States whose forward and backward Jacobian columns differ (a limit active at the point).
+
+    Parameters
+    ----------
+    asm : Assembly
+        The assembly.
+    x : array_like
+        State vector in ``asm.state_names`` order.
+    u : array_like
+        Input vector in ``asm.inputs`` order.
+    params : dict of str to Any
+        The full parameter dict.
+    tol : float
+        Relative difference [-] of a Jacobian entry above which its column counts as a kink
+        (entries differing by at most 1e-7 absolute are ignored).
+
+    Returns
+    -------
+    dict of str to float
+        ``{state: largest relative difference [-]}`` of the states with a kink.
+    """
     p = asm.layout.pack_params(params)
     Jf = _fd(asm, x, u, p, eps=_EPS)
     Jb = _fd(asm, x, u, p, eps=-_EPS)
@@ -203,11 +266,23 @@ def operating_point(asm, inputs: Mapping[str, float], params: Mapping[str, Any] 
         Raise :class:`OperatingPointError` if the solver fails or the branch differs from
         the analytic one (:func:`check_turbine_branch` for turbines).
     tol : float
-        Largest accepted residual max |dx/dt|.
+        Largest accepted residual max |dx/dt| [state units / s].
+    root_method : str
+        The root finder of ``scipy.optimize.root`` that ``control.find_operating_point``
+        uses (``"hybr"``, ``"lm"``...).
 
     Returns
     -------
     OperatingPoint
+        The equilibrium, its neutral modes, residual and kinks (:func:`jacobian_sides`).
+
+    Raises
+    ------
+    ParameterError
+        An input missing or unknown, or an unknown parameter override.
+    OperatingPointError
+        A neutral mode cannot be resolved; with ``check``, the solver failed, the residual
+        exceeds ``tol``, or the point is off the analytic branch or equilibrium.
 
     Notes
     -----
@@ -290,10 +365,26 @@ def _state_deviation(asm, x, x0) -> float:
 
 
 def check_turbine_branch(opp: OperatingPoint, tol: float = 1e-6) -> None:
-    """Raise :class:`OperatingPointError` unless the found turbine point lies on the analytic
-    branch (Fig. 3.4): partial load omega_min < omega < omega_max and beta = max(beta0,
-    beta_min); speed limit omega = omega_max, P_g < p_max; full load P_g = p_max, omega >=
-    omega_max, beta above the offset; minimum speed omega = omega_min."""
+    """Check that a turbine's found operating point lies on the analytic branch (Fig. 3.4).
+
+    Partial load: omega_min < omega < omega_max, beta = max(beta0, beta_min) and P_g <
+    p_max; speed limit: omega = omega_max, the same beta, P_g < p_max; full load: P_g =
+    p_max, omega >= omega_max, beta above the offset; minimum speed: omega = omega_min, the
+    same beta.  The found omega, beta and P_g must also match the analytic ones within
+    1e-6 in sum.
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        A turbine's operating point (its ``info`` the analytic one).
+    tol : float
+        Tolerance of each branch condition [the signal's unit: pu, deg].
+
+    Raises
+    ------
+    OperatingPointError
+        The branch is unknown, or the point is not on it.
+    """
     p = opp.params
     s = opp.signals()
     omega, beta, p_g = s["omega"], s["beta"], s["P_g"]
