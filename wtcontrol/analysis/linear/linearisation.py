@@ -55,6 +55,8 @@ def linearize(opp: OperatingPoint, *, path: str = "fused",
 
     Parameters
     ----------
+    opp : OperatingPoint
+        The equilibrium (:func:`operating_point`).
     path : {"fused", "interconnect"}
         Linearise ``asm.fused_nlsys`` (default, cheap) or python-control's ``asm.ios``.
     sides : dict, optional
@@ -67,7 +69,13 @@ def linearize(opp: OperatingPoint, *, path: str = "fused",
 
     Returns
     -------
-    control.StateSpace with the assembly's state, input and output names.
+    control.StateSpace
+        The linear model, with the assembly's state, input and output names.
+
+    Raises
+    ------
+    ParameterError
+        An unknown ``path`` or ``setpoint_mode``.
     """
     asm = opp.asm
     if path == "fused":
@@ -135,6 +143,27 @@ def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None
     python-control's step: the same quotients as ``control.linearize`` of the block.
     ``sides`` and ``setpoint_mode`` as in :func:`linearize` (state names with the block
     prefix).
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The equilibrium (:func:`operating_point`).
+    sides : dict of str to int, optional
+        ``{state: -1}`` takes backward differences in that state's column (state names with
+        the block prefix, ``"pitch_x_int"``); default forward.
+    setpoint_mode : {"surface", "track", "hold"}
+        The set point's gate, as in :func:`linearize`.
+
+    Returns
+    -------
+    list of control.StateSpace
+        One linear system per block, in the assembly's block order, named after the block,
+        its states ``<block>_<state>``, its inputs and outputs the signal names.
+
+    Raises
+    ------
+    ParameterError
+        An unknown ``setpoint_mode``.
     """
     return [b.ss() for b in _linear_blocks(opp, sides=sides, setpoint_mode=setpoint_mode)]
 
@@ -243,8 +272,28 @@ def _connect(blocks, inputs: Sequence[str], outputs: Sequence[str],
 
 
 def closed_loop(opp: OperatingPoint, **kw) -> ct.StateSpace:
-    """The linear blocks reconnected by name (:func:`_connect`, as the loops are; equals
-    :func:`linearize`: a check)."""
+    """The linear blocks reconnected by name: equal to :func:`linearize` (a check).
+
+    The blocks of :func:`linear_blocks` connected by :func:`_connect`, as the loops are.
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The equilibrium (:func:`operating_point`).
+    **kw
+        ``sides``, ``setpoint_mode`` for :func:`linear_blocks`.
+
+    Returns
+    -------
+    control.StateSpace
+        From the assembly's inputs to its outputs, its states the blocks' (named
+        ``<block>_<state>``).
+
+    Raises
+    ------
+    ParameterError
+        An unknown ``setpoint_mode``.
+    """
     asm = opp.asm
     blocks = linear_blocks(opp, **kw)
     A, B, C, D = _connect(blocks, asm.inputs, asm.outputs)
@@ -259,8 +308,21 @@ class Loop:
 
     ``L`` is the loop gain with negative-feedback sign (input ``<signal>_brk``, the signal as
     its consumers receive it; output ``<signal>``, as its producer makes it); ``S`` and ``T``
-    the sensitivity and complementary sensitivity as state-space systems (made on first
+    the sensitivity and complementary sensitivity as state-space systems (made on each
     use).
+
+    Parameters
+    ----------
+    name : str
+        The loop's name (``"speed"``, ``"pitch"``, ``"freg f"``...: :func:`standard_loops`).
+    signal : str
+        The signal the loop is opened at.
+    consumers : list of str
+        The blocks whose input ``signal`` is cut.
+    producer : str
+        The block that produces ``signal``.
+    L : control.StateSpace
+        The loop gain, SISO, negative-feedback sign.
     """
 
     name: str
@@ -287,9 +349,11 @@ class Loop:
 
     @property
     def active(self) -> bool:
-        """False if the loop gain is numerically zero over 1e-3-1e2 rad/s (e.g. the pitch
-        sitting on its limit, or the power reference on its ceiling): max |L| <=
-        :data:`INACTIVE_GAIN`."""
+        """False if the loop gain is numerically zero over 1e-3 .. 1e2 rad/s.
+
+        E.g. the pitch sitting on its limit, or the power reference on its ceiling: max |L|
+        over 11 log-spaced frequencies <= :data:`INACTIVE_GAIN`.
+        """
         g = _evaluator(self.L)(np.logspace(-3, 2, 11))
         return bool(np.max(np.abs(g)) > INACTIVE_GAIN)
 
@@ -306,22 +370,37 @@ def open_loop(opp: OperatingPoint, signal: str, consumers: Iterable[str] | None 
               name: str | None = None, blocks: list | None = None, **kw) -> Loop:
     """Open the loop at ``signal`` and return its loop gain L, S and T.
 
+    The chosen consumers read ``<signal>_brk`` instead of ``signal``; the blocks are
+    connected by :func:`_connect` (numpy, exact; python-control's ``interconnect`` gives
+    the same system by numerical linearisation, ~20 ms a loop -- a test compares them).
+
     Parameters
     ----------
+    opp : OperatingPoint
+        The equilibrium (:func:`operating_point`).
     signal : str
         A signal produced by a block of the assembly (``"P_ref"``, ``"beta"``, ``"f"``,
         ``"P_aux"``...).
     consumers : list of block names, optional
         The blocks whose input ``signal`` is cut (default: all consumers).  E.g. the
         frequency into the regulator only (``["freg"]``), not into the hydro governors.
+    name : str, optional
+        The loop's name (default ``signal``; the loop gain is named ``L_<signal>`` then).
     blocks : list, optional
         Precomputed :func:`linear_blocks` (saves re-linearising for several loops).
     **kw
-        ``sides``, ``setpoint_mode`` for :func:`linear_blocks`.
+        ``sides``, ``setpoint_mode`` for :func:`linear_blocks` (unused with ``blocks``).
 
-    The chosen consumers read ``<signal>_brk`` instead of ``signal``; the blocks are
-    connected by :func:`_connect` (numpy, exact; python-control's ``interconnect`` gives
-    the same system by numerical linearisation, ~20 ms a loop -- a test compares them).
+    Returns
+    -------
+    Loop
+        The loop, its loop gain L from ``<signal>_brk`` to ``signal`` (S and T from it).
+
+    Raises
+    ------
+    ParameterError
+        ``signal`` is an external input or no block's output, or a consumer named does not
+        read it (or none does).
     """
     asm = opp.asm
     if signal not in asm.layout.sig_index or signal in asm.inputs:
@@ -353,7 +432,19 @@ def standard_loops(asm) -> dict[str, tuple[str, list[str] | None]]:
     regulator (only where the frequency is produced by the model, i.e. on the island),
     P-reg/c-reg at the power measurement P_g into the regulator and the set point; on the
     island, the frequency loop opened at f for every consumer (hydro governors and
-    regulator) and the hydro loop (f into the governors only).
+    regulator) and the hydro loop (f into the governors only).  A user's regulator
+    (:func:`wtcontrol.user_regulator`) is opened at each signal it reads that a block makes.
+
+    Parameters
+    ----------
+    asm : Assembly
+        The assembly (a turbine, a farm or the island).
+
+    Returns
+    -------
+    dict of str to tuple of (str, list of str or None)
+        ``{loop name: (signal, consumers)}``, for :func:`open_loop` (consumers None: every
+        block that reads the signal).
     """
     names = [b.name for b in asm.blocks]
     sig = asm.layout.sig_index
