@@ -1,9 +1,10 @@
 """numpydoc's validation of the docstrings of the upper layers' public API.
 
-Walks the modules of the analysis layer's metrics, deloading, calibration and uncertainty,
-the grid-code prequalification (:mod:`wtcontrol.gridcode`), the studies, the plotting,
-report, testing and diagram modules and the command line, and validates every public
-function and class (a name in the module's ``__all__``, or, in a module without one, a
+Walks the modules of the analysis layer's metrics, deloading, calibration, uncertainty and
+linear analysis (:mod:`wtcontrol.analysis.linear`: operating points, linearisation, margins,
+modes, comparisons), the grid-code prequalification (:mod:`wtcontrol.gridcode`), the
+studies, the plotting, report, testing and diagram modules and the command line, and
+validates every public function and class (a name in the module's ``__all__``, or, in a module without one, a
 function or class defined at module level whose name has no leading underscore) and the
 public methods and properties those classes define themselves, with the checks of
 ``tests/test_docstrings.py`` (:data:`CHECKS`).  An Examples section (EX01) is required only
@@ -26,13 +27,14 @@ from test_docstrings import CHECKS, MEMBER_EXEMPT  # noqa: E402  (tests/ is on s
 import wtcontrol  # noqa: E402
 
 #: the modules walked (a package stands for itself and every module under it); the
-#: modules left out are another walk's (the lower layers, the linearisation) or are
-#: named in :data:`SKIPPED_MODULES`
+#: modules left out are another walk's (the lower layers) or are named in
+#: :data:`SKIPPED_MODULES`
 PACKAGES = (
     "wtcontrol.analysis.metrics",
     "wtcontrol.analysis.deload",
     "wtcontrol.analysis.calibration",
     "wtcontrol.analysis.uncertainty",
+    "wtcontrol.analysis.linear",
     "wtcontrol.gridcode",
     "wtcontrol.studies",
     "wtcontrol.plotting",
@@ -119,12 +121,16 @@ def test_the_walk_finds_the_public_api():
     paths = {p for p, _ in OBJECTS}
     assert {"wtcontrol.gridcode.farm.Farm", "wtcontrol.gridcode.qualify.qualify",
             "wtcontrol.analysis.metrics.summary", "wtcontrol.cli.main",
-            "wtcontrol.report.write_report", "wtcontrol.diagrams.output.write_all"} <= paths
+            "wtcontrol.report.write_report", "wtcontrol.diagrams.output.write_all",
+            "wtcontrol.analysis.linear.operating.operating_point",
+            "wtcontrol.analysis.linear.response.margins",
+            "wtcontrol.analysis.linear.point.analyse_point"} <= paths
     assert not any(p.startswith(("wtcontrol.studies.stability.",
                                  "wtcontrol.studies.ch7_black_start.")) for p in paths)
     assert not any(p.rsplit(".", 1)[-1].startswith("_") for p in paths)
     assert len(OBJECTS) >= 150
     assert "wtcontrol.gridcode.farm.Farm.respond" in MEMBERS
+    assert "wtcontrol.analysis.linear.point.PointAnalysis.min_pm" in MEMBERS
 
 
 @pytest.mark.parametrize(("path", "obj"), OBJECTS, ids=[p for p, _ in OBJECTS])
