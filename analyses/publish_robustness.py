@@ -6,7 +6,7 @@
 ``DIR`` is the ``--out`` folder of a finished ``wtcontrol robustness`` run with the full
 settings (``wtcontrol.studies.robustness.FULL``); ``--commit`` the commit of the code that
 ran it (its source fingerprint is in the summary's ``provenance``).  The summary is copied
-with a ``publication`` record (command, commit, date, machine, workers, wall time, note) and
+with a ``publication`` record (command, commit, machine, workers, wall time, note) and
 without the local path of its runs.  ``wtcontrol reproduce`` reports the published map
 first (:func:`wtcontrol.studies.robustness.published`), saying whether the installed code
 is the one that made it.  Refuses (exit 2) a summary that is not a full map or has failed
@@ -16,7 +16,6 @@ runs.
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import json
 import sys
 from pathlib import Path
@@ -61,7 +60,7 @@ def publish(src: Path, commit: str, workers: int, machine: str, note: str = "",
     s["runs"] = None
     s["publication"] = {
         "command": f"wtcontrol robustness --out DIR --workers {workers}",
-        "commit": commit, "date": _dt.date.today().isoformat(), "machine": machine,
+        "commit": commit, "machine": machine,
         "workers": int(workers), "wall_s": float(s["wall_s"]), "note": note,
     }
     with atomic_path(target) as tmp:  # compact: package data

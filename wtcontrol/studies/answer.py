@@ -199,8 +199,9 @@ def answer(stats: dict[str, Any] | None, rmap: dict[str, Any] | None,
         full, published and current), ``n_series`` and ``providers``.
     """
     used_map = (rmap or {}).get("published_full") or rmap
-    pairs = {(reg, s["beta0"]) for case in CASES for crit in ANSWER_CRITERIA for reg in REGS
-             for s in [_from_statistics(stats, crit, reg, case)] if s.get("met")}
+    found = {(case, crit, reg): _from_statistics(stats, crit, reg, case)
+             for case in CASES for crit in ANSWER_CRITERIA for reg in REGS}
+    pairs = {(k[2], s["beta0"]) for k, s in found.items() if s.get("met")}
     for p in _providers():
         pre = getattr(p, "prefetch", None)
         if callable(pre) and pairs:
@@ -209,7 +210,7 @@ def answer(stats: dict[str, Any] | None, rmap: dict[str, Any] | None,
     for case in CASES:
         for crit in ANSWER_CRITERIA:
             for reg in REGS:
-                s = _from_statistics(stats, crit, reg, case)
+                s = found[(case, crit, reg)]
                 # the map scans the offset in the 22 % island only
                 m = _from_map(used_map, crit, reg) if case == "22%" else {"available": False}
                 cap = capacity(reg, s.get("beta0"), case) if s.get("met") else None

@@ -871,7 +871,7 @@ def published() -> dict[str, Any] | None:
     """The full map published with wtcontrol (``wtcontrol/data/robustness_full.json``).
 
     The summary of a ``wtcontrol robustness`` run with :data:`FULL` settings, with a
-    ``publication`` record (the commit that made it, date, machine, workers, wall time).  The
+    ``publication`` record (the commit that made it, machine, workers, wall time).  The
     map was made by the code at that commit; its ``provenance.fingerprint`` says whether the
     installed code is the same (:func:`published_is_current`).
 
@@ -1077,7 +1077,7 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int 
         if not published_is_current(res):
             L += [other_code_warning(res), ""]
         L += [f"*The full map published with wtcontrol (`wtcontrol/data/{PUBLISHED_NAME}`): "
-             f"made by `{pb['command']}` at commit {pb['commit']} on {pb['date']}, "
+             f"made by `{pb['command']}` at commit {pb['commit']}, "
              f"{pb['machine']}, {pb['workers']} workers, in **{pb['wall_s'] / 3600:.2f} h** "
              f"of wall time; {cur}.*"
              + (f"  {pb['note']}" if pb.get("note") else ""), ""]
