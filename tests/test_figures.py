@@ -79,9 +79,9 @@ def test_torque_speed_operating_points_are_distinct_and_zoomed():
 def freg_point():
     from wtcontrol.analysis import linear as wl
 
-    asms = {"f-reg": st._islands()["f-reg"]}
+    asms = {"f-reg": st.islands()["f-reg"]}
     asm = asms["f-reg"]
-    opp = wl.operating_point(asm, st._inputs(asm, 13.0), {"pitch_beta0": 3.3})
+    opp = wl.operating_point(asm, st.operating_inputs(asm, 13.0), {"pitch_beta0": 3.3})
     return asms, {("f-reg", 13.0, 3.3): wl.analyse_point(opp, cross_check=False)}
 
 

@@ -486,20 +486,20 @@ def test_stability_worker_tasks_equal_this_process(tmp_path):
     from wtcontrol.runtime.workers import process_pool
     from wtcontrol.studies import stability
 
-    asm = stability._islands()["f-reg"]
+    asm = stability.islands()["f-reg"]
     k = float(asm.params["reg_k_fp"])
-    assert stability._prm_key(asm, {"reg_k_fp": k}) == ()
-    assert stability._prm_key(asm, {"reg_k_fp": 0.0}) == (("reg_k_fp", 0.0),)
+    assert stability.override_key(asm, {"reg_k_fp": k}) == ()
+    assert stability.override_key(asm, {"reg_k_fp": 0.0}) == (("reg_k_fp", 0.0),)
     prm = {"reg_k_fp": 0.5 * k}
     with process_pool(1) as pool:
-        rows = pool.submit(stability._rows_task, "f-reg", "f-reg", [(11.0, 3.3)], False)
-        job = pool.submit(stability._job_task, "f-reg", "22%", prm, [(11.0, 3.3)], 20.0)
+        rows = pool.submit(stability.rows_task, "f-reg", "f-reg", [(11.0, 3.3)], False)
+        job = pool.submit(stability.job_task, "f-reg", "22%", prm, [(11.0, 3.3)], 20.0)
         (row, dis, summ), _ = rows.result()[0][0], rows.result()[1]
         jres, _ = job.result()
-    here = stability._row(asm, "f-reg", 11.0, 3.3, False, False)
+    here = stability.grid_row(asm, "f-reg", 11.0, 3.3, False, False)
     assert row == here[0] and summ == here[2] and dis == []
-    assert jres["points"][(11.0, 3.3)] == stability._point_summary(asm, prm, 11.0, 3.3)
-    assert jres["fstd"] == stability._fstd(asm, prm, 20.0)
+    assert jres["points"][(11.0, 3.3)] == stability.point_summary(asm, prm, 11.0, 3.3)
+    assert jres["fstd"] == stability.frequency_stats(asm, prm, 20.0)
 
 
 def test_loops_cut_by_a_limit_are_not_active(island_freg):
