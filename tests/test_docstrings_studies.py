@@ -44,9 +44,7 @@ PACKAGES = (
     "wtcontrol.cli",
 )
 #: modules under :data:`PACKAGES` validated elsewhere (being restructured)
-SKIPPED_MODULES = frozenset({
-    "wtcontrol.studies.stability",
-})
+SKIPPED_MODULES: frozenset[str] = frozenset()
 
 
 def modules() -> list[str]:
@@ -124,7 +122,10 @@ def test_the_walk_finds_the_public_api():
             "wtcontrol.analysis.linear.operating.operating_point",
             "wtcontrol.analysis.linear.response.margins",
             "wtcontrol.analysis.linear.point.analyse_point"} <= paths
-    assert not any(p.startswith("wtcontrol.studies.stability.") for p in paths)
+    assert {"wtcontrol.studies.stability.main",
+            "wtcontrol.studies.stability.compute.rows_task",
+            "wtcontrol.studies.stability.figures.bode_figure",
+            "wtcontrol.studies.stability.report.report_section"} <= paths
     assert "wtcontrol.studies.ch7_black_start.main" in paths
     assert not any(p.rsplit(".", 1)[-1].startswith("_") for p in paths)
     assert len(OBJECTS) >= 150
