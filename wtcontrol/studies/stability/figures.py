@@ -39,8 +39,8 @@ _SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u207
 
 
 def _decade_label(x: float, pos=None) -> str:
-    """A log axis's major tick label as plain text, 10⁻³ (matplotlib's default is mathtext:
-    its parser costs ~0.3 s to build in each process and a few ms a label)."""
+    """A log axis's major tick label as plain text, 10⁻³ (matplotlib's default is mathtext,
+    whose parser is built in each process and run for each label)."""
     if not x > 0:
         return ""
     e = math.log10(x)
@@ -140,7 +140,7 @@ def bode_figure(keep: dict, reg: str, points, title: str):
 
     plt = _plt()
     # a fixed layout (inches), not matplotlib's constrained one: laying out 9 log axes
-    # measures every tick label several times, ~3/4 of the figure's cost
+    # measures every tick label several times, most of the figure's cost
     width, height = 4.4 * len(points) + 2.7, 8.2
     fig, axes = plt.subplots(3, len(points), figsize=(width, height), sharex=True,
                              squeeze=False)
@@ -187,7 +187,7 @@ def bode_figure(keep: dict, reg: str, points, title: str):
             ax.grid(alpha=0.3, which="major")
     # minor ticks at 2 and 5 of each frequency decade, none on the magnitude axes (up to 14
     # decades): matplotlib builds every tick as artists, and the default eight per decade
-    # made up half of the figure's cost and ~1/4 of the report's CPU
+    # would be a large share of the figure's cost
     axes[0, 0].xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
     for ax in (*axes[0, :], *axes[2, :]):
         ax.yaxis.set_minor_locator(NullLocator())
@@ -257,8 +257,8 @@ def locus_figure(asm, key: str, point, gains, chosen: float, ref_gain: float | N
     opp = wl.operating_point(asm, operating_inputs(asm, point[0]), {"pitch_beta0": point[1]})
     ev = wl.gain_locus(opp, key, gains)
     mark = wl.gain_locus(opp, key, [chosen])[0]
-    # a fixed layout (the constrained one measured the tick labels several times: ~40 % of
-    # the figure's cost); the colour bar takes its share of the axes' width
+    # a fixed layout (the constrained one measures the tick labels several times); the
+    # colour bar takes its share of the axes' width
     fig, ax = plt.subplots(figsize=(6.4, 5.4))
     fig.subplots_adjust(left=0.11, right=0.86, bottom=0.15, top=0.93)
     # one collection for every branch (the same points and colours as one per branch)
