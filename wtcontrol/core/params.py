@@ -604,7 +604,7 @@ class SpeedParams(ParamSet):
         0.6, "pu", "chosen: minimum speed; eq. 3.4 gives 0.42 pu at zero power, the thesis's "
         "Fig. 5.2 shows a constant minimum reference at low wind (Sec. 5.2)", 0.1, 1.0)
     omega_max: float = param(1.0, "pu", "thesis Sec. 3.6: reference limited to 1.0 pu", 0.5, 1.5)
-    kp: float = param(8.0, "pu/pu", "chosen (wtcontrol/studies/stability.py): torque PI on the speed "
+    kp: float = param(8.0, "pu/pu", "chosen (wtcontrol.studies.stability): torque PI on the speed "
                       "error; P_g -> omega_ref -> kp also closes a fast power-curve loop "
                       "(~30 rad/s) whose phase margin was 38-43 deg with kp = 10, t_filter = "
                       "0.1; kp = 8 with t_filter = 0.2 gives >= 47 deg and damping >= 0.40 "
@@ -613,7 +613,7 @@ class SpeedParams(ParamSet):
     ki: float = param(4.0, "pu/(pu s)", "chosen: keeps the overspeed in the normal wind "
                       "below 0.3 %, so the MPPT pitch stays at 0 as in Fig. 6.9 (ki = 1 "
                       "let the pitch reach 2 deg)", 0.0, 1000.0)
-    t_filter: float = param(0.2, "s", "chosen (wtcontrol/studies/stability.py): power-order low-pass "
+    t_filter: float = param(0.2, "s", "chosen (wtcontrol.studies.stability): power-order low-pass "
                             "of Fig. 3.3; 0.2 s lifts the power-curve loop's phase margin "
                             "above 45 deg (see kp); overspeed in the normal wind 0.30 %, MPPT "
                             "pitch still 0", 1e-3, 10.0)
@@ -673,12 +673,12 @@ class PitchParams(ParamSet):
 
     prefix: ClassVar[str] = "pitch"
 
-    kp: float = param(130.0, "deg/pu", "chosen (wtcontrol/studies/stability.py): 1.3 deg per 1 % "
+    kp: float = param(130.0, "deg/pu", "chosen (wtcontrol.studies.stability): 1.3 deg per 1 % "
                       "overspeed; stiffer than 100 so that the pitch-side f-reg keeps damping "
                       ">= 0.3 at the speed limit with beta0 = 6 deg; full-load pitch-loop phase "
                       "margin >= 50 deg at 13-16 m/s; MPPT pitch still 0 in the normal wind "
                       "(Fig. 6.9; 140 lifts it to 0.05 deg)", 0.0, 1e4)
-    ki: float = param(16.0, "deg/(pu s)", "chosen (wtcontrol/studies/stability.py): integral time "
+    ki: float = param(16.0, "deg/(pu s)", "chosen (wtcontrol.studies.stability): integral time "
                       "Kp/Ki = 8 s; less integral phase lag at the ~1 rad/s island mode than "
                       "5 s (ki 20)", 0.0, 1e4)
     beta0: float = param(-1.0, "deg", "thesis Sec. 3.7: default offset -1 deg; deloading "
@@ -747,27 +747,27 @@ class RegulatorParams(ParamSet):
 
     prefix: ClassVar[str] = "reg"
 
-    k_fs: float = param(4.0, "pu/pu", "chosen (wtcontrol/studies/stability.py): speed-side droop, 4 % "
+    k_fs: float = param(4.0, "pu/pu", "chosen (wtcontrol.studies.stability): speed-side droop, 4 % "
                         "of rating per 1 % frequency deviation (cf. eq. 2.3); the speed PI "
                         "cancels it at low frequency, so it acts as synthetic inertia and "
                         "lowers the damping of the island governor mode at the speed limit "
                         "(worst damping over the 22 % grid 0.22 with 8, 0.31 with 4); below "
                         "~3 the pitch-side mode at 11 m/s, beta0 = 6 deg loses damping (0.27 "
                         "with 2)", 0.0, 1e3)
-    k_fp: float = param(250.0, "deg/pu", "chosen (wtcontrol/studies/stability.py): pitch-side droop, "
+    k_fp: float = param(250.0, "deg/pu", "chosen (wtcontrol.studies.stability): pitch-side droop, "
                         "2.5 deg per 1 % frequency; with pitch PI 130/16 and t_fm 0.05 the "
                         "worst damping over the 22 % island grid (6-16 m/s x beta0 -1/0/3.3/6 "
                         "deg) is 0.31 and the phase margins >= 45 deg (500 gave 0.11: 11 m/s, "
                         "beta0 6 deg, large dP/dbeta); std f in the normal wind at 3.3 deg "
                         "188 mHz (176 mHz at 500); Ch. 7 black start: f rise 1.0 Hz (5.6 "
                         "without f-reg)", 0.0, 1e5)
-    k_ps: float = param(0.3, "pu/pu", "chosen (wtcontrol/studies/stability.py): speed-side P-reg gain; "
+    k_ps: float = param(0.3, "pu/pu", "chosen (wtcontrol.studies.stability): speed-side P-reg gain; "
                         "larger, it fights the speed PI at the speed limit with the pitch on "
                         "its limit (P-reg worst damping 0.38 at 0.3, 0.18 at 2.4, 0.25 at 0; "
                         "c-reg 0.30 at 0.3, 0.29 at 0.5). Checked on the nonlinear island ("
                         "reference series, beta0 3.3/6 deg, new falling-side set point): "
                         "0.15-1.2 change std f by < 3 % with k_pp = 45", 0.0, 1e3)
-    k_pp: float = param(45.0, "deg/pu", "chosen (wtcontrol/studies/stability.py): pitch-side P-reg "
+    k_pp: float = param(45.0, "deg/pu", "chosen (wtcontrol.studies.stability): pitch-side P-reg "
                         "gain, 4.5 deg per 0.1 pu excess power; worst damping 0.38 and phase "
                         "margins >= 48 deg at 45 (0.30 / 41 deg at 60, 0.19 at 90); std f in "
                         "the normal wind 185 mHz (190 at 22.5, 209 without). Kept after a check on the "
@@ -781,7 +781,7 @@ class RegulatorParams(ParamSet):
                         "45) exactly where the linearisations (surface, track, hold alike) give "
                         "a worst damping below 0.2 (0.04-0.19; >= 0.28 where it does not hunt)",
                         0.0, 1e5)
-    t_fm: float = param(0.05, "s", "chosen: frequency-measurement lag (wtcontrol/studies/stability.py:"
+    t_fm: float = param(0.05, "s", "chosen: frequency-measurement lag (wtcontrol.studies.stability:"
                         " 0.1 s costs 0.02 of damping and 3 deg of phase margin on the pitch-"
                         "side f-reg loop)", 1e-3, 5.0)
     pitch_on: float = param(1.0, "-", "Sec. 6.6 switch: 1 regulated pitch controller, 0 not",
