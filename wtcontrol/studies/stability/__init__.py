@@ -2,7 +2,7 @@
 
 For the island of Sec. 6.1 (22 % wind; the 36 % case of Sec. 6.5 as a check) with the wind
 farm under MPPT, f-reg, P-reg and c-reg, over wind speed (partial load 6, 8 m/s; speed limit
-9.6, 11 m/s; full load 13, 16 m/s) and pitch offset (0, 3.3, 6.0 deg, Sec. 6.3):
+9.6, 11 m/s; full load 13, 16 m/s) and pitch offset (-1, 0, 3.3, 6.0 deg, Sec. 6.3):
 
 * operating points by ``control.find_operating_point`` from the analytic point, branch
   checked, neutral modes and limit kinks reported (:mod:`wtcontrol.analysis.linear`);
