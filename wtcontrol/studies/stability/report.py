@@ -86,7 +86,7 @@ def markdown_report(res: dict[str, Any]) -> str:
     L.append(f"{provenance_line()}{' — quick mode' if res['quick'] else ''}. "
              "Island of Sec. 6.1 (22 % wind), wind farm under each regulator; the loops "
              "are opened at a named signal of the linearised blocks (see "
-             "`wtcontrol/analysis/linear.py`).\n")
+             "`wtcontrol.analysis.linear`).\n")
     t = res["tuning"]
     L.append("## Tuned gains\n")
     L.append(f"Targets: phase margin ≥ {TARGETS['pm_deg']:g}° on the speed, pitch and "
