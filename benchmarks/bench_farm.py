@@ -4,9 +4,9 @@
 seed: each turbine its own rotor-effective wind, :func:`wtcontrol.models.wind.turbine_winds`) for
 1, 5, 20 and 50 individual turbines, with the aggregated farm (the thesis's, fed the same
 field's farm mean) as the baseline in the same run.  Prints, per row: states, right-hand
-side evaluations and steps of the compiled default integrator (BS23; DP5 for 10 or more
-individual turbines), wall time of ``simulate`` (median of
-repeats, kernels compiled and the field cached beforehand), the ratio to real time, the cost
+side evaluations and steps of the compiled default integrator (BS23), wall time of
+``simulate`` (median of repeats, kernels compiled and the field cached beforehand), the
+ratio to real time, the cost
 per right-hand side evaluation and per state and evaluation (on the process's CPU time,
 which a loaded machine disturbs less than the wall time), and the goal line (the
 20-turbine farm at >= 2000x real time).
@@ -25,7 +25,6 @@ from _timing import timed
 from wtcontrol.models.island import build_island, island_inputs
 from wtcontrol.models.wind import REFERENCE_SEEDS, turbine_winds
 from wtcontrol.simulation import simulate
-from wtcontrol.simulation.run import DP5_FROM_TURBINES
 
 T_END = 600.0
 GOAL_X_REAL_TIME = 2000.0  # the performance goal: 20-turbine individual farm, 600 s
@@ -74,8 +73,8 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> li
 
 def _print(rows, regulator):
     print(f"600-s island (22 %), {regulator}, normal wind (coherent field, seed "
-          f"{REFERENCE_SEEDS['normal']}), fast path (its default compiled integrator: BS23, "
-          f"DP5 from {DP5_FROM_TURBINES} individual turbines), median wall time")
+          f"{REFERENCE_SEEDS['normal']}), fast path (its default compiled integrator), median "
+          "wall time")
     hdr = (f"{'farm':22s} {'n':>3s} {'states':>6s} {'method':>6s} {'nfev':>7s} {'steps':>6s} "
            f"{'wall [s]':>9s} "
            f"{'x real':>8s} {'cpu [s]':>8s} {'x real (cpu)':>12s} {'us/rhs':>7s} "

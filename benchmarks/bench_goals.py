@@ -34,8 +34,8 @@ Rows:
    for them.
 8. ``farm20``: the island with 20 individual turbines, 600 s on the fast path, each turbine
    driven by its own rotor-effective wind of the coherent field, with the default
-   integrator (DP5 from 10 individual turbines, SolverPolicy); the baselines are the
-   aggregated farm on the same field's mean, and the other compiled explicit pair (BS23).
+   integrator (BS23, SolverPolicy); the baselines are the aggregated farm on the same
+   field's mean, and the other compiled explicit pair (DP5).
    Goal: >= 20 000x real time (5 900x before).
 9. ``dask``: ``--dask-cases`` island cases (``bench_sweep.py``'s) on a Dask cluster whose
    scheduler and workers are processes of their own over TCP (``benchmarks/_cluster.py``:

@@ -294,21 +294,20 @@ def test_policy_checks():
 
 
 def test_auto_method_for_individual_farms():
-    """"auto" runs DP5 on individual farms of DP5_FROM_TURBINES or more turbines (their
-    steps are held by accuracy), BS23 otherwise; an explicit method is kept."""
+    """"auto" runs BS23 on individual farms of any size as on the aggregated farm (with its
+    steps ending on the input samples it takes fewer evaluations than DP5 there, nearer the
+    reference: benchmarks/README.md); an explicit method is kept."""
     from types import SimpleNamespace
-
-    from wtcontrol.simulation.run import DP5_FROM_TURBINES
 
     def farm(n):
         return SimpleNamespace(meta={"farm": "individual", "n_turbines": n})
 
     aggregated = SimpleNamespace(meta={"farm": "aggregated", "n_turbines": 20})
-    assert SolverPolicy().method_for("fast", farm(DP5_FROM_TURBINES)) == "DP5"
-    assert SolverPolicy().method_for("fast", farm(DP5_FROM_TURBINES - 1)) == "BS23"
+    for n in (1, 20, 200):
+        assert SolverPolicy().method_for("fast", farm(n)) == "BS23"
     assert SolverPolicy().method_for("fast", aggregated) == "BS23"
     assert SolverPolicy().method_for("interconnect", farm(50)) == "LSODA"
-    assert SolverPolicy(method="BS23").method_for("fast", farm(50)) == "BS23"
+    assert SolverPolicy(method="DP5").method_for("fast", farm(50)) == "DP5"
 
 
 def test_python_jacobian_equals_the_compiled_one(isl):

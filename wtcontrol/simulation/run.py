@@ -50,11 +50,6 @@ DP5_METHOD = "DP5"
 BS23_METHOD = "BS23"
 #: the compiled integrator of the fast path (see :class:`SolverPolicy`)
 COMPILED_METHOD = BS23_METHOD
-#: individual farms of at least this many turbines run the compiled DP5 under "auto": each
-#: turbine in its own turbulence, the steps are held by accuracy, not stability, and the
-#: fifth order takes half BS23's steps (``benchmarks/bench_farm.py``; the wall times by
-#: farm size are in ``benchmarks/README.md``)
-DP5_FROM_TURBINES = 10
 #: the compiled linearly implicit integrator (Rosenbrock-W, :mod:`wtcontrol.engine.integrators.rosenbrock`)
 ROSENBROCK_METHOD = "ROS34PW2"
 COMPILED_METHODS = (DP5_METHOD, BS23_METHOD, ROSENBROCK_METHOD)
@@ -89,10 +84,10 @@ class SolverPolicy:
     Parameters
     ----------
     method : str
-        ``"auto"`` (default): on the fast path the compiled ``"BS23"`` (the compiled
-        ``"DP5"`` for an individual farm of :data:`DP5_FROM_TURBINES` or more turbines,
-        where each turbine's own turbulence holds the step by accuracy and the fifth
-        order's fewer steps win), on the python-control paths ``reference_method``.
+        ``"auto"`` (default): on the fast path the compiled ``"BS23"`` (also for the
+        individual farm of any size: with its steps ending on the input samples it takes
+        fewer evaluations than DP5 there, and is nearer the reference), on the
+        python-control paths ``reference_method``.
         ``"DP5"`` is the compiled Dormand-Prince 5(4), ``"ROS34PW2"`` the compiled
         Rosenbrock-W method; the compiled methods run on the fast path only.  Any
         ``scipy.integrate.solve_ivp`` method name runs that method on every path; on the
@@ -168,13 +163,12 @@ class SolverPolicy:
         path : {"fast", "fused", "interconnect"}
             The simulation path.
         asm : Assembly, optional
-            The system: under ``"auto"`` an individual farm of at least
-            :data:`DP5_FROM_TURBINES` turbines runs the compiled DP5.
+            The system (unused: every system runs the same method).
 
         Returns
         -------
         str
-            ``method``, or for ``"auto"`` the compiled BS23 (or DP5) on the fast path and
+            ``method``, or for ``"auto"`` the compiled BS23 on the fast path and
             ``reference_method`` on the python-control paths.
 
         Raises
@@ -183,13 +177,7 @@ class SolverPolicy:
             If a compiled method is asked for on a python-control path.
         """
         if self.method == "auto":
-            if path != "fast":
-                return self.reference_method
-            meta = getattr(asm, "meta", None) or {}
-            if (meta.get("farm") == "individual"
-                    and meta.get("n_turbines", 0) >= DP5_FROM_TURBINES):
-                return DP5_METHOD
-            return COMPILED_METHOD
+            return COMPILED_METHOD if path == "fast" else self.reference_method
         if self.method in COMPILED_METHODS and path != "fast":
             raise ParameterError(f"method {self.method!r} (compiled) runs on the fast path "
                                  f"only, not on path {path!r}")
@@ -798,10 +786,12 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
             x_end, x_ev = np.empty(nx), np.empty(nx)
             h_max = min(kw["max_step"], h_stab)
             integrate = fast.ros34pw2 if rosenbrock else fast.bs23 if bs23 else fast.dp5
+            keep = _monitors_that_can_fire(mon, seg["U"])
             code, n_out, t_stop, ev, _, nfev, nacc, nrej = integrate(
                 a, b, x, seg["tu"], seg["U"], p, w, te, kw["rtol"], kw["atol"], h_max,
-                float(policy.jac_age) if rosenbrock else policy.stiff_step, *mon, X_out,
-                x_end, x_ev)
+                float(policy.jac_age) if rosenbrock else policy.stiff_step,
+                *(arr[keep] for arr in mon), X_out, x_end, x_ev)
+            ev = int(keep[ev]) if ev >= 0 else ev
             Ts.append(te[:n_out])
             Xs.append(X_out[:, :n_out])
             x = x_end
@@ -915,6 +905,18 @@ def _dp5_boundary(method: str = DP5_METHOD) -> tuple[np.ndarray, np.ndarray]:
 
 
 _BOUNDARIES: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+_BLAS: list = []
+
+
+def _blas_controller():
+    """One ``threadpoolctl.ThreadpoolController``, made on first use and kept: made anew on
+    each call (as ``threadpool_limits`` does) it scans the process's loaded libraries, which
+    costs more than the 160-state eigenvalues it limits (``benchmarks/README.md``)."""
+    if not _BLAS:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS.append(ThreadpoolController())
+    return _BLAS[0]
 
 
 def _stable_step(J: np.ndarray, safety: float = 0.9, method: str = DP5_METHOD) -> float:
@@ -929,11 +931,8 @@ def _stable_step(J: np.ndarray, safety: float = 0.9, method: str = DP5_METHOD) -
         return np.inf
     if J.shape[0] >= 64:
         # one BLAS thread: on a busy 2-core machine a threaded 160x160 eigvals took 0.87 s
-        # against 6 ms single-threaded (20-turbine farm); the limit costs ~0.15 ms, so small
-        # systems skip it
-        from threadpoolctl import threadpool_limits
-
-        with threadpool_limits(limits=1, user_api="blas"):
+        # against 6 ms single-threaded (20-turbine farm); small systems skip the limit
+        with _blas_controller().limit(limits=1, user_api="blas"):
             ev = np.linalg.eigvals(J)
     else:
         ev = np.linalg.eigvals(J)
@@ -960,6 +959,28 @@ def _monitor_arrays(asm, ev_meta):
         dirn.append(float(m.direction))
     return (np.array(kind, dtype=np.int64), np.array(idx, dtype=np.int64),
             np.array(thr, dtype=float), np.array(dirn, dtype=float))
+
+
+def _monitors_that_can_fire(mon, U):
+    """Indices of the monitors the compiled integrator watches over a segment: every state
+    monitor, and the input monitors whose row crosses its threshold in its direction
+    somewhere in the segment's record ``U``.  The integrator sees a linear interpolation of
+    the samples, held outside them, so an input monitor whose samples all stay on one side
+    (a crossing needs a value > 0 and one <= 0 of the row minus its threshold, for a fall;
+    < 0 and >= 0 for a rise) cannot fire and is left out: the run is the same, without
+    its per-step interpolation (the individual farm has one per turbine)."""
+    kind, idx, thr, dirn = mon
+    keep = []
+    for m in range(kind.size):
+        if kind[m] == 1:
+            g = U[idx[m]] - thr[m]
+            lo, hi = float(g.min()), float(g.max())
+            falls = dirn[m] <= 0 and hi > 0.0 and lo <= 0.0
+            rises = dirn[m] >= 0 and lo < 0.0 and hi >= 0.0
+            if not (falls or rises):
+                continue
+        keep.append(m)
+    return np.array(keep, dtype=np.int64)
 
 
 def _advance(fun, a, b, x, kw):
