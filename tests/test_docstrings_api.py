@@ -41,8 +41,6 @@ EXCLUDED_MODULES = frozenset({
     # them warns): their objects are checked under wtcontrol.models.wind
     "wtcontrol.models.turbulence",
     "wtcontrol.models.farm_wind",
-    # not validated yet
-    "wtcontrol.models.farm",
 })
 
 #: codes checked: the Examples section is required only of the top-level names

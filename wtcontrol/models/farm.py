@@ -47,7 +47,29 @@ MAX_TURBINES = 200  #: a bound on n (chosen: far beyond any study here; guards t
 
 @dataclass(frozen=True)
 class FarmBlock:
-    """The farm block and what the builder needs to know about it."""
+    """The farm block and what the builder needs to know about it.
+
+    Made by :func:`individual_farm`; :func:`wtcontrol.models.island.build_island` connects
+    ``block`` and names the farm's states and monitors with :meth:`state_name`.
+
+    Parameters
+    ----------
+    block : control.NonlinearIOSystem
+        The farm as one wtcontrol block (:func:`wtcontrol.engine.spec.make_block`): inputs
+        ``t1_v`` ... ``t{n}_v`` [m/s] (and ``f`` [pu]), outputs ``t{k}_<signal>`` and
+        ``P_wind`` [MW].
+    n : int
+        Number of turbines [-].
+    turbine_layout : Layout
+        One turbine's layout (:class:`wtcontrol.engine.layout.Layout`): the order of its
+        states and signals inside its slice of the farm's state and work vectors.
+    turbine_states : tuple of str
+        One turbine's state names (``rotor_omega`` ...).
+    turbine_signals : tuple of str
+        One turbine's output signals (``omega``, ``P_g`` ...).
+    reads_f : bool
+        True if the regulator reads the island frequency ``f``.
+    """
 
     block: Any  #: the control.nlsys (a wtcontrol block)
     n: int  #: number of turbines
@@ -57,7 +79,20 @@ class FarmBlock:
     reads_f: bool  #: the regulator reads the island frequency
 
     def state_name(self, k: int, name: str) -> str:
-        """The assembly's name of turbine ``k``'s (1-based) state ``name``."""
+        """The assembly's name of turbine ``k``'s state ``name``.
+
+        Parameters
+        ----------
+        k : int
+            The turbine, 1-based (1 ... ``n``).
+        name : str
+            One of :attr:`turbine_states` (``rotor_omega``).
+
+        Returns
+        -------
+        str
+            ``farm_t{k}_{name}`` (``farm_t3_rotor_omega``).
+        """
         return f"farm_t{k}_{name}"
 
 
@@ -85,11 +120,13 @@ def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[in
         "def farm_output(x, u, p, y):",
         "    x, u, p, y = borrow(x), borrow(u), borrow(p), borrow(y)",
         f"    n = x.size // {nx}",
-        f"    ut = np.empty({nu})",
+        # the turbine's inputs (its wind, the island frequency) in the scratch's last
+        # values: a slice of the borrowed y, not an array allocated per call
+        f"    ut = y[y.size - {nu}:]",
+        *(["    ut[1] = u[n]"] if reads_f else []),
         "    total = 0.0",
         "    for k in range(n):",
         "        ut[0] = u[k]",
-        *(["        ut[1] = u[n]"] if reads_f else []),
         f"        w = y[{s0} + k * {nw}:{s0} + (k + 1) * {nw}]",
         f"        _turbine_outputs(x[k * {nx}:(k + 1) * {nx}], ut, p, w)",
         f"        for j in range({ny}):",
@@ -111,16 +148,41 @@ def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[in
 
 
 def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float) -> FarmBlock:
-    """``n`` turbines under ``regulator`` as one block (see the module docstring).
+    """``n`` turbines under ``regulator`` as one block (thesis Sec. 3.3, Ch. 8; the module docstring).
 
     Inputs ``t1_v`` ... ``t{n}_v`` [m/s] (and ``f`` [pu] if the regulator reads it);
     outputs every signal of each turbine as ``t{k}_<signal>`` (``t3_omega``, ``t3_P_g`` on the
     turbine base, ``t3_beta`` ...) and ``P_wind`` = (S_farm / n) sum_k P_g,k [MW]; states
     ``farm_t{k}_<state>`` (``farm_t3_rotor_omega``); parameters the turbine's
-    (``pitch_kp`` ..., shared) and ``wf_s_turbine`` [MVA] = S_farm / n.  ``s_farm_MVA`` is
-    the factor from the summed per-unit power to MW: the builder passes the farm base times
-    the generator efficiency (electrical power to the bus, as the aggregated farm's
-    ``wf_s_base``).
+    (``pitch_kp`` ..., shared) and ``wf_s_turbine`` [MVA] = S_farm / n.
+
+    Parameters
+    ----------
+    cfg : TurbineConfig
+        The turbine, controllers and regulator settings
+        (:class:`wtcontrol.models.turbine.TurbineConfig`); every turbine is built from it as
+        one turbine (its ``farm`` flag is ignored).
+    regulator : str or control.InputOutputSystem
+        The regulator as :func:`wtcontrol.models.turbine.turbine_blocks` takes it
+        (:func:`wtcontrol.models.turbine.resolve_regulator`): one of ``"mppt"``,
+        ``"f-reg"``, ``"p-reg"``, ``"c-reg"``; a user's regulator is refused.
+    n : int
+        Number of turbines, 1 to :data:`MAX_TURBINES`.
+    s_farm_MVA : float
+        The factor from the summed per-unit power to MW [MVA], positive: the builder passes
+        the farm base times the generator efficiency (electrical power to the bus, as the
+        aggregated farm's ``wf_s_base``).
+
+    Returns
+    -------
+    FarmBlock
+        The block and its layout facts.
+
+    Raises
+    ------
+    ParameterError
+        If ``regulator`` is a user's regulator, ``n`` is not an integer in 1 to
+        :data:`MAX_TURBINES`, or ``s_farm_MVA`` is not positive.
     """
     if isinstance(regulator, UserRegulator):
         raise ParameterError("farm='individual' takes one of the regulators 'mppt', 'f-reg', "
@@ -154,7 +216,7 @@ def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float) ->
         outputs=tuple(f"t{k}_{s}" for k in range(1, n + 1) for s in signals) + ("P_wind",),
         param_keys=(*lay.param_keys, "wf_s_turbine"),
         feedthrough=True,
-        scratch=n * lay.nw,
+        scratch=n * lay.nw + len(sub_inputs),
     )
     block = make_block(spec, {**params, "wf_s_turbine": float(s_farm_MVA) / n})
     return FarmBlock(block, n, lay, tuple(lay.state_names), tuple(signals), reads_f)
