@@ -9,7 +9,7 @@ side evaluations and steps of the compiled default integrator (BS23), wall time 
 ratio to real time, the cost
 per right-hand side evaluation and per state and evaluation (on the process's CPU time,
 which a loaded machine disturbs less than the wall time), and the goal line (the
-20-turbine farm at >= 2000x real time).
+20-turbine farm at >= 20 000x real time).
 
     python benchmarks/bench_farm.py [--regulator f-reg] [--repeat 3] [--counts 1 5 20 50]
 """
@@ -27,7 +27,7 @@ from wtcontrol.models.wind import REFERENCE_SEEDS, turbine_winds
 from wtcontrol.simulation import simulate
 
 T_END = 600.0
-GOAL_X_REAL_TIME = 2000.0  # the performance goal: 20-turbine individual farm, 600 s
+GOAL_X_REAL_TIME = 20_000.0  # the performance goal: 20-turbine individual farm, 600 s
 
 
 def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> list[dict]:
