@@ -152,7 +152,7 @@ table[list(columns)].rename(columns=columns).round(3)
 
 # %% [markdown]
 # Our wind is synthetic and several gains are our choices, so the numbers differ from the
-# thesis's; `analyses/ch6_island.py` runs every Chapter 6 study and judges each claim of the
+# thesis's; `wtcontrol island` runs every Chapter 6 study and judges each claim of the
 # thesis by a stated rule.
 #
 # ## 4. An event: a load step

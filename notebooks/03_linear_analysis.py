@@ -222,6 +222,6 @@ for ax, name in zip(axes, ("omega", "P_g"), strict=True):
     ax.legend()
 
 # %% [markdown]
-# `analyses/stability.py` does all of this over a grid of wind speeds, pitch offsets and
+# `wtcontrol stability` does all of this over a grid of wind speeds, pitch offsets and
 # regulators, with root loci over every gain the thesis leaves open and the tuning targets
 # (`from wtcontrol.studies.stability import main; main(quick=True)` writes `results/stability/`).

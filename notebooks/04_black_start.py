@@ -154,7 +154,7 @@ pd.DataFrame({k: after_trip(r) for k, r in constant.items()}).T
 # under-frequency relay's monitor stops the run (`status` says so, with the time).
 
 # %%
-# scaled over its first 300 s (as analyses/ch7_black_start.py does), then cut to the run
+# scaled over its first 300 s (as `wtcontrol blackstart` does), then cut to the run
 wind = reference_series("normal_turbine").window(0.0, 300.0).scaled(V_CONSTANT)
 wind = wind.window(0.0, T_END)
 print(f"wind: mean {wind.mean:.2f} m/s, std {wind.std:.2f} m/s, "
@@ -178,6 +178,6 @@ fig = black_start_figure(fluct, "f-reg, fluctuating wind (cf. Fig. 7.7)")
 pd.DataFrame({k: after_trip(r) for k, r in fluct.items()}).T
 
 # %% [markdown]
-# `analyses/ch7_black_start.py` runs the three cases of the thesis, judges the claims of
+# `wtcontrol blackstart` runs the three cases of the thesis, judges the claims of
 # Sec. 7.2.4 and searches for the least pitch offset that keeps the frequency within ±1 %
-# and within the 47.5-51.5 Hz survival band (`python analyses/ch7_black_start.py --quick`).
+# and within the 47.5-51.5 Hz survival band (`wtcontrol blackstart --quick`).

@@ -87,6 +87,82 @@ def _cmd_stability(args) -> int:
     return 0
 
 
+def _claims_line(claims) -> str:
+    from .studies.claims import claim_counts
+
+    c = claim_counts(claims)
+    return (f"validation claims holding in our model: {c['hold']} of {c['total']} (and "
+            f"{c['calibrated']} calibrated, {c['consistency']} consistency rows, not counted)")
+
+
+def _write_section(out: str | Path, name: str, markdown: str) -> Path:
+    """The study's section of the reproduction report as ``<out>/<name>`` (its figure links
+    are relative to ``out``)."""
+    from .runtime.files import write_text_atomic
+
+    return write_text_atomic(Path(out) / name, markdown)
+
+
+def _cmd_island(args) -> int:
+    from wtcontrol.studies import ch6_island
+
+    ev = ch6_island.main(quick=args.quick, out=args.out, workers=args.workers,
+                         progress=not args.no_progress)
+    md = _write_section(args.out, "island.md", ch6_island.report_section(ev))
+    print(f"Chapter 6 studies written to {args.out}/ ({', '.join(sorted(ev['files']))}, "
+          f"ch6_claims.json); the report section {md}")
+    print(f"  {_claims_line(ev['claims'])}")
+    return 0
+
+
+def _cmd_statistics(args) -> int:
+    from wtcontrol.studies import ch6_statistics
+
+    s = ch6_statistics.main(quick=args.quick, out=args.out, workers=args.workers,
+                            progress=not args.no_progress)
+    md = _write_section(args.out, "statistics.md", ch6_statistics.report_section(s))
+    print(f"Chapter 6 over {s['n_seeds']} wind series of each kind: {s['cases']} runs "
+          f"({s['ran_now']} run now) in {s['wall_s']:.0f} s -> "
+          f"{Path(args.out) / 'stats'}/summary.json; the report section {md}")
+    print(f"  claims over the series: {s['verdict_counts']}")
+    return 0
+
+
+def _cmd_blackstart(args) -> int:
+    from wtcontrol.studies import ch7_black_start
+
+    s = ch7_black_start.main(quick=args.quick, out=args.out, load=args.load)["summary"]
+    out = Path(args.out) / "ch7"
+    print(f"Chapter 7 black start ({s['load']} load) written to {out}/ (summary.json, "
+          f"report_section.md, {len(s['figures'])} figures)")
+    print(f"  {_claims_line(s['claims'])}")
+    return 0
+
+
+def _cmd_wind_model(args) -> int:
+    from wtcontrol.studies import wind_model
+
+    s = wind_model.main(quick=args.quick, out=args.out)
+    std = ", ".join(f"{k} {v:.3f}" for k, v in s["std_ms"].items())
+    print(f"wind-model spectra written to {Path(args.out) / 'wind_model'}/ (spectra.png, "
+          f"summary.json); standard deviations [m/s]: {std}")
+    return 0
+
+
+def _cmd_farm_wind(args) -> int:
+    from wtcontrol.studies import farm_wind
+
+    s = farm_wind.main(quick=args.quick, out=args.out)
+    md = _write_section(args.out, "farm-wind.md", farm_wind.report_section(s))
+    sl, (lo, hi) = s["slopes"], s["published_slope"]
+    print(f"farm-scale wind validation ({s['n_seeds']} seeds) written to "
+          f"{Path(args.out) / 'farm_wind'}/ (summary.json, {', '.join(s['figures'])}); the "
+          f"report section {md}")
+    print(f"  farm-average spectrum slope, compact farm {sl['farm_compact']:.2f} (published "
+          f"{lo:.2f} to {hi:.2f}), IEC row {sl['farm_iec_row']:.2f}")
+    return 0
+
+
 def _cmd_diagrams(args) -> int:
     from .diagrams import write_all
 
@@ -157,6 +233,28 @@ def _check_out(args) -> None:
             break
 
 
+def _positive_int(text: str) -> int:
+    """An argparse type: an integer of at least 1 (a bad value exits 2 with its message)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{n} is not a positive number of processes")
+    return n
+
+
+def _study_arguments(parser: argparse.ArgumentParser, quick: str, workers: bool = False) -> None:
+    """A study's options: ``--out`` (default ``results/``), ``--quick`` and, for a study that
+    runs on several processes, ``--workers`` and ``--no-progress`` (as ``reproduce``'s)."""
+    parser.add_argument("--out", default="results", help="output folder (default: results/)")
+    parser.add_argument("--quick", action="store_true", help=f"{quick} (for tests)")
+    if workers:
+        parser.add_argument("--workers", type=_positive_int, default=None,
+                            help="parallel processes (default: all cores)")
+        parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="wtcontrol",
@@ -219,6 +317,39 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_run_arguments(rb)
     rb.set_defaults(func=_cmd_robustness)
+    i = sub.add_parser("island", help="Chapter 6: the farm in the island of six hydro units "
+                       "(Secs. 6.3-6.6, Figs. 4.6, 6.3-6.15, Tables 6.2-6.3), each claim judged; "
+                       "writes DIR/sec6_3/ ... DIR/fig4_6/, ch6_claims.json and island.md")
+    _study_arguments(i, "150-s runs instead of 600 s", workers=True)
+    i.set_defaults(func=_cmd_island)
+
+    sa = sub.add_parser("statistics", help="Chapter 6 over many wind series: each claim's "
+                        "share of series, the Pareto front and the least deloading (Sec. 8.1); "
+                        "writes DIR/stats/ and statistics.md; resumable")
+    _study_arguments(sa, "4 series of 120 s per case instead of 50 of 600 s", workers=True)
+    sa.set_defaults(func=_cmd_statistics)
+
+    b = sub.add_parser("blackstart", help="Chapter 7: black start with an induction-motor "
+                       "load (Secs. 7.2.1-7.2.4, Figs. 7.2-7.7) and the least pitch offset; "
+                       "writes DIR/ch7/")
+    _study_arguments(b, "200-s runs, a coarser offset search and fewer ensemble seeds")
+    b.add_argument("--load", default="constant-torque", metavar="TYPE",
+                   help="motor load: constant-torque (the thesis's, default) or fan "
+                        "(torque ~ speed squared)")
+    b.set_defaults(func=_cmd_blackstart)
+
+    wm = sub.add_parser("wind-model", help="the IEC wind model's spectra: the coherent field "
+                        "against the cheap rotor and farm filters (Sec. 3.9); writes "
+                        "DIR/wind_model/")
+    _study_arguments(wm, "3 seeds instead of 10")
+    wm.set_defaults(func=_cmd_wind_model)
+
+    fw = sub.add_parser("farm-wind", help="the farm-scale wind model validated against the "
+                        "published farm spectrum slope and low-frequency level; writes "
+                        "DIR/farm_wind/ and farm-wind.md")
+    _study_arguments(fw, "fewer seeds")
+    fw.set_defaults(func=_cmd_farm_wind)
+
     from .gridcode.cli import add_arguments as _gridcode_args
 
     gc = sub.add_parser("gridcode", help="does the farm qualify? Nordic FCR-N / FCR-D / FFR "

@@ -403,8 +403,3 @@ def report_section(ev: dict[str, Any], prefix: str = "") -> str:
         lines += ["", "Model failures: " + ", ".join(f"{k}: {v}" for k, v in
                                                      ev["failures"].items())]
     return "\n".join(lines) + "\n"
-
-
-if __name__ == "__main__":  # pragma: no cover
-    ev = main()
-    print(report_section(ev))

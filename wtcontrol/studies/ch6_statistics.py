@@ -916,15 +916,3 @@ def report_section(res: dict[str, Any], prefix: str = "stats/") -> str:
                             "right is more energy and a smoother frequency; on the right, a "
                             "design above the dotted line meets criterion B.")]
     return "\n".join(L) + "\n"
-
-
-if __name__ == "__main__":  # pragma: no cover
-    import argparse
-
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--out", default="results")
-    ap.add_argument("--workers", type=int, default=None)
-    a = ap.parse_args()
-    r = main(quick=a.quick, out=a.out, workers=a.workers, progress=True)
-    print(report_section(r))

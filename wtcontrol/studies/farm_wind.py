@@ -294,7 +294,3 @@ def report_section(s: dict[str, Any]) -> str:
                           "published slope range (shaded, over the band where the farm "
                           "averages)"), ""]
     return "\n".join(out)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()

@@ -15,7 +15,6 @@ Writes ``<out>/sec5_2/summary.json`` and PNG figures.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -162,7 +161,3 @@ def main(quick: bool = False, out: str | Path = "results") -> dict:
     write_json_atomic(out / "summary.json", summary)
     write_frame_atomic(out / "timeseries.csv", res.to_dataframe())
     return summary
-
-
-if __name__ == "__main__":  # pragma: no cover
-    print(json.dumps(main(), indent=2))

@@ -146,7 +146,3 @@ def main(quick: bool = False, out: str | Path = "results") -> dict[str, Any]:
     }
     write_json_atomic(out / "summary.json", summary)
     return summary
-
-
-if __name__ == "__main__":
-    main()

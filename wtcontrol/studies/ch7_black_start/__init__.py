@@ -35,7 +35,7 @@ ensemble, least offset), :mod:`~wtcontrol.studies.ch7_black_start.figures` and
 :mod:`~wtcontrol.studies.ch7_black_start.report` (claims, captions, report section); every
 public name is also imported here.
 
-Run: ``python -m wtcontrol.studies.ch7_black_start [--quick] [--out results]``;
+Run: ``wtcontrol blackstart [--quick] [--out results]``;
 ``wtcontrol reproduce`` runs it with the other studies.
 """
 
