@@ -1,6 +1,6 @@
 """One command per study: ``wtcontrol island``, ``statistics``, ``blackstart``, ``wind-model``,
-``farm-wind`` -- their options, what they pass to the study, a quick run of the cheapest and
-bad input (exit 2, nothing written)."""
+``farm-wind``, ``aggregation``, ``statements``, ``effort`` -- their options, what they pass
+to the study, a quick run of the cheapest and bad input (exit 2, nothing written)."""
 
 from __future__ import annotations
 
@@ -21,6 +21,9 @@ STUDIES = {
     "blackstart": ("wtcontrol.studies.ch7_black_start", ("--load",)),
     "wind-model": ("wtcontrol.studies.wind_model", ()),
     "farm-wind": ("wtcontrol.studies.farm_wind", ()),
+    "aggregation": ("wtcontrol.studies.ch6_farm", ()),
+    "statements": ("wtcontrol.studies.ch8_statements", ("--workers", "--no-progress")),
+    "effort": ("wtcontrol.studies.equal_effort", ("--workers", "--no-progress")),
 }
 
 
@@ -52,6 +55,12 @@ def test_top_level_help_names_every_study(capsys) -> None:
     (["blackstart", "--load", "fan", "--out", "R"],
      {"quick": False, "out": "R", "load": "fan"}),
     (["wind-model", "--quick"], {"quick": True, "out": "results"}),
+    (["farm-wind", "--out", "R"], {"quick": False, "out": "R"}),
+    (["aggregation", "--quick"], {"quick": True, "out": "results"}),
+    (["statements", "--workers", "2", "--no-progress"],
+     {"quick": False, "out": "results", "workers": 2, "progress": False}),
+    (["effort", "--quick", "--out", "R"],
+     {"quick": True, "out": "R", "workers": None, "progress": True}),
 ])
 def test_the_command_passes_its_options_to_the_study(argv, expected, monkeypatch,
                                                       tmp_path) -> None:
@@ -95,6 +104,7 @@ def test_farm_wind_quick_writes_summary_figure_and_section(tmp_path, capsys) -> 
     ["blackstart", "--no-such-option"],
     ["wind-model", "stray-argument"],
     ["farm-wind", "--quick=yes"],
+    ["effort", "--workers", "-1"],
 ])
 def test_bad_option_exits_2(argv, capsys) -> None:
     with pytest.raises(SystemExit) as exc:

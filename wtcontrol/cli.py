@@ -163,6 +163,34 @@ def _cmd_farm_wind(args) -> int:
     return 0
 
 
+#: the studies whose command only runs them and writes their report section: command ->
+#: (module, what it is, its folder under --out, whether it runs on several processes)
+_PLAIN_STUDIES = {
+    "aggregation": ("wtcontrol.studies.ch6_farm", "aggregated against individual turbines",
+                    "farm", False),
+    "statements": ("wtcontrol.studies.ch8_statements", "the Chapter 8 statements", "ch8",
+                   True),
+    "effort": ("wtcontrol.studies.equal_effort", "the regulators at equal control effort",
+               "effort", True),
+}
+
+
+def _cmd_plain_study(args) -> int:
+    import importlib
+
+    modname, what, folder, parallel = _PLAIN_STUDIES[args.command]
+    mod = importlib.import_module(modname)
+    kw = {"workers": args.workers, "progress": not args.no_progress} if parallel else {}
+    res = mod.main(quick=args.quick, out=args.out, **kw)
+    md = _write_section(args.out, f"{args.command}.md", mod.report_section(res))
+    figs = f", {len(res['figures'])} figures" if res.get("figures") else ""
+    print(f"{what} written to {Path(args.out) / folder}/ (summary.json{figs}); the report "
+          f"section {md}")
+    if "claims" in res:
+        print(f"  {_claims_line(res['claims'])}")
+    return 0
+
+
 def _cmd_diagrams(args) -> int:
     from .diagrams import write_all
 
@@ -349,6 +377,19 @@ def build_parser() -> argparse.ArgumentParser:
                         "DIR/farm_wind/ and farm-wind.md")
     _study_arguments(fw, "fewer seeds")
     fw.set_defaults(func=_cmd_farm_wind)
+
+    for name, what in (
+            ("aggregation", "Secs. 3.3, 8.1: the aggregated farm against its 20 individual "
+             "turbines on the same coherent wind fields; writes DIR/farm/ and aggregation.md"),
+            ("statements", "Ch. 8: four statements no Chapter 6 run judges (P-reg's "
+             "wrong-way push, load steps, the pitch input), each judged; writes DIR/ch8/ "
+             "and statements.md"),
+            ("effort", "the regulators compared at equal control effort beside the thesis's "
+             "gains (Secs. 4.3, 6.4.1); writes DIR/effort/ and effort.md")):
+        ps = sub.add_parser(name, help=what)
+        _study_arguments(ps, "the reference seed only, 120 s" if name == "aggregation"
+                         else "150-s runs instead of 600 s", workers=_PLAIN_STUDIES[name][3])
+        ps.set_defaults(func=_cmd_plain_study)
 
     from .gridcode.cli import add_arguments as _gridcode_args
 
