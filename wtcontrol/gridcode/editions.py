@@ -79,108 +79,126 @@ _SUMMARY_2023 = ("checked: public summary of the FCR-TR edition of 2023-05-26, w
                  "requirements v1.1 keeps")
 
 
+def _numbers(table):
+    """Declare a parameter set's fields from a table of its numbers, and document them.
+
+    Each row of ``table`` is (name, default, unit, allowed low, allowed high, source), one
+    :func:`~wtcontrol.core.params.param` field of the class (in the table's order, so that
+    :meth:`~wtcontrol.core.params.ParamSet.to_params` keeps it); the class's docstring gets
+    a numpydoc ``Parameters`` section that states, for every number, its default, unit,
+    allowed range and source, before its other sections.  Applied below
+    ``@dataclass(frozen=True)``, so that the dataclass sees the fields.
+    """
+    import inspect
+    import textwrap
+
+    def unit_of(unit: str) -> str:
+        return "" if unit in ("-", "") else f" [{unit}]"
+
+    def declare(cls):
+        annotations = cls.__dict__.get("__annotations__")
+        if annotations is None:
+            annotations = cls.__annotations__ = {}
+        section = ["Parameters", "----------"]
+        for name, default, unit, lo, hi, source in table:
+            annotations[name] = "float"
+            setattr(cls, name, param(default, unit, source, lo, hi))
+            text = (f"Default {default:g}{unit_of(unit)}, allowed [{lo:g}, {hi:g}]. "
+                    f"{source[0].upper()}{source[1:].rstrip('.')}.")
+            section += [f"{name} : float",
+                        *textwrap.wrap(text, 84, initial_indent="    ", subsequent_indent="    ",
+                                       break_on_hyphens=False, break_long_words=False)]
+        lines = inspect.cleandoc(cls.__doc__).splitlines()
+        at = lines.index("Raises") if "Raises" in lines else len(lines)
+        lines[at:at] = [*section, ""]
+        cls.__doc__ = "\n".join(lines) + "\n"
+        return cls
+
+    return declare
+
+
 # ------------------------------------------------------------------------------------------
 # Nordic FCR (FCR-N, FCR-D up, FCR-D down)
 # ------------------------------------------------------------------------------------------
+#: the numbers of FCR-TR v1.1 and FCR-TP 2025:
+#: (name, default, unit, allowed low, allowed high, source)
+_FCR_NUMBERS = (
+    ("f0", 50.0, "Hz", 40.0, 70.0,
+     "FCR-TR v1.1 §3.2-3.3 (f_0 of the grid model, Table 7)"),
+    ("t_fme", 1.0, "s", 0.0, 10.0,
+     "as stated in FCR-TR v1.1 §4.4 (frequency-measurement model F_FME(s) = 1/(T_FME s + 1) for a "
+     f"test signal injected in software); {_NR}"),
+    ("n_band", 0.1, "Hz", 0.01, 1.0,
+     f"FCR-N full activation at f0 -/+ 0.1 Hz; {_SUMMARY_2023}"),
+    ("d_start", 0.1, "Hz", 0.0, 1.0,
+     f"FCR-D activation starts 0.1 Hz from f0 (49.9 / 50.1 Hz); {_SUMMARY_2023}"),
+    ("d_full", 0.4, "Hz", 0.05, 2.0,
+     f"FCR-D fully activated 0.4 Hz beyond the start (49.5 / 50.5 Hz); {_SUMMARY_2023}"),
+    # Req. 1: stationary response
+    ("req1_lo", 0.95, "-", 0.0, 1.0,
+     f"as stated in FCR-TR v1.1 Req. 1 (steady-state response at least -5 % of the theoretical); {_NR}"),
+    ("req1_hi", 1.2, "-", 1.0, 3.0,
+     f"as stated in FCR-TR v1.1 Req. 1 (at most +20 %); {_NR}"),
+    # FCR-D dynamic performance on ramp 5 of the ramp programme
+    ("req2_share", 0.86, "-", 0.0, 1.0,
+     f"as stated in FCR-TR v1.1 Req. 2: dP(7.5 s) >= 0.86 dP_ss,theo on ramp 5; {_NR}"),
+    ("t_req", 7.5, "s", 0.5, 60.0,
+     f"as stated in FCR-TR v1.1 Req. 2-3 (the 7.5-s mark after the start of ramp 5); {_NR}"),
+    ("req3_energy", 3.2, "s", 0.0, 7.5,
+     f"as stated in FCR-TR v1.1 Req. 3: the energy of the first 7.5 s >= 3.2 s x dP_ss,theo; {_NR}"),
+    # Req. 4: deactivation (ramps 1-2)
+    ("req4_nadir", 4.4, "s", 0.0, 60.0,
+     "as stated in FCR-TR v1.1 Req. 4 (the frequency nadir assumed 4.4 s after the start of ramp "
+     f"1); {_NR}"),
+    ("req4_window", 40.0, "s", 1.0, 600.0,
+     f"as stated in FCR-TR v1.1 Req. 4 (evaluated over the 40 s after the nadir); {_NR}"),
+    ("req4_share", 0.5, "-", 0.0, 1.0,
+     f"as stated in FCR-TR v1.1 Req. 4 (reference min(|dP_nadir|, 0.5 dP_ss)); {_NR}"),
+    ("req4_energy", 2.5, "s", 0.0, 60.0,
+     f"as stated in FCR-TR v1.1 Req. 4 (excess energy <= 2.5 s x dP_ss); {_NR}"),
+    # frequency domain (Req. 8, 9, 10)
+    ("stab_radius", 0.43, "-", 0.0, 1.0,
+     "as stated in FCR-TR v1.1 Req. 8 (§3.2-3.3, eqs. 9-11): the Nyquist curve of F G outside the "
+     f"circle of radius 0.43 about -1; {_NR}"),
+    ("stab_accept", 0.95, "-", 0.5, 1.0,
+     "as stated in FCR-TR v1.1 Req. 8: a distance of 0.43 x 0.95 is accepted (measurement "
+     f"uncertainty); {_NR}"),
+    ("perf_margin", 0.95, "-", 0.1, 1.0,
+     f"as stated in FCR-TR v1.1 Req. 9 (§3.2-3.3, eqs. 9-11): 0.95 |G/(1 + F G)| < |1/D(j w)|; {_NR}"),
+    ("t_d", 70.0, "s", 1.0, 1000.0,
+     f"as stated in FCR-TR v1.1 Req. 9: D(s) = 1/(70 s + 1); {_NR}"),
+    ("k_red_min_n", 0.9, "-", 0.0, 1.0,
+     f"as stated in FCR-TR v1.1 §3.2-3.3 (FCR-N capacity reduction K_red >= 0.9 when Req. 9 fails); {_NR}"),
+    ("k_red_min_d", 0.75, "-", 0.0, 1.0,
+     f"as stated in FCR-TR v1.1 §3.2-3.3 (FCR-D: K_red 0.75-1); {_NR}"),
+    ("linearity_max", 1.0, "-", 0.0, 10.0,
+     "as stated in FCR-TR v1.1 Req. 10 (dynamic linearity: RMS(P - fitted sine) / std(fitted sine) "
+     f"< 1 at every period); {_NR}"),
+    ("k_f", 0.01, "pu/Hz", 0.0, 1.0,
+     f"as stated in FCR-TR v1.1 Table 7 (load frequency dependence K_f); {_NR}"),
+    ("sine_amplitude", 0.1, "Hz", 0.001, 1.0,
+     f"as stated in FCR-TP 2025 (sine tests of +-100 mHz); {_NR}"),
+    ("max_capacity", 70.0, "MW", 0.0, 10000.0,
+     f"largest FCR capacity per single point of failure and direction; {_SUMMARY_2023}"),
+    # the test programme's holds (FCR-N steps)
+    ("n_step_short", 30.0, "s", 1.0, 3600.0,
+     "as stated in FCR-TP 2025 (FCR-N step test: 0.5 min at 50.0 Hz and at the 49.95 Hz backlash "
+     f"step); {_NR}"),
+    ("n_step_long", 300.0, "s", 1.0, 3600.0,
+     f"as stated in FCR-TP 2025 (FCR-N step test: 5 min at each further level); {_NR}"),
+    ("n_step_endurance", 900.0, "s", 1.0, 7200.0,
+     f"as stated in FCR-TP 2025 (the endurance variant holds 50.1 Hz for 15 min); {_NR}"),
+    ("n_backlash", 0.05, "Hz", 0.0, 0.1,
+     f"as stated in FCR-TP 2025 (the backlash step to 49.95 Hz); {_NR}"),
+    ("d_endurance", 900.0, "s", 1.0, 7200.0,
+     f"as stated in FCR-TP 2025 (FCR-D endurance variant: ramp 3's hold 900 s instead of 300 s); {_NR}"),
+)
+
+
 @dataclass(frozen=True)
+@_numbers(_FCR_NUMBERS)
 class FcrEdition(ParamSet):
     """The numbers of FCR-TR v1.1 and FCR-TP 2025 that the tests and requirements use.
-
-    Parameters
-    ----------
-    f0 : float
-        Default 50 [Hz], allowed [40, 70]. FCR-TR v1.1 §3.2-3.3 (f_0 of the grid model,
-        Table 7).
-    t_fme : float
-        Default 1 [s], allowed [0, 10]. As stated in FCR-TR v1.1 §4.4 (frequency-measurement
-        model F_FME(s) = 1/(T_FME s + 1) for a test signal injected in software); not
-        re-verified.
-    n_band : float
-        Default 0.1 [Hz], allowed [0.01, 1]. FCR-N full activation at f0 -/+ 0.1 Hz;
-        checked: public summary of the FCR-TR edition of 2023-05-26, whose requirements v1.1
-        keeps.
-    d_start : float
-        Default 0.1 [Hz], allowed [0, 1]. FCR-D activation starts 0.1 Hz from f0 (49.9 /
-        50.1 Hz); checked: public summary of the FCR-TR edition of 2023-05-26, whose
-        requirements v1.1 keeps.
-    d_full : float
-        Default 0.4 [Hz], allowed [0.05, 2]. FCR-D fully activated 0.4 Hz beyond the start
-        (49.5 / 50.5 Hz); checked: public summary of the FCR-TR edition of 2023-05-26, whose
-        requirements v1.1 keeps.
-    req1_lo : float
-        Default 0.95, allowed [0, 1]. As stated in FCR-TR v1.1 Req. 1 (steady-state response
-        at least -5 % of the theoretical); not re-verified.
-    req1_hi : float
-        Default 1.2, allowed [1, 3]. As stated in FCR-TR v1.1 Req. 1 (at most +20 %); not
-        re-verified.
-    req2_share : float
-        Default 0.86, allowed [0, 1]. As stated in FCR-TR v1.1 Req. 2: dP(7.5 s) >= 0.86
-        dP_ss,theo on ramp 5; not re-verified.
-    t_req : float
-        Default 7.5 [s], allowed [0.5, 60]. As stated in FCR-TR v1.1 Req. 2-3 (the 7.5-s
-        mark after the start of ramp 5); not re-verified.
-    req3_energy : float
-        Default 3.2 [s], allowed [0, 7.5]. As stated in FCR-TR v1.1 Req. 3: the energy of
-        the first 7.5 s >= 3.2 s x dP_ss,theo; not re-verified.
-    req4_nadir : float
-        Default 4.4 [s], allowed [0, 60]. As stated in FCR-TR v1.1 Req. 4 (the frequency
-        nadir assumed 4.4 s after the start of ramp 1); not re-verified.
-    req4_window : float
-        Default 40 [s], allowed [1, 600]. As stated in FCR-TR v1.1 Req. 4 (evaluated over
-        the 40 s after the nadir); not re-verified.
-    req4_share : float
-        Default 0.5, allowed [0, 1]. As stated in FCR-TR v1.1 Req. 4 (reference
-        min(|dP_nadir|, 0.5 dP_ss)); not re-verified.
-    req4_energy : float
-        Default 2.5 [s], allowed [0, 60]. As stated in FCR-TR v1.1 Req. 4 (excess energy <=
-        2.5 s x dP_ss); not re-verified.
-    stab_radius : float
-        Default 0.43, allowed [0, 1]. As stated in FCR-TR v1.1 Req. 8 (§3.2-3.3, eqs. 9-11):
-        the Nyquist curve of F G outside the circle of radius 0.43 about -1; not
-        re-verified.
-    stab_accept : float
-        Default 0.95, allowed [0.5, 1]. As stated in FCR-TR v1.1 Req. 8: a distance of 0.43
-        x 0.95 is accepted (measurement uncertainty); not re-verified.
-    perf_margin : float
-        Default 0.95, allowed [0.1, 1]. As stated in FCR-TR v1.1 Req. 9 (§3.2-3.3, eqs.
-        9-11): 0.95 |G/(1 + F G)| < |1/D(j w)|; not re-verified.
-    t_d : float
-        Default 70 [s], allowed [1, 1000]. As stated in FCR-TR v1.1 Req. 9: D(s) = 1/(70 s +
-        1); not re-verified.
-    k_red_min_n : float
-        Default 0.9, allowed [0, 1]. As stated in FCR-TR v1.1 §3.2-3.3 (FCR-N capacity
-        reduction K_red >= 0.9 when Req. 9 fails); not re-verified.
-    k_red_min_d : float
-        Default 0.75, allowed [0, 1]. As stated in FCR-TR v1.1 §3.2-3.3 (FCR-D: K_red
-        0.75-1); not re-verified.
-    linearity_max : float
-        Default 1, allowed [0, 10]. As stated in FCR-TR v1.1 Req. 10 (dynamic linearity:
-        RMS(P - fitted sine) / std(fitted sine) < 1 at every period); not re-verified.
-    k_f : float
-        Default 0.01 [pu/Hz], allowed [0, 1]. As stated in FCR-TR v1.1 Table 7 (load
-        frequency dependence K_f); not re-verified.
-    sine_amplitude : float
-        Default 0.1 [Hz], allowed [0.001, 1]. As stated in FCR-TP 2025 (sine tests of +-100
-        mHz); not re-verified.
-    max_capacity : float
-        Default 70 [MW], allowed [0, 10000]. Largest FCR capacity per single point of
-        failure and direction; checked: public summary of the FCR-TR edition of 2023-05-26,
-        whose requirements v1.1 keeps.
-    n_step_short : float
-        Default 30 [s], allowed [1, 3600]. As stated in FCR-TP 2025 (FCR-N step test: 0.5
-        min at 50.0 Hz and at the 49.95 Hz backlash step); not re-verified.
-    n_step_long : float
-        Default 300 [s], allowed [1, 3600]. As stated in FCR-TP 2025 (FCR-N step test: 5 min
-        at each further level); not re-verified.
-    n_step_endurance : float
-        Default 900 [s], allowed [1, 7200]. As stated in FCR-TP 2025 (the endurance variant
-        holds 50.1 Hz for 15 min); not re-verified.
-    n_backlash : float
-        Default 0.05 [Hz], allowed [0, 0.1]. As stated in FCR-TP 2025 (the backlash step to
-        49.95 Hz); not re-verified.
-    d_endurance : float
-        Default 900 [s], allowed [1, 7200]. As stated in FCR-TP 2025 (FCR-D endurance
-        variant: ramp 3's hold 900 s instead of 300 s); not re-verified.
 
     Raises
     ------
@@ -189,77 +207,6 @@ class FcrEdition(ParamSet):
     """
 
     prefix: ClassVar[str] = "fcr"
-
-    f0: float = param(50.0, "Hz", "FCR-TR v1.1 §3.2-3.3 (f_0 of the grid model, Table 7)",
-                      40.0, 70.0)
-    t_fme: float = param(1.0, "s", f"as stated in FCR-TR v1.1 §4.4 (frequency-measurement "
-                         f"model F_FME(s) = 1/(T_FME s + 1) for a test signal injected in "
-                         f"software); {_NR}", 0.0, 10.0)
-    n_band: float = param(0.1, "Hz", f"FCR-N full activation at f0 -/+ 0.1 Hz; "
-                          f"{_SUMMARY_2023}", 0.01, 1.0)
-    d_start: float = param(0.1, "Hz", f"FCR-D activation starts 0.1 Hz from f0 (49.9 / "
-                           f"50.1 Hz); {_SUMMARY_2023}", 0.0, 1.0)
-    d_full: float = param(0.4, "Hz", f"FCR-D fully activated 0.4 Hz beyond the start "
-                          f"(49.5 / 50.5 Hz); {_SUMMARY_2023}", 0.05, 2.0)
-    # Req. 1: stationary response
-    req1_lo: float = param(0.95, "-", f"as stated in FCR-TR v1.1 Req. 1 (steady-state "
-                           f"response at least -5 % of the theoretical); {_NR}", 0.0, 1.0)
-    req1_hi: float = param(1.20, "-", f"as stated in FCR-TR v1.1 Req. 1 (at most +20 %); "
-                           f"{_NR}", 1.0, 3.0)
-    # FCR-D dynamic performance on ramp 5 of the ramp programme
-    req2_share: float = param(0.86, "-", f"as stated in FCR-TR v1.1 Req. 2: dP(7.5 s) >= "
-                              f"0.86 dP_ss,theo on ramp 5; {_NR}", 0.0, 1.0)
-    t_req: float = param(7.5, "s", f"as stated in FCR-TR v1.1 Req. 2-3 (the 7.5-s mark "
-                         f"after the start of ramp 5); {_NR}", 0.5, 60.0)
-    req3_energy: float = param(3.2, "s", f"as stated in FCR-TR v1.1 Req. 3: the energy of "
-                               f"the first 7.5 s >= 3.2 s x dP_ss,theo; {_NR}", 0.0, 7.5)
-    # Req. 4: deactivation (ramps 1-2)
-    req4_nadir: float = param(4.4, "s", f"as stated in FCR-TR v1.1 Req. 4 (the frequency "
-                              f"nadir assumed 4.4 s after the start of ramp 1); {_NR}",
-                              0.0, 60.0)
-    req4_window: float = param(40.0, "s", f"as stated in FCR-TR v1.1 Req. 4 (evaluated "
-                               f"over the 40 s after the nadir); {_NR}", 1.0, 600.0)
-    req4_share: float = param(0.5, "-", f"as stated in FCR-TR v1.1 Req. 4 (reference "
-                              f"min(|dP_nadir|, 0.5 dP_ss)); {_NR}", 0.0, 1.0)
-    req4_energy: float = param(2.5, "s", f"as stated in FCR-TR v1.1 Req. 4 (excess energy "
-                               f"<= 2.5 s x dP_ss); {_NR}", 0.0, 60.0)
-    # frequency domain (Req. 8, 9, 10)
-    stab_radius: float = param(0.43, "-", f"as stated in FCR-TR v1.1 Req. 8 (§3.2-3.3, eqs. "
-                               f"9-11): the Nyquist curve of F G outside the circle of radius 0.43 "
-                               f"about -1; {_NR}", 0.0, 1.0)
-    stab_accept: float = param(0.95, "-", f"as stated in FCR-TR v1.1 Req. 8: a distance of "
-                               f"0.43 x 0.95 is accepted (measurement uncertainty); {_NR}",
-                               0.5, 1.0)
-    perf_margin: float = param(0.95, "-", f"as stated in FCR-TR v1.1 Req. 9 (§3.2-3.3, eqs. "
-                               f"9-11): 0.95 |G/(1 + F G)| < |1/D(j w)|; {_NR}", 0.1, 1.0)
-    t_d: float = param(70.0, "s", f"as stated in FCR-TR v1.1 Req. 9: D(s) = 1/(70 s + 1); "
-                       f"{_NR}", 1.0, 1000.0)
-    k_red_min_n: float = param(0.9, "-", f"as stated in FCR-TR v1.1 §3.2-3.3 (FCR-N capacity "
-                               f"reduction K_red >= 0.9 when Req. 9 fails); {_NR}", 0.0, 1.0)
-    k_red_min_d: float = param(0.75, "-", f"as stated in FCR-TR v1.1 §3.2-3.3 (FCR-D: K_red "
-                               f"0.75-1); {_NR}", 0.0, 1.0)
-    linearity_max: float = param(1.0, "-", f"as stated in FCR-TR v1.1 Req. 10 (dynamic "
-                                 f"linearity: RMS(P - fitted sine) / std(fitted sine) < 1 "
-                                 f"at every period); {_NR}", 0.0, 10.0)
-    k_f: float = param(0.01, "pu/Hz", f"as stated in FCR-TR v1.1 Table 7 (load frequency "
-                       f"dependence K_f); {_NR}", 0.0, 1.0)
-    sine_amplitude: float = param(0.1, "Hz", f"as stated in FCR-TP 2025 (sine tests of "
-                                  f"+-100 mHz); {_NR}", 0.001, 1.0)
-    max_capacity: float = param(70.0, "MW", f"largest FCR capacity per single point of "
-                                f"failure and direction; {_SUMMARY_2023}", 0.0, 1e4)
-    # the test programme's holds (FCR-N steps)
-    n_step_short: float = param(30.0, "s", f"as stated in FCR-TP 2025 (FCR-N step test: "
-                                f"0.5 min at 50.0 Hz and at the 49.95 Hz backlash step); "
-                                f"{_NR}", 1.0, 3600.0)
-    n_step_long: float = param(300.0, "s", f"as stated in FCR-TP 2025 (FCR-N step test: "
-                               f"5 min at each further level); {_NR}", 1.0, 3600.0)
-    n_step_endurance: float = param(900.0, "s", f"as stated in FCR-TP 2025 (the endurance "
-                                    f"variant holds 50.1 Hz for 15 min); {_NR}", 1.0, 7200.0)
-    n_backlash: float = param(0.05, "Hz", f"as stated in FCR-TP 2025 (the backlash step to "
-                              f"49.95 Hz); {_NR}", 0.0, 0.1)
-    d_endurance: float = param(900.0, "s", f"as stated in FCR-TP 2025 (FCR-D endurance "
-                               f"variant: ramp 3's hold 900 s instead of 300 s); {_NR}",
-                               1.0, 7200.0)
 
     def _check(self) -> None:
         if self.req1_lo >= self.req1_hi:
@@ -495,41 +442,36 @@ def sine_cycles(period: float) -> int:
 _FFR_CHECKED = "checked: Fingrid FFR pages (activation options; support duration)"
 
 
+#: the numbers of the Nordic FFR product (Fingrid):
+#: (name, default, unit, allowed low, allowed high, source)
+_FFR_NUMBERS = (
+    ("support_short", 5.0, "s", 0.0, 600.0,
+     f"minimum support duration when the deactivation is at most 20 %/s of the capacity; {_FFR_CHECKED}"),
+    ("support_long", 30.0, "s", 0.0, 600.0,
+     f"minimum support duration otherwise; {_FFR_CHECKED}"),
+    ("deact_rate", 0.2, "1/s", 0.0, 10.0,
+     f"deactivation at most 20 % of the FFR capacity per second for the short support; {_FFR_CHECKED}"),
+    ("ready_again", 900.0, "s", 0.0, 7200.0,
+     f"ready to activate again within 15 min; {_FFR_CHECKED}"),
+    ("t_fme", 0.1, "s", 0.0, 10.0,
+     "chosen: the frequency measurement's lag for the FFR test. FCR-TR's F_FME (T_FME = 1 s) alone would "
+     "put the measured crossing of 49.7 Hz 1.39 s after a step to 49.6 Hz, later than the 1.3-s "
+     "activation time, whatever the unit; an FFR unit measures faster (no FFR measurement model was found "
+     "in the documents read)"),
+    ("step_below", 0.1, "Hz", 0.0, 1.0,
+     "chosen: the test steps the frequency from f0 to 0.1 Hz below the activation frequency (no FFR test "
+     "profile was found in the documents read)"),
+    ("deactivation_s", 5.0, "s", 0.0, 600.0,
+     "chosen: the unit ramps its FFR power down over at least 5 s after the support (20 %/s of the "
+     "request, the largest rate that keeps the 5-s support; longer where it delivers less than it "
+     "requests, so that the rate stays within 20 %/s of what it delivers)"),
+)
+
+
 @dataclass(frozen=True)
+@_numbers(_FFR_NUMBERS)
 class FfrEdition(ParamSet):
     """The Nordic FFR product's numbers (Fingrid's technical requirements).
-
-    Parameters
-    ----------
-    support_short : float
-        Default 5 [s], allowed [0, 600]. Minimum support duration when the deactivation is
-        at most 20 %/s of the capacity; checked: Fingrid FFR pages (activation options;
-        support duration).
-    support_long : float
-        Default 30 [s], allowed [0, 600]. Minimum support duration otherwise; checked:
-        Fingrid FFR pages (activation options; support duration).
-    deact_rate : float
-        Default 0.2 [1/s], allowed [0, 10]. Deactivation at most 20 % of the FFR capacity
-        per second for the short support; checked: Fingrid FFR pages (activation options;
-        support duration).
-    ready_again : float
-        Default 900 [s], allowed [0, 7200]. Ready to activate again within 15 min; checked:
-        Fingrid FFR pages (activation options; support duration).
-    t_fme : float
-        Default 0.1 [s], allowed [0, 10]. Chosen: the frequency measurement's lag for the
-        FFR test. FCR-TR's F_FME (T_FME = 1 s) alone would put the measured crossing of 49.7
-        Hz 1.39 s after a step to 49.6 Hz, later than the 1.3-s activation time, whatever
-        the unit; an FFR unit measures faster (no FFR measurement model was found in the
-        documents read).
-    step_below : float
-        Default 0.1 [Hz], allowed [0, 1]. Chosen: the test steps the frequency from f0 to
-        0.1 Hz below the activation frequency (no FFR test profile was found in the
-        documents read).
-    deactivation_s : float
-        Default 5 [s], allowed [0, 600]. Chosen: the unit ramps its FFR power down over at
-        least 5 s after the support (20 %/s of the request, the largest rate that keeps the
-        5-s support; longer where it delivers less than it requests, so that the rate stays
-        within 20 %/s of what it delivers).
 
     Raises
     ------
@@ -538,32 +480,6 @@ class FfrEdition(ParamSet):
     """
 
     prefix: ClassVar[str] = "ffr"
-
-    support_short: float = param(5.0, "s", f"minimum support duration when the "
-                                 f"deactivation is at most 20 %/s of the capacity; "
-                                 f"{_FFR_CHECKED}", 0.0, 600.0)
-    support_long: float = param(30.0, "s", f"minimum support duration otherwise; "
-                                f"{_FFR_CHECKED}", 0.0, 600.0)
-    deact_rate: float = param(0.20, "1/s", f"deactivation at most 20 % of the FFR "
-                              f"capacity per second for the short support; {_FFR_CHECKED}",
-                              0.0, 10.0)
-    ready_again: float = param(900.0, "s", f"ready to activate again within 15 min; "
-                               f"{_FFR_CHECKED}", 0.0, 7200.0)
-    t_fme: float = param(0.1, "s", "chosen: the frequency measurement's lag for the FFR "
-                         "test. FCR-TR's F_FME (T_FME = 1 s) alone would put the measured "
-                         "crossing of 49.7 Hz 1.39 s after a step to 49.6 Hz, later than the "
-                         "1.3-s activation time, whatever the unit; an FFR unit measures "
-                         "faster (no FFR measurement model was found in the documents read)",
-                         0.0, 10.0)
-    step_below: float = param(0.1, "Hz", "chosen: the test steps the frequency from f0 to "
-                              "0.1 Hz below the activation frequency (no FFR test profile "
-                              "was found in the documents read)", 0.0, 1.0)
-    deactivation_s: float = param(5.0, "s", "chosen: the unit ramps its FFR power down "
-                                  "over at least 5 s after the support (20 %/s of the "
-                                  "request, the largest rate that keeps the 5-s support; "
-                                  "longer where it delivers less than it requests, so that "
-                                  "the rate stays within 20 %/s of what it delivers)",
-                                  0.0, 600.0)
 
 
 #: FFR activation options: (activation frequency [Hz], full activation within [s])
@@ -574,68 +490,58 @@ FFR_OPTIONS_SOURCE = _FFR_CHECKED
 # ------------------------------------------------------------------------------------------
 # RfG (Regulation (EU) 2016/631), national parameters
 # ------------------------------------------------------------------------------------------
-_RFG_NR = "not re-verified"
+
+
+#: the numbers of RfG's frequency modes, with national choices inside its ranges:
+#: (name, default, unit, allowed low, allowed high, source)
+_RFG_NUMBERS = (
+    ("lfsm_o_threshold", 50.2, "Hz", 50.2, 50.5,
+     f"RfG Art. 13(2)(a): LFSM-O threshold between 50.2 and 50.5 Hz; default its lower end; {_NR}"),
+    ("lfsm_o_droop", 0.05, "-", 0.02, 0.12,
+     f"RfG Art. 13(2)(a): droop 2-12 %; default 5 % (chosen: a common national value); {_NR}"),
+    ("lfsm_u_threshold", 49.8, "Hz", 49.5, 49.8,
+     f"RfG Art. 15(2)(c): LFSM-U threshold between 49.8 and 49.5 Hz; default its upper end; {_NR}"),
+    ("lfsm_u_droop", 0.05, "-", 0.02, 0.12,
+     f"RfG Art. 15(2)(c): droop 2-12 %; default 5 % (chosen); {_NR}"),
+    ("fsm_droop", 0.05, "-", 0.02, 0.12,
+     f"RfG Art. 15(2)(d), Table 4: droop 2-12 %; default 5 % (chosen); {_NR}"),
+    ("fsm_deadband", 0.0, "Hz", 0.0, 0.5,
+     f"RfG Table 4: frequency response deadband 0-500 mHz; default 0 (chosen); {_NR}"),
+    ("fsm_insensitivity", 0.01, "Hz", 0.0, 0.03,
+     "RfG Table 4: insensitivity 10-30 mHz; default 10 mHz (chosen); not re-verified; carried as data: "
+     "the model measures the frequency without one"),
+    ("fsm_range", 0.1, "-", 0.015, 0.1,
+     f"RfG Table 4: active power range 1.5-10 % of P_max; default 10 % (chosen: its upper end); {_NR}"),
+    ("t1", 2.0, "s", 0.0, 10.0,
+     f"RfG Table 5: initial delay t1 at most 2 s (the TSO may set it for modules without inertia); {_NR}"),
+    ("t2", 30.0, "s", 1.0, 300.0,
+     f"RfG Table 5: full activation t2 at most 30 s; {_NR}"),
+    ("test_share", 0.1, "-", 0.01, 1.0,
+     f"RfG Arts. 47, 55: compliance tests move at least 10 % of maximum capacity; {_NR}"),
+    ("droop_tolerance", 0.1, "-", 0.0, 1.0,
+     "chosen: measured droop within 10 % of the set droop (RfG sets no tolerance; a national test "
+     "specification does)"),
+    ("deadband_tolerance", 0.005, "-", 0.0, 0.1,
+     "chosen: no response inside the deadband means |dP| below 0.5 % of P_max (the power accuracy FCR-TR "
+     "asks of units >= 10 MW)"),
+    ("t1_share", 0.1, "-", 0.0, 1.0,
+     "chosen: the initial delay ends when 10 % of the step's steady response is reached"),
+    ("t2_share", 0.9, "-", 0.5, 1.0,
+     "chosen: full activation is 90 % of the step's steady response"),
+    ("ramp_rate", 0.1, "Hz/s", 0.001, 10.0,
+     "chosen: rate of the ramp tests"),
+    ("hold", 120.0, "s", 10.0, 3600.0,
+     "chosen: hold of each test level (beyond t2)"),
+)
 
 
 @dataclass(frozen=True)
+@_numbers(_RFG_NUMBERS)
 class RfgParams(ParamSet):
     """The RfG frequency modes of a power park module, with national choices inside RfG's ranges.
 
     The defaults are typical choices inside the ranges (each says so); a TSO's national
     implementation sets them.
-
-    Parameters
-    ----------
-    lfsm_o_threshold : float
-        Default 50.2 [Hz], allowed [50.2, 50.5]. RfG Art. 13(2)(a): LFSM-O threshold between
-        50.2 and 50.5 Hz; default its lower end; not re-verified.
-    lfsm_o_droop : float
-        Default 0.05, allowed [0.02, 0.12]. RfG Art. 13(2)(a): droop 2-12 %; default 5 %
-        (chosen: a common national value); not re-verified.
-    lfsm_u_threshold : float
-        Default 49.8 [Hz], allowed [49.5, 49.8]. RfG Art. 15(2)(c): LFSM-U threshold between
-        49.8 and 49.5 Hz; default its upper end; not re-verified.
-    lfsm_u_droop : float
-        Default 0.05, allowed [0.02, 0.12]. RfG Art. 15(2)(c): droop 2-12 %; default 5 %
-        (chosen); not re-verified.
-    fsm_droop : float
-        Default 0.05, allowed [0.02, 0.12]. RfG Art. 15(2)(d), Table 4: droop 2-12 %;
-        default 5 % (chosen); not re-verified.
-    fsm_deadband : float
-        Default 0 [Hz], allowed [0, 0.5]. RfG Table 4: frequency response deadband 0-500
-        mHz; default 0 (chosen); not re-verified.
-    fsm_insensitivity : float
-        Default 0.01 [Hz], allowed [0, 0.03]. RfG Table 4: insensitivity 10-30 mHz; default
-        10 mHz (chosen); not re-verified; carried as data: the model measures the frequency
-        without one.
-    fsm_range : float
-        Default 0.1, allowed [0.015, 0.1]. RfG Table 4: active power range 1.5-10 % of
-        P_max; default 10 % (chosen: its upper end); not re-verified.
-    t1 : float
-        Default 2 [s], allowed [0, 10]. RfG Table 5: initial delay t1 at most 2 s (the TSO
-        may set it for modules without inertia); not re-verified.
-    t2 : float
-        Default 30 [s], allowed [1, 300]. RfG Table 5: full activation t2 at most 30 s; not
-        re-verified.
-    test_share : float
-        Default 0.1, allowed [0.01, 1]. RfG Arts. 47, 55: compliance tests move at least 10
-        % of maximum capacity; not re-verified.
-    droop_tolerance : float
-        Default 0.1, allowed [0, 1]. Chosen: measured droop within 10 % of the set droop
-        (RfG sets no tolerance; a national test specification does).
-    deadband_tolerance : float
-        Default 0.005, allowed [0, 0.1]. Chosen: no response inside the deadband means |dP|
-        below 0.5 % of P_max (the power accuracy FCR-TR asks of units >= 10 MW).
-    t1_share : float
-        Default 0.1, allowed [0, 1]. Chosen: the initial delay ends when 10 % of the step's
-        steady response is reached.
-    t2_share : float
-        Default 0.9, allowed [0.5, 1]. Chosen: full activation is 90 % of the step's steady
-        response.
-    ramp_rate : float
-        Default 0.1 [Hz/s], allowed [0.001, 10]. Chosen: rate of the ramp tests.
-    hold : float
-        Default 120 [s], allowed [10, 3600]. Chosen: hold of each test level (beyond t2).
 
     Raises
     ------
@@ -644,47 +550,6 @@ class RfgParams(ParamSet):
     """
 
     prefix: ClassVar[str] = "rfg"
-
-    lfsm_o_threshold: float = param(50.2, "Hz", f"RfG Art. 13(2)(a): LFSM-O threshold "
-                                    f"between 50.2 and 50.5 Hz; default its lower end; "
-                                    f"{_RFG_NR}", 50.2, 50.5)
-    lfsm_o_droop: float = param(0.05, "-", f"RfG Art. 13(2)(a): droop 2-12 %; default 5 % "
-                                f"(chosen: a common national value); {_RFG_NR}", 0.02, 0.12)
-    lfsm_u_threshold: float = param(49.8, "Hz", f"RfG Art. 15(2)(c): LFSM-U threshold "
-                                    f"between 49.8 and 49.5 Hz; default its upper end; "
-                                    f"{_RFG_NR}", 49.5, 49.8)
-    lfsm_u_droop: float = param(0.05, "-", f"RfG Art. 15(2)(c): droop 2-12 %; default 5 % "
-                                f"(chosen); {_RFG_NR}", 0.02, 0.12)
-    fsm_droop: float = param(0.05, "-", f"RfG Art. 15(2)(d), Table 4: droop 2-12 %; "
-                             f"default 5 % (chosen); {_RFG_NR}", 0.02, 0.12)
-    fsm_deadband: float = param(0.0, "Hz", f"RfG Table 4: frequency response deadband "
-                                f"0-500 mHz; default 0 (chosen); {_RFG_NR}", 0.0, 0.5)
-    fsm_insensitivity: float = param(0.01, "Hz", f"RfG Table 4: insensitivity 10-30 mHz; "
-                                     f"default 10 mHz (chosen); {_RFG_NR}; carried as data: "
-                                     "the model measures the frequency without one",
-                                     0.0, 0.03)
-    fsm_range: float = param(0.10, "-", f"RfG Table 4: active power range 1.5-10 % of "
-                             f"P_max; default 10 % (chosen: its upper end); {_RFG_NR}",
-                             0.015, 0.10)
-    t1: float = param(2.0, "s", f"RfG Table 5: initial delay t1 at most 2 s (the TSO may "
-                      f"set it for modules without inertia); {_RFG_NR}", 0.0, 10.0)
-    t2: float = param(30.0, "s", f"RfG Table 5: full activation t2 at most 30 s; {_RFG_NR}",
-                      1.0, 300.0)
-    test_share: float = param(0.10, "-", f"RfG Arts. 47, 55: compliance tests move at "
-                              f"least 10 % of maximum capacity; {_RFG_NR}", 0.01, 1.0)
-    droop_tolerance: float = param(0.10, "-", "chosen: measured droop within 10 % of the "
-                                   "set droop (RfG sets no tolerance; a national test "
-                                   "specification does)", 0.0, 1.0)
-    deadband_tolerance: float = param(0.005, "-", "chosen: no response inside the deadband "
-                                      "means |dP| below 0.5 % of P_max (the power accuracy "
-                                      "FCR-TR asks of units >= 10 MW)", 0.0, 0.1)
-    t1_share: float = param(0.10, "-", "chosen: the initial delay ends when 10 % of the "
-                            "step's steady response is reached", 0.0, 1.0)
-    t2_share: float = param(0.90, "-", "chosen: full activation is 90 % of the step's "
-                            "steady response", 0.5, 1.0)
-    ramp_rate: float = param(0.1, "Hz/s", "chosen: rate of the ramp tests", 0.001, 10.0)
-    hold: float = param(120.0, "s", "chosen: hold of each test level (beyond t2)", 10.0,
-                        3600.0)
 
 
 # ------------------------------------------------------------------------------------------
