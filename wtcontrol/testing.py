@@ -18,6 +18,8 @@ messages).  Metrics are those of :mod:`wtcontrol.analysis.metrics` (piecewise-li
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -359,134 +361,39 @@ def check_stable(asm_or_opp, inputs: Mapping[str, float] | None = None, *,
 
 
 # ------------------------------------------------------------------------------ asserts
-def assert_frequency_in_band(res, lo_Hz: float = 49.9, hi_Hz: float = 50.1,
-                             share: float = 0.95) -> Check:
-    """Assert that the frequency stays inside a band (:func:`check_frequency_in_band`).
-
-    Parameters
-    ----------
-    res : Result or tuple of array_like
-        A :class:`~wtcontrol.simulation.Result` (its frequency ``f`` [pu]) or a pair
-        ``(t [s], f [Hz])``.
-    lo_Hz : float
-        The band's lower limit [Hz].
-    hi_Hz : float
-        The band's upper limit [Hz].
-    share : float
-        The least share of the time inside (0-1).
-
-    Returns
-    -------
-    Check
-        The check, when it holds.
-
-    Raises
-    ------
-    AssertionError
-        If it does not hold, with the check's message.
-    """
-    return check_frequency_in_band(res, lo_Hz, hi_Hz, share).require()
+def _section(doc: str, name: str) -> list[str]:
+    """The lines of a numpydoc section of a docstring, its header included."""
+    lines = inspect.cleandoc(doc).splitlines()
+    start = lines.index(name)
+    end = next((k for k in range(start + 2, len(lines) - 1)
+                if not lines[k].strip() and set(lines[k + 2].strip() or "x") == {"-"}),
+               len(lines))
+    return lines[start:end]
 
 
-def assert_nadir_above(res, limit_Hz: float) -> Check:
-    """Assert that the lowest frequency stays at or above a limit (:func:`check_nadir_above`).
+def _asserting(check):
+    """The ``assert_*`` of a ``check_*``: the same arguments; the check when it holds, else
+    ``AssertionError`` with its message (:meth:`Check.require`)."""
 
-    Parameters
-    ----------
-    res : Result or tuple of array_like
-        A :class:`~wtcontrol.simulation.Result` (its frequency ``f`` [pu]) or a pair
-        ``(t [s], f [Hz])``.
-    limit_Hz : float
-        The limit [Hz].
+    @functools.wraps(check)
+    def assertion(*args, **kwargs) -> Check:
+        return check(*args, **kwargs).require()
 
-    Returns
-    -------
-    Check
-        The check, when it holds.
-
-    Raises
-    ------
-    AssertionError
-        If it does not hold, with the check's message.
-    """
-    return check_nadir_above(res, limit_Hz).require()
+    summary = inspect.cleandoc(check.__doc__).splitlines()[0]
+    what = summary.removeprefix("Whether ").rstrip(".")
+    assertion.__name__ = assertion.__qualname__ = "assert_" + check.__name__.removeprefix(
+        "check_")
+    assertion.__doc__ = "\n".join([
+        f"Assert that {what} (:func:`{check.__name__}`).", "",
+        *_section(check.__doc__, "Parameters"), "",
+        "Returns", "-------", "Check", "    The check, when it holds.", "",
+        "Raises", "------", "AssertionError", "    If it does not hold, with the check's message.",
+    ]) + "\n"
+    return assertion
 
 
-def assert_rocof_below(res, limit_Hz_per_s: float, window: float = 0.5) -> Check:
-    """Assert that the rate of change of frequency stays at or below a limit (:func:`check_rocof_below`).
-
-    Parameters
-    ----------
-    res : Result or tuple of array_like
-        A :class:`~wtcontrol.simulation.Result` (its frequency ``f`` [pu]) or a pair
-        ``(t [s], f [Hz])``.
-    limit_Hz_per_s : float
-        The limit [Hz/s].
-    window : float
-        The regression window [s].
-
-    Returns
-    -------
-    Check
-        The check, when it holds.
-
-    Raises
-    ------
-    AssertionError
-        If it does not hold, with the check's message.
-    """
-    return check_rocof_below(res, limit_Hz_per_s, window).require()
-
-
-def assert_energy_yield(res, reference, at_least: float, signal: str = "P_g") -> Check:
-    """Assert that a run's energy is at least a share of a reference's (:func:`check_energy_yield`).
-
-    Parameters
-    ----------
-    res : Result
-        The run.
-    reference : Result
-        The reference run (e.g. the same wind under MPPT at 0°: Tables 6.2, 6.3), over the
-        same time span.
-    at_least : float
-        The least share of the reference's energy (0-1).
-    signal : str
-        The power signal integrated (default the turbine/farm power ``P_g``).
-
-    Returns
-    -------
-    Check
-        The check, when it holds.
-
-    Raises
-    ------
-    AssertionError
-        If it does not hold, with the check's message.
-    """
-    return check_energy_yield(res, reference, at_least, signal).require()
-
-
-def assert_stable(asm_or_opp, inputs: Mapping[str, float] | None = None, **kw) -> Check:
-    """Assert that the closed loop is stable with the margins asked (:func:`check_stable`).
-
-    Parameters
-    ----------
-    asm_or_opp : OperatingPoint or Assembly
-        An :class:`~wtcontrol.analysis.linear.OperatingPoint`, or an assembled system whose
-        operating point is found from ``inputs`` (and ``params``).
-    inputs : mapping of str to float, optional
-        The constant inputs of the operating point (with an Assembly).
-    **kw : Any
-        ``gm``, ``pm_deg``, ``loops`` and ``params`` of :func:`check_stable`.
-
-    Returns
-    -------
-    Check
-        The check, when it holds.
-
-    Raises
-    ------
-    AssertionError
-        If it does not hold, with the check's message.
-    """
-    return check_stable(asm_or_opp, inputs, **kw).require()
+assert_frequency_in_band = _asserting(check_frequency_in_band)
+assert_nadir_above = _asserting(check_nadir_above)
+assert_rocof_below = _asserting(check_rocof_below)
+assert_energy_yield = _asserting(check_energy_yield)
+assert_stable = _asserting(check_stable)
