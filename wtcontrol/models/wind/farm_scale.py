@@ -70,6 +70,7 @@ from typing import Any
 import numpy as np
 
 from ...core.params import ParameterError
+from ._arguments import documented
 from .turbulence import (
     NORMAL_TURBULENCE,
     CoherentWind,
@@ -593,6 +594,27 @@ def farm_average_psd(f: np.ndarray, v_mean: float, sigma: float, *, layout: str 
 # ------------------------------------------------------------------------------------------
 # Synthesis
 # ------------------------------------------------------------------------------------------
+#: the synthesis's arguments, documented once (:func:`farm_field`, :func:`farm_average_direct`)
+_documented = documented({
+    "v_mean": ("float", "Mean wind speed over the window [m/s]."),
+    "sigma": ("float",
+              "Standard deviation of the point wind over 10 min [m/s] (IEC sigma_1)."),
+    "duration": ("float", "Length of the kept window [s], > 0."),
+    "dt": ("float", "Sample step [s], > 0."),
+    "seed": ("int", "Seed of ``numpy.random.default_rng``."),
+    "layout": ('{"compact", "row"}, optional', "Farm layout (:func:`layout_xy`)."),
+    "n_turbines": ("int, optional", "Number of turbines [-]."),
+    "spacing_m": ("float or None, optional",
+                  "Hub spacing [m]; None: the layout's default (:func:`layout_xy`)."),
+    "radius_m": ("float or None, optional",
+                 "Rotor radius [m]; None: :func:`wtcontrol.models.wind.rotor_radius`."),
+    "decay_scale": ("float, optional",
+                    "Scale on both coherence decay factors [-] (:func:`decay_factors`)."),
+    "lf_level": ("float, optional", "Level of the low-frequency term [-] (:data:`LF_LEVEL`)."),
+    "hub_height": ("float, optional", "Hub height [m]."),
+})
+
+
 def _record(duration: float, dt: float) -> tuple[int, int, np.ndarray, float]:
     if not (duration > 0 and dt > 0):
         raise WindModelError(f"duration and dt must be positive, got {duration}, {dt}")
@@ -641,6 +663,26 @@ def _window(u: np.ndarray, n_out: int) -> np.ndarray:
     return w - (w.mean() if w.ndim == 1 else w.mean(axis=1).mean())
 
 
+def _synthesis(v_mean: float, duration: float, dt: float, layout, decay_scale, lf_level,
+               hub_height: float) -> tuple[dict[str, Any], int, int, np.ndarray, float, float]:
+    """What both syntheses start from: the resolved settings (:func:`resolve`), the record
+    (:func:`_record`: n_out, n_rec, the lines' indices k and df [Hz]) and the Kaimal scale
+    over its lines."""
+    st = resolve("farm-scale", layout, decay_scale, lf_level)
+    n_out, n_rec, k, df = _record(duration, dt)
+    return st, n_out, n_rec, k, df, _kaimal_scale(v_mean, hub_height, k * df, df,
+                                                  st["lf_level"])
+
+
+def _windowed(spec: np.ndarray, n_rec: int, n_out: int, dt: float,
+              v_mean: float) -> tuple[np.ndarray, np.ndarray]:
+    """(t [s], wind [m/s]) of a record's one-sided spectrum (lines along axis 0): its first
+    ``n_out`` samples, their farm mean ``v_mean``, rounded to 1e-9 m/s."""
+    u = _window(np.fft.irfft(spec, n=n_rec, axis=0), n_out)
+    return np.arange(n_out) * dt, np.round(float(v_mean) + u, 9)
+
+
+@_documented
 def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: int, *,
                layout: str = "compact", n_turbines: int = 20, spacing_m: float | None = None,
                radius_m: float | None = None, decay_scale: float = 1.0,
@@ -660,30 +702,7 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
 
     Parameters
     ----------
-    v_mean : float
-        Mean wind speed over the window [m/s].
-    sigma : float
-        Standard deviation of the point wind over 10 min [m/s] (IEC sigma_1).
-    duration : float
-        Length of the kept window [s], > 0.
-    dt : float
-        Sample step [s], > 0.
-    seed : int
-        Seed of ``numpy.random.default_rng``.
-    layout : {"compact", "row"}, optional
-        Farm layout (:func:`layout_xy`).
-    n_turbines : int, optional
-        Number of turbines [-].
-    spacing_m : float or None, optional
-        Hub spacing [m]; None: the layout's default (:func:`layout_xy`).
-    radius_m : float or None, optional
-        Rotor radius [m]; None: :func:`wtcontrol.models.wind.rotor_radius`.
-    decay_scale : float, optional
-        Scale on both coherence decay factors [-] (:func:`decay_factors`).
-    lf_level : float, optional
-        Level of the low-frequency term [-] (:data:`LF_LEVEL`).
-    hub_height : float, optional
-        Hub height [m].
+    {parameters}
 
     Returns
     -------
@@ -695,11 +714,10 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
     WindModelError
         If a setting is out of range or ``duration`` or ``dt`` is not positive.
     """
-    st = resolve("farm-scale", layout, decay_scale, lf_level)
+    st, n_out, n_rec, k, df, ks = _synthesis(v_mean, duration, dt, layout, decay_scale,
+                                             lf_level, hub_height)
     xy = layout_xy(st["layout"], n_turbines, spacing_m, radius_m)
-    n_out, n_rec, k, df = _record(duration, dt)
     lines = k * df
-    ks = _kaimal_scale(v_mean, hub_height, lines, df, st["lf_level"])
     amp = np.sqrt(2.0 * rotor_psd(lines, v_mean, sigma, st["lf_level"], radius_m, hub_height,
                                   ks) * df)
     root = _coherence_sqrt(lines, xy, v_mean, sigma, st["decay_scale"])
@@ -709,15 +727,15 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
     z *= np.exp(-2j * np.pi * lines[:, None] * xy[None, :, 0] / v_mean)
     spec = np.zeros((n_rec // 2 + 1, xy.shape[0]), dtype=complex)
     spec[k] = 0.5 * n_rec * z
-    u = _window(np.fft.irfft(spec, n=n_rec, axis=0), n_out)
-    t = np.arange(n_out) * dt
+    t, v = _windowed(spec, n_rec, n_out, dt, v_mean)
     src = (f"wtcontrol.models.wind.farm_scale.farm_field(v_mean={v_mean:g}, sigma={sigma:.6g}, duration="
            f"{duration:g}, dt={dt:g}, seed={int(seed)}, layout={st['layout']!r}, n_turbines="
            f"{n_turbines}, decay_scale={st['decay_scale']:g}, lf_level={st['lf_level']:g}): "
            "farm-scale coherence (Sorensen 2008), Kaimal + low-frequency spectrum")
-    return CoherentWind(t, np.round(float(v_mean) + u, 9), src)
+    return CoherentWind(t, v, src)
 
 
+@_documented
 def farm_average_direct(v_mean: float, sigma: float, duration: float, dt: float, seed: int, *,
                         layout: str = "compact", n_turbines: int = 20,
                         spacing_m: float | None = None, radius_m: float | None = None,
@@ -730,30 +748,7 @@ def farm_average_direct(v_mean: float, sigma: float, duration: float, dt: float,
 
     Parameters
     ----------
-    v_mean : float
-        Mean wind speed over the window [m/s].
-    sigma : float
-        Standard deviation of the point wind over 10 min [m/s] (IEC sigma_1).
-    duration : float
-        Length of the kept window [s], > 0.
-    dt : float
-        Sample step [s], > 0.
-    seed : int
-        Seed of ``numpy.random.default_rng``.
-    layout : {"compact", "row"}, optional
-        Farm layout (:func:`layout_xy`).
-    n_turbines : int, optional
-        Number of turbines [-].
-    spacing_m : float or None, optional
-        Hub spacing [m]; None: the layout's default (:func:`layout_xy`).
-    radius_m : float or None, optional
-        Rotor radius [m]; None: :func:`wtcontrol.models.wind.rotor_radius`.
-    decay_scale : float, optional
-        Scale on both coherence decay factors [-] (:func:`decay_factors`).
-    lf_level : float, optional
-        Level of the low-frequency term [-] (:data:`LF_LEVEL`).
-    hub_height : float, optional
-        Hub height [m].
+    {parameters}
 
     Returns
     -------
@@ -767,10 +762,9 @@ def farm_average_direct(v_mean: float, sigma: float, duration: float, dt: float,
     WindModelError
         If a setting is out of range or ``duration`` or ``dt`` is not positive.
     """
-    st = resolve("farm-scale", layout, decay_scale, lf_level)
-    n_out, n_rec, k, df = _record(duration, dt)
+    st, n_out, n_rec, k, df, ks = _synthesis(v_mean, duration, dt, layout, decay_scale,
+                                             lf_level, hub_height)
     lines = k * df
-    ks = _kaimal_scale(v_mean, hub_height, lines, df, st["lf_level"])
     s = farm_average_psd(lines, v_mean, sigma, layout=st["layout"], n_turbines=n_turbines,
                          spacing_m=spacing_m, radius_m=radius_m,
                          decay_scale=st["decay_scale"], lf_level=st["lf_level"],
@@ -778,8 +772,7 @@ def farm_average_direct(v_mean: float, sigma: float, duration: float, dt: float,
     rng = np.random.default_rng(int(seed))
     spec = np.zeros(n_rec // 2 + 1, dtype=complex)
     spec[k] = 0.5 * n_rec * np.sqrt(2.0 * s * df) * np.exp(2j * np.pi * rng.uniform(size=k.size))
-    u = _window(np.fft.irfft(spec, n=n_rec), n_out)
-    return np.arange(n_out) * dt, np.round(float(v_mean) + u, 9)
+    return _windowed(spec, n_rec, n_out, dt, v_mean)
 
 
 # ------------------------------------------------------------------------------------------

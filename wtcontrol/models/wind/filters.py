@@ -12,6 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy import optimize, signal
 
+from ._arguments import documented
 from .series import WindDataError, WindSeries
 from .turbulence import (
     DISC_POINTS,
@@ -40,6 +41,18 @@ ROTOR_A = 0.55
 ROTOR_B = 1.3
 """Zero constant b [-] of the rotor filter form (kept from the earlier fit; the gain and time
 scale are fitted, see :func:`rotor_filter_tf`)."""
+
+
+#: the fits' arguments, documented once (the four fitted-filter functions share them)
+_documented = documented({
+    "v_mean": ("float", "Mean wind speed [m/s], > 0 (sets the time scales)."),
+    "n_turbines": ("int, optional", "Number of turbines [-] in the row."),
+    "spacing_m": ("float or None, optional",
+                  "Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters."),
+    "radius_m": ("float or None, optional", "Rotor radius [m]; None: :func:`rotor_radius`."),
+    "n_disc": ("int, optional", "Points per rotor disc [-] of the fitted admittance."),
+    "hub_height": ("float, optional", "Hub height [m]."),
+})
 
 
 def _fit_grid(dt: float = 1.0, duration: float = 600.0) -> np.ndarray:
@@ -83,6 +96,7 @@ def _fit(kind: str, key: tuple, target, shape, x0: Sequence[float]) -> tuple[flo
     return out
 
 
+@_documented
 def rotor_filter_params(
     v_mean: float, radius_m: float | None = None, n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
@@ -93,14 +107,7 @@ def rotor_filter_params(
 
     Parameters
     ----------
-    v_mean : float
-        Mean wind speed [m/s], > 0 (sets the time scales).
-    radius_m : float or None, optional
-        Rotor radius [m]; None: :func:`rotor_radius`.
-    n_disc : int, optional
-        Points per rotor disc [-] of the fitted admittance.
-    hub_height : float, optional
-        Hub height [m].
+    {parameters}
 
     Returns
     -------
@@ -125,6 +132,7 @@ def rotor_filter_params(
     return k, tau
 
 
+@_documented
 def rotor_filter_tf(
     v_mean: float, radius_m: float | None = None, n_disc: int = DISC_POINTS,
     hub_height: float = HUB_HEIGHT,
@@ -144,14 +152,7 @@ def rotor_filter_tf(
 
     Parameters
     ----------
-    v_mean : float
-        Mean wind speed [m/s], > 0 (sets the time scales).
-    radius_m : float or None, optional
-        Rotor radius [m]; None: :func:`rotor_radius`.
-    n_disc : int, optional
-        Points per rotor disc [-] of the fitted admittance.
-    hub_height : float, optional
-        Hub height [m].
+    {parameters}
 
     Returns
     -------
@@ -171,6 +172,7 @@ def rotor_filter_tf(
     return _rotor_num_den(k, tau, 1.0 / math.sqrt(n_disc))
 
 
+@_documented
 def farm_filter_params(
     v_mean: float,
     n_turbines: int = N_TURBINES,
@@ -186,18 +188,7 @@ def farm_filter_params(
 
     Parameters
     ----------
-    v_mean : float
-        Mean wind speed [m/s], > 0 (sets the time scales).
-    n_turbines : int, optional
-        Number of turbines [-] in the row.
-    spacing_m : float or None, optional
-        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
-    radius_m : float or None, optional
-        Rotor radius [m]; None: :func:`rotor_radius`.
-    n_disc : int, optional
-        Points per rotor disc [-] of the fitted admittance.
-    hub_height : float, optional
-        Hub height [m].
+    {parameters}
 
     Returns
     -------
@@ -222,6 +213,7 @@ def farm_filter_params(
     return _fit("farm", key, target, _farm_shape, x0)  # type: ignore[return-value]
 
 
+@_documented
 def farm_filter_tf(
     v_mean: float,
     n_turbines: int = N_TURBINES,
@@ -241,18 +233,7 @@ def farm_filter_tf(
 
     Parameters
     ----------
-    v_mean : float
-        Mean wind speed [m/s], > 0 (sets the time scales).
-    n_turbines : int, optional
-        Number of turbines [-] in the row.
-    spacing_m : float or None, optional
-        Hub spacing [m]; None: :data:`FARM_SPACING_D` rotor diameters.
-    radius_m : float or None, optional
-        Rotor radius [m]; None: :func:`rotor_radius`.
-    n_disc : int, optional
-        Points per rotor disc [-] of the fitted admittance.
-    hub_height : float, optional
-        Hub height [m].
+    {parameters}
 
     Returns
     -------
