@@ -23,12 +23,17 @@ the documents do not give are "chosen: <why>".
 
 The editions are parameter sets (:class:`~wtcontrol.core.params.ParamSet`: unit, source and
 allowed range on every field, unknown keys rejected), so a later edition, or a national
-RfG implementation, is a set of changed fields: ``FcrEdition().replace(t_fme=0.5)``.
+RfG implementation, is a set of changed fields: ``FcrEdition().replace(t_fme=0.5)``.  Their
+numbers are one table per edition, ``wtcontrol/data/gridcode_editions.toml`` (default, unit,
+allowed range and source of each), from which the fields and the classes' ``Parameters``
+sections are made.
 """
 
 from __future__ import annotations
 
+import tomllib
 from dataclasses import dataclass, field
+from importlib import resources
 from typing import ClassVar
 
 from ..core.params import ParameterError, ParamSet, param
@@ -73,18 +78,22 @@ DOCUMENTS = {
     "RfG": "Commission Regulation (EU) 2016/631 (RfG), Arts. 13, 15, Tables 4 and 5",
 }
 
-_NR = "not re-verified"
+#: the editions' numbers: ``wtcontrol/data/gridcode_editions.toml`` (one table per edition,
+#: per number its default, unit, allowed range and source) and the notes their sources end in
+_TABLES = tomllib.loads(resources.files("wtcontrol").joinpath("data", "gridcode_editions.toml")
+                        .read_text(encoding="utf-8"))
+_NOTES = _TABLES["notes"]
+_NR = _NOTES["not_re_verified"]
 #: a public summary of the 2023-05-26 edition of FCR-TR checked for the system numbers
-_SUMMARY_2023 = ("checked: public summary of the FCR-TR edition of 2023-05-26, whose "
-                 "requirements v1.1 keeps")
+_SUMMARY_2023 = _NOTES["summary_2023"]
 
 
-def _numbers(table):
-    """Declare a parameter set's fields from a table of its numbers, and document them.
+def _numbers(edition: str):
+    """Declare a parameter set's fields from its edition's table, and document them.
 
-    Each row of ``table`` is (name, default, unit, allowed low, allowed high, source), one
-    :func:`~wtcontrol.core.params.param` field of the class (in the table's order, so that
-    :meth:`~wtcontrol.core.params.ParamSet.to_params` keeps it); the class's docstring gets
+    Each number of ``_TABLES[edition]`` (default, unit, range, source; its notes filled in)
+    is one :func:`~wtcontrol.core.params.param` field of the class, in the table's order
+    (which :meth:`~wtcontrol.core.params.ParamSet.to_params` keeps); the class's docstring gets
     a numpydoc ``Parameters`` section that states, for every number, its default, unit,
     allowed range and source, before its other sections.  Applied below
     ``@dataclass(frozen=True)``, so that the dataclass sees the fields.
@@ -100,7 +109,9 @@ def _numbers(table):
         if annotations is None:
             annotations = cls.__annotations__ = {}
         section = ["Parameters", "----------"]
-        for name, default, unit, lo, hi, source in table:
+        for name, row in _TABLES[edition].items():
+            default, unit, (lo, hi) = row["default"], row["unit"], row["range"]
+            source = row["source"].format_map(_NOTES)
             annotations[name] = "float"
             setattr(cls, name, param(default, unit, source, lo, hi))
             text = (f"Default {default:g}{unit_of(unit)}, allowed [{lo:g}, {hi:g}]. "
@@ -120,83 +131,8 @@ def _numbers(table):
 # ------------------------------------------------------------------------------------------
 # Nordic FCR (FCR-N, FCR-D up, FCR-D down)
 # ------------------------------------------------------------------------------------------
-#: the numbers of FCR-TR v1.1 and FCR-TP 2025:
-#: (name, default, unit, allowed low, allowed high, source)
-_FCR_NUMBERS = (
-    ("f0", 50.0, "Hz", 40.0, 70.0,
-     "FCR-TR v1.1 §3.2-3.3 (f_0 of the grid model, Table 7)"),
-    ("t_fme", 1.0, "s", 0.0, 10.0,
-     "as stated in FCR-TR v1.1 §4.4 (frequency-measurement model F_FME(s) = 1/(T_FME s + 1) for a "
-     f"test signal injected in software); {_NR}"),
-    ("n_band", 0.1, "Hz", 0.01, 1.0,
-     f"FCR-N full activation at f0 -/+ 0.1 Hz; {_SUMMARY_2023}"),
-    ("d_start", 0.1, "Hz", 0.0, 1.0,
-     f"FCR-D activation starts 0.1 Hz from f0 (49.9 / 50.1 Hz); {_SUMMARY_2023}"),
-    ("d_full", 0.4, "Hz", 0.05, 2.0,
-     f"FCR-D fully activated 0.4 Hz beyond the start (49.5 / 50.5 Hz); {_SUMMARY_2023}"),
-    # Req. 1: stationary response
-    ("req1_lo", 0.95, "-", 0.0, 1.0,
-     f"as stated in FCR-TR v1.1 Req. 1 (steady-state response at least -5 % of the theoretical); {_NR}"),
-    ("req1_hi", 1.2, "-", 1.0, 3.0,
-     f"as stated in FCR-TR v1.1 Req. 1 (at most +20 %); {_NR}"),
-    # FCR-D dynamic performance on ramp 5 of the ramp programme
-    ("req2_share", 0.86, "-", 0.0, 1.0,
-     f"as stated in FCR-TR v1.1 Req. 2: dP(7.5 s) >= 0.86 dP_ss,theo on ramp 5; {_NR}"),
-    ("t_req", 7.5, "s", 0.5, 60.0,
-     f"as stated in FCR-TR v1.1 Req. 2-3 (the 7.5-s mark after the start of ramp 5); {_NR}"),
-    ("req3_energy", 3.2, "s", 0.0, 7.5,
-     f"as stated in FCR-TR v1.1 Req. 3: the energy of the first 7.5 s >= 3.2 s x dP_ss,theo; {_NR}"),
-    # Req. 4: deactivation (ramps 1-2)
-    ("req4_nadir", 4.4, "s", 0.0, 60.0,
-     "as stated in FCR-TR v1.1 Req. 4 (the frequency nadir assumed 4.4 s after the start of ramp "
-     f"1); {_NR}"),
-    ("req4_window", 40.0, "s", 1.0, 600.0,
-     f"as stated in FCR-TR v1.1 Req. 4 (evaluated over the 40 s after the nadir); {_NR}"),
-    ("req4_share", 0.5, "-", 0.0, 1.0,
-     f"as stated in FCR-TR v1.1 Req. 4 (reference min(|dP_nadir|, 0.5 dP_ss)); {_NR}"),
-    ("req4_energy", 2.5, "s", 0.0, 60.0,
-     f"as stated in FCR-TR v1.1 Req. 4 (excess energy <= 2.5 s x dP_ss); {_NR}"),
-    # frequency domain (Req. 8, 9, 10)
-    ("stab_radius", 0.43, "-", 0.0, 1.0,
-     "as stated in FCR-TR v1.1 Req. 8 (§3.2-3.3, eqs. 9-11): the Nyquist curve of F G outside the "
-     f"circle of radius 0.43 about -1; {_NR}"),
-    ("stab_accept", 0.95, "-", 0.5, 1.0,
-     "as stated in FCR-TR v1.1 Req. 8: a distance of 0.43 x 0.95 is accepted (measurement "
-     f"uncertainty); {_NR}"),
-    ("perf_margin", 0.95, "-", 0.1, 1.0,
-     f"as stated in FCR-TR v1.1 Req. 9 (§3.2-3.3, eqs. 9-11): 0.95 |G/(1 + F G)| < |1/D(j w)|; {_NR}"),
-    ("t_d", 70.0, "s", 1.0, 1000.0,
-     f"as stated in FCR-TR v1.1 Req. 9: D(s) = 1/(70 s + 1); {_NR}"),
-    ("k_red_min_n", 0.9, "-", 0.0, 1.0,
-     f"as stated in FCR-TR v1.1 §3.2-3.3 (FCR-N capacity reduction K_red >= 0.9 when Req. 9 fails); {_NR}"),
-    ("k_red_min_d", 0.75, "-", 0.0, 1.0,
-     f"as stated in FCR-TR v1.1 §3.2-3.3 (FCR-D: K_red 0.75-1); {_NR}"),
-    ("linearity_max", 1.0, "-", 0.0, 10.0,
-     "as stated in FCR-TR v1.1 Req. 10 (dynamic linearity: RMS(P - fitted sine) / std(fitted sine) "
-     f"< 1 at every period); {_NR}"),
-    ("k_f", 0.01, "pu/Hz", 0.0, 1.0,
-     f"as stated in FCR-TR v1.1 Table 7 (load frequency dependence K_f); {_NR}"),
-    ("sine_amplitude", 0.1, "Hz", 0.001, 1.0,
-     f"as stated in FCR-TP 2025 (sine tests of +-100 mHz); {_NR}"),
-    ("max_capacity", 70.0, "MW", 0.0, 10000.0,
-     f"largest FCR capacity per single point of failure and direction; {_SUMMARY_2023}"),
-    # the test programme's holds (FCR-N steps)
-    ("n_step_short", 30.0, "s", 1.0, 3600.0,
-     "as stated in FCR-TP 2025 (FCR-N step test: 0.5 min at 50.0 Hz and at the 49.95 Hz backlash "
-     f"step); {_NR}"),
-    ("n_step_long", 300.0, "s", 1.0, 3600.0,
-     f"as stated in FCR-TP 2025 (FCR-N step test: 5 min at each further level); {_NR}"),
-    ("n_step_endurance", 900.0, "s", 1.0, 7200.0,
-     f"as stated in FCR-TP 2025 (the endurance variant holds 50.1 Hz for 15 min); {_NR}"),
-    ("n_backlash", 0.05, "Hz", 0.0, 0.1,
-     f"as stated in FCR-TP 2025 (the backlash step to 49.95 Hz); {_NR}"),
-    ("d_endurance", 900.0, "s", 1.0, 7200.0,
-     f"as stated in FCR-TP 2025 (FCR-D endurance variant: ramp 3's hold 900 s instead of 300 s); {_NR}"),
-)
-
-
 @dataclass(frozen=True)
-@_numbers(_FCR_NUMBERS)
+@_numbers("fcr")
 class FcrEdition(ParamSet):
     """The numbers of FCR-TR v1.1 and FCR-TP 2025 that the tests and requirements use.
 
@@ -439,37 +375,11 @@ def sine_cycles(period: float) -> int:
 # ------------------------------------------------------------------------------------------
 # FFR
 # ------------------------------------------------------------------------------------------
-_FFR_CHECKED = "checked: Fingrid FFR pages (activation options; support duration)"
-
-
-#: the numbers of the Nordic FFR product (Fingrid):
-#: (name, default, unit, allowed low, allowed high, source)
-_FFR_NUMBERS = (
-    ("support_short", 5.0, "s", 0.0, 600.0,
-     f"minimum support duration when the deactivation is at most 20 %/s of the capacity; {_FFR_CHECKED}"),
-    ("support_long", 30.0, "s", 0.0, 600.0,
-     f"minimum support duration otherwise; {_FFR_CHECKED}"),
-    ("deact_rate", 0.2, "1/s", 0.0, 10.0,
-     f"deactivation at most 20 % of the FFR capacity per second for the short support; {_FFR_CHECKED}"),
-    ("ready_again", 900.0, "s", 0.0, 7200.0,
-     f"ready to activate again within 15 min; {_FFR_CHECKED}"),
-    ("t_fme", 0.1, "s", 0.0, 10.0,
-     "chosen: the frequency measurement's lag for the FFR test. FCR-TR's F_FME (T_FME = 1 s) alone would "
-     "put the measured crossing of 49.7 Hz 1.39 s after a step to 49.6 Hz, later than the 1.3-s "
-     "activation time, whatever the unit; an FFR unit measures faster (no FFR measurement model was found "
-     "in the documents read)"),
-    ("step_below", 0.1, "Hz", 0.0, 1.0,
-     "chosen: the test steps the frequency from f0 to 0.1 Hz below the activation frequency (no FFR test "
-     "profile was found in the documents read)"),
-    ("deactivation_s", 5.0, "s", 0.0, 600.0,
-     "chosen: the unit ramps its FFR power down over at least 5 s after the support (20 %/s of the "
-     "request, the largest rate that keeps the 5-s support; longer where it delivers less than it "
-     "requests, so that the rate stays within 20 %/s of what it delivers)"),
-)
+_FFR_CHECKED = _NOTES["ffr_checked"]
 
 
 @dataclass(frozen=True)
-@_numbers(_FFR_NUMBERS)
+@_numbers("ffr")
 class FfrEdition(ParamSet):
     """The Nordic FFR product's numbers (Fingrid's technical requirements).
 
@@ -490,53 +400,8 @@ FFR_OPTIONS_SOURCE = _FFR_CHECKED
 # ------------------------------------------------------------------------------------------
 # RfG (Regulation (EU) 2016/631), national parameters
 # ------------------------------------------------------------------------------------------
-
-
-#: the numbers of RfG's frequency modes, with national choices inside its ranges:
-#: (name, default, unit, allowed low, allowed high, source)
-_RFG_NUMBERS = (
-    ("lfsm_o_threshold", 50.2, "Hz", 50.2, 50.5,
-     f"RfG Art. 13(2)(a): LFSM-O threshold between 50.2 and 50.5 Hz; default its lower end; {_NR}"),
-    ("lfsm_o_droop", 0.05, "-", 0.02, 0.12,
-     f"RfG Art. 13(2)(a): droop 2-12 %; default 5 % (chosen: a common national value); {_NR}"),
-    ("lfsm_u_threshold", 49.8, "Hz", 49.5, 49.8,
-     f"RfG Art. 15(2)(c): LFSM-U threshold between 49.8 and 49.5 Hz; default its upper end; {_NR}"),
-    ("lfsm_u_droop", 0.05, "-", 0.02, 0.12,
-     f"RfG Art. 15(2)(c): droop 2-12 %; default 5 % (chosen); {_NR}"),
-    ("fsm_droop", 0.05, "-", 0.02, 0.12,
-     f"RfG Art. 15(2)(d), Table 4: droop 2-12 %; default 5 % (chosen); {_NR}"),
-    ("fsm_deadband", 0.0, "Hz", 0.0, 0.5,
-     f"RfG Table 4: frequency response deadband 0-500 mHz; default 0 (chosen); {_NR}"),
-    ("fsm_insensitivity", 0.01, "Hz", 0.0, 0.03,
-     "RfG Table 4: insensitivity 10-30 mHz; default 10 mHz (chosen); not re-verified; carried as data: "
-     "the model measures the frequency without one"),
-    ("fsm_range", 0.1, "-", 0.015, 0.1,
-     f"RfG Table 4: active power range 1.5-10 % of P_max; default 10 % (chosen: its upper end); {_NR}"),
-    ("t1", 2.0, "s", 0.0, 10.0,
-     f"RfG Table 5: initial delay t1 at most 2 s (the TSO may set it for modules without inertia); {_NR}"),
-    ("t2", 30.0, "s", 1.0, 300.0,
-     f"RfG Table 5: full activation t2 at most 30 s; {_NR}"),
-    ("test_share", 0.1, "-", 0.01, 1.0,
-     f"RfG Arts. 47, 55: compliance tests move at least 10 % of maximum capacity; {_NR}"),
-    ("droop_tolerance", 0.1, "-", 0.0, 1.0,
-     "chosen: measured droop within 10 % of the set droop (RfG sets no tolerance; a national test "
-     "specification does)"),
-    ("deadband_tolerance", 0.005, "-", 0.0, 0.1,
-     "chosen: no response inside the deadband means |dP| below 0.5 % of P_max (the power accuracy FCR-TR "
-     "asks of units >= 10 MW)"),
-    ("t1_share", 0.1, "-", 0.0, 1.0,
-     "chosen: the initial delay ends when 10 % of the step's steady response is reached"),
-    ("t2_share", 0.9, "-", 0.5, 1.0,
-     "chosen: full activation is 90 % of the step's steady response"),
-    ("ramp_rate", 0.1, "Hz/s", 0.001, 10.0,
-     "chosen: rate of the ramp tests"),
-    ("hold", 120.0, "s", 10.0, 3600.0,
-     "chosen: hold of each test level (beyond t2)"),
-)
-
-
 @dataclass(frozen=True)
-@_numbers(_RFG_NUMBERS)
+@_numbers("rfg")
 class RfgParams(ParamSet):
     """The RfG frequency modes of a power park module, with national choices inside RfG's ranges.
 
