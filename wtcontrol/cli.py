@@ -382,8 +382,8 @@ def build_parser() -> argparse.ArgumentParser:
             ("aggregation", "Secs. 3.3, 8.1: the aggregated farm against its 20 individual "
              "turbines on the same coherent wind fields; writes DIR/farm/ and aggregation.md"),
             ("statements", "Ch. 8: four statements no Chapter 6 run judges (P-reg's "
-             "wrong-way push, load steps, the pitch input), each judged; writes DIR/ch8/ "
-             "and statements.md"),
+             "wrong-way push, load steps, f-reg without its pitch input, the pitch system's "
+             "share), each judged; writes DIR/ch8/ and statements.md"),
             ("effort", "the regulators compared at equal control effort beside the thesis's "
              "gains (Secs. 4.3, 6.4.1); writes DIR/effort/ and effort.md")):
         ps = sub.add_parser(name, help=what)
