@@ -33,8 +33,8 @@ root loci, trends, steps, trade-off) and :mod:`~wtcontrol.studies.stability.repo
 (``stability.md`` and the reproduction report's section); every public name is also
 imported here.
 
-Run: ``python -m wtcontrol.studies.stability [--quick] [--out results/stability]``, or
-``wtcontrol stability``; ``wtcontrol reproduce`` runs it with the other studies.
+Run: ``wtcontrol stability [--quick] [--out DIR]``; ``wtcontrol reproduce``
+runs it with the other studies.
 """
 
 from __future__ import annotations
