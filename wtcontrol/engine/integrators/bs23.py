@@ -32,13 +32,22 @@ import numpy as np
 
 from ...runtime.jit import JIT, inline_kernel
 from ..interp import interp_rows_from
-from .common import PI_BETA, hermite, initial_step, monitor_value
-from .common import hermite_step_end as _hermite_step_end_k
+from . import common
+from .common import PI_BETA, hermite_dense, initial_step, step_end
 
 # the default integrator inlines its per-stage and per-step helpers (the right-hand side
-# call, monitors and output samples; the input interpolation is a call): ~7 % of an island
-# run, for ~1-2 s more compile on a new user's first run; DP5 and ROS34PW2 call them
-_hermite_step_end = inline_kernel(_hermite_step_end_k)
+# call, the step loop's pieces of common, monitors and output samples; the input
+# interpolation is a call): ~7 % of an island run, for ~1-2 s more compile on a new
+# user's first run; DP5 and ROS34PW2 call them (common.step_end, with its dense output
+# passed in, is inlined everywhere)
+_monitors_start = inline_kernel(common.monitors_start)
+_record_start = inline_kernel(common.record_start)
+_step_factor = inline_kernel(common.step_factor)
+_reject_factor = inline_kernel(common.reject_factor)
+_next_sample = inline_kernel(common.next_sample)
+_end_on_sample_equal = inline_kernel(common.end_on_sample_equal)
+_stiff_test = inline_kernel(common.stiff_test)
+_copy_into = inline_kernel(common.copy_into)
 
 
 @inline_kernel
@@ -148,7 +157,6 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
         Rejected steps.
     """
     n = x0.size
-    nmon = mon_kind.size
     u = np.empty(U.shape[0])
     k0 = np.empty(n)
     k1 = np.empty(n)
@@ -165,45 +173,25 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     h = initial_step(rhs, t0, t1, x, k0, tu, U, p, w, u, xs, k1, rtol, atol, max_step,
                       2)
     nfev += 1
-    g_old = np.empty(nmon)
-    for m in range(nmon):
-        g_old[m] = monitor_value(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
-    k_out = 0
-    while k_out < t_eval.size and t_eval[k_out] <= t0:
-        for i in range(n):
-            X_out[i, k_out] = x[i]
-        k_out += 1
+    g_old = _monitors_start(t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+    k_out = _record_start(t0, x, t_eval, X_out)
     t = t0
     err_old = 1e-4
     n_stiff = 0
     n_nonstiff = 0
-    ntu = tu.size
     k_in = 0  # the next input sample after t
     while t < t1:
         min_step = 10.0 * (np.nextafter(t, np.inf) - t)
         h = min(h, max_step)
         if h < min_step:
             h = min_step
-        while k_in < ntu and tu[k_in] <= t + min_step:
-            k_in += 1
+        k_in = _next_sample(k_in, t, min_step, tu)
         rejected = False
         while True:
             if h < min_step:
-                for i in range(n):
-                    x_end[i] = x[i]
+                _copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
-            t_new = t + h
-            if t_new > t1:
-                t_new = t1
-            if k_in < ntu and tu[k_in] < t1:
-                # steps end on the input samples, where the linearly interpolated inputs
-                # have their kinks: the steps left to the next sample are made equal (a
-                # step across a kink is first order there: 3-8x the frequency error)
-                d = tu[k_in] - t
-                if t_new >= tu[k_in] - 1e-9 * h:
-                    t_new = tu[k_in]
-                else:
-                    t_new = t + d / np.ceil(d / h)
+            t_new = _end_on_sample_equal(t, h, t1, tu, k_in)
             hh = t_new - t
             # the stages in separate vectors (views K[s] of one array would cost a
             # reference count each) -- the same arithmetic as the tableau BS_A, BS_B
@@ -234,58 +222,30 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
                     err_old = max(err, 1e-4)
                     h = max_step
                     break
-                if err == 0.0:
-                    factor = 10.0
-                else:
-                    factor = (0.9 * err ** (-1.0 / 3.0 + 0.75 * PI_BETA)
-                              * err_old ** PI_BETA)
-                    factor = min(10.0, max(0.2, factor))
-                if rejected:
-                    factor = min(1.0, factor)
+                h = hh * _step_factor(err, err_old, rejected, 2.0, PI_BETA, 10.0)
                 err_old = max(err, 1e-4)
-                h = hh * factor
                 break
             nreject += 1
             rejected = True
-            h = hh * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+            h = hh * _reject_factor(err, 2.0)
         naccept += 1
-        ev, th_ev, t_stop, k_out = _hermite_step_end(
-            t, hh, t_new, x, xn, k0, k3, tu, U, u, mon_kind, mon_idx, mon_thr, mon_dir,
-            g_old, t_eval, k_out, X_out)
+        ev, t_stop, k_out = step_end(hermite_dense, (xn, k0, k3), t, hh, t_new, x, xn, tu,
+                                     U, u, mon_kind, mon_idx, mon_thr, mon_dir, g_old,
+                                     t_eval, k_out, X_out, x_event, x_end)
         if ev >= 0:
-            for i in range(n):
-                x_event[i] = hermite(i, th_ev, hh, x, xn, k0, k3)
-                x_end[i] = x_event[i]
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
-        # stiffness test (as Hairer's for dopri5): h |lambda| estimated from the last two
-        # stages (f at X_3 and at x_new); near the stability boundary (2.51 on the real
-        # axis) with steps below stiff_step 15 times in a row: stiff.  The estimate is
-        # made for the short steps only (the only ones it can flag)
-        hlam = 0.0
-        if hh < stiff_step:
-            num = 0.0
-            den = 0.0
-            for i in range(n):
-                num += (k3[i] - k2[i]) ** 2
-                den += (xn[i] - xs[i]) ** 2
-            hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
-        if hlam > 2.4:
-            n_nonstiff = 0
-            n_stiff += 1
-            if n_stiff == 15:
-                for i in range(n):
-                    x_end[i] = xn[i]
-                return 2, k_out, t_new, -1, t_new, nfev, naccept, nreject
-        else:
-            n_nonstiff += 1
-            if n_nonstiff == 6:
-                n_stiff = 0
+        # stiffness test (as Hairer's for dopri5): from the last two stages (f at X_3 and
+        # at x_new); near the stability boundary (2.51 on the real axis)
+        n_stiff, n_nonstiff = _stiff_test(hh, stiff_step, 2.4, k3, k2, xn, xs, n_stiff,
+                                          n_nonstiff)
+        if n_stiff == 15:
+            _copy_into(x_end, xn)
+            return 2, k_out, t_new, -1, t_new, nfev, naccept, nreject
         for i in range(n):
             x[i] = xn[i]
             k0[i] = k3[i]
         t = t_new
-    for i in range(n):
-        x_end[i] = x[i]
+    _copy_into(x_end, x)
     return 0, k_out, t, -1, t, nfev, naccept, nreject
 
 

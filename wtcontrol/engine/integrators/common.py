@@ -1,15 +1,31 @@
-"""What the fast path's integrators share: the PI step-control exponent, the initial step
-of an explicit embedded pair, terminal monitors and the cubic Hermite dense output with
-its monitor bisection."""
+"""What the fast path's integrators share: the step loop's pieces around each method's stages.
+
+Each method file (:mod:`.dp5`, :mod:`.bs23`, :mod:`.rosenbrock`) holds its tableau, its
+stage computation and its error estimate; the pieces of the step loop they have in common
+are here, as small compiled kernels the methods call (or inline): the initial step of an
+explicit embedded pair, the step-size controller (:func:`step_factor`,
+:func:`reject_factor`), steps that end on the input samples (:func:`next_sample`,
+:func:`end_on_sample`, :func:`end_on_sample_equal`), terminal monitors located by
+bisection on the method's dense output and the output samples (:func:`monitors_start`,
+:func:`record_start`, :func:`step_end`), the cubic Hermite dense output, and Hairer's
+stiffness test (:func:`stiff_test`).  The layout follows SciPy's ``integrate/_ivp``
+(``common.py`` beside one module per method) and diffrax (the step-size controller apart
+from the methods).  Each kernel keeps the floating-point operations of the loops it
+replaced, in their order.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ...runtime.jit import kernel
+from ...runtime.jit import inline_kernel, kernel
 from ..interp import interp_row, rhs_at
 
-__all__ = ["PI_BETA", "initial_step", "monitor_value", "hermite", "hermite_step_end"]
+__all__ = ["PI_BETA", "initial_guess", "initial_step", "monitor_value", "monitors_start",
+           "record_start", "step_factor", "reject_factor", "next_sample", "end_on_sample",
+           "end_on_sample_equal", "hermite", "hermite_dense", "step_end", "hermite_step_end",
+           "stiff_test",
+           "copy_into"]
 
 #: Gustafsson PI step control exponent (Hairer's dopri5 default)
 PI_BETA = 0.04
@@ -52,6 +68,44 @@ def monitor_value(m, t, x, tu, U, u, mon_kind, mon_idx, mon_thr):
     # an input monitor interpolates its own row only (the individual farm has one per
     # turbine: all rows for each cost a quarter of its integration time)
     return interp_row(t, tu, U, mon_idx[m]) - mon_thr[m]
+
+
+@kernel
+def initial_guess(x, f0, rtol, atol):
+    """The first guess of the initial step, ``0.01 |x| / |f0|`` in the error norm.
+
+    The first stage of Hairer, Norsett & Wanner's rule (Solving ODEs I, Sec. II.4) as
+    SciPy's select_initial_step: 1e-6 s when either norm is below 1e-5.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        State at the start.
+    f0 : numpy.ndarray
+        The derivative dx/dt there.
+    rtol : float
+        Relative tolerance [-].
+    atol : float
+        Absolute tolerance [state units].
+
+    Returns
+    -------
+    h0 : float
+        The guess [s].
+    d1 : float
+        The RMS norm of ``f0`` scaled by ``atol + rtol |x|`` [1/s].
+    """
+    n = x.size
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        sc = atol + abs(x[i]) * rtol
+        d0 += (x[i] / sc) ** 2
+        d1 += (f0[i] / sc) ** 2
+    d0 = np.sqrt(d0 / n)
+    d1 = np.sqrt(d1 / n)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    return h0, d1
 
 
 @kernel
@@ -104,15 +158,7 @@ def initial_step(rhs, t0, t1, x, f0, tu, U, p, w, u, xs, f1, rtol, atol, max_ste
         The initial step [s], at most ``max_step``.
     """
     n = x.size
-    d0 = 0.0
-    d1 = 0.0
-    for i in range(n):
-        sc = atol + abs(x[i]) * rtol
-        d0 += (x[i] / sc) ** 2
-        d1 += (f0[i] / sc) ** 2
-    d0 = np.sqrt(d0 / n)
-    d1 = np.sqrt(d1 / n)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0, d1 = initial_guess(x, f0, rtol, atol)
     h0 = min(h0, t1 - t0)
     for i in range(n):
         xs[i] = x[i] + h0 * f0[i]
@@ -161,15 +207,376 @@ def hermite(i, theta, hh, x0, x1, f0, f1):
             + (-2.0 * t3 + 3.0 * t2) * x1[i] + (t3 - t2) * hh * f1[i])
 
 
+
+@kernel
+def hermite_dense(i, theta, hh, x, dd):
+    """:func:`hermite` as a method's dense output for :func:`step_end`.
+
+    Parameters
+    ----------
+    i : int
+        Component.
+    theta : float
+        Fraction of the step [-], 0 at ``x``, 1 at its end.
+    hh : float
+        Step [s].
+    x : numpy.ndarray
+        State at the start of the step.
+    dd : tuple of numpy.ndarray
+        ``(x1, f0, f1)``: the state at the end of the step and the derivatives dx/dt at
+        its start and its end.
+
+    Returns
+    -------
+    float
+        The interpolated component [its unit].
+    """
+    return hermite(i, theta, hh, x, dd[0], dd[1], dd[2])
+
+
+@kernel
+def copy_into(dst, src):
+    """Copy ``src`` into ``dst`` element by element.
+
+    Parameters
+    ----------
+    dst : numpy.ndarray
+        Filled with ``src``.
+    src : numpy.ndarray
+        The values, as many as ``dst`` has.
+    """
+    for i in range(dst.size):
+        dst[i] = src[i]
+
+
+@kernel
+def monitors_start(t0, x, tu, U, u, mon_kind, mon_idx, mon_thr):
+    """The terminal monitors' values at the start of the run (:func:`monitor_value`).
+
+    Parameters
+    ----------
+    t0 : float
+        Start time [s].
+    x : numpy.ndarray
+        State at ``t0``.
+    tu : numpy.ndarray
+        Sample times of the input record [s].
+    U : numpy.ndarray
+        Input record, one row per input.
+    u : numpy.ndarray
+        Work buffer of the inputs.
+    mon_kind : numpy.ndarray
+        Per monitor: 0 a state, 1 an input row.
+    mon_idx : numpy.ndarray
+        Per monitor the state index or input row.
+    mon_thr : numpy.ndarray
+        Per monitor the threshold.
+
+    Returns
+    -------
+    numpy.ndarray
+        Per monitor the signal minus its threshold at ``t0`` (updated by
+        :func:`step_end`).
+    """
+    nmon = mon_kind.size
+    g_old = np.empty(nmon)
+    for m in range(nmon):
+        g_old[m] = monitor_value(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+    return g_old
+
+
+@kernel
+def record_start(t0, x, t_eval, X_out):
+    """The output samples at or before the start time: the initial state.
+
+    Parameters
+    ----------
+    t0 : float
+        Start time [s].
+    x : numpy.ndarray
+        State at ``t0``.
+    t_eval : numpy.ndarray
+        Output times [s], increasing.
+    X_out : numpy.ndarray
+        Output states, one column per output time; filled for ``t_eval <= t0``.
+
+    Returns
+    -------
+    int
+        Output samples filled.
+    """
+    k_out = 0
+    while k_out < t_eval.size and t_eval[k_out] <= t0:
+        for i in range(x.size):
+            X_out[i, k_out] = x[i]
+        k_out += 1
+    return k_out
+
+
+@kernel
+def step_factor(err, err_old, rejected, err_order, beta, fmax):
+    """Factor of the next step after an accepted one: Gustafsson's PI controller.
+
+    ``0.9 err^(-1/(q + 1) + 0.75 beta) err_old^beta`` within [0.2, ``fmax``], at most 1
+    right after a rejection (Hairer, Norsett & Wanner, Solving ODEs I, Sec. II.4, and
+    Hairer's dopri5 with ``beta`` = :data:`PI_BETA`); ``beta`` = 0 is SciPy's
+    elementary controller ``0.9 err^(-1/(q + 1))``.
+
+    Parameters
+    ----------
+    err : float
+        Error norm of the accepted step [-], below 1.
+    err_old : float
+        Error norm of the previous accepted step [-], at least 1e-4 (1.0 with ``beta`` 0).
+    rejected : bool
+        Whether a rejection preceded the step.
+    err_order : float
+        Order q of the error estimate [-]: DP5 4, BS23 and ROS34PW2 2.
+    beta : float
+        The PI exponent [-] (:data:`PI_BETA`, or 0).
+    fmax : float
+        Largest factor [-] (also the factor after an error of zero).
+
+    Returns
+    -------
+    float
+        The next step over the accepted one [-].
+    """
+    if err == 0.0:
+        factor = fmax
+    else:
+        factor = (0.9 * err ** (-1.0 / (err_order + 1.0) + 0.75 * beta)
+                  * err_old ** beta)
+        factor = min(fmax, max(0.2, factor))
+    if rejected:
+        factor = min(1.0, factor)
+    return factor
+
+
+@kernel
+def reject_factor(err, err_order):
+    """Factor of the retried step after a rejected one, ``0.9 err^(-1/(q + 1))``, at least 0.2.
+
+    Parameters
+    ----------
+    err : float
+        Error norm of the rejected step [-], at least 1 and finite.
+    err_order : float
+        Order q of the error estimate [-].
+
+    Returns
+    -------
+    float
+        The retried step over the rejected one [-].
+    """
+    return max(0.2, 0.9 * err ** (-1.0 / (err_order + 1.0)))
+
+
+@kernel
+def next_sample(k_in, t, min_step, tu):
+    """The first input sample after ``t`` (by more than ``min_step``), searched from ``k_in``.
+
+    Parameters
+    ----------
+    k_in : int
+        The sample found for the previous step.
+    t : float
+        Time [s].
+    min_step : float
+        The smallest step at ``t`` [s].
+    tu : numpy.ndarray
+        Sample times of the input record [s], increasing.
+
+    Returns
+    -------
+    int
+        Index of that sample in ``tu`` (``tu.size`` after the last).
+    """
+    while k_in < tu.size and tu[k_in] <= t + min_step:
+        k_in += 1
+    return k_in
+
+
+@kernel
+def end_on_sample(t, h, t1, tu, k_in):
+    """End of a step of ``h`` from ``t``, cut at ``t1`` and at the input sample ``k_in``.
+
+    The linearly interpolated inputs have a kink at each sample: a step across one is only
+    first order there.
+
+    Parameters
+    ----------
+    t : float
+        Start of the step [s].
+    h : float
+        The proposed step [s].
+    t1 : float
+        End of the run [s].
+    tu : numpy.ndarray
+        Sample times of the input record [s].
+    k_in : int
+        The next input sample (:func:`next_sample`).
+
+    Returns
+    -------
+    float
+        End of the step [s].
+    """
+    t_new = t + h
+    if t_new > t1:
+        t_new = t1
+    if k_in < tu.size and tu[k_in] < t_new:
+        t_new = tu[k_in]
+    return t_new
+
+
+@kernel
+def end_on_sample_equal(t, h, t1, tu, k_in):
+    """End of a step of ``h`` from ``t``: :func:`end_on_sample` with equal steps to the sample.
+
+    The steps left to the next input sample before ``t1`` are made equal (the proposal
+    ``h`` gives ceil(d / h) of them), so no sliver step is left before the sample; a
+    proposal that reaches the sample within 1e-9 of itself ends on it.
+
+    Parameters
+    ----------
+    t : float
+        Start of the step [s].
+    h : float
+        The proposed step [s].
+    t1 : float
+        End of the run [s].
+    tu : numpy.ndarray
+        Sample times of the input record [s].
+    k_in : int
+        The next input sample (:func:`next_sample`).
+
+    Returns
+    -------
+    float
+        End of the step [s].
+    """
+    t_new = t + h
+    if t_new > t1:
+        t_new = t1
+    if k_in < tu.size and tu[k_in] < t1:
+        d = tu[k_in] - t
+        if t_new >= tu[k_in] - 1e-9 * h:
+            t_new = tu[k_in]
+        else:
+            t_new = t + d / np.ceil(d / h)
+    return t_new
+
+
+@inline_kernel
+def step_end(dense, dd, t, hh, t_new, x, xn, tu, U, u, mon_kind, mon_idx, mon_thr,
+             mon_dir, g_old, t_eval, k_out, X_out, x_event, x_end):
+    """Monitors and output samples after an accepted step, on the method's dense output.
+
+    After an accepted step from (t, x) to (t_new, xn): the earliest terminal monitor
+    crossing in its direction, located by 60 bisections of the step on the dense output
+    (``g_old`` updated), the output samples up to it, and at an event the state there in
+    ``x_event`` and ``x_end``.  Inlined into its caller (numba's ``inline="always"``):
+    ``dense`` is then a direct call, which keeps the caller in numba's disk cache (a
+    compiled function passed to a separate call is a dynamic global, which is not
+    cached); :func:`hermite_step_end` is the call for the Hermite dense output.
+
+    Parameters
+    ----------
+    dense : compiled function
+        The method's dense output ``dense(i, theta, hh, x, dd)``: component ``i`` at
+        ``t + theta hh`` (:func:`hermite_dense`, DP5's continuous extension).
+    dd : object
+        The step's data ``dense`` reads (its stages, or the Hermite end values).
+    t : float
+        Start of the step [s].
+    hh : float
+        The step [s].
+    t_new : float
+        End of the step [s].
+    x : numpy.ndarray
+        State at ``t``.
+    xn : numpy.ndarray
+        State at ``t_new``.
+    tu : numpy.ndarray
+        Sample times of the input record [s].
+    U : numpy.ndarray
+        Input record, one row per input.
+    u : numpy.ndarray
+        Work buffer of the inputs.
+    mon_kind : numpy.ndarray
+        Per monitor: 0 a state, 1 an input row.
+    mon_idx : numpy.ndarray
+        Per monitor the state index or input row.
+    mon_thr : numpy.ndarray
+        Per monitor the threshold.
+    mon_dir : numpy.ndarray
+        Per monitor the direction: < 0 falling, > 0 rising, 0 either.
+    g_old : numpy.ndarray
+        The monitors' values at ``t``; updated to those at ``t_new``.
+    t_eval : numpy.ndarray
+        Output times [s].
+    k_out : int
+        Output samples filled so far.
+    X_out : numpy.ndarray
+        Output states, filled up to the stop time.
+    x_event : numpy.ndarray
+        Filled with the state at the event (if one fired).
+    x_end : numpy.ndarray
+        Filled with the state at the event (if one fired).
+
+    Returns
+    -------
+    event : int
+        The monitor that fired first, or -1.
+    t_stop : float
+        ``t_new``, or the time of the event [s].
+    k_out : int
+        Output samples filled now.
+    """
+    n = x.size
+    ev = -1
+    th_ev = 2.0
+    for m in range(mon_kind.size):
+        g_new = monitor_value(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
+        go = g_old[m]
+        d = mon_dir[m]
+        hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
+               or (d >= 0 and go < 0.0 and g_new >= 0.0))
+        if hit:
+            lo = 0.0
+            hi = 1.0
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if mon_kind[m] == 0:
+                    gm = dense(mon_idx[m], mid, hh, x, dd) - mon_thr[m]
+                else:
+                    gm = monitor_value(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+                if (gm > 0.0) == (go > 0.0) and gm != 0.0:
+                    lo = mid
+                else:
+                    hi = mid
+            if hi < th_ev:
+                th_ev = hi
+                ev = m
+        g_old[m] = g_new
+    t_stop = t_new if ev < 0 else t + th_ev * hh
+    while k_out < t_eval.size and t_eval[k_out] <= t_stop:
+        theta = (t_eval[k_out] - t) / hh
+        for i in range(n):
+            X_out[i, k_out] = dense(i, theta, hh, x, dd)
+        k_out += 1
+    if ev >= 0:
+        for i in range(n):
+            x_event[i] = dense(i, th_ev, hh, x, dd)
+            x_end[i] = x_event[i]
+    return ev, t_stop, k_out
+
+
 @kernel
 def hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr,
-                      mon_dir, g_old, t_eval, k_out, X_out):
-    """Monitors and output samples after an accepted step with cubic Hermite dense output.
-
-    After an accepted step from (t, x, f0) to (t_new, xn, f1) with the cubic Hermite
-    interpolant as dense output (ROS34PW2, BS23): the earliest terminal monitor crossing in
-    its direction, located by bisection (``g_old`` updated), and the output samples up to
-    it.
+                     mon_dir, g_old, t_eval, k_out, X_out, x_event, x_end):
+    """:func:`step_end` on the cubic Hermite dense output of (x, f0) and (xn, f1), as a call.
 
     Parameters
     ----------
@@ -209,48 +616,73 @@ def hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, m
         Output samples filled so far.
     X_out : numpy.ndarray
         Output states, filled up to the stop time.
+    x_event : numpy.ndarray
+        Filled with the state at the event (if one fired).
+    x_end : numpy.ndarray
+        Filled with the state at the event (if one fired).
 
     Returns
     -------
     event : int
         The monitor that fired first, or -1.
-    theta : float
-        Its fraction of the step [-] (2.0 without an event).
     t_stop : float
         ``t_new``, or the time of the event [s].
     k_out : int
         Output samples filled now.
     """
-    n = x.size
-    ev = -1
-    th_ev = 2.0
-    for m in range(mon_kind.size):
-        g_new = monitor_value(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
-        go = g_old[m]
-        d = mon_dir[m]
-        hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
-               or (d >= 0 and go < 0.0 and g_new >= 0.0))
-        if hit:
-            lo = 0.0
-            hi = 1.0
-            for _ in range(60):
-                mid = 0.5 * (lo + hi)
-                if mon_kind[m] == 0:
-                    gm = hermite(mon_idx[m], mid, hh, x, xn, f0, f1) - mon_thr[m]
-                else:
-                    gm = monitor_value(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx, mon_thr)
-                if (gm > 0.0) == (go > 0.0) and gm != 0.0:
-                    lo = mid
-                else:
-                    hi = mid
-            if hi < th_ev:
-                th_ev = hi
-                ev = m
-        g_old[m] = g_new
-    t_stop = t_new if ev < 0 else t + th_ev * hh
-    while k_out < t_eval.size and t_eval[k_out] <= t_stop:
-        theta = (t_eval[k_out] - t) / hh
-        for i in range(n):
-            X_out[i, k_out] = hermite(i, theta, hh, x, xn, f0, f1)
-        k_out += 1
-    return ev, th_ev, t_stop, k_out
+    return step_end(hermite_dense, (xn, f0, f1), t, hh, t_new, x, xn, tu, U, u, mon_kind,
+                    mon_idx, mon_thr, mon_dir, g_old, t_eval, k_out, X_out, x_event, x_end)
+
+
+@kernel
+def stiff_test(hh, stiff_step, bound, f_last, f_prev, x_last, x_prev, n_stiff, n_nonstiff):
+    """Hairer's stiffness test after an accepted step (Solving ODEs II, Sec. IV.2; dopri5).
+
+    h |lambda| is estimated from the last two stages, ``hh |f_last - f_prev| / |x_last -
+    x_prev|``, for steps below ``stiff_step`` only; above ``bound`` (near the method's
+    stability boundary) the step counts as stiff.  The caller hands the rest of the
+    segment to an implicit method when ``n_stiff`` reaches 15; 6 non-stiff steps in a row
+    reset it.
+
+    Parameters
+    ----------
+    hh : float
+        The step [s].
+    stiff_step : float
+        Steps [s] below which the test counts.
+    bound : float
+        h |lambda| above which a step counts as stiff [-].
+    f_last : numpy.ndarray
+        The derivative at the last stage (the new point).
+    f_prev : numpy.ndarray
+        The derivative at the stage before.
+    x_last : numpy.ndarray
+        The state of the last stage.
+    x_prev : numpy.ndarray
+        The state of the stage before.
+    n_stiff : int
+        Stiff steps counted so far.
+    n_nonstiff : int
+        Non-stiff steps in a row so far.
+
+    Returns
+    -------
+    n_stiff : int
+        Stiff steps counted now.
+    n_nonstiff : int
+        Non-stiff steps in a row now.
+    """
+    hlam = 0.0
+    if hh < stiff_step:
+        num = 0.0
+        den = 0.0
+        for i in range(f_last.size):
+            num += (f_last[i] - f_prev[i]) ** 2
+            den += (x_last[i] - x_prev[i]) ** 2
+        hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
+    if hlam > bound:
+        return n_stiff + 1, 0
+    n_nonstiff += 1
+    if n_nonstiff == 6:
+        n_stiff = 0
+    return n_stiff, n_nonstiff

@@ -36,7 +36,17 @@ import numpy as np
 from ...runtime.jit import JIT, kernel
 from ..interp import rhs_at
 from ..jacobian import fd_jacobian_into as _jacobian
-from .common import hermite, hermite_step_end, monitor_value
+from .common import (
+    copy_into,
+    end_on_sample,
+    hermite_step_end,
+    initial_guess,
+    monitors_start,
+    next_sample,
+    record_start,
+    reject_factor,
+    step_factor,
+)
 
 __all__ = ["ros34pw2", "ROS_GAMMA", "ROS_ALPHA", "ROS_GAMMA_MATRIX", "ROS_B", "ROS_BHAT",
            "transformed_tableau"]
@@ -217,7 +227,6 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
         Rejected steps.
     """
     n = x0.size
-    nmon = mon_kind.size
     u = np.empty(U.shape[0])
     x = x0.copy()
     xn = np.empty(n)
@@ -240,33 +249,17 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
     _jacobian(rhs, t0, x, f0, tu, U, p, w, u, J, xj, fj)
     nfev += n
     age = 0
-    # initial step: as SciPy's select_initial_step for order 3
-    d0 = 0.0
-    d1 = 0.0
-    for i in range(n):
-        sc = atol + abs(x[i]) * rtol
-        d0 += (x[i] / sc) ** 2
-        d1 += (f0[i] / sc) ** 2
-    d0 = np.sqrt(d0 / n)
-    d1 = np.sqrt(d1 / n)
-    h = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h = min(h, max_step, t1 - t0)
-    g_old = np.empty(nmon)
-    for m in range(nmon):
-        g_old[m] = monitor_value(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
-    k_out = 0
-    while k_out < t_eval.size and t_eval[k_out] <= t0:
-        for i in range(n):
-            X_out[i, k_out] = x[i]
-        k_out += 1
+    # initial step: the first guess of SciPy's select_initial_step
+    h = min(initial_guess(x, f0, rtol, atol)[0], max_step, t1 - t0)
+    g_old = monitors_start(t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+    k_out = record_start(t0, x, t_eval, X_out)
     t = t0
     k_in = 0  # the next input sample after t: steps end on input samples, where the
     # linearly interpolated inputs have their kinks
     while t < t1:
         min_step = 10.0 * (np.nextafter(t, np.inf) - t)
         h = min(h, max_step)
-        while k_in < tu.size and tu[k_in] <= t + min_step:
-            k_in += 1
+        k_in = next_sample(k_in, t, min_step, tu)
         # df/dt by a forward difference (the inputs are interpolated in time)
         dt_ = 1.4901161193847656e-08 * max(1.0, abs(t))
         rhs_at(rhs, t + dt_, x, tu, U, p, w, u, ft)
@@ -276,14 +269,9 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
         rejected = 0
         while True:
             if h < min_step:
-                for i in range(n):
-                    x_end[i] = x[i]
+                copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
-            t_new = t + h
-            if t_new > t1:
-                t_new = t1
-            if k_in < tu.size and tu[k_in] < t_new:
-                t_new = tu[k_in]
+            t_new = end_on_sample(t, h, t1, tu, k_in)
             hh = t_new - t
             dg = 1.0 / (hh * ROS_GAMMA)
             for i in range(n):
@@ -291,8 +279,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
                     M[i, j] = -J[i, j]
                 M[i, i] += dg
             if not _lu(M, piv):
-                for i in range(n):
-                    x_end[i] = x[i]
+                copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
             for s in range(4):
                 if s == 0:
@@ -328,7 +315,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
             nreject += 1
             rejected += 1
             if np.isfinite(err):
-                h = hh * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                h = hh * reject_factor(err, 2.0)
             else:
                 h = 0.2 * hh
             if age > 0:  # a rejected step with an old Jacobian: refresh it
@@ -338,19 +325,14 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
         naccept += 1
         rhs_at(rhs, t_new, xn, tu, U, p, w, u, f1)
         nfev += 1
-        ev, th_ev, t_stop, k_out = hermite_step_end(
-            t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr, mon_dir,
-            g_old, t_eval, k_out, X_out)
+        ev, t_stop, k_out = hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind,
+                                             mon_idx, mon_thr, mon_dir, g_old, t_eval,
+                                             k_out, X_out, x_event, x_end)
         if ev >= 0:
-            for i in range(n):
-                x_event[i] = hermite(i, th_ev, hh, x, xn, f0, f1)
-                x_end[i] = x_event[i]
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
-        factor = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
-        if rejected:
-            factor = min(1.0, factor)
         if rejected or hh >= h:
-            h = hh * factor
+            # SciPy's elementary controller (the PI one with beta 0), factors 0.2-5
+            h = hh * step_factor(err, 1.0, rejected > 0, 2.0, 0.0, 5.0)
         # else: a step cut short by an input sample (or t1) leaves the proposal h as it was
         #       (it was not tried, so its error is not known to be too large)
         for i in range(n):
@@ -362,8 +344,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
             _jacobian(rhs, t, x, f0, tu, U, p, w, u, J, xj, fj)
             nfev += n
             age = 0
-    for i in range(n):
-        x_end[i] = x[i]
+    copy_into(x_end, x)
     return 0, k_out, t, -1, t, nfev, naccept, nreject
 
 
