@@ -33,7 +33,7 @@ import numpy as np
 from ...runtime.jit import JIT, inline_kernel
 from ..interp import interp_rows_from
 from . import common
-from .common import PI_BETA, hermite_dense, initial_step, step_end
+from .common import hermite_dense, initial_step, integrator_doc, step_end
 
 # the default integrator inlines its per-stage and per-step helpers (the right-hand side
 # call, the step loop's pieces of common, monitors and output samples; the input
@@ -42,10 +42,10 @@ from .common import PI_BETA, hermite_dense, initial_step, step_end
 # passed in, is inlined everywhere)
 _monitors_start = inline_kernel(common.monitors_start)
 _record_start = inline_kernel(common.record_start)
-_step_factor = inline_kernel(common.step_factor)
-_reject_factor = inline_kernel(common.reject_factor)
+_pi_control = inline_kernel(common.pi_control)
+_scaled_square = inline_kernel(common.scaled_square)
 _next_sample = inline_kernel(common.next_sample)
-_end_on_sample_equal = inline_kernel(common.end_on_sample_equal)
+_end_on_sample = inline_kernel(common.end_on_sample)
 _stiff_test = inline_kernel(common.stiff_test)
 _copy_into = inline_kernel(common.copy_into)
 
@@ -80,6 +80,7 @@ BS_B = np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0])
 BS_E = np.array([-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0])
 
 
+@integrator_doc()
 def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step,
                mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event):
     """Integrate ``rhs`` from ``t0`` to ``t1`` by Bogacki-Shampine 3(2) (module docstring).
@@ -88,73 +89,6 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     interpolant.  Under JIT (:data:`bs23`) compiled on its first call and called with these
     arguments positionally; the same signature and returns as
     :func:`wtcontrol.engine.integrators.dp5.dp5`.
-
-    Parameters
-    ----------
-    rhs : numba first-class function
-        The generated module's ``rhs_c(x, u, p, w, dx)``
-        (:data:`wtcontrol.engine.signatures.RHS_SIG`).
-    t0 : float
-        Start time [s].
-    t1 : float
-        End time [s].
-    x0 : numpy.ndarray
-        State at ``t0``, float64, contiguous.
-    tu : numpy.ndarray
-        Sample times of the input record [s], increasing.
-    U : numpy.ndarray
-        Input record, one row per input, one column per sample of ``tu``.
-    p : numpy.ndarray
-        Parameter vector (:meth:`wtcontrol.engine.layout.Layout.pack_params`).
-    w : numpy.ndarray
-        Work array of the assembly (``Layout.nw`` values).
-    t_eval : numpy.ndarray
-        Output times [s], increasing.
-    rtol : float
-        Relative tolerance [-].
-    atol : float
-        Absolute tolerance [state units].
-    max_step : float
-        Largest step [s].
-    stiff_step : float
-        Steps [s] below which Hairer's stiffness test counts (status 2 after 15
-        hits in a row).
-    mon_kind : numpy.ndarray
-        Per terminal monitor: 0 a state, 1 an input row (int64).
-    mon_idx : numpy.ndarray
-        Per monitor the state index or input row (int64).
-    mon_thr : numpy.ndarray
-        Per monitor the threshold [the signal's unit].
-    mon_dir : numpy.ndarray
-        Per monitor the direction of the crossing that ends the run: < 0 falling, > 0
-        rising, 0 either.
-    X_out : numpy.ndarray
-        Filled with the state at ``t_eval``, shape (n_states, len(t_eval)).
-    x_end : numpy.ndarray
-        Filled with the state at the returned time ``t``.
-    x_event : numpy.ndarray
-        Filled with the state at the event (status 1).
-
-    Returns
-    -------
-    status : int
-        0 reached ``t1``, 1 a terminal monitor fired, 2 stiff (the caller
-        hands the rest to an implicit method), -1 step too small or the state
-        not finite.
-    n_out : int
-        Columns of ``X_out`` filled (``t_eval[:n_out]``).
-    t : float
-        Time reached [s].
-    event : int
-        Index of the monitor that fired, else -1.
-    t_event : float
-        Time of the event [s] (``t`` without one).
-    nfev : int
-        Right-hand-side evaluations.
-    naccept : int
-        Accepted steps.
-    nreject : int
-        Rejected steps.
     """
     n = x0.size
     u = np.empty(U.shape[0])
@@ -191,7 +125,7 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             if h < min_step:
                 _copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
-            t_new = _end_on_sample_equal(t, h, t1, tu, k_in)
+            t_new = _end_on_sample(t, h, t1, tu, k_in, True)
             hh = t_new - t
             # the stages in separate vectors (views K[s] of one array would cost a
             # reference count each) -- the same arithmetic as the tableau BS_A, BS_B
@@ -208,26 +142,18 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             err = 0.0
             for i in range(n):
                 e = BS_E[0] * k0[i] + BS_E[1] * k1[i] + BS_E[2] * k2[i] + BS_E[3] * k3[i]
-                sc = atol + max(abs(x[i]), abs(xn[i])) * rtol
-                err += (hh * e / sc) ** 2
+                err += _scaled_square(hh * e, x[i], xn[i], rtol, atol)
             err = np.sqrt(err / n)
-            if not np.isfinite(err):
-                nreject += 1
-                rejected = True
-                h = 0.2 * hh
-                continue
-            if err < 1.0:
-                if not rejected and _capped_next(err, hh, max_step):
-                    # held by the step cap (stability), as the island's steps mostly are
-                    err_old = max(err, 1e-4)
-                    h = max_step
-                    break
-                h = hh * _step_factor(err, err_old, rejected, 2.0, PI_BETA, 10.0)
+            if err < 1.0 and not rejected and _capped_next(err, hh, max_step):
+                # held by the step cap (stability), as the island's steps mostly are
                 err_old = max(err, 1e-4)
+                h = max_step
+                break
+            accepted, h, err_old = _pi_control(err, err_old, hh, rejected, 2.0, 10.0)
+            if accepted:
                 break
             nreject += 1
             rejected = True
-            h = hh * _reject_factor(err, 2.0)
         naccept += 1
         ev, t_stop, k_out = step_end(hermite_dense, (xn, k0, k3), t, hh, t_new, x, xn, tu,
                                      U, u, mon_kind, mon_idx, mon_thr, mon_dir, g_old,

@@ -5,7 +5,7 @@ stage computation and its error estimate; the pieces of the step loop they have 
 are here, as small compiled kernels the methods call (or inline): the initial step of an
 explicit embedded pair, the step-size controller (:func:`step_factor`,
 :func:`reject_factor`), steps that end on the input samples (:func:`next_sample`,
-:func:`end_on_sample`, :func:`end_on_sample_equal`), terminal monitors located by
+:func:`end_on_sample`), terminal monitors located by
 bisection on the method's dense output and the output samples (:func:`monitors_start`,
 :func:`record_start`, :func:`step_end`), the cubic Hermite dense output, and Hairer's
 stiffness test (:func:`stiff_test`).  The layout follows SciPy's ``integrate/_ivp``
@@ -21,14 +21,119 @@ import numpy as np
 from ...runtime.jit import inline_kernel, kernel
 from ..interp import interp_row, rhs_at
 
-__all__ = ["PI_BETA", "initial_guess", "initial_step", "monitor_value", "monitors_start",
-           "record_start", "step_factor", "reject_factor", "next_sample", "end_on_sample",
-           "end_on_sample_equal", "hermite", "hermite_dense", "step_end", "hermite_step_end",
-           "stiff_test",
-           "copy_into"]
+__all__ = ["PI_BETA", "integrator_doc", "initial_guess", "initial_step", "monitor_value", "monitors_start",
+           "record_start", "step_factor", "pi_control", "scaled_square", "reject_factor",
+           "next_sample", "end_on_sample", "hermite", "hermite_dense",
+           "step_end", "stiff_test", "copy_into"]
 
 #: Gustafsson PI step control exponent (Hairer's dopri5 default)
 PI_BETA = 0.04
+
+# the contract of every integrator (the signature "dp5" of wtcontrol.engine.signatures):
+# its arguments and returns, appended to each method's docstring by integrator_doc
+_CONTRACT = """
+
+    Parameters
+    ----------
+    rhs : numba first-class function
+        The generated module's ``rhs_c(x, u, p, w, dx)``
+        (:data:`wtcontrol.engine.signatures.RHS_SIG`).
+    t0 : float
+        Start time [s].
+    t1 : float
+        End time [s].
+    x0 : numpy.ndarray
+        State at ``t0``, float64, contiguous.
+    tu : numpy.ndarray
+        Sample times of the input record [s], increasing.
+    U : numpy.ndarray
+        Input record, one row per input, one column per sample of ``tu``.
+    p : numpy.ndarray
+        Parameter vector (:meth:`wtcontrol.engine.layout.Layout.pack_params`).
+    w : numpy.ndarray
+        Work array of the assembly (``Layout.nw`` values).
+    t_eval : numpy.ndarray
+        Output times [s], increasing.
+    rtol : float
+        Relative tolerance [-].
+    atol : float
+        Absolute tolerance [state units].
+    max_step : float
+        Largest step [s].
+{step_arg}    mon_kind : numpy.ndarray
+        Per terminal monitor: 0 a state, 1 an input row (int64).
+    mon_idx : numpy.ndarray
+        Per monitor the state index or input row (int64).
+    mon_thr : numpy.ndarray
+        Per monitor the threshold [the signal's unit].
+    mon_dir : numpy.ndarray
+        Per monitor the direction of the crossing that ends the run: < 0 falling, > 0
+        rising, 0 either.
+    X_out : numpy.ndarray
+        Filled with the state at ``t_eval``, shape (n_states, len(t_eval)).
+    x_end : numpy.ndarray
+        Filled with the state at the returned time ``t``.
+    x_event : numpy.ndarray
+        Filled with the state at the event (status 1).
+
+    Returns
+    -------
+{status}    n_out : int
+        Columns of ``X_out`` filled (``t_eval[:n_out]``).
+    t : float
+        Time reached [s].
+    event : int
+        Index of the monitor that fired, else -1.
+    t_event : float
+        Time of the event [s] (``t`` without one).
+{nfev}    naccept : int
+        Accepted steps.
+    nreject : int
+        Rejected steps.
+"""
+
+_STIFF_STEP = """    stiff_step : float
+        Steps [s] below which Hairer's stiffness test counts (status 2 after 15
+        hits in a row).
+"""
+_STATUS = """    status : int
+        0 reached ``t1``, 1 a terminal monitor fired, 2 stiff (the caller
+        hands the rest to an implicit method), -1 step too small or the state
+        not finite.
+"""
+_NFEV = """    nfev : int
+        Right-hand-side evaluations.
+"""
+
+
+def integrator_doc(step_arg=_STIFF_STEP, status=_STATUS, nfev=_NFEV):
+    """Decorator: append the integrators' common Parameters and Returns to a docstring.
+
+    Every integrator has the signature and returns of
+    :func:`wtcontrol.engine.integrators.dp5.dp5`, documented once here; a method
+    documents its own 13th argument, status codes or evaluation count when they differ.
+
+    Parameters
+    ----------
+    step_arg : str
+        The entry of the 13th argument (DP5's and BS23's ``stiff_step``).
+    status : str
+        The entry of the returned ``status``.
+    nfev : str
+        The entry of the returned ``nfev``.
+
+    Returns
+    -------
+    callable
+        The decorator: it returns the function with the sections appended to its
+        docstring.
+    """
+    def decorate(func):
+        func.__doc__ = (func.__doc__.rstrip() + _CONTRACT.format(
+            step_arg=step_arg, status=status, nfev=nfev).rstrip() + "\n    ")
+        return func
+
+    return decorate
 
 
 @kernel
@@ -354,6 +459,72 @@ def step_factor(err, err_old, rejected, err_order, beta, fmax):
 
 
 @kernel
+def pi_control(err, err_old, hh, rejected, err_order, fmax):
+    """Accept or reject a step of an explicit embedded pair and choose the next step.
+
+    Accepted when the error norm is below 1: the next step by :func:`step_factor` with
+    :data:`PI_BETA`; rejected otherwise: the retried step by :func:`reject_factor`, or 0.2
+    of the step when the norm is not finite.
+
+    Parameters
+    ----------
+    err : float
+        Error norm of the step [-].
+    err_old : float
+        Error norm of the previous accepted step [-], at least 1e-4.
+    hh : float
+        The step [s].
+    rejected : bool
+        Whether a rejection preceded this try.
+    err_order : float
+        Order q of the error estimate [-].
+    fmax : float
+        Largest factor of the next step [-].
+
+    Returns
+    -------
+    accepted : bool
+        Whether the step is accepted.
+    h : float
+        The next step [s] (the retried one after a rejection).
+    err_old : float
+        ``max(err, 1e-4)`` after an accepted step, else ``err_old`` [-].
+    """
+    if not np.isfinite(err):
+        return False, 0.2 * hh, err_old
+    if err < 1.0:
+        return (True, hh * step_factor(err, err_old, rejected, err_order, PI_BETA, fmax),
+                max(err, 1e-4))
+    return False, hh * reject_factor(err, err_order), err_old
+
+
+@kernel
+def scaled_square(e, a, b, rtol, atol):
+    """A component's term of SciPy's RMS error norm: ``(e / (atol + rtol max(|a|, |b|)))^2``.
+
+    Parameters
+    ----------
+    e : float
+        The component of the error estimate [its unit].
+    a : float
+        The component at the start of the step.
+    b : float
+        The component at its end.
+    rtol : float
+        Relative tolerance [-].
+    atol : float
+        Absolute tolerance [state units].
+
+    Returns
+    -------
+    float
+        The squared scaled error [-].
+    """
+    sc = atol + max(abs(a), abs(b)) * rtol
+    return (e / sc) ** 2
+
+
+@kernel
 def reject_factor(err, err_order):
     """Factor of the retried step after a rejected one, ``0.9 err^(-1/(q + 1))``, at least 0.2.
 
@@ -398,11 +569,14 @@ def next_sample(k_in, t, min_step, tu):
 
 
 @kernel
-def end_on_sample(t, h, t1, tu, k_in):
+def end_on_sample(t, h, t1, tu, k_in, equal):
     """End of a step of ``h`` from ``t``, cut at ``t1`` and at the input sample ``k_in``.
 
     The linearly interpolated inputs have a kink at each sample: a step across one is only
-    first order there.
+    first order there.  With ``equal`` the steps left to the next input sample before
+    ``t1`` are made equal (the proposal ``h`` gives ceil(d / h) of them), so no sliver
+    step is left before the sample, and a proposal that reaches the sample within 1e-9 of
+    itself ends on it.
 
     Parameters
     ----------
@@ -416,6 +590,9 @@ def end_on_sample(t, h, t1, tu, k_in):
         Sample times of the input record [s].
     k_in : int
         The next input sample (:func:`next_sample`).
+    equal : bool
+        Whether the steps to the sample are made equal (BS23) or only the step across it
+        is cut (ROS34PW2).
 
     Returns
     -------
@@ -425,46 +602,15 @@ def end_on_sample(t, h, t1, tu, k_in):
     t_new = t + h
     if t_new > t1:
         t_new = t1
-    if k_in < tu.size and tu[k_in] < t_new:
+    if equal:
+        if k_in < tu.size and tu[k_in] < t1:
+            d = tu[k_in] - t
+            if t_new >= tu[k_in] - 1e-9 * h:
+                t_new = tu[k_in]
+            else:
+                t_new = t + d / np.ceil(d / h)
+    elif k_in < tu.size and tu[k_in] < t_new:
         t_new = tu[k_in]
-    return t_new
-
-
-@kernel
-def end_on_sample_equal(t, h, t1, tu, k_in):
-    """End of a step of ``h`` from ``t``: :func:`end_on_sample` with equal steps to the sample.
-
-    The steps left to the next input sample before ``t1`` are made equal (the proposal
-    ``h`` gives ceil(d / h) of them), so no sliver step is left before the sample; a
-    proposal that reaches the sample within 1e-9 of itself ends on it.
-
-    Parameters
-    ----------
-    t : float
-        Start of the step [s].
-    h : float
-        The proposed step [s].
-    t1 : float
-        End of the run [s].
-    tu : numpy.ndarray
-        Sample times of the input record [s].
-    k_in : int
-        The next input sample (:func:`next_sample`).
-
-    Returns
-    -------
-    float
-        End of the step [s].
-    """
-    t_new = t + h
-    if t_new > t1:
-        t_new = t1
-    if k_in < tu.size and tu[k_in] < t1:
-        d = tu[k_in] - t
-        if t_new >= tu[k_in] - 1e-9 * h:
-            t_new = tu[k_in]
-        else:
-            t_new = t + d / np.ceil(d / h)
     return t_new
 
 
@@ -479,7 +625,7 @@ def step_end(dense, dd, t, hh, t_new, x, xn, tu, U, u, mon_kind, mon_idx, mon_th
     ``x_event`` and ``x_end``.  Inlined into its caller (numba's ``inline="always"``):
     ``dense`` is then a direct call, which keeps the caller in numba's disk cache (a
     compiled function passed to a separate call is a dynamic global, which is not
-    cached); :func:`hermite_step_end` is the call for the Hermite dense output.
+    cached).
 
     Parameters
     ----------
@@ -574,67 +720,6 @@ def step_end(dense, dd, t, hh, t_new, x, xn, tu, U, u, mon_kind, mon_idx, mon_th
 
 
 @kernel
-def hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr,
-                     mon_dir, g_old, t_eval, k_out, X_out, x_event, x_end):
-    """:func:`step_end` on the cubic Hermite dense output of (x, f0) and (xn, f1), as a call.
-
-    Parameters
-    ----------
-    t : float
-        Start of the step [s].
-    hh : float
-        The step [s].
-    t_new : float
-        End of the step [s].
-    x : numpy.ndarray
-        State at ``t``.
-    xn : numpy.ndarray
-        State at ``t_new``.
-    f0 : numpy.ndarray
-        The derivative dx/dt at ``t``.
-    f1 : numpy.ndarray
-        The derivative dx/dt at ``t_new``.
-    tu : numpy.ndarray
-        Sample times of the input record [s].
-    U : numpy.ndarray
-        Input record, one row per input.
-    u : numpy.ndarray
-        Work buffer of the inputs.
-    mon_kind : numpy.ndarray
-        Per monitor: 0 a state, 1 an input row.
-    mon_idx : numpy.ndarray
-        Per monitor the state index or input row.
-    mon_thr : numpy.ndarray
-        Per monitor the threshold.
-    mon_dir : numpy.ndarray
-        Per monitor the direction: < 0 falling, > 0 rising, 0 either.
-    g_old : numpy.ndarray
-        The monitors' values at ``t``; updated to those at ``t_new``.
-    t_eval : numpy.ndarray
-        Output times [s].
-    k_out : int
-        Output samples filled so far.
-    X_out : numpy.ndarray
-        Output states, filled up to the stop time.
-    x_event : numpy.ndarray
-        Filled with the state at the event (if one fired).
-    x_end : numpy.ndarray
-        Filled with the state at the event (if one fired).
-
-    Returns
-    -------
-    event : int
-        The monitor that fired first, or -1.
-    t_stop : float
-        ``t_new``, or the time of the event [s].
-    k_out : int
-        Output samples filled now.
-    """
-    return step_end(hermite_dense, (xn, f0, f1), t, hh, t_new, x, xn, tu, U, u, mon_kind,
-                    mon_idx, mon_thr, mon_dir, g_old, t_eval, k_out, X_out, x_event, x_end)
-
-
-@kernel
 def stiff_test(hh, stiff_step, bound, f_last, f_prev, x_last, x_prev, n_stiff, n_nonstiff):
     """Hairer's stiffness test after an accepted step (Solving ODEs II, Sec. IV.2; dopri5).
 
@@ -651,7 +736,7 @@ def stiff_test(hh, stiff_step, bound, f_last, f_prev, x_last, x_prev, n_stiff, n
     stiff_step : float
         Steps [s] below which the test counts.
     bound : float
-        h |lambda| above which a step counts as stiff [-].
+        The h |lambda| above which a step counts as stiff [-].
     f_last : numpy.ndarray
         The derivative at the last stage (the new point).
     f_prev : numpy.ndarray

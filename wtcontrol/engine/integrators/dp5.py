@@ -8,14 +8,14 @@ from ...runtime.jit import kernel
 from ..interp import rhs_at
 from ..signatures import typed
 from .common import (
-    PI_BETA,
     copy_into,
     initial_step,
+    integrator_doc,
     monitors_start,
+    pi_control,
     record_start,
-    reject_factor,
+    scaled_square,
     step_end,
-    step_factor,
     stiff_test,
 )
 
@@ -77,6 +77,7 @@ def _dense(i, theta, hh, x, K):
 
 
 @typed("dp5")
+@integrator_doc()
 def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, mon_kind,
         mon_idx, mon_thr, mon_dir, X_out, x_end, x_event):
     """Integrate ``rhs`` from ``t0`` to ``t1`` by Dormand-Prince 5(4) (compiled on first call).
@@ -86,73 +87,6 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
     Hairer's stiffness test (Hairer, Norsett & Wanner, Solving ODEs I, Sec. II.5 and
     IV.2; the comment above the tableau).  Under JIT the call takes these arguments
     positionally.
-
-    Parameters
-    ----------
-    rhs : numba first-class function
-        The generated module's ``rhs_c(x, u, p, w, dx)``
-        (:data:`wtcontrol.engine.signatures.RHS_SIG`).
-    t0 : float
-        Start time [s].
-    t1 : float
-        End time [s].
-    x0 : numpy.ndarray
-        State at ``t0``, float64, contiguous.
-    tu : numpy.ndarray
-        Sample times of the input record [s], increasing.
-    U : numpy.ndarray
-        Input record, one row per input, one column per sample of ``tu``.
-    p : numpy.ndarray
-        Parameter vector (:meth:`wtcontrol.engine.layout.Layout.pack_params`).
-    w : numpy.ndarray
-        Work array of the assembly (``Layout.nw`` values).
-    t_eval : numpy.ndarray
-        Output times [s], increasing.
-    rtol : float
-        Relative tolerance [-].
-    atol : float
-        Absolute tolerance [state units].
-    max_step : float
-        Largest step [s].
-    stiff_step : float
-        Steps [s] below which Hairer's stiffness test counts (status 2 after 15
-        hits in a row).
-    mon_kind : numpy.ndarray
-        Per terminal monitor: 0 a state, 1 an input row (int64).
-    mon_idx : numpy.ndarray
-        Per monitor the state index or input row (int64).
-    mon_thr : numpy.ndarray
-        Per monitor the threshold [the signal's unit].
-    mon_dir : numpy.ndarray
-        Per monitor the direction of the crossing that ends the run: < 0 falling, > 0
-        rising, 0 either.
-    X_out : numpy.ndarray
-        Filled with the state at ``t_eval``, shape (n_states, len(t_eval)).
-    x_end : numpy.ndarray
-        Filled with the state at the returned time ``t``.
-    x_event : numpy.ndarray
-        Filled with the state at the event (status 1).
-
-    Returns
-    -------
-    status : int
-        0 reached ``t1``, 1 a terminal monitor fired, 2 stiff (the caller
-        hands the rest to an implicit method), -1 step too small or the state
-        not finite.
-    n_out : int
-        Columns of ``X_out`` filled (``t_eval[:n_out]``).
-    t : float
-        Time reached [s].
-    event : int
-        Index of the monitor that fired, else -1.
-    t_event : float
-        Time of the event [s] (``t`` without one).
-    nfev : int
-        Right-hand-side evaluations.
-    naccept : int
-        Accepted steps.
-    nreject : int
-        Rejected steps.
     """
     n = x0.size
     u = np.empty(U.shape[0])
@@ -207,21 +141,13 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
                 e = 0.0
                 for j in range(7):
                     e += DP_E[j] * K[j, i]
-                sc = atol + max(abs(x[i]), abs(xn[i])) * rtol
-                err += (hh * e / sc) ** 2
+                err += scaled_square(hh * e, x[i], xn[i], rtol, atol)
             err = np.sqrt(err / n)
-            if not np.isfinite(err):
-                nreject += 1
-                rejected = True
-                h = 0.2 * hh
-                continue
-            if err < 1.0:
-                h = hh * step_factor(err, err_old, rejected, 4.0, PI_BETA, 10.0)
-                err_old = max(err, 1e-4)
+            accepted, h, err_old = pi_control(err, err_old, hh, rejected, 4.0, 10.0)
+            if accepted:
                 break
             nreject += 1
             rejected = True
-            h = hh * reject_factor(err, 4.0)
         naccept += 1
         ev, t_stop, k_out = step_end(_dense, K, t, hh, t_new, x, xn, tu, U, u, mon_kind,
                                      mon_idx, mon_thr, mon_dir, g_old, t_eval, k_out, X_out,

@@ -39,12 +39,15 @@ from ..jacobian import fd_jacobian_into as _jacobian
 from .common import (
     copy_into,
     end_on_sample,
-    hermite_step_end,
+    hermite_dense,
     initial_guess,
+    integrator_doc,
     monitors_start,
     next_sample,
     record_start,
     reject_factor,
+    scaled_square,
+    step_end,
     step_factor,
 )
 
@@ -152,6 +155,17 @@ def _lu_solve(M, piv, b):
 
 
 
+@integrator_doc(
+    step_arg="""    jac_age : float
+        Steps [-] a Jacobian is reused (in the place of DP5's ``stiff_step``).
+""",
+    status="""    status : int
+        0 reached ``t1``, 1 a terminal monitor fired, -1 step too small, a
+        singular iteration matrix or a state that is not finite.
+""",
+    nfev="""    nfev : int
+        Right-hand-side evaluations (those of the Jacobians included).
+""")
 def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_age,
               mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event):
     """Integrate ``rhs`` from ``t0`` to ``t1`` by the Rosenbrock-W method ROS34PW2.
@@ -160,71 +174,6 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
     ``jac_age`` steps and refreshed after a rejected step.  Under JIT (:data:`ros34pw2`)
     compiled on its first call and called with these arguments positionally; the same
     signature as :func:`wtcontrol.engine.integrators.dp5.dp5`.
-
-    Parameters
-    ----------
-    rhs : numba first-class function
-        The generated module's ``rhs_c(x, u, p, w, dx)``
-        (:data:`wtcontrol.engine.signatures.RHS_SIG`).
-    t0 : float
-        Start time [s].
-    t1 : float
-        End time [s].
-    x0 : numpy.ndarray
-        State at ``t0``, float64, contiguous.
-    tu : numpy.ndarray
-        Sample times of the input record [s], increasing.
-    U : numpy.ndarray
-        Input record, one row per input, one column per sample of ``tu``.
-    p : numpy.ndarray
-        Parameter vector (:meth:`wtcontrol.engine.layout.Layout.pack_params`).
-    w : numpy.ndarray
-        Work array of the assembly (``Layout.nw`` values).
-    t_eval : numpy.ndarray
-        Output times [s], increasing.
-    rtol : float
-        Relative tolerance [-].
-    atol : float
-        Absolute tolerance [state units].
-    max_step : float
-        Largest step [s].
-    jac_age : float
-        Steps [-] a Jacobian is reused (in the place of DP5's ``stiff_step``).
-    mon_kind : numpy.ndarray
-        Per terminal monitor: 0 a state, 1 an input row (int64).
-    mon_idx : numpy.ndarray
-        Per monitor the state index or input row (int64).
-    mon_thr : numpy.ndarray
-        Per monitor the threshold [the signal's unit].
-    mon_dir : numpy.ndarray
-        Per monitor the direction of the crossing that ends the run: < 0 falling, > 0
-        rising, 0 either.
-    X_out : numpy.ndarray
-        Filled with the state at ``t_eval``, shape (n_states, len(t_eval)).
-    x_end : numpy.ndarray
-        Filled with the state at the returned time ``t``.
-    x_event : numpy.ndarray
-        Filled with the state at the event (status 1).
-
-    Returns
-    -------
-    status : int
-        0 reached ``t1``, 1 a terminal monitor fired, -1 step too small, a
-        singular iteration matrix or a state that is not finite.
-    n_out : int
-        Columns of ``X_out`` filled (``t_eval[:n_out]``).
-    t : float
-        Time reached [s].
-    event : int
-        Index of the monitor that fired, else -1.
-    t_event : float
-        Time of the event [s] (``t`` without one).
-    nfev : int
-        Right-hand-side evaluations (those of the Jacobians included).
-    naccept : int
-        Accepted steps.
-    nreject : int
-        Rejected steps.
     """
     n = x0.size
     u = np.empty(U.shape[0])
@@ -271,7 +220,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
             if h < min_step:
                 copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
-            t_new = end_on_sample(t, h, t1, tu, k_in)
+            t_new = end_on_sample(t, h, t1, tu, k_in, False)
             hh = t_new - t
             dg = 1.0 / (hh * ROS_GAMMA)
             for i in range(n):
@@ -307,8 +256,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
                     acc += RM[j] * Us[j, i]
                     e += RE[j] * Us[j, i]
                 xn[i] = acc
-                sc = atol + max(abs(x[i]), abs(acc)) * rtol
-                err += (e / sc) ** 2
+                err += scaled_square(e, x[i], acc, rtol, atol)
             err = np.sqrt(err / n)
             if np.isfinite(err) and err <= 1.0:
                 break
@@ -325,9 +273,9 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
         naccept += 1
         rhs_at(rhs, t_new, xn, tu, U, p, w, u, f1)
         nfev += 1
-        ev, t_stop, k_out = hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind,
-                                             mon_idx, mon_thr, mon_dir, g_old, t_eval,
-                                             k_out, X_out, x_event, x_end)
+        ev, t_stop, k_out = step_end(hermite_dense, (xn, f0, f1), t, hh, t_new, x, xn, tu,
+                                     U, u, mon_kind, mon_idx, mon_thr, mon_dir, g_old,
+                                     t_eval, k_out, X_out, x_event, x_end)
         if ev >= 0:
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
         if rejected or hh >= h:
