@@ -32,22 +32,21 @@ import numpy as np
 
 from ...runtime.jit import JIT, inline_kernel
 from ..interp import interp_rows_from
-from . import common
-from .common import hermite_dense, initial_step, integrator_doc, step_end
+from .common import (
+    PI_BETA,
+    copy_into,
+    hermite,
+    initial_step,
+    integrator_doc,
+    monitors_start,
+    record_start,
+)
+from .common import hermite_step_end as _hermite_step_end_k
 
 # the default integrator inlines its per-stage and per-step helpers (the right-hand side
-# call, the step loop's pieces of common, monitors and output samples; the input
-# interpolation is a call): ~7 % of an island run, for ~1-2 s more compile on a new
-# user's first run; DP5 and ROS34PW2 call them (common.step_end, with its dense output
-# passed in, is inlined everywhere)
-_monitors_start = inline_kernel(common.monitors_start)
-_record_start = inline_kernel(common.record_start)
-_pi_control = inline_kernel(common.pi_control)
-_scaled_square = inline_kernel(common.scaled_square)
-_next_sample = inline_kernel(common.next_sample)
-_end_on_sample = inline_kernel(common.end_on_sample)
-_stiff_test = inline_kernel(common.stiff_test)
-_copy_into = inline_kernel(common.copy_into)
+# call, monitors and output samples; the input interpolation is a call): ~7 % of an island
+# run, for ~1-2 s more compile on a new user's first run; DP5 and ROS34PW2 call them
+_hermite_step_end = inline_kernel(_hermite_step_end_k)
 
 
 @inline_kernel
@@ -107,25 +106,38 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     h = initial_step(rhs, t0, t1, x, k0, tu, U, p, w, u, xs, k1, rtol, atol, max_step,
                       2)
     nfev += 1
-    g_old = _monitors_start(t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
-    k_out = _record_start(t0, x, t_eval, X_out)
+    g_old = monitors_start(t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+    k_out = record_start(t0, x, t_eval, X_out)
     t = t0
     err_old = 1e-4
     n_stiff = 0
     n_nonstiff = 0
+    ntu = tu.size
     k_in = 0  # the next input sample after t
     while t < t1:
         min_step = 10.0 * (np.nextafter(t, np.inf) - t)
         h = min(h, max_step)
         if h < min_step:
             h = min_step
-        k_in = _next_sample(k_in, t, min_step, tu)
+        while k_in < ntu and tu[k_in] <= t + min_step:
+            k_in += 1
         rejected = False
         while True:
             if h < min_step:
-                _copy_into(x_end, x)
+                copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
-            t_new = _end_on_sample(t, h, t1, tu, k_in, True)
+            t_new = t + h
+            if t_new > t1:
+                t_new = t1
+            if k_in < ntu and tu[k_in] < t1:
+                # steps end on the input samples, where the linearly interpolated inputs
+                # have their kinks: the steps left to the next sample are made equal (a
+                # step across a kink is first order there: 3-8x the frequency error)
+                d = tu[k_in] - t
+                if t_new >= tu[k_in] - 1e-9 * h:
+                    t_new = tu[k_in]
+                else:
+                    t_new = t + d / np.ceil(d / h)
             hh = t_new - t
             # the stages in separate vectors (views K[s] of one array would cost a
             # reference count each) -- the same arithmetic as the tableau BS_A, BS_B
@@ -142,36 +154,70 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
             err = 0.0
             for i in range(n):
                 e = BS_E[0] * k0[i] + BS_E[1] * k1[i] + BS_E[2] * k2[i] + BS_E[3] * k3[i]
-                err += _scaled_square(hh * e, x[i], xn[i], rtol, atol)
+                sc = atol + max(abs(x[i]), abs(xn[i])) * rtol
+                err += (hh * e / sc) ** 2
             err = np.sqrt(err / n)
-            if err < 1.0 and not rejected and _capped_next(err, hh, max_step):
-                # held by the step cap (stability), as the island's steps mostly are
+            if not np.isfinite(err):
+                nreject += 1
+                rejected = True
+                h = 0.2 * hh
+                continue
+            if err < 1.0:
+                if not rejected and _capped_next(err, hh, max_step):
+                    # held by the step cap (stability), as the island's steps mostly are
+                    err_old = max(err, 1e-4)
+                    h = max_step
+                    break
+                if err == 0.0:
+                    factor = 10.0
+                else:
+                    factor = (0.9 * err ** (-1.0 / 3.0 + 0.75 * PI_BETA)
+                              * err_old ** PI_BETA)
+                    factor = min(10.0, max(0.2, factor))
+                if rejected:
+                    factor = min(1.0, factor)
                 err_old = max(err, 1e-4)
-                h = max_step
-                break
-            accepted, h, err_old = _pi_control(err, err_old, hh, rejected, 2.0, 10.0)
-            if accepted:
+                h = hh * factor
                 break
             nreject += 1
             rejected = True
+            h = hh * max(0.2, 0.9 * err ** (-1.0 / 3.0))
         naccept += 1
-        ev, t_stop, k_out = step_end(hermite_dense, (xn, k0, k3), t, hh, t_new, x, xn, tu,
-                                     U, u, mon_kind, mon_idx, mon_thr, mon_dir, g_old,
-                                     t_eval, k_out, X_out, x_event, x_end)
+        ev, th_ev, t_stop, k_out = _hermite_step_end(
+            t, hh, t_new, x, xn, k0, k3, tu, U, u, mon_kind, mon_idx, mon_thr, mon_dir,
+            g_old, t_eval, k_out, X_out)
         if ev >= 0:
+            for i in range(n):
+                x_event[i] = hermite(i, th_ev, hh, x, xn, k0, k3)
+                x_end[i] = x_event[i]
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
-        # stiffness test (as Hairer's for dopri5): from the last two stages (f at X_3 and
-        # at x_new); near the stability boundary (2.51 on the real axis)
-        n_stiff, n_nonstiff = _stiff_test(hh, stiff_step, 2.4, k3, k2, xn, xs, n_stiff,
-                                          n_nonstiff)
-        if n_stiff == 15:
-            _copy_into(x_end, xn)
-            return 2, k_out, t_new, -1, t_new, nfev, naccept, nreject
+        # stiffness test (as Hairer's for dopri5): h |lambda| estimated from the last two
+        # stages (f at X_3 and at x_new); near the stability boundary (2.51 on the real
+        # axis) with steps below stiff_step 15 times in a row: stiff.  The estimate is
+        # made for the short steps only (the only ones it can flag)
+        hlam = 0.0
+        if hh < stiff_step:
+            num = 0.0
+            den = 0.0
+            for i in range(n):
+                num += (k3[i] - k2[i]) ** 2
+                den += (xn[i] - xs[i]) ** 2
+            hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
+        if hlam > 2.4:
+            n_nonstiff = 0
+            n_stiff += 1
+            if n_stiff == 15:
+                copy_into(x_end, xn)
+                return 2, k_out, t_new, -1, t_new, nfev, naccept, nreject
+        else:
+            n_nonstiff += 1
+            if n_nonstiff == 6:
+                n_stiff = 0
         for i in range(n):
             x[i] = xn[i]
             k0[i] = k3[i]
         t = t_new
-    _copy_into(x_end, x)
+    copy_into(x_end, x)
     return 0, k_out, t, -1, t, nfev, naccept, nreject
 
 

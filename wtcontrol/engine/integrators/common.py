@@ -2,29 +2,31 @@
 
 Each method file (:mod:`.dp5`, :mod:`.bs23`, :mod:`.rosenbrock`) holds its tableau, its
 stage computation and its error estimate; the pieces of the step loop they have in common
-are here, as small compiled kernels the methods call (or inline): the initial step of an
-explicit embedded pair, the step-size controller (:func:`step_factor`,
-:func:`reject_factor`), steps that end on the input samples (:func:`next_sample`,
-:func:`end_on_sample`), terminal monitors located by
-bisection on the method's dense output and the output samples (:func:`monitors_start`,
-:func:`record_start`, :func:`step_end`), the cubic Hermite dense output, and Hairer's
-stiffness test (:func:`stiff_test`).  The layout follows SciPy's ``integrate/_ivp``
-(``common.py`` beside one module per method) and diffrax (the step-size controller apart
-from the methods).  Each kernel keeps the floating-point operations of the loops it
-replaced, in their order.
+are here, as small compiled kernels: the contract of their arguments and returns
+(:func:`integrator_doc`), the initial step (:func:`initial_guess`, :func:`initial_step`),
+terminal monitors and the output samples at the start (:func:`monitors_start`,
+:func:`record_start`), the step-size controller (:func:`step_factor`,
+:func:`reject_factor`) and error norm (:func:`scaled_square`), steps that end on the input
+samples (:func:`next_sample`, :func:`end_on_sample`), and the cubic Hermite dense output
+with its monitor bisection and output samples (:func:`hermite_step_end`).  The layout
+follows SciPy's ``integrate/_ivp`` (``common.py`` beside one module per method) and
+diffrax (the step-size controller apart from the methods).  Each kernel keeps the
+floating-point operations of the loops it replaced, in their order.  The explicit pairs'
+per-step arithmetic (DP5's and BS23's step-size factor, error norm, stiffness test, DP5's
+monitor bisection on its continuous extension) stays written out in their loops: as
+calls or inlined kernels they cost 5-10 % of the integrator's time on an island run.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ...runtime.jit import inline_kernel, kernel
+from ...runtime.jit import kernel
 from ..interp import interp_row, rhs_at
 
-__all__ = ["PI_BETA", "integrator_doc", "initial_guess", "initial_step", "monitor_value", "monitors_start",
-           "record_start", "step_factor", "pi_control", "scaled_square", "reject_factor",
-           "next_sample", "end_on_sample", "hermite", "hermite_dense",
-           "step_end", "stiff_test", "copy_into"]
+__all__ = ["PI_BETA", "integrator_doc", "initial_guess", "initial_step", "monitor_value",
+           "monitors_start", "record_start", "step_factor", "scaled_square", "reject_factor",
+           "next_sample", "end_on_sample", "hermite", "hermite_step_end", "copy_into"]
 
 #: Gustafsson PI step control exponent (Hairer's dopri5 default)
 PI_BETA = 0.04
@@ -314,32 +316,6 @@ def hermite(i, theta, hh, x0, x1, f0, f1):
 
 
 @kernel
-def hermite_dense(i, theta, hh, x, dd):
-    """:func:`hermite` as a method's dense output for :func:`step_end`.
-
-    Parameters
-    ----------
-    i : int
-        Component.
-    theta : float
-        Fraction of the step [-], 0 at ``x``, 1 at its end.
-    hh : float
-        Step [s].
-    x : numpy.ndarray
-        State at the start of the step.
-    dd : tuple of numpy.ndarray
-        ``(x1, f0, f1)``: the state at the end of the step and the derivatives dx/dt at
-        its start and its end.
-
-    Returns
-    -------
-    float
-        The interpolated component [its unit].
-    """
-    return hermite(i, theta, hh, x, dd[0], dd[1], dd[2])
-
-
-@kernel
 def copy_into(dst, src):
     """Copy ``src`` into ``dst`` element by element.
 
@@ -459,46 +435,6 @@ def step_factor(err, err_old, rejected, err_order, beta, fmax):
 
 
 @kernel
-def pi_control(err, err_old, hh, rejected, err_order, fmax):
-    """Accept or reject a step of an explicit embedded pair and choose the next step.
-
-    Accepted when the error norm is below 1: the next step by :func:`step_factor` with
-    :data:`PI_BETA`; rejected otherwise: the retried step by :func:`reject_factor`, or 0.2
-    of the step when the norm is not finite.
-
-    Parameters
-    ----------
-    err : float
-        Error norm of the step [-].
-    err_old : float
-        Error norm of the previous accepted step [-], at least 1e-4.
-    hh : float
-        The step [s].
-    rejected : bool
-        Whether a rejection preceded this try.
-    err_order : float
-        Order q of the error estimate [-].
-    fmax : float
-        Largest factor of the next step [-].
-
-    Returns
-    -------
-    accepted : bool
-        Whether the step is accepted.
-    h : float
-        The next step [s] (the retried one after a rejection).
-    err_old : float
-        ``max(err, 1e-4)`` after an accepted step, else ``err_old`` [-].
-    """
-    if not np.isfinite(err):
-        return False, 0.2 * hh, err_old
-    if err < 1.0:
-        return (True, hh * step_factor(err, err_old, rejected, err_order, PI_BETA, fmax),
-                max(err, 1e-4))
-    return False, hh * reject_factor(err, err_order), err_old
-
-
-@kernel
 def scaled_square(e, a, b, rtol, atol):
     """A component's term of SciPy's RMS error norm: ``(e / (atol + rtol max(|a|, |b|)))^2``.
 
@@ -569,14 +505,11 @@ def next_sample(k_in, t, min_step, tu):
 
 
 @kernel
-def end_on_sample(t, h, t1, tu, k_in, equal):
+def end_on_sample(t, h, t1, tu, k_in):
     """End of a step of ``h`` from ``t``, cut at ``t1`` and at the input sample ``k_in``.
 
     The linearly interpolated inputs have a kink at each sample: a step across one is only
-    first order there.  With ``equal`` the steps left to the next input sample before
-    ``t1`` are made equal (the proposal ``h`` gives ceil(d / h) of them), so no sliver
-    step is left before the sample, and a proposal that reaches the sample within 1e-9 of
-    itself ends on it.
+    first order there.
 
     Parameters
     ----------
@@ -590,9 +523,6 @@ def end_on_sample(t, h, t1, tu, k_in, equal):
         Sample times of the input record [s].
     k_in : int
         The next input sample (:func:`next_sample`).
-    equal : bool
-        Whether the steps to the sample are made equal (BS23) or only the step across it
-        is cut (ROS34PW2).
 
     Returns
     -------
@@ -602,38 +532,23 @@ def end_on_sample(t, h, t1, tu, k_in, equal):
     t_new = t + h
     if t_new > t1:
         t_new = t1
-    if equal:
-        if k_in < tu.size and tu[k_in] < t1:
-            d = tu[k_in] - t
-            if t_new >= tu[k_in] - 1e-9 * h:
-                t_new = tu[k_in]
-            else:
-                t_new = t + d / np.ceil(d / h)
-    elif k_in < tu.size and tu[k_in] < t_new:
+    if k_in < tu.size and tu[k_in] < t_new:
         t_new = tu[k_in]
     return t_new
 
 
-@inline_kernel
-def step_end(dense, dd, t, hh, t_new, x, xn, tu, U, u, mon_kind, mon_idx, mon_thr,
-             mon_dir, g_old, t_eval, k_out, X_out, x_event, x_end):
-    """Monitors and output samples after an accepted step, on the method's dense output.
+@kernel
+def hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr,
+                      mon_dir, g_old, t_eval, k_out, X_out):
+    """Monitors and output samples after an accepted step with cubic Hermite dense output.
 
-    After an accepted step from (t, x) to (t_new, xn): the earliest terminal monitor
-    crossing in its direction, located by 60 bisections of the step on the dense output
-    (``g_old`` updated), the output samples up to it, and at an event the state there in
-    ``x_event`` and ``x_end``.  Inlined into its caller (numba's ``inline="always"``):
-    ``dense`` is then a direct call, which keeps the caller in numba's disk cache (a
-    compiled function passed to a separate call is a dynamic global, which is not
-    cached).
+    After an accepted step from (t, x, f0) to (t_new, xn, f1) with the cubic Hermite
+    interpolant as dense output (ROS34PW2, BS23): the earliest terminal monitor crossing in
+    its direction, located by bisection (``g_old`` updated), and the output samples up to
+    it.
 
     Parameters
     ----------
-    dense : compiled function
-        The method's dense output ``dense(i, theta, hh, x, dd)``: component ``i`` at
-        ``t + theta hh`` (:func:`hermite_dense`, DP5's continuous extension).
-    dd : object
-        The step's data ``dense`` reads (its stages, or the Hermite end values).
     t : float
         Start of the step [s].
     hh : float
@@ -644,6 +559,10 @@ def step_end(dense, dd, t, hh, t_new, x, xn, tu, U, u, mon_kind, mon_idx, mon_th
         State at ``t``.
     xn : numpy.ndarray
         State at ``t_new``.
+    f0 : numpy.ndarray
+        The derivative dx/dt at ``t``.
+    f1 : numpy.ndarray
+        The derivative dx/dt at ``t_new``.
     tu : numpy.ndarray
         Sample times of the input record [s].
     U : numpy.ndarray
@@ -666,15 +585,13 @@ def step_end(dense, dd, t, hh, t_new, x, xn, tu, U, u, mon_kind, mon_idx, mon_th
         Output samples filled so far.
     X_out : numpy.ndarray
         Output states, filled up to the stop time.
-    x_event : numpy.ndarray
-        Filled with the state at the event (if one fired).
-    x_end : numpy.ndarray
-        Filled with the state at the event (if one fired).
 
     Returns
     -------
     event : int
         The monitor that fired first, or -1.
+    theta : float
+        Its fraction of the step [-] (2.0 without an event).
     t_stop : float
         ``t_new``, or the time of the event [s].
     k_out : int
@@ -695,7 +612,7 @@ def step_end(dense, dd, t, hh, t_new, x, xn, tu, U, u, mon_kind, mon_idx, mon_th
             for _ in range(60):
                 mid = 0.5 * (lo + hi)
                 if mon_kind[m] == 0:
-                    gm = dense(mon_idx[m], mid, hh, x, dd) - mon_thr[m]
+                    gm = hermite(mon_idx[m], mid, hh, x, xn, f0, f1) - mon_thr[m]
                 else:
                     gm = monitor_value(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx, mon_thr)
                 if (gm > 0.0) == (go > 0.0) and gm != 0.0:
@@ -710,64 +627,6 @@ def step_end(dense, dd, t, hh, t_new, x, xn, tu, U, u, mon_kind, mon_idx, mon_th
     while k_out < t_eval.size and t_eval[k_out] <= t_stop:
         theta = (t_eval[k_out] - t) / hh
         for i in range(n):
-            X_out[i, k_out] = dense(i, theta, hh, x, dd)
+            X_out[i, k_out] = hermite(i, theta, hh, x, xn, f0, f1)
         k_out += 1
-    if ev >= 0:
-        for i in range(n):
-            x_event[i] = dense(i, th_ev, hh, x, dd)
-            x_end[i] = x_event[i]
-    return ev, t_stop, k_out
-
-
-@kernel
-def stiff_test(hh, stiff_step, bound, f_last, f_prev, x_last, x_prev, n_stiff, n_nonstiff):
-    """Hairer's stiffness test after an accepted step (Solving ODEs II, Sec. IV.2; dopri5).
-
-    h |lambda| is estimated from the last two stages, ``hh |f_last - f_prev| / |x_last -
-    x_prev|``, for steps below ``stiff_step`` only; above ``bound`` (near the method's
-    stability boundary) the step counts as stiff.  The caller hands the rest of the
-    segment to an implicit method when ``n_stiff`` reaches 15; 6 non-stiff steps in a row
-    reset it.
-
-    Parameters
-    ----------
-    hh : float
-        The step [s].
-    stiff_step : float
-        Steps [s] below which the test counts.
-    bound : float
-        The h |lambda| above which a step counts as stiff [-].
-    f_last : numpy.ndarray
-        The derivative at the last stage (the new point).
-    f_prev : numpy.ndarray
-        The derivative at the stage before.
-    x_last : numpy.ndarray
-        The state of the last stage.
-    x_prev : numpy.ndarray
-        The state of the stage before.
-    n_stiff : int
-        Stiff steps counted so far.
-    n_nonstiff : int
-        Non-stiff steps in a row so far.
-
-    Returns
-    -------
-    n_stiff : int
-        Stiff steps counted now.
-    n_nonstiff : int
-        Non-stiff steps in a row now.
-    """
-    hlam = 0.0
-    if hh < stiff_step:
-        num = 0.0
-        den = 0.0
-        for i in range(f_last.size):
-            num += (f_last[i] - f_prev[i]) ** 2
-            den += (x_last[i] - x_prev[i]) ** 2
-        hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
-    if hlam > bound:
-        return n_stiff + 1, 0
-    n_nonstiff += 1
-    if n_nonstiff == 6:
-        n_stiff = 0
-    return n_stiff, n_nonstiff
+    return ev, th_ev, t_stop, k_out

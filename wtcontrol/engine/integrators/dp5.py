@@ -8,15 +8,13 @@ from ...runtime.jit import kernel
 from ..interp import rhs_at
 from ..signatures import typed
 from .common import (
+    PI_BETA,
     copy_into,
     initial_step,
     integrator_doc,
+    monitor_value,
     monitors_start,
-    pi_control,
     record_start,
-    scaled_square,
-    step_end,
-    stiff_test,
 )
 
 __all__ = ["dp5", "DP_A", "DP_B", "DP_C", "DP_E", "DP_P"]
@@ -89,6 +87,7 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
     positionally.
     """
     n = x0.size
+    nmon = mon_kind.size
     u = np.empty(U.shape[0])
     K = np.empty((7, n))
     x = x0.copy()
@@ -141,24 +140,85 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
                 e = 0.0
                 for j in range(7):
                     e += DP_E[j] * K[j, i]
-                err += scaled_square(hh * e, x[i], xn[i], rtol, atol)
+                sc = atol + max(abs(x[i]), abs(xn[i])) * rtol
+                err += (hh * e / sc) ** 2
             err = np.sqrt(err / n)
-            accepted, h, err_old = pi_control(err, err_old, hh, rejected, 4.0, 10.0)
-            if accepted:
+            if not np.isfinite(err):
+                nreject += 1
+                rejected = True
+                h = 0.2 * hh
+                continue
+            if err < 1.0:
+                # PI step-size control (Gustafsson; Hairer's dopri5 with beta = PI_BETA)
+                if err == 0.0:
+                    factor = 10.0
+                else:
+                    factor = 0.9 * err ** (-0.2 + 0.75 * PI_BETA) * err_old ** PI_BETA
+                    factor = min(10.0, max(0.2, factor))
+                if rejected:
+                    factor = min(1.0, factor)
+                err_old = max(err, 1e-4)
+                h = hh * factor
                 break
             nreject += 1
             rejected = True
+            h = hh * max(0.2, 0.9 * err ** -0.2)
         naccept += 1
-        ev, t_stop, k_out = step_end(_dense, K, t, hh, t_new, x, xn, tu, U, u, mon_kind,
-                                     mon_idx, mon_thr, mon_dir, g_old, t_eval, k_out, X_out,
-                                     x_event, x_end)
+        # terminal monitors: the earliest crossing in the requested direction
+        ev = -1
+        th_ev = 2.0
+        for m in range(nmon):
+            g_new = monitor_value(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
+            go = g_old[m]
+            d = mon_dir[m]
+            hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
+                   or (d >= 0 and go < 0.0 and g_new >= 0.0))
+            if hit:
+                lo = 0.0
+                hi = 1.0
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    if mon_kind[m] == 0:
+                        gm = _dense(mon_idx[m], mid, hh, x, K) - mon_thr[m]
+                    else:
+                        gm = monitor_value(m, t + mid * hh, x, tu, U, u, mon_kind, mon_idx,
+                                      mon_thr)
+                    if (gm > 0.0) == (go > 0.0) and gm != 0.0:
+                        lo = mid
+                    else:
+                        hi = mid
+                if hi < th_ev:
+                    th_ev = hi
+                    ev = m
+            g_old[m] = g_new
+        t_stop = t_new if ev < 0 else t + th_ev * hh
+        while k_out < t_eval.size and t_eval[k_out] <= t_stop:
+            theta = (t_eval[k_out] - t) / hh
+            for i in range(n):
+                X_out[i, k_out] = _dense(i, theta, hh, x, K)
+            k_out += 1
         if ev >= 0:
+            for i in range(n):
+                x_event[i] = _dense(i, th_ev, hh, x, K)
+                x_end[i] = x_event[i]
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
-        n_stiff, n_nonstiff = stiff_test(hh, stiff_step, 3.25, K[6], K[5], xn, xs, n_stiff,
-                                         n_nonstiff)
-        if n_stiff == 15:
-            copy_into(x_end, xn)
-            return 2, k_out, t_new, -1, t_new, nfev, naccept, nreject
+        # stiffness test (Hairer's dopri5): h |lambda| from the last two stages
+        num = 0.0
+        den = 0.0
+        for i in range(n):
+            num += (K[6, i] - K[5, i]) ** 2
+            den += (xn[i] - xs[i]) ** 2
+        hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
+        if hh < stiff_step and hlam > 3.25:
+            n_nonstiff = 0
+            n_stiff += 1
+            if n_stiff == 15:
+                copy_into(x_end, xn)
+                return 2, k_out, t_new, -1, t_new, nfev, naccept, nreject
+        else:
+            n_nonstiff += 1
+            if n_nonstiff == 6:
+                n_stiff = 0
         for i in range(n):
             x[i] = xn[i]
             K[0, i] = K[6, i]

@@ -39,7 +39,8 @@ from ..jacobian import fd_jacobian_into as _jacobian
 from .common import (
     copy_into,
     end_on_sample,
-    hermite_dense,
+    hermite,
+    hermite_step_end,
     initial_guess,
     integrator_doc,
     monitors_start,
@@ -47,7 +48,6 @@ from .common import (
     record_start,
     reject_factor,
     scaled_square,
-    step_end,
     step_factor,
 )
 
@@ -220,7 +220,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
             if h < min_step:
                 copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
-            t_new = end_on_sample(t, h, t1, tu, k_in, False)
+            t_new = end_on_sample(t, h, t1, tu, k_in)
             hh = t_new - t
             dg = 1.0 / (hh * ROS_GAMMA)
             for i in range(n):
@@ -273,10 +273,13 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
         naccept += 1
         rhs_at(rhs, t_new, xn, tu, U, p, w, u, f1)
         nfev += 1
-        ev, t_stop, k_out = step_end(hermite_dense, (xn, f0, f1), t, hh, t_new, x, xn, tu,
-                                     U, u, mon_kind, mon_idx, mon_thr, mon_dir, g_old,
-                                     t_eval, k_out, X_out, x_event, x_end)
+        ev, th_ev, t_stop, k_out = hermite_step_end(
+            t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, mon_thr, mon_dir,
+            g_old, t_eval, k_out, X_out)
         if ev >= 0:
+            for i in range(n):
+                x_event[i] = hermite(i, th_ev, hh, x, xn, f0, f1)
+                x_end[i] = x_event[i]
             return 1, k_out, t_stop, ev, t_stop, nfev, naccept, nreject
         if rejected or hh >= h:
             # SciPy's elementary controller (the PI one with beta 0), factors 0.2-5
