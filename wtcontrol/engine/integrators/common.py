@@ -357,7 +357,7 @@ def monitors_start(t0, x, tu, U, u, mon_kind, mon_idx, mon_thr):
     -------
     numpy.ndarray
         Per monitor the signal minus its threshold at ``t0`` (updated by
-        :func:`step_end`).
+        :func:`hermite_step_end` and the loops).
     """
     nmon = mon_kind.size
     g_old = np.empty(nmon)
