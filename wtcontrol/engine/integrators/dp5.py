@@ -7,7 +7,15 @@ import numpy as np
 from ...runtime.jit import kernel
 from ..interp import rhs_at
 from ..signatures import typed
-from .common import PI_BETA, initial_step, monitor_value
+from .common import (
+    PI_BETA,
+    copy_into,
+    initial_step,
+    integrator_doc,
+    monitor_value,
+    monitors_start,
+    record_start,
+)
 
 __all__ = ["dp5", "DP_A", "DP_B", "DP_C", "DP_E", "DP_P"]
 
@@ -67,6 +75,7 @@ def _dense(i, theta, hh, x, K):
 
 
 @typed("dp5")
+@integrator_doc()
 def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, mon_kind,
         mon_idx, mon_thr, mon_dir, X_out, x_end, x_event):
     """Integrate ``rhs`` from ``t0`` to ``t1`` by Dormand-Prince 5(4) (compiled on first call).
@@ -76,73 +85,6 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
     Hairer's stiffness test (Hairer, Norsett & Wanner, Solving ODEs I, Sec. II.5 and
     IV.2; the comment above the tableau).  Under JIT the call takes these arguments
     positionally.
-
-    Parameters
-    ----------
-    rhs : numba first-class function
-        The generated module's ``rhs_c(x, u, p, w, dx)``
-        (:data:`wtcontrol.engine.signatures.RHS_SIG`).
-    t0 : float
-        Start time [s].
-    t1 : float
-        End time [s].
-    x0 : numpy.ndarray
-        State at ``t0``, float64, contiguous.
-    tu : numpy.ndarray
-        Sample times of the input record [s], increasing.
-    U : numpy.ndarray
-        Input record, one row per input, one column per sample of ``tu``.
-    p : numpy.ndarray
-        Parameter vector (:meth:`wtcontrol.engine.layout.Layout.pack_params`).
-    w : numpy.ndarray
-        Work array of the assembly (``Layout.nw`` values).
-    t_eval : numpy.ndarray
-        Output times [s], increasing.
-    rtol : float
-        Relative tolerance [-].
-    atol : float
-        Absolute tolerance [state units].
-    max_step : float
-        Largest step [s].
-    stiff_step : float
-        Steps [s] below which Hairer's stiffness test counts (status 2 after 15
-        hits in a row).
-    mon_kind : numpy.ndarray
-        Per terminal monitor: 0 a state, 1 an input row (int64).
-    mon_idx : numpy.ndarray
-        Per monitor the state index or input row (int64).
-    mon_thr : numpy.ndarray
-        Per monitor the threshold [the signal's unit].
-    mon_dir : numpy.ndarray
-        Per monitor the direction of the crossing that ends the run: < 0 falling, > 0
-        rising, 0 either.
-    X_out : numpy.ndarray
-        Filled with the state at ``t_eval``, shape (n_states, len(t_eval)).
-    x_end : numpy.ndarray
-        Filled with the state at the returned time ``t``.
-    x_event : numpy.ndarray
-        Filled with the state at the event (status 1).
-
-    Returns
-    -------
-    status : int
-        0 reached ``t1``, 1 a terminal monitor fired, 2 stiff (the caller
-        hands the rest to an implicit method), -1 step too small or the state
-        not finite.
-    n_out : int
-        Columns of ``X_out`` filled (``t_eval[:n_out]``).
-    t : float
-        Time reached [s].
-    event : int
-        Index of the monitor that fired, else -1.
-    t_event : float
-        Time of the event [s] (``t`` without one).
-    nfev : int
-        Right-hand-side evaluations.
-    naccept : int
-        Accepted steps.
-    nreject : int
-        Rejected steps.
     """
     n = x0.size
     nmon = mon_kind.size
@@ -159,14 +101,8 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
     h = initial_step(rhs, t0, t1, x, K[0], tu, U, p, w, u, xs, K[1], rtol, atol, max_step,
                       4)
     nfev += 1
-    g_old = np.empty(nmon)
-    for m in range(nmon):
-        g_old[m] = monitor_value(m, t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
-    k_out = 0
-    while k_out < t_eval.size and t_eval[k_out] <= t0:
-        for i in range(n):
-            X_out[i, k_out] = x[i]
-        k_out += 1
+    g_old = monitors_start(t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
+    k_out = record_start(t0, x, t_eval, X_out)
     t = t0
     err_old = 1e-4
     n_stiff = 0
@@ -179,8 +115,7 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
         rejected = False
         while True:
             if h < min_step:
-                for i in range(n):
-                    x_end[i] = x[i]
+                copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
             t_new = t + h
             if t_new > t1:
@@ -278,8 +213,7 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
             n_nonstiff = 0
             n_stiff += 1
             if n_stiff == 15:
-                for i in range(n):
-                    x_end[i] = xn[i]
+                copy_into(x_end, xn)
                 return 2, k_out, t_new, -1, t_new, nfev, naccept, nreject
         else:
             n_nonstiff += 1
@@ -289,6 +223,5 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
             x[i] = xn[i]
             K[0, i] = K[6, i]
         t = t_new
-    for i in range(n):
-        x_end[i] = x[i]
+    copy_into(x_end, x)
     return 0, k_out, t, -1, t, nfev, naccept, nreject
