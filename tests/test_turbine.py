@@ -166,6 +166,29 @@ def test_shutdown_below_cut_in(asm):
     assert res.events[0]["t"] == pytest.approx(90.0, abs=1e-6)
 
 
+def test_an_input_monitor_that_cannot_fire_is_not_watched(asm, monkeypatch):
+    """The wind is known before the run: a cut-in monitor it never reaches is dropped, and
+    the run is the same, bit for bit, as with the monitor watched at every step."""
+    from wtcontrol.simulation import run as srun
+
+    real = srun._never_crosses
+    t = np.array([0.0, 50.0, 100.0])
+    wind = {"v": (t, np.array([6.0, 9.0, 2.5]))}  # above the 2-m/s cut-in throughout
+    res = simulate(asm, wind, 100.0)
+    assert real(np.array([6.0, 9.0, 2.5]), 2.0)
+    monkeypatch.setattr(srun, "_never_crosses", lambda row, thr: False)  # watched
+    ref = simulate(asm, wind, 100.0)
+    assert res.status == ref.status == "ok" and np.array_equal(res.t, ref.t)
+    for name in ref.signals:
+        assert np.array_equal(res[name], ref[name]), name
+    # kept when the interpolated input can reach the threshold: a sample on it, a
+    # crossing, a value that is not finite
+    assert not real(np.array([6.0, 2.0, 6.0]), 2.0)
+    assert not real(np.array([6.0, 1.0]), 2.0)
+    assert not real(np.array([6.0, np.nan]), 2.0)
+    assert real(np.array([1.0, 1.5]), 2.0)  # below throughout: no crossing either way
+
+
 def test_step_inputs_restart_integration():
     asm = build_turbine(regulator="f-reg")
     res = simulate(asm, {"v": 8.0, "f": {"steps": [(0.0, 1.0), (20.0, 0.99)]}}, 40.0)

@@ -732,6 +732,8 @@ def _monitor_events(asm, tu, U, prm):
                 return x[i] - thr
         elif m.state in asm.inputs:
             row = U[asm.inputs.index(m.state)]
+            if _never_crosses(row, thr):
+                continue  # the input is known in advance: this monitor cannot fire
 
             def fn(t, x, row=row, thr=thr):
                 return float(np.interp(t, tu, row)) - thr
@@ -742,6 +744,17 @@ def _monitor_events(asm, tu, U, prm):
         fns.append(fn)
         meta.append((m, thr))
     return fns, meta
+
+
+def _never_crosses(row: np.ndarray, thr: float) -> bool:
+    """True when an input row, interpolated linearly between its samples, stays on one
+    side of a monitor's threshold over the whole record -- by more than rounding
+    (1e-9 relative): the monitor's function never changes sign, in either direction, so
+    watching it (an interpolation per step and monitor) changes nothing."""
+    if row.size == 0 or not np.all(np.isfinite(row)):
+        return False
+    margin = 1e-9 * max(1.0, abs(float(thr)))
+    return bool(row.min() - thr > margin or thr - row.max() > margin)
 
 
 def _segments(t_end, breaks):
