@@ -322,12 +322,13 @@ def rocof_max(t: object, f: object, window: float = 0.5) -> float:
 
 def _frac_above(a: np.ndarray, b: np.ndarray, c: float) -> np.ndarray:
     """Fraction of each linear segment a -> b that lies strictly above level c."""
-    out = np.where((a > c) & (b > c), 1.0, 0.0)
-    cross = (a > c) != (b > c)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x = np.clip((c - a) / (b - a), 0.0, 1.0)  # crossing position along the segment
-    out = np.where(cross & (b > a), 1.0 - x, out)
-    out = np.where(cross & (b < a), x, out)
+    above_a, above_b = a > c, b > c
+    out = (above_a & above_b).astype(float)
+    cross = np.flatnonzero(above_a != above_b)  # the few segments through the level
+    if cross.size:
+        ac, bc = a[cross], b[cross]  # ac != bc: one above c, the other not
+        x = np.clip((c - ac) / (bc - ac), 0.0, 1.0)  # crossing position along the segment
+        out[cross] = np.where(bc > ac, 1.0 - x, x)
     return out
 
 
