@@ -11,6 +11,7 @@ import pytest
 
 from wtcontrol.analysis import uncertainty as rb
 from wtcontrol.core.params import ParameterError
+from wtcontrol.runs import sweep
 
 
 # ------------------------------------------------------------------------------------------
@@ -263,10 +264,11 @@ def test_tiny_map_resumes_after_interruption(tmp_path):
 
     with pytest.raises(_Stop):
         study.main(**kw, on_result=stop)
-    files = list((tmp_path / "robustness" / "runs" / "cases").glob("*.json"))
-    assert len(files) == 5
+    # the hook runs after its batch's file is written: the first batch is on disk
+    saved = sweep._read_records(tmp_path / "robustness" / "runs")
+    assert set(seen) <= set(saved) and 5 <= len(saved) <= sweep.BATCH_MAX
     r = study.main(**kw)
-    assert r["ran_now"] == r["cases"] - 5
+    assert r["ran_now"] == r["cases"] - len(saved)
     assert r["cases"] == 2 * (4 * 3 + 5 + 4 + 2 + 2 * len(study.QUICK_SHARES))
     assert len(r["claims"]) >= 29
     assert all(c["v_verdict"] for c in r["claims"])

@@ -12,6 +12,7 @@ import pytest
 from wtcontrol.cli import main as cli
 from wtcontrol.core.params import ParameterError
 from wtcontrol.models.wind.farm_scale import DEFAULT_MODEL
+from wtcontrol.runs import sweep as sweep_mod
 from wtcontrol.runs.sweep import load_sweep, run_sweep, sweep_from_mapping
 from wtcontrol.runtime.cache import fingerprint
 
@@ -28,6 +29,15 @@ beta0 = [-1.0, 3.3]
 """
 
 METRICS = ["energy_MWh", "nadir_Hz", "f_std_Hz", "time_outside_49_9_50_1_s"]
+
+
+def records(out):
+    """The case records of a sweep's output folder, by case id."""
+    return sweep_mod._read_records(out)
+
+
+def batch_files(out):
+    return sorted((out / "cases").glob("batch-*.json"))
 
 
 def write(tmp_path, text, name="s.toml"):
@@ -131,10 +141,13 @@ def test_local_sweep_writes_cases_and_table(local_run):
     # deloading costs energy on every seed (Sec. 6.3)
     e = frame.pivot_table(index="seed", columns="beta0_deg", values="energy_MWh")
     assert (e[3.3] < e[-1.0]).all()
-    # the files: one per case, the tidy table as Parquet and CSV, nothing half-written
-    files = sorted((out / "cases").glob("*.json"))
-    assert [f.stem for f in files] == sorted(c.id for c in spec.cases)
-    rec = json.loads(files[0].read_text())
+    # the files: one per batch holding its cases' records, the tidy table as Parquet and
+    # CSV, nothing half-written
+    files = batch_files(out)
+    assert files and sorted(files) == sorted((out / "cases").glob("*.json"))
+    in_files = [r["case_id"] for f in files for r in json.loads(f.read_text())["records"]]
+    assert sorted(in_files) == sorted(c.id for c in spec.cases)  # each case once
+    rec = records(out)[spec.cases[0].id]
     assert {"case_id", "factors", "scenario", "status", "metrics", "wind", "provenance"} <= set(rec)
     assert rec["provenance"]["fingerprint"] == fingerprint()
     pq = pd.read_parquet(out / "results.parquet")
@@ -146,11 +159,13 @@ def test_local_sweep_writes_cases_and_table(local_run):
 
 def test_resume_after_deleting_results(local_run):
     spec_file, out, frame = local_run
-    gone = sorted((out / "cases").glob("*.json"))[:2]
+    gone = batch_files(out)[:1]
+    n_gone = sum(len(json.loads(f.read_text())["records"]) for f in gone)
     for f in gone:
         f.unlink()
     again = run_sweep(spec_file, out, workers=2, progress=False)
-    assert again.attrs["ran"] == 2 and again.attrs["skipped"] == 2
+    assert 1 <= n_gone < 4
+    assert again.attrs["ran"] == n_gone and again.attrs["skipped"] == 4 - n_gone
     pd.testing.assert_frame_equal(again[METRICS], frame[METRICS])  # deterministic
 
 
@@ -161,11 +176,12 @@ def test_resume_recomputes_cases_of_other_code(tmp_path, capsys):
     out = tmp_path / "out"
     first = run_sweep(spec_file, out, workers=1, progress=False)
     assert first.attrs["ran"] == 2 and first.attrs["stale"] == 0
-    victim = sorted((out / "cases").glob("*.json"))[0]
-    rec = json.loads(victim.read_text())
+    victim = batch_files(out)[0]
+    batch = json.loads(victim.read_text())
+    rec = batch["records"][0]
     rec["provenance"]["fingerprint"] = "0123456789abcdef"  # "an older wtcontrol"
     rec["metrics"]["nadir_Hz"] = -1.0  # a result the current code would not give
-    victim.write_text(json.dumps(rec))
+    victim.write_text(json.dumps(batch))
     kept = run_sweep(spec_file, out, workers=1, progress=False, keep_stale=True)
     assert kept.attrs["ran"] == 0 and kept.attrs["stale"] == 1
     assert (kept["nadir_Hz"] == -1.0).sum() == 1
@@ -173,7 +189,7 @@ def test_resume_recomputes_cases_of_other_code(tmp_path, capsys):
     again = run_sweep(spec_file, out, workers=1, progress=False)
     assert again.attrs["ran"] == 1 and again.attrs["skipped"] == 1 and again.attrs["stale"] == 1
     pd.testing.assert_frame_equal(again[METRICS], first[METRICS])
-    assert json.loads(victim.read_text())["provenance"]["fingerprint"] == fingerprint()
+    assert records(out)[rec["case_id"]]["provenance"]["fingerprint"] == fingerprint()
     assert json.loads((out / "sweep.json").read_text())["stale"] == 1
 
 
@@ -189,11 +205,56 @@ def test_resume_after_an_interrupted_run(tmp_path):
 
     with pytest.raises(KeyboardInterrupt):
         run_sweep(spec_file, out, workers=1, progress=False, on_result=kill_after_two)
-    assert sorted(f.stem for f in (out / "cases").glob("*.json")) == sorted(seen)
+    # the hook runs after its batch's file is written: whole batches on disk, the seen
+    # cases among them
+    saved = records(out)
+    assert set(seen) <= set(saved) and 2 <= len(saved) < 6
     assert not list(out.rglob(".*.tmp"))
     frame = run_sweep(spec_file, out, workers=2, progress=False)
-    assert frame.attrs["ran"] == 4 and frame.attrs["skipped"] == 2
+    assert frame.attrs["ran"] == 6 - len(saved) and frame.attrs["skipped"] == len(saved)
     assert (frame["status"] == "ok").all() and len(frame) == 6
+
+
+def test_batch_files_resume_with_the_same_records(tmp_path):
+    """An interrupted sweep keeps whole batches (one atomic file each, no temporary file
+    left), a damaged batch file's cases and a deleted batch's run again, a single-case
+    file of the earlier layout is read, and the records after resuming are those of one
+    uninterrupted run: every metric, status, event and wind statistic."""
+    spec_file = write(tmp_path, SWEEP.replace("stop = 2", "stop = 3"))
+    whole = run_sweep(spec_file, tmp_path / "whole", workers=1, progress=False)
+    out = tmp_path / "cut"
+    seen = []
+
+    def kill_after_three(rec):
+        seen.append(rec["case_id"])
+        if len(seen) == 3:
+            raise KeyboardInterrupt
+
+    by_two = sweep_mod._batches  # the two cases of each seed's wind in one batch
+    sweep_mod._batches = lambda jobs, slots, size=None: by_two(jobs, slots, 2)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_sweep(spec_file, out, workers=1, progress=False, on_result=kill_after_three)
+        files = batch_files(out)
+        assert not list(out.rglob(".*.tmp"))
+        assert [len(json.loads(f.read_text())["records"]) for f in files] == [2, 2]
+        # a file damaged (not by this code: its writes are atomic) and one in the
+        # single-case layout
+        first, second = (json.loads(f.read_text())["records"] for f in files)
+        files[0].write_text(files[0].read_text()[:40])
+        files[1].unlink()
+        (out / "cases" / f"{second[0]['case_id']}.json").write_text(json.dumps(second[0]))
+        frame = run_sweep(spec_file, out, workers=1, progress=False)
+    finally:
+        sweep_mod._batches = by_two
+    assert frame.attrs["ran"] == 5 and frame.attrs["skipped"] == 1
+    a, b = records(tmp_path / "whole"), records(out)
+    assert sorted(a) == sorted(b) == sorted(whole.index)
+    keys = ("status", "events", "metrics", "wind", "t_end_s", "factors", "scenario")
+    for cid in a:
+        assert {k: a[cid][k] for k in keys} == {k: b[cid][k] for k in keys}, cid
+    cols = [c for c in whole.columns if c not in ("wall_s",)]
+    pd.testing.assert_frame_equal(frame[cols], whole[cols], check_exact=True)
 
 
 def test_rejected_wind_is_a_finished_case(tmp_path):
@@ -217,12 +278,14 @@ def test_dask_local_cluster_runs_the_same_cases(local_run, tmp_path):
         dframe = run_sweep(spec_file, out, scheduler=cluster.scheduler_address,
                            progress=False)
         assert dframe.attrs["ran"] == 4
-        assert {json.loads(f.read_text())["pid"] for f in (out / "cases").glob("*.json")}
-        # resume on the cluster: only the deleted case runs again
-        next((out / "cases").glob("*.json")).unlink()
+        assert {r["pid"] for r in records(out).values()}
+        # resume on the cluster: only the deleted batch's cases run again
+        gone = batch_files(out)[0]
+        n_gone = len(json.loads(gone.read_text())["records"])
+        gone.unlink()
         with distributed.Client(cluster) as client:
             again = run_sweep(spec_file, out, scheduler=client, progress=False)
-    assert again.attrs["ran"] == 1
+    assert again.attrs["ran"] == n_gone
     pd.testing.assert_frame_equal(dframe[METRICS], frame[METRICS])
     pd.testing.assert_frame_equal(again[METRICS], frame[METRICS])
 
@@ -254,7 +317,7 @@ def test_a_case_that_raises_is_recorded_and_retried(tmp_path, monkeypatch):
     spec = {"base": {"duration": 10.0}, "factors": {"beta0": [-1.0, 3.3]}}
     frame = run_sweep(spec, tmp_path, workers=1, progress=False)
     assert list(frame["status"]) == ["ok", "error"] and len(frame.attrs["errors"]) == 1
-    rec = json.loads((tmp_path / "cases" / f"{frame.index[1]}.json").read_text())
+    rec = records(tmp_path)[frame.index[1]]
     assert "RuntimeError: boom" in rec["message"]
     monkeypatch.setattr(scenario, "run_scenario", real)
     again = run_sweep(spec, tmp_path, workers=1, progress=False)
@@ -309,7 +372,7 @@ def test_the_table_says_why_a_case_is_not_ok(tmp_path, monkeypatch):
     frame = run_sweep(spec, tmp_path / "band", workers=1, progress=False)
     assert "v_mean_ms" in frame.columns
     assert list(frame["message"].str.split(":").str[0]) == ["", "wind rejected"]
-    rec = json.loads((tmp_path / "band" / "cases" / f"{frame.index[1]}.json").read_text())
+    rec = records(tmp_path / "band")[frame.index[1]]
     assert frame["message"].iloc[1] == f"wind rejected: {rec['message']}"
     csv = pd.read_csv(tmp_path / "band" / "results.csv", index_col="case_id",
                       keep_default_na=False)
@@ -431,6 +494,6 @@ def test_dask_scheduler_and_workers_as_processes_over_tcp(local_run, tmp_path):
         for p in procs:
             p.wait(timeout=30)
     assert dframe.attrs["ran"] == 4
-    pids = {json.loads(f.read_text())["pid"] for f in (tmp_path / "tcp" / "cases").glob("*.json")}
+    pids = {r["pid"] for r in records(tmp_path / "tcp").values()}
     assert pids <= worker_pids and os.getpid() not in pids
     pd.testing.assert_frame_equal(dframe[METRICS], frame[METRICS])

@@ -50,11 +50,15 @@ turbine spacing), ``model`` (the wind model, ``"farm-scale"`` or ``"iec"``:
 (``"compact"`` or ``"row"``), ``decay_scale`` and ``lf_level`` (the farm-scale model's
 coherence decay and low-frequency level); and any parameter of the assembled system.
 
-Results: ``<out>/cases/<case-id>.json`` -- one file per case, written atomically when the
-case finishes, with its factors, status, events and metrics (:func:`wtcontrol.analysis.metrics.summary`
-plus the wind statistics).  The case id is a hash of the case's resolved settings, so a
-sweep run again -- after being killed, or with more seeds added -- skips every case whose
-file exists and loses nothing.  At the end ``<out>/results.parquet`` and
+Results: ``<out>/cases/batch-<hash>.json`` -- one file per batch of cases
+(``{"records": [...]}``), written atomically when the batch comes back, with each case's
+record: its id, factors, status, events and metrics
+(:func:`wtcontrol.analysis.metrics.summary` plus the wind statistics).  The case id is a
+hash of the case's resolved settings, so a sweep run again -- after being killed, or with
+more seeds added -- skips every case with a finished record and loses nothing but the
+batches that had not come back; a case recorded twice (run again after it raised) takes
+the record of the newer file.  Single-case files ``<out>/cases/<case-id>.json`` (one
+record each) are read as well.  At the end ``<out>/results.parquet`` and
 ``<out>/results.csv`` hold the tidy table (one row per case of the sweep: factors, status,
 metrics) and ``<out>/sweep.json`` a summary.  A normal-wind seed whose series leaves the
 normal band (4-12 m/s, below rated: Sec. 6.4.1) is recorded with status
@@ -755,26 +759,49 @@ def _batches(jobs: list, slots: int, size: int | None = None) -> list[list]:
 # Running
 # ------------------------------------------------------------------------------------------
 def _case_path(out_dir: Path, cid: str) -> Path:
+    """The file of one case's record (the layout of sweeps before the batch files; still
+    read)."""
     return out_dir / "cases" / f"{cid}.json"
 
 
-def _case_state(path: Path, fingerprint: str) -> str:
-    """``"todo"`` (no result, unreadable, or a case that raised), ``"done"``, or ``"stale"``
-    (finished, but by wtcontrol code with another source fingerprint)."""
+def _batch_path(out_dir: Path, ids: list[str]) -> Path:
+    """The file of a batch's records: named by a hash of its case ids."""
+    h = hashlib.sha1(",".join(ids).encode()).hexdigest()[:12]
+    return out_dir / "cases" / f"batch-{h}.json"
+
+
+def _read_records(out_dir: Path) -> dict[str, dict[str, Any]]:
+    """Every case record in ``<out_dir>/cases``, by case id: the batch files
+    (``batch-<hash>.json``, ``{"records": [...]}``) and single-case files
+    (``<case-id>.json``).  A case recorded in several files (run again after it raised, or
+    recomputed as stale) takes the record of the newest file; an unreadable file is
+    skipped (its cases are run again)."""
+    folder = Path(out_dir) / "cases"
     try:
-        rec = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return "todo"
+        entries = [(e.stat().st_mtime_ns, e.name, Path(e.path)) for e in os.scandir(folder)
+                   if e.name.endswith(".json") and not e.name.startswith(".")]
+    except OSError:
+        return {}
+    recs: dict[str, dict[str, Any]] = {}
+    for _, _, path in sorted(entries):
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        rows = data.get("records") if isinstance(data, dict) else None
+        for rec in rows if isinstance(rows, list) else [data]:
+            if isinstance(rec, dict) and isinstance(rec.get("case_id"), str):
+                recs[rec["case_id"]] = rec
+    return recs
+
+
+def _record_state(rec: Mapping[str, Any] | None, fingerprint: str) -> str:
+    """``"todo"`` (no record, or a case that raised), ``"done"``, or ``"stale"`` (finished,
+    but by wtcontrol code with another source fingerprint)."""
     if not isinstance(rec, dict) or rec.get("status") in (None, ERROR):
         return "todo"
     made_by = (rec.get("provenance") or {}).get("fingerprint")
     return "done" if made_by == fingerprint else "stale"
-
-
-def _finished(path: Path) -> bool:
-    from ..runtime.cache import fingerprint
-
-    return _case_state(path, fingerprint()) == "done"
 
 
 def _as_spec(spec: SweepSpec | str | Path | Mapping[str, Any]) -> SweepSpec:
@@ -833,7 +860,9 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     out = Path(out_dir)
     (out / "cases").mkdir(parents=True, exist_ok=True)
     fp = fingerprint()
-    state = {c.id: _case_state(_case_path(out, c.id), fp) for c in spec.cases}
+    done = _read_records(out)
+    state = {c.id: _record_state(done.get(c.id), fp) for c in spec.cases}
+    del done
     stale = sum(1 for v in state.values() if v == "stale")
     redo = ("todo",) if keep_stale else ("todo", "stale")
     pending = [c for c in spec.cases if state[c.id] in redo]
@@ -848,15 +877,19 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     errors: list[str] = []
     ran = 0
 
-    def record(rec: dict[str, Any]) -> None:
+    def record(recs: list[dict[str, Any]]) -> None:
+        """A batch's records: one file, written atomically, then the hooks."""
         nonlocal ran
-        write_json_atomic(_case_path(out, rec["case_id"]), rec)
-        ran += 1
-        if rec["status"] == ERROR:
-            errors.append(rec["case_id"])
-        bar.update()
-        if on_result is not None:
-            on_result(rec)
+        recs = [r if "provenance" in r else {**r, "provenance": provenance()} for r in recs]
+        write_json_atomic(_batch_path(out, [r["case_id"] for r in recs]),
+                          {"records": recs, "provenance": provenance()})
+        for rec in recs:
+            ran += 1
+            if rec["status"] == ERROR:
+                errors.append(rec["case_id"])
+            bar.update()
+            if on_result is not None:
+                on_result(rec)
 
     jobs = pending  # each case turned into its dict as its batch is sent (_feed)
     try:
@@ -915,8 +948,7 @@ def _run_local(jobs: list, workers: int | None, record) -> None:
     workers = max(1, workers or os.cpu_count() or 1)
     if workers == 1 or len(jobs) == 1:
         for batch in _batches(jobs, 1):
-            for j in batch:
-                record(run_case(_as_job(j), _ASSEMBLIES))
+            record([run_case(_as_job(j), _ASSEMBLIES) for j in batch])
         return
     # on an error or interrupt the batches in flight are lost anyway: running() stops them
     with running(process_pool(min(workers, len(jobs)))) as pool:
@@ -931,8 +963,7 @@ def _run_local(jobs: list, workers: int | None, record) -> None:
                 nxt = more()  # the next batch first: the worker is fed before the writing
                 if nxt is not None:
                     pending.add(nxt)
-                for rec in fut.result():
-                    record(rec)
+                record(fut.result())
 
 
 def _import_table_libraries() -> None:
@@ -973,8 +1004,7 @@ def _run_dask(jobs: list, scheduler: Any, record, errors: list[str]) -> None:
                     errors.extend(ids.pop(fut))
                     continue
                 ids.pop(fut, None)
-                for rec in recs:
-                    record(rec)
+                record(recs)
         except BaseException:
             client.cancel(list(ids))
             raise
@@ -1110,16 +1140,10 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
 
     spec = _as_spec(spec)
     out = Path(out_dir)
-    rows = []
-    recs: dict[str, Any] = {}
-    for c in spec.cases:
-        p = _case_path(out, c.id)
-        try:
-            rec = json.loads(p.read_text())
-        except (OSError, ValueError):
-            rec = None
-        recs[c.id] = rec
-        rows.append(_row(c, rec))
+    found = _read_records(out)
+    recs: dict[str, Any] = {c.id: found.get(c.id) for c in spec.cases}
+    del found
+    rows = [_row(c, recs[c.id]) for c in spec.cases]
     # the energy yield against the reference case of the same wind (when in the sweep)
     for c, row in zip(spec.cases, rows, strict=True):
         ref = recs.get(_reference_id(c))
@@ -1201,8 +1225,11 @@ def main(args) -> int:
     spec = load_sweep(args.sweep)
     out = Path(args.out) if args.out else Path("results") / "sweeps" / spec.name
     if args.list:
+        from ..runtime.cache import fingerprint
+
+        fp, found = fingerprint(), _read_records(out)
         for c in spec.cases:
-            done = "done" if _finished(_case_path(out, c.id)) else "todo"
+            done = "done" if _record_state(found.get(c.id), fp) == "done" else "todo"
             shown = {k: c.factors[k] for k in spec.factor_names if k in c.factors}
             print(f"{c.id}  {done}  {shown}")
         print(f"{len(spec)} cases in {spec.source}; output folder {out}")
