@@ -12,9 +12,10 @@ Rows:
    cases of a small map (``--map-points``, ``--map-seeds``, 600 s; every regulator, wind
    kind, offset and share of the full map) run in this process as a worker runs them
    (:func:`wtcontrol.runs.sweep.run_case`, its wind synthesised, metrics, the result file
-   written), CPU time per case (median of ``--map-passes`` passes) over the island run's
-   CPU time measured between the passes.  Baseline in the same run: the same cases each
-   making its own wind (the pipeline before a worker kept its winds).  Goal: <= 1.5x.
+   of its batch written as the sweep's client writes it), CPU time per case (median of
+   ``--map-passes`` passes) over the island run's CPU time measured between the passes.
+   Baseline in the same run: the same cases each making its own wind (the pipeline before
+   a worker kept its winds).  Goal: <= 1.5x.
 3. ``map_full``: the full map (:data:`wtcontrol.studies.robustness.FULL`: 200 points x 20
    seed pairs, 228 000 600-s runs) *estimated* from row 2's CPU per case on 2 cores (the
    sweep keeps both busy: a few batches in flight per worker); baseline the same estimate
@@ -153,8 +154,9 @@ def rows_reproduce() -> list[dict]:
     return [cold, warm]
 
 
-def _map_jobs(points: int, seeds: int) -> list[dict]:
-    """The cases of a small robustness map, in the order a worker gets them."""
+def _map_batches(points: int, seeds: int) -> list[list[dict]]:
+    """The cases of a small robustness map in the batches a worker gets (at most
+    ``BATCH_MAX`` cases of one wind each, as in the full map)."""
     import wtcontrol.analysis.uncertainty as rb
     from wtcontrol.runs import sweep
     from wtcontrol.studies import robustness as rob
@@ -164,17 +166,25 @@ def _map_jobs(points: int, seeds: int) -> list[dict]:
     sd = rob.seeds_for(st["seeds"], st["duration"])
     spec = sweep.sweep_from_mapping(rob.sweep_mapping(X, sd["normal"], sd["extreme"], T_END,
                                                       st["offsets"], st["shares"]))
-    return [sweep._as_job(c) for b in sweep._batches(list(spec.cases), 1) for c in b]
+    return [[sweep._as_job(c) for c in b]
+            for b in sweep._batches(list(spec.cases), 1, sweep.BATCH_MAX)]
+
+
+def _map_jobs(points: int, seeds: int) -> list[dict]:
+    """The cases of a small robustness map, in the order a worker gets them."""
+    return [j for b in _map_batches(points, seeds) for j in b]
 
 
 def row_map(points: int, seeds: int, passes: int) -> list[dict]:
     """Rows 2 and 3: CPU per robustness-map case against the island run, and the full map
     estimated from it."""
+    from pathlib import Path
+
     from wtcontrol.runs import sweep
-    from wtcontrol.runtime.files import write_json_atomic
     from wtcontrol.studies.robustness import full_cases_estimate
 
-    jobs = _map_jobs(points, seeds)
+    batches = _map_batches(points, seeds)
+    jobs = [j for b in batches for j in b]
     asm, inputs = _island_case()
 
     def island_cpu() -> float:
@@ -185,11 +195,13 @@ def row_map(points: int, seeds: int, passes: int) -> list[dict]:
     def one_pass(tmp: str, own_wind: bool) -> float:
         sweep._WINDS.clear()
         c0 = time.process_time()
-        for j in jobs:
-            if own_wind:
-                sweep._WINDS.clear()
-            rec = sweep.run_case(j, sweep._ASSEMBLIES)
-            write_json_atomic(os.path.join(tmp, f"{j['id']}.json"), rec)
+        for b in batches:
+            recs = []
+            for j in b:
+                if own_wind:
+                    sweep._WINDS.clear()
+                recs.append(sweep.run_case(j, sweep._ASSEMBLIES))
+            sweep._write_batch(Path(tmp), recs)  # the client's one file per batch
         return (time.process_time() - c0) / len(jobs)
 
     new, old, isl = [], [], []

@@ -770,6 +770,16 @@ def _batch_path(out_dir: Path, ids: list[str]) -> Path:
     return out_dir / "cases" / f"batch-{h}.json"
 
 
+def _write_batch(out_dir: Path, recs: list[dict[str, Any]]) -> Path:
+    """A batch's records in one file, written atomically (each record with its
+    provenance, as a single-case file had it)."""
+    from ..runtime.files import write_json_atomic
+
+    recs = [r if "provenance" in r else {**r, "provenance": provenance()} for r in recs]
+    return write_json_atomic(_batch_path(out_dir, [r["case_id"] for r in recs]),
+                             {"records": recs, "provenance": provenance()})
+
+
 def _read_records(out_dir: Path) -> dict[str, dict[str, Any]]:
     """Every case record in ``<out_dir>/cases``, by case id: the batch files
     (``batch-<hash>.json``, ``{"records": [...]}``) and single-case files
@@ -880,9 +890,7 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     def record(recs: list[dict[str, Any]]) -> None:
         """A batch's records: one file, written atomically, then the hooks."""
         nonlocal ran
-        recs = [r if "provenance" in r else {**r, "provenance": provenance()} for r in recs]
-        write_json_atomic(_batch_path(out, [r["case_id"] for r in recs]),
-                          {"records": recs, "provenance": provenance()})
+        _write_batch(out, recs)
         for rec in recs:
             ran += 1
             if rec["status"] == ERROR:

@@ -11,7 +11,7 @@ points; first-order sensitivity indices by RBD-FAST) or SALib's Saltelli scheme
 (``design="saltelli"``: n (d + 2) points, Sobol first-order and total indices).
 Every point runs on ``seeds`` pairs of wind series (normal seeds from 1000 that stay in the
 normal band at the nominal TI, extreme seeds from 2000), through
-:func:`wtcontrol.runs.sweep.run_sweep` (resumable: one file per case; local cores or Dask). Runs
+:func:`wtcontrol.runs.sweep.run_sweep` (resumable: one file per batch of cases; local cores or Dask). Runs
 per point and seed pair, shared between the three questions:
 
 * every case :func:`wtcontrol.studies.ch6_island.evaluate` needs (the claims of Secs.
