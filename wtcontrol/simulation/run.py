@@ -720,6 +720,8 @@ def _monitor_events(asm, tu, U, prm):
                 return x[i] - thr
         elif m.state in asm.inputs:
             row = U[asm.inputs.index(m.state)]
+            if _never_crosses(row, thr):
+                continue  # the input is known in advance: this monitor cannot fire
 
             def fn(t, x, row=row, thr=thr):
                 return float(np.interp(t, tu, row)) - thr
@@ -730,6 +732,17 @@ def _monitor_events(asm, tu, U, prm):
         fns.append(fn)
         meta.append((m, thr))
     return fns, meta
+
+
+def _never_crosses(row: np.ndarray, thr: float) -> bool:
+    """True when an input row, interpolated linearly between its samples, stays on one
+    side of a monitor's threshold over the whole record -- by more than rounding
+    (1e-9 relative): the monitor's function never changes sign, in either direction, so
+    watching it (an interpolation per step and monitor) changes nothing."""
+    if row.size == 0 or not np.all(np.isfinite(row)):
+        return False
+    margin = 1e-9 * max(1.0, abs(float(thr)))
+    return bool(row.min() - thr > margin or thr - row.max() > margin)
 
 
 def _segments(t_end, breaks):
@@ -963,23 +976,15 @@ def _monitor_arrays(asm, ev_meta):
 
 def _monitors_that_can_fire(mon, U):
     """Indices of the monitors the compiled integrator watches over a segment: every state
-    monitor, and the input monitors whose row crosses its threshold in its direction
-    somewhere in the segment's record ``U``.  The integrator sees a linear interpolation of
-    the samples, held outside them, so an input monitor whose samples all stay on one side
-    (a crossing needs a value > 0 and one <= 0 of the row minus its threshold, for a fall;
-    < 0 and >= 0 for a rise) cannot fire and is left out: the run is the same, without
-    its per-step interpolation (the individual farm has one per turbine)."""
-    kind, idx, thr, dirn = mon
-    keep = []
-    for m in range(kind.size):
-        if kind[m] == 1:
-            g = U[idx[m]] - thr[m]
-            lo, hi = float(g.min()), float(g.max())
-            falls = dirn[m] <= 0 and hi > 0.0 and lo <= 0.0
-            rises = dirn[m] >= 0 and lo < 0.0 and hi >= 0.0
-            if not (falls or rises):
-                continue
-        keep.append(m)
+    monitor, and the input monitors whose row can reach its threshold somewhere in the
+    segment's record ``U`` (:func:`_never_crosses`, the test the whole record passed in
+    :func:`_monitor_events`, on the segment's samples).  The integrator sees a linear
+    interpolation of the samples, held outside them, so an input monitor whose samples all
+    stay on one side cannot fire and is left out: the run is the same, without its per-step
+    interpolation (the individual farm has one per turbine)."""
+    kind, idx, thr, _ = mon
+    keep = [m for m in range(kind.size)
+            if kind[m] != 1 or not _never_crosses(U[idx[m]], thr[m])]
     return np.array(keep, dtype=np.int64)
 
 
