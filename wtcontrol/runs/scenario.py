@@ -508,34 +508,76 @@ def _run_one(args):
     return run_scenario(sc, traces=traces)
 
 
+def _system_of(sc: Scenario) -> tuple:
+    """What a scenario's compiled system depends on (the structure, not the values)."""
+    return (sc.system, str(sc.regulator), sc.case, bool(sc.pitch_regulated), str(sc.turbine))
+
+
+def _spread_systems(todo: list[int], scenarios: list[Scenario]) -> list[int]:
+    """The cases in an order that starts each system's first case before any system's
+    second: on a cold cache the workers' first cases then compile different systems side
+    by side, instead of two workers compiling the same one (the cases of one system follow
+    in their given order)."""
+    groups: dict[tuple, list[int]] = {}
+    for i in todo:
+        groups.setdefault(_system_of(scenarios[i]), []).append(i)
+    firsts = [g[0] for g in groups.values()]
+    rest = sorted(i for g in groups.values() for i in g[1:])
+    return firsts + rest
+
+
 def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: bool = False,
-             progress: bool = True, desc: str = "cases") -> list[dict[str, Any]]:
+             progress: bool = True, desc: str = "cases", cache: bool = False
+             ) -> list[dict[str, Any]]:
     """Run independent scenarios in parallel processes (all cores by default), with a
     progress bar on a terminal (none when the output is piped:
-    :func:`wtcontrol.runtime.progress.bar`); results in the order given."""
+    :func:`wtcontrol.runtime.progress.bar`); results in the order given.
+
+    With ``cache``, a scenario this code ran before with the same inputs (the scenario and
+    ``traces``) takes its result from the user cache (:mod:`wtcontrol.runtime.results`, kind
+    ``"scenario"``) and a new result is kept there; scenarios that read a user's file (a
+    turbine or wind given by path) always run.  The result is the same either way (the
+    cache is per source fingerprint)."""
     import os
     from concurrent.futures import as_completed
 
+    from ..runtime import results as stored
     from ..runtime.progress import bar as progress_bar
 
     workers = workers or os.cpu_count() or 1
-    parallel = workers > 1 and len(scenarios) > 1
     jobs = [(sc, traces) for sc in scenarios]
     out: list[dict[str, Any] | None] = [None] * len(jobs)
-    bar = progress_bar(len(jobs), desc, unit="case", enabled=progress)
+    keys: list[str | None] = [None] * len(jobs)
+    if cache:  # (with the cache off, load finds nothing and store only counts)
+        for i, (sc, _) in enumerate(jobs):
+            if stored.cacheable_paths(sc.turbine, sc.wind):
+                keys[i] = stored.key("run_scenario", sc, traces)
+                got = stored.load("scenario", keys[i])
+                if got is not stored.MISSING:
+                    out[i] = got
+    todo = [i for i in range(len(jobs)) if out[i] is None]
+    todo = _spread_systems(todo, scenarios)
+    parallel = workers > 1 and len(todo) > 1
+    bar = progress_bar(len(jobs), desc, unit="case", enabled=progress,
+                       initial=len(jobs) - len(todo))
+
+    def done(i: int, res: dict[str, Any]) -> None:
+        out[i] = res
+        if keys[i] is not None:
+            stored.store("scenario", keys[i], res)
+        bar.update()
+
     if not parallel:
-        for i, j in enumerate(jobs):
-            out[i] = _run_one(j)
-            bar.update()
+        for i in todo:
+            done(i, _run_one(jobs[i]))
     else:
         from ..runtime.workers import process_pool, running
 
         # running(): an interrupt stops the workers (the pool's own exit would first run
         # every queued case)
         with running(process_pool(workers)) as pool:
-            futs = {pool.submit(_run_one, j): i for i, j in enumerate(jobs)}
+            futs = {pool.submit(_run_one, jobs[i]): i for i in todo}
             for fut in as_completed(futs):
-                out[futs[fut]] = fut.result()
-                bar.update()
+                done(futs[fut], fut.result())
     bar.close()
     return out  # type: ignore[return-value]

@@ -1,21 +1,25 @@
 """The settings read from the environment: every ``WTCONTROL_*`` variable in one place.
 
-========================  ======  =========================  ========================================
-variable                  type    default                    meaning
-========================  ======  =========================  ========================================
-``WTCONTROL_CACHE``       path    ``$XDG_CACHE_HOME/         The user cache: compiled kernels and
-                                  wtcontrol``, else          generated modules per source
-                                  ``~/.cache/wtcontrol``     fingerprint, the coherent wind fields
-                                                             (:mod:`wtcontrol.runtime.cache`).
-``WTCONTROL_NO_JIT``      bool    off                        Run the kernels as plain Python instead
-                                                             of compiling them with numba (debugging,
-                                                             coverage; results equal to rounding).
-                                                             Read once, when wtcontrol is imported.
-``WTCONTROL_PRECOMPILE``  bool    on                         Start the cold-start helper process that
-                                                             compiles the shared integrator while a
-                                                             command compiles its system
-                                                             (:mod:`wtcontrol.runtime.precompile`).
-========================  ======  =========================  ========================================
+==========================  ======  =========================  ========================================
+variable                    type    default                    meaning
+==========================  ======  =========================  ========================================
+``WTCONTROL_CACHE``         path    ``$XDG_CACHE_HOME/         The user cache: compiled kernels and
+                                    wtcontrol``, else          generated modules per source
+                                    ``~/.cache/wtcontrol``     fingerprint, the coherent wind fields
+                                                               (:mod:`wtcontrol.runtime.cache`).
+``WTCONTROL_NO_JIT``        bool    off                        Run the kernels as plain Python instead
+                                                               of compiling them with numba (debugging,
+                                                               coverage; results equal to rounding).
+                                                               Read once, when wtcontrol is imported.
+``WTCONTROL_PRECOMPILE``    bool    on                         Start the cold-start helper process that
+                                                               compiles the shared integrator while a
+                                                               command compiles its system
+                                                               (:mod:`wtcontrol.runtime.precompile`).
+``WTCONTROL_RESULT_CACHE``  bool    on                         Reuse the finished case results this
+                                                               code computed before (the user cache's
+                                                               ``cases`` folder,
+                                                               :mod:`wtcontrol.runtime.results`).
+==========================  ======  =========================  ========================================
 
 A boolean is ``1``, ``true``, ``yes`` or ``on`` for on and ``0``, ``false``, ``no`` or ``off``
 for off (any case, spaces ignored); unset or empty means the default.  Any other value is an
@@ -81,6 +85,8 @@ SETTINGS: tuple[Setting, ...] = (
             "run the kernels as plain Python instead of compiling them with numba"),
     Setting("WTCONTROL_PRECOMPILE", "precompile", "bool", "on",
             "start the cold-start helper that compiles the shared integrator"),
+    Setting("WTCONTROL_RESULT_CACHE", "result_cache", "bool", "on",
+            "reuse the finished case results this code computed before"),
 )
 """The variables :func:`settings` reads, in the order of the table above."""
 
@@ -97,6 +103,8 @@ class Settings:
         Kernels run as plain Python (``WTCONTROL_NO_JIT``).
     precompile : bool
         The cold-start helper may be started (``WTCONTROL_PRECOMPILE``).
+    result_cache : bool
+        Finished case results are reused (``WTCONTROL_RESULT_CACHE``).
     """
 
     cache: Path
@@ -105,6 +113,8 @@ class Settings:
     """Kernels run as plain Python (``WTCONTROL_NO_JIT``)."""
     precompile: bool
     """The cold-start helper may be started (``WTCONTROL_PRECOMPILE``)."""
+    result_cache: bool = True
+    """Finished case results are reused (``WTCONTROL_RESULT_CACHE``)."""
 
 
 def _bool(env: Mapping[str, str], name: str, default: bool) -> bool:
@@ -143,8 +153,8 @@ def settings(environ: Mapping[str, str] | None = None) -> Settings:
     Returns
     -------
     Settings
-        The user cache's folder, whether the kernels run uncompiled and whether the
-        cold-start helper may start.
+        The user cache's folder, whether the kernels run uncompiled, whether the
+        cold-start helper may start and whether finished case results are reused.
 
     Raises
     ------
@@ -162,4 +172,5 @@ def settings(environ: Mapping[str, str] | None = None) -> Settings:
     env = os.environ if environ is None else environ
     return Settings(cache=_cache(env),
                     no_jit=_bool(env, "WTCONTROL_NO_JIT", False),
-                    precompile=_bool(env, "WTCONTROL_PRECOMPILE", True))
+                    precompile=_bool(env, "WTCONTROL_PRECOMPILE", True),
+                    result_cache=_bool(env, "WTCONTROL_RESULT_CACHE", True))

@@ -256,7 +256,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     duration = 150.0 if quick else 600.0
     cases = all_cases(duration)
     results = run_many(list(cases.values()), workers=workers, traces=True, progress=progress,
-                       desc="Chapter 6 cases")
+                       cache=True, desc="Chapter 6 cases")
     runs = dict(zip(cases, results, strict=True))
     wind = reference_series("normal", duration=duration)
     asm = build_turbine()

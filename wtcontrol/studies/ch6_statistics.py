@@ -742,7 +742,12 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     spec = sweep_from_mapping(mapping, where="wtcontrol/studies/ch6_statistics.py")
     if progress is None:
         progress = sys.stderr.isatty()
-    frame = run_sweep(spec, runs_dir, workers=workers, progress=progress)
+    # the cases this code finished in earlier runs (another results folder) come from the
+    # user cache (wtcontrol.runs.stored): the sweep skips them
+    from wtcontrol.runs.stored import reused_cases
+
+    with reused_cases(runs_dir, (c.id for c in spec.cases), "ch6-statistics") as reused:
+        frame = run_sweep(spec, runs_dir, workers=workers, progress=progress)
     d = _design_frame(frame)
     comps = comparisons()
     comp_stats = {name: {lab: _case_stats(_select(d, **sel)) for lab, sel in cases.items()}
@@ -762,7 +767,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         "study": "Chapter 6 over many wind series (Secs. 6.3-6.6, Tables 6.2-6.3, Ch. 8, "
                  "Sec. 8.1)",
         "quick": quick, "n_seeds": n_seeds, "duration_s": duration, "seeds": seeds,
-        "cases": len(frame), "ran_now": frame.attrs["ran"],
+        "cases": len(frame), "ran_now": frame.attrs["ran"], "from_cache": reused["cached"],
         "status_counts": d["status"].value_counts().to_dict(),
         "energy_reference": "MPPT at 0° (beta0 = -1) on the same series and island case",
         "comparisons": comp_stats, **claims,

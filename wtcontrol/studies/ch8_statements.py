@@ -515,7 +515,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     duration = 150.0 if quick else 600.0
     cases = all_cases(duration)
     results = run_many(list(cases.values()), workers=workers, traces=True, progress=progress,
-                       desc="Ch. 8 cases")
+                       cache=True, desc="Ch. 8 cases")
     runs = dict(zip(cases, results, strict=True))
     R = {k: r["result"] for k, r in runs.items()}
     ww = {f"{off}|{wind}": _wrong_way(R[key("wrong", "p-reg", off, wind)])

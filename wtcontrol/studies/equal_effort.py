@@ -312,7 +312,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     duration = 150.0 if quick else 600.0
     cases = all_cases(duration)
     results = run_many(list(cases.values()), workers=workers, progress=progress,
-                       desc="equal-effort cases")
+                       cache=True, desc="equal-effort cases")
     M = {k: r["metrics"] for k, r in zip(cases, results, strict=True)}
     res = evaluate(M)
     res.update(quick=quick, duration_s=duration, figures=[figure(res, out / FIG)],

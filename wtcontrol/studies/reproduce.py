@@ -183,11 +183,45 @@ OPTIONAL = (("farm_wind", "wtcontrol.studies.farm_wind"),
 SIDE = ("farm", "ch7")
 
 
-def _side_study(modname: str, quick: bool, out: Path) -> tuple[dict[str, Any], float]:
+def _cache_use(before: dict[str, dict[str, int]]) -> dict[str, int]:
+    """The results taken from the cache and computed since ``before``
+    (:func:`wtcontrol.runtime.results.counts`), summed over their kinds."""
+    from wtcontrol.runtime import results as stored
+
+    now = stored.counts()
+    return {what: sum(v[what] - before.get(k, {}).get(what, 0) for k, v in now.items())
+            for what in ("cached", "computed")}
+
+
+def cache_note(use: dict[str, int]) -> str:
+    """The stage line's words for its results reused from the cache ("" if none counted).
+
+    Parameters
+    ----------
+    use : dict of str to int
+        ``cached`` and ``computed`` (:func:`_cache_use`).
+
+    Returns
+    -------
+    str
+        ``"27 of 27 results from the cache"``, or ``""`` when the stage counted none.
+    """
+    total = use["cached"] + use["computed"]
+    return f"{use['cached']} of {total} results from the cache" if total else ""
+
+
+def _side_study(modname: str, quick: bool, out: Path, fresh: bool = False
+                ) -> tuple[dict[str, Any], float, dict[str, int]]:
+    from contextlib import nullcontext
+
+    from wtcontrol.runtime import results as stored
+
     mod = importlib.import_module(modname)
     t = time.perf_counter()
-    res = mod.main(quick=quick, out=out)
-    return res, time.perf_counter() - t
+    before = stored.counts()
+    with stored.disabled() if fresh else nullcontext():
+        res = mod.main(quick=quick, out=out)
+    return res, time.perf_counter() - t, _cache_use(before)
 
 
 def _side_published(out: Path) -> dict[str, Any] | None:
@@ -198,7 +232,7 @@ def _side_published(out: Path) -> dict[str, Any] | None:
 
 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
-         progress: bool = True) -> dict[str, Any]:
+         progress: bool = True, fresh: bool = False) -> dict[str, Any]:
     """Run all studies and write ``<out>/report.md``, ``<out>/report.html`` and ``reproduce.json``.
 
     Parameters
@@ -211,17 +245,32 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         Processes the studies use (default: all cores).
     progress : bool
         Show per-stage lines and progress bars.
+    fresh : bool
+        Compute every case again: no result is taken from the user cache of finished
+        cases (:mod:`wtcontrol.runtime.results`) and none is kept there.  Without it, the
+        cases this code ran before (the same inputs, the same source fingerprint) take
+        their results from it -- the same results -- and the report says how many.
 
     Returns
     -------
     dict
         What ran: ``quick``, ``timings_s`` per study, ``total_s``, ``ran`` (study to whether
-        it ran), ``claims_ch6`` (:func:`~wtcontrol.studies.ch6_island.claim_counts`) and the
+        it ran), ``from_cache`` (study to its results taken from the cache and computed),
+        ``claims_ch6`` (:func:`~wtcontrol.studies.ch6_island.claim_counts`) and the
         studies' further entries.
     """
+    from contextlib import nullcontext
+
+    from wtcontrol.runtime import results as stored
+
+    with stored.disabled() if fresh else nullcontext():
+        return _run(quick, Path(out), workers, progress, fresh)
+
+
+def _run(quick: bool, out: Path, workers: int | None, progress: bool,
+         fresh: bool) -> dict[str, Any]:
     from wtcontrol.runtime.workers import process_pool, running, shared_pool
 
-    out = Path(out)
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     side: dict[str, Any] = {}
     # the side process: stopped at once if the run fails or is interrupted (its study
@@ -229,7 +278,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     with running(process_pool(1) if n_workers > 1 else None, wait=False,
                  cancel=True) as pool:
         if pool is not None:
-            side = {name: pool.submit(_side_study, modname, quick, out)
+            side = {name: pool.submit(_side_study, modname, quick, out, fresh)
                     for name, modname in OPTIONAL
                     if name in SIDE and _optional(modname) is not None}
             if _optional("wtcontrol.studies.robustness") is not None:
@@ -239,23 +288,35 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
             return _main(quick, out, workers, progress, side)
 
 
+def _note(*parts: str) -> str:
+    return "; ".join(p for p in parts if p)
+
+
 def _main(quick: bool, out: Path, workers: int | None, progress: bool,
           side: dict[str, Any]) -> dict[str, Any]:
+    from wtcontrol.runtime import results as stored
     from wtcontrol.studies import ch6_island, sec5_2_demo
 
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
+    cached: dict[str, dict[str, int]] = {}  # each stage's results from the cache / computed
     sections = [HEADER.format(provenance=provenance_line()), calibration_section()]
 
     with stage("sec5_2 (Sec. 5.2 demonstration)", progress) as st:
+        before = stored.counts()
         s52 = sec5_2_demo.main(quick=quick, out=out)
+        cached["sec5_2"] = _cache_use(before)
+        st.note = cache_note(cached["sec5_2"])
     timings["sec5_2"] = st.seconds
     sections.append(_sec5_2_section(s52))
 
     with stage("ch6 (Ch. 6 island studies)", progress) as st:
+        before = stored.counts()
         ev6 = ch6_island.main(quick=quick, out=out, workers=workers, progress=progress)
         counts = ch6_island.claim_counts(ev6["claims"])
-        st.note = f"{counts['hold']} of {counts['total']} validation claims hold"
+        cached["ch6"] = _cache_use(before)
+        st.note = _note(f"{counts['hold']} of {counts['total']} validation claims hold",
+                        cache_note(cached["ch6"]))
     timings["ch6"] = st.seconds
     sections.append(ch6_island.report_section(ev6))
 
@@ -269,15 +330,21 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
             continue
         t = time.perf_counter()
         with stage(f"{name} ({modname})", progress) as st:  # one line when piped
+            before = stored.counts()
             if name in side:  # ran in the side process: collect it (its error is raised)
-                res, st.ran_for = side[name].result()
-                st.note = "beside the other studies"
-            elif hasattr(mod, "for_reproduce"):  # the robustness map: its quick version
-                pub = side.get("robustness_published")
-                res = mod.for_reproduce(out=out, workers=workers,
-                                        published_full=None if pub is None else pub.result())
+                res, st.ran_for, cached[name] = side[name].result()
+                st.note = _note("beside the other studies", cache_note(cached[name]))
             else:
-                res = mod.main(quick=quick, out=out / name if name == "stability" else out)
+                if hasattr(mod, "for_reproduce"):  # the robustness map: its quick version
+                    pub = side.get("robustness_published")
+                    res = mod.for_reproduce(out=out, workers=workers,
+                                            published_full=None if pub is None
+                                            else pub.result())
+                else:
+                    res = mod.main(quick=quick, out=out / name if name == "stability"
+                                   else out)
+                cached[name] = _cache_use(before)
+                st.note = cache_note(cached[name])
         timings[name] = st.ran_for if name in side else time.perf_counter() - t
         results[name] = res
         if hasattr(mod, "report_section"):
@@ -290,7 +357,10 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
     with stage("gridcode (FCR-D up prequalification, wtcontrol.gridcode)", progress) as st:
         from wtcontrol.gridcode.report import reproduce_section
 
+        before = stored.counts()
         gc_md, _ = reproduce_section(out, quick=quick, workers=workers)
+        cached["gridcode"] = _cache_use(before)
+        st.note = cache_note(cached["gridcode"])
     timings["gridcode"] = st.seconds
     ran["gridcode"] = True
     sections.append(gc_md)
@@ -299,17 +369,55 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
     from wtcontrol.studies import answer
 
     with stage("answer (least deloading, cost and grid-code capacity)", progress) as st:
+        before = stored.counts()
         sections.insert(1, answer.for_report(results, out, workers=workers))
+        cached["answer"] = _cache_use(before)
+        st.note = cache_note(cached["answer"])
     timings["answer"] = st.seconds
     ran["answer"] = True
     total = time.perf_counter() - t0
-    sections.append("## Run\n\n" + "\n".join(f"- {k}: {v:.1f} s" for k, v in timings.items())
-                    + f"\n- total: {total:.1f} s{' (quick mode)' if quick else ''}\n")
+    sections.append(run_section(timings, cached, total, quick))
     write_report(out, "\n".join(sections))
     summary = {"quick": quick, "timings_s": timings, "total_s": total, "ran": ran,
+               "from_cache": cached,
                "claims_ch6": ch6_island.claim_counts(ev6["claims"]), **extra}
     write_json_atomic(out / "reproduce.json", summary)
     return summary
+
+
+def run_section(timings: dict[str, float], cached: dict[str, dict[str, int]], total: float,
+                quick: bool) -> str:
+    """The report's last section: each stage's wall time and its results from the cache.
+
+    Parameters
+    ----------
+    timings : dict of str to float
+        Wall time of each stage [s].
+    cached : dict of str to dict of str to int
+        Each stage's results taken from the user cache of finished cases and computed
+        (``cached``, ``computed``).
+    total : float
+        Wall time of the whole run [s].
+    quick : bool
+        Whether every study ran in its quick mode.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
+    lines = ["## Run", ""]
+    for k, v in timings.items():
+        note = cache_note(cached.get(k, {"cached": 0, "computed": 0}))
+        lines.append(f"- {k}: {v:.1f} s" + (f" ({note})" if note else ""))
+    lines.append(f"- total: {total:.1f} s{' (quick mode)' if quick else ''}")
+    n_cached = sum(c["cached"] for c in cached.values())
+    if n_cached:
+        lines += ["", f"{n_cached} case results came from the user cache of finished cases: "
+                  "computed before by this same code (source fingerprint above) with the same "
+                  "inputs, so equal to a new run's (`wtcontrol reproduce --fresh` computes "
+                  "every case again)."]
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":  # pragma: no cover
