@@ -11,7 +11,24 @@ from wtcontrol.studies.ch6_island import OFFSETS, THESIS_TABLE_6_2, THESIS_TABLE
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
+def cases_cache():
+    """A folder of the user cache of finished cases for this module alone
+    (:mod:`wtcontrol.runtime.results`): its first reproduction computes every case, the
+    second (:func:`rerun`) takes them from the cache."""
+    import shutil
+    import uuid
+
+    from wtcontrol.runtime import cache, results
+
+    kind = f"cases-test-{uuid.uuid4().hex[:8]}"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(results, "KIND_DIR", kind)
+        yield kind
+    shutil.rmtree(cache.cache_dir(kind), ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory, cases_cache):
     """The quick reproduction with its progress output captured as piped (not a TTY)."""
     import contextlib
     import io
@@ -21,6 +38,16 @@ def run(tmp_path_factory):
     with contextlib.redirect_stderr(err):
         assert main(["reproduce", "--quick", "--out", str(d)]) == 0
     return d, err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def rerun(run, tmp_path_factory, cases_cache):
+    """The same quick reproduction again into another folder: its cases from the cache."""
+    from wtcontrol.studies import reproduce
+
+    d = tmp_path_factory.mktemp("results_again")
+    reproduce.main(quick=True, out=d, progress=False)
+    return d
 
 
 @pytest.fixture(scope="module")
@@ -374,3 +401,47 @@ def test_report_opens_with_the_answer_and_judges_ch8(out):
         check_claims(json.loads((out / study / "summary.json").read_text())["claims"])
     s = json.loads((out / "reproduce.json").read_text())
     assert s["claims_ch8"]["total"] == 7
+
+
+#: what differs between two runs of the same code: times, the run's own record, paths
+_RUN_KEYS = {"wall_s", "cpu_s", "ran_now", "from_cache", "runs", "timings_s", "total_s",
+             "host", "pid", "elapsed_s"}
+
+
+def _same(a, b, where=""):
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert set(a) == set(b), where
+        for k in a:
+            if k not in _RUN_KEYS:
+                _same(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _same(x, y, f"{where}[{i}]")
+    elif isinstance(a, str) and isinstance(b, str) and ("results" in a or "/" in a):
+        assert a.replace(str(_same.dirs[0]), "OUT") == b.replace(str(_same.dirs[1]), "OUT"), where
+    else:
+        np.testing.assert_equal(a, b, err_msg=where)
+
+
+def test_results_from_the_cache_equal_the_computed(out, rerun):
+    """A second reproduction takes its cases from the cache of finished cases and writes
+    the same summaries, claims and report (but for the run's times and cache counts)."""
+    got = json.loads((rerun / "reproduce.json").read_text())["from_cache"]
+    first = json.loads((out / "reproduce.json").read_text())["from_cache"]
+    for stage in ("ch6", "farm_wind", "farm", "ch8", "effort", "stats"):
+        assert first[stage]["cached"] == 0 and first[stage]["computed"] > 0, (stage, first)
+        assert got[stage] == {"cached": first[stage]["computed"], "computed": 0}, (stage, got)
+    _same.dirs = (out, rerun)
+    names = sorted(p.relative_to(out) for p in out.rglob("*.json")
+                   if "runs" not in p.relative_to(out).parts)
+    assert names == sorted(p.relative_to(rerun) for p in rerun.rglob("*.json")
+                           if "runs" not in p.relative_to(rerun).parts)
+    for name in names:
+        _same(json.loads((out / name).read_text()), json.loads((rerun / name).read_text()),
+              str(name))
+    report = [(d / "report.md").read_text().split("## Run")[0].replace(str(d), "OUT")
+              for d in (out, rerun)]
+    assert report[0] == report[1]
+    run_section = (rerun / "report.md").read_text().split("## Run")[1]
+    assert "results from the cache" in run_section and "WTCONTROL_RESULT_CACHE=0" in run_section

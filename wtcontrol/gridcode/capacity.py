@@ -470,6 +470,10 @@ def _stored(key: tuple[str, float]) -> dict[str, dict[str, Any]] | None:
     """The capacities computed before by this code (the cache folder of its fingerprint)."""
     import json
 
+    from ..runtime import results
+
+    if not results.enabled():  # reproduce --fresh, WTCONTROL_RESULT_CACHE=0
+        return None
     try:
         got = json.loads(_stored_path(key).read_text())["capacities"]
     except (OSError, ValueError, KeyError, TypeError):
@@ -478,8 +482,11 @@ def _stored(key: tuple[str, float]) -> dict[str, dict[str, Any]] | None:
 
 
 def _store(key: tuple[str, float], out: dict[str, dict[str, Any]]) -> None:
+    from ..runtime import results
     from ..runtime.files import write_json_atomic
 
+    if not results.enabled():
+        return
     try:
         write_json_atomic(_stored_path(key), {"capacities": out,
                                               "regulator": key[0], "beta0_deg": key[1],

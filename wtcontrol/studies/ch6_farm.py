@@ -108,6 +108,19 @@ def run_case(reg: str, offset: str, seed: int, duration: float) -> dict[str, dic
     return out
 
 
+def _stored_case(reg: str, offset: str, seed: int, duration: float) -> dict[str, dict]:
+    """:func:`run_case`, or its result this code computed before (the user cache of
+    finished results, :mod:`wtcontrol.runtime.results`: the inputs are these four)."""
+    from wtcontrol.runtime import results as stored
+
+    k = stored.key("ch6_farm.run_case", reg, offset, int(seed), float(duration))
+    got = stored.load("ch6_farm", k)
+    if got is stored.MISSING:
+        got = run_case(reg, offset, seed, duration)
+        stored.store("ch6_farm", k, got)
+    return got
+
+
 def main(quick: bool = False, out: str | Path = "results", **_: Any) -> dict[str, Any]:
     """Run the comparison and write ``<out>/farm/summary.json``.
 
@@ -133,7 +146,7 @@ def main(quick: bool = False, out: str | Path = "results", **_: Any) -> dict[str
     runs: dict[str, dict[int, dict]] = {}
     for reg, off in CASES:
         lab = f"{LABEL[reg]} {off}"
-        runs[lab] = {s: run_case(reg, off, s, dur) for s in sd}
+        runs[lab] = {s: _stored_case(reg, off, s, dur) for s in sd}
     table = {}
     for lab, by_seed in runs.items():
         row = {}

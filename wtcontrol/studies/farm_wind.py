@@ -228,7 +228,16 @@ def main(quick: bool = False, out: str | Path = "results") -> dict[str, Any]:
     t0 = time.perf_counter()
     out = Path(out) / "farm_wind"
     out.mkdir(parents=True, exist_ok=True)
-    res = analyse(QUICK_SEEDS if quick else SEEDS)
+    # the fields' synthesis and spectra depend on the seeds and the code alone: this code's
+    # earlier result is taken from the user cache of finished results
+    from wtcontrol.runtime import results as stored
+
+    seeds = QUICK_SEEDS if quick else SEEDS
+    k = stored.key("farm_wind.analyse", seeds)
+    res = stored.load("farm_wind", k)
+    if res is stored.MISSING:
+        res = analyse(seeds)
+        stored.store("farm_wind", k, res)
     fig = figure(res, out / FIG)
     summary = {"study": "farm-scale wind model: validation", "quick": quick,
                "model": fw.describe("farm-scale"), "band_Hz": list(BAND),
