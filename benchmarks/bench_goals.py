@@ -127,21 +127,34 @@ def row_island(repeat: int, ic_solvers) -> dict:
             "dp5_df_mHz": df_dp5}
 
 
-def _timed_cli(args: list[str], env: dict | None = None) -> float:
+def _timed_cli(args: list[str], env: dict | None = None) -> tuple[float, dict]:
+    """The command's wall time [s] and its ``reproduce.json`` (empty for other commands)."""
     with tempfile.TemporaryDirectory(prefix="wtcontrol_goals_") as tmp:
         t0 = time.perf_counter()
         subprocess.run([_cli(), *args, "--out", os.path.join(tmp, "out")], cwd=tmp,
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                        env=None if env is None else {**os.environ, **env})
-        return time.perf_counter() - t0
+        wall = time.perf_counter() - t0
+        try:
+            with open(os.path.join(tmp, "out", "reproduce.json")) as fh:
+                record = json.load(fh)
+        except (OSError, ValueError):
+            record = {}
+        return wall, record
 
 
 def row_command(name: str, args: list[str], env: dict | None = None, note: str = "") -> dict:
-    wall = _timed_cli(args, env)
+    wall, record = _timed_cli(args, env)
     g = GOALS[name]
+    cached = record.get("from_cache") or {}
+    n_cached = sum(v.get("cached", 0) for v in cached.values())
+    n_all = n_cached + sum(v.get("computed", 0) for v in cached.values())
+    if n_all:  # a reproduction: how many of its case results came from the cache
+        note += f" ({n_cached} of {n_all} case results from the cache)"
     return {"row": name, "now": f"{wall:.0f} s{note}",
             "baseline": f"{g['before_s']:.0f} s before this work",
-            "met": bool(wall <= g["limit_s"]), "wall_s": wall}
+            "met": bool(wall <= g["limit_s"]), "wall_s": wall,
+            "stages_s": record.get("timings_s", {}), "from_cache": cached}
 
 
 def rows_reproduce() -> list[dict]:

@@ -405,7 +405,8 @@ def test_report_opens_with_the_answer_and_judges_ch8(out):
 
 #: what differs between two runs of the same code: times, the run's own record, paths
 _RUN_KEYS = {"wall_s", "cpu_s", "ran_now", "from_cache", "runs", "timings_s", "total_s",
-             "host", "pid", "elapsed_s"}
+             "host", "pid", "seconds", "sim_cpu_s", "parts_cpu_s", "field_cpu_s",
+             "coherence_cpu_s"}
 
 
 def _same(a, b, where=""):
