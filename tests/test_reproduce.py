@@ -406,7 +406,7 @@ def test_report_opens_with_the_answer_and_judges_ch8(out):
 #: what differs between two runs of the same code: times, the run's own record, paths
 _RUN_KEYS = {"wall_s", "cpu_s", "ran_now", "from_cache", "runs", "timings_s", "total_s",
              "host", "pid", "seconds", "sim_cpu_s", "parts_cpu_s", "field_cpu_s",
-             "coherence_cpu_s"}
+             "coherence_cpu_s", "runtime_s", "full_estimate"}
 
 
 def _same(a, b, where=""):
@@ -441,7 +441,11 @@ def test_results_from_the_cache_equal_the_computed(out, rerun):
     for name in names:
         _same(json.loads((out / name).read_text()), json.loads((rerun / name).read_text()),
               str(name))
-    report = [(d / "report.md").read_text().split("## Run")[0].replace(str(d), "OUT")
+    import re
+
+    # the sections quote their studies' wall times ("1134 s of runs"): masked
+    report = [re.sub(r"\d+(\.\d+)? s\b", "N s",
+                     (d / "report.md").read_text().split("## Run")[0].replace(str(d), "OUT"))
               for d in (out, rerun)]
     assert report[0] == report[1]
     run_section = (rerun / "report.md").read_text().split("## Run")[1]
