@@ -62,7 +62,14 @@ def enabled() -> bool:
 
 @contextmanager
 def disabled():
-    """Compute every case inside this block (nothing read from or written to the cache)."""
+    """Compute every case inside this block (nothing read from or written to the cache).
+
+    Yields
+    ------
+    None
+        The block runs with the cache off; it is on again after it (unless turned off
+        outside).
+    """
     _STATE["off"] += 1
     try:
         yield
@@ -194,8 +201,7 @@ def counts() -> dict[str, dict[str, int]]:
 
 
 def cacheable_paths(*values: Any) -> bool:
-    """Whether none of ``values`` names a file outside the package (whose content the key
-    would not cover).
+    """Whether none of ``values`` names a file (whose content the key would not cover).
 
     Parameters
     ----------
