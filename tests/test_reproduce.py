@@ -428,11 +428,16 @@ def _same(a, b, where=""):
 def test_results_from_the_cache_equal_the_computed(out, rerun):
     """A second reproduction takes its cases from the cache of finished cases and writes
     the same summaries, claims and report (but for the run's times and cache counts)."""
+    from wtcontrol.studies import reproduce
+
     got = json.loads((rerun / "reproduce.json").read_text())["from_cache"]
     first = json.loads((out / "reproduce.json").read_text())["from_cache"]
     for stage in ("ch6", "farm_wind", "farm", "ch8", "effort", "stats"):
-        assert first[stage]["cached"] == 0 and first[stage]["computed"] > 0, (stage, first)
-        assert got[stage] == {"cached": first[stage]["computed"], "computed": 0}, (stage, got)
+        n = first[stage]["cached"] + first[stage]["computed"]
+        if stage not in reproduce.SIDE:  # (a side process has the module's cache folder
+            # patched only here: its first run may find earlier sessions' results)
+            assert first[stage]["cached"] == 0, (stage, first)
+        assert n > 0 and got[stage] == {"cached": n, "computed": 0}, (stage, got)
     _same.dirs = (out, rerun)
     names = sorted(p.relative_to(out) for p in out.rglob("*.json")
                    if "runs" not in p.relative_to(out).parts)
