@@ -142,3 +142,22 @@ def test_analyses_holds_no_copy_of_a_command() -> None:
         assert name in readme, f"analyses/README.md does not describe {name}"
     for command in STUDIES:
         assert f"wtcontrol {command}" in readme
+
+
+@pytest.mark.parametrize(("argv", "fresh"), [(["reproduce"], False),
+                                             (["reproduce", "--fresh"], True)])
+def test_reproduce_fresh_ignores_the_cache_of_finished_cases(argv, fresh, monkeypatch,
+                                                             tmp_path) -> None:
+    """``wtcontrol reproduce --fresh`` asks the study to compute every case again."""
+    from wtcontrol.studies import reproduce
+
+    seen = {}
+
+    def stand_in(**kw):
+        seen.update(kw)
+        return {"claims_ch6": {"hold": 0, "total": 0, "calibrated": 0, "consistency": 0},
+                "total_s": 0.0}
+
+    monkeypatch.setattr(reproduce, "main", stand_in)
+    assert cli.main([*argv, "--out", str(tmp_path)]) == 0
+    assert seen["fresh"] is fresh

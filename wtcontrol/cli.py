@@ -36,7 +36,7 @@ def _cmd_reproduce(args) -> int:
     from wtcontrol.studies.reproduce import main as reproduce
 
     s = reproduce(quick=args.quick, out=args.out, workers=args.workers,
-                  progress=not args.no_progress)
+                  progress=not args.no_progress, fresh=args.fresh)
     c = s["claims_ch6"]
     print(f"report written to {Path(args.out) / 'report.md'} ({s['total_s']:.0f} s); "
           f"Chapter 6 validation claims holding in our model: {c['hold']} of {c['total']} "
@@ -305,6 +305,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--workers", type=int, default=None, help="parallel processes "
                    "(default: all cores)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar and no per-stage log lines")
+    r.add_argument("--fresh", action="store_true", help="compute every case again (ignore the "
+                   "user cache of finished case results)")
     r.set_defaults(func=_cmd_reproduce)
 
     s = sub.add_parser("simulate", help="run one scenario TOML file; writes the time series, "

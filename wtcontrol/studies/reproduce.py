@@ -415,10 +415,6 @@ def run_section(timings: dict[str, float], cached: dict[str, dict[str, int]], to
     if n_cached:
         lines += ["", f"{n_cached} case results came from the user cache of finished cases: "
                   "computed before by this same code (source fingerprint above) with the same "
-                  "inputs, so equal to a new run's (`WTCONTROL_RESULT_CACHE=0` computes "
+                  "inputs, so equal to a new run's (`wtcontrol reproduce --fresh` computes "
                   "every case again)."]
     return "\n".join(lines) + "\n"
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()

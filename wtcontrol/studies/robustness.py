@@ -1192,18 +1192,3 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int 
                             "above the dotted line does not meet the criterion at any offset "
                             "tried.")]
     return "\n".join(L) + "\n"
-
-
-if __name__ == "__main__":  # pragma: no cover
-    import argparse
-
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--out", default="results")
-    ap.add_argument("--points", type=int, default=None)
-    ap.add_argument("--seeds", type=int, default=None)
-    ap.add_argument("--workers", type=int, default=None)
-    a = ap.parse_args()
-    r = main(quick=a.quick, out=a.out, workers=a.workers, progress=True, points=a.points,
-             seeds=a.seeds)
-    print(report_section(r))
