@@ -454,4 +454,4 @@ def test_results_from_the_cache_equal_the_computed(out, rerun):
               for d in (out, rerun)]
     assert report[0] == report[1]
     run_section = (rerun / "report.md").read_text().split("## Run")[1]
-    assert "results from the cache" in run_section and "WTCONTROL_RESULT_CACHE=0" in run_section
+    assert "results from the cache" in run_section and "wtcontrol reproduce --fresh" in run_section

@@ -3,22 +3,22 @@
 :func:`wtcontrol.runs.sweep.run_sweep` skips the cases whose result file is in its output
 folder and was made by this code (its source fingerprint); a new output folder -- a second
 ``wtcontrol reproduce --out other`` -- ran every case again.  :func:`reused_cases` puts the
-sweep's finished case files of earlier runs into the output folder before the sweep (so it
-skips them) and keeps its new ones after, in the fingerprint's cache folder
+sweep's finished cases of earlier runs into the output folder before the sweep, as
+single-case files (so it skips them), and keeps the records of its new ones after (read
+from its batch files), one file a case, in the fingerprint's cache folder
 (:mod:`wtcontrol.runtime.results`)::
 
     <root>/v1-<fingerprint>/cases/sweep-<name>/<case-id>.json
 
 The case id hashes the case's resolved inputs (the scenario, its wind settings and every
 factor), the folder the source fingerprint: a file there is the result this code gives
-that case.  Each file is a hard link where the two folders share a file system (the sweep
-replaces its files by renaming, never writes into one), else a copy; only files of
-finished cases (not ``error``) made by this code are kept.
+that case.  Each file put into the output folder is a hard link where the two folders
+share a file system (the sweep replaces its files by renaming, never writes into one), else
+a copy; only records of finished cases (not ``error``) made by this code are kept.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 from collections.abc import Iterable, Iterator
@@ -48,13 +48,10 @@ def _put(src: Path, dst: Path) -> bool:
         return False
 
 
-def _finished_here(path: Path, fingerprint: str) -> bool:
+def _finished(rec: Any, fingerprint: str) -> bool:
+    """A record of a finished case (not ``error``) made by the code of ``fingerprint``."""
     from .sweep import ERROR
 
-    try:
-        rec = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return False
     return (isinstance(rec, dict) and rec.get("status") not in (None, ERROR)
             and (rec.get("provenance") or {}).get("fingerprint") == fingerprint)
 
@@ -100,11 +97,19 @@ def reused_cases(out_dir: str | Path, ids: Iterable[str], name: str) -> Iterator
     try:
         yield info
     finally:
+        from ..runtime.files import write_json_atomic
+        from .sweep import _read_records
+
         fp = fingerprint()
         new = 0
+        records = _read_records(Path(out_dir))
         for cid in ids:
             fname = f"{cid}.json"
-            src = cases / fname
-            if fname not in have and src.exists() and _finished_here(src, fp):
-                new += _put(src, keep / fname)
+            rec = records.get(cid)
+            if fname not in have and rec is not None and _finished(rec, fp):
+                try:
+                    write_json_atomic(keep / fname, rec)
+                    new += 1
+                except OSError:
+                    pass
         stored.tally(f"sweep-{name}", computed=new)
