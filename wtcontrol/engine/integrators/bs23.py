@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...runtime.jit import JIT, inline_kernel
+from ...runtime.jit import JIT, borrow, inline_kernel, kernel
 from ..interp import interp_rows_from
 from .common import (
     PI_BETA,
@@ -98,16 +98,42 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     x = x0.copy()
     xs = np.empty(n)
     xn = np.empty(n)
-    nfev = 0
-    naccept = 0
-    nreject = 0
     lo = _rhs_at(0, rhs, t0, x, tu, U, p, w, u, k0)
-    nfev += 1
     h = initial_step(rhs, t0, t1, x, k0, tu, U, p, w, u, xs, k1, rtol, atol, max_step,
                       2)
-    nfev += 1
     g_old = monitors_start(t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
     k_out = record_start(t0, x, t_eval, X_out)
+    # the step loop in a call of its own: this frame keeps the work arrays alive while
+    # the loop works on borrowed views of them (_bs23_steps)
+    return _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step,
+                       stiff_step, mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end,
+                       x_event, u, k0, k1, k2, k3, x, xs, xn, g_old, lo, h, k_out)
+
+
+@kernel
+def _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step,
+                mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event, u, k0, k1, k2,
+                k3, x, xs, xn, g_old, lo, h, k_out):
+    """The step loop of :func:`_bs23_impl` from (t0, x, k0 = f(t0, x)) with the first
+    step ``h``, the input interval ``lo``, the monitors' values ``g_old`` and ``k_out``
+    output samples filled; the same returns.
+
+    Every array is used through a borrowed view (:func:`wtcontrol.runtime.jit.borrow`):
+    the caller holds the arrays for the whole call, and the views' null memory-info
+    pointers make the atomic reference counts of each call in the loop (the right-hand
+    side's arguments, the input interpolation's) no-ops: ~0.4 of the ~0.6 us of a step's
+    own work on the island, with the same arithmetic, bit for bit.
+    """
+    tu, U, p, w, t_eval = borrow(tu), borrow(U), borrow(p), borrow(w), borrow(t_eval)
+    mon_kind, mon_idx = borrow(mon_kind), borrow(mon_idx)
+    mon_thr, mon_dir = borrow(mon_thr), borrow(mon_dir)
+    X_out, x_end, x_event = borrow(X_out), borrow(x_end), borrow(x_event)
+    u, k0, k1, k2, k3 = borrow(u), borrow(k0), borrow(k1), borrow(k2), borrow(k3)
+    x, xs, xn, g_old = borrow(x), borrow(xs), borrow(xn), borrow(g_old)
+    n = x.size
+    nfev = 2
+    naccept = 0
+    nreject = 0
     t = t0
     err_old = 1e-4
     n_stiff = 0

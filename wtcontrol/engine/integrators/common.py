@@ -601,7 +601,12 @@ def hermite_step_end(t, hh, t_new, x, xn, f0, f1, tu, U, u, mon_kind, mon_idx, m
     ev = -1
     th_ev = 2.0
     for m in range(mon_kind.size):
-        g_new = monitor_value(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
+        if mon_kind[m] == 0:
+            # a state monitor read in place: as a call, monitor_value's array arguments
+            # cost their reference counts (~50 ns a monitor a step on the island)
+            g_new = xn[mon_idx[m]] - mon_thr[m]
+        else:
+            g_new = monitor_value(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
         go = g_old[m]
         d = mon_dir[m]
         hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)

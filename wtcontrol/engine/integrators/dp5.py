@@ -168,7 +168,10 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
         ev = -1
         th_ev = 2.0
         for m in range(nmon):
-            g_new = monitor_value(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
+            if mon_kind[m] == 0:  # a state monitor read in place (hermite_step_end)
+                g_new = xn[mon_idx[m]] - mon_thr[m]
+            else:
+                g_new = monitor_value(m, t_new, xn, tu, U, u, mon_kind, mon_idx, mon_thr)
             go = g_old[m]
             d = mon_dir[m]
             hit = ((d <= 0 and go > 0.0 and g_new <= 0.0)
