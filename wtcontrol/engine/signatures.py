@@ -4,6 +4,8 @@ kernels with an explicit signature (the integrators, the Jacobians)."""
 
 from __future__ import annotations
 
+import warnings
+
 from ..runtime.jit import JIT
 
 __all__ = ["RHS_SIG", "typed_rhs", "typed"]
@@ -53,7 +55,14 @@ if JIT:
                     from ..runtime import precompile as _precompile
 
                     _precompile.wait(name)
-                self._disp = numba.njit(self.sig, cache=True, nogil=True)(self.py_func)
+                with warnings.catch_warnings():
+                    # numba flags a first-class function handed on to a kernel compiled
+                    # by type inference (BS23's step loop) as experimental: the
+                    # right-hand side is one by design (RHS_SIG)
+                    warnings.simplefilter("ignore", numba.core.errors
+                                          .NumbaExperimentalFeatureWarning)
+                    self._disp = numba.njit(self.sig, cache=True, nogil=True)(
+                        self.py_func)
                 if name:
                     _precompile.mark(name)
             return self._disp
