@@ -215,6 +215,27 @@ def test_resume_after_an_interrupted_run(tmp_path):
     assert (frame["status"] == "ok").all() and len(frame) == 6
 
 
+def test_a_case_recorded_twice_takes_the_newer_file(tmp_path):
+    """A case with a finished record in its batch file and an ``error`` record in a
+    single-case file: the newer of the two files decides whether a resume runs it again."""
+    spec_file = write(tmp_path, SWEEP)
+    out = tmp_path / "out"
+    first = run_sweep(spec_file, out, workers=1, progress=False)
+    n = len(first)
+    cid = first.index[0]
+    batch = next(f for f in batch_files(out) if cid in f.read_text())
+    failed = {**records(out)[cid], "status": sweep_mod.ERROR}
+    single = out / "cases" / f"{cid}.json"
+    single.write_text(json.dumps(failed))
+    t_batch = batch.stat().st_mtime
+    os.utime(single, (t_batch - 100.0, t_batch - 100.0))  # the error is older: done
+    again = run_sweep(spec_file, out, workers=1, progress=False)
+    assert again.attrs["ran"] == 0 and again.attrs["skipped"] == n
+    os.utime(single, (t_batch + 100.0, t_batch + 100.0))  # the error is newer: run again
+    again = run_sweep(spec_file, out, workers=1, progress=False)
+    assert again.attrs["ran"] == 1 and again.attrs["skipped"] == n - 1
+
+
 def test_batch_files_resume_with_the_same_records(tmp_path):
     """An interrupted sweep keeps whole batches (one atomic file each, no temporary file
     left), a damaged batch file's cases and a deleted batch's run again, a single-case
