@@ -387,11 +387,11 @@ def test_wind_step_linear_matches_nonlinear(turbines, reg, v, b0, bound):
 
 
 def test_matrix_blocks_are_the_named_blocks(island_freg):
-    """The grid summaries open their loops on _linear_blocks (numpy matrices, no
+    """The grid summaries open their loops on block_matrices (numpy matrices, no
     python-control objects): the same matrices and names as linear_blocks' StateSpaces,
     and the same loop gain either way."""
     opp = _op(island_freg, 11.0, 3.3)
-    plain, named = wl.linearisation._linear_blocks(opp), wl.linear_blocks(opp)
+    plain, named = wl.linearisation.block_matrices(opp), wl.linear_blocks(opp)
     assert [b.name for b in plain] == [b.name for b in named]
     for p, n in zip(plain, named, strict=True):
         assert list(p.state_labels) == list(n.state_labels)

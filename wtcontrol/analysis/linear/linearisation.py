@@ -22,6 +22,7 @@ from .response import _evaluator, _feedback
 __all__ = [
     "linearize",
     "linear_blocks",
+    "block_matrices",
     "closed_loop",
     "Loop",
     "open_loop",
@@ -165,12 +166,34 @@ def linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None
     ParameterError
         An unknown ``setpoint_mode``.
     """
-    return [b.ss() for b in _linear_blocks(opp, sides=sides, setpoint_mode=setpoint_mode)]
+    return [b.ss() for b in block_matrices(opp, sides=sides, setpoint_mode=setpoint_mode)]
 
 
-def _linear_blocks(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None,
+def block_matrices(opp: OperatingPoint, *, sides: Mapping[str, int] | None = None,
                    setpoint_mode: str = "surface") -> list[_LinearBlock]:
-    """:func:`linear_blocks` as :class:`_LinearBlock` (no python-control objects)."""
+    """:func:`linear_blocks` as numpy matrices and names (no python-control objects).
+
+    Parameters
+    ----------
+    opp : OperatingPoint
+        The equilibrium (:func:`operating_point`).
+    sides : dict of str to int, optional
+        ``{state: -1}`` takes backward differences in that state's column; default forward.
+    setpoint_mode : {"surface", "track", "hold"}
+        The set point's gate, as in :func:`linearize`.
+
+    Returns
+    -------
+    list
+        One linearised block per block of the assembly, in its order: ``name``, ``A``,
+        ``B``, ``C``, ``D`` and the state, input and output names -- what
+        :func:`open_loop` reads, without the cost of building python-control systems.
+
+    Raises
+    ------
+    ParameterError
+        An unknown ``setpoint_mode``.
+    """
     asm = opp.asm
     w = _signals(asm, opp.x, opp.u, opp.params)
     p = asm.layout.pack_params(opp.params)
@@ -406,7 +429,7 @@ def open_loop(opp: OperatingPoint, signal: str, consumers: Iterable[str] | None 
     if signal not in asm.layout.sig_index or signal in asm.inputs:
         raise ParameterError(f"{asm.name}: {signal!r} is not produced by a block; "
                              f"external inputs are {asm.inputs}")
-    lin = blocks if blocks is not None else _linear_blocks(opp, **kw)
+    lin = blocks if blocks is not None else block_matrices(opp, **kw)
     all_cons = [b.name for b in lin if signal in b.input_labels]
     cons = list(all_cons) if consumers is None else list(consumers)
     bad = [c for c in cons if c not in all_cons]

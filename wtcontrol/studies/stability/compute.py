@@ -251,7 +251,7 @@ def _close(a: float, b: float, rtol: float, atol: float = 0.0) -> bool:
 
 def _dp_dbeta(opp: wl.OperatingPoint, blocks=None) -> float:
     """dP_aero/dbeta [pu/deg] of the aerodynamics block at the point."""
-    blk = next(b for b in (blocks or wl.linearisation._linear_blocks(opp)) if b.name == "aero")
+    blk = next(b for b in (blocks or wl.linearisation.block_matrices(opp)) if b.name == "aero")
     return float(np.asarray(blk.D)[list(blk.output_labels).index("P_aero"),
                                    list(blk.input_labels).index("beta")])
 
@@ -306,7 +306,7 @@ def point_summary(asm, prm: dict, v: float, b0: float) -> dict[str, Any]:
     """
     opp = wl.operating_point(asm, operating_inputs(asm, v), {**prm, "pitch_beta0": b0})
     w = wl.worst_damping(wl.modes(wl.linearize(opp)))
-    blocks = wl.linearisation._linear_blocks(opp)  # matrices only (no python-control objects)
+    blocks = wl.linearisation.block_matrices(opp)  # matrices only (no python-control objects)
     pm = {}
     for name, (sig, cons) in _target_loops(asm).items():
         lp = wl.open_loop(opp, sig, cons, name=name, blocks=blocks)
