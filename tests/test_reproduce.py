@@ -18,13 +18,14 @@ def cases_cache():
     import shutil
     import uuid
 
-    from wtcontrol.runtime import cache, results
+    from wtcontrol.runtime import results
 
     kind = f"cases-test-{uuid.uuid4().hex[:8]}"
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(results, "KIND_DIR", kind)
         yield kind
-    shutil.rmtree(cache.cache_dir(kind), ignore_errors=True)
+        where = results.folder()
+    shutil.rmtree(where, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")

@@ -22,7 +22,7 @@ def own_cache(monkeypatch):
     yield kind
     import shutil
 
-    shutil.rmtree(cache.cache_dir(kind), ignore_errors=True)
+    shutil.rmtree(results.folder(), ignore_errors=True)
 
 
 def _cases():
@@ -71,10 +71,12 @@ def test_a_code_change_or_fresh_computes_again(own_cache, monkeypatch) -> None:
     before = results.counts()
     run_many(cases, workers=1, progress=False, cache=True)
     assert _delta(before) == {"cached": 0, "computed": 1}
-    assert (cache.cache_root() / "v1-0123456789abcdef" / own_cache / "scenario").is_dir()
+    where = results.folder()
+    assert where.parent.name == "v1-0123456789abcdef" and where.name == own_cache
+    assert (where / "scenario").is_dir()
     import shutil
 
-    shutil.rmtree(cache.cache_root() / "v1-0123456789abcdef", ignore_errors=True)
+    shutil.rmtree(where.parent, ignore_errors=True)
 
 
 def test_without_cache_nothing_is_kept(own_cache, monkeypatch) -> None:
@@ -97,9 +99,9 @@ def test_a_broken_entry_is_computed_again(own_cache) -> None:
     k = results.key("x", 1)
     results.store("t", k, {"a": 1})
     assert results.load("t", k) == {"a": 1}
-    (cache.cache_dir(own_cache) / "t" / f"{k}.pkl").write_bytes(b"not a pickle")
+    (results.folder() / "t" / f"{k}.pkl").write_bytes(b"not a pickle")
     assert results.load("t", k) is results.MISSING
-    assert not list((cache.cache_dir(own_cache) / "t").glob(".*.tmp"))  # no partial file
+    assert not list((results.folder() / "t").glob(".*.tmp"))  # no partial file
 
 
 def test_sweep_cases_reused_in_another_folder(own_cache, tmp_path) -> None:
@@ -122,3 +124,18 @@ def test_sweep_cases_reused_in_another_folder(own_cache, tmp_path) -> None:
     assert first[cols].equals(again[cols])
     rec = json.loads((tmp_path / "b" / "cases" / f"{ids[0]}.json").read_text())
     assert rec["provenance"]["fingerprint"] == cache.fingerprint()
+
+
+def test_results_kept_where_the_setting_says(own_cache, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("WTCONTROL_RESULT_DIR", str(tmp_path / "results"))
+    where = results.folder()
+    assert where == tmp_path / "results" / f"v1-{cache.fingerprint()}" / own_cache
+    run_many(_cases()[:1], workers=1, progress=False, cache=True)
+    assert len(list((where / "scenario").glob("*.pkl"))) == 1
+    (tmp_path / "file").write_text("")
+    from wtcontrol.runtime.settings import SettingsError
+
+    with monkeypatch.context() as mp:
+        mp.setenv("WTCONTROL_RESULT_DIR", str(tmp_path / "file"))
+        with pytest.raises(SettingsError, match="WTCONTROL_RESULT_DIR"):
+            results.folder()

@@ -74,7 +74,8 @@ def test_every_variable_the_package_reads_is_declared() -> None:
                 readers.append(f"{path.relative_to(pkg)}: {line.strip()}")
     assert readers == []
     assert [s.env for s in SETTINGS] == ["WTCONTROL_CACHE", "WTCONTROL_NO_JIT",
-                                         "WTCONTROL_PRECOMPILE", "WTCONTROL_RESULT_CACHE"]
+                                         "WTCONTROL_PRECOMPILE", "WTCONTROL_RESULT_CACHE",
+                                         "WTCONTROL_RESULT_DIR"]
     assert [s.field for s in SETTINGS] == list(Settings.__dataclass_fields__)
 
 

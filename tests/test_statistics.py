@@ -189,7 +189,12 @@ def test_report_section(quick):
 
 
 def test_runs_are_resumed_and_invalidated(tmp_path, monkeypatch):
+    from wtcontrol.runtime import results
+
     monkeypatch.setattr(ch6_statistics, "QUICK", {"n_seeds": 1, "duration": 30.0})
+    # finished cases of another test's run of these designs are not in this test's folder
+    monkeypatch.setattr(results, "KIND_DIR", "cases-resume-test")
+    monkeypatch.setenv("WTCONTROL_RESULT_DIR", str(tmp_path / "results"))
     first = main(quick=True, out=tmp_path, progress=False)
     # one normal and one extreme series: 82 normal-wind designs (22 %: 32 at the thesis's
     # gains, 16 with scaled gains, 2 without the regulated pitch; 36 %: 32) and 5 extreme ones

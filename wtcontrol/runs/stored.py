@@ -76,14 +76,14 @@ def reused_cases(out_dir: str | Path, ids: Iterable[str], name: str) -> Iterator
         is off, :func:`wtcontrol.runtime.results.enabled`).
     """
     from ..runtime import results as stored
-    from ..runtime.cache import cache_dir, fingerprint
+    from ..runtime.cache import fingerprint
 
     info: dict[str, Any] = {"cached": 0}
     if not stored.enabled():
         yield info
         return
     ids = list(ids)
-    keep = cache_dir(stored.KIND_DIR) / f"sweep-{name}"
+    keep = stored.folder() / f"sweep-{name}"
     keep.mkdir(parents=True, exist_ok=True)
     cases = Path(out_dir) / "cases"
     cases.mkdir(parents=True, exist_ok=True)

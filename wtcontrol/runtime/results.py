@@ -7,6 +7,10 @@ wtcontrol file, or an upgrade of numba, numpy or Python, starts an empty one::
 
     <root>/v1-<fingerprint>/cases/<kind>/<key>.pkl
 
+or, with ``WTCONTROL_RESULT_DIR`` set (:mod:`wtcontrol.runtime.settings`: results on a
+project disk, or a test session's own folder), ``<that folder>/v1-<fingerprint>/cases/...``;
+:func:`folder` gives the ``cases`` folder in use.
+
 ``<key>`` hashes the case's full inputs (:func:`key`: the pickled scenario, with its wind
 series and parameter overrides, and whatever else the caller passes).  A file is written
 atomically (a temporary file renamed over the target), so a killed run leaves no partial
@@ -33,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["key", "load", "store", "enabled", "disabled", "counts", "tally", "cacheable_paths",
-           "MISSING", "KIND_DIR", "FORMAT"]
+           "folder", "MISSING", "KIND_DIR", "FORMAT"]
 
 #: the cache kind (:func:`wtcontrol.runtime.cache.cache_dir`) that holds every entry
 KIND_DIR = "cases"
@@ -97,12 +101,30 @@ def key(*inputs: Any) -> str:
     return hashlib.sha256(blob).hexdigest()[:24]
 
 
-def _path(kind: str, k: str) -> Path:
-    from .cache import cache_dir
+def folder() -> Path:
+    """The folder of finished case results under the current source fingerprint (created).
 
+    Returns
+    -------
+    pathlib.Path
+        ``<user cache>/v1-<fingerprint>/cases``, or the same under ``WTCONTROL_RESULT_DIR``
+        when that is set.
+    """
+    from .cache import LAYOUT_VERSION, cache_dir, fingerprint
+    from .settings import settings
+
+    top = settings().result_dir
+    if top is None:
+        return cache_dir(KIND_DIR)
+    d = top / f"{LAYOUT_VERSION}-{fingerprint()}" / KIND_DIR
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def _path(kind: str, k: str) -> Path:
     if not kind or "/" in kind or kind.startswith("."):
         raise ValueError(f"result kind must be a plain folder name, got {kind!r}")
-    d = cache_dir(KIND_DIR) / kind
+    d = folder() / kind
     d.mkdir(parents=True, exist_ok=True)
     return d / f"{k}.pkl"
 

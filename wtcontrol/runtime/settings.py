@@ -19,6 +19,10 @@ variable                    type    default                    meaning
                                                                code computed before (the user cache's
                                                                ``cases`` folder,
                                                                :mod:`wtcontrol.runtime.results`).
+``WTCONTROL_RESULT_DIR``    path    the user cache's ``cases`` Where those results are kept instead
+                                    folder                     (a project disk, a test session's own
+                                                               folder); a subfolder per source
+                                                               fingerprint, not pruned.
 ==========================  ======  =========================  ========================================
 
 A boolean is ``1``, ``true``, ``yes`` or ``on`` for on and ``0``, ``false``, ``no`` or ``off``
@@ -87,6 +91,8 @@ SETTINGS: tuple[Setting, ...] = (
             "start the cold-start helper that compiles the shared integrator"),
     Setting("WTCONTROL_RESULT_CACHE", "result_cache", "bool", "on",
             "reuse the finished case results this code computed before"),
+    Setting("WTCONTROL_RESULT_DIR", "result_dir", "path", "the user cache's cases folder",
+            "where the finished case results are kept"),
 )
 """The variables :func:`settings` reads, in the order of the table above."""
 
@@ -105,6 +111,8 @@ class Settings:
         The cold-start helper may be started (``WTCONTROL_PRECOMPILE``).
     result_cache : bool
         Finished case results are reused (``WTCONTROL_RESULT_CACHE``).
+    result_dir : pathlib.Path or None
+        Where they are kept (``WTCONTROL_RESULT_DIR``); None for the user cache's folder.
     """
 
     cache: Path
@@ -115,6 +123,8 @@ class Settings:
     """The cold-start helper may be started (``WTCONTROL_PRECOMPILE``)."""
     result_cache: bool = True
     """Finished case results are reused (``WTCONTROL_RESULT_CACHE``)."""
+    result_dir: Path | None = None
+    """Where they are kept (``WTCONTROL_RESULT_DIR``); None: the user cache's folder."""
 
 
 def _bool(env: Mapping[str, str], name: str, default: bool) -> bool:
@@ -130,13 +140,20 @@ def _bool(env: Mapping[str, str], name: str, default: bool) -> bool:
                         f"{', '.join(_TRUE)} (on) or {', '.join(_FALSE)} (off), or unset")
 
 
-def _cache(env: Mapping[str, str]) -> Path:
-    raw = env.get("WTCONTROL_CACHE")
+def _folder(env: Mapping[str, str], name: str) -> Path | None:
+    raw = env.get(name)
     if raw and raw.strip():
         path = Path(raw.strip()).expanduser()
         if path.exists() and not path.is_dir():
-            raise SettingsError(f"environment variable WTCONTROL_CACHE={raw!r}: {path} exists "
+            raise SettingsError(f"environment variable {name}={raw!r}: {path} exists "
                                 "and is not a folder")
+        return path
+    return None
+
+
+def _cache(env: Mapping[str, str]) -> Path:
+    path = _folder(env, "WTCONTROL_CACHE")
+    if path is not None:
         return path
     xdg = env.get("XDG_CACHE_HOME")
     return (Path(xdg).expanduser() if xdg else Path.home() / ".cache") / "wtcontrol"
@@ -154,13 +171,13 @@ def settings(environ: Mapping[str, str] | None = None) -> Settings:
     -------
     Settings
         The user cache's folder, whether the kernels run uncompiled, whether the
-        cold-start helper may start and whether finished case results are reused.
+        cold-start helper may start, whether finished case results are reused and where.
 
     Raises
     ------
     SettingsError
         If a variable has a value it does not accept (a boolean that is none of the words
-        above, a cache path that is a file), naming the variable and the value.
+        above, a cache or result path that is a file), naming the variable and the value.
 
     Examples
     --------
@@ -173,4 +190,5 @@ def settings(environ: Mapping[str, str] | None = None) -> Settings:
     return Settings(cache=_cache(env),
                     no_jit=_bool(env, "WTCONTROL_NO_JIT", False),
                     precompile=_bool(env, "WTCONTROL_PRECOMPILE", True),
-                    result_cache=_bool(env, "WTCONTROL_RESULT_CACHE", True))
+                    result_cache=_bool(env, "WTCONTROL_RESULT_CACHE", True),
+                    result_dir=_folder(env, "WTCONTROL_RESULT_DIR"))
