@@ -208,13 +208,13 @@ PARAMETERS: tuple[UncertainParameter, ...] = (
     UncertainParameter(
         "speed_kp_scale", "speed-PI k_p scale", 0.5, 1.5, "-", 1.0,
         "the torque PI's k_p (params.SpeedParams.kp, 8 pu/pu, chosen in "
-        "studies/stability.py) times 0.5-1.5 (+/- 50 %)", 0.01),
+        "wtcontrol.studies.stability) times 0.5-1.5 (+/- 50 %)", 0.01),
     UncertainParameter(
         "speed_ki_scale", "speed-PI k_i scale", 0.5, 1.5, "-", 1.0,
         "the torque PI's k_i (params.SpeedParams.ki, 4 pu/(pu s), chosen) times 0.5-1.5", 0.01),
     UncertainParameter(
         "k_fs_scale", "f-reg speed-side gain scale", 0.5, 1.5, "-", 1.0,
-        "k_fs (params.RegulatorParams, 4 pu/pu, chosen in studies/stability.py) times "
+        "k_fs (params.RegulatorParams, 4 pu/pu, chosen in wtcontrol.studies.stability) times "
         "0.5-1.5 (+/- 50 %); f-reg and c-reg", 0.01),
     UncertainParameter(
         "k_fp_scale", "f-reg pitch-side gain scale", 0.5, 1.5, "-", 1.0,
