@@ -168,7 +168,15 @@ def test_scratch_kernels_equal_the_plain_python_layout():
     asm.fast.rhs_c(x, u, p, w_c, dx_c)
     lay.rhs_into(x, u, p, w_py, dx_py)
     np.testing.assert_allclose(dx_c, dx_py, rtol=0, atol=1e-12 * _scale(dx_py))
-    np.testing.assert_allclose(w_c[:lay.nsig], w_py[:lay.nsig], rtol=0,
+    # the right-hand side fills the signals some block reads (the farm's rhs_output: the
+    # turbines' signals stay in its scratch, P_wind is copied out); the output kernel
+    # fills every signal
+    read = sorted({src for sl in lay.slots for src in sl.srcs})
+    assert lay.sig_index["P_wind"] in read and lay.sig_index["t1_omega"] not in read
+    np.testing.assert_allclose(w_c[read], w_py[read], rtol=0, atol=1e-12 * _scale(w_py[read]))
+    w_o = np.zeros(lay.nw)
+    asm.fast.outputs(x, u, p, w_o)
+    np.testing.assert_allclose(w_o[:lay.nsig], w_py[:lay.nsig], rtol=0,
                                atol=1e-12 * _scale(w_py[:lay.nsig]))
     # and the farm's update did not evaluate stale scratch: a second evaluation at another
     # state from a cleared work vector gives that state's derivative
@@ -178,3 +186,25 @@ def test_scratch_kernels_equal_the_plain_python_layout():
     asm.fast.rhs_c(x2, u, p, np.zeros(lay.nw), dx_b)
     np.testing.assert_array_equal(dx_a, dx_b)
     assert np.max(np.abs(dx_a - dx_c)) > 1e-6  # the states differ enough to matter
+
+
+def test_rhs_output_only_where_no_block_reads_the_other_outputs():
+    """The farm's right-hand side calls its ``rhs_output`` (the turbines' work vectors and
+    ``P_wind``, not the copies of their signals), its output kernel the full one; a spec
+    that names an output it cannot write, or an rhs_output without scratch, is refused."""
+    from dataclasses import replace
+
+    from wtcontrol.engine.spec import spec_of
+
+    asm = build_island(regulator="f-reg", farm="individual", n_turbines=N)
+    src = asm.layout.source()
+    rhs = src[src.index("def rhs_c"):src.index("def updates")]
+    out = src[src.index("def outputs("):src.index("def rhs_c")]
+    assert "farm_output_rhs(" in rhs and "farm_output(" not in rhs
+    assert "farm_output(" in out and "farm_output_rhs(" not in out
+    spec = spec_of(next(b for b in asm.blocks if spec_of(b).name == "farm"))
+    assert spec.outputs[spec.rhs_outputs[0]] == "P_wind"
+    with pytest.raises(ValueError, match="not indices"):
+        replace(spec, rhs_outputs=(len(spec.outputs),))
+    with pytest.raises(ValueError, match="rhs_output is for a block with scratch"):
+        replace(spec, scratch=0)

@@ -239,7 +239,7 @@ class Layout:
         ]
         imported = {}
         for sl in self.slots:
-            for role in ("update", "output"):
+            for role in ("update", "output", "rhs_output"):
                 fn = getattr(sl.spec, role)
                 if fn is None:
                     continue
@@ -265,13 +265,25 @@ class Layout:
                 u = f"w[{sl.sc + no}:{sl.sc + no + ns}]"
             return f"    {alias_of(fn)}(x[{sl.x0}:{sl.x0 + sl.nx}], {u}, p[{sl.p0}:{sl.p1}], {target})"
 
-        def output(sl):
+        # the signals some block reads: in the right-hand side a block with scratch copies
+        # only those of its outputs to their signal slots (the others are read by no
+        # update, only by ``outputs``), and calls its ``rhs_output`` if that writes them all
+        read = {src for sl in self.slots for src in sl.srcs}
+
+        def output(sl, for_rhs=False):
             no, ns = len(sl.spec.outputs), sl.spec.scratch
             if not ns:
                 return [call(sl, "output", f"w[{sl.so}:{sl.so + no}]")]
-            return [call(sl, "output", f"w[{sl.sc}:{sl.sc + no + ns}]"),
-                    f"    for j in range({no}):",
-                    f"        w[{sl.so} + j] = w[{sl.sc} + j]"]
+            if not for_rhs:
+                return [call(sl, "output", f"w[{sl.sc}:{sl.sc + no + ns}]"),
+                        f"    for j in range({no}):",
+                        f"        w[{sl.so} + j] = w[{sl.sc} + j]"]
+            used = [j for j in range(no) if sl.so + j in read]
+            role = "output"
+            if sl.spec.rhs_output is not None and set(used) <= set(sl.spec.rhs_outputs):
+                role = "rhs_output"
+            return [call(sl, role, f"w[{sl.sc}:{sl.sc + no + ns}]"),
+                    *(f"    w[{sl.so + j}] = w[{sl.sc + j}]" for j in used)]
 
         def gather(sl):
             return [f"    w[{sl.ib + j}] = w[{src}]" for j, src in enumerate(sl.srcs)]
@@ -283,11 +295,15 @@ class Layout:
         # inlinable forms for a module that calls this one in a loop (wtcontrol.models.farm),
         # compiled only there.
         out_body = [f"    w[{i}] = u[{i}]" for i in range(len(self.inputs))]
+        rhs_body = list(out_body)
         for sl in self.nft:
             out_body += output(sl)
+            rhs_body += output(sl, True)
         for sl in self.ft_order:
             out_body += gather(sl)
             out_body += output(sl)
+            rhs_body += gather(sl)
+            rhs_body += output(sl, True)
         upd_body = []
         for sl in self.slots:
             if sl.nx == 0:
@@ -300,7 +316,7 @@ class Layout:
         brw = "    x, u, p, w = borrow(x), borrow(u), borrow(p), borrow(w)"
         body = ["@kernel", "def outputs(x, u, p, w):", brw, *out_body, "    return 0"]
         body += ["", "", "@typed_rhs", "def rhs_c(x, u, p, w, dx):", brw,
-                 "    dx = borrow(dx)", *out_body, *upd_body,
+                 "    dx = borrow(dx)", *rhs_body, *upd_body,
                  "    return 0",
                  "", "", "rhs = rhs_c",
                  "outputs_i = inline_kernel(outputs)",

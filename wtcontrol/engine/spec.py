@@ -51,6 +51,12 @@ class BlockSpec:
         False for plain-Python kernels (the fused module cannot call them).
     scratch : int, optional
         Work values the output kernel leaves for the update kernel [count].
+    rhs_output : callable or None, optional
+        For a block with ``scratch``: an output kernel with ``output``'s signature that
+        writes the scratch and only the outputs ``rhs_outputs`` names, for the fused
+        right-hand side when no other block reads the rest; None: ``output``.
+    rhs_outputs : tuple of int, optional
+        The indices (into ``outputs``) of the outputs ``rhs_output`` writes.
 
     Raises
     ------
@@ -75,6 +81,12 @@ class BlockSpec:
     #: what its output computed (the individual farm, :mod:`wtcontrol.models.farm`, which would
     #: otherwise evaluate every turbine's outputs twice per right-hand side)
     scratch: int = 0
+    #: an output kernel for the right-hand side only: the scratch and the outputs
+    #: ``rhs_outputs`` (the individual farm's ``P_wind``, without the copies of every
+    #: turbine's signals into its outputs, which only the output grid reads); the fused
+    #: module calls it in ``rhs_c`` when no block reads another of the outputs
+    rhs_output: Callable | None = None
+    rhs_outputs: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if isinstance(self.scratch, bool) or not isinstance(self.scratch, (int, np.integer)) \
@@ -84,6 +96,12 @@ class BlockSpec:
         if self.scratch and self.update is None:
             raise ValueError(f"BlockSpec {self.name!r}: scratch ({self.scratch}) is for the "
                              "update kernel, and the block has none")
+        if self.rhs_output is not None and not self.scratch:
+            raise ValueError(f"BlockSpec {self.name!r}: rhs_output is for a block with "
+                             "scratch (its update reads what the output kernel left)")
+        if any(not 0 <= i < len(self.outputs) for i in self.rhs_outputs):
+            raise ValueError(f"BlockSpec {self.name!r}: rhs_outputs {self.rhs_outputs} "
+                             f"are not indices of its {len(self.outputs)} outputs")
 
 
 def pack(params: Mapping[str, Any], keys: Sequence[str]) -> np.ndarray:

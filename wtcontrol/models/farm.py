@@ -102,7 +102,10 @@ def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[in
     turbine's work vector, kept in the block's scratch (``BlockSpec.scratch``: n x ``nw``
     values after the ``n * ny + 1`` outputs); the update kernel takes the work vectors from
     there and runs only the turbines' update statements (``updates_i``), so every turbine's
-    outputs are evaluated once per right-hand side, not twice."""
+    outputs are evaluated once per right-hand side, not twice.  ``farm_output_rhs`` is the
+    output kernel the right-hand side calls (``BlockSpec.rhs_output``): the work vectors and
+    ``P_wind`` only, without copying each turbine's signals into the block's outputs, which
+    no other block reads (the output grid calls ``farm_output``)."""
     ny = len(sig_idx)
     s0 = n * ny + 1  # first scratch value in the output kernel's y
     lines = [
@@ -131,6 +134,23 @@ def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[in
         f"        _turbine_outputs(x[k * {nx}:(k + 1) * {nx}], ut, p, w)",
         f"        for j in range({ny}):",
         f"            y[k * {ny} + j] = w[SIG[j]]",
+        f"        total += w[SIG[{i_pg}]]",
+        f"    y[n * {ny}] = p[p.size - 1] * total",
+        "",
+        "",
+        "@kernel",
+        "def farm_output_rhs(x, u, p, y):",
+        "    # farm_output for the right-hand side: the work vectors and P_wind only (no",
+        "    # block reads the turbines' signals as outputs; the output grid calls farm_output)",
+        "    x, u, p, y = borrow(x), borrow(u), borrow(p), borrow(y)",
+        f"    n = x.size // {nx}",
+        f"    ut = y[y.size - {nu}:]",
+        *(["    ut[1] = u[n]"] if reads_f else []),
+        "    total = 0.0",
+        "    for k in range(n):",
+        "        ut[0] = u[k]",
+        f"        w = y[{s0} + k * {nw}:{s0} + (k + 1) * {nw}]",
+        f"        _turbine_outputs(x[k * {nx}:(k + 1) * {nx}], ut, p, w)",
         f"        total += w[SIG[{i_pg}]]",
         f"    y[n * {ny}] = p[p.size - 1] * total",
         "",
@@ -217,6 +237,8 @@ def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float) ->
         param_keys=(*lay.param_keys, "wf_s_turbine"),
         feedthrough=True,
         scratch=n * lay.nw + len(sub_inputs),
+        rhs_output=mod.farm_output_rhs,
+        rhs_outputs=(n * len(signals),),  # P_wind
     )
     block = make_block(spec, {**params, "wf_s_turbine": float(s_farm_MVA) / n})
     return FarmBlock(block, n, lay, tuple(lay.state_names), tuple(signals), reads_f)
