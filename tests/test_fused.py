@@ -425,3 +425,29 @@ def test_bs23_step_cap_shortcut_never_changes_the_step():
             factor = min(10.0, max(0.2, factor))
             assert min(hh * factor, max_step) == max_step, (err, hh, err_old)
     assert hits > 1000  # the shortcut is taken (at rest and in normal wind, most steps)
+
+
+def test_reused_work_arrays_leave_earlier_results_alone():
+    """The fast path fills the same state-sample and output-grid arrays on each run of a
+    thread (``_work_array``): a result keeps its own copies -- a second run with other
+    inputs on the same time grid changes nothing in the first, and a third run with the
+    first's inputs gives it again bit for bit."""
+    import threading
+
+    asm = build_turbine()
+    first = simulate(asm, {"v": 8.0}, 20.0)
+    keep = {n: first[n].copy() for n in ("P_g", "omega", "beta")}
+    x_keep = first.x.copy()
+    second = simulate(asm, {"v": 11.0}, 20.0)
+    assert not np.array_equal(second["P_g"], keep["P_g"])
+    for n, v in keep.items():
+        np.testing.assert_array_equal(first[n], v)
+    np.testing.assert_array_equal(first.x, x_keep)
+    np.testing.assert_array_equal(simulate(asm, {"v": 8.0}, 20.0)["P_g"], keep["P_g"])
+    # another thread has arrays of its own: the same result beside this thread's runs
+    out = {}
+    th = threading.Thread(target=lambda: out.update(r=simulate(asm, {"v": 8.0}, 20.0)))
+    th.start()
+    simulate(asm, {"v": 11.0}, 20.0)
+    th.join()
+    np.testing.assert_array_equal(out["r"]["P_g"], keep["P_g"])

@@ -52,8 +52,8 @@ def test_interconnect_outputs_follow_the_blocks_not_the_fused_module() -> None:
     fast = wt.simulate(asm, {"v": 8.0}, 5.0)
     real = asm.fast.outputs_grid
 
-    def skewed(T, X, tu, U, p, w, idx):
-        return real(T, X, tu, U, p, w, idx) * 1.01
+    def skewed(*args):  # (T, X, tu, U, p, w, idx[, out])
+        return real(*args) * 1.01
 
     asm.fast.outputs_grid = skewed
     skew = wt.simulate(asm, {"v": 8.0}, 5.0)

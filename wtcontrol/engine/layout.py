@@ -374,8 +374,9 @@ class Layout:
             "            Y[j, k] = w[sig_idx[j]]",
             "    return 0",
             "", "",
-            "def outputs_grid(T, X, tu, U, p, w, sig_idx):",
-            "    Y = np.empty((sig_idx.size, T.size))",
+            "def outputs_grid(T, X, tu, U, p, w, sig_idx, Y=None):",
+            "    if Y is None:",
+            "        Y = np.empty((sig_idx.size, T.size))",
             "    outputs_grid_into(T, X, tu, U, p, w, sig_idx, Y)",
             "    return Y",
         ]

@@ -322,7 +322,7 @@ class Assembly:
         else:
             self.layout.rhs_into(x, u, p, w, dx)
 
-    def outputs_grid(self, T, X, tu, U, p, sig_idx) -> np.ndarray:
+    def outputs_grid(self, T, X, tu, U, p, sig_idx, out=None) -> np.ndarray:
         """Some signals at every time of a solution, the inputs interpolated linearly.
 
         Parameters
@@ -339,16 +339,20 @@ class Assembly:
             The packed parameters.
         sig_idx : numpy.ndarray
             The signals' indices (:meth:`signal_index`).
+        out : numpy.ndarray or None, optional
+            An array of shape (signals, times) to fill; None: a new one.
 
         Returns
         -------
         numpy.ndarray
-            One row per signal, one column per time.
+            One row per signal, one column per time (``out`` if given).
         """
         w = np.zeros(self.layout.nw)
         if self.layout.compilable:
-            return self.fast.outputs_grid(T, np.ascontiguousarray(X), tu, U, p, w, sig_idx)
-        Y = np.empty((len(sig_idx), len(T)))
+            args = (T, np.ascontiguousarray(X), tu, U, p, w, sig_idx)
+            return self.fast.outputs_grid(*args) if out is None else \
+                self.fast.outputs_grid(*args, out)
+        Y = np.empty((len(sig_idx), len(T))) if out is None else out
         u = np.empty(U.shape[0])
         for k, t in enumerate(T):
             for i in range(U.shape[0]):

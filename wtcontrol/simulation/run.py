@@ -21,6 +21,7 @@ system, the reference the others are tested against and by far the slowest
 
 from __future__ import annotations
 
+import threading
 import warnings
 from dataclasses import dataclass
 from typing import Any
@@ -677,7 +678,8 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         T, X, status, events, stats = _run_fast(asm, p, tu, U, breaks, x0, t_out, kw,
                                                 events_fns, ev_meta, policy)
         # every signal from the compiled output evaluation of the fused kernels
-        Y = asm.outputs_grid(T, X, tu, U, p, sig_idx)
+        Y = asm.outputs_grid(T, X, tu, U, p, sig_idx,
+                             out=_work_array("Y", (sig_idx.size, T.size)))
         signals = {n: Y[i] for i, n in enumerate(asm.layout.signal_names)}
     elif path in ("fused", "interconnect"):
         # python-control's own outputs: every block output is an output of the system
@@ -745,6 +747,24 @@ def _never_crosses(row: np.ndarray, thr: float) -> bool:
     return bool(row.min() - thr > margin or thr - row.max() > margin)
 
 
+_WORK = threading.local()
+
+
+def _work_array(key, shape: tuple[int, ...]) -> np.ndarray:
+    """A float array of ``shape`` (uninitialised) kept by this thread for the next call
+    with the same ``key``: the fast path's state samples and output grid, which the
+    :class:`Result` copies and nothing keeps.  A new array of the individual farm's size
+    (296 signals and 160 states x 6 001 times, 22 MB) is fresh memory the kernel zeroes
+    page by page on each run (``benchmarks/README.md``); reused, it is not."""
+    arrays = getattr(_WORK, "arrays", None)
+    if arrays is None:
+        arrays = _WORK.arrays = {}
+    a = arrays.get(key)
+    if a is None or a.shape != shape:
+        a = arrays[key] = np.empty(shape)
+    return a
+
+
 def _segments(t_end, breaks):
     edges = [0.0, *[b for b in breaks if 0 < b < t_end], t_end]
     return list(zip(edges[:-1], edges[1:], strict=True))
@@ -795,7 +815,7 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
         if h_stab < policy.stiff_step:
             stats["stiff_from_s"].append(a)  # stiff from the start: the implicit method
         elif compiled:
-            X_out = np.empty((nx, te.size))
+            X_out = _work_array(("X", len(Ts)), (nx, te.size))
             x_end, x_ev = np.empty(nx), np.empty(nx)
             h_max = min(kw["max_step"], h_stab)
             integrate = fast.ros34pw2 if rosenbrock else fast.bs23 if bs23 else fast.dp5
