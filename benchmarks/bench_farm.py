@@ -8,7 +8,8 @@ side evaluations and steps of the compiled default integrator (BS23), wall time 
 ``simulate`` (median of repeats, kernels compiled and the field cached beforehand), the
 ratio to real time, the cost
 per right-hand side evaluation and per state and evaluation (on the process's CPU time,
-which a loaded machine disturbs less than the wall time), and the goal line (the
+which a loaded machine disturbs less than the wall time), the system time and the minor
+page faults of a run (fresh memory the kernel maps and zeroes; medians), and the goal line (the
 20-turbine farm at >= 20 000x real time).
 
     python benchmarks/bench_farm.py [--regulator f-reg] [--repeat 3] [--counts 1 5 20 50]
@@ -17,6 +18,7 @@ which a loaded machine disturbs less than the wall time), and the goal line (the
 from __future__ import annotations
 
 import argparse
+import resource
 import time
 
 import numpy as np
@@ -39,12 +41,15 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> li
         t0 = time.perf_counter()
         simulate(asm, inputs, 5.0)  # compile (cached on disk after the first process)
         first = time.perf_counter() - t0
-        cpu = []
+        cpu, sys_s, faults = [], [], []
 
         def one():
-            c0 = time.process_time()
+            c0, r0 = time.process_time(), resource.getrusage(resource.RUSAGE_SELF)
             r = simulate(asm, inputs, T_END)
+            r1 = resource.getrusage(resource.RUSAGE_SELF)
             cpu.append(time.process_time() - c0)
+            sys_s.append(r1.ru_stime - r0.ru_stime)
+            faults.append(r1.ru_minflt - r0.ru_minflt)
             return r
 
         wall, res = timed(one, repeat)
@@ -56,6 +61,8 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> li
                      "method": res.meta["solver"]["method"],
                      "steps": st.get("steps", 0), "wall_s": wall, "x_real_time": T_END / wall,
                      "cpu_s": cpu_s, "x_real_time_cpu": T_END / cpu_s,
+                     "sys_ms": float(np.median(sys_s)) * 1e3,
+                     "page_faults": float(np.median(faults)),
                      "us_per_rhs": cpu_s / max(nfev, 1) * 1e6,
                      "ns_per_state_rhs": cpu_s / max(nfev, 1) / nx * 1e9,
                      "first_call_s": first, "status": res.status,
@@ -78,7 +85,7 @@ def _print(rows, regulator):
     hdr = (f"{'farm':22s} {'n':>3s} {'states':>6s} {'method':>6s} {'nfev':>7s} {'steps':>6s} "
            f"{'wall [s]':>9s} "
            f"{'x real':>8s} {'cpu [s]':>8s} {'x real (cpu)':>12s} {'us/rhs':>7s} "
-           f"{'ns/state/rhs':>12s} {'1st call [s]':>12s} "
+           f"{'ns/state/rhs':>12s} {'sys [ms]':>8s} {'faults':>6s} {'1st call [s]':>12s} "
            f"{'f std [mHz]':>11s} {'nadir [Hz]':>10s}")
     print(hdr)
     print("-" * len(hdr))
@@ -87,7 +94,8 @@ def _print(rows, regulator):
               f"{r['nfev']:7d} "
               f"{r['steps']:6d} {r['wall_s']:9.3f} {r['x_real_time']:8.0f} {r['cpu_s']:8.3f} "
               f"{r['x_real_time_cpu']:12.0f} "
-              f"{r['us_per_rhs']:7.2f} {r['ns_per_state_rhs']:12.1f} {r['first_call_s']:12.2f} "
+              f"{r['us_per_rhs']:7.2f} {r['ns_per_state_rhs']:12.1f} {r['sys_ms']:8.1f} "
+              f"{r['page_faults']:6.0f} {r['first_call_s']:12.2f} "
               f"{r['f_std_mHz']:11.1f} {r['nadir_Hz']:10.3f}")
     ind = [r for r in rows if r["farm"] == "individual"]
     if len(ind) >= 2:
