@@ -451,3 +451,11 @@ def test_reused_work_arrays_leave_earlier_results_alone():
     simulate(asm, {"v": 11.0}, 20.0)
     th.join()
     np.testing.assert_array_equal(out["r"]["P_g"], keep["P_g"])
+    # an array above the kept size is made anew each time, and drops the key's smaller one
+    from wtcontrol.simulation.run import _KEEP_MAX_BYTES, _work_array
+
+    small = _work_array("test", (3, 4))
+    assert _work_array("test", (3, 4)) is small
+    big = (int(_KEEP_MAX_BYTES // 8 // 1000) + 1, 1000)
+    assert _work_array("test", big) is not _work_array("test", big)
+    assert _work_array("test", (3, 4)) is not small

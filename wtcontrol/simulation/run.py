@@ -748,6 +748,9 @@ def _never_crosses(row: np.ndarray, thr: float) -> bool:
 
 
 _WORK = threading.local()
+#: the largest work array a thread keeps [bytes] (chosen: above a 50-turbine farm's 600-s
+#: output grid, 36 MB; a longer run's arrays are made anew each time, not held)
+_KEEP_MAX_BYTES = 64 * 2**20
 
 
 def _work_array(key, shape: tuple[int, ...]) -> np.ndarray:
@@ -755,13 +758,18 @@ def _work_array(key, shape: tuple[int, ...]) -> np.ndarray:
     with the same ``key``: the fast path's state samples and output grid, which the
     :class:`Result` copies and nothing keeps.  A new array of the individual farm's size
     (296 signals and 160 states x 6 001 times, 22 MB) is fresh memory the kernel zeroes
-    page by page on each run (``benchmarks/README.md``); reused, it is not."""
+    page by page on each run (``benchmarks/README.md``); reused, it is not.  Arrays above
+    :data:`_KEEP_MAX_BYTES` are not kept."""
     arrays = getattr(_WORK, "arrays", None)
     if arrays is None:
         arrays = _WORK.arrays = {}
     a = arrays.get(key)
     if a is None or a.shape != shape:
-        a = arrays[key] = np.empty(shape)
+        a = np.empty(shape)
+        if a.nbytes <= _KEEP_MAX_BYTES:
+            arrays[key] = a
+        else:
+            arrays.pop(key, None)
     return a
 
 
