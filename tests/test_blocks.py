@@ -267,3 +267,43 @@ def test_block_spec_rejects_a_bad_scratch_count(scratch, match):
     with pytest.raises(ValueError, match=rf"'odd'.*{match}"):
         BlockSpec(update=upd, scratch=scratch, **kw)
     assert BlockSpec(update=upd, scratch=0, **kw).scratch == 0
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                 st.sampled_from([0.0, -0.0, 5e-324, -5e-324, 36.7, -36.7, 40.0, -40.0,
+                                  745.2, -745.2])))
+def test_sigmoid_pair_is_the_two_sigmoids_bit_for_bit(z):
+    """The set point's gates share one exp per pair (sigmoid_pair): the same floats as
+    sigmoid(z) and sigmoid(-z), compiled and plain, NaN for NaN (its sign bit aside)."""
+    from wtcontrol.models.blocks.common import sigmoid, sigmoid_pair
+
+    for pair, sig in ((sigmoid_pair, sigmoid),
+                      (sigmoid_pair.py_func, getattr(sigmoid, "py_func", sigmoid))):
+        got, want = np.array(pair(z)), np.array([sig(z), sig(-z)])
+        if np.isnan(z):  # a NaN's sign bit may differ: NaN both
+            assert np.isnan(got).all() and np.isnan(want).all()
+        else:
+            assert got.tobytes() == want.tobytes()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0.0, 1.2), st.floats(0.0, 1.2), st.floats(-0.6, 0.6))
+def test_set_point_rate_is_the_four_gate_formula(p_g, p_set, d):
+    """setpoint_rate with its gates in pairs equals the rule written with four separate
+    gates (Fig. 4.5, the P_g - P_set and D conditions and their negations), bit for bit."""
+    from wtcontrol.models.blocks.common import sigmoid
+    from wtcontrol.models.blocks.power import setpoint_rate
+
+    sp = SetPointParams()
+    p = np.array([float(v) for v in sp.to_params().values()])  # in field order
+    sig = getattr(sigmoid, "py_func", sigmoid)
+    d_1, d_2, k_slow, k_mid, k_fast, k_fall_slow = p[4], p[5], p[6], p[7], p[8], p[9]
+    k_fall_mid, k_fall_fast, eps_p, eps_d = p[10], p[11], p[12], p[13]
+    s1, s2 = sig((abs(d) - d_1) / eps_d), sig((abs(d) - d_2) / eps_d)
+    k_up = k_slow + (k_mid - k_slow) * s1 + (k_fast - k_mid) * s2
+    k_dn = k_fall_slow + (k_fall_mid - k_fall_slow) * s1 + (k_fall_fast - k_fall_mid) * s2
+    up = sig((p_g - p_set) / eps_p) * sig(d / eps_d)
+    down = sig((p_set - p_g) / eps_p) * sig(-d / eps_d)
+    want = d * (k_up * up + k_dn * down)
+    assert setpoint_rate(p_g, p_set, d, p) == want

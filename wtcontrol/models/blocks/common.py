@@ -6,7 +6,7 @@ import math
 
 from ...runtime.jit import kernel
 
-__all__ = ["clip", "sigmoid", "floor"]
+__all__ = ["clip", "sigmoid", "sigmoid_pair", "floor"]
 
 
 @kernel
@@ -74,3 +74,29 @@ def sigmoid(z):
         return 1.0 / (1.0 + math.exp(-z))
     e = math.exp(z)
     return e / (1.0 + e)
+
+
+@kernel
+def sigmoid_pair(z):
+    """``(sigmoid(z), sigmoid(-z))`` with one ``exp``, equal to the two calls bit for bit.
+
+    Both branches of :func:`sigmoid` use ``e = exp(-|z|)``: for ``z >= 0`` the pair is
+    ``1 / (1 + e)`` and ``e / (1 + e)`` (at ``z = 0``, ``e = 1`` and both forms give 0.5
+    exactly), for ``z < 0`` (and NaN) ``e / (1 + e)`` and ``1 / (1 + e)``.  The set
+    point's gates come in such pairs (a condition and its negation).
+
+    Parameters
+    ----------
+    z : float
+        The argument; a switch's condition divided by its gate width.
+
+    Returns
+    -------
+    tuple of float
+        ``sigmoid(z)`` and ``sigmoid(-z)``, each in [0, 1].
+    """
+    if z >= 0.0:
+        e = math.exp(-z)
+        return 1.0 / (1.0 + e), e / (1.0 + e)
+    e = math.exp(z)
+    return e / (1.0 + e), 1.0 / (1.0 + e)

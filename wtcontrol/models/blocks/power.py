@@ -29,7 +29,7 @@ from dataclasses import replace
 from ...core.params import RegulatorParams, SetPointParams
 from ...engine.spec import BlockSpec, make_block
 from ...runtime.jit import kernel
-from .common import clip, sigmoid
+from .common import clip, sigmoid, sigmoid_pair
 from .freq import REG_KEYS
 
 __all__ = [
@@ -81,8 +81,13 @@ def setpoint_rate(p_g, p_set, d, p):
     s2 = sigmoid((ad - d_2) / eps_d)
     k_up = k_slow + (k_mid - k_slow) * s1 + (k_fast - k_mid) * s2
     k_dn = k_fall_slow + (k_fall_mid - k_fall_slow) * s1 + (k_fall_fast - k_fall_mid) * s2
-    up = sigmoid((p_g - p_set) / eps_p) * sigmoid(d / eps_d)
-    down = sigmoid((p_set - p_g) / eps_p) * sigmoid(-d / eps_d)
+    # the gates of P_g above / below P_set and of D rising / falling, each pair from one
+    # exp (sigmoid_pair: the same values as sigmoid(z) and sigmoid(-z), as p_set - p_g
+    # and -d are the exact negations of p_g - p_set and d)
+    g_above, g_below = sigmoid_pair((p_g - p_set) / eps_p)
+    d_rise, d_fall = sigmoid_pair(d / eps_d)
+    up = g_above * d_rise
+    down = g_below * d_fall
     return d * (k_up * up + k_dn * down)
 
 
