@@ -776,8 +776,10 @@ def _write_batch(out_dir: Path, recs: list[dict[str, Any]]) -> Path:
     from ..runtime.files import write_json_atomic
 
     recs = [r if "provenance" in r else {**r, "provenance": provenance()} for r in recs]
+    # one line (write_json_atomic's compiled encoder): the indented encoder was ~0.1 ms
+    # of a record's ~0.15 ms, in a file that only the sweep reads back
     return write_json_atomic(_batch_path(out_dir, [r["case_id"] for r in recs]),
-                             {"records": recs, "provenance": provenance()})
+                             {"records": recs, "provenance": provenance()}, indent=None)
 
 
 def _read_records(out_dir: Path) -> dict[str, dict[str, Any]]:

@@ -179,7 +179,7 @@ def json_number(v: Any) -> float:
     return float(v)
 
 
-def write_json_atomic(path: str | Path, data: Any) -> Path:
+def write_json_atomic(path: str | Path, data: Any, indent: int | None = 2) -> Path:
     """Write ``data`` as JSON, atomically.
 
     A mapping without a ``"provenance"`` entry gets one (:func:`provenance`), so every
@@ -191,6 +191,10 @@ def write_json_atomic(path: str | Path, data: Any) -> Path:
         The file to write.
     data : Any
         What to write, encoded by :func:`to_jsonable` (strict JSON, indented).
+    indent : int or None, optional
+        The indentation (default 2); None writes one line, with the standard library's
+        compiled encoder (~3x faster than an indented file: for files only programs read,
+        such as a sweep's batches of case records).
 
     Returns
     -------
@@ -200,7 +204,7 @@ def write_json_atomic(path: str | Path, data: Any) -> Path:
     if isinstance(data, dict) and "provenance" not in data:
         data = {**data, "provenance": provenance()}
     with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n")
+        tmp.write_text(json.dumps(to_jsonable(data), indent=indent, allow_nan=False) + "\n")
     return Path(path)
 
 
