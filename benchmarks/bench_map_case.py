@@ -14,6 +14,10 @@ as a worker runs them, the result files written per batch as the sweep's client 
         (and the states taking part in its mode), the cap along the run, the steps taken;
         the extra steps of a lockstep ensemble (the cases of one wind and one system
         stepping at the smallest cap of the group)
+    python benchmarks/bench_map_case.py passes [--seconds 150]
+        map passes and island runs alternated for that long, CPU time: start it in two
+        checkouts (each with its own WTCONTROL_CACHE) at the same time, so that both see
+        the same machine load, and compare the medians
     python benchmarks/bench_map_case.py integrator
         BS23 on three cases with their right-hand side and with a trivial one (dx = 0: the
         same steps, held by the same cap), with and without the monitors and the dense
@@ -108,6 +112,26 @@ def parts(points: int, seeds: int, passes: int) -> None:
           f"{case / island:.2f}x")
     for k, v in acc.most_common():
         print(f"  {k:28s} {v / n * 1e3:6.2f} ms")
+
+
+def passes(points: int, seeds: int, seconds: float) -> None:
+    batches = bg._map_batches(points, seeds)
+    asm, inputs = bg._island_case()
+    case, isl = [], []
+    with tempfile.TemporaryDirectory(prefix="wtcontrol_mapcase_") as tmp:
+        _pass(batches, tmp)
+        srun.simulate(asm, inputs, 600.0)
+        t0 = time.time()
+        while time.time() - t0 < seconds:
+            case.append(_pass(batches, tmp))
+            c0 = time.process_time()
+            for _ in range(10):
+                srun.simulate(asm, inputs, 600.0)
+            isl.append((time.process_time() - c0) / 10)
+    print(f"{len(case)} passes of {sum(map(len, batches))} cases, load average "
+          f"{os.getloadavg()[0]:.1f}: a map case {np.median(case) * 1e3:.2f} ms CPU (min "
+          f"{min(case) * 1e3:.2f}), the island run {np.median(isl) * 1e3:.2f} ms (min "
+          f"{min(isl) * 1e3:.2f}), {np.median(case) / np.median(isl):.2f}x")
 
 
 def _cases(points: int, seeds: int):
@@ -232,15 +256,18 @@ def integrator(points: int, seeds: int) -> None:
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["profile", "parts", "steps", "integrator"])
+    ap.add_argument("what", choices=["profile", "parts", "steps", "integrator", "passes"])
     ap.add_argument("--points", type=int, default=2)
     ap.add_argument("--seeds", type=int, default=1)
     ap.add_argument("--passes", type=int, default=3)
+    ap.add_argument("--seconds", type=float, default=150.0)
     a = ap.parse_args()
     if a.what == "profile":
         profile(a.points, a.seeds)
     elif a.what == "parts":
         parts(a.points, a.seeds, a.passes)
+    elif a.what == "passes":
+        passes(a.points, a.seeds, a.seconds)
     elif a.what == "steps":
         steps(a.points, a.seeds)
     else:
