@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import platform
+import subprocess
+import sys
 
 import pytest
 
@@ -203,3 +206,41 @@ def test_running_without_a_pool_passes_errors_through():
         assert pool is None
     with pytest.raises(KeyError), running(None):
         raise KeyError("x")
+
+
+_FAULTS = """
+import resource
+import numpy as np
+from wtcontrol.runtime.workers import in_worker
+in_worker()
+a = np.ones(200_000)  # 1.6 MB, as a 600-s case's traces
+del a
+r0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(50):
+    a = np.ones(200_000)
+    del a
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - r0)
+"""
+
+
+@pytest.mark.skipif(not (sys.platform.startswith("linux") and platform.libc_ver()[0] == "glibc"),
+                    reason="glibc's malloc thresholds")
+def test_a_worker_keeps_freed_memory_under_dasks_trim_threshold() -> None:
+    """Dask's nanny starts its workers with MALLOC_TRIM_THRESHOLD_=65536: without
+    keep_freed_memory every 1.6-MB array is mapped anew (~390 page faults each, 50 arrays);
+    a case process's first in_worker() call raises the thresholds, and the arrays reuse
+    the heap (a few faults at most)."""
+    env = dict(os.environ, MALLOC_TRIM_THRESHOLD_="65536")
+    code_off = _FAULTS.replace("from wtcontrol.runtime.workers import in_worker",
+                               "in_worker = lambda: None")
+    off = int(subprocess.run([sys.executable, "-c", code_off], env=env, check=True,
+                             capture_output=True, text=True).stdout)
+    on = int(subprocess.run([sys.executable, "-c", _FAULTS], env=env, check=True,
+                            capture_output=True, text=True).stdout)
+    assert off > 50 * 300  # each array mapped and its pages touched anew
+    assert on < 100
+    # without the variable nothing is changed
+    from wtcontrol.runtime.workers import keep_freed_memory
+
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+        assert keep_freed_memory() is False

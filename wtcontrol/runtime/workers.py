@@ -11,6 +11,13 @@ thread per worker.
   Every worker limits each loaded BLAS/OpenMP library to one thread with threadpoolctl,
   once at start and again after its first cases (libraries that load later, e.g.
   slycot's, are caught then).  Dask's nanny already sets ``OPENBLAS_NUM_THREADS=1``.
+* Freed memory: Dask's nanny also starts every worker with ``MALLOC_TRIM_THRESHOLD_=65536``
+  (its ``distributed.nanny.pre-spawn-environ``), which fixes glibc's malloc thresholds at
+  64 KiB (trim) and 128 KiB (mmap): each array of a case's traces is then mapped from the
+  kernel and handed back when freed, ~2 400 page faults and ~4 ms of system time per 600-s
+  island case, more than half the case's own ~6 ms.  A case process whose environment sets
+  a smaller trim threshold than :data:`MALLOC_TRIM_THRESHOLD` raises both thresholds again
+  on its first case (:func:`keep_freed_memory`, glibc only).
 * One pool for a run of studies: inside :func:`shared_pool` (``wtcontrol reproduce``) every
   :func:`process_pool` of at most its size is a view of one pool, so the studies do not each
   start their workers (~2 s of both cores per pool: importing python-control and wtcontrol,
@@ -34,12 +41,58 @@ from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 
 __all__ = ["process_pool", "shared_pool", "shared_view", "running", "terminate",
-           "terminate_all", "limit_threads", "in_worker", "START_METHOD"]
+           "terminate_all", "limit_threads", "in_worker", "keep_freed_memory", "START_METHOD",
+           "MALLOC_TRIM_THRESHOLD", "MALLOC_MMAP_THRESHOLD"]
 
 #: the start method of wtcontrol's local worker processes
 START_METHOD = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
 
-_STATE = {"worker": False, "limited_calls": 0}
+_STATE = {"worker": False, "limited_calls": 0, "malloc_checked": False}
+
+#: glibc's trim threshold for a case process [bytes] (freed memory at the top of the heap
+#: kept for the next case up to this size): 64 MiB, chosen as twice
+#: :data:`MALLOC_MMAP_THRESHOLD`, the ratio glibc's own dynamic rule keeps (mallopt(3))
+MALLOC_TRIM_THRESHOLD = 64 << 20
+#: glibc's mmap threshold for a case process [bytes] (larger blocks are mapped from the
+#: kernel one by one): 32 MiB, chosen as glibc's own upper limit of its dynamic threshold on
+#: 64-bit systems (DEFAULT_MMAP_THRESHOLD_MAX, mallopt(3)); a 600-s case's largest arrays
+#: are ~1-2 MB
+MALLOC_MMAP_THRESHOLD = 32 << 20
+
+
+def keep_freed_memory() -> bool:
+    """Undo a small malloc trim threshold set by this process's environment.
+
+    A ``MALLOC_TRIM_THRESHOLD_`` below :data:`MALLOC_TRIM_THRESHOLD` in the environment
+    (Dask's nanny sets 65536 for every worker) switches off glibc's adaptive thresholds:
+    every large array is then mapped and unmapped by the kernel.  This sets the trim and
+    mmap thresholds to :data:`MALLOC_TRIM_THRESHOLD` and :data:`MALLOC_MMAP_THRESHOLD`
+    (``mallopt``).  Nothing happens without such a variable, or outside glibc.
+
+    Returns
+    -------
+    bool
+        True if the thresholds were set.
+    """
+    import platform
+
+    raw = os.environ.get("MALLOC_TRIM_THRESHOLD_", "").strip()
+    try:
+        if not raw or int(raw) >= MALLOC_TRIM_THRESHOLD:
+            return False
+    except ValueError:
+        return False
+    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
+        return False
+    import ctypes
+
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's <malloc.h>
+    ok = mallopt(m_trim_threshold, MALLOC_TRIM_THRESHOLD) == 1
+    return bool(mallopt(m_mmap_threshold, MALLOC_MMAP_THRESHOLD) == 1 and ok)
 
 
 def limit_threads(n: int = 1) -> None:
@@ -69,13 +122,17 @@ def in_worker() -> bool:
     """Whether this is a worker process of :func:`process_pool`.
 
     The first three calls in a worker also limit the libraries loaded since it started (the
-    case code loads them) to one thread.
+    case code loads them) to one thread.  The first call in any process (a Dask worker
+    too) raises malloc thresholds its environment set low (:func:`keep_freed_memory`).
 
     Returns
     -------
     bool
         True in a worker process.
     """
+    if not _STATE["malloc_checked"]:
+        _STATE["malloc_checked"] = True
+        keep_freed_memory()
     if _STATE["worker"] and _STATE["limited_calls"] < 3:
         _STATE["limited_calls"] += 1
         limit_threads(1)
