@@ -14,9 +14,13 @@ from contextlib import contextmanager
 
 
 @contextmanager
-def tcp_cluster(n_workers: int, timeout: float = 120.0):
+def tcp_cluster(n_workers: int, timeout: float = 120.0, processes: dict | None = None):
     """``with tcp_cluster(2) as address:`` -- a scheduler on 127.0.0.1 and ``n_workers``
-    single-threaded worker processes; stopped on leaving the block."""
+    single-threaded worker processes, each under its nanny (as ``dask worker`` and
+    dask-jobqueue start them); stopped on leaving the block.
+
+    ``processes``, if given, is filled with the cluster's processes as ``psutil.Process``
+    lists by role -- ``"scheduler"``, ``"nanny"``, ``"worker"`` -- for their CPU times."""
     from distributed import Client
 
     tmp = tempfile.mkdtemp(prefix="wtcontrol_cluster_")
@@ -40,6 +44,12 @@ def tcp_cluster(n_workers: int, timeout: float = 120.0):
                  "1", "--nworkers", "1", "--no-dashboard", "--memory-limit", "0"], **quiet))
         with Client(address, timeout=timeout) as client:
             client.wait_for_workers(n_workers, timeout=timeout)
+        if processes is not None:
+            import psutil
+
+            nannies = [psutil.Process(p.pid) for p in procs[1:]]
+            processes.update(scheduler=[psutil.Process(procs[0].pid)], nanny=nannies,
+                             worker=[c for n in nannies for c in n.children(recursive=True)])
         yield address
     finally:
         for p in reversed(procs):

@@ -40,9 +40,16 @@ Rows:
    Goal: >= 20 000x real time (5 900x before).
 9. ``dask``: ``--dask-cases`` island cases (``bench_sweep.py``'s) on a Dask cluster whose
    scheduler and workers are processes of their own over TCP (``benchmarks/_cluster.py``:
-   the ``dask scheduler`` and ``dask worker`` commands), with 1 and then 2 single-threaded
-   workers, each cluster warmed by a first small sweep (the workers' imports and kernel
-   loads not timed); the ratio of the two wall times.  Goal: >= 1.8x.
+   the ``dask scheduler`` and ``dask worker`` commands, each worker under its nanny), with
+   1 and then 2 single-threaded workers (``--dask-repeat`` pairs, alternated; the median
+   of each), the ratio of the two wall times.  Timed: :func:`run_sweep` from its call to
+   its table (sending the batches, the cases, the result files, the table) on a cluster
+   started and warmed before -- every worker has run one case of each system of the sweep
+   (its imports and kernel loads not timed); the kernels are on disk from earlier runs.
+   Also printed: the CPU milliseconds per case of the workers, the scheduler, the client
+   (this process) and the nannies, summed over the processes of each kind (psutil): on 2
+   cores every CPU second of the scheduler and the client is taken from the workers.
+   Goal: >= 1.8x.
 
 Every command runs on this machine as it is: on a shared machine the wall times carry the
 other load (printed at the start and the end); the ratios of rows 2, 7 and 9 compare runs of
@@ -50,6 +57,7 @@ the same sitting.
 
     python benchmarks/bench_goals.py [--skip-reproduce] [--skip-stability] [--sweep-cases N]
                                      [--map-points 2] [--map-seeds 1] [--dask-cases 400]
+                                     [--dask-repeat 1]
                                      [--only island map_case dask ...] [--json out.json]
 """
 
@@ -244,40 +252,72 @@ def row_map(points: int, seeds: int, passes: int) -> list[dict]:
     ]
 
 
-def row_dask(n_cases: int) -> dict:
-    """Row 9: the same island cases on a Dask cluster over TCP with 1, then 2 workers."""
+def _cpu_s(procs) -> float:
+    """The CPU seconds (user + system) of some ``psutil.Process`` es."""
+    return sum(sum(p.cpu_times()[:2]) for p in procs)
+
+
+def _warm_dask(client, spec) -> None:
+    """One case of each system of ``spec`` on every worker of ``client``'s cluster (each
+    pinned to its worker), so that the timed sweep finds every worker with its imports
+    done and every system's kernels loaded."""
+    import wtcontrol.runs.sweep as sweep
+
+    first = {}
+    for c in spec.cases:
+        first.setdefault(sweep._system_key(c), c)
+    batch = [c.to_dict() for c in first.values()]
+    futs = [client.submit(sweep.run_cases, batch, workers=[w], pure=False)
+            for w in client.scheduler_info()["workers"]]
+    for recs in client.gather(futs):
+        assert all(r["status"] == "ok" for r in recs), recs
+
+
+def row_dask(n_cases: int, repeat: int = 1) -> dict:
+    """Row 9: the same island cases on a Dask cluster over TCP with 1, then 2 workers
+    (``repeat`` pairs, alternated; the median of each)."""
     import bench_sweep
+    import psutil
     from _cluster import tcp_cluster
+    from distributed import Client
 
     import wtcontrol.runs.sweep as sweep
 
     spec = bench_sweep.spec_for(n_cases)
-    warm = spec.subset([c.id for c in spec.cases[:8]])
-    from distributed import Client
-
-    wall, cpu = {}, {}
-    for n in (1, 2):
-        with tcp_cluster(n) as address, Client(address) as client, \
+    runs: dict[int, list[dict]] = {1: [], 2: []}
+    for n in [1, 2] * max(1, repeat):
+        procs: dict = {}
+        with tcp_cluster(n, processes=procs) as address, Client(address) as client, \
                 tempfile.TemporaryDirectory(prefix="wtcontrol_goals_dask_") as tmp:
-            sweep.run_sweep(warm, os.path.join(tmp, "warm"), scheduler=client,
-                            progress=False)
-            c0 = client.run(time.process_time)
+            _warm_dask(client, spec)
+            procs["client"] = [psutil.Process()]  # this process: the client
+            c0 = {k: _cpu_s(v) for k, v in procs.items()}
             t0 = time.perf_counter()
             frame = sweep.run_sweep(spec, os.path.join(tmp, "run"), scheduler=client,
                                     progress=False)
-            wall[n] = time.perf_counter() - t0
-            c1 = client.run(time.process_time)
-            cpu[n] = sum(c1[w] - c0[w] for w in c1)  # the workers' CPU seconds
+            wall = time.perf_counter() - t0
+            cpu = {k: _cpu_s(v) - c0[k] for k, v in procs.items()}
             assert frame.attrs["ran"] == len(spec) and not frame.attrs["errors"]
+        runs[n].append({"wall_s": wall, "cpu_s": cpu})
+    med = {n: sorted(r, key=lambda x: x["wall_s"])[len(r) // 2] for n, r in runs.items()}
+    wall = {n: m["wall_s"] for n, m in med.items()}
     ratio = wall[1] / wall[2]
     # how much of a core each worker had: on a loaded machine, not 1
-    busy = {n: cpu[n] / (n * wall[n]) for n in wall}
+    busy = {n: med[n]["cpu_s"]["worker"] / (n * wall[n]) for n in wall}
+
+    def per_case(n):
+        c = med[n]["cpu_s"]
+        return ", ".join(f"{k} {c[k] / len(spec) * 1e3:.2f}" for k in
+                         ("worker", "scheduler", "client", "nanny"))
+
     return {"row": "dask", "now": f"{ratio:.2f}x: 2 workers {wall[2]:.1f} s for {len(spec)} "
                                   f"cases (TCP, processes of their own; each worker "
-                                  f"{busy[2]:.0%} of a core)",
-            "baseline": f"1 worker {wall[1]:.1f} s ({busy[1]:.0%} of a core), this run",
+                                  f"{busy[2]:.0%} of a core; CPU ms a case: {per_case(2)})",
+            "baseline": f"1 worker {wall[1]:.1f} s ({busy[1]:.0%} of a core; CPU ms a case: "
+                        f"{per_case(1)}), this run",
             "met": bool(ratio >= GOALS["dask"]["limit"]), "wall_s": wall, "ratio": ratio,
-            "worker_cpu_s": cpu, "busy": busy}
+            "cpu_s": {n: med[n]["cpu_s"] for n in med}, "busy": busy,
+            "pairs": [[a["wall_s"], b["wall_s"]] for a, b in zip(runs[1], runs[2], strict=True)]}
 
 
 def row_sweep(n_cases: int) -> dict:
@@ -342,7 +382,8 @@ def row_farm20(repeat: int) -> dict:
 def main(repeat: int = 5, ic_solvers=("BDF",), skip_reproduce: bool = False,
          skip_stability: bool = False, sweep_cases: int = 1000, only=None,
          json_path: str | None = None, map_points: int = 2, map_seeds: int = 1,
-         map_passes: int = 3, dask_cases: int = 400) -> list[dict]:
+         map_passes: int = 3, dask_cases: int = 400,
+         dask_repeat: int = 1) -> list[dict]:
     want = set(only or GOALS)
     rows = []
     load0 = os.getloadavg()
@@ -359,7 +400,7 @@ def main(repeat: int = 5, ic_solvers=("BDF",), skip_reproduce: bool = False,
     if "farm20" in want:
         rows.append(row_farm20(repeat))
     if "dask" in want:
-        rows.append(row_dask(dask_cases))
+        rows.append(row_dask(dask_cases, dask_repeat))
     load1 = os.getloadavg()
     print(f"performance goals (this machine, {os.cpu_count()} cores, load average "
           f"{load0[0]:.1f} / {load0[1]:.1f} (1 / 5 min) at the start, {load1[0]:.1f} / "
@@ -390,8 +431,11 @@ if __name__ == "__main__":
     ap.add_argument("--map-seeds", type=int, default=1)
     ap.add_argument("--map-passes", type=int, default=3)
     ap.add_argument("--dask-cases", type=int, default=400)
+    ap.add_argument("--dask-repeat", type=int, default=1,
+                    help="pairs of Dask runs (1 then 2 workers, alternated; medians)")
     ap.add_argument("--only", nargs="+", choices=list(GOALS), default=None)
     ap.add_argument("--json", default=None, help="write the rows to this JSON file")
     a = ap.parse_args()
     main(a.repeat, tuple(a.ic_solvers), a.skip_reproduce, a.skip_stability, a.sweep_cases,
-         a.only, a.json, a.map_points, a.map_seeds, a.map_passes, a.dask_cases)
+         a.only, a.json, a.map_points, a.map_seeds, a.map_passes, a.dask_cases,
+         a.dask_repeat)
