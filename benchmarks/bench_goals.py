@@ -45,7 +45,8 @@ Rows:
    of each), the ratio of the two wall times.  Timed: :func:`run_sweep` from its call to
    its table (sending the batches, the cases, the result files, the table) on a cluster
    started and warmed before -- every worker has run one case of each system of the sweep
-   (its imports and kernel loads not timed); the kernels are on disk from earlier runs.
+   (its imports and kernel loads not timed), and the client has imported its table
+   libraries; the kernels are on disk from earlier runs.
    Also printed: the CPU milliseconds per case of the workers, the scheduler, the client
    (this process) and the nannies, summed over the processes of each kind (psutil): on 2
    cores every CPU second of the scheduler and the client is taken from the workers.
@@ -260,8 +261,11 @@ def _cpu_s(procs) -> float:
 def _warm_dask(client, spec) -> None:
     """One case of each system of ``spec`` on every worker of ``client``'s cluster (each
     pinned to its worker), so that the timed sweep finds every worker with its imports
-    done and every system's kernels loaded."""
+    done and every system's kernels loaded; and the client's table libraries imported
+    (pandas, pyarrow: ~0.5 s of CPU, once per client process)."""
     import wtcontrol.runs.sweep as sweep
+
+    sweep._import_table_libraries()
 
     first = {}
     for c in spec.cases:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 
 import numpy as np
@@ -425,12 +426,27 @@ def test_batches_keep_one_wind_together():
     assert len(batches) == 14
     flat = [j for b in batches for j in b]
     assert [_system_key(j) for j in flat[:3]] == sorted(_system_key(j) for j in flat[:3])
-    # default size: at least eight batches per worker, at most BATCH_MAX cases
-    assert max(len(b) for b in _batches(jobs, slots=2)) == 2  # ceil(21 / 16)
-    from wtcontrol.runs.sweep import BATCH_MAX
+    # default sizes: guided -- at most BATCH_MAX, at most 1/BATCH_SHARE of a worker's
+    # share of the cases left, whole winds while they fit
+    from wtcontrol.runs.sweep import BATCH_MAX, BATCH_SHARE
 
-    many = jobs * 100  # (ids repeat; only the sizes matter here)
-    assert max(len(b) for b in _batches(many, slots=2)) == BATCH_MAX
+    many = [c.to_dict() for c in sweep_from_mapping(
+        {"base": {"duration": 10.0}, "factors": {"seed": {"stop": 700},
+                                                 "regulator": ["mppt", "f-reg", "p-reg"]}}
+    ).cases]  # 2100 cases, 700 winds of 3
+    sizes, where = [], {}
+    left = len(many)
+    for n, b in enumerate(_batches(many, slots=2)):
+        assert len(b) <= min(BATCH_MAX, math.ceil(left / (BATCH_SHARE * 2)))
+        for j in b:
+            where.setdefault(_group_key(j), set()).add(n)
+        sizes.append(len(b))
+        left -= len(b)
+    assert left == 0 and sizes[0] == 30 and sizes[-1] == 1  # 10 whole winds; one case
+    # a wind is split only where the batches are smaller than it (at the end)
+    assert sum(len(v) > 1 for v in where.values()) <= sum(s < 3 for s in sizes)
+    assert len(sizes) < len(many) / 20  # ~100 round trips, not 2100
+    assert max(sizes[-len(sizes) // 4:]) < BATCH_MAX // 2  # small at the end
 
 
 def test_a_worker_reuses_its_systems_and_winds_with_the_same_results(monkeypatch):

@@ -68,9 +68,9 @@ on the next resume.
 Where it runs: locally in worker processes (all cores by default; numba's on-disk cache
 makes a worker's start cheap), or given a Dask scheduler address (``tcp://host:8786``) or a
 ``distributed.Client`` on that cluster (``submit`` / ``as_completed``).  Workers are handed
-batches of cases (:func:`run_cases`, at most :data:`BATCH_MAX`, the cases of one wind
-together so that a worker makes it once; a worker builds each system once), not single
-cases; the client writes every
+batches of cases (:func:`run_cases`, at most :data:`BATCH_MAX`, shrinking towards the end
+so that the workers finish together; the cases of one wind together so that a worker makes
+it once; a worker builds each system once), not single cases; the client writes every
 result file as its batch comes back, so the workers need no access to the output folder,
 and a killed sweep loses at most the batches in flight.
 """
@@ -124,12 +124,18 @@ _DEFAULTS: dict[str, Any] = {"system": "island", "regulator": "mppt", "case": "2
 #: "stall", "solver failed" -- is a finished result)
 ERROR = "error"
 #: the largest batch of cases handed to one worker at a time.  A 600-s island case takes
-#: ~45 ms: a batch of 8 is ~0.4 s of work -- the most a killed sweep loses per worker, and
-#: the most one worker can still be busy with after the other has finished (batches of 25
-#: left 1-2 s of such a tail and made 200 cases on 2 workers slower than one case at a
-#: time); a worker keeps its systems and latest winds between batches, so small batches
-#: cost little
-BATCH_MAX = 8
+#: ~6-8 ms of a worker's CPU with its share of its wind: 32 are ~0.25 s of work, the most
+#: a killed sweep loses per batch in flight.  Each batch costs the cluster a round trip
+#: (on Dask ~4 ms of the scheduler's CPU and ~4 ms of the client's, taken from the workers
+#: on a small machine), so the first batches are this large; the last ones are small
+#: (:data:`BATCH_SHARE`)
+BATCH_MAX = 32
+#: guided batch sizes: a batch holds at most 1/BATCH_SHARE of one worker's share of the
+#: cases still to hand out (guided self-scheduling, Polychronopoulos & Kuck, IEEE Trans.
+#: Computers 36(12), 1987), so the batches shrink towards the end and the workers finish
+#: within about one small batch of each other; 4 chosen: fewer than ~10 batches per worker
+#: for a 400-case sweep on 2 workers, the last ones single cases
+BATCH_SHARE = 4
 
 
 # ------------------------------------------------------------------------------------------
@@ -735,23 +741,48 @@ def _group_key(job: Case | Mapping[str, Any]) -> str:
 
 
 def _batches(jobs: list, slots: int, size: int | None = None) -> list[list]:
-    """The jobs in batches for ``slots`` parallel workers: cases of one wind together (a
-    batch makes its wind once, :func:`_case_wind`), by system within it, at most ``size``
-    cases a batch (default: at least eight batches per worker, and at most
-    :data:`BATCH_MAX` cases), so that the workers stay busy to the end and a killed sweep
-    loses at most the batches in flight."""
-    if size is None:
-        size = max(1, min(BATCH_MAX, math.ceil(len(jobs) / (8 * max(1, slots)))))
+    """The jobs in batches for ``slots`` parallel workers.
+
+    The cases of one wind together (a batch makes its wind once, :func:`_case_wind`), by
+    system within it; a batch holds whole winds while they fit, and splits a wind only
+    when that wind alone is larger than the batch.  Sizes: ``size`` each if given, else
+    guided -- at most :data:`BATCH_MAX`, and at most 1/:data:`BATCH_SHARE` of a worker's
+    share of the cases not yet in a batch -- so that the first batches are large (few
+    round trips) and the last ones small (the workers finish together)."""
+    slots = max(1, slots)
     group: dict[str, int] = {}  # the winds in the order of their first case
     keys = [(group.setdefault(_group_key(j), len(group)), _system_key(j)) for j in jobs]
     order = sorted(range(len(jobs)), key=lambda i: (keys[i], i))
-    out: list[list] = []
-    last = None
+    winds: list[list] = []
     for i in order:
-        if not out or len(out[-1]) >= size or keys[i][0] != last:
-            out.append([])
-        out[-1].append(jobs[i])
-        last = keys[i][0]
+        if not winds or keys[i][0] != keys[winds[-1][-1]][0]:
+            winds.append([])
+        winds[-1].append(i)
+    out: list[list] = []
+    left = len(jobs)
+
+    def cap() -> int:
+        if size is not None:
+            return max(1, size)
+        return max(1, min(BATCH_MAX, math.ceil(left / (BATCH_SHARE * slots))))
+
+    batch: list = []
+    limit = cap()
+    for w in winds:
+        if batch and len(batch) + len(w) > limit:  # this wind does not fit: next batch
+            out.append(batch)
+            left -= len(batch)
+            batch, limit = [], cap()
+        while len(w) > limit - len(batch):  # a wind larger than a batch: split
+            take = limit - len(batch)
+            batch += [jobs[i] for i in w[:take]]
+            w = w[take:]
+            out.append(batch)
+            left -= len(batch)
+            batch, limit = [], cap()
+        batch += [jobs[i] for i in w]
+    if batch:
+        out.append(batch)
     return out
 
 
