@@ -28,6 +28,7 @@ def tcp_cluster(n_workers: int, timeout: float = 120.0, processes: dict | None =
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
                                "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--dashboard-address", ":0",
                                "--scheduler-file", sfile], **quiet)]
     try:
         t0 = time.monotonic()

@@ -58,7 +58,8 @@ def main(n_cases: int = 100, workers: int | None = None, scheduler: str | None =
             from distributed import LocalCluster
 
             cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
+                                   processes=True, dashboard_address=None,
+                                   scheduler_kwargs={"dashboard_address": ":0"})
             scheduler = cluster.scheduler_address
         c0 = _cpu_s()
         t0 = time.perf_counter()

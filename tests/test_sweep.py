@@ -294,8 +294,11 @@ def test_rejected_wind_is_a_finished_case(tmp_path):
 def test_dask_local_cluster_runs_the_same_cases(local_run, tmp_path):
     distributed = pytest.importorskip("distributed")
     spec_file, _, frame = local_run
+    # no dashboard; the scheduler's HTTP server (always started) on a free port, not on
+    # 8787, which another cluster on this host may hold
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=None,
+                                  scheduler_kwargs={"dashboard_address": ":0"}) as cluster:
         out = tmp_path / "dask"
         dframe = run_sweep(spec_file, out, scheduler=cluster.scheduler_address,
                            progress=False)
@@ -494,6 +497,7 @@ def _tcp_cluster(tmp_path, n_workers: int):
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
                                "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--dashboard-address", ":0",
                                "--scheduler-file", str(sfile)], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     t0 = _time.monotonic()
