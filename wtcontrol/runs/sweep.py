@@ -1125,12 +1125,13 @@ def _message(rec: Mapping[str, Any]) -> str:
     return f"{status}: {msg}" if msg else status
 
 
-def _row(case: Case, rec: Mapping[str, Any] | None) -> dict[str, Any]:
+def _row(case: Case, rec: Mapping[str, Any] | None,
+         column: Callable[[str], str] = factor_column) -> dict[str, Any]:
     row: dict[str, Any] = {"case_id": case.id}
     for k, v in case.factors.items():
         if k == "wind" and isinstance(v, dict):
             continue
-        row[factor_column(k)] = v if not isinstance(v, (list, dict)) else json.dumps(v)
+        row[column(k)] = v if not isinstance(v, (list, dict)) else json.dumps(v)
     if rec is None:
         row["status"] = "pending"
         row["message"] = "pending: not run yet"
@@ -1182,16 +1183,25 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
     found = _read_records(out)
     recs: dict[str, Any] = {c.id: found.get(c.id) for c in spec.cases}
     del found
-    rows = [_row(c, recs[c.id]) for c in spec.cases]
+    columns: dict[str, str] = {}  # factor_column of each factor name, once per table
+
+    def column(k: str) -> str:
+        col = columns.get(k)
+        if col is None:
+            col = columns[k] = factor_column(k)
+        return col
+
+    rows = [_row(c, recs[c.id], column) for c in spec.cases]
     # the energy yield against the reference case of the same wind (when in the sweep)
     for c, row in zip(spec.cases, rows, strict=True):
-        ref = recs.get(_reference_id(c))
+        ref_id = _reference_id(c)
+        ref = recs.get(ref_id)
         e = row.get("energy_MWh", math.nan)
         ok = ref is not None and ref.get("status") == "ok" and row["status"] == "ok"
         e_ref = (ref.get("metrics") or {}).get("energy_MWh") if ok else None
         if e_ref:
             row["energy_yield"] = e / e_ref
-            row["energy_reference"] = _reference_id(c)
+            row["energy_reference"] = ref_id
         else:
             row["energy_yield"] = math.nan
             row["energy_reference"] = ""
@@ -1202,7 +1212,7 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
     write_frame_atomic(out / "results.csv", frame)
     names = dict.fromkeys(k for c in spec.cases for k in c.factors if k != "wind"
                           or not isinstance(c.factors[k], dict))
-    frame.attrs["factor_columns"] = {k: factor_column(k) for k in names}
+    frame.attrs["factor_columns"] = {k: column(k) for k in names}
     return frame
 
 
