@@ -445,10 +445,10 @@ def test_batches_keep_one_wind_together():
             where.setdefault(_group_key(j), set()).add(n)
         sizes.append(len(b))
         left -= len(b)
-    assert left == 0 and sizes[0] == 30 and sizes[-1] == 1  # 10 whole winds; one case
+    assert left == 0 and sizes[0] == 63 and sizes[-1] == 1  # 21 whole winds; one case
     # a wind is split only where the batches are smaller than it (at the end)
     assert sum(len(v) > 1 for v in where.values()) <= sum(s < 3 for s in sizes)
-    assert len(sizes) < len(many) / 20  # ~100 round trips, not 2100
+    assert len(sizes) < len(many) / 40  # ~50 round trips, not 2100
     assert max(sizes[-len(sizes) // 4:]) < BATCH_MAX // 2  # small at the end
 
 

@@ -124,18 +124,19 @@ _DEFAULTS: dict[str, Any] = {"system": "island", "regulator": "mppt", "case": "2
 #: "stall", "solver failed" -- is a finished result)
 ERROR = "error"
 #: the largest batch of cases handed to one worker at a time.  A 600-s island case takes
-#: ~6-8 ms of a worker's CPU with its share of its wind: 32 are ~0.25 s of work, the most
-#: a killed sweep loses per batch in flight.  Each batch costs the cluster a round trip
-#: (on Dask ~4 ms of the scheduler's CPU and ~4 ms of the client's, taken from the workers
-#: on a small machine), so the first batches are this large; the last ones are small
-#: (:data:`BATCH_SHARE`)
-BATCH_MAX = 32
+#: ~6-8 ms of a worker's CPU with its share of its wind: 64 are ~0.5 s of work, the most
+#: a killed sweep loses per batch in flight, and hold a robustness-map wind's ~50 cases
+#: (made once).  Each batch costs the cluster a round trip (on Dask ~2-3 ms of the
+#: scheduler's CPU and ~3 ms of the client's, taken from the workers on a small machine),
+#: so the first batches are this large; the last ones are small (:data:`BATCH_SHARE`)
+BATCH_MAX = 64
 #: guided batch sizes: a batch holds at most 1/BATCH_SHARE of one worker's share of the
 #: cases still to hand out (guided self-scheduling, Polychronopoulos & Kuck, IEEE Trans.
 #: Computers 36(12), 1987), so the batches shrink towards the end and the workers finish
-#: within about one small batch of each other; 4 chosen: fewer than ~10 batches per worker
-#: for a 400-case sweep on 2 workers, the last ones single cases
-BATCH_SHARE = 4
+#: within about one small batch of each other; 2 chosen: 400 cases on 2 Dask workers in
+#: 23 batches (41 with 4, 100 with the earlier fixed 4-8), the last ones single cases,
+#: measured as the scheduler's and the client's CPU per case (benchmarks/README.md)
+BATCH_SHARE = 2
 
 
 # ------------------------------------------------------------------------------------------
