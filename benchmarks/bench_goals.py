@@ -177,8 +177,8 @@ def rows_reproduce() -> list[dict]:
 
 
 def _map_batches(points: int, seeds: int) -> list[list[dict]]:
-    """The cases of a small robustness map in the batches a worker gets (at most
-    ``BATCH_MAX`` cases of one wind each, as in the full map)."""
+    """The cases of a small robustness map in the batches a worker gets (``BATCH_MAX``
+    cases, whole winds while they fit, as most batches of the full map)."""
     import wtcontrol.analysis.uncertainty as rb
     from wtcontrol.runs import sweep
     from wtcontrol.studies import robustness as rob
