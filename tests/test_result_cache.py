@@ -139,3 +139,76 @@ def test_results_kept_where_the_setting_says(own_cache, tmp_path, monkeypatch) -
         mp.setenv("WTCONTROL_RESULT_DIR", str(tmp_path / "file"))
         with pytest.raises(SettingsError, match="WTCONTROL_RESULT_DIR"):
             results.folder()
+
+
+def _line_figure(y):
+    """A small figure of ``y`` (module level: its name is part of the cache key)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(2, 1.5))
+    ax.plot(y)
+    return fig
+
+
+def _written_figure(y, path):
+    from wtcontrol.plotting import save_figure
+
+    return save_figure(_line_figure(y), path).name
+
+
+def test_a_figure_of_the_same_data_is_copied_not_drawn(own_cache, tmp_path,
+                                                        monkeypatch) -> None:
+    """The same data give the kept image, byte for byte, in another folder; other data,
+    or the cache off, draw again."""
+    from wtcontrol import plotting
+
+    calls = []
+    drawn = plotting.save_figure
+
+    def counting(fig, path, dpi=110):
+        calls.append(path)
+        return drawn(fig, path, dpi=dpi)
+
+    monkeypatch.setattr(plotting, "save_figure", counting)
+    y = np.arange(5.0)
+    first = plotting.save_cached(tmp_path / "a" / "f.png", _line_figure, y)
+    again = plotting.save_cached(tmp_path / "b" / "f.png", _line_figure, y.copy())
+    assert len(calls) == 1 and again.read_bytes() == first.read_bytes()
+    plotting.save_cached(tmp_path / "c" / "f.png", _line_figure, y + 1)
+    assert len(calls) == 2
+    with results.disabled():
+        plotting.save_cached(tmp_path / "d" / "f.png", _line_figure, y)
+    assert len(calls) == 3
+    # a function that writes its own file: the same, and its value kept with the file
+    assert plotting.figure_file(_written_figure, y, tmp_path / "e" / "g.png") == "g.png"
+    assert plotting.figure_file(_written_figure, y, tmp_path / "f" / "g.png") == "g.png"
+    assert (tmp_path / "f" / "g.png").read_bytes() == (tmp_path / "e" / "g.png").read_bytes()
+    assert len(calls) == 4
+    assert results.counts()["figures"]["cached"] >= 2
+
+
+def test_a_study_folder_comes_back_whole(own_cache, tmp_path) -> None:
+    """cached_folder: the result and every file the study wrote (not older files), in a
+    new folder, without running it."""
+    ran = []
+
+    def study(root):
+        ran.append(root)
+        (root / "sub").mkdir(parents=True, exist_ok=True)
+        (root / "a.txt").write_text("a")
+        (root / "sub" / "b.bin").write_bytes(b"\0\1")
+        return {"n": 2}
+
+    (tmp_path / "one").mkdir()
+    (tmp_path / "one" / "old.txt").write_text("from an earlier run")
+    k = results.key("study", 1)
+    assert results.cached_folder("study", k, tmp_path / "one",
+                                 lambda: study(tmp_path / "one")) == {"n": 2}
+    got = results.cached_folder("study", k, tmp_path / "two", lambda: study(tmp_path / "two"))
+    assert got == {"n": 2} and len(ran) == 1
+    assert sorted(str(p.relative_to(tmp_path / "two")) for p in (tmp_path / "two").rglob("*")
+                  if p.is_file()) == ["a.txt", "sub/b.bin"]
+    assert (tmp_path / "two" / "sub" / "b.bin").read_bytes() == b"\0\1"
+    with results.disabled():
+        results.cached_folder("study", k, tmp_path / "three", lambda: study(tmp_path / "three"))
+    assert len(ran) == 2

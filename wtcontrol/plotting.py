@@ -18,7 +18,15 @@ __all__ = [
     "demo_figure",
     "traces_figure",
     "save_figure",
+    "save_cached",
+    "cached_figure",
+    "cached_drawing",
+    "figure_file",
+    "FIGURE_KIND",
 ]
+
+#: the kind of result (:mod:`wtcontrol.runtime.results`) that keeps drawn figures' images
+FIGURE_KIND = "figures"
 
 
 def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
@@ -49,6 +57,222 @@ def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
     plt.close(fig)
     os.replace(tmp, path)
     return path
+
+
+def cached_figure(path: str | Path, draw, *args, dpi: int = 110, **kwargs):
+    """Draw ``draw(*args, **kwargs)`` into ``path``, or copy the same image from the cache.
+
+    A figure is a function of its data and the code that draws it: the image is kept in the
+    user cache of finished results (:mod:`wtcontrol.runtime.results`, kind
+    :data:`FIGURE_KIND`, under the source fingerprint's folder) keyed by the drawing
+    function's name, the pickled ``args`` and ``kwargs``, ``dpi`` and the file type, and a
+    later call with equal data writes the kept bytes (atomically) instead of drawing again.
+    Inputs that cannot be pickled, or the cache off (``wtcontrol reproduce --fresh``), draw.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The image file (:func:`save_figure`).
+    draw : callable
+        A module-level function returning a Figure, or a tuple ``(Figure, extra)`` whose
+        ``extra`` (picklable) is kept with the image.
+    *args, **kwargs
+        Its arguments: everything the figure depends on besides the wtcontrol source.
+    dpi : int
+        The resolution [dots per inch].
+
+    Returns
+    -------
+    tuple of (pathlib.Path, Any)
+        The file written, and ``extra`` (None when ``draw`` returns a bare Figure).
+    """
+    import pickle
+
+    from .runtime import results
+    from .runtime.files import atomic_path
+
+    path = Path(path)
+    k = None
+    if results.enabled():
+        try:
+            k = results.key(FIGURE_KIND, draw.__module__, draw.__qualname__, path.suffix, dpi,
+                            args, kwargs)
+        except (pickle.PicklingError, TypeError, AttributeError):
+            k = None
+    if k is not None:
+        got = results.load(FIGURE_KIND, k)
+        if got is not results.MISSING:
+            image, extra = got
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with atomic_path(path) as tmp:
+                Path(tmp).write_bytes(image)
+            return path, extra
+    made = draw(*args, **kwargs)
+    fig, extra = made if isinstance(made, tuple) else (made, None)
+    save_figure(fig, path, dpi=dpi)
+    if k is not None:
+        results.store(FIGURE_KIND, k, (path.read_bytes(), extra))
+    return path, extra
+
+
+def save_cached(path: str | Path, draw, *args, dpi: int = 110, **kwargs) -> Path:
+    """:func:`cached_figure` for a ``draw`` that returns a bare Figure: the file written.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The image file.
+    draw : callable
+        A module-level function returning a Figure.
+    *args, **kwargs
+        Its arguments (the figure's data).
+    dpi : int
+        The resolution [dots per inch].
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    return cached_figure(path, draw, *args, dpi=dpi, **kwargs)[0]
+
+
+def cached_drawing(folder: str | Path, draw, *args, executor=None, **kwargs):
+    """Run ``draw(*args, folder, **kwargs)``, which writes figures into ``folder``, or copy
+    the same files from the cache.
+
+    For a function that draws several figures from one set of data: its return value and
+    the files it wrote directly in ``folder`` are kept in the user cache
+    (:func:`wtcontrol.runtime.results.cached_folder`, kind :data:`FIGURE_KIND`) keyed by
+    its name and the pickled ``args`` and ``kwargs`` (not the folder: the same figures in
+    another results folder are the same files).
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The folder the figures go into (passed to ``draw`` after ``args``).
+    draw : callable
+        A module-level function.
+    *args, **kwargs
+        Its data.
+    executor : concurrent.futures.Executor, optional
+        Passed to ``draw`` as ``pool=`` (not part of the key).
+
+    Returns
+    -------
+    Any
+        What ``draw`` returned, computed or kept.
+    """
+    import pickle
+
+    from .runtime import results
+
+    folder = Path(folder)
+    extra = {} if executor is None else {"pool": executor}
+
+    def run():
+        return draw(*args, folder, **kwargs, **extra)
+
+    if not results.enabled():
+        return run()
+    try:
+        k = results.key(FIGURE_KIND, draw.__module__, draw.__qualname__, args, kwargs)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return run()
+    return results.cached_folder(FIGURE_KIND, k, folder, run, recursive=False)
+
+
+def _file_key(fn, data: tuple, path: Path) -> str | None:
+    import pickle
+
+    from .runtime import results
+
+    if not results.enabled():
+        return None
+    try:
+        return results.key(FIGURE_KIND, "file", fn.__module__, fn.__qualname__, path.suffix,
+                           data)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return None
+
+
+def _file_hit(k: str | None, path: Path):
+    from .runtime import results
+    from .runtime.files import atomic_path
+
+    if k is None:
+        return results.MISSING
+    got = results.load(FIGURE_KIND, k)
+    if got is results.MISSING:
+        return got
+    image, value = got
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(image)
+    return value
+
+
+def _file_keep(k: str | None, path: Path, value) -> None:
+    from .runtime import results
+
+    if k is not None:
+        results.store(FIGURE_KIND, k, (path.read_bytes(), value))
+
+
+def _missing():
+    from .runtime import results
+
+    return results.MISSING
+
+
+def figure_file(fn, *args, pool=None):
+    """``fn(*data, path)`` (the last of ``args`` the file it writes), or the kept file.
+
+    The file and ``fn``'s return value are kept in the user cache (kind
+    :data:`FIGURE_KIND`) keyed by ``fn``'s name, the file type and the pickled ``data``
+    (not the path: the same figure in another results folder is the same file); a later
+    call with equal data writes the kept file (atomically) instead of drawing it.  Inputs
+    that cannot be pickled, or the cache off, draw.  A missing figure is drawn in ``pool``
+    when one is given, and kept when its task ends (the cache is read and written in this
+    process only: a worker does not know of ``wtcontrol reproduce --fresh``).
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function ``fn(*data, path)`` writing one figure file.
+    *args
+        Its arguments, the file's path last.
+    pool : concurrent.futures.Executor, optional
+        Where a missing figure is drawn.
+
+    Returns
+    -------
+    Any or concurrent.futures.Future
+        ``fn``'s value; with ``pool``, a future of it (done at once for a kept file).
+    """
+    from concurrent.futures import Future
+
+    *data, path = args
+    path = Path(path)
+    k = _file_key(fn, tuple(data), path)
+    got = _file_hit(k, path)
+    if got is not _missing():
+        if pool is None:
+            return got
+        fut: Future = Future()
+        fut.set_result(got)
+        return fut
+    if pool is None:
+        value = fn(*data, path)
+        _file_keep(k, path, value)
+        return value
+    fut = pool.submit(fn, *data, path)
+
+    def keep(f):
+        if not f.cancelled() and f.exception() is None:
+            _file_keep(k, path, f.result())
+
+    fut.add_done_callback(keep)
+    return fut
 
 
 def speed_curve_figure(p_g, omega_ref, title: str, knee: float | None = None):

@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["key", "load", "store", "enabled", "disabled", "counts", "tally", "cacheable_paths",
-           "folder", "MISSING", "KIND_DIR", "FORMAT"]
+           "folder", "cached_folder", "MISSING", "KIND_DIR", "FORMAT"]
 
 #: the cache kind (:func:`wtcontrol.runtime.cache.cache_dir`) that holds every entry
 KIND_DIR = "cases"
@@ -134,7 +134,7 @@ def _count(kind: str, what: str) -> None:
     c[what] += 1
 
 
-def load(kind: str, k: str) -> Any:
+def load(kind: str, k: str, count: bool = True) -> Any:
     """The result stored under ``k``, or :data:`MISSING`.
 
     Counts a hit as ``cached`` (:func:`counts`); a miss is counted when its result is
@@ -146,6 +146,9 @@ def load(kind: str, k: str) -> Any:
         The kind of result, a plain folder name (``"scenario"``).
     k : str
         Its key (:func:`key`).
+    count : bool
+        Count a hit (default); False for a caller that counts it later (:func:`tally`),
+        in the stage that uses it.
 
     Returns
     -------
@@ -161,7 +164,8 @@ def load(kind: str, k: str) -> Any:
     except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ImportError,
             ValueError, TypeError):
         return MISSING
-    _count(kind, "cached")
+    if count:
+        _count(kind, "cached")
     return got
 
 
@@ -220,6 +224,60 @@ def counts() -> dict[str, dict[str, int]]:
         ``{kind: {"cached": n, "computed": m}}`` (a copy).
     """
     return {k: dict(v) for k, v in _COUNTS.items()}
+
+
+def _stamps(root: Path, recursive: bool) -> dict[str, int]:
+    if not root.is_dir():
+        return {}
+    return {str(p.relative_to(root)): p.stat().st_mtime_ns
+            for p in (root.rglob("*") if recursive else root.glob("*"))
+            if p.is_file() and not p.name.startswith(".")}
+
+
+def cached_folder(kind: str, k: str, root: str | Path, compute, recursive: bool = True) -> Any:
+    """A study's result and the files it writes into its own folder, kept as one entry.
+
+    For a study whose output is its return value and the files it writes under ``root``
+    (a report section, its figures and tables): on a miss ``compute()`` runs and its result
+    is kept with the bytes of every file it wrote or rewrote under ``root``; on a hit those
+    files are written again (each atomically) and the kept result is returned, without
+    running it.  Counted as one result of ``kind``.
+
+    Parameters
+    ----------
+    kind : str
+        The kind of result, a plain folder name (``"stability"``).
+    k : str
+        Its key (:func:`key` of everything the study depends on besides the source).
+    root : str or pathlib.Path
+        The study's own output folder.
+    compute : callable
+        ``compute()`` runs the study (writing into ``root``) and returns its result.
+    recursive : bool
+        Whether the files kept are those in ``root``'s subfolders too (default), or only
+        those directly in ``root``.
+
+    Returns
+    -------
+    Any
+        The study's result, computed or kept.
+    """
+    from .files import atomic_path
+
+    root = Path(root)
+    got = load(kind, k)
+    if got is not MISSING:
+        result, files = got
+        for name, data in files.items():
+            with atomic_path(root / name) as tmp:
+                tmp.write_bytes(data)
+        return result
+    before = _stamps(root, recursive)
+    result = compute()
+    written = {name: (root / name).read_bytes() for name, t in _stamps(root, recursive).items()
+               if before.get(name) != t}
+    store(kind, k, (result, written))
+    return result
 
 
 def cacheable_paths(*values: Any) -> bool:

@@ -126,6 +126,54 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
             "metrics": M}
 
 
+class _Signal:
+    """One signal of a result for :func:`~wtcontrol.plotting.traces_figure` (``.t``, ``[name]``)."""
+
+    def __init__(self, t, name: str, y):
+        self.t, self.name, self.y = t, name, y
+
+    def __getitem__(self, name: str):
+        return self.y
+
+
+def _traces_figure(series: dict, signal: str, ylabel: str, title: str, scale: float):
+    """One signal of several runs; the frequency with the 49.9-50.1 Hz band dotted."""
+    from wtcontrol.plotting import traces_figure
+
+    f = traces_figure(series, signal, ylabel, title, scale=scale)
+    if signal == "f_Hz":
+        for y in (49.9, 50.1):
+            f.axes[0].axhline(y, color="0.6", ls=":", lw=0.8)
+    return f
+
+
+def _fig_4_6(panels: dict):
+    """Fig. 4.6: the set point and power of the unregulated turbine, per wind
+    (``panels``: wind to time, P_g and P_set [pu], wind speed and base [MVA])."""
+    import matplotlib.pyplot as plt
+
+    f, axes = plt.subplots(2, 1, figsize=(8, 6.6), sharex=True, layout="constrained")
+    handles = []
+    for ax, wind in zip(axes, ("normal", "extreme"), strict=True):
+        t, p_g, p_set, v, base = panels[wind]
+        h1, = ax.plot(t, p_g * base, color="C0", label="generated power P_g")
+        h2, = ax.plot(t, p_set * base, color="C1", ls="--", lw=1.6,
+                      label="power set point P_set")
+        ax.set_ylabel("power [MW]")
+        ax2 = ax.twinx()
+        h3, = ax2.plot(t, v, color="0.55", lw=0.8, ls=":",
+                       label="wind speed v (right axis)")
+        ax2.set_ylabel("wind speed v [m/s]")
+        ax.set_title(f"Variable power set point, {wind} wind (Fig. 4.6; P_set not used)",
+                     fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.set_xlim(float(t[0]), float(t[-1]))
+        handles = [h1, h2, h3]
+    axes[-1].set_xlabel("time [s]")
+    f.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
+    return f
+
+
 def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dict[str, str]]:
     """Figs. 4.6 and 6.3-6.15 as PNG files, grouped by study folder.
 
@@ -141,21 +189,18 @@ def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dic
     tuple of dict and dict
         The file names per study folder, and a caption per ``folder/file``.
     """
-    from wtcontrol.plotting import save_figure, traces_figure
+    from wtcontrol.plotting import save_cached
 
     R = {k: r["result"] for k, r in runs.items()}
     files: dict[str, list[str]] = {}
     captions: dict[str, str] = {}
 
     def fig(study, name, series, signal, ylabel, title, scale=1.0):
-        f = traces_figure(series, signal, ylabel, title, scale=scale)
-        note = ""
-        if signal == "f_Hz":
-            ax = f.axes[0]
-            for y in (49.9, 50.1):
-                ax.axhline(y, color="0.6", ls=":", lw=0.8)
-            note = "  Dotted: the 49.9–50.1 Hz band."
-        p = save_figure(f, out / study / name)
+        note = "  Dotted: the 49.9–50.1 Hz band." if signal == "f_Hz" else ""
+        # only the plotted signal goes to the figure (and to its cache key)
+        series = {lab: _Signal(r.t, signal, r[signal]) for lab, r in series.items()}
+        p = save_cached(out / study / name, _traces_figure, series, signal, ylabel, title,
+                        scale)
         files.setdefault(study, []).append(p.name)
         captions[f"{study}/{p.name}"] = title + "." + note
 
@@ -194,29 +239,11 @@ def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dic
             fig("sec6_6", "fig_6_14_pitch_0deg.png", s, "beta", "pitch [deg]",
                 "Pitch with/without regulated pitch, 0° (Fig. 6.14)")
     # Fig. 4.6: set point and power on the unregulated turbine
-    import matplotlib.pyplot as plt
-
-    f, axes = plt.subplots(2, 1, figsize=(8, 6.6), sharex=True, layout="constrained")
-    handles = []
-    for ax, wind in zip(axes, ("normal", "extreme"), strict=True):
+    panels = {}
+    for wind in ("normal", "extreme"):
         r = R[key("p-reg", "0°", wind, tag="|setpoint")]
-        base = r.meta["base_MVA"]
-        h1, = ax.plot(r.t, r["P_g"] * base, color="C0", label="generated power P_g")
-        h2, = ax.plot(r.t, r["P_set"] * base, color="C1", ls="--", lw=1.6,
-                      label="power set point P_set")
-        ax.set_ylabel("power [MW]")
-        ax2 = ax.twinx()
-        h3, = ax2.plot(r.t, r["v"], color="0.55", lw=0.8, ls=":",
-                       label="wind speed v (right axis)")
-        ax2.set_ylabel("wind speed v [m/s]")
-        ax.set_title(f"Variable power set point, {wind} wind (Fig. 4.6; P_set not used)",
-                     fontsize=10)
-        ax.grid(alpha=0.3)
-        ax.set_xlim(float(r.t[0]), float(r.t[-1]))
-        handles = [h1, h2, h3]
-    axes[-1].set_xlabel("time [s]")
-    f.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
-    p = save_figure(f, out / "fig4_6" / "fig_4_6_set_point.png")
+        panels[wind] = (r.t, r["P_g"], r["P_set"], r["v"], r.meta["base_MVA"])
+    p = save_cached(out / "fig4_6" / "fig_4_6_set_point.png", _fig_4_6, panels)
     files.setdefault("fig4_6", []).append(p.name)
     captions[f"fig4_6/{p.name}"] = (
         "Fig. 4.6 — the variable power set point P_set tracking the generated power P_g of "

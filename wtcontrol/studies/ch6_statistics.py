@@ -698,10 +698,11 @@ def figures(d, comps, pareto_res, out: Path, n_seeds: int, pool=None) -> list:
     list
         The file names; with ``pool``, their futures in the same order.
     """
-    jobs = figure_jobs(d, comps, pareto_res, out, n_seeds)
-    if pool is None:
-        return [fn(*args) for fn, *args in jobs]
-    return [pool.submit(fn, *args) for fn, *args in jobs]
+    from wtcontrol.plotting import figure_file
+
+    # a figure this code drew from the same data is copied from the user cache
+    return [figure_file(fn, *args, pool=pool) for fn, *args in
+            figure_jobs(d, comps, pareto_res, out, n_seeds)]
 
 
 # ------------------------------------------------------------------------------------------

@@ -384,6 +384,13 @@ def _step_label(s: str) -> str:
 # Figures
 # ------------------------------------------------------------------------------------------
 def _wrong_way_figure(R: dict[str, Any], ww: dict[str, dict], path: Path) -> str:
+    from wtcontrol.plotting import figure_file
+
+    # copied from the user cache when this code drew it from the same data
+    return figure_file(_draw_wrong_way_figure, R, ww, path)
+
+
+def _draw_wrong_way_figure(R: dict[str, Any], ww: dict[str, dict], path: Path) -> str:
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
@@ -423,6 +430,13 @@ def _wrong_way_figure(R: dict[str, Any], ww: dict[str, dict], path: Path) -> str
 
 
 def _load_step_figure(R: dict[str, Any], path: Path) -> str:
+    from wtcontrol.plotting import figure_file
+
+    # copied from the user cache when this code drew it from the same data
+    return figure_file(_draw_load_step_figure, R, path)
+
+
+def _draw_load_step_figure(R: dict[str, Any], path: Path) -> str:
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure
@@ -454,6 +468,13 @@ def _load_step_figure(R: dict[str, Any], path: Path) -> str:
 
 
 def _pitch_share_figure(pitch: dict[str, dict[str, float]], path: Path) -> str:
+    from wtcontrol.plotting import figure_file
+
+    # copied from the user cache when this code drew it from the same data
+    return figure_file(_draw_pitch_share_figure, pitch, path)
+
+
+def _draw_pitch_share_figure(pitch: dict[str, dict[str, float]], path: Path) -> str:
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure

@@ -164,6 +164,13 @@ def figure(res: dict[str, Any], path: Path) -> str:
     str
         The file's name.
     """
+    from wtcontrol.plotting import figure_file
+
+    # copied from the user cache when this code drew it from the same data
+    return figure_file(_draw_figure, res, path)
+
+
+def _draw_figure(res: dict[str, Any], path: Path) -> str:
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure

@@ -523,7 +523,8 @@ def _claims_figure(cl: list[dict[str, Any]], X: np.ndarray, path: Path,
 
 
 def figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> list[str]:
-    """Draw the map's figures into a folder.
+    """Draw the map's figures into a folder (or copy them from the user cache, when this
+    code drew them from the same data: :func:`wtcontrol.plotting.cached_drawing`).
 
     Parameters
     ----------
@@ -542,6 +543,12 @@ def figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> list[st
     list of str
         The figures' file names.
     """
+    from wtcontrol.plotting import cached_drawing
+
+    return cached_drawing(out, _draw_figures, res, X, executor=pool)
+
+
+def _draw_figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> list[str]:
     import matplotlib.pyplot as plt
 
     from wtcontrol.plotting import save_figure

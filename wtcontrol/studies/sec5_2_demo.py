@@ -22,7 +22,7 @@ import numpy as np
 from wtcontrol.core.params import SpeedParams
 from wtcontrol.models.turbine import TurbineConfig, build_turbine, turbine_equilibrium
 from wtcontrol.models.wind import demo_series
-from wtcontrol.plotting import cp_surface_figure, demo_figure, save_figure, speed_curve_figure
+from wtcontrol.plotting import cp_surface_figure, demo_figure, save_cached, speed_curve_figure
 from wtcontrol.runtime.files import write_frame_atomic, write_json_atomic
 from wtcontrol.simulation.run import simulate
 
@@ -146,17 +146,19 @@ def main(quick: bool = False, out: str | Path = "results") -> dict:
     }
 
     p = np.linspace(0, 1, 400)
+    # each drawn from its data, or copied from the user cache when this code drew it before
     figs = {
-        "fig_3_5_default_speed_curve.png": speed_curve_figure(
+        "fig_3_5_default_speed_curve.png": (speed_curve_figure, (
             p, speed_reference(p, default), "Default speed curve (Fig. 3.5, Sec. 3.6.1)"),
-        "fig_5_1_modified_speed_curve.png": speed_curve_figure(
-            p, speed_reference(p, modified), "Modified speed curve (Fig. 5.1, Sec. 5.1)",
-            knee=p_knee),
-        "fig_5_2_demonstration.png": demo_figure(res, wind.t, wind.v),
-        "fig_6_2_cp_curves.png": cp_surface_figure(cfg.surface),
+            {}),
+        "fig_5_1_modified_speed_curve.png": (speed_curve_figure, (
+            p, speed_reference(p, modified), "Modified speed curve (Fig. 5.1, Sec. 5.1)"),
+            {"knee": p_knee}),
+        "fig_5_2_demonstration.png": (demo_figure, (res, wind.t, wind.v), {}),
+        "fig_6_2_cp_curves.png": (cp_surface_figure, (cfg.surface,), {}),
     }
-    for name, fig in figs.items():
-        save_figure(fig, out / name)
+    for name, (draw, args, kw) in figs.items():
+        save_cached(out / name, draw, *args, **kw)
     summary["figures"] = list(figs)
     write_json_atomic(out / "summary.json", summary)
     write_frame_atomic(out / "timeseries.csv", res.to_dataframe())
