@@ -102,11 +102,13 @@ def reused_cases(out_dir: str | Path, ids: Iterable[str], name: str) -> Iterator
 
         fp = fingerprint()
         new = 0
-        records = _read_records(Path(out_dir))
-        for cid in ids:
+        todo = [cid for cid in ids if f"{cid}.json" not in have]
+        # every case came from the cache: nothing to keep, the folder is not read again
+        records = _read_records(Path(out_dir)) if todo else {}
+        for cid in todo:
             fname = f"{cid}.json"
             rec = records.get(cid)
-            if fname not in have and rec is not None and _finished(rec, fp):
+            if rec is not None and _finished(rec, fp):
                 try:
                     write_json_atomic(keep / fname, rec)
                     new += 1

@@ -872,7 +872,6 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     fp = fingerprint()
     done = _read_records(out)
     state = {c.id: _record_state(done.get(c.id), fp) for c in spec.cases}
-    del done
     stale = sum(1 for v in state.values() if v == "stale")
     redo = ("todo",) if keep_stale else ("todo", "stale")
     pending = [c for c in spec.cases if state[c.id] in redo]
@@ -909,7 +908,9 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
             _run_local(jobs, workers, record)
     finally:
         bar.close()
-    frame = results_table(spec, out)
+    # nothing ran: the records read above are the folder's (not read a second time)
+    frame = results_table(spec, out, _records=done if ran == 0 else None)
+    del done
     wall = time.perf_counter() - t0
     write_json_atomic(out / "sweep.json", {
         "name": spec.name, "source": spec.source, "description": spec.description,
@@ -1116,7 +1117,8 @@ def _row(case: Case, rec: Mapping[str, Any] | None) -> dict[str, Any]:
     return row
 
 
-def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path):
+def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
+                  _records: dict[str, dict[str, Any]] | None = None):
     """The tidy table of a sweep's cases from the result files.
 
     Written atomically to ``results.parquet`` and ``results.csv`` in ``out_dir``.
@@ -1127,6 +1129,9 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
         The sweep, the path of a sweep TOML file, or an equivalent mapping.
     out_dir : str or pathlib.Path
         The sweep's output folder (``cases/<case-id>.json``).
+    _records : dict, optional
+        The folder's records by case id, when the caller has just read them (internal:
+        :func:`run_sweep` after a sweep that ran nothing).
 
     Returns
     -------
@@ -1148,7 +1153,7 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
 
     spec = _as_spec(spec)
     out = Path(out_dir)
-    found = _read_records(out)
+    found = _read_records(out) if _records is None else _records
     recs: dict[str, Any] = {c.id: found.get(c.id) for c in spec.cases}
     del found
     rows = [_row(c, recs[c.id]) for c in spec.cases]
