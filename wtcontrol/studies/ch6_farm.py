@@ -108,20 +108,71 @@ def run_case(reg: str, offset: str, seed: int, duration: float) -> dict[str, dic
     return out
 
 
-def _stored_case(reg: str, offset: str, seed: int, duration: float) -> dict[str, dict]:
-    """:func:`run_case`, or its result this code computed before (the user cache of
-    finished results, :mod:`wtcontrol.runtime.results`: the inputs are these four)."""
+def _key(reg: str, offset: str, seed: int, duration: float) -> str:
     from wtcontrol.runtime import results as stored
 
-    k = stored.key("ch6_farm.run_case", reg, offset, int(seed), float(duration))
-    got = stored.load("ch6_farm", k)
-    if got is stored.MISSING:
+    return stored.key("ch6_farm.run_case", reg, offset, int(seed), float(duration))
+
+
+def _stored_case(reg: str, offset: str, seed: int, duration: float,
+                 started: dict | None = None) -> dict[str, dict]:
+    """:func:`run_case`, or its result this code computed before (the user cache of
+    finished results, :mod:`wtcontrol.runtime.results`: the inputs are these four), or
+    the one :func:`start` began."""
+    from wtcontrol.runtime import results as stored
+
+    k = _key(reg, offset, seed, duration)
+    got = (started or {}).get((reg, offset, int(seed)), stored.MISSING)
+    if got is not stored.MISSING and not hasattr(got, "result"):
+        stored.tally("ch6_farm", cached=1)  # read from the cache by start()
+        return got
+    if got is not stored.MISSING:  # running in a worker since start()
+        got = got.result()
+    else:
+        got = stored.load("ch6_farm", k)
+        if got is not stored.MISSING:
+            return got
         got = run_case(reg, offset, seed, duration)
-        stored.store("ch6_farm", k, got)
+    stored.store("ch6_farm", k, got)
     return got
 
 
-def main(quick: bool = False, out: str | Path = "results", **_: Any) -> dict[str, Any]:
+def start(pool, quick: bool = False) -> dict[tuple, Any]:
+    """The comparison's runs begun in ``pool`` (the shared workers of ``wtcontrol
+    reproduce``), before :func:`main` needs them: 12 individual-farm runs of one core each
+    that would otherwise run one after the other.
+
+    Each regulator's first seed goes before any second seed (on a cold cache two workers
+    compile two systems, not one twice).  The runs in the user cache are read here (and
+    counted by :func:`main`).
+
+    Parameters
+    ----------
+    pool : concurrent.futures.Executor
+        Where the runs go.
+    quick : bool
+        The quick comparison.
+
+    Returns
+    -------
+    dict
+        ``(regulator, offset, seed)`` to the kept result or the future of the run; pass it
+        to :func:`main` as ``started``.
+    """
+    from wtcontrol.runtime import results as stored
+
+    dur = QUICK_DURATION if quick else DURATION
+    out: dict[tuple, Any] = {}
+    for s in seeds(quick):
+        for reg, off in CASES:
+            got = stored.load("ch6_farm", _key(reg, off, s, dur), count=False)
+            out[(reg, off, int(s))] = (pool.submit(run_case, reg, off, s, dur)
+                                       if got is stored.MISSING else got)
+    return out
+
+
+def main(quick: bool = False, out: str | Path = "results", started: dict | None = None,
+         **_: Any) -> dict[str, Any]:
     """Run the comparison and write ``<out>/farm/summary.json``.
 
     Parameters
@@ -130,6 +181,8 @@ def main(quick: bool = False, out: str | Path = "results", **_: Any) -> dict[str
         The reference seed only, 120 s.
     out : str or pathlib.Path
         The results folder.
+    started : dict, optional
+        The runs :func:`start` began (the same ``quick``); the others run here.
     **_ : Any
         Options of other studies, ignored.
 
@@ -146,7 +199,7 @@ def main(quick: bool = False, out: str | Path = "results", **_: Any) -> dict[str
     runs: dict[str, dict[int, dict]] = {}
     for reg, off in CASES:
         lab = f"{LABEL[reg]} {off}"
-        runs[lab] = {s: _stored_case(reg, off, s, dur) for s in sd}
+        runs[lab] = {s: _stored_case(reg, off, s, dur, started) for s in sd}
     table = {}
     for lab, by_seed in runs.items():
         row = {}

@@ -177,19 +177,22 @@ OPTIONAL = (("farm_wind", "wtcontrol.studies.farm_wind"),
             ("stability", "wtcontrol.studies.stability"),
             ("ch7", "wtcontrol.studies.ch7_black_start"),
             ("robustness", "wtcontrol.studies.robustness"))
-#: single-core studies that run in a side process, beside the others, when more than one
-#: worker may run (~8 s of one core that otherwise ran alone); their progress
-#: lines and report sections keep the order above
-SIDE = ("farm", "ch7")
+#: single-core studies that run as one task each on the shared workers (beside the other
+#: studies, from the start of the run), when more than one worker may run; their progress
+#: lines and report sections keep the order above.  The aggregation study's runs go to the
+#: shared workers one by one instead (:func:`wtcontrol.studies.ch6_farm.start`).
+SIDE = ("ch7",)
 
 
 def _cache_use(before: dict[str, dict[str, int]]) -> dict[str, int]:
     """The results taken from the cache and computed since ``before``
     (:func:`wtcontrol.runtime.results.counts`), summed over their kinds."""
+    from wtcontrol.plotting import FIGURE_KIND
     from wtcontrol.runtime import results as stored
 
     now = stored.counts()
-    return {what: sum(v[what] - before.get(k, {}).get(what, 0) for k, v in now.items())
+    return {what: sum(v[what] - before.get(k, {}).get(what, 0) for k, v in now.items()
+                      if k != FIGURE_KIND)
             for what in ("cached", "computed")}
 
 
@@ -210,6 +213,27 @@ def cache_note(use: dict[str, int]) -> str:
     return f"{use['cached']} of {total} results from the cache" if total else ""
 
 
+#: the studies whose whole result -- their return value and the files in their own folder
+#: -- is kept in the user cache of finished results (:func:`wtcontrol.runtime.results.cached_folder`)
+#: with the inputs of their key besides ``quick`` (the stability study records its number
+#: of worker processes)
+WHOLE = {"stability": lambda mod, quick: (mod.default_workers(quick),),
+         "ch7": lambda mod, quick: ()}
+
+
+def _study(name: str, mod, quick: bool, out: Path) -> dict[str, Any]:
+    """One optional study's result: run, or with its files from the cache (:data:`WHOLE`)."""
+    if name not in WHOLE:
+        return mod.main(quick=quick, out=out)
+    from wtcontrol.runtime import results as stored
+
+    root = out / name
+    call = (lambda: mod.main(quick=quick, out=root)) if name == "stability" else \
+        (lambda: mod.main(quick=quick, out=out))
+    return stored.cached_folder(name, stored.key(name, quick, *WHOLE[name](mod, quick)), root,
+                                call)
+
+
 def _side_study(modname: str, quick: bool, out: Path, fresh: bool = False
                 ) -> tuple[dict[str, Any], float, dict[str, int]]:
     from contextlib import nullcontext
@@ -217,18 +241,23 @@ def _side_study(modname: str, quick: bool, out: Path, fresh: bool = False
     from wtcontrol.runtime import results as stored
 
     mod = importlib.import_module(modname)
+    name = next(n for n, m in OPTIONAL if m == modname)
     t = time.perf_counter()
     before = stored.counts()
     with stored.disabled() if fresh else nullcontext():
-        res = mod.main(quick=quick, out=out)
+        res = _study(name, mod, quick, out)
     return res, time.perf_counter() - t, _cache_use(before)
 
 
-def _side_published(out: Path) -> dict[str, Any] | None:
+def _side_published(out: Path, fresh: bool = False) -> dict[str, Any] | None:
     # the published robustness map's figures (single-core drawing, ~4 s)
+    from contextlib import nullcontext
+
+    from wtcontrol.runtime import results as stored
     from wtcontrol.studies.robustness import published_for_report
 
-    return published_for_report(out)
+    with stored.disabled() if fresh else nullcontext():
+        return published_for_report(out)
 
 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
@@ -269,22 +298,26 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
 
 def _run(quick: bool, out: Path, workers: int | None, progress: bool,
          fresh: bool) -> dict[str, Any]:
-    from wtcontrol.runtime.workers import process_pool, running, shared_pool
+    from wtcontrol.runtime.workers import running, shared_pool, shared_view
 
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     side: dict[str, Any] = {}
-    # the side process: stopped at once if the run fails or is interrupted (its study
-    # would go on writing into ``out``)
-    with running(process_pool(1) if n_workers > 1 else None, wait=False,
-                 cancel=True) as pool:
-        if pool is not None:
-            side = {name: pool.submit(_side_study, modname, quick, out, fresh)
-                    for name, modname in OPTIONAL
-                    if name in SIDE and _optional(modname) is not None}
-            if _optional("wtcontrol.studies.robustness") is not None:
-                side["robustness_published"] = pool.submit(_side_published, out)
-        # the multi-core studies share one pool of workers (not one each: ~2 s per start)
-        with shared_pool(n_workers):
+    # the studies share one pool of workers (not one each: ~2 s per start); the single-core
+    # studies and the aggregation study's runs are its first tasks, so both cores are busy
+    # from the start of the run; the view is stopped at once if the run fails or is
+    # interrupted (its tasks would go on writing into ``out``)
+    with shared_pool(n_workers):
+        view = shared_view()
+        with running(view, wait=False, cancel=True) as pool:
+            if pool is not None:
+                side = {name: pool.submit(_side_study, modname, quick, out, fresh)
+                        for name, modname in OPTIONAL
+                        if name in SIDE and _optional(modname) is not None}
+                farm = _optional("wtcontrol.studies.ch6_farm")
+                if farm is not None:
+                    side["farm_started"] = farm.start(pool, quick)
+                if _optional("wtcontrol.studies.robustness") is not None:
+                    side["robustness_published"] = pool.submit(_side_published, out, fresh)
             return _main(quick, out, workers, progress, side)
 
 
@@ -340,9 +373,10 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
                     res = mod.for_reproduce(out=out, workers=workers,
                                             published_full=None if pub is None
                                             else pub.result())
+                elif name == "farm":
+                    res = mod.main(quick=quick, out=out, started=side.get("farm_started"))
                 else:
-                    res = mod.main(quick=quick, out=out / name if name == "stability"
-                                   else out)
+                    res = _study(name, mod, quick, out)
                 cached[name] = _cache_use(before)
                 st.note = cache_note(cached[name])
         timings[name] = st.ran_for if name in side else time.perf_counter() - t
@@ -358,7 +392,9 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
         from wtcontrol.gridcode.report import reproduce_section
 
         before = stored.counts()
-        gc_md, _ = reproduce_section(out, quick=quick, workers=workers)
+        gc_md, _ = stored.cached_folder(
+            "gridcode", stored.key("gridcode", quick), out / "gridcode",
+            lambda: reproduce_section(out, quick=quick, workers=workers))
         cached["gridcode"] = _cache_use(before)
         st.note = cache_note(cached["gridcode"])
     timings["gridcode"] = st.seconds
