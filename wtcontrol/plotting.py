@@ -76,10 +76,12 @@ def cached_figure(path: str | Path, draw, *args, dpi: int = 110, **kwargs):
     draw : callable
         A module-level function returning a Figure, or a tuple ``(Figure, extra)`` whose
         ``extra`` (picklable) is kept with the image.
-    *args, **kwargs
+    *args
         Its arguments: everything the figure depends on besides the wtcontrol source.
     dpi : int
         The resolution [dots per inch].
+    **kwargs
+        Its keyword arguments (part of the key, as ``args``).
 
     Returns
     -------
@@ -124,10 +126,12 @@ def save_cached(path: str | Path, draw, *args, dpi: int = 110, **kwargs) -> Path
         The image file.
     draw : callable
         A module-level function returning a Figure.
-    *args, **kwargs
+    *args
         Its arguments (the figure's data).
     dpi : int
         The resolution [dots per inch].
+    **kwargs
+        Its keyword arguments.
 
     Returns
     -------
@@ -138,8 +142,7 @@ def save_cached(path: str | Path, draw, *args, dpi: int = 110, **kwargs) -> Path
 
 
 def cached_drawing(folder: str | Path, draw, *args, executor=None, **kwargs):
-    """Run ``draw(*args, folder, **kwargs)``, which writes figures into ``folder``, or copy
-    the same files from the cache.
+    """Run ``draw(*args, folder, **kwargs)`` (figures into ``folder``), or copy its files.
 
     For a function that draws several figures from one set of data: its return value and
     the files it wrote directly in ``folder`` are kept in the user cache
@@ -153,10 +156,12 @@ def cached_drawing(folder: str | Path, draw, *args, executor=None, **kwargs):
         The folder the figures go into (passed to ``draw`` after ``args``).
     draw : callable
         A module-level function.
-    *args, **kwargs
+    *args
         Its data.
     executor : concurrent.futures.Executor, optional
         Passed to ``draw`` as ``pool=`` (not part of the key).
+    **kwargs
+        Its further data.
 
     Returns
     -------

@@ -138,9 +138,10 @@ def _stored_case(reg: str, offset: str, seed: int, duration: float,
 
 
 def start(pool, quick: bool = False) -> dict[tuple, Any]:
-    """The comparison's runs begun in ``pool`` (the shared workers of ``wtcontrol
-    reproduce``), before :func:`main` needs them: 12 individual-farm runs of one core each
-    that would otherwise run one after the other.
+    """The comparison's runs begun in ``pool``, before :func:`main` needs them.
+
+    For ``wtcontrol reproduce``'s shared workers: 12 runs of one core each (with the
+    individual farm) that would otherwise run one after the other.
 
     Each regulator's first seed goes before any second seed (on a cold cache two workers
     compile two systems, not one twice).  The runs in the user cache are read here (and

@@ -523,8 +523,10 @@ def _claims_figure(cl: list[dict[str, Any]], X: np.ndarray, path: Path,
 
 
 def figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> list[str]:
-    """Draw the map's figures into a folder (or copy them from the user cache, when this
-    code drew them from the same data: :func:`wtcontrol.plotting.cached_drawing`).
+    """Draw the map's figures into a folder, or copy them from the user cache.
+
+    Copied when this code drew them from the same data
+    (:func:`wtcontrol.plotting.cached_drawing`).
 
     Parameters
     ----------
@@ -782,7 +784,7 @@ def full_time_estimate(wall_s, duration: float, cores: int) -> dict[str, Any] | 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
          progress: bool | None = None, scheduler: Any = None, points: int | None = None,
          seeds: int | None = None, duration: float | None = None, design: str | None = None,
-         on_result=None, make_figures: bool = True) -> dict[str, Any]:
+         on_result=None, make_figures: bool = True, reuse: bool = False) -> dict[str, Any]:
     """Run (or resume) the map, write ``<out>/robustness/summary.json``, the figures and its report.
 
     Parameters
@@ -809,6 +811,10 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         Passed to :func:`~wtcontrol.runs.sweep.run_sweep`, called with each finished case.
     make_figures : bool
         Draw the figures.
+    reuse : bool
+        Take the cases this code finished before, in another results folder, from the
+        user cache of finished results (:mod:`wtcontrol.runs.stored`; ``wtcontrol
+        reproduce``'s quick map); default: run every case not in ``out``.
 
     Returns
     -------
@@ -836,8 +842,14 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     out = Path(out) / "robustness"
     if progress is None:
         progress = sys.stderr.isatty()
-    frame = run_sweep(spec, out / "runs", scheduler=scheduler, workers=workers,
-                      progress=progress, on_result=on_result)
+    from contextlib import nullcontext
+
+    from wtcontrol.runs.stored import reused_cases
+
+    with (reused_cases(out / "runs", (c.id for c in spec.cases), "robustness-quick"
+                       if quick else "robustness") if reuse else nullcontext()):
+        frame = run_sweep(spec, out / "runs", scheduler=scheduler, workers=workers,
+                          progress=progress, on_result=on_result)
     res = analyse(frame, X, sd, st)
     from wtcontrol.runtime.workers import shared_view
 
@@ -1008,7 +1020,7 @@ def for_reproduce(out: str | Path = "results", workers: int | None = None,
     prev = _local_full_map(out)
     if prev is not None:
         return prev
-    res = main(quick=True, out=out, workers=workers, progress=False)
+    res = main(quick=True, out=out, workers=workers, progress=False, reuse=True)
     pub = published_for_report(out) if published_full is None else published_full
     if pub is not None:
         res = dict(res, published_full=pub)
