@@ -21,6 +21,12 @@ Off (every case computed, nothing read or written) with ``WTCONTROL_RESULT_CACHE
 --fresh``).  :func:`counts` says how many results of each kind came from the cache and how
 many were computed in this process, for the report.
 
+Besides single results, :func:`cached_folder` keeps a whole study -- its return value with
+the bytes of every file it wrote into its own folder -- as one entry (``wtcontrol
+reproduce``'s stability, Ch. 7 and grid-code stages), and :mod:`wtcontrol.plotting` keeps
+drawn figures (kind ``figures``, keyed by the pickled data they plot) so that a figure of
+unchanged data is copied rather than drawn again.
+
 Only for results that depend on nothing but the inputs hashed and the wtcontrol source:
 a case that reads a user's file (a turbine TOML given by path, a wind CSV) is not cached by
 its callers (:func:`cacheable_paths`).

@@ -213,10 +213,11 @@ def cache_note(use: dict[str, int]) -> str:
     return f"{use['cached']} of {total} results from the cache" if total else ""
 
 
-#: the studies whose whole result -- their return value and the files in their own folder
-#: -- is kept in the user cache of finished results (:func:`wtcontrol.runtime.results.cached_folder`)
-#: with the inputs of their key besides ``quick`` (the stability study records its number
-#: of worker processes)
+#: the optional studies whose whole result -- their return value and the files in their own
+#: folder -- is kept in the user cache of finished results
+#: (:func:`wtcontrol.runtime.results.cached_folder`; the Sec. 5.2 demonstration and the
+#: grid-code section too), with the inputs of their key besides ``quick`` (the stability
+#: study records its number of worker processes)
 WHOLE = {"stability": lambda mod, quick: (mod.default_workers(quick),),
          "ch7": lambda mod, quick: ()}
 
@@ -302,6 +303,13 @@ def _run(quick: bool, out: Path, workers: int | None, progress: bool,
 
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     side: dict[str, Any] = {}
+    if n_workers > 1:
+        # on a cold cache: the shared integrator compiled once, by a helper started before
+        # the workers, which wait for it (not compiled by each worker that starts a study
+        # before this process's first simulation: wtcontrol.runtime.precompile)
+        from wtcontrol.runtime import precompile
+
+        precompile.start("bs23")
     # the studies share one pool of workers (not one each: ~2 s per start); the single-core
     # studies and the aggregation study's runs are its first tasks, so both cores are busy
     # from the start of the run; the view is stopped at once if the run fails or is
@@ -337,7 +345,8 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
 
     with stage("sec5_2 (Sec. 5.2 demonstration)", progress) as st:
         before = stored.counts()
-        s52 = sec5_2_demo.main(quick=quick, out=out)
+        s52 = stored.cached_folder("sec5_2", stored.key("sec5_2", quick), out / "sec5_2",
+                                   lambda: sec5_2_demo.main(quick=quick, out=out))
         cached["sec5_2"] = _cache_use(before)
         st.note = cache_note(cached["sec5_2"])
     timings["sec5_2"] = st.seconds
