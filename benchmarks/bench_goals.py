@@ -17,9 +17,13 @@ Rows:
    Baseline in the same run: the same cases each making its own wind (the pipeline before
    a worker kept its winds).  Goal: <= 1.5x.
 3. ``map_full``: the full map (:data:`wtcontrol.studies.robustness.FULL`: 200 points x 20
-   seed pairs, 228 000 600-s runs) *estimated* from row 2's CPU per case on 2 cores (the
-   sweep keeps both busy: a few batches in flight per worker); baseline the same estimate
-   from row 2's baseline.  Goal: <= 10 min.
+   seed pairs, 228 000 600-s runs) *estimated* from a sampled real map, ``wtcontrol
+   robustness --points P --seeds 20 --duration 600 --workers 2`` (``--map-full-points``,
+   default 4: 4 560 cases; all 20 seed pairs, so that each point's systems, equilibria and
+   coherence factorings are shared by as many cases as in the full map): its wall time
+   scaled by 228 000 / its cases.  Baseline in the same run: row 2's warm map case times
+   228 000 / 2 cores (what this row was before: it missed the per-point costs and came out
+   ~1.7x low against a full map run).  Goal: <= 10 min.
 4. ``reproduce_cold``: ``wtcontrol reproduce`` on an empty cache (``WTCONTROL_CACHE`` a new
    folder: every kernel compiled; the install excluded).  Goal: <= 120 s.  Baseline: 231 s
    before this work.  ``--skip-reproduce`` skips rows 4 and 5.
@@ -57,8 +61,8 @@ other load (printed at the start and the end); the ratios of rows 2, 7 and 9 com
 the same sitting.
 
     python benchmarks/bench_goals.py [--skip-reproduce] [--skip-stability] [--sweep-cases N]
-                                     [--map-points 2] [--map-seeds 1] [--dask-cases 400]
-                                     [--dask-repeat 1]
+                                     [--map-points 2] [--map-seeds 1] [--map-full-points 4]
+                                     [--dask-cases 400] [--dask-repeat 1]
                                      [--only island map_case dask ...] [--json out.json]
 """
 
@@ -253,6 +257,37 @@ def row_map(points: int, seeds: int, passes: int) -> list[dict]:
     ]
 
 
+def row_map_full(points: int, warm_estimate_s: float | None) -> dict:
+    """Row 3: the full map estimated from a sampled real map of ``points`` points and all
+    20 seed pairs (its wall time scaled by the full map's cases over its own)."""
+    from wtcontrol.studies.robustness import full_cases_estimate
+
+    with tempfile.TemporaryDirectory(prefix="wtcontrol_goals_fullmap_") as tmp:
+        out = os.path.join(tmp, "out")
+        t0 = time.perf_counter()
+        subprocess.run([_cli(), "robustness", "--points", str(points), "--seeds", "20",
+                        "--duration", str(T_END), "--workers", "2", "--no-progress",
+                        "--out", out], cwd=tmp, check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+        wall = time.perf_counter() - t0
+        with open(os.path.join(out, "robustness", "summary.json")) as fh:
+            summary = json.load(fh)
+    cases = int(summary["cases"])
+    n_full = full_cases_estimate()
+    full_s = wall * n_full / cases
+    g = GOALS["map_full"]
+    warm = ("" if warm_estimate_s is None else
+            f"~{warm_estimate_s / 60:.0f} min from the warm map case (row 2 x cases / 2 "
+            "cores); ")
+    return {"row": "map_full",
+            "now": f"~{full_s / 60:.1f} min estimated ({points} points x 20 seed pairs, "
+                   f"{cases:,} cases, {wall:.1f} s, scaled to {n_full:,})",
+            "baseline": f"{warm}{g['before_s'] / 3600:.1f} h before this work",
+            "met": bool(full_s <= g["limit_s"]), "estimate_s": full_s,
+            "sample_wall_s": wall, "sample_cases": cases, "cases": n_full,
+            "warm_case_estimate_s": warm_estimate_s}
+
+
 def _cpu_s(procs) -> float:
     """The CPU seconds (user + system) of some ``psutil.Process`` es."""
     return sum(sum(p.cpu_times()[:2]) for p in procs)
@@ -387,14 +422,19 @@ def main(repeat: int = 5, ic_solvers=("BDF",), skip_reproduce: bool = False,
          skip_stability: bool = False, sweep_cases: int = 1000, only=None,
          json_path: str | None = None, map_points: int = 2, map_seeds: int = 1,
          map_passes: int = 3, dask_cases: int = 400,
-         dask_repeat: int = 1) -> list[dict]:
+         dask_repeat: int = 1, map_full_points: int = 4) -> list[dict]:
     want = set(only or GOALS)
     rows = []
     load0 = os.getloadavg()
     if "island" in want:
         rows.append(row_island(repeat, ic_solvers))
+    warm_full = None
     if want & {"map_case", "map_full"}:
-        rows += [r for r in row_map(map_points, map_seeds, map_passes) if r["row"] in want]
+        got = row_map(map_points, map_seeds, map_passes)
+        rows += [r for r in got if r["row"] == "map_case" and "map_case" in want]
+        warm_full = next(r["estimate_s"] for r in got if r["row"] == "map_full")
+    if "map_full" in want:
+        rows.append(row_map_full(map_full_points, warm_full))
     if want & {"reproduce_cold", "reproduce"} and not skip_reproduce:
         rows += [r for r in rows_reproduce() if r["row"] in want]
     if "stability" in want and not skip_stability:
@@ -434,6 +474,9 @@ if __name__ == "__main__":
     ap.add_argument("--map-points", type=int, default=2)
     ap.add_argument("--map-seeds", type=int, default=1)
     ap.add_argument("--map-passes", type=int, default=3)
+    ap.add_argument("--map-full-points", type=int, default=4,
+                    help="design points of the sampled map (x 20 seed pairs) the full "
+                         "map's row is scaled from")
     ap.add_argument("--dask-cases", type=int, default=400)
     ap.add_argument("--dask-repeat", type=int, default=1,
                     help="pairs of Dask runs (1 then 2 workers, alternated; medians)")
@@ -442,4 +485,4 @@ if __name__ == "__main__":
     a = ap.parse_args()
     main(a.repeat, tuple(a.ic_solvers), a.skip_reproduce, a.skip_stability, a.sweep_cases,
          a.only, a.json, a.map_points, a.map_seeds, a.map_passes, a.dask_cases,
-         a.dask_repeat)
+         a.dask_repeat, a.map_full_points)
