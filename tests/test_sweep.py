@@ -194,18 +194,21 @@ def test_resume_recomputes_cases_of_other_code(tmp_path, capsys):
     assert json.loads((out / "sweep.json").read_text())["stale"] == 1
 
 
+def _interrupt_after(n, seen):
+    """An ``on_result`` hook that records each case id and interrupts the sweep at the n-th."""
+    def hook(rec):
+        seen.append(rec["case_id"])
+        if len(seen) == n:
+            raise KeyboardInterrupt
+    return hook
+
+
 def test_resume_after_an_interrupted_run(tmp_path):
     spec_file = write(tmp_path, SWEEP.replace("stop = 2", "stop = 3"))
     out = tmp_path / "out"
     seen = []
-
-    def kill_after_two(rec):
-        seen.append(rec["case_id"])
-        if len(seen) == 2:
-            raise KeyboardInterrupt
-
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(spec_file, out, workers=1, progress=False, on_result=kill_after_two)
+        run_sweep(spec_file, out, workers=1, progress=False, on_result=_interrupt_after(2, seen))
     # the hook runs after its batch's file is written: whole batches on disk, the seen
     # cases among them
     saved = records(out)
@@ -237,7 +240,7 @@ def test_a_case_recorded_twice_takes_the_newer_file(tmp_path):
     assert again.attrs["ran"] == 1 and again.attrs["skipped"] == n - 1
 
 
-def test_batch_files_resume_with_the_same_records(tmp_path):
+def test_batch_files_resume_with_the_same_records(tmp_path, monkeypatch):
     """An interrupted sweep keeps whole batches (one atomic file each, no temporary file
     left), a damaged batch file's cases and a deleted batch's run again, a single-case
     file of the earlier layout is read, and the records after resuming are those of one
@@ -246,29 +249,22 @@ def test_batch_files_resume_with_the_same_records(tmp_path):
     whole = run_sweep(spec_file, tmp_path / "whole", workers=1, progress=False)
     out = tmp_path / "cut"
     seen = []
-
-    def kill_after_three(rec):
-        seen.append(rec["case_id"])
-        if len(seen) == 3:
-            raise KeyboardInterrupt
-
     by_two = sweep_mod._batches  # the two cases of each seed's wind in one batch
-    sweep_mod._batches = lambda jobs, slots, size=None: by_two(jobs, slots, 2)
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            run_sweep(spec_file, out, workers=1, progress=False, on_result=kill_after_three)
-        files = batch_files(out)
-        assert not list(out.rglob(".*.tmp"))
-        assert [len(json.loads(f.read_text())["records"]) for f in files] == [2, 2]
-        # a file damaged (not by this code: its writes are atomic) and one in the
-        # single-case layout
-        first, second = (json.loads(f.read_text())["records"] for f in files)
-        files[0].write_text(files[0].read_text()[:40])
-        files[1].unlink()
-        (out / "cases" / f"{second[0]['case_id']}.json").write_text(json.dumps(second[0]))
-        frame = run_sweep(spec_file, out, workers=1, progress=False)
-    finally:
-        sweep_mod._batches = by_two
+    monkeypatch.setattr(sweep_mod, "_batches",
+                        lambda jobs, slots, size=None: by_two(jobs, slots, 2))
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec_file, out, workers=1, progress=False,
+                  on_result=_interrupt_after(3, seen))
+    files = batch_files(out)
+    assert not list(out.rglob(".*.tmp"))
+    assert [len(json.loads(f.read_text())["records"]) for f in files] == [2, 2]
+    # a file damaged (not by this code: its writes are atomic) and one in the
+    # single-case layout
+    first, second = (json.loads(f.read_text())["records"] for f in files)
+    files[0].write_text(files[0].read_text()[:40])
+    files[1].unlink()
+    (out / "cases" / f"{second[0]['case_id']}.json").write_text(json.dumps(second[0]))
+    frame = run_sweep(spec_file, out, workers=1, progress=False)
     assert frame.attrs["ran"] == 5 and frame.attrs["skipped"] == 1
     a, b = records(tmp_path / "whole"), records(out)
     assert sorted(a) == sorted(b) == sorted(whole.index)
