@@ -162,6 +162,34 @@ def test_farm_average_keeps_more_of_a_rotor_on_the_compact_layout():
     assert iec == pytest.approx(1 / np.sqrt(20), abs=0.02)
 
 
+def _fresh_field(v_mean, sigma, seed, **kw):
+    """farm_field with the in-process per-geometry caches emptied first."""
+    fw._LINES_CACHE.clear()
+    fw._SQRT_CACHE.clear()
+    return fw.farm_field(v_mean, sigma, 600.0, 1.0, seed, **kw).rotor
+
+
+def test_kept_line_factors_give_the_fresh_field_and_follow_every_setting():
+    # the seed-independent amplitudes and delays kept per geometry (_line_factors): a seed
+    # made from them is the field made with empty caches, bit for bit
+    kw = dict(spacing_m=373.0, decay_scale=0.86, lf_level=0.8)
+    first = _fresh_field(V, SIG, 1000, **kw)
+    kept = len(fw._LINES_CACHE)
+    warm = fw.farm_field(V, SIG, 600.0, 1.0, 1001, **kw).rotor  # from the caches
+    assert len(fw._LINES_CACHE) == kept == 1
+    np.testing.assert_array_equal(warm, _fresh_field(V, SIG, 1001, **kw))
+    amp, delay = next(iter(fw._LINES_CACHE.values()))
+    assert not amp.flags.writeable and not delay.flags.writeable
+    # a changed setting is a new entry: the same as made afresh, not the old geometry's
+    for v, sig, change in ((V, 1.1 * SIG, {}), (9.0, SIG, {}), (V, SIG, {"lf_level": 0.5}),
+                           (V, SIG, {"spacing_m": 420.0}), (V, SIG, {"radius_m": 45.0})):
+        fw.farm_field(V, SIG, 600.0, 1.0, 1000, **kw)  # the old geometry kept
+        got = fw.farm_field(v, sig, 600.0, 1.0, 1000, **{**kw, **change}).rotor
+        np.testing.assert_array_equal(got, _fresh_field(v, sig, 1000, **{**kw, **change}))
+        assert not np.allclose(got, first)
+    assert len(fw._LINES_CACHE) <= 8
+
+
 def test_field_statistics_and_window():
     fld = fw.farm_field(V, SIG, 600.0, 1.0, 7)
     assert fld.rotor.shape == (601, 20)

@@ -657,6 +657,34 @@ def _remember(key: tuple, value: np.ndarray) -> None:
     _SQRT_CACHE[key] = value
 
 
+_LINES_CACHE: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _line_factors(lines: np.ndarray, df: float, xy: np.ndarray, v_mean: float, sigma: float,
+                  lf_level: float, radius_m: float | None, hub_height: float,
+                  kaimal_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per frequency line the rotor amplitude sqrt(2 S_r(f_k) df) and each turbine's
+    advection delay exp(-i 2 pi f_k x_i / V) of :func:`farm_field`: seed-independent, kept
+    per geometry and spectrum (a few in-process entries, read-only; the same numbers as
+    computed afresh, bit for bit: the same expressions on the same arguments).  About a
+    third of a seed's synthesis: every seed of a robustness-map point shares them."""
+    key = (xy.tobytes(), float(v_mean), float(sigma), float(lf_level),
+           None if radius_m is None else float(radius_m), float(hub_height),
+           float(kaimal_scale), float(df), lines.size, float(lines[0]))
+    hit = _LINES_CACHE.get(key)
+    if hit is not None:
+        return hit
+    amp = np.sqrt(2.0 * rotor_psd(lines, v_mean, sigma, lf_level, radius_m, hub_height,
+                                  kaimal_scale) * df)
+    delay = np.exp(-2j * np.pi * lines[:, None] * xy[None, :, 0] / v_mean)
+    amp.setflags(write=False)
+    delay.setflags(write=False)
+    if len(_LINES_CACHE) >= 8:
+        _LINES_CACHE.pop(next(iter(_LINES_CACHE)))
+    _LINES_CACHE[key] = (amp, delay)
+    return amp, delay
+
+
 def _window(u: np.ndarray, n_out: int) -> np.ndarray:
     """The record's first ``n_out`` samples, shifted so the farm mean over them is 0."""
     w = u[:n_out]
@@ -698,7 +726,8 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
     V)) the advection delays, xi_k unit phasors with phases uniform on [0, 2 pi) from
     ``numpy.random.default_rng(seed)`` -- so that the cross-spectrum is S_r gamma_ij; then the
     first ``duration`` s (t = 0, dt, ...), shifted so that the farm mean over them is
-    ``v_mean``.  ~10 ms a seed after the first of a geometry (~40 ms: the coherence roots).
+    ``v_mean``.  ~4 ms a seed after the first of a geometry (~40 ms: the coherence roots
+    and the lines' amplitudes and delays, :func:`_line_factors`).
 
     Parameters
     ----------
@@ -718,13 +747,13 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
                                              lf_level, hub_height)
     xy = layout_xy(st["layout"], n_turbines, spacing_m, radius_m)
     lines = k * df
-    amp = np.sqrt(2.0 * rotor_psd(lines, v_mean, sigma, st["lf_level"], radius_m, hub_height,
-                                  ks) * df)
+    amp, delay = _line_factors(lines, df, xy, v_mean, sigma, st["lf_level"], radius_m,
+                               hub_height, ks)
     root = _coherence_sqrt(lines, xy, v_mean, sigma, st["decay_scale"])
     rng = np.random.default_rng(int(seed))
     xi = np.exp(2j * np.pi * rng.uniform(size=(k.size, xy.shape[0])))
     z = np.einsum("kij,kj->ki", root, xi) * amp[:, None]
-    z *= np.exp(-2j * np.pi * lines[:, None] * xy[None, :, 0] / v_mean)
+    z *= delay
     spec = np.zeros((n_rec // 2 + 1, xy.shape[0]), dtype=complex)
     spec[k] = 0.5 * n_rec * z
     t, v = _windowed(spec, n_rec, n_out, dt, v_mean)
