@@ -425,6 +425,13 @@ def test_batches_keep_one_wind_together():
     assert len(batches) == 14
     flat = [j for b in batches for j in b]
     assert [_system_key(j) for j in flat[:3]] == sorted(_system_key(j) for j in flat[:3])
+    # every other batch backwards: two workers' first batches (one seed's three systems
+    # each) start with different systems, so that on a cold cache they compile different
+    # ones first
+    whole = _batches(jobs, slots=2, size=3)
+    first = [[_system_key(j) for j in b] for b in whole[:2]]
+    assert first[0] == sorted(first[0]) and first[1] == sorted(first[1])[::-1]
+    assert first[0][0] != first[1][0] and len(set(first[0])) == 3
     # default sizes: guided -- at most BATCH_MAX, at most 1/BATCH_SHARE of a worker's
     # share of the cases left, whole winds while they fit
     from wtcontrol.runs.sweep import BATCH_MAX, BATCH_SHARE

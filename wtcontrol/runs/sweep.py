@@ -749,7 +749,9 @@ def _batches(jobs: list, slots: int, size: int | None = None) -> list[list]:
     when that wind alone is larger than the batch.  Sizes: ``size`` each if given, else
     guided -- at most :data:`BATCH_MAX`, and at most 1/:data:`BATCH_SHARE` of a worker's
     share of the cases not yet in a batch -- so that the first batches are large (few
-    round trips) and the last ones small (the workers finish together)."""
+    round trips) and the last ones small (the workers finish together).  Every other batch
+    runs its cases in reverse order (its systems backwards): on a cold cache the workers'
+    first batches then compile different systems first."""
     slots = max(1, slots)
     group: dict[str, int] = {}  # the winds in the order of their first case
     keys = [(group.setdefault(_group_key(j), len(group)), _system_key(j)) for j in jobs]
@@ -784,7 +786,11 @@ def _batches(jobs: list, slots: int, size: int | None = None) -> list[list]:
         batch += [jobs[i] for i in w]
     if batch:
         out.append(batch)
-    return out
+    # every other batch in reverse (its winds, and the systems within each, backwards): the
+    # first batches go to different workers, so that on a cold kernel cache two workers
+    # start by compiling different systems (each loads the other's from numba's disk cache
+    # when it gets there) instead of the same ones side by side
+    return [b[::-1] if n % 2 else b for n, b in enumerate(out)]
 
 
 # ------------------------------------------------------------------------------------------
