@@ -727,7 +727,7 @@ def farm_field(v_mean: float, sigma: float, duration: float, dt: float, seed: in
     ``numpy.random.default_rng(seed)`` -- so that the cross-spectrum is S_r gamma_ij; then the
     first ``duration`` s (t = 0, dt, ...), shifted so that the farm mean over them is
     ``v_mean``.  ~4 ms a seed after the first of a geometry (~40 ms: the coherence roots
-    and the lines' amplitudes and delays, :func:`_line_factors`).
+    and the lines' amplitudes and delays, ``_line_factors``).
 
     Parameters
     ----------
