@@ -149,7 +149,9 @@ def test_local_sweep_writes_cases_and_table(local_run):
     in_files = [r["case_id"] for f in files for r in json.loads(f.read_text())["records"]]
     assert sorted(in_files) == sorted(c.id for c in spec.cases)  # each case once
     rec = records(out)[spec.cases[0].id]
-    assert {"case_id", "factors", "scenario", "status", "metrics", "wind", "provenance"} <= set(rec)
+    assert {"case_id", "factors", "status", "metrics", "wind", "provenance"} <= set(rec)
+    # the scenario is not stored: the factors give it (the case id is their hash)
+    assert "scenario" not in rec and rec["factors"] == spec.cases[0].factors
     assert rec["provenance"]["fingerprint"] == fingerprint()
     pq = pd.read_parquet(out / "results.parquet")
     csv = pd.read_csv(out / "results.csv", index_col="case_id")
@@ -268,7 +270,7 @@ def test_batch_files_resume_with_the_same_records(tmp_path, monkeypatch):
     assert frame.attrs["ran"] == 5 and frame.attrs["skipped"] == 1
     a, b = records(tmp_path / "whole"), records(out)
     assert sorted(a) == sorted(b) == sorted(whole.index)
-    keys = ("status", "events", "metrics", "wind", "t_end_s", "factors", "scenario")
+    keys = ("status", "events", "metrics", "wind", "t_end_s", "factors")
     for cid in a:
         assert {k: a[cid][k] for k in keys} == {k: b[cid][k] for k in keys}, cid
     cols = [c for c in whole.columns if c not in ("wall_s",)]
@@ -534,3 +536,83 @@ def test_dask_scheduler_and_workers_as_processes_over_tcp(local_run, tmp_path):
     pids = {r["pid"] for r in records(tmp_path / "tcp").values()}
     assert pids <= worker_pids and os.getpid() not in pids
     pd.testing.assert_frame_equal(dframe[METRICS], frame[METRICS])
+
+
+# ------------------------------------------------------------------------------------------
+# The client's side: the jobs sent, the records back, the batch files, the table in memory
+# ------------------------------------------------------------------------------------------
+def test_case_dicts_are_the_scenarios_to_dict():
+    """The client's quick copy of a case's scenario is the scenario's own to_dict, for
+    every kind of sweep case (band lists, a fixed reference wind, parameters, a turbine
+    file), and falls back to it for a value it does not copy."""
+    from dataclasses import replace
+
+    spec = sweep_from_mapping({
+        "base": {"duration": 30.0, "regulator": "f-reg",
+                 "wind": {"kind": "normal", "band": [4.0, 12.0]}, "params": {"reg_k_fs": 5.0}},
+        "factors": [{"seed": [0, 1], "regulator": ["f-reg", "c-reg"], "beta0": [-1.0, 3.3]},
+                    {"kind": "extreme", "regulator": "p-reg", "spacing_m": [300.0, 500.0]}]})
+    ref = sweep_from_mapping({"base": {"duration": 30.0, "wind": "normal"},
+                              "factors": {"beta0": [-1.0, 6.0]}})
+    cases = list(spec.cases) + list(ref.cases)
+    assert len(cases) == 12
+    for c in cases:
+        d = c.to_dict()["scenario"]
+        assert d == c.scenario.to_dict()
+        assert type(d["load_steps"]) is list
+        if isinstance(d["wind"], dict):  # a copy: the case's own settings stay as they are
+            assert d["wind"] is not c.scenario.wind and d["params"] is not c.scenario.params
+    band = spec.cases[0].to_dict()["scenario"]["wind"]["band"]
+    assert band == [4.0, 12.0] and band is not spec.cases[0].scenario.wind["band"]
+    odd = replace(spec.cases[0].scenario, wind={"kind": "normal", "seed": np.int64(3)})
+    assert sweep_mod._scenario_dict(odd) == odd.to_dict()
+
+
+def test_batch_file_keeps_what_it_wrote(tmp_path):
+    """A batch file holds each record without its scenario and with its provenance, the
+    non-JSON values (numpy numbers, infinities, NaN) as the project's encoder writes them;
+    the records kept in memory are those the file reads back."""
+    from wtcontrol.runtime.files import provenance
+
+    plain = {"case_id": "a" * 12, "factors": {"seed": 1}, "scenario": {"name": "x"},
+             "status": "ok", "events": [], "metrics": {"energy_MWh": 1.5, "n": 3},
+             "wind": {"mean_ms": 8.5}, "t_end_s": 30.0, "provenance": provenance()}
+    odd = {"case_id": "b" * 12, "factors": {"seed": 2}, "status": "stall",
+           "events": [{"t": np.float64(2.5), "message": "m"}],
+           "metrics": {"gm": math.inf, "pm": math.nan, "k": np.int64(4),
+                       "x": np.float32(0.5)}}
+    keep: dict = {}
+    path = sweep_mod._write_batch(tmp_path, [plain, odd], keep=keep)
+    data = json.loads(path.read_text())
+    assert path.name.startswith("batch-") and set(data) == {"records", "provenance"}
+    assert data["provenance"]["fingerprint"] == fingerprint()
+    back = {r["case_id"]: r for r in data["records"]}
+    assert "scenario" not in back["a" * 12] and back["a" * 12]["metrics"]["n"] == 3
+    assert back["b" * 12]["metrics"] == {"gm": "inf", "pm": None, "k": 4, "x": 0.5}
+    assert back["b" * 12]["provenance"]["fingerprint"] == fingerprint()
+    assert json.loads(json.dumps(keep)) == back == sweep_mod._read_records(tmp_path)
+    assert "scenario" in plain  # the caller's record is not changed
+
+
+def test_worker_records_come_back_without_what_the_client_has(tmp_path):
+    """A worker's batch (_run_batch) comes back without the cases' factors and scenarios;
+    the client puts the factors back; the table made from the records kept in memory is the
+    one made from the files."""
+    spec = sweep_from_mapping({"base": {"duration": 10.0},
+                               "factors": {"beta0": [-1.0, 3.3], "seed": [0, 1]}})
+    cases = list(spec.cases)
+    light = sweep_mod._run_batch([c.to_dict() for c in cases])
+    assert [r["case_id"] for r in light] == [c.id for c in cases]
+    assert all("factors" not in r and "scenario" not in r for r in light)
+    full = sweep_mod._with_factors(cases, light)
+    assert [r["factors"] for r in full] == [c.factors for c in cases]
+    assert [r["status"] for r in full] == ["ok"] * 4
+    keep: dict = {}
+    sweep_mod._write_batch(tmp_path, full[:3], keep=keep)
+    sweep_mod._write_batch(tmp_path, full[3:], keep=keep)
+    from_memory = sweep_mod.results_table(spec, tmp_path, _records=keep)
+    from_files = sweep_mod.results_table(spec, tmp_path)
+    pd.testing.assert_frame_equal(from_memory, from_files)
+    # MPPT at 0° is each seed's energy reference: 1 for it, below 1 deloaded (Sec. 6.3)
+    y = from_files.set_index(["seed", "beta0_deg"])["energy_yield"]
+    assert (y.xs(-1.0, level=1) == 1.0).all() and (y.xs(3.3, level=1) < 1.0).all()

@@ -53,7 +53,8 @@ coherence decay and low-frequency level); and any parameter of the assembled sys
 Results: ``<out>/cases/batch-<hash>.json`` -- one file per batch of cases
 (``{"records": [...]}``), written atomically when the batch comes back, with each case's
 record: its id, factors, status, events and metrics
-(:func:`wtcontrol.analysis.metrics.summary` plus the wind statistics).  The case id is a
+(:func:`wtcontrol.analysis.metrics.summary` plus the wind statistics); not its scenario,
+which its factors give (:func:`sweep_from_mapping`).  The case id is a
 hash of the case's resolved settings, so a sweep run again -- after being killed, or with
 more seeds added -- skips every case with a finished record and loses nothing but the
 batches that had not come back; a case recorded twice (run again after it raised) takes
@@ -70,9 +71,12 @@ makes a worker's start cheap), or given a Dask scheduler address (``tcp://host:8
 ``distributed.Client`` on that cluster (``submit`` / ``as_completed``).  Workers are handed
 batches of cases (:func:`run_cases`, at most :data:`BATCH_MAX`, shrinking towards the end
 so that the workers finish together; the cases of one wind together so that a worker makes
-it once; a worker builds each system once), not single cases; the client writes every
-result file as its batch comes back, so the workers need no access to the output folder,
-and a killed sweep loses at most the batches in flight.
+it once; a worker builds each system once), not single cases; a worker hands back each
+record without the factors and scenario the client holds (:func:`_run_batch`); the client
+writes every result file as its batch comes back, so the workers need no access to the
+output folder, and a killed sweep loses at most the batches in flight.  The table at the
+end is made from the records read at the start and those written since (not by reading
+the folder again).
 """
 
 from __future__ import annotations
@@ -170,7 +174,47 @@ class Case:
             ``id``, ``factors`` and ``scenario`` (:meth:`Scenario.to_dict`).
         """
         return {"id": self.id, "factors": dict(self.factors),
-                "scenario": self.scenario.to_dict()}
+                "scenario": _scenario_dict(self.scenario)}
+
+
+#: the types of a scenario field or wind setting that :func:`_scenario_dict` copies as is
+_PLAIN = (str, int, float, bool, type(None))
+
+
+def _scenario_dict(sc) -> dict[str, Any]:
+    """``sc.to_dict()`` (:meth:`wtcontrol.runs.scenario.Scenario.to_dict`) for a sweep's
+    scenario, built without :func:`dataclasses.asdict`'s recursive deep copy (~50 us a
+    case, ~12 s of the client's CPU over a full robustness map): plain fields copied,
+    the wind and parameter dicts one level deep.  Anything else (a wind series object, a
+    nested value) goes through ``sc.to_dict()``."""
+    names = _SCENARIO_FIELDS.get("names")
+    if names is None:
+        names = _SCENARIO_FIELDS["names"] = tuple(f.name for f in fields(type(sc)))
+    d: dict[str, Any] = {}
+    for n in names:
+        v = getattr(sc, n)
+        if n == "wind" and isinstance(v, dict):
+            w = {}
+            for k, x in v.items():
+                if isinstance(x, list) and all(type(e) in _PLAIN for e in x):
+                    x = list(x)
+                elif type(x) not in _PLAIN:
+                    return sc.to_dict()
+                w[k] = x
+            v = w
+        elif n == "params" and isinstance(v, dict):
+            if not all(type(x) in _PLAIN for x in v.values()):
+                return sc.to_dict()
+            v = dict(v)
+        elif n == "load_steps":
+            v = [list(s) for s in v]
+        elif type(v) not in _PLAIN:
+            return sc.to_dict()
+        d[n] = v
+    return d
+
+
+_SCENARIO_FIELDS: dict[str, tuple[str, ...]] = {}
 
 
 @dataclass(frozen=True)
@@ -714,6 +758,30 @@ def run_cases(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
     return [run_case(c, _ASSEMBLIES) for c in batch]
 
 
+#: what a worker leaves out of the records it hands back to the client
+#: (:func:`_run_batch`): the client holds each case's factors and scenario itself
+_CLIENT_HAS = ("factors", "scenario")
+
+
+def _run_batch(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """:func:`run_cases` in a worker, each record handed back without its ``factors`` and
+    ``scenario`` (the client has them: its :class:`Case`), so that half the record is not
+    pickled, sent and unpickled for nothing."""
+    return [{k: v for k, v in r.items() if k not in _CLIENT_HAS} for r in run_cases(batch)]
+
+
+def _with_factors(cases: list, recs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """A batch's records from :func:`_run_batch` with each case's ``factors`` put back
+    (the case of each record by its id; the record as the worker made it otherwise)."""
+    by_id = {c.id: c for c in cases if isinstance(c, Case)}
+    out = []
+    for r in recs:
+        c = by_id.get(r.get("case_id"))
+        out.append(r if c is None or "factors" in r else {"case_id": r["case_id"],
+                                                          "factors": c.factors, **r})
+    return out
+
+
 def _as_job(job: Case | Mapping[str, Any]) -> Mapping[str, Any]:
     """A case as :func:`run_case` takes it (a :class:`Case`'s :meth:`Case.to_dict`)."""
     return job.to_dict() if isinstance(job, Case) else job
@@ -802,16 +870,41 @@ def _batch_path(out_dir: Path, ids: list[str]) -> Path:
     return out_dir / "cases" / f"batch-{h}.json"
 
 
-def _write_batch(out_dir: Path, recs: list[dict[str, Any]]) -> Path:
+def _write_batch(out_dir: Path, recs: list[dict[str, Any]],
+                 keep: dict[str, dict[str, Any]] | None = None) -> Path:
     """A batch's records in one file, written atomically (each record with its
-    provenance, as a single-case file had it)."""
-    from ..runtime.files import write_json_atomic
+    provenance, as a single-case file had it; without the ``scenario``, which the case's
+    factors determine: :func:`sweep_from_mapping`).
 
-    recs = [r if "provenance" in r else {**r, "provenance": provenance()} for r in recs]
-    # one line (write_json_atomic's compiled encoder): the indented encoder was ~0.1 ms
-    # of a record's ~0.15 ms, in a file that only the sweep reads back
-    return write_json_atomic(_batch_path(out_dir, [r["case_id"] for r in recs]),
-                             {"records": recs, "provenance": provenance()}, indent=None)
+    Each record is encoded as it is when it is plain JSON already (the standard library's
+    compiled encoder), else through :func:`wtcontrol.runtime.files.to_jsonable` (numpy
+    values, infinities, NaN); the file is the one ``write_json_atomic(..., indent=None)``
+    writes of those records.  ``keep``, if given, receives each record as the file holds it
+    (what :func:`_read_records` would read back), by case id, so that the table after the
+    sweep need not read the files again."""
+    from ..runtime.files import to_jsonable, write_text_atomic
+
+    prov = None
+    parts = []
+    ids = []
+    for r in recs:
+        if "scenario" in r or "provenance" not in r:
+            r = {k: v for k, v in r.items() if k != "scenario"}
+            if "provenance" not in r:
+                r["provenance"] = prov = prov or provenance()
+        try:
+            text = json.dumps(r, allow_nan=False)
+        except (TypeError, ValueError):  # numpy values, inf / nan: the project's encoder
+            r = to_jsonable(r)
+            text = json.dumps(r, allow_nan=False)
+        parts.append(text)
+        ids.append(r["case_id"])
+        if keep is not None:
+            keep[r["case_id"]] = r
+    head = json.dumps(to_jsonable(prov or provenance()), allow_nan=False)
+    return write_text_atomic(_batch_path(out_dir, ids),
+                             '{"records": [' + ", ".join(parts) + '], "provenance": '
+                             + head + "}\n")
 
 
 def _read_records(out_dir: Path) -> dict[str, dict[str, Any]]:
@@ -878,7 +971,9 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
         Show a progress bar (tqdm).
     on_result : callable, optional
         Called with each new result record after its file is written (a progress hook;
-        an exception raised there stops the sweep, as a kill would).
+        an exception raised there stops the sweep, as a kill would).  The record is
+        :func:`run_case`'s; from worker processes without its ``scenario`` (the case's:
+        ``spec.cases``).
     keep_stale : bool, optional
         Keep finished cases computed by wtcontrol code with another source fingerprint
         (default: recompute them; their count is reported).
@@ -921,14 +1016,15 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     ran = 0
 
     def record(recs: list[dict[str, Any]]) -> None:
-        """A batch's records: one file, written atomically, then the hooks."""
+        """A batch's records: one file, written atomically, then the hooks; each record
+        kept as the file holds it, for the table (:func:`results_table`'s ``_records``)."""
         nonlocal ran
-        _write_batch(out, recs)
+        _write_batch(out, recs, keep=done)
+        ran += len(recs)
+        bar.update(len(recs))
         for rec in recs:
-            ran += 1
             if rec["status"] == ERROR:
                 errors.append(rec["case_id"])
-            bar.update()
             if on_result is not None:
                 on_result(rec)
 
@@ -942,9 +1038,9 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
             _run_local(jobs, workers, record)
     finally:
         bar.close()
-    # nothing ran: the records read above are the folder's (not read a second time)
-    frame = results_table(spec, out, _records=done if ran == 0 else None)
-    del done
+    # the records read above and those written since: the folder's (not read again)
+    frame = results_table(spec, out, _records=done)
+    done.clear()
     wall = time.perf_counter() - t0
     write_json_atomic(out / "sweep.json", {
         "name": spec.name, "source": spec.source, "description": spec.description,
@@ -967,22 +1063,28 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
 IN_FLIGHT = 4
 
 
-def _feed(batches: Iterable[list], slots: int, submit: Callable[[list[dict]], Any]):
+def _feed(batches: Iterable[list], slots: int, submit: Callable[[list], Any]):
     """Submit the first batches (:data:`IN_FLIGHT` per slot) and return a function that
-    submits the next one (None when there is none left)."""
+    submits the next one (None when there is none left).  ``submit`` is given the batch's
+    cases as they are (it turns them into their dicts, :func:`_jobs`)."""
     it = iter(batches)
 
     def more():
         b = next(it, None)
-        return None if b is None else submit([_as_job(c) for c in b])
+        return None if b is None else submit(b)
 
     first = [f for f in (more() for _ in range(IN_FLIGHT * max(1, slots))) if f is not None]
     return first, more
 
 
+def _jobs(batch: list) -> list[Mapping[str, Any]]:
+    """A batch's cases as :func:`run_case` takes them."""
+    return [_as_job(c) for c in batch]
+
+
 def _run_local(jobs: list, workers: int | None, record) -> None:
     """Local worker processes (:func:`wtcontrol.runtime.workers.process_pool`), each given
-    batches of cases (:func:`run_cases`), a few in flight per worker (:func:`_feed`); one
+    batches of cases (:func:`_run_batch`), a few in flight per worker (:func:`_feed`); one
     process runs the cases itself, recording each as it finishes."""
     from concurrent.futures import FIRST_COMPLETED, wait
 
@@ -995,8 +1097,14 @@ def _run_local(jobs: list, workers: int | None, record) -> None:
         return
     # on an error or interrupt the batches in flight are lost anyway: running() stops them
     with running(process_pool(min(workers, len(jobs)))) as pool:
-        pending, more = _feed(_batches(jobs, workers), workers,
-                              lambda b: pool.submit(run_cases, b))
+        cases: dict = {}
+
+        def submit(batch):
+            fut = pool.submit(_run_batch, _jobs(batch))
+            cases[fut] = batch
+            return fut
+
+        pending, more = _feed(_batches(jobs, workers), workers, submit)
         pending = set(pending)
         _import_table_libraries()  # while the workers start
         while pending:
@@ -1006,7 +1114,7 @@ def _run_local(jobs: list, workers: int | None, record) -> None:
                 nxt = more()  # the next batch first: the worker is fed before the writing
                 if nxt is not None:
                     pending.add(nxt)
-                record(fut.result())
+                record(_with_factors(cases.pop(fut), fut.result()))
 
 
 def _import_table_libraries() -> None:
@@ -1027,8 +1135,8 @@ def _run_dask(jobs: list, scheduler: Any, record, errors: list[str]) -> None:
     ids: dict = {}
 
     def submit(batch):
-        fut = client.submit(run_cases, batch, pure=False)
-        ids[fut] = [j["id"] for j in batch]
+        fut = client.submit(_run_batch, _jobs(batch), pure=False)
+        ids[fut] = batch
         return fut
 
     try:
@@ -1044,10 +1152,10 @@ def _run_dask(jobs: list, scheduler: Any, record, errors: list[str]) -> None:
                 try:
                     recs = fut.result()
                 except Exception:  # noqa: BLE001 - a lost worker: its cases stay pending
-                    errors.extend(ids.pop(fut))
+                    errors.extend(c.id if isinstance(c, Case) else c["id"]
+                                  for c in ids.pop(fut))
                     continue
-                ids.pop(fut, None)
-                record(recs)
+                record(_with_factors(ids.pop(fut), recs))
         except BaseException:
             client.cancel(list(ids))
             raise
