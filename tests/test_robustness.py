@@ -391,3 +391,73 @@ def test_claims_figure_drawn_by_a_shared_worker_is_the_same_file(tmp_path):
     assert here == there and study.FIGS["claims"] in here
     for n in here:
         assert (tmp_path / "here" / n).read_bytes() == (tmp_path / "pool" / n).read_bytes(), n
+
+
+# ------------------------------------------------------------------------------------------
+# The analysis's index and its sensitivity indices in a pool
+# ------------------------------------------------------------------------------------------
+def test_table_index_finds_runs_as_the_table_names_them():
+    """The table is indexed once: by the point's overrides, then the run's settings; a
+    missing value (NaN, None) matches a setting not given, an integer seed its float; a key
+    given twice takes the later row; a run's metrics are its numbers (not bools or text)."""
+    import pandas as pd
+
+    from wtcontrol.studies import robustness as study
+
+    frame = pd.DataFrame({
+        "case_id": ["a", "b", "c", "d"], "kind": ["normal"] * 4, "case": ["22%"] * 4,
+        "regulator": ["mppt", "f-reg", "f-reg", "f-reg"], "beta0_deg": [-1.0, 3.3, 3.3, 3.3],
+        "pitch_regulated": [True] * 4, "seed": [1000, 1000, 1001, 1001],
+        "reg_k_fs": [np.nan, 5.0, 5.0, 5.0], "ti": [0.17] * 4,
+        "status": ["ok", "ok", "stall", "ok"], "nadir_Hz": [49.6, 49.7, 49.1, 49.8],
+        "energy_MWh": [4.0, 3.9, 3.8, 3.7]}).set_index("case_id")
+    frame.attrs["factor_columns"] = {"beta0": "beta0_deg"}
+    tab = study._Table(frame)
+    assert tab.pt_cols == ["reg_k_fs", "ti"]
+    ref = tab.get(kind="normal", case="22%", regulator="mppt", beta0=-1, pitch_regulated=True,
+                  seed=1000, ti=0.17)
+    assert ref is not None and ref["energy_MWh"] == 4.0 and ref["reg_k_fs"] != ref["reg_k_fs"]
+    kp = tab.point_key({"reg_k_fs": 5, "ti": 0.17})
+    run = dict(kind="normal", case="22%", regulator="f-reg", beta0=3.3, pitch_regulated=True)
+    assert tab.find(kp, seed=1000, **run) == 1
+    assert tab.find(kp, seed=1001.0, **run) == 3  # rows 2 and 3 share a key: the later one
+    assert tab.find(kp, seed=1002, **run) is None
+    assert tab.find(tab.point_key({"reg_k_fs": 6.0, "ti": 0.17}), seed=1000, **run) is None
+    m = study._Metrics(tab, 1)
+    assert m["nadir_Hz"] == 49.7 and m["beta0"] == 3.3 and m["seed"] == 1000.0
+    for c in ("status", "pitch_regulated", "kind", "absent"):
+        assert c not in m
+    assert dict(m) == {"beta0": 3.3, "seed": 1000.0, "reg_k_fs": 5.0, "ti": 0.17,
+                       "nadir_Hz": 49.7, "energy_MWh": 3.9}
+    assert len(m) == 6
+
+
+class _BrokenPool:
+    """A pool whose tasks are lost (a worker killed)."""
+
+    def submit(self, fn, *args, **kwargs):
+        from concurrent.futures import Future
+        from concurrent.futures.process import BrokenProcessPool
+
+        fut = Future()
+        fut.set_exception(BrokenProcessPool("a worker died"))
+        return fut
+
+
+def test_sensitivities_in_a_pool_are_the_same_indices():
+    """The sensitivity indices computed in worker processes are those computed here (the
+    same seeded computation); a lost worker's are computed here; None is no output."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from wtcontrol.studies import robustness as study
+
+    X = rb.design("lhs", 40, seed=study.DESIGN_SEED)
+    u = (X - X.min(0)) / np.ptp(X, 0)
+    ys = [3.0 * u[:, 0] + 0.1 * u[:, 1], None, u[:, 2] ** 2]
+    here = [f.result() for f in study._sensitivities(X, ys, "lhs")]
+    assert here[1] is None and int(np.argmax(here[0]["S1"])) == 0
+    assert int(np.argmax(here[2]["S1"])) == 2
+    with ProcessPoolExecutor(2) as pool:
+        there = [f.result() for f in study._sensitivities(X, ys, "lhs", pool)]
+    assert there == here
+    assert [f.result() for f in study._sensitivities(X, ys, "lhs", _BrokenPool())] == here

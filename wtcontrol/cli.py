@@ -227,9 +227,13 @@ def _cmd_robustness(args) -> int:
         print(f"  crossover wind share (f-reg beats P-reg above it): median {cr['median']:.1%} "
               f"[5-95 %: {cr['p5']:.1%}-{cr['p95']:.1%}], thesis ~{cr['thesis']:.0%}")
     est, comp = r["full_estimate"], r["full_estimate_components"]
-    print(f"  the full map would take about {comp['wall_s'] / 3600:.1f} h on {comp['cores']} "
-          "cores from the measured costs (wtcontrol.studies.robustness.MEASURED_COSTS)"
-          + (f"; scaled from this run's wall times: {est['wall_s'] / 3600:.1f} h" if est
+    from wtcontrol.studies.robustness import duration_text
+
+    print(f"  the full map would take about {duration_text(comp['wall_s'])} on "
+          f"{comp['cores']} cores from the measured costs "
+          "(wtcontrol.studies.robustness.MEASURED_COSTS; python benchmarks/bench_robustness.py "
+          "measures them)"
+          + (f"; scaled from this run's wall times: {duration_text(est['wall_s'])}" if est
              else ""))
     return 0
 

@@ -47,6 +47,7 @@ import os
 import sys
 import textwrap
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -244,33 +245,117 @@ def _norm(v):
     return v
 
 
+#: the key columns that tell a point's runs apart (the rest of :data:`_KEY_COLS`, the
+#: model and wind overrides, is the point's: :func:`_keys`)
+_RUN_COLS = ("kind", "case", "regulator", "beta0", "pitch_regulated", "wf_s_base", "seed")
+
+
+def _norm_column(col) -> list:
+    """:func:`_norm` of every value of a table column, vectorised for numeric columns."""
+    v = col.to_numpy()
+    if v.dtype.kind == "b":
+        return v.tolist()
+    if v.dtype.kind in "iuf":
+        f = v.astype(float)
+        out = f.astype(object)
+        out[np.isnan(f)] = None
+        return out.tolist()
+    return [_norm(x) for x in v.tolist()]
+
+
+#: what a run's metrics count as a number (as ``frame.to_dict("records")`` boxes them)
+_NUMBER = (int, float, np.integer, np.floating)
+
+
+class _Metrics(Mapping):
+    """One row's numbers by column (every int or float value of the row that is not a
+    bool, as float): the ``metrics`` of a run for :func:`wtcontrol.studies.ch6_island.evaluate`,
+    read from the table's columns when asked for."""
+
+    __slots__ = ("_tab", "_i")
+
+    def __init__(self, tab: _Table, i: int):
+        self._tab, self._i = tab, i
+
+    def __getitem__(self, c: str) -> float:
+        vals = self._tab.values.get(c)
+        if vals is None:
+            raise KeyError(c)
+        v = vals[self._i]
+        if isinstance(v, _NUMBER) and not isinstance(v, bool):
+            return float(v)
+        raise KeyError(c)
+
+    def __iter__(self):
+        i = self._i
+        return (c for c, vals in self._tab.values.items()
+                if isinstance(vals[i], _NUMBER) and not isinstance(vals[i], bool))
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+
 class _Table:
-    """The sweep table indexed by the settings that identify a run."""
+    """The sweep table indexed once by the settings that identify a run: by the point's
+    model and wind overrides, then by the run's own settings (:data:`_RUN_COLS`); a run
+    is a row number, its values read from the table's columns."""
 
     def __init__(self, frame):
-        self.rows: dict[tuple, Any] = {}
         # the factors by name: the sweep table names its columns with their units
         # (beta0_deg, ...); without this rename the offset would drop out of the key
         frame = frame.rename(columns={col: name for name, col
                                       in frame.attrs.get("factor_columns", {}).items()})
         cols = [c for c in _KEY_COLS if c in frame.columns]
         self.cols = cols
-        recs = frame.to_dict("records")
-        for r in recs:
-            self.rows[tuple(_norm(r.get(c)) for c in cols)] = r
+        self.pt_cols = [c for c in cols if c not in _RUN_COLS]
+        self.run_cols = [c for c in cols if c in _RUN_COLS]
+        n = len(frame)
+        pt = (zip(*(_norm_column(frame[c]) for c in self.pt_cols), strict=True)
+              if self.pt_cols else iter([()] * n))
+        run = (zip(*(_norm_column(frame[c]) for c in self.run_cols), strict=True)
+               if self.run_cols else iter([()] * n))
+        self.index: dict[tuple, dict[tuple, int]] = {}
+        for i, (a, b) in enumerate(zip(pt, run, strict=True)):
+            self.index.setdefault(a, {})[b] = i  # a key given twice: the later row
+        #: every column's values (the row's as frame.to_dict("records") gives them)
+        self.values: dict[str, list] = {str(c): frame[c].tolist() for c in frame.columns}
+        self.status = self.values.get("status", [None] * n)
 
-    def get(self, **kw):
-        return self.rows.get(tuple(_norm(kw.get(c)) for c in self.cols))
+    def point_key(self, keys: Mapping[str, Any]) -> tuple:
+        """The point part of a run's key from its model and wind overrides (:func:`_keys`)."""
+        return tuple(_norm(keys.get(c)) for c in self.pt_cols)
+
+    def find(self, pt: tuple, **kw) -> int | None:
+        """The row of the run of point key ``pt`` with the run settings ``kw``, or None."""
+        rows = self.index.get(pt)
+        if rows is None:
+            return None
+        return rows.get(tuple(_norm(kw.get(c)) for c in self.run_cols))
+
+    def row(self, i: int) -> dict[str, Any]:
+        """Row ``i`` as a dict (column to value)."""
+        return {c: vals[i] for c, vals in self.values.items()}
+
+    def get(self, **kw) -> dict[str, Any] | None:
+        """The row of the run with the settings ``kw`` (point and run columns), or None."""
+        i = self.find(self.point_key(kw), **kw)
+        return None if i is None else self.row(i)
 
 
-def _runs_for(tab: _Table, pt: dict[str, float], sn: int, sx: int) -> dict[str, dict] | None:
+def _runs_for(tab: _Table, pt: dict[str, float], sn: int, sx: int,
+              keys=None) -> dict[str, dict] | None:
     """The runs of one point and seed pair keyed as ch6_island.evaluate expects; None if one
-    is missing or not ok."""
+    is missing or not ok.  ``keys(reg, kind, case)``: the point key of a run
+    (:meth:`_Table.point_key` of :func:`_keys`), default computed here."""
     key = ch6_island.key
+    if keys is None:
+        def keys(reg, kind, case):
+            return tab.point_key(_keys(pt, reg, kind, case))
 
     def spec(reg, off, kind="normal", case="22%", pitch=True):
-        return dict(kind=kind, case=case, regulator=reg, beta0=OFF[off], pitch_regulated=pitch,
-                    seed=sx if kind == "extreme" else sn, **_keys(pt, reg, kind, case))
+        return keys(reg, kind, case), dict(kind=kind, case=case, regulator=reg,
+                                           beta0=OFF[off], pitch_regulated=pitch,
+                                           seed=sx if kind == "extreme" else sn)
 
     want = {}
     for reg in ("mppt", "f-reg", "p-reg"):
@@ -287,13 +372,11 @@ def _runs_for(tab: _Table, pt: dict[str, float], sn: int, sx: int) -> dict[str, 
     for off in ("0°", "3.3°"):
         want[key("p-reg", off, pitch=False)] = spec("p-reg", off, pitch=False)
     runs = {}
-    for k, sel in want.items():
-        r = tab.get(**sel)
-        if r is None or r["status"] != "ok":
+    for k, (ptk, sel) in want.items():
+        i = tab.find(ptk, **sel)
+        if i is None or tab.status[i] != "ok":
             return None
-        runs[k] = {"status": "ok", "metrics": {c: float(v) for c, v in r.items()
-                                               if isinstance(v, (int, float, np.floating))
-                                               and not isinstance(v, bool)}}
+        runs[k] = {"status": "ok", "metrics": _Metrics(tab, i)}
     return runs
 
 
@@ -311,8 +394,10 @@ def _margin(f, p) -> float:
                (f["nadir_Hz"] - p["nadir_Hz"] - rf) / max(50.0 - p["nadir_Hz"], rf))
 
 
-def _meets(r, crit) -> bool:
-    if r is None or r["status"] != "ok":
+def _meets(r, crit, status: str | None = None) -> bool:
+    """Whether run ``r`` (its metrics; its status ``status``, else ``r["status"]``) meets a
+    criterion of :data:`CRITERIA`."""
+    if r is None or (r["status"] if status is None else status) != "ok":
         return False
     if "nadir_min_Hz" in crit and not r["nadir_Hz"] >= crit["nadir_min_Hz"]:
         return False
@@ -320,8 +405,50 @@ def _meets(r, crit) -> bool:
                 and not r["fraction_outside_49_9_50_1"] <= crit["fraction_outside_max"])
 
 
-def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any]
-            ) -> dict[str, Any]:
+class _Now:
+    """A result computed here, with the ``result()`` of a future."""
+
+    def __init__(self, value):
+        self.value = value
+
+    def result(self):
+        return self.value
+
+
+class _Later:
+    """A sensitivity computed in a pool, or here if the pool cannot (a worker lost)."""
+
+    def __init__(self, fut, args):
+        self.fut, self.args = fut, args
+
+    def result(self):
+        try:
+            return self.fut.result()
+        except Exception:  # noqa: BLE001 - a broken pool: the same computation here
+            return rb.sensitivity(*self.args, seed=DESIGN_SEED)
+
+
+def _sensitivities(X: np.ndarray, ys: list, method: str, pool=None) -> list:
+    """:func:`~wtcontrol.analysis.uncertainty.sensitivity` of each output in ``ys`` (None:
+    no indices), as futures: submitted to ``pool`` when one is given (the same seeded
+    computation, so the same indices), else computed here."""
+    out = []
+    for y in ys:
+        if y is None:
+            out.append(_Now(None))
+        elif pool is None:
+            out.append(_Now(rb.sensitivity(X, y, method, seed=DESIGN_SEED)))
+        else:
+            try:
+                out.append(_Later(pool.submit(rb.sensitivity, X, y, method,
+                                              seed=DESIGN_SEED), (X, y, method)))
+            except Exception:  # noqa: BLE001 - a pool that takes no more work
+                out.append(_Now(rb.sensitivity(X, y, method, seed=DESIGN_SEED)))
+    return out
+
+
+def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any],
+            pool=None) -> dict[str, Any]:
     """The claims map, crossover and deloading bands from the sweep's table.
 
     Parameters
@@ -335,6 +462,8 @@ def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any
         The seeds (:func:`seeds_for`).
     st : dict
         The settings (:func:`settings`).
+    pool : concurrent.futures.Executor, optional
+        Worker processes for the sensitivity indices (the same indices as without).
 
     Returns
     -------
@@ -346,14 +475,24 @@ def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any
     tab = _Table(frame)
     npts = len(X)
     pairs = min(len(seeds["normal"]), len(seeds["extreme"]))
+    pts = [_point(X[p]) for p in range(npts)]
+    pkeys: dict[tuple, tuple] = {}  # (point, regulator, wind kind, island case): its key
+
+    def pkey(p: int, reg: str, kind: str = "normal", case: str = "22%") -> tuple:
+        k = (p, reg, kind, case)
+        got = pkeys.get(k)
+        if got is None:
+            got = pkeys[k] = tab.point_key(_keys(pts[p], reg, kind, case))
+        return got
+
     claims0 = None
     holds = []  # per point: array (pairs_ok, claims)
     skipped = np.zeros(npts, int)
     for p in range(npts):
-        pt = _point(X[p])
         rows = []
         for i in range(pairs):
-            runs = _runs_for(tab, pt, seeds["normal"][i], seeds["extreme"][i])
+            runs = _runs_for(tab, pts[p], seeds["normal"][i], seeds["extreme"][i],
+                             keys=lambda reg, kind, case, p=p: pkey(p, reg, kind, case))
             if runs is None:
                 skipped[p] += 1
                 continue
@@ -362,45 +501,44 @@ def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any
             rows.append([c["holds"] for c in cl])
         holds.append(np.array(rows, bool) if rows else np.zeros((0, 0), bool))
     method = st["design"]
-    claim_rows = []
+    # the claims' shares and verdicts; their sensitivity indices (RBD-FAST's bootstrap:
+    # most of the analysis's CPU) in the pool's workers, while the crossover and the
+    # deloading are worked out here
+    claim_parts = []
     if claims0 is not None:
         for j, c0 in enumerate(claims0):
             shares = np.array([h[:, j].mean() if h.shape[0] else math.nan for h in holds])
-            v = rb.verdict(shares, X)
-            ok = np.isfinite(shares)
-            sens = (rb.sensitivity(X, shares, method, seed=DESIGN_SEED) if ok.all() else None)
-            dom = None
-            if sens is not None:
-                idx = sens["ST"] if sens["ST"] is not None else sens["S1"]
-                dom = sens["names"][int(np.nanargmax(idx))]
-            claim_rows.append({"claim": c0["claim"], "thesis": c0["thesis"], "kind": c0["kind"],
-                               "rule": c0["note"], "shares": [None if not math.isfinite(s)
-                                                              else float(s) for s in shares],
-                               "mean_share": v["mean_share"], **{f"v_{k}": v[k] for k in v},
-                               "sensitivity": sens,
-                               "dominant": dom or v.get("parameter")})
+            claim_parts.append((c0, shares, rb.verdict(shares, X)))
+    sens_claims = _sensitivities(X, [sh if np.isfinite(sh).all() else None
+                                     for _, sh, _ in claim_parts], method, pool)
+    col = tab.values
+    status = tab.status
     # crossover
     shares_grid = list(st["shares"])
+    ratings = [rb.farm_rating_MVA(s) for s in shares_grid]
     cross = []
     cross_point = []
     for p in range(npts):
-        pt = _point(X[p])
-        base = dict(kind="normal", case="22%", beta0=3.3, pitch_regulated=True,
-                    **_keys(pt, "f-reg"))
+        kp = pkey(p, "f-reg")
         vals = []
         for sn in seeds["normal"][:pairs]:
             m = []
-            for s in shares_grid:
-                w = rb.farm_rating_MVA(s)
-                f = tab.get(regulator="f-reg", seed=sn, wf_s_base=w, **base)
-                q = tab.get(regulator="p-reg", seed=sn, wf_s_base=w, **base)
-                m.append(_margin(f, q) if f is not None and q is not None
-                         and f["status"] == q["status"] == "ok" else math.nan)
+            for w in ratings:
+                f = tab.find(kp, kind="normal", case="22%", beta0=3.3, pitch_regulated=True,
+                             regulator="f-reg", seed=sn, wf_s_base=w)
+                q = tab.find(kp, kind="normal", case="22%", beta0=3.3, pitch_regulated=True,
+                             regulator="p-reg", seed=sn, wf_s_base=w)
+                m.append(_margin(_Metrics(tab, f), _Metrics(tab, q))
+                         if f is not None and q is not None
+                         and status[f] == status[q] == "ok" else math.nan)
             c = rb.crossover_share(shares_grid, m)
             if c["censored"] != "not evaluated":
                 cross.append({"point": p, "seed": sn, **c, "margins": m})
                 vals.append(c["share"])
         cross_point.append(float(np.median(vals)) if vals else math.nan)
+    cp = np.array(cross_point)
+    sens_cross = _sensitivities(X, [cp if cross and np.all(np.isfinite(cp)) else None],
+                                method, pool)
     cv = np.array([c["share"] for c in cross])
     cens = [c["censored"] for c in cross]
     crossover: dict[str, Any] = {
@@ -418,34 +556,42 @@ def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any
         crossover.update({"median": float(np.median(cv)), "p5": float(np.percentile(cv, 5)),
                           "p95": float(np.percentile(cv, 95)),
                           "share_below_thesis": float(np.mean(cv < THESIS_CROSSOVER))})
-        cp = np.array(cross_point)
-        if np.all(np.isfinite(cp)):
-            crossover["sensitivity"] = rb.sensitivity(X, cp, method, seed=DESIGN_SEED)
-    # least deloading
+    # least deloading: each run and its MPPT 0° reference looked up once for both criteria
     offs = sorted(set(st["offsets"]) | {-1.0, 3.3, 6.0})
+    seeds_n = seeds["normal"][:pairs]
+    run = dict(kind="normal", case="22%", pitch_regulated=True)
+    found: dict[str, list] = {}  # per regulator, per point, per offset: (met counts, yields)
+    for reg in REGS:
+        per_point = []
+        for p in range(npts):
+            k_reg, k_mppt = pkey(p, reg), pkey(p, "mppt")
+            refs = [tab.find(k_mppt, regulator="mppt", beta0=-1.0, seed=sn, **run)
+                    for sn in seeds_n]
+            per_off = []
+            for b in offs:
+                counted, y = [], []
+                for sn, ref in zip(seeds_n, refs, strict=True):
+                    r = tab.find(k_reg, regulator=reg, beta0=b, seed=sn, **run)
+                    if r is None or status[r] == "wind rejected":
+                        continue
+                    counted.append(r)
+                    if status[r] == "ok" and ref is not None and status[ref] == "ok":
+                        y.append(col["energy_MWh"][r] / col["energy_MWh"][ref])
+                per_off.append((counted, float(np.median(y)) if y else math.nan))
+            per_point.append(per_off)
+        found[reg] = per_point
     deload: dict[str, Any] = {}
     for cname, crit in CRITERIA.items():
         per_reg = {}
         for reg in REGS:
             least, cost = [], []
             for p in range(npts):
-                pt = _point(X[p])
-                base = dict(kind="normal", case="22%", pitch_regulated=True)
-                k_reg, k_mppt = _keys(pt, reg), _keys(pt, "mppt")
                 met, yields = [], []
-                for b in offs:
-                    ok_n, n, y = 0, 0, []
-                    for sn in seeds["normal"][:pairs]:
-                        r = tab.get(regulator=reg, beta0=b, seed=sn, **base, **k_reg)
-                        ref = tab.get(regulator="mppt", beta0=-1.0, seed=sn, **base, **k_mppt)
-                        if r is None or r["status"] == "wind rejected":
-                            continue
-                        n += 1
-                        ok_n += _meets(r, crit)
-                        if (r["status"] == "ok" and ref is not None and ref["status"] == "ok"):
-                            y.append(r["energy_MWh"] / ref["energy_MWh"])
+                for counted, y in found[reg][p]:
+                    n = len(counted)
+                    ok_n = sum(_meets(_Metrics(tab, r), crit, status[r]) for r in counted)
                     met.append(n > 0 and ok_n >= SEED_SHARE * n - 1e-9)
-                    yields.append(float(np.median(y)) if y else math.nan)
+                    yields.append(y)
                 lo = rb.least_offset(offs, met)
                 least.append(lo)
                 cost.append(None if lo is None else 1.0 - yields[offs.index(lo)])
@@ -453,6 +599,21 @@ def analyse(frame, X: np.ndarray, seeds: dict[str, list[int]], st: dict[str, Any
                             "offset_band": rb.band(least, max(offs)),
                             "cost_band": rb.band(cost, 1.0)}
         deload[cname] = {"criterion": crit["text"], "per_regulator": per_reg}
+    if cv.size and np.all(np.isfinite(cp)):
+        crossover["sensitivity"] = sens_cross[0].result()
+    claim_rows = []
+    for (c0, shares, v), fut in zip(claim_parts, sens_claims, strict=True):
+        sens = fut.result()
+        dom = None
+        if sens is not None:
+            idx = sens["ST"] if sens["ST"] is not None else sens["S1"]
+            dom = sens["names"][int(np.nanargmax(idx))]
+        claim_rows.append({"claim": c0["claim"], "thesis": c0["thesis"], "kind": c0["kind"],
+                           "rule": c0["note"], "shares": [None if not math.isfinite(s)
+                                                          else float(s) for s in shares],
+                           "mean_share": v["mean_share"], **{f"v_{k}": v[k] for k in v},
+                           "sensitivity": sens,
+                           "dominant": dom or v.get("parameter")})
     return {"claims": claim_rows, "skipped_pairs": skipped.tolist(), "pairs": pairs,
             "crossover": crossover, "deloading": deload, "offsets": offs}
 
@@ -645,19 +806,36 @@ def _draw_figures(res: dict[str, Any], X: np.ndarray, out: Path, pool=None) -> l
 # Main
 # ------------------------------------------------------------------------------------------
 MEASURED_COSTS: dict[str, Any] = {
-    "sim_cpu_s": 0.014,
-    "field_cpu_s": 0.004,
-    "coherence_cpu_s": 0.04,
+    "sim_cpu_s": 0.0054,
+    "field_cpu_s": 0.0049,
+    "coherence_cpu_s": 0.116,
+    "client_cpu_s": 0.0002,
     "geometry_levels": 200,
-    "how": "on a 2-core machine under a load average of ~12 (so on the high side): a 4-point, 2-pair map "
-           "of 456 600-s cases (wtcontrol robustness --points 4 --seeds 2 --duration 600 "
-           "--workers 2) took 31 s of wall time; its cases' CPU time (time.process_time in "
-           "run_case) had a median of 13.7 ms and a mean of 18.0 ms (the first case of a "
-           "worker compiles and factors); a farm-scale field takes ~4 ms a seed, the square "
-           "roots of its coherence ~40 ms per geometry (layout, spacing, TI, decay scale: "
-           "one per design point and wind kind) and worker process",
+    "how": "CPU per case of a sampled map (python benchmarks/bench_robustness.py)",
 }
-"""Measured costs the full map's run time is estimated from (:func:`full_time_components`)."""
+"""Measured costs the full map's run time is estimated from (:func:`full_time_components`),
+in CPU seconds: a case's run with its wind made (``sim_cpu_s``), one wind field
+(``field_cpu_s``), one factoring of the coherence per geometry, wind kind and worker process
+(``coherence_cpu_s``), the controlling process's share of a case (``client_cpu_s``:
+collecting its record, the batch files, the table); ``geometry_levels`` geometries (one per
+design point).  ``python benchmarks/bench_robustness.py`` measures them; their history is in
+benchmarks/README.md."""
+
+
+def duration_text(seconds: float) -> str:
+    """A run time as read: ``"12 min"`` below 1.5 h, else ``"1.7 h"``.
+
+    Parameters
+    ----------
+    seconds : float
+        The time [s].
+
+    Returns
+    -------
+    str
+        The time in minutes (whole) or hours (one decimal).
+    """
+    return f"{seconds / 60:.0f} min" if seconds < 5400 else f"{seconds / 3600:.1f} h"
 
 
 def full_time_components(cores: int = 2) -> dict[str, Any]:
@@ -666,7 +844,8 @@ def full_time_components(cores: int = 2) -> dict[str, Any]:
     Every case's simulation, one normal-wind and one extreme field per design point and seed
     (a worker keeps the field for the cases of its point and seed,
     :func:`wtcontrol.runs.sweep.run_cases`), one factoring of the coherence per design
-    point, wind kind and worker process.
+    point, wind kind and worker process, and the controlling process's share of every case
+    (on the same cores).
 
     Parameters
     ----------
@@ -683,7 +862,8 @@ def full_time_components(cores: int = 2) -> dict[str, Any]:
     n_fields = design_size(FULL["design"], FULL["n"]) * FULL["seeds"] * 2
     parts = {"simulation": n_cases * c["sim_cpu_s"],
              "fields": n_fields * c["field_cpu_s"],
-             "coherence": c["geometry_levels"] * 2 * cores * c["coherence_cpu_s"]}
+             "coherence": c["geometry_levels"] * 2 * cores * c["coherence_cpu_s"],
+             "client": n_cases * c["client_cpu_s"]}
     cpu = sum(parts.values())
     return {"cpu_s": cpu, "wall_s": cpu / cores, "cores": cores, "parts_cpu_s": parts,
             "basis": c["how"]}
@@ -845,15 +1025,18 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     from contextlib import nullcontext
 
     from wtcontrol.runs.stored import reused_cases
+    from wtcontrol.runtime.workers import shared_pool, shared_view
 
-    with (reused_cases(out / "runs", (c.id for c in spec.cases), "robustness-quick"
-                       if quick else "robustness") if reuse else nullcontext()):
-        frame = run_sweep(spec, out / "runs", scheduler=scheduler, workers=workers,
-                          progress=progress, on_result=on_result)
-    res = analyse(frame, X, sd, st)
-    from wtcontrol.runtime.workers import shared_view
-
-    files = figures(res, X, out, pool=shared_view()) if make_figures else []
+    # local workers: one pool for the runs and then the analysis's sensitivity indices and
+    # the claims figure (in parallel with the rest of the analysis and the other figures)
+    with (shared_pool(max(1, workers or os.cpu_count() or 1)) if scheduler is None
+          else nullcontext()):
+        with (reused_cases(out / "runs", (c.id for c in spec.cases), "robustness-quick"
+                           if quick else "robustness") if reuse else nullcontext()):
+            frame = run_sweep(spec, out / "runs", scheduler=scheduler, workers=workers,
+                              progress=progress, on_result=on_result)
+        res = analyse(frame, X, sd, st, pool=shared_view())
+        files = figures(res, X, out, pool=shared_view()) if make_figures else []
     ran = frame.attrs["ran"]
     wall_cases = frame["wall_s"].to_numpy(dtype=float) if "wall_s" in frame else np.array([])
     cores = workers or os.cpu_count() or 1
@@ -1116,11 +1299,11 @@ def report_section(res: dict[str, Any], prefix: str = "robustness/", level: int 
              "", f"*The full map, run in {res['wall_s'] / 3600:.2f} h of wall time.*", ""]
     est, comp = res.get("full_estimate"), res.get("full_estimate_components")
     if comp and not full and level == 2:
-        parts = ", ".join(f"{k} {v / 3600:.1f} h" for k, v in comp["parts_cpu_s"].items())
-        L += [f"Run time of the full map: about **{comp['wall_s'] / 3600:.1f} h on "
+        parts = ", ".join(f"{k} {duration_text(v)}" for k, v in comp["parts_cpu_s"].items())
+        L += [f"Run time of the full map: about **{duration_text(comp['wall_s'])} on "
               f"{comp['cores']} cores** (CPU time, summed over the cores: {parts}; measured "
               f"costs: {comp['basis']})."
-              + (f"  Scaled from this run's wall times instead: {est['wall_s'] / 3600:.1f} h "
+              + (f"  Scaled from this run's wall times instead: {duration_text(est['wall_s'])} "
                  f"({est['basis']})." if est else ""), ""]
     params_table = ["Uncertain parameters (`wtcontrol.analysis.uncertainty.PARAMETERS`):", "",
                     "| parameter | range | unit | nominal | source of the range | used in |",
