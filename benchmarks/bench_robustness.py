@@ -5,8 +5,9 @@ Runs :func:`wtcontrol.studies.robustness.main` on a Latin hypercube of ``--point
 on 2, every point with all the full map's seed pairs, as the full map runs) into a fresh
 temporary folder (or ``--out``), with the result cache off, and prints
 
-* the wall time and the controlling process's CPU time (collecting the records, the batch
-  files, the table, the analysis), per case;
+* the wall time and the controlling process's CPU time: in all, and over the runs
+  (``run_sweep``: the jobs sent, the records collected, the batch files, the table) per case
+  (``client_cpu_s``);
 * from the CPU time of every case inside the workers (``cpu_s`` of its record, in the order
   the workers ran them): the mean of the cases that found their wind made (``sim_cpu_s``),
   the extra of a case that made its wind (``field_cpu_s``), and of one that made the first
@@ -65,12 +66,29 @@ def main(points: int = 4, seeds: int = 20, workers: int = 2, out: str | None = N
 
     tmp = None if out else tempfile.TemporaryDirectory(prefix="wtcontrol_bench_robust_")
     out_dir = out or tmp.name
+    from wtcontrol.runs import sweep
+
+    spent = {}
+    real = sweep.run_sweep
+
+    def timed(*a, **kw):  # the controlling process's CPU over the runs (not the analysis)
+        c = time.process_time()
+        try:
+            return real(*a, **kw)
+        finally:
+            spent["sweep_cpu_s"] = time.process_time() - c
+
     c0, t0 = time.process_time(), time.perf_counter()
-    with results.disabled():
-        r = study.main(out=out_dir, points=points, seeds=seeds, duration=600.0,
-                       workers=workers, progress=False)
-    client, wall = time.process_time() - c0, time.perf_counter() - t0
+    sweep.run_sweep = timed
+    try:
+        with results.disabled():
+            r = study.main(out=out_dir, points=points, seeds=seeds, duration=600.0,
+                           workers=workers, progress=False)
+    finally:
+        sweep.run_sweep = real
+    total, wall = time.process_time() - c0, time.perf_counter() - t0
     n = max(r["ran_now"], 1)
+    client = spent["sweep_cpu_s"]
     costs = case_costs(Path(out_dir) / "robustness" / "runs")
     measured = {k: round(costs[k], 4) for k in ("sim_cpu_s", "field_cpu_s")}
     measured["coherence_cpu_s"] = round(costs["coherence_cpu_s"], 3)
@@ -84,8 +102,9 @@ def main(points: int = 4, seeds: int = 20, workers: int = 2, out: str | None = N
         study.MEASURED_COSTS.clear()
         study.MEASURED_COSTS.update(code)
     res = {"points": points, "seeds": seeds, "workers": workers, "cases": r["cases"],
-           "ran": r["ran_now"], "wall_s": wall, "client_cpu_s": client,
-           "client_cpu_per_case_s": client / n, "case_costs": costs, "measured": measured,
+           "ran": r["ran_now"], "wall_s": wall, "client_cpu_s": total,
+           "client_sweep_cpu_s": client, "client_cpu_per_case_s": client / n,
+           "case_costs": costs, "measured": measured,
            "code": {k: v for k, v in code.items() if k != "how"},
            "full_estimate_measured_s": est_now["wall_s"],
            "full_estimate_code_s": est_code["wall_s"], "load_average": os.getloadavg()}
@@ -110,7 +129,8 @@ if __name__ == "__main__":
     print(f"sampled map: {res['ran']} runs in {res['wall_s']:.1f} s on {res['workers']} workers "
           f"(load {res['load_average'][0]:.1f}); per case inside the workers mean "
           f"{cc['mean_cpu_s'] * 1e3:.2f} ms CPU, median {cc['median_cpu_s'] * 1e3:.2f} ms; "
-          f"the client {res['client_cpu_per_case_s'] * 1e3:.2f} ms a case")
+          f"the client {res['client_cpu_per_case_s'] * 1e3:.2f} ms a case over the runs, "
+          f"{res['client_cpu_s']:.1f} s CPU in all")
     print(f"measured costs {res['measured']} (the code's: {res['code']}); full map "
           f"(228 000 runs) on {res['workers']} cores: ~{res['full_estimate_measured_s'] / 60:.1f} "
           f"min from these, ~{res['full_estimate_code_s'] / 60:.1f} min from the code's")
