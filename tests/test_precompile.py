@@ -121,3 +121,100 @@ def test_bs23_marked_after_a_fast_run():
     assert (pc._dir() / "bs23").exists()
     assert not pc.running("bs23")
     assert not _lock("bs23").exists() or pc._lock_pid(_lock("bs23")) != __import__("os").getpid()
+
+
+# -- once(): one process compiles, the others wait for its work ---------------------------
+
+ONCE = """
+import os, sys, time
+from wtcontrol.runtime import precompile as pc
+with pc.once("job"):
+    t0 = time.monotonic()
+    time.sleep(float(os.environ.get("WT_ONCE_SLEEP", "0.5")))
+    with open(os.environ["WT_TINY_OUT"], "a") as fh:
+        fh.write(f"{t0:.4f} {time.monotonic():.4f}\\n")
+"""
+
+
+def _intervals(path):
+    return sorted(tuple(map(float, ln.split())) for ln in path.read_text().splitlines())
+
+
+def test_once_runs_one_process_at_a_time_and_marks(tiny):
+    """Two processes entering the same block: the second starts only after the first has
+    left it (no two compiles side by side); then the marker is there and no lock."""
+    procs = [subprocess.Popen([sys.executable, "-c", ONCE]) for _ in range(2)]
+    for p in procs:
+        assert p.wait(60) == 0
+    (a0, a1), (b0, b1) = _intervals(tiny / "out.txt")
+    assert b0 >= a1  # the later block began after the earlier ended
+    assert (pc._dir() / "job").exists()
+    assert not _lock("job").exists()
+
+
+def test_once_after_the_marker_takes_no_lock(tiny, monkeypatch):
+    pc.mark("job")
+    calls = []
+    monkeypatch.setattr(pc, "_take", lambda lock: calls.append(lock) or True)
+    with pc.once("job"):
+        pass
+    assert calls == []
+
+
+def test_once_failing_holder_leaves_no_lock_and_no_marker(tiny):
+    with pytest.raises(RuntimeError, match="compile failed"):
+        with pc.once("job"):
+            assert _lock("job").read_text() == str(__import__("os").getpid())
+            raise RuntimeError("compile failed")
+    assert not _lock("job").exists()
+    assert not (pc._dir() / "job").exists()
+
+
+def test_once_takes_over_a_dead_owners_lock(tiny):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    _lock("job").write_text(str(dead.pid))
+    t0 = time.monotonic()
+    with pc.once("job"):
+        assert _lock("job").read_text() == str(__import__("os").getpid())
+    assert time.monotonic() - t0 < 1.0  # no waiting for a process that is gone
+    assert (pc._dir() / "job").exists()
+
+
+def test_once_waits_for_a_live_owner_then_runs(tiny):
+    other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(1.0)"])
+    try:
+        _lock("job").write_text(str(other.pid))
+        t0 = time.monotonic()
+        with pc.once("job"):  # returns when its owner is gone; the block still runs
+            waited = time.monotonic() - t0
+    finally:
+        other.kill()
+        other.wait()
+    assert 0.2 < waited < pc.WAIT_S
+    assert not (pc._dir() / "job").exists()  # this process did not hold the lock
+
+
+def test_once_off_switch(tiny, monkeypatch):
+    monkeypatch.setenv("WTCONTROL_PRECOMPILE", "0")
+    with pc.once("job"):
+        assert not _lock("job").exists()
+    assert not (pc._dir() / "job").exists()
+
+
+def test_generated_kernels_marked_after_a_fast_run():
+    """On the suite's cache: a fast-path run marks its generated module (the right-hand
+    side) and its output evaluation as compiled, and leaves no lock of this process."""
+    import os
+
+    from wtcontrol.models.island import build_island, island_inputs
+    from wtcontrol.simulation import simulate
+
+    asm = build_island(regulator="f-reg", case="22%")
+    res = simulate(asm, island_inputs(asm, 11.0), 5.0)
+    assert res.ok and res.meta["path"] == "fast"
+    name = asm.fast.module.__name__
+    for what in (name, f"{name}.grid"):
+        assert (pc._dir() / what).exists(), what
+        lock = _lock(what)
+        assert not lock.exists() or pc._lock_pid(lock) != os.getpid()

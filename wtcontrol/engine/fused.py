@@ -78,11 +78,43 @@ def load_generated(source: str):
     mod = importlib.util.module_from_spec(spec)
     _sys.modules[modname] = mod
     try:
-        spec.loader.exec_module(mod)
+        # its right-hand side compiles as it is imported: on a cold cache in one process at
+        # a time, the others load its work (wtcontrol.runtime.precompile.once)
+        with _once(modname):
+            spec.loader.exec_module(mod)
     except BaseException:  # no half-initialised module for the next call to find
         del _sys.modules[modname]
         raise
     return mod
+
+
+def _once(name: str):
+    if not JIT:
+        from contextlib import nullcontext
+
+        return nullcontext()
+    from ..runtime.precompile import once
+
+    return once(name)
+
+
+class _Once:
+    """A generated kernel whose first call in this process compiles it (or loads it from
+    numba's cache) in one process at a time (:func:`wtcontrol.runtime.precompile.once`);
+    later calls go straight to it."""
+
+    __slots__ = ("fn", "name", "done")
+
+    def __init__(self, fn, name: str):
+        self.fn, self.name, self.done = fn, name, False
+
+    def __call__(self, *args):
+        if self.done:
+            return self.fn(*args)
+        with _once(self.name):
+            out = self.fn(*args)
+        self.done = True
+        return out
 
 
 class FusedSystem:
@@ -112,9 +144,13 @@ class FusedSystem:
             _precompile.start("bs23")
         self.module = load_generated(layout.source())
         self.rhs = self.module.rhs
-        self.outputs = self.module.outputs
+        name = self.module.__name__
+        # compiled on their first call: on a cold cache in one process at a time
+        self.outputs = _Once(self.module.outputs, f"{name}.outputs") if JIT else \
+            self.module.outputs
         self.rhs_t = self.module.rhs_t
-        self.outputs_grid = self.module.outputs_grid
+        self.outputs_grid = _Once(self.module.outputs_grid, f"{name}.grid") if JIT else \
+            self.module.outputs_grid
         self.rhs_c = self.module.rhs_c
 
     def jac_t(self, t, x, tu, U, p, w) -> np.ndarray:

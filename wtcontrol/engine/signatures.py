@@ -50,12 +50,18 @@ if JIT:
         @property
         def dispatcher(self):
             if self._disp is None:
+                from contextlib import nullcontext
+
+                from ..runtime import precompile as _precompile
+
                 name = self.precompiled_as
                 if name:  # a helper compiling it into the cache: load its work
-                    from ..runtime import precompile as _precompile
-
                     _precompile.wait(name)
-                with warnings.catch_warnings():
+                # on a cold cache compiled by one process at a time, the others load its
+                # work (a kernel with a helper of its own waited for it above)
+                with warnings.catch_warnings(), (
+                        nullcontext() if name else _precompile.once(
+                            f"{self.py_func.__module__}.{self.__name__}")):
                     # numba flags a first-class function handed on to a kernel compiled
                     # by type inference (BS23's step loop) as experimental: the
                     # right-hand side is one by design (RHS_SIG)

@@ -39,9 +39,10 @@ import os
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["start", "wait", "running", "mark", "enabled", "may_start", "TARGETS",
+__all__ = ["start", "wait", "running", "mark", "enabled", "may_start", "once", "TARGETS",
            "WAIT_S"]
 
 #: what a helper can compile: name -> (module, attribute with a ``dispatcher`` to compile:
@@ -237,6 +238,78 @@ def wait(name: str) -> None:
 def _unlock(name: str, pid: int) -> None:
     try:
         lock = _dir() / f"{name}.lock"
+        if _lock_pid(lock) == pid:
+            lock.unlink(missing_ok=True)
+    except OSError:  # pragma: no cover - the cache went away: nothing to unlock
+        pass
+
+
+def _take(lock: Path) -> bool:
+    """Create ``lock`` with this process's id in it; False if another live process holds it
+    (a lock whose owner is gone, or older than :data:`WAIT_S`, is taken over)."""
+    tmp = lock.with_name(f"{lock.name}.{os.getpid()}")
+    try:
+        tmp.write_text(str(os.getpid()))
+        for _ in range(2):
+            try:
+                os.link(tmp, lock)
+                return True
+            except FileExistsError:
+                if _alive(_lock_pid(lock)) and time.time() - _mtime(lock) < WAIT_S:
+                    return False
+                lock.unlink(missing_ok=True)  # its owner is gone: take its place
+        return False
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+@contextmanager
+def once(name: str):
+    """Compile ``name`` in one process at a time: the others wait and then load its work.
+
+    On a cold cache the shared workers of ``wtcontrol reproduce`` (and a sweep's) often
+    reach the same system at the same moment -- two studies' first cases, two seeds of one
+    regulator -- and each compiled it in full, side by side.  Inside this block the first
+    process holds ``<cache>/compiled/<name>.lock`` while it compiles into numba's on-disk
+    cache and then writes the marker ``<cache>/compiled/<name>``; a process that finds the
+    lock waits (at most :data:`WAIT_S`) for the marker and then runs the same block, which
+    loads the kernels from the cache instead of compiling them again.  With the marker
+    present, or helpers off (:func:`enabled`), or no cache folder to coordinate in, the
+    block simply runs.  Whatever happens to the holder (an error, killed), the waiter
+    compiles as it would without this: the lock only saves work.
+
+    Parameters
+    ----------
+    name : str
+        A plain file name for what is compiled (a generated module's name and a role).
+    """
+    held = False
+    try:
+        d = _dir() if enabled() else None
+    except OSError:  # pragma: no cover - no cache folder: compile here
+        d = None
+    if d is not None and not (d / name).exists():
+        lock = d / f"{name}.lock"
+        try:
+            held = _take(lock)
+        except OSError:  # pragma: no cover - a read-only cache, or no hard links there
+            d = None
+        if d is not None and not held:  # another process compiles it: wait for its work
+            t_end = time.monotonic() + WAIT_S
+            while (lock.exists() and not (d / name).exists() and time.monotonic() < t_end
+                   and _alive(_lock_pid(lock))):
+                time.sleep(0.05)
+    try:
+        yield
+        if held:
+            mark(name)
+    finally:
+        if held:
+            _unlock_file(d / f"{name}.lock", os.getpid())
+
+
+def _unlock_file(lock: Path, pid: int) -> None:
+    try:
         if _lock_pid(lock) == pid:
             lock.unlink(missing_ok=True)
     except OSError:  # pragma: no cover - the cache went away: nothing to unlock
