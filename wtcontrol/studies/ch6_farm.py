@@ -137,7 +137,7 @@ def _stored_case(reg: str, offset: str, seed: int, duration: float,
     return got
 
 
-def start(pool, quick: bool = False) -> dict[tuple, Any]:
+def start(pool, quick: bool = False, which: str = "all") -> dict[tuple, Any]:
     """The comparison's runs begun in ``pool``, before :func:`main` needs them.
 
     For ``wtcontrol reproduce``'s shared workers: 12 runs of one core each (with the
@@ -145,7 +145,11 @@ def start(pool, quick: bool = False) -> dict[tuple, Any]:
 
     Each regulator's first seed goes before any second seed (on a cold cache two workers
     compile two systems, not one twice).  The runs in the user cache are read here (and
-    counted by :func:`main`).
+    counted by :func:`main`).  On a cold cache nearly all of a first seed's run is the
+    compile of its two systems and a later seed's a fraction of a second, so
+    ``wtcontrol reproduce`` begins the first seed (``which="first"``) with its first tasks
+    and the others (``which="rest"``) once the first seed's systems are compiled: a later
+    seed started beside the first of its regulator would only wait for that compile.
 
     Parameters
     ----------
@@ -153,18 +157,28 @@ def start(pool, quick: bool = False) -> dict[tuple, Any]:
         Where the runs go.
     quick : bool
         The quick comparison.
+    which : {"all", "first", "rest"}
+        Every seed's runs, the first seed's, or the other seeds'.
 
     Returns
     -------
     dict
         ``(regulator, offset, seed)`` to the kept result or the future of the run; pass it
-        to :func:`main` as ``started``.
+        to :func:`main` as ``started`` (the dicts of ``"first"`` and ``"rest"`` merged).
+
+    Raises
+    ------
+    ValueError
+        If ``which`` is none of the three.
     """
     from wtcontrol.runtime import results as stored
 
+    if which not in ("all", "first", "rest"):
+        raise ValueError(f"which must be 'all', 'first' or 'rest', got {which!r}")
     dur = QUICK_DURATION if quick else DURATION
     out: dict[tuple, Any] = {}
-    for s in seeds(quick):
+    sd = seeds(quick)
+    for s in {"all": sd, "first": sd[:1], "rest": sd[1:]}[which]:
         for reg, off in CASES:
             got = stored.load("ch6_farm", _key(reg, off, s, dur), count=False)
             out[(reg, off, int(s))] = (pool.submit(run_case, reg, off, s, dur)

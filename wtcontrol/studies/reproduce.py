@@ -322,8 +322,10 @@ def _run(quick: bool, out: Path, workers: int | None, progress: bool,
                         for name, modname in OPTIONAL
                         if name in SIDE and _optional(modname) is not None}
                 farm = _optional("wtcontrol.studies.ch6_farm")
-                if farm is not None:
-                    side["farm_started"] = farm.start(pool, quick)
+                if farm is not None:  # its other seeds after the Ch. 6 stage (_main)
+                    side["farm_started"] = farm.start(pool, quick, which="first")
+                    side["farm_rest"] = lambda: side["farm_started"].update(
+                        farm.start(pool, quick, which="rest"))
                 if _optional("wtcontrol.studies.robustness") is not None:
                     side["robustness_published"] = pool.submit(_side_published, out, fresh)
             return _main(quick, out, workers, progress, side)
@@ -361,6 +363,8 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
                         cache_note(cached["ch6"]))
     timings["ch6"] = st.seconds
     sections.append(ch6_island.report_section(ev6))
+    if "farm_rest" in side:  # the first seed's systems are compiled by now
+        side["farm_rest"]()
 
     ran = {"sec5_2": True, "ch6": True}
     results: dict[str, Any] = {}  # the optional studies' results, for the answer
