@@ -13,7 +13,9 @@ variable                    type    default                    meaning
                                                                Read once, when wtcontrol is imported.
 ``WTCONTROL_PRECOMPILE``    bool    on                         Start the cold-start helper process that
                                                                compiles the shared integrator while a
-                                                               command compiles its system
+                                                               command compiles its system, and let one
+                                                               process at a time compile each kernel
+                                                               while the others wait for it
                                                                (:mod:`wtcontrol.runtime.precompile`).
 ``WTCONTROL_RESULT_CACHE``  bool    on                         Reuse the finished case results this
                                                                code computed before (the user cache's
@@ -88,7 +90,8 @@ SETTINGS: tuple[Setting, ...] = (
     Setting("WTCONTROL_NO_JIT", "no_jit", "bool", "off",
             "run the kernels as plain Python instead of compiling them with numba"),
     Setting("WTCONTROL_PRECOMPILE", "precompile", "bool", "on",
-            "start the cold-start helper that compiles the shared integrator"),
+            "start the cold-start helper that compiles the shared integrator, and compile "
+            "each kernel in one process at a time"),
     Setting("WTCONTROL_RESULT_CACHE", "result_cache", "bool", "on",
             "reuse the finished case results this code computed before"),
     Setting("WTCONTROL_RESULT_DIR", "result_dir", "path", "the user cache's cases folder",
