@@ -282,6 +282,11 @@ def once(name: str):
     ----------
     name : str
         A plain file name for what is compiled (a generated module's name and a role).
+
+    Yields
+    ------
+    None
+        Inside the block this process compiles, or loads what another process compiled.
     """
     held = False
     try:
