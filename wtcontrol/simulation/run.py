@@ -278,31 +278,47 @@ class Result(ct.TimeResponseData):
 
     def __init__(self, t, signals: dict[str, np.ndarray], states: dict[str, np.ndarray],
                  status: str, events: list[dict[str, Any]], params: dict[str, Any],
-                 meta: dict[str, Any] | None = None) -> None:
+                 meta: dict[str, Any] | None = None, *, _owned=None) -> None:
         t = np.asarray(t, dtype=float)
-        self.t = t  # (set again by TimeResponseData; summary_line reads it first)
+        self.t = t  # (set again below; summary_line reads it first)
         self.status = status
         self.events = list(events)
         self.meta = dict(meta or {})
         inputs = [n for n in self.meta.get("inputs", []) if n in signals]
         outputs = [n for n in signals if n not in inputs]
-        # one array per kind (TimeResponseData copies the rows into it: np.array of the
-        # list); the by-name dictionaries are views of its rows (no copy)
+        snames = list(states)
+
+        # one array per kind, stacked as TimeResponseData stacks them (np.array of the
+        # rows: a copy); the by-name dictionaries are views of its rows (no copy)
         def rows(names, d):
-            return [np.asarray(d[n], dtype=float) for n in names] if names else \
+            return np.array([np.asarray(d[n], dtype=float) for n in names]) if names else \
                 np.empty((0, t.size))
 
-        Y = rows(outputs, signals)
-        U = rows(inputs, signals)
-        snames = list(states)
-        X = rows(snames, states)
+        Y = U = X = None
+        if _owned is not None:
+            # (S, X) handed over by simulate: every signal, one row each in the order of
+            # ``signals``, and every state, in the order of ``states``, arrays no one else
+            # holds -- the inputs and the outputs as row blocks of S, X itself (no copy)
+            S, Xo = _owned
+            order = list(signals)
+            if order[:len(inputs)] == inputs and S.shape == (len(order), t.size) \
+                    and Xo.shape == (len(snames), t.size):
+                U, Y, X = S[:len(inputs)], S[len(inputs):], Xo
+        if Y is None:
+            Y, U, X = rows(outputs, signals), rows(inputs, signals), rows(snames, states)
+        # TimeResponseData checks the shapes and sets the counts and labels on empty time
+        # slices (its own np.array copies of nothing), then holds these arrays themselves
         super().__init__(
-            t, Y, states=X if snames else None, inputs=U if inputs else None, issiso=False,
+            t[:0], Y[:, :0], states=X[:, :0] if snames else None,
+            inputs=U[:, :0] if inputs else None, issiso=False,
             output_labels=outputs, state_labels=snames, input_labels=inputs or None,
             sysname=self.meta.get("system"), params=params, success=status == "ok",
             message=None if status == "ok" else self.summary_line(),
             title=f"{self.meta.get('system', 'wtcontrol')}: {self.summary_line()}",
             plot_inputs=bool(inputs))
+        self.t, self.y = t, Y
+        self.x = X if snames else None
+        self.u = U if inputs else None
         by_name = {n: self.u[i] for i, n in enumerate(inputs)}
         by_name.update({n: self.y[i] for i, n in enumerate(outputs)})
         self.signals: dict[str, np.ndarray] = {n: by_name[n] for n in signals}
@@ -677,16 +693,17 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
             asm.outputs_grid(t_out[:1].copy(), x0[:, None].copy(), tu, U, p, sig_idx)
         T, X, status, events, stats = _run_fast(asm, p, tu, U, breaks, x0, t_out, kw,
                                                 events_fns, ev_meta, policy)
-        # every signal from the compiled output evaluation of the fused kernels
-        Y = asm.outputs_grid(T, X, tu, U, p, sig_idx,
-                             out=_work_array("Y", (sig_idx.size, T.size)))
+        # every signal from the compiled output evaluation of the fused kernels, into an
+        # array the Result keeps as it is (as it keeps X: no copy of either)
+        Y = asm.outputs_grid(T, X, tu, U, p, sig_idx, out=np.empty((sig_idx.size, T.size)))
         signals = {n: Y[i] for i, n in enumerate(asm.layout.signal_names)}
+        owned = (Y, X)
     elif path in ("fused", "interconnect"):
         # python-control's own outputs: every block output is an output of the system
         sys = asm.ios_all if path == "interconnect" else asm.fused_nlsys_all
         T, X, Yu, Yy, status, events = _run_ct(sys, asm, prm, tu, U, breaks, x0, t_out, kw,
                                                ev_meta, events_fns)
-        stats = {}
+        stats, owned = {}, None
         signals = {n: Yu[i] for i, n in enumerate(asm.inputs)}
         signals.update({n: Yy[i] for i, n in enumerate(sys.output_labels)})
     else:
@@ -708,7 +725,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         "versions": provenance(),  # wtcontrol version and source fingerprint, libraries
     }
     return Result(T, signals, states, status, events,
-                  {k: v for k, v in prm.items()}, meta)
+                  {k: v for k, v in prm.items()}, meta, _owned=owned)
 
 
 def _monitor_events(asm, tu, U, prm):
@@ -811,7 +828,8 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
     stats = {"nfev": 0, "steps": 0, "rejected": 0, "stiff_from_s": []}
     x = np.array(x0, dtype=float)
     last = float(t_out[-1])
-    for a, b in _segments(last, breaks):
+    segments = _segments(last, breaks)
+    for a, b in segments:
         seg["tu"], seg["U"] = _segment_inputs(tu, U, a, b)
         te = t_out[(t_out >= a) & ((t_out < b) | (b == last))]
         if te.size == 0 or te[0] > a:
@@ -823,7 +841,10 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
         if h_stab < policy.stiff_step:
             stats["stiff_from_s"].append(a)  # stiff from the start: the implicit method
         elif compiled:
-            X_out = _work_array(("X", len(Ts)), (nx, te.size))
+            # one segment: its samples are the run's, handed to the Result as they are
+            # (a new array); several: each segment's kept by the thread, then joined
+            X_out = np.empty((nx, te.size)) if len(segments) == 1 else \
+                _work_array(("X", len(Ts)), (nx, te.size))
             x_end, x_ev = np.empty(nx), np.empty(nx)
             h_max = min(kw["max_step"], h_stab)
             integrate = fast.ros34pw2 if rosenbrock else fast.bs23 if bs23 else fast.dp5
@@ -891,18 +912,22 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
             # make the next segment start exactly at b
             x = _advance(fun, sol.t[-1], b, x, scipy_kw)
     if len(Ts) == 1:  # one segment (no input steps, no event): its samples as they are
-        return Ts[0], np.ascontiguousarray(Xs[0]), status, events, stats
+        X = Xs[0]
+        if len(segments) > 1 or not X.flags.c_contiguous:
+            X = X.copy()  # a kept work array's (the run failed in its first segment)
+        return Ts[0], X, status, events, stats
     T = np.concatenate(Ts)
-    X = np.concatenate(Xs, axis=1)
     # the segments' samples in order: drop the repeated segment ends (np.unique's result,
     # without its sort, when T does not decrease)
     dT = np.diff(T)
     if np.all(dT >= 0.0):
         keep = np.flatnonzero(np.r_[True, dT > 0.0])
-        T = T[keep]
     else:  # pragma: no cover - the segments come in order
-        T, keep = np.unique(T, return_index=True)
-    return T, X[:, keep], status, events, stats
+        keep = np.unique(T, return_index=True)[1]
+    X = np.concatenate(Xs, axis=1)
+    if keep.size == T.size:  # nothing repeated: the segments joined, one copy
+        return T, X, status, events, stats
+    return T[keep], X[:, keep], status, events, stats
 
 
 def _segment_inputs(tu, U, a, b):
