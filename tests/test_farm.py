@@ -208,3 +208,43 @@ def test_rhs_output_only_where_no_block_reads_the_other_outputs():
         replace(spec, rhs_outputs=(len(spec.outputs),))
     with pytest.raises(ValueError, match="rhs_output is for a block with scratch"):
         replace(spec, scratch=0)
+
+
+def test_output_grid_reads_the_turbines_signals_where_the_rhs_leaves_them():
+    """The output grid runs the right-hand side's output statements (the farm's
+    ``farm_output_rhs``) and reads each turbine's signals in its work vector
+    (``BlockSpec.rhs_output_at``): every signal at every time equal, bit for bit, to the
+    full output kernel's (``outputs``, which copies them into the farm's outputs) at the
+    same state and inputs; a spec whose rhs_output_at is not one index per output is
+    refused."""
+    from dataclasses import replace
+
+    from wtcontrol.engine.interp import interp_rows
+    from wtcontrol.engine.spec import spec_of
+    from wtcontrol.simulation.run import prepare_inputs
+
+    asm = build_island(regulator="c-reg", farm="individual", n_turbines=N)
+    inputs = island_inputs(asm, _diverse_wind(8.0))
+    res = simulate(asm, inputs, 8.0)
+    src = asm.layout.source()
+    grid = src[src.index("def outputs_grid_into"):]
+    assert "outputs_g(" in grid and "outputs_i(" not in grid
+    lay = asm.layout
+    tu, U, _ = prepare_inputs(asm, inputs, 8.0)
+    p = lay.pack_params(res.params)
+    X = np.ascontiguousarray(res.x)
+    sig = np.arange(lay.nsig, dtype=np.int64)
+    Y = asm.outputs_grid(res.t, X, tu, U, p, sig)
+    w, u = np.zeros(lay.nw), np.empty(U.shape[0])
+    for k in range(0, res.t.size, 7):
+        interp_rows(float(res.t[k]), tu, U, u)
+        asm.fast.outputs(X[:, k].copy(), u, p, w)
+        np.testing.assert_array_equal(Y[:, k], w[:lay.nsig])
+    # the result's signals are the grid's
+    np.testing.assert_array_equal(res["t2_omega"], Y[lay.sig_index["t2_omega"]])
+    spec = spec_of(next(b for b in asm.blocks if spec_of(b).name == "farm"))
+    assert len(spec.rhs_output_at) == len(spec.outputs)
+    with pytest.raises(ValueError, match="rhs_output_at needs"):
+        replace(spec, rhs_output_at=spec.rhs_output_at[:-1])
+    with pytest.raises(ValueError, match="rhs_output_at needs"):
+        replace(spec, rhs_output_at=(len(spec.outputs) + spec.scratch,) * len(spec.outputs))

@@ -278,12 +278,41 @@ class Layout:
                 return [call(sl, "output", f"w[{sl.sc}:{sl.sc + no + ns}]"),
                         f"    for j in range({no}):",
                         f"        w[{sl.so} + j] = w[{sl.sc} + j]"]
-            used = [j for j in range(no) if sl.so + j in read]
-            role = "output"
-            if sl.spec.rhs_output is not None and set(used) <= set(sl.spec.rhs_outputs):
-                role = "rhs_output"
+            role, used = rhs_role(sl)
             return [call(sl, role, f"w[{sl.sc}:{sl.sc + no + ns}]"),
                     *(f"    w[{sl.so + j}] = w[{sl.sc + j}]" for j in used)]
+
+        def rhs_role(sl):
+            # the output kernel of a block with scratch in the right-hand side, and the
+            # outputs it copies to their signal slots (those some block reads)
+            used = [j for j in range(len(sl.spec.outputs)) if sl.so + j in read]
+            if sl.spec.rhs_output is not None and set(used) <= set(sl.spec.rhs_outputs):
+                return "rhs_output", used
+            return "output", used
+
+        # the output grid runs the right-hand side's output statements where every block
+        # with scratch says where they leave its outputs (BlockSpec.rhs_output_at), and
+        # reads each signal from there (grid_src): the same values, without the copies of
+        # the outputs into the block's outputs and its signal slots
+        def grid_sources():
+            src = list(range(self.nsig))
+            for sl in self.slots:
+                if not sl.spec.scratch:
+                    continue
+                role, used = rhs_role(sl)
+                for j in range(len(sl.spec.outputs)):
+                    if j in used:
+                        continue
+                    if role == "output":
+                        src[sl.so + j] = sl.sc + j
+                    elif sl.spec.rhs_output_at:
+                        src[sl.so + j] = sl.sc + sl.spec.rhs_output_at[j]
+                    else:  # rhs_output leaves this output nowhere: the full outputs
+                        return list(range(self.nsig))
+            return src
+
+        grid_src = grid_sources()
+        grid_rhs = grid_src != list(range(self.nsig))
 
         def gather(sl):
             return [f"    w[{sl.ib + j}] = w[{src}]" for j, src in enumerate(sl.srcs)]
@@ -327,6 +356,14 @@ class Layout:
                  *upd_body, "    return 0",
                  "", "",
                  "updates_i = inline_kernel(updates)"]
+        if grid_rhs:
+            body += ["", "",
+                     "def outputs_rhs(x, u, p, w):",
+                     "    # the output statements of rhs_c; signal s is then at w[GRID_SRC[s]]",
+                     brw, *rhs_body, "    return 0",
+                     "", "",
+                     "outputs_g = inline_kernel(outputs_rhs)",
+                     f"GRID_SRC = np.array({grid_src!r}, dtype=np.int64)"]
         nu = len(self.inputs)
         body += [
             "", "",
@@ -368,13 +405,18 @@ class Layout:
             f"    xk = np.empty({self.nx})",
             "    Yb, ub, xkb = borrow(Y), borrow(u), borrow(xk)",
             "    T, X, tu, U = borrow(T), borrow(X), borrow(tu), borrow(U)",
+            *(["    # each signal where the right-hand side's output statements leave it",
+               "    src = np.empty(sig_idx.size, dtype=np.int64)",
+               "    for j in range(sig_idx.size):",
+               "        src[j] = GRID_SRC[sig_idx[j]]",
+               "    sig_idx = src"] if grid_rhs else []),
             "    p, w, sig_idx = borrow(p), borrow(w), borrow(sig_idx)",
             "    lo = 0",
             "    for k in range(T.size):",
             "        lo = interp_rows_from(lo, T[k], tu, U, ub)",
             f"        for i in range({self.nx}):",
             "            xkb[i] = X[i, k]",
-            "        outputs_i(xkb, ub, p, w)",
+            f"        {'outputs_g' if grid_rhs else 'outputs_i'}(xkb, ub, p, w)",
             "        for j in range(sig_idx.size):",
             "            Yb[j, k] = w[sig_idx[j]]",
             "    return 0",

@@ -57,6 +57,11 @@ class BlockSpec:
         right-hand side when no other block reads the rest; None: ``output``.
     rhs_outputs : tuple of int, optional
         The indices (into ``outputs``) of the outputs ``rhs_output`` writes.
+    rhs_output_at : tuple of int, optional
+        Where ``rhs_output`` leaves each output's value in its ``y`` (one index per output,
+        into the ``len(outputs) + scratch`` values; the same value, bit for bit, as
+        ``output`` writes to the output itself): the output grid then calls
+        ``rhs_output`` and reads the values there.  Empty: the output grid calls ``output``.
 
     Raises
     ------
@@ -87,6 +92,10 @@ class BlockSpec:
     #: module calls it in ``rhs_c`` when no block reads another of the outputs
     rhs_output: Callable | None = None
     rhs_outputs: tuple[int, ...] = ()
+    #: where ``rhs_output`` leaves each output's value (an index into its y per output):
+    #: the output grid reads them there, without ``output``'s copies (empty: it calls
+    #: ``output``)
+    rhs_output_at: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if isinstance(self.scratch, bool) or not isinstance(self.scratch, (int, np.integer)) \
@@ -102,6 +111,13 @@ class BlockSpec:
         if any(not 0 <= i < len(self.outputs) for i in self.rhs_outputs):
             raise ValueError(f"BlockSpec {self.name!r}: rhs_outputs {self.rhs_outputs} "
                              f"are not indices of its {len(self.outputs)} outputs")
+        if self.rhs_output_at and (
+                self.rhs_output is None or len(self.rhs_output_at) != len(self.outputs)
+                or any(not 0 <= i < len(self.outputs) + self.scratch
+                       for i in self.rhs_output_at)):
+            raise ValueError(f"BlockSpec {self.name!r}: rhs_output_at needs rhs_output and "
+                             f"one index per output ({len(self.outputs)}) into its "
+                             f"{len(self.outputs) + self.scratch} output and scratch values")
 
 
 def pack(params: Mapping[str, Any], keys: Sequence[str]) -> np.ndarray:
