@@ -10,9 +10,13 @@ ratio to real time, the cost
 per right-hand side evaluation and per state and evaluation (on the process's CPU time,
 which a loaded machine disturbs less than the wall time), the system time and the minor
 page faults of a run (fresh memory the kernel maps and zeroes; medians), and the goal line (the
-20-turbine farm at >= 20 000x real time).
+20-turbine farm at >= 20 000x real time).  The repeats are runs of one operating point, so
+from the second on the step cap at each segment start is the kept one (the same Jacobian:
+``_stable_step`` in :mod:`wtcontrol.simulation.run`); ``--new-point`` drops the kept caps
+before each run, as every run of a sweep over seeds or design points sees them.
 
     python benchmarks/bench_farm.py [--regulator f-reg] [--repeat 3] [--counts 1 5 20 50]
+                                    [--new-point]
 """
 
 from __future__ import annotations
@@ -26,13 +30,15 @@ from _timing import timed
 
 from wtcontrol.models.island import build_island, island_inputs
 from wtcontrol.models.wind import REFERENCE_SEEDS, turbine_winds
+from wtcontrol.simulation import run as _run
 from wtcontrol.simulation import simulate
 
 T_END = 600.0
 GOAL_X_REAL_TIME = 20_000.0  # the performance goal: 20-turbine individual farm, 600 s
 
 
-def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> list[dict]:
+def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50),
+         new_point: bool = False) -> list[dict]:
     seed = REFERENCE_SEEDS["normal"]
     rows = []
 
@@ -44,6 +50,8 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> li
         cpu, sys_s, faults = [], [], []
 
         def one():
+            if new_point:
+                _run._STEP_CACHE.clear()
             c0, r0 = time.process_time(), resource.getrusage(resource.RUSAGE_SELF)
             r = simulate(asm, inputs, T_END)
             r1 = resource.getrusage(resource.RUSAGE_SELF)
@@ -116,5 +124,7 @@ if __name__ == "__main__":
     ap.add_argument("--regulator", default="f-reg")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--counts", type=int, nargs="+", default=[1, 5, 20, 50])
+    ap.add_argument("--new-point", action="store_true",
+                    help="drop the kept step caps before each run (each run a new point)")
     a = ap.parse_args()
-    _print(main(a.regulator, a.repeat, tuple(a.counts)), a.regulator)
+    _print(main(a.regulator, a.repeat, tuple(a.counts), a.new_point), a.regulator)
