@@ -40,3 +40,28 @@ def test_a_jump_keeps_left_and_right_limits():
     v = np.array([1.0, 1.0, 3.0, 3.0])
     tu = np.array([0.0, 2.5, 5.0, 5.0, 7.5, 10.0])
     np.testing.assert_array_equal(_sample(t, v, tu), [1.0, 1.0, 1.0, 3.0, 3.0, 3.0])
+
+
+def test_samples_on_the_series_own_times_and_shared_positions():
+    """A grid made of the series' own times (every time exact: its sample taken as it is)
+    and several series on the same times sharing one search (as the individual farm's
+    turbine winds do in ``prepare_inputs``): bit-identical to the loop, a jump included."""
+    from wtcontrol.models.island import build_island
+    from wtcontrol.simulation.run import prepare_inputs
+
+    rng = np.random.default_rng(11)
+    for _ in range(100):
+        t = np.unique(rng.uniform(0.0, 20.0, size=rng.integers(2, 15)))
+        v = rng.normal(size=t.size)
+        tu = np.sort(np.r_[rng.choice(t, size=rng.integers(2, 2 * t.size)), t[:1]])
+        np.testing.assert_array_equal(_sample(t, v, tu), _sample_loop(t, v, tu))
+    asm = build_island(farm="individual", n_turbines=3)
+    t = np.arange(0.0, 11.0)
+    winds = {f"t{k}_v": (t.copy(), 8.0 + rng.normal(size=t.size)) for k in (1, 2, 3)}
+    steps = {"steps": [(0.0, 10.0), (4.0, 12.0)]}
+    tu, U, breaks = prepare_inputs(asm, {**winds, "P_load": steps}, 10.0)
+    assert breaks == [4.0] and np.count_nonzero(tu == 4.0) == 2
+    for i, name in enumerate(asm.inputs):
+        if name in winds:
+            np.testing.assert_array_equal(U[i], _sample_loop(*winds[name], tu))
+    np.testing.assert_array_equal(U[asm.inputs.index("P_load"), tu == 4.0], [10.0, 12.0])

@@ -572,20 +572,34 @@ def prepare_inputs(asm, inputs: dict[str, Any], t_end: float):
     # duplicate the break times so that jumps stay sharp
     tu = np.sort(np.concatenate([grid, np.array(sorted(breaks))]))
     U = np.empty((len(series), tu.size))
+    first_dup = np.r_[np.diff(tu) == 0, False]
+    where = None  # the sample positions of the last times (the turbines' winds share them)
     for i, (t, v) in enumerate(series):
-        U[i] = _sample(t, v, tu)
+        if where is None or where[0] is not t and not np.array_equal(where[0], t):
+            where = (t, *_sample_at(t, tu, first_dup))
+        U[i] = _sample(t, v, tu, where[1:])
     return tu, U, sorted(b for b in breaks if 0 < b < t_end)
 
 
-def _sample(t, v, tu):
-    """Sample (t, v) -- which may hold duplicated times at jumps -- at ``tu``.  Where ``tu``
-    holds a time twice, the first takes the left limit and the second the right limit."""
+def _sample_at(t, tu, first_dup):
+    """Where :func:`_sample` takes each time of ``tu`` in ``t``: the index, whether the
+    time is one of ``t``'s, and whether every one is."""
     # vectorised: one searchsorted per side for the whole grid, not a Python loop over samples
-    first_dup = np.r_[np.diff(tu) == 0, False]
     i = np.where(first_dup, np.searchsorted(t, tu, side="left"),
                  np.searchsorted(t, tu, side="right") - 1)
     ic = np.clip(i, 0, t.size - 1)
     exact = (i >= 0) & (i < t.size) & (t[ic] == tu)
+    return ic, exact, bool(exact.all())
+
+
+def _sample(t, v, tu, at=None):
+    """Sample (t, v) -- which may hold duplicated times at jumps -- at ``tu``.  Where ``tu``
+    holds a time twice, the first takes the left limit and the second the right limit.
+    ``at``: :func:`_sample_at` of these times (computed if not given)."""
+    ic, exact, all_exact = at if at is not None else \
+        _sample_at(t, tu, np.r_[np.diff(tu) == 0, False])
+    if all_exact:  # every time one of t's: its sample (what np.where would take)
+        return v[ic]
     return np.where(exact, v[ic], np.interp(tu, t, v))
 
 
