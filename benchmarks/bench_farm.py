@@ -14,9 +14,11 @@ page faults of a run (fresh memory the kernel maps and zeroes; medians), and the
 from the second on the step cap at each segment start is the kept one (the same Jacobian:
 ``_stable_step`` in :mod:`wtcontrol.simulation.run`); ``--new-point`` drops the kept caps
 before each run, as every run of a sweep over seeds or design points sees them.
+``--parts`` instead times ``simulate``'s parts on the 20-turbine run of ``bench_goals.py``'s
+farm20 row (a 5-MW load step at 300 s: two segments), CPU time, the median of the repeats.
 
     python benchmarks/bench_farm.py [--regulator f-reg] [--repeat 3] [--counts 1 5 20 50]
-                                    [--new-point]
+                                    [--new-point] [--parts]
 """
 
 from __future__ import annotations
@@ -86,6 +88,60 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50),
     return rows
 
 
+def parts(repeat: int = 10, new_point: bool = False) -> None:
+    """CPU time of ``simulate``'s parts on the farm20 row's run (timers around them)."""
+    import collections
+
+
+    field = turbine_winds("normal", REFERENCE_SEEDS["normal"], duration=T_END)
+    asm = build_island(regulator="f-reg", case="22%", farm="individual", n_turbines=20)
+    p0 = asm.meta["p_load_MW"]
+    inputs = island_inputs(asm, field, {"steps": [(0.0, p0), (300.0, p0 + 5.0)]})
+    acc: collections.Counter = collections.Counter()
+
+    def wrap(obj, name, label):
+        f = getattr(obj, name)
+
+        def timed_part(*a, **k):
+            c = time.process_time()
+            try:
+                return f(*a, **k)
+            finally:
+                acc[label] += time.process_time() - c
+
+        setattr(obj, name, timed_part)
+
+    wrap(_run, "prepare_inputs", "inputs")
+    wrap(asm, "start", "equilibrium")
+    wrap(asm.fast, "jacobian", "step cap: Jacobian")
+    wrap(_run, "_stable_step", "step cap: eigenvalues")
+    wrap(asm.fast, "bs23", "BS23 (compiled)")
+    wrap(asm, "outputs_grid", "output grid")
+    wrap(_run.Result, "__init__", "Result")
+    for _ in range(3):
+        simulate(asm, inputs, T_END)
+    per: dict = collections.defaultdict(list)
+    total = []
+    for _ in range(repeat):
+        if new_point:
+            _run._STEP_CACHE.clear()
+        acc.clear()
+        c = time.process_time()
+        simulate(asm, inputs, T_END)
+        total.append(time.process_time() - c)
+        for k in ("inputs", "equilibrium", "step cap: Jacobian", "step cap: eigenvalues",
+                  "BS23 (compiled)", "output grid", "Result"):
+            per[k].append(acc[k])
+    tot = float(np.median(total))
+    print(f"20-turbine farm, 600 s, f-reg, load step at 300 s: simulate's parts, CPU time, "
+          f"median of {repeat} runs{' (each a new point)' if new_point else ''}")
+    for k, v in per.items():
+        print(f"  {k:24s} {np.median(v) * 1e3:7.2f} ms")
+    rest = tot - sum(float(np.median(v)) for v in per.values())
+    print(f"  {'the rest':24s} {rest * 1e3:7.2f} ms")
+    print(f"  {'simulate':24s} {tot * 1e3:7.2f} ms ({T_END / tot:,.0f}x real time on CPU time)")
+
+
 def _print(rows, regulator):
     print(f"600-s island (22 %), {regulator}, normal wind (coherent field, seed "
           f"{REFERENCE_SEEDS['normal']}), fast path (its default compiled integrator), median "
@@ -126,5 +182,10 @@ if __name__ == "__main__":
     ap.add_argument("--counts", type=int, nargs="+", default=[1, 5, 20, 50])
     ap.add_argument("--new-point", action="store_true",
                     help="drop the kept step caps before each run (each run a new point)")
+    ap.add_argument("--parts", action="store_true",
+                    help="time simulate's parts on the farm20 row's run instead")
     a = ap.parse_args()
-    _print(main(a.regulator, a.repeat, tuple(a.counts), a.new_point), a.regulator)
+    if a.parts:
+        parts(max(a.repeat, 1), a.new_point)
+    else:
+        _print(main(a.regulator, a.repeat, tuple(a.counts), a.new_point), a.regulator)
