@@ -10,15 +10,12 @@ ratio to real time, the cost
 per right-hand side evaluation and per state and evaluation (on the process's CPU time,
 which a loaded machine disturbs less than the wall time), the system time and the minor
 page faults of a run (fresh memory the kernel maps and zeroes; medians), and the goal line (the
-20-turbine farm at >= 20 000x real time).  The repeats are runs of one operating point, so
-from the second on the step cap at each segment start is the kept one (the same Jacobian:
-``_stable_step`` in :mod:`wtcontrol.simulation.run`); ``--new-point`` drops the kept caps
-before each run, as every run of a sweep over seeds or design points sees them.
+20-turbine farm at >= 20 000x real time).
 ``--parts`` instead times ``simulate``'s parts on the 20-turbine run of ``bench_goals.py``'s
 farm20 row (a 5-MW load step at 300 s: two segments), CPU time, the median of the repeats.
 
     python benchmarks/bench_farm.py [--regulator f-reg] [--repeat 3] [--counts 1 5 20 50]
-                                    [--new-point] [--parts]
+                                    [--parts]
 """
 
 from __future__ import annotations
@@ -39,8 +36,7 @@ T_END = 600.0
 GOAL_X_REAL_TIME = 20_000.0  # the performance goal: 20-turbine individual farm, 600 s
 
 
-def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50),
-         new_point: bool = False) -> list[dict]:
+def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50)) -> list[dict]:
     seed = REFERENCE_SEEDS["normal"]
     rows = []
 
@@ -52,8 +48,6 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50),
         cpu, sys_s, faults = [], [], []
 
         def one():
-            if new_point:
-                _run._STEP_CACHE.clear()
             c0, r0 = time.process_time(), resource.getrusage(resource.RUSAGE_SELF)
             r = simulate(asm, inputs, T_END)
             r1 = resource.getrusage(resource.RUSAGE_SELF)
@@ -88,7 +82,7 @@ def main(regulator: str = "f-reg", repeat: int = 3, counts=(1, 5, 20, 50),
     return rows
 
 
-def parts(repeat: int = 10, new_point: bool = False) -> None:
+def parts(repeat: int = 10) -> None:
     """CPU time of ``simulate``'s parts on the farm20 row's run (timers around them)."""
     import collections
 
@@ -123,8 +117,6 @@ def parts(repeat: int = 10, new_point: bool = False) -> None:
     per: dict = collections.defaultdict(list)
     total = []
     for _ in range(repeat):
-        if new_point:
-            _run._STEP_CACHE.clear()
         acc.clear()
         c = time.process_time()
         simulate(asm, inputs, T_END)
@@ -134,7 +126,7 @@ def parts(repeat: int = 10, new_point: bool = False) -> None:
             per[k].append(acc[k])
     tot = float(np.median(total))
     print(f"20-turbine farm, 600 s, f-reg, load step at 300 s: simulate's parts, CPU time, "
-          f"median of {repeat} runs{' (each a new point)' if new_point else ''}")
+          f"median of {repeat} runs")
     for k, v in per.items():
         print(f"  {k:24s} {np.median(v) * 1e3:7.2f} ms")
     rest = tot - sum(float(np.median(v)) for v in per.values())
@@ -180,12 +172,10 @@ if __name__ == "__main__":
     ap.add_argument("--regulator", default="f-reg")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--counts", type=int, nargs="+", default=[1, 5, 20, 50])
-    ap.add_argument("--new-point", action="store_true",
-                    help="drop the kept step caps before each run (each run a new point)")
     ap.add_argument("--parts", action="store_true",
                     help="time simulate's parts on the farm20 row's run instead")
     a = ap.parse_args()
     if a.parts:
-        parts(max(a.repeat, 1), a.new_point)
+        parts(max(a.repeat, 1))
     else:
-        _print(main(a.regulator, a.repeat, tuple(a.counts), a.new_point), a.regulator)
+        _print(main(a.regulator, a.repeat, tuple(a.counts)), a.regulator)

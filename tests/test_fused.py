@@ -226,42 +226,6 @@ def test_explicit_stability_boundaries():
     assert r[-1] == pytest.approx(math.sqrt(3.0), abs=2e-3)
 
 
-def test_step_cap_kept_for_the_same_jacobian_only():
-    """A large system's step cap is kept for a Jacobian seen again (a repeated run: the
-    same cap, bit for bit, without the eigenvalues), and is computed anew for any other:
-    one entry one ulp away is another entry, a faster mode or the other method gives that
-    Jacobian's own cap."""
-    from wtcontrol.simulation import run
-
-    rng = np.random.default_rng(3)
-    n = run._STEP_CACHE_MIN_STATES
-    J = -np.diag(rng.uniform(1.0, 50.0, n)) + 0.1 * rng.standard_normal((n, n))
-    run._STEP_CACHE.clear()
-    h = run._stable_step(J, method="BS23")
-    ev = np.linalg.eigvals(J)
-    ev = ev[ev.real < 0]
-    ang, rad = run._dp5_boundary("BS23")
-    phi = np.degrees(np.arctan2(np.abs(ev.imag), -ev.real))
-    assert h == float(0.9 * np.min(np.interp(phi, ang, rad) / np.abs(ev)))
-    assert len(run._STEP_CACHE) == 1
-    assert run._stable_step(J.copy(), method="BS23") == h  # the kept cap
-    J1 = J.copy()
-    J1[5, 7] = np.nextafter(J1[5, 7], np.inf)
-    run._stable_step(J1, method="BS23")
-    assert len(run._STEP_CACHE) == 2  # not taken for J's
-    run._STEP_CACHE.pop(next(reversed(run._STEP_CACHE)))
-    J2 = J.copy()
-    i = int(np.argmax(np.abs(np.diag(J))))
-    J2[i, i] = np.nextafter(J2[i, i], -np.inf) * 1.5  # a faster mode: a smaller cap
-    h2 = run._stable_step(J2, method="BS23")
-    assert h2 < h and len(run._STEP_CACHE) == 2
-    assert run._stable_step(J, method="DP5") > h  # DP5's larger region, not BS23's cap
-    for k in range(run._STEP_CACHE_SIZE + 3):  # the oldest go first; the size is bounded
-        run._stable_step(J * (1.0 + 1e-3 * (k + 1)), method="BS23")
-    assert len(run._STEP_CACHE) == run._STEP_CACHE_SIZE
-    run._STEP_CACHE.clear()
-
-
 def test_bs23_steps_end_on_the_input_samples(isl):
     """BS23 ends its steps on the input samples (the kinks of the linearly interpolated
     inputs), the steps left to the next sample made equal: at rest, where the error

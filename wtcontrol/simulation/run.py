@@ -1009,15 +1009,6 @@ def _stable_step(J: np.ndarray, safety: float = 0.9, method: str = DP5_METHOD) -
     ang, rad = _BOUNDARIES[method]
     if not np.all(np.isfinite(J)):
         return np.inf
-    big = J.shape[0] >= _STEP_CACHE_MIN_STATES
-    if big:
-        # the same Jacobian (the same system, operating point and parameters: a repeated
-        # run) gives the same cap: kept for the last few, compared bit for bit
-        key = (method, safety, J.shape, hash(J.tobytes()))
-        with _STEP_LOCK:
-            hit = _STEP_CACHE.get(key)
-        if hit is not None and np.array_equal(hit[0], J):
-            return hit[1]
     if J.shape[0] >= 64:
         # one BLAS thread: on a busy 2-core machine a threaded 160x160 eigvals took 0.87 s
         # against 6 ms single-threaded (20-turbine farm); small systems skip the limit
@@ -1027,27 +1018,10 @@ def _stable_step(J: np.ndarray, safety: float = 0.9, method: str = DP5_METHOD) -
         ev = np.linalg.eigvals(J)
     ev = ev[(ev.real < 0) & (np.abs(ev) > 1e-9)]
     if ev.size == 0:
-        h = np.inf
-    else:
-        phi = np.degrees(np.arctan2(np.abs(ev.imag), -ev.real))
-        r = np.interp(phi, ang, rad)
-        h = float(safety * np.min(r / np.abs(ev)))
-    if big:
-        with _STEP_LOCK:
-            _STEP_CACHE[key] = (J.copy(), h)
-            while len(_STEP_CACHE) > _STEP_CACHE_SIZE:
-                _STEP_CACHE.pop(next(iter(_STEP_CACHE)))
-    return h
-
-
-#: systems from this many states keep their step caps (chosen: the eigenvalues cost
-#: ~2 ms at 160 states, ~0.05 ms at the island's 27, where a lookup would not pay)
-_STEP_CACHE_MIN_STATES = 64
-#: Jacobians whose step cap is kept (chosen: the segment starts of a few runs; 160
-#: states: 0.2 MB each)
-_STEP_CACHE_SIZE = 8
-_STEP_CACHE: dict = {}
-_STEP_LOCK = threading.Lock()
+        return np.inf
+    phi = np.degrees(np.arctan2(np.abs(ev.imag), -ev.real))
+    r = np.interp(phi, ang, rad)
+    return float(safety * np.min(r / np.abs(ev)))
 
 
 def _monitor_arrays(asm, ev_meta):
