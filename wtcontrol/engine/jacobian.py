@@ -242,12 +242,37 @@ def fd_partials(rhs, x, u, p, w, out_idx, ncol, h_abs) -> np.ndarray:
     numpy.ndarray
         ``[[A, B], [C, D]]`` cut to ``ncol`` columns, shape (x.size + out_idx.size, ncol).
     """
-    nx = x.size
+    nx, ny = x.size, out_idx.size
     f0 = np.empty(nx)
     rhs(x, u, p, w, f0)
     y0 = np.array(w[out_idx], dtype=float)
-    J = np.empty((nx + out_idx.size, ncol))
-    getattr(fd_partials_into, "py_func", fd_partials_into)(
-        rhs, x, u, p, w, f0, y0, out_idx, ncol, float(h_abs), J, np.empty(nx), np.empty(u.size),
-        np.empty(nx))
+    # fd_partials_into's steps, right-hand sides and quotients, element for element (the
+    # same numbers): the steps of all columns at once, then one call per column into a
+    # row of F (and the signals into a row of Y), then the differences and quotients of
+    # all columns at once -- not a numpy operation per column
+    z = np.concatenate((np.asarray(x, dtype=float), np.asarray(u, dtype=float)))[:ncol]
+    h_abs = float(h_abs)
+    if h_abs != 0.0:
+        zp = z + h_abs
+        h = np.full(ncol, h_abs)
+    else:
+        # fmax: Python's max(1.0, nan) is 1.0, as fd_partials_into takes it
+        zp = z + 1.4901161193847656e-08 * np.fmax(1.0, np.abs(z))
+        h = zp - z
+    F = np.empty((ncol, nx))
+    Y = np.empty((ncol, ny))
+    xj = np.array(x, dtype=float)
+    uj = np.array(u, dtype=float)
+    for k in range(ncol):
+        zj = xj if k < nx else uj
+        i = k if k < nx else k - nx
+        zj[i] = zp[k]
+        rhs(xj, uj, p, w, F[k])
+        if ny:
+            Y[k] = w[out_idx]
+        zj[i] = z[k]
+    J = np.empty((nx + ny, ncol))
+    J[:nx] = ((F - f0) / h[:, None]).T
+    if ny:
+        J[nx:] = ((Y - y0) / h[:, None]).T
     return J
