@@ -1,5 +1,7 @@
 """Static maps, equilibria, limits and anti-windup of each block (Figs. 3.3, 3.6, 4.1-4.8)."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -285,6 +287,60 @@ def test_sigmoid_pair_is_the_two_sigmoids_bit_for_bit(z):
             assert np.isnan(got).all() and np.isnan(want).all()
         else:
             assert got.tobytes() == want.tobytes()
+
+
+_EDGES = [0.0, -0.0, 5e-324, -5e-324, 1e-300, -1e-300, 1.0, -1.0, 0.2, 40.0,
+          np.inf, -np.inf, np.nan]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(_EDGES)),
+       st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(_EDGES)))
+def test_quotient_is_the_division_bit_for_bit(num, den):
+    """quotient skips only divisions whose value it knows (a zero over a positive): the
+    same float as num / den, signed zeros included, compiled and plain."""
+    from wtcontrol.models.blocks.common import quotient
+
+    with np.errstate(all="ignore"):
+        want = np.float64(num) / np.float64(den)
+    for q in (quotient, getattr(quotient, "py_func", quotient)):
+        if den == 0.0:  # Python's (and numba's Python error model's) division by zero
+            with pytest.raises(ZeroDivisionError):
+                q(num, den)
+            continue
+        got = np.float64(q(num, den))
+        if np.isnan(want):  # a NaN's sign bit may differ: NaN both
+            assert np.isnan(got)
+        else:
+            assert got.tobytes() == want.tobytes()
+
+
+def _softplus_reference(x, s):
+    # the c_p floor as written before its shortcut (wtcontrol.models.aero._softplus)
+    r = x / s
+    if r > 40.0:
+        return x
+    if x > 0.0:
+        return x + s * math.log1p(math.exp(-r))
+    return s * math.log1p(math.exp(r))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(1e-6, 1.0), st.floats(-1.0, 2.0), st.integers(-4, 4))
+def test_softplus_shortcut_is_the_quotient_test(s, x, ulps):
+    """The c_p floor's shortcut (x > 40.000000001 s instead of x / s > 40) takes the same
+    branch and gives the same float as the quotient test, also a few ulp around the
+    threshold x = 40 s, compiled and plain."""
+    from wtcontrol.models.aero import _softplus
+
+    xs = [x, 40.0 * s]
+    for _ in range(abs(ulps)):
+        xs.append(np.nextafter(xs[-1], np.inf if ulps > 0 else -np.inf))
+    xs.append(40.000000001 * s)
+    for xv in map(float, xs):
+        want = _softplus_reference(xv, s)
+        for f in (_softplus, getattr(_softplus, "py_func", _softplus)):
+            assert np.float64(f(xv, s)).tobytes() == np.float64(want).tobytes()
 
 
 @settings(max_examples=200, deadline=None)

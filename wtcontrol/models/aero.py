@@ -136,6 +136,11 @@ class CpSurface:
 # ------------------------------------------------------------------------------------------
 @kernel
 def _softplus(x, s):
+    # r = x / s > 40 (below) without the division: x > 40.000000001 s (a normal s > 0)
+    # puts the exact quotient above 40 (1 + 2e-11) and so its rounding above 40 -- the
+    # same branch, the same value (the c_p of a running turbine: x / s ~ 60-100)
+    if s > 1e-300 and x > s * 40.000000001:
+        return x
     r = x / s
     if r > 40.0:
         # s log1p(exp(-r)) < x exp(-r) / r < 1e-19 x: below half an ulp of x, so x + it

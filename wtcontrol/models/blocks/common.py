@@ -6,7 +6,7 @@ import math
 
 from ...runtime.jit import kernel
 
-__all__ = ["clip", "sigmoid", "sigmoid_pair", "floor"]
+__all__ = ["clip", "sigmoid", "sigmoid_pair", "floor", "quotient"]
 
 
 @kernel
@@ -54,6 +54,34 @@ def floor(x, lo):
         The larger of x and lo.
     """
     return x if x > lo else lo
+
+
+@kernel
+def quotient(num, den):
+    """``num / den``, without the division where its value is known: a zero ``num`` over a
+    positive ``den`` (or +inf) is that zero, with its sign (IEEE 754), so ``num`` itself.
+
+    The same value bit for bit for every ``num`` and ``den`` (NaN, infinities, signed
+    zeros, a zero or negative ``den`` all divide).  For the terms that are zero most of the
+    time -- a limiter's excess ``clip(x, lo, hi) - x`` while ``x`` is inside its limits, a
+    term switched off by a zero gain -- it saves a division (a turbine of the individual
+    farm evaluates ~15 a right-hand side).
+
+    Parameters
+    ----------
+    num : float
+        The numerator.
+    den : float
+        The denominator.
+
+    Returns
+    -------
+    float
+        ``num / den``.
+    """
+    if num == 0.0 and den > 0.0:
+        return num
+    return num / den
 
 
 @kernel

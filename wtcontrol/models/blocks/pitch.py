@@ -38,7 +38,7 @@ from dataclasses import replace
 from ...core.params import PitchParams
 from ...engine.spec import BlockSpec, make_block
 from ...runtime.jit import kernel
-from .common import clip
+from .common import clip, quotient
 
 __all__ = ["pitch_controller", "PITCH_SPEC"]
 
@@ -58,8 +58,11 @@ def pitch_update(x, u, p, dx):
     beta_aux = u[1]
     p_head = u[2]
     cmd = kp * domega + x_int + beta0 + beta_aux
-    dx[0] = (ki * domega + (clip(x_int, int_min, int_max) - x_int) / t_int
-             + antiwindup * (clip(cmd, beta_min, beta_max) - cmd) / t_aw)
+    # the integrator limits' and the anti-windup terms are zero while x_int and cmd are
+    # inside their limits (and the second always with antiwindup = 0): quotient skips
+    # those divisions, the same value
+    dx[0] = (ki * domega + quotient(clip(x_int, int_min, int_max) - x_int, t_int)
+             + quotient(antiwindup * (clip(cmd, beta_min, beta_max) - cmd), t_aw))
     if t_leak > 0.0:
         dx[0] -= x_int / t_leak * clip(p_head / leak_band, 0.0, 1.0)
     dx[1] = clip((cmd - beta_f) / t_filter, -rate_max, rate_max)

@@ -27,7 +27,7 @@ import numpy as np
 from ...core.params import SpeedParams
 from ...engine.spec import BlockSpec, make_block
 from ...runtime.jit import kernel
-from .common import clip, floor
+from .common import clip, floor, quotient
 
 __all__ = ["speed_controller", "speed_reference", "reference_speed", "SPEED_SPEC",
            "speed_block_params"]
@@ -78,7 +78,9 @@ def speed_update(x, u, p, dx):
     tau = kp * domega + x_int
     p_order = tau * omega + p_aux
     p_ref = clip(p_f, p_min, p_max)
-    dx[0] = ki * domega + (p_ref - p_f) / (t_aw * floor(omega, _OMEGA_FLOOR))
+    # the anti-windup term is zero while p_f is inside its limits: quotient skips the
+    # division, the same value
+    dx[0] = ki * domega + quotient(p_ref - p_f, t_aw * floor(omega, _OMEGA_FLOOR))
     dx[1] = (p_order - p_f) / t_filter
 
 
