@@ -262,6 +262,10 @@ class Result(ct.TimeResponseData):
         The parameters of the run (defaults with the overrides).
     meta : dict, optional
         The system's name, inputs and bases, the solver settings and the versions.
+    _owned : tuple of ndarray, optional
+        Internal to :func:`simulate`: its arrays of every signal and every state, one row
+        each in the order of ``signals`` and ``states``, which the result takes over
+        without a copy.  Not for callers.
 
     Examples
     --------

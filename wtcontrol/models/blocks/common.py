@@ -58,8 +58,10 @@ def floor(x, lo):
 
 @kernel
 def quotient(num, den):
-    """``num / den``, without the division where its value is known: a zero ``num`` over a
-    positive ``den`` (or +inf) is that zero, with its sign (IEEE 754), so ``num`` itself.
+    """``num / den``, skipping the division where its value is known.
+
+    A zero ``num`` over a positive ``den`` (or +inf) is that zero, with its sign (IEEE
+    754), so ``num`` itself.
 
     The same value bit for bit for every ``num`` and ``den`` (NaN, infinities, signed
     zeros, a zero or negative ``den`` all divide).  For the terms that are zero most of the
