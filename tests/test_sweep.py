@@ -548,10 +548,17 @@ def test_dask_scheduler_and_workers_as_processes_over_tcp(local_run, tmp_path):
 # ------------------------------------------------------------------------------------------
 # The client's side: the jobs sent, the records back, the batch files, the table in memory
 # ------------------------------------------------------------------------------------------
+def asdict_dict(sc):
+    """``Scenario.to_dict`` as ``dataclasses.asdict`` gives it (its deep copy)."""
+    from dataclasses import asdict
+
+    return {**asdict(sc), "load_steps": [list(s) for s in sc.load_steps]}
+
+
 def test_case_dicts_are_the_scenarios_to_dict():
-    """The client's quick copy of a case's scenario is the scenario's own to_dict, for
-    every kind of sweep case (band lists, a fixed reference wind, parameters, a turbine
-    file), and falls back to it for a value it does not copy."""
+    """A case's dict holds its scenario's to_dict, whose field-by-field copy is what
+    dataclasses.asdict gives, for every kind of sweep case (band lists, a fixed reference
+    wind, parameters) and, through asdict itself, for a value it does not copy."""
     from dataclasses import replace
 
     spec = sweep_from_mapping({
@@ -572,7 +579,9 @@ def test_case_dicts_are_the_scenarios_to_dict():
     band = spec.cases[0].to_dict()["scenario"]["wind"]["band"]
     assert band == [4.0, 12.0] and band is not spec.cases[0].scenario.wind["band"]
     odd = replace(spec.cases[0].scenario, wind={"kind": "normal", "seed": np.int64(3)})
-    assert sweep_mod._scenario_dict(odd) == odd.to_dict()
+    assert odd.to_dict() == asdict_dict(odd)  # a numpy value: through dataclasses.asdict
+    for c in cases:  # the fast copy is what dataclasses.asdict gives
+        assert c.scenario.to_dict() == asdict_dict(c.scenario)
 
 
 def test_batch_file_keeps_what_it_wrote(tmp_path):

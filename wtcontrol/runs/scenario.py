@@ -37,7 +37,7 @@ Scenario TOML layout (every key checked; unknown keys are errors)::
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -166,9 +166,42 @@ class Scenario:
         dict
             Every field by name; ``load_steps`` as a list of ``[t, P]`` lists.
         """
+        # field by field, the wind and parameter dicts one level deep: what
+        # dataclasses.asdict's recursive deep copy gives for plain values, ~10x faster (a
+        # sweep makes one per case); anything else (a wind series, a nested value) through
+        # asdict
+        d: dict[str, Any] = {}
+        for n in _FIELDS:
+            v = getattr(self, n)
+            if n == "wind" and isinstance(v, dict):
+                w = {}
+                for k, x in v.items():
+                    if isinstance(x, list) and all(type(e) in _PLAIN for e in x):
+                        x = list(x)
+                    elif type(x) not in _PLAIN:
+                        return self._to_dict_deep()
+                    w[k] = x
+                v = w
+            elif n == "params" and isinstance(v, dict):
+                if not all(type(x) in _PLAIN for x in v.values()):
+                    return self._to_dict_deep()
+                v = dict(v)
+            elif n == "load_steps":
+                v = [list(s) for s in v]
+            elif type(v) not in _PLAIN:
+                return self._to_dict_deep()
+            d[n] = v
+        return d
+
+    def _to_dict_deep(self) -> dict[str, Any]:
         d = asdict(self)
         d["load_steps"] = [list(s) for s in self.load_steps]
         return d
+
+
+#: the types of a scenario field or wind setting that :meth:`Scenario.to_dict` copies as is
+_PLAIN = (str, int, float, bool, type(None))
+_FIELDS = tuple(f.name for f in fields(Scenario))
 
 
 _KEYS = {"name", "system", "regulator", "beta0", "pitch_regulated", "case", "wind",

@@ -174,47 +174,7 @@ class Case:
             ``id``, ``factors`` and ``scenario`` (:meth:`Scenario.to_dict`).
         """
         return {"id": self.id, "factors": dict(self.factors),
-                "scenario": _scenario_dict(self.scenario)}
-
-
-#: the types of a scenario field or wind setting that :func:`_scenario_dict` copies as is
-_PLAIN = (str, int, float, bool, type(None))
-
-
-def _scenario_dict(sc) -> dict[str, Any]:
-    """``sc.to_dict()`` (:meth:`wtcontrol.runs.scenario.Scenario.to_dict`) for a sweep's
-    scenario, built without :func:`dataclasses.asdict`'s recursive deep copy (~50 us a
-    case, ~12 s of the client's CPU over a full robustness map): plain fields copied,
-    the wind and parameter dicts one level deep.  Anything else (a wind series object, a
-    nested value) goes through ``sc.to_dict()``."""
-    names = _SCENARIO_FIELDS.get("names")
-    if names is None:
-        names = _SCENARIO_FIELDS["names"] = tuple(f.name for f in fields(type(sc)))
-    d: dict[str, Any] = {}
-    for n in names:
-        v = getattr(sc, n)
-        if n == "wind" and isinstance(v, dict):
-            w = {}
-            for k, x in v.items():
-                if isinstance(x, list) and all(type(e) in _PLAIN for e in x):
-                    x = list(x)
-                elif type(x) not in _PLAIN:
-                    return sc.to_dict()
-                w[k] = x
-            v = w
-        elif n == "params" and isinstance(v, dict):
-            if not all(type(x) in _PLAIN for x in v.values()):
-                return sc.to_dict()
-            v = dict(v)
-        elif n == "load_steps":
-            v = [list(s) for s in v]
-        elif type(v) not in _PLAIN:
-            return sc.to_dict()
-        d[n] = v
-    return d
-
-
-_SCENARIO_FIELDS: dict[str, tuple[str, ...]] = {}
+                "scenario": self.scenario.to_dict()}
 
 
 @dataclass(frozen=True)
