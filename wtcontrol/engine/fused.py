@@ -32,6 +32,7 @@ import hashlib
 import importlib.util
 import os
 import sys as _sys
+from typing import Any
 
 import control as ct
 import numpy as np
@@ -152,6 +153,34 @@ class FusedSystem:
         self.outputs_grid = _Once(self.module.outputs_grid, f"{name}.grid") if JIT else \
             self.module.outputs_grid
         self.rhs_c = self.module.rhs_c
+        self._grids: dict[tuple[int, ...], Any] = {}
+
+    def grid_of(self, signals):
+        """The output grid of some signals only: ``outputs_grid``'s arguments, evaluating
+        the blocks those signals depend on (:meth:`Layout.grid_source`), compiled on its
+        first call (a module of its own per set of signals).
+
+        Parameters
+        ----------
+        signals : iterable of int
+            The signals' indices.
+
+        Returns
+        -------
+        callable or None
+            ``outputs_grid(T, X, tu, U, p, w, sig_idx, Y)``; None where the layout cannot
+            give one (use :attr:`outputs_grid`).
+        """
+        key = tuple(sorted({int(i) for i in signals}))
+        if key not in self._grids:
+            src = self.layout.grid_source(key)
+            if src is None:
+                self._grids[key] = None
+            else:
+                mod = load_generated(src)
+                self._grids[key] = _Once(mod.outputs_grid, f"{mod.__name__}.grid") \
+                    if JIT else mod.outputs_grid
+        return self._grids[key]
 
     def jac_t(self, t, x, tu, U, p, w) -> np.ndarray:
         """Finite-difference Jacobian d rhs / dx at time ``t``, compiled in the generated module.

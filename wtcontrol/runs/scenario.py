@@ -505,7 +505,10 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
         inputs = island_inputs(asm, wind, P_load=p_load)
     else:
         inputs = {"v": wind} | ({"f": 1.0} if "f" in asm.inputs else {})
-    res = simulate(asm, inputs, sc.duration, params=params, policy=policy)
+    # the signals read below at once; the Result gives every other one when asked (the
+    # traces a caller keeps), the same values
+    res = simulate(asm, inputs, sc.duration, params=params, policy=policy,
+                   signals=_READ)
     base = asm.meta.get("base_MVA") or res.meta.get("base_MVA")
     # the electrical power delivered (a datasheet's generator efficiency; 1 for the thesis's)
     p_mw = (res["P_wind"] if "P_wind" in res
@@ -531,6 +534,10 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
     if traces:
         out["result"] = res
     return out
+
+
+#: the signals :func:`run_scenario` reads from its run
+_READ = ("P_wind", "P_elec_MW", "P_g", "f", "beta", "omega")
 
 
 def _run_one(args):

@@ -282,12 +282,26 @@ class Result(ct.TimeResponseData):
 
     def __init__(self, t, signals: dict[str, np.ndarray], states: dict[str, np.ndarray],
                  status: str, events: list[dict[str, Any]], params: dict[str, Any],
-                 meta: dict[str, Any] | None = None, *, _owned=None) -> None:
+                 meta: dict[str, Any] | None = None, *, _owned=None, _later=None) -> None:
         t = np.asarray(t, dtype=float)
         self.t = t  # (set again below; summary_line reads it first)
         self.status = status
         self.events = list(events)
         self.meta = dict(meta or {})
+        self._fill = None
+        if _later is not None:
+            # (order, fill) from simulate: every signal's name in order, ``signals`` only
+            # some of them; fill() gives every signal's row (the same values for those)
+            order, fill = _later
+            inputs = [n for n in self.meta.get("inputs", []) if n in order]
+            snames = list(states)
+            Xo = _owned[1] if _owned is not None else None
+            if order[:len(inputs)] == inputs and Xo is not None \
+                    and Xo.shape == (len(snames), t.size):
+                self._later_init(t, order, inputs, signals, snames, Xo, fill, status, params)
+                return
+            signals = dict(zip(order, fill(), strict=True))
+            _owned = None
         inputs = [n for n in self.meta.get("inputs", []) if n in signals]
         outputs = [n for n in signals if n not in inputs]
         snames = list(states)
@@ -325,23 +339,85 @@ class Result(ct.TimeResponseData):
         self.u = U if inputs else None
         by_name = {n: self.u[i] for i, n in enumerate(inputs)}
         by_name.update({n: self.y[i] for i, n in enumerate(outputs)})
-        self.signals: dict[str, np.ndarray] = {n: by_name[n] for n in signals}
+        self._signals: dict[str, np.ndarray] = {n: by_name[n] for n in signals}
+        self._names = list(self._signals)
         self._states: dict[str, np.ndarray] = (
             {n: self.x[i] for i, n in enumerate(snames)} if snames else {})
 
+    def _later_init(self, t, order, inputs, some, snames, X, fill, status, params) -> None:
+        # some signals now, every signal's rows (y, u) on first use of any other
+        outputs = order[len(inputs):]
+        super().__init__(
+            t[:0], np.empty((len(outputs), 0)), states=X[:, :0] if snames else None,
+            inputs=np.empty((len(inputs), 0)) if inputs else None, issiso=False,
+            output_labels=outputs, state_labels=snames, input_labels=inputs or None,
+            sysname=self.meta.get("system"), params=params, success=status == "ok",
+            message=None if status == "ok" else self.summary_line(),
+            title=f"{self.meta.get('system', 'wtcontrol')}: {self.summary_line()}",
+            plot_inputs=bool(inputs))
+        self.t = t
+        self.x = X if snames else None
+        self._names = list(order)
+        self._signals = dict(some)
+        self._states = {n: self.x[i] for i, n in enumerate(snames)} if snames else {}
+        self._fill = fill
+
+    def _complete(self) -> None:
+        """Every signal's rows: ``y``, ``u`` and the by-name views of them."""
+        fill, self._fill = self._fill, None
+        S = fill()
+        nin = self.ninputs if self.input_labels else 0
+        self._y, self._u = S[nin:], (S[:nin] if nin else None)
+        self._signals = {n: S[i] for i, n in enumerate(self._names)}
+
+    @property
+    def y(self) -> np.ndarray:
+        """The output signals, one row each (python-control's ``y``)."""
+        if self._fill is not None:
+            self._complete()
+        return self._y
+
+    @y.setter
+    def y(self, value) -> None:
+        self._y = value
+
+    @property
+    def u(self) -> np.ndarray | None:
+        """The input signals, one row each (python-control's ``u``)."""
+        if self._fill is not None:
+            self._complete()
+        return self._u
+
+    @u.setter
+    def u(self, value) -> None:
+        self._u = value
+
+    @property
+    def signals(self) -> dict[str, np.ndarray]:
+        """Every input and output signal by name (rows of ``u`` and ``y``)."""
+        if self._fill is not None:
+            self._complete()
+        return self._signals
+
+    def _signal(self, name: str) -> np.ndarray:
+        if self._fill is not None and name not in self._signals:
+            self._complete()
+        return self._signals[name]
+
     def __getstate__(self) -> dict[str, Any]:
         # the by-name dictionaries are views of y, u, x: pickle the arrays once
+        if self._fill is not None:
+            self._complete()
         state = dict(self.__dict__)
-        state["signals"] = list(self.signals)
+        state.pop("_signals")
         state.pop("_states")
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        order = state.pop("signals")
         self.__dict__.update(state)
-        by_name = {n: self.u[i] for i, n in enumerate(self.input_labels)}
-        by_name.update({n: self.y[i] for i, n in enumerate(self.output_labels)})
-        self.signals = {n: by_name[n] for n in order}
+        by_name = {n: self._u[i] for i, n in enumerate(self.input_labels)}
+        by_name.update({n: self._y[i] for i, n in enumerate(self.output_labels)})
+        self._signals = {n: by_name[n] for n in self._names}
         self._states = {n: self.x[i] for i, n in enumerate(self.state_labels)} \
             if self.x is not None else {}
 
@@ -364,26 +440,29 @@ class Result(ct.TimeResponseData):
             The signal names, the state names and the derived names (``f_Hz`` ...), each
             group sorted.
         """
-        return sorted(self.signals) + sorted(self._states) + sorted(self._derived())
+        return sorted(self._names) + sorted(self._states) + sorted(self._derived())
 
     def _derived(self) -> dict[str, Any]:
         d = {}
-        if "f" in self.signals:
-            d["f_Hz"] = lambda: self.signals["f"] * F_NOMINAL_HZ
+        names = self._names
+        if "f" in names:
+            d["f_Hz"] = lambda: self._signal("f") * F_NOMINAL_HZ
         base = self.meta.get("base_MVA")
-        if base and "P_g" in self.signals:
-            d["P_g_MW"] = lambda: self.signals["P_g"] * base
+        if base and "P_g" in names:
+            d["P_g_MW"] = lambda: self._signal("P_g") * base
             eta = self.meta.get("gen_efficiency")
             if eta is not None:  # a datasheet turbine: shaft and electrical power apart
-                d["P_mech_MW"] = lambda: self.signals["P_g"] * base
-                d["P_elec_MW"] = lambda: self.signals["P_g"] * base * eta
+                d["P_mech_MW"] = lambda: self._signal("P_g") * base
+                d["P_elec_MW"] = lambda: self._signal("P_g") * base * eta
         return d
 
     def __getitem__(self, name):
         if not isinstance(name, str):  # python-control's legacy interface: res[0] = time
             return super().__getitem__(name)
-        if name in self.signals:
-            return self.signals[name]
+        if name in self._signals:
+            return self._signals[name]
+        if self._fill is not None and name in self._names:
+            return self._signal(name)
         if name in self._states:
             return self._states[name]
         der = self._derived()
@@ -395,7 +474,7 @@ class Result(ct.TimeResponseData):
         raise KeyError(f"no signal {name!r} in the result; have {self.names()}")
 
     def __contains__(self, name: str) -> bool:
-        return (name in self.signals or name in self._states or name in self._derived()
+        return (name in self._names or name in self._states or name in self._derived()
                 or name in {column_name(n) for n in self.names()})
 
     def column(self, name: str) -> str:
@@ -616,7 +695,7 @@ def _min_dt(tu: np.ndarray) -> float:
 def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None = None,
              x0: np.ndarray | None = None, path: str = "fast",
              policy: SolverPolicy | None = None, t_out: np.ndarray | None = None,
-             monitors: bool = True) -> Result:
+             monitors: bool = True, signals=None) -> Result:
     """Simulate an :class:`~wtcontrol.models.turbine.Assembly` from ``t = 0`` to ``t_end`` [s].
 
     Parameters
@@ -645,6 +724,12 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         Output times; default every ``policy.dt_out`` seconds.
     monitors : bool
         Watch the assembly's monitors (stall, collapse, shutdown) as terminal events.
+    signals : sequence of str, optional
+        The signals the caller reads (a sweep's metrics: ``("P_wind", "f", "beta",
+        "omega")``): on the compiled path only those and the blocks they depend on are
+        evaluated at the output times at once, every other signal when first asked for
+        (``res.y``, ``res.signals``, ``res["P_g"]``), the same values either way.  Default:
+        every signal at once.
 
     Returns
     -------
@@ -711,19 +796,38 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
             asm.outputs_grid(t_out[:1].copy(), x0[:, None].copy(), tu, U, p, sig_idx)
         T, X, status, events, stats = _run_fast(asm, p, tu, U, breaks, x0, t_out, kw,
                                                 events_fns, ev_meta, policy)
-        # every signal from the compiled output evaluation of the fused kernels, into an
-        # array the Result keeps as it is (as it keeps X: no copy of either)
-        Y = asm.outputs_grid(T, X, tu, U, p, sig_idx, out=np.empty((sig_idx.size, T.size)))
-        signals = {n: Y[i] for i, n in enumerate(asm.layout.signal_names)}
-        owned = (Y, X)
+        names = asm.layout.signal_names
+        some = None if signals is None else \
+            [i for i, n in enumerate(names) if n in set(signals)]
+        grid = asm.fast.grid_of(some) if some and asm.layout.compilable else None
+        if grid is not None:
+            # the signals asked for now (the blocks they need only), every signal when
+            # the Result is first asked for another: the same values bit for bit
+            def fill(T=T, X=X):
+                return asm.outputs_grid(T, X, tu, U, p, sig_idx,
+                                        out=np.empty((sig_idx.size, T.size)))
+
+            sel = np.array(some, dtype=np.int64)
+            Ys = grid(T, np.ascontiguousarray(X), tu, U, p, np.zeros(asm.layout.nw), sel,
+                      np.empty((sel.size, T.size)))
+            sig_rows = {names[i]: Ys[j] for j, i in enumerate(some)}
+            later = (list(names), fill)
+        else:
+            # every signal from the compiled output evaluation of the fused kernels, into
+            # an array the Result keeps as it is (as it keeps X: no copy of either)
+            Y = asm.outputs_grid(T, X, tu, U, p, sig_idx,
+                                 out=np.empty((sig_idx.size, T.size)))
+            sig_rows = {n: Y[i] for i, n in enumerate(names)}
+            later = None
+        owned = (Y if later is None else None, X)
     elif path in ("fused", "interconnect"):
         # python-control's own outputs: every block output is an output of the system
         sys = asm.ios_all if path == "interconnect" else asm.fused_nlsys_all
         T, X, Yu, Yy, status, events = _run_ct(sys, asm, prm, tu, U, breaks, x0, t_out, kw,
                                                ev_meta, events_fns)
-        stats, owned = {}, None
-        signals = {n: Yu[i] for i, n in enumerate(asm.inputs)}
-        signals.update({n: Yy[i] for i, n in enumerate(sys.output_labels)})
+        stats, owned, later = {}, None, None
+        sig_rows = {n: Yu[i] for i, n in enumerate(asm.inputs)}
+        sig_rows.update({n: Yy[i] for i, n in enumerate(sys.output_labels)})
     else:
         raise ParameterError(f"unknown path {path!r}; choose 'fast', 'fused' or 'interconnect'")
     states = {n: X[i] for i, n in enumerate(asm.state_names)}
@@ -742,8 +846,8 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         **({"gen_efficiency": eta} if eta is not None else {}),
         "versions": provenance(),  # wtcontrol version and source fingerprint, libraries
     }
-    return Result(T, signals, states, status, events,
-                  {k: v for k, v in prm.items()}, meta, _owned=owned)
+    return Result(T, sig_rows, states, status, events,
+                  {k: v for k, v in prm.items()}, meta, _owned=owned, _later=later)
 
 
 def _monitor_events(asm, tu, U, prm):
