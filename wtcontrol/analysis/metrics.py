@@ -332,6 +332,19 @@ def _frac_above(a: np.ndarray, b: np.ndarray, c: float) -> np.ndarray:
     return out
 
 
+def _frac_below(a: np.ndarray, b: np.ndarray, c: float) -> np.ndarray:
+    """``_frac_above(-a, -b, -c)`` (the fraction strictly below c), negating only the
+    segments through the level: the same floats (negation is exact)."""
+    below_a, below_b = a < c, b < c
+    out = (below_a & below_b).astype(float)
+    cross = np.flatnonzero(below_a != below_b)
+    if cross.size:
+        ac, bc = -a[cross], -b[cross]
+        x = np.clip((-c - ac) / (bc - ac), 0.0, 1.0)
+        out[cross] = np.where(bc > ac, 1.0 - x, x)
+    return out
+
+
 def time_outside_band(t: object, f: object, lo: float = 49.9, hi: float = 50.1) -> float:
     """Time with the frequency below ``lo`` or above ``hi``, exact for linear interpolation.
 
@@ -363,7 +376,7 @@ def time_outside_band(t: object, f: object, lo: float = 49.9, hi: float = 50.1) 
     if not lo < hi:
         raise ValueError(f"band needs lo < hi, got {lo!r}, {hi!r}")
     a, b = fa[:-1], fa[1:]
-    frac = _frac_above(a, b, hi) + _frac_above(-a, -b, -lo)
+    frac = _frac_above(a, b, hi) + _frac_below(a, b, lo)
     return float(np.sum(frac * np.diff(ta)))
 
 
@@ -471,6 +484,12 @@ def max_ramp(t: object, p: object, window: float) -> float:
         record.
     """
     ta, pa = _pair(t, p, "p")
+    return _max_ramp(ta, pa, window, None)
+
+
+def _max_ramp(ta: np.ndarray, pa: np.ndarray, window: float, uniform: bool | None) -> float:
+    """:func:`max_ramp` on checked arrays; ``uniform``: whether the steps are equal (to
+    1e-9 of a step), None to test it here."""
     if not window > 0.0:
         raise ValueError(f"window must be positive, got {window!r}")
     t0, t1 = ta[0], ta[-1]
@@ -482,7 +501,8 @@ def max_ramp(t: object, p: object, window: float) -> float:
     n = ta.size
     dt = (t1 - t0) / (n - 1)
     k = round(window / dt)
-    if k >= 1 and abs(k * dt - window) <= 1e-9 * window and np.ptp(np.diff(ta)) <= 1e-9 * dt:
+    if k >= 1 and abs(k * dt - window) <= 1e-9 * window and (
+            uniform if uniform is not None else np.ptp(np.diff(ta)) <= 1e-9 * dt):
         return float(np.max(np.abs(pa[k:] - pa[:-k])))
     s = np.concatenate([ta[ta + window <= t1], ta[ta - window >= t0] - window])
     d = np.interp(s + window, ta, pa) - np.interp(s, ta, pa)
@@ -576,22 +596,32 @@ def summary(
 
 def _summary(ta, fa, pa, ba, t_ref, p_ref_MW, f0_Hz, band_Hz, rocof_window_s,
              ramp_windows_s) -> dict[str, float]:
+    # the functions above, each difference and sum made once: the same operations on the
+    # same arrays, so the same floats
     span = float(ta[-1] - ta[0])
     lo, hi = band_Hz
+    if not lo < hi:
+        raise ValueError(f"band needs lo < hi, got {lo!r}, {hi!r}")
     key = _band_key(lo, hi)
-    fmin, tmin = nadir(ta, fa)
-    fmax, tmax = zenith(ta, fa)
-    outside = time_outside_band(ta, fa, lo, hi)  # and its fraction: computed once
+    dt = np.diff(ta)
+    i, j = int(np.argmin(fa)), int(np.argmax(fa))
+    fmin, fmax = float(fa[i]), float(fa[j])
+    a, b = fa[:-1], fa[1:]
+    outside = float(np.sum((_frac_above(a, b, hi) + _frac_below(a, b, lo)) * dt))
+    e = float(np.sum(0.5 * (pa[1:] + pa[:-1]) * dt))  # energy(ta, pa)
+    # max abs(f - f0): rounding is monotonic, so the largest and smallest f - f0 are those
+    # of the largest and smallest f
+    dev = max(abs(fmax - f0_Hz), abs(fmin - f0_Hz))
     out: dict[str, float] = {
-        "energy_MWh": energy_mwh(ta, pa),
+        "energy_MWh": e / 3600.0,
         "energy_yield": (
             energy_yield(ta, pa, t_ref, p_ref_MW) if t_ref is not None else float("nan")
         ),
         "nadir_Hz": fmin,
-        "nadir_time_s": tmin,
+        "nadir_time_s": float(ta[i]),
         "zenith_Hz": fmax,
-        "zenith_time_s": tmax,
-        "max_abs_deviation_Hz": max_abs_deviation(fa, f0_Hz),
+        "zenith_time_s": float(ta[j]),
+        "max_abs_deviation_Hz": float(dev),
         "f_std_Hz": std(fa),
         "rocof_max_Hz_per_s": (
             rocof_max(ta, fa, rocof_window_s) if rocof_window_s <= span else float("nan")
@@ -599,12 +629,17 @@ def _summary(ta, fa, pa, ba, t_ref, p_ref_MW, f0_Hz, band_Hz, rocof_window_s,
         f"time_outside_{key}_s": outside,
         f"fraction_outside_{key}": outside / span,  # fraction_outside_band
         "max_pitch_deg": max_pitch(ba),
-        "pitch_travel_deg": pitch_travel(ta, ba),
-        "p_mean_MW": energy(ta, pa) / span,
+        "pitch_travel_deg": float(np.sum(np.abs(np.diff(ba)))),
+        "p_mean_MW": e / span,
         "p_std_MW": std(pa),
     }
+    uniform = None
     for w in ramp_windows_s:
-        out[f"max_ramp_{w:g}s_MW".replace(".", "_")] = (
-            max_ramp(ta, pa, w) if w <= span else float("nan")
-        )
+        name = f"max_ramp_{w:g}s_MW".replace(".", "_")
+        if not w <= span:
+            out[name] = float("nan")
+            continue
+        if uniform is None:
+            uniform = bool(np.ptp(dt) <= 1e-9 * (span / (ta.size - 1)))
+        out[name] = _max_ramp(ta, pa, w, uniform)
     return out
