@@ -610,6 +610,31 @@ def test_batch_file_keeps_what_it_wrote(tmp_path):
     assert "scenario" in plain  # the caller's record is not changed
 
 
+def test_batch_file_of_nan_metrics_is_the_encoders(tmp_path):
+    """A map case's record (plain values, a NaN energy yield and infinities in its flat
+    metrics and wind dicts) is written as to_jsonable writes it, byte for byte, with only
+    those dicts replaced; one with a numpy value deeper down goes through to_jsonable."""
+    from wtcontrol.runtime.files import provenance, to_jsonable
+
+    prov = provenance()
+    recs = [{"case_id": "c" * 12, "factors": {"seed": 3, "kind": "normal", "t_w": 2.1},
+             "status": "ok", "events": [{"t": 1.0, "kind": "k", "message": "m"}],
+             "metrics": {"energy_MWh": 1.5, "energy_yield": math.nan, "gm": -math.inf,
+                         "pm": math.inf, "nadir_Hz": -0.0},
+             "wind": {"mean_ms": 8.5, "std_ms": math.nan}, "t_end_s": 30.0,
+             "provenance": prov},
+            {"case_id": "d" * 12, "factors": {"seed": 4}, "status": "ok",
+             "events": [{"t": np.float64(2.5)}], "metrics": {"energy_yield": math.nan},
+             "provenance": prov}]
+    keep: dict = {}
+    path = sweep_mod._write_batch(tmp_path, recs, keep=keep)
+    parts = ", ".join(json.dumps(to_jsonable(r), allow_nan=False) for r in recs)
+    head = json.dumps(to_jsonable(prov), allow_nan=False)
+    assert path.read_text() == '{"records": [' + parts + '], "provenance": ' + head + "}\n"
+    assert keep == {r["case_id"]: to_jsonable(r) for r in recs}
+    assert math.isnan(recs[0]["metrics"]["energy_yield"])  # the caller's record unchanged
+
+
 def test_worker_records_come_back_without_what_the_client_has(tmp_path):
     """A worker's batch (_run_batch) comes back without the cases' factors and scenarios;
     the client puts the factors back; the table made from the records kept in memory is the

@@ -861,8 +861,13 @@ def _write_batch(out_dir: Path, recs: list[dict[str, Any]],
         try:
             text = json.dumps(r, allow_nan=False)
         except (TypeError, ValueError):  # numpy values, inf / nan: the project's encoder
-            r = to_jsonable(r)
-            text = json.dumps(r, allow_nan=False)
+            try:  # only the flat dicts of floats replaced (a run's NaN energy_yield)
+                r2 = _finite_floats(r)
+                text = json.dumps(r2, allow_nan=False)
+                r = r2
+            except (TypeError, ValueError):
+                r = to_jsonable(r)
+                text = json.dumps(r, allow_nan=False)
         parts.append(text)
         ids.append(r["case_id"])
         if keep is not None:
@@ -871,6 +876,19 @@ def _write_batch(out_dir: Path, recs: list[dict[str, Any]],
     return write_text_atomic(_batch_path(out_dir, ids),
                              '{"records": [' + ", ".join(parts) + '], "provenance": '
                              + head + "}\n")
+
+
+def _finite_floats(rec: dict[str, Any]) -> dict[str, Any]:
+    """``rec`` with each of its values that is a flat dict of floats by name (the metrics,
+    the wind's statistics) as :func:`wtcontrol.runtime.files.to_jsonable` gives it
+    (NaN ``None``, an infinity ``"inf"`` / ``"-inf"``), without walking the rest."""
+    out = {}
+    for k, v in rec.items():
+        if type(v) is dict and all(type(n) is str and type(x) is float for n, x in v.items()):
+            v = {n: x if math.isfinite(x) else None if x != x else "inf" if x > 0 else "-inf"
+                 for n, x in v.items()}
+        out[k] = v
+    return out
 
 
 def _read_records(out_dir: Path) -> dict[str, dict[str, Any]]:

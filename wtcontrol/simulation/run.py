@@ -847,7 +847,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         "versions": provenance(),  # wtcontrol version and source fingerprint, libraries
     }
     return Result(T, sig_rows, states, status, events,
-                  {k: v for k, v in prm.items()}, meta, _owned=owned, _later=later)
+                  dict(prm), meta, _owned=owned, _later=later)
 
 
 def _monitor_events(asm, tu, U, prm):
