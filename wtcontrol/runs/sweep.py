@@ -388,8 +388,12 @@ def _check_param(where: str, key: str, v: Any) -> float:
 
 
 def _case_id(resolved: Mapping[str, Any]) -> str:
-    text = json.dumps(resolved, sort_keys=True, separators=(",", ":"))
+    text = _ID_JSON.encode(resolved)  # json.dumps(resolved, sort_keys=True, separators=...)
     return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+
+#: the case ids' encoder, made once (json.dumps makes one per call with these options)
+_ID_JSON = json.JSONEncoder(sort_keys=True, separators=(",", ":"))
 
 
 def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
@@ -481,6 +485,8 @@ def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
         groups = [groups]
     if not isinstance(groups, list) or not all(isinstance(g, dict) for g in groups):
         raise ParameterError(f"{where}: [factors] must be a table or an array of tables")
+    from ..models.wind.farm_scale import default_model
+
     cases: dict[str, Case] = {}
     names: list[str] = []
     systems: dict[tuple, Any] = {}
@@ -521,8 +527,6 @@ def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
             if fixed_wind_ref is None:
                 # the wind model resolved into the case (its id): a changed default is a
                 # new case, not the old case's result
-                from ..models.wind.farm_scale import default_model
-
                 wind.setdefault("model", default_model(wind.get("method")))
                 if wind["kind"] == "normal" and ("v_ave" in wind or "c" in wind):
                     raise ParameterError(f"{gwhere}: v_ave and c belong to the extreme (ETM) "

@@ -21,6 +21,7 @@ system, the reference the others are tested against and by far the slowest
 
 from __future__ import annotations
 
+import math
 import threading
 import warnings
 from dataclasses import dataclass
@@ -626,7 +627,12 @@ def prepare_inputs(asm, inputs: dict[str, Any], t_end: float):
             v_list.append(v_list[-1])
             t, v = np.array(t_list), np.array(v_list)
         elif np.isscalar(spec):
-            t, v = np.array([0.0, t_end]), np.array([float(spec)] * 2)
+            val = float(spec)
+            if not math.isfinite(val):
+                raise ParameterError(f"input {name!r}: non-finite value at sample 0")
+            # 0 < t_end (checked above): two increasing finite times covering the run
+            series.append((np.array([0.0, t_end]), np.array([val] * 2)))
+            continue
         else:
             try:
                 t, v = (np.asarray(a, float) for a in spec)
@@ -639,23 +645,26 @@ def prepare_inputs(asm, inputs: dict[str, Any], t_end: float):
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
             bad = int(np.flatnonzero(~(np.isfinite(t) & np.isfinite(v)))[0])
             raise ParameterError(f"input {name!r}: non-finite value at sample {bad}")
-        if np.any(np.diff(t) < 0):
-            bad = int(np.flatnonzero(np.diff(t) < 0)[0])
+        dt = np.diff(t)
+        if np.any(dt < 0):
+            bad = int(np.flatnonzero(dt < 0)[0])
             raise ParameterError(f"input {name!r}: time decreases at sample {bad + 1}")
         if t[0] > 0 or t[-1] < t_end - 1e-9:
             raise ParameterError(f"input {name!r} covers {t[0]}-{t[-1]} s but the run needs "
                                  f"0-{t_end} s")
-        dup = t[1:][np.diff(t) == 0]
+        dup = t[1:][dt == 0]
         breaks.update(float(x) for x in dup)
         series.append((t, v))
     grid = np.unique(np.concatenate([s[0] for s in series]))
     grid = grid[(grid >= 0) & (grid <= t_end)]
     if grid[-1] < t_end:
         grid = np.append(grid, t_end)
-    # duplicate the break times so that jumps stay sharp
-    tu = np.sort(np.concatenate([grid, np.array(sorted(breaks))]))
+    if breaks:  # duplicate the break times so that jumps stay sharp
+        tu = np.sort(np.concatenate([grid, np.array(sorted(breaks))]))
+        first_dup = np.r_[np.diff(tu) == 0, False]
+    else:  # the sorted union itself, no time twice
+        tu, first_dup = grid, np.zeros(grid.size, dtype=bool)
     U = np.empty((len(series), tu.size))
-    first_dup = np.r_[np.diff(tu) == 0, False]
     where = None  # the sample positions of the last times (the turbines' winds share them)
     for i, (t, v) in enumerate(series):
         if where is None or where[0] is not t and not np.array_equal(where[0], t):
