@@ -71,6 +71,7 @@ def profile(points: int, seeds: int, top: int = 45) -> None:
 
 def parts(points: int, seeds: int, passes: int) -> None:
     from wtcontrol.analysis import metrics
+    from wtcontrol.engine import fused
     from wtcontrol.models import turbine
     from wtcontrol.runtime import files
 
@@ -95,7 +96,11 @@ def parts(points: int, seeds: int, passes: int) -> None:
         _pass(batches, tmp)
         wrap(files, "write_json_atomic", "result files")
         wrap(metrics, "summary", "metrics")
-        wrap(turbine.Assembly, "outputs_grid", "output grid")
+        # both output grids (every signal, or the signals a scenario reads) are _Once
+        wrap(fused._Once, "__call__", "output grid")
+        wrap(srun, "Result", "Result")
+        wrap(srun, "_stable_step", "step cap (eigenvalues)")
+        wrap(turbine.Assembly, "start", "equilibrium")
         wrap(srun, "_run_fast", "integration (_run_fast)")
         wrap(sweep, "_case_wind", "wind")
         wrap(srun, "prepare_inputs", "input preparation")
