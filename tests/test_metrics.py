@@ -232,3 +232,45 @@ def test_max_ramp_uniform_grid_shortcut_equals_the_interpolation() -> None:
     assert m.max_ramp(t, 2.0 * t, 0.25) == pytest.approx(0.5)
     tn = np.r_[t[:100], t[100:] + 0.05]
     assert m.max_ramp(tn, 2.0 * tn, 1.0) == pytest.approx(2.0)
+
+
+def test_summary_is_the_metrics_each_alone_bit_for_bit() -> None:
+    """summary shares its differences, energy and uniform-step test between the metrics
+    and takes the largest deviation from the extremes: each entry is the float the metric
+    gives alone (signs of zeros included), on uniform and non-uniform records, traces on
+    and across the band's limits, a segment through both limits, other bands and windows."""
+    rng = np.random.default_rng(3)
+    for trial in range(150):
+        n = int(rng.integers(3, 3000))
+        t = (np.arange(n) * 0.1 if trial % 3 == 0 else
+             np.cumsum(rng.uniform(0.01, 0.3, n)) if trial % 3 == 1 else
+             np.linspace(0.0, rng.uniform(0.3, 700.0), n))
+        f = 50.0 + rng.choice([0.001, 0.05, 0.3, 2.0]) * np.cumsum(rng.normal(size=n)) / n**0.5
+        if trial % 4 == 0:
+            f = np.round(f, 1)  # samples exactly on 49.9 and 50.1
+        if trial % 9 == 0:
+            f[n // 2] = 51.0 if f[n // 2 - 1] < 50.0 else 49.0  # through both limits
+        p = 40.0 + np.cumsum(rng.normal(size=n)) / 10.0
+        b = np.abs(np.cumsum(rng.normal(size=n)) / 10.0)
+        lo, hi, f0, win, rw = (49.9, 50.1, 50.0, (1.0, 60.0), 0.5) if trial % 2 else \
+            (49.95, 50.02, 49.99, (0.5, 5.0, 1e4), 0.2)
+        if t[-1] - t[0] < rw:
+            continue
+        s = m.summary(t, f, p, b, f0_Hz=f0, band_Hz=(lo, hi), rocof_window_s=rw,
+                      ramp_windows_s=win)
+        key = m._band_key(lo, hi)
+        alone = {"energy_MWh": m.energy_mwh(t, p), "nadir_Hz": m.nadir(t, f)[0],
+                 "nadir_time_s": m.nadir(t, f)[1], "zenith_Hz": m.zenith(t, f)[0],
+                 "zenith_time_s": m.zenith(t, f)[1],
+                 "max_abs_deviation_Hz": m.max_abs_deviation(f, f0), "f_std_Hz": m.std(f),
+                 "rocof_max_Hz_per_s": m.rocof_max(t, f, rw),
+                 f"time_outside_{key}_s": m.time_outside_band(t, f, lo, hi),
+                 f"fraction_outside_{key}": m.fraction_outside_band(t, f, lo, hi),
+                 "max_pitch_deg": m.max_pitch(b), "pitch_travel_deg": m.pitch_travel(t, b),
+                 "p_mean_MW": m.energy(t, p) / float(t[-1] - t[0]), "p_std_MW": m.std(p)}
+        for w in win:
+            alone[f"max_ramp_{w:g}s_MW".replace(".", "_")] = (
+                m.max_ramp(t, p, w) if w <= t[-1] - t[0] else math.nan)
+        for k, v in alone.items():
+            assert (math.isnan(v) and math.isnan(s[k])) or (
+                s[k] == v and math.copysign(1.0, s[k]) == math.copysign(1.0, v)), (k, v, s[k])

@@ -109,3 +109,39 @@ def test_failed_run_is_unsuccessful() -> None:
                {}, {})
     assert not r.success and r.message == "stall at t = 0.70 s: rotor stalled"
     assert r.nstates == 0 and r.ninputs == 0 and r.to_dataframe().shape == (11, 1)
+
+
+def test_some_signals_at_once_the_others_on_first_use() -> None:
+    """``simulate(signals=...)`` evaluates only the blocks the signals asked for depend on
+    (the island's P_wind, f, beta and omega need no aerodynamics); the Result gives every
+    other signal on its first use, by whichever way it is asked for first: each value, row,
+    label and the pickled result as a run that evaluates every signal at once."""
+    asm = wt.build_island(regulator="c-reg")
+    inputs = wt.island_inputs(asm, wt.reference_series("normal", duration=60.0))
+    full = wt.simulate(asm, inputs, 60.0)
+    ask = ("P_wind", "f", "beta", "omega")
+    src = asm.layout.grid_source([asm.layout.sig_index[n] for n in ask])
+    assert src is not None and "aero_output" not in src and "setpoint_output" not in src
+    firsts = [lambda r: r["P_g"], lambda r: r.y, lambda r: r.u, lambda r: r.signals,
+              lambda r: r.outputs, lambda r: r.to_dataframe(),
+              lambda r: pickle.loads(pickle.dumps(r))]
+    for first in firsts:
+        r = wt.simulate(asm, inputs, 60.0, signals=ask)
+        for n in ask:
+            np.testing.assert_array_equal(r[n], full[n])
+        assert r._fill is not None  # the others not evaluated yet
+        assert r.names() == full.names() and "P_g" in r and "P_g_MW" in r
+        got = first(r)
+        assert r._fill is None
+        back = got if isinstance(got, Result) else r
+        for n in full.names():
+            np.testing.assert_array_equal(back[n], full[n])
+        for a, b in ((back.y, full.y), (back.u, full.u), (back.x, full.x), (back.t, full.t)):
+            np.testing.assert_array_equal(a, b)
+        assert (back.output_labels, back.input_labels, back.state_labels) == \
+            (full.output_labels, full.input_labels, full.state_labels)
+        assert back.to_pandas().equals(full.to_pandas())
+    # a farm of individual turbines (blocks with scratch outputs): the full grid instead
+    farm = wt.build_island(farm="individual", n_turbines=3)
+    assert farm.layout.grid_source([farm.layout.sig_index["f"]]) is not None
+    assert farm.layout.grid_source([farm.layout.sig_index["P_wind"]]) is None

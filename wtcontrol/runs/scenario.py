@@ -505,10 +505,11 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
         inputs = island_inputs(asm, wind, P_load=p_load)
     else:
         inputs = {"v": wind} | ({"f": 1.0} if "f" in asm.inputs else {})
-    # the signals read below at once; the Result gives every other one when asked (the
-    # traces a caller keeps), the same values
+    # without traces only the signals read below (the blocks they need) at the output
+    # times; the Result would give any other one when asked, the same values.  With
+    # traces every signal at once: one output grid compiled, not two
     res = simulate(asm, inputs, sc.duration, params=params, policy=policy,
-                   signals=_READ)
+                   signals=None if traces else _READ)
     base = asm.meta.get("base_MVA") or res.meta.get("base_MVA")
     # the electrical power delivered (a datasheet's generator efficiency; 1 for the thesis's)
     p_mw = (res["P_wind"] if "P_wind" in res
