@@ -156,9 +156,11 @@ class FusedSystem:
         self._grids: dict[tuple[int, ...], Any] = {}
 
     def grid_of(self, signals):
-        """The output grid of some signals only: ``outputs_grid``'s arguments, evaluating
-        the blocks those signals depend on (:meth:`Layout.grid_source`), compiled on its
-        first call (a module of its own per set of signals).
+        """The output grid of some signals only.
+
+        ``outputs_grid``'s arguments; it evaluates the blocks those signals depend on
+        (:meth:`Layout.grid_source`) and compiles on its first call (a module of its own
+        per set of signals).
 
         Parameters
         ----------

@@ -222,8 +222,7 @@ class Layout:
 
     # -- code generation ------------------------------------------------------------------
     def grid_source(self, signals) -> str | None:
-        """Python source of a module whose output grid evaluates only what some signals
-        need.
+        """Python source of an output grid that evaluates only what some signals need.
 
         The statements of :meth:`source`'s ``outputs`` that the signals depend on (the
         blocks producing them and, through their inputs, the blocks before), in the same

@@ -267,6 +267,10 @@ class Result(ct.TimeResponseData):
         Internal to :func:`simulate`: its arrays of every signal and every state, one row
         each in the order of ``signals`` and ``states``, which the result takes over
         without a copy.  Not for callers.
+    _later : tuple, optional
+        Internal to :func:`simulate` (its ``signals``): every signal's name in order and a
+        function giving every signal's row, ``signals`` holding only some of them; the
+        others are evaluated on first use.  Not for callers.
 
     Examples
     --------
