@@ -31,7 +31,6 @@ from __future__ import annotations
 import numpy as np
 
 from ...runtime.jit import JIT, borrow, inline_kernel, kernel
-from ..interp import interp_rows_from
 from .common import (
     PI_BETA,
     copy_into,
@@ -44,17 +43,37 @@ from .common import (
 from .common import hermite_step_end as _hermite_step_end_k
 
 # the default integrator inlines its per-stage and per-step helpers (the right-hand side
-# call, monitors and output samples; the input interpolation is a call): ~7 % of an island
+# call with the input interpolation, monitors and output samples): ~7 % of an island
 # run, for ~1-2 s more compile on a new user's first run; DP5 and ROS34PW2 call them
 _hermite_step_end = inline_kernel(_hermite_step_end_k)
 
 
 @inline_kernel
 def _rhs_at(lo, rhs, t, x, tu, U, p, w, u, dx):
-    # fused._rhs_at with the input search started at the interval ``lo`` of the previous
-    # stage (returned for the next); a call, not inlined: at four stages that cost ~2 s
-    # more compile on a first run
-    lo = interp_rows_from(lo, t, tu, U, u)
+    # rhs_at with the input search started at the interval ``lo`` of the previous stage
+    # (returned for the next): interp_rows_from written out, the same interval and the
+    # same floats.  Inlined with the stage, not a call: the call of interp_rows_from and
+    # its call of _rows_at (each with some twenty arguments of the arrays' fields on the
+    # stack, and their reference-count calls) were ~15 % of a map case's step
+    n = tu.size
+    if t <= tu[0]:
+        lo = 0
+        for i in range(U.shape[0]):
+            u[i] = U[i, 0]
+    elif t >= tu[n - 1]:
+        for i in range(U.shape[0]):
+            u[i] = U[i, n - 1]
+    else:
+        if lo > n - 2:
+            lo = n - 2
+        while lo > 0 and tu[lo] > t:
+            lo -= 1
+        while tu[lo + 1] <= t:
+            lo += 1
+        hi = lo + 1
+        a = (t - tu[lo]) / (tu[hi] - tu[lo])
+        for i in range(U.shape[0]):
+            u[i] = U[i, lo] + a * (U[i, hi] - U[i, lo])
     rhs(x, u, p, w, dx)
     return lo
 
