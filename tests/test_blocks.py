@@ -303,11 +303,14 @@ def test_quotient_is_the_division_bit_for_bit(num, den):
 
     with np.errstate(all="ignore"):
         want = np.float64(num) / np.float64(den)
-    for q in (quotient, getattr(quotient, "py_func", quotient)):
-        if den == 0.0:  # Python's (and numba's Python error model's) division by zero
+    plain = getattr(quotient, "py_func", quotient)
+    for q in (quotient, plain):
+        if den == 0.0 and q is plain:  # Python's division by zero
             with pytest.raises(ZeroDivisionError):
                 q(num, den)
             continue
+        # compiled: numba's numpy error model (wtcontrol.runtime.jit.OPTIONS), IEEE 754's
+        # signed infinity or NaN for a zero divisor, as numpy's division gives
         got = np.float64(q(num, den))
         if np.isnan(want):  # a NaN's sign bit may differ: NaN both
             assert np.isnan(got)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import warnings
 
-from ..runtime.jit import JIT
+from ..runtime.jit import JIT, OPTIONS
 
 __all__ = ["RHS_SIG", "typed_rhs", "typed"]
 
@@ -67,7 +67,7 @@ if JIT:
                     # right-hand side is one by design (RHS_SIG)
                     warnings.simplefilter("ignore", numba.core.errors
                                           .NumbaExperimentalFeatureWarning)
-                    self._disp = numba.njit(self.sig, cache=True, nogil=True)(
+                    self._disp = numba.njit(self.sig, **OPTIONS)(
                         self.py_func)
                 if name:
                     _precompile.mark(name)
@@ -107,7 +107,7 @@ if JIT:
         numba.core.registry.CPUDispatcher
             The compiled function.
         """
-        return numba.njit(RHS_SIG, cache=True, nogil=True)(func)
+        return numba.njit(RHS_SIG, **OPTIONS)(func)
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     RHS_SIG = None
 

@@ -19,9 +19,17 @@ from __future__ import annotations
 
 from .settings import settings
 
-__all__ = ["kernel", "inline_kernel", "borrow", "JIT"]
+__all__ = ["kernel", "inline_kernel", "borrow", "JIT", "OPTIONS"]
 
 JIT = not settings().no_jit  # WTCONTROL_NO_JIT, read once (wtcontrol.runtime.settings)
+
+#: numba's options for every compiled function of wtcontrol (the kernels here, the
+#: integrators and generated right-hand sides of :mod:`wtcontrol.engine.signatures`):
+#: cached on disk, without the GIL, and numpy's error model -- a float division by zero
+#: gives the IEEE 754 infinity or NaN instead of raising ``ZeroDivisionError``, so that a
+#: division is not a test and a branch to an exception (the same floats for every non-zero
+#: divisor; a state gone non-finite ends an integration as a solver failure at its time)
+OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 if JIT:
     import numba
@@ -44,7 +52,7 @@ if JIT:
         numba.core.registry.CPUDispatcher
             The compiled function (its Python function in ``py_func``).
         """
-        return numba.njit(cache=True, nogil=True)(func)
+        return numba.njit(**OPTIONS)(func)
 
     def inline_kernel(func):
         """Compile ``func`` to be inlined into its callers at numba's IR level.
@@ -64,7 +72,7 @@ if JIT:
         numba.core.registry.CPUDispatcher
             The function compiled for inlining.
         """
-        return numba.njit(inline="always", cache=True, nogil=True)(
+        return numba.njit(inline="always", **OPTIONS)(
             getattr(func, "py_func", func))
 
     from numba import types as _types

@@ -168,7 +168,7 @@ def _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_st
             k_in += 1
         rejected = False
         while True:
-            if h < min_step:
+            if not h >= min_step:  # also a step gone NaN (a state not finite)
                 copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
             t_new = t + h

@@ -114,7 +114,7 @@ def dp5(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step, 
             h = min_step
         rejected = False
         while True:
-            if h < min_step:
+            if not h >= min_step:  # also a step gone NaN (a state not finite)
                 copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
             t_new = t + h

@@ -217,7 +217,7 @@ def _ros_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, jac_ag
             ft[i] = (ft[i] - f0[i]) / dt_
         rejected = 0
         while True:
-            if h < min_step:
+            if not h >= min_step:  # also a step gone NaN (a state not finite)
                 copy_into(x_end, x)
                 return -1, k_out, t, -1, t, nfev, naccept, nreject
             t_new = end_on_sample(t, h, t1, tu, k_in)
