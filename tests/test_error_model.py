@@ -79,3 +79,16 @@ def test_simulate_reports_it_with_the_time_and_the_reason():
     (event,) = res.events
     assert event["kind"] == "solver failed" and event["t"] == 0.0
     assert "BS23" in event["message"] and "not finite" in event["message"]
+
+
+@pytest.mark.parametrize("path", ["fused", "interconnect"])
+def test_the_python_control_paths_raise_it_with_the_block_and_time(path):
+    from wtcontrol.engine.spec import NonFiniteError
+    from wtcontrol.models.island import build_island, island_inputs
+    from wtcontrol.simulation import simulate
+
+    asm = build_island(regulator="f-reg")
+    with pytest.raises(NonFiniteError, match=r"not finite at t = 0 s .*division by zero"):
+        simulate(asm, island_inputs(asm, 9.0), 10.0, path=path, params={"conv_t_conv": 0.0})
+    # an ArithmeticError, as the ZeroDivisionError of Python's division
+    assert issubclass(NonFiniteError, ArithmeticError)

@@ -46,6 +46,7 @@ from .interp import interp_row, interp_rows, interp_rows_from, locate_interval, 
 from .jacobian import fd_jacobian_into, fd_partials, fd_partials_into, jac_fd, linearize_fd  # noqa: F401
 from .layout import AssemblyError, Layout  # noqa: F401
 from .signatures import RHS_SIG, typed, typed_rhs  # noqa: F401
+from .spec import check_finite
 
 __all__ = ["Layout", "FusedSystem", "fused_nlsys", "AssemblyError", "load_generated"]
 
@@ -343,6 +344,7 @@ def fused_nlsys(layout: Layout, ios: ct.InterconnectedSystem, params: dict,
             # Jacobians pass columns of a matrix)
             rhs_c(np.ascontiguousarray(x, float), np.ascontiguousarray(u, float), _p(params),
                   np.zeros(nw), dx)
+            check_finite(dx, f"system {name or ios.name!r}", t)
             return dx
 
         def outfcn(t, x, u, params):

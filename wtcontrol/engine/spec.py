@@ -20,9 +20,46 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from ..core.errors import EXIT_MODEL, WtcontrolError
 from ..core.signals import check_names
 
-__all__ = ["BlockSpec", "make_block", "pack", "spec_of"]
+__all__ = ["BlockSpec", "make_block", "pack", "spec_of", "NonFiniteError", "check_finite"]
+
+
+class NonFiniteError(WtcontrolError, ArithmeticError):
+    """A compiled kernel gave a derivative that is not finite (a division by zero, an overflow).
+
+    The kernels run under numba's numpy error model (:data:`wtcontrol.runtime.jit.OPTIONS`):
+    a division by zero gives IEEE 754's infinity or NaN rather than raising
+    ``ZeroDivisionError``.  The compiled integrators report such a state as a solver failure
+    at its time; the paths through python-control (a block's ``updfcn``, the fused
+    ``nlsys``) raise this error, naming the block and the time.
+    """
+
+    exit_code = EXIT_MODEL
+
+
+def check_finite(dx, what: str, t) -> None:
+    """Raise :class:`NonFiniteError` if the derivative ``dx`` of ``what`` at ``t`` is not finite.
+
+    Parameters
+    ----------
+    dx : numpy.ndarray
+        The derivative a kernel wrote.
+    what : str
+        The block or system, for the message.
+    t : float
+        Time [s].
+
+    Raises
+    ------
+    NonFiniteError
+        If a component of ``dx`` is infinite or NaN.
+    """
+    if not np.isfinite(dx).all():
+        raise NonFiniteError(f"{what}: the derivative is not finite at t = {float(t):g} s "
+                             f"({np.flatnonzero(~np.isfinite(dx)).tolist()} of its states; a "
+                             "division by zero or an overflow in a compiled kernel)")
 
 
 @dataclass(frozen=True)
@@ -224,6 +261,7 @@ def make_block(spec: BlockSpec, params: Mapping[str, Any]) -> ct.NonlinearIOSyst
             out_k(x, u, p, y)
             u = y[ny:]
         upd_k(x, u, p, dx)
+        check_finite(dx, f"block {spec.name!r}", t)
         return dx
 
     def outfcn(t, x, u, params):
