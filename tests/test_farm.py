@@ -248,3 +248,41 @@ def test_output_grid_reads_the_turbines_signals_where_the_rhs_leaves_them():
         replace(spec, rhs_output_at=spec.rhs_output_at[:-1])
     with pytest.raises(ValueError, match="rhs_output_at needs"):
         replace(spec, rhs_output_at=(len(spec.outputs) + spec.scratch,) * len(spec.outputs))
+
+
+def test_farm_kernels_on_strided_arrays_and_the_wrong_sizes():
+    """The farm's kernels take their arrays as views of the layout's sizes
+    (``wtcontrol.models.farm._window``): a strided state (a column of a matrix, as
+    python-control's and scipy's callers may hand in) gives every signal and derivative
+    bit for bit as its contiguous copy, and an array of another size than the layout's is
+    an AssemblyError naming the farm's kernel, not a read past its end."""
+    from wtcontrol.engine.interp import interp_rows
+    from wtcontrol.engine.layout import AssemblyError
+    from wtcontrol.engine.spec import spec_of
+    from wtcontrol.simulation.run import prepare_inputs
+
+    asm = build_island(regulator="c-reg", farm="individual", n_turbines=N)
+    inputs = island_inputs(asm, _diverse_wind(8.0))
+    res = simulate(asm, inputs, 8.0)
+    lay = asm.layout
+    tu, U, _ = prepare_inputs(asm, inputs, 8.0)
+    p = lay.pack_params(res.params)
+    u = np.empty(U.shape[0])
+    interp_rows(float(res.t[-1]), tu, U, u)
+    M = np.zeros((lay.nx, 3))
+    M[:, 1] = res.x[:, -1] * (1.0 + 1e-3 * np.sin(np.arange(lay.nx)))  # off the trajectory
+    x_strided = M[:, 1]  # every third value of M's memory
+    assert not x_strided.flags.c_contiguous
+    w_s, w_c = np.zeros(lay.nw), np.zeros(lay.nw)
+    asm.fast.outputs(x_strided, u, p, w_s)
+    asm.fast.outputs(np.ascontiguousarray(x_strided), u, p, w_c)
+    np.testing.assert_array_equal(w_s, w_c)
+    assert np.ptp(w_c[[lay.sig_index[f"t{k}_omega"] for k in range(1, N + 1)]]) > 0
+    spec = spec_of(next(b for b in asm.blocks if spec_of(b).name == "farm"))
+    nx, nu = len(spec.states), len(spec.inputs)
+    pf = np.zeros(1)  # any parameters: the sizes are checked first
+    y = np.zeros(len(spec.outputs) + spec.scratch)
+    with pytest.raises(AssemblyError, match="farm's kernel"):
+        spec.output(np.zeros(nx + 1), np.zeros(nu), pf, y)
+    with pytest.raises(AssemblyError, match="farm's kernel"):
+        spec.update(np.zeros(nx), np.zeros(spec.scratch - 1), pf, np.zeros(nx))

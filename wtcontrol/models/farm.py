@@ -38,11 +38,99 @@ from ..core.params import ParameterError
 from ..engine.fused import load_generated
 from ..engine.layout import Layout
 from ..engine.spec import BlockSpec, make_block
+from ..runtime.jit import JIT
 from .turbine import TurbineConfig, UserRegulator, _external_inputs, turbine_blocks
 
 __all__ = ["individual_farm", "FarmBlock", "MAX_TURBINES"]
 
 MAX_TURBINES = 200  #: a bound on n (chosen: far beyond any study here; guards typos)
+
+if JIT:
+    from numba import types as _types
+    from numba.core import cgutils as _cgutils
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def _window(typingctx, arr, start, size):
+        """``arr[start:start + size]`` as a view of ``size`` values, unchecked (compiled
+        code only).
+
+        The farm's kernels hand each turbine its slices of the farm's state, input, work
+        and parameter vectors.  A numpy slice clamps its bounds to the array's length at
+        run time, and so does every slice the turbine's inlined kernels take of it; a view
+        whose length is a constant of the generated code (``size``, a literal there) lets
+        the compiler fold all of them.  The view, like :func:`wtcontrol.runtime.jit.borrow`'s,
+        carries no memory-info pointer (no reference counts): valid while the caller keeps
+        ``arr`` alive, never returned or stored, and only for ``0 <= start`` and
+        ``start + size <= arr.size``, which the generated kernels check once per call.
+
+        Parameters
+        ----------
+        typingctx : numba.core.typing.Context
+            The typing context of numba (passed by numba, not by the caller).
+        arr : numba.types.Array
+            A one-dimensional array's type (contiguous or strided).
+        start : numba.types.Integer
+            The first value's index.
+        size : numba.types.Integer
+            The view's length.
+
+        Returns
+        -------
+        tuple
+            The signature and the code generator of the intrinsic (numba's protocol).
+        """
+        if not (isinstance(arr, _types.Array) and arr.ndim == 1
+                and isinstance(start, _types.Integer) and isinstance(size, _types.Integer)):
+            return None
+        contiguous = arr.layout == "C"
+
+        def codegen(context, builder, signature, args):
+            a, i0, m = args
+            src = context.make_array(arr)(context, builder, value=a)
+            out = context.make_array(arr)(context, builder)
+            intp = context.get_value_type(_types.intp)
+            i0 = context.cast(builder, i0, signature.args[1], _types.intp)
+            m = context.cast(builder, m, signature.args[2], _types.intp)
+            out.meminfo = context.get_constant_null(_types.MemInfoPointer(arr.dtype))
+            out.parent = context.get_constant_null(_types.pyobject)
+            out.nitems = m
+            out.itemsize = src.itemsize
+            out.shape = _cgutils.pack_array(builder, [m], ty=intp)
+            if contiguous:  # a constant stride, the element pointer advanced
+                out.data = builder.gep(src.data, [i0])
+                out.strides = _cgutils.pack_array(builder, [src.itemsize], ty=intp)
+            else:  # the source's stride (a column of a matrix handed in by a caller)
+                stride = _cgutils.unpack_tuple(builder, src.strides, 1)[0]
+                offset = builder.mul(i0, stride)
+                byte = _cgutils.voidptr_t
+                out.data = builder.bitcast(
+                    builder.gep(builder.bitcast(src.data, byte), [offset]), src.data.type)
+                out.strides = src.strides
+            return out._getvalue()
+
+        return arr(arr, start, size), codegen
+
+else:  # pragma: no cover - exercised only with WTCONTROL_NO_JIT=1
+
+    def _window(arr, start, size):
+        """``arr[start:start + size]`` (JIT disabled).
+
+        Parameters
+        ----------
+        arr : numpy.ndarray
+            A one-dimensional array.
+        start : int
+            The first value's index.
+        size : int
+            The view's length.
+
+        Returns
+        -------
+        numpy.ndarray
+            The view.
+        """
+        return arr[start:start + size]
 
 
 @dataclass(frozen=True)
@@ -97,7 +185,7 @@ class FarmBlock:
 
 
 def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[int],
-                   i_pg: int, reads_f: bool, n: int) -> str:
+                   i_pg: int, reads_f: bool, n: int, n_params: int) -> str:
     """The farm's kernels.  The output kernel evaluates each turbine's signals into that
     turbine's work vector, kept in the block's scratch (``BlockSpec.scratch``: n x ``nw``
     values after the ``n * ny + 1`` outputs); the update kernel takes the work vectors from
@@ -107,9 +195,29 @@ def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[in
     ``P_wind`` only, without copying each turbine's signals into the block's outputs, which
     no other block reads; the output grid calls it too and reads each turbine's signals in
     its work vector (``BlockSpec.rhs_output_at``).  The two are one generator's
-    (``copy_signals``): the same statements in the same order, less the copies."""
+    (``copy_signals``): the same statements in the same order, less the copies.
+
+    Each kernel checks its arrays' sizes once (an :class:`AssemblyError` otherwise) and
+    takes them, and each turbine's parts of them, as views of those sizes (``_window``):
+    every slice the turbine's inlined kernels take of a view is then of constant bounds,
+    folded by the compiler, where numpy slices of run-time length clamp each bound on
+    every call (one right-hand side of the 20-turbine farm ~0.75x the time,
+    ``benchmarks/README.md``; the same arithmetic, bit for bit)."""
     ny = len(sig_idx)
     s0 = n * ny + 1  # first scratch value in the output kernel's y
+
+    nuf = n + (1 if reads_f else 0)  # the farm's inputs
+    npf = n_params + 1  # the turbine's packed parameters and wf_s_turbine
+    nyf = s0 + n * nw + nu  # the outputs, the work vectors, the turbine's inputs
+
+    def sizes(*names_sizes) -> list[str]:
+        # the kernels' arrays as views of their known sizes (window): the turbines'
+        # slices of them are then of constant extent, their bounds folded at compile time
+        checks = " or ".join(f"{a}.size != {m}" for a, m in names_sizes)
+        return [f"    if {checks}:",
+                "        raise AssemblyError(\"the farm's kernel was given an array of "
+                "another size than its layout's\")",
+                *(f"    {a} = window({a}, 0, {m})" for a, m in names_sizes)]
 
     def output_kernel(name: str, copy_signals: bool) -> list[str]:
         # copy_signals: each turbine's signals also into the block's outputs (farm_output);
@@ -121,21 +229,20 @@ def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[in
                "    # vectors and P_wind only (no block reads the turbines' signals as",
                "    # outputs; the output grid reads them in the work vectors,",
                "    # BlockSpec.rhs_output_at)"] if not copy_signals else []),
-            "    x, u, p, y = borrow(x), borrow(u), borrow(p), borrow(y)",
-            f"    n = x.size // {nx}",
+            *sizes(("x", n * nx), ("u", nuf), ("p", npf), ("y", nyf)),
             # the turbine's inputs (its wind, the island frequency) in the scratch's last
-            # values: a slice of the borrowed y, not an array allocated per call
-            f"    ut = y[y.size - {nu}:]",
-            *(["    ut[1] = u[n]"] if reads_f else []),
+            # values: a view of y, not an array allocated per call
+            f"    ut = window(y, {nyf - nu}, {nu})",
+            *([f"    ut[1] = u[{n}]"] if reads_f else []),
             "    total = 0.0",
-            "    for k in range(n):",
+            f"    for k in range({n}):",
             "        ut[0] = u[k]",
-            f"        w = y[{s0} + k * {nw}:{s0} + (k + 1) * {nw}]",
-            f"        _turbine_outputs(x[k * {nx}:(k + 1) * {nx}], ut, p, w)",
+            f"        w = window(y, {s0} + k * {nw}, {nw})",
+            f"        _turbine_outputs(window(x, k * {nx}, {nx}), ut, p, w)",
             *([f"        for j in range({ny}):",
                f"            y[k * {ny} + j] = w[SIG[j]]"] if copy_signals else []),
-            f"        total += w[SIG[{i_pg}]]",
-            f"    y[n * {ny}] = p[p.size - 1] * total",
+            f"        total += w[{sig_idx[i_pg]}]",
+            f"    y[{n * ny}] = p[{npf - 1}] * total",
             "",
             "",
         ]
@@ -143,7 +250,9 @@ def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[in
     lines = [
         "# Generated by wtcontrol.models.farm -- do not edit.",
         "import numpy as np",
-        "from wtcontrol.runtime.jit import borrow, kernel",
+        "from wtcontrol.runtime.jit import kernel",
+        "from wtcontrol.engine.layout import AssemblyError",
+        "from wtcontrol.models.farm import _window as window",
         # the turbine's kernels inlined into the loops (wtcontrol.runtime.jit.inline_kernel)
         f"from {sub_modname} import outputs_i as _turbine_outputs",
         f"from {sub_modname} import updates_i as _turbine_updates",
@@ -156,11 +265,10 @@ def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[in
         "@kernel",
         "def farm_update(x, s, p, dx):",
         "    # s: the turbines' work vectors, as farm_output left them",
-        "    x, s, p, dx = borrow(x), borrow(s), borrow(p), borrow(dx)",
-        f"    n = x.size // {nx}",
-        "    for k in range(n):",
-        f"        _turbine_updates(x[k * {nx}:(k + 1) * {nx}], s[k * {nw}:(k + 1) * {nw}], "
-        f"p, dx[k * {nx}:(k + 1) * {nx}])",
+        *sizes(("x", n * nx), ("s", n * nw + nu), ("p", npf), ("dx", n * nx)),
+        f"    for k in range({n}):",
+        f"        _turbine_updates(window(x, k * {nx}, {nx}), window(s, k * {nw}, {nw}), "
+        f"p, window(dx, k * {nx}, {nx}))",
     ]
     return "\n".join(lines) + "\n"
 
@@ -231,7 +339,7 @@ def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float) ->
     signals = [s for s in lay.signal_names[len(sub_inputs):]]
     sig_idx = [lay.sig_index[s] for s in signals]
     src = _module_source(sub_mod.__name__, lay.nx, len(sub_inputs), lay.nw, sig_idx,
-                         signals.index("P_g"), reads_f, n)
+                         signals.index("P_g"), reads_f, n, lay.np)
     mod = load_generated(src)
     spec = BlockSpec(
         name="farm",
