@@ -76,6 +76,34 @@ def test_one_wind_at_every_turbine_is_the_aggregated_farm(reg):
     assert np.ptp(ra["f_Hz"]) > 0.05
 
 
+def test_large_farm_with_the_block_step_cap_is_the_aggregated_farm(monkeypatch):
+    """As above with 10 turbines (90 states): the step cap from the Jacobian's diagonal
+    blocks (``simulation.run._stable_step``, systems of 64 states or more) is used, and the
+    run stays within the same bounds of the aggregated farm."""
+    from wtcontrol.simulation import run as srun
+
+    used = []
+    orig = srun._block_eigvals
+
+    def spy(*a, **k):
+        ev = orig(*a, **k)
+        used.append(ev is not None)
+        return ev
+
+    monkeypatch.setattr(srun, "_block_eigvals", spy)
+    n = 10
+    wind = reference_series("normal", duration=120.0)
+    ind = build_island(regulator="c-reg", farm="individual", n_turbines=n)
+    agg = build_island(regulator="c-reg")
+    ri = simulate(ind, island_inputs(ind, wind), 120.0)
+    ra = simulate(agg, island_inputs(agg, wind), 120.0)
+    assert ri.ok and ra.ok and used and all(used)
+    assert np.max(np.abs(ri["f_Hz"] - ra["f_Hz"])) < 2e-4
+    assert np.max(np.abs(ri["P_wind"] - ra["P_wind"])) < 1e-3
+    for k in range(1, n + 1):
+        assert np.max(np.abs(ri[f"t{k}_beta"] - ra["beta"])) < 1e-3
+
+
 def _diverse_wind(t_end: float) -> CoherentWind:
     t = np.arange(0.0, t_end + 1.0)
     rot = np.column_stack([9.0 + 2.5 * np.sin(t / (2.0 + k)) + 0.5 * k for k in range(N)])

@@ -1003,29 +1003,143 @@ def _blas_controller():
     return _BLAS[0]
 
 
+# The step cap of large systems from their Jacobian's diagonal blocks (_block_eigvals):
+# at most this many coupling states (chosen: the individual farm has one, the island's
+# frequency; a system needing more is not of the block-and-hub shape the heuristic is for)
+_MAX_HUBS = 4
+# the largest coupling (its second-order eigenvalue shift's square root) relative to the
+# cap-setting eigenvalue's modulus for which the blocks' eigenvalues are used (chosen: a
+# shift of ~0.1^2 = 1 % of that eigenvalue, well inside the 10 % margin of safety=0.9; the
+# 20-turbine farm's is ~0.03, its caps 1e-5 off the full spectrum's)
+_BLOCK_COUPLING_MAX = 0.1
+
+
+def _cap_of(ev: np.ndarray, safety: float, method: str) -> tuple[float, complex]:
+    """``safety`` times the largest stable step of ``method`` on the decaying modes ``ev``
+    (inf if there is none), and the eigenvalue that sets it (0 if none)."""
+    ang, rad = _BOUNDARIES[method]
+    ev = ev[(ev.real < 0) & (np.abs(ev) > 1e-9)]
+    if ev.size == 0:
+        return np.inf, 0j
+    phi = np.degrees(np.arctan2(np.abs(ev.imag), -ev.real))
+    h = np.interp(phi, ang, rad) / np.abs(ev)
+    i = int(np.argmin(h))
+    return float(safety * h[i]), complex(ev[i])
+
+
+_BLOCK_PATTERNS: dict[tuple[int, bytes], Any] = {}
+
+
+def _split_at_hubs(nonzero: np.ndarray):
+    """The coupling states, the other states, their components' labels and the number of
+    components of the sparsity pattern ``nonzero`` (see :func:`_diagonal_blocks`), or None."""
+    from scipy.sparse import csr_array
+    from scipy.sparse.csgraph import connected_components
+
+    n = nonzero.shape[0]
+    A = nonzero | nonzero.T
+    np.fill_diagonal(A, False)
+    by_degree = np.argsort(-A.sum(axis=1), kind="stable")
+    for m in range(1, _MAX_HUBS + 1):
+        hubs = by_degree[:m]
+        rest = np.setdiff1d(np.arange(n), hubs)
+        nb, lab_rest = connected_components(csr_array(A[np.ix_(rest, rest)]),
+                                            directed=False)
+        if nb >= 2 and np.bincount(lab_rest).max() <= n // 2:
+            return hubs, rest, lab_rest, nb
+    return None
+
+
+def _diagonal_blocks(J: np.ndarray) -> np.ndarray | None:
+    """Each state's block of ``J``'s block-and-hub structure, or None if it has none: the
+    few coupling states of highest degree in the sparsity graph (at most ``_MAX_HUBS``, as
+    few as split the rest) removed, the connected components of the remaining graph are the
+    blocks (none larger than half the states); each coupling state joins the block it is most
+    strongly coupled to (``sqrt(sum|J[block, s]| * sum|J[s, block]|)``)."""
+    n = J.shape[0]
+    nonzero = J != 0
+    key = (n, np.packbits(nonzero).tobytes())
+    found = _BLOCK_PATTERNS.get(key, False)
+    if found is False:
+        found = _split_at_hubs(nonzero)
+        if len(_BLOCK_PATTERNS) >= 16:  # a few patterns a system (saturations); kept small
+            _BLOCK_PATTERNS.clear()
+        _BLOCK_PATTERNS[key] = found
+    if found is None:
+        return None
+    hubs, rest, lab_rest, nb = found
+    lab = np.empty(n, dtype=np.int64)
+    lab[rest] = lab_rest
+    onehot = np.zeros((rest.size, nb))
+    onehot[np.arange(rest.size), lab_rest] = 1.0
+    for h in hubs:
+        strength = (np.abs(J[rest, h]) @ onehot) * (np.abs(J[h, rest]) @ onehot)
+        lab[h] = int(np.argmax(strength))
+    return lab
+
+
+def _block_eigvals(J: np.ndarray, safety: float, method: str) -> np.ndarray | None:
+    """The eigenvalues of ``J``'s diagonal blocks (:func:`_diagonal_blocks`) if their
+    coupling is weak, else None (then the full eigenvalues are used).  The coupling's
+    measure: for each block k, ``sum_l S_kl * S_lk`` over the other blocks l, with ``S_kl``
+    the sum of ``|J|`` over block k's rows and block l's columns -- the size of the coupling's
+    second-order eigenvalue shift (``E_kl (lambda - J_ll)^-1 E_lk``) times a distance, and,
+    unlike a norm of the coupling entries, unchanged by scaling a state; its largest square
+    root over the blocks must be below ``_BLOCK_COUPLING_MAX`` times the modulus of the
+    eigenvalue that sets the blocks' cap."""
+    lab = _diagonal_blocks(J)
+    if lab is None:
+        return None
+    nb = int(lab.max()) + 1
+    onehot = np.zeros((J.shape[0], nb))
+    onehot[np.arange(J.shape[0]), lab] = 1.0
+    S = onehot.T @ np.abs(J) @ onehot
+    np.fill_diagonal(S, 0.0)
+    coupling = float(np.sqrt(np.max(np.sum(S * S.T, axis=1))))
+    parts = []
+    members = [np.flatnonzero(lab == k) for k in range(nb)]
+    for size in np.unique([idx.size for idx in members]):
+        group = np.array([idx for idx in members if idx.size == size])
+        parts.append(np.linalg.eigvals(J[group[:, :, None], group[:, None, :]]).ravel())
+    ev = np.concatenate(parts)
+    _, lead = _cap_of(ev, safety, method)
+    if coupling > _BLOCK_COUPLING_MAX * abs(lead):
+        return None
+    return ev
+
+
 def _stable_step(J: np.ndarray, safety: float = 0.9, method: str = DP5_METHOD) -> float:
     """The largest step for which the explicit ``method`` (DP5, BS23) is stable on every
     decaying mode of the Jacobian ``J`` (times ``safety``); inf if there is none.  Used as
     a step cap at each segment start so that an explicit step never starts outside the
-    stability region (which would make the step-size control chatter at its edge)."""
+    stability region (which would make the step-size control chatter at its edge).
+
+    Systems of 64 states or more (the individual farm) take, when they have that shape, the
+    eigenvalues of the Jacobian's diagonal blocks instead of all of them
+    (:func:`_block_eigvals`: the turbines' blocks and the island's, coupled only through the
+    island frequency's row and column) -- a performance heuristic, not an exact spectrum:
+    the coupling moves the eigenvalues a little either way (on the 20-turbine farm the cap
+    comes out ~1e-5 below the full spectrum's).  It is safe because the cap is a guard
+    against starting steps outside the stability region, not an accuracy bound: the
+    integrator's error control keeps every step's accuracy whatever the cap, and a cap
+    slightly off costs at most rejected steps.  When the coupling is not small against the
+    cap-setting eigenvalue (``_BLOCK_COUPLING_MAX``), or no such structure is found, the full
+    eigenvalues are used.  Smaller systems (the aggregated island) always use the full
+    eigenvalues."""
     if method not in _BOUNDARIES:
         _BOUNDARIES[method] = _dp5_boundary(method)
-    ang, rad = _BOUNDARIES[method]
     if not np.all(np.isfinite(J)):
         return np.inf
     if J.shape[0] >= 64:
         # one BLAS thread: on a busy 2-core machine a threaded 160x160 eigvals took 0.87 s
         # against 6 ms single-threaded (20-turbine farm); small systems skip the limit
         with _blas_controller().limit(limits=1, user_api="blas"):
-            ev = np.linalg.eigvals(J)
+            ev = _block_eigvals(J, safety, method)
+            if ev is None:
+                ev = np.linalg.eigvals(J)
     else:
         ev = np.linalg.eigvals(J)
-    ev = ev[(ev.real < 0) & (np.abs(ev) > 1e-9)]
-    if ev.size == 0:
-        return np.inf
-    phi = np.degrees(np.arctan2(np.abs(ev.imag), -ev.real))
-    r = np.interp(phi, ang, rad)
-    return float(safety * np.min(r / np.abs(ev)))
+    return _cap_of(ev, safety, method)[0]
 
 
 def _monitor_arrays(asm, ev_meta):
