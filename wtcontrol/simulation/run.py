@@ -74,8 +74,10 @@ class SolverPolicy:
     solves, and what counts is the stability region per right-hand-side evaluation: the
     compiled Bogacki-Shampine 3(2) method needs about two thirds of the evaluations of
     Dormand-Prince 5(4).  Each segment starts with the step capped inside the stability
-    region for the Jacobian there, and a segment is handed to ``stiff_method`` where that
-    cap, or Hairer's stiffness test, puts the step below ``stiff_step``.  Every input
+    region for the Jacobian there (systems of 64 states or more, the individual farm: from
+    the eigenvalues of its weakly coupled diagonal blocks, a heuristic the error control
+    backs), and a segment is handed to ``stiff_method`` where that cap, or Hairer's
+    stiffness test, puts the step below ``stiff_step``.  Every input
     discontinuity (a ``{"steps": ...}`` input: trips, load steps) ends an integration
     segment, and inside a segment the inputs are taken from that side of the jump, so no
     event is stepped over or smeared.  ``benchmarks/bench_accuracy.py`` measures each method
