@@ -214,9 +214,9 @@ def test_output_grid_reads_the_turbines_signals_where_the_rhs_leaves_them():
     """The output grid runs the right-hand side's output statements (the farm's
     ``farm_output_rhs``) and reads each turbine's signals in its work vector
     (``BlockSpec.rhs_output_at``): every signal at every time equal, bit for bit, to the
-    full output kernel's (``outputs``, which copies them into the farm's outputs) at the
-    same state and inputs; a spec whose rhs_output_at is not one index per output is
-    refused."""
+    generated full output kernel's (``outputs``, which copies them into the farm's
+    outputs) at the same state and inputs; a spec whose rhs_output_at is not one index per
+    output is refused."""
     from dataclasses import replace
 
     from wtcontrol.engine.interp import interp_rows
@@ -238,7 +238,7 @@ def test_output_grid_reads_the_turbines_signals_where_the_rhs_leaves_them():
     w, u = np.zeros(lay.nw), np.empty(U.shape[0])
     for k in range(0, res.t.size, 7):
         interp_rows(float(res.t[k]), tu, U, u)
-        asm.fast.outputs(X[:, k].copy(), u, p, w)
+        asm.fast.module.outputs(X[:, k].copy(), u, p, w)  # the generated output kernel
         np.testing.assert_array_equal(Y[:, k], w[:lay.nsig])
     # the result's signals are the grid's
     np.testing.assert_array_equal(res["t2_omega"], Y[lay.sig_index["t2_omega"]])

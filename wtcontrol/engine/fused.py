@@ -145,13 +145,44 @@ class FusedSystem:
         self.module = load_generated(layout.source())
         self.rhs = self.module.rhs
         name = self.module.__name__
-        # compiled on their first call: on a cold cache in one process at a time
-        self.outputs = _Once(self.module.outputs, f"{name}.outputs") if JIT else \
-            self.module.outputs
-        self.rhs_t = self.module.rhs_t
+        # compiled on its first call: on a cold cache in one process at a time
         self.outputs_grid = _Once(self.module.outputs_grid, f"{name}.grid") if JIT else \
             self.module.outputs_grid
+        self.rhs_t = self.module.rhs_t
         self.rhs_c = self.module.rhs_c
+        self._sig_all = np.arange(layout.nsig, dtype=np.int64)
+
+    def outputs(self, x, u, p, w) -> int:
+        """Every signal at (x, u) into ``w[:nsig]``: the output grid at one time.
+
+        The compiled output grid (``outputs_grid``, which a simulation on the fast path
+        compiles anyway) rather than a kernel of its own: on a cold cache one compile of
+        the block kernels less per system (the grid's signals are those of the generated
+        ``outputs``, bit for bit: a test).  The rest of ``w`` (input buffers, scratch) is
+        the grid's work.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State of the assembly (``nx`` values).
+        u : numpy.ndarray
+            External inputs, in the order of the layout's inputs.
+        p : numpy.ndarray
+            Parameter vector.
+        w : numpy.ndarray
+            Work array (``nw`` values): its first ``nsig`` values are set to the signals.
+
+        Returns
+        -------
+        int
+            0.
+        """
+        t0 = np.zeros(1)
+        y = self.outputs_grid(t0, np.ascontiguousarray(x, dtype=float).reshape(-1, 1), t0,
+                              np.ascontiguousarray(u, dtype=float).reshape(-1, 1), p, w,
+                              self._sig_all, np.empty((self._sig_all.size, 1)))
+        w[:self._sig_all.size] = y[:, 0]
+        return 0
 
     def jac_t(self, t, x, tu, U, p, w) -> np.ndarray:
         """Finite-difference Jacobian d rhs / dx at time ``t``, compiled in the generated module.
