@@ -153,6 +153,7 @@ class FusedSystem:
         self.rhs_t = self.module.rhs_t
         self.rhs_c = self.module.rhs_c
         self._grids: dict[tuple[int, ...], Any] = {}
+        self._sig_all = np.arange(layout.nsig, dtype=np.int64)
 
     def grid_of(self, signals):
         """The output grid of some signals only.
@@ -182,8 +183,6 @@ class FusedSystem:
                 self._grids[key] = _Once(mod.outputs_grid, f"{mod.__name__}.grid") \
                     if JIT else mod.outputs_grid
         return self._grids[key]
-
-        self._sig_all = np.arange(layout.nsig, dtype=np.int64)
 
     def outputs(self, x, u, p, w) -> int:
         """Every signal at (x, u) into ``w[:nsig]``: the output grid at one time.
