@@ -132,7 +132,7 @@ MUTANTS: tuple[Mutant, ...] = (
        "return float(np.max(np.abs(fa - f0)))", "return float(np.max(np.abs(fa - fa.mean())))",
        T + "test_metrics.py::test_nadir_zenith_deviation_std_of_sine"),
     _m("band-time-one-side", "time outside the band counts only the upper side",
-       "frac = _frac_above(a, b, hi) + _frac_above(-a, -b, -lo)",
+       "frac = _frac_above(a, b, hi) + _frac_below(a, b, lo)",
        "frac = _frac_above(a, b, hi)",
        T + "test_metrics.py::test_time_outside_band_ramp_step_sine"),
     # -------------------------------------------------------------- claims and report tables
