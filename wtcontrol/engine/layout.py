@@ -34,6 +34,42 @@ class _Slot:
     sc: int = -1
 
 
+def _grid_lines(nu: int, nx: int, evaluate: str, remap=()) -> list[str]:
+    """Source lines of a generated module's output grid (``outputs_grid_into`` and its
+    allocating wrapper ``outputs_grid``): at each output time the inputs interpolated from
+    the previous time's interval (``interp_rows_from``: the same interval as
+    ``interp_rows``'s bisection, so the same values bit for bit), the state copied,
+    ``evaluate`` (an inlined output kernel, on borrowed views) called and the signals
+    ``sig_idx`` read from ``w``; ``remap`` are lines put before the loop.  ``Y`` (signals x
+    times) is allocated by the caller: numpy's allocator backs a large array with huge
+    pages, a fraction of the page faults."""
+    return [
+        "@kernel",
+        "def outputs_grid_into(T, X, tu, U, p, w, sig_idx, Y):",
+        f"    u = np.empty({nu})",
+        f"    xk = np.empty({nx})",
+        "    Yb, ub, xkb = borrow(Y), borrow(u), borrow(xk)",
+        "    T, X, tu, U = borrow(T), borrow(X), borrow(tu), borrow(U)",
+        *remap,
+        "    p, w, sig_idx = borrow(p), borrow(w), borrow(sig_idx)",
+        "    lo = 0",
+        "    for k in range(T.size):",
+        "        lo = interp_rows_from(lo, T[k], tu, U, ub)",
+        f"        for i in range({nx}):",
+        "            xkb[i] = X[i, k]",
+        f"        {evaluate}(xkb, ub, p, w)",
+        "        for j in range(sig_idx.size):",
+        "            Yb[j, k] = w[sig_idx[j]]",
+        "    return 0",
+        "", "",
+        "def outputs_grid(T, X, tu, U, p, w, sig_idx, Y=None):",
+        "    if Y is None:",
+        "        Y = np.empty((sig_idx.size, T.size))",
+        "    outputs_grid_into(T, X, tu, U, p, w, sig_idx, Y)",
+        "    return Y",
+    ]
+
+
 class Layout:
     """Resolved structure of a set of blocks with named external inputs.
 
@@ -286,28 +322,7 @@ class Layout:
             "", "",
             "outputs_s = inline_kernel(outputs_some)",
             "", "",
-            "@kernel",
-            "def outputs_grid_into(T, X, tu, U, p, w, sig_idx, Y):",
-            f"    u = np.empty({nu})",
-            f"    xk = np.empty({self.nx})",
-            "    Yb, ub, xkb = borrow(Y), borrow(u), borrow(xk)",
-            "    T, X, tu, U = borrow(T), borrow(X), borrow(tu), borrow(U)",
-            "    p, w, sig_idx = borrow(p), borrow(w), borrow(sig_idx)",
-            "    lo = 0",
-            "    for k in range(T.size):",
-            "        lo = interp_rows_from(lo, T[k], tu, U, ub)",
-            f"        for i in range({self.nx}):",
-            "            xkb[i] = X[i, k]",
-            "        outputs_s(xkb, ub, p, w)",
-            "        for j in range(sig_idx.size):",
-            "            Yb[j, k] = w[sig_idx[j]]",
-            "    return 0",
-            "", "",
-            "def outputs_grid(T, X, tu, U, p, w, sig_idx, Y=None):",
-            "    if Y is None:",
-            "        Y = np.empty((sig_idx.size, T.size))",
-            "    outputs_grid_into(T, X, tu, U, p, w, sig_idx, Y)",
-            "    return Y",
+            *_grid_lines(nu, self.nx, "outputs_s"),
         ]
         return "\n".join(lines) + "\n"
 
@@ -484,37 +499,13 @@ class Layout:
             "        xj[j] = x[j]",
             "    return J",
             "", "",
-            "@kernel",
-            "def outputs_grid_into(T, X, tu, U, p, w, sig_idx, Y):",
-            "    # Y: (sig_idx.size, T.size), allocated by the caller (numpy's allocator",
-            "    # backs a large array with huge pages: a fraction of the page faults); the",
-            "    # block kernels inlined (outputs_i) on borrowed views, the input interval",
-            "    # searched from the previous time's (interp_rows_from: the same interval as",
-            "    # interp_rows's bisection, so the same values bit for bit)",
-            f"    u = np.empty({nu})",
-            f"    xk = np.empty({self.nx})",
-            "    Yb, ub, xkb = borrow(Y), borrow(u), borrow(xk)",
-            "    T, X, tu, U = borrow(T), borrow(X), borrow(tu), borrow(U)",
-            *(["    # each signal where the right-hand side's output statements leave it",
-               "    src = np.empty(sig_idx.size, dtype=np.int64)",
-               "    for j in range(sig_idx.size):",
-               "        src[j] = GRID_SRC[sig_idx[j]]",
-               "    sig_idx = src"] if grid_rhs else []),
-            "    p, w, sig_idx = borrow(p), borrow(w), borrow(sig_idx)",
-            "    lo = 0",
-            "    for k in range(T.size):",
-            "        lo = interp_rows_from(lo, T[k], tu, U, ub)",
-            f"        for i in range({self.nx}):",
-            "            xkb[i] = X[i, k]",
-            f"        {'outputs_g' if grid_rhs else 'outputs_i'}(xkb, ub, p, w)",
-            "        for j in range(sig_idx.size):",
-            "            Yb[j, k] = w[sig_idx[j]]",
-            "    return 0",
-            "", "",
-            "def outputs_grid(T, X, tu, U, p, w, sig_idx, Y=None):",
-            "    if Y is None:",
-            "        Y = np.empty((sig_idx.size, T.size))",
-            "    outputs_grid_into(T, X, tu, U, p, w, sig_idx, Y)",
-            "    return Y",
+            *_grid_lines(nu, self.nx, "outputs_g" if grid_rhs else "outputs_i",
+                         remap=[
+                             "    # each signal where the right-hand side's output "
+                             "statements leave it",
+                             "    src = np.empty(sig_idx.size, dtype=np.int64)",
+                             "    for j in range(sig_idx.size):",
+                             "        src[j] = GRID_SRC[sig_idx[j]]",
+                             "    sig_idx = src"] if grid_rhs else ()),
         ]
         return "\n".join(lines + ["", ""] + body) + "\n"
