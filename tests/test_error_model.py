@@ -67,11 +67,30 @@ def test_a_division_by_zero_is_a_solver_failure_at_its_time(method):
     assert x_end[0] == 0.0 and n_out == 3 and not X_out[0, :n_out].any()
 
 
-def test_simulate_reports_it_with_the_time_and_the_reason():
+def _unchecked(asm, monkeypatch):
+    """The system with its parameter check bypassed: a zero converter time constant is
+    out of its declared range (test_a_zero_time_constant_is_rejected_up_front), so only
+    this way does it reach the kernels, standing for a value no declared range rules out
+    (a user regulator's own division, say)."""
+    monkeypatch.setattr(asm, "check_params", lambda p: {**asm.params, **(p or {})})
+    return asm
+
+
+def test_a_zero_time_constant_is_rejected_up_front():
+    from wtcontrol.core.params import ParameterError
     from wtcontrol.models.island import build_island, island_inputs
     from wtcontrol.simulation import simulate
 
     asm = build_island(regulator="f-reg")
+    with pytest.raises(ParameterError, match=r"conv_t_conv = 0\.0 s is out of range \[0\.001, 5\]"):
+        simulate(asm, island_inputs(asm, 9.0), 10.0, params={"conv_t_conv": 0.0})
+
+
+def test_simulate_reports_it_with_the_time_and_the_reason(monkeypatch):
+    from wtcontrol.models.island import build_island, island_inputs
+    from wtcontrol.simulation import simulate
+
+    asm = _unchecked(build_island(regulator="f-reg"), monkeypatch)
     # a zero converter time constant: its update divides by zero (the python error model
     # raised ZeroDivisionError out of simulate, with no time and no status)
     res = simulate(asm, island_inputs(asm, 9.0), 10.0, params={"conv_t_conv": 0.0})
@@ -82,12 +101,12 @@ def test_simulate_reports_it_with_the_time_and_the_reason():
 
 
 @pytest.mark.parametrize("path", ["fused", "interconnect"])
-def test_the_python_control_paths_raise_it_with_the_block_and_time(path):
+def test_the_python_control_paths_raise_it_with_the_block_and_time(path, monkeypatch):
     from wtcontrol.engine.spec import NonFiniteError
     from wtcontrol.models.island import build_island, island_inputs
     from wtcontrol.simulation import simulate
 
-    asm = build_island(regulator="f-reg")
+    asm = _unchecked(build_island(regulator="f-reg"), monkeypatch)
     with pytest.raises(NonFiniteError, match=r"not finite at t = 0 s .*division by zero"):
         simulate(asm, island_inputs(asm, 9.0), 10.0, path=path, params={"conv_t_conv": 0.0})
     # an ArithmeticError, as the ZeroDivisionError of Python's division

@@ -54,6 +54,26 @@ def test_unknown_key_rejected_with_allowed_list():
         PitchParams.from_mapping({"kpp": 1.0})
 
 
+def test_flat_overrides_are_checked_against_the_declared_fields():
+    from wtcontrol.core.params import check_params, field_of
+    from wtcontrol.models.plants.hydro import HydroParams
+
+    # the keys of a system's flat dict resolve to their declarations, a hydro unit's by
+    # its number; keys no parameter set declares resolve to nothing
+    assert field_of("conv_t_conv")[1].name == "t_conv"
+    cls, f = field_of("h6_t_w")
+    assert cls is HydroParams and f.name == "t_w"
+    assert field_of("h0_t_w") is None and field_of("aero_cp") is None
+    known = {"conv_t_conv": 0.05, "h3_t_w": 1.0, "aero_cp": None}
+    check_params({"conv_t_conv": 0.001, "h3_t_w": 10, "aero_cp": [1, 2]}, known, "sys")
+    for given, msg in [({"conv_t_conv": 0.0}, r"sys: conv_t_conv = 0\.0 s is out of range"),
+                       ({"h3_t_w": 10.5}, r"h3_t_w = 10\.5 s is out of range \[0\.05, 10\]"),
+                       ({"h3_t_w": np.inf}, "h3_t_w = inf is not finite"),
+                       ({"conv_t_conv": True}, r"conv_t_conv must be a number \[s\]")]:
+        with pytest.raises(ParameterError, match=msg):
+            check_params(given, known, "sys")
+
+
 def test_every_field_has_unit_and_source():
     for cls in (TurbineParams, SpeedParams, PitchParams):
         for row in cls.describe():

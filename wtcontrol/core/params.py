@@ -40,6 +40,7 @@ __all__ = [
     "RocofParams",
     "speed_curve_coefficients",
     "check_params",
+    "field_of",
 ]
 
 
@@ -123,6 +124,11 @@ def _document_fields(cls: type) -> None:
     cls.__doc__ = "\n".join(lines) + "\n"
 
 
+#: every ParamSet subclass, in the order of definition (for :func:`field_of`)
+_SETS: list[type[ParamSet]] = []
+_FIELDS: dict[str, Any] = {"n": -1, "exact": {}, "patterns": []}
+
+
 @dataclass(frozen=True)
 class ParamSet:
     """Base of all parameter sets: range checks, prefixed dicts, TOML tables.
@@ -132,10 +138,15 @@ class ParamSet:
     """
 
     prefix: ClassVar[str] = ""
+    #: a regular expression for the prefixes of this set's keys in a system's flat
+    #: parameter dict when one system holds several copies (``h1`` ... ``h6``); empty:
+    #: the keys are ``<prefix>_<field>``
+    key_prefix: ClassVar[str] = ""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         _document_fields(cls)
+        _SETS.append(cls)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -855,8 +866,60 @@ class SetPointParams(ParamSet):
             raise ParameterError("pset: need d_1 < d_2")
 
 
+def field_of(key: str):
+    """The declared field behind a key of a system's flat parameter dict.
+
+    Parameters
+    ----------
+    key : str
+        A flat key such as ``conv_t_conv`` or ``h3_t_w``.
+
+    Returns
+    -------
+    tuple of (type, dataclasses.Field) or None
+        The parameter set and its field, or None for a key no :class:`ParamSet` declares
+        (an aerodynamic table, a farm base, a user regulator's matrix).
+    """
+    if _FIELDS["n"] != len(_SETS):  # a set defined since: index again
+        exact, patterns = {}, []
+        for cls in _SETS:
+            if cls.key_prefix:
+                patterns.append((re.compile(f"(?:{cls.key_prefix})_(.+)"),
+                                 cls, {f.name: f for f in fields(cls)}))
+            elif cls.prefix:
+                exact.update({f"{cls.prefix}_{f.name}": (cls, f) for f in fields(cls)})
+        _FIELDS.update(n=len(_SETS), exact=exact, patterns=patterns)
+    hit = _FIELDS["exact"].get(key)
+    if hit is not None:
+        return hit
+    for rx, cls, by_name in _FIELDS["patterns"]:
+        m = rx.fullmatch(key)
+        if m and m.group(1) in by_name:
+            return cls, by_name[m.group(1)]
+    return None
+
+
+def _check_value(key: str, value: Any, where: str) -> None:
+    # an override of a declared field: a finite number in the field's range
+    hit = field_of(key)
+    if hit is None:
+        return
+    f = hit[1]
+    lo, hi = f.metadata.get("range", (-math.inf, math.inf))
+    unit = f.metadata.get("unit", "")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise ParameterError(f"{where}: {key} must be a number [{unit}], got {value!r}")
+    if not math.isfinite(value):
+        raise ParameterError(f"{where}: {key} = {value!r} is not finite")
+    if not lo <= value <= hi:
+        raise ParameterError(
+            f"{where}: {key} = {value!r} {unit} is out of range [{_number(lo)}, "
+            f"{_number(hi)}] ({f.metadata.get('source', '')})")
+
+
 def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> None:
-    """Reject keys in ``given`` that ``known`` lacks (python-control ignores them silently).
+    """Reject keys in ``given`` that ``known`` lacks (python-control ignores them silently),
+    and values of declared parameters that are not finite numbers in their range.
 
     Parameters
     ----------
@@ -870,7 +933,10 @@ def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> No
     Raises
     ------
     ParameterError
-        Naming every unknown key with the closest known keys.
+        Naming every unknown key with the closest known keys; or naming a key of a
+        :class:`ParamSet` field (``conv_t_conv``, ``h3_t_w``, ...) whose value is not a
+        finite number within the field's declared range (a time constant of zero, say,
+        which the model divides by).
     """
     unknown = sorted(set(given) - set(known))
     if unknown:
@@ -882,6 +948,8 @@ def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> No
         raise ParameterError(
             f"{where}: unknown parameter(s) {', '.join(parts)}; the system has {len(known)} "
             f"parameters, e.g. {', '.join(sorted(known)[:6])}, ...")
+    for key, value in given.items():
+        _check_value(key, value, where)
 
 
 # ------------------------------------------------------------------------------------------

@@ -156,6 +156,7 @@ class HydroParams(ParamSet):
     """
 
     prefix: ClassVar[str] = "hydro"
+    key_prefix: ClassVar[str] = r"h[1-9][0-9]*"  # unit i's keys: h{i}_<field> (unit_keys)
 
     rating: float = param(25.0, "MVA", "thesis Table 6.1 (G1 25, G2 26, G3/G4 27, G5/G6 90 MVA); "
                           "active-power capability taken equal to the MVA rating", 0.1, 5000.0)
