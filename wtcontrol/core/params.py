@@ -918,8 +918,11 @@ def _check_value(key: str, value: Any, where: str) -> None:
 
 
 def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> None:
-    """Reject keys in ``given`` that ``known`` lacks (python-control ignores them silently),
-    and values of declared parameters that are not finite numbers in their range.
+    """Reject unknown keys and declared parameters' values outside their range.
+
+    python-control ignores unknown keys silently; here a key of ``given`` that ``known``
+    lacks is an error, and so is the value of a declared field that is not a finite number
+    within its range.
 
     Parameters
     ----------
