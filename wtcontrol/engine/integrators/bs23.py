@@ -117,6 +117,7 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     x = x0.copy()
     xs = np.empty(n)
     xn = np.empty(n)
+    q = np.empty(n)  # each state's scaled error of a step
     lo = _rhs_at(0, rhs, t0, x, tu, U, p, w, u, k0)
     h = initial_step(rhs, t0, t1, x, k0, tu, U, p, w, u, xs, k1, rtol, atol, max_step,
                       2)
@@ -126,13 +127,13 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     # the loop works on borrowed views of them (_bs23_steps)
     return _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step,
                        stiff_step, mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end,
-                       x_event, u, k0, k1, k2, k3, x, xs, xn, g_old, lo, h, k_out)
+                       x_event, u, k0, k1, k2, k3, x, xs, xn, q, g_old, lo, h, k_out)
 
 
 @kernel
 def _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step,
                 mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event, u, k0, k1, k2,
-                k3, x, xs, xn, g_old, lo, h, k_out):
+                k3, x, xs, xn, q, g_old, lo, h, k_out):
     """The step loop of :func:`_bs23_impl` from (t0, x, k0 = f(t0, x)) with the first
     step ``h``, the input interval ``lo``, the monitors' values ``g_old`` and ``k_out``
     output samples filled; the same returns.
@@ -148,7 +149,7 @@ def _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_st
     mon_thr, mon_dir = borrow(mon_thr), borrow(mon_dir)
     X_out, x_end, x_event = borrow(X_out), borrow(x_end), borrow(x_event)
     u, k0, k1, k2, k3 = borrow(u), borrow(k0), borrow(k1), borrow(k2), borrow(k3)
-    x, xs, xn, g_old = borrow(x), borrow(xs), borrow(xn), borrow(g_old)
+    x, xs, xn, g_old, q = borrow(x), borrow(xs), borrow(xn), borrow(g_old), borrow(q)
     n = x.size
     nfev = 2
     naccept = 0
@@ -196,11 +197,15 @@ def _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_st
                 xn[i] = x[i] + hh * (BS_B[0] * k0[i] + BS_B[1] * k1[i] + BS_B[2] * k2[i])
             lo = _rhs_at(lo, rhs, t_new, xn, tu, U, p, w, u, k3)
             nfev += 3
-            err = 0.0
+            # the scaled errors first (a loop without a sum: vectorised, its divisions
+            # four at a time), then their squares summed in order -- the same value
             for i in range(n):
                 e = BS_E[0] * k0[i] + BS_E[1] * k1[i] + BS_E[2] * k2[i] + BS_E[3] * k3[i]
                 sc = atol + max(abs(x[i]), abs(xn[i])) * rtol
-                err += (hh * e / sc) ** 2
+                q[i] = hh * e / sc
+            err = 0.0
+            for i in range(n):
+                err += q[i] ** 2
             err = np.sqrt(err / n)
             if not np.isfinite(err):
                 nreject += 1
