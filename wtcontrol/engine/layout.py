@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -10,6 +11,12 @@ from ..core.errors import EXIT_INPUT, WtcontrolError
 from .spec import BlockSpec, pack, spec_of
 
 __all__ = ["Layout", "AssemblyError"]
+
+#: an integer literal of a generated statement (an index or a count; never part of a name)
+_INT = re.compile(r"\b\d+\b")
+#: the fewest consecutive blocks with the same statements that become a loop (chosen: the
+#: island's four or six hydro units; two calls cost little to compile twice)
+_LOOP_MIN = 3
 
 
 class AssemblyError(WtcontrolError, ValueError):
@@ -428,23 +435,22 @@ class Layout:
         # ``outputs_i`` and ``updates_i`` (rhs_c without the output statements) are
         # inlinable forms for a module that calls this one in a loop (wtcontrol.models.farm),
         # compiled only there.
-        out_body = [f"    w[{i}] = u[{i}]" for i in range(len(self.inputs))]
-        rhs_body = list(out_body)
-        for sl in self.nft:
-            out_body += output(sl)
-            rhs_body += output(sl, True)
-        for sl in self.ft_order:
-            out_body += gather(sl)
-            out_body += output(sl)
-            rhs_body += gather(sl)
-            rhs_body += output(sl, True)
-        upd_body = []
-        for sl in self.slots:
-            if sl.nx == 0:
-                continue
-            if not sl.spec.feedthrough and not sl.spec.scratch:
-                upd_body += gather(sl)
-            upd_body.append(call(sl, "update", f"dx[{sl.x0}:{sl.x0 + sl.nx}]"))
+        # Each block's statements are one item; a run of blocks with the same statements
+        # at evenly spaced indices (the island's hydro units) becomes one loop over them
+        # (_loops): numba inlines each block kernel once per call site, so a call site per
+        # unit is compile time paid per unit; the loop runs the same statements in the
+        # same order.
+        inputs = [f"    w[{i}] = u[{i}]" for i in range(len(self.inputs))]
+        out_items = [output(sl) for sl in self.nft]
+        rhs_items = [output(sl, True) for sl in self.nft]
+        out_items += [gather(sl) + output(sl) for sl in self.ft_order]
+        rhs_items += [gather(sl) + output(sl, True) for sl in self.ft_order]
+        upd_items = [(gather(sl) if not sl.spec.feedthrough and not sl.spec.scratch else [])
+                     + [call(sl, "update", f"dx[{sl.x0}:{sl.x0 + sl.nx}]")]
+                     for sl in self.slots if sl.nx]
+        out_body = inputs + _loops(out_items)
+        rhs_body = inputs + _loops(rhs_items)
+        upd_body = _loops(upd_items)
         # every slice below is of a borrowed array (wtcontrol.runtime.jit.borrow): no reference
         # counting per slice
         brw = "    x, u, p, w = borrow(x), borrow(u), borrow(p), borrow(w)"
@@ -509,3 +515,39 @@ class Layout:
                              "    sig_idx = src"] if grid_rhs else ()),
         ]
         return "\n".join(lines + ["", ""] + body) + "\n"
+
+
+def _loops(items: list[list[str]]) -> list[str]:
+    """The statements of ``items`` (each block's lines, in order), each run of at least
+    :data:`_LOOP_MIN` consecutive items that differ only in integer literals spaced evenly
+    from one item to the next written as one ``for`` loop over the run.
+
+    The loop executes the same statements with the same indices in the same order as the
+    items written out, so the compiled results are the same bit for bit.
+    """
+    def form(item):
+        text = "\n".join(item)
+        return _INT.sub("{}", text.replace("{", "{{").replace("}", "}}")), \
+            [int(m) for m in _INT.findall(text)]
+
+    forms = [form(item) for item in items]
+    out: list[str] = []
+    i = 0
+    while i < len(items):
+        tmpl, a = forms[i]
+        n = 1
+        if i + 1 < len(items) and forms[i + 1][0] == tmpl:
+            step = [b - c for b, c in zip(forms[i + 1][1], a, strict=True)]
+            while (i + n < len(items) and forms[i + n][0] == tmpl
+                   and all(b == c + n * d for b, c, d in
+                           zip(forms[i + n][1], a, step, strict=True))):
+                n += 1
+        if n < _LOOP_MIN:
+            out += items[i]
+            i += 1
+            continue
+        args = [str(c) if d == 0 else f"{c} + {d} * r_" for c, d in zip(a, step, strict=True)]
+        out.append(f"    for r_ in range({n}):")
+        out += ["    " + line for line in tmpl.format(*args).split("\n")]
+        i += n
+    return out
