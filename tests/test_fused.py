@@ -459,3 +459,58 @@ def test_reused_work_arrays_leave_earlier_results_alone():
     big = (int(_KEEP_MAX_BYTES // 8 // 1000) + 1, 1000)
     assert _work_array("test", big) is not _work_array("test", big)
     assert _work_array("test", (3, 4)) is not small
+
+
+def _unrolled(source: str) -> list[str]:
+    """The statements of a generated module with every ``for r_ in range(n):`` loop written
+    out (its body once per r_, each index expression evaluated)."""
+    import re
+
+    out, lines, i = [], source.splitlines(), 0
+    while i < len(lines):
+        m = re.fullmatch(r"(\s*)for r_ in range\((\d+)\):", lines[i])
+        if not m:
+            out.append(lines[i])
+            i += 1
+            continue
+        ind = len(m.group(1)) + 4
+        body = []
+        i += 1
+        while i < len(lines) and lines[i].startswith(" " * ind):
+            body.append(lines[i][4:])
+            i += 1
+        for r in range(int(m.group(2))):
+            out += [re.sub(r"\d+ \+ \d+ \* r_",
+                           lambda e, r=r: str(eval(e.group(0), {"r_": r})), ln)
+                    for ln in body]
+    return out
+
+
+@pytest.mark.parametrize("case,units", [("22%", 6), ("36%", 4)])
+def test_hydro_units_are_one_loop_with_the_same_statements(case, units, monkeypatch):
+    # each of the island's hydro units is one iteration of a loop (numba inlines each block
+    # kernel once per call site: once per run of like blocks, not once per unit), and the
+    # loop written out is the module without loops statement for statement
+    from wtcontrol.engine import layout as lay_mod
+
+    lay = build_island(regulator="c-reg", case=case).layout
+    looped = lay.source()
+    assert looped.count(f"for r_ in range({units}):") == 4  # outputs, rhs_c (2), updates
+    monkeypatch.setattr(lay_mod, "_LOOP_MIN", 10**9)
+    flat = lay.source()
+    assert "for r_" not in flat
+    assert _unrolled(looped) == flat.splitlines()
+
+
+def test_loops_only_for_evenly_spaced_runs():
+    from wtcontrol.engine.layout import _loops
+
+    def item(a, b):
+        return [f"    w[{a}] = w[{b}]", f"    k(x[{a}:{a + 1}], w[{b}:{b + 2}])"]
+
+    even = [item(3 + 2 * r, 10) for r in range(3)]
+    assert _loops(even) == ["    for r_ in range(3):", "        w[3 + 2 * r_] = w[10]",
+                            "        k(x[3 + 2 * r_:4 + 2 * r_], w[10:12])"]
+    uneven = [item(3, 10), item(5, 10), item(8, 10)]
+    assert _loops(uneven) == [ln for it in uneven for ln in it]
+    assert _loops(even[:2]) == [ln for it in even[:2] for ln in it]  # two: written out
