@@ -459,3 +459,42 @@ def test_reused_work_arrays_leave_earlier_results_alone():
     big = (int(_KEEP_MAX_BYTES // 8 // 1000) + 1, 1000)
     assert _work_array("test", big) is not _work_array("test", big)
     assert _work_array("test", (3, 4)) is not small
+
+
+def test_right_hand_side_addresses_looked_up_once(isl, monkeypatch):
+    """The generated right-hand side, passed to a compiled kernel as a first-class
+    function, gives numba the addresses numba's own lookups give (its C wrapper's, its
+    compiled function's), looked up once: a run afterwards asks numba for neither (no
+    compile result), with the same result; any other function is looked up by numba."""
+    import numba
+    from numba.core.dispatcher import Dispatcher
+    from numba.experimental import function_type as ft
+
+    from wtcontrol.engine.signatures import RHS_SIG
+
+    f = isl.fast.rhs_c
+    cres = f.get_compile_result(RHS_SIG)
+    lib = cres.library
+    assert ft._get_wrapper_address(f, RHS_SIG) == \
+        lib.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name) > 0
+    assert ft._get_jit_address(f, RHS_SIG) == \
+        lib.get_pointer_to_function(cres.fndesc.llvm_func_name) > 0
+    inputs = island_inputs(isl, reference_series("normal", duration=20.0))
+    before = simulate(isl, inputs, 20.0)
+
+    @numba.njit(RHS_SIG)
+    def zero(x, u, p, w, dx):
+        dx[:] = 0.0
+        return 0
+
+    def no_lookup(self, sig):
+        raise AssertionError(f"compile result of {self} looked up")
+
+    monkeypatch.setattr(Dispatcher, "get_compile_result", no_lookup)
+    again = simulate(isl, inputs, 20.0)
+    np.testing.assert_array_equal(again.x, before.x)
+    assert again.meta["integration"] == before.meta["integration"]
+    with pytest.raises(AssertionError, match="looked up"):
+        ft._get_jit_address(zero, RHS_SIG)
+    with pytest.raises(AssertionError, match="looked up"):
+        ft._get_wrapper_address(zero, RHS_SIG)

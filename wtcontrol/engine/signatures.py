@@ -107,7 +107,61 @@ if JIT:
         numba.core.registry.CPUDispatcher
             The compiled function.
         """
-        return numba.njit(RHS_SIG, **OPTIONS)(func)
+        disp = numba.njit(RHS_SIG, **OPTIONS)(func)
+        disp.__wrapper_address__ = _Addresses(disp)
+        return disp
+
+    class _Addresses:
+        """A compiled ``rhs_c``'s two addresses for :data:`RHS_SIG`, looked up once.
+
+        A kernel taking the right-hand side as a first-class function (BS23, DP5, the
+        Jacobians), called from Python, unboxes it on every call: numba looks up the
+        address of its C wrapper (``_get_wrapper_address``) and of the compiled function
+        (``_get_jit_address``), each a compile result and a search of LLVM's symbols --
+        ~0.4 ms a call in a process that has loaded a few systems (``benchmarks/README.md``).
+        Both addresses are fixed once compiled: this object answers numba's
+        wrapper-address protocol (``__wrapper_address__``, which ``_get_wrapper_address``
+        asks first) and :func:`_get_jit_address` below; the calls go through the same
+        compiled function.  ``rhs_c`` is compiled for :data:`RHS_SIG` alone (an explicit
+        signature: numba compiles no other), the only first-class type it is passed as.
+        """
+
+        __slots__ = ("disp", "c_addr", "jit_addr")
+
+        def __init__(self, disp):
+            self.disp, self.c_addr, self.jit_addr = disp, 0, 0
+
+        def _lookup(self) -> None:
+            cres = self.disp.get_compile_result(RHS_SIG)
+            self.c_addr = cres.library.get_pointer_to_function(
+                cres.fndesc.llvm_cfunc_wrapper_name)
+            self.jit_addr = _numba_jit_address(self.disp, RHS_SIG)
+
+        def __call__(self) -> int:
+            if not self.c_addr:
+                self._lookup()
+            return self.c_addr
+
+        def jit(self) -> int:
+            if not self.jit_addr:
+                self._lookup()
+            return self.jit_addr
+
+    from numba.experimental import function_type as _ft
+
+    _numba_jit_address = _ft._get_jit_address
+
+    def _get_jit_address(func, sig):
+        """numba's ``_get_jit_address`` (the compiled function's address for a first-class
+        function argument), from :class:`_Addresses` for a generated ``rhs_c``, numba's
+        own lookup for anything else."""
+        a = getattr(func, "__wrapper_address__", None)
+        if type(a) is _Addresses and sig == RHS_SIG:
+            return a.jit()
+        return _numba_jit_address(func, sig)
+
+    # the unboxing code numba compiles looks the function up in its module on each call
+    _ft._get_jit_address = _get_jit_address
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     RHS_SIG = None
 
