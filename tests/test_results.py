@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import wtcontrol as wt
+from wtcontrol.core.errors import WtcontrolError
 from wtcontrol.core.signals import SIGNALS
 from wtcontrol.simulation import Result
 from wtcontrol.simulation.run import column_name
@@ -145,3 +146,27 @@ def test_some_signals_at_once_the_others_on_first_use() -> None:
     farm = wt.build_island(farm="individual", n_turbines=3)
     assert farm.layout.grid_source([farm.layout.sig_index["f"]]) is not None
     assert farm.layout.grid_source([farm.layout.sig_index["P_wind"]]) is None
+
+
+def test_signals_unknown_names_are_an_error() -> None:
+    """``simulate(signals=...)`` with a name the system has not -- as signal, state or
+    derived signal -- raises before the run, naming each unknown name (with the closest
+    known one) and the known signals, on every path; a state, a derived name (the signal
+    it is made from) and a single name as a string are accepted, the same values."""
+    asm = wt.build_island(regulator="f-reg")
+    inputs = wt.island_inputs(asm, 8.5)
+    for path in ("fast", "fused"):
+        with pytest.raises(WtcontrolError) as err:
+            wt.simulate(asm, inputs, 1.0, path=path, signals=("P_wind", "P_wnd", "nope"))
+        msg = str(err.value)
+        assert isinstance(err.value, ValueError)
+        assert "'P_wnd' (did you mean 'P_wind'" in msg and "'nope'" in msg
+        assert "'P_wind'," not in msg.split("signals=")[0]  # the known name not flagged
+        assert f"{len(asm.layout.signal_names)} signals" in msg and "f_Hz" in msg
+    full = wt.simulate(asm, inputs, 5.0)
+    state = asm.state_names[0]
+    for ask, read in ((("f_Hz", state), "f"), ("beta", "beta"), (("P_g_MW",), "P_g")):
+        r = wt.simulate(asm, inputs, 5.0, signals=ask)
+        assert r._fill is not None and read in r._signals  # evaluated at once
+        np.testing.assert_array_equal(r[read], full[read])
+    np.testing.assert_array_equal(r["f_Hz"], full["f_Hz"])

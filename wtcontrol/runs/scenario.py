@@ -509,7 +509,8 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
     # times; the Result would give any other one when asked, the same values.  With
     # traces every signal at once: one output grid compiled, not two
     res = simulate(asm, inputs, sc.duration, params=params, policy=policy,
-                   signals=None if traces else _READ)
+                   signals=None if traces else
+                   [n for n in _READ if n in asm.layout.sig_index])
     base = asm.meta.get("base_MVA") or res.meta.get("base_MVA")
     # the electrical power delivered (a datasheet's generator efficiency; 1 for the thesis's)
     p_mw = (res["P_wind"] if "P_wind" in res
@@ -537,7 +538,7 @@ def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
     return out
 
 
-#: the signals :func:`run_scenario` reads from its run
+#: the signals :func:`run_scenario` reads from its run (those of them a system has)
 _READ = ("P_wind", "P_elec_MW", "P_g", "f", "beta", "omega")
 
 

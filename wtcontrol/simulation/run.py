@@ -743,8 +743,9 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         The signals the caller reads (a sweep's metrics: ``("P_wind", "f", "beta",
         "omega")``): on the compiled path only those and the blocks they depend on are
         evaluated at the output times at once, every other signal when first asked for
-        (``res.y``, ``res.signals``, ``res["P_g"]``), the same values either way.  Default:
-        every signal at once.
+        (``res.y``, ``res.signals``, ``res["P_g"]``), the same values either way.  A state
+        name (always there) or a derived name (``f_Hz``: the signal it is made from) may be
+        given too; a single name may be given as a string.  Default: every signal at once.
 
     Returns
     -------
@@ -757,7 +758,8 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
     ------
     ParameterError
         If a parameter name is unknown or a value out of range, an input is missing,
-        unknown, not finite or does not cover the run, or ``path`` is unknown.
+        unknown, not finite or does not cover the run, ``path`` is unknown, or a name in
+        ``signals`` is none of the system's signals, states or derived signals.
     SimulationError
         If ``x0`` does not have one value per state.
 
@@ -773,6 +775,15 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
     True
     """
     policy = policy or SolverPolicy()
+    cfg = asm.meta.get("config")
+    base = None
+    if cfg is not None and hasattr(cfg, "turbine"):
+        base = cfg.turbine.farm_MVA if cfg.farm else cfg.turbine.s_base_MVA
+    base = asm.meta.get("base_MVA", base)
+    eta = cfg.turbine.generator_efficiency if cfg is not None and hasattr(cfg, "turbine") \
+        else None
+    if signals is not None:  # before the run: a misspelt name fails at once
+        signals = _signals_read(asm, signals, base, eta)
     prm = asm.check_params(params)
     tu, U, breaks = prepare_inputs(asm, inputs, t_end)
     u0 = {name: float(U[i, 0]) for i, name in enumerate(asm.inputs)}
@@ -813,7 +824,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
                                                 events_fns, ev_meta, policy)
         names = asm.layout.signal_names
         some = None if signals is None else \
-            [i for i, n in enumerate(names) if n in set(signals)]
+            [i for i, n in enumerate(names) if n in signals]
         grid = asm.fast.grid_of(some) if some and asm.layout.compilable else None
         if grid is not None:
             # the signals asked for now (the blocks they need only), every signal when
@@ -846,23 +857,65 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
     else:
         raise ParameterError(f"unknown path {path!r}; choose 'fast', 'fused' or 'interconnect'")
     states = {n: X[i] for i, n in enumerate(asm.state_names)}
-    cfg = asm.meta.get("config")
-    base = None
-    if cfg is not None and hasattr(cfg, "turbine"):
-        base = cfg.turbine.farm_MVA if cfg.farm else cfg.turbine.s_base_MVA
-    eta = cfg.turbine.generator_efficiency if cfg is not None and hasattr(cfg, "turbine") \
-        else None
     meta = {
         "system": asm.name, "inputs": list(asm.inputs), "path": path, "solver": kw,
         "integration": stats,
         **({"note": note} if note else {}),
         "operating_point": op,
-        "base_MVA": asm.meta.get("base_MVA", base),
+        "base_MVA": base,
         **({"gen_efficiency": eta} if eta is not None else {}),
         "versions": provenance(),  # wtcontrol version and source fingerprint, libraries
     }
     return Result(T, sig_rows, states, status, events,
                   dict(prm), meta, _owned=owned, _later=later)
+
+
+def _signals_read(asm, signals, base, eta) -> set[str]:
+    """The system's signals that :func:`simulate`'s ``signals`` names: each signal itself,
+    a state nothing (the states are always there), a derived name (:meth:`Result.names`:
+    ``f_Hz``, ``P_g_MW``, ...) the signal it is made from.
+
+    Raises
+    ------
+    ParameterError
+        Naming every name that is none of these, with the closest known names.
+    """
+    if isinstance(signals, str):
+        signals = (signals,)
+    index = asm.layout.sig_index
+    derived = {}
+    if "f" in index:
+        derived["f_Hz"] = "f"
+    if base and "P_g" in index:  # as Result._derived
+        derived["P_g_MW"] = "P_g"
+        if eta is not None:
+            derived["P_mech_MW"] = derived["P_elec_MW"] = "P_g"
+    out, unknown = set(), []
+    for n in signals:
+        if n in index:
+            out.add(n)
+        elif n in derived:
+            out.add(derived[n])
+        elif not (isinstance(n, str) and n in asm.state_names):
+            unknown.append(n)
+    if unknown:
+        import difflib
+
+        known = [*asm.layout.signal_names, *asm.state_names, *derived]
+        parts = []
+        for n in unknown:
+            close = difflib.get_close_matches(n, known, n=3, cutoff=0.6) \
+                if isinstance(n, str) else []
+            parts.append(f"{n!r}" + (f" (did you mean {' or '.join(map(repr, close))}?)"
+                                     if close else ""))
+        names = sorted(asm.layout.signal_names)
+        raise ParameterError(
+            f"simulate: unknown signal(s) {', '.join(parts)} in signals= for system "
+            f"{asm.name!r}; it has {len(names)} signals ({', '.join(names[:12])}"
+            f"{', ...' if len(names) > 12 else ''}; all: asm.layout.signal_names), "
+            f"{len(asm.state_names)} states and the derived signals "
+            f"{', '.join(derived) or 'none'}")
+    return out
 
 
 def _monitor_events(asm, tu, U, prm):
