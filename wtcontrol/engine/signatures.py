@@ -108,8 +108,15 @@ if JIT:
             The compiled function.
         """
         disp = numba.njit(RHS_SIG, **OPTIONS)(func)
-        disp.__wrapper_address__ = _Addresses(disp)
+        disp._wtcontrol_addresses = _Addresses(disp)
         return disp
+
+    from numba.experimental import function_type as _ft
+
+    # numba's own lookups (the unboxing code of a first-class function argument calls
+    # these two by name from their module on every call)
+    _numba_wrapper_address = _ft._get_wrapper_address
+    _numba_jit_address = _ft._get_jit_address
 
     class _Addresses:
         """A compiled ``rhs_c``'s two addresses for :data:`RHS_SIG`, looked up once.
@@ -119,11 +126,9 @@ if JIT:
         address of its C wrapper (``_get_wrapper_address``) and of the compiled function
         (``_get_jit_address``), each a compile result and a search of LLVM's symbols --
         ~0.4 ms a call in a process that has loaded a few systems (``benchmarks/README.md``).
-        Both addresses are fixed once compiled: this object answers numba's
-        wrapper-address protocol (``__wrapper_address__``, which ``_get_wrapper_address``
-        asks first) and :func:`_get_jit_address` below; the calls go through the same
-        compiled function.  ``rhs_c`` is compiled for :data:`RHS_SIG` alone (an explicit
-        signature: numba compiles no other), the only first-class type it is passed as.
+        Both are fixed once compiled: numba's lookups, made once here, answer for a
+        generated ``rhs_c`` and its one signature (:func:`_get_wrapper_address`,
+        :func:`_get_jit_address`); the calls go through the same compiled function.
         """
 
         __slots__ = ("disp", "c_addr", "jit_addr")
@@ -131,36 +136,28 @@ if JIT:
         def __init__(self, disp):
             self.disp, self.c_addr, self.jit_addr = disp, 0, 0
 
-        def _lookup(self) -> None:
-            cres = self.disp.get_compile_result(RHS_SIG)
-            self.c_addr = cres.library.get_pointer_to_function(
-                cres.fndesc.llvm_cfunc_wrapper_name)
-            self.jit_addr = _numba_jit_address(self.disp, RHS_SIG)
-
-        def __call__(self) -> int:
-            if not self.c_addr:
-                self._lookup()
-            return self.c_addr
-
-        def jit(self) -> int:
+        def get(self) -> tuple[int, int]:
             if not self.jit_addr:
-                self._lookup()
-            return self.jit_addr
+                self.c_addr = _numba_wrapper_address(self.disp, RHS_SIG)
+                self.jit_addr = _numba_jit_address(self.disp, RHS_SIG)
+            return self.c_addr, self.jit_addr
 
-    from numba.experimental import function_type as _ft
-
-    _numba_jit_address = _ft._get_jit_address
+    def _get_wrapper_address(func, sig):
+        """numba's ``_get_wrapper_address``: from :class:`_Addresses` for a generated
+        ``rhs_c`` as :data:`RHS_SIG`, numba's own lookup for anything else."""
+        a = getattr(func, "_wtcontrol_addresses", None)
+        if type(a) is _Addresses and sig == RHS_SIG:
+            return a.get()[0]
+        return _numba_wrapper_address(func, sig)
 
     def _get_jit_address(func, sig):
-        """numba's ``_get_jit_address`` (the compiled function's address for a first-class
-        function argument), from :class:`_Addresses` for a generated ``rhs_c``, numba's
-        own lookup for anything else."""
-        a = getattr(func, "__wrapper_address__", None)
+        """numba's ``_get_jit_address``, as :func:`_get_wrapper_address`."""
+        a = getattr(func, "_wtcontrol_addresses", None)
         if type(a) is _Addresses and sig == RHS_SIG:
-            return a.jit()
+            return a.get()[1]
         return _numba_jit_address(func, sig)
 
-    # the unboxing code numba compiles looks the function up in its module on each call
+    _ft._get_wrapper_address = _get_wrapper_address
     _ft._get_jit_address = _get_jit_address
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     RHS_SIG = None
