@@ -470,8 +470,11 @@ def test_right_hand_side_addresses_looked_up_once(isl, monkeypatch):
     from numba.core.dispatcher import Dispatcher
     from numba.experimental import function_type as ft
 
+    from wtcontrol.engine import signatures
     from wtcontrol.engine.signatures import RHS_SIG
 
+    if not signatures._PATCH:
+        pytest.skip("this numba has no _get_wrapper_address / _get_jit_address to answer for")
     f = isl.fast.rhs_c
     cres = f.get_compile_result(RHS_SIG)
     lib = cres.library

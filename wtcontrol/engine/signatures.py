@@ -114,9 +114,13 @@ if JIT:
     from numba.experimental import function_type as _ft
 
     # numba's own lookups (the unboxing code of a first-class function argument calls
-    # these two by name from their module on every call)
-    _numba_wrapper_address = _ft._get_wrapper_address
-    _numba_jit_address = _ft._get_jit_address
+    # these two by name from their module on every call).  They are numba's private
+    # functions: where a numba lacks them, nothing is replaced and every lookup is
+    # numba's own (the same calls, only slower to start).
+    _PATCH = callable(getattr(_ft, "_get_wrapper_address", None)) and \
+        callable(getattr(_ft, "_get_jit_address", None))
+    _numba_wrapper_address = getattr(_ft, "_get_wrapper_address", None)
+    _numba_jit_address = getattr(_ft, "_get_jit_address", None)
 
     class _Addresses:
         """A compiled ``rhs_c``'s two addresses for :data:`RHS_SIG`, looked up once.
@@ -157,8 +161,9 @@ if JIT:
             return a.get()[1]
         return _numba_jit_address(func, sig)
 
-    _ft._get_wrapper_address = _get_wrapper_address
-    _ft._get_jit_address = _get_jit_address
+    if _PATCH:
+        _ft._get_wrapper_address = _get_wrapper_address
+        _ft._get_jit_address = _get_jit_address
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     RHS_SIG = None
 
