@@ -107,7 +107,63 @@ if JIT:
         numba.core.registry.CPUDispatcher
             The compiled function.
         """
-        return numba.njit(RHS_SIG, **OPTIONS)(func)
+        disp = numba.njit(RHS_SIG, **OPTIONS)(func)
+        disp._wtcontrol_addresses = _Addresses(disp)
+        return disp
+
+    from numba.experimental import function_type as _ft
+
+    # numba's own lookups (the unboxing code of a first-class function argument calls
+    # these two by name from their module on every call).  They are numba's private
+    # functions: where a numba lacks them, nothing is replaced and every lookup is
+    # numba's own (the same calls, only slower to start).
+    _PATCH = callable(getattr(_ft, "_get_wrapper_address", None)) and \
+        callable(getattr(_ft, "_get_jit_address", None))
+    _numba_wrapper_address = getattr(_ft, "_get_wrapper_address", None)
+    _numba_jit_address = getattr(_ft, "_get_jit_address", None)
+
+    class _Addresses:
+        """A compiled ``rhs_c``'s two addresses for :data:`RHS_SIG`, looked up once.
+
+        A kernel taking the right-hand side as a first-class function (BS23, DP5, the
+        Jacobians), called from Python, unboxes it on every call: numba looks up the
+        address of its C wrapper (``_get_wrapper_address``) and of the compiled function
+        (``_get_jit_address``), each a compile result and a search of LLVM's symbols --
+        ~0.4 ms a call in a process that has loaded a few systems (``benchmarks/README.md``).
+        Both are fixed once compiled: numba's lookups, made once here, answer for a
+        generated ``rhs_c`` and its one signature (:func:`_get_wrapper_address`,
+        :func:`_get_jit_address`); the calls go through the same compiled function.
+        """
+
+        __slots__ = ("disp", "c_addr", "jit_addr")
+
+        def __init__(self, disp):
+            self.disp, self.c_addr, self.jit_addr = disp, 0, 0
+
+        def get(self) -> tuple[int, int]:
+            if not self.jit_addr:
+                self.c_addr = _numba_wrapper_address(self.disp, RHS_SIG)
+                self.jit_addr = _numba_jit_address(self.disp, RHS_SIG)
+            return self.c_addr, self.jit_addr
+
+    def _get_wrapper_address(func, sig):
+        """numba's ``_get_wrapper_address``: from :class:`_Addresses` for a generated
+        ``rhs_c`` as :data:`RHS_SIG`, numba's own lookup for anything else."""
+        a = getattr(func, "_wtcontrol_addresses", None)
+        if type(a) is _Addresses and sig == RHS_SIG:
+            return a.get()[0]
+        return _numba_wrapper_address(func, sig)
+
+    def _get_jit_address(func, sig):
+        """numba's ``_get_jit_address``, as :func:`_get_wrapper_address`."""
+        a = getattr(func, "_wtcontrol_addresses", None)
+        if type(a) is _Addresses and sig == RHS_SIG:
+            return a.get()[1]
+        return _numba_jit_address(func, sig)
+
+    if _PATCH:
+        _ft._get_wrapper_address = _get_wrapper_address
+        _ft._get_jit_address = _get_jit_address
 else:  # pragma: no cover - WTCONTROL_NO_JIT=1
     RHS_SIG = None
 
