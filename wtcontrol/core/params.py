@@ -41,6 +41,7 @@ __all__ = [
     "speed_curve_coefficients",
     "check_params",
     "field_of",
+    "with_close_names",
 ]
 
 
@@ -151,17 +152,7 @@ class ParamSet:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            lo, hi = f.metadata.get("range", (-math.inf, math.inf))
-            where = f"{self.prefix}.{f.name}"
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterError(
-                    f"{where} must be a number [{f.metadata.get('unit', '')}], got {value!r}")
-            if not math.isfinite(value):
-                raise ParameterError(f"{where} = {value!r} is not finite")
-            if not lo <= value <= hi:
-                raise ParameterError(
-                    f"{where} = {value!r} {f.metadata['unit']} is out of range "
-                    f"[{lo}, {hi}] ({f.metadata['source']})")
+            _check_field(f, value, f"{self.prefix}.{f.name}", (int, float), str)
             object.__setattr__(self, f.name, float(value))
         self._check()
 
@@ -899,22 +890,19 @@ def field_of(key: str):
     return None
 
 
-def _check_value(key: str, value: Any, where: str) -> None:
-    # an override of a declared field: a finite number in the field's range
-    hit = field_of(key)
-    if hit is None:
-        return
-    f = hit[1]
+def _check_field(f, value: Any, name: str, types: tuple, number) -> None:
+    # a value of the declared field f: a number of ``types`` (not a bool), finite, within
+    # the field's range (its bounds written by ``number``)
     lo, hi = f.metadata.get("range", (-math.inf, math.inf))
     unit = f.metadata.get("unit", "")
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
-        raise ParameterError(f"{where}: {key} must be a number [{unit}], got {value!r}")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, types):
+        raise ParameterError(f"{name} must be a number [{unit}], got {value!r}")
     if not math.isfinite(value):
-        raise ParameterError(f"{where}: {key} = {value!r} is not finite")
+        raise ParameterError(f"{name} = {value!r} is not finite")
     if not lo <= value <= hi:
         raise ParameterError(
-            f"{where}: {key} = {value!r} {unit} is out of range [{_number(lo)}, "
-            f"{_number(hi)}] ({f.metadata.get('source', '')})")
+            f"{name} = {value!r} {unit} is out of range [{number(lo)}, {number(hi)}] "
+            f"({f.metadata.get('source', '')})")
 
 
 def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> None:
@@ -943,16 +931,44 @@ def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> No
     """
     unknown = sorted(set(given) - set(known))
     if unknown:
-        parts = []
-        for k in unknown:
-            close = difflib.get_close_matches(k, list(known), n=3, cutoff=0.6)
-            parts.append(f"{k!r}" + (f" (did you mean {' or '.join(map(repr, close))}?)"
-                                     if close else ""))
         raise ParameterError(
-            f"{where}: unknown parameter(s) {', '.join(parts)}; the system has {len(known)} "
-            f"parameters, e.g. {', '.join(sorted(known)[:6])}, ...")
+            f"{where}: unknown parameter(s) {with_close_names(unknown, known)}; the system "
+            f"has {len(known)} parameters, e.g. {', '.join(sorted(known)[:6])}, ...")
     for key, value in given.items():
-        _check_value(key, value, where)
+        hit = field_of(key)  # a declared field's override: checked as the field
+        if hit is not None:
+            _check_field(hit[1], value, f"{where}: {key}", (int, float, np.number), _number)
+
+
+def with_close_names(names, known) -> str:
+    """Names not found, each with the closest of the known names, for an error message.
+
+    Parameters
+    ----------
+    names : iterable
+        The names not found (a name that is not a string gets no suggestion).
+    known : iterable of str
+        The names there are.
+
+    Returns
+    -------
+    str
+        ``'kpp' (did you mean 'kp'?), 'x'``: each name's repr, with up to three close
+        known names.
+
+    Examples
+    --------
+    >>> with_close_names(["pitch_kpp", "zz"], ["pitch_kp", "pitch_ki"])
+    "'pitch_kpp' (did you mean 'pitch_kp' or 'pitch_ki'?), 'zz'"
+    """
+    known = list(known)
+    parts = []
+    for n in names:
+        close = difflib.get_close_matches(n, known, n=3, cutoff=0.6) \
+            if isinstance(n, str) else []
+        parts.append(f"{n!r}" + (f" (did you mean {' or '.join(map(repr, close))}?)"
+                                 if close else ""))
+    return ", ".join(parts)
 
 
 # ------------------------------------------------------------------------------------------

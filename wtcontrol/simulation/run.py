@@ -32,7 +32,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..core.errors import EXIT_INPUT, WtcontrolError
-from ..core.params import ParameterError
+from ..core.params import ParameterError, with_close_names
 from ..core.signals import F_NOMINAL_HZ
 from ..engine.interp import interp_rows
 from ..runtime.files import provenance
@@ -450,18 +450,15 @@ class Result(ct.TimeResponseData):
         return sorted(self._names) + sorted(self._states) + sorted(self._derived())
 
     def _derived(self) -> dict[str, Any]:
-        d = {}
-        names = self._names
-        if "f" in names:
-            d["f_Hz"] = lambda: self._signal("f") * F_NOMINAL_HZ
-        base = self.meta.get("base_MVA")
-        if base and "P_g" in names:
-            d["P_g_MW"] = lambda: self._signal("P_g") * base
-            eta = self.meta.get("gen_efficiency")
-            if eta is not None:  # a datasheet turbine: shaft and electrical power apart
-                d["P_mech_MW"] = lambda: self._signal("P_g") * base
-                d["P_elec_MW"] = lambda: self._signal("P_g") * base * eta
-        return d
+        def scaled(name, factors):
+            x = self._signal(name)
+            for k in factors:
+                x = x * k
+            return x
+
+        return {d: (lambda s=s, k=k: scaled(s, k)) for d, (s, k) in
+                _derived_signals(self._names, self.meta.get("base_MVA"),
+                                 self.meta.get("gen_efficiency")).items()}
 
     def __getitem__(self, name):
         if not isinstance(name, str):  # python-control's legacy interface: res[0] = time
@@ -870,6 +867,21 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
                   dict(prm), meta, _owned=owned, _later=later)
 
 
+def _derived_signals(names, base, eta) -> dict[str, tuple[str, tuple[float, ...]]]:
+    # the derived signals of a result with these signals: each one's signal and the
+    # factors it is multiplied by in turn (per unit -> Hz, MW; a datasheet turbine's
+    # shaft and electrical power apart by its generator efficiency)
+    d = {}
+    if "f" in names:
+        d["f_Hz"] = ("f", (F_NOMINAL_HZ,))
+    if base and "P_g" in names:
+        d["P_g_MW"] = ("P_g", (base,))
+        if eta is not None:
+            d["P_mech_MW"] = ("P_g", (base,))
+            d["P_elec_MW"] = ("P_g", (base, eta))
+    return d
+
+
 def _signals_read(asm, signals, base, eta) -> set[str]:
     """The system's signals that :func:`simulate`'s ``signals`` names: each signal itself,
     a state nothing (the states are always there), a derived name (:meth:`Result.names`:
@@ -883,13 +895,7 @@ def _signals_read(asm, signals, base, eta) -> set[str]:
     if isinstance(signals, str):
         signals = (signals,)
     index = asm.layout.sig_index
-    derived = {}
-    if "f" in index:
-        derived["f_Hz"] = "f"
-    if base and "P_g" in index:  # as Result._derived
-        derived["P_g_MW"] = "P_g"
-        if eta is not None:
-            derived["P_mech_MW"] = derived["P_elec_MW"] = "P_g"
+    derived = {d: src for d, (src, _) in _derived_signals(index, base, eta).items()}
     out, unknown = set(), []
     for n in signals:
         if n in index:
@@ -899,18 +905,11 @@ def _signals_read(asm, signals, base, eta) -> set[str]:
         elif not (isinstance(n, str) and n in asm.state_names):
             unknown.append(n)
     if unknown:
-        import difflib
-
         known = [*asm.layout.signal_names, *asm.state_names, *derived]
-        parts = []
-        for n in unknown:
-            close = difflib.get_close_matches(n, known, n=3, cutoff=0.6) \
-                if isinstance(n, str) else []
-            parts.append(f"{n!r}" + (f" (did you mean {' or '.join(map(repr, close))}?)"
-                                     if close else ""))
         names = sorted(asm.layout.signal_names)
         raise ParameterError(
-            f"simulate: unknown signal(s) {', '.join(parts)} in signals= for system "
+            f"simulate: unknown signal(s) {with_close_names(unknown, known)} in signals= "
+            f"for system "
             f"{asm.name!r}; it has {len(names)} signals ({', '.join(names[:12])}"
             f"{', ...' if len(names) > 12 else ''}; all: asm.layout.signal_names), "
             f"{len(asm.state_names)} states and the derived signals "
