@@ -74,6 +74,16 @@ def test_flat_overrides_are_checked_against_the_declared_fields():
             check_params(given, known, "sys")
 
 
+def test_unknown_names_get_the_closest_known_ones():
+    from wtcontrol.core.params import check_params, with_close_names
+
+    assert with_close_names(["pitch_kpp", "zz", 3], ["pitch_kp", "pitch_ki"]) == \
+        "'pitch_kpp' (did you mean 'pitch_kp' or 'pitch_ki'?), 'zz', 3"
+    with pytest.raises(ParameterError, match=r"sys: unknown parameter\(s\) 'pitch_kpp' "
+                       r"\(did you mean 'pitch_kp'\?\); the system has 1 parameters"):
+        check_params({"pitch_kpp": 1.0}, {"pitch_kp": 1.0}, "sys")
+
+
 def test_every_field_has_unit_and_source():
     for cls in (TurbineParams, SpeedParams, PitchParams):
         for row in cls.describe():
