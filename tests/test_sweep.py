@@ -389,6 +389,31 @@ def test_energy_yield_against_mppt_on_the_same_wind(tmp_path):
     np.testing.assert_allclose(pq["energy_yield"], frame["energy_yield"])
 
 
+def test_reference_ids_memoised_are_the_ids_computed_alone():
+    """The table finds each case's energy reference once per distinct reference
+    (results_table's memo): every id it gives is the id computed for that case alone, also
+    where two references differ only by a value's type (1, 1.0 and True are equal Python
+    keys but not the same JSON, so not the same case id)."""
+    from wtcontrol.runs.sweep import Case, _reference_id
+
+    spec = sweep_from_mapping({"base": {"duration": 30.0},
+                               "factors": [{"regulator": ["mppt", "f-reg", "c-reg"],
+                                            "beta0": [-1.0, 3.3], "seed": [0, 1, 2],
+                                            "case": ["22%", "36%"]}]})
+    memo: dict = {}
+    got = [_reference_id(c, memo) for c in spec.cases]
+    assert got == [_reference_id(c) for c in spec.cases]
+    assert len(memo) == 6  # three seeds x two islands
+    values = [1, 1.0, True, [1], [1.0]]
+    typed = [Case(f"s{i}", {"system": "island", "seed": v}, None)
+             for i, v in enumerate(values)]
+    typed += [Case(f"w{i}", {"system": "island", "wind": {"kind": "normal", "band": v}}, None)
+              for i, v in enumerate(values)]
+    memo = {}
+    ids = [_reference_id(c, memo) for c in typed]
+    assert ids == [_reference_id(c) for c in typed] and len(set(ids)) == 10
+
+
 def test_the_table_says_why_a_case_is_not_ok(tmp_path, monkeypatch):
     spec = {"name": "band", "base": {"duration": 20.0, "wind": {"band": [6.0, 9.0]}},
             "factors": {"v_mean": [8.0, 10.0], "seed": [0]}}

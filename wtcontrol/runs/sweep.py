@@ -1200,12 +1200,29 @@ def factor_column(name: str) -> str:
     return f"{name}_{suffix}" if suffix else name
 
 
-def _reference_id(case: Case) -> str:
-    """The case id of ``case``'s energy reference (:data:`ENERGY_REFERENCE`)."""
-    keep = set(SCENARIO_FACTORS) | set(WIND_FACTORS) | {"wind", "turbine", "band"}
-    ref = {k: v for k, v in case.factors.items() if k in keep}
+#: the factors a case shares with its energy reference (the rest are the regulator's)
+_REFERENCE_KEEP = frozenset(SCENARIO_FACTORS) | frozenset(WIND_FACTORS) | {"wind", "turbine",
+                                                                          "band"}
+
+
+def _reference_id(case: Case, memo: dict | None = None) -> str:
+    """The case id of ``case``'s energy reference (:data:`ENERGY_REFERENCE`).
+
+    ``memo``: the ids found so far, by the reference's settings (a table's cases share a
+    few references: those of the map's 228 000 cases, one per wind and island)."""
+    ref = {k: v for k, v in case.factors.items() if k in _REFERENCE_KEEP}
     ref.update(ENERGY_REFERENCE)
-    return _case_id(ref)
+    if memo is None:
+        return _case_id(ref)
+    # the settings as a key: each value with its type (1, 1.0 and True are equal keys
+    # but not the same JSON), a dict or list by its repr (equal reprs, equal values;
+    # equal values in another order only miss the memo)
+    key = tuple((k, type(v), repr(v) if isinstance(v, (dict, list)) else v)
+                for k, v in ref.items())
+    cid = memo.get(key)
+    if cid is None:
+        cid = memo[key] = _case_id(ref)
+    return cid
 
 
 def _message(rec: Mapping[str, Any]) -> str:
@@ -1226,12 +1243,16 @@ def _message(rec: Mapping[str, Any]) -> str:
 
 
 def _row(case: Case, rec: Mapping[str, Any] | None,
-         column: Callable[[str], str] = factor_column) -> dict[str, Any]:
+         columns: Callable[[tuple], list[str]] | None = None) -> dict[str, Any]:
+    """A case's table row; ``columns`` gives the columns of a tuple of factor names (the
+    cases of a sweep share a few such tuples), default :func:`factor_column` of each."""
     row: dict[str, Any] = {"case_id": case.id}
-    for k, v in case.factors.items():
+    names = tuple(case.factors)
+    cols = columns(names) if columns is not None else [factor_column(k) for k in names]
+    for (k, v), col in zip(case.factors.items(), cols, strict=True):
         if k == "wind" and isinstance(v, dict):
             continue
-        row[column(k)] = v if not isinstance(v, (list, dict)) else json.dumps(v)
+        row[col] = v if not isinstance(v, (list, dict)) else json.dumps(v)
     if rec is None:
         row["status"] = "pending"
         row["message"] = "pending: not run yet"
@@ -1295,10 +1316,19 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
             col = columns[k] = factor_column(k)
         return col
 
-    rows = [_row(c, recs[c.id], column) for c in spec.cases]
+    by_names: dict[tuple, list[str]] = {}  # the columns of each tuple of factor names
+
+    def columns_of(names: tuple) -> list[str]:
+        cols = by_names.get(names)
+        if cols is None:
+            cols = by_names[names] = [column(k) for k in names]
+        return cols
+
+    rows = [_row(c, recs[c.id], columns_of) for c in spec.cases]
     # the energy yield against the reference case of the same wind (when in the sweep)
+    memo: dict = {}
     for c, row in zip(spec.cases, rows, strict=True):
-        ref_id = _reference_id(c)
+        ref_id = _reference_id(c, memo)
         ref = recs.get(ref_id)
         e = row.get("energy_MWh", math.nan)
         ok = ref is not None and ref.get("status") == "ok" and row["status"] == "ok"
