@@ -414,6 +414,33 @@ def test_reference_ids_memoised_are_the_ids_computed_alone():
     assert ids == [_reference_id(c) for c in typed] and len(set(ids)) == 10
 
 
+def test_warm_workers_hand_each_worker_one_case_of_every_system():
+    """Before a large sweep each worker gets one case of each system (the systems built and
+    their kernels loaded while the sweep's cases are made), every other worker in reverse
+    order (on a cold cache they compile different systems first)."""
+    from wtcontrol.runs.sweep import _system_key, _warm, warm_workers
+
+    spec = sweep_from_mapping({"base": {"duration": 10.0},
+                               "factors": [{"regulator": ["mppt", "f-reg"], "seed": [0, 1],
+                                            "case": ["22%", "36%"]}]})
+
+    class Pool:
+        def __init__(self):
+            self.calls = []
+
+        def submit(self, fn, batch):
+            self.calls.append((fn, batch))
+            return len(batch)
+
+    pool = Pool()
+    assert warm_workers(spec, pool, 3) == [4, 4, 4]
+    batches = [b for _, b in pool.calls]
+    assert all(fn is _warm for fn, _ in pool.calls)
+    keys = [[_system_key(c) for c in b] for b in batches]
+    assert len(set(keys[0])) == 4 and keys[1] == keys[0][::-1] and keys[2] == keys[0]
+    assert _warm(batches[0][:1]) == 1  # runs in this process: the case's system built
+
+
 def test_the_table_says_why_a_case_is_not_ok(tmp_path, monkeypatch):
     spec = {"name": "band", "base": {"duration": 20.0, "wind": {"band": [6.0, 9.0]}},
             "factors": {"v_mean": [8.0, 10.0], "seed": [0]}}

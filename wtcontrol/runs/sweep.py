@@ -727,6 +727,43 @@ def run_cases(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
 _CLIENT_HAS = ("factors", "scenario")
 
 
+def _warm(batch: list[Mapping[str, Any]]) -> int:
+    """:func:`run_cases` for its side effects only (the systems built, their kernels
+    loaded or compiled, in this process); the number of cases."""
+    return len(run_cases(batch))
+
+
+def warm_workers(spec: SweepSpec, pool, workers: int) -> list:
+    """Start ``pool``'s workers on one case of each of ``spec``'s systems, before a sweep.
+
+    Each worker builds every system and loads (on a cold cache, compiles) its kernels while
+    the caller prepares the sweep itself (a large sweep's cases take seconds to build), so
+    that its first batches find them ready.  Every other worker takes the systems in reverse
+    order: on a cold cache the workers compile different systems first (one process
+    compiles a generated module while the others wait for it,
+    :mod:`wtcontrol.runtime.precompile`).  The records are not kept.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        A sweep with the systems to come (a short one: one case of each system is taken).
+    pool : concurrent.futures.Executor
+        The workers (:func:`wtcontrol.runtime.workers.shared_view`).
+    workers : int
+        How many workers the pool has.
+
+    Returns
+    -------
+    list of concurrent.futures.Future
+        One task per worker (each returns the number of cases it ran).
+    """
+    first: dict[tuple, Case] = {}
+    for c in spec.cases:
+        first.setdefault(_system_key(c), c)
+    batch = [c.to_dict() for c in first.values()]
+    return [pool.submit(_warm, batch if k % 2 == 0 else batch[::-1]) for k in range(workers)]
+
+
 def _run_batch(batch: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """:func:`run_cases` in a worker, each record handed back without its ``factors`` and
     ``scenario`` (the client has them: its :class:`Case`), so that half the record is not

@@ -1016,21 +1016,30 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     for name in st["hold"]:
         X[:, [p.name for p in rb.MAP_PARAMETERS].index(name)] = rb.parameter(name).nominal
     sd = seeds_for(st["seeds"], st["duration"])
-    mapping = sweep_mapping(X, sd["normal"], sd["extreme"], st["duration"], st["offsets"],
-                            st["shares"])
-    spec = sweep_from_mapping(mapping, where="wtcontrol/studies/robustness.py")
     out = Path(out) / "robustness"
     if progress is None:
         progress = sys.stderr.isatty()
     from contextlib import nullcontext
 
     from wtcontrol.runs.stored import reused_cases
+    from wtcontrol.runs.sweep import warm_workers
     from wtcontrol.runtime.workers import shared_pool, shared_view
 
     # local workers: one pool for the runs and then the analysis's sensitivity indices and
     # the claims figure (in parallel with the rest of the analysis and the other figures)
-    with (shared_pool(max(1, workers or os.cpu_count() or 1)) if scheduler is None
-          else nullcontext()):
+    n_workers = max(1, workers or os.cpu_count() or 1)
+    with shared_pool(n_workers) if scheduler is None else nullcontext():
+        view = shared_view()
+        if view is not None and not reuse and not any((out / "runs" / "cases").glob("*.json")):
+            # a new map: the workers build the systems (and compile them on a cold cache)
+            # while the map's cases are made, from a short map of one point and seed pair
+            warm_workers(sweep_from_mapping(
+                sweep_mapping(X[:1], sd["normal"][:1], sd["extreme"][:1], 10.0,
+                              st["offsets"][:1], st["shares"][:1]),
+                where="wtcontrol/studies/robustness.py"), view, n_workers)
+        mapping = sweep_mapping(X, sd["normal"], sd["extreme"], st["duration"],
+                                st["offsets"], st["shares"])
+        spec = sweep_from_mapping(mapping, where="wtcontrol/studies/robustness.py")
         with (reused_cases(out / "runs", (c.id for c in spec.cases), "robustness-quick"
                            if quick else "robustness") if reuse else nullcontext()):
             frame = run_sweep(spec, out / "runs", scheduler=scheduler, workers=workers,
