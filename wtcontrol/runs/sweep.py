@@ -105,6 +105,7 @@ __all__ = [
     "run_sweep",
     "run_case",
     "run_cases",
+    "warm_workers",
     "results_table",
     "factor_column",
     "add_arguments",
