@@ -274,3 +274,117 @@ def test_summary_is_the_metrics_each_alone_bit_for_bit() -> None:
         for k, v in alone.items():
             assert (math.isnan(v) and math.isnan(s[k])) or (
                 s[k] == v and math.copysign(1.0, s[k]) == math.copysign(1.0, v)), (k, v, s[k])
+
+
+# ------------------------------------------------------------------ the compiled pass
+
+
+def _numpy_summary(t, f, p, b, **kw) -> dict[str, float]:
+    """summary's numpy path (the functions above), without the compiled pass."""
+    args = dict(f0_Hz=50.0, band_Hz=(49.9, 50.1), rocof_window_s=0.5,
+                ramp_windows_s=(1.0, 60.0)) | kw
+    return m._summary(t, f, p, b, None, None, args["f0_Hz"], args["band_Hz"],
+                      args["rocof_window_s"], args["ramp_windows_s"])
+
+
+def _same(a: dict[str, float], b: dict[str, float]) -> None:
+    assert list(a) == list(b)
+    for k in a:
+        x, y = a[k], b[k]
+        assert type(x) is float and type(y) is float, k
+        assert (math.isnan(x) and math.isnan(y)) or (
+            x == y and math.copysign(1.0, x) == math.copysign(1.0, y)), (k, x, y)
+
+
+def test_compiled_pass_is_numpy_bit_for_bit() -> None:
+    """The compiled pass (analysis._metrics_kernel) gives the numpy path's floats, key
+    order and signs of zeros: 600-s output grids as a simulation gives them, non-uniform
+    and short records, a constant frequency (every RoCoF window a candidate: numpy's whole
+    correlation), a ramp (equal slopes), a pitch of zero, other bands and windows."""
+    from wtcontrol.analysis import _metrics_kernel as mk
+    from wtcontrol.runtime.jit import JIT
+
+    if not JIT:
+        pytest.skip("the compiled pass needs numba (WTCONTROL_NO_JIT is set)")
+    assert mk.agrees()
+    rng = np.random.default_rng(11)
+    n_fast = 0
+    for trial in range(120):
+        n = int(rng.choice([2, 3, 12, 600, 6001]))
+        t = (np.arange(0.0, (n - 1) * 0.1 + 1e-9, 0.1) if trial % 3 == 0 else
+             np.cumsum(rng.uniform(0.01, 0.3, n)) if trial % 3 == 1 else
+             np.linspace(0.0, 600.0, n))
+        f = 50.0 + rng.choice([0.001, 0.05, 0.3]) * np.cumsum(rng.normal(size=n)) / n**0.5
+        if trial % 5 == 0:
+            f = np.round(f, 1)  # samples on the band's limits
+        if trial % 7 == 0:
+            f = np.full(n, 50.0)
+        if trial % 11 == 0:
+            f = 50.0 - 0.01 * t
+        p = 40.0 + np.cumsum(rng.normal(size=n)) / 10.0
+        b = (np.zeros(n) if trial % 4 == 0 else -np.zeros(n) if trial % 13 == 0 else
+             np.abs(np.cumsum(rng.normal(size=n)) / 10.0))
+        kw = {} if trial % 2 else {"band_Hz": (49.95, 50.02), "f0_Hz": 49.99,
+                                   "rocof_window_s": 0.2, "ramp_windows_s": (0.5, 5.0, 1e4)}
+        fast = m._summary_compiled(t, f, p, b, *(dict(f0_Hz=50.0, band_Hz=(49.9, 50.1),
+                                                      rocof_window_s=0.5,
+                                                      ramp_windows_s=(1.0, 60.0)) | kw)
+                                   .values())
+        assert fast is not None
+        n_fast += 1
+        _same(fast, _numpy_summary(t, f, p, b, **kw))
+        _same(m.summary(t, f, p, b, **kw), fast)
+    assert n_fast == 120
+
+
+def test_compiled_pass_pieces_are_numpys() -> None:
+    """numpy's pairwise summation (every size up to 600, then large ones), np.std and
+    np.interp reproduced to the bit; the RoCoF candidates hold numpy's largest slope."""
+    from wtcontrol.analysis import _metrics_kernel as mk
+    from wtcontrol.runtime.jit import JIT
+
+    if not JIT:
+        pytest.skip("the compiled pass needs numba (WTCONTROL_NO_JIT is set)")
+    rng = np.random.default_rng(2)
+    for n in [*range(1, 601), *rng.integers(601, 100_000, 40)]:
+        a = rng.normal(size=int(n)) * 10.0 ** rng.uniform(-3, 3) + rng.uniform(-60, 60)
+        assert mk._np_sum(a) == np.sum(a), n
+        assert mk._np_std(a, np.empty(a.size)) == np.std(a), n
+    t = np.cumsum(rng.uniform(0.01, 0.2, 3000))
+    f = 50.0 + np.cumsum(rng.normal(size=t.size)) * 0.01
+    x = np.linspace(t[0] - 1.0, t[-1] + 1.0, 7001)
+    x[100] = t[50]  # a point on a sample time
+    x.sort()
+    assert np.array_equal(mk._np_interp(x, t, f, np.empty(x.size)), np.interp(x, t, f))
+    h, kern = m._rocof_weights(0.5)
+    y = np.interp(t[0] + h * np.arange(4001), t, f)
+    slopes = np.abs(np.correlate(y, kern, mode="valid"))
+    cand = mk._slope_candidates(y, kern, float(np.max(np.abs(f))))
+    assert 1 <= cand.size <= 3
+    assert float(np.max(slopes[cand])) == float(np.max(slopes))
+
+
+def test_summary_of_other_arrays_takes_the_numpy_path() -> None:
+    """Lists, float32 and strided arrays are not the compiled pass's (contiguous float64
+    traces): the numpy path, with the same values as the traces' pass."""
+    t = np.linspace(0.0, 100.0, 1001)
+    f = 50.0 + 0.05 * np.sin(t / 3.0)
+    p = 20.0 + np.cos(t / 7.0)
+    beta = np.abs(np.sin(t / 11.0))
+    ref = m.summary(t, f, p, beta)
+    assert m._summary_compiled(list(t), f, p, beta, 50.0, (49.9, 50.1), 0.5, (1.0,)) is None
+    two = np.stack([f, f], axis=1)[:, 0]  # a strided view
+    assert m._summary_compiled(t, two, p, beta, 50.0, (49.9, 50.1), 0.5, (1.0,)) is None
+    _same(m.summary(list(t), list(f), list(p), list(beta)), ref)
+    _same(m.summary(t, two, p, beta), ref)
+    # bad input: the numpy path's errors, named as before
+    bad = f.copy()
+    bad[10] = np.inf
+    with pytest.raises(ValueError, match="f_Hz is not finite at index 10"):
+        m.summary(t, bad, p, beta)
+    with pytest.raises(ValueError, match="t must be strictly increasing"):
+        m.summary(np.r_[t[:5], t[4:-1]], f, p, beta)
+    with pytest.raises(ValueError, match="band needs lo < hi"):
+        m.summary(t, f, p, beta, band_Hz=(50.1, 49.9))
+    with pytest.raises(ValueError, match="window must be positive"):
+        m.summary(t, f, p, beta, ramp_windows_s=(-1.0,))

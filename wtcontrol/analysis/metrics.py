@@ -581,6 +581,12 @@ def summary(
     >>> round(m["energy_MWh"], 3), round(m["nadir_Hz"], 2)
     (1.0, 49.8)
     """
+    if t_ref is None and p_ref_MW is None:
+        # a simulation's traces (contiguous float arrays): one compiled pass, the same floats
+        fast = _summary_compiled(t, f_Hz, p_MW, beta_deg, f0_Hz, band_Hz, rocof_window_s,
+                                 ramp_windows_s)
+        if fast is not None:
+            return fast
     ta, fa = _pair(t, f_Hz, "f_Hz")
     _, pa = _pair(ta, p_MW, "p_MW")
     _, ba = _pair(ta, beta_deg, "beta_deg")
@@ -592,6 +598,117 @@ def summary(
                         ramp_windows_s)
     finally:
         _CHECKED.vec = _CHECKED.time = None
+
+
+#: the RoCoF regression's weights by window (:func:`rocof_max`'s ``w / np.sum(w * w)``)
+_ROCOF_WEIGHTS: dict[float, tuple[float, np.ndarray]] = {}
+#: more candidate windows than this for the largest RoCoF (a trace with many equal slopes,
+#: such as a constant frequency): numpy's whole correlation instead of each window's
+_ROCOF_CANDIDATES_MAX = 32
+
+
+def _rocof_weights(window: float) -> tuple[float, np.ndarray]:
+    """The grid step [s] and the least-squares slope weights of :func:`rocof_max`'s
+    window, as it computes them."""
+    got = _ROCOF_WEIGHTS.get(window)
+    if got is None:
+        m = 11
+        h = window / (m - 1)
+        w = (np.arange(m) - 0.5 * (m - 1)) * h
+        got = (h, w / np.sum(w * w))
+        if len(_ROCOF_WEIGHTS) < 16:
+            _ROCOF_WEIGHTS[window] = got
+    return got
+
+
+def _is_trace(x: object) -> bool:
+    return (type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 1
+            and x.flags.c_contiguous)
+
+
+def _summary_compiled(t, f, p, b, f0_Hz, band_Hz, rocof_window_s,
+                      ramp_windows_s) -> dict[str, float] | None:
+    """:func:`_summary` in one compiled pass (:mod:`wtcontrol.analysis._metrics_kernel`):
+    the same floats; None where the numpy path must run (the JIT off, arrays that are not
+    contiguous float64 traces of one length, a value that is not finite, times that do not
+    increase, a band or window it would reject: it raises the error)."""
+    if not (_is_trace(t) and _is_trace(f) and _is_trace(p) and _is_trace(b)):
+        return None
+    n = t.size
+    if n < 2 or f.size != n or p.size != n or b.size != n:
+        return None
+    lo, hi = band_Hz
+    if not lo < hi:
+        return None
+    from . import _metrics_kernel as mk
+
+    if not mk.agrees():
+        return None
+    t0, t1 = t[0], t[-1]
+    span = float(t1 - t0)
+    n_grid, h, kern = 0, 0.0, _NO_WEIGHTS
+    if rocof_window_s <= span:
+        if not rocof_window_s > 0.0 or span < rocof_window_s * (1.0 - 1e-12):
+            return None
+        h, kern = _rocof_weights(rocof_window_s)
+        n_grid = int(math.floor(span / h * (1.0 + 1e-12))) + 1
+    # the ramps' windows as _max_ramp takes them: k samples of a uniform record
+    dt = (t1 - t0) / (n - 1)
+    ks = np.zeros(len(ramp_windows_s), dtype=np.int64)
+    for r, w in enumerate(ramp_windows_s):
+        if w <= span:
+            if not w > 0.0:
+                return None
+            k = round(w / dt)
+            if k >= 1 and abs(k * dt - w) <= 1e-9 * w:
+                ks[r] = k
+    (status, i, j, outside, e, travel, f_std, p_std, bmax, dt_spread, y, cand,
+     ramps) = mk.summary_pass(t, f, p, b, float(lo), float(hi), n_grid, h, kern, ks)
+    if status:
+        return None
+    if n_grid:
+        if cand.size <= _ROCOF_CANDIDATES_MAX:
+            m = kern.size
+            rocof = max(float(np.abs(np.correlate(y[c:c + m], kern, mode="valid"))[0])
+                        for c in cand)
+        else:
+            rocof = float(np.max(np.abs(np.correlate(y, kern, mode="valid"))))
+    else:
+        rocof = float("nan")
+    fmin, fmax = float(f[i]), float(f[j])
+    dev = max(abs(fmax - f0_Hz), abs(fmin - f0_Hz))
+    key = _band_key(lo, hi)
+    out: dict[str, float] = {
+        "energy_MWh": e / 3600.0,
+        "energy_yield": float("nan"),
+        "nadir_Hz": fmin,
+        "nadir_time_s": float(t[i]),
+        "zenith_Hz": fmax,
+        "zenith_time_s": float(t[j]),
+        "max_abs_deviation_Hz": float(dev),
+        "f_std_Hz": float(f_std),
+        "rocof_max_Hz_per_s": rocof,
+        f"time_outside_{key}_s": outside,
+        f"fraction_outside_{key}": outside / span,
+        # a largest pitch of zero: numpy's, whose sign of zero may be the other one's
+        "max_pitch_deg": float(bmax) if bmax != 0.0 else float(np.max(b)),
+        "pitch_travel_deg": travel,
+        "p_mean_MW": e / span,
+        "p_std_MW": float(p_std),
+    }
+    uniform = bool(dt_spread <= 1e-9 * (span / (n - 1)))
+    for r, w in enumerate(ramp_windows_s):
+        name = f"max_ramp_{w:g}s_MW".replace(".", "_")
+        if not w <= span:
+            out[name] = float("nan")
+        elif uniform and ks[r]:
+            out[name] = float(ramps[r])
+        else:
+            out[name] = _max_ramp(t, p, w, uniform)
+    return out
+
+
+_NO_WEIGHTS = np.zeros(1)
 
 
 def _summary(ta, fa, pa, ba, t_ref, p_ref_MW, f0_Hz, band_Hz, rocof_window_s,
