@@ -65,3 +65,50 @@ def test_samples_on_the_series_own_times_and_shared_positions():
         if name in winds:
             np.testing.assert_array_equal(U[i], _sample_loop(*winds[name], tu))
     np.testing.assert_array_equal(U[asm.inputs.index("P_load"), tu == 4.0], [10.0, 12.0])
+
+
+def test_kept_samplings_are_the_samplings():
+    """prepare_inputs keeps the sampling of numbers and read-only series (a sweep's cases
+    of one wind): the next call with the same series object, numbers and end time gets
+    copies of the same arrays (a caller changing them changes nothing kept); a pair of
+    arrays, steps, a writeable series, another series object or another number (-0.0 is
+    not 0.0) is sampled for itself; the store stays small."""
+    from dataclasses import dataclass
+
+    from wtcontrol.models.island import build_island
+    from wtcontrol.models.wind import WindSeries
+    from wtcontrol.simulation import run as srun
+
+    asm = build_island()
+    t = np.arange(0.0, 31.0)
+    w = WindSeries(t, 8.0 + 0.1 * np.sin(t), "w", "test")
+    first = srun.prepare_inputs(asm, {"v": w, "P_load": 200.0}, 30.0)
+    ref = srun._prepare_inputs(asm, {"v": w, "P_load": 200.0}, 30.0)
+    for got in (first, srun.prepare_inputs(asm, {"v": w, "P_load": 200.0}, 30.0)):
+        np.testing.assert_array_equal(got[0], ref[0])
+        np.testing.assert_array_equal(got[1], ref[1])
+        assert got[2] == ref[2]
+    first[1][:] = -1.0  # the caller's copy
+    again = srun.prepare_inputs(asm, {"v": w, "P_load": 200.0}, 30.0)
+    np.testing.assert_array_equal(again[1], ref[1])
+    assert srun._prepared_key(asm, {"v": w, "P_load": 200.0}, 30.0) is not None
+    assert srun._prepared_key(asm, {"v": w, "P_load": 0.0}, 30.0) != \
+        srun._prepared_key(asm, {"v": w, "P_load": -0.0}, 30.0)
+    w2 = WindSeries(t, 9.0 + 0.1 * np.sin(t), "w", "test")  # other values, own key
+    np.testing.assert_array_equal(srun.prepare_inputs(asm, {"v": w2, "P_load": 200.0},
+                                                      30.0)[1][0], w2.v[:31])
+
+    @dataclass
+    class Open:  # a series whose arrays may change: never kept
+        t: np.ndarray
+        v: np.ndarray
+
+    for v in ((t, w.v.copy()), {"steps": [(0.0, 8.0)]}, Open(t, w.v.copy())):
+        assert srun._prepared_key(asm, {"v": v, "P_load": 200.0}, 30.0) is None
+    opened = Open(t, w.v.copy())
+    srun.prepare_inputs(asm, {"v": opened, "P_load": 200.0}, 30.0)
+    opened.v[:] = 5.0
+    assert np.all(srun.prepare_inputs(asm, {"v": opened, "P_load": 200.0}, 30.0)[1][0] == 5.0)
+    for k in range(2 * srun._PREPARED_SIZE):
+        srun.prepare_inputs(asm, {"v": w, "P_load": 100.0 + k}, 30.0)
+    assert len(srun._PREPARED) <= srun._PREPARED_SIZE

@@ -608,6 +608,32 @@ def test_batch_file_keeps_what_it_wrote(tmp_path):
     assert back["b" * 12]["provenance"]["fingerprint"] == fingerprint()
     assert json.loads(json.dumps(keep)) == back == sweep_mod._read_records(tmp_path)
     assert "scenario" in plain  # the caller's record is not changed
+    # a plain record: the standard encoder's text of it, byte for byte
+    text = json.dumps({k: v for k, v in plain.items() if k != "scenario"}, allow_nan=False)
+    assert path.read_text().startswith('{"records": [' + text + ", ")
+
+
+def test_wind_statistics_once_per_series():
+    """A record's wind statistics: the series' own (mean, std, min, max), made once per
+    read-only series and a new dict for each record; a writeable series is not kept."""
+    from wtcontrol.models.wind import WindSeries
+
+    t = np.arange(0.0, 61.0)
+    w = WindSeries(t, 8.0 + np.sin(t / 7.0), "w", "test")
+    want = {"name": "w", "mean_ms": w.mean, "std_ms": w.std, "min_ms": float(w.v.min()),
+            "max_ms": float(w.v.max())}
+    a, b = sweep_mod._wind_stats(w), sweep_mod._wind_stats(w)
+    assert a == b == want and a is not b
+    assert sweep_mod._WIND_STATS[id(w)][0] is w
+
+    class Open:
+        name = "open"
+        t = np.arange(0.0, 3.0)
+        v = np.array([1.0, 2.0, 3.0])
+        mean, std = 2.0, float(np.std(v))
+
+    assert sweep_mod._wind_stats(Open())["max_ms"] == 3.0
+    assert all(hit[0].__class__ is not Open for hit in sweep_mod._WIND_STATS.values())
 
 
 def test_batch_file_of_nan_metrics_is_the_encoders(tmp_path):

@@ -644,8 +644,8 @@ def _summary_compiled(t, f, p, b, f0_Hz, band_Hz, rocof_window_s,
 
     if not mk.agrees():
         return None
-    t0, t1 = t[0], t[-1]
-    span = float(t1 - t0)
+    t0, t1 = float(t[0]), float(t[-1])
+    span = t1 - t0
     n_grid, h, kern = 0, 0.0, _NO_WEIGHTS
     if rocof_window_s <= span:
         if not rocof_window_s > 0.0 or span < rocof_window_s * (1.0 - 1e-12):

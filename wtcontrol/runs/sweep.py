@@ -623,8 +623,7 @@ def run_case(case: Mapping[str, Any], assemblies: dict | None = None) -> dict[st
         return out
     out.update(status=r["status"], events=r["events"], t_end_s=r["t_end_s"],
                metrics=r["metrics"],
-               wind={"name": wind.name, "mean_ms": wind.mean, "std_ms": wind.std,
-                     "min_ms": float(wind.v.min()), "max_ms": float(wind.v.max())},
+               wind=_wind_stats(wind),
                wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0,
                provenance=provenance())
     if r["status"] != "ok" and r["events"]:
@@ -643,6 +642,30 @@ _WINDS: dict[str, Any] = {}
 #: how many wind series a process keeps (a 600-s series is ~5 kB; the cases of one wind
 #: come together, :func:`_batches`)
 WIND_CACHE_SIZE = 32
+
+
+#: the statistics of this process's latest wind series (:func:`_wind_stats`), by the
+#: series' id, each with its series (so that the id stays its own while it is kept)
+_WIND_STATS: dict[int, tuple[Any, dict[str, Any]]] = {}
+
+
+def _wind_stats(wind) -> dict[str, Any]:
+    """A case record's ``wind``: the series' name, mean, standard deviation, minimum and
+    maximum [m/s] -- computed once per read-only series (the cases of one wind share it,
+    :func:`_case_wind`), a new dict for each record."""
+    hit = _WIND_STATS.get(id(wind))
+    if hit is not None and hit[0] is wind:
+        return dict(hit[1])
+    stats = {"name": wind.name, "mean_ms": wind.mean, "std_ms": wind.std,
+             "min_ms": float(wind.v.min()), "max_ms": float(wind.v.max())}
+    ft, fv = getattr(wind.t, "flags", None), getattr(wind.v, "flags", None)
+    frozen = getattr(getattr(type(wind), "__dataclass_params__", None), "frozen", False)
+    if frozen and ft is not None and fv is not None and not (ft.writeable or fv.writeable):
+        # a WindSeries: a frozen object with read-only samples
+        if len(_WIND_STATS) >= WIND_CACHE_SIZE:
+            _WIND_STATS.pop(next(iter(_WIND_STATS)))
+        _WIND_STATS[id(wind)] = (wind, stats)
+    return dict(stats)
 
 
 _TURBINE_STAMPS: dict[str, Any] = {}
@@ -862,16 +885,16 @@ def _write_batch(out_dir: Path, recs: list[dict[str, Any]],
             r = {k: v for k, v in r.items() if k != "scenario"}
             if "provenance" not in r:
                 r["provenance"] = prov = prov or provenance()
+        # the flat dicts of floats with their NaN and infinities replaced first (a run's
+        # NaN energy_yield: nearly every record), which changes nothing in a record
+        # without them, so that the encoder runs once, not once to fail and once again
         try:
-            text = json.dumps(r, allow_nan=False)
+            r2 = _finite_floats(r)
+            text = json.dumps(r2, allow_nan=False)
+            r = r2
         except (TypeError, ValueError):  # numpy values, inf / nan: the project's encoder
-            try:  # only the flat dicts of floats replaced (a run's NaN energy_yield)
-                r2 = _finite_floats(r)
-                text = json.dumps(r2, allow_nan=False)
-                r = r2
-            except (TypeError, ValueError):
-                r = to_jsonable(r)
-                text = json.dumps(r, allow_nan=False)
+            r = to_jsonable(r)
+            text = json.dumps(r, allow_nan=False)
         parts.append(text)
         ids.append(r["case_id"])
         if keep is not None:

@@ -597,7 +597,82 @@ def prepare_inputs(asm, inputs: dict[str, Any], t_end: float):
         For an unknown or missing input, a ``t_end`` that is not positive, an input that is
         not one of the forms above, has non-finite values, decreasing times or does not
         cover the run.
+
+    Notes
+    -----
+    Inputs made only of numbers and read-only series (a ``WindSeries``: its arrays cannot
+    change) are sampled once per process for the next calls with the same series
+    objects, numbers and ``t_end`` (a sweep's cases of one wind): each call gets copies of
+    the same arrays.
     """
+    key = _prepared_key(asm, inputs, t_end)
+    if key is None:
+        return _prepare_inputs(asm, inputs, t_end)
+    with _PREPARED_LOCK:
+        hit = _PREPARED.get(key)
+    if hit is None or any(a is not b for a, b in zip(hit[0], _held(asm, inputs),
+                                                     strict=True)):
+        tu, U, breaks = _prepare_inputs(asm, inputs, t_end)
+        if U.nbytes <= _PREPARED_MAX_BYTES:
+            with _PREPARED_LOCK:
+                if len(_PREPARED) >= _PREPARED_SIZE:
+                    _PREPARED.pop(next(iter(_PREPARED)))
+                _PREPARED[key] = (_held(asm, inputs), tu, U, breaks)
+        return tu.copy(), U.copy(), list(breaks)
+    return hit[1].copy(), hit[2].copy(), list(hit[3])
+
+
+#: the sampled inputs of this process's latest runs (:func:`prepare_inputs`), by input
+#: names, end time and each input's number or series object; each entry holds the series
+#: it was made from (so that their ids stay theirs while it is kept)
+_PREPARED: dict[tuple, tuple] = {}
+_PREPARED_LOCK = threading.Lock()
+#: entries kept (chosen: a sweep batch's cases come wind by wind, several systems a wind)
+_PREPARED_SIZE = 8
+#: the largest input record kept [bytes] (chosen: a 600-s record of 20 turbines' winds at
+#: 0.1 s is 1 MB; a longer one is sampled anew each time, not held)
+_PREPARED_MAX_BYTES = 4 * 2**20
+
+
+def _read_only_series(spec) -> bool:
+    """Whether ``spec`` is a series whose samples cannot change under a kept sampling: a
+    frozen object (a ``WindSeries``) whose ``t`` and ``v`` are read-only arrays owning
+    their memory."""
+    params = getattr(type(spec), "__dataclass_params__", None)
+    if params is None or not params.frozen:
+        return False
+    t, v = getattr(spec, "t", None), getattr(spec, "v", None)
+    return (type(t) is np.ndarray and type(v) is np.ndarray and not t.flags.writeable
+            and not v.flags.writeable and t.flags.owndata and v.flags.owndata)
+
+
+def _prepared_key(asm, inputs: dict[str, Any], t_end: float) -> tuple | None:
+    """The key of :data:`_PREPARED` for these inputs, None for inputs not kept (a pair of
+    arrays, steps, a series that is not read-only, an unknown or missing input)."""
+    if type(t_end) not in (float, int) or len(inputs) != len(asm.inputs):
+        return None
+    parts = []
+    for name in asm.inputs:
+        spec = inputs.get(name)
+        if type(spec) in (float, int):
+            x = float(spec)
+            if not math.isfinite(x):
+                return None
+            parts.append((x, math.copysign(1.0, x)))  # -0.0 and 0.0 sample differently
+        elif _read_only_series(spec):
+            parts.append(id(spec))
+        else:
+            return None
+    return (tuple(asm.inputs), float(t_end), tuple(parts))
+
+
+def _held(asm, inputs: dict[str, Any]) -> tuple:
+    """The series objects of a kept sampling's inputs, in the order of ``asm.inputs``."""
+    return tuple(inputs[n] for n in asm.inputs if type(inputs[n]) not in (float, int))
+
+
+def _prepare_inputs(asm, inputs: dict[str, Any], t_end: float):
+    """:func:`prepare_inputs` itself (without the kept samplings)."""
     unknown = sorted(set(inputs) - set(asm.inputs))
     if unknown:
         raise ParameterError(f"{asm.name}: unknown input(s) {unknown}; inputs are {asm.inputs}")
