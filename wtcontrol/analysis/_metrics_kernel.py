@@ -260,43 +260,40 @@ def summary_pass(t, f, p, b, lo, hi, n_grid, h, kern, ks):  # pragma: no cover -
     whose slope may be numpy's largest in magnitude, and the largest ``|p[i + k] - p[i]|``
     of each ``k`` of ``ks``."""
     n = t.size
-    status = 0
-    for i in range(n):
-        if not (math.isfinite(t[i]) and math.isfinite(f[i]) and math.isfinite(p[i])
-                and math.isfinite(b[i])):
-            status = 1
-    for i in range(n - 1):
-        if not t[i + 1] - t[i] > 0.0:
-            status = 1
     y = np.empty(n_grid)
     cand = np.empty(0, dtype=np.int64)
     ramps = np.zeros(ks.size)
-    if status:
-        return (status, 0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, y, cand, ramps)
-    imin, imax = 0, 0
-    fmin, fmax = f[0], f[0]
-    bmax = b[0]
-    for i in range(1, n):
-        if f[i] < fmin:
-            fmin, imin = f[i], i
-        if f[i] > fmax:
-            fmax, imax = f[i], i
-        if b[i] > bmax:
-            bmax = b[i]
     out_terms = np.empty(n - 1)
     e_terms = np.empty(n - 1)
     travel = np.empty(n - 1)
+    # one loop: the checks (a flag, no branch), the extremes, the time steps' spread and
+    # the terms of the sums
+    finite = (math.isfinite(t[0]) and math.isfinite(f[0]) and math.isfinite(p[0])
+              and math.isfinite(b[0]))
+    imin, imax = 0, 0
+    fmin, fmax = f[0], f[0]
+    bmax = b[0]
     dt0 = t[1] - t[0]
     dtmin, dtmax = dt0, dt0
     for i in range(n - 1):
-        dt = t[i + 1] - t[i]
-        if dt < dtmin:
-            dtmin = dt
-        if dt > dtmax:
-            dtmax = dt
-        out_terms[i] = _frac_out(f[i], f[i + 1], lo, hi) * dt
-        e_terms[i] = 0.5 * (p[i + 1] + p[i]) * dt
-        travel[i] = abs(b[i + 1] - b[i])
+        t1, f0, f1, p1, b1 = t[i + 1], f[i], f[i + 1], p[i + 1], b[i + 1]
+        dt = t1 - t[i]
+        finite &= (math.isfinite(t1) & math.isfinite(f1) & math.isfinite(p1)
+                   & math.isfinite(b1) & (dt > 0.0))
+        if f1 < fmin:
+            fmin, imin = f1, i + 1
+        if f1 > fmax:
+            fmax, imax = f1, i + 1
+        if b1 > bmax:
+            bmax = b1
+        dtmin = min(dtmin, dt)
+        dtmax = max(dtmax, dt)
+        out_terms[i] = _frac_out(f0, f1, lo, hi) * dt
+        e_terms[i] = 0.5 * (p1 + p[i]) * dt
+        travel[i] = abs(b1 - b[i])
+    status = 0 if finite else 1
+    if status:
+        return (status, 0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, y, cand, ramps)
     outside = _np_sum(out_terms)
     energy = _np_sum(e_terms)
     pitch_travel = _np_sum(travel)

@@ -127,7 +127,7 @@ def _document_fields(cls: type) -> None:
 
 #: every ParamSet subclass, in the order of definition (for :func:`field_of`)
 _SETS: list[type[ParamSet]] = []
-_FIELDS: dict[str, Any] = {"n": -1, "exact": {}, "patterns": []}
+_FIELDS: dict[str, Any] = {"n": -1, "exact": {}, "patterns": [], "found": {}}
 
 
 @dataclass(frozen=True)
@@ -879,15 +879,25 @@ def field_of(key: str):
                                  cls, {f.name: f for f in fields(cls)}))
             elif cls.prefix:
                 exact.update({f"{cls.prefix}_{f.name}": (cls, f) for f in fields(cls)})
-        _FIELDS.update(n=len(_SETS), exact=exact, patterns=patterns)
+        _FIELDS.update(n=len(_SETS), exact=exact, patterns=patterns, found={})
+    found = _FIELDS["found"]  # the keys looked up since the last index (a few hundred)
+    if key in found:
+        return found[key]
     hit = _FIELDS["exact"].get(key)
-    if hit is not None:
-        return hit
-    for rx, cls, by_name in _FIELDS["patterns"]:
-        m = rx.fullmatch(key)
-        if m and m.group(1) in by_name:
-            return cls, by_name[m.group(1)]
-    return None
+    if hit is None:
+        for rx, cls, by_name in _FIELDS["patterns"]:
+            m = rx.fullmatch(key)
+            if m and m.group(1) in by_name:
+                hit = cls, by_name[m.group(1)]
+                break
+    if len(found) < _FOUND_MAX:
+        found[key] = hit
+    return hit
+
+
+#: how many keys' fields :func:`field_of` keeps (chosen: every key of the largest system,
+#: the 50-turbine farm's ~2 000, with room)
+_FOUND_MAX = 8192
 
 
 def _check_field(f, value: Any, name: str, types: tuple, number) -> None:
@@ -937,6 +947,10 @@ def check_params(given: dict[str, Any], known: dict[str, Any], where: str) -> No
     for key, value in given.items():
         hit = field_of(key)  # a declared field's override: checked as the field
         if hit is not None:
+            if type(value) is float and math.isfinite(value):  # what _check_field passes
+                lo, hi = hit[1].metadata.get("range", (-math.inf, math.inf))
+                if lo <= value <= hi:
+                    continue
             _check_field(hit[1], value, f"{where}: {key}", (int, float, np.number), _number)
 
 

@@ -1199,12 +1199,15 @@ def _segment_inputs(tu, U, a, b):
     is held twice (left and right limit), keep the right limit at ``a`` and the left limit
     at ``b`` -- so that no stage evaluated at the end of a segment sees the next
     segment's step."""
-    idx = np.flatnonzero((tu >= a) & (tu <= b))
-    if idx.size > 2 and tu[idx[0]] == tu[idx[1]]:
-        idx = idx[1:]
-    if idx.size > 2 and tu[idx[-1]] == tu[idx[-2]]:
-        idx = idx[:-1]
-    return np.ascontiguousarray(tu[idx]), np.ascontiguousarray(U[:, idx])
+    # tu is sorted: the samples in [a, b] are one run of them, taken as slices (the whole
+    # record -- one segment -- as it is, no copy: nothing writes into a segment's inputs)
+    i0 = int(np.searchsorted(tu, a, side="left"))
+    i1 = int(np.searchsorted(tu, b, side="right"))
+    if i1 - i0 > 2 and tu[i0] == tu[i0 + 1]:
+        i0 += 1
+    if i1 - i0 > 2 and tu[i1 - 1] == tu[i1 - 2]:
+        i1 -= 1
+    return np.ascontiguousarray(tu[i0:i1]), np.ascontiguousarray(U[:, i0:i1])
 
 
 def _dp5_boundary(method: str = DP5_METHOD) -> tuple[np.ndarray, np.ndarray]:
