@@ -48,6 +48,15 @@ from wtcontrol.runs import sweep  # noqa: E402
 from wtcontrol.simulation import run as srun  # noqa: E402
 
 
+def _long_sweep() -> None:
+    """The metrics' compiled pass ready now, as in a long sweep's workers (which compile it
+    after ``COMPILE_AFTER`` summaries: the full map's ~100 000 cases a worker run nearly
+    all with it; these passes are shorter)."""
+    from wtcontrol.analysis import _metrics_kernel
+
+    _metrics_kernel.ready(compile_now=True)
+
+
 def _pass(batches, tmp) -> float:
     sweep._WINDS.clear()
     c0 = time.process_time()
@@ -57,6 +66,7 @@ def _pass(batches, tmp) -> float:
 
 
 def profile(points: int, seeds: int, top: int = 45) -> None:
+    _long_sweep()
     batches = bg._map_batches(points, seeds)
     with tempfile.TemporaryDirectory(prefix="wtcontrol_mapcase_") as tmp:
         _pass(batches, tmp)
@@ -70,6 +80,7 @@ def profile(points: int, seeds: int, top: int = 45) -> None:
 
 
 def parts(points: int, seeds: int, passes: int) -> None:
+    _long_sweep()
     from wtcontrol.analysis import metrics
     from wtcontrol.engine import fused
     from wtcontrol.models import turbine
@@ -120,6 +131,7 @@ def parts(points: int, seeds: int, passes: int) -> None:
 
 
 def passes(points: int, seeds: int, seconds: float) -> None:
+    _long_sweep()
     batches = bg._map_batches(points, seeds)
     asm, inputs = bg._island_case()
     case, isl = [], []

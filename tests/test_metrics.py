@@ -306,7 +306,7 @@ def test_compiled_pass_is_numpy_bit_for_bit() -> None:
 
     if not JIT:
         pytest.skip("the compiled pass needs numba (WTCONTROL_NO_JIT is set)")
-    assert mk.agrees()
+    assert mk.ready(compile_now=True) and mk.agrees()
     rng = np.random.default_rng(11)
     n_fast = 0
     for trial in range(120):
@@ -388,3 +388,24 @@ def test_summary_of_other_arrays_takes_the_numpy_path() -> None:
         m.summary(t, f, p, beta, band_Hz=(50.1, 49.9))
     with pytest.raises(ValueError, match="window must be positive"):
         m.summary(t, f, p, beta, ramp_windows_s=(-1.0,))
+
+
+def test_compiled_pass_waits_for_a_long_sweep(monkeypatch) -> None:
+    """Without the pass in the cache, a process makes COMPILE_AFTER summaries by numpy
+    before it compiles the pass (a short run never pays the compilation); with it in the
+    cache, at once."""
+    from wtcontrol.analysis import _metrics_kernel as mk
+    from wtcontrol.runtime.jit import JIT
+
+    if not JIT:
+        pytest.skip("the compiled pass needs numba (WTCONTROL_NO_JIT is set)")
+    t = np.linspace(0.0, 60.0, 601)
+    f, p, b = 50.0 + 0.01 * np.sin(t), 30.0 + np.cos(t), np.abs(np.sin(t))
+    monkeypatch.setattr(mk, "COMPILE_AFTER", 3)
+    monkeypatch.setattr(mk, "_STATE", {"ready": None, "in_cache": False, "calls": 0})
+    args = (50.0, (49.9, 50.1), 0.5, (1.0, 60.0))
+    got = [m._summary_compiled(t, f, p, b, *args) for _ in range(4)]
+    assert got[:3] == [None] * 3 and got[3] is not None
+    _same(got[3], m.summary(t, f, p, b))
+    monkeypatch.setattr(mk, "_STATE", {"ready": None, "in_cache": True, "calls": 0})
+    assert m._summary_compiled(t, f, p, b, *args) is not None

@@ -13,8 +13,10 @@ back to be computed by ``np.correlate`` itself -- whose dot products may be BLAS
 
 :func:`agrees` checks the pass against numpy once per process on test arrays (numpy could
 change its summation); :func:`wtcontrol.analysis.metrics.summary` uses the pass only when
-it does.  Imported only when a summary is made: the analysis layer's other functions do
-not load numba.
+it does, and only once it is compiled (:func:`ready`: at once when the cache holds it, else
+after the summaries of a long sweep -- a short run does not pay the compilation).
+Imported only when a summary is made: the analysis layer's other functions do not load
+numba.
 """
 
 from __future__ import annotations
@@ -321,6 +323,71 @@ def summary_pass(t, f, p, b, lo, hi, n_grid, h, kern, ks):  # pragma: no cover -
 
 
 _AGREES: list[bool] = []
+#: summaries a process makes by numpy before it compiles the pass, while the cache does not
+#: hold it (chosen: compiling it takes ~4 s of CPU on a cold cache and saves ~0.2 ms a
+#: summary, so a process that has made this many is a long sweep -- the full robustness
+#: map's workers make ~100 000 each -- that pays it back; a short run, a first reproduce's
+#: few thousand runs, never compiles it)
+COMPILE_AFTER = 10_000
+#: the marker in ``<cache>/compiled`` (:mod:`wtcontrol.runtime.precompile`) that says this
+#: cache holds the pass
+MARKER = "metrics_pass"
+_STATE: dict[str, object] = {"ready": None, "in_cache": None, "calls": 0}
+
+
+def ready(compile_now: bool = False) -> bool:
+    """Whether :func:`wtcontrol.analysis.metrics.summary` uses the compiled pass now.
+
+    With the pass in the cache (its marker, written where it was first compiled) at once;
+    else after :data:`COMPILE_AFTER` summaries in this process (or at once with
+    ``compile_now``): then it compiles (one process at a time,
+    :func:`wtcontrol.runtime.precompile.once`), is checked against numpy (:func:`agrees`)
+    and marked.  The numpy path until then gives the same floats.
+
+    Parameters
+    ----------
+    compile_now : bool
+        Compile (or load) the pass now, whatever the count.
+
+    Returns
+    -------
+    bool
+        True when the pass is compiled and agrees with numpy here.
+    """
+    got = _STATE["ready"]
+    if got is not None:
+        return bool(got)
+    if not JIT:
+        _STATE["ready"] = False
+        return False
+    if not compile_now:
+        if _STATE["in_cache"] is None:
+            _STATE["in_cache"] = _in_cache()
+        if not _STATE["in_cache"]:
+            _STATE["calls"] = int(_STATE["calls"]) + 1
+            if _STATE["calls"] <= COMPILE_AFTER:
+                return False
+    from ..runtime import precompile
+
+    with precompile.once(MARKER):
+        ok = agrees()
+        if ok:  # the pass itself, on a short record with every part (RoCoF, ramps)
+            t = np.arange(0.0, 4.0, 0.1)
+            summary_pass(t, 50.0 + 0.01 * t, t, t, 49.9, 50.1, 21, 0.05, np.ones(11),
+                         np.array([1, 5], dtype=np.int64))
+    if ok:
+        precompile.mark(MARKER)
+    _STATE["ready"] = ok
+    return ok
+
+
+def _in_cache() -> bool:
+    try:
+        from ..runtime.cache import cache_dir
+
+        return (cache_dir("compiled") / MARKER).exists()
+    except OSError:  # pragma: no cover - no cache folder
+        return False
 
 
 def agrees() -> bool:

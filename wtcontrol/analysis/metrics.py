@@ -642,7 +642,7 @@ def _summary_compiled(t, f, p, b, f0_Hz, band_Hz, rocof_window_s,
         return None
     from . import _metrics_kernel as mk
 
-    if not mk.agrees():
+    if not mk.ready():  # not compiled yet (a short run): the numpy path, the same floats
         return None
     t0, t1 = float(t[0]), float(t[-1])
     span = t1 - t0
