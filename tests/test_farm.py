@@ -228,8 +228,9 @@ def test_rhs_output_only_where_no_block_reads_the_other_outputs():
     src = asm.layout.source()
     rhs = src[src.index("def rhs_c"):src.index("def updates")]
     out = src[src.index("def outputs("):src.index("def rhs_c")]
-    assert "farm_output_rhs(" in rhs and "farm_output(" not in rhs
-    assert "farm_output(" in out and "farm_output_rhs(" not in out
+    # each kernel's statements follow a comment naming it (engine.layout._Kernels)
+    assert ".farm_output_rhs\n" in rhs and ".farm_output\n" not in rhs
+    assert ".farm_output\n" in out and ".farm_output_rhs\n" not in out
     spec = spec_of(next(b for b in asm.blocks if spec_of(b).name == "farm"))
     assert spec.outputs[spec.rhs_outputs[0]] == "P_wind"
     with pytest.raises(ValueError, match="not indices"):
@@ -256,7 +257,7 @@ def test_output_grid_reads_the_turbines_signals_where_the_rhs_leaves_them():
     res = simulate(asm, inputs, 8.0)
     src = asm.layout.source()
     grid = src[src.index("def outputs_grid_into"):]
-    assert "outputs_g(" in grid and "outputs_i(" not in grid
+    assert ".farm_output_rhs\n" in grid and ".farm_output\n" not in grid
     lay = asm.layout
     tu, U, _ = prepare_inputs(asm, inputs, 8.0)
     p = lay.pack_params(res.params)

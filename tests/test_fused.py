@@ -28,6 +28,7 @@ golden traces; the mutation check (``tests/mutation/``) holds path bugs these te
 from __future__ import annotations
 
 import math
+import re
 
 import control as ct
 import numpy as np
@@ -495,7 +496,8 @@ def test_hydro_units_are_one_loop_with_the_same_statements(case, units, monkeypa
 
     lay = build_island(regulator="c-reg", case=case).layout
     looped = lay.source()
-    assert looped.count(f"for r_ in range({units}):") == 4  # outputs, rhs_c (2), updates
+    # outputs, rhs_c (2), updates, the output grid
+    assert looped.count(f"for r_ in range({units}):") == 5
     monkeypatch.setattr(lay_mod, "_LOOP_MIN", 10**9)
     flat = lay.source()
     assert "for r_" not in flat
@@ -514,6 +516,111 @@ def test_loops_only_for_evenly_spaced_runs():
     uneven = [item(3, 10), item(5, 10), item(8, 10)]
     assert _loops(uneven) == [ln for it in uneven for ln in it]
     assert _loops(even[:2]) == [ln for it in even[:2] for ln in it]  # two: written out
+
+
+def _kernel_a(x, u, p, y):
+    """A docstring, left out."""
+    g, lim = p[0], p[1]
+    s = 0.0
+    for i in range(u.size):
+        s += g * u[i]
+    if s > lim:
+        s = lim
+    y[0] = clip_for_test(s, -lim, lim) + x[0]
+    y[1] = math.exp(-abs(s)) if x.size > 1 else 1.0
+
+
+def clip_for_test(v, lo, hi):
+    return min(max(v, lo), hi)
+
+
+def _kernel_return(x, u, p, y):
+    if x[0] > 0.0:
+        y[0] = 1.0
+        return
+    y[0] = 0.0
+
+
+def _kernel_unknown_name(x, u, p, y):
+    y[0] = not_defined_anywhere  # noqa: F821
+
+
+def test_kernel_statements_renamed_give_the_kernel_results():
+    """A kernel's statements taken from its source (engine.kernel_text.kernel_body), its
+    arguments and locals renamed with the suffix and its globals by the aliases it names,
+    run on the same arrays give the values of the kernel called (exactly: the same
+    operations); a kernel whose text cannot stand in for a call -- a return, a closure, a
+    name it cannot resolve -- gives None (the generated module then calls it inlined)."""
+    from wtcontrol.engine.kernel_text import kernel_body
+
+    body = kernel_body(_kernel_a, "k7")
+    assert body.args == ("x__k7", "u__k7", "p__k7", "y__k7")
+    assert not any("A docstring" in ln for ln in body.lines)
+    assert all(not re.search(r"\b(g|lim|s|i)\b", ln) for ln in body.lines)  # all renamed
+    namespace = {}
+    for mod, name, alias in body.imports:
+        exec(f"from {mod} import {name} as {alias}", namespace)
+    assert {name for _, name, _ in body.imports} == {"clip_for_test", "math"}
+    for x, u, p in [([0.5, 2.0], [1.0, -3.0, 0.25], [1.5, 2.0]),
+                    ([-1.0], [4.0], [3.0, 0.5]), ([0.0, 0.0], [], [1.0, 1.0])]:
+        x, u, p = np.array(x), np.array(u), np.array(p)
+        want = np.full(2, np.nan)
+        _kernel_a(x, u, p, want)
+        got = np.full(2, np.nan)
+        namespace.update(zip(body.args, (x, u, p, got), strict=True))
+        exec("\n".join(body.lines), namespace)
+        np.testing.assert_array_equal(got, want)
+    assert kernel_body(_kernel_return, "k0") is None
+
+    def closure(x, u, p, y):
+        y[0] = body.args  # a free variable
+    assert kernel_body(closure, "k0") is None
+    assert kernel_body(_kernel_unknown_name, "k0") is None
+
+
+@pytest.mark.parametrize("reg", ["c-reg", "f-reg"])
+def test_kernels_written_out_equal_the_inlined_calls(reg, monkeypatch):
+    """The generated modules with each block kernel written out as its statements give
+    every derivative and every signal bit for bit as the same modules calling the kernels
+    inlined by numba (the fallback: every kernel_body None), along a 20-s turbine run
+    through its limits (rated wind crossed, the pitch acting); no block kernel is called."""
+    from wtcontrol.engine import layout as lay_mod
+    from wtcontrol.engine.fused import load_generated
+    from wtcontrol.simulation.run import prepare_inputs
+
+    asm, inputs, t_end = _turbine(reg)
+    res = simulate(asm, inputs, t_end)
+    lay = asm.layout
+    some = [lay.sig_index[n] for n in lay.signal_names[-3:]]
+    text, text_grid = lay.source(), lay.grid_source(some)
+    assert "inline_kernel(_k" not in text + text_grid
+    monkeypatch.setattr(lay_mod, "kernel_body", lambda fn, suffix: None)
+    calls, calls_grid = lay.source(), lay.grid_source(some)
+    assert calls.count("inline_kernel(_k") >= len(lay.slots)
+    a, b = load_generated(text), load_generated(calls)
+    ga, gb = load_generated(text_grid), load_generated(calls_grid)
+    tu, U, _ = prepare_inputs(asm, inputs, t_end)
+    p = lay.pack_params(res.params)
+    X = np.ascontiguousarray(res.x)
+    assert X.shape[1] > 20
+    for k in range(X.shape[1]):
+        u = np.ascontiguousarray(U[:, min(k, U.shape[1] - 1)])
+        wa, wb = np.full(lay.nw, np.nan), np.full(lay.nw, np.nan)
+        da, db = np.full(lay.nx, np.nan), np.full(lay.nx, np.nan)
+        a.rhs_c(X[:, k].copy(), u, p, wa, da)
+        b.rhs_c(X[:, k].copy(), u, p, wb, db)
+        np.testing.assert_array_equal(da, db)
+        np.testing.assert_array_equal(wa, wb)
+        a.outputs(X[:, k].copy(), u, p, wa)
+        b.outputs(X[:, k].copy(), u, p, wb)
+        np.testing.assert_array_equal(wa, wb)
+    sig = np.arange(lay.nsig, dtype=np.int64)
+    w = np.zeros(lay.nw)
+    np.testing.assert_array_equal(a.outputs_grid(res.t, X, tu, U, p, w, sig),
+                                  b.outputs_grid(res.t, X, tu, U, p, w, sig))
+    si = np.array(some, dtype=np.int64)
+    np.testing.assert_array_equal(ga.outputs_grid(res.t, X, tu, U, p, w, si),
+                                  gb.outputs_grid(res.t, X, tu, U, p, w, si))
 
 
 def test_right_hand_side_addresses_looked_up_once(isl, monkeypatch):

@@ -8,6 +8,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.errors import EXIT_INPUT, WtcontrolError
+from .kernel_text import kernel_body
 from .spec import BlockSpec, pack, spec_of
 
 __all__ = ["Layout", "AssemblyError"]
@@ -41,30 +42,68 @@ class _Slot:
     sc: int = -1
 
 
-def _grid_lines(nu: int, nx: int, evaluate: str, remap=()) -> list[str]:
+class _Kernels:
+    """The block kernels of one generated module: each call written out as the kernel's
+    statements (:func:`wtcontrol.engine.kernel_text.kernel_body`: numba then compiles one
+    flat function, without inlining a copy of the kernel at each call site), or, for a
+    kernel whose statements cannot be taken from its source, a call of it inlined by numba
+    (:func:`wtcontrol.runtime.jit.inline_kernel`).  ``header`` are the module's lines that
+    import what the calls need."""
+
+    def __init__(self):
+        self.bodies: dict[str, object] = {}
+        self.header: list[str] = []
+        self._imported: set[str] = set()
+
+    def call(self, fn, args) -> list[str]:
+        """The statements of ``fn(*args)``, indented for a generated function's body."""
+        py = getattr(fn, "py_func", fn)
+        name = f"{py.__module__}.{py.__name__}"
+        alias = f"_{py.__module__.replace('.', '_')}_{py.__name__}"
+        if alias not in self.bodies:
+            # each kernel's locals get a suffix of their own (the same at every call of
+            # the kernel, so like blocks keep the same statements: _loops)
+            body = self.bodies[alias] = kernel_body(py, f"k{len(self.bodies)}")
+            if body is None:
+                # no call and no reference counting per slice (inline_kernel)
+                self.header += [f"from {py.__module__} import {py.__name__} as _k{alias}",
+                                f"{alias} = inline_kernel(_k{alias})"]
+            else:
+                for mod, glob, al in body.imports:
+                    if al not in self._imported:
+                        self._imported.add(al)
+                        self.header.append(f"from {mod} import {glob} as {al}")
+        body = self.bodies[alias]
+        if body is None:
+            return [f"    {alias}({', '.join(args)})"]
+        return [f"    # {name}", *(f"    {a} = {v}" for a, v in zip(body.args, args, strict=True)),
+                *("    " + ln for ln in body.lines)]
+
+
+def _grid_lines(nu: int, nx: int, evaluate: list[str], remap=()) -> list[str]:
     """Source lines of a generated module's output grid (``outputs_grid_into`` and its
     allocating wrapper ``outputs_grid``): at each output time the inputs interpolated from
     the previous time's interval (``interp_rows_from``: the same interval as
-    ``interp_rows``'s bisection, so the same values bit for bit), the state copied,
-    ``evaluate`` (an inlined output kernel, on borrowed views) called and the signals
-    ``sig_idx`` read from ``w``; ``remap`` are lines put before the loop.  ``Y`` (signals x
-    times) is allocated by the caller: numpy's allocator backs a large array with huge
-    pages, a fraction of the page faults."""
+    ``interp_rows``'s bisection, so the same values bit for bit), the state copied, the
+    output statements ``evaluate`` (a generated function's body on ``x``, ``u``, ``p``,
+    ``w``, borrowed views) run and the signals ``sig_idx`` read from ``w``; ``remap`` are
+    lines put before the loop.  ``Y`` (signals x times) is allocated by the caller: numpy's
+    allocator backs a large array with huge pages, a fraction of the page faults."""
     return [
         "@kernel",
         "def outputs_grid_into(T, X, tu, U, p, w, sig_idx, Y):",
-        f"    u = np.empty({nu})",
-        f"    xk = np.empty({nx})",
-        "    Yb, ub, xkb = borrow(Y), borrow(u), borrow(xk)",
+        f"    ua = np.empty({nu})",
+        f"    xa = np.empty({nx})",
+        "    Yb, u, x = borrow(Y), borrow(ua), borrow(xa)",
         "    T, X, tu, U = borrow(T), borrow(X), borrow(tu), borrow(U)",
         *remap,
         "    p, w, sig_idx = borrow(p), borrow(w), borrow(sig_idx)",
         "    lo = 0",
         "    for k in range(T.size):",
-        "        lo = interp_rows_from(lo, T[k], tu, U, ub)",
+        "        lo = interp_rows_from(lo, T[k], tu, U, u)",
         f"        for i in range({nx}):",
-        "            xkb[i] = X[i, k]",
-        f"        {evaluate}(xkb, ub, p, w)",
+        "            x[i] = X[i, k]",
+        *("    " + ln for ln in evaluate),
         "        for j in range(sig_idx.size):",
         "            Yb[j, k] = w[sig_idx[j]]",
         "    return 0",
@@ -303,34 +342,19 @@ class Layout:
             "from wtcontrol.runtime.jit import borrow, inline_kernel, kernel",
             "from wtcontrol.engine.interp import interp_rows_from",
         ]
-        imported = set()
+        kernels = _Kernels()
         body = [f"    w[{i}] = u[{i}]" for i in range(len(self.inputs))]
         for sl in [*self.nft, *self.ft_order]:
             if id(sl) not in keep:
                 continue
-            py = getattr(sl.spec.output, "py_func", sl.spec.output)
-            alias = f"_{py.__module__.replace('.', '_')}_{py.__name__}"
-            if alias not in imported:
-                imported.add(alias)
-                lines.append(f"from {py.__module__} import {py.__name__} as _k{alias}")
-                lines.append(f"{alias} = inline_kernel(_k{alias})")
             if sl.spec.feedthrough:
                 body += [f"    w[{sl.ib + j}] = w[{src}]" for j, src in enumerate(sl.srcs)]
             no = len(sl.spec.outputs)
-            body.append(f"    {alias}(x[{sl.x0}:{sl.x0 + sl.nx}], w[{sl.ib}:{sl.ib + len(sl.srcs)}], "
-                        f"p[{sl.p0}:{sl.p1}], w[{sl.so}:{sl.so + no}])")
+            body += kernels.call(sl.spec.output, [
+                f"x[{sl.x0}:{sl.x0 + sl.nx}]", f"w[{sl.ib}:{sl.ib + len(sl.srcs)}]",
+                f"p[{sl.p0}:{sl.p1}]", f"w[{sl.so}:{sl.so + no}]"])
         nu = len(self.inputs)
-        lines += [
-            "", "",
-            "def outputs_some(x, u, p, w):",
-            "    x, u, p, w = borrow(x), borrow(u), borrow(p), borrow(w)",
-            *body,
-            "    return 0",
-            "", "",
-            "outputs_s = inline_kernel(outputs_some)",
-            "", "",
-            *_grid_lines(nu, self.nx, "outputs_s"),
-        ]
+        lines += [*kernels.header, "", "", *_grid_lines(nu, self.nx, body)]
         return "\n".join(lines) + "\n"
 
     def source(self) -> str:
@@ -349,24 +373,7 @@ class Layout:
             "from wtcontrol.engine.interp import interp_rows, interp_rows_from",
             "from wtcontrol.engine.signatures import typed_rhs",
         ]
-        imported = {}
-        for sl in self.slots:
-            for role in ("update", "output", "rhs_output"):
-                fn = getattr(sl.spec, role)
-                if fn is None:
-                    continue
-                py = getattr(fn, "py_func", fn)
-                alias = f"_{py.__module__.replace('.', '_')}_{py.__name__}"
-                if alias not in imported:
-                    imported[alias] = (py.__module__, py.__name__)
-                    # inlined into rhs/outputs: no call and no reference counting per
-                    # slice (inline_kernel)
-                    lines.append(f"from {py.__module__} import {py.__name__} as _k{alias}")
-                    lines.append(f"{alias} = inline_kernel(_k{alias})")
-
-        def alias_of(fn):
-            py = getattr(fn, "py_func", fn)
-            return f"_{py.__module__.replace('.', '_')}_{py.__name__}"
+        kernels = _Kernels()
 
         def call(sl, role, target):
             fn = getattr(sl.spec, role)
@@ -375,7 +382,8 @@ class Layout:
             no, ns = len(sl.spec.outputs), sl.spec.scratch
             if ns and role == "update":  # the scratch its output left, for the inputs
                 u = f"w[{sl.sc + no}:{sl.sc + no + ns}]"
-            return f"    {alias_of(fn)}(x[{sl.x0}:{sl.x0 + sl.nx}], {u}, p[{sl.p0}:{sl.p1}], {target})"
+            return kernels.call(fn, [f"x[{sl.x0}:{sl.x0 + sl.nx}]", u, f"p[{sl.p0}:{sl.p1}]",
+                                     target])
 
         # the signals some block reads: in the right-hand side a block with scratch copies
         # only those of its outputs to their signal slots (the others are read by no
@@ -385,13 +393,13 @@ class Layout:
         def output(sl, for_rhs=False):
             no, ns = len(sl.spec.outputs), sl.spec.scratch
             if not ns:
-                return [call(sl, "output", f"w[{sl.so}:{sl.so + no}]")]
+                return call(sl, "output", f"w[{sl.so}:{sl.so + no}]")
             if not for_rhs:
-                return [call(sl, "output", f"w[{sl.sc}:{sl.sc + no + ns}]"),
+                return [*call(sl, "output", f"w[{sl.sc}:{sl.sc + no + ns}]"),
                         f"    for j in range({no}):",
                         f"        w[{sl.so} + j] = w[{sl.sc} + j]"]
             role, used = rhs_role(sl)
-            return [call(sl, role, f"w[{sl.sc}:{sl.sc + no + ns}]"),
+            return [*call(sl, role, f"w[{sl.sc}:{sl.sc + no + ns}]"),
                     *(f"    w[{sl.so + j}] = w[{sl.sc + j}]" for j in used)]
 
         def rhs_role(sl):
@@ -429,24 +437,25 @@ class Layout:
         def gather(sl):
             return [f"    w[{sl.ib + j}] = w[{src}]" for j, src in enumerate(sl.srcs)]
 
-        # The block kernels are inlined (inline_kernel) into two compiled functions only:
-        # ``outputs`` and ``rhs_c`` (which repeats the output statements, so that no call
-        # and no slice reference count separates them); everything else calls these two.
+        # The block kernels' statements are written into three compiled functions only
+        # (_Kernels: one flat function each for numba, no inlined copy per call site):
+        # ``outputs``, ``rhs_c`` (which repeats the output statements, so that no call
+        # and no slice reference count separates them) and the output grid (the output
+        # statements in its loop over the times); everything else calls these.
         # ``outputs_i`` and ``updates_i`` (rhs_c without the output statements) are
         # inlinable forms for a module that calls this one in a loop (wtcontrol.models.farm),
         # compiled only there.
         # Each block's statements are one item; a run of blocks with the same statements
         # at evenly spaced indices (the island's hydro units) becomes one loop over them
-        # (_loops): numba inlines each block kernel once per call site, so a call site per
-        # unit is compile time paid per unit; the loop runs the same statements in the
-        # same order.
+        # (_loops): the statements compiled once, not once per unit; the loop runs the
+        # same statements in the same order.
         inputs = [f"    w[{i}] = u[{i}]" for i in range(len(self.inputs))]
         out_items = [output(sl) for sl in self.nft]
         rhs_items = [output(sl, True) for sl in self.nft]
         out_items += [gather(sl) + output(sl) for sl in self.ft_order]
         rhs_items += [gather(sl) + output(sl, True) for sl in self.ft_order]
         upd_items = [(gather(sl) if not sl.spec.feedthrough and not sl.spec.scratch else [])
-                     + [call(sl, "update", f"dx[{sl.x0}:{sl.x0 + sl.nx}]")]
+                     + call(sl, "update", f"dx[{sl.x0}:{sl.x0 + sl.nx}]")
                      for sl in self.slots if sl.nx]
         out_body = inputs + _loops(out_items)
         rhs_body = inputs + _loops(rhs_items)
@@ -467,14 +476,8 @@ class Layout:
                  *upd_body, "    return 0",
                  "", "",
                  "updates_i = inline_kernel(updates)"]
-        if grid_rhs:
-            body += ["", "",
-                     "def outputs_rhs(x, u, p, w):",
-                     "    # the output statements of rhs_c; signal s is then at w[GRID_SRC[s]]",
-                     brw, *rhs_body, "    return 0",
-                     "", "",
-                     "outputs_g = inline_kernel(outputs_rhs)",
-                     f"GRID_SRC = np.array({grid_src!r}, dtype=np.int64)"]
+        if grid_rhs:  # the grid runs rhs_c's output statements: signal s at w[GRID_SRC[s]]
+            body += ["", "", f"GRID_SRC = np.array({grid_src!r}, dtype=np.int64)"]
         nu = len(self.inputs)
         body += [
             "", "",
@@ -505,7 +508,7 @@ class Layout:
             "        xj[j] = x[j]",
             "    return J",
             "", "",
-            *_grid_lines(nu, self.nx, "outputs_g" if grid_rhs else "outputs_i",
+            *_grid_lines(nu, self.nx, rhs_body if grid_rhs else out_body,
                          remap=[
                              "    # each signal where the right-hand side's output "
                              "statements leave it",
@@ -514,7 +517,7 @@ class Layout:
                              "        src[j] = GRID_SRC[sig_idx[j]]",
                              "    sig_idx = src"] if grid_rhs else ()),
         ]
-        return "\n".join(lines + ["", ""] + body) + "\n"
+        return "\n".join(lines + kernels.header + ["", ""] + body) + "\n"
 
 
 def _loops(items: list[list[str]]) -> list[str]:
