@@ -38,6 +38,7 @@ from wtcontrol.core.params import ParameterError
 from wtcontrol.models.island import build_island, island_inputs
 from wtcontrol.models.turbine import REGULATORS, build_turbine
 from wtcontrol.models.wind import reference_series
+from wtcontrol.runtime.jit import JIT, inline_kernel
 from wtcontrol.simulation import SolverPolicy, simulate
 
 TIGHT = SolverPolicy(rtol=1e-9, atol=1e-11)
@@ -539,38 +540,70 @@ def _kernel_return(x, u, p, y):
         y[0] = 1.0
         return
     y[0] = 0.0
+    a = _half_inline(x[0] - 1.0)
+    b = _half_inline(p[0])
+    y[1] = a + b
+
+
+def _half_or_zero(v):
+    if v > 0.0:
+        return 0.5 * v
+    return -0.0
+
+
+_half_inline = inline_kernel(_half_or_zero)
+
+
+def _kernel_return_in_loop(x, u, p, y):
+    for i in range(x.size):
+        if x[i] > 0.0:
+            return
+    y[0] = 1.0
 
 
 def _kernel_unknown_name(x, u, p, y):
     y[0] = not_defined_anywhere  # noqa: F821
 
 
+def _run_text(body, arrays):
+    namespace = {}
+    for mod, name, alias in body.imports:
+        exec(f"from {mod} import {name} as {alias}", namespace)
+    namespace.update(zip(body.args, arrays, strict=True))
+    exec("\n".join(body.lines), namespace)
+
+
 def test_kernel_statements_renamed_give_the_kernel_results():
     """A kernel's statements taken from its source (engine.kernel_text.kernel_body), its
     arguments and locals renamed with the suffix and its globals by the aliases it names,
     run on the same arrays give the values of the kernel called (exactly: the same
-    operations); a kernel whose text cannot stand in for a call -- a return, a closure, a
-    name it cannot resolve -- gives None (the generated module then calls it inlined)."""
+    operations); an early return becomes the branches of its ``if``, and a helper numba
+    inlines, called in a statement of its own, is written out too; a kernel whose text
+    cannot stand in for a call -- a return in a loop, a closure, a name it cannot
+    resolve -- gives None (the generated module then calls it inlined)."""
     from wtcontrol.engine.kernel_text import kernel_body
 
     body = kernel_body(_kernel_a, "k7")
     assert body.args == ("x__k7", "u__k7", "p__k7", "y__k7")
     assert not any("A docstring" in ln for ln in body.lines)
     assert all(not re.search(r"\b(g|lim|s|i)\b", ln) for ln in body.lines)  # all renamed
-    namespace = {}
-    for mod, name, alias in body.imports:
-        exec(f"from {mod} import {name} as {alias}", namespace)
     assert {name for _, name, _ in body.imports} == {"clip_for_test", "math"}
+    ret = kernel_body(_kernel_return, "k2")
+    assert not any("return" in ln for ln in ret.lines)
+    if JIT:  # the helper numba inlines (without JIT a plain function, called)
+        assert not any("_half_inline" in ln for ln in ret.lines)
+        assert {name for _, name, _ in ret.imports} == set()
     for x, u, p in [([0.5, 2.0], [1.0, -3.0, 0.25], [1.5, 2.0]),
-                    ([-1.0], [4.0], [3.0, 0.5]), ([0.0, 0.0], [], [1.0, 1.0])]:
+                    ([-1.0], [4.0], [3.0, 0.5]), ([0.0, 0.0], [], [1.0, 1.0]),
+                    ([-2.0, 1.0], [0.0], [-1.0, 1.0])]:
         x, u, p = np.array(x), np.array(u), np.array(p)
-        want = np.full(2, np.nan)
-        _kernel_a(x, u, p, want)
-        got = np.full(2, np.nan)
-        namespace.update(zip(body.args, (x, u, p, got), strict=True))
-        exec("\n".join(body.lines), namespace)
-        np.testing.assert_array_equal(got, want)
-    assert kernel_body(_kernel_return, "k0") is None
+        for kern, text in ((_kernel_a, body), (_kernel_return, ret)):
+            want, got = np.full(2, np.nan), np.full(2, np.nan)
+            kern(x, u, p, want)
+            _run_text(text, (x, u, p, got))
+            np.testing.assert_array_equal(got, want)
+            assert np.signbit(got).tolist() == np.signbit(want).tolist()
+    assert kernel_body(_kernel_return_in_loop, "k0") is None
 
     def closure(x, u, p, y):
         y[0] = body.args  # a free variable
