@@ -57,10 +57,13 @@ if JIT:
     def inline_kernel(func):
         """Compile ``func`` to be inlined into its callers at numba's IR level.
 
-        The fused right-hand side (:mod:`wtcontrol.engine.fused`) calls each block kernel on
-        slices of its state, signal and parameter vectors; as separate calls every slice
-        costs an atomic reference count increment and decrement; inlined
-        (``inline="always"``), the compiler drops them, with the same results bit for bit.
+        A generated module writes each block kernel's statements into its functions
+        (:mod:`wtcontrol.engine.kernel_text`); it calls a kernel whose statements cannot be
+        taken from its source, and a module built on another (the individual farm's on its
+        turbine's, :mod:`wtcontrol.models.farm`) calls that one's functions, inlined so:
+        as separate calls every slice of the state, signal and parameter vectors costs an
+        atomic reference count increment and decrement; inlined (``inline="always"``), the
+        compiler drops them, with the same results bit for bit.
 
         Parameters
         ----------
