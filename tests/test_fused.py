@@ -490,9 +490,9 @@ def _unrolled(source: str) -> list[str]:
 
 @pytest.mark.parametrize("case,units", [("22%", 6), ("36%", 4)])
 def test_hydro_units_are_one_loop_with_the_same_statements(case, units, monkeypatch):
-    # each of the island's hydro units is one iteration of a loop (numba inlines each block
-    # kernel once per call site: once per run of like blocks, not once per unit), and the
-    # loop written out is the module without loops statement for statement
+    # each of the island's hydro units is one iteration of a loop (numba compiles a block's
+    # statements once per run of like blocks, not once per unit), and the loop written out
+    # is the module without loops statement for statement
     from wtcontrol.engine import layout as lay_mod
 
     lay = build_island(regulator="c-reg", case=case).layout
