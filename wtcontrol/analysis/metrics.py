@@ -677,25 +677,11 @@ def _summary_compiled(t, f, p, b, f0_Hz, band_Hz, rocof_window_s,
         rocof = float("nan")
     fmin, fmax = float(f[i]), float(f[j])
     dev = max(abs(fmax - f0_Hz), abs(fmin - f0_Hz))
-    key = _band_key(lo, hi)
-    out: dict[str, float] = {
-        "energy_MWh": e / 3600.0,
-        "energy_yield": float("nan"),
-        "nadir_Hz": fmin,
-        "nadir_time_s": float(t[i]),
-        "zenith_Hz": fmax,
-        "zenith_time_s": float(t[j]),
-        "max_abs_deviation_Hz": float(dev),
-        "f_std_Hz": float(f_std),
-        "rocof_max_Hz_per_s": rocof,
-        f"time_outside_{key}_s": outside,
-        f"fraction_outside_{key}": outside / span,
+    out = _summary_dict(
+        e, float("nan"), span, fmin, float(t[i]), fmax, float(t[j]), dev, float(f_std), rocof,
+        _band_key(lo, hi), outside,
         # a largest pitch of zero: numpy's, whose sign of zero may be the other one's
-        "max_pitch_deg": float(bmax) if bmax != 0.0 else float(np.max(b)),
-        "pitch_travel_deg": travel,
-        "p_mean_MW": e / span,
-        "p_std_MW": float(p_std),
-    }
+        float(bmax) if bmax != 0.0 else float(np.max(b)), travel, float(p_std))
     uniform = bool(dt_spread <= 1e-9 * (span / (n - 1)))
     for r, w in enumerate(ramp_windows_s):
         name = f"max_ramp_{w:g}s_MW".replace(".", "_")
@@ -706,6 +692,29 @@ def _summary_compiled(t, f, p, b, f0_Hz, band_Hz, rocof_window_s,
         else:
             out[name] = _max_ramp(t, p, w, uniform)
     return out
+
+
+def _summary_dict(e, e_yield, span, fmin, t_min, fmax, t_max, dev, f_std, rocof, key,
+                  outside, max_pitch_deg, travel, p_std) -> dict[str, float]:
+    """The summary's entries (without the ramps) from its pieces, in the order the records
+    and the sweep table keep: the one layout of the compiled and the numpy paths."""
+    return {
+        "energy_MWh": e / 3600.0,
+        "energy_yield": e_yield,
+        "nadir_Hz": fmin,
+        "nadir_time_s": t_min,
+        "zenith_Hz": fmax,
+        "zenith_time_s": t_max,
+        "max_abs_deviation_Hz": float(dev),
+        "f_std_Hz": f_std,
+        "rocof_max_Hz_per_s": rocof,
+        f"time_outside_{key}_s": outside,
+        f"fraction_outside_{key}": outside / span,
+        "max_pitch_deg": max_pitch_deg,
+        "pitch_travel_deg": travel,
+        "p_mean_MW": e / span,
+        "p_std_MW": p_std,
+    }
 
 
 _NO_WEIGHTS = np.zeros(1)
@@ -729,27 +738,11 @@ def _summary(ta, fa, pa, ba, t_ref, p_ref_MW, f0_Hz, band_Hz, rocof_window_s,
     # max abs(f - f0): rounding is monotonic, so the largest and smallest f - f0 are those
     # of the largest and smallest f
     dev = max(abs(fmax - f0_Hz), abs(fmin - f0_Hz))
-    out: dict[str, float] = {
-        "energy_MWh": e / 3600.0,
-        "energy_yield": (
-            energy_yield(ta, pa, t_ref, p_ref_MW) if t_ref is not None else float("nan")
-        ),
-        "nadir_Hz": fmin,
-        "nadir_time_s": float(ta[i]),
-        "zenith_Hz": fmax,
-        "zenith_time_s": float(ta[j]),
-        "max_abs_deviation_Hz": float(dev),
-        "f_std_Hz": std(fa),
-        "rocof_max_Hz_per_s": (
-            rocof_max(ta, fa, rocof_window_s) if rocof_window_s <= span else float("nan")
-        ),
-        f"time_outside_{key}_s": outside,
-        f"fraction_outside_{key}": outside / span,  # fraction_outside_band
-        "max_pitch_deg": max_pitch(ba),
-        "pitch_travel_deg": float(np.sum(np.abs(np.diff(ba)))),
-        "p_mean_MW": e / span,
-        "p_std_MW": std(pa),
-    }
+    out = _summary_dict(
+        e, energy_yield(ta, pa, t_ref, p_ref_MW) if t_ref is not None else float("nan"),
+        span, fmin, float(ta[i]), fmax, float(ta[j]), dev, std(fa),
+        rocof_max(ta, fa, rocof_window_s) if rocof_window_s <= span else float("nan"),
+        key, outside, max_pitch(ba), float(np.sum(np.abs(np.diff(ba)))), std(pa))
     uniform = None
     for w in ramp_windows_s:
         name = f"max_ramp_{w:g}s_MW".replace(".", "_")
