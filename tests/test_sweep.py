@@ -414,6 +414,28 @@ def test_reference_ids_memoised_are_the_ids_computed_alone():
     assert ids == [_reference_id(c) for c in typed] and len(set(ids)) == 10
 
 
+def test_case_ids_put_together_per_group_are_the_ids_encoded_whole():
+    """sweep_from_mapping encodes the entries shared by a group's cases once
+    (runs.sweep._GroupIds); every id is still the hash of the whole settings' JSON
+    (_case_id), also for the values equal in Python but not in JSON (1, 1.0, True; 0.0 and
+    -0.0) and for the wind model derived from a varying method."""
+    from wtcontrol.runs.sweep import _case_id, _GroupIds
+
+    spec = sweep_from_mapping({"base": {"duration": 30.0, "regulator": "f-reg"},
+                               "factors": [{"beta0": [0.0, -0.0, 3.3], "seed": [0, 1],
+                                            "reg_k_fs": 5.0, "case": ["22%", "36%"]},
+                                           {"method": ["coherent", "filter"], "seed": 2,
+                                            "beta0": -1.0}]})
+    assert len(spec) == 3 * 2 * 2 + 2
+    assert [c.id for c in spec.cases] == [_case_id(c.factors) for c in spec.cases]
+    assert len({c.factors["model"] for c in spec.cases[-2:]}) == 2
+    values = [1, 1.0, True, 0.0, -0.0, None, "x", "\u00e9", [1, 2], {"a": 1.5}, 1, 0.0]
+    ids = _GroupIds({"v"})
+    got = [ids({"a": 2.0, "v": v, "z": "same"}) for v in values]
+    assert got == [_case_id({"a": 2.0, "v": v, "z": "same"}) for v in values]
+    assert len(set(got)) == len(values) - 2  # the two repeated values only
+
+
 def test_warm_workers_hand_each_worker_one_case_of_every_system():
     """Before a large sweep each worker gets one case of each system (the systems built and
     their kernels loaded while the sweep's cases are made), every other worker in reverse

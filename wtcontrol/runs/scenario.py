@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.names import THESIS_OFFSETS
+from ..core.names import REGULATORS, THESIS_OFFSETS
 from ..core.params import ParameterError, read_toml
 
 __all__ = [
@@ -124,8 +124,6 @@ class Scenario:
     turbine: str | None = None
 
     def __post_init__(self) -> None:
-        from ..models.turbine import REGULATORS
-
         if self.system not in _SYSTEMS:
             raise ParameterError(f"scenario {self.name!r}: system = {self.system!r}; allowed "
                                  f"{_SYSTEMS}")

@@ -94,6 +94,7 @@ from itertools import product
 from pathlib import Path
 from typing import Any
 
+from ..core.names import REGULATORS
 from ..core.params import ParameterError, read_toml
 from ..runtime.files import json_number, provenance
 
@@ -280,8 +281,6 @@ def _values(where: str, key: str, raw: Any) -> list[Any]:
 
 def _check_value(where: str, name: str, v: Any) -> Any:
     """Check and normalise one value of a scenario or wind factor ``name`` (or an alias)."""
-    from ..models.turbine import REGULATORS
-
     key = _ALIASES.get(name, name)
 
     def bad(allowed: str):
@@ -364,18 +363,27 @@ def _param_range(name: str) -> tuple[float, float, str] | None:
     """(lo, hi, unit) of a prefixed parameter from its ParamSet, if one declares it."""
     from ..core.params import ParamSet
 
+    classes = []
     stack = list(ParamSet.__subclasses__())
     while stack:
         cls = stack.pop()
         stack.extend(cls.__subclasses__())
-        pre = getattr(cls, "prefix", "")
-        if not pre or not name.startswith(pre + "_"):
-            continue
-        for f in fields(cls):
-            if f"{pre}_{f.name}" == name:
-                lo, hi = f.metadata.get("range", (-math.inf, math.inf))
-                return lo, hi, f.metadata.get("unit", "")
-    return None
+        classes.append(cls)
+    key = tuple(classes)  # a ParamSet defined since (a user's) makes the table anew
+    if _RANGES[0] != key:
+        table: dict[str, tuple[float, float, str]] = {}
+        for cls in classes:
+            pre = getattr(cls, "prefix", "")
+            if pre:
+                for f in fields(cls):
+                    lo, hi = f.metadata.get("range", (-math.inf, math.inf))
+                    table.setdefault(f"{pre}_{f.name}", (lo, hi, f.metadata.get("unit", "")))
+        _RANGES[:] = [key, table]
+    return _RANGES[1].get(name)
+
+
+#: the classes :func:`_param_range` last found and its table of their parameters' ranges
+_RANGES: list[Any] = [None, {}]
 
 
 def _check_param(where: str, key: str, v: Any) -> float:
@@ -395,6 +403,62 @@ def _case_id(resolved: Mapping[str, Any]) -> str:
 
 #: the case ids' encoder, made once (json.dumps makes one per call with these options)
 _ID_JSON = json.JSONEncoder(sort_keys=True, separators=(",", ":"))
+
+
+class _GroupIds:
+    """:func:`_case_id` of the cases of one factor group, the same ids, made faster.
+
+    The id's text is the JSON object of a case's resolved settings with sorted keys and no
+    spaces.  In one group every case has the same keys, and only the entries of the
+    ``varying`` keys (the factors given more than one value, and what is derived from
+    them) differ from case to case: the text of the others is encoded once, from the
+    group's first case, and each varying entry's text (``"key":value``) once per key and
+    value.  Encoding each case's ~35 settings anew was most of the time a large sweep took
+    to make its cases.
+
+    Parameters
+    ----------
+    varying : set of str
+        The keys whose values may differ between the group's cases; every other key must
+        have the same value in all of them.
+    """
+
+    def __init__(self, varying: set[str]) -> None:
+        self._varying = varying
+        self._keys: tuple | None = None
+        self._parts: list[str] = []
+        self._slots: list[tuple[int, str]] = []
+        self._entries: dict[tuple, str] = {}
+
+    def _template(self, keys: tuple, resolved: Mapping[str, Any]) -> None:
+        parts: list[str] = []
+        slots: list[tuple[int, str]] = []
+        for k in sorted(keys):
+            if k in self._varying:
+                slots.append((len(parts), k))
+                parts.append("")
+            else:
+                parts.append(_ID_JSON.encode({k: resolved[k]})[1:-1])
+        self._keys, self._parts, self._slots = keys, parts, slots
+
+    def __call__(self, resolved: Mapping[str, Any]) -> str:
+        keys = tuple(resolved)
+        if keys != self._keys:
+            self._template(keys, resolved)
+        parts = self._parts.copy()
+        entries = self._entries
+        for i, k in self._slots:
+            v = resolved[k]
+            t = type(v)
+            # equal values of these exact types encode alike, but for the zeros (0.0 == -0.0)
+            if t is str or t is int or t is bool or (t is float and v != 0.0):
+                text = entries.get((k, t, v))
+                if text is None:
+                    text = entries[(k, t, v)] = _ID_JSON.encode({k: v})[1:-1]
+            else:
+                text = _ID_JSON.encode({k: v})[1:-1]
+            parts[i] = text
+        return hashlib.sha1(("{" + ",".join(parts) + "}").encode()).hexdigest()[:12]
 
 
 def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
@@ -514,17 +578,26 @@ def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
             lists.append(vals)
             if key not in names:
                 names.append(key)
+        # a derived entry ("model") varies with the factors it is derived from
+        case_id = _GroupIds({k for k, vals in zip(keys, lists, strict=True) if len(vals) > 1}
+                            | {"model"})
+        # the group's settings with every factor in place (a factor of several values at
+        # its first, overwritten for each case: the keys keep the order they had), so that
+        # a case sets only the factors that vary
+        sc_g, wind_g, prm_g = dict(fixed), dict(wind_fixed), dict(params_fixed)
+        varies = []
+        for j, (k, vals) in enumerate(zip(keys, lists, strict=True)):
+            into = sc_g if k in SCENARIO_FACTORS else wind_g if k in WIND_FACTORS else prm_g
+            into[k] = vals[0] if vals else None
+            if len(vals) > 1:
+                varies.append((j, k, into is sc_g, into is wind_g))
+        checked: set[tuple] = set()
         for combo in product(*lists):
-            sc_kw = dict(fixed)
-            wind = dict(wind_fixed)
-            prm = dict(params_fixed)
-            for k, v in zip(keys, combo, strict=True):
-                if k in SCENARIO_FACTORS:
-                    sc_kw[k] = v
-                elif k in WIND_FACTORS:
-                    wind[k] = v
-                else:
-                    prm[k] = v
+            sc_kw = dict(sc_g)
+            wind = dict(wind_g)
+            prm = dict(prm_g)
+            for j, k, is_sc, is_wind in varies:
+                (sc_kw if is_sc else wind if is_wind else prm)[k] = combo[j]
             if fixed_wind_ref is None:
                 # the wind model resolved into the case (its id): a changed default is a
                 # new case, not the old case's result
@@ -534,19 +607,22 @@ def sweep_from_mapping(data: Mapping[str, Any], where: str = "<sweep>",
                                          "wind, not kind = 'normal'")
             resolved = {**sc_kw, **({"wind": fixed_wind_ref} if fixed_wind_ref else wind),
                         **({"turbine": turbine} if turbine else {}), **prm}
-            cid = _case_id(resolved)
+            cid = case_id(resolved)
             if cid in cases:
                 continue
             sys_key = (sc_kw["system"], sc_kw["regulator"], sc_kw["case"], turbine)
-            if sys_key not in systems:
-                systems[sys_key] = _system_params(sc_kw, turbine)
-            known = systems[sys_key]
-            missing = sorted(k for k in prm if k not in known)
-            if missing:
-                raise ParameterError(
-                    f"{gwhere}: {', '.join(missing)}: not a parameter of the "
-                    f"{sc_kw['system']} with regulator {sc_kw['regulator']!r} (case "
-                    f"{sc_kw['case']}); sweep such gains in a [[factors]] group of their own")
+            if sys_key not in checked:  # the group's parameter keys, once for each system
+                if sys_key not in systems:
+                    systems[sys_key] = _system_params(sc_kw, turbine)
+                known = systems[sys_key]
+                missing = sorted(k for k in prm if k not in known)
+                if missing:
+                    raise ParameterError(
+                        f"{gwhere}: {', '.join(missing)}: not a parameter of the "
+                        f"{sc_kw['system']} with regulator {sc_kw['regulator']!r} (case "
+                        f"{sc_kw['case']}); sweep such gains in a [[factors]] group of "
+                        "their own")
+                checked.add(sys_key)
             try:
                 sc = Scenario(name=cid, wind=fixed_wind_ref if fixed_wind_ref else wind,
                               params=prm, turbine=turbine, **sc_kw)
