@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from wtcontrol.analysis import uncertainty as rb
@@ -285,6 +286,13 @@ def test_tiny_map_resumes_after_interruption(tmp_path):
     assert len(energy) == 1 and energy[0]["mean_share"] == 1.0, energy
     assert set(r["figures"]) == set(study.FIGS.values()) - {study.FIGS["sobol"]} or \
         set(r["figures"]) == set(study.FIGS.values())
+    # the table's CSV, written in a thread beside the analysis, is the table's Parquet
+    runs = tmp_path / "robustness" / "runs"
+    csv = pd.read_csv(runs / "results.csv", index_col="case_id")
+    pq = pd.read_parquet(runs / "results.parquet")
+    assert list(csv.index) == list(pq.index) and len(csv) == r["cases"]
+    assert np.allclose(csv["energy_MWh"], pq["energy_MWh"], rtol=0, atol=0, equal_nan=True)
+    assert not list(runs.glob(".*.tmp"))  # no temporary file left
     # a third call runs nothing
     assert study.main(**kw, make_figures=False)["ran_now"] == 0
     # with a published full map, the report gives that map first and this run after it

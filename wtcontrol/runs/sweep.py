@@ -108,6 +108,7 @@ __all__ = [
     "run_cases",
     "warm_workers",
     "results_table",
+    "write_table_csv",
     "factor_column",
     "add_arguments",
     "main",
@@ -1077,7 +1078,7 @@ def _as_spec(spec: SweepSpec | str | Path | Mapping[str, Any]) -> SweepSpec:
 def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
               scheduler: Any = None, workers: int | None = None, progress: bool = True,
               on_result: Callable[[dict[str, Any]], None] | None = None,
-              keep_stale: bool = False):
+              keep_stale: bool = False, csv: bool = True):
     """Run every unfinished case of ``spec`` and return the tidy table of all its cases.
 
     Parameters
@@ -1102,6 +1103,10 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     keep_stale : bool, optional
         Keep finished cases computed by wtcontrol code with another source fingerprint
         (default: recompute them; their count is reported).
+    csv : bool, optional
+        Write ``results.csv`` (default); False leaves it to the caller
+        (:func:`write_table_csv`), which ``wtcontrol robustness`` writes while it
+        analyses the table.
 
     Returns
     -------
@@ -1164,7 +1169,7 @@ def run_sweep(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | P
     finally:
         bar.close()
     # the records read above and those written since: the folder's (not read again)
-    frame = results_table(spec, out, _records=done)
+    frame = results_table(spec, out, _records=done, csv=csv)
     done.clear()
     wall = time.perf_counter() - t0
     write_json_atomic(out / "sweep.json", {
@@ -1407,7 +1412,7 @@ def _row(case: Case, rec: Mapping[str, Any] | None,
 
 
 def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
-                  _records: dict[str, dict[str, Any]] | None = None):
+                  _records: dict[str, dict[str, Any]] | None = None, csv: bool = True):
     """The tidy table of a sweep's cases from the result files.
 
     Written atomically to ``results.parquet`` and ``results.csv`` in ``out_dir``.
@@ -1421,6 +1426,9 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
     _records : dict, optional
         The folder's records by case id, when the caller has just read them (internal:
         :func:`run_sweep` after a sweep that ran nothing).
+    csv : bool, optional
+        Write ``results.csv`` too (default); False leaves it to the caller
+        (:func:`write_table_csv`).
 
     Returns
     -------
@@ -1480,11 +1488,33 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
     if len(frame):
         frame = frame.set_index("case_id")
     write_frame_atomic(out / "results.parquet", frame)
-    write_frame_atomic(out / "results.csv", frame)
+    if csv:
+        write_table_csv(frame, out)
     names = dict.fromkeys(k for c in spec.cases for k in c.factors if k != "wind"
                           or not isinstance(c.factors[k], dict))
     frame.attrs["factor_columns"] = {k: column(k) for k in names}
     return frame
+
+
+def write_table_csv(frame, out_dir: str | Path) -> Path:
+    """``results.csv`` of a sweep's table (:func:`results_table`'s frame), written
+    atomically in ``out_dir``.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table.
+    out_dir : str or pathlib.Path
+        The sweep's output folder.
+
+    Returns
+    -------
+    pathlib.Path
+        The file.
+    """
+    from ..runtime.files import write_frame_atomic
+
+    return write_frame_atomic(Path(out_dir) / "results.csv", frame)
 
 
 # ------------------------------------------------------------------------------------------

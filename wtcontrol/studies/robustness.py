@@ -1008,7 +1008,9 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     ParameterError
         If the settings are out of range.
     """
-    from wtcontrol.runs.sweep import run_sweep, sweep_from_mapping
+    from concurrent.futures import ThreadPoolExecutor
+
+    from wtcontrol.runs.sweep import run_sweep, sweep_from_mapping, write_table_csv
 
     t0 = time.perf_counter()
     st = settings(quick, points, seeds, duration, design)
@@ -1043,9 +1045,14 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         with (reused_cases(out / "runs", (c.id for c in spec.cases), "robustness-quick"
                            if quick else "robustness") if reuse else nullcontext()):
             frame = run_sweep(spec, out / "runs", scheduler=scheduler, workers=workers,
-                              progress=progress, on_result=on_result)
-        res = analyse(frame, X, sd, st, pool=shared_view())
-        files = figures(res, X, out, pool=shared_view()) if make_figures else []
+                              progress=progress, on_result=on_result, csv=False)
+        # the table's CSV (~10 s for the full map) written in a thread while the analysis
+        # waits for its workers, from a copy of the table (the analysis reads the frame)
+        with ThreadPoolExecutor(1, thread_name_prefix="results-csv") as writer:
+            csv_done = writer.submit(write_table_csv, frame.copy(), out / "runs")
+            res = analyse(frame, X, sd, st, pool=shared_view())
+            files = figures(res, X, out, pool=shared_view()) if make_figures else []
+            csv_done.result()
     ran = frame.attrs["ran"]
     wall_cases = frame["wall_s"].to_numpy(dtype=float) if "wall_s" in frame else np.array([])
     cores = workers or os.cpu_count() or 1
