@@ -46,6 +46,7 @@ __all__ = ["individual_farm", "FarmBlock", "MAX_TURBINES"]
 MAX_TURBINES = 200  #: a bound on n (chosen: far beyond any study here; guards typos)
 
 if JIT:
+    from llvmlite import ir as _ir
     from numba import types as _types
     from numba.core import cgutils as _cgutils
     from numba.extending import intrinsic as _intrinsic
@@ -111,7 +112,55 @@ if JIT:
 
         return arr(arr, start, size), codegen
 
+    @_intrinsic
+    def _opaque(typingctx, value):
+        """``value``, hidden from the compiler's optimiser (compiled code only).
+
+        The structure-of-arrays kernels loop over the turbines (:func:`_soa_module_source`).
+        A loop of a count known at compile time is unrolled in full before the compiler's
+        loop vectoriser runs (and numba leaves the straight-line vectoriser off), so its
+        statements stay scalar; a count the optimiser cannot see keeps the loop, which it
+        then vectorises across the turbines.  An empty inline assembly statement returns
+        the value unchanged.
+
+        Parameters
+        ----------
+        typingctx : numba.core.typing.Context
+            The typing context of numba (passed by numba, not by the caller).
+        value : numba.types.Integer
+            The value (a loop count).
+
+        Returns
+        -------
+        tuple
+            The signature and the code generator of the intrinsic (numba's protocol).
+        """
+        if not isinstance(value, _types.Integer):
+            return None
+
+        def codegen(context, builder, signature, args):
+            v = context.cast(builder, args[0], signature.args[0], _types.intp)
+            ty = context.get_value_type(_types.intp)
+            return builder.asm(_ir.FunctionType(ty, [ty]), "", "=r,0", [v], False)
+
+        return _types.intp(value), codegen
+
 else:  # pragma: no cover - exercised only with WTCONTROL_NO_JIT=1
+
+    def _opaque(value):
+        """``value`` (JIT disabled).
+
+        Parameters
+        ----------
+        value : int
+            The value.
+
+        Returns
+        -------
+        int
+            ``value``.
+        """
+        return value
 
     def _window(arr, start, size):
         """``arr[start:start + size]`` (JIT disabled).
@@ -273,6 +322,111 @@ def _module_source(sub_modname: str, nx: int, nu: int, nw: int, sig_idx: list[in
     return "\n".join(lines) + "\n"
 
 
+def _soa_rows(nx: int, nu: int, nw: int) -> tuple[int, int, int, int, int]:
+    """The rows of the farm's structure-of-arrays scratch (:func:`_soa_module_source`): each
+    turbine's work vector's values, then its state's, its inputs', its derivative's, then
+    the locals that live across the loops: (W0, X0, U0, DX0, L0)."""
+    return 0, nw, nw + nx, nw + nx + nu, nw + nx + nu + nx
+
+
+def _soa_module_source(sub_mod, nx: int, nu: int, nw: int, sig_idx: list[int], i_pg: int,
+                       reads_f: bool, n: int, n_params: int):
+    """The farm's kernels with the turbines laid out by value (structure of arrays), or
+    None where the turbine's statements are not of the form that takes
+    (:func:`wtcontrol.engine.soa.soa_body`).
+
+    The kernels' contract is :func:`_module_source`'s (the output kernel leaves the work
+    vectors and ``P_wind``, the update kernel reads them), with another scratch: ``n`` x
+    (``nw + nx + nu + nx`` + the locals) values, turbine ``k``'s value ``j`` of its work
+    vector at ``j * n + k`` (then the state, the inputs and the derivative, copied in and
+    out once a call, and the locals that live from one loop to the next).  Each of the
+    turbine's statements runs for all ``n`` turbines in a loop over them, the loops of
+    plain arithmetic vectorised across turbines by the compiler; the same statements on
+    the same values in the same order for each turbine, so the same results bit for bit
+    (``tests/test_farm.py``).  Returns (source, scratch size)."""
+    from ..engine.soa import soa_body
+
+    W0, X0, U0, DX0, L0 = _soa_rows(nx, nu, nw)
+    outs = soa_body(sub_mod.outputs, {"x": X0, "u": U0, "w": W0}, n, L0, "n_")
+    upds = soa_body(sub_mod.updates, {"x": X0, "w": W0, "dx": DX0}, n, L0, "n_")
+    if outs is None or upds is None:
+        return None
+    ny = len(sig_idx)
+    s0 = n * ny + 1
+    ns = (L0 + max(outs.rows, upds.rows)) * n  # the scratch
+    nuf = n + (1 if reads_f else 0)
+    npf = n_params + 1
+    nyf = s0 + ns
+    sub = sub_mod.__name__
+
+    def sizes(*names_sizes) -> list[str]:
+        checks = " or ".join(f"{a}.size != {m}" for a, m in names_sizes)
+        return [f"    if {checks}:",
+                "        raise AssemblyError(\"the farm's kernel was given an array of "
+                "another size than its layout's\")",
+                *(f"    {a} = window({a}, 0, {m})" for a, m in names_sizes)]
+
+    def state_in() -> list[str]:
+        return [f"    for i_ in range({nx}):",
+                f"        for k_ in range({n}):",
+                f"            t_[{X0 * n} + i_ * {n} + k_] = x[k_ * {nx} + i_]"]
+
+    def output_kernel(name: str, copy_signals: bool) -> list[str]:
+        return [
+            "@kernel",
+            f"def {name}(x, u, p, y):",
+            *sizes(("x", n * nx), ("u", nuf), ("p", npf), ("y", nyf)),
+            f"    t_ = window(y, {s0}, {ns})",
+            f"    n_ = opaque({n})",
+            *state_in(),
+            f"    for k_ in range({n}):",
+            f"        t_[{U0 * n} + k_] = u[k_]",
+            *([f"        t_[{(U0 + 1) * n} + k_] = u[{n}]"] if reads_f else []),
+            *outs.lines,
+            *([f"    for k_ in range({n}):",
+               f"        for j_ in range({ny}):",
+               f"            y[k_ * {ny} + j_] = t_[({W0} + SIG[j_]) * {n} + k_]"]
+              if copy_signals else []),
+            "    total = 0.0",  # in the turbines' order, as the turbine-by-turbine loop
+            f"    for k_ in range({n}):",
+            f"        total += t_[{(W0 + sig_idx[i_pg]) * n} + k_]",
+            f"    y[{n * ny}] = p[{npf - 1}] * total",
+            "    return 0",
+            "",
+            "",
+        ]
+
+    imports = sorted(set(outs.imports) | set(upds.imports))
+    lines = [
+        "# Generated by wtcontrol.models.farm (the turbines by value) -- do not edit.",
+        "import numpy as np",
+        "from wtcontrol.runtime.jit import kernel",
+        "from wtcontrol.engine.layout import AssemblyError",
+        "from wtcontrol.models.farm import _window as window",
+        "from wtcontrol.models.farm import _opaque as opaque",
+        *(f"from {sub} import {g}" for g in imports),
+        "",
+        f"SIG = np.array({sig_idx!r}, dtype=np.int64)",
+        "",
+        "",
+        *output_kernel("farm_output", True),
+        *output_kernel("farm_output_rhs", False),
+        "@kernel",
+        "def farm_update(x, s, p, dx):",
+        "    # s: the scratch as farm_output left it at the same x (the turbines' work",
+        "    # vectors and states by value)",
+        *sizes(("x", n * nx), ("s", ns), ("p", npf), ("dx", n * nx)),
+        "    t_ = s",
+        f"    n_ = opaque({n})",
+        *upds.lines,
+        f"    for i_ in range({nx}):",
+        f"        for k_ in range({n}):",
+        f"            dx[k_ * {nx} + i_] = t_[{DX0 * n} + i_ * {n} + k_]",
+        "    return 0",
+    ]
+    return "\n".join(lines) + "\n", ns
+
+
 def _rhs_output_at(n: int, ny: int, nw: int, sig_idx: list[int]) -> tuple[int, ...]:
     """Where ``farm_output_rhs`` leaves each of the farm's outputs in its ``y``: turbine
     ``k``'s signal ``j`` in turbine ``k``'s work vector (from ``n * ny + 1``, ``nw`` values
@@ -281,7 +435,8 @@ def _rhs_output_at(n: int, ny: int, nw: int, sig_idx: list[int]) -> tuple[int, .
     return (*(s0 + k * nw + sig_idx[j] for k in range(n) for j in range(ny)), n * ny)
 
 
-def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float) -> FarmBlock:
+def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float, *,
+                    turbine_major: bool = False) -> FarmBlock:
     """``n`` turbines under ``regulator`` as one block (thesis Sec. 3.3, Ch. 8; the module docstring).
 
     Inputs ``t1_v`` ... ``t{n}_v`` [m/s] (and ``f`` [pu] if the regulator reads it);
@@ -306,6 +461,11 @@ def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float) ->
         The factor from the summed per-unit power to MW [MVA], positive: the builder passes
         the farm base times the generator efficiency (electrical power to the bus, as the
         aggregated farm's ``wf_s_base``).
+    turbine_major : bool, optional
+        True: the kernels run one turbine after another on its slices of the state
+        (:func:`_module_source`); False (default): each statement for all turbines at once,
+        laid out by value (:func:`_soa_module_source`), where the turbine's statements take
+        that form.  The same results bit for bit either way.
 
     Returns
     -------
@@ -338,8 +498,18 @@ def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float) ->
     sub_mod = FusedSystem(lay).module  # one turbine's generated module (cached per regulator)
     signals = [s for s in lay.signal_names[len(sub_inputs):]]
     sig_idx = [lay.sig_index[s] for s in signals]
-    src = _module_source(sub_mod.__name__, lay.nx, len(sub_inputs), lay.nw, sig_idx,
-                         signals.index("P_g"), reads_f, n, lay.np)
+    ny = len(signals)
+    soa = None if turbine_major else _soa_module_source(
+        sub_mod, lay.nx, len(sub_inputs), lay.nw, sig_idx, signals.index("P_g"), reads_f, n,
+        lay.np)
+    if soa is not None:  # the turbines by value (structure of arrays)
+        src, scratch = soa
+        at = (*(n * ny + 1 + sig_idx[j] * n + k for k in range(n) for j in range(ny)), n * ny)
+    else:  # turbine after turbine
+        src = _module_source(sub_mod.__name__, lay.nx, len(sub_inputs), lay.nw, sig_idx,
+                             signals.index("P_g"), reads_f, n, lay.np)
+        scratch = n * lay.nw + len(sub_inputs)
+        at = _rhs_output_at(n, ny, lay.nw, sig_idx)
     mod = load_generated(src)
     spec = BlockSpec(
         name="farm",
@@ -350,12 +520,12 @@ def individual_farm(cfg: TurbineConfig, regulator, n: int, s_farm_MVA: float) ->
         outputs=tuple(f"t{k}_{s}" for k in range(1, n + 1) for s in signals) + ("P_wind",),
         param_keys=(*lay.param_keys, "wf_s_turbine"),
         feedthrough=True,
-        scratch=n * lay.nw + len(sub_inputs),
+        scratch=scratch,
         rhs_output=mod.farm_output_rhs,
         rhs_outputs=(n * len(signals),),  # P_wind
         # farm_output_rhs leaves turbine k's signal j in turbine k's work vector, P_wind
         # in its place
-        rhs_output_at=_rhs_output_at(n, len(signals), lay.nw, sig_idx),
+        rhs_output_at=at,
     )
     block = make_block(spec, {**params, "wf_s_turbine": float(s_farm_MVA) / n})
     return FarmBlock(block, n, lay, tuple(lay.state_names), tuple(signals), reads_f)
