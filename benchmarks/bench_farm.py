@@ -13,9 +13,14 @@ page faults of a run (fresh memory the kernel maps and zeroes; medians), and the
 20-turbine farm at >= 20 000x real time).
 ``--parts`` instead times ``simulate``'s parts on the 20-turbine run of ``bench_goals.py``'s
 farm20 row (a 5-MW load step at 300 s: two segments), CPU time, the median of the repeats.
+``--layouts`` instead pairs the farm's two kernel layouts on that run in one process
+(``individual_farm(turbine_major=True)``: turbine after turbine; the default: the turbines
+by value, each statement vectorised across them), alternated ``--repeat`` times: CPU time
+of ``simulate`` and of one right-hand side at t = 300 s (a compiled loop of 20 000 calls),
+and a SHA-1 of each run's times, states, signals and inputs (the same for both).
 
     python benchmarks/bench_farm.py [--regulator f-reg] [--repeat 3] [--counts 1 5 20 50]
-                                    [--parts]
+                                    [--parts] [--layouts]
 """
 
 from __future__ import annotations
@@ -134,6 +139,67 @@ def parts(repeat: int = 10) -> None:
     print(f"  {'simulate':24s} {tot * 1e3:7.2f} ms ({T_END / tot:,.0f}x real time on CPU time)")
 
 
+def layouts(regulator: str = "f-reg", repeat: int = 20) -> None:
+    """The farm20 row's run on the two kernel layouts, paired in one process."""
+    import functools
+    import hashlib
+
+    import numba
+
+    from wtcontrol.models import farm
+
+    @numba.njit
+    def calls(f, x, u, p, w, dx, m):
+        for _ in range(m):
+            f(x, u, p, w, dx)
+        return 0
+
+    field = turbine_winds("normal", REFERENCE_SEEDS["normal"], duration=T_END)
+    runs = {}
+    original = farm.individual_farm
+    for name, major in (("turbine after turbine", True), ("by value (default)", False)):
+        farm.individual_farm = functools.partial(original, turbine_major=major)
+        try:
+            asm = build_island(regulator=regulator, case="22%", farm="individual",
+                               n_turbines=20)
+        finally:
+            farm.individual_farm = original
+        p0 = asm.meta["p_load_MW"]
+        inputs = island_inputs(asm, field, {"steps": [(0.0, p0), (300.0, p0 + 5.0)]})
+        for _ in range(3):
+            r = simulate(asm, inputs, T_END)
+        h = hashlib.sha1()
+        for a in (r.t, r.states, r.y, r.u):
+            h.update(np.ascontiguousarray(a).tobytes())
+        k = int(np.searchsorted(r.t, 300.0))
+        args = (np.ascontiguousarray(r.states[:, k]), np.ascontiguousarray(r.u[:, k]),
+                asm.layout.pack_params(r.params), np.zeros(asm.layout.nw),
+                np.zeros(asm.layout.nx))
+        calls(asm.fast.rhs_c, *args, 10)
+        runs[name] = (asm, inputs, args, h.hexdigest()[:16], r.meta["integration"]["nfev"])
+    cpu = {k: [] for k in runs}
+    rhs = {k: [] for k in runs}
+    m = 20_000
+    for i in range(repeat):
+        for name in (list(runs) if i % 2 == 0 else list(runs)[::-1]):
+            asm, inputs, args, _, _ = runs[name]
+            c = time.process_time()
+            simulate(asm, inputs, T_END)
+            cpu[name].append(time.process_time() - c)
+            c = time.process_time()
+            calls(asm.fast.rhs_c, *args, m)
+            rhs[name].append((time.process_time() - c) / m * 1e9)
+    base = list(runs)[0]
+    print(f"20-turbine farm, 600 s, {regulator}, load step at 300 s: the two kernel layouts "
+          f"alternated {repeat} times in one process, CPU time (medians)")
+    for name, (_, _, _, digest, nfev) in runs.items():
+        ratio = np.median(np.array(cpu[name]) / np.array(cpu[base]))
+        print(f"  {name:22s} simulate {np.median(cpu[name]) * 1e3:6.2f} ms "
+              f"({T_END / np.median(cpu[name]):,.0f}x real time), paired ratio {ratio:.3f}; "
+              f"rhs {np.median(rhs[name]):4.0f} ns (min {min(rhs[name]):.0f}); nfev {nfev}; "
+              f"sha1 {digest}")
+
+
 def _print(rows, regulator):
     print(f"600-s island (22 %), {regulator}, normal wind (coherent field, seed "
           f"{REFERENCE_SEEDS['normal']}), fast path (its default compiled integrator), median "
@@ -174,8 +240,12 @@ if __name__ == "__main__":
     ap.add_argument("--counts", type=int, nargs="+", default=[1, 5, 20, 50])
     ap.add_argument("--parts", action="store_true",
                     help="time simulate's parts on the farm20 row's run instead")
+    ap.add_argument("--layouts", action="store_true",
+                    help="pair the farm's two kernel layouts on the farm20 row's run instead")
     a = ap.parse_args()
-    if a.parts:
+    if a.layouts:
+        layouts(a.regulator, max(a.repeat, 2))
+    elif a.parts:
         parts(max(a.repeat, 1))
     else:
         _print(main(a.regulator, a.repeat, tuple(a.counts)), a.regulator)
