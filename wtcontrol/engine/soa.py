@@ -82,8 +82,10 @@ def _const_int(node):
 
 def soa_body(fn, arrays: dict[str, int], n: int, row0: int,
              count: str | None = None) -> SoaBody | None:
-    """The statements of ``fn`` (a generated module's ``outputs`` or ``updates``) for ``n``
-    blocks at once, their per-block arrays as rows of ``t_``.
+    """The statements of kernel ``fn`` for ``n`` blocks at once, on rows of ``t_``.
+
+    ``fn`` is a generated module's ``outputs`` or ``updates``; its per-block arrays become
+    rows of ``t_`` (the module docstring).
 
     Parameters
     ----------

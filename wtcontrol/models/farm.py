@@ -19,11 +19,15 @@ own power.  Every turbine is the thesis turbine in per unit, on the base S_farm 
 (3.075 MVA for n = 20), so the farm is 61.5 MVA for any n and, with one wind at every
 turbine, behaves exactly as the aggregated farm.
 
-Compiled form: the n turbines are one block whose kernels loop over the turbines and call
-the generated fused module of one turbine (:class:`wtcontrol.engine.layout.Layout`) on each slice
-of the state.  The code, and numba's compile time, do not grow with n (the fully unrolled
-assembly of 20 x 7 blocks took ~60 s to compile, this takes a few seconds once per
-regulator and machine).  All turbines share one parameter set (the aggregated turbine's
+Compiled form: the n turbines are one block whose kernels run the statements of the
+generated fused module of one turbine (:class:`wtcontrol.engine.layout.Layout`) for all
+turbines at once, each statement in a loop over the turbines on their values laid out by
+value (structure of arrays, :func:`wtcontrol.engine.soa.soa_body`), so that the compiler
+vectorises the turbines' divisions across turbines; or, with ``turbine_major=True``, loop
+over the turbines and call that module's kernels on each slice of the state.  The same
+results bit for bit either way.  The code, and numba's compile time, do not grow with n (the
+fully unrolled assembly of 20 x 7 blocks took ~60 s to compile, this takes a few seconds
+once per regulator and machine).  All turbines share one parameter set (the aggregated turbine's
 keys, ``pitch_kp`` ...); per-turbine parameters are not offered.
 """
 
