@@ -114,6 +114,10 @@ def test_named_traces_hold_those_signals_only():
     np.testing.assert_array_equal(res.x, full["result"].x)
     assert res.meta["base_MVA"] == full["result"].meta["base_MVA"]
     assert res.status == full["status"] and res.params["pitch_beta0"] == 3.3
+    # without an input signal too (a Result with no inputs pickles)
+    bare = pickle.loads(pickle.dumps(run_scenario(sc, traces=("P_set",))["result"]))
+    assert "v" not in bare.signals and "P_set" in bare.signals
+    np.testing.assert_array_equal(bare["P_set"], full["result"]["P_set"])
     m1, m2 = full["metrics"], some["metrics"]
     assert m1.keys() == m2.keys()
     assert all(m1[k] == m2[k] or (m1[k] != m1[k] and m2[k] != m2[k]) for k in m1)

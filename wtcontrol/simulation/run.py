@@ -422,7 +422,8 @@ class Result(ct.TimeResponseData):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        by_name = {n: self._u[i] for i, n in enumerate(self.input_labels)}
+        # (a result without input signals has no input labels)
+        by_name = {n: self._u[i] for i, n in enumerate(self.input_labels or ())}
         by_name.update({n: self._y[i] for i, n in enumerate(self.output_labels)})
         self._signals = {n: by_name[n] for n in self._names}
         self._states = {n: self.x[i] for i, n in enumerate(self.state_labels)} \
