@@ -104,6 +104,17 @@ def test_pickles(res) -> None:
     assert back.to_pandas().equals(res.to_pandas())
 
 
+def test_pickles_without_input_signals() -> None:
+    """A Result with outputs and states but no input signal travels between processes."""
+    t = np.linspace(0.0, 1.0, 5)
+    r = Result(t, {"omega": np.linspace(1.0, 1.1, 5)}, {"rotor_omega": np.ones(5)}, "ok", [],
+               {}, {})
+    back = pickle.loads(pickle.dumps(r))
+    assert back.input_labels is None or not back.input_labels
+    np.testing.assert_array_equal(back["omega"], r["omega"])
+    np.testing.assert_array_equal(back.x, r.x)
+
+
 def test_failed_run_is_unsuccessful() -> None:
     t = np.linspace(0, 1, 11)
     r = Result(t, {"omega": np.ones(11)}, {}, "stall", [{"t": 0.7, "message": "rotor stalled"}],

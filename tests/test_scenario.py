@@ -91,33 +91,3 @@ def test_wind_file_says_what_it_represents(tmp_path):
     turb = load_scenario(write(tmp_path, 'system = "turbine"\n' + text.format("point")))
     rotor = wind_for(turb)
     assert farm.v.min() > rotor.v.min() > 5.0
-
-
-def test_named_traces_hold_those_signals_only():
-    """``traces`` as names: the Result holds those signals (and the metrics' ones), their
-    values bit for bit those of the full traces, through a pickle (a worker's result), and
-    the metrics are the same; a name the system has not is left out."""
-    import pickle
-
-    from wtcontrol.runs.scenario import METRIC_SIGNALS
-
-    sc = Scenario(regulator="p-reg", beta0=3.3, duration=30.0)
-    full = run_scenario(sc, traces=True)
-    some = run_scenario(sc, traces=("P_set", "v", "not_a_signal"))
-    res = pickle.loads(pickle.dumps(some["result"]))
-    want = {n for n in (*METRIC_SIGNALS, "P_set", "v") if n in full["result"].signals}
-    assert set(res.signals) == want and "P_load" in full["result"].signals \
-        and "P_load" not in res.signals
-    for n in want:
-        np.testing.assert_array_equal(res[n], full["result"][n])
-    np.testing.assert_array_equal(res["f_Hz"], full["result"]["f_Hz"])
-    np.testing.assert_array_equal(res.x, full["result"].x)
-    assert res.meta["base_MVA"] == full["result"].meta["base_MVA"]
-    assert res.status == full["status"] and res.params["pitch_beta0"] == 3.3
-    # without an input signal too (a Result with no inputs pickles)
-    bare = pickle.loads(pickle.dumps(run_scenario(sc, traces=("P_set",))["result"]))
-    assert "v" not in bare.signals and "P_set" in bare.signals
-    np.testing.assert_array_equal(bare["P_set"], full["result"]["P_set"])
-    m1, m2 = full["metrics"], some["metrics"]
-    assert m1.keys() == m2.keys()
-    assert all(m1[k] == m2[k] or (m1[k] != m1[k] and m2[k] != m2[k]) for k in m1)

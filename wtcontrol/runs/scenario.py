@@ -448,7 +448,7 @@ def build_system(sc: Scenario, assemblies: dict | None = None):
     return asm, params
 
 
-def run_scenario(sc: Scenario, *, traces: bool | tuple[str, ...] = False, policy=None,
+def run_scenario(sc: Scenario, *, traces: bool = False, policy=None,
                  reference_energy_MWh: float | None = None,
                  assemblies: dict | None = None) -> dict[str, Any]:
     """Simulate a scenario and return its metrics.
@@ -457,12 +457,8 @@ def run_scenario(sc: Scenario, *, traces: bool | tuple[str, ...] = False, policy
     ----------
     sc : Scenario
         The run.
-    traces : bool or tuple of str
-        Also return the :class:`~wtcontrol.simulation.Result` (``"result"``): with every
-        signal (True), or with the named signals only (those of them the system has, and
-        the ones the metrics read).  Named, the output grid evaluates only the blocks those
-        signals need (on an empty kernel cache a smaller module to compile than every
-        signal's); the values are the same bit for bit.
+    traces : bool
+        Also return the :class:`~wtcontrol.simulation.Result` (``"result"``).
     policy : SolverPolicy, optional
         Solver settings (default: ``SolverPolicy()``).
     reference_energy_MWh : float, optional
@@ -511,13 +507,10 @@ def run_scenario(sc: Scenario, *, traces: bool | tuple[str, ...] = False, policy
         inputs = {"v": wind} | ({"f": 1.0} if "f" in asm.inputs else {})
     # without traces only the signals read below (the blocks they need) at the output
     # times; the Result would give any other one when asked, the same values.  With
-    # traces every signal at once: one output grid compiled, not two; with named traces
-    # those and the ones read below, and the Result holds only them (a worker's Result is
-    # pickled whole: a lazy rest would compile and evaluate every signal there)
-    every = traces is True
-    want = read_signals(asm, *(traces if traces and not every else ()))
+    # traces every signal at once: one output grid compiled, not two
     res = simulate(asm, inputs, sc.duration, params=params, policy=policy,
-                   signals=None if every else want)
+                   signals=None if traces else
+                   [n for n in _READ if n in asm.layout.sig_index])
     base = asm.meta.get("base_MVA") or res.meta.get("base_MVA")
     # the electrical power delivered (a datasheet's generator efficiency; 1 for the thesis's)
     p_mw = (res["P_wind"] if "P_wind" in res
@@ -541,52 +534,12 @@ def run_scenario(sc: Scenario, *, traces: bool | tuple[str, ...] = False, policy
                                           * 30.0 / np.pi)})
         out["turbine"] = ds.summary()
     if traces:
-        out["result"] = res if every else _only(res, want)
+        out["result"] = res
     return out
 
 
-def _only(res, names: list[str]):
-    """A Result with the signals ``names`` of ``res`` only (the same arrays' values), its
-    states, status, events and metadata."""
-    from ..simulation.run import Result
-
-    states = {n: res.x[i] for i, n in enumerate(res.state_labels)} if res.x is not None \
-        else {}
-    return Result(res.t, {n: res[n] for n in names}, states, res.status, res.events,
-                  res.params, res.meta)
-
-
-#: the signals :func:`run_scenario` reads from its run (those of them a system has); a
-#: study that reads a few of these from a run of its own asks for all of them
-#: (:func:`read_signals`), so that its output grid is the same module as the map's cases'
-METRIC_SIGNALS = ("P_wind", "P_elec_MW", "P_g", "f", "beta", "omega")
-_READ = METRIC_SIGNALS
-
-
-def read_signals(asm, *more: str) -> list[str]:
-    """The signals of :data:`METRIC_SIGNALS` and ``more`` that the system ``asm`` has: a
-    ``signals=`` for :func:`~wtcontrol.simulation.simulate` whose output grid (the blocks
-    those signals need) is on an empty kernel cache compiled once for the map's cases and
-    a study's own runs of that system.
-
-    Parameters
-    ----------
-    asm : Assembly
-        The system.
-    *more : str
-        Further signals the caller reads.
-
-    Returns
-    -------
-    list of str
-        The names, in that order, each once.
-    """
-    have = asm.layout.sig_index
-    out: list[str] = []
-    for n in (*METRIC_SIGNALS, *more):
-        if n in have and n not in out:
-            out.append(n)
-    return out
+#: the signals :func:`run_scenario` reads from its run (those of them a system has)
+_READ = ("P_wind", "P_elec_MW", "P_g", "f", "beta", "omega")
 
 
 def _run_one(args):
@@ -615,8 +568,7 @@ def _spread_systems(todo: list[int], scenarios: list[Scenario]) -> list[int]:
     return firsts + rest
 
 
-def run_many(scenarios: list[Scenario], *, workers: int | None = None,
-             traces: bool | tuple[str, ...] = False,
+def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: bool = False,
              progress: bool = True, desc: str = "cases", cache: bool = False
              ) -> list[dict[str, Any]]:
     """Run independent scenarios in parallel processes (all cores by default), with a
@@ -627,8 +579,7 @@ def run_many(scenarios: list[Scenario], *, workers: int | None = None,
     ``traces``) takes its result from the user cache (:mod:`wtcontrol.runtime.results`, kind
     ``"scenario"``) and a new result is kept there; scenarios that read a user's file (a
     turbine or wind given by path) always run.  The result is the same either way (the
-    cache is per source fingerprint).  ``traces`` as :func:`run_scenario`'s: named
-    signals make each worker evaluate and send back those only."""
+    cache is per source fingerprint)."""
     import os
     from concurrent.futures import as_completed
 

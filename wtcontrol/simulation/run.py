@@ -889,21 +889,16 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         sig_idx = np.arange(len(asm.layout.signal_names), dtype=np.int64)
         from ..runtime import precompile as _precompile
 
+        if _precompile.running("bs23"):
+            # a cold cache: while the helper process compiles BS23, compile the output
+            # evaluation here (the same argument types as below) instead of after the run
+            asm.outputs_grid(t_out[:1].copy(), x0[:, None].copy(), tu, U, p, sig_idx)
+        T, X, status, events, stats = _run_fast(asm, p, tu, U, breaks, x0, t_out, kw,
+                                                events_fns, ev_meta, policy)
         names = asm.layout.signal_names
         some = None if signals is None else \
             [i for i, n in enumerate(names) if n in signals]
         grid = asm.fast.grid_of(some) if some and asm.layout.compilable else None
-        if _precompile.running("bs23"):
-            # a cold cache: while the helper process compiles BS23, compile the output
-            # evaluation used below (the same argument types) instead of after the run
-            if grid is not None:
-                sel = np.array(some, dtype=np.int64)
-                grid(t_out[:1].copy(), x0[:, None].copy(), tu, U, p,
-                     np.zeros(asm.layout.nw), sel, np.empty((sel.size, 1)))
-            else:
-                asm.outputs_grid(t_out[:1].copy(), x0[:, None].copy(), tu, U, p, sig_idx)
-        T, X, status, events, stats = _run_fast(asm, p, tu, U, breaks, x0, t_out, kw,
-                                                events_fns, ev_meta, policy)
         if grid is not None:
             # the signals asked for now (the blocks they need only), every signal when
             # the Result is first asked for another: the same values bit for bit

@@ -93,7 +93,7 @@ def run_case(reg: str, offset: str, seed: int, duration: float) -> dict[str, dic
     """
     from wtcontrol.models.island import build_island, island_inputs
     from wtcontrol.models.wind import turbine_winds
-    from wtcontrol.runs.scenario import THESIS_OFFSETS, read_signals
+    from wtcontrol.runs.scenario import THESIS_OFFSETS
     from wtcontrol.simulation.run import simulate
 
     field = turbine_winds("normal", seed, DURATION)  # the 600-s field (cached), run shorter
@@ -101,12 +101,9 @@ def run_case(reg: str, offset: str, seed: int, duration: float) -> dict[str, dic
     out = {}
     for farm in ("aggregated", "individual"):
         asm = build_island(regulator=reg, farm=farm)
+        res = simulate(asm, island_inputs(asm, field), duration, params=params)
         n = asm.meta["n_turbines"]
         betas = ["beta"] if farm == "aggregated" else [f"t{k}_beta" for k in range(1, n + 1)]
-        # only the signals read (_metrics): the aggregated farm's output grid is then the
-        # map's cases' module (the individual farm's grid is the full one either way)
-        res = simulate(asm, island_inputs(asm, field), duration, params=params,
-                       signals=read_signals(asm, *betas))
         out[farm] = {"status": res.status, "events": res.events, **_metrics(res, betas)}
     return out
 

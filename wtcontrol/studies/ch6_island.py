@@ -126,11 +126,6 @@ def evaluate(runs: dict[str, dict], calib: dict | None) -> dict[str, Any]:
             "metrics": M}
 
 
-#: the signals :func:`figures` reads from the runs (``f_Hz`` from ``f``): each run's traces
-#: hold only these, so that only the blocks they need are evaluated at the output times
-TRACES = ("f", "P_wind", "beta", "P_g", "P_set", "v")
-
-
 class _Signal:
     """One signal of a result for :func:`~wtcontrol.plotting.traces_figure` (``.t``, ``[name]``)."""
 
@@ -287,7 +282,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     out = Path(out)
     duration = 150.0 if quick else 600.0
     cases = all_cases(duration)
-    results = run_many(list(cases.values()), workers=workers, traces=TRACES, progress=progress,
+    results = run_many(list(cases.values()), workers=workers, traces=True, progress=progress,
                        cache=True, desc="Chapter 6 cases")
     runs = dict(zip(cases, results, strict=True))
     wind = reference_series("normal", duration=duration)

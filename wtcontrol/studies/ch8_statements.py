@@ -44,9 +44,6 @@ T_STEP_S, LOAD_STEP_RUN_S = 30.0, 150.0
 REGS = REGULATORS
 LAB = REGULATOR_LABELS
 OFFSETS = {"0°": -1.0, "3.3°": 3.3}
-#: the signals the claims and figures read from the runs (``f_Hz`` from ``f``): each run's
-#: traces hold only these, so that only the blocks they need are evaluated at the output times
-TRACES = ("f", "P_g", "P_set", "P_aux", "beta_aux", "P_wind")
 FIGS = {"wrong_way": "ch8_wrong_way.png", "load_steps": "ch8_load_steps.png",
         "pitch_share": "ch8_pitch_share.png"}
 
@@ -538,7 +535,7 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     out = Path(out) / "ch8"
     duration = 150.0 if quick else 600.0
     cases = all_cases(duration)
-    results = run_many(list(cases.values()), workers=workers, traces=TRACES, progress=progress,
+    results = run_many(list(cases.values()), workers=workers, traces=True, progress=progress,
                        cache=True, desc="Ch. 8 cases")
     runs = dict(zip(cases, results, strict=True))
     R = {k: r["result"] for k, r in runs.items()}

@@ -17,7 +17,6 @@ from wtcontrol.analysis import linear as wl
 from wtcontrol.core.names import REGULATORS
 from wtcontrol.models.island import build_island, island_inputs
 from wtcontrol.models.wind import reference_series
-from wtcontrol.runs.scenario import read_signals
 from wtcontrol.simulation.run import simulate
 
 __all__ = [
@@ -491,8 +490,7 @@ def frequency_stats(asm, prm: dict, duration: float) -> dict[str, float]:
         run's).
     """
     ser = reference_series("normal", duration=duration)
-    r = simulate(asm, island_inputs(asm, ser), duration, params={**prm, "pitch_beta0": 3.3},
-                 signals=read_signals(asm))  # f and beta read: the map cases' output grid
+    r = simulate(asm, island_inputs(asm, ser), duration, params={**prm, "pitch_beta0": 3.3})
     f = r["f_Hz"]
     return {"f_std_Hz": float(np.std(f)), "f_min_Hz": float(np.min(f)),
             "f_max_Hz": float(np.max(f)), "beta_max": float(np.max(r["beta"])),
