@@ -696,3 +696,34 @@ def test_right_hand_side_addresses_looked_up_once(isl, monkeypatch):
         ft._get_jit_address(zero, RHS_SIG)
     with pytest.raises(AssertionError, match="looked up"):
         ft._get_wrapper_address(zero, RHS_SIG)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: build_island(regulator="c-reg", case="36%"),
+    lambda: build_turbine(),
+    lambda: build_island(regulator="f-reg", farm="individual", n_turbines=3),
+], ids=["island", "turbine", "individual farm"])
+def test_point_outputs_are_the_output_grid_s(make):
+    """``FusedSystem.outputs`` (one point: operating points, python-control's path) reads
+    the signals where the compiled right-hand side's output statements leave them -- for
+    the farm through ``GRID_SRC`` -- instead of compiling the output grid: every signal bit
+    for bit the output grid's at the same point, at the equilibrium and off it."""
+    asm = make()
+    prm = asm.check_params(None)
+    # the winds 8.5 m/s, the island's load its own
+    u0 = {n: asm.meta["p_load_MW"] if n == "P_load" else 8.5 for n in asm.inputs}
+    x0, _, prm = asm.start(u0, prm)
+    p = asm.layout.pack_params(prm)
+    fast, nw, nsig = asm.fast, asm.layout.nw, asm.layout.nsig
+    assert fast._rhs_src is not None  # none of these compiles a grid for a point
+    u = np.array([u0[n] for n in asm.inputs])
+    rng = np.random.default_rng(11)
+    for x in (x0, x0 * (1.0 + 0.01 * rng.standard_normal(x0.size))):
+        w = np.full(nw, np.nan)
+        fast.outputs(x, u, p, w)
+        t0 = np.zeros(1)
+        y = fast.outputs_grid(t0, np.ascontiguousarray(x).reshape(-1, 1), t0, u.reshape(-1, 1),
+                              p, np.zeros(nw), np.arange(nsig, dtype=np.int64),
+                              np.empty((nsig, 1)))
+        assert not np.isnan(w[:nsig]).any()
+        np.testing.assert_array_equal(w[:nsig], y[:, 0])

@@ -154,6 +154,13 @@ class FusedSystem:
         self.rhs_c = self.module.rhs_c
         self._grids: dict[tuple[int, ...], Any] = {}
         self._sig_all = np.arange(layout.nsig, dtype=np.int64)
+        # where rhs_c's output statements leave every signal (outputs): w[s] for a layout
+        # without scratch, w[GRID_SRC[s]] where the grid reads them so; None: the grid
+        self._rhs_src = None
+        if hasattr(self.module, "GRID_SRC"):
+            self._rhs_src = np.asarray(self.module.GRID_SRC, dtype=np.int64)
+        elif not any(sl.spec.scratch for sl in layout.slots):
+            self._rhs_src = self._sig_all
 
     def grid_of(self, signals):
         """The output grid of some signals only.
@@ -187,11 +194,14 @@ class FusedSystem:
     def outputs(self, x, u, p, w) -> int:
         """Every signal at (x, u) into ``w[:nsig]``: the output grid at one time.
 
-        The compiled output grid (``outputs_grid``, which a simulation on the fast path
-        compiles anyway) rather than a kernel of its own: on a cold cache one compile of
-        the block kernels less per system (the grid's signals are those of the generated
-        ``outputs``, bit for bit: a test).  The rest of ``w`` (input buffers, scratch) is
-        the grid's work.
+        The compiled right-hand side ``rhs_c`` (compiled with the module), whose output
+        statements are the output grid's, read where they leave each signal (the
+        grid's ``GRID_SRC``), rather than a kernel of its own or the full output grid: on a
+        cold cache a process that evaluates signals at single points only (the stability
+        study's operating points, python-control's path) compiles no output evaluation
+        (the signals are the grid's and the generated ``outputs``'s, bit for bit: a test).
+        A layout whose right-hand side leaves some signal nowhere uses the output grid.
+        The rest of ``w`` (input buffers, scratch) is their work.
 
         Parameters
         ----------
@@ -209,6 +219,11 @@ class FusedSystem:
         int
             0.
         """
+        if self._rhs_src is not None:
+            x = np.ascontiguousarray(x, dtype=float)
+            self.rhs_c(x, np.ascontiguousarray(u, dtype=float), p, w, np.empty(x.size))
+            w[:self._sig_all.size] = w[self._rhs_src]
+            return 0
         t0 = np.zeros(1)
         y = self.outputs_grid(t0, np.ascontiguousarray(x, dtype=float).reshape(-1, 1), t0,
                               np.ascontiguousarray(u, dtype=float).reshape(-1, 1), p, w,
