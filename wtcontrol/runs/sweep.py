@@ -1497,8 +1497,7 @@ def results_table(spec: SweepSpec | str | Path | Mapping[str, Any], out_dir: str
 
 
 def write_table_csv(frame, out_dir: str | Path) -> Path:
-    """``results.csv`` of a sweep's table (:func:`results_table`'s frame), written
-    atomically in ``out_dir``.
+    """Write ``results.csv`` of a sweep's table (:func:`results_table`'s frame) atomically.
 
     Parameters
     ----------
