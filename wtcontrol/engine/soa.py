@@ -33,6 +33,8 @@ import inspect
 import textwrap
 from dataclasses import dataclass
 
+from ..core.errors import WtcontrolError
+
 __all__ = ["SoaBody", "soa_body"]
 
 #: the loop variable and the rows' array in the written statements
@@ -61,8 +63,8 @@ class SoaBody:
     imports: tuple[str, ...]
 
 
-class _Refused(Exception):
-    pass
+class _Refused(WtcontrolError):
+    """A statement the rewrite does not know (internal: :func:`soa_body` gives None)."""
 
 
 def _names(node) -> set[str]:
