@@ -21,7 +21,8 @@ captured calls are compared without monitors too).
         calls (alternated), and the largest deviation of the frequency and of its nadir
         on the 0.1-s output grid between the two
     python benchmarks/bench_lockstep.py all
-        the three above on a short default (well under two minutes warm)
+        the three above on the first 8 cases (one system; most of its time the compiles
+        of the generated kernels, ~3 min CPU on a loaded machine)
 
 ``--cases N`` limits the captured cases (the first N of the map in a worker's order; 0: all
 114); ``--points`` / ``--seeds`` choose the small map.
@@ -48,6 +49,7 @@ import bench_map_case as bmc  # noqa: E402
 from wtcontrol.engine import fused  # noqa: E402
 from wtcontrol.engine.integrators.bs23 import BS_A, BS_B, BS_C, BS_E, bs23  # noqa: E402
 from wtcontrol.engine.integrators.common import PI_BETA  # noqa: E402
+from wtcontrol.runtime import files  # noqa: E402
 from wtcontrol.runtime.jit import OPTIONS, borrow  # noqa: E402
 from wtcontrol.simulation import run as srun  # noqa: E402
 
@@ -152,17 +154,20 @@ def ensemble_module(asm):
         ]
 
     text = "\n".join(
-        head + ["import numba"]
+        head + ["# the ensemble forms of rhs_c (benchmarks/bench_lockstep.py)",
+                "import numba"]
         + func("rhs_cs", [f"x = X[k * {nx}:k * {nx} + {nx}]", f"u = U[k * {nu}:k * {nu} + {nu}]",
                           f"p = P[k * {npar}:k * {npar} + {npar}]",
                           f"w = W[k * {nw}:k * {nw} + {nw}]",
                           f"dx = DX[k * {nx}:k * {nx} + {nx}]"], f"X.size // {nx}")
         + func("rhs_sc", ["x = X[:, k]", "u = U[:, k]", "p = P[:, k]", "w = W[:, k]",
                           "dx = DX[:, k]"], "X.shape[1]")) + "\n"
-    path = os.path.join(_GEN, f"ens_{hashlib.sha1(src.encode()).hexdigest()[:12]}.py")
-    with open(path, "w") as f:
-        f.write(text)
-    spec = importlib.util.spec_from_file_location(os.path.basename(path)[:-3], path)
+    # a file of its own per text (compiled in each run, not cached)
+    path = os.path.join(_GEN, f"ens_{hashlib.sha1(text.encode()).hexdigest()[:12]}.py")
+    if not os.path.exists(path):
+        files.write_text_atomic(path, text)
+    name = os.path.basename(path)[:-3]
+    spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     _MODULES[id(asm)] = mod
@@ -237,11 +242,7 @@ def rhs_costs(cases: list[Case], ks, reps: int = 20000) -> None:
         packed, total = _packed_share(text)
         calls = len(re.findall(r"\bexp\b", text))
         print(f"  {name}: {packed} packed ymm of {total} double-precision arithmetic "
-              f"instructions; {calls} calls of exp")
-    text = "".join(rhs.inspect_asm().values()) if hasattr(rhs, "inspect_asm") else ""
-    if text:
-        packed, total = _packed_share(text)
-        print(f"  rhs_c (scalar): {packed} packed ymm of {total}")
+              f"instructions; exp named {calls} times (scalar libm calls)")
 
 
 # -- the lockstep BS23 ----------------------------------------------------------------------
@@ -282,7 +283,8 @@ def lockstep_bs23(rhs_e, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol, max_step,
     the smallest proposal, rejected if any case rejects it.  X0 (K * n) and X_out (K * n,
     outputs) flat [case, state], U (K, inputs, samples) on the shared ``tu``, P and W flat
     [case, value]; H0 each case's first step (common.initial_step).  Returns (status,
-    n_out, t, nfev per case, naccept, nreject)."""
+    n_out, t, nfev per case, naccept, nreject).  ``rhs_e``: a generated ``rhs_cs``
+    (:func:`ensemble_module`)."""
     K = H0.size
     n = X0.size // K
     Uk0 = np.empty(K * U.shape[1])
@@ -575,7 +577,7 @@ def main(argv=None) -> None:
                     help="cpu: the cases of an ensemble (default: sorted by cap)")
     a = ap.parse_args(argv)
     if a.what == "all" and not a.cases:
-        a.cases = 40
+        a.cases = 8  # one system's cases: a short run (each system compiles its own kernels)
     c0 = time.process_time()
     cases = capture(a.points, a.seeds, a.cases)
     print(f"{len(cases)} cases captured ({time.process_time() - c0:.1f} s CPU)")
