@@ -436,6 +436,14 @@ def test_case_ids_put_together_per_group_are_the_ids_encoded_whole():
     assert len(set(got)) == len(values) - 2  # the two repeated values only
 
 
+def test_a_group_checks_its_parameters_against_every_system_it_makes():
+    """A group's parameter keys are checked once per system (not once per group): a gain
+    of the f-reg refused where the same group also makes MPPT cases."""
+    with pytest.raises(ParameterError, match=r"reg_k_fs: not a parameter .* regulator 'mppt'"):
+        sweep_from_mapping({"base": {"duration": 30.0},
+                            "factors": {"regulator": ["f-reg", "mppt"], "reg_k_fs": 5.0}})
+
+
 def test_warm_workers_hand_each_worker_one_case_of_every_system():
     """Before a large sweep each worker gets one case of each system (the systems built and
     their kernels loaded while the sweep's cases are made), every other worker in reverse
