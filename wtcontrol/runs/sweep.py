@@ -414,8 +414,7 @@ class _GroupIds:
     ``varying`` keys (the factors given more than one value, and what is derived from
     them) differ from case to case: the text of the others is encoded once, from the
     group's first case, and each varying entry's text (``"key":value``) once per key and
-    value.  Encoding each case's ~35 settings anew was most of the time a large sweep took
-    to make its cases.
+    value, rather than each case's ~35 settings anew.
 
     Parameters
     ----------
