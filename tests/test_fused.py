@@ -430,10 +430,9 @@ def test_bs23_step_cap_shortcut_never_changes_the_step():
 
 
 def test_reused_work_arrays_leave_earlier_results_alone():
-    """The fast path fills the same state-sample and output-grid arrays on each run of a
-    thread (``_work_array``): a result keeps its own copies -- a second run with other
-    inputs on the same time grid changes nothing in the first, and a third run with the
-    first's inputs gives it again bit for bit."""
+    """Each run's state samples and output grid are arrays of its own: a second run with
+    other inputs on the same time grid changes nothing in the first, and a third run with
+    the first's inputs gives it again bit for bit."""
     import threading
 
     asm = build_turbine()
@@ -446,21 +445,71 @@ def test_reused_work_arrays_leave_earlier_results_alone():
         np.testing.assert_array_equal(first[n], v)
     np.testing.assert_array_equal(first.x, x_keep)
     np.testing.assert_array_equal(simulate(asm, {"v": 8.0}, 20.0)["P_g"], keep["P_g"])
-    # another thread has arrays of its own: the same result beside this thread's runs
+    # another thread: the same result beside this thread's runs
     out = {}
     th = threading.Thread(target=lambda: out.update(r=simulate(asm, {"v": 8.0}, 20.0)))
     th.start()
     simulate(asm, {"v": 11.0}, 20.0)
     th.join()
     np.testing.assert_array_equal(out["r"]["P_g"], keep["P_g"])
-    # an array above the kept size is made anew each time, and drops the key's smaller one
-    from wtcontrol.simulation.run import _KEEP_MAX_BYTES, _work_array
 
-    small = _work_array("test", (3, 4))
-    assert _work_array("test", (3, 4)) is small
-    big = (int(_KEEP_MAX_BYTES // 8 // 1000) + 1, 1000)
-    assert _work_array("test", big) is not _work_array("test", big)
-    assert _work_array("test", (3, 4)) is not small
+
+def test_run_arrays_reused_only_when_nothing_holds_them():
+    """A run's sample arrays come from the thread's earlier runs' (``_run_array``) only
+    once nothing refers to them: not while their result lives, nor while a view of one of
+    its rows does; a dropped result's arrays are taken again, at most two of a size kept."""
+    import gc
+
+    from wtcontrol.simulation import run as _run
+
+    asm = build_turbine()
+
+    def arrays(res):
+        return [a for a in (res.x, res.y, res.u) if a is not None]
+
+    first = simulate(asm, {"v": 8.0}, 20.0)
+    row, keep = first["P_g"], first["P_g"].copy()
+    x_first = first.x.copy()
+    second = simulate(asm, {"v": 11.0}, 20.0)
+    assert not any(np.shares_memory(a, b) for a in arrays(first) for b in arrays(second))
+    base = first.x.base
+    assert base is not None and any(a is base for a in _run._SPARE.arrays)
+    del first, base
+    gc.collect()
+    third = simulate(asm, {"v": 9.0}, 20.0)  # the first's states are free, P_g's row not
+    np.testing.assert_array_equal(row, keep)
+    assert not any(np.shares_memory(row, a) for a in arrays(third))
+    assert not any(np.shares_memory(a, b) for a in arrays(second) for b in arrays(third))
+    del third
+    gc.collect()
+    fourth = simulate(asm, {"v": 8.0}, 20.0)
+    np.testing.assert_array_equal(fourth.x, x_first)
+    sizes = [a.size for a in _run._SPARE.arrays]
+    assert all(sizes.count(n) <= _run._SPARE_PER_SIZE for n in sizes)
+
+
+def test_segments_written_in_place_as_joined(monkeypatch):
+    """A run of several segments (a load step) writes each segment's samples in place
+    into the run's array (``_run_columns``): the same times and states bit for bit as
+    each segment's own array joined, and a second run leaves the first's alone."""
+    from wtcontrol.simulation import run as _run
+
+    asm = build_island(regulator="f-reg")
+    p0 = asm.meta["p_load_MW"]
+    inputs = island_inputs(asm, 8.5, {"steps": [(0.0, p0), (7.0, p0 + 1.0),
+                                                (13.5, p0 - 0.5)]})
+    placed = simulate(asm, inputs, 20.0)
+    assert placed.x.base is not None and placed.x.flags.c_contiguous  # the run's array
+    x_keep = placed.x.copy()
+    simulate(asm, island_inputs(asm, 9.0, {"steps": [(0.0, p0), (7.0, p0 + 2.0)]}), 20.0)
+    np.testing.assert_array_equal(placed.x, x_keep)
+    monkeypatch.setattr(_run, "_run_columns", lambda nx, n, direct: (None, None))
+    joined = simulate(asm, inputs, 20.0)
+    assert joined.x.base is None
+    np.testing.assert_array_equal(placed.t, joined.t)
+    np.testing.assert_array_equal(placed.x, joined.x)
+    for n in ("f", "P_wind"):
+        np.testing.assert_array_equal(placed[n], joined[n])
 
 
 def _unrolled(source: str) -> list[str]:

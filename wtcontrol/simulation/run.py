@@ -22,6 +22,7 @@ system, the reference the others are tested against and by far the slowest
 from __future__ import annotations
 
 import math
+import sys
 import threading
 import warnings
 from dataclasses import dataclass
@@ -904,18 +905,20 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
             # the Result is first asked for another: the same values bit for bit
             def fill(T=T, X=X):
                 return asm.outputs_grid(T, X, tu, U, p, sig_idx,
-                                        out=np.empty((sig_idx.size, T.size)))
+                                        out=_run_array(sig_idx.size * T.size).reshape(
+                                            sig_idx.size, T.size))
 
             sel = np.array(some, dtype=np.int64)
             Ys = grid(T, np.ascontiguousarray(X), tu, U, p, np.zeros(asm.layout.nw), sel,
-                      np.empty((sel.size, T.size)))
+                      _run_array(sel.size * T.size).reshape(sel.size, T.size))
             sig_rows = {names[i]: Ys[j] for j, i in enumerate(some)}
             later = (list(names), fill)
         else:
             # every signal from the compiled output evaluation of the fused kernels, into
             # an array the Result keeps as it is (as it keeps X: no copy of either)
             Y = asm.outputs_grid(T, X, tu, U, p, sig_idx,
-                                 out=np.empty((sig_idx.size, T.size)))
+                                 out=_run_array(sig_idx.size * T.size).reshape(
+                                     sig_idx.size, T.size))
             sig_rows = {n: Y[i] for i, n in enumerate(names)}
             later = None
         owned = (Y if later is None else None, X)
@@ -1029,30 +1032,66 @@ def _never_crosses(row: np.ndarray, thr: float) -> bool:
     return bool(row.min() - thr > margin or thr - row.max() > margin)
 
 
-_WORK = threading.local()
-#: the largest work array a thread keeps [bytes] (chosen: above a 50-turbine farm's 600-s
-#: output grid, 36 MB; a longer run's arrays are made anew each time, not held)
-_KEEP_MAX_BYTES = 64 * 2**20
+_SPARE = threading.local()
+#: the memory a thread keeps of its runs' sample arrays for its later runs [bytes] (chosen:
+#: two 600-s runs of a 50-turbine farm, states and output grid, ~110 MB)
+_SPARE_MAX_BYTES = 128 * 2**20
+#: the arrays of one size a thread keeps (chosen: a loop ``res = simulate(...)`` holds the
+#: last result while the next run makes its arrays, so a run's arrays are free two runs on)
+_SPARE_PER_SIZE = 2
 
 
-def _work_array(key, shape: tuple[int, ...]) -> np.ndarray:
-    """A float array of ``shape`` (uninitialised) kept by this thread for the next call
-    with the same ``key``: the fast path's state samples and output grid, which the
-    :class:`Result` copies and nothing keeps.  A new array of the individual farm's size
-    (296 signals and 160 states x 6 001 times, 22 MB) is fresh memory the kernel zeroes
-    page by page on each run (``benchmarks/README.md``); reused, it is not.  Arrays above
-    :data:`_KEEP_MAX_BYTES` are not kept."""
-    arrays = getattr(_WORK, "arrays", None)
-    if arrays is None:
-        arrays = _WORK.arrays = {}
-    a = arrays.get(key)
-    if a is None or a.shape != shape:
-        a = np.empty(shape)
-        if a.nbytes <= _KEEP_MAX_BYTES:
-            arrays[key] = a
-        else:
-            arrays.pop(key, None)
+def _run_array(size: int) -> np.ndarray:
+    """A float array of ``size`` values (uninitialised) for a run's state samples or
+    output grid, which the :class:`Result` takes over: one of this thread's earlier runs'
+    when nothing refers to it any more -- its result and every view of it gone (a view's
+    ``base`` is this array, so its reference count counts them) -- else a new one, kept
+    for the runs after (at most :data:`_SPARE_PER_SIZE` of a size and
+    :data:`_SPARE_MAX_BYTES` in all).  A new array of the individual farm's size is fresh
+    memory the kernel maps and zeroes page by page on first touch, the first runs of a
+    process paying it until the C allocator's heap settles (``benchmarks/README.md``); a
+    free earlier one is not."""
+    held = getattr(_SPARE, "arrays", None)
+    if held is None:
+        held = _SPARE.arrays = []
+    for i in range(len(held)):
+        # 2: the list's reference and the argument's -- nothing else holds it or a view
+        if held[i].size == size and sys.getrefcount(held[i]) == 2:
+            a = held.pop(i)
+            held.append(a)  # the most recently used last
+            return a
+    a = np.empty(size)
+    if a.nbytes > _SPARE_MAX_BYTES:
+        return a
+    same = [b for b in held if b.size == size]
+    if len(same) >= _SPARE_PER_SIZE:
+        held.remove(same[0])
+    held.append(a)
+    while sum(b.nbytes for b in held) > _SPARE_MAX_BYTES:
+        held.pop(0)
     return a
+
+
+def _run_columns(nx: int, n: int, direct: bool):
+    """The state samples of a run on ``n`` output times, and the column view maker: with
+    ``direct`` (several segments of the compiled integrator) one array of shape
+    ``(nx, n)`` (:func:`_run_array`'s) -- the run's samples, handed to the :class:`Result`
+    as they are -- whose columns from ``k`` on each segment fills through ``view(k)``, a
+    C-contiguous ``(nx, n)`` array over the same memory shifted by ``k`` values (its
+    column ``j`` is the run's column ``k + j`` for ``j < n - k``, the only ones the
+    integrator writes: one per output time of its segment).  The segments' samples land
+    where they belong: no work array per segment and no copy joining them (on the
+    individual farm the joined copy was a fresh 7.7 MB a run).  Without ``direct``:
+    None."""
+    if not direct:
+        return None, None
+    flat = _run_array(nx * n + n)  # the shifted views reach n values past the last row
+    X = flat[:nx * n].reshape(nx, n)
+
+    def view(k: int) -> np.ndarray:
+        return flat[k:k + nx * n].reshape(nx, n)
+
+    return X, view
 
 
 def _segments(t_end, breaks):
@@ -1094,11 +1133,19 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
     x = np.array(x0, dtype=float)
     last = float(t_out[-1])
     segments = _segments(last, breaks)
+    # the run's samples written in place by each segment while every segment is the
+    # compiled integrator's and ends where the next output time belongs (_run_columns)
+    X_run, at = _run_columns(nx, t_out.size, compiled and len(segments) > 1)
+    filled = 0  # the run's columns filled in place so far (X_run[:, :filled])
     for a, b in segments:
         seg["tu"], seg["U"] = _segment_inputs(tu, U, a, b)
-        te = t_out[(t_out >= a) & ((t_out < b) | (b == last))]
+        inside = (t_out >= a) & ((t_out < b) | (b == last))
+        te = t_out[inside]
         if te.size == 0 or te[0] > a:
             te = np.r_[a, te]
+            X_run = None  # a sample not on the run's grid: each segment's own array
+        elif X_run is not None and np.flatnonzero(inside)[0] != filled:
+            X_run = None
         t_from = a
         h_stab = (_stable_step(fast.jacobian(a, x, seg["tu"], seg["U"], p, w),
                                method=kw["method"])
@@ -1107,9 +1154,10 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
             stats["stiff_from_s"].append(a)  # stiff from the start: the implicit method
         elif compiled:
             # one segment: its samples are the run's, handed to the Result as they are
-            # (a new array); several: each segment's kept by the thread, then joined
-            X_out = np.empty((nx, te.size)) if len(segments) == 1 else \
-                _work_array(("X", len(Ts)), (nx, te.size))
+            # (a new array); several: written in place into the run's (_run_columns),
+            # else each segment's own array, then joined
+            X_out = at(filled) if X_run is not None else \
+                _run_array(nx * te.size).reshape(nx, te.size)
             x_end, x_ev = np.empty(nx), np.empty(nx)
             h_max = min(kw["max_step"], h_stab)
             integrate = fast.ros34pw2 if rosenbrock else fast.bs23 if bs23 else fast.dp5
@@ -1126,7 +1174,9 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
             stats["steps"] += nacc
             stats["rejected"] += nrej
             if code == 0:
+                filled += n_out
                 continue
+            X_run = None  # an event, a failure or the stiff hand-over: the samples joined
             if code == 1:
                 m, thr = ev_meta[ev]
                 status = m.kind
@@ -1147,6 +1197,7 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
             te = te[n_out:]
             if te.size == 0 or te[0] > t_from:
                 te = np.r_[t_from, te]
+        X_run = None  # a segment of scipy's: the samples joined
         with warnings.catch_warnings():
             # LSODA's "excess work" warning: the same failure is reported as the run's
             # status "solver failed" with its time (below), so the warning adds nothing
@@ -1176,10 +1227,13 @@ def _run_fast(asm, p, tu, U, breaks, x0, t_out, kw, events_fns, ev_meta, policy)
         if sol.t.size and sol.t[-1] < b - 1e-9:
             # make the next segment start exactly at b
             x = _advance(fun, sol.t[-1], b, x, scipy_kw)
+    if X_run is not None and filled == t_out.size:
+        # every segment's samples written in place: the run's array as it is
+        return np.concatenate(Ts), X_run, status, events, stats
     if len(Ts) == 1:  # one segment (no input steps, no event): its samples as they are
         X = Xs[0]
         if len(segments) > 1 or not X.flags.c_contiguous:
-            X = X.copy()  # a kept work array's (the run failed in its first segment)
+            X = X.copy()  # columns of the run's array (the run failed in its first segment)
         return Ts[0], X, status, events, stats
     T = np.concatenate(Ts)
     # the segments' samples in order: drop the repeated segment ends (np.unique's result,
