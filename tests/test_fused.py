@@ -482,10 +482,14 @@ def test_run_arrays_reused_only_when_nothing_holds_them():
     assert not any(np.shares_memory(a, b) for a in arrays(second) for b in arrays(third))
     del third
     gc.collect()
-    fourth = simulate(asm, {"v": 8.0}, 20.0)
-    np.testing.assert_array_equal(fourth.x, x_first)
+    # more runs held than arrays kept of a size, of two lengths: each its own arrays
+    held = [simulate(asm, {"v": v}, t_end) for v in (8.5, 9.5, 10.5) for t_end in (20.0, 7.0)]
+    assert not any(np.shares_memory(a, b) for i, r in enumerate(held) for q in held[:i]
+                   for a in arrays(r) for b in arrays(q))
     sizes = [a.size for a in _run._SPARE.arrays]
     assert all(sizes.count(n) <= _run._SPARE_PER_SIZE for n in sizes)
+    del held
+    np.testing.assert_array_equal(simulate(asm, {"v": 8.0}, 20.0).x, x_first)
 
 
 def test_segments_written_in_place_as_joined(monkeypatch):

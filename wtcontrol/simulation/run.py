@@ -1063,9 +1063,9 @@ def _run_array(size: int) -> np.ndarray:
     a = np.empty(size)
     if a.nbytes > _SPARE_MAX_BYTES:
         return a
-    same = [b for b in held if b.size == size]
+    same = [i for i in range(len(held)) if held[i].size == size]
     if len(same) >= _SPARE_PER_SIZE:
-        held.remove(same[0])
+        del held[same[0]]  # the least recently used of the size
     held.append(a)
     while sum(b.nbytes for b in held) > _SPARE_MAX_BYTES:
         held.pop(0)
