@@ -18,9 +18,14 @@ farm20 row (a 5-MW load step at 300 s: two segments), CPU time, the median of th
 by value, each statement vectorised across them), alternated ``--repeat`` times: CPU time
 of ``simulate`` and of one right-hand side at t = 300 s (a compiled loop of 20 000 calls),
 and a SHA-1 of each run's times, states, signals and inputs (the same for both).
+``--first-runs N`` instead times the farm20 row's first N runs of this process one by one
+after its 10-s compile call (as ``bench_goals.py`` runs them, no warm-up): CPU and wall
+time, minor page faults and the MB of fresh memory they stand for at 4 kB a page (run with
+``NUMPY_MADVISE_HUGEPAGE=0`` for that figure to hold), and the median of the first five,
+the row's figure.
 
     python benchmarks/bench_farm.py [--regulator f-reg] [--repeat 3] [--counts 1 5 20 50]
-                                    [--parts] [--layouts]
+                                    [--parts] [--layouts] [--first-runs 8]
 """
 
 from __future__ import annotations
@@ -200,6 +205,33 @@ def layouts(regulator: str = "f-reg", repeat: int = 20) -> None:
               f"sha1 {digest}")
 
 
+def first_runs(count: int = 8, regulator: str = "f-reg") -> None:
+    """The farm20 row's first ``count`` 600-s runs of this process, one by one."""
+    field = turbine_winds("normal", REFERENCE_SEEDS["normal"], duration=T_END)
+    asm = build_island(regulator=regulator, case="22%", farm="individual", n_turbines=20)
+    p0 = asm.meta["p_load_MW"]
+    inputs = island_inputs(asm, field, {"steps": [(0.0, p0), (300.0, p0 + 5.0)]})
+    simulate(asm, {**inputs, "P_load": p0}, 10.0)  # compile (cached on disk), as the row
+    cpu, wall = [], []
+    print(f"20-turbine farm, 600 s, {regulator}, load step at 300 s: this process's first "
+          f"{count} runs (the previous run's result held while the next runs)")
+    res = None
+    for i in range(count):
+        c, w = time.process_time(), time.perf_counter()
+        r0 = resource.getrusage(resource.RUSAGE_SELF)
+        res = simulate(asm, inputs, T_END)
+        r1 = resource.getrusage(resource.RUSAGE_SELF)
+        cpu.append(time.process_time() - c)
+        wall.append(time.perf_counter() - w)
+        faults = r1.ru_minflt - r0.ru_minflt
+        print(f"  run {i + 1}: CPU {cpu[-1] * 1e3:6.1f} ms, wall {wall[-1] * 1e3:6.1f} ms, "
+              f"sys {(r1.ru_stime - r0.ru_stime) * 1e3:5.1f} ms, {faults:5d} page faults "
+              f"({faults * 4096 / 1e6:5.1f} MB at 4 kB)")
+    print(f"  median of the first five: CPU {np.median(cpu[:5]) * 1e3:.1f} ms, wall "
+          f"{np.median(wall[:5]) * 1e3:.1f} ms ({T_END / np.median(wall[:5]):,.0f}x real time)"
+          f"; status {res.status}")
+
+
 def _print(rows, regulator):
     print(f"600-s island (22 %), {regulator}, normal wind (coherent field, seed "
           f"{REFERENCE_SEEDS['normal']}), fast path (its default compiled integrator), median "
@@ -242,8 +274,12 @@ if __name__ == "__main__":
                     help="time simulate's parts on the farm20 row's run instead")
     ap.add_argument("--layouts", action="store_true",
                     help="pair the farm's two kernel layouts on the farm20 row's run instead")
+    ap.add_argument("--first-runs", type=int, default=0, metavar="N",
+                    help="time the farm20 row's first N runs of this process instead")
     a = ap.parse_args()
-    if a.layouts:
+    if a.first_runs:
+        first_runs(a.first_runs, a.regulator)
+    elif a.layouts:
         layouts(a.regulator, max(a.repeat, 2))
     elif a.parts:
         parts(max(a.repeat, 1))
