@@ -1081,8 +1081,7 @@ def _run_columns(nx: int, n: int, direct: bool):
     column ``j`` is the run's column ``k + j`` for ``j < n - k``, the only ones the
     integrator writes: one per output time of its segment).  The segments' samples land
     where they belong: no work array per segment and no copy joining them (on the
-    individual farm the joined copy was a fresh 7.7 MB a run).  Without ``direct``:
-    None."""
+    20-turbine farm a fresh 7.7 MB a run).  Without ``direct``: None."""
     if not direct:
         return None, None
     flat = _run_array(nx * n + n)  # the shifted views reach n values past the last row
