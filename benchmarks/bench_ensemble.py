@@ -28,14 +28,17 @@ from __future__ import annotations
 
 import argparse
 import ast
+import builtins
 import collections
 import copy
 import hashlib
 import importlib.util
+import inspect
 import os
 import re
 import sys
 import tempfile
+import textwrap
 import time
 
 import numba
@@ -44,6 +47,23 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import bench_lockstep as bl  # noqa: E402
 
+from wtcontrol.engine.integrators.bs23 import (  # noqa: E402
+    BS_A,
+    BS_B,
+    BS_C,
+    BS_E,
+    _capped_next,
+    _rhs_at,
+    bs23,
+)
+from wtcontrol.engine.integrators.common import (  # noqa: E402
+    PI_BETA,
+    hermite,
+    hermite_step_end,
+    initial_step,
+    monitors_start,
+    record_start,
+)
 from wtcontrol.engine.soa import soa_body  # noqa: E402
 from wtcontrol.runtime import files  # noqa: E402
 from wtcontrol.runtime.jit import OPTIONS, borrow  # noqa: E402
@@ -65,6 +85,8 @@ class _Spec:
     def __init__(self, sizes: dict[str, int], shared: set[int], pvals):
         self.sizes, self.shared, self.pvals = sizes, shared, pvals
         self.nv = 0
+        self.glb: dict = {}
+        self.imports: set[str] = set()
 
     def test(self, node, env, views):
         """A condition with the shared parameters' values put in and folded: the branches
@@ -181,6 +203,68 @@ class _Spec:
 
         return T().visit(node)
 
+    def inline(self, st, views):
+        """``st`` with each call of a helper given a per-case parameter view whole written
+        out: (the helper's statements, ``st`` with the call its returned expression), or
+        (None, st)."""
+        sp = self
+        pre: list[ast.stmt] = []
+
+        class T(ast.NodeTransformer):
+            def visit_Call(self, nd):
+                self.generic_visit(nd)
+                if not (isinstance(nd.func, ast.Name) and nd.func.id in sp.glb
+                        and any(isinstance(a, ast.Name) and a.id in views
+                                and len(views[a.id]) == 3 for a in nd.args)):
+                    return nd
+                return sp.written_out(sp.glb[nd.func.id], nd.args, pre, views)
+
+        st = T().visit(st)
+        return (pre, st) if pre else (None, st)
+
+    def written_out(self, helper, args, pre, views):
+        py = getattr(helper, "py_func", helper)
+        fdef = ast.parse(textwrap.dedent(inspect.getsource(py))).body[0]
+        body = list(fdef.body)
+        if isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+            body = body[1:]
+        if not isinstance(body[-1], ast.Return) or any(
+                not isinstance(b, ast.Assign) for b in body[:-1]) or any(
+                isinstance(nd, (ast.Return, ast.For, ast.While, ast.If))
+                for b in body[:-1] for nd in ast.walk(b)):
+            raise _Refused(f"helper {py.__name__} not straight-line")
+        self.nv += 1
+        sfx = f"__i{self.nv}"
+        params = [a.arg for a in fdef.args.args]
+        local = {nd.id for b in body for nd in ast.walk(b)
+                 if isinstance(nd, ast.Name) and isinstance(nd.ctx, ast.Store)}
+        ren = {}
+        for nm, a in zip(params, args):
+            ren[nm] = nm + sfx
+            if isinstance(a, ast.Name) and a.id in views:
+                pre.append(ast.Assign([ast.Name(nm + sfx, ast.Store())], a, lineno=0))
+            else:
+                pre.append(ast.Assign([ast.Name(nm + sfx, ast.Store())], a, lineno=0))
+        for nm in local:
+            ren[nm] = nm + sfx
+        glb = py.__globals__
+        sp = self
+
+        class R(ast.NodeTransformer):
+            def visit_Name(self, nd):
+                if nd.id in ren:
+                    return ast.Name(ren[nd.id], nd.ctx)
+                if nd.id in glb and not hasattr(builtins, nd.id):
+                    alias = f"_i_{py.__module__.replace('.', '_')}_{nd.id}"
+                    sp.imports.add(f"from {py.__module__} import {nd.id} as {alias}")
+                    sp.glb[alias] = glb[nd.id]
+                    return ast.Name(alias, nd.ctx)
+                return nd
+
+        body = [R().visit(b) for b in body]
+        pre += body[:-1]
+        return body[-1].value
+
     def ref(self, base, i, ctx):
         if base == "p" and i in self.shared:
             base = "ps"
@@ -216,6 +300,11 @@ class _Spec:
         out = []
         stmts = [x for st in stmts for x in _untuple(st)]
         for st in stmts:
+            if not isinstance(st, (ast.For, ast.If)):
+                pre, st2 = self.inline(st, views)
+                if pre is not None:
+                    out += self.block(pre + [st2], env, views)
+                    continue
             if isinstance(st, ast.For) and isinstance(st.target, ast.Name) \
                     and isinstance(st.iter, ast.Call) and isinstance(st.iter.func, ast.Name) \
                     and st.iter.func.id == "range" and len(st.iter.args) == 1 \
@@ -424,12 +513,14 @@ def ensemble_module(asm, shared: set[int], pvals, K: int):
     end = lines.index("    return 0", start)
     fdef = ast.parse("\n".join(lines[start:end + 1])).body[0]
     sizes, rows, r0 = _rows(L)
-    body = _Spec(sizes, shared, pvals).run(fdef)
+    sp = _Spec(sizes, shared, pvals)
+    sp.glb = dict(vars(_load_text(src)))
+    body = sp.run(fdef)
     fdef.body = body or [ast.Pass()]
     fdef.args.args.insert(3, ast.arg("ps"))
     fdef.decorator_list = []
     fdef.name = "rhs_spec"
-    spec_text = "\n".join(_head(src)) + "\n\n\n" + ast.unparse(ast.fix_missing_locations(
+    spec_text = "\n".join(_head(src) + sorted(sp.imports)) + "\n\n\n" + ast.unparse(ast.fix_missing_locations(
         fdef)) + "\n"
     key = hashlib.sha1(spec_text.encode()).hexdigest()[:12]
     path = os.path.join(_GEN, f"spec_{key}.py")
@@ -438,7 +529,7 @@ def ensemble_module(asm, shared: set[int], pvals, K: int):
     soa = soa_body(spec_mod.rhs_spec, rows, K, r0, "n_")
     if soa is None:
         raise _Refused("soa_body refused the specialised text")
-    text = "\n".join(_head(src) + [
+    text = "\n".join(_head(src) + sorted(sp.imports) + [
         "from wtcontrol.models.farm import _opaque as opaque",
         "import numba",
         "from wtcontrol.runtime.jit import borrow",
@@ -459,6 +550,12 @@ def ensemble_module(asm, shared: set[int], pvals, K: int):
     path = os.path.join(_GEN, f"ens_{hashlib.sha1(text.encode()).hexdigest()[:12]}.py")
     files.write_text_atomic(path, text)
     return _load(path), rows, r0 + soa.rows, soa
+
+
+def _load_text(src: str):
+    path = os.path.join(_GEN, f"src_{hashlib.sha1(src.encode()).hexdigest()[:12]}.py")
+    files.write_text_atomic(path, "\n".join(_head(src)) + "\n")
+    return _load(path)
 
 
 def _load(path):
@@ -542,6 +639,268 @@ def rhs_costs(cases, ks, reps: int, rounds: int, ngroups: int = 3) -> None:
                   f"(medians of {rounds}), {ratio:.2f}x per round; dx bit for bit: {same}; "
                   f"{nvec} of {nloop} loops plain arithmetic; {packed} packed of {total} "
                   f"double-precision instructions")
+
+
+# -- the ensemble BS23: K lanes, each its own case, step, accept/reject and outputs ------------
+@numba.njit(**_NJIT)
+def _lane_start(rhs, c, k, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol, max_step,
+                mon_kind, mon_idx, mon_thr, X_out, x, k0, k1, xs, ul, g_old, li, lf):
+    # bs23._bs23_impl's start for case c in lane k (the scalar rhs_c, the same calls)
+    for i in range(x.shape[1]):
+        x[k, i] = X0[c, i]
+    lo = _rhs_at(0, rhs, t0, x[k], tu, U[c], P[c], W[c], ul[k], k0[k])
+    h = initial_step(rhs, t0, t1, x[k], k0[k], tu, U[c], P[c], W[c], ul[k], xs[k], k1[k],
+                     rtol, atol, max_step[c], 2)
+    g = monitors_start(t0, x[k], tu, U[c], ul[k], mon_kind, mon_idx, mon_thr[c])
+    for m in range(g.size):
+        g_old[k, m] = g[m]
+    k_out = record_start(t0, x[k], t_eval, X_out[c])
+    # ints: case, lo, k_in, n_stiff, n_nonstiff, nfev, naccept, nreject, k_out, rejected, top
+    li[k, 0], li[k, 1], li[k, 2], li[k, 3], li[k, 4] = c, lo, 0, 0, 0
+    li[k, 5], li[k, 6], li[k, 7], li[k, 8], li[k, 9], li[k, 10] = 2, 0, 0, k_out, 0, 1
+    # floats: t, h, err_old, min_step, t_new, hh
+    lf[k, 0], lf[k, 1], lf[k, 2] = t0, h, 1e-4
+
+
+@numba.njit(**_NJIT)
+def _inputs_into(lo, t, tu, U, t_, row, K, k):
+    # bs23._rhs_at's interpolation, the inputs written into lane k's rows of t_
+    n = tu.size
+    if t <= tu[0]:
+        lo = 0
+        for i in range(U.shape[0]):
+            t_[(row + i) * K + k] = U[i, 0]
+    elif t >= tu[n - 1]:
+        for i in range(U.shape[0]):
+            t_[(row + i) * K + k] = U[i, n - 1]
+    else:
+        if lo > n - 2:
+            lo = n - 2
+        while lo > 0 and tu[lo] > t:
+            lo -= 1
+        while tu[lo + 1] <= t:
+            lo += 1
+        hi = lo + 1
+        a = (t - tu[lo]) / (tu[hi] - tu[lo])
+        for i in range(U.shape[0]):
+            t_[(row + i) * K + k] = U[i, lo] + a * (U[i, hi] - U[i, lo])
+    return lo
+
+
+@numba.njit(**_NJIT)
+def ensemble_bs23(rhs, rhs_e, t_, ps, rx, ru, rdx, K, t0, t1, X0, tu, U, P, W, t_eval,
+                  rtol, atol, max_step, stiff_step, mon_kind, mon_idx, mon_thr, mon_dir,
+                  X_out, x_end, x_event, ret):
+    """The M cases (X0, U, P, W, max_step, stiff_step, mon_thr, X_out, x_end, x_event, ret
+    indexed by case first) by BS23 in K lanes: each lane steps its own case with
+    bs23._bs23_steps' arithmetic and control, the three stages of all lanes evaluated by
+    one call of ``rhs_e`` (lane k's values at t_[row * K + k]); a lane whose case ends
+    takes the next.  ret[c] = bs23's eight returns."""
+    M, n = X0.shape
+    nu = U.shape[1]
+    x, xs, xn = np.empty((K, n)), np.empty((K, n)), np.empty((K, n))
+    k0, k1, k2, k3 = np.empty((K, n)), np.empty((K, n)), np.empty((K, n)), np.empty((K, n))
+    q = np.empty(n)
+    ul = np.empty((K, nu))
+    g_old = np.empty((K, max(mon_kind.size, 1)))
+    li = np.zeros((K, 11), np.int64)
+    lf = np.zeros((K, 6))
+    act = np.zeros(K, np.bool_)
+    nxt = 0
+    ntu = tu.size
+    for k in range(K):
+        if nxt < M:
+            _lane_start(rhs, nxt, k, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol, max_step,
+                        mon_kind, mon_idx, mon_thr, X_out, x, k0, k1, xs, ul, g_old, li, lf)
+            act[k] = True
+            nxt += 1
+    n_act = 0
+    for k in range(K):
+        n_act += act[k]
+    while n_act > 0:
+        # each lane to the start of its next attempt (a case ended: the next case in)
+        for k in range(K):
+            while act[k]:
+                c = li[k, 0]
+                t = lf[k, 0]
+                h = lf[k, 1]
+                status = 9
+                if li[k, 10] == 1:  # the top of the step loop
+                    if not t < t1:
+                        status = 0
+                    else:
+                        min_step = 10.0 * (np.nextafter(t, np.inf) - t)
+                        h = min(h, max_step[c])
+                        if h < min_step:
+                            h = min_step
+                        k_in = li[k, 2]
+                        while k_in < ntu and tu[k_in] <= t + min_step:
+                            k_in += 1
+                        li[k, 2] = k_in
+                        li[k, 9] = 0
+                        li[k, 10] = 0
+                        lf[k, 3] = min_step
+                        lf[k, 1] = h
+                if status == 9 and not h >= lf[k, 3]:
+                    status = -1
+                if status != 9:
+                    for i in range(n):
+                        x_end[c, i] = x[k, i]
+                    ret[c, 0], ret[c, 1], ret[c, 2], ret[c, 3] = status, li[k, 8], t, -1
+                    ret[c, 4], ret[c, 5], ret[c, 6], ret[c, 7] = t, li[k, 5], li[k, 6], \
+                        li[k, 7]
+                    if nxt < M:
+                        _lane_start(rhs, nxt, k, t0, t1, X0, tu, U, P, W, t_eval, rtol,
+                                    atol, max_step, mon_kind, mon_idx, mon_thr, X_out, x,
+                                    k0, k1, xs, ul, g_old, li, lf)
+                        nxt += 1
+                    else:
+                        act[k] = False
+                        n_act -= 1
+                    continue
+                t_new = t + h
+                if t_new > t1:
+                    t_new = t1
+                k_in = li[k, 2]
+                if k_in < ntu and tu[k_in] < t1:
+                    d = tu[k_in] - t
+                    if t_new >= tu[k_in] - 1e-9 * h:
+                        t_new = tu[k_in]
+                    else:
+                        t_new = t + d / np.ceil(d / h)
+                lf[k, 4] = t_new
+                lf[k, 5] = t_new - t
+                break
+        if n_act == 0:
+            break
+        # stage 1
+        for k in range(K):
+            if act[k]:
+                hh = lf[k, 5]
+                for i in range(n):
+                    t_[(rx + i) * K + k] = x[k, i] + hh * (BS_A[1, 0] * k0[k, i])
+                li[k, 1] = _inputs_into(li[k, 1], lf[k, 0] + BS_C[1] * hh, tu, U[li[k, 0]],
+                                        t_, ru, K, k)
+        rhs_e(t_, ps)
+        for k in range(K):
+            if act[k]:
+                hh = lf[k, 5]
+                for i in range(n):
+                    k1[k, i] = t_[(rdx + i) * K + k]
+                for i in range(n):
+                    v = x[k, i] + hh * (BS_A[2, 0] * k0[k, i] + BS_A[2, 1] * k1[k, i])
+                    xs[k, i] = v
+                    t_[(rx + i) * K + k] = v
+                li[k, 1] = _inputs_into(li[k, 1], lf[k, 0] + BS_C[2] * hh, tu, U[li[k, 0]],
+                                        t_, ru, K, k)
+        rhs_e(t_, ps)
+        for k in range(K):
+            if act[k]:
+                hh = lf[k, 5]
+                for i in range(n):
+                    k2[k, i] = t_[(rdx + i) * K + k]
+                for i in range(n):
+                    v = x[k, i] + hh * (BS_B[0] * k0[k, i] + BS_B[1] * k1[k, i]
+                                        + BS_B[2] * k2[k, i])
+                    xn[k, i] = v
+                    t_[(rx + i) * K + k] = v
+                li[k, 1] = _inputs_into(li[k, 1], lf[k, 4], tu, U[li[k, 0]], t_, ru, K, k)
+        rhs_e(t_, ps)
+        # each lane's error, control, dense output, monitors and stiffness test
+        for k in range(K):
+            if not act[k]:
+                continue
+            c = li[k, 0]
+            t, hh, t_new = lf[k, 0], lf[k, 5], lf[k, 4]
+            for i in range(n):
+                k3[k, i] = t_[(rdx + i) * K + k]
+            li[k, 5] += 3
+            for i in range(n):
+                e = (BS_E[0] * k0[k, i] + BS_E[1] * k1[k, i] + BS_E[2] * k2[k, i]
+                     + BS_E[3] * k3[k, i])
+                sc = atol + max(abs(x[k, i]), abs(xn[k, i])) * rtol
+                q[i] = hh * e / sc
+            err = 0.0
+            for i in range(n):
+                err += q[i] ** 2
+            err = np.sqrt(err / n)
+            rejected = li[k, 9] == 1
+            if not np.isfinite(err):
+                li[k, 7] += 1
+                li[k, 9] = 1
+                lf[k, 1] = 0.2 * hh
+                continue
+            if not err < 1.0:
+                li[k, 7] += 1
+                li[k, 9] = 1
+                lf[k, 1] = hh * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                continue
+            err_old = lf[k, 2]
+            if not rejected and _capped_next(err, hh, max_step[c]):
+                err_old = max(err, 1e-4)
+                h = max_step[c]
+            else:
+                if err == 0.0:
+                    factor = 10.0
+                else:
+                    factor = (0.9 * err ** (-1.0 / 3.0 + 0.75 * PI_BETA)
+                              * err_old ** PI_BETA)
+                    factor = min(10.0, max(0.2, factor))
+                if rejected:
+                    factor = min(1.0, factor)
+                err_old = max(err, 1e-4)
+                h = hh * factor
+            lf[k, 1], lf[k, 2] = h, err_old
+            li[k, 6] += 1
+            ev, th_ev, t_stop, k_out = hermite_step_end(
+                t, hh, t_new, x[k], xn[k], k0[k], k3[k], tu, U[c], ul[k], mon_kind, mon_idx,
+                mon_thr[c], mon_dir, g_old[k], t_eval, li[k, 8], X_out[c])
+            li[k, 8] = k_out
+            done = -9
+            if ev >= 0:
+                for i in range(n):
+                    x_event[c, i] = hermite(i, th_ev, hh, x[k], xn[k], k0[k], k3[k])
+                    x_end[c, i] = x_event[c, i]
+                done, t_end = 1, t_stop
+            else:
+                hlam = 0.0
+                if hh < stiff_step[c]:
+                    num = 0.0
+                    den = 0.0
+                    for i in range(n):
+                        num += (k3[k, i] - k2[k, i]) ** 2
+                        den += (xn[k, i] - xs[k, i]) ** 2
+                    hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
+                if hlam > 2.4:
+                    li[k, 4] = 0
+                    li[k, 3] += 1
+                    if li[k, 3] == 15:
+                        for i in range(n):
+                            x_end[c, i] = xn[k, i]
+                        done, t_end = 2, t_new
+                else:
+                    li[k, 4] += 1
+                    if li[k, 4] == 6:
+                        li[k, 3] = 0
+            if done != -9:
+                ret[c, 0], ret[c, 1], ret[c, 2], ret[c, 3] = done, k_out, t_end, ev
+                ret[c, 4], ret[c, 5], ret[c, 6], ret[c, 7] = t_end, li[k, 5], li[k, 6], \
+                    li[k, 7]
+                if nxt < M:
+                    _lane_start(rhs, nxt, k, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol,
+                                max_step, mon_kind, mon_idx, mon_thr, X_out, x, k0, k1, xs,
+                                ul, g_old, li, lf)
+                    nxt += 1
+                else:
+                    act[k] = False
+                    n_act -= 1
+                continue
+            for i in range(n):
+                x[k, i] = xn[k, i]
+                k0[k, i] = k3[k, i]
+            lf[k, 0] = t_new
+            li[k, 10] = 1
+    return 0
 
 
 if __name__ == "__main__":
