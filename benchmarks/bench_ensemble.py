@@ -53,13 +53,13 @@ from wtcontrol.engine.integrators.bs23 import (  # noqa: E402
     BS_C,
     BS_E,
     _capped_next,
+    _hermite_step_end,
     _rhs_at,
     bs23,
 )
 from wtcontrol.engine.integrators.common import (  # noqa: E402
     PI_BETA,
     hermite,
-    hermite_step_end,
     initial_step,
     monitors_start,
     record_start,
@@ -643,23 +643,30 @@ def rhs_costs(cases, ks, reps: int, rounds: int, ngroups: int = 3) -> None:
 
 # -- the ensemble BS23: K lanes, each its own case, step, accept/reject and outputs ------------
 @numba.njit(**_NJIT)
-def _lane_start(rhs, c, k, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol, max_step,
-                mon_kind, mon_idx, mon_thr, X_out, x, k0, k1, xs, ul, g_old, li, lf):
+def _lane_start(rhs, c, k, K, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol, max_step,
+                mon_kind, mon_idx, mon_thr, X_out, x, k0, g_old, gx, gk0, gk1, gxs, ul,
+                t_, rp, LI, LF):
     # bs23._bs23_impl's start for case c in lane k (the scalar rhs_c, the same calls)
-    for i in range(x.shape[1]):
-        x[k, i] = X0[c, i]
-    lo = _rhs_at(0, rhs, t0, x[k], tu, U[c], P[c], W[c], ul[k], k0[k])
-    h = initial_step(rhs, t0, t1, x[k], k0[k], tu, U[c], P[c], W[c], ul[k], xs[k], k1[k],
+    n = gx.size
+    for i in range(n):
+        gx[i] = X0[c, i]
+    lo = _rhs_at(0, rhs, t0, gx, tu, U[c], P[c], W[c], ul[k], gk0)
+    h = initial_step(rhs, t0, t1, gx, gk0, tu, U[c], P[c], W[c], ul[k], gxs, gk1,
                      rtol, atol, max_step[c], 2)
-    g = monitors_start(t0, x[k], tu, U[c], ul[k], mon_kind, mon_idx, mon_thr[c])
+    g = monitors_start(t0, gx, tu, U[c], ul[k], mon_kind, mon_idx, mon_thr[c])
     for m in range(g.size):
         g_old[k, m] = g[m]
-    k_out = record_start(t0, x[k], t_eval, X_out[c])
-    # ints: case, lo, k_in, n_stiff, n_nonstiff, nfev, naccept, nreject, k_out, rejected, top
-    li[k, 0], li[k, 1], li[k, 2], li[k, 3], li[k, 4] = c, lo, 0, 0, 0
-    li[k, 5], li[k, 6], li[k, 7], li[k, 8], li[k, 9], li[k, 10] = 2, 0, 0, k_out, 0, 1
-    # floats: t, h, err_old, min_step, t_new, hh
-    lf[k, 0], lf[k, 1], lf[k, 2] = t0, h, 1e-4
+    k_out = record_start(t0, gx, t_eval, X_out[c])
+    for i in range(n):
+        x[i * K + k] = gx[i]
+        k0[i * K + k] = gk0[i]
+    for i in range(P.shape[1]):
+        t_[(rp + i) * K + k] = P[c, i]
+    # LI rows: case, lo, k_in, n_stiff, n_nonstiff, nfev, naccept, nreject, k_out,
+    # rejected, top; LF rows: t, h, err_old, min_step, t_new, hh
+    LI[0, k], LI[1, k], LI[2, k], LI[3, k], LI[4, k] = c, lo, 0, 0, 0
+    LI[5, k], LI[6, k], LI[7, k], LI[8, k], LI[9, k], LI[10, k] = 2, 0, 0, k_out, 0, 1
+    LF[0, k], LF[1, k], LF[2, k] = t0, h, 1e-4
 
 
 @numba.njit(**_NJIT)
@@ -688,44 +695,76 @@ def _inputs_into(lo, t, tu, U, t_, row, K, k):
 
 
 @numba.njit(**_NJIT)
-def ensemble_bs23(rhs, rhs_e, t_, ps, rx, ru, rdx, K, t0, t1, X0, tu, U, P, W, t_eval,
+def ensemble_bs23(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W, t_eval,
                   rtol, atol, max_step, stiff_step, mon_kind, mon_idx, mon_thr, mon_dir,
                   X_out, x_end, x_event, ret):
     """The M cases (X0, U, P, W, max_step, stiff_step, mon_thr, X_out, x_end, x_event, ret
     indexed by case first) by BS23 in K lanes: each lane steps its own case with
     bs23._bs23_steps' arithmetic and control, the three stages of all lanes evaluated by
     one call of ``rhs_e`` (lane k's values at t_[row * K + k]); a lane whose case ends
-    takes the next.  ret[c] = bs23's eight returns."""
+    takes the next.  ret[c] = bs23's eight returns.  The lanes' states by value as the
+    rows of t_ (state i of lane k at i * K + k): the stages and the error norm one loop
+    over the lanes for each state, each lane's sum in the state order of bs23."""
     M, n = X0.shape
     nu = U.shape[1]
-    x, xs, xn = np.empty((K, n)), np.empty((K, n)), np.empty((K, n))
-    k0, k1, k2, k3 = np.empty((K, n)), np.empty((K, n)), np.empty((K, n)), np.empty((K, n))
-    q = np.empty(n)
+    N = n * K
+    x, xs, xn = np.empty(N), np.empty(N), np.empty(N)
+    k0, k1, k2, k3 = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    gx, gxn, gk0, gk3, gk1, gxs = (np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                                   np.empty(n), np.empty(n))
     ul = np.empty((K, nu))
     g_old = np.empty((K, max(mon_kind.size, 1)))
-    li = np.zeros((K, 11), np.int64)
-    lf = np.zeros((K, 6))
+    LI = np.zeros((11, K), np.int64)
+    LF = np.zeros((6, K))
+    errs = np.empty(K)
     act = np.zeros(K, np.bool_)
+    # the lanes' loop in a call of its own, on borrowed views (as bs23._bs23_steps)
+    return _ens_steps(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W,
+                      t_eval, rtol, atol, max_step, stiff_step, mon_kind, mon_idx, mon_thr,
+                      mon_dir, X_out, x_end, x_event, ret, x, xs, xn, k0, k1, k2, k3, gx,
+                      gxn, gk0, gk3, gk1, gxs, ul, g_old, LI, LF, errs, act)
+
+
+@numba.njit(**_NJIT)
+def _ens_steps(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W, t_eval,
+               rtol, atol, max_step, stiff_step, mon_kind, mon_idx, mon_thr, mon_dir,
+               X_out, x_end, x_event, ret, x, xs, xn, k0, k1, k2, k3, gx, gxn, gk0, gk3,
+               gk1, gxs, ul, g_old, LI, LF, errs, act):
+    t_, ps, X0, tu, U, P, W = (borrow(t_), borrow(ps), borrow(X0), borrow(tu), borrow(U),
+                               borrow(P), borrow(W))
+    t_eval, max_step, stiff_step = borrow(t_eval), borrow(max_step), borrow(stiff_step)
+    mon_kind, mon_idx, mon_thr, mon_dir = (borrow(mon_kind), borrow(mon_idx),
+                                           borrow(mon_thr), borrow(mon_dir))
+    X_out, x_end, x_event, ret = borrow(X_out), borrow(x_end), borrow(x_event), borrow(ret)
+    x, xs, xn, k0, k1, k2, k3 = (borrow(x), borrow(xs), borrow(xn), borrow(k0), borrow(k1),
+                                 borrow(k2), borrow(k3))
+    gx, gxn, gk0, gk3, gk1, gxs = (borrow(gx), borrow(gxn), borrow(gk0), borrow(gk3),
+                                   borrow(gk1), borrow(gxs))
+    ul, g_old, LI, LF, errs, act = (borrow(ul), borrow(g_old), borrow(LI), borrow(LF),
+                                    borrow(errs), borrow(act))
+    M, n = X0.shape
+    N = n * K
+    hh_ = LF[5]
     nxt = 0
     ntu = tu.size
-    for k in range(K):
-        if nxt < M:
-            _lane_start(rhs, nxt, k, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol, max_step,
-                        mon_kind, mon_idx, mon_thr, X_out, x, k0, k1, xs, ul, g_old, li, lf)
-            act[k] = True
-            nxt += 1
     n_act = 0
     for k in range(K):
-        n_act += act[k]
+        if nxt < M:
+            _lane_start(rhs, nxt, k, K, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol,
+                        max_step, mon_kind, mon_idx, mon_thr, X_out, x, k0, g_old, gx, gk0,
+                        gk1, gxs, ul, t_, rp, LI, LF)
+            act[k] = True
+            nxt += 1
+            n_act += 1
     while n_act > 0:
         # each lane to the start of its next attempt (a case ended: the next case in)
         for k in range(K):
             while act[k]:
-                c = li[k, 0]
-                t = lf[k, 0]
-                h = lf[k, 1]
+                c = LI[0, k]
+                t = LF[0, k]
+                h = LF[1, k]
                 status = 9
-                if li[k, 10] == 1:  # the top of the step loop
+                if LI[10, k] == 1:  # the top of the step loop
                     if not t < t1:
                         status = 0
                     else:
@@ -733,26 +772,27 @@ def ensemble_bs23(rhs, rhs_e, t_, ps, rx, ru, rdx, K, t0, t1, X0, tu, U, P, W, t
                         h = min(h, max_step[c])
                         if h < min_step:
                             h = min_step
-                        k_in = li[k, 2]
+                        k_in = LI[2, k]
                         while k_in < ntu and tu[k_in] <= t + min_step:
                             k_in += 1
-                        li[k, 2] = k_in
-                        li[k, 9] = 0
-                        li[k, 10] = 0
-                        lf[k, 3] = min_step
-                        lf[k, 1] = h
-                if status == 9 and not h >= lf[k, 3]:
+                        LI[2, k] = k_in
+                        LI[9, k] = 0
+                        LI[10, k] = 0
+                        LF[3, k] = min_step
+                        LF[1, k] = h
+                if status == 9 and not h >= LF[3, k]:
                     status = -1
                 if status != 9:
                     for i in range(n):
-                        x_end[c, i] = x[k, i]
-                    ret[c, 0], ret[c, 1], ret[c, 2], ret[c, 3] = status, li[k, 8], t, -1
-                    ret[c, 4], ret[c, 5], ret[c, 6], ret[c, 7] = t, li[k, 5], li[k, 6], \
-                        li[k, 7]
+                        x_end[c, i] = x[i * K + k]
+                    ret[c, 0], ret[c, 1], ret[c, 2], ret[c, 3] = status, LI[8, k], t, -1
+                    ret[c, 4], ret[c, 5], ret[c, 6], ret[c, 7] = t, LI[5, k], LI[6, k], \
+                        LI[7, k]
+                    hh_[k] = 0.0
                     if nxt < M:
-                        _lane_start(rhs, nxt, k, t0, t1, X0, tu, U, P, W, t_eval, rtol,
+                        _lane_start(rhs, nxt, k, K, t0, t1, X0, tu, U, P, W, t_eval, rtol,
                                     atol, max_step, mon_kind, mon_idx, mon_thr, X_out, x,
-                                    k0, k1, xs, ul, g_old, li, lf)
+                                    k0, g_old, gx, gk0, gk1, gxs, ul, t_, rp, LI, LF)
                         nxt += 1
                     else:
                         act[k] = False
@@ -761,81 +801,85 @@ def ensemble_bs23(rhs, rhs_e, t_, ps, rx, ru, rdx, K, t0, t1, X0, tu, U, P, W, t
                 t_new = t + h
                 if t_new > t1:
                     t_new = t1
-                k_in = li[k, 2]
+                k_in = LI[2, k]
                 if k_in < ntu and tu[k_in] < t1:
                     d = tu[k_in] - t
                     if t_new >= tu[k_in] - 1e-9 * h:
                         t_new = tu[k_in]
                     else:
                         t_new = t + d / np.ceil(d / h)
-                lf[k, 4] = t_new
-                lf[k, 5] = t_new - t
+                LF[4, k] = t_new
+                hh_[k] = t_new - t
                 break
         if n_act == 0:
             break
-        # stage 1
+        # stage 1 (an idle lane's step is 0: its values stay finite)
+        for i in range(n):
+            for k in range(K):
+                j = i * K + k
+                t_[rx * K + j] = x[j] + hh_[k] * (BS_A[1, 0] * k0[j])
         for k in range(K):
             if act[k]:
-                hh = lf[k, 5]
-                for i in range(n):
-                    t_[(rx + i) * K + k] = x[k, i] + hh * (BS_A[1, 0] * k0[k, i])
-                li[k, 1] = _inputs_into(li[k, 1], lf[k, 0] + BS_C[1] * hh, tu, U[li[k, 0]],
-                                        t_, ru, K, k)
+                LI[1, k] = _inputs_into(LI[1, k], LF[0, k] + BS_C[1] * hh_[k], tu,
+                                        U[LI[0, k]], t_, ru, K, k)
         rhs_e(t_, ps)
+        for j in range(N):
+            k1[j] = t_[rdx * K + j]
+        for i in range(n):
+            for k in range(K):
+                j = i * K + k
+                v = x[j] + hh_[k] * (BS_A[2, 0] * k0[j] + BS_A[2, 1] * k1[j])
+                xs[j] = v
+                t_[rx * K + j] = v
         for k in range(K):
             if act[k]:
-                hh = lf[k, 5]
-                for i in range(n):
-                    k1[k, i] = t_[(rdx + i) * K + k]
-                for i in range(n):
-                    v = x[k, i] + hh * (BS_A[2, 0] * k0[k, i] + BS_A[2, 1] * k1[k, i])
-                    xs[k, i] = v
-                    t_[(rx + i) * K + k] = v
-                li[k, 1] = _inputs_into(li[k, 1], lf[k, 0] + BS_C[2] * hh, tu, U[li[k, 0]],
-                                        t_, ru, K, k)
+                LI[1, k] = _inputs_into(LI[1, k], LF[0, k] + BS_C[2] * hh_[k], tu,
+                                        U[LI[0, k]], t_, ru, K, k)
         rhs_e(t_, ps)
+        for j in range(N):
+            k2[j] = t_[rdx * K + j]
+        for i in range(n):
+            for k in range(K):
+                j = i * K + k
+                v = x[j] + hh_[k] * (BS_B[0] * k0[j] + BS_B[1] * k1[j] + BS_B[2] * k2[j])
+                xn[j] = v
+                t_[rx * K + j] = v
         for k in range(K):
             if act[k]:
-                hh = lf[k, 5]
-                for i in range(n):
-                    k2[k, i] = t_[(rdx + i) * K + k]
-                for i in range(n):
-                    v = x[k, i] + hh * (BS_B[0] * k0[k, i] + BS_B[1] * k1[k, i]
-                                        + BS_B[2] * k2[k, i])
-                    xn[k, i] = v
-                    t_[(rx + i) * K + k] = v
-                li[k, 1] = _inputs_into(li[k, 1], lf[k, 4], tu, U[li[k, 0]], t_, ru, K, k)
+                LI[1, k] = _inputs_into(LI[1, k], LF[4, k], tu, U[LI[0, k]], t_, ru, K, k)
         rhs_e(t_, ps)
-        # each lane's error, control, dense output, monitors and stiffness test
+        for j in range(N):
+            k3[j] = t_[rdx * K + j]
+        # the error norms: each lane's scaled errors squared and summed in state order
+        for k in range(K):
+            errs[k] = 0.0
+        for i in range(n):
+            for k in range(K):
+                j = i * K + k
+                e = BS_E[0] * k0[j] + BS_E[1] * k1[j] + BS_E[2] * k2[j] + BS_E[3] * k3[j]
+                sc = atol + max(abs(x[j]), abs(xn[j])) * rtol
+                qq = hh_[k] * e / sc
+                errs[k] += qq ** 2
+        # each lane's control, dense output, monitors and stiffness test
         for k in range(K):
             if not act[k]:
                 continue
-            c = li[k, 0]
-            t, hh, t_new = lf[k, 0], lf[k, 5], lf[k, 4]
-            for i in range(n):
-                k3[k, i] = t_[(rdx + i) * K + k]
-            li[k, 5] += 3
-            for i in range(n):
-                e = (BS_E[0] * k0[k, i] + BS_E[1] * k1[k, i] + BS_E[2] * k2[k, i]
-                     + BS_E[3] * k3[k, i])
-                sc = atol + max(abs(x[k, i]), abs(xn[k, i])) * rtol
-                q[i] = hh * e / sc
-            err = 0.0
-            for i in range(n):
-                err += q[i] ** 2
-            err = np.sqrt(err / n)
-            rejected = li[k, 9] == 1
+            c = LI[0, k]
+            t, hh, t_new = LF[0, k], hh_[k], LF[4, k]
+            LI[5, k] += 3
+            err = np.sqrt(errs[k] / n)
+            rejected = LI[9, k] == 1
             if not np.isfinite(err):
-                li[k, 7] += 1
-                li[k, 9] = 1
-                lf[k, 1] = 0.2 * hh
+                LI[7, k] += 1
+                LI[9, k] = 1
+                LF[1, k] = 0.2 * hh
                 continue
             if not err < 1.0:
-                li[k, 7] += 1
-                li[k, 9] = 1
-                lf[k, 1] = hh * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                LI[7, k] += 1
+                LI[9, k] = 1
+                LF[1, k] = hh * max(0.2, 0.9 * err ** (-1.0 / 3.0))
                 continue
-            err_old = lf[k, 2]
+            err_old = LF[2, k]
             if not rejected and _capped_next(err, hh, max_step[c]):
                 err_old = max(err, 1e-4)
                 h = max_step[c]
@@ -850,16 +894,23 @@ def ensemble_bs23(rhs, rhs_e, t_, ps, rx, ru, rdx, K, t0, t1, X0, tu, U, P, W, t
                     factor = min(1.0, factor)
                 err_old = max(err, 1e-4)
                 h = hh * factor
-            lf[k, 1], lf[k, 2] = h, err_old
-            li[k, 6] += 1
-            ev, th_ev, t_stop, k_out = hermite_step_end(
-                t, hh, t_new, x[k], xn[k], k0[k], k3[k], tu, U[c], ul[k], mon_kind, mon_idx,
-                mon_thr[c], mon_dir, g_old[k], t_eval, li[k, 8], X_out[c])
-            li[k, 8] = k_out
+            LF[1, k], LF[2, k] = h, err_old
+            LI[6, k] += 1
+            for i in range(n):
+                j = i * K + k
+                gx[i] = x[j]
+                gxn[i] = xn[j]
+                gk0[i] = k0[j]
+                gk3[i] = k3[j]
+            ev, th_ev, t_stop, k_out = _hermite_step_end(
+                t, hh, t_new, gx, gxn, gk0, gk3, tu, U[c], ul[k], mon_kind, mon_idx,
+                mon_thr[c], mon_dir, g_old[k], t_eval, LI[8, k], X_out[c])
+            LI[8, k] = k_out
             done = -9
+            t_end = t_new
             if ev >= 0:
                 for i in range(n):
-                    x_event[c, i] = hermite(i, th_ev, hh, x[k], xn[k], k0[k], k3[k])
+                    x_event[c, i] = hermite(i, th_ev, hh, gx, gxn, gk0, gk3)
                     x_end[c, i] = x_event[c, i]
                 done, t_end = 1, t_stop
             else:
@@ -868,44 +919,133 @@ def ensemble_bs23(rhs, rhs_e, t_, ps, rx, ru, rdx, K, t0, t1, X0, tu, U, P, W, t
                     num = 0.0
                     den = 0.0
                     for i in range(n):
-                        num += (k3[k, i] - k2[k, i]) ** 2
-                        den += (xn[k, i] - xs[k, i]) ** 2
+                        j = i * K + k
+                        num += (k3[j] - k2[j]) ** 2
+                        den += (xn[j] - xs[j]) ** 2
                     hlam = hh * np.sqrt(num / den) if den > 0.0 else 0.0
                 if hlam > 2.4:
-                    li[k, 4] = 0
-                    li[k, 3] += 1
-                    if li[k, 3] == 15:
+                    LI[4, k] = 0
+                    LI[3, k] += 1
+                    if LI[3, k] == 15:
                         for i in range(n):
-                            x_end[c, i] = xn[k, i]
-                        done, t_end = 2, t_new
+                            x_end[c, i] = gxn[i]
+                        done = 2
                 else:
-                    li[k, 4] += 1
-                    if li[k, 4] == 6:
-                        li[k, 3] = 0
+                    LI[4, k] += 1
+                    if LI[4, k] == 6:
+                        LI[3, k] = 0
             if done != -9:
                 ret[c, 0], ret[c, 1], ret[c, 2], ret[c, 3] = done, k_out, t_end, ev
-                ret[c, 4], ret[c, 5], ret[c, 6], ret[c, 7] = t_end, li[k, 5], li[k, 6], \
-                    li[k, 7]
+                ret[c, 4], ret[c, 5], ret[c, 6], ret[c, 7] = t_end, LI[5, k], LI[6, k], \
+                    LI[7, k]
+                hh_[k] = 0.0
                 if nxt < M:
-                    _lane_start(rhs, nxt, k, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol,
-                                max_step, mon_kind, mon_idx, mon_thr, X_out, x, k0, k1, xs,
-                                ul, g_old, li, lf)
+                    _lane_start(rhs, nxt, k, K, t0, t1, X0, tu, U, P, W, t_eval, rtol,
+                                atol, max_step, mon_kind, mon_idx, mon_thr, X_out, x, k0,
+                                g_old, gx, gk0, gk1, gxs, ul, t_, rp, LI, LF)
                     nxt += 1
                 else:
                     act[k] = False
                     n_act -= 1
                 continue
             for i in range(n):
-                x[k, i] = xn[k, i]
-                k0[k, i] = k3[k, i]
-            lf[k, 0] = t_new
-            li[k, 10] = 1
+                j = i * K + k
+                x[j] = gxn[i]
+                k0[j] = gk3[i]
+            LF[0, k] = t_new
+            LI[10, k] = 1
     return 0
+
+
+def _group_arrays(g):
+    a0 = g[0].args
+    for c in g:
+        for i in (12, 13, 15):
+            if not np.array_equal(c.args[i], a0[i]):
+                raise _Refused("the cases' monitors differ")
+    st = lambda i: np.ascontiguousarray(np.array([c.args[i] for c in g]))  # noqa: E731
+    return dict(X0=st(2), U=st(4), P=st(5), W=st(6), max_step=np.array(
+        [c.args[10] for c in g], float), stiff_step=np.array([c.args[11] for c in g], float),
+        mon_thr=st(14).reshape(len(g), -1))
+
+
+def run_ensemble(g, K, mod, rows, nrows, ps):
+    """The group's cases by :func:`ensemble_bs23` in K lanes: (X_out, x_end, x_event, ret)
+    per case."""
+    a0 = g[0].args
+    A = _group_arrays(g)
+    M = len(g)
+    X_out = np.zeros((M,) + a0[16].shape)
+    x_end, x_event = np.zeros((M, a0[2].size)), np.zeros((M, a0[2].size))
+    ret = np.zeros((M, 8))
+    t_ = np.zeros(nrows * K)
+    ensemble_bs23(g[0].rhs, mod.rhs_e, t_, ps, rows["x"], rows["u"], rows["p"], rows["dx"],
+                  K, a0[0],
+                  a0[1], A["X0"], a0[3], A["U"], A["P"], A["W"].copy(), a0[7], a0[8], a0[9],
+                  A["max_step"], A["stiff_step"], a0[12], a0[13], A["mon_thr"], a0[15],
+                  X_out, x_end, x_event, ret)
+    return X_out, x_end, x_event, ret
+
+
+def run_solo(g):
+    out = []
+    for c in g:
+        a = [x.copy() if isinstance(x, np.ndarray) else x for x in c.args]
+        r = bs23(c.rhs, *a)
+        out.append((a[16], a[17], a[18], np.array(r, float)))
+    return out
+
+
+def same_as_solo(g, ens, solo) -> bool:
+    X_out, x_end, x_event, ret = ens
+    ok = True
+    for i, (xo, xe, xv, r) in enumerate(solo):
+        k = int(r[1])
+        ok &= np.array_equal(X_out[i][:, :k], xo[:, :k]) and np.array_equal(ret[i], r) \
+            and np.array_equal(x_end[i], xe)
+        if r[0] == 1:
+            ok &= np.array_equal(x_event[i], xv)
+    return bool(ok)
+
+
+def bs23_costs(cases, ks, rounds: int, ngroups: int = 3, limit: int = 0) -> None:
+    for g in sorted(bl.groups(cases), key=len, reverse=True)[:ngroups]:
+        if limit:
+            g = g[:limit]
+        asm = g[0].asm
+        shared = shared_of(g)
+        print(f"{g[0].label.split(' beta0')[0]}: {len(g)} cases; load average "
+              f"{os.getloadavg()[0]:.1f}")
+        solo = run_solo(g)
+        steps = sum(r[6] + r[7] for *_, r in solo)
+        runs = {"solo": lambda: run_solo(g)}
+        for K in ks:
+            mod, rows, nrows, _ = ensemble_module(asm, shared, g[0].args[5], K)
+            ps = g[0].args[5].copy()
+            ens = run_ensemble(g, K, mod, rows, nrows, ps)
+            print(f"  K = {K}: every case's outputs, end state and returns as alone, bit "
+                  f"for bit: {same_as_solo(g, ens, solo)}")
+            runs[f"K = {K}"] = (lambda K=K, mod=mod, rows=rows, nrows=nrows, ps=ps:
+                                run_ensemble(g, K, mod, rows, nrows, ps))
+        ts = collections.defaultdict(list)
+        for _ in range(rounds):
+            for name, f in runs.items():
+                c0 = time.process_time()
+                f()
+                ts[name].append((time.process_time() - c0) / len(g))
+        base = np.array(ts["solo"])
+        for name, v in ts.items():
+            v = np.array(v)
+            print(f"  {name}: {np.median(v) * 1e3:.3f} ms a case (min {v.min() * 1e3:.3f}), "
+                  f"{np.median(v / base):.3f}x alone per round; "
+                  f"{np.median(v) / steps * len(g) * 1e6:.3f} us a step")
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["rhs"])
+    ap.add_argument("what", choices=["rhs", "bs23"])
+    ap.add_argument("--groups", type=int, default=3)
+    ap.add_argument("--limit", type=int, default=0)
     ap.add_argument("--k", type=int, nargs="+", default=[4, 8])
     ap.add_argument("--cases", type=int, default=16)
     ap.add_argument("--points", type=int, default=2)
@@ -914,4 +1054,7 @@ if __name__ == "__main__":
     ap.add_argument("--rounds", type=int, default=7)
     a = ap.parse_args()
     cs = bl.capture(a.points, a.seeds, a.cases)
-    rhs_costs(cs, a.k, a.reps, a.rounds)
+    if a.what == "rhs":
+        rhs_costs(cs, a.k, a.reps, a.rounds, a.groups)
+    else:
+        bs23_costs(cs, a.k, a.rounds, a.groups, a.limit)
