@@ -20,6 +20,15 @@ values gives the same dx bit for bit (checked in every run).
         in a compiled loop; CPU time, the two alternated, medians), the dx bit for bit, and
         the share of packed (ymm) double-precision arithmetic in the ensemble's assembly
 
+    python benchmarks/bench_ensemble.py bs23 [--k 4 8] [--groups 3] [--limit N] [--rounds 5]
+        an ensemble BS23 (``ensemble_bs23``, in this script): K lanes, each stepping its own
+        case with bs23's arithmetic and control (its own t, step, accept / reject, step
+        cap, stiffness test, monitors and dense output, its start by the scalar
+        ``rhs_c`` as bs23's), the three stages of all lanes in one call of the ensemble
+        kernel, a lane whose case ends given the next case of the group; every case's
+        outputs, end state and returns checked equal (np.array_equal) to bs23 alone, and
+        CPU per case against bs23 alone on the same captured calls (alternated)
+
 ``--cases N`` limits the captured cases (the first N of the map in a worker's order);
 ``--points`` / ``--seeds`` choose the small map.
 """
@@ -43,6 +52,7 @@ import time
 
 import numba
 import numpy as np
+from numba.core.caching import NullCache
 
 sys.path.insert(0, os.path.dirname(__file__))
 import bench_lockstep as bl  # noqa: E402
@@ -64,11 +74,18 @@ from wtcontrol.engine.integrators.common import (  # noqa: E402
     monitors_start,
     record_start,
 )
+from wtcontrol.engine.interp import rhs_at  # noqa: E402
 from wtcontrol.engine.soa import soa_body  # noqa: E402
 from wtcontrol.runtime import files  # noqa: E402
 from wtcontrol.runtime.jit import OPTIONS, borrow  # noqa: E402
 
 _NJIT = {k: v for k, v in OPTIONS.items() if k != "cache"}
+# the start's step rule and its input interpolation compiled in this process only: cached,
+# they would keep an entry per right-hand side handed to them by value (a dispatcher, not
+# the first-class function bs23 is typed on), which a later process cannot write back
+_initial_step = initial_step
+for _k in (initial_step, rhs_at):
+    _k._cache = NullCache()
 _GEN = tempfile.mkdtemp(prefix="wtcontrol_ensemble_")
 _PER = ("x", "u", "p", "w", "dx")
 
@@ -239,12 +256,10 @@ class _Spec:
         local = {nd.id for b in body for nd in ast.walk(b)
                  if isinstance(nd, ast.Name) and isinstance(nd.ctx, ast.Store)}
         ren = {}
-        for nm, a in zip(params, args):
+        for nm, a in zip(params, args, strict=True):
             ren[nm] = nm + sfx
-            if isinstance(a, ast.Name) and a.id in views:
-                pre.append(ast.Assign([ast.Name(nm + sfx, ast.Store())], a, lineno=0))
-            else:
-                pre.append(ast.Assign([ast.Name(nm + sfx, ast.Store())], a, lineno=0))
+            # the argument bound to the parameter's name (a view: an alias of it)
+            pre.append(ast.Assign([ast.Name(nm + sfx, ast.Store())], a, lineno=0))
         for nm in local:
             ren[nm] = nm + sfx
         glb = py.__globals__
@@ -379,10 +394,8 @@ class _Spec:
                     views.pop(nm, None)
                 for nm in set(e1) ^ set(e2):  # a constant of one branch only
                     env.pop(nm, None)
-                for nm in set(v1) | set(v2):
-                    if v1.get(nm) != v2.get(nm) or nm not in views:
-                        if nm in v1 and nm in v2 and v1[nm] == v2[nm]:
-                            views[nm] = v1[nm]
+                # a view made alike in both branches stays known after them
+                views.update({nm: v for nm, v in v1.items() if v2.get(nm) == v})
                 out.append(st)
                 continue
             if isinstance(st, (ast.Assign, ast.AugAssign)):
@@ -443,7 +456,7 @@ def _untuple(st) -> list[ast.stmt]:
         if not any(isinstance(n, ast.Name) and n.id in names for v in st.value.elts
                    for n in ast.walk(v)):
             return [ast.Assign([t], v, lineno=0) for t, v in zip(st.targets[0].elts,
-                                                                st.value.elts)]
+                                                                st.value.elts, strict=True)]
     return [st]
 
 
@@ -651,7 +664,7 @@ def _lane_start(rhs, c, k, K, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol, max_s
     for i in range(n):
         gx[i] = X0[c, i]
     lo = _rhs_at(0, rhs, t0, gx, tu, U[c], P[c], W[c], ul[k], gk0)
-    h = initial_step(rhs, t0, t1, gx, gk0, tu, U[c], P[c], W[c], ul[k], gxs, gk1,
+    h = _initial_step(rhs, t0, t1, gx, gk0, tu, U[c], P[c], W[c], ul[k], gxs, gk1,
                      rtol, atol, max_step[c], 2)
     g = monitors_start(t0, gx, tu, U[c], ul[k], mon_kind, mon_idx, mon_thr[c])
     for m in range(g.size):
@@ -669,7 +682,7 @@ def _lane_start(rhs, c, k, K, t0, t1, X0, tu, U, P, W, t_eval, rtol, atol, max_s
     LF[0, k], LF[1, k], LF[2, k] = t0, h, 1e-4
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _inputs_into(lo, t, tu, U, t_, row, K, k):
     # bs23._rhs_at's interpolation, the inputs written into lane k's rows of t_
     n = tu.size
@@ -718,18 +731,19 @@ def ensemble_bs23(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, 
     LF = np.zeros((6, K))
     errs = np.empty(K)
     act = np.zeros(K, np.bool_)
+    hv, q = np.empty(N), np.empty(N)
     # the lanes' loop in a call of its own, on borrowed views (as bs23._bs23_steps)
     return _ens_steps(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W,
                       t_eval, rtol, atol, max_step, stiff_step, mon_kind, mon_idx, mon_thr,
                       mon_dir, X_out, x_end, x_event, ret, x, xs, xn, k0, k1, k2, k3, gx,
-                      gxn, gk0, gk3, gk1, gxs, ul, g_old, LI, LF, errs, act)
+                      gxn, gk0, gk3, gk1, gxs, ul, g_old, LI, LF, errs, act, hv, q)
 
 
 @numba.njit(**_NJIT)
 def _ens_steps(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W, t_eval,
                rtol, atol, max_step, stiff_step, mon_kind, mon_idx, mon_thr, mon_dir,
                X_out, x_end, x_event, ret, x, xs, xn, k0, k1, k2, k3, gx, gxn, gk0, gk3,
-               gk1, gxs, ul, g_old, LI, LF, errs, act):
+               gk1, gxs, ul, g_old, LI, LF, errs, act, hv, q):
     t_, ps, X0, tu, U, P, W = (borrow(t_), borrow(ps), borrow(X0), borrow(tu), borrow(U),
                                borrow(P), borrow(W))
     t_eval, max_step, stiff_step = borrow(t_eval), borrow(max_step), borrow(stiff_step)
@@ -742,6 +756,7 @@ def _ens_steps(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W, 
                                    borrow(gk1), borrow(gxs))
     ul, g_old, LI, LF, errs, act = (borrow(ul), borrow(g_old), borrow(LI), borrow(LF),
                                     borrow(errs), borrow(act))
+    hv, q = borrow(hv), borrow(q)
     M, n = X0.shape
     N = n * K
     hh_ = LF[5]
@@ -813,11 +828,13 @@ def _ens_steps(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W, 
                 break
         if n_act == 0:
             break
-        # stage 1 (an idle lane's step is 0: its values stay finite)
+        # each value's lane step, then the stages as flat loops (an idle lane's step is
+        # 0: its values stay finite)
         for i in range(n):
             for k in range(K):
-                j = i * K + k
-                t_[rx * K + j] = x[j] + hh_[k] * (BS_A[1, 0] * k0[j])
+                hv[i * K + k] = hh_[k]
+        for j in range(N):
+            t_[rx * K + j] = x[j] + hv[j] * (BS_A[1, 0] * k0[j])
         for k in range(K):
             if act[k]:
                 LI[1, k] = _inputs_into(LI[1, k], LF[0, k] + BS_C[1] * hh_[k], tu,
@@ -825,12 +842,10 @@ def _ens_steps(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W, 
         rhs_e(t_, ps)
         for j in range(N):
             k1[j] = t_[rdx * K + j]
-        for i in range(n):
-            for k in range(K):
-                j = i * K + k
-                v = x[j] + hh_[k] * (BS_A[2, 0] * k0[j] + BS_A[2, 1] * k1[j])
-                xs[j] = v
-                t_[rx * K + j] = v
+        for j in range(N):
+            v = x[j] + hv[j] * (BS_A[2, 0] * k0[j] + BS_A[2, 1] * k1[j])
+            xs[j] = v
+            t_[rx * K + j] = v
         for k in range(K):
             if act[k]:
                 LI[1, k] = _inputs_into(LI[1, k], LF[0, k] + BS_C[2] * hh_[k], tu,
@@ -838,12 +853,10 @@ def _ens_steps(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W, 
         rhs_e(t_, ps)
         for j in range(N):
             k2[j] = t_[rdx * K + j]
-        for i in range(n):
-            for k in range(K):
-                j = i * K + k
-                v = x[j] + hh_[k] * (BS_B[0] * k0[j] + BS_B[1] * k1[j] + BS_B[2] * k2[j])
-                xn[j] = v
-                t_[rx * K + j] = v
+        for j in range(N):
+            v = x[j] + hv[j] * (BS_B[0] * k0[j] + BS_B[1] * k1[j] + BS_B[2] * k2[j])
+            xn[j] = v
+            t_[rx * K + j] = v
         for k in range(K):
             if act[k]:
                 LI[1, k] = _inputs_into(LI[1, k], LF[4, k], tu, U[LI[0, k]], t_, ru, K, k)
@@ -851,15 +864,15 @@ def _ens_steps(rhs, rhs_e, t_, ps, rx, ru, rp, rdx, K, t0, t1, X0, tu, U, P, W, 
         for j in range(N):
             k3[j] = t_[rdx * K + j]
         # the error norms: each lane's scaled errors squared and summed in state order
+        for j in range(N):
+            e = BS_E[0] * k0[j] + BS_E[1] * k1[j] + BS_E[2] * k2[j] + BS_E[3] * k3[j]
+            sc = atol + max(abs(x[j]), abs(xn[j])) * rtol
+            q[j] = hv[j] * e / sc
         for k in range(K):
             errs[k] = 0.0
         for i in range(n):
             for k in range(K):
-                j = i * K + k
-                e = BS_E[0] * k0[j] + BS_E[1] * k1[j] + BS_E[2] * k2[j] + BS_E[3] * k3[j]
-                sc = atol + max(abs(x[j]), abs(xn[j])) * rtol
-                qq = hh_[k] * e / sc
-                errs[k] += qq ** 2
+                errs[k] += q[i * K + k] ** 2
         # each lane's control, dense output, monitors and stiffness test
         for k in range(K):
             if not act[k]:
@@ -1009,6 +1022,8 @@ def same_as_solo(g, ens, solo) -> bool:
 
 
 def bs23_costs(cases, ks, rounds: int, ngroups: int = 3, limit: int = 0) -> None:
+    total = collections.defaultdict(float)
+    ncases = 0
     for g in sorted(bl.groups(cases), key=len, reverse=True)[:ngroups]:
         if limit:
             g = g[:limit]
@@ -1018,14 +1033,14 @@ def bs23_costs(cases, ks, rounds: int, ngroups: int = 3, limit: int = 0) -> None
               f"{os.getloadavg()[0]:.1f}")
         solo = run_solo(g)
         steps = sum(r[6] + r[7] for *_, r in solo)
-        runs = {"solo": lambda: run_solo(g)}
+        runs = {"solo": lambda g=g: run_solo(g)}
         for K in ks:
             mod, rows, nrows, _ = ensemble_module(asm, shared, g[0].args[5], K)
             ps = g[0].args[5].copy()
             ens = run_ensemble(g, K, mod, rows, nrows, ps)
             print(f"  K = {K}: every case's outputs, end state and returns as alone, bit "
                   f"for bit: {same_as_solo(g, ens, solo)}")
-            runs[f"K = {K}"] = (lambda K=K, mod=mod, rows=rows, nrows=nrows, ps=ps:
+            runs[f"K = {K}"] = (lambda g=g, K=K, mod=mod, rows=rows, nrows=nrows, ps=ps:
                                 run_ensemble(g, K, mod, rows, nrows, ps))
         ts = collections.defaultdict(list)
         for _ in range(rounds):
@@ -1034,11 +1049,16 @@ def bs23_costs(cases, ks, rounds: int, ngroups: int = 3, limit: int = 0) -> None
                 f()
                 ts[name].append((time.process_time() - c0) / len(g))
         base = np.array(ts["solo"])
+        ncases += len(g)
         for name, v in ts.items():
+            total[name] += float(np.median(v)) * len(g)
             v = np.array(v)
             print(f"  {name}: {np.median(v) * 1e3:.3f} ms a case (min {v.min() * 1e3:.3f}), "
                   f"{np.median(v / base):.3f}x alone per round; "
                   f"{np.median(v) / steps * len(g) * 1e6:.3f} us a step")
+    print(f"these {ncases} cases: " + "; ".join(
+        f"{name} {t / ncases * 1e3:.3f} ms a case ({t / total['solo']:.3f}x)"
+        for name, t in total.items()))
 
 
 if __name__ == "__main__":
