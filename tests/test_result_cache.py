@@ -212,3 +212,14 @@ def test_a_study_folder_comes_back_whole(own_cache, tmp_path) -> None:
     with results.disabled():
         results.cached_folder("study", k, tmp_path / "three", lambda: study(tmp_path / "three"))
     assert len(ran) == 2
+
+
+def test_meanwhile_runs_once_with_or_without_cases_to_run(own_cache) -> None:
+    """run_many's ``meanwhile``: the caller's own work while the cases run, called once
+    whether the cases run here, on workers or come from the cache."""
+    calls = []
+    run_many(_cases()[:1], workers=1, progress=False, cache=True,
+             meanwhile=lambda: calls.append("run"))
+    run_many(_cases()[:1], workers=1, progress=False, cache=True,
+             meanwhile=lambda: calls.append("cached"))
+    assert calls == ["run", "cached"]

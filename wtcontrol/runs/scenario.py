@@ -37,6 +37,7 @@ Scenario TOML layout (every key checked; unknown keys are errors)::
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -567,8 +568,8 @@ def _spread_systems(todo: list[int], scenarios: list[Scenario]) -> list[int]:
 
 
 def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: bool = False,
-             progress: bool = True, desc: str = "cases", cache: bool = False
-             ) -> list[dict[str, Any]]:
+             progress: bool = True, desc: str = "cases", cache: bool = False,
+             meanwhile: Callable[[], None] | None = None) -> list[dict[str, Any]]:
     """Run independent scenarios in parallel processes (all cores by default), with a
     progress bar on a terminal (none when the output is piped:
     :func:`wtcontrol.runtime.progress.bar`); results in the order given.
@@ -577,7 +578,11 @@ def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: b
     ``traces``) takes its result from the user cache (:mod:`wtcontrol.runtime.results`, kind
     ``"scenario"``) and a new result is kept there; scenarios that read a user's file (a
     turbine or wind given by path) always run.  The result is the same either way (the
-    cache is per source fingerprint)."""
+    cache is per source fingerprint).
+
+    ``meanwhile`` (no arguments) runs in this process once the scenarios are queued on the
+    workers, while they run (after them without workers): work of the caller's that does
+    not need their results."""
     import os
     from concurrent.futures import as_completed
 
@@ -610,6 +615,8 @@ def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: b
     if not parallel:
         for i in todo:
             done(i, _run_one(jobs[i]))
+        if meanwhile is not None:
+            meanwhile()
     else:
         from ..runtime.workers import process_pool, running
 
@@ -617,6 +624,8 @@ def run_many(scenarios: list[Scenario], *, workers: int | None = None, traces: b
         # every queued case)
         with running(process_pool(workers)) as pool:
             futs = {pool.submit(_run_one, jobs[i]): i for i in todo}
+            if meanwhile is not None:
+                meanwhile()
             for fut in as_completed(futs):
                 done(futs[fut], fut.result())
     bar.close()

@@ -24,6 +24,7 @@ every comparison counts only beyond a threshold of :mod:`wtcontrol.studies.judge
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -252,7 +253,8 @@ def figures(runs: dict[str, dict], out: Path) -> tuple[dict[str, list[str]], dic
 
 
 def main(quick: bool = False, out: str | Path = "results", workers: int | None = None,
-         progress: bool = True) -> dict[str, Any]:
+         progress: bool = True, meanwhile: Callable[[], None] | None = None
+         ) -> dict[str, Any]:
     """Run every Chapter 6 case, write the studies' summaries and figures, and evaluate the claims.
 
     Writes ``<out>/<study>/summary.json`` for ``sec6_3``, ``sec6_4``, ``sec6_5``, ``sec6_6``
@@ -268,6 +270,11 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
         Processes the cases run on (default: :func:`~wtcontrol.runs.scenario.run_many`'s).
     progress : bool
         Show a progress bar.
+    meanwhile : callable, optional
+        Called (without arguments) once the cases are queued on the workers, before the
+        deloading calibration, which also runs while they do (it needs none of their
+        results): the caller's own work for that time (``wtcontrol reproduce`` queues work
+        of its later studies behind the cases).
 
     Returns
     -------
@@ -282,16 +289,21 @@ def main(quick: bool = False, out: str | Path = "results", workers: int | None =
     out = Path(out)
     duration = 150.0 if quick else 600.0
     cases = all_cases(duration)
-    results = run_many(list(cases.values()), workers=workers, traces=True, progress=progress,
-                       cache=True, desc="Chapter 6 cases")
-    runs = dict(zip(cases, results, strict=True))
-    wind = reference_series("normal", duration=duration)
-    asm = build_turbine()
     calib = {}
-    for tgt in (0.95, 0.80):
-        c = calibrate_pitch_offset(asm, wind, tgt)
-        calib[f"{tgt:.2f}"] = {"target": tgt, "beta0_deg": c.beta0_deg,
-                               "energy_share": c.energy_share, "runs": c.runs}
+
+    def calibrate() -> None:  # while the cases run on the workers
+        if meanwhile is not None:
+            meanwhile()
+        wind = reference_series("normal", duration=duration)
+        asm = build_turbine()
+        for tgt in (0.95, 0.80):
+            c = calibrate_pitch_offset(asm, wind, tgt)
+            calib[f"{tgt:.2f}"] = {"target": tgt, "beta0_deg": c.beta0_deg,
+                                   "energy_share": c.energy_share, "runs": c.runs}
+
+    results = run_many(list(cases.values()), workers=workers, traces=True, progress=progress,
+                       cache=True, desc="Chapter 6 cases", meanwhile=calibrate)
+    runs = dict(zip(cases, results, strict=True))
     ev = evaluate(runs, calib)
     files, captions = figures(runs, out)
     studies = {

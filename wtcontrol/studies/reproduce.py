@@ -328,7 +328,60 @@ def _run(quick: bool, out: Path, workers: int | None, progress: bool,
                         farm.start(pool, quick, which="rest"))
                 if _optional("wtcontrol.studies.robustness") is not None:
                     side["robustness_published"] = pool.submit(_side_published, out, fresh)
+                side["ahead"] = lambda: _ahead(pool, side, quick, out, fresh)
             return _main(quick, out, workers, progress, side)
+
+
+def _ahead(pool, side: dict[str, Any], quick: bool, out: Path, fresh: bool) -> None:
+    """Queue later stages' work behind the Chapter 6 cases, for the workers while this
+    process draws their figures and runs the calibration and the next stages: the
+    stability study's compiles (its linearisation, block kernels and frequency responses,
+    :func:`wtcontrol.studies.stability.compute.warm_task`), which its processes would
+    otherwise each compile when it starts, one core waiting for the linearisation's; the
+    grid-code section (:func:`_side_gridcode`), which needs no other study and ran in this
+    process near the end, the workers idle; and the answer's capacity cells' c-reg
+    turbine's output grid (:func:`_warm_turbine`).  The warm-ups' results are not needed:
+    the stages load what they compiled, or compile it themselves."""
+    if _optional("wtcontrol.studies.stability") is not None:
+        from wtcontrol.studies.stability.compute import warm_task
+
+        pool.submit(warm_task)
+    side["gridcode"] = pool.submit(_side_gridcode, quick, out, fresh)
+    pool.submit(_warm_turbine, "c-reg")
+
+
+def _gridcode(quick: bool, out: Path, workers: int | None) -> str:
+    from wtcontrol.gridcode.report import reproduce_section
+    from wtcontrol.runtime import results as stored
+
+    md, _ = stored.cached_folder("gridcode", stored.key("gridcode", quick), out / "gridcode",
+                                 lambda: reproduce_section(out, quick=quick, workers=workers))
+    return md
+
+
+def _side_gridcode(quick: bool, out: Path, fresh: bool
+                   ) -> tuple[str, float, dict[str, int]]:
+    # the grid-code section on a shared worker (its capacity table's cells in that process)
+    from contextlib import nullcontext
+
+    from wtcontrol.runtime import results as stored
+    from wtcontrol.runtime.workers import in_worker
+
+    in_worker()
+    t = time.perf_counter()
+    before = stored.counts()
+    with stored.disabled() if fresh else nullcontext():
+        md = _gridcode(quick, out, None)
+    return md, time.perf_counter() - t, _cache_use(before)
+
+
+def _warm_turbine(regulator: str) -> None:
+    # one short run of the grid-code farm's turbine compiles its output grid into the cache
+    from wtcontrol.gridcode.farm import Farm
+    from wtcontrol.runtime.workers import in_worker
+
+    in_worker()
+    Farm(None, regulator).simulate(1.0, 2.0)
 
 
 def _note(*parts: str) -> str:
@@ -356,7 +409,8 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
 
     with stage("ch6 (Ch. 6 island studies)", progress) as st:
         before = stored.counts()
-        ev6 = ch6_island.main(quick=quick, out=out, workers=workers, progress=progress)
+        ev6 = ch6_island.main(quick=quick, out=out, workers=workers, progress=progress,
+                              meanwhile=side.get("ahead"))
         counts = ch6_island.claim_counts(ev6["claims"])
         cached["ch6"] = _cache_use(before)
         st.note = _note(f"{counts['hold']} of {counts['total']} validation claims hold",
@@ -402,15 +456,15 @@ def _main(quick: bool, out: Path, workers: int | None, progress: bool,
             extra["claims_ch8"] = ch6_island.claim_counts(res["claims"])
     # the grid-code prequalification of the thesis's farm (wtcontrol.gridcode)
     with stage("gridcode (FCR-D up prequalification, wtcontrol.gridcode)", progress) as st:
-        from wtcontrol.gridcode.report import reproduce_section
-
-        before = stored.counts()
-        gc_md, _ = stored.cached_folder(
-            "gridcode", stored.key("gridcode", quick), out / "gridcode",
-            lambda: reproduce_section(out, quick=quick, workers=workers))
-        cached["gridcode"] = _cache_use(before)
-        st.note = cache_note(cached["gridcode"])
-    timings["gridcode"] = st.seconds
+        if "gridcode" in side:  # on a shared worker since the Ch. 6 stage (_ahead)
+            gc_md, st.ran_for, cached["gridcode"] = side["gridcode"].result()
+            st.note = _note("beside the other studies", cache_note(cached["gridcode"]))
+        else:
+            before = stored.counts()
+            gc_md = _gridcode(quick, out, workers)
+            cached["gridcode"] = _cache_use(before)
+            st.note = cache_note(cached["gridcode"])
+    timings["gridcode"] = st.ran_for if "gridcode" in side else st.seconds
     ran["gridcode"] = True
     sections.append(gc_md)
     # the answer opens the report (after its header): least deloading per regulator and

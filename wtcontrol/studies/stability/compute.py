@@ -26,7 +26,7 @@ __all__ = [
     "islands", "file_label", "operating_inputs", "disagreement_kind", "disagreement_counts",
     "point_summary", "grid_row", "analyse_grid", "frequency_stats", "override_key",
     "GridJobs", "tuning_jobs", "tuning_study", "island36", "locus_summary", "rows_task",
-    "job_task",
+    "job_task", "warm_task",
 ]
 
 #: wind speeds of the grid [m/s]: partial load (6, 8), speed limit (9.6, 11), full load
@@ -784,6 +784,37 @@ def rows_task(spec: str, reg: str, points, steps: bool, sample=()) -> tuple[list
     sample = {tuple(p) for p in sample}
     return [grid_row(asm, reg, v, b0, steps, (v, b0) in sample)[:3] for v, b0 in points], \
         time.process_time() - c0
+
+
+def warm_task() -> float:
+    """Compile the kernels of an operating point's analysis ahead of the study, in a worker.
+
+    The first point a process analyses compiles the finite-difference linearisation
+    (:func:`wtcontrol.engine.jacobian.linearize_fd`), the block kernels python-control's
+    path calls and the frequency responses; on a cold cache the study's three processes
+    did so side by side (the kernels other than the linearisation each compiled in all
+    three), and the others waited for the linearisation's.  One point of the first
+    regulator, analysed and cross-checked as :func:`grid_row` does, puts them in numba's
+    on-disk cache, from which the study's processes then load them (``wtcontrol
+    reproduce`` queues this behind the Chapter 6 cases, while its own process draws their
+    figures).  Nothing it computes is kept but this worker's island (:func:`rows_task`
+    builds the same one).
+
+    Returns
+    -------
+    float
+        CPU time of the task [s].
+    """
+    from wtcontrol.runtime.workers import in_worker
+
+    in_worker()
+    c0 = time.process_time()
+    reg = REGULATORS[0]
+    v, b0 = CROSS_CHECK_POINTS[0]
+    asm = _worker_asm(reg, "22%")
+    opp = wl.operating_point(asm, operating_inputs(asm, v), {"pitch_beta0": b0})
+    wl.analyse_point(opp, cross_check=True)
+    return time.process_time() - c0
 
 
 def job_task(spec: str, case: str, prm: dict, points, dur: float) -> tuple[dict, float]:
