@@ -602,3 +602,31 @@ def test_wind_model_study_quick(tmp_path: Path, fields) -> None:
     assert std["rotor_filter"] == pytest.approx(std["rotor_coherent"], rel=0.25)
     assert std["farm_filter"] == pytest.approx(std["farm_coherent"], rel=0.25)
     assert "16.8 %" in s["turbulence"]
+
+
+def test_coherence_root_does_not_depend_on_the_eigenvector_basis(monkeypatch) -> None:
+    # the coherence matrix has clusters of nearly equal eigenvalues, whose eigenvectors
+    # LAPACK may return in any basis (it differs between BLAS builds and CPUs); the farm's
+    # field from one seed must not: every eigenvector's sign flipped gives the same series
+    from wtcontrol.models.wind import farm_scale
+
+    def field():
+        farm_scale._SQRT_CACHE.clear()
+        return farm_scale.farm_field(8.5, 1.0, 600.0, 1.0, 37).rotor
+
+    a = field()
+    eigh = np.linalg.eigh
+
+    def flipped(g):
+        w, v = eigh(g)
+        return w, v * np.where(np.arange(v.shape[-1]) % 2, -1.0, 1.0)
+
+    monkeypatch.setattr(farm_scale.np.linalg, "eigh", flipped)
+    b = field()
+    farm_scale._SQRT_CACHE.clear()
+    assert_allclose(a, b, rtol=0, atol=1e-9)
+    lines = np.array([0.001, 0.05, 0.5])
+    xy = farm_scale.layout_xy("compact", 20, None, None)
+    root = farm_scale._coherence_sqrt(lines, xy, 8.5, 1.0, 1.0)
+    farm_scale._SQRT_CACHE.clear()
+    assert_allclose(root, np.swapaxes(root, 1, 2), atol=1e-12)  # the principal root

@@ -632,9 +632,16 @@ _SQRT_CACHE: dict[tuple, np.ndarray] = {}
 
 def _coherence_sqrt(lines: np.ndarray, xy: np.ndarray, v_mean: float, sigma: float,
                     decay_scale: float) -> np.ndarray:
-    """Per frequency line a square root L (L L^T = |gamma|) of the real coherence matrix
-    (eigendecomposition, so that the rank-one limit f -> 0 needs no jitter); seed-independent,
-    kept per geometry (a few in-process entries)."""
+    """Per frequency line the principal square root L (L = L^T, L L = |gamma|) of the real
+    coherence matrix, from its eigendecomposition (so that the rank-one limit f -> 0 needs no
+    jitter); seed-independent, kept per geometry (a few in-process entries).
+
+    The principal root is unique, whichever eigenvectors LAPACK returns: the coherence
+    matrix has clusters of nearly equal eigenvalues (it tends to the identity at high
+    frequency, and a symmetric layout repeats eigenvalues), within which the eigenvectors
+    are an arbitrary basis that differs between BLAS builds and CPUs.  A root V sqrt(w)
+    alone would carry that basis into the field, so that one seed gave different series on
+    different machines; V sqrt(w) V^T does not."""
     key = (xy.tobytes(), float(v_mean), round(float(sigma), 12), float(decay_scale),
            lines.size, float(lines[0]))
     hit = _SQRT_CACHE.get(key)
@@ -646,7 +653,7 @@ def _coherence_sqrt(lines: np.ndarray, xy: np.ndarray, v_mean: float, sigma: flo
     dist = np.hypot(a_long * dx, a_lat * dy) / v_mean
     g = np.exp(-lines[:, None, None] * dist[None, :, :])
     w, vecs = np.linalg.eigh(g)
-    root = vecs * np.sqrt(np.clip(w, 0.0, None))[:, None, :]
+    root = (vecs * np.sqrt(np.clip(w, 0.0, None))[:, None, :]) @ np.swapaxes(vecs, 1, 2)
     _remember(key, root)
     return root
 
