@@ -167,8 +167,8 @@ MUTANTS: tuple[Mutant, ...] = (
        '60.0 / 61.5, "pu", "thesis Sec. 6.1/6.2',
        '1.0, "pu", "thesis Sec. 6.1/6.2',
        T + "test_turbine.py::test_farm_capped_at_60_MW_in_wind_above_rated"),
-    _m("t-w-recalibrated", "the calibrated water starting time moved 0.1 s (2.34 -> 2.24 s)",
-       "T_W_CALIBRATED = 2.34\n", "T_W_CALIBRATED = 2.24\n",
+    _m("t-w-recalibrated", "the calibrated water starting time moved 0.1 s (2.28 -> 2.18 s)",
+       "T_W_CALIBRATED = 2.28\n", "T_W_CALIBRATED = 2.18\n",
        T + "test_calibration.py::test_calibrated_default_reproduces_the_anchor"),
     # -------------------------------------------------------------- the published map
     _m("map-d-load-dropped", "robustness map: the point's load damping not applied",

@@ -47,15 +47,15 @@ CALIBRATION_SEEDS = range(0, 50)
 """Seeds of the normal kind over which the median is taken (the reference-seed candidates)."""
 
 RESULT: dict[str, Any] = {
-    "t_w_s": 2.3422,
+    "t_w_s": 2.2762,
     "median_nadir_Hz": 49.600,
     "n_seeds": 50,
-    "nadir_5_95_Hz": [49.386, 49.734],
-    "bracket_median_Hz": {"1.0": 49.852, "3.0": 49.457},
+    "nadir_5_95_Hz": [49.437, 49.705],
+    "bracket_median_Hz": {"1.0": 49.853, "3.0": 49.395},
 }
 """What :func:`calibrate` found (``python -m wtcontrol.analysis.calibration``) on the farm-scale wind
 (:mod:`wtcontrol.models.wind.farm_scale`, compact layout); the default
-:data:`~wtcontrol.models.plants.hydro.T_W_CALIBRATED` is this T_w rounded to 2.34 s.  The median moves
+:data:`~wtcontrol.models.plants.hydro.T_W_CALIBRATED` is this T_w rounded to 2.28 s.  The median moves
 ~0.23 Hz per second of T_w near the solution."""
 
 

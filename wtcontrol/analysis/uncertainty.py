@@ -153,7 +153,7 @@ def _ti(turb_class: str, percentile: str) -> float:
 
 PARAMETERS: tuple[UncertainParameter, ...] = (
     UncertainParameter(
-        "t_w", "water starting time T_w", 1.0, 3.0, "s", 2.34,
+        "t_w", "water starting time T_w", 1.0, 3.0, "s", 2.28,
         "IEEE WG 1992 typical 1-2 s to 3 s, inside Kundur (1994, Ch. 9) 0.5-4 s; nominal the "
         "calibration (wtcontrol.analysis.calibration); governor gains recomputed by kundur_gains", 0.01),
     UncertainParameter(

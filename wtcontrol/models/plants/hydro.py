@@ -123,14 +123,14 @@ M_22 = 2.0 * 750.0 / 285.0
 """Mechanical starting time of the 22 % island [s]: M = 2 E_k / S = 2 x 750 MWs / 285 MVA
 (Table 6.1), the inertia the default governor gains are tuned for."""
 
-T_W_CALIBRATED = 2.34
+T_W_CALIBRATED = 2.28
 """Water starting time T_w [s] of every unit: the island's one calibrated knob.
 Calibrated so that MPPT at "0 deg" (beta0 = -1 deg) in the 22 % island with the normal wind
 (:data:`wtcontrol.models.wind.NORMAL_TURBULENCE`, the farm-scale wind on the compact layout,
 :mod:`wtcontrol.models.wind.farm_scale`) dips to 49.6 Hz as the median nadir over 50 seeds (thesis
 Sec. 6.3.1); governor gains from :func:`kundur_gains` at this T_w and M = :data:`M_22`
-(K_p 1.072, K_i 0.1058 /s).  Found: 2.342 s (Brent's method), median nadir 49.600 Hz, 5-95 %
-over the seeds 49.39-49.73 Hz; rounded to 2.34 s.  It lies above the 1-2 s often quoted as
+(K_p 1.095, K_i 0.1102 /s).  Found: 2.276 s (Brent's method), median nadir 49.600 Hz, 5-95 %
+over the seeds 49.44-49.70 Hz; rounded to 2.28 s.  It lies above the 1-2 s often quoted as
 typical (IEEE WG 1992) and inside the 0.5-4 s range Kundur (1994, Ch. 9) gives.  See
 :mod:`wtcontrol.analysis.calibration`."""
 

@@ -29,12 +29,12 @@ __all__ = [
 ]
 
 
-REFERENCE_SEEDS: dict[str, int] = {"normal": 37, "extreme": 126}
+REFERENCE_SEEDS: dict[str, int] = {"normal": 32, "extreme": 138}
 """Seeds of the reference series: per kind, the median seed (:func:`median_seed`: of the two
 middle seeds of 50, the one with the higher nadir) of the MPPT "0 deg" nadir (22 % island,
-calibrated T_w, the default farm-scale wind) over the 50 candidates (normal: nadir 49.602 Hz,
-median 49.600 Hz, the other middle seed 2 at 49.598 Hz; extreme: 48.405 Hz, median
-48.402 Hz); from :func:`wtcontrol.analysis.calibration.reference_seeds`."""
+calibrated T_w, the default farm-scale wind) over the 50 candidates (normal: nadir 49.605 Hz,
+median 49.599 Hz, the other middle seed 20 at 49.593 Hz; extreme: 48.384 Hz, median
+48.383 Hz); from :func:`wtcontrol.analysis.calibration.reference_seeds`."""
 
 
 SEED_CANDIDATES: dict[str, range] = {"normal": range(0, 50), "extreme": range(100, 150)}
