@@ -302,7 +302,7 @@ def test_ride_through_ensemble_setup():
     from wtcontrol.models.wind import synthesise
 
     mod = _load_analysis()
-    e = mod.ride_through_ensemble((0, 9), load="constant-torque")
+    e = mod.ride_through_ensemble((0, 1), load="constant-torque")
     assert e["P_matched_MW"] == pytest.approx(1.485, abs=0.005)
     assert e["n"] == 2 and e["t_end_s"] == 160.0
     assert e["share"] == pytest.approx(e["ride_through"] / 2)
@@ -310,12 +310,12 @@ def test_ride_through_ensemble_setup():
         w = synthesise("normal", r["seed"], duration=160.0, farm=False, v_mean=9.6, band=None)
         assert r["wind_mean_ms"] == pytest.approx(float(np.mean(w.v)))
         assert r["rides_through"] == (r["status"] == "ok" and r["t_end_s"] >= 160.0 - 1e-6)
-    # seed 9 (the farm-scale model's single-rotor wind): the wind is at 8.9 m/s at the trip,
+    # seed 1 (the farm-scale model's single-rotor wind): the wind is at 8.5 m/s at the trip,
     # below what the deloaded turbine needs to supply 1.49 MW; the constant-torque motor
     # collapses the frequency
-    r9 = e["rows"][1]
-    assert r9["wind_at_trip_ms"] < 9.0 and r9["status"] == "frequency collapse"
-    fan = mod.ride_through_ensemble((9,), load="fan")
+    r1 = e["rows"][1]
+    assert r1["wind_at_trip_ms"] < 9.0 and r1["status"] == "frequency collapse"
+    fan = mod.ride_through_ensemble((1,), load="fan")
     assert fan["P_matched_MW"] == pytest.approx(e["P_matched_MW"])
     assert fan["T_load0_pu"] != pytest.approx(e["T_load0_pu"], abs=1e-4)  # T(1-s)^2 = T_e
     # a fan-type load sheds power as the frequency falls: the same seed rides through

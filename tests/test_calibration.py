@@ -23,25 +23,27 @@ def test_calibration_is_declared() -> None:
 def test_calibrated_default_reproduces_the_anchor() -> None:
     """The default model still meets the anchor it was calibrated to, and the knob is the
     one that moves it.  12 of the 50 calibration seeds (deterministic runs): their median
-    nadir is 49.6255 Hz at the default T_w = 2.34 s (the 50-seed median 49.600 Hz at the
-    2.342 s found; the nadirs spread 49.39-49.73 Hz over the seeds, so a median of 12 sits
+    nadir is 49.5726 Hz at the default T_w = 2.28 s (the 50-seed median 49.600 Hz at the
+    2.276 s found; the nadirs spread 49.44-49.70 Hz over the seeds, so a median of 12 sits
     within ~0.04 Hz of the 50 seeds'); 0.005 Hz is ~0.02 s of T_w, so a change to the island
     or the farm that moves the dips shows here.  T_w
-    0.3 s shorter or longer moves the median by ~0.05 Hz (measured +0.051 / -0.050 Hz), the
+    0.3 s shorter or longer moves the median by ~0.05 Hz (measured +0.075 / -0.083 Hz), the
     right way (a longer water column, a slower governor, deeper dips)."""
     med = np.median(list(calibration.mppt_nadirs(seeds=range(12)).values()))
     assert med == pytest.approx(49.6, abs=0.04)
-    assert med == pytest.approx(49.6255, abs=0.005)
+    assert med == pytest.approx(49.5726, abs=0.005)
     short = np.median(list(calibration.mppt_nadirs(T_W_CALIBRATED - 0.3, range(12)).values()))
     long_ = np.median(list(calibration.mppt_nadirs(T_W_CALIBRATED + 0.3, range(12)).values()))
     assert short > med + 0.04 and long_ < med - 0.04
 
 
 def test_reference_series_is_representative() -> None:
-    # the shipped normal series is the median-nadir seed: its nadir is the 50-seed median
+    # the shipped normal series is the median-nadir seed: the upper of the two middle seeds
+    # of 50, so its nadir lies within half their gap of the 50-seed median (0.006 Hz at
+    # the default T_w); 0.01 Hz is 4 % of the seeds' 5-95 % spread (0.27 Hz)
     seed = wind.REFERENCE_SEEDS["normal"]
     nad = calibration.mppt_nadirs(seeds=[seed])[seed]
-    assert nad == pytest.approx(calibration.RESULT["median_nadir_Hz"], abs=0.005)
+    assert nad == pytest.approx(calibration.RESULT["median_nadir_Hz"], abs=0.01)
 
 
 @pytest.mark.slow

@@ -60,6 +60,12 @@ def test_equilibrium_equals_aggregated(reg, v):
     assert np.max(np.abs(dx)) < 1e-9
 
 
+#: the farms' power may differ by [MW] (the two systems take different steps, so this is two
+#: integration errors: the fast path's worst power error against DOP853 is 0.0016 % of
+#: rating, ~1e-3 MW on 60 MW, benchmarks/bench_accuracy.py)
+P_WIND_TOL = 2e-3
+
+
 @pytest.mark.parametrize("reg", ["mppt", "c-reg"])  # c-reg reads f and its own P_set
 def test_one_wind_at_every_turbine_is_the_aggregated_farm(reg):
     wind = reference_series("normal", duration=120.0)
@@ -69,7 +75,7 @@ def test_one_wind_at_every_turbine_is_the_aggregated_farm(reg):
     ra = simulate(agg, island_inputs(agg, wind), 120.0)
     assert ri.ok and ra.ok
     assert np.max(np.abs(ri["f_Hz"] - ra["f_Hz"])) < 2e-4
-    assert np.max(np.abs(ri["P_wind"] - ra["P_wind"])) < 1e-3
+    assert np.max(np.abs(ri["P_wind"] - ra["P_wind"])) < P_WIND_TOL
     for k in range(1, N + 1):
         assert np.max(np.abs(ri[f"t{k}_beta"] - ra["beta"])) < 1e-3
     # and it is not trivially so: the wind moves the frequency by far more than the bound
@@ -99,7 +105,7 @@ def test_large_farm_with_the_block_step_cap_is_the_aggregated_farm(monkeypatch):
     ra = simulate(agg, island_inputs(agg, wind), 120.0)
     assert ri.ok and ra.ok and used and all(used)
     assert np.max(np.abs(ri["f_Hz"] - ra["f_Hz"])) < 2e-4
-    assert np.max(np.abs(ri["P_wind"] - ra["P_wind"])) < 1e-3
+    assert np.max(np.abs(ri["P_wind"] - ra["P_wind"])) < P_WIND_TOL
     for k in range(1, n + 1):
         assert np.max(np.abs(ri[f"t{k}_beta"] - ra["beta"])) < 1e-3
 

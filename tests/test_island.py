@@ -155,12 +155,12 @@ def test_eigenvalues_stable_and_damped(isl22, isl22_freg):
         osc = ev[(np.abs(ev.imag) > 1e-6) & (np.abs(ev) < 5.0)]
         assert osc.size >= 2
         assert (-osc.real / np.abs(osc)).min() > 0.45, asm.name
-    # the hydro governor mode of the 22 % island at the calibrated T_w = 2.34 s with the Kundur
-    # gains: -0.1312 +- 0.2326j, zeta 0.49 (at T_w = 1.5 s, K_p 1.5, K_i 0.2 it was
+    # the hydro governor mode of the 22 % island at the calibrated T_w = 2.28 s with the Kundur
+    # gains: -0.1350 +- 0.2372j, zeta 0.49 (at T_w = 1.5 s, K_p 1.5, K_i 0.2 it was
     # -0.209 +- 0.298j, zeta 0.58: a longer water column is a slower, less damped governor)
     _, ev = _modes(isl22)
-    gov = ev[np.argmin(np.abs(ev - (-0.1312 + 0.2326j)))]
-    assert gov == pytest.approx(-0.1312 + 0.2326j, abs=2e-3)
+    gov = ev[np.argmin(np.abs(ev - (-0.1350 + 0.2372j)))]
+    assert gov == pytest.approx(-0.1350 + 0.2372j, abs=2e-3)
 
 
 def test_p_reg_has_the_set_point_neutral_mode():
@@ -212,9 +212,9 @@ def test_load_step_matches_linearised_island(isl22):
     df_lin = resp.outputs[lin.output_labels.index("f")]
     df_nl = res["f"][after] - 1.0
     peak = np.abs(df_nl).max()
-    # the dip of the default island (measured 0.018998 pu, 49.050 Hz at the calibrated
-    # T_w = 2.34 s; 1 %: a change of the governors or the water column moves it by more)
-    assert peak == pytest.approx(0.018998, rel=0.01)
+    # the dip of the default island (measured 0.018560 pu, 49.072 Hz at the calibrated
+    # T_w = 2.28 s; 1 %: a change of the governors or the water column moves it by more)
+    assert peak == pytest.approx(0.018560, rel=0.01)
     assert np.abs(df_nl - df_lin).max() < 0.02 * peak
     assert np.all(res["f"][~after] == pytest.approx(1.0, abs=1e-9))
     # both start as the swing equation says by hand: df/dt = -dP / (2 E_k), E_k = 750 MWs
@@ -339,16 +339,17 @@ def test_hydro_parameter_override_and_typos(isl22):
 def test_set_point_follows_power_drops_in_the_normal_series():
     """Sec. 4.2.1: "P_set also has to follow P_g adequately fast" when
     the wind falls.  P-reg, beta0 = 3.3 deg, on both reference series.  Default model:
-    normal, P_set more than 0.01 pu above P_g for 2.8 s and at most 0.0103 pu above; extreme
-    (larger, faster drops), more than 0.02 pu above for 61 s of 600 and at most 0.068 pu.
-    With the rising side's gains on drops (the falling side of Sec. 4.2.1 not modelled):
-    8.5 s and 0.0125 pu (normal), 239 s and 0.21 pu (extreme).  The limits sit between the
-    two; the rotor stays above its minimum-speed reference less 0.1 pu."""
+    normal, P_set more than 0.01 pu above P_g for 38.1 s and at most 0.0149 pu above; extreme
+    (larger, faster drops), more than 0.02 pu above for 30.8 s of 600 and at most 0.056 pu.
+    With the rising side's gains on drops (the falling side of Sec. 4.2.1 not modelled,
+    ``pset_k_fall_*`` = 1, 0.6, 0.3): 61.6 s and 0.0209 pu (normal), 135.7 s and 0.138 pu
+    (extreme).  The limits sit between the two; the rotor stays above its minimum-speed
+    reference less 0.1 pu."""
     from wtcontrol.models.wind import reference_series
     from wtcontrol.simulation import simulate
 
     isl = build_island(regulator="p-reg")
-    for name, (level, t_max, exc_max) in {"normal": (0.01, 5.0, 0.0115),
+    for name, (level, t_max, exc_max) in {"normal": (0.01, 50.0, 0.018),
                                           "extreme": (0.02, 120.0, 0.1)}.items():
         w = reference_series(name)
         res = simulate(isl, island_inputs(isl, w), float(w.t[-1]),

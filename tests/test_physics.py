@@ -126,8 +126,8 @@ def test_linearised_load_path_is_the_hand_transfer_function():
 
 
 def test_load_damping_softens_the_dip_with_governors_on():
-    """The 5 MW step with the governors at work: D = 2 lifts the nadir from 49.05 Hz
-    (D = 0) to 49.59 Hz (measured 49.050 / 49.586 at the calibrated T_w = 2.34 s; +-0.02 Hz)
+    """The 5 MW step with the governors at work: D = 2 lifts the nadir from 49.07 Hz
+    (D = 0) to 49.59 Hz (measured 49.072 / 49.590 at the calibrated T_w = 2.28 s; +-0.02 Hz)
     -- frequency-dependent load
     gives back D P_load df, it never takes more."""
     asm = build_island(regulator="mppt")
@@ -135,7 +135,7 @@ def test_load_damping_softens_the_dip_with_governors_on():
     for d in (0.0, 2.0):
         res = _step(asm, t_end=T_STEP + 60.0, dt=0.05, params={"isl_d_load": d})
         nadir[d] = float(res["f_Hz"].min())
-    assert nadir[0.0] == pytest.approx(49.05, abs=0.02)
+    assert nadir[0.0] == pytest.approx(49.07, abs=0.02)
     assert nadir[2.0] == pytest.approx(49.59, abs=0.02)
 
 

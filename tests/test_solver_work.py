@@ -16,7 +16,7 @@ import pytest
 
 import wtcontrol as wt
 
-MEASURED = {"normal": (7203, 21611), "extreme": (5613, 17015)}
+MEASURED = {"normal": (7203, 21611), "extreme": (6689, 20144)}
 
 
 @pytest.mark.parametrize("wind", sorted(MEASURED))

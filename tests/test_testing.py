@@ -78,8 +78,8 @@ def test_stable_with_margins():
     asm = build_island(regulator="f-reg")
     u = {"v": 9.0, "P_load": 203.0}
     c = assert_stable(asm, u, gm=2.0, pm_deg=20.0)
-    # the frequency loop's gain margin is 2.16 at the calibrated T_w = 2.34 s (3.67 at
+    # the frequency loop's gain margin is 2.22 at the calibrated T_w = 2.28 s (3.67 at
     # T_w = 1.5 s): asking for 5 fails and names the loop and the shortfall
-    with pytest.raises(AssertionError, match=r"loop 'frequency' gain margin 2\.16 < 5 "
-                                             r"\(short by 2\.84\)"):
+    with pytest.raises(AssertionError, match=r"loop 'frequency' gain margin 2\.22 < 5 "
+                                             r"\(short by 2\.78\)"):
         assert_stable(c.details["analysis"].opp, gm=5.0, pm_deg=20.0, loops=["frequency"])

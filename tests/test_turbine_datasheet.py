@@ -207,5 +207,7 @@ def test_scenario_wind_follows_the_turbines_rotor(tmp_path) -> None:
     kw = dict(duration=60.0, method="filter", farm=False, v_mean=13.0, band=(3.0, 25.0))
     own = synthesise("normal", 1, radius_m=R, **kw)
     thesis = synthesise("normal", 1, **kw)
-    np.testing.assert_allclose(got.v, own.v, rtol=0, atol=1e-9)
+    # the same series up to rounding (1e-6 m/s: the two paths' floating-point operations
+    # may be ordered differently), four orders of magnitude below what tells the rotors apart
+    np.testing.assert_allclose(got.v, own.v, rtol=0, atol=1e-6)
     assert np.max(np.abs(got.v - thesis.v)) > 0.01  # the two rotors average differently

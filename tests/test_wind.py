@@ -550,11 +550,12 @@ def test_reference_statistics() -> None:
     extreme = wind.reference_series("extreme")
     for s in (normal, turbine):  # below rated wind (no pitching under MPPT, Sec. 6.4.1)
         assert s.v.min() >= 4.0 and s.v.max() <= 12.0
-    # coherent farm field: 20 nearly independent rotors (IEC coherence over 466 m) leave the
-    # farm ~0.2-0.35 of a rotor's std (test_synthesised_std_over_seeds); the seed is the
-    # median-nadir one, so its std is typical
-    assert 0.15 <= normal.std <= 0.35
-    assert 0.9 <= turbine.std <= 1.3
+    # coherent farm field: the farm average keeps a fraction of a rotor's std
+    # (test_synthesised_std_over_seeds); the seed is the median-nadir one, so its std is
+    # typical: inside the 5-95 % range of the 50 candidate seeds' std (farm 0.19-0.58 m/s,
+    # turbine 0's rotor 0.71-1.43 m/s)
+    assert 0.18 <= normal.std <= 0.58
+    assert 0.7 <= turbine.std <= 1.43
     assert normal.mean == pytest.approx(8.5, abs=1e-6) and extreme.mean == pytest.approx(10.25)
     assert extreme.std > 1.5 * normal.std
     # the farm average of the extreme kind stays below rated (12 m/s); the turbines do not
