@@ -181,11 +181,11 @@ MUTANTS: tuple[Mutant, ...] = (
        T + "test_published_map.py::test_published_crossover_runs_recomputed_with_the_installed_"
            "code[first]"),
     _m("map-data-margin", "published map: a stored run's margin not what the code gives",
-       '"margins":[-0.39445,-0.250945,', '"margins":[-0.39445,-0.150945,',
+       '"margins":[-0.26564,-0.161894,', '"margins":[-0.26564,-0.061894,',
        T + "test_published_map.py::test_published_crossover_runs_recomputed_with_the_installed_"
            "code[first]"),
     _m("map-data-median", "published map: the crossover median not its values' median",
-       '"median":0.433019,"p5"', '"median":0.393019,"p5"',
+       '"median":0.410814,"p5"', '"median":0.370814,"p5"',
        T + "test_published_map.py::test_published_summaries_follow_from_its_records"),
     # -------------------------------------------------------------- engine (the paths)
     _m("bs23-error-scale", "BS23's error estimate scaled by 100 (steps far too small)",
