@@ -122,12 +122,7 @@ class _Spec:
 
             def visit_Compare(self, nd):
                 self.generic_visit(nd)
-                vals = [_num(nd.left)] + [_num(c) for c in nd.comparators]
-                if all(v is not None for v in vals) and len(nd.ops) == 1:
-                    return ast.Constant(bool(eval(compile(_fix(ast.Expression(
-                        ast.Compare(ast.Constant(vals[0]), nd.ops,
-                                    [ast.Constant(vals[1])]))), "", "eval"))))
-                return nd
+                return _folded_compare(nd, _num)
 
             def visit_BoolOp(self, nd):
                 self.generic_visit(nd)
@@ -205,12 +200,7 @@ class _Spec:
 
             def visit_Compare(self, nd):
                 self.generic_visit(nd)
-                vals = [_const(nd.left)] + [_const(c) for c in nd.comparators]
-                if all(v is not None for v in vals) and len(nd.ops) == 1:
-                    return ast.Constant(bool(eval(compile(_fix(ast.Expression(
-                        ast.Compare(ast.Constant(vals[0]), nd.ops,
-                                    [ast.Constant(vals[1])]))), "", "eval"))))
-                return nd
+                return _folded_compare(nd, _const)
 
             def visit_IfExp(self, nd):
                 self.generic_visit(nd)
@@ -476,6 +466,16 @@ def _const(node):
 
 def _fix(node):
     return ast.fix_missing_locations(node)
+
+
+def _folded_compare(nd, value):
+    """A one-operator comparison of two operands that ``value`` turns into numbers, as the
+    constant it evaluates to; else the node unchanged."""
+    vals = [value(nd.left)] + [value(c) for c in nd.comparators]
+    if all(v is not None for v in vals) and len(nd.ops) == 1:
+        return ast.Constant(bool(eval(compile(_fix(ast.Expression(
+            ast.Compare(ast.Constant(vals[0]), nd.ops, [ast.Constant(vals[1])]))), "", "eval"))))
+    return nd
 
 
 def _num(node):
