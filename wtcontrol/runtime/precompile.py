@@ -269,7 +269,7 @@ def once(name: str):
 
     On a cold cache the shared workers of ``wtcontrol reproduce`` (and a sweep's) often
     reach the same system at the same moment -- two studies' first cases, two seeds of one
-    regulator -- and each compiled it in full, side by side.  Inside this block the first
+    regulator -- and each would compile it in full, side by side.  Inside this block the first
     process holds ``<cache>/compiled/<name>.lock`` while it compiles into numba's on-disk
     cache and then writes the marker ``<cache>/compiled/<name>``; a process that finds the
     lock waits (at most :data:`WAIT_S`) for the marker and then runs the same block, which

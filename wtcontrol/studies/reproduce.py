@@ -338,10 +338,11 @@ def _ahead(pool, side: dict[str, Any], quick: bool, out: Path, fresh: bool) -> N
     stability study's compiles (its linearisation, block kernels and frequency responses,
     :func:`wtcontrol.studies.stability.compute.warm_task`), which its processes would
     otherwise each compile when it starts, one core waiting for the linearisation's; the
-    grid-code section (:func:`_side_gridcode`), which needs no other study and ran in this
-    process near the end, the workers idle; and the answer's capacity cells' c-reg
-    turbine's output grid (:func:`_warm_turbine`).  The warm-ups' results are not needed:
-    the stages load what they compiled, or compile it themselves."""
+    grid-code section (:func:`_side_gridcode`), which needs no other study, so that it
+    runs on a worker rather than in this process near the end with the workers idle; and
+    the answer's capacity cells' c-reg turbine's output grid (:func:`_warm_turbine`).  The
+    warm-ups' results are not needed: the stages load what they compiled, or compile it
+    themselves."""
     if _optional("wtcontrol.studies.stability") is not None:
         from wtcontrol.studies.stability.compute import warm_task
 

@@ -791,9 +791,9 @@ def warm_task() -> float:
 
     The first point a process analyses compiles the finite-difference linearisation
     (:func:`wtcontrol.engine.jacobian.linearize_fd`), the block kernels python-control's
-    path calls and the frequency responses; on a cold cache the study's three processes
-    did so side by side (the kernels other than the linearisation each compiled in all
-    three), and the others waited for the linearisation's.  One point of the first
+    path calls and the frequency responses; on a cold cache each of the study's three
+    processes would compile them (the kernels other than the linearisation in all three),
+    the others waiting for the linearisation's.  One point of the first
     regulator, analysed and cross-checked as :func:`grid_row` does, puts them in numba's
     on-disk cache, from which the study's processes then load them (``wtcontrol
     reproduce`` queues this behind the Chapter 6 cases, while its own process draws their
