@@ -40,7 +40,10 @@ Rows:
 8. ``farm20``: the island with 20 individual turbines, 600 s on the fast path, each turbine
    driven by its own rotor-effective wind of the coherent field, with the default
    integrator (BS23, SolverPolicy); the baselines are the aggregated farm on the same
-   field's mean, and the other compiled explicit pair (DP5).
+   field's mean, and the other compiled explicit pair (DP5).  The row's figure is the
+   median of the process's first ``--repeat`` runs (no warm-up: the first ones pay for the
+   fresh memory of their results); beside it the first run alone and the median of three
+   runs after them (the steady run of a process that runs many farm cases).
    Goal: >= 20 000x real time (5 900x before).
 9. ``dask``: ``--dask-cases`` island cases (``bench_sweep.py``'s) on a Dask cluster whose
    scheduler and workers are processes of their own over TCP (``benchmarks/_cluster.py``:
@@ -402,7 +405,13 @@ def row_farm20(repeat: int) -> dict:
     p0 = asm.meta["p_load_MW"]
     inputs = island_inputs(asm, field, {"steps": [(0.0, p0), (300.0, p0 + 5.0)]})
     simulate(asm, {**inputs, "P_load": p0}, 10.0)  # compile (cached on disk)
-    wall, res = timed(lambda: simulate(asm, inputs, T_END), repeat)
+    walls, res = [], None
+    for _ in range(repeat + 3):
+        t0 = time.perf_counter()
+        res = simulate(asm, inputs, T_END)
+        walls.append(time.perf_counter() - t0)
+    wall = float(np.median(walls[:repeat]))
+    steady = float(np.median(walls[repeat:]))
     method = res.meta["solver"]["method"]  # the default for 20 turbines (SolverPolicy)
     other = "BS23" if method == "DP5" else "DP5"
     wall_o, _ = timed(lambda: simulate(asm, inputs, T_END,
@@ -411,11 +420,14 @@ def row_farm20(repeat: int) -> dict:
     wall_agg, _ = timed(lambda: simulate(agg, ag_in, T_END), repeat)
     x_real = T_END / wall
     return {"row": "farm20", "now": f"{wall:.3f} s, {x_real:,.0f}x real time "
-                                    f"({asm.layout.nx} states, {method})",
+                                    f"({asm.layout.nx} states, {method}; first run "
+                                    f"{walls[0]:.3f} s, steady {steady:.3f} s = "
+                                    f"{T_END / steady:,.0f}x)",
             "baseline": f"compiled {other} {wall_o:.3f} s; aggregated farm {wall_agg:.3f} s "
                         f"({agg.layout.nx} states); 5 900x before this work",
             "met": bool(x_real >= GOALS["farm20"]["x_real"] and res.ok), "wall_s": wall,
-            "x_real_time": x_real, "states": asm.layout.nx}
+            "x_real_time": x_real, "states": asm.layout.nx, "first_s": walls[0],
+            "steady_s": steady, "x_real_time_steady": T_END / steady}
 
 
 def main(repeat: int = 5, ic_solvers=("BDF",), skip_reproduce: bool = False,
