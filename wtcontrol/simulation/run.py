@@ -1331,6 +1331,7 @@ def _cap_of(ev: np.ndarray, safety: float, method: str) -> tuple[float, complex]
 
 
 _BLOCK_PATTERNS: dict[tuple[int, bytes], Any] = {}
+_BLOCK_INDEX: dict[bytes, Any] = {}
 
 
 def _split_at_hubs(nonzero: np.ndarray):
@@ -1365,25 +1366,51 @@ def _diagonal_blocks(J: np.ndarray) -> np.ndarray | None:
     found = _BLOCK_PATTERNS.get(key, False)
     if found is False:
         found = _split_at_hubs(nonzero)
+        if found is not None:  # the other states' block indicator, kept with the pattern
+            hubs, rest, lab_rest, nb = found
+            onehot = np.zeros((rest.size, nb))
+            onehot[np.arange(rest.size), lab_rest] = 1.0
+            found = (hubs, rest, lab_rest, onehot)
         if len(_BLOCK_PATTERNS) >= 16:  # a few patterns a system (saturations); kept small
             _BLOCK_PATTERNS.clear()
         _BLOCK_PATTERNS[key] = found
     if found is None:
         return None
-    hubs, rest, lab_rest, nb = found
+    hubs, rest, lab_rest, onehot = found
     lab = np.empty(n, dtype=np.int64)
     lab[rest] = lab_rest
-    onehot = np.zeros((rest.size, nb))
-    onehot[np.arange(rest.size), lab_rest] = 1.0
     for h in hubs:
         strength = (np.abs(J[rest, h]) @ onehot) * (np.abs(J[h, rest]) @ onehot)
         lab[h] = int(np.argmax(strength))
     return lab
 
 
-def _block_eigvals(J: np.ndarray, safety: float, method: str) -> np.ndarray | None:
-    """The eigenvalues of ``J``'s diagonal blocks (:func:`_diagonal_blocks`) if their
-    coupling is weak, else None (then the full eigenvalues are used).  The coupling's
+def _block_index(lab: np.ndarray):
+    """The block indicator (states x blocks) of the labels ``lab`` and, per block size in
+    increasing order, the fancy indices of the blocks of that size in a stacked array (one
+    set of labels a pattern and coupling-state assignment: kept, as the patterns are)."""
+    key = lab.tobytes()
+    idx = _BLOCK_INDEX.get(key)
+    if idx is None:
+        nb = int(lab.max()) + 1
+        onehot = np.zeros((lab.size, nb))
+        onehot[np.arange(lab.size), lab] = 1.0
+        members = [np.flatnonzero(lab == k) for k in range(nb)]
+        stacks = []
+        for size in np.unique([m.size for m in members]):
+            group = np.array([m for m in members if m.size == size])
+            stacks.append((group[:, :, None], group[:, None, :]))
+        if len(_BLOCK_INDEX) >= 16:
+            _BLOCK_INDEX.clear()
+        idx = _BLOCK_INDEX[key] = (onehot, stacks)
+    return idx
+
+
+def _block_eigvals(J: np.ndarray, safety: float,
+                   method: str) -> tuple[np.ndarray, float] | None:
+    """The eigenvalues of ``J``'s diagonal blocks (:func:`_diagonal_blocks`) and the cap
+    they give (:func:`_cap_of`) if their coupling is weak, else None (then the full
+    eigenvalues are used).  The coupling's
     measure: for each block k, ``sum_l S_kl * S_lk`` over the other blocks l, with ``S_kl``
     the sum of ``|J|`` over block k's rows and block l's columns -- the size of the coupling's
     second-order eigenvalue shift (``E_kl (lambda - J_ll)^-1 E_lk``) times a distance, and,
@@ -1393,22 +1420,15 @@ def _block_eigvals(J: np.ndarray, safety: float, method: str) -> np.ndarray | No
     lab = _diagonal_blocks(J)
     if lab is None:
         return None
-    nb = int(lab.max()) + 1
-    onehot = np.zeros((J.shape[0], nb))
-    onehot[np.arange(J.shape[0]), lab] = 1.0
+    onehot, stacks = _block_index(lab)
     S = onehot.T @ np.abs(J) @ onehot
     np.fill_diagonal(S, 0.0)
     coupling = float(np.sqrt(np.max(np.sum(S * S.T, axis=1))))
-    parts = []
-    members = [np.flatnonzero(lab == k) for k in range(nb)]
-    for size in np.unique([idx.size for idx in members]):
-        group = np.array([idx for idx in members if idx.size == size])
-        parts.append(np.linalg.eigvals(J[group[:, :, None], group[:, None, :]]).ravel())
-    ev = np.concatenate(parts)
-    _, lead = _cap_of(ev, safety, method)
+    ev = np.concatenate([np.linalg.eigvals(J[rows, cols]).ravel() for rows, cols in stacks])
+    cap, lead = _cap_of(ev, safety, method)
     if coupling > _BLOCK_COUPLING_MAX * abs(lead):
         return None
-    return ev
+    return ev, cap
 
 
 def _stable_step(J: np.ndarray, safety: float = 0.9, method: str = DP5_METHOD) -> float:
@@ -1437,9 +1457,10 @@ def _stable_step(J: np.ndarray, safety: float = 0.9, method: str = DP5_METHOD) -
         # one BLAS thread: on a busy 2-core machine a threaded 160x160 eigvals took 0.87 s
         # against 6 ms single-threaded (20-turbine farm); small systems skip the limit
         with _blas_controller().limit(limits=1, user_api="blas"):
-            ev = _block_eigvals(J, safety, method)
-            if ev is None:
-                ev = np.linalg.eigvals(J)
+            blocks = _block_eigvals(J, safety, method)
+            if blocks is not None:
+                return blocks[1]
+            ev = np.linalg.eigvals(J)
     else:
         ev = np.linalg.eigvals(J)
     return _cap_of(ev, safety, method)[0]
