@@ -49,20 +49,23 @@ _hermite_step_end = inline_kernel(_hermite_step_end_k)
 
 
 @inline_kernel
-def _rhs_at(lo, rhs, t, x, tu, U, p, w, u, dx):
+def _rhs_at(lo, rhs, t, x, tu, UT, p, w, u, dx):
     # rhs_at with the input search started at the interval ``lo`` of the previous stage
     # (returned for the next): interp_rows_from written out, the same interval and the
     # same floats.  Inlined with the stage, not a call: the call of interp_rows_from and
     # its call of _rows_at (each with some twenty arguments of the arrays' fields on the
-    # stack, and their reference-count calls) were ~15 % of a map case's step
+    # stack, and their reference-count calls) were ~15 % of a map case's step.  The
+    # record comes transposed (UT: a row of every input per sample): a sample's inputs are
+    # contiguous and their interpolation one vectorised loop, the same floats (on the
+    # individual farm, 21 inputs, ~4 % of the integrator's time)
     n = tu.size
     if t <= tu[0]:
         lo = 0
-        for i in range(U.shape[0]):
-            u[i] = U[i, 0]
+        for i in range(UT.shape[1]):
+            u[i] = UT[0, i]
     elif t >= tu[n - 1]:
-        for i in range(U.shape[0]):
-            u[i] = U[i, n - 1]
+        for i in range(UT.shape[1]):
+            u[i] = UT[n - 1, i]
     else:
         if lo > n - 2:
             lo = n - 2
@@ -72,8 +75,8 @@ def _rhs_at(lo, rhs, t, x, tu, U, p, w, u, dx):
             lo += 1
         hi = lo + 1
         a = (t - tu[lo]) / (tu[hi] - tu[lo])
-        for i in range(U.shape[0]):
-            u[i] = U[i, lo] + a * (U[i, hi] - U[i, lo])
+        for i in range(UT.shape[1]):
+            u[i] = UT[lo, i] + a * (UT[hi, i] - UT[lo, i])
     rhs(x, u, p, w, dx)
     return lo
 
@@ -118,7 +121,8 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     xs = np.empty(n)
     xn = np.empty(n)
     q = np.empty(n)  # each state's scaled error of a step
-    lo = _rhs_at(0, rhs, t0, x, tu, U, p, w, u, k0)
+    UT = np.ascontiguousarray(U.T)  # the stages' inputs by sample (_rhs_at)
+    lo = _rhs_at(0, rhs, t0, x, tu, UT, p, w, u, k0)
     h = initial_step(rhs, t0, t1, x, k0, tu, U, p, w, u, xs, k1, rtol, atol, max_step,
                       2)
     g_old = monitors_start(t0, x, tu, U, u, mon_kind, mon_idx, mon_thr)
@@ -127,16 +131,17 @@ def _bs23_impl(rhs, t0, t1, x0, tu, U, p, w, t_eval, rtol, atol, max_step, stiff
     # the loop works on borrowed views of them (_bs23_steps)
     return _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step,
                        stiff_step, mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end,
-                       x_event, u, k0, k1, k2, k3, x, xs, xn, q, g_old, lo, h, k_out)
+                       x_event, u, k0, k1, k2, k3, x, xs, xn, q, g_old, lo, h, k_out, UT)
 
 
 @kernel
 def _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_step,
                 mon_kind, mon_idx, mon_thr, mon_dir, X_out, x_end, x_event, u, k0, k1, k2,
-                k3, x, xs, xn, q, g_old, lo, h, k_out):
+                k3, x, xs, xn, q, g_old, lo, h, k_out, UT):
     """The step loop of :func:`_bs23_impl` from (t0, x, k0 = f(t0, x)) with the first
     step ``h``, the input interval ``lo``, the monitors' values ``g_old`` and ``k_out``
-    output samples filled; the same returns.
+    output samples filled, and the input record also transposed (``UT``, one row per
+    sample: the stages' inputs, :func:`_rhs_at`); the same returns.
 
     Every array is used through a borrowed view (:func:`wtcontrol.runtime.jit.borrow`):
     the caller holds the arrays for the whole call, and the views' null memory-info
@@ -145,6 +150,7 @@ def _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_st
     own work on the island, with the same arithmetic, bit for bit.
     """
     tu, U, p, w, t_eval = borrow(tu), borrow(U), borrow(p), borrow(w), borrow(t_eval)
+    UT = borrow(UT)
     mon_kind, mon_idx = borrow(mon_kind), borrow(mon_idx)
     mon_thr, mon_dir = borrow(mon_thr), borrow(mon_dir)
     X_out, x_end, x_event = borrow(X_out), borrow(x_end), borrow(x_event)
@@ -189,13 +195,13 @@ def _bs23_steps(rhs, t0, t1, tu, U, p, w, t_eval, rtol, atol, max_step, stiff_st
             # reference count each) -- the same arithmetic as the tableau BS_A, BS_B
             for i in range(n):
                 xs[i] = x[i] + hh * (BS_A[1, 0] * k0[i])
-            lo = _rhs_at(lo, rhs, t + BS_C[1] * hh, xs, tu, U, p, w, u, k1)
+            lo = _rhs_at(lo, rhs, t + BS_C[1] * hh, xs, tu, UT, p, w, u, k1)
             for i in range(n):
                 xs[i] = x[i] + hh * (BS_A[2, 0] * k0[i] + BS_A[2, 1] * k1[i])
-            lo = _rhs_at(lo, rhs, t + BS_C[2] * hh, xs, tu, U, p, w, u, k2)
+            lo = _rhs_at(lo, rhs, t + BS_C[2] * hh, xs, tu, UT, p, w, u, k2)
             for i in range(n):
                 xn[i] = x[i] + hh * (BS_B[0] * k0[i] + BS_B[1] * k1[i] + BS_B[2] * k2[i])
-            lo = _rhs_at(lo, rhs, t_new, xn, tu, U, p, w, u, k3)
+            lo = _rhs_at(lo, rhs, t_new, xn, tu, UT, p, w, u, k3)
             nfev += 3
             # the scaled errors first (a loop without a sum: vectorised, its divisions
             # four at a time), then their squares summed in order -- the same value
