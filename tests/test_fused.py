@@ -664,6 +664,85 @@ def test_kernel_statements_renamed_give_the_kernel_results():
     assert kernel_body(_kernel_unknown_name, "k0") is None
 
 
+def _kernel_views(x, u, p, y):
+    y[0] = p[0] * x[-1] + u[1]
+    y[1] = u[0] if u.size > 1 else p[1]
+    y[-1] += helper_for_test(p[1:]) + x[0]
+    for i in range(u.size):
+        y[1] += u[i]
+
+
+def helper_for_test(v):
+    return v[0] - v[-1]
+
+
+def test_views_of_constant_bounds_read_through_the_array():
+    """A kernel's arguments bound to views of constant bounds (engine.kernel_text.bound_lines):
+    their constant-index elements and sizes read and written through the viewed array, a view
+    bound only where the statements still use it (a sub-view, a loop index), and the
+    statements give the values of the views bound (exactly: the same elements, the same
+    operations); an argument bound to anything else, or assigned to, is bound as before."""
+    from wtcontrol.engine.kernel_text import bound_lines, kernel_body
+
+    body = kernel_body(_kernel_views, "k3")
+    args = ["x[2:5]", "w[0:3]", "p[4:7]", "w[5:8]"]
+    lines = bound_lines(body, args)
+    text = "\n".join(lines)
+    assert "x__k3 = x[2:5]" not in text and "y__k3 = w[5:8]" not in text
+    assert "p__k3 = p[4:7]" in text and "u__k3 = w[0:3]" in text  # a sub-view, a loop
+    assert "w[5] = p[4] * x[4] + w[1]" in text and "3 > 1" in text
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        x0, p0, w0 = rng.normal(size=6), rng.normal(size=8), rng.normal(size=9)
+        got, want = {}, {}
+        for ns, src in ((got, lines), (want, [f"{a} = {v}" for a, v in zip(body.args, args,
+                                                                            strict=True)]
+                                             + list(body.lines))):
+            for mod, name, alias in body.imports:
+                exec(f"from {mod} import {name} as {alias}", ns)
+            ns.update(x=x0.copy(), p=p0.copy(), w=w0.copy())
+            exec("\n".join(src), ns)
+        for k in ("x", "p", "w"):
+            np.testing.assert_array_equal(got[k], want[k])
+    other = bound_lines(body, ["x[2:5]", "w[0:3]", "p", "y_buf"])
+    assert "p__k3 = p" in other and "y__k3 = y_buf" in other and "x__k3 = x[2:5]" not in other
+
+
+@pytest.mark.parametrize("reg", ["c-reg", "f-reg"])
+def test_views_folded_equal_the_views_bound(reg, monkeypatch):
+    """The generated modules with each kernel's views read through the viewed arrays
+    (bound_lines) give every derivative and signal bit for bit as the same modules with every
+    view bound, along a 20-s turbine run through its limits."""
+    from wtcontrol.engine import layout as lay_mod
+    from wtcontrol.engine.fused import load_generated
+    from wtcontrol.simulation.run import prepare_inputs
+
+    asm, inputs, t_end = _turbine(reg)
+    res = simulate(asm, inputs, t_end)
+    lay = asm.layout
+    folded = lay.source()
+    monkeypatch.setattr(lay_mod, "bound_lines", lambda body, values: [
+        *(f"{a} = {v}" for a, v in zip(body.args, values, strict=True)), *body.lines])
+    bound = lay.source()
+    assert len(bound.splitlines()) > len(folded.splitlines())
+    a, b = load_generated(folded), load_generated(bound)
+    tu, U, _ = prepare_inputs(asm, inputs, t_end)
+    p = lay.pack_params(res.params)
+    X = np.ascontiguousarray(res.x)
+    for k in range(X.shape[1]):
+        u = np.ascontiguousarray(U[:, min(k, U.shape[1] - 1)])
+        wa, wb = np.full(lay.nw, np.nan), np.full(lay.nw, np.nan)
+        da, db = np.full(lay.nx, np.nan), np.full(lay.nx, np.nan)
+        a.rhs_c(X[:, k].copy(), u, p, wa, da)
+        b.rhs_c(X[:, k].copy(), u, p, wb, db)
+        np.testing.assert_array_equal(da, db)
+        np.testing.assert_array_equal(wa, wb)
+    sig = np.arange(lay.nsig, dtype=np.int64)
+    w = np.zeros(lay.nw)
+    np.testing.assert_array_equal(a.outputs_grid(res.t, X, tu, U, p, w, sig),
+                                  b.outputs_grid(res.t, X, tu, U, p, w, sig))
+
+
 @pytest.mark.parametrize("reg", ["c-reg", "f-reg"])
 def test_kernels_written_out_equal_the_inlined_calls(reg, monkeypatch):
     """The generated modules with each block kernel written out as its statements give

@@ -22,11 +22,12 @@ from __future__ import annotations
 import ast
 import builtins
 import inspect
+import re
 import sys
 import textwrap
 from dataclasses import dataclass
 
-__all__ = ["KernelBody", "kernel_body", "global_alias"]
+__all__ = ["KernelBody", "kernel_body", "global_alias", "bound_lines"]
 
 #: statements and expressions a kernel's text may not contain (each would change meaning
 #: when written into another function: a nested scope binds names of its own)
@@ -243,3 +244,86 @@ def _expand(stmts, inlined, imports, suffix, depth, count):
                 for arg, val in zip(args, call.args, strict=True)]
         out += body
     return out
+
+
+#: an argument the caller binds to a view of constant bounds, ``name[lo:hi]``
+_VIEW = re.compile(r"^([A-Za-z_]\w*)\[(\d+):(\d+)\]$")
+
+
+def bound_lines(body: KernelBody, values) -> list[str]:
+    """``body``'s statements with its arguments bound to ``values`` (source expressions).
+
+    An argument bound to a view of constant bounds, ``v[lo:hi]``, and never assigned to
+    in the statements is read and written through ``v`` itself: each of its elements at a
+    constant index ``a[c]`` becomes ``v[lo + c]`` (a negative ``c``: ``v[hi + c]``) and its
+    ``a.size`` the constant ``hi - lo``; the view is bound (``a = v[lo:hi]``) only if the
+    statements use it otherwise (a sub-view, a variable index, an argument of a helper).
+    The same elements read and written in the same order, so the same results bit for bit;
+    numba has fewer views to lower and LLVM fewer to fold away.
+
+    Parameters
+    ----------
+    body : KernelBody
+        A kernel's statements (:func:`kernel_body`).
+    values : sequence of str
+        The source expression of each argument, in order.
+
+    Returns
+    -------
+    list of str
+        The binding statements and the kernel's statements, unindented.
+    """
+    tree = ast.parse("\n".join(body.lines))
+    stored = {n.id for n in ast.walk(tree)
+              if isinstance(n, ast.Name) and not isinstance(n.ctx, ast.Load)}
+    views = {}
+    for arg, val in zip(body.args, values, strict=True):
+        m = _VIEW.match(val)
+        if m and arg not in stored:
+            views[arg] = (m[1], int(m[2]), int(m[3]))
+    if views:
+        tree = _Fold(views).visit(tree)
+        used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    lines = [f"{a} = {v}" for a, v in zip(body.args, values, strict=True)
+             if a not in views or a in used]
+    if not views:
+        return lines + list(body.lines)
+    return lines + [ln for stmt in tree.body
+                    for ln in ast.unparse(ast.fix_missing_locations(stmt)).split("\n")]
+
+
+class _Fold(ast.NodeTransformer):
+    """Constant-index elements and sizes of views read through the viewed array."""
+
+    def __init__(self, views):
+        self.views = views
+
+    @staticmethod
+    def _index(node):
+        if isinstance(node, ast.Constant) and type(node.value) is int:
+            return node.value
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) \
+                and isinstance(node.operand, ast.Constant) and type(node.operand.value) is int:
+            return -node.operand.value
+        return None
+
+    def visit_Subscript(self, node):
+        self.generic_visit(node)
+        if isinstance(node.value, ast.Name) and node.value.id in self.views:
+            base, lo, hi = self.views[node.value.id]
+            c = self._index(node.slice)
+            if c is not None:
+                i = lo + c if c >= 0 else hi + c
+                if lo <= i < hi:
+                    return ast.copy_location(
+                        ast.Subscript(ast.Name(base, ast.Load()), ast.Constant(i), node.ctx),
+                        node)
+        return node
+
+    def visit_Attribute(self, node):
+        self.generic_visit(node)
+        if isinstance(node.value, ast.Name) and node.value.id in self.views \
+                and node.attr == "size" and isinstance(node.ctx, ast.Load):
+            _, lo, hi = self.views[node.value.id]
+            return ast.copy_location(ast.Constant(hi - lo), node)
+        return node

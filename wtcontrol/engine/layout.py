@@ -8,7 +8,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.errors import EXIT_INPUT, WtcontrolError
-from .kernel_text import kernel_body
+from .kernel_text import bound_lines, kernel_body
 from .spec import BlockSpec, pack, spec_of
 
 __all__ = ["Layout", "AssemblyError"]
@@ -76,8 +76,7 @@ class _Kernels:
         body = self.bodies[alias]
         if body is None:
             return [f"    {alias}({', '.join(args)})"]
-        return [f"    # {name}", *(f"    {a} = {v}" for a, v in zip(body.args, args, strict=True)),
-                *("    " + ln for ln in body.lines)]
+        return [f"    # {name}", *("    " + ln for ln in bound_lines(body, args))]
 
 
 def _grid_lines(nu: int, nx: int, evaluate: list[str], remap=()) -> list[str]:
