@@ -676,6 +676,12 @@ def helper_for_test(v):
     return v[0] - v[-1]
 
 
+def _kernel_rebinds(x, u, p, y):
+    y[0] = x[0] + u[0]
+    x = p
+    y[1] = x[0]
+
+
 def test_views_of_constant_bounds_read_through_the_array():
     """A kernel's arguments bound to views of constant bounds (engine.kernel_text.bound_lines):
     their constant-index elements and sizes read and written through the viewed array, a view
@@ -706,6 +712,36 @@ def test_views_of_constant_bounds_read_through_the_array():
             np.testing.assert_array_equal(got[k], want[k])
     other = bound_lines(body, ["x[2:5]", "w[0:3]", "p", "y_buf"])
     assert "p__k3 = p" in other and "y__k3 = y_buf" in other and "x__k3 = x[2:5]" not in other
+    # an argument the statements assign to keeps its view: its elements after the
+    # assignment are the new object's, not the viewed array's
+    body = kernel_body(_kernel_rebinds, "k4")
+    args = ["x[2:5]", "w[0:3]", "p[4:7]", "w[5:8]"]
+    lines = bound_lines(body, args)
+    assert "x__k4 = x[2:5]" in lines and "u__k4" not in "\n".join(lines)
+    got, want = {}, {}
+    for ns, src in ((got, lines), (want, [f"{a} = {v}" for a, v in zip(body.args, args,
+                                                                        strict=True)]
+                                         + list(body.lines))):
+        ns.update(x=np.arange(6.0), p=np.arange(8.0) + 10.0, w=np.arange(9.0) + 20.0)
+        exec("\n".join(src), ns)
+    np.testing.assert_array_equal(got["w"], want["w"])
+
+
+def _same_along(a, b, lay, X, U, p, outputs=False):
+    """Two generated modules' derivatives and signals (and, with ``outputs``, their
+    ``outputs``) bit for bit at every sample of a run's states ``X`` (inputs ``U``)."""
+    for k in range(X.shape[1]):
+        u = np.ascontiguousarray(U[:, min(k, U.shape[1] - 1)])
+        wa, wb = np.full(lay.nw, np.nan), np.full(lay.nw, np.nan)
+        da, db = np.full(lay.nx, np.nan), np.full(lay.nx, np.nan)
+        a.rhs_c(X[:, k].copy(), u, p, wa, da)
+        b.rhs_c(X[:, k].copy(), u, p, wb, db)
+        np.testing.assert_array_equal(da, db)
+        np.testing.assert_array_equal(wa, wb)
+        if outputs:
+            a.outputs(X[:, k].copy(), u, p, wa)
+            b.outputs(X[:, k].copy(), u, p, wb)
+            np.testing.assert_array_equal(wa, wb)
 
 
 @pytest.mark.parametrize("reg", ["c-reg", "f-reg"])
@@ -729,14 +765,7 @@ def test_views_folded_equal_the_views_bound(reg, monkeypatch):
     tu, U, _ = prepare_inputs(asm, inputs, t_end)
     p = lay.pack_params(res.params)
     X = np.ascontiguousarray(res.x)
-    for k in range(X.shape[1]):
-        u = np.ascontiguousarray(U[:, min(k, U.shape[1] - 1)])
-        wa, wb = np.full(lay.nw, np.nan), np.full(lay.nw, np.nan)
-        da, db = np.full(lay.nx, np.nan), np.full(lay.nx, np.nan)
-        a.rhs_c(X[:, k].copy(), u, p, wa, da)
-        b.rhs_c(X[:, k].copy(), u, p, wb, db)
-        np.testing.assert_array_equal(da, db)
-        np.testing.assert_array_equal(wa, wb)
+    _same_along(a, b, lay, X, U, p)
     sig = np.arange(lay.nsig, dtype=np.int64)
     w = np.zeros(lay.nw)
     np.testing.assert_array_equal(a.outputs_grid(res.t, X, tu, U, p, w, sig),
@@ -768,17 +797,7 @@ def test_kernels_written_out_equal_the_inlined_calls(reg, monkeypatch):
     p = lay.pack_params(res.params)
     X = np.ascontiguousarray(res.x)
     assert X.shape[1] > 20
-    for k in range(X.shape[1]):
-        u = np.ascontiguousarray(U[:, min(k, U.shape[1] - 1)])
-        wa, wb = np.full(lay.nw, np.nan), np.full(lay.nw, np.nan)
-        da, db = np.full(lay.nx, np.nan), np.full(lay.nx, np.nan)
-        a.rhs_c(X[:, k].copy(), u, p, wa, da)
-        b.rhs_c(X[:, k].copy(), u, p, wb, db)
-        np.testing.assert_array_equal(da, db)
-        np.testing.assert_array_equal(wa, wb)
-        a.outputs(X[:, k].copy(), u, p, wa)
-        b.outputs(X[:, k].copy(), u, p, wb)
-        np.testing.assert_array_equal(wa, wb)
+    _same_along(a, b, lay, X, U, p, outputs=True)
     sig = np.arange(lay.nsig, dtype=np.int64)
     w = np.zeros(lay.nw)
     np.testing.assert_array_equal(a.outputs_grid(res.t, X, tu, U, p, w, sig),

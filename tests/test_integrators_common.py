@@ -7,7 +7,9 @@
 * the error norm's term and the retried step after a rejection;
 * steps end on the input samples: cut at the sample;
 * the monitor bisection and the output samples on a dense output that is exact for the
-  test's trajectory (the cubic Hermite interpolant of a cubic), with the compiled kernels.
+  test's trajectory (the cubic Hermite interpolant of a cubic), with the compiled kernels;
+* BS23's stage inputs from the transposed record: held at the first and last samples
+  outside the record, linear between samples, whichever interval the search starts at.
 """
 
 from __future__ import annotations
@@ -104,3 +106,25 @@ def test_step_end_locates_the_crossing_and_fills_the_outputs():
         tt = t_eval[:k_out]
         np.testing.assert_allclose(X_out[:, :k_out], [tt ** 3 - 0.5, 2 * tt], rtol=0,
                                    atol=1e-15)
+
+
+def test_bs23_stage_inputs_interpolate_the_record():
+    import numba
+
+    from wtcontrol.engine.integrators import bs23
+
+    @numba.njit
+    def copy_inputs(x, u, p, w, dx):
+        for i in range(dx.size):
+            dx[i] = u[i]
+
+    tu = np.array([0.0, 1.0, 2.5, 4.0])
+    U = np.array([[1.0, 3.0, -2.0, 5.0], [0.5, 0.25, 8.0, -1.0], [7.0, 7.0, 0.0, 2.0]])
+    UT = np.ascontiguousarray(U.T)
+    x, p, w = np.zeros(3), np.zeros(1), np.zeros(1)
+    u, dx = np.empty(3), np.empty(3)
+    for t in (-1.0, 0.0, 0.4, 1.0, 1.7, 2.5, 3.9, 4.0, 6.0):
+        want = np.array([np.interp(t, tu, row) for row in U])  # held outside the record
+        for lo in (0, 1, 2, 3):  # the previous stage's interval, searched on from there
+            bs23._rhs_at(lo, copy_inputs, t, x, tu, UT, p, w, u, dx)
+            np.testing.assert_allclose(dx, want, rtol=0, atol=1e-15, err_msg=f"t={t}, lo={lo}")
