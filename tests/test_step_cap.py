@@ -5,9 +5,9 @@ Checks, with their tolerances:
 
 * the 20-turbine individual farm (214 states, c-reg: every turbine reads the island's
   frequency): the cap from the blocks is used, within 1e-3 (relative) of the cap from all
-  eigenvalues and never above it by more.  1e-3 is 100 times inside the 10 % margin of the
-  cap's safety factor 0.9 (a cap that far off still starts every step inside the stability
-  region); measured ~1e-5;
+  eigenvalues and never above it by more.  1e-3 is 50 times inside the 5 % margin of the
+  cap's safety factor (``CAP_SAFETY``, 0.95: a cap that far off still starts every step
+  inside the stability region); measured ~1e-5;
 * the same Jacobian with the turbines' frequency coupling made strong (its column times
   100): the full eigenvalues, the same float as computing them directly;
 * a matrix without the block structure (dense): the full eigenvalues, the same float;
@@ -47,7 +47,7 @@ def _full_cap(J, method="BS23"):
     """The cap from all eigenvalues, computed as ``_stable_step`` does (one BLAS thread)."""
     with srun._blas_controller().limit(limits=1, user_api="blas"):
         ev = np.linalg.eigvals(J)
-    return srun._cap_of(ev, 0.9, method)[0]
+    return srun._cap_of(ev, srun.CAP_SAFETY, method)[0]
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +62,7 @@ def test_farm_cap_from_the_blocks_is_the_full_cap(farm20, monkeypatch):
     assert lab is not None
     sizes = np.bincount(lab)
     assert sizes.size == 21 and sorted(sizes)[-1] == 14  # 20 turbines and the island
-    assert srun._block_eigvals(J, 0.9, "BS23") is not None  # the blocks are used
+    assert srun._block_eigvals(J, srun.CAP_SAFETY, "BS23") is not None  # the blocks are used
     cap, full = srun._stable_step(J, method="BS23"), _full_cap(J)
     assert abs(cap - full) <= 1e-3 * full
     assert cap <= full * (1 + 1e-3)
@@ -78,7 +78,7 @@ def test_strong_coupling_takes_the_full_eigenvalues(farm20, monkeypatch):
     strong[:, f] *= 100.0
     strong[f, f] = J[f, f]
     assert srun._diagonal_blocks(strong) is not None  # the same structure ...
-    assert srun._block_eigvals(strong, 0.9, "BS23") is None  # ... but not weakly coupled
+    assert srun._block_eigvals(strong, srun.CAP_SAFETY, "BS23") is None  # ... but not weakly coupled
     assert srun._stable_step(strong, method="BS23") == _full_cap(strong)
 
 
@@ -99,5 +99,5 @@ def test_aggregated_island_cap_is_the_full_one(monkeypatch):
         raise AssertionError("the block search on a small system")
 
     monkeypatch.setattr(srun, "_block_eigvals", never)
-    assert srun._stable_step(J, method="BS23") == srun._cap_of(np.linalg.eigvals(J), 0.9,
-                                                               "BS23")[0]
+    assert srun._stable_step(J, method="BS23") == srun._cap_of(
+        np.linalg.eigvals(J), srun.CAP_SAFETY, "BS23")[0]

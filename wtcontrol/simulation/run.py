@@ -60,9 +60,9 @@ COMPILED_METHODS = (DP5_METHOD, BS23_METHOD, ROSENBROCK_METHOD)
 _IMPLICIT = ("LSODA", "BDF", "Radau")
 #: default relative tolerance by method (``SolverPolicy.rtol`` None); every other method
 #: 1e-6.  BS23 1e-5: with its steps ending on the input samples its frequency error over
-#: the 16 cases of ``bench_accuracy.py`` is 0.064 mHz at 1e-5 (bound 1 mHz), below the
-#: 0.092 mHz it had at 1e-6 when it stepped across the samples, for 2/3 of the
-#: evaluations in extreme wind (see :class:`SolverPolicy`)
+#: the 16 cases of ``bench_accuracy.py`` is 0.05 mHz at 1e-5 (bound 1 mHz; the step cap at
+#: :data:`CAP_SAFETY`), below the 0.092 mHz it had at 1e-6 when it stepped across the
+#: samples, for 2/3 of the evaluations in extreme wind (see :class:`SolverPolicy`)
 DEFAULT_RTOL = {BS23_METHOD: 1e-5}
 
 
@@ -1306,13 +1306,23 @@ def _blas_controller():
     return _BLAS[0]
 
 
+#: the explicit integrators' step cap as a fraction of the largest stable step on the
+#: Jacobian's eigenvalues at a segment's start (:func:`_stable_step`) [-].  Calibration,
+#: chosen by ``benchmarks/bench_accuracy.py`` (its 16 cases, 600 s): the margin covers the
+#: eigenvalues' drift along a segment (the island's cap moves ~6 % over a 600-s run) and
+#: the error control backs it; 0.95 against 0.9 takes 6 % of BS23's evaluations off those
+#: cases (8 % in normal wind, where a 1-s input interval then takes 11 steps, not 12),
+#: their largest frequency error 0.05 mHz against the 1-mHz bound; 0.99 takes 7 % off with
+#: five times the rejected steps in normal wind
+CAP_SAFETY = 0.95
+
 # The step cap of large systems from their Jacobian's diagonal blocks (_block_eigvals):
 # at most this many coupling states (chosen: the individual farm has one, the island's
 # frequency; a system needing more is not of the block-and-hub shape the heuristic is for)
 _MAX_HUBS = 4
 # the largest coupling (its second-order eigenvalue shift's square root) relative to the
 # cap-setting eigenvalue's modulus for which the blocks' eigenvalues are used (chosen: a
-# shift of ~0.1^2 = 1 % of that eigenvalue, well inside the 10 % margin of safety=0.9; the
+# shift of ~0.1^2 = 1 % of that eigenvalue, well inside the 5 % margin of CAP_SAFETY; the
 # 20-turbine farm's is ~0.03, its caps 1e-5 off the full spectrum's)
 _BLOCK_COUPLING_MAX = 0.1
 
@@ -1431,7 +1441,8 @@ def _block_eigvals(J: np.ndarray, safety: float,
     return ev, cap
 
 
-def _stable_step(J: np.ndarray, safety: float = 0.9, method: str = DP5_METHOD) -> float:
+def _stable_step(J: np.ndarray, safety: float = CAP_SAFETY,
+                 method: str = DP5_METHOD) -> float:
     """The largest step for which the explicit ``method`` (DP5, BS23) is stable on every
     decaying mode of the Jacobian ``J`` (times ``safety``); inf if there is none.  Used as
     a step cap at each segment start so that an explicit step never starts outside the

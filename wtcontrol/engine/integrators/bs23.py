@@ -16,7 +16,7 @@ the order-3 exponents; dense output the cubic Hermite interpolant of x and f at 
 input samples (as ROS34PW2's): the linearly interpolated inputs have a kink at each sample,
 and a step across one is only first order there -- ending the steps on them cut the
 frequency error 3-8x over the 16 cases of ``bench_accuracy.py`` (0.092 -> 0.015 mHz at rtol
-1e-6), which let the default rtol go to 1e-5 (0.064 mHz) and extreme-wind runs take 2/3 of
+1e-6), which let the default rtol go to 1e-5 (0.05 mHz) and extreme-wind runs take 2/3 of
 the evaluations.  The steps left to the next sample are made equal (the
 proposal h gives ceil(d / h) of them), so no sliver step is left before a sample.  Hairer's
 stiffness test as in DP5 (h |lambda| from the last two stages, near the stability
