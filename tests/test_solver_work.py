@@ -1,13 +1,17 @@
 """The fast path's work on the two reference runs (600 s of c-reg at 3.3° in the 22 %
-island): steps and right-hand-side evaluations within 10 % of what the default policy
-measured (BS23 at rtol 1e-5: normal wind 7203 steps, 21 611 evaluations, none rejected;
-extreme wind 5613 steps, 17 015 evaluations, 58 rejected).
+island): steps and right-hand-side evaluations near what the default policy
+measured (BS23 at rtol 1e-5, the step cap at 0.95 of the stable step: normal wind 6635
+steps, 19 910 evaluations, 1 rejected; extreme wind 6120 steps, 18 458 evaluations, 32
+rejected).  In normal wind the steps are the cap's, 11 to each 1-s input interval (the cap
+at 0.9 of the stable step made it 12: 8.5 % more steps), so that count is held to 3 %; the
+extreme wind's, partly the error control's, to 10 %.
 
 The accuracy tests cannot see an error estimate that is too large -- the steps get smaller
 and the run more accurate -- nor one too small within the tolerance's reach; the work does:
 a factor 100 on the estimate takes 100^(1/3) = 4.6 times the steps.  The counts are
-deterministic; 10 % leaves room for another machine's last-bit differences in the error
-norm.
+deterministic; the tolerances leave room for another machine's last-bit differences in the
+error norm (the cap-held steps of normal wind are decided far from any threshold: 1
+rejected step in 6635).
 """
 
 from __future__ import annotations
@@ -16,7 +20,8 @@ import pytest
 
 import wtcontrol as wt
 
-MEASURED = {"normal": (7203, 21611), "extreme": (6689, 20144)}
+MEASURED = {"normal": (6635, 19910), "extreme": (6120, 18458)}
+REL = {"normal": 0.03, "extreme": 0.1}
 
 
 @pytest.mark.parametrize("wind", sorted(MEASURED))
@@ -28,5 +33,5 @@ def test_default_policy_work_on_the_reference_runs(wind):
     st = res.meta["integration"]
     assert res.meta["solver"]["method"] == "BS23" and not st["stiff_from_s"]
     steps, nfev = MEASURED[wind]
-    assert st["steps"] == pytest.approx(steps, rel=0.1), st
-    assert st["nfev"] == pytest.approx(nfev, rel=0.1), st
+    assert st["steps"] == pytest.approx(steps, rel=REL[wind]), st
+    assert st["nfev"] == pytest.approx(nfev, rel=REL[wind]), st
