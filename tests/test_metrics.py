@@ -154,6 +154,17 @@ def test_validation(call, match: str) -> None:
 # ----------------------------------------------------------------------------- summary
 
 
+def test_energy_mwh_of_a_constant_and_a_ramp() -> None:
+    """3 MW for two hours is 6 MWh; a ramp 0 -> 2 MW over two hours is 2 MWh (the trapezoid
+    is exact on it); and the summary's energy, computed on its own path, is the same."""
+    t = np.linspace(0.0, 7200.0, 7201)
+    assert m.energy_mwh(t, np.full(t.size, 3.0)) == pytest.approx(6.0, rel=1e-12)
+    ramp = t / 3600.0
+    assert m.energy_mwh(t, ramp) == pytest.approx(2.0, rel=1e-12)
+    s = m.summary(t, np.full(t.size, 50.0), ramp, np.zeros(t.size))
+    assert s["energy_MWh"] == pytest.approx(m.energy_mwh(t, ramp), rel=1e-12)
+
+
 def test_summary_keys_and_values() -> None:
     t = np.linspace(0.0, 200.0, 2001)
     f = 50.0 - 0.2 * np.sin(2 * np.pi * t / 100.0)

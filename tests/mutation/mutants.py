@@ -127,7 +127,7 @@ MUTANTS: tuple[Mutant, ...] = (
     # -------------------------------------------------------------- metrics
     _m("energy-mwh-units", "energy in MWh divided by 60 instead of 3600",
        "return energy(t, p_mw) / 3600.0", "return energy(t, p_mw) / 60.0",
-       T + "test_metrics.py::test_summary_keys_and_values"),
+       T + "test_metrics.py::test_energy_mwh_of_a_constant_and_a_ramp"),
     _m("deviation-from-mean", "max |Δf| measured from the mean instead of 50 Hz",
        "return float(np.max(np.abs(fa - f0)))", "return float(np.max(np.abs(fa - fa.mean())))",
        T + "test_metrics.py::test_nadir_zenith_deviation_std_of_sine"),
