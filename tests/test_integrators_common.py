@@ -108,6 +108,24 @@ def test_step_end_locates_the_crossing_and_fills_the_outputs():
                                    atol=1e-15)
 
 
+def test_interp_rows_interpolate_the_record():
+    """The input interpolation of the output grid and of DP5, ROS34PW2 and scipy's methods
+    (:func:`wtcontrol.engine.interp.interp_rows`, and from a hint ``interp_rows_from``) is
+    numpy's linear interpolation, held outside the record."""
+    from wtcontrol.engine.interp import interp_rows, interp_rows_from
+
+    tu = np.array([0.0, 1.0, 2.5, 4.0])
+    U = np.array([[1.0, 3.0, -2.0, 5.0], [0.5, 0.25, 8.0, -1.0], [7.0, 7.0, 0.0, 2.0]])
+    out = np.empty(3)
+    for t in (-1.0, 0.0, 0.4, 1.0, 1.7, 2.5, 3.9, 4.0, 6.0):
+        want = np.array([np.interp(t, tu, row) for row in U])
+        interp_rows(t, tu, U, out)
+        np.testing.assert_allclose(out, want, rtol=0, atol=1e-15, err_msg=f"t={t}")
+        for lo in (0, 1, 2, 3):
+            interp_rows_from(lo, t, tu, U, out)
+            np.testing.assert_allclose(out, want, rtol=0, atol=1e-15, err_msg=f"t={t}, lo={lo}")
+
+
 def test_bs23_stage_inputs_interpolate_the_record():
     import numba
 

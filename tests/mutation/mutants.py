@@ -123,6 +123,12 @@ MUTANTS: tuple[Mutant, ...] = (
     _m("input-zero-order-hold", "inputs held between samples instead of interpolated",
        "            out[i] = U[i, lo] + a * (U[i, hi] - U[i, lo])",
        "            out[i] = U[i, lo]",
+       T + "test_integrators_common.py::test_interp_rows_interpolate_the_record"),
+    _m("bs23-input-zero-order-hold",
+       "BS23's stage inputs held between samples instead of interpolated",
+       "            u[i] = UT[lo, i] + a * (UT[hi, i] - UT[lo, i])",
+       "            u[i] = UT[lo, i]",
+       T + "test_integrators_common.py::test_bs23_stage_inputs_interpolate_the_record",
        T + "test_golden.py::test_golden_trace[turbine_preg_3p3]"),
     # -------------------------------------------------------------- metrics
     _m("energy-mwh-units", "energy in MWh divided by 60 instead of 3600",
