@@ -1308,12 +1308,14 @@ def _blas_controller():
 
 #: the explicit integrators' step cap as a fraction of the largest stable step on the
 #: Jacobian's eigenvalues at a segment's start (:func:`_stable_step`) [-].  Calibration,
-#: chosen by ``benchmarks/bench_accuracy.py`` (its 16 cases, 600 s): the margin covers the
-#: eigenvalues' drift along a segment (the island's cap moves ~6 % over a 600-s run) and
-#: the error control backs it; 0.95 against 0.9 takes 6 % of BS23's evaluations off those
-#: cases (8 % in normal wind, where a 1-s input interval then takes 11 steps, not 12),
-#: their largest frequency error 0.05 mHz against the 1-mHz bound; 0.99 takes 7 % off with
-#: five times the rejected steps in normal wind
+#: chosen by ``benchmarks/bench_accuracy.py`` (its 16 cases, 600 s): the margin covers most
+#: of the eigenvalues' drift along a segment (the 22 % island's stable step falls up to ~6 %
+#: below its value at the start of a 600-s run) and the error control the rest (a step
+#: outside the region grows the fast mode, and its error estimate rejects it); 0.95 against
+#: 0.9 takes 6 % of BS23's evaluations off those cases (8 % in the normal-wind regulator
+#: cases, where a 1-s input interval then takes 11 steps, not 12), their largest frequency
+#: error 0.05 mHz against the 1-mHz bound; 0.99 takes 7 % off with five times the rejected
+#: steps in normal wind
 CAP_SAFETY = 0.95
 
 # The step cap of large systems from their Jacobian's diagonal blocks (_block_eigvals):
