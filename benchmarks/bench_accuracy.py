@@ -39,6 +39,19 @@ REFERENCE = SolverPolicy(method="DOP853", rtol=1e-10, atol=1e-12)
 CROSS_CHECK = SolverPolicy(method="Radau", rtol=1e-10, atol=1e-12)
 
 
+def island_cases(cases=("22%",)):
+    """The accuracy cases of the islands ``cases``, normal then extreme reference wind, each
+    regulator at its offset (:data:`CASES`): (case, wind, regulator, beta0, assembly, inputs,
+    parameters)."""
+    for case in cases:
+        for wind_name in ("normal", "extreme"):
+            wind = reference_series(wind_name)
+            for reg, beta0 in CASES:
+                asm = build_island(regulator=reg, case=case)
+                yield (case, wind_name, reg, beta0, asm, island_inputs(asm, wind),
+                       {"pitch_beta0": beta0})
+
+
 def deviations(asm, res, ref) -> dict[str, float]:
     """Largest deviations of ``res`` from ``ref`` (same output grid)."""
     if res.t.shape != ref.t.shape or not np.allclose(res.t, ref.t):
@@ -70,39 +83,33 @@ def main(cases=("22%",), interconnect: bool = True, scan_interconnect: bool = Fa
           f"default policy {tols}; bounds: "
           f"{BOUNDS['df_mHz']} mHz, {BOUNDS['dPw_pct']} % of rating")
     rows = []
-    for case in cases:
-        for wind_name in ("normal", "extreme"):
-            wind = reference_series(wind_name)
-            for reg, beta0 in CASES:
-                asm = build_island(regulator=reg, case=case)
-                inputs = island_inputs(asm, wind)
-                prm = {"pitch_beta0": beta0}
-                simulate(asm, inputs, 5.0, params=prm)  # compile (cached on disk)
-                ref = simulate(asm, inputs, T_END, params=prm, policy=REFERENCE)
-                chk = simulate(asm, inputs, T_END, params=prm, policy=CROSS_CHECK)
-                cross = deviations(asm, chk, ref)
-                label = f"{case} {wind_name:7s} {reg:5s} beta0 {beta0:+.1f}"
-                print(f"\n{label}: reference {ref.status}; Radau vs DOP853 "
-                      f"{cross['df_mHz']:.1e} mHz, {cross['dPw_pct']:.1e} %")
-                print(f"  {'path':13s} {'run':18s} {'wall [s]':>9s} {'df [mHz]':>9s} "
-                      f"{'dPw [%]':>9s} {'dPh [%]':>9s} {'f evals':>8s}")
-                for path, name, pol in runs:
-                    t0 = time.perf_counter()
-                    res = simulate(asm, inputs, T_END, params=prm, path=path, policy=pol)
-                    wall = time.perf_counter() - t0
-                    d = deviations(asm, res, ref)
-                    ok = all(d[k] <= BOUNDS[k] for k in BOUNDS) and res.ok
-                    solver = res.meta["solver"]
-                    nfev = res.meta["integration"].get("nfev", 0)
-                    rows.append({"case": case, "wind": wind_name, "regulator": reg,
-                                 "beta0": beta0, "path": path, "run": name,
-                                 "rtol": solver["rtol"], "atol": solver["atol"],
-                                 "method": solver["method"], "nfev": nfev,
-                                 "wall_s": wall, **d, "within_bounds": ok,
-                                 "status": res.status})
-                    print(f"  {path:13s} {name:18s} {wall:9.3f} {d['df_mHz']:9.4f} "
-                          f"{d['dPw_pct']:9.4f} {d['dPh_pct']:9.4f} {nfev or '':>8}"
-                          + ("" if ok else "  ** outside the bounds **"))
+    for case, wind_name, reg, beta0, asm, inputs, prm in island_cases(cases):
+        simulate(asm, inputs, 5.0, params=prm)  # compile (cached on disk)
+        ref = simulate(asm, inputs, T_END, params=prm, policy=REFERENCE)
+        chk = simulate(asm, inputs, T_END, params=prm, policy=CROSS_CHECK)
+        cross = deviations(asm, chk, ref)
+        label = f"{case} {wind_name:7s} {reg:5s} beta0 {beta0:+.1f}"
+        print(f"\n{label}: reference {ref.status}; Radau vs DOP853 "
+              f"{cross['df_mHz']:.1e} mHz, {cross['dPw_pct']:.1e} %")
+        print(f"  {'path':13s} {'run':18s} {'wall [s]':>9s} {'df [mHz]':>9s} "
+              f"{'dPw [%]':>9s} {'dPh [%]':>9s} {'f evals':>8s}")
+        for path, name, pol in runs:
+            t0 = time.perf_counter()
+            res = simulate(asm, inputs, T_END, params=prm, path=path, policy=pol)
+            wall = time.perf_counter() - t0
+            d = deviations(asm, res, ref)
+            ok = all(d[k] <= BOUNDS[k] for k in BOUNDS) and res.ok
+            solver = res.meta["solver"]
+            nfev = res.meta["integration"].get("nfev", 0)
+            rows.append({"case": case, "wind": wind_name, "regulator": reg,
+                         "beta0": beta0, "path": path, "run": name,
+                         "rtol": solver["rtol"], "atol": solver["atol"],
+                         "method": solver["method"], "nfev": nfev,
+                         "wall_s": wall, **d, "within_bounds": ok,
+                         "status": res.status})
+            print(f"  {path:13s} {name:18s} {wall:9.3f} {d['df_mHz']:9.4f} "
+                  f"{d['dPw_pct']:9.4f} {d['dPh_pct']:9.4f} {nfev or '':>8}"
+                  + ("" if ok else "  ** outside the bounds **"))
     print("\nLargest deviation over all cases, per run (df [mHz], dPw [%], dPh [%]):")
     for path, name, _ in runs:
         sel = [r for r in rows if r["path"] == path and r["run"] == name]

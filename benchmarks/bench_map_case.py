@@ -18,6 +18,9 @@ as a worker runs them, the result files written per batch as the sweep's client 
         map passes and island runs alternated for that long, CPU time: start it in two
         checkouts (each with its own WTCONTROL_CACHE) at the same time, so that both see
         the same machine load, and compare the medians
+    python benchmarks/bench_map_case.py evaluations [--points 8]
+        the evaluations, steps and rejected steps summed over the small map's cases (one
+        pass): deterministic counts, to compare two versions of the code in two checkouts
     python benchmarks/bench_map_case.py integrator
         BS23 on three cases with their right-hand side and with a trivial one (dx = 0: the
         same steps, held by the same cap), with and without the monitors and the dense
@@ -271,9 +274,35 @@ def integrator(points: int, seeds: int) -> None:
               f"without monitors and dense output; load average {os.getloadavg()[0]:.1f}")
 
 
+def evaluations(points: int, seeds: int) -> None:
+    """The right-hand-side evaluations, steps and rejected steps summed over the small map's
+    cases (one pass, as a worker runs them): deterministic counts, to compare two versions
+    of the code without the machine's speed in the figure."""
+    acc = collections.Counter()
+    orig = srun.simulate
+
+    def counted(*args, **kwargs):
+        res = orig(*args, **kwargs)
+        acc.update({k: res.meta["integration"].get(k, 0)
+                    for k in ("nfev", "steps", "rejected")})
+        acc["cases"] += 1
+        return res
+
+    batches = bg._map_batches(points, seeds)
+    srun.simulate = counted
+    try:
+        with tempfile.TemporaryDirectory(prefix="wtcontrol_mapcase_") as tmp:
+            _pass(batches, tmp)
+    finally:
+        srun.simulate = orig
+    print(f"{acc['cases']} map cases ({points} points x {seeds} seed pairs): "
+          f"{acc['nfev']} evaluations, {acc['steps']} steps, {acc['rejected']} rejected")
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["profile", "parts", "steps", "integrator", "passes"])
+    ap.add_argument("what", choices=["profile", "parts", "steps", "integrator", "passes",
+                                       "evaluations"])
     ap.add_argument("--points", type=int, default=2)
     ap.add_argument("--seeds", type=int, default=1)
     ap.add_argument("--passes", type=int, default=3)
@@ -287,5 +316,7 @@ if __name__ == "__main__":
         passes(a.points, a.seeds, a.seconds)
     elif a.what == "steps":
         steps(a.points, a.seeds)
+    elif a.what == "evaluations":
+        evaluations(a.points, a.seeds)
     else:
         integrator(a.points, a.seeds)

@@ -31,14 +31,13 @@ import argparse
 from math import factorial
 
 import numpy as np
+from bench_accuracy import T_END, island_cases
 
 from wtcontrol.models.island import build_island, island_inputs
-from wtcontrol.models.wind import REFERENCE_SEEDS, reference_series, turbine_winds
+from wtcontrol.models.wind import REFERENCE_SEEDS, turbine_winds
 from wtcontrol.simulation import run as _run
 from wtcontrol.simulation import simulate
 
-T_END = 600.0
-CASES = (("mppt", -1.0), ("f-reg", 3.3), ("p-reg", 3.3), ("c-reg", 3.3))
 SAFETY = _run.CAP_SAFETY  # the step cap's safety factor (simulation.run._stable_step)
 TAYLOR3 = [1.0 / factorial(k) for k in range(4)]
 TAYLOR4 = [1.0 / factorial(k) for k in range(5)]
@@ -96,14 +95,9 @@ def evaluations(coef, stages: int, spec, every: float) -> float:
 
 def main(cases=("22%", "36%"), every: float = 20.0, farm: bool = False) -> None:
     runs = []
-    for case in cases:
-        for wind_name in ("normal", "extreme"):
-            wind = reference_series(wind_name)
-            for reg, beta0 in CASES:
-                asm = build_island(regulator=reg, case=case)
-                spec, res = spectra(asm, island_inputs(asm, wind), {"pitch_beta0": beta0},
-                                    every)
-                runs.append((f"{case} {wind_name} {reg}", spec, res.meta["integration"]))
+    for case, wind_name, reg, _, asm, inputs, prm in island_cases(cases):
+        spec, res = spectra(asm, inputs, prm, every)
+        runs.append((f"{case} {wind_name} {reg}", spec, res.meta["integration"]))
     if farm:
         field = turbine_winds("normal", REFERENCE_SEEDS["normal"], T_END)
         asm = build_island(regulator="f-reg", farm="individual", n_turbines=20)
@@ -147,4 +141,6 @@ if __name__ == "__main__":
     ap.add_argument("--every", type=float, default=20.0)
     ap.add_argument("--farm", action="store_true")
     a = ap.parse_args()
+    if not 0.0 < a.every < T_END:
+        ap.error(f"--every {a.every:g}: the Jacobians' spacing must be in (0, {T_END:g}) s")
     main(tuple(a.case), a.every, a.farm)

@@ -2,8 +2,8 @@
 island): steps and right-hand-side evaluations near what the default policy
 measured (BS23 at rtol 1e-5, the step cap at 0.95 of the stable step: normal wind 6635
 steps, 19 910 evaluations, 1 rejected; extreme wind 6120 steps, 18 458 evaluations, 32
-rejected).  In normal wind the steps are the cap's, 11 to each 1-s input interval (the cap
-at 0.9 of the stable step made it 12: 8.5 % more steps), so that count is held to 3 %; the
+rejected).  In normal wind the steps are the cap's, 11 to each 1-s input interval (a cap
+of 0.9 of the stable step makes it 12: 8.5 % more steps), so that count is held to 3 %; the
 extreme wind's, partly the error control's, to 10 %.
 
 The accuracy tests cannot see an error estimate that is too large -- the steps get smaller
