@@ -873,8 +873,77 @@ def test_point_outputs_are_the_output_grid_s(make):
         w = np.full(nw, np.nan)
         fast.outputs(x, u, p, w)
         t0 = np.zeros(1)
-        y = fast.outputs_grid(t0, np.ascontiguousarray(x).reshape(-1, 1), t0, u.reshape(-1, 1),
-                              p, np.zeros(nw), np.arange(nsig, dtype=np.int64),
-                              np.empty((nsig, 1)))
+        # the generated module's own output grid (the simulations' grid runs rhs_c too)
+        y = fast.module.outputs_grid(t0, np.ascontiguousarray(x).reshape(-1, 1), t0,
+                                     u.reshape(-1, 1), p, np.zeros(nw),
+                                     np.arange(nsig, dtype=np.int64), np.empty((nsig, 1)))
         assert not np.isnan(w[:nsig]).any()
         np.testing.assert_array_equal(w[:nsig], y[:, 0])
+
+
+def _individual_farm():
+    asm = build_island(regulator="c-reg", farm="individual", n_turbines=5)
+    t = np.arange(0.0, 21.0)
+    winds = [(t, 8.5 + 0.3 * k + 1.5 * np.sin(t / (2.0 + k))) for k in range(5)]
+    return asm, island_inputs(asm, winds), 20.0
+
+
+@pytest.mark.parametrize("make", [*SYSTEMS.values(), _individual_farm],
+                         ids=[*SYSTEMS, "individual farm"])
+def test_output_grid_through_rhs_c_is_the_module_s(make):
+    """The output grid of a simulation runs the compiled right-hand side at each time
+    (wtcontrol.engine.grid, one kernel for every assembly) instead of the generated
+    module's own grid: every signal at every time of a run bit for bit the module's grid,
+    for all signals and for some in another order -- the individual farm reading its
+    turbines' signals in its scratch (GRID_SRC); and rhs_c handed no derivative returns
+    after its output statements, leaving the signals of a full call."""
+    from wtcontrol.engine.fused import _RhsGrid
+    from wtcontrol.simulation.run import prepare_inputs
+
+    asm, inputs, t_end = make()
+    res = simulate(asm, inputs, t_end)
+    assert res.ok
+    fast, lay = asm.fast, asm.layout
+    assert isinstance(fast.outputs_grid, _RhsGrid)
+    assert (lay.nsig != fast._rhs_src.size) or hasattr(fast.module, "GRID_SRC") \
+        or np.array_equal(fast._rhs_src, np.arange(lay.nsig))
+    tu, U, _ = prepare_inputs(asm, inputs, t_end)
+    p = lay.pack_params(res.params)
+    X = np.ascontiguousarray(res.x)
+    rng = np.random.default_rng(3)
+    grids = []
+    for sig in (np.arange(lay.nsig, dtype=np.int64),
+                rng.permutation(lay.nsig)[:max(1, lay.nsig // 3)].astype(np.int64)):
+        by_rhs = fast.outputs_grid(res.t, X, tu, U, p, np.zeros(lay.nw), sig)
+        own = fast.module.outputs_grid(res.t, X, tu, U, p, np.zeros(lay.nw), sig)
+        np.testing.assert_array_equal(by_rhs.view(np.int64), own.view(np.int64))
+        grids.append(by_rhs)
+    # the Result's signals are those of the module's grid
+    for i, name in enumerate(lay.signal_names):
+        np.testing.assert_array_equal(res[name], grids[0][i])
+    x = X[:, X.shape[1] // 2].copy()
+    u = np.array([res[n][X.shape[1] // 2] for n in asm.inputs], dtype=float)
+    w_full, w_sig = np.zeros(lay.nw), np.zeros(lay.nw)
+    dx = np.empty(lay.nx)
+    assert fast.rhs_c(x, u, p, w_full, dx) == 0
+    assert fast.rhs_c(x, u, p, w_sig, np.empty(0)) == 0
+    src = fast._rhs_src
+    np.testing.assert_array_equal(w_sig[src], w_full[src])
+
+
+def test_a_run_does_not_use_the_module_s_own_grid(monkeypatch):
+    """A fast-path run evaluates its signals without the generated module's output grid
+    (so a new assembly's first run compiles none): with it made to fail, the run's signals
+    are those of a run with it."""
+    asm = build_island(regulator="p-reg", case="36%")
+    inputs = island_inputs(asm, reference_series("normal", duration=30.0))
+    before = simulate(asm, inputs, 30.0)
+
+    def boom(*args):
+        raise AssertionError("the module's own output grid was called")
+
+    monkeypatch.setattr(asm.fast.module, "outputs_grid", boom)
+    monkeypatch.setattr(asm.fast.module, "outputs_grid_into", boom)
+    again = simulate(asm, inputs, 30.0)
+    np.testing.assert_array_equal(again.y, before.y)
+    assert again["f"].size == before["f"].size > 100

@@ -204,7 +204,8 @@ def test_once_off_switch(tiny, monkeypatch):
 
 def test_generated_kernels_marked_after_a_fast_run():
     """On the suite's cache: a fast-path run marks its generated module (the right-hand
-    side) and its output evaluation as compiled, and leaves no lock of this process."""
+    side) and the shared output evaluation (wtcontrol.engine.grid) as compiled, and leaves
+    no lock of this process."""
     import os
 
     from wtcontrol.models.island import build_island, island_inputs
@@ -214,7 +215,7 @@ def test_generated_kernels_marked_after_a_fast_run():
     res = simulate(asm, island_inputs(asm, 11.0), 5.0)
     assert res.ok and res.meta["path"] == "fast"
     name = asm.fast.module.__name__
-    for what in (name, f"{name}.grid"):
+    for what in (name, "wtcontrol.engine.grid.grid_by_rhs"):
         assert (pc._dir() / what).exists(), what
         lock = _lock(what)
         assert not lock.exists() or pc._lock_pid(lock) != os.getpid()

@@ -119,6 +119,26 @@ class _Once:
         return out
 
 
+class _RhsGrid:
+    """The full output grid of an assembly through its compiled right-hand side
+    (:func:`wtcontrol.engine.grid.grid_by_rhs`): called as the generated module's
+    ``outputs_grid(T, X, tu, U, p, w, sig_idx, Y=None)``, with the same values bit for bit
+    (``tests/test_fused.py``)."""
+
+    __slots__ = ("rhs", "src")
+
+    def __init__(self, rhs, src: np.ndarray):
+        self.rhs, self.src = rhs, src
+
+    def __call__(self, T, X, tu, U, p, w, sig_idx, Y=None):
+        from .grid import grid_by_rhs
+
+        if Y is None:
+            Y = np.empty((sig_idx.size, T.size))
+        grid_by_rhs(self.rhs, T, X, tu, U, p, w, self.src[sig_idx], Y)
+        return Y
+
+
 class FusedSystem:
     """Compiled fused right-hand side of an assembly (see module docstring).
 
@@ -147,9 +167,6 @@ class FusedSystem:
         self.module = load_generated(layout.source())
         self.rhs = self.module.rhs
         name = self.module.__name__
-        # compiled on its first call: on a cold cache in one process at a time
-        self.outputs_grid = _Once(self.module.outputs_grid, f"{name}.grid") if JIT else \
-            self.module.outputs_grid
         self.rhs_t = self.module.rhs_t
         self.rhs_c = self.module.rhs_c
         self._grids: dict[tuple[int, ...], Any] = {}
@@ -161,6 +178,14 @@ class FusedSystem:
             self._rhs_src = np.asarray(self.module.GRID_SRC, dtype=np.int64)
         elif not any(sl.spec.scratch for sl in layout.slots):
             self._rhs_src = self._sig_all
+        if JIT and self._rhs_src is not None:
+            # every signal through rhs_c (wtcontrol.engine.grid): one kernel for every
+            # assembly, so the module's own output grid is never compiled
+            self.outputs_grid = _RhsGrid(self.rhs_c, self._rhs_src)
+        else:
+            # compiled on its first call: on a cold cache in one process at a time
+            self.outputs_grid = _Once(self.module.outputs_grid, f"{name}.grid") if JIT \
+                else self.module.outputs_grid
 
     def grid_of(self, signals):
         """The output grid of some signals only.

@@ -464,7 +464,10 @@ class Layout:
         brw = "    x, u, p, w = borrow(x), borrow(u), borrow(p), borrow(w)"
         body = ["@kernel", "def outputs(x, u, p, w):", brw, *out_body, "    return 0"]
         body += ["", "", "@typed_rhs", "def rhs_c(x, u, p, w, dx):", brw,
-                 "    dx = borrow(dx)", *rhs_body, *upd_body,
+                 "    dx = borrow(dx)", *rhs_body,
+                 "    if dx.size == 0:  # the signals only (wtcontrol.engine.grid)",
+                 "        return 0",
+                 *upd_body,
                  "    return 0",
                  "", "", "rhs = rhs_c",
                  "outputs_i = inline_kernel(outputs)",

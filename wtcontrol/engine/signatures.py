@@ -25,6 +25,7 @@ if JIT:
     _SIGS = {
         "jac": _F2(_RHS, _nt.float64, _F1, _F1, _F2, _F1, _F1),
         "lin": _F2(_RHS, _F1, _F1, _F1, _F1, _I1, _nt.int64, _nt.float64),
+        "grid": _nt.int64(_RHS, _F1, _F2, _F1, _F2, _F1, _F1, _I1, _F2),
         "dp5": _nt.Tuple((_nt.int64, _nt.int64, _nt.float64, _nt.int64, _nt.float64,
                           _nt.int64, _nt.int64, _nt.int64))(
             _RHS, _nt.float64, _nt.float64, _F1, _F1, _F2, _F1, _F1, _F1, _nt.float64,
@@ -81,10 +82,11 @@ if JIT:
 
         Parameters
         ----------
-        name : {"dp5", "jac", "lin"}
+        name : {"dp5", "jac", "lin", "grid"}
             The signature: ``"dp5"`` for every integrator, ``"jac"`` for
             :func:`wtcontrol.engine.jacobian.jac_fd`, ``"lin"`` for
-            :func:`wtcontrol.engine.jacobian.linearize_fd`.
+            :func:`wtcontrol.engine.jacobian.linearize_fd`, ``"grid"`` for
+            :func:`wtcontrol.engine.grid.grid_by_rhs`.
 
         Returns
         -------

@@ -893,6 +893,7 @@ def simulate(asm, inputs: dict[str, Any], t_end: float, *, params: dict | None =
         if _precompile.running("bs23"):
             # a cold cache: while the helper process compiles BS23, compile the output
             # evaluation here (the same argument types as below) instead of after the run
+            # (for most assemblies the kernel shared by all, wtcontrol.engine.grid)
             asm.outputs_grid(t_out[:1].copy(), x0[:, None].copy(), tu, U, p, sig_idx)
         T, X, status, events, stats = _run_fast(asm, p, tu, U, breaks, x0, t_out, kw,
                                                 events_fns, ev_meta, policy)
