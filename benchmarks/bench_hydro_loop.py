@@ -65,7 +65,7 @@ nx, nu = lay.nx, len(lay.inputs)
 T, X = np.linspace(0.0, 1.0, 3), np.zeros((nx, 3))
 tu, U, w = np.array([0.0, 1.0]), np.ones((nu, 2)), np.zeros(lay.nw)
 sig = np.arange(lay.nsig, dtype=np.int64)
-c0 = pc(); fast.outputs_grid(T, X, tu, U, p, w, sig, np.empty((sig.size, 3))); t_grid = pc() - c0
+c0 = pc(); fast.module.outputs_grid(T, X, tu, U, p, w, sig, np.empty((sig.size, 3))); t_grid = pc() - c0
 some = np.array([i for i, n in enumerate(lay.signal_names) if n in set(_READ)], dtype=np.int64)
 g = fast.grid_of(some)
 c0 = pc(); g(T, X, tu, U, p, w, some, np.empty((some.size, 3))); t_red = pc() - c0
