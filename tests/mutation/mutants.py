@@ -201,6 +201,12 @@ MUTANTS: tuple[Mutant, ...] = (
     _m("step-cap-margin", "the explicit step cap past the stability region (1.5 of the stable step)",
        "CAP_SAFETY = 0.95", "CAP_SAFETY = 1.5",
        T + "test_solver_work.py::test_default_policy_work_on_the_reference_runs"),
+    _m("grid-signal-source",
+       "the output grid through rhs_c reads each signal at its own index, not where rhs_c "
+       "leaves it (the farm's scratch)",
+       "grid_by_rhs(self.rhs, T, X, tu, U, p, w, self.src[sig_idx], Y)",
+       "grid_by_rhs(self.rhs, T, X, tu, U, p, w, sig_idx, Y)",
+       T + "test_fused.py::test_output_grid_through_rhs_c_is_the_module_s"),
     _m("fused-feedthrough-order", "the fused right-hand side ignores the feedthrough order",
        "                if all(src in ready for src in sl.srcs):",
        "                if True:",
