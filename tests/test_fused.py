@@ -905,8 +905,10 @@ def test_output_grid_through_rhs_c_is_the_module_s(make):
     assert res.ok
     fast, lay = asm.fast, asm.layout
     assert isinstance(fast.outputs_grid, _RhsGrid)
-    assert (lay.nsig != fast._rhs_src.size) or hasattr(fast.module, "GRID_SRC") \
-        or np.array_equal(fast._rhs_src, np.arange(lay.nsig))
+    # every signal has a place in w: its own index, or where the farm's scratch keeps it
+    assert fast._rhs_src.size == lay.nsig
+    assert hasattr(fast.module, "GRID_SRC") or np.array_equal(fast._rhs_src,
+                                                               np.arange(lay.nsig))
     tu, U, _ = prepare_inputs(asm, inputs, t_end)
     p = lay.pack_params(res.params)
     X = np.ascontiguousarray(res.x)

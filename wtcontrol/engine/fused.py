@@ -41,6 +41,7 @@ from ..runtime.cache import cache_dir
 from ..runtime.jit import JIT
 
 # the names this module held before the engine was divided (``wtcontrol.fused``)
+from .grid import grid_by_rhs
 from .integrators.common import PI_BETA, initial_step, monitor_value  # noqa: F401
 from .integrators.dp5 import DP_A, DP_B, DP_C, DP_E, DP_P, dp5  # noqa: F401
 from .interp import interp_row, interp_rows, interp_rows_from, locate_interval, rhs_at  # noqa: F401
@@ -131,8 +132,6 @@ class _RhsGrid:
         self.rhs, self.src = rhs, src
 
     def __call__(self, T, X, tu, U, p, w, sig_idx, Y=None):
-        from .grid import grid_by_rhs
-
         if Y is None:
             Y = np.empty((sig_idx.size, T.size))
         grid_by_rhs(self.rhs, T, X, tu, U, p, w, self.src[sig_idx], Y)

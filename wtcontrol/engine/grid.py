@@ -8,8 +8,8 @@ the same output statements before its updates and leaves every signal in the wor
 with the same values bit for bit (``tests/test_fused.py``).  :func:`grid_by_rhs`
 evaluates the grid through ``rhs_c`` taken as a numba first-class function, so it is
 compiled once per machine for every assembly, as the integrators are: a new assembly's
-first run compiles its right-hand side and no output kernel.  Each time also computes the
-derivative, which the grid does not need (~0.1 us a time on the island).
+first run compiles its right-hand side and no output kernel.  ``rhs_c`` is handed an empty
+derivative, for which it returns after its output statements (no updates).
 """
 
 from __future__ import annotations
